@@ -1,0 +1,147 @@
+"""One place for argument checks at the public boundary.
+
+Every message names the argument, what was expected and what arrived.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+
+from pliss.errors import PlissInputError
+
+
+def _describe(value: Any) -> str:
+    if isinstance(value, np.ndarray):
+        return f"array of shape {value.shape} and dtype {value.dtype}"
+    return f"{type(value).__name__} {value!r}"
+
+
+def check_array(
+    value: Any,
+    name: str,
+    *,
+    ndim: int | tuple[int, ...] | None = None,
+    dtype: type | np.dtype | None = float,
+    finite: bool = True,
+    nonnegative: bool = False,
+    integral: bool = False,
+    min_rows: int = 0,
+    source: str | None = None,
+) -> np.ndarray:
+    """Convert ``value`` to an array and check it, or raise :class:`PlissInputError`.
+
+    Parameters
+    ----------
+    value : array_like
+        The argument to check.
+    name : str
+        The argument's name, used in the message.
+    ndim : int or tuple of int, optional
+        Allowed numbers of dimensions.
+    dtype : numpy dtype, optional
+        Result dtype (``None`` keeps the input's).
+    finite : bool
+        Reject NaN and infinity.
+    nonnegative : bool
+        Reject negative entries.
+    integral : bool
+        Reject entries that are not whole numbers.
+    min_rows : int
+        Minimum length along the first axis.
+    source : str, optional
+        File the value came from, prefixed to the message.
+
+    Returns
+    -------
+    numpy.ndarray
+        A new or the same array; the input is never modified.
+    """
+    try:
+        array = np.asarray(value) if dtype is None else np.asarray(value, dtype=dtype)
+    except (TypeError, ValueError) as exc:
+        raise PlissInputError(
+            f"{name}: expected a numeric array, got {_describe(value)} ({exc})", source=source
+        ) from None
+    if ndim is not None:
+        allowed = (ndim,) if isinstance(ndim, int) else tuple(ndim)
+        if array.ndim not in allowed:
+            want = " or ".join(str(d) for d in allowed)
+            raise PlissInputError(
+                f"{name}: expected {want} dimensions, got shape {array.shape}", source=source
+            )
+    if array.ndim and array.shape[0] < min_rows:
+        raise PlissInputError(
+            f"{name}: expected at least {min_rows} rows, got {array.shape[0]}", source=source
+        )
+    if array.dtype.kind in "fc" and finite and array.size:
+        bad = ~np.isfinite(array)
+        if bad.any():
+            where = np.argwhere(bad)[0]
+            raise PlissInputError(
+                f"{name}: expected finite values, got {array[tuple(where)]} at index "
+                f"{tuple(int(i) for i in where)}",
+                source=source,
+            )
+    if nonnegative and array.size and (array < 0).any():
+        where = np.argwhere(array < 0)[0]
+        raise PlissInputError(
+            f"{name}: expected non-negative values, got {array[tuple(where)]} at index "
+            f"{tuple(int(i) for i in where)}",
+            source=source,
+        )
+    if integral and array.size and array.dtype.kind == "f":
+        bad = array != np.round(array)
+        if bad.any():
+            where = np.argwhere(bad)[0]
+            raise PlissInputError(
+                f"{name}: expected whole-number counts, got {array[tuple(where)]} at index "
+                f"{tuple(int(i) for i in where)}",
+                source=source,
+            )
+    return array
+
+
+def check_choice(value: Any, name: str, choices: Iterable[str]) -> str:
+    """Return ``value`` if it is one of ``choices``; otherwise raise, listing them."""
+    options = list(choices)
+    if value not in options:
+        raise PlissInputError(f"{name}: expected one of {', '.join(map(repr, options))}, got {value!r}")
+    return value
+
+
+def check_positive(value: Any, name: str, *, strict: bool = True, integer: bool = False) -> float:
+    """Return ``value`` as a number if it is positive (or non-negative when not ``strict``)."""
+    kind = int if integer else float
+    try:
+        number = kind(value)
+        if integer and number != value:
+            raise ValueError
+    except (TypeError, ValueError):
+        raise PlissInputError(
+            f"{name}: expected {'an integer' if integer else 'a number'}, got {_describe(value)}"
+        ) from None
+    if not np.isfinite(number) or (number <= 0 if strict else number < 0):
+        bound = "> 0" if strict else ">= 0"
+        raise PlissInputError(f"{name}: expected a finite number {bound}, got {value!r}")
+    return number
+
+
+def check_probability(value: Any, name: str, *, open_interval: bool = True) -> float:
+    """Return ``value`` if it lies in (0, 1) (or [0, 1] when not ``open_interval``)."""
+    number = check_positive(value, name, strict=False)
+    if (open_interval and not 0 < number < 1) or number > 1:
+        interval = "(0, 1)" if open_interval else "[0, 1]"
+        raise PlissInputError(f"{name}: expected a probability in {interval}, got {value!r}")
+    return number
+
+
+def as_generator(rng: Any) -> np.random.Generator:
+    """Turn a seed, ``None`` or a :class:`numpy.random.Generator` into a Generator."""
+    if isinstance(rng, np.random.Generator):
+        return rng
+    if rng is None or isinstance(rng, (int, np.integer)):
+        return np.random.default_rng(rng)
+    raise PlissInputError(f"rng: expected an int seed or numpy.random.Generator, got {_describe(rng)}")

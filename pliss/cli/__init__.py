@@ -1,0 +1,55 @@
+"""The ``pliss`` command line: one entry point, one module per subcommand.
+
+Each subcommand module defines ``HELP`` (a one-line summary), ``add_arguments(parser)`` and
+``run(args) -> int``. The registry below is an explicit dict so the list of commands is
+visible at a glance; modules are imported only when their command runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from pliss.errors import PlissInputError
+
+# name -> module; the order is the order of ``pliss --help``.
+COMMANDS: dict[str, str] = {
+    "segment": "pliss.cli.segment",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Build the top-level parser with every registered subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="pliss",
+        description="Place labeling through image sequence segmentation.",
+    )
+    from pliss import __version__
+
+    parser.add_argument("--version", action="version", version=f"pliss {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, module_name in COMMANDS.items():
+        module = importlib.import_module(module_name)
+        command = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        module.add_arguments(command)
+        command.set_defaults(_run=module.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; return the exit status (0 ok, 2 bad input)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args) or 0)
+    except PlissInputError as exc:
+        print(f"pliss {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"pliss {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,209 @@
+"""ROS ``map_server`` occupancy maps: a PGM/PNG image plus a YAML file.
+
+In memory a grid is in *map order*, as in ``nav_msgs/OccupancyGrid``: ``cells[i, j]`` is the
+cell whose lower-left corner is ``origin + (j * resolution, i * resolution)``, so row 0 is the
+lowest ``y``. The image on disk has row 0 at the top (highest ``y``); reading and writing flip it.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+import yaml
+
+from pliss.errors import PlissInputError
+from pliss.io.atomic import atomic_path, write_text
+
+UNKNOWN = -1.0
+
+
+@dataclass(frozen=True)
+class GridGeometry:
+    """Where a grid lies in the map frame.
+
+    Attributes
+    ----------
+    shape : (2,) int
+        ``(H, W)`` cells, map order.
+    resolution : float
+        Cell side in metres.
+    origin : (2,) float
+        ``(x, y)`` in metres of the lower-left corner of cell ``[0, 0]``.
+    """
+
+    shape: tuple[int, int]
+    resolution: float
+    origin: tuple[float, float]
+
+    def cell_centers(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(x, y)`` of every cell centre, each ``(H, W)`` float in metres."""
+        h, w = self.shape
+        xs = self.origin[0] + (np.arange(w) + 0.5) * self.resolution
+        ys = self.origin[1] + (np.arange(h) + 0.5) * self.resolution
+        return np.meshgrid(xs, ys)
+
+    def world_to_cell(self, xy: np.ndarray) -> np.ndarray:
+        """Map points ``(..., 2)`` in metres to integer cells ``(..., 2)`` as ``(i, j)``."""
+        xy = np.asarray(xy, dtype=float)
+        j = np.floor((xy[..., 0] - self.origin[0]) / self.resolution).astype(np.int64)
+        i = np.floor((xy[..., 1] - self.origin[1]) / self.resolution).astype(np.int64)
+        return np.stack([i, j], axis=-1)
+
+    def contains(self, xy: np.ndarray) -> np.ndarray:
+        """Whether points ``(..., 2)`` in metres fall inside the grid."""
+        ij = self.world_to_cell(xy)
+        h, w = self.shape
+        return (ij[..., 0] >= 0) & (ij[..., 0] < h) & (ij[..., 1] >= 0) & (ij[..., 1] < w)
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """``(x_min, x_max, y_min, y_max)`` in metres, for plotting."""
+        h, w = self.shape
+        x0, y0 = self.origin
+        return (x0, x0 + w * self.resolution, y0, y0 + h * self.resolution)
+
+
+@dataclass(frozen=True)
+class OccupancyMap:
+    """An occupancy grid.
+
+    Attributes
+    ----------
+    occupancy : (H, W) float
+        Probability of occupancy in [0, 1] per cell, map order; ``-1`` where unknown.
+    resolution : float
+        Metres per cell.
+    origin : (3,) float
+        ``(x m, y m, yaw rad)`` of the lower-left cell, as in map.yaml (yaw must be 0).
+    occupied_thresh, free_thresh : float
+        Thresholds of map.yaml.
+    """
+
+    occupancy: np.ndarray
+    resolution: float
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    occupied_thresh: float = 0.65
+    free_thresh: float = 0.196
+
+    @property
+    def geometry(self) -> GridGeometry:
+        return GridGeometry(
+            tuple(self.occupancy.shape), float(self.resolution), (self.origin[0], self.origin[1])
+        )
+
+    @property
+    def occupied(self) -> np.ndarray:
+        """``(H, W)`` bool: cells above the occupied threshold."""
+        return self.occupancy > self.occupied_thresh
+
+    @property
+    def free(self) -> np.ndarray:
+        """``(H, W)`` bool: known cells below the free threshold."""
+        return (self.occupancy >= 0) & (self.occupancy < self.free_thresh)
+
+    @property
+    def unknown(self) -> np.ndarray:
+        return self.occupancy < 0
+
+
+def read_map(yaml_path: str | os.PathLike) -> OccupancyMap:
+    """Read a map_server map (YAML plus PGM/PNG image).
+
+    Follows the map_server convention: ``occ = (255 - p) / 255`` for pixel value ``p``
+    (``p / 255`` when ``negate: 1``); in ``trinary`` and ``scale`` modes values between the
+    thresholds are unknown; ``raw`` mode takes pixel values as percent.
+
+    Raises
+    ------
+    PlissInputError
+        If the YAML is malformed, a field is missing or wrong, or the image is unreadable.
+    """
+    yaml_path = Path(yaml_path)
+    try:
+        meta = yaml.safe_load(yaml_path.read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError) as exc:
+        raise PlissInputError(f"cannot read map YAML ({exc})", source=str(yaml_path)) from None
+    if not isinstance(meta, dict):
+        raise PlissInputError("expected a mapping of map fields", source=str(yaml_path))
+    for field in ("image", "resolution", "origin"):
+        if field not in meta:
+            raise PlissInputError(f"missing field {field!r}", source=str(yaml_path))
+    resolution = meta["resolution"]
+    if not isinstance(resolution, (int, float)) or not resolution > 0:
+        raise PlissInputError(
+            f"field 'resolution': expected a number > 0, got {resolution!r}", source=str(yaml_path)
+        )
+    origin = meta["origin"]
+    if not (isinstance(origin, list) and len(origin) == 3):
+        raise PlissInputError(
+            f"field 'origin': expected [x, y, yaw], got {origin!r}", source=str(yaml_path)
+        )
+    if abs(float(origin[2])) > 1e-9:
+        raise PlissInputError(
+            f"field 'origin': a rotated map (yaw {origin[2]}) is not supported; expected yaw 0",
+            source=str(yaml_path),
+        )
+    image_path = (yaml_path.parent / str(meta["image"])).resolve()
+    image = cv2.imread(str(image_path), cv2.IMREAD_UNCHANGED)
+    if image is None:
+        raise PlissInputError(
+            f"field 'image': cannot read image {image_path}", source=str(yaml_path)
+        )
+    if image.ndim == 3:
+        image = image[..., :3].mean(axis=2)
+    pixels = image.astype(float)
+    mode = meta.get("mode", "trinary")
+    negate = int(meta.get("negate", 0))
+    occ_t = float(meta.get("occupied_thresh", 0.65))
+    free_t = float(meta.get("free_thresh", 0.196))
+    if mode == "raw":
+        occupancy = np.where(pixels > 100, UNKNOWN, pixels / 100.0)
+    elif mode in ("trinary", "scale"):
+        p = pixels / 255.0
+        occ = p if negate else 1.0 - p
+        if mode == "trinary":
+            occupancy = np.where(occ > occ_t, 1.0, np.where(occ < free_t, 0.0, UNKNOWN))
+        else:
+            occupancy = np.where((occ > occ_t) | (occ < free_t), occ, UNKNOWN)
+    else:
+        raise PlissInputError(
+            f"field 'mode': expected 'trinary', 'scale' or 'raw', got {mode!r}", source=str(yaml_path)
+        )
+    return OccupancyMap(
+        occupancy=np.ascontiguousarray(occupancy[::-1]),
+        resolution=float(resolution),
+        origin=(float(origin[0]), float(origin[1]), 0.0),
+        occupied_thresh=occ_t,
+        free_thresh=free_t,
+    )
+
+
+def write_map(yaml_path: str | os.PathLike, grid: OccupancyMap) -> None:
+    """Write ``grid`` as ``<name>.pgm`` plus ``<name>.yaml`` (trinary, map_server convention).
+
+    Occupied cells are written 0, free 254 and unknown 205, so the file reads back to the
+    same occupied/free/unknown partition.
+    """
+    yaml_path = Path(yaml_path)
+    image_path = yaml_path.with_suffix(".pgm")
+    occ = grid.occupancy
+    pixels = np.full(occ.shape, 205, dtype=np.uint8)
+    pixels[grid.free] = 254
+    pixels[grid.occupied] = 0
+    with atomic_path(image_path, suffix=".pgm") as tmp:
+        if not cv2.imwrite(str(tmp), pixels[::-1]):
+            raise OSError(f"{image_path}: could not write the map image")
+    meta = {
+        "image": image_path.name,
+        "mode": "trinary",
+        "resolution": float(grid.resolution),
+        "origin": [float(grid.origin[0]), float(grid.origin[1]), 0.0],
+        "negate": 0,
+        "occupied_thresh": float(grid.occupied_thresh),
+        "free_thresh": float(grid.free_thresh),
+    }
+    write_text(yaml_path, yaml.safe_dump(meta, sort_keys=False))
