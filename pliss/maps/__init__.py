@@ -1,0 +1,19 @@
+"""Label a metric map from what the camera viewed (the map-labeling paper, Sec. IV-V).
+
+viewed-area polygon (laser ray-trace or visual-SLAM trapezium) -> exact fractional grid
+accumulation -> 4-neighbour CRF solved by alpha-expansion graph cuts.
+"""
+
+from pliss.maps.accumulate import Accumulation, GridAccumulator, check_distributions
+from pliss.maps.alpha_expansion import ExpansionResult, alpha_expansion
+from pliss.maps.coverage import Coverage, polygon_coverage
+from pliss.maps.crf import GridEnergy, build_energy, check_adjacency, potts, read_adjacency
+from pliss.maps.viewed_laser import LaserViewedArea, raycast, smooth_ranges
+from pliss.maps.viewed_vslam import TrapeziumViewedArea
+
+__all__ = [
+    "Accumulation", "Coverage", "ExpansionResult", "GridAccumulator", "GridEnergy",
+    "LaserViewedArea", "TrapeziumViewedArea", "alpha_expansion", "build_energy",
+    "check_adjacency", "check_distributions", "polygon_coverage", "potts", "raycast",
+    "read_adjacency", "smooth_ranges",
+]

@@ -1,0 +1,125 @@
+"""Accumulate per-frame label distributions over the cells each frame viewed.
+
+A cell wholly inside the viewed polygon gets the frame's distribution; a boundary cell gets
+it times the exact fraction of the cell inside (Sec. IV, Fig. 5). Per-cell view counts are
+kept beside the sums.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pliss._validation import check_array
+from pliss.errors import PlissInputError
+from pliss.io.mapserver import GridGeometry
+from pliss.maps.coverage import polygon_coverage
+
+SUM_TOLERANCE = 1e-6
+
+
+def check_distributions(distributions: np.ndarray, *, source: str = "distributions") -> np.ndarray:
+    """Check ``(T, L)`` per-frame distributions: non-negative rows summing to 1 (1e-6)."""
+    distributions = check_array(distributions, "distributions", ndim=2, nonnegative=True)
+    sums = distributions.sum(axis=1)
+    bad = np.abs(sums - 1.0) > SUM_TOLERANCE
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise PlissInputError(
+            f"frame {k}: label distribution sums to {sums[k]!r}, expected 1 "
+            f"(tolerance {SUM_TOLERANCE}; {int(bad.sum())} frame(s) off)",
+            source=source,
+        )
+    return distributions
+
+
+@dataclass(frozen=True)
+class Accumulation:
+    """Label evidence per grid cell.
+
+    Attributes
+    ----------
+    totals : (H, W, L) float
+        Sum over frames of covered fraction times the frame's label distribution.
+    view_counts : (H, W) int
+        Number of frames whose viewed area touched the cell.
+    coverage : (H, W) float
+        Sum over frames of the covered fraction (``totals.sum(-1)``).
+    geometry : GridGeometry
+        Where the grid lies (the input map's).
+    """
+
+    totals: np.ndarray
+    view_counts: np.ndarray
+    coverage: np.ndarray
+    geometry: GridGeometry
+
+    @property
+    def viewed(self) -> np.ndarray:
+        """``(H, W)`` bool: cells some frame viewed."""
+        return self.view_counts > 0
+
+    def probabilities(self) -> np.ndarray:
+        """``(H, W, L)`` normalised distributions; uniform where no frame viewed the cell."""
+        n_labels = self.totals.shape[-1]
+        out = np.full(self.totals.shape, 1.0 / n_labels)
+        seen = self.coverage > 0
+        out[seen] = self.totals[seen] / self.coverage[seen][:, None]
+        return out
+
+    def labels(self) -> np.ndarray:
+        """``(H, W)`` int: most probable label per cell, -1 where unviewed."""
+        out = np.argmax(self.totals, axis=-1)
+        out[self.coverage <= 0] = -1
+        return out
+
+
+class GridAccumulator:
+    """Running sums for :class:`Accumulation`; add one frame at a time.
+
+    Parameters
+    ----------
+    geometry : GridGeometry
+        The label grid (usually the occupancy map's).
+    n_labels : int
+        Number of labels ``L``.
+    """
+
+    def __init__(self, geometry: GridGeometry, *, n_labels: int):
+        h, w = geometry.shape
+        self.geometry = geometry
+        self.n_labels = int(n_labels)
+        self._totals = np.zeros((h * w, self.n_labels))
+        self._counts = np.zeros(h * w, dtype=np.int64)
+        self._coverage = np.zeros(h * w)
+
+    def add(self, polygon: np.ndarray, distribution: np.ndarray) -> int:
+        """Add one frame's distribution ``(L,)`` over the polygon ``(N, 2)`` metres.
+
+        The distribution is trusted here (check a whole run with
+        :func:`check_distributions`). Returns the number of cells touched.
+        """
+        cover = polygon_coverage(polygon, self.geometry)
+        flat = cover.rows * self.geometry.shape[1] + cover.cols  # unique, so += is safe
+        self._totals[flat] += cover.fractions[:, None] * distribution
+        self._counts[flat] += 1
+        self._coverage[flat] += cover.fractions
+        return int(flat.size)
+
+    def add_cell(self, row: int, col: int, distribution: np.ndarray) -> None:
+        """Add a distribution to one whole cell (the trajectory-only baseline)."""
+        flat = row * self.geometry.shape[1] + col
+        self._totals[flat] += distribution
+        self._counts[flat] += 1
+        self._coverage[flat] += 1.0
+
+    def result(self) -> Accumulation:
+        """A snapshot of the sums."""
+        h, w = self.geometry.shape
+        return Accumulation(
+            totals=self._totals.reshape(h, w, self.n_labels).copy(),
+            view_counts=self._counts.reshape(h, w).copy(),
+            coverage=self._coverage.reshape(h, w).copy(),
+            geometry=self.geometry,
+        )

@@ -1,0 +1,197 @@
+"""The map CRF on the 4-neighbour grid (Sec. V): energy, label-adjacency costs, wall weights.
+
+``E(L) = sum_s D_s(l_s) + sum_(s,t) w_st * V(l_s, l_t)`` with the data term
+``D_s(l) = -log p_s(l)`` of the cell's normalised accumulated distribution and ``V`` the
+smoothness weight times a label-adjacency cost matrix. ``w_st`` is 0 across a wall (an edge
+touching an occupied cell of the occupancy grid) and 1 elsewhere, so labels never smooth
+through walls.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pliss._validation import check_array, check_choice, check_positive
+from pliss.errors import PlissInputError
+from pliss.io.mapserver import OccupancyMap
+from pliss.maps.accumulate import Accumulation
+
+UNVIEWED = ("exclude", "uniform")
+PROBABILITY_FLOOR = 1e-6  # caps the data term at -log(1e-6) ≈ 13.8
+
+
+def check_adjacency(matrix, n_labels: int, *, source: str | None = None) -> np.ndarray:
+    """Validate a label-adjacency cost matrix ``(L, L)`` and return it as float.
+
+    It must be square of size ``n_labels``, finite, non-negative and symmetric, and a
+    different-label cost may never be below either same-label cost (``V[a, b] >= V[a, a]``).
+    """
+    matrix = check_array(matrix, "adjacency", ndim=2, nonnegative=True, source=source)
+    if matrix.shape != (n_labels, n_labels):
+        raise PlissInputError(
+            f"adjacency: expected a {n_labels}x{n_labels} matrix (one row and column per "
+            f"label), got shape {matrix.shape}",
+            source=source,
+        )
+    if not np.allclose(matrix, matrix.T, rtol=0, atol=1e-12):
+        a, b = np.argwhere(~np.isclose(matrix, matrix.T, rtol=0, atol=1e-12))[0]
+        raise PlissInputError(
+            f"adjacency: expected a symmetric matrix, got [{a}, {b}] = {matrix[a, b]} but "
+            f"[{b}, {a}] = {matrix[b, a]}",
+            source=source,
+        )
+    diagonal = np.diag(matrix)
+    below = matrix < np.maximum(diagonal[:, None], diagonal[None, :])
+    np.fill_diagonal(below, False)
+    if below.any():
+        a, b = np.argwhere(below)[0]
+        raise PlissInputError(
+            f"adjacency: a different-label cost may not be below a same-label cost, got "
+            f"[{a}, {b}] = {matrix[a, b]} < max([{a}, {a}], [{b}, {b}]) = "
+            f"{max(diagonal[a], diagonal[b])}",
+            source=source,
+        )
+    return matrix
+
+
+def potts(n_labels: int) -> np.ndarray:
+    """The Potts adjacency matrix ``(L, L)``: 0 on the diagonal, 1 elsewhere."""
+    return 1.0 - np.eye(int(n_labels))
+
+
+def read_adjacency(path: str | os.PathLike, label_names: tuple[str, ...]) -> np.ndarray:
+    """Read an adjacency matrix from CSV and order it as ``label_names``.
+
+    The CSV has a header row ``,name_1,...,name_L`` and one row per label starting with its
+    name; rows and columns may come in any order, but every label must appear exactly once.
+    """
+    path = Path(path)
+    try:
+        with path.open(newline="", encoding="utf-8") as handle:
+            rows = [r for r in csv.reader(handle) if r]
+    except OSError as exc:
+        raise PlissInputError(f"cannot read ({exc})", source=str(path)) from None
+    if not rows:
+        raise PlissInputError("empty file; expected a header row of label names", source=str(path))
+    header = [name.strip() for name in rows[0][1:]]
+    row_names = [r[0].strip() for r in rows[1:]]
+    for kind, names in (("column", header), ("row", row_names)):
+        if sorted(names) != sorted(label_names):
+            raise PlissInputError(
+                f"expected one {kind} per label {list(label_names)}, got {names}", source=str(path)
+            )
+    try:
+        values = np.array([[float(x) for x in r[1:]] for r in rows[1:]])
+    except ValueError as exc:
+        raise PlissInputError(f"expected numbers ({exc})", source=str(path)) from None
+    if values.shape != (len(row_names), len(header)):
+        raise PlissInputError(
+            f"expected {len(header)} values per row, got shape {values.shape}", source=str(path)
+        )
+    rows_order = [row_names.index(n) for n in label_names]
+    cols_order = [header.index(n) for n in label_names]
+    ordered = values[np.ix_(rows_order, cols_order)]
+    return check_adjacency(ordered, len(label_names), source=str(path))
+
+
+@dataclass(frozen=True)
+class GridEnergy:
+    """A pairwise energy on an ``(H, W)`` 4-neighbour grid.
+
+    Attributes
+    ----------
+    unary : (H, W, L) float
+        Data cost per cell and label (0 for inactive cells).
+    label_cost : (L, L) float
+        Pairwise cost between labels (smoothness weight times adjacency).
+    right_weights : (H, W - 1) float
+        Weight of the edge from cell ``(i, j)`` to ``(i, j + 1)``.
+    down_weights : (H - 1, W) float
+        Weight of the edge from cell ``(i, j)`` to ``(i + 1, j)``.
+    active : (H, W) bool
+        Cells that take part; inactive ones have no data term and no edges.
+    """
+
+    unary: np.ndarray
+    label_cost: np.ndarray
+    right_weights: np.ndarray
+    down_weights: np.ndarray
+    active: np.ndarray
+
+    @property
+    def n_labels(self) -> int:
+        return self.unary.shape[-1]
+
+    def energy(self, labels: np.ndarray) -> float:
+        """Total energy of ``labels`` ``(H, W)`` int (any value on inactive cells)."""
+        labels = np.where(self.active, labels, 0)
+        data = np.take_along_axis(self.unary, labels[..., None], axis=-1)[..., 0].sum()
+        v = self.label_cost
+        right = (self.right_weights * v[labels[:, :-1], labels[:, 1:]]).sum()
+        down = (self.down_weights * v[labels[:-1, :], labels[1:, :]]).sum()
+        return float(data + right + down)
+
+
+def wall_weights(grid: OccupancyMap) -> tuple[np.ndarray, np.ndarray]:
+    """Edge weights ``(H, W-1)`` and ``(H-1, W)``: 0 where an edge touches an occupied cell."""
+    open_cell = (~grid.occupied).astype(float)
+    return open_cell[:, :-1] * open_cell[:, 1:], open_cell[:-1, :] * open_cell[1:, :]
+
+
+def build_energy(
+    accumulation: Accumulation,
+    grid: OccupancyMap | None,
+    *,
+    smoothness: float = 1.0,
+    adjacency: np.ndarray | None = None,
+    unviewed: str = "exclude",
+) -> GridEnergy:
+    """The map CRF's energy from accumulated evidence and the occupancy grid.
+
+    Parameters
+    ----------
+    accumulation : Accumulation
+        Per-cell label sums and view counts.
+    grid : OccupancyMap or None
+        Walls cut edges; must share the accumulation's grid. None: no walls (visual-SLAM
+        maps have none).
+    smoothness : float
+        Weight of the pairwise term, >= 0.
+    adjacency : (L, L) float, optional
+        Label-adjacency costs, validated by :func:`check_adjacency`; Potts when omitted.
+    unviewed : {"exclude", "uniform"}
+        ``"exclude"``: cells no frame viewed stay out of the CRF (label -1). ``"uniform"``:
+        unviewed free cells join with a uniform data term and take their labels from their
+        neighbours (unviewed occupied and unknown cells stay out).
+
+    Returns
+    -------
+    GridEnergy
+    """
+    check_choice(unviewed, "unviewed", UNVIEWED)
+    smoothness = check_positive(smoothness, "smoothness", strict=False)
+    n_labels = accumulation.totals.shape[-1]
+    adjacency = potts(n_labels) if adjacency is None else check_adjacency(adjacency, n_labels)
+    shape = accumulation.geometry.shape
+    viewed = accumulation.viewed
+    if grid is None:
+        right, down = np.ones((shape[0], shape[1] - 1)), np.ones((shape[0] - 1, shape[1]))
+        active = viewed.copy() if unviewed == "exclude" else np.ones(shape, bool)
+    else:
+        if grid.geometry != accumulation.geometry:
+            raise PlissInputError(
+                f"grid: expected the accumulation's grid {accumulation.geometry}, got "
+                f"{grid.geometry}"
+            )
+        right, down = wall_weights(grid)
+        active = viewed if unviewed == "exclude" else viewed | grid.free
+    log_probabilities = np.log(np.maximum(accumulation.probabilities(), PROBABILITY_FLOOR))
+    unary = np.where(active[..., None], -log_probabilities, 0.0)
+    right = right * active[:, :-1] * active[:, 1:]
+    down = down * active[:-1, :] * active[1:, :]
+    return GridEnergy(unary, smoothness * adjacency, right, down, active.copy())

@@ -1,0 +1,89 @@
+"""Camera poses in the map frame: timestamp interpolation and the camera mount."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pliss._validation import check_array
+from pliss.errors import PlissInputError
+from pliss.io.mapserver import GridGeometry
+from pliss.io.sequence import Mount
+
+
+def interpolate_poses(times: np.ndarray, poses: np.ndarray, query: np.ndarray) -> np.ndarray:
+    """Poses at ``query`` times by linear interpolation (yaw along the shorter arc).
+
+    Parameters
+    ----------
+    times : (T,) float
+        Pose timestamps in seconds, non-decreasing.
+    poses : (T, 3) float
+        ``[x m, y m, yaw rad]`` in the map frame.
+    query : (Q,) float
+        Times to interpolate at; times outside ``[times[0], times[-1]]`` take the end pose
+        (the pose is held, as a robot standing still).
+
+    Returns
+    -------
+    (Q, 3) float
+    """
+    times = check_array(times, "times", ndim=1, min_rows=1)
+    poses = check_array(poses, "poses", ndim=2)
+    if poses.shape != (times.size, 3):
+        raise PlissInputError(f"poses: expected shape ({times.size}, 3), got {poses.shape}")
+    if np.any(np.diff(times) < 0):
+        k = int(np.flatnonzero(np.diff(times) < 0)[0]) + 1
+        raise PlissInputError(f"times: expected non-decreasing timestamps, row {k} goes back")
+    query = check_array(query, "query", ndim=1)
+    yaw = np.unwrap(poses[:, 2])
+    out = np.stack(
+        [np.interp(query, times, poses[:, 0]), np.interp(query, times, poses[:, 1]),
+         np.interp(query, times, yaw)], axis=1,
+    )
+    out[:, 2] = np.angle(np.exp(1j * out[:, 2]))
+    return out
+
+
+def camera_poses(
+    times: np.ndarray, poses: np.ndarray, mount: Mount, *, time_offset: float = 0.0
+) -> np.ndarray:
+    """Camera ``[x m, y m, yaw rad]`` per frame in the map frame.
+
+    Parameters
+    ----------
+    times : (T,) float
+        Frame timestamps (s) on the pose clock.
+    poses : (T, 3) float
+        Robot base poses at ``times``.
+    mount : Mount
+        The camera's pose on the robot base.
+    time_offset : float
+        Seconds added to each frame's timestamp before the pose is looked up: an image
+        stamped ``t`` was taken at pose time ``t + time_offset`` (laser-camera offset).
+
+    Returns
+    -------
+    (T, 3) float
+    """
+    times = check_array(times, "times", ndim=1)
+    base = interpolate_poses(times, poses, times + float(time_offset)) if time_offset else (
+        check_array(poses, "poses", ndim=2)
+    )
+    cos, sin = np.cos(base[:, 2]), np.sin(base[:, 2])
+    x = base[:, 0] + cos * mount.x - sin * mount.y
+    y = base[:, 1] + sin * mount.x + cos * mount.y
+    return np.stack([x, y, base[:, 2] + mount.yaw], axis=1)
+
+
+def check_inside(poses: np.ndarray, geometry: GridGeometry, *, source: str = "poses") -> None:
+    """Raise naming the first pose outside the grid."""
+    outside = ~geometry.contains(np.asarray(poses)[:, :2])
+    if outside.any():
+        k = int(np.flatnonzero(outside)[0])
+        x_min, x_max, y_min, y_max = geometry.extent
+        raise PlissInputError(
+            f"frame {k}: pose ({poses[k, 0]:.3f}, {poses[k, 1]:.3f}) m lies outside the map "
+            f"[{x_min:.3f}, {x_max:.3f}] x [{y_min:.3f}, {y_max:.3f}] m "
+            f"({int(outside.sum())} of {len(poses)} poses outside)",
+            source=source,
+        )

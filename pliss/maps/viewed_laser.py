@@ -1,0 +1,190 @@
+"""Viewed area on a laser occupancy map: ray-trace inside the camera's field of view.
+
+The scan the camera's view would give is simulated by casting rays through the occupancy
+grid (Sec. IV-A of the map-labeling paper), smoothed over a window of about 5 degrees whose
+weights fall off from the centre so that narrow "peninsulas" through gaps do not reach into
+the next place, and closed into a polygon with the camera position.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pliss._validation import check_array, check_choice, check_positive
+from pliss.errors import PlissInputError
+from pliss.io.mapserver import OccupancyMap
+
+SMOOTHING = ("median", "mean", "none")
+
+
+def raycast(
+    grid: OccupancyMap,
+    origin: np.ndarray,
+    angles: np.ndarray,
+    max_range: float,
+    *,
+    unknown_blocks: bool = True,
+) -> np.ndarray:
+    """Exact distance along each ray to the first blocking cell (grid traversal, vectorised).
+
+    Parameters
+    ----------
+    grid : OccupancyMap
+        Occupied cells block; unknown cells block too when ``unknown_blocks``; leaving the
+        grid ends a ray.
+    origin : (2,) float
+        Ray start in map-frame metres. Its own cell never blocks.
+    angles : (B,) float
+        Ray directions in radians, map frame.
+    max_range : float
+        Rays that hit nothing stop here (metres).
+
+    Returns
+    -------
+    (B,) float
+        Distances in metres, at most ``max_range``.
+    """
+    origin = check_array(origin, "origin", ndim=1)
+    angles = check_array(angles, "angles", ndim=1)
+    geometry = grid.geometry
+    res = geometry.resolution
+    blocked = grid.occupied | (grid.unknown if unknown_blocks else False)
+    h, w = blocked.shape
+    u0 = (origin[0] - geometry.origin[0]) / res
+    v0 = (origin[1] - geometry.origin[1]) / res
+    du, dv = np.cos(angles), np.sin(angles)
+    steps = int(np.ceil(max_range / res)) + 2
+    k = np.arange(steps)
+
+    def crossings(start: float, direction: np.ndarray) -> np.ndarray:
+        # Distances (in cells) at which the ray crosses the integer lines of one axis.
+        first = np.where(direction > 0, np.floor(start) + 1, np.ceil(start) - 1)
+        lines = first[:, None] + np.sign(direction)[:, None] * k
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (lines - start) / direction[:, None]
+        return np.where(direction[:, None] != 0, t, np.inf)
+
+    t = np.sort(np.concatenate([crossings(u0, du), crossings(v0, dv)], axis=1), axis=1)
+    limit = max_range / res
+    t = np.concatenate([np.zeros((angles.size, 1)), np.minimum(t, limit)], axis=1)
+    mid = 0.5 * (t[:, :-1] + t[:, 1:])
+    col = np.floor(u0 + mid * du[:, None]).astype(np.int64)
+    row = np.floor(v0 + mid * dv[:, None]).astype(np.int64)
+    outside = (row < 0) | (row >= h) | (col < 0) | (col >= w)
+    stop = outside.copy()
+    stop[~outside] = blocked[row[~outside], col[~outside]]
+    stop[:, 0] = outside[:, 0]  # the camera's own cell never blocks
+    stop[t[:, 1:] <= t[:, :-1]] = False  # zero-length pieces (a ray through a grid corner)
+    stop |= t[:, :-1] >= limit
+    first = np.argmax(stop, axis=1)
+    hit = stop[np.arange(angles.size), first]
+    dist = np.where(hit, t[np.arange(angles.size), first], limit)
+    return np.minimum(dist * res, max_range)
+
+
+def smooth_ranges(ranges: np.ndarray, half_width: int, *, method: str = "median") -> np.ndarray:
+    """Smooth a scan with centre-weighted (triangular) weights over ``2 * half_width + 1`` beams.
+
+    Parameters
+    ----------
+    ranges : (B,) float
+        Ranges in metres, finite.
+    half_width : int
+        Beams on either side of the centre.
+    method : {"median", "mean", "none"}
+        ``"median"``: weighted median (a spike narrower than half the window's weight is
+        removed outright and wall edges stay sharp); ``"mean"``: weighted mean (the spike is
+        spread over the window, damped); ``"none"``: unchanged.
+        At the ends of the scan the window is cut and the weights renormalised.
+
+    Returns
+    -------
+    (B,) float
+    """
+    check_choice(method, "method", SMOOTHING)
+    ranges = check_array(ranges, "ranges", ndim=1)
+    if method == "none" or half_width == 0 or ranges.size < 2:
+        return ranges.copy()
+    offsets = np.arange(-half_width, half_width + 1)
+    weights = (half_width + 1 - np.abs(offsets)).astype(float)
+    index = np.arange(ranges.size)[:, None] + offsets
+    valid = (index >= 0) & (index < ranges.size)
+    values = ranges[np.clip(index, 0, ranges.size - 1)]
+    wts = np.where(valid, weights, 0.0)
+    if method == "mean":
+        return (values * wts).sum(axis=1) / wts.sum(axis=1)
+    order = np.argsort(values, axis=1)
+    sorted_values = np.take_along_axis(values, order, axis=1)
+    cumulative = np.cumsum(np.take_along_axis(wts, order, axis=1), axis=1)
+    pick = np.argmax(cumulative >= 0.5 * cumulative[:, -1:], axis=1)
+    return sorted_values[np.arange(ranges.size), pick]
+
+
+class LaserViewedArea:
+    """Viewed-area polygons from a laser occupancy map.
+
+    Parameters
+    ----------
+    grid : OccupancyMap
+        The map the robot localised in.
+    hfov : float
+        Camera horizontal field of view, radians.
+    max_range : float
+        Metres; the view is cut here (default 6 m).
+    beam_step : float
+        Angle between simulated beams, radians (default 0.5 degree, as the paper's scan).
+    window : float
+        Smoothing window width, radians (default 5 degrees: five beams either side).
+    smoothing : {"median", "mean", "none"}
+        See :func:`smooth_ranges`.
+    unknown_blocks : bool
+        Whether unknown cells stop rays (default True: one does not label unmapped space).
+    """
+
+    def __init__(
+        self,
+        grid: OccupancyMap,
+        *,
+        hfov: float,
+        max_range: float = 6.0,
+        beam_step: float = np.deg2rad(0.5),
+        window: float = np.deg2rad(5.0),
+        smoothing: str = "median",
+        unknown_blocks: bool = True,
+    ):
+        self.grid = grid
+        self.hfov = check_positive(hfov, "hfov")
+        if self.hfov >= 2 * np.pi:
+            raise PlissInputError(f"hfov: expected less than 2π radians, got {hfov!r}")
+        self.max_range = check_positive(max_range, "max_range")
+        self.beam_step = check_positive(beam_step, "beam_step")
+        self.window = check_positive(window, "window", strict=False)
+        self.smoothing = check_choice(smoothing, "smoothing", SMOOTHING)
+        self.unknown_blocks = bool(unknown_blocks)
+        n = max(int(np.ceil(self.hfov / self.beam_step)), 1) + 1
+        self.offsets = np.linspace(-0.5 * self.hfov, 0.5 * self.hfov, n)  # right to left
+        self.half_width = round(0.5 * self.window / (self.hfov / (n - 1)))
+
+    def ranges(self, camera_pose: np.ndarray) -> np.ndarray:
+        """Smoothed ranges ``(B,)`` in metres over the field of view, right to left."""
+        angles = camera_pose[2] + self.offsets
+        raw = raycast(
+            self.grid, camera_pose[:2], angles, self.max_range, unknown_blocks=self.unknown_blocks
+        )
+        return smooth_ranges(raw, self.half_width, method=self.smoothing)
+
+    def polygon(self, camera_pose: np.ndarray) -> np.ndarray | None:
+        """Viewed-area polygon ``(B + 1, 2)`` metres (camera, then endpoints), or None if empty.
+
+        Parameters
+        ----------
+        camera_pose : (3,) float
+            Camera ``[x m, y m, yaw rad]`` in the map frame.
+        """
+        camera_pose = check_array(camera_pose, "camera_pose", ndim=1)
+        ranges = self.ranges(camera_pose)
+        if not np.any(ranges > 0):
+            return None
+        angles = camera_pose[2] + self.offsets
+        ends = camera_pose[:2] + ranges[:, None] * np.stack([np.cos(angles), np.sin(angles)], 1)
+        return np.vstack([camera_pose[:2], ends])
