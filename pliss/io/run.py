@@ -1,0 +1,234 @@
+"""The RUN folder: per-frame results of ``pliss label`` / ``pliss run``.
+
+``run.json`` holds what the run is (label names, settings, whether it finished) and is
+written atomically at the start and again at the end; ``frames.jsonl`` gets one JSON line per
+frame, appended and flushed as the run goes, so an interrupted run keeps what it did. The
+format is described in ``docs/dataset-format.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pliss.errors import PlissInputError
+from pliss.io.atomic import write_text
+
+FORMAT_NAME = "pliss-run"
+FORMAT_VERSION = 1
+FRAME_FIELDS = ("frame", "label", "distribution")
+SUM_TOLERANCE = 1e-6
+
+
+class RunWriter:
+    """Write a RUN folder frame by frame.
+
+    Parameters
+    ----------
+    path : path-like
+        The RUN folder (created; an existing ``frames.jsonl`` is replaced).
+    label_names : sequence of str
+        Labels known at the start.
+    sequence : str, optional
+        The Sequence the run read.
+    settings : dict, optional
+        JSON-serialisable settings, recorded as given.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> path = os.path.join(tempfile.mkdtemp(), "run")
+    >>> with RunWriter(path, label_names=["kitchen", "office"]) as run:
+    ...     run.write({"frame": 0, "label": "kitchen", "distribution": {"kitchen": 0.75,
+    ...                "office": 0.25}})
+    >>> read_run(path).probabilities.tolist()
+    [[0.75, 0.25]]
+    """
+
+    def __init__(self, path: str | os.PathLike, *, label_names, sequence=None, settings=None):
+        self.path = Path(path)
+        self.label_names: list[str] = [str(n) for n in label_names]
+        if len(set(self.label_names)) != len(self.label_names):
+            raise PlissInputError(f"label_names: expected unique names, got {self.label_names}")
+        self.sequence = None if sequence is None else str(sequence)
+        self.settings = dict(settings or {})
+        self._handle = None
+
+    def _write_meta(self, complete: bool) -> None:
+        meta = {
+            "format": FORMAT_NAME, "version": FORMAT_VERSION, "sequence": self.sequence,
+            "label_names": self.label_names, "complete": complete, "settings": self.settings,
+        }
+        write_text(self.path / "run.json", json.dumps(meta, indent=2))
+
+    def __enter__(self) -> RunWriter:
+        self.path.mkdir(parents=True, exist_ok=True)
+        self._write_meta(False)
+        self._handle = (self.path / "frames.jsonl").open("w", encoding="utf-8")
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self._handle.close()
+        self._write_meta(exc_type is None)
+
+    def add_label(self, name: str) -> None:
+        """Register a label created during the run (e.g. ``"new-1"``)."""
+        name = str(name)
+        if name in self.label_names:
+            raise PlissInputError(f"add_label: label {name!r} exists already")
+        self.label_names.append(name)
+        self._write_meta(False)
+
+    def write(self, result: dict) -> None:
+        """Append one frame's result (the keys of the RUN format) and flush it."""
+        missing = [k for k in FRAME_FIELDS if k not in result]
+        if missing:
+            raise PlissInputError(f"frame result: missing field(s) {missing}")
+        unknown = [k for k in result["distribution"] if k not in self.label_names]
+        if unknown:
+            raise PlissInputError(
+                f"frame {result['frame']}: distribution names unknown label(s) {unknown}; "
+                "register them with add_label first"
+            )
+        record = {key: _plain(value) for key, value in result.items()}
+        self._handle.write(json.dumps(record) + "\n")
+        self._handle.flush()
+
+
+def _plain(value):
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+@dataclass(frozen=True)
+class Run:
+    """A RUN read back.
+
+    Attributes
+    ----------
+    label_names : tuple of str
+        Every label of the run, in order of creation.
+    frames : (T,) int
+        Sequence frame of each row.
+    labels : (T,) str
+        MAP label per frame.
+    probabilities : (T, L) float
+        Label distribution per frame over ``label_names`` (0 for labels not yet known).
+    p_label, cp_probability : (T,) float
+        Probability of the MAP label; change-point probability (NaN where absent).
+    map_run_length : (T,) int
+        MAP run length (-1 where absent).
+    new_place : (T,) bool
+        Whether the frame opened a new place.
+    complete : bool
+        Whether the run finished.
+    torn_lines : int
+        Torn last lines ignored (0 or 1).
+    """
+
+    label_names: tuple[str, ...]
+    frames: np.ndarray
+    labels: np.ndarray
+    probabilities: np.ndarray
+    p_label: np.ndarray
+    cp_probability: np.ndarray
+    map_run_length: np.ndarray
+    new_place: np.ndarray
+    complete: bool
+    torn_lines: int
+
+
+def _number(value, default):
+    return default if value is None else value
+
+
+def read_run(path: str | os.PathLike) -> Run:
+    """Read a RUN folder; a torn last line (an interrupted run) is ignored with a warning.
+
+    Raises
+    ------
+    PlissInputError
+        If ``run.json`` is missing or not of this format, a line other than the last is not
+        valid JSON, a field is missing, or a distribution does not sum to 1 (1e-6).
+    """
+    path = Path(path)
+    meta_path = path / "run.json"
+    try:
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise PlissInputError(f"not a RUN folder ({exc})", source=str(meta_path)) from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT_NAME:
+        got = meta.get("format") if isinstance(meta, dict) else meta
+        raise PlissInputError(f"field 'format': expected {FORMAT_NAME!r}, got {got!r}",
+                              source=str(meta_path))
+    if int(meta.get("version", -1)) > FORMAT_VERSION:
+        raise PlissInputError(
+            f"field 'version': this reader knows versions <= {FORMAT_VERSION}, got "
+            f"{meta.get('version')}", source=str(meta_path),
+        )
+    names = tuple(str(n) for n in meta.get("label_names", []))
+    index = {name: k for k, name in enumerate(names)}
+    frames_path = path / "frames.jsonl"
+    try:
+        lines = frames_path.read_text(encoding="utf-8").split("\n")
+    except OSError as exc:
+        raise PlissInputError(f"cannot read ({exc})", source=str(frames_path)) from None
+    if lines and lines[-1] == "":
+        lines.pop()
+    records, torn = [], 0
+    for number, line in enumerate(lines, start=1):
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError as exc:
+            if number == len(lines) and not meta.get("complete", False):
+                torn = 1
+                warnings.warn(f"{frames_path}: ignoring torn last line {number}", stacklevel=2)
+                continue
+            raise PlissInputError(f"line {number}: not valid JSON ({exc})",
+                                  source=str(frames_path)) from None
+    probabilities = np.zeros((len(records), len(names)))
+    for row, record in enumerate(records):
+        missing = [k for k in FRAME_FIELDS if k not in record]
+        if missing:
+            raise PlissInputError(f"line {row + 1}: missing field(s) {missing}",
+                                  source=str(frames_path))
+        for name, p in record["distribution"].items():
+            if name not in index:
+                raise PlissInputError(
+                    f"line {row + 1}: label {name!r} is not in run.json label_names {list(names)}",
+                    source=str(frames_path),
+                )
+            probabilities[row, index[name]] = float(p)
+        total = probabilities[row].sum()
+        negative = (probabilities[row] < 0).any()
+        if not math.isfinite(total) or abs(total - 1.0) > SUM_TOLERANCE or negative:
+            raise PlissInputError(
+                f"line {row + 1} (frame {record['frame']}): distribution sums to {total!r}, "
+                f"expected non-negative values summing to 1 (tolerance {SUM_TOLERANCE})",
+                source=str(frames_path),
+            )
+
+    def column(key, default, dtype):
+        return np.array([_number(r.get(key), default) for r in records], dtype=dtype)
+
+    return Run(
+        label_names=names,
+        frames=column("frame", -1, np.int64),
+        labels=np.array([str(r["label"]) for r in records], dtype=object),
+        probabilities=probabilities,
+        p_label=column("p_label", math.nan, float),
+        cp_probability=column("cp_probability", math.nan, float),
+        map_run_length=column("map_run_length", -1, np.int64),
+        new_place=column("new_place", False, bool),
+        complete=bool(meta.get("complete", False)),
+        torn_lines=torn,
+    )
