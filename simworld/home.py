@@ -13,7 +13,8 @@ The model, in the map frame (REP-103: x forward/east, y left/north, z up; metres
   A room that is not ``enterable`` (a glass-walled meeting room) is looked into, never entered.
 * **Walls** are straight centre-line segments ``start -> end`` with a ``thickness`` (the solid
   spans ``thickness / 2`` to each side) and a ``height``. Each wall lies on the boundary between
-  two rooms (``rooms = (a, b)``, with ``-1`` for the outside). ``glass`` walls let the camera
+  two rooms (``rooms = (a, b)``, with ``-1`` for the outside; ``a`` lies to the right of
+  ``start -> end``, ``b`` to the left, on the side of ``Wall.normal``). ``glass`` walls let the camera
   see through; what the laser does with glass is the laser's setting
   (:class:`simworld.laser.LaserModel`). A wall holds ``openings``: intervals measured in metres
   along the wall from ``start``, each with a ``bottom`` and ``top`` height; a door is an opening
@@ -55,7 +56,7 @@ from shapely.geometry import Polygon
 
 CATEGORIES: tuple[str, ...] = (
     "bedroom", "kitchen", "living_room", "bathroom", "dining_room", "corridor", "office",
-    "lab", "printer_room", "meeting_room",
+    "lab", "printer_room", "meeting_room", "lobby",
 )
 """Room categories simworld knows, in label order."""
 
