@@ -106,7 +106,9 @@ def generate_home(n_rooms: int = 8, *, rng=None, furnished: bool = True,
     half = (len(categories) + 1) // 2
     low = _strip(categories[:half], 0.0, depth_low, 0.0, rng)
     y_corr = depth_low
-    high = _strip(categories[half:], y_corr + corridor_width, depth_high, 0.0, rng) if categories[half:] else []
+    high = []
+    if categories[half:]:
+        high = _strip(categories[half:], y_corr + corridor_width, depth_high, 0.0, rng)
     x_end = max(r.polygon[:, 0].max() for r in low + high)
     low = _align_ends(low, x_end)
     high = _align_ends(high, x_end) if high else []
@@ -119,7 +121,8 @@ def generate_home(n_rooms: int = 8, *, rng=None, furnished: bool = True,
         width = rng.uniform(*ROOM_WIDTHS[end_room])
         specs.append(RoomSpec(end_room, np.array([[x_end, 0.0], [x_end + width, 0.0],
                                                   [x_end + width, top], [x_end, top]])))
-    specs = [RoomSpec(s.category, s.polygon.round(3), f"{s.category}_{k}") for k, s in enumerate(specs)]
+    specs = [RoomSpec(s.category, s.polygon.round(3), f"{s.category}_{k}")
+             for k, s in enumerate(specs)]
     doors = _choose_doors(specs, rng, p_extra_door)
     windows = _choose_windows(specs, rng)
     home = build_home(specs, doors, windows=windows, wall_thickness=wall_thickness,
@@ -158,7 +161,8 @@ def _choose_doors(specs: list[RoomSpec], rng, p_extra: float) -> list[DoorSpec]:
             graph.add_edge(i, j, kind="fallback")
     unreached = set(graph) - nx.node_connected_component(graph, 0)
     if unreached:
-        raise PlissInputError(f"generated rooms {sorted(unreached)} touch no room a door could join")
+        raise PlissInputError(
+            f"generated rooms {sorted(unreached)} touch no room a door could join")
     doors = []
     for i, j in sorted(tuple(sorted(e)) for e in graph.edges):
         length, mid = where[(i, j)]

@@ -14,8 +14,8 @@ The model, in the map frame (REP-103: x forward/east, y left/north, z up; metres
 * **Walls** are straight centre-line segments ``start -> end`` with a ``thickness`` (the solid
   spans ``thickness / 2`` to each side) and a ``height``. Each wall lies on the boundary between
   two rooms (``rooms = (a, b)``, with ``-1`` for the outside; ``a`` lies to the right of
-  ``start -> end``, ``b`` to the left, on the side of ``Wall.normal``). ``glass`` walls let the camera
-  see through; what the laser does with glass is the laser's setting
+  ``start -> end``, ``b`` to the left, on the side of ``Wall.normal``). ``glass`` walls let
+  the camera see through; what the laser does with glass is the laser's setting
   (:class:`simworld.laser.LaserModel`). A wall holds ``openings``: intervals measured in metres
   along the wall from ``start``, each with a ``bottom`` and ``top`` height; a door is an opening
   from the floor, a window one with a sill. At height ``z`` the solid pieces of a wall are the

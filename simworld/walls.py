@@ -11,6 +11,7 @@ and the element.
 
 from __future__ import annotations
 
+import itertools
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -112,7 +113,7 @@ def _elementary_edges(rooms: list[Room]) -> dict[tuple, list[int]]:
             off = np.abs(rel[:, 0] * ab[1] - rel[:, 1] * ab[0]) / np.sqrt(length2)
             on = (off < TOLERANCE) & (s > TOLERANCE) & (s < 1 - TOLERANCE)
             cuts = np.concatenate([[0.0], np.sort(s[on]), [1.0]])
-            for s0, s1 in zip(cuts[:-1], cuts[1:], strict=True):
+            for s0, s1 in itertools.pairwise(cuts):
                 p = tuple((a + s0 * ab).round(9))
                 q = tuple((a + s1 * ab).round(9))
                 edges[(p, q) if p < q else (q, p)].append(room.id)
@@ -262,7 +263,8 @@ def build_home(
         label = f"doors[{k}]" + (f" ({spec.label})" if spec.label else "")
         position = np.asarray(spec.position, dtype=float)
         if not (np.isfinite(position).all() and position.shape == (2,)):
-            raise PlissInputError(f"{label}.position: expected [x, y], got {spec.position}", source=source)
+            raise PlissInputError(f"{label}.position: expected [x, y], got {spec.position}",
+                                  source=source)
         if not spec.width > 0:
             raise PlissInputError(f"{label}.width: expected > 0, got {spec.width}", source=source)
         w, s = find_wall(position, label, want_inner=True)
