@@ -16,6 +16,8 @@ from pliss.errors import PlissInputError
 # name -> module; the order is the order of ``pliss --help``.
 COMMANDS: dict[str, str] = {
     "segment": "pliss.cli.segment",
+    "features": "pliss.cli.features",
+    "codebook": "pliss.cli.codebook",
 }
 
 
