@@ -1,0 +1,48 @@
+"""The trajectory-only baseline: label the robot's own cell, as earlier methods do.
+
+It is what map labeling looks like without the viewed area: places the robot only looked
+into stay unlabeled (Sec. II and Fig. 11 of the map-labeling paper).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pliss._validation import check_array
+from pliss.errors import PlissInputError
+from pliss.io.mapserver import GridGeometry
+from pliss.maps.accumulate import Accumulation, GridAccumulator, check_distributions
+from pliss.maps.poses import check_inside
+
+
+def trajectory_baseline(
+    poses: np.ndarray, distributions: np.ndarray, geometry: GridGeometry
+) -> Accumulation:
+    """Accumulate each frame's distribution in the cell under the robot.
+
+    Parameters
+    ----------
+    poses : (T, 3) float
+        Robot ``[x m, y m, yaw rad]`` per frame, map frame.
+    distributions : (T, L) float
+        Per-frame label distributions (rows sum to 1).
+    geometry : GridGeometry
+        The label grid.
+
+    Returns
+    -------
+    Accumulation
+        Evidence only on the cells the trajectory passes through.
+    """
+    poses = check_array(poses, "poses", ndim=2)
+    distributions = check_distributions(distributions)
+    if len(poses) != len(distributions):
+        raise PlissInputError(
+            f"distributions: expected one row per pose ({len(poses)}), got {len(distributions)}"
+        )
+    check_inside(poses, geometry)
+    cells = geometry.world_to_cell(poses[:, :2])
+    accumulator = GridAccumulator(geometry, n_labels=distributions.shape[1])
+    for (row, col), distribution in zip(cells, distributions, strict=True):
+        accumulator.add_cell(int(row), int(col), distribution)
+    return accumulator.result()

@@ -1,0 +1,207 @@
+"""The whole map-labeling pipeline as one function: viewed areas, accumulation, CRF."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pliss._validation import check_array, check_choice
+from pliss.errors import PlissInputError
+from pliss.io.mapserver import GridGeometry
+from pliss.io.sequence import LabelGrid, Mount, Sequence
+from pliss.maps.accumulate import GridAccumulator, check_distributions
+from pliss.maps.alpha_expansion import alpha_expansion
+from pliss.maps.crf import build_energy
+from pliss.maps.poses import camera_poses, check_inside
+from pliss.maps.viewed_laser import LaserViewedArea
+from pliss.maps.viewed_vslam import TrapeziumViewedArea
+
+SENSORS = ("laser", "vslam")
+
+
+@dataclass(frozen=True)
+class MapLabeling:
+    """A labeled map.
+
+    Attributes
+    ----------
+    labels : (H, W) int
+        Final label per cell indexing ``names`` (after the CRF when it ran), -1 unviewed.
+    accumulated_labels : (H, W) int
+        Most probable accumulated label per cell, before the CRF, -1 unviewed.
+    probabilities : (H, W, L) float
+        Normalised accumulated distributions (uniform where unviewed).
+    view_counts : (H, W) int
+        Frames whose viewed area touched each cell.
+    names : tuple of str
+        Label names.
+    geometry : GridGeometry
+        The grid (the input map's resolution and origin).
+    energy_before, energy_after : float or None
+        CRF energy of the accumulated labeling and of the CRF's; None without the CRF.
+    n_frames : int
+        Frames given.
+    n_frames_without_view : int
+        Frames that gave no viewed area (nothing in view), counted, not hidden.
+    sensor : str
+        ``"laser"`` or ``"vslam"``.
+    backend : str or None
+        Max-flow backend the CRF used.
+    """
+
+    labels: np.ndarray
+    accumulated_labels: np.ndarray
+    probabilities: np.ndarray
+    view_counts: np.ndarray
+    names: tuple[str, ...]
+    geometry: GridGeometry
+    energy_before: float | None
+    energy_after: float | None
+    n_frames: int
+    n_frames_without_view: int
+    sensor: str
+    backend: str | None
+
+
+def _camera_mount(sequence: Sequence) -> tuple[float, Mount]:
+    camera = sequence.camera
+    if camera is None:
+        raise PlissInputError("sequence.json has no 'camera' block (hfov is needed)",
+                              source=str(sequence.path))
+    return camera.hfov, camera.mount
+
+
+def label_map(
+    sequence: Sequence,
+    distributions: np.ndarray,
+    names: tuple[str, ...] | list[str],
+    *,
+    frames: np.ndarray | None = None,
+    sensor: str = "laser",
+    crf: bool = True,
+    smoothness: float = 1.0,
+    adjacency: np.ndarray | None = None,
+    unviewed: str = "exclude",
+    backend: str = "auto",
+    time_offset: float = 0.0,
+    max_range: float = 6.0,
+    smoothing: str = "median",
+    max_height: float = 2.5,
+) -> MapLabeling:
+    """Label the Sequence's map from per-frame label distributions.
+
+    Parameters
+    ----------
+    sequence : Sequence
+        Needs ``poses.csv``, the ``camera`` block and ``map.yaml`` (laser) or
+        ``features.npz`` (vslam; the grid is ``map.yaml``'s, without its walls).
+    distributions : (T, L) float
+        Label distribution per frame, rows summing to 1.
+    names : sequence of str
+        ``L`` label names.
+    frames : (T,) int, optional
+        Sequence frame of each row (default ``0 .. T-1``).
+    sensor : {"laser", "vslam"}
+        Viewed-area model: laser ray-trace or visual-SLAM trapezium.
+    crf : bool
+        Run the CRF (alpha-expansion) after accumulation.
+    smoothness, adjacency, unviewed
+        See :func:`pliss.maps.crf.build_energy`.
+    backend : {"auto", "pymaxflow", "scipy"}
+        Max-flow backend (see :mod:`pliss.maps.alpha_expansion`).
+    time_offset : float
+        Laser-camera time offset in seconds (see :func:`pliss.maps.poses.camera_poses`).
+    max_range, smoothing
+        See :class:`pliss.maps.viewed_laser.LaserViewedArea`.
+    max_height : float
+        Height threshold of the trapezium (``max_range`` is its distance threshold).
+
+    Returns
+    -------
+    MapLabeling
+    """
+    check_choice(sensor, "sensor", SENSORS)
+    names = tuple(str(n) for n in names)
+    distributions = check_distributions(distributions)
+    if distributions.shape[1] != len(names):
+        raise PlissInputError(
+            f"distributions: expected {len(names)} columns (one per name), got "
+            f"{distributions.shape[1]}"
+        )
+    n = len(distributions)
+    if frames is None:
+        frames = np.arange(n)
+    frames = check_array(frames, "frames", ndim=1, dtype=np.int64)
+    if len(frames) != n:
+        raise PlissInputError(f"frames: expected {n} entries, got {len(frames)}")
+    if n and (frames.min() < 0 or frames.max() >= sequence.n_frames):
+        raise PlissInputError(
+            f"frames: expected values in [0, {sequence.n_frames}), got [{frames.min()}, "
+            f"{frames.max()}]"
+        )
+    hfov, mount = _camera_mount(sequence)
+    grid = sequence.occupancy_map
+    geometry = grid.geometry
+    check_inside(sequence.poses[frames], geometry, source=str(sequence.path / "poses.csv"))
+    cameras = camera_poses(sequence.times, sequence.poses, mount, time_offset=time_offset)[frames]
+    accumulator = GridAccumulator(geometry, n_labels=len(names))
+    if sensor == "laser":
+        viewer = LaserViewedArea(grid, hfov=hfov, max_range=max_range, smoothing=smoothing)
+        polygons = (viewer.polygon(c) for c in cameras)
+    else:
+        features = sequence.features
+        if len(features.visible_indptr) != sequence.n_frames + 1:
+            raise PlissInputError(
+                f"visible_indptr: expected {sequence.n_frames + 1} entries, got "
+                f"{len(features.visible_indptr)}", source=str(sequence.path / "features.npz"),
+            )
+        viewer = TrapeziumViewedArea(hfov=hfov, max_distance=max_range, max_height=max_height)
+        polygons = (
+            viewer.polygon(c, features.points[features.visible(int(f))])
+            for c, f in zip(cameras, frames, strict=True)
+        )
+    without_view = 0
+    for polygon, distribution in zip(polygons, distributions, strict=True):
+        if polygon is None or accumulator.add(polygon, distribution) == 0:
+            without_view += 1
+    accumulation = accumulator.result()
+    accumulated = accumulation.labels()
+    labels, before, after, used = accumulated, None, None, None
+    if crf:
+        walls = grid if sensor == "laser" else None
+        energy = build_energy(
+            accumulation, walls, smoothness=smoothness, adjacency=adjacency, unviewed=unviewed
+        )
+        start = np.where(accumulated >= 0, accumulated, np.argmin(energy.unary, axis=-1))
+        result = alpha_expansion(energy, labels=start, backend=backend)
+        labels, used = result.labels, result.backend
+        before, after = result.initial_energy, result.energy
+    return MapLabeling(
+        labels=labels, accumulated_labels=accumulated, probabilities=accumulation.probabilities(),
+        view_counts=accumulation.view_counts, names=names, geometry=geometry,
+        energy_before=before, energy_after=after, n_frames=n, n_frames_without_view=without_view,
+        sensor=sensor, backend=used,
+    )
+
+
+def grid_accuracy(labels: np.ndarray, names, truth: LabelGrid, *, mask=None) -> float:
+    """Share of cells whose label name equals the ground truth's.
+
+    Counted over cells that have a ground-truth room (``truth.labels >= 0``) and a label
+    (``labels >= 0``), further restricted by ``mask`` ``(H, W)`` bool when given (the paper
+    counts only viewed cells). NaN when no cell counts.
+    """
+    labels = np.asarray(labels)
+    if truth.labels.shape != labels.shape:
+        raise PlissInputError(
+            f"label_grid.npz: expected the map's shape {labels.shape}, got {truth.labels.shape}"
+        )
+    lookup = np.array([truth.names.index(n) if n in truth.names else -2 for n in names] + [-3])
+    predicted = lookup[np.where(labels >= 0, labels, len(names))]
+    counted = (truth.labels >= 0) & (labels >= 0)
+    if mask is not None:
+        counted &= np.asarray(mask, bool)
+    if not counted.any():
+        return float("nan")
+    return float((predicted[counted] == truth.labels[counted]).mean())

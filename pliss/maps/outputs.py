@@ -1,0 +1,138 @@
+"""Write a labeled map: arrays, a colour image with legend, region polygons, a report.
+
+Everything goes into one folder written atomically (it appears complete or not at all):
+
+* ``labels.npz``: ``labels`` (H, W) int32 indexing ``names``, -1 unviewed (after the CRF
+  when it ran), ``accumulated_labels`` (before it), ``names``, ``resolution``, ``origin``
+  ``(x, y, yaw)`` as in the input map's YAML, map order (row 0 = lowest y);
+* ``probabilities.npz``: ``probabilities`` (H, W, L), ``view_counts`` (H, W), ``names``,
+  ``resolution``, ``origin``;
+* ``labels.png``: the labels in colour with a legend, north up;
+* ``regions.geojson``: one MultiPolygon feature per label (map metres), cell-exact;
+* ``report.json``: CRF energy before and after, frame counts, settings, accuracy if known.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from pliss.io.atomic import atomic_directory
+from pliss.maps.label_map import MapLabeling
+
+
+def region_polygons(labels: np.ndarray, geometry, n_labels: int) -> list:
+    """One shapely (Multi)Polygon per label covering its cells exactly (None if no cell)."""
+    import shapely
+
+    res = geometry.resolution
+    x0, y0 = geometry.origin
+    regions = []
+    for label in range(n_labels):
+        mask = np.pad(labels == label, ((0, 0), (1, 1)))
+        step = np.diff(mask.astype(np.int8), axis=1)  # runs of cells along each row
+        starts, ends = np.nonzero(step == 1), np.nonzero(step == -1)
+        if starts[0].size == 0:
+            regions.append(None)
+            continue
+        rows = starts[0]
+        boxes = shapely.box(x0 + starts[1] * res, y0 + rows * res, x0 + ends[1] * res,
+                            y0 + (rows + 1) * res)
+        regions.append(shapely.coverage_union_all(boxes))
+    return regions
+
+
+def _geojson(result: MapLabeling) -> dict:
+    import shapely
+
+    features = []
+    regions = region_polygons(result.labels, result.geometry, len(result.names))
+    for label, region in enumerate(regions):
+        if region is None:
+            continue
+        if region.geom_type == "Polygon":
+            region = shapely.MultiPolygon([region])
+        geometry = json.loads(shapely.to_geojson(region))
+        features.append({
+            "type": "Feature",
+            "properties": {"label": label, "category": result.names[label],
+                           "area_m2": round(float(region.area), 6)},
+            "geometry": geometry,
+        })
+    return {"type": "FeatureCollection", "features": features}
+
+
+def _png(result: MapLabeling, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    n = len(result.names)
+    colours = plt.get_cmap("tab10" if n <= 10 else "tab20")(np.arange(n) % (10 if n <= 10 else 20))
+    cmap = ListedColormap([(0.15, 0.15, 0.2, 1.0), *colours])
+    h, w = result.labels.shape
+    side = 8.0 / max(h, w)
+    fig, ax = plt.subplots(figsize=(max(4.0, side * w) + 2.5, max(3.0, side * h)))
+    ax.imshow(result.labels + 1, origin="lower", extent=result.geometry.extent, cmap=cmap,
+              vmin=0, vmax=n, interpolation="nearest")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    handles = [Patch(color=cmap(k + 1), label=name) for k, name in enumerate(result.names)]
+    handles.append(Patch(color=cmap(0), label="unviewed"))
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.savefig(path, dpi=100, bbox_inches="tight")
+    plt.close(fig)
+
+
+def write_outputs(
+    result: MapLabeling, out: str | os.PathLike, *, report: dict | None = None
+) -> Path:
+    """Write ``result`` into the folder ``out`` (replacing it only once complete).
+
+    Parameters
+    ----------
+    result : MapLabeling
+        What :func:`pliss.maps.label_map.label_map` returned.
+    out : path-like
+        The MAPDIR.
+    report : dict, optional
+        Extra JSON-serialisable entries for ``report.json`` (settings, accuracy).
+
+    Returns
+    -------
+    Path
+        ``out``.
+    """
+    out = Path(out)
+    geometry = result.geometry
+    origin = np.array([*geometry.origin, 0.0])
+    names = np.array(result.names, dtype=str)
+    with atomic_directory(out) as tmp:
+        np.savez_compressed(
+            tmp / "labels.npz", labels=result.labels.astype(np.int32),
+            accumulated_labels=result.accumulated_labels.astype(np.int32), names=names,
+            resolution=geometry.resolution, origin=origin,
+        )
+        np.savez_compressed(
+            tmp / "probabilities.npz", probabilities=result.probabilities,
+            view_counts=result.view_counts.astype(np.int32), names=names,
+            resolution=geometry.resolution, origin=origin,
+        )
+        _png(result, tmp / "labels.png")
+        (tmp / "regions.geojson").write_text(json.dumps(_geojson(result)), encoding="utf-8")
+        summary = {
+            "sensor": result.sensor, "names": list(result.names),
+            "n_frames": result.n_frames, "n_frames_without_view": result.n_frames_without_view,
+            "n_cells_viewed": int((result.view_counts > 0).sum()),
+            "crf": result.energy_after is not None, "backend": result.backend,
+            "energy_before": result.energy_before, "energy_after": result.energy_after,
+            **(report or {}),
+        }
+        (tmp / "report.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
+    return out
