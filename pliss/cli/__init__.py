@@ -18,6 +18,7 @@ COMMANDS: dict[str, str] = {
     "segment": "pliss.cli.segment",
     "features": "pliss.cli.features",
     "codebook": "pliss.cli.codebook",
+    "map": "pliss.cli.map",
 }
 
 

@@ -1,0 +1,136 @@
+"""``pliss map``: label a Sequence's map from per-frame label distributions."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from pliss._validation import as_generator, check_probability
+from pliss.errors import PlissInputError
+from pliss.io.run import read_run
+from pliss.io.sequence import Sequence
+from pliss.maps.alpha_expansion import BACKENDS
+from pliss.maps.crf import UNVIEWED, read_adjacency
+from pliss.maps.label_map import SENSORS, grid_accuracy, label_map
+from pliss.maps.outputs import write_outputs
+
+HELP = "Label a map (laser or visual SLAM) from what the camera viewed, cleaned by a CRF."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("sequence", metavar="SEQUENCE", help="Sequence folder")
+    parser.add_argument("run", metavar="RUN", nargs="?",
+                        help="RUN folder of per-frame label distributions (pliss label / run)")
+    parser.add_argument("--oracle-labels", action="store_true",
+                        help="use the Sequence's ground truth instead of a RUN")
+    parser.add_argument("--noise", type=float, default=0.0, metavar="P",
+                        help="with --oracle-labels: replace each frame's distribution, with "
+                             "probability P, by certainty in a random wrong label")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the corruption (default 0)")
+    parser.add_argument("--sensor", choices=SENSORS, default="laser",
+                        help="viewed-area model (default laser)")
+    parser.add_argument("--no-crf", action="store_true", help="accumulate only, no CRF")
+    parser.add_argument("--smoothness", type=float, default=1.0, metavar="W",
+                        help="weight of the CRF's pairwise term (default 1)")
+    parser.add_argument("--adjacency", metavar="FILE",
+                        help="CSV label-adjacency cost matrix with label names as header and "
+                             "first column (default Potts)")
+    parser.add_argument("--unviewed", choices=UNVIEWED, default="exclude",
+                        help="unviewed cells: left out (default) or joined with a uniform term")
+    parser.add_argument("--backend", choices=BACKENDS, default="auto",
+                        help="max-flow backend (auto: PyMaxflow if installed, else SciPy)")
+    parser.add_argument("--time-offset", type=float, default=0.0, metavar="S",
+                        help="laser-camera time offset in seconds (default 0)")
+    parser.add_argument("--max-range", type=float, default=6.0, metavar="M",
+                        help="viewed-area range / trapezium distance threshold (default 6 m)")
+    parser.add_argument("--max-height", type=float, default=2.5, metavar="M",
+                        help="trapezium height threshold (default 2.5 m)")
+    parser.add_argument("--out", required=True, metavar="MAPDIR", help="output folder")
+
+
+def oracle_distributions(
+    sequence: Sequence, *, noise: float, rng
+) -> tuple[np.ndarray, np.ndarray, tuple[str, ...], int]:
+    """Ground-truth distributions ``(T, L)``, their frames, names and the frames left out.
+
+    From ``viewed.npz`` and ``rooms.geojson`` (share of each frame's pixels per room
+    category) when both exist, else from ``labels.csv`` (certainty in the robot's room
+    category). Frames with no known category in view are left out and counted.
+    """
+    use_viewed = sequence.has("viewed.npz") and sequence.has("rooms.geojson")
+    categories = (
+        [room["category"] for room in sequence.rooms] if use_viewed else list(sequence.categories)
+    )
+    names = tuple(sequence.label_names) or tuple(sorted(set(categories) - {"transition"}))
+    index = {name: k for k, name in enumerate(names)}
+    distributions = np.zeros((sequence.n_frames, len(names)))
+    if use_viewed:
+        fractions, room_ids = sequence.viewed
+        category_of = {int(room["id"]): room["category"] for room in sequence.rooms}
+        for r, room_id in enumerate(room_ids):
+            name = category_of.get(int(room_id))
+            if name is None:
+                raise PlissInputError(f"room id {room_id} of viewed.npz is not in rooms.geojson",
+                                      source=str(sequence.path))
+            if name in index:
+                distributions[:, index[name]] += fractions[:, r]
+    else:
+        for t, name in enumerate(categories):
+            if name in index:
+                distributions[t, index[name]] = 1.0
+    totals = distributions.sum(axis=1)
+    frames = np.flatnonzero(totals > 0)
+    distributions = distributions[frames] / totals[frames, None]
+    if noise > 0:
+        hit = np.flatnonzero(rng.random(len(frames)) < noise)
+        truth = np.argmax(distributions[hit], axis=1)
+        wrong = (truth + rng.integers(1, len(names), size=hit.size)) % len(names)
+        distributions[hit] = 0.0
+        distributions[hit, wrong] = 1.0
+    return distributions, frames, names, sequence.n_frames - len(frames)
+
+
+def run(args: argparse.Namespace) -> int:
+    sequence = Sequence(args.sequence)
+    report: dict = {"sequence": str(sequence.path)}
+    if args.oracle_labels == (args.run is not None):
+        raise PlissInputError("give either RUN or --oracle-labels (exactly one)")
+    if args.oracle_labels:
+        noise = check_probability(args.noise, "--noise", open_interval=False)
+        distributions, frames, names, left_out = oracle_distributions(
+            sequence, noise=noise, rng=as_generator(args.seed)
+        )
+        report.update({"source": "oracle", "noise": noise, "seed": args.seed,
+                       "frames_left_out": left_out})
+    else:
+        if args.noise:
+            raise PlissInputError("--noise: only with --oracle-labels")
+        recorded = read_run(args.run)
+        distributions, frames = recorded.probabilities, recorded.frames
+        names = recorded.label_names
+        report.update({"source": str(args.run), "run_complete": recorded.complete,
+                       "torn_lines": recorded.torn_lines})
+    adjacency = read_adjacency(args.adjacency, names) if args.adjacency else None
+    result = label_map(
+        sequence, distributions, names, frames=frames, sensor=args.sensor, crf=not args.no_crf,
+        smoothness=args.smoothness, adjacency=adjacency, unviewed=args.unviewed,
+        backend=args.backend, time_offset=args.time_offset, max_range=args.max_range,
+        max_height=args.max_height,
+    )
+    if sequence.has("label_grid.npz"):
+        truth = sequence.label_grid
+        viewed = result.view_counts > 0
+        report["accuracy_accumulated"] = grid_accuracy(result.accumulated_labels, names, truth,
+                                                       mask=viewed)
+        report["accuracy"] = grid_accuracy(result.labels, names, truth, mask=viewed)
+    report = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in report.items()}
+    write_outputs(result, args.out, report=report)
+    line = f"{args.out}: {int((result.view_counts > 0).sum())} cells viewed"
+    if result.energy_after is not None:
+        line += f", CRF energy {result.energy_before:.1f} -> {result.energy_after:.1f}"
+    if "accuracy" in report and report["accuracy"] is not None:
+        line += f", accuracy {report['accuracy_accumulated']:.3f} -> {report['accuracy']:.3f}"
+    print(line)
+    return 0
