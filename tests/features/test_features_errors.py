@@ -1,0 +1,94 @@
+"""Bad input: each error names the file or argument and says what was expected."""
+
+import numpy as np
+import pytest
+
+from pliss.cli import main
+from pliss.errors import PlissInputError
+from pliss.features import FeatureExtractor, centrist3_histogram, save_codebook, texton_histogram
+from pliss.features.codebook import Codebook
+from pliss.features.extract import ImageSource, extract_histograms
+from pliss.features.images import read_image
+
+
+def codebook(kind, width, k=4, source=None):
+    return Codebook(kind, np.random.default_rng(0).random((k, width), np.float32),
+                    np.zeros(width, np.float32), np.ones(width, np.float32), source=source)
+
+
+@pytest.mark.parametrize(
+    ("image", "match"),
+    [
+        (np.zeros((0, 5), np.uint8), "empty"),
+        (np.zeros((10, 2), np.uint8), r"at least 3x3 pixels \(one patch\), got 2x10"),
+        (np.zeros((8, 8, 4), np.uint8), r"expected shape \(H, W\) or \(H, W, 3\)"),
+        (np.zeros((8, 8), np.int32), "dtype uint8, uint16 or float"),
+        (np.full((8, 8), 200.0), r"float images must lie in \[0, 1\]"),
+        ([[1, 2, 3]], "expected a numpy array"),
+    ],
+)
+def test_bad_images(image, match):
+    with pytest.raises(PlissInputError, match=match):
+        centrist3_histogram(image)
+
+
+def test_nan_is_located():
+    image = np.zeros((8, 9, 3))
+    image[2, 5, 1] = np.nan
+    with pytest.raises(PlissInputError, match=r"finite values, got nan at index \(2, 5, 1\)"):
+        texton_histogram(image, codebook("texton", 17))
+
+
+def test_extractor_codebook_rules():
+    with pytest.raises(PlissInputError, match="needs a codebook"):
+        FeatureExtractor("sift")
+    with pytest.raises(PlissInputError, match="takes no codebook"):
+        FeatureExtractor("centrist3", codebook=codebook("centrist3", 8))
+    with pytest.raises(PlissInputError, match=r"cb.npz: .*'sift' expects descriptors of width 128"):
+        FeatureExtractor("sift", codebook=codebook("texton", 17, source="cb.npz"))
+    with pytest.raises(PlissInputError, match="kind: expected one of 'sift'"):
+        FeatureExtractor("hog")
+    with pytest.raises(PlissInputError, match="max_side"):
+        FeatureExtractor("sift", codebook=codebook("sift", 128), max_side=8)
+
+
+def test_unreadable_and_missing_files(tmp_path):
+    broken = tmp_path / "broken.png"
+    broken.write_bytes(b"\x89PNG not really")
+    with pytest.raises(PlissInputError, match=r"broken\.png: cannot read as an image"):
+        read_image(broken)
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(PlissInputError, match="empty: no image files"):
+        ImageSource(empty)
+    with pytest.raises(PlissInputError, match="nothing is there"):
+        ImageSource(tmp_path / "absent")
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    (folder / "000.png").write_bytes(b"")
+    with pytest.raises(PlissInputError, match=r"000\.png: cannot read"):
+        extract_histograms(folder, FeatureExtractor("centrist3"), progress=False)
+
+
+def test_small_image_in_a_folder_names_the_file(tmp_path):
+    import cv2
+
+    cv2.imwrite(str(tmp_path / "tiny.png"), np.zeros((10, 40, 3), np.uint8))
+    extractor = FeatureExtractor("sift", codebook=codebook("sift", 128))
+    with pytest.raises(PlissInputError, match=r"tiny.png: image: expected at least 16x16"):
+        extract_histograms(tmp_path, extractor, progress=False)
+
+
+def test_cli_exit_status_2_and_no_output(tmp_path, capsys):
+    import cv2
+
+    cv2.imwrite(str(tmp_path / "a.png"), np.zeros((40, 40, 3), np.uint8))
+    wrong = tmp_path / "wrong.npz"
+    save_codebook(wrong, codebook("texton", 17))
+    out = tmp_path / "out" / "h.npz"
+    status = main(["features", str(tmp_path), "--kind", "sift", "--codebook", str(wrong),
+                   "--out", str(out), "--quiet"])
+    assert status == 2 and not out.exists()
+    assert "wrong.npz" in capsys.readouterr().err
+    status = main(["codebook", str(tmp_path), "--kind", "sift", "--out", str(out), "--quiet"])
+    assert status == 2 and "at least 256 descriptors" in capsys.readouterr().err
