@@ -19,6 +19,7 @@ COMMANDS: dict[str, str] = {
     "features": "pliss.cli.features",
     "codebook": "pliss.cli.codebook",
     "map": "pliss.cli.map",
+    "import": "pliss.cli.import_",
 }
 
 

@@ -342,22 +342,30 @@ class SequenceWriter:
     ...     w.write_poses(np.array([0.0, 0.1]), np.zeros((2, 3)))
     >>> Sequence(out).poses.shape
     (2, 3)
+
+    Streaming (a source whose length is unknown up front): pass ``n_frames=None``, write
+    frames one by one as they are read, then call :meth:`set_n_frames` before the per-frame
+    arrays; ``png_compression`` (0-9) trades frame size for speed.
     """
 
     def __init__(
         self,
         path: str | os.PathLike,
         *,
-        n_frames: int,
+        n_frames: int | None,
         frame_rate: float,
         camera: CameraInfo | None = None,
         laser: LaserInfo | None = None,
         label_names: tuple[str, ...] | list[str] = (),
         extra: dict | None = None,
+        png_compression: int | None = None,
     ):
         self.path = Path(path)
+        self._png_params = [] if png_compression is None else [
+            cv2.IMWRITE_PNG_COMPRESSION, int(png_compression)]
         self.meta = {
-            "format": FORMAT_NAME, "version": FORMAT_VERSION, "n_frames": int(n_frames),
+            "format": FORMAT_NAME, "version": FORMAT_VERSION,
+            "n_frames": None if n_frames is None else int(n_frames),
             "frame_rate": float(frame_rate), "label_names": list(label_names),
         }
         if camera is not None:
@@ -377,13 +385,37 @@ class SequenceWriter:
 
     def __exit__(self, exc_type, exc, tb):
         if exc_type is None:
+            if self.meta["n_frames"] is None:
+                raise PlissInputError("streaming SequenceWriter: set_n_frames was never called")
             frames = self.tmp / "frames"
             if not any(frames.iterdir()):
                 frames.rmdir()
             (self.tmp / "sequence.json").write_text(json.dumps(self.meta, indent=2), encoding="utf-8")
         return self._context.__exit__(exc_type, exc, tb)
 
+    def set_n_frames(self, n_frames: int, *, frame_rate: float | None = None) -> None:
+        """Fix the frame count (and rate) of a writer opened with ``n_frames=None``."""
+        self.meta["n_frames"] = int(n_frames)
+        if frame_rate is not None:
+            self.meta["frame_rate"] = float(frame_rate)
+
+    def set_camera(self, camera: CameraInfo) -> None:
+        """Set the camera block once a streaming source has shown its first image."""
+        self.meta["camera"] = asdict(camera)
+
+    def reorder_frames(self, order: np.ndarray) -> None:
+        """Renumber written frames so new frame ``k`` is old frame ``order[k]`` (a permutation)."""
+        folder = self.tmp / "frames"
+        for old in order:
+            name = f"{int(old):0{FRAME_DIGITS}d}.png"
+            os.replace(folder / name, folder / f"old-{name}")
+        for new, old in enumerate(order):
+            os.replace(folder / f"old-{int(old):0{FRAME_DIGITS}d}.png",
+                       folder / f"{new:0{FRAME_DIGITS}d}.png")
+
     def _check_length(self, name: str, n: int) -> None:
+        if self.meta["n_frames"] is None:
+            raise PlissInputError(f"{name}: call set_n_frames before writing per-frame arrays")
         if n != self.meta["n_frames"]:
             raise PlissInputError(f"{name}: expected {self.meta['n_frames']} frames, got {n}")
 
@@ -455,5 +487,6 @@ class SequenceWriter:
     def write_frame(self, frame: int, image: np.ndarray) -> None:
         """Write frame ``frame`` from an ``(H, W, 3)`` uint8 RGB image as PNG."""
         path = self.tmp / "frames" / f"{frame:0{FRAME_DIGITS}d}.png"
-        if not cv2.imwrite(str(path), cv2.cvtColor(np.ascontiguousarray(image), cv2.COLOR_RGB2BGR)):
+        bgr = cv2.cvtColor(np.ascontiguousarray(image), cv2.COLOR_RGB2BGR)
+        if not cv2.imwrite(str(path), bgr, self._png_params):
             raise OSError(f"{path}: could not write the frame")

@@ -1,0 +1,112 @@
+"""``pliss import``: a real recording in, a Sequence folder out."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from pliss.errors import PlissInputError
+
+HELP = "Import an image folder, video, CARMEN log or ROS1/ROS2 bag into a Sequence folder."
+FORMATS = ("images", "video", "carmen", "rosbag")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("source", help="folder, video file, CARMEN log or bag")
+    parser.add_argument("--format", required=True, choices=FORMATS)
+    parser.add_argument("--out", required=True, help="the Sequence folder to write (a folder "
+                        "of Sequences for an images tree with one folder per home/floor)")
+    parser.add_argument("--image-topic", help="bag: image topic (default: the only one)")
+    parser.add_argument("--scan-topic", help="bag: LaserScan topic (default: the only one)")
+    parser.add_argument("--odom-topic", help="bag: Odometry/PoseStamped topic")
+    parser.add_argument("--base-frame", help="bag: the robot's tf frame (default: odometry's "
+                        "child frame, else base_link)")
+    parser.add_argument("--labels", help="per-frame label CSV (key column file, frame or t, "
+                        "and category); in an images tree, a file name looked up in each folder")
+    parser.add_argument("--map", help="map_server YAML to copy into the Sequence")
+    parser.add_argument("--trajectory", help="TUM trajectory file giving the poses")
+    parser.add_argument("--stride", type=int, default=1, help="keep every K-th image")
+    parser.add_argument("--timestamps", help="images: file,t CSV (in a tree: a file name)")
+    parser.add_argument("--frame-rate", type=float, help="images: frames at this rate (Hz)")
+    parser.add_argument("--time-unit", default="s", choices=("s", "ms", "us", "ns"),
+                        help="images: unit of timestamps in file names")
+    parser.add_argument("--images", help="carmen: folder of images named by timestamp")
+    parser.add_argument("--laser", default="front", choices=("front", "rear"), help="carmen")
+    parser.add_argument("--pose", default="laser", choices=("laser", "odom"),
+                        help="carmen: poses from the laser lines or the ODOM lines")
+    parser.add_argument("--hfov", type=float, help="camera horizontal field of view, degrees")
+    parser.add_argument("--scan-tolerance", type=float, default=0.05,
+                        help="seconds between a frame and its nearest scan at most")
+    parser.add_argument("--max-pose-gap", type=float, default=1.0,
+                        help="seconds: no pose is interpolated across a longer gap")
+    parser.add_argument("--drop-unsynced", action="store_true",
+                        help="drop frames without a pose or scan (default: keep, with nan)")
+    parser.add_argument("--png-compression", type=int, default=1, choices=range(10),
+                        metavar="0-9", help="frame PNG level: 0 fastest, 9 smallest")
+
+
+def _recording(args: argparse.Namespace, source: Path, *, timestamps=None):
+    if args.format == "images":
+        from pliss.io.images import ImageFolderRecording
+
+        return ImageFolderRecording(source, timestamps=timestamps, frame_rate=args.frame_rate,
+                                    time_unit=args.time_unit)
+    if args.format == "video":
+        from pliss.io.video import VideoRecording
+
+        return VideoRecording(source)
+    if args.format == "carmen":
+        from pliss.io.carmen import CarmenRecording
+
+        return CarmenRecording(source, images=args.images, laser=args.laser, pose=args.pose)
+    from pliss.io.rosbag import BagRecording
+
+    return BagRecording(source, image_topic=args.image_topic, scan_topic=args.scan_topic,
+                        odom_topic=args.odom_topic, base_frame=args.base_frame)
+
+
+def _import_one(args, source: Path, out: Path, *, labels, timestamps) -> None:
+    from tqdm import tqdm
+
+    from pliss.io.importer import import_recording
+    from pliss.io.tum import read_tum
+
+    recording = _recording(args, source, timestamps=timestamps)
+    trajectory = read_tum(args.trajectory) if args.trajectory else None
+    total = recording.expected_frames
+    if total is not None and args.stride > 1:
+        total = -(-total // args.stride)
+    with tqdm(total=total, unit="frame", desc=source.name, disable=None) as bar:
+        summary = import_recording(
+            recording, out, trajectory=trajectory, labels=labels, map_yaml=args.map,
+            stride=args.stride, scan_tolerance=args.scan_tolerance,
+            max_pose_gap=args.max_pose_gap, drop_unsynced=args.drop_unsynced,
+            hfov=None if args.hfov is None else float(np.deg2rad(args.hfov)),
+            png_compression=args.png_compression, progress=bar.update)
+    print(summary.format())
+
+
+def run(args: argparse.Namespace) -> int:
+    source, out = Path(args.source), Path(args.out)
+    if not source.exists():
+        raise PlissInputError("no such file or folder", source=str(source))
+    if args.format != "images" or not source.is_dir():
+        _import_one(args, source, out, labels=args.labels, timestamps=args.timestamps)
+        return 0
+    from pliss.io.images import find_image_folders, list_images
+
+    if list_images(source):
+        _import_one(args, source, out, labels=args.labels, timestamps=args.timestamps)
+        return 0
+    folders = find_image_folders(source)
+    if not folders:
+        raise PlissInputError("no images in the folder or below it", source=str(source))
+    # One folder per home/floor (VPC-like): one Sequence each, under --out.
+    for folder in folders:
+        def beside(name, folder=folder):
+            return None if name is None else folder / Path(name).name
+        _import_one(args, folder, out / folder.relative_to(source),
+                    labels=beside(args.labels), timestamps=beside(args.timestamps))
+    return 0

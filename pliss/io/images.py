@@ -1,0 +1,133 @@
+"""Image folders: frames in any common format, timestamps from a CSV, the names or a rate.
+
+The VPC-like layout (one folder per home and floor, images inside) is found by
+:func:`find_image_folders`; each leaf folder becomes one Sequence. Images are decoded one at a
+time; one that fails to decode is skipped and counted, never silently dropped.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import re
+from collections.abc import Iterator
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from pliss.errors import PlissInputError
+from pliss.io.recording import FrameItem, ScanSpool, Tracks
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm", ".webp")
+TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+_NUMBER = re.compile(r"\d+(?:\.\d+)?")
+
+
+def natural_key(name: str) -> list:
+    """Sort key that puts ``img2`` before ``img10``."""
+    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", name)]
+
+
+def list_images(folder: str | os.PathLike) -> list[Path]:
+    """Image files directly in ``folder``, in natural name order."""
+    folder = Path(folder)
+    files = [p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES]
+    return sorted(files, key=lambda p: natural_key(p.name))
+
+
+def find_image_folders(root: str | os.PathLike) -> list[Path]:
+    """Every folder under ``root`` (itself included) that holds images, sorted."""
+    root = Path(root)
+    if not root.is_dir():
+        raise PlissInputError("expected a folder of images", source=str(root))
+    found = [p for p in [root, *root.rglob("*")] if p.is_dir() and list_images(p)]
+    return sorted(found, key=lambda p: natural_key(str(p.relative_to(root))))
+
+
+def time_from_name(path: Path, *, unit: str = "s") -> float:
+    """The last number in the file's stem, read in ``unit`` (s, ms, us, ns), as seconds."""
+    numbers = _NUMBER.findall(path.stem)
+    if not numbers:
+        raise PlissInputError(
+            "expected a timestamp in the file name (or give a timestamps CSV or a frame rate)",
+            source=str(path))
+    return float(numbers[-1]) * TIME_UNITS[unit]
+
+
+def read_timestamps_csv(path: str | os.PathLike) -> dict[str, float]:
+    """``file,t`` CSV (seconds) -> ``{file name: t}``."""
+    path = Path(path)
+    try:
+        with path.open(newline="", encoding="utf-8") as handle:
+            reader = csv.DictReader(handle)
+            if not {"file", "t"} <= set(reader.fieldnames or []):
+                raise PlissInputError(f"expected header file,t; got {reader.fieldnames}",
+                                      source=str(path))
+            table = {}
+            for line, row in enumerate(reader, start=2):
+                try:
+                    table[row["file"].strip()] = float(row["t"])
+                except (TypeError, ValueError):
+                    raise PlissInputError(f"line {line}, column 't': expected seconds, got "
+                                          f"{row['t']!r}", source=str(path)) from None
+            return table
+    except OSError as exc:
+        raise PlissInputError(f"cannot read ({exc})", source=str(path)) from None
+
+
+class ImageFolderRecording:
+    """One folder of frames.
+
+    Parameters
+    ----------
+    folder : path-like
+    timestamps : path-like, optional
+        ``file,t`` CSV; every image must be listed.
+    frame_rate : float, optional
+        Hz: frame ``k`` (natural name order) is at ``k / frame_rate`` s.
+    time_unit : str
+        Unit of the timestamps in file names when neither of the above is given.
+    """
+
+    def __init__(self, folder: str | os.PathLike, *, timestamps: str | os.PathLike | None = None,
+                 frame_rate: float | None = None, time_unit: str = "s"):
+        self.folder = Path(folder)
+        self.name = str(self.folder)
+        if not self.folder.is_dir():
+            raise PlissInputError("expected a folder of images", source=self.name)
+        if time_unit not in TIME_UNITS:
+            raise PlissInputError(f"time_unit: expected one of {list(TIME_UNITS)}, got "
+                                  f"{time_unit!r}")
+        self.files = list_images(self.folder)
+        if not self.files:
+            raise PlissInputError(f"no images ({', '.join(IMAGE_SUFFIXES)}) in the folder",
+                                  source=self.name)
+        if timestamps is not None:
+            table = read_timestamps_csv(timestamps)
+            missing = [p.name for p in self.files if p.name not in table]
+            if missing:
+                raise PlissInputError(f"no timestamp for {len(missing)} image(s), first "
+                                      f"{missing[:3]}", source=str(timestamps))
+            self.times = np.array([table[p.name] for p in self.files])
+        elif frame_rate is not None:
+            self.times = np.arange(len(self.files)) / float(frame_rate)
+        else:
+            self.times = np.array([time_from_name(p, unit=time_unit) for p in self.files])
+        self.has_images = True
+        self.expected_frames = len(self.files)
+
+    def read_tracks(self, spool: ScanSpool) -> Tracks:
+        return Tracks()
+
+    def frames(self, stride: int) -> Iterator[FrameItem]:
+        for path, t in list(zip(self.files, self.times, strict=True))[::stride]:
+            yield read_image_item(path, float(t), key=path.name)
+
+
+def read_image_item(path: Path, t: float, *, key: str) -> FrameItem:
+    """Decode one image file into a :class:`FrameItem` (``image=None`` if it will not decode)."""
+    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if bgr is None:
+        return FrameItem(t, None, key, "image failed to decode")
+    return FrameItem(t, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), key)

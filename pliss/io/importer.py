@@ -1,0 +1,316 @@
+"""Glue: any :class:`~pliss.io.recording.Recording` in, one Sequence folder out.
+
+Pass 1 reads the small streams (poses, scans spooled to disk, mounts); pass 2 streams the
+images, decides per frame which pose and scan it gets, and writes it at once (PNG encoding runs
+on a small thread pool, at most a few frames in flight). The Sequence appears only when
+complete; any error leaves nothing at ``out``.
+
+The frame clock is the image stream; a recording without images uses its laser scans as frames.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import tempfile
+from collections import Counter, deque
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pliss._validation import check_positive
+from pliss.errors import PlissInputError
+from pliss.io.mapserver import read_map
+from pliss.io.recording import PoseTrack, Recording, ScanSpool, Tracks
+from pliss.io.sequence import CameraInfo, Mount, SequenceWriter
+from pliss.io.sync import NearestMatcher, PoseInterpolator, median_rate
+
+LABEL_KEYS = ("file", "frame", "t")
+IN_FLIGHT = 8  # frames queued for encoding at most: bounds memory
+
+
+@dataclass(frozen=True)
+class ImportSummary:
+    """What an import wrote and what it left out, by reason.
+
+    Attributes
+    ----------
+    source, out : str
+        The recording and the Sequence folder.
+    frames, scans, poses : int
+        Frames written, and how many of them got a scan and a pose.
+    dropped : dict
+        Frames left out, reason -> count (only with ``drop_unsynced``).
+    kept_without : dict
+        Frames kept although they lack a pose or scan, reason -> count.
+    skipped : dict
+        Messages, lines or images that could not be used, reason -> count.
+    reordered : int
+        Frames that arrived out of timestamp order (the Sequence is sorted by time).
+    time_span : (2,) float
+        First and last frame timestamp in seconds (``nan`` without frames).
+    notes : tuple of str
+        Choices made on the way (topics picked, absent streams).
+    """
+
+    source: str
+    out: str
+    frames: int
+    scans: int
+    poses: int
+    dropped: dict
+    kept_without: dict
+    skipped: dict
+    reordered: int
+    time_span: tuple[float, float]
+    notes: tuple[str, ...] = ()
+
+    def format(self) -> str:
+        """A few lines for people."""
+        t0, t1 = self.time_span
+        lines = [
+            f"imported {self.source} -> {self.out}",
+            f"  frames {self.frames}, with scan {self.scans}, with pose {self.poses}",
+            f"  time span {t0:.3f} .. {t1:.3f} s ({t1 - t0:.3f} s)",
+            f"  dropped {sum(self.dropped.values())} {_counts(self.dropped)}",
+            f"  kept without pose/scan {_counts(self.kept_without)}",
+            f"  skipped {sum(self.skipped.values())} {_counts(self.skipped)}",
+            f"  out of timestamp order (sorted) {self.reordered}",
+        ]
+        return "\n".join(lines + [f"  note: {n}" for n in self.notes])
+
+
+def _counts(counts: dict) -> str:
+    return "(" + ", ".join(f"{k}: {v}" for k, v in sorted(counts.items())) + ")" if counts else ""
+
+
+def read_label_csv(path: str | os.PathLike) -> tuple[str, dict[str, tuple[int | None, str]]]:
+    """Read per-frame labels: a key column (``file``, ``frame`` or ``t``) and ``category``.
+
+    An optional ``room_id`` column gives place identity; without it every place of one
+    category counts as one room (its index among the label names).
+
+    Returns
+    -------
+    key_column : str
+    labels : dict
+        key (as written) -> ``(room_id or None, category)``.
+    """
+    path = Path(path)
+    try:
+        with path.open(newline="", encoding="utf-8") as handle:
+            rows = list(csv.DictReader(handle))
+            header = rows[0].keys() if rows else []
+    except OSError as exc:
+        raise PlissInputError(f"cannot read the label CSV ({exc})", source=str(path)) from None
+    keys = [k for k in LABEL_KEYS if k in header]
+    if not rows or "category" not in header or len(keys) != 1:
+        raise PlissInputError(
+            f"expected a header with 'category' and exactly one of {LABEL_KEYS}, got "
+            f"{list(header)}", source=str(path))
+    labels = {}
+    for line, row in enumerate(rows, start=2):
+        room = row.get("room_id")
+        try:
+            room_id = int(room) if room not in (None, "") else None
+        except ValueError:
+            raise PlissInputError(f"line {line}, column 'room_id': expected an integer, got "
+                                  f"{room!r}", source=str(path)) from None
+        labels[row[keys[0]].strip()] = (room_id, row["category"].strip())
+    return keys[0], labels
+
+
+def _frame_labels(path, keys: list[str], times: np.ndarray) -> tuple[np.ndarray, list[str], list]:
+    key_column, table = read_label_csv(path)
+    if key_column == "t":
+        stamps = np.array([float(k) for k in table])
+        index = NearestMatcher(stamps, tolerance=1e-6)(times)
+        lookup = [list(table.values())[i] if i >= 0 else None for i in index]
+    else:
+        lookup = [table.get(k) for k in keys]
+    missing = [k if key_column != "t" else f"t={t:.6f}"
+               for k, t, v in zip(keys, times, lookup, strict=True) if v is None]
+    if missing:
+        raise PlissInputError(
+            f"no label for {len(missing)} frame(s), first {missing[:3]} (column {key_column!r})",
+            source=str(path))
+    names = sorted({category for _, category in lookup})
+    room_ids = np.array([names.index(c) if r is None else r for r, c in lookup], dtype=int)
+    return room_ids, [c for _, c in lookup], names
+
+
+def import_recording(
+    recording: Recording,
+    out: str | os.PathLike,
+    *,
+    trajectory: PoseTrack | None = None,
+    labels: str | os.PathLike | None = None,
+    map_yaml: str | os.PathLike | None = None,
+    stride: int = 1,
+    scan_tolerance: float = 0.05,
+    max_pose_gap: float = 1.0,
+    drop_unsynced: bool = False,
+    hfov: float | None = None,
+    png_compression: int = 1,
+    workers: int = 2,
+    progress: Callable[[int], None] | None = None,
+) -> ImportSummary:
+    """Import ``recording`` into the Sequence folder ``out``.
+
+    Parameters
+    ----------
+    recording : Recording
+        A reader from :mod:`pliss.io` (image folder, video, CARMEN log, bag).
+    out : path-like
+        The Sequence folder to create (replaced only when the new one is complete).
+    trajectory : PoseTrack, optional
+        Poses that replace the recording's own (e.g. a TUM file from SLAM).
+    labels : path-like, optional
+        Per-frame label CSV (:func:`read_label_csv`); every frame must have a label.
+    map_yaml : path-like, optional
+        A map_server map copied into the Sequence.
+    stride : int
+        Keep every ``stride``-th image.
+    scan_tolerance : float
+        Seconds: a frame takes the nearest scan at most this far in time.
+    max_pose_gap : float
+        Seconds: no pose is interpolated across a longer gap between poses.
+    drop_unsynced : bool
+        Drop frames without a pose (or scan) when the recording has poses (or scans);
+        otherwise keep them with ``nan`` poses / ``nan`` ranges. Counted either way.
+    hfov : float, optional
+        Camera horizontal field of view in radians, when the recording does not say.
+    png_compression : int
+        0 (fastest, largest) to 9.
+    workers : int
+        Threads encoding frames.
+    progress : callable, optional
+        Called with ``1`` per image read.
+    """
+    stride = int(check_positive(stride, "stride", integer=True))
+    check_positive(scan_tolerance, "scan_tolerance", strict=False)
+    out = Path(out)
+    grid = read_map(map_yaml) if map_yaml is not None else None  # fail before any work
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=f".{out.name}.scratch.", dir=out.parent) as scratch:
+        spool = ScanSpool(scratch)
+        try:
+            tracks = recording.read_tracks(spool)
+            with SequenceWriter(out, n_frames=None, frame_rate=0.0,
+                                png_compression=png_compression) as writer:
+                summary = _write(recording, writer, tracks, spool, Path(scratch),
+                                 trajectory=trajectory, labels=labels, grid=grid, stride=stride,
+                                 scan_tolerance=scan_tolerance, max_pose_gap=max_pose_gap,
+                                 drop_unsynced=drop_unsynced, hfov=hfov, workers=workers,
+                                 progress=progress, out=out)
+        finally:
+            spool.close()
+    return summary
+
+
+def _write(recording, writer, tracks: Tracks, spool: ScanSpool, scratch: Path, *, trajectory,
+           labels, grid, stride, scan_tolerance, max_pose_gap, drop_unsynced, hfov, workers,
+           progress, out) -> ImportSummary:
+    notes = list(tracks.notes)
+    track = trajectory if trajectory is not None else tracks.poses
+    has_poses = track is not None and len(track) > 0
+    has_scans = len(spool) > 0
+    if not has_poses:
+        notes.append("no poses in the recording: poses.csv holds timestamps with nan poses")
+    interpolate = PoseInterpolator(track if has_poses else PoseTrack(np.zeros(0), np.zeros((0, 3))),
+                                   max_gap=max_pose_gap)
+    match = NearestMatcher(spool.times, tolerance=scan_tolerance)
+    skipped, dropped, kept_without = Counter(tracks.skipped), Counter(), Counter()
+    times, poses, scan_index, keys = [], [], [], []
+
+    def accept(t: float, *, needs_scan: bool) -> tuple[bool, np.ndarray, int]:
+        pose, valid = interpolate([t])
+        index = int(match([t])[0]) if needs_scan else -1
+        missing = [name for name, lack in (("no pose", has_poses and not valid[0]),
+                                            ("no scan", needs_scan and index < 0)) if lack]
+        for reason in missing:
+            (dropped if drop_unsynced else kept_without)[reason] += 1
+        return not (missing and drop_unsynced), pose[0], index
+
+    if recording.has_images:
+        pending: deque = deque()
+        with ThreadPoolExecutor(max_workers=max(1, int(workers))) as pool:
+            for item in recording.frames(stride):
+                if progress is not None:
+                    progress(1)
+                if item.image is None:
+                    skipped[item.skip_reason or "image failed to decode"] += 1
+                    continue
+                keep, pose, index = accept(item.t, needs_scan=has_scans)
+                if not keep:
+                    continue
+                if not times:
+                    _set_camera(writer, item.image, tracks, hfov, notes)
+                pending.append(pool.submit(writer.write_frame, len(times), item.image))
+                times.append(item.t), poses.append(pose), scan_index.append(index)
+                keys.append(item.key)
+                while len(pending) >= IN_FLIGHT or (pending and pending[0].done()):
+                    pending.popleft().result()
+            for future in pending:
+                future.result()
+    else:
+        notes.append("no images: the laser scans are the frames")
+        for k, t in enumerate(spool.times[::stride]):
+            keep, pose, _ = accept(t, needs_scan=False)
+            if keep:
+                times.append(t), poses.append(pose), scan_index.append(k * stride)
+                keys.append(str(k * stride))
+    if not times:
+        raise PlissInputError("nothing to import: no frame survived (see the skip counts "
+                              f"{dict(skipped)}, dropped {dict(dropped)})", source=recording.name)
+    times = np.asarray(times, dtype=float)
+    order = np.argsort(times, kind="stable")
+    reordered = int(np.count_nonzero(order != np.arange(len(order))))
+    if reordered and recording.has_images:
+        writer.reorder_frames(order)
+    times, poses = times[order], np.asarray(poses)[order]
+    scan_index, keys = np.asarray(scan_index)[order], [keys[i] for i in order]
+    writer.set_n_frames(len(times), frame_rate=median_rate(times))
+    writer.write_poses(times, poses)
+    if has_scans:
+        writer.write_scans(_gather_scans(spool, scan_index, scratch), tracks.laser)
+    if labels is not None:
+        room_ids, categories, names = _frame_labels(labels, keys, times)
+        writer.write_labels(room_ids, categories)
+        writer.meta["label_names"] = names
+    if grid is not None:
+        writer.write_map(grid)
+    writer.meta["source"] = {"path": recording.name, "skipped": dict(skipped), "notes": notes}
+    return ImportSummary(
+        source=recording.name, out=str(out), frames=len(times),
+        scans=int(np.count_nonzero(scan_index >= 0)) if has_scans else 0,
+        poses=int(np.count_nonzero(np.isfinite(poses[:, 0]))), dropped=dict(dropped),
+        kept_without=dict(kept_without), skipped=dict(skipped), reordered=reordered,
+        time_span=(float(times[0]), float(times[-1])), notes=tuple(notes))
+
+
+def _set_camera(writer, image: np.ndarray, tracks: Tracks, hfov, notes: list[str]) -> None:
+    hfov = hfov if hfov is not None else tracks.hfov
+    if hfov is None:
+        notes.append("camera block absent: the recording gives no field of view (pass hfov)")
+        return
+    height, width = image.shape[:2]
+    writer.set_camera(CameraInfo(width=int(width), height=int(height), hfov=float(hfov),
+                                 mount=tracks.camera_mount or Mount()))
+
+
+def _gather_scans(spool: ScanSpool, index: np.ndarray, scratch: Path) -> np.ndarray:
+    """``(T, B)`` float32 memory map: frame ``k`` gets scan ``index[k]`` (``nan`` row for -1)."""
+    ranges = spool.ranges()
+    out = np.lib.format.open_memmap(scratch / "frame_scans.npy", mode="w+", dtype=np.float32,
+                                    shape=(len(index), ranges.shape[1]))
+    for start in range(0, len(index), 1024):
+        chunk = index[start:start + 1024]
+        rows = ranges[np.maximum(chunk, 0)]
+        rows[chunk < 0] = np.nan
+        out[start:start + len(chunk)] = rows
+    out.flush()
+    return out

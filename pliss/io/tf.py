@@ -1,0 +1,85 @@
+"""A small transform tree from ``tf``/``tf_static`` messages, for sensor mounts on the robot.
+
+Only what an import needs: the fixed pose of a camera or laser frame relative to the base
+frame (the first transform seen per edge; ``tf_static`` wins over ``tf``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pliss.io.sequence import Mount
+
+
+def quaternion_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
+    """``(3, 3)`` rotation matrix of the quaternion ``(x, y, z, w)`` (normalised here)."""
+    q = np.array([x, y, z, w], dtype=float)
+    norm = np.linalg.norm(q)
+    if norm == 0:
+        return np.eye(3)
+    x, y, z, w = q / norm
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def _matrix(transform) -> np.ndarray:
+    out = np.eye(4)
+    q = transform.rotation
+    out[:3, :3] = quaternion_matrix(q.x, q.y, q.z, q.w)
+    t = transform.translation
+    out[:3, 3] = (t.x, t.y, t.z)
+    return out
+
+
+class TransformTree:
+    """Edges ``parent -> child`` of ``geometry_msgs/TransformStamped`` messages."""
+
+    def __init__(self):
+        self._edges: dict[str, tuple[str, np.ndarray, bool]] = {}  # child -> (parent, T, static)
+
+    def add(self, stamped, *, static: bool) -> None:
+        child = stamped.child_frame_id.lstrip("/")
+        known = self._edges.get(child)
+        if known is None or (static and not known[2]):
+            self._edges[child] = (stamped.header.frame_id.lstrip("/"),
+                                  _matrix(stamped.transform), static)
+
+    def _to_root(self, frame: str) -> tuple[str, np.ndarray]:
+        matrix, seen = np.eye(4), {frame}
+        while frame in self._edges:
+            parent, edge, _ = self._edges[frame]
+            matrix = edge @ matrix
+            frame = parent
+            if frame in seen:  # a loop: stop rather than spin
+                break
+            seen.add(frame)
+        return frame, matrix
+
+    def lookup(self, base: str, frame: str) -> np.ndarray | None:
+        """``(4, 4)`` pose of ``frame`` in ``base``, or None when they are not connected."""
+        root_a, base_in_root = self._to_root(base)
+        root_b, frame_in_root = self._to_root(frame)
+        if root_a != root_b:
+            return None
+        return np.linalg.inv(base_in_root) @ frame_in_root
+
+    def mount(self, base: str, frame: str, *, optical: bool | None, notes: list[str]) -> Mount:
+        """The :class:`Mount` of sensor ``frame`` on ``base``.
+
+        ``optical`` says the sensor looks along its z axis (camera optical frame convention)
+        rather than x (REP-103); ``None`` decides by the frame name (``*_optical_frame``).
+        """
+        matrix = self.lookup(base, frame)
+        if matrix is None:
+            notes.append(f"no transform from {base!r} to {frame!r}: mount at the base origin")
+            return Mount()
+        if optical is None:
+            optical = frame.endswith(("optical_frame", "_optical"))
+        view = matrix[:3, 2] if optical else matrix[:3, 0]
+        yaw = float(np.arctan2(view[1], view[0]))
+        pitch = float(np.arctan2(-view[2], np.hypot(view[0], view[1])))
+        x, y, z = (float(v) for v in matrix[:3, 3])
+        return Mount(x=x, y=y, z=z, yaw=yaw, pitch=pitch)

@@ -1,0 +1,55 @@
+"""TUM RGB-D trajectory files: ``timestamp tx ty tz qx qy qz qw`` per line, ``#`` comments.
+
+Read into a planar :class:`~pliss.io.recording.PoseTrack` (x, y and the yaw of the quaternion);
+written back with ``z = 0`` and a rotation about z only.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from pliss.errors import PlissInputError
+from pliss.io.atomic import write_text
+from pliss.io.recording import PoseTrack
+from pliss.io.sync import yaw_from_quaternion
+
+
+def read_tum(path: str | os.PathLike) -> PoseTrack:
+    """Read a TUM trajectory; a malformed line raises naming its number."""
+    path = Path(path)
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except OSError as exc:
+        raise PlissInputError(f"cannot read the trajectory ({exc})", source=str(path)) from None
+    times, poses = [], []
+    for number, line in enumerate(lines, start=1):
+        text = line.strip()
+        if not text or text.startswith("#"):
+            continue
+        fields = text.replace(",", " ").split()
+        try:
+            values = [float(v) for v in fields]
+        except ValueError:
+            values = []
+        if len(values) != 8 or not np.all(np.isfinite(values)):
+            raise PlissInputError(f"line {number}: expected 8 finite numbers "
+                                  f"'timestamp tx ty tz qx qy qz qw', got {text[:80]!r}",
+                                  source=str(path))
+        t, x, y, _, qx, qy, qz, qw = values
+        times.append(t)
+        poses.append((x, y, yaw_from_quaternion(qx, qy, qz, qw)))
+    if not times:
+        raise PlissInputError("the trajectory has no poses", source=str(path))
+    return PoseTrack(np.asarray(times), np.asarray(poses).reshape(-1, 3))
+
+
+def write_tum(path: str | os.PathLike, track: PoseTrack) -> None:
+    """Write ``track`` as a TUM trajectory (atomic)."""
+    rows = ["# timestamp tx ty tz qx qy qz qw"]
+    for t, (x, y, yaw) in zip(track.times, track.poses, strict=True):
+        values = (t, x, y, 0.0, 0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2))
+        rows.append(" ".join(repr(float(v)) for v in values))
+    write_text(path, "\n".join(rows) + "\n")

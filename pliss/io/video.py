@@ -1,0 +1,64 @@
+"""Video files through OpenCV: frames with a stride, timestamps from the container.
+
+Frames are grabbed one at a time; skipped ones (the stride) are grabbed but not decoded.
+A frame's time is the container's presentation time (``CAP_PROP_POS_MSEC``), in seconds.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+import cv2
+
+from pliss.errors import PlissInputError
+from pliss.io.recording import FrameItem, ScanSpool, Tracks
+
+
+class VideoRecording:
+    """A video file opened for import.
+
+    Parameters
+    ----------
+    path : path-like
+        Any container and codec the OpenCV build reads (FFmpeg backend).
+    """
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = Path(path)
+        self.name = str(self.path)
+        if not self.path.is_file():
+            raise PlissInputError("no such video file", source=self.name)
+        capture = self._open()
+        count = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
+        self.fps = float(capture.get(cv2.CAP_PROP_FPS))
+        capture.release()
+        self.has_images = True
+        self.expected_frames = count if count > 0 else None
+
+    def _open(self) -> cv2.VideoCapture:
+        capture = cv2.VideoCapture(str(self.path))
+        if not capture.isOpened():
+            raise PlissInputError("OpenCV cannot open this video (unknown container or codec)",
+                                  source=self.name)
+        return capture
+
+    def read_tracks(self, spool: ScanSpool) -> Tracks:
+        return Tracks()
+
+    def frames(self, stride: int) -> Iterator[FrameItem]:
+        capture = self._open()
+        try:
+            index = 0
+            while capture.grab():
+                if index % stride == 0:
+                    t = capture.get(cv2.CAP_PROP_POS_MSEC) / 1000.0
+                    ok, bgr = capture.retrieve()
+                    if ok and bgr is not None:
+                        yield FrameItem(t, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), str(index))
+                    else:
+                        yield FrameItem(t, None, str(index), "video frame failed to decode")
+                index += 1
+        finally:
+            capture.release()
