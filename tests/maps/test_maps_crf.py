@@ -1,0 +1,148 @@
+"""The grid CRF and alpha-expansion: brute-force oracles, bounds, walls, validation."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from pliss.errors import PlissInputError
+from pliss.io.mapserver import GridGeometry, OccupancyMap
+from pliss.maps.accumulate import Accumulation
+from pliss.maps.alpha_expansion import alpha_expansion
+from pliss.maps.crf import GridEnergy, build_energy, check_adjacency, potts, read_adjacency
+
+BACKENDS = ["pymaxflow", "scipy"]
+
+
+def random_energy(rng, shape, n_labels, label_cost):
+    h, w = shape
+    return GridEnergy(
+        unary=rng.random((h, w, n_labels)) * 2.0, label_cost=label_cost,
+        right_weights=rng.random((h, w - 1)), down_weights=rng.random((h - 1, w)),
+        active=np.ones(shape, bool),
+    )
+
+
+def brute_force(energy):
+    shape, n_labels = energy.active.shape, energy.n_labels
+    labelings = np.array(list(itertools.product(range(n_labels), repeat=int(np.prod(shape)))))
+    values = [energy.energy(x.reshape(shape)) for x in labelings]
+    return min(values)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("seed", range(4))
+def test_two_labels_equal_brute_force(seed, backend):
+    pytest.importorskip("maxflow") if backend == "pymaxflow" else None
+    rng = np.random.default_rng(seed)
+    cost = np.array([[0.1, 1.3], [1.3, 0.2]]) * rng.uniform(0.5, 2.0)
+    energy = random_energy(rng, (3, 4), 2, cost)
+    result = alpha_expansion(energy, backend=backend)
+    assert result.energy == pytest.approx(brute_force(energy), abs=1e-9)
+    assert result.energy == pytest.approx(energy.energy(result.labels))
+    assert result.energy <= result.initial_energy
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_three_labels_within_the_expansion_bound(seed):
+    rng = np.random.default_rng(10 + seed)
+    metric = np.array([[0.0, 1.0, 2.0], [1.0, 0.0, 1.5], [2.0, 1.5, 0.0]]) * 2.0
+    energy = random_energy(rng, (3, 3), 3, metric)
+    optimum = brute_force(energy)
+    result = alpha_expansion(energy, backend="scipy")
+    c = metric[metric > 0].max() / metric[metric > 0].min()
+    assert optimum - 1e-9 <= result.energy <= 2 * c * optimum
+    assert alpha_expansion(energy, backend="auto").energy <= 2 * c * optimum
+
+
+def test_non_metric_matrix_never_raises_the_energy():
+    # kitchen-bathroom made dear: V[0, 2] > V[0, 1] + V[1, 2] is not a metric.
+    cost = np.array([[0.0, 0.2, 5.0], [0.2, 0.0, 0.2], [5.0, 0.2, 0.0]])
+    rng = np.random.default_rng(3)
+    energy = random_energy(rng, (3, 3), 3, cost)
+    start = rng.integers(0, 3, (3, 3))
+    result = alpha_expansion(energy, labels=start, backend="scipy")
+    assert brute_force(energy) - 1e-9 <= result.energy <= energy.energy(start)
+
+
+def test_backends_agree_and_match_pymaxflow_aexpansion_grid():
+    maxflow = pytest.importorskip("maxflow")
+    rng = np.random.default_rng(7)
+    h, w, n_labels = 30, 40, 3
+    unary = rng.random((h, w, n_labels)) * 3
+    energy = GridEnergy(unary, potts(n_labels), np.ones((h, w - 1)), np.ones((h - 1, w)),
+                        np.ones((h, w), bool))
+    ours = alpha_expansion(energy, backend="pymaxflow")
+    fallback = alpha_expansion(energy, backend="scipy")
+    reference = energy.energy(maxflow.aexpansion_grid(unary, potts(n_labels)))
+    assert ours.energy <= reference + 1e-9
+    assert fallback.energy <= reference * (1 + 1e-3)
+
+
+def two_sided_accumulation(shape=(6, 10)):
+    """Left: confident label 0. Right: a slight preference for label 1."""
+    totals = np.zeros((*shape, 2))
+    totals[:, :5] = [0.99, 0.01]
+    totals[:, 5:] = [0.4, 0.6]
+    geometry = GridGeometry(shape, 0.1, (0, 0))
+    return Accumulation(totals, np.ones(shape, int), totals.sum(-1), geometry)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_labels_never_leak_across_a_zero_weight_wall(backend):
+    pytest.importorskip("maxflow") if backend == "pymaxflow" else None
+    accumulation = two_sided_accumulation()
+    open_grid = OccupancyMap(np.zeros((6, 10)), 0.1, (0.0, 0.0, 0.0))
+    leaked = alpha_expansion(build_energy(accumulation, open_grid, smoothness=20.0),
+                             backend=backend).labels
+    assert (leaked == 0).all()  # without a wall the confident side takes everything
+    occupancy = np.zeros((6, 10))
+    occupancy[:, 5] = 1.0  # a wall column; edges touching it have weight 0
+    walled = OccupancyMap(occupancy, 0.1, (0.0, 0.0, 0.0))
+    energy = build_energy(accumulation, walled, smoothness=20.0)
+    assert energy.right_weights[:, 4:6].max() == 0.0
+    labels = alpha_expansion(energy, backend=backend).labels
+    assert (labels[:, :5] == 0).all() and (labels[:, 6:] == 1).all()
+
+
+def test_unviewed_cells_excluded_or_filled():
+    totals = np.zeros((3, 5, 2))
+    totals[:, :2] = [1.0, 0.0]
+    counts = (totals.sum(-1) > 0).astype(int)
+    accumulation = Accumulation(totals, counts, totals.sum(-1), GridGeometry((3, 5), 0.1, (0, 0)))
+    grid = OccupancyMap(np.zeros((3, 5)), 0.1, (0.0, 0.0, 0.0))
+    excluded = alpha_expansion(build_energy(accumulation, grid, unviewed="exclude")).labels
+    assert (excluded[:, 2:] == -1).all() and (excluded[:, :2] == 0).all()
+    filled = alpha_expansion(build_energy(accumulation, grid, unviewed="uniform")).labels
+    assert (filled == 0).all()
+
+
+def test_adjacency_validation_names_the_problem():
+    assert check_adjacency(potts(3), 3).shape == (3, 3)
+    dear = potts(3)
+    dear[0, 2] = dear[2, 0] = 10.0  # kitchen next to bathroom made dear: allowed
+    check_adjacency(dear, 3)
+    with pytest.raises(PlissInputError, match="3x3"):
+        check_adjacency(potts(2), 3)
+    with pytest.raises(PlissInputError, match="non-negative"):
+        check_adjacency(-potts(3), 3)
+    below = potts(3) + np.diag([0.0, 2.0, 0.0])
+    with pytest.raises(PlissInputError, match="below a same-label cost"):
+        check_adjacency(below, 3)
+    skew = potts(3)
+    skew[0, 1] = 2.0
+    with pytest.raises(PlissInputError, match="symmetric"):
+        check_adjacency(skew, 3)
+    with pytest.raises(PlissInputError, match="smoothness"):
+        build_energy(two_sided_accumulation(), None, smoothness=-1.0)
+
+
+def test_read_adjacency_reorders_by_name(tmp_path):
+    path = tmp_path / "adjacency.csv"
+    path.write_text(",office,kitchen\nkitchen,0,3\noffice,3,0\n", encoding="utf-8")
+    with pytest.raises(PlissInputError, match="below a same-label cost"):
+        read_adjacency(path, ("kitchen", "office"))
+    path.write_text(",office,kitchen\nkitchen,2,0\noffice,0,2\n", encoding="utf-8")
+    np.testing.assert_array_equal(read_adjacency(path, ("kitchen", "office")), [[0, 2], [2, 0]])
+    with pytest.raises(PlissInputError, match="one column per label"):
+        read_adjacency(path, ("kitchen", "office", "bathroom"))

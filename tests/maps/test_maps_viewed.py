@@ -1,0 +1,115 @@
+"""Viewed-area polygons: ray casting, scan smoothing, pose interpolation, the trapezium."""
+
+import numpy as np
+import pytest
+import shapely
+
+from pliss.errors import PlissInputError
+from pliss.io.mapserver import OccupancyMap
+from pliss.io.sequence import Mount
+from pliss.maps.poses import camera_poses, interpolate_poses
+from pliss.maps.viewed_laser import LaserViewedArea, raycast, smooth_ranges
+from pliss.maps.viewed_vslam import TrapeziumViewedArea
+
+
+def wall_map(res=0.1, slit=False):
+    """A 5 m square with a wall at x = 3 m; optionally a one-cell slit at y = 2.5 m."""
+    n = round(5.0 / res)
+    occupancy = np.zeros((n, n))
+    occupancy[:, round(3.0 / res)] = 1.0
+    if slit:
+        occupancy[round(2.5 / res), round(3.0 / res)] = 0.0
+    return OccupancyMap(occupancy, res, (0.0, 0.0, 0.0))
+
+
+def test_raycast_distances_are_exact():
+    grid = wall_map()
+    angles = np.array([0.0, 0.3, np.pi / 2, np.pi, -np.pi / 4])
+    ranges = raycast(grid, np.array([1.05, 2.5]), angles, 6.0)
+    expected = [1.95, 1.95 / np.cos(0.3), 2.5, 1.05, 1.95 * np.sqrt(2)]
+    np.testing.assert_allclose(ranges, expected, atol=1e-9)
+    assert raycast(grid, np.array([1.05, 2.5]), np.array([np.pi]), 0.5)[0] == pytest.approx(0.5)
+
+
+def test_unknown_cells_block_only_when_asked():
+    occupancy = np.zeros((10, 10))
+    occupancy[:, 5] = -1.0
+    grid = OccupancyMap(occupancy, 0.1, (0.0, 0.0, 0.0))
+    origin, east = np.array([0.25, 0.55]), np.array([0.0])
+    assert raycast(grid, origin, east, 6.0)[0] == pytest.approx(0.25)
+    assert raycast(grid, origin, east, 6.0, unknown_blocks=False)[0] == pytest.approx(0.75)
+
+
+def test_weighted_median_removes_a_one_beam_spike_exactly():
+    ranges = np.full(41, 2.0)
+    ranges[20] = 6.0
+    np.testing.assert_array_equal(smooth_ranges(ranges, 5, method="median"), np.full(41, 2.0))
+    mean = smooth_ranges(ranges, 5, method="mean")
+    # Triangular weights 1..6..1 (sum 36): the spike keeps only 6/36 of its height.
+    assert mean.max() == pytest.approx(2.0 + 4.0 * 6 / 36)
+    step = np.r_[np.full(20, 2.0), np.full(21, 4.0)]
+    np.testing.assert_array_equal(smooth_ranges(step, 5), step)  # edges stay sharp
+
+
+def test_smoothed_polygon_drops_a_one_beam_spike_through_a_slit():
+    # 1 cm cells: the slit is narrower than the beam spacing at 2 m, so one beam passes.
+    grid = wall_map(res=0.01, slit=True)
+    camera = np.array([1.005, 2.505, 0.0])
+    raw = LaserViewedArea(grid, hfov=np.deg2rad(65), smoothing="none").polygon(camera)
+    smooth = LaserViewedArea(grid, hfov=np.deg2rad(65)).polygon(camera)
+    assert (raw[:, 0] > 3.1).sum() == 1  # the raw scan has the spike
+    assert smooth[:, 0].max() < 3.0 + 0.005  # the smoothed one stops at the wall (half a cell)
+    assert smooth.shape == raw.shape
+
+
+def test_laser_polygon_is_camera_plus_endpoints_inside_the_fov():
+    viewer = LaserViewedArea(wall_map(), hfov=np.deg2rad(60))
+    assert viewer.offsets.size == 121 and viewer.half_width == 5
+    polygon = viewer.polygon(np.array([1.05, 2.5, 0.0]))
+    np.testing.assert_allclose(polygon[0], [1.05, 2.5])
+    assert shapely.Polygon(polygon).is_valid
+    # Against the wall 1.95 m ahead, a 60° view is the triangle of half-width 1.95 tan 30°.
+    area = shapely.Polygon(polygon).area
+    assert area == pytest.approx(1.95**2 * np.tan(np.deg2rad(30)), rel=0.01)
+
+
+def test_pose_interpolation_with_time_offset_and_yaw_wrap():
+    times = np.array([0.0, 0.1, 0.2])
+    poses = np.array([[0.0, 0.0, 3.0], [1.0, 0.0, -3.0], [2.0, 2.0, -2.9]])
+    mid = interpolate_poses(times, poses, np.array([0.05]))[0]
+    assert mid[0] == pytest.approx(0.5)
+    assert abs(mid[2]) == pytest.approx(np.pi, abs=1e-9)  # the short way across ±π
+    cams = camera_poses(times, poses, Mount(x=0.5), time_offset=0.05)
+    np.testing.assert_allclose(cams[0, :2], [0.5 + 0.5 * np.cos(np.pi), 0.0], atol=1e-9)
+    np.testing.assert_allclose(cams[-1, :2], [2.0 + 0.5 * np.cos(-2.9), 2.0 + 0.5 * np.sin(-2.9)])
+    with pytest.raises(PlissInputError, match="non-decreasing"):
+        interpolate_poses(times[::-1], poses, times)
+
+
+def test_trapezium_matches_a_hand_built_case():
+    viewer = TrapeziumViewedArea(hfov=np.deg2rad(90), max_distance=6.0, max_height=2.5)
+    camera = np.array([1.0, 2.0, np.pi / 2])  # looking along +y: forward = +y, left = -x
+    points = np.array([
+        [1.0, 3.0, 1.0],    # nearest: forward 1
+        [0.0, 5.0, 0.5],    # left-most: forward 3, left 1 (bearing atan(1/3))
+        [3.0, 6.0, 2.0],    # right-most: forward 4, left -2 (bearing -atan(1/2))
+        [1.0, 12.0, 1.0],   # forward 10: far side is capped at 6 m
+        [-5.0, 6.0, 1.0],   # outside the 90° field of view: ignored
+        [1.0, 2.5, 3.0],    # above the height threshold: ignored
+        [1.0, 1.0, 1.0],    # behind the camera: ignored
+    ])
+    got = viewer.polygon(camera, points)
+    near, far = 1.0, 6.0
+    t_right, t_left = -0.5, 1.0 / 3.0
+    local = np.array([[near, near * t_right], [far, far * t_right],
+                      [far, far * t_left], [near, near * t_left]])  # (forward, left)
+    expected = camera[:2] + np.c_[-local[:, 1], local[:, 0]]  # yaw π/2: x = -left, y = forward
+    np.testing.assert_allclose(got, expected, atol=1e-12)
+
+
+def test_trapezium_needs_two_usable_features():
+    viewer = TrapeziumViewedArea(hfov=1.0)
+    camera = np.array([0.0, 0.0, 0.0])
+    assert viewer.polygon(camera, np.array([[2.0, 0.0, 1.0], [3.0, 0.0, 4.0]])) is None
+    with pytest.raises(PlissInputError, match="points"):
+        viewer.polygon(camera, np.zeros((3, 2)))
