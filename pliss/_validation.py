@@ -108,7 +108,9 @@ def check_choice(value: Any, name: str, choices: Iterable[str]) -> str:
     """Return ``value`` if it is one of ``choices``; otherwise raise, listing them."""
     options = list(choices)
     if value not in options:
-        raise PlissInputError(f"{name}: expected one of {', '.join(map(repr, options))}, got {value!r}")
+        raise PlissInputError(
+            f"{name}: expected one of {', '.join(map(repr, options))}, got {value!r}"
+        )
     return value
 
 
@@ -144,4 +146,6 @@ def as_generator(rng: Any) -> np.random.Generator:
         return rng
     if rng is None or isinstance(rng, (int, np.integer)):
         return np.random.default_rng(rng)
-    raise PlissInputError(f"rng: expected an int seed or numpy.random.Generator, got {_describe(rng)}")
+    raise PlissInputError(
+        f"rng: expected an int seed or numpy.random.Generator, got {_describe(rng)}"
+    )

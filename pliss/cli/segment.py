@@ -1,11 +1,108 @@
-"""``pliss segment``: placeholder until the change-point engine lands."""
+"""``pliss segment``: online Bayesian change-point detection on a series file."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+from pliss.changepoint import MODELS, ConstantHazard, segment
+from pliss.changepoint.models.dirichlet_multinomial import check_counts
+from pliss.errors import PlissInputError
+from pliss.io.atomic import atomic_path, write_text
+from pliss.io.series import read_series
 
 HELP = "Online Bayesian change-point detection on a CSV or .npy/.npz series."
 
+PRIOR_KEYS = {
+    "gaussian": ("mu0", "kappa0", "alpha0", "beta0"),
+    "dirichlet-multinomial": ("alpha0",),
+    "dcm": ("alpha0", "prior_strength"),
+}
 
-def add_arguments(parser):
-    parser.add_argument("file")
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", help="CSV (one column per dimension) or .npy/.npz (array 'data')")
+    parser.add_argument("--model", choices=list(MODELS), default="gaussian")
+    parser.add_argument("--hazard", type=float, default=250.0, metavar="LAMBDA",
+                        help="expected segment length in samples (constant hazard 1/LAMBDA)")
+    parser.add_argument("--method", choices=["exact", "particles"], default="exact")
+    parser.add_argument("--particles", type=int, default=100, metavar="N")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the particle resampling")
+    parser.add_argument("--prior", action="append", default=[], metavar="KEY=VALUE",
+                        help="prior parameter, e.g. kappa0=0.1 (gaussian: mu0 kappa0 alpha0 "
+                             "beta0; dirichlet-multinomial: alpha0; dcm: alpha0 prior_strength); "
+                             "alpha0 of count models may name a .npy file")
+    parser.add_argument("--standardize", action="store_true",
+                        help="rescale each column to zero mean and unit variance (gaussian)")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument("--output", metavar="OUT",
+                        help="write per-sample results: .json as with --json, else CSV")
 
 
-def run(args):
-    raise NotImplementedError
+def _parse_prior(items: list[str], model: str, dim: int) -> dict:
+    allowed = PRIOR_KEYS[model]
+    prior: dict = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or key not in allowed:
+            raise PlissInputError(
+                f"--prior: expected KEY=VALUE with KEY in {', '.join(allowed)} for model "
+                f"{model!r}, got {item!r}")
+        if key == "alpha0" and model != "gaussian" and value.endswith(".npy"):
+            prior[key] = np.load(value, allow_pickle=False).astype(float)
+            continue
+        try:
+            prior[key] = float(value)
+        except ValueError:
+            raise PlissInputError(f"--prior {key}: expected a number, got {value!r}") from None
+    if model != "gaussian":
+        alpha0 = np.broadcast_to(np.asarray(prior.get("alpha0", 1.0), dtype=float), (dim,))
+        if alpha0.shape != (dim,):
+            raise PlissInputError(f"--prior alpha0: expected {dim} values, got {alpha0.shape}")
+        prior["alpha0"] = alpha0.copy()
+    return prior
+
+
+def run(args: argparse.Namespace) -> int:
+    data = read_series(args.file)
+    dim = data.shape[1]
+    if args.model != "gaussian":
+        for k, row in enumerate(data):
+            try:
+                check_counts(row, dim, name=f"row {k}")
+            except PlissInputError as exc:
+                raise PlissInputError(f"{exc} (model {args.model!r} needs counts)",
+                                      source=args.file) from None
+        data = data.astype(np.int64)
+    elif args.standardize:
+        spread = data.std(axis=0)
+        data = (data - data.mean(axis=0)) / np.where(spread > 0, spread, 1.0)
+    if args.particles < 1:
+        raise PlissInputError(f"--particles: expected an integer >= 1, got {args.particles}")
+    model = MODELS[args.model](**({"dim": dim} if args.model == "gaussian" else {}),
+                               **_parse_prior(args.prior, args.model, dim))
+    result = segment(data, model, hazard=ConstantHazard(args.hazard), method=args.method,
+                     n_particles=args.particles, rng=args.seed)
+    payload = result.to_dict()
+    if args.output:
+        out = Path(args.output)
+        if out.suffix.lower() == ".json":
+            write_text(out, json.dumps(payload))
+        else:
+            with atomic_path(out) as tmp, tmp.open("w", newline="") as handle:
+                writer = csv.writer(handle)
+                writer.writerow(("t", "cp_probability", "map_run_length", "changepoint"))
+                starts = set(result.changepoints.tolist())
+                for t in range(result.n):
+                    writer.writerow((t, repr(float(result.cp_probability[t])),
+                                     int(result.map_run_length[t]), int(t in starts)))
+    if args.json:
+        print(json.dumps(payload))
+    else:
+        print(f"{result.n} samples, {len(result.changepoints)} change points: "
+              f"{' '.join(map(str, result.changepoints.tolist()))}")
+    return 0

@@ -171,7 +171,8 @@ def read_map(yaml_path: str | os.PathLike) -> OccupancyMap:
             occupancy = np.where((occ > occ_t) | (occ < free_t), occ, UNKNOWN)
     else:
         raise PlissInputError(
-            f"field 'mode': expected 'trinary', 'scale' or 'raw', got {mode!r}", source=str(yaml_path)
+            f"field 'mode': expected 'trinary', 'scale' or 'raw', got {mode!r}",
+            source=str(yaml_path),
         )
     return OccupancyMap(
         occupancy=np.ascontiguousarray(occupancy[::-1]),

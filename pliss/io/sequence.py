@@ -92,7 +92,8 @@ class FeatureMap:
     points : (P, 3) float
         Map-frame positions in metres.
     visible_indptr : (T + 1,) int
-        CSR row pointer: frame ``t`` sees ``visible_indices[visible_indptr[t]:visible_indptr[t+1]]``.
+        CSR row pointer: frame ``t`` sees
+        ``visible_indices[visible_indptr[t]:visible_indptr[t + 1]]``.
     visible_indices : (nnz,) int
         Point indices.
     """
@@ -190,7 +191,9 @@ class Sequence:
         """Return the path of ``name`` or raise naming what is missing."""
         target = self.path / name
         if not target.exists():
-            raise PlissInputError(f"this step needs {name}, which the Sequence lacks", source=str(self.path))
+            raise PlissInputError(
+                f"this step needs {name}, which the Sequence lacks", source=str(self.path)
+            )
         return target
 
     # -- sensors ---------------------------------------------------------------------------
@@ -200,7 +203,9 @@ class Sequence:
         if info is None:
             return None
         return CameraInfo(
-            width=int(info["width"]), height=int(info["height"]), hfov=float(info["hfov"]),
+            width=int(info["width"]),
+            height=int(info["height"]),
+            hfov=float(info["hfov"]),
             mount=Mount(**info.get("mount", {})),
         )
 
@@ -220,7 +225,9 @@ class Sequence:
             [[_number(r, c, path, k + 2) for c in ("x", "y", "yaw")] for k, r in enumerate(rows)]
         ).reshape(-1, 3)
         if len(rows) != self.n_frames:
-            raise PlissInputError(f"expected {self.n_frames} rows, got {len(rows)}", source=str(path))
+            raise PlissInputError(
+                f"expected {self.n_frames} rows, got {len(rows)}", source=str(path)
+            )
         return times, poses
 
     @property
@@ -238,7 +245,9 @@ class Sequence:
         path = self.require("labels.csv")
         rows = _read_csv(path, ("frame", "room_id", "category"))
         if len(rows) != self.n_frames:
-            raise PlissInputError(f"expected {self.n_frames} rows, got {len(rows)}", source=str(path))
+            raise PlissInputError(
+                f"expected {self.n_frames} rows, got {len(rows)}", source=str(path)
+            )
         room_ids = np.array([_number(r, "room_id", path, k + 2, int) for k, r in enumerate(rows)])
         categories = np.array([r["category"] for r in rows], dtype=object)
         return room_ids, categories
@@ -282,11 +291,16 @@ class Sequence:
         for k, feature in enumerate(data.get("features", [])):
             props = feature.get("properties", {})
             if "id" not in props or "category" not in props:
-                raise PlissInputError(f"feature {k}: expected properties id and category", source=str(path))
+                raise PlissInputError(
+                    f"feature {k}: expected properties id and category", source=str(path)
+                )
             rings = feature["geometry"]["coordinates"]
             rooms.append(
-                {**props, "polygon": np.asarray(rings[0], dtype=float)[:-1],
-                 "holes": [np.asarray(r, dtype=float)[:-1] for r in rings[1:]]}
+                {
+                    **props,
+                    "polygon": np.asarray(rings[0], dtype=float)[:-1],
+                    "holes": [np.asarray(r, dtype=float)[:-1] for r in rings[1:]],
+                }
             )
         return rooms
 
@@ -298,7 +312,9 @@ class Sequence:
                 labels=labels,
                 names=tuple(str(n) for n in data["names"]),
                 geometry=GridGeometry(
-                    tuple(labels.shape), float(data["resolution"]), tuple(map(float, data["origin"][:2]))
+                    tuple(labels.shape),
+                    float(data["resolution"]),
+                    tuple(map(float, data["origin"][:2])),
                 ),
             )
 
@@ -361,12 +377,15 @@ class SequenceWriter:
         png_compression: int | None = None,
     ):
         self.path = Path(path)
-        self._png_params = [] if png_compression is None else [
-            cv2.IMWRITE_PNG_COMPRESSION, int(png_compression)]
+        self._png_params = (
+            [] if png_compression is None else [cv2.IMWRITE_PNG_COMPRESSION, int(png_compression)]
+        )
         self.meta = {
-            "format": FORMAT_NAME, "version": FORMAT_VERSION,
+            "format": FORMAT_NAME,
+            "version": FORMAT_VERSION,
             "n_frames": None if n_frames is None else int(n_frames),
-            "frame_rate": float(frame_rate), "label_names": list(label_names),
+            "frame_rate": float(frame_rate),
+            "label_names": list(label_names),
         }
         if camera is not None:
             self.meta["camera"] = asdict(camera)
@@ -390,7 +409,9 @@ class SequenceWriter:
             frames = self.tmp / "frames"
             if not any(frames.iterdir()):
                 frames.rmdir()
-            (self.tmp / "sequence.json").write_text(json.dumps(self.meta, indent=2), encoding="utf-8")
+            (self.tmp / "sequence.json").write_text(
+                json.dumps(self.meta, indent=2), encoding="utf-8"
+            )
         return self._context.__exit__(exc_type, exc, tb)
 
     def set_n_frames(self, n_frames: int, *, frame_rate: float | None = None) -> None:
@@ -410,8 +431,10 @@ class SequenceWriter:
             name = f"{int(old):0{FRAME_DIGITS}d}.png"
             os.replace(folder / name, folder / f"old-{name}")
         for new, old in enumerate(order):
-            os.replace(folder / f"old-{int(old):0{FRAME_DIGITS}d}.png",
-                       folder / f"{new:0{FRAME_DIGITS}d}.png")
+            os.replace(
+                folder / f"old-{int(old):0{FRAME_DIGITS}d}.png",
+                folder / f"{new:0{FRAME_DIGITS}d}.png",
+            )
 
     def _check_length(self, name: str, n: int) -> None:
         if self.meta["n_frames"] is None:
@@ -441,8 +464,11 @@ class SequenceWriter:
         """Write ``ranges`` ``(T, B)`` metres and set the laser parameters."""
         self._check_length("scans", len(ranges))
         np.savez_compressed(
-            self.tmp / "scans.npz", ranges=np.asarray(ranges), angle_min=laser.angle_min,
-            angle_increment=laser.angle_increment, range_min=laser.range_min,
+            self.tmp / "scans.npz",
+            ranges=np.asarray(ranges),
+            angle_min=laser.angle_min,
+            angle_increment=laser.angle_increment,
+            range_min=laser.range_min,
             range_max=laser.range_max,
         )
         self.meta["laser"] = asdict(laser)
@@ -460,23 +486,32 @@ class SequenceWriter:
                 hole = np.asarray(hole, dtype=float).tolist()
                 rings.append([*hole, hole[0]])
             props = {k: v for k, v in room.items() if k not in ("polygon", "holes")}
-            features.append({"type": "Feature", "properties": props,
-                             "geometry": {"type": "Polygon", "coordinates": rings}})
+            features.append(
+                {
+                    "type": "Feature",
+                    "properties": props,
+                    "geometry": {"type": "Polygon", "coordinates": rings},
+                }
+            )
         collection = {"type": "FeatureCollection", "features": features}
         (self.tmp / "rooms.geojson").write_text(json.dumps(collection), encoding="utf-8")
 
     def write_label_grid(self, labels: np.ndarray, names, geometry: GridGeometry) -> None:
         np.savez_compressed(
-            self.tmp / "label_grid.npz", labels=np.asarray(labels, dtype=np.int32),
-            names=np.array(list(names), dtype=str), resolution=geometry.resolution,
+            self.tmp / "label_grid.npz",
+            labels=np.asarray(labels, dtype=np.int32),
+            names=np.array(list(names), dtype=str),
+            resolution=geometry.resolution,
             origin=np.array([*geometry.origin, 0.0]),
         )
 
     def write_features(self, features: FeatureMap) -> None:
         self._check_length("feature visibility", len(features.visible_indptr) - 1)
         np.savez_compressed(
-            self.tmp / "features.npz", points=features.points,
-            visible_indptr=features.visible_indptr, visible_indices=features.visible_indices,
+            self.tmp / "features.npz",
+            points=features.points,
+            visible_indptr=features.visible_indptr,
+            visible_indices=features.visible_indices,
         )
 
     def write_viewed(self, fractions: np.ndarray, room_ids: np.ndarray) -> None:

@@ -1,0 +1,158 @@
+"""The online run-length filter shared by the exact and the particle change-point detectors.
+
+At time ``t`` the run length ``c_t`` is the number of samples of the current segment before
+``y_t``: ``c_t = 0`` means ``y_t`` starts a new segment (a change point at ``t``). The filter keeps
+``log p(c_t | y_{0:t})`` for a set of hypotheses in log space and updates it with eq. 2-4 and
+6 of the PLISS paper::
+
+    p(c_t = 0,     y_t | ...) = p(y_t | prior)       * sum_r H(r + 1) p(c_{t-1} = r | ...)
+    p(c_t = r + 1, y_t | ...) = p(y_t | segment r)   * (1 - H(r + 1)) p(c_{t-1} = r | ...)
+
+Beside the sum it runs the max-product recursion of Fearnhead and Liu's online Viterbi, so the
+MAP segmentation is available at any time by backtracking stored pointers (one int per step).
+
+Subclasses decide which hypotheses survive a step (:meth:`RunLengthFilter._reduce`).
+Hypotheses are ordered by increasing run length; every hypothesis is a segment defined by its
+start frame, so one statistic serves it whatever path led there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.special import logsumexp
+
+from pliss.changepoint.hazard import Hazard
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """What one update of the filter says about the newest sample.
+
+    Attributes
+    ----------
+    t : int
+        0-based index of the sample.
+    cp_probability : float
+        ``p(c_t = 0 | y_{0:t})``: probability that a segment starts at ``t`` (1 at ``t = 0``).
+    map_run_length : int
+        Most probable run length ``c_t``.
+    log_evidence : float
+        ``log p(y_t | y_{0:t-1})``.
+    n_hypotheses : int
+        Hypotheses kept after the step.
+    """
+
+    t: int
+    cp_probability: float
+    map_run_length: int
+    log_evidence: float
+    n_hypotheses: int
+
+
+def log1mexp(log_p: np.ndarray) -> np.ndarray:
+    """``log(1 - exp(log_p))`` for ``log_p <= 0``, accurate near both ends."""
+    log_p = np.asarray(log_p, dtype=float)
+    return np.where(log_p > -0.693, np.log(-np.expm1(log_p)), np.log1p(-np.exp(log_p)))
+
+
+class RunLengthFilter:
+    """Online run-length posterior over an observation model and a hazard.
+
+    Parameters
+    ----------
+    model : ObservationModel
+        See :mod:`pliss.changepoint.models.base`.
+    hazard : Hazard
+        See :mod:`pliss.changepoint.hazard`.
+    record_threshold : float, optional
+        If given, keep ``(t, run_length, probability)`` of every hypothesis at least this
+        probable, for plots of the posterior (:meth:`posterior_triplets`).
+    """
+
+    def __init__(self, model: Any, hazard: Hazard, *, record_threshold: float | None = None):
+        self.model = model
+        self.hazard = hazard
+        self.record_threshold = record_threshold
+        self._prior = model.prior_state()
+        self.t = -1
+        self._states = None
+        self.run_lengths = np.zeros(0, dtype=np.int64)
+        self.log_probs = np.zeros(0)
+        self._log_max = np.zeros(0)
+        self._backpointers: list[int] = []
+        self._records: list[np.ndarray] = []
+
+    def _reduce(self, log_probs: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Indices of the hypotheses to keep and their new log probabilities, or None for all."""
+        return None
+
+    def update(self, x: Any) -> StepResult:
+        """Absorb one sample and return what the posterior says about it."""
+        x = self.model.check_sample(x)
+        self.t += 1
+        prior_updated = self.model.update(self._prior, x)
+        log_pred_new = float(self.model.log_predictive(self._prior, x)[0])
+        if self.t == 0:
+            log_joint = np.array([log_pred_new])
+            log_max = log_joint.copy()
+            run_lengths = np.zeros(1, dtype=np.int64)
+            states = prior_updated
+            self._backpointers.append(-1)
+        else:
+            log_pred = self.model.log_predictive(self._states, x)
+            log_h = self.hazard.log_hazard(self.run_lengths)
+            log_stay = log1mexp(log_h)
+            log_joint = np.concatenate(
+                [[logsumexp(self.log_probs + log_h) + log_pred_new],
+                 self.log_probs + log_stay + log_pred]
+            )
+            ended = self._log_max + log_h
+            best = int(np.argmax(ended))
+            self._backpointers.append(int(self.run_lengths[best]))
+            log_max = np.concatenate(
+                [[ended[best] + log_pred_new], self._log_max + log_stay + log_pred]
+            )
+            run_lengths = np.concatenate([[0], self.run_lengths + 1])
+            states = self.model.concat(prior_updated, self.model.update(self._states, x))
+        log_evidence = float(logsumexp(log_joint))
+        log_probs = log_joint - log_evidence
+        cp_probability = float(np.exp(log_probs[0]))
+        map_run_length = int(run_lengths[np.argmax(log_probs)])
+        if self.record_threshold is not None:
+            keep = log_probs >= np.log(self.record_threshold)
+            self._records.append(np.column_stack(
+                [np.full(keep.sum(), self.t), run_lengths[keep], np.exp(log_probs[keep])]))
+        reduced = self._reduce(log_probs)
+        if reduced is not None:
+            indices, log_probs = reduced
+            run_lengths, log_max = run_lengths[indices], log_max[indices]
+            states = self.model.take(states, indices)
+        self.run_lengths, self.log_probs, self._states = run_lengths, log_probs, states
+        self._log_max = log_max - log_max.max()
+        return StepResult(self.t, cp_probability, map_run_length, log_evidence,
+                          int(run_lengths.shape[0]))
+
+    def changepoints(self) -> np.ndarray:
+        """MAP segmentation of the samples so far: the first index of each segment but 0."""
+        if self.t < 0:
+            return np.zeros(0, dtype=np.int64)
+        starts = []
+        end = self.t
+        run_length = int(self.run_lengths[np.argmax(self._log_max)])
+        while True:
+            start = end - run_length
+            if start <= 0:
+                break
+            starts.append(start)
+            end = start - 1
+            run_length = self._backpointers[start]
+        return np.array(starts[::-1], dtype=np.int64)
+
+    def posterior_triplets(self) -> np.ndarray:
+        """``(K, 3)`` rows ``(t, run_length, probability)`` recorded so far."""
+        if not self._records:
+            return np.zeros((0, 3))
+        return np.concatenate(self._records)

@@ -1,0 +1,54 @@
+"""Hazard functions: the prior probability that a segment ends at the next sample.
+
+A hazard maps the run lengths of the current hypotheses to ``log H(r + 1)``, the log
+probability that a segment which has lasted ``r + 1`` samples ends before the next one
+(eq. 4 of the PLISS paper). Any object with a ``log_hazard(run_lengths)`` method serves.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from pliss._validation import check_positive
+from pliss.errors import PlissInputError
+
+
+class Hazard(Protocol):
+    """What the change-point filters need of a hazard."""
+
+    def log_hazard(self, run_lengths: np.ndarray) -> np.ndarray:
+        """``log H(r + 1)`` for run lengths ``(n,)`` int; returns ``(n,)`` float."""
+        ...
+
+
+class ConstantHazard:
+    """``H = 1 / lambda``: segment lengths are geometric with mean ``lambda`` samples.
+
+    Parameters
+    ----------
+    expected_length : float
+        ``lambda``, the expected segment length in samples; must be > 1.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ConstantHazard(expected_length=250).log_hazard(np.arange(3)).round(3)
+    array([-5.521, -5.521, -5.521])
+    """
+
+    def __init__(self, expected_length: float = 250.0):
+        expected_length = check_positive(expected_length, "expected_length")
+        if expected_length <= 1:
+            raise PlissInputError(
+                f"expected_length: expected a segment length > 1 sample, got {expected_length}"
+            )
+        self.expected_length = expected_length
+        self._log_h = -np.log(expected_length)
+
+    def __repr__(self) -> str:
+        return f"ConstantHazard(expected_length={self.expected_length:g})"
+
+    def log_hazard(self, run_lengths: np.ndarray) -> np.ndarray:
+        return np.full(np.shape(run_lengths), self._log_h)

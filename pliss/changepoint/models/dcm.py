@@ -1,0 +1,174 @@
+"""DCM (multivariate Polya) segments with an online, regularised parameter, as PLISS uses them.
+
+Each segment's histograms are i.i.d. DCM with a parameter ``alpha`` of its own (eq. 9-12 of the
+PLISS paper). A new segment starts at the prior ``alpha0``; after every histogram the segment's
+``alpha`` takes ``n_iter`` steps of Minka's fixed point (eq. 13), warm-started from its previous
+value, on the segment's sufficient statistics (per-word histograms of counts, see
+:mod:`pliss.changepoint.polya`), so an update costs the same whatever the segment's length.
+
+Regularisation
+--------------
+The plain maximum-likelihood ``alpha`` of one or two histograms is degenerate (words not yet
+seen get ``alpha_w -> 0`` and any later histogram containing them has probability 0). Each
+``alpha_w`` therefore has a Gamma prior with mode ``alpha0_w``: shape ``1 + tau alpha0_w`` and
+rate ``tau``, which turns eq. 13 into the MAP fixed point::
+
+    alpha_w <- (alpha_w S_w + tau alpha0_w) / (S + tau)
+
+with ``S_w = sum_d [psi(n_dw + alpha_w) - psi(alpha_w)]`` and ``S = sum_d [psi(n_d + A) - psi(A)]``.
+``tau = prior_strength * mean_d [psi(n_d + A0) - psi(A0)]``: the prior weighs as much as
+``prior_strength`` histograms, so a one-frame segment sits between ``alpha0`` and its data and
+a long one is dominated by its data.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from scipy.special import digamma
+
+from pliss._validation import check_positive
+from pliss.changepoint.models.dirichlet_multinomial import check_counts
+from pliss.changepoint.polya import DEFAULT_CAP, check_alpha, dcm_log_pmf_sparse
+
+
+class DCMModel:
+    """Observation model of DCM segments with online regularised ``alpha``.
+
+    Parameters
+    ----------
+    alpha0 : (W,) float > 0
+        Prior parameter, the ``alpha`` of a new segment (PLISS learns it from a sample of
+        unlabeled histograms).
+    prior_strength : float
+        Weight of the prior in histograms (see the module docstring). Default 1.
+    n_iter : int
+        Fixed-point steps per histogram. Default 1, as in the paper's online rule.
+    cap : int
+        Counts below ``cap`` are kept as dense exceedance counts, larger ones in an exact
+        sparse tail; only speed depends on it.
+
+    Examples
+    --------
+    >>> model = DCMModel(alpha0=np.full(4, 0.5))
+    >>> state = model.update(model.prior_state(), np.array([5, 0, 0, 1]))
+    >>> bool(model.log_predictive(state, np.array([5, 0, 0, 1]))[0]
+    ...      > model.log_predictive(model.prior_state(), np.array([5, 0, 0, 1]))[0])
+    True
+    """
+
+    name = "dcm"
+
+    def __init__(self, *, alpha0, prior_strength: float = 1.0, n_iter: int = 1,
+                 cap: int = DEFAULT_CAP):
+        self.alpha0 = check_alpha(alpha0, "alpha0")
+        self.dim = self.alpha0.shape[0]
+        self.prior_strength = check_positive(prior_strength, "prior_strength")
+        self.n_iter = int(check_positive(n_iter, "n_iter", integer=True))
+        self.cap = int(check_positive(cap, "cap", integer=True))
+        self._a0_sum = float(self.alpha0.sum())
+        # Registries of the distinct totals and of the distinct (word, count >= cap) pairs
+        # seen so far; states keep multiplicities per registered column.
+        self._total_values: list[int] = []
+        self._total_index: dict[int, int] = {}
+        self._tail_words: list[int] = []
+        self._tail_values: list[int] = []
+        self._tail_index: dict[tuple[int, int], int] = {}
+
+    def __repr__(self) -> str:
+        return (f"DCMModel(dim={self.dim}, |alpha0|={self._a0_sum:.4g}, "
+                f"prior_strength={self.prior_strength:g}, n_iter={self.n_iter})")
+
+    def check_sample(self, x: Any) -> np.ndarray:
+        return check_counts(x, self.dim)
+
+    def prior_state(self) -> dict:
+        return {
+            "alpha": self.alpha0[None, :].copy(),
+            "exceed": np.zeros((1, self.dim, self.cap)),
+            "n_docs": np.zeros(1),
+            "totals": np.zeros((1, len(self._total_values))),
+            "tail": np.zeros((1, len(self._tail_values))),
+        }
+
+    def log_predictive(self, state: dict, x: np.ndarray) -> np.ndarray:
+        return dcm_log_pmf_sparse(x, state["alpha"])
+
+    def update(self, state: dict, x: np.ndarray) -> dict:
+        total_col = self._register_total(int(x.sum()))
+        tail_cols = [self._register_tail(int(w), int(x[w])) for w in np.flatnonzero(x >= self.cap)]
+        totals = _pad_columns(state["totals"], len(self._total_values))
+        tail = _pad_columns(state["tail"], len(self._tail_values))
+        totals[:, total_col] += 1.0
+        if tail_cols:
+            tail[:, tail_cols] += 1.0
+        exceed = state["exceed"] + (x[:, None] > np.arange(self.cap)[None, :])[None]
+        new = {"exceed": exceed, "n_docs": state["n_docs"] + 1.0, "totals": totals, "tail": tail}
+        alpha = state["alpha"]
+        for _ in range(self.n_iter):
+            alpha = self._fixed_point(new, alpha)
+        new["alpha"] = alpha
+        return new
+
+    def concat(self, first: dict, second: dict) -> dict:
+        out = {}
+        for key in first:
+            a, b = first[key], second[key]
+            if key in ("totals", "tail"):
+                width = max(a.shape[1], b.shape[1])
+                a, b = _pad_columns(a, width), _pad_columns(b, width)
+            out[key] = np.concatenate([a, b])
+        return out
+
+    def take(self, state: dict, indices: np.ndarray) -> dict:
+        return {key: value[indices] for key, value in state.items()}
+
+    # -- internals ---------------------------------------------------------------------------
+    def _register_total(self, total: int) -> int:
+        if total not in self._total_index:
+            self._total_index[total] = len(self._total_values)
+            self._total_values.append(total)
+        return self._total_index[total]
+
+    def _register_tail(self, word: int, count: int) -> int:
+        key = (word, count)
+        if key not in self._tail_index:
+            self._tail_index[key] = len(self._tail_values)
+            self._tail_words.append(word)
+            self._tail_values.append(count)
+        return self._tail_index[key]
+
+    def _fixed_point(self, state: dict, alpha: np.ndarray) -> np.ndarray:
+        """One regularised fixed-point step for every hypothesis; ``alpha`` is ``(N, W)``."""
+        j = np.arange(self.cap)
+        numerator = (state["exceed"] / (alpha[:, :, None] + j)).sum(axis=2)
+        tail = state["tail"]
+        if tail.shape[1]:
+            words = np.asarray(self._tail_words)
+            values = np.asarray(self._tail_values, dtype=float)
+            a = alpha[:, words]
+            contribution = tail * (digamma(values + a) - digamma(self.cap + a))
+            for col, word in enumerate(words):
+                numerator[:, word] += contribution[:, col]
+        totals_values = np.asarray(self._total_values, dtype=float)
+        mult = state["totals"]
+        a_sum = alpha.sum(axis=1)
+        denominator = (mult * (digamma(totals_values[None, :] + a_sum[:, None])
+                               - digamma(a_sum)[:, None])).sum(axis=1)
+        per_doc_prior = (mult * (digamma(totals_values + self._a0_sum)
+                                 - digamma(self._a0_sum))[None, :]).sum(axis=1)
+        tau = self.prior_strength * per_doc_prior / np.maximum(state["n_docs"], 1.0)
+        scale = denominator + tau
+        empty = scale <= 0  # only all-zero histograms so far: nothing to learn from
+        new = (alpha * numerator + tau[:, None] * self.alpha0[None, :]) / np.where(
+            empty, 1.0, scale)[:, None]
+        return np.where(empty[:, None], alpha, new)
+
+
+def _pad_columns(array: np.ndarray, width: int) -> np.ndarray:
+    if array.shape[1] == width:
+        return array.copy()
+    out = np.zeros((array.shape[0], width))
+    out[:, : array.shape[1]] = array
+    return out

@@ -1,0 +1,99 @@
+"""Gaussian data with unknown mean and variance per segment (Normal-Gamma prior).
+
+Each of the ``D`` dimensions is independent with its own mean and precision; the prior on
+``(mu, tau)`` is ``Normal(mu | mu0, 1 / (kappa0 tau)) Gamma(tau | alpha0, beta0)`` and the
+posterior predictive of the next sample is a Student-t with ``2 alpha`` degrees of freedom,
+location ``mu`` and squared scale ``beta (kappa + 1) / (alpha kappa)`` (Murphy 2007, eq. 110).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from scipy.special import gammaln
+
+from pliss._validation import check_array, check_positive
+from pliss.changepoint.models.base import stack_fields, take_fields
+from pliss.errors import PlissInputError
+
+
+class GaussianModel:
+    """Normal-Gamma observation model for ``(D,)`` real vectors (``D = 1`` for a series).
+
+    Parameters
+    ----------
+    dim : int
+        Dimension ``D`` of each sample.
+    mu0 : float or (D,) array
+        Prior mean.
+    kappa0 : float
+        Prior pseudo-count on the mean (> 0).
+    alpha0, beta0 : float or (D,) array
+        Prior Gamma shape and rate of each dimension's precision (> 0).
+
+    Examples
+    --------
+    >>> model = GaussianModel(dim=1)
+    >>> state = model.prior_state()
+    >>> float(model.log_predictive(state, np.array([0.0]))[0].round(4))
+    -1.3863
+    """
+
+    name = "gaussian"
+
+    def __init__(self, *, dim: int = 1, mu0=0.0, kappa0: float = 1.0, alpha0=1.0, beta0=1.0):
+        self.dim = int(check_positive(dim, "dim", integer=True))
+        self.mu0 = np.broadcast_to(np.asarray(mu0, dtype=float), (self.dim,)).copy()
+        self.kappa0 = check_positive(kappa0, "kappa0")
+        self.alpha0 = np.broadcast_to(np.asarray(alpha0, dtype=float), (self.dim,)).copy()
+        self.beta0 = np.broadcast_to(np.asarray(beta0, dtype=float), (self.dim,)).copy()
+        for name in ("alpha0", "beta0"):
+            value = getattr(self, name)
+            if not (np.all(np.isfinite(value)) and np.all(value > 0)):
+                raise PlissInputError(f"{name}: expected values > 0, got {value}")
+
+    def __repr__(self) -> str:
+        return (f"GaussianModel(dim={self.dim}, mu0={self.mu0.tolist()}, kappa0={self.kappa0:g}, "
+                f"alpha0={self.alpha0.tolist()}, beta0={self.beta0.tolist()})")
+
+    def check_sample(self, x: Any) -> np.ndarray:
+        x = check_array(x, "sample", ndim=(0, 1)).reshape(-1)
+        if x.shape[0] != self.dim:
+            raise PlissInputError(f"sample: expected {self.dim} values, got {x.shape[0]}")
+        return x
+
+    def prior_state(self) -> dict:
+        return {
+            "mu": self.mu0[None, :].copy(),
+            "kappa": np.array([self.kappa0]),
+            "alpha": np.array([self.alpha0[0]]) if np.all(self.alpha0 == self.alpha0[0])
+            else self.alpha0[None, :].copy(),
+            "beta": self.beta0[None, :].copy(),
+        }
+
+    def log_predictive(self, state: dict, x: np.ndarray) -> np.ndarray:
+        mu, kappa, alpha, beta = state["mu"], state["kappa"], state["alpha"], state["beta"]
+        alpha_d = alpha[:, None] if alpha.ndim == 1 else alpha
+        df = 2.0 * alpha_d
+        scale2 = beta * (kappa[:, None] + 1.0) / (alpha_d * kappa[:, None])
+        z2 = (x[None, :] - mu) ** 2 / (scale2 * df)
+        log_pdf = (gammaln(0.5 * (df + 1.0)) - gammaln(0.5 * df)
+                   - 0.5 * np.log(np.pi * df * scale2) - 0.5 * (df + 1.0) * np.log1p(z2))
+        return log_pdf.sum(axis=1)
+
+    def update(self, state: dict, x: np.ndarray) -> dict:
+        mu, kappa, alpha, beta = state["mu"], state["kappa"], state["alpha"], state["beta"]
+        k = kappa[:, None]
+        return {
+            "mu": (k * mu + x[None, :]) / (k + 1.0),
+            "kappa": kappa + 1.0,
+            "alpha": alpha + 0.5,
+            "beta": beta + k * (x[None, :] - mu) ** 2 / (2.0 * (k + 1.0)),
+        }
+
+    def concat(self, first: dict, second: dict) -> dict:
+        return stack_fields(first, second)
+
+    def take(self, state: dict, indices: np.ndarray) -> dict:
+        return take_fields(state, indices)

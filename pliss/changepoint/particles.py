@@ -1,0 +1,51 @@
+"""Rao-Blackwellized particle change-point detection (PLISS section IV.D).
+
+At most ``N`` run-length hypotheses (particles) survive each step. The segment parameters are
+integrated out, so a particle is just a run length with its segment statistic, and particles
+never duplicate: Fearnhead and Clifford's optimal resampling
+(:func:`pliss.changepoint.resampling.fearnhead_clifford`) keeps the heavy ones as they are and
+resamples the light ones without replacement. Time and memory per step are O(N), whatever
+the length of the stream.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from pliss._validation import as_generator, check_positive
+from pliss.changepoint.filter import RunLengthFilter
+from pliss.changepoint.hazard import Hazard
+from pliss.changepoint.resampling import fearnhead_clifford
+
+
+class ParticleBOCPD(RunLengthFilter):
+    """Change-point detection with at most ``n_particles`` run-length hypotheses.
+
+    Parameters
+    ----------
+    model : ObservationModel
+    hazard : Hazard
+    n_particles : int
+        ``N``, the most hypotheses kept (the paper uses 100).
+    rng : int or numpy.random.Generator, optional
+        Seed of the resampling; one seed reproduces a run.
+    record_threshold : float, optional
+        See :class:`RunLengthFilter`.
+    """
+
+    def __init__(self, model: Any, hazard: Hazard, *, n_particles: int = 100, rng=None,
+                 record_threshold: float | None = None):
+        super().__init__(model, hazard, record_threshold=record_threshold)
+        self.n_particles = int(check_positive(n_particles, "n_particles", integer=True))
+        self.rng = as_generator(rng)
+
+    def _reduce(self, log_probs: np.ndarray):
+        if log_probs.shape[0] <= self.n_particles:
+            return None
+        weights = np.exp(log_probs - log_probs.max())
+        indices, new_weights = fearnhead_clifford(weights / weights.sum(), self.n_particles,
+                                                  self.rng)
+        with np.errstate(divide="ignore"):
+            return indices, np.log(new_weights)

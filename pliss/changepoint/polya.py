@@ -1,0 +1,311 @@
+"""The Dirichlet compound multinomial (multivariate Polya) distribution.
+
+The log mass of a histogram ``y`` of ``n`` counts over ``W`` words is eq. 12 of the PLISS
+paper (here with its full normaliser, the multinomial coefficient)::
+
+    log P(y | alpha) = log n! - sum_w log n_w! + lgamma(A) - lgamma(n + A)
+                       + sum_w [lgamma(n_w + alpha_w) - lgamma(alpha_w)],   A = sum_w alpha_w
+
+Sufficient statistics
+---------------------
+Everything the likelihood of a *set* of histograms and its fixed-point and Newton fits need
+is, per word, the histogram of the count values that word took (how many frames had
+``n_dw = k``), plus the histogram of the frame totals. Since ``psi(k + a) - psi(a) =
+sum_{j<k} 1 / (a + j)``, the per-word count histogram is kept as *exceedance counts*
+``exceed[w, j] = #{d : n_dw > j}`` for ``j < cap`` (a dense ``(W, cap)`` array: each sum then
+costs a few divisions), and counts at or above ``cap`` are kept exactly in a sparse tail of
+``(word, count, multiplicity)`` triples. The cost of a fit is independent of how many frames
+the set holds. :class:`PolyaStatistics` holds one set; :mod:`pliss.changepoint.models.dcm`
+stacks many for the change-point filter.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.special import digamma, gammaln, polygamma
+
+from pliss._validation import check_array
+from pliss.errors import PlissInputError
+
+DEFAULT_CAP = 16
+
+
+def check_alpha(alpha, name: str = "alpha") -> np.ndarray:
+    """Validate a Dirichlet parameter: ``(W,)`` finite floats > 0."""
+    alpha = check_array(alpha, name, ndim=1)
+    if alpha.size == 0 or not np.all(alpha > 0):
+        raise PlissInputError(f"{name}: expected a non-empty vector of values > 0")
+    return alpha
+
+
+def log_multinomial_coefficient(counts: np.ndarray) -> np.ndarray:
+    """``log n! - sum_w log n_w!`` of histograms ``(..., W)``; returns ``(...)``."""
+    counts = np.asarray(counts, dtype=float)
+    return gammaln(counts.sum(axis=-1) + 1.0) - gammaln(counts + 1.0).sum(axis=-1)
+
+
+def dcm_log_pmf(counts: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """Log mass of histograms under a DCM (dense reference implementation).
+
+    Parameters
+    ----------
+    counts : (..., W) array of non-negative integers
+    alpha : (W,) array of float > 0
+
+    Returns
+    -------
+    (...) float
+        ``log P(counts | alpha)``, equal to ``scipy.stats.dirichlet_multinomial.logpmf``.
+    """
+    counts = np.asarray(counts, dtype=float)
+    a_sum = alpha.sum()
+    n = counts.sum(axis=-1)
+    return (log_multinomial_coefficient(counts) + gammaln(a_sum) - gammaln(n + a_sum)
+            + (gammaln(counts + alpha) - gammaln(alpha)).sum(axis=-1))
+
+
+def dcm_log_pmf_sparse(counts: np.ndarray, alphas: np.ndarray) -> np.ndarray:
+    """Log mass of one histogram under many DCMs, touching only the non-zero bins.
+
+    Parameters
+    ----------
+    counts : (W,) int
+        One histogram.
+    alphas : (N, W) float
+        One Dirichlet parameter per row.
+
+    Returns
+    -------
+    (N,) float
+    """
+    nonzero = np.flatnonzero(counts)
+    x = counts[nonzero].astype(float)
+    n = x.sum()
+    a_sum = alphas.sum(axis=1)
+    a_nz = alphas[:, nonzero]
+    coefficient = gammaln(n + 1.0) - gammaln(x + 1.0).sum()
+    return (coefficient + gammaln(a_sum) - gammaln(n + a_sum)
+            + (gammaln(a_nz + x) - gammaln(a_nz)).sum(axis=1))
+
+
+@dataclass
+class PolyaStatistics:
+    """Sufficient statistics of a set of histograms for DCM likelihoods and fits.
+
+    Attributes
+    ----------
+    n_docs : int
+        Number of histograms absorbed.
+    exceed : (W, cap) float
+        ``exceed[w, j]`` = number of histograms with ``n_w > j``.
+    tail : dict
+        ``(w, k) -> multiplicity`` for counts ``k >= cap`` (exact).
+    totals : dict
+        ``n -> multiplicity`` of histogram totals.
+    log_coefficient : float
+        Sum of the histograms' log multinomial coefficients.
+    """
+
+    dim: int
+    cap: int = DEFAULT_CAP
+    n_docs: int = 0
+    exceed: np.ndarray = field(default=None)
+    tail: dict = field(default_factory=dict)
+    totals: dict = field(default_factory=dict)
+    log_coefficient: float = 0.0
+
+    def __post_init__(self):
+        if self.exceed is None:
+            self.exceed = np.zeros((self.dim, self.cap))
+
+    @classmethod
+    def from_histograms(cls, histograms: np.ndarray, *, cap: int = DEFAULT_CAP) -> PolyaStatistics:
+        """Statistics of ``(M, W)`` count histograms."""
+        histograms = check_array(histograms, "histograms", ndim=2, nonnegative=True, integral=True)
+        stats = cls(dim=histograms.shape[1], cap=cap)
+        for row in histograms.astype(np.int64):
+            stats.add(row)
+        return stats
+
+    def add(self, counts: np.ndarray) -> None:
+        """Absorb one ``(W,)`` integer histogram (in place)."""
+        counts = np.asarray(counts, dtype=np.int64)
+        self.n_docs += 1
+        self.exceed += counts[:, None] > np.arange(self.cap)[None, :]
+        for w in np.flatnonzero(counts >= self.cap):
+            key = (int(w), int(counts[w]))
+            self.tail[key] = self.tail.get(key, 0) + 1
+        n = int(counts.sum())
+        self.totals[n] = self.totals.get(n, 0) + 1
+        self.log_coefficient += float(log_multinomial_coefficient(counts))
+
+    def _tail_arrays(self):
+        if not self.tail:
+            empty = np.zeros(0)
+            return empty.astype(np.int64), empty, empty
+        keys = np.array(list(self.tail.keys()), dtype=np.int64)
+        return keys[:, 0], keys[:, 1].astype(float), np.array(list(self.tail.values()), dtype=float)
+
+    def _total_arrays(self):
+        return (np.array(list(self.totals.keys()), dtype=float),
+                np.array(list(self.totals.values()), dtype=float))
+
+    def sums(self, alpha: np.ndarray, *, order: int) -> tuple[np.ndarray, float]:
+        """Per-word and total sums over histograms of a polygamma difference.
+
+        ``order=-1`` gives ``sum_d [lgamma(n_dw + a_w) - lgamma(a_w)]`` and
+        ``sum_d [lgamma(n_d + A) - lgamma(A)]``; ``order=0`` the digamma differences
+        (``psi``); ``order=1`` the trigamma differences.
+
+        Returns
+        -------
+        per_word : (W,) float
+        total : float
+        """
+        j = np.arange(self.cap)
+        shifted = alpha[:, None] + j[None, :]
+        if order == -1:
+            per_word = (self.exceed * np.log(shifted)).sum(axis=1)
+        elif order == 0:
+            per_word = (self.exceed / shifted).sum(axis=1)
+        else:
+            per_word = -(self.exceed / shifted**2).sum(axis=1)
+        words, values, mult = self._tail_arrays()
+        if words.size:
+            a = alpha[words]
+            f = _polygamma_difference(values + a, self.cap + a, order)
+            per_word = per_word + np.bincount(words, weights=mult * f, minlength=self.dim)
+        totals, tmult = self._total_arrays()
+        a_sum = alpha.sum()
+        total = float((tmult * _polygamma_difference(totals + a_sum, a_sum, order)).sum())
+        return per_word, total
+
+    def log_likelihood(self, alpha: np.ndarray) -> float:
+        """``sum_d log P(y_d | alpha)`` over the absorbed histograms."""
+        per_word, total = self.sums(alpha, order=-1)
+        return float(self.log_coefficient + per_word.sum() - total)
+
+
+def _polygamma_difference(x: np.ndarray, y: np.ndarray, order: int) -> np.ndarray:
+    """``f(x) - f(y)`` with ``f`` = lgamma (order -1), digamma (0) or trigamma (1)."""
+    if order == -1:
+        return gammaln(x) - gammaln(y)
+    if order == 0:
+        return digamma(x) - digamma(y)
+    return polygamma(1, x) - polygamma(1, y)
+
+
+@dataclass(frozen=True)
+class PolyaFit:
+    """Result of a DCM parameter fit.
+
+    Attributes
+    ----------
+    alpha : (W,) float
+        The estimate.
+    log_likelihood : float
+        ``sum_d log P(y_d | alpha)`` at the estimate (the prior term excluded).
+    n_iter : int
+        Iterations taken.
+    converged : bool
+        Whether the relative change fell below ``tol``.
+    """
+
+    alpha: np.ndarray
+    log_likelihood: float
+    n_iter: int
+    converged: bool
+
+
+def initial_alpha(stats: PolyaStatistics, floor: float = 1e-3) -> np.ndarray:
+    """A starting point for the fits: pooled word proportions times a moderate precision."""
+    mass = stats.exceed.sum(axis=1)  # sum_d n_dw for counts below the cap
+    words, values, mult = stats._tail_arrays()
+    if words.size:
+        mass = mass + np.bincount(words, weights=mult * (values - stats.cap), minlength=stats.dim)
+    proportions = (mass + floor) / (mass.sum() + floor * stats.dim)
+    return proportions * max(stats.dim / 4.0, 1.0)
+
+
+def fit_alpha(
+    stats: PolyaStatistics,
+    *,
+    method: str = "newton",
+    alpha_init: np.ndarray | None = None,
+    prior_alpha: np.ndarray | None = None,
+    prior_strength: float = 0.0,
+    tol: float = 1e-10,
+    max_iter: int = 1000,
+) -> PolyaFit:
+    """Maximum-likelihood (or MAP) DCM parameter from sufficient statistics.
+
+    Without a prior this maximises ``sum_d log P(y_d | alpha)`` by Minka's fixed point
+    (eq. 13 of the PLISS paper) or by Minka's Newton iteration, whose Hessian is a diagonal
+    plus a rank-one term and so costs O(W) per step. With ``prior_alpha`` and
+    ``prior_strength = tau > 0`` each ``alpha_w`` gets an independent Gamma prior of shape
+    ``1 + tau * prior_alpha_w`` and rate ``tau``, whose mode is ``prior_alpha_w``: this is the
+    regularisation the online segment models use (see :mod:`pliss.changepoint.models.dcm`).
+
+    Parameters
+    ----------
+    stats : PolyaStatistics
+    method : {"newton", "fixed-point"}
+    alpha_init : (W,) float, optional
+        Starting point; :func:`initial_alpha` when omitted.
+    prior_alpha : (W,) float, optional
+    prior_strength : float
+        ``tau`` (0: maximum likelihood).
+    tol : float
+        Stop when the largest relative change of ``alpha`` is below this.
+    max_iter : int
+
+    Returns
+    -------
+    PolyaFit
+    """
+    if method not in ("newton", "fixed-point"):
+        raise PlissInputError(f"method: expected 'newton' or 'fixed-point', got {method!r}")
+    if stats.n_docs == 0 and prior_strength == 0:
+        raise PlissInputError("stats: cannot fit a DCM to zero histograms without a prior")
+    alpha = initial_alpha(stats) if alpha_init is None else check_alpha(alpha_init, "alpha_init")
+    shape_minus_one = prior_strength * prior_alpha if prior_strength > 0 else 0.0
+    converged = False
+    n_iter = 0
+    for n_iter in range(1, max_iter + 1):  # noqa: B007 (n_iter is reported)
+        if method == "fixed-point":
+            new = fixed_point_step(stats, alpha, shape_minus_one, prior_strength)
+        else:
+            new = _newton_step(stats, alpha, shape_minus_one, prior_strength)
+        change = np.max(np.abs(new - alpha) / alpha)
+        alpha = new
+        if change < tol:
+            converged = True
+            break
+    return PolyaFit(alpha, stats.log_likelihood(alpha), n_iter, converged)
+
+
+def fixed_point_step(stats, alpha, shape_minus_one=0.0, rate=0.0) -> np.ndarray:
+    """One step of Minka's fixed point, with the Gamma-prior terms when given."""
+    numerator, denominator = stats.sums(alpha, order=0)
+    return (alpha * numerator + shape_minus_one) / (denominator + rate)
+
+
+def _newton_step(stats, alpha, shape_minus_one, rate) -> np.ndarray:
+    digamma_w, digamma_total = stats.sums(alpha, order=0)
+    trigamma_w, trigamma_total = stats.sums(alpha, order=1)
+    gradient = digamma_w - digamma_total + shape_minus_one / alpha - rate
+    q = trigamma_w - shape_minus_one / alpha**2  # diagonal of the Hessian
+    z = -trigamma_total  # the rank-one term: H = diag(q) + z 1 1^T
+    if np.any(q >= 0):  # a word never seen and no prior: fall back to the fixed point
+        return fixed_point_step(stats, alpha, shape_minus_one, rate)
+    b = np.sum(gradient / q) / (1.0 / z + np.sum(1.0 / q))
+    step = (gradient - b) / q
+    # Halve the step until alpha stays positive (Minka's safeguard).
+    scale = 1.0
+    while np.any(alpha - scale * step <= 0):
+        scale *= 0.5
+        if scale < 1e-10:
+            return fixed_point_step(stats, alpha, shape_minus_one, rate)
+    return alpha - scale * step

@@ -1,0 +1,100 @@
+"""Run a change-point detector over a whole series: the batch face of the online filters."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from pliss._validation import check_array, check_choice
+from pliss.changepoint.exact import ExactBOCPD
+from pliss.changepoint.hazard import ConstantHazard, Hazard
+from pliss.changepoint.particles import ParticleBOCPD
+
+METHODS = {"exact": ExactBOCPD, "particles": ParticleBOCPD}
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    """Change points of a series and the online posterior summaries per sample.
+
+    Attributes
+    ----------
+    changepoints : (K,) int
+        MAP segmentation: 0-based index of the first sample of each segment but the first.
+    cp_probability : (T,) float
+        ``p(c_t = 0 | y_{0:t})`` per sample (filtering, not smoothing).
+    map_run_length : (T,) int
+        Most probable run length per sample.
+    log_evidence : float
+        ``log p(y_{0:T-1})``.
+    """
+
+    changepoints: np.ndarray
+    cp_probability: np.ndarray
+    map_run_length: np.ndarray
+    log_evidence: float
+
+    @property
+    def n(self) -> int:
+        return int(self.cp_probability.shape[0])
+
+    def to_dict(self) -> dict:
+        """JSON-ready ``{"n", "changepoints", "cp_probability", "map_run_length"}``."""
+        return {
+            "n": self.n,
+            "changepoints": self.changepoints.tolist(),
+            "cp_probability": self.cp_probability.tolist(),
+            "map_run_length": self.map_run_length.tolist(),
+        }
+
+
+def segment(
+    data: Any,
+    model: Any,
+    *,
+    hazard: Hazard | None = None,
+    method: str = "exact",
+    n_particles: int = 100,
+    prune_threshold: float | None = None,
+    rng=None,
+) -> Segmentation:
+    """Detect change points in ``data`` online, one sample at a time.
+
+    Parameters
+    ----------
+    data : (T,) or (T, D) array
+        The series; each row is one sample for ``model``.
+    model : ObservationModel
+        E.g. :class:`~pliss.changepoint.GaussianModel` (``dim`` must match ``D``).
+    hazard : Hazard, optional
+        Defaults to :class:`ConstantHazard` with ``lambda = 250``.
+    method : {"exact", "particles"}
+    n_particles : int
+        With ``method="particles"``.
+    prune_threshold : float, optional
+        With ``method="exact"``.
+    rng : int or numpy.random.Generator, optional
+        With ``method="particles"``.
+
+    Returns
+    -------
+    Segmentation
+    """
+    check_choice(method, "method", METHODS)
+    data = check_array(data, "data", ndim=(1, 2), dtype=None, min_rows=1)
+    if data.ndim == 1:
+        data = data[:, None]
+    hazard = ConstantHazard(250.0) if hazard is None else hazard
+    if method == "exact":
+        detector = ExactBOCPD(model, hazard, prune_threshold=prune_threshold)
+    else:
+        detector = ParticleBOCPD(model, hazard, n_particles=n_particles, rng=rng)
+    steps = [detector.update(row) for row in data]
+    return Segmentation(
+        changepoints=detector.changepoints(),
+        cp_probability=np.array([s.cp_probability for s in steps]),
+        map_run_length=np.array([s.map_run_length for s in steps], dtype=np.int64),
+        log_evidence=float(sum(s.log_evidence for s in steps)),
+    )

@@ -1,0 +1,142 @@
+"""Change-point metrics: F1 with a margin over several annotators, segment covering, delays.
+
+F1 and covering follow the Turing Change Point Dataset benchmark (van den Burg and Williams,
+2020): index 0 counts as a change point in every set; a prediction matches at most one
+annotated point within ``margin`` samples (nearest first); precision is taken against the union
+of the annotations and recall is averaged over annotators.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from pliss.errors import PlissInputError
+
+
+def _as_annotators(annotations) -> list[list[int]]:
+    if isinstance(annotations, Mapping):
+        sets = list(annotations.values())
+    else:
+        sets = list(annotations)
+        if sets and np.isscalar(sets[0]):
+            sets = [sets]
+    if not sets:
+        raise PlissInputError("annotations: expected at least one annotator's change points")
+    return [sorted({int(v) for v in s}) for s in sets]
+
+
+def true_positives(truth: Iterable[int], predictions: Iterable[int], margin: int = 5) -> set[int]:
+    """Annotated points matched one-to-one by a prediction within ``margin`` (nearest first)."""
+    available = set(int(p) for p in predictions)
+    matched = set()
+    for tau in sorted(set(int(t) for t in truth)):
+        close = sorted((abs(tau - x), x) for x in available if abs(tau - x) <= margin)
+        if close:
+            matched.add(tau)
+            available.remove(close[0][1])
+    return matched
+
+
+def f1_score(annotations, predictions: Iterable[int], *, margin: int = 5) -> float:
+    """F1 of predicted change points against one or several annotators.
+
+    Parameters
+    ----------
+    annotations : list of int, list of lists, or {annotator: list}
+    predictions : iterable of int
+    margin : int
+        Samples a prediction may be off by.
+
+    Returns
+    -------
+    float in [0, 1]
+    """
+    annotators = [set(a) | {0} for a in _as_annotators(annotations)]
+    predicted = {int(p) for p in predictions} | {0}
+    union = set().union(*annotators)
+    precision = len(true_positives(union, predicted, margin)) / len(predicted)
+    recall = float(np.mean([len(true_positives(a, predicted, margin)) / len(a)
+                            for a in annotators]))
+    if precision + recall == 0:
+        return 0.0
+    return 2.0 * precision * recall / (precision + recall)
+
+
+def _segments(changepoints: Iterable[int], n: int) -> np.ndarray:
+    bounds = sorted({int(c) for c in changepoints if 0 < int(c) < n})
+    edges = np.array([0, *bounds, n])
+    return np.column_stack([edges[:-1], edges[1:]])
+
+
+def covering(annotations, predictions: Iterable[int], n: int) -> float:
+    """Segment covering of the predicted partition, averaged over annotators.
+
+    ``C(S, S') = 1/n sum_{A in S} |A| max_{A' in S'} |A & A'| / |A | A'|`` with ``S`` an
+    annotated partition and ``S'`` the predicted one, both of ``range(n)``.
+    """
+    predicted = _segments(predictions, n)
+    scores = []
+    for truth in _as_annotators(annotations):
+        total = 0.0
+        for start, end in _segments(truth, n):
+            inter = np.clip(np.minimum(end, predicted[:, 1]) - np.maximum(start, predicted[:, 0]),
+                            0, None)
+            union = (end - start) + (predicted[:, 1] - predicted[:, 0]) - inter
+            total += (end - start) * np.max(inter / union)
+        scores.append(total / n)
+    return float(np.mean(scores))
+
+
+@dataclass(frozen=True)
+class ChangepointMatch:
+    """One-to-one matching of predictions to true change points within a tolerance."""
+
+    correct: int
+    false_positive: int
+    false_negative: int
+
+    @property
+    def percent(self) -> float:
+        """Correct as a percentage of the true change points."""
+        total = self.correct + self.false_negative
+        return 100.0 * self.correct / total if total else 100.0
+
+    def to_dict(self) -> dict:
+        return {"correct": self.correct, "false_positive": self.false_positive,
+                "false_negative": self.false_negative, "percent": self.percent}
+
+
+def match_changepoints(truth: Iterable[int], predictions: Iterable[int], *,
+                       margin: int = 20) -> ChangepointMatch:
+    """Count correct, false-positive and false-negative change points (index 0 excluded)."""
+    truth = {int(t) for t in truth if int(t) != 0}
+    predictions = {int(p) for p in predictions if int(p) != 0}
+    correct = len(true_positives(truth, predictions, margin))
+    return ChangepointMatch(correct, len(predictions) - correct, len(truth) - correct)
+
+
+def detection_delays(truth: Iterable[int], map_run_length: np.ndarray, *,
+                     margin: int = 5) -> np.ndarray:
+    """Samples after each true change point until the online MAP run length finds it.
+
+    The change at ``tau`` is found at the first ``t >= tau`` whose MAP segment starts within
+    ``margin`` of ``tau`` (``|t - map_run_length[t] - tau| <= margin``), before the next change.
+
+    Returns
+    -------
+    (K,) float
+        Delay per true change point; ``nan`` where it was never found.
+    """
+    map_run_length = np.asarray(map_run_length)
+    n = map_run_length.shape[0]
+    starts = np.arange(n) - map_run_length
+    truth = sorted(int(t) for t in truth if 0 < int(t) < n)
+    delays = []
+    for k, tau in enumerate(truth):
+        end = truth[k + 1] if k + 1 < len(truth) else n
+        hits = np.flatnonzero(np.abs(starts[tau:end] - tau) <= margin)
+        delays.append(float(hits[0]) if hits.size else np.nan)
+    return np.array(delays)

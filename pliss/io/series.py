@@ -1,0 +1,106 @@
+"""Read a numeric series from CSV or NumPy files, with errors that name the row and column."""
+
+from __future__ import annotations
+
+import csv
+import os
+from pathlib import Path
+
+import numpy as np
+
+from pliss.errors import PlissInputError
+
+
+def read_series(path: str | os.PathLike) -> np.ndarray:
+    """Read a series as a ``(T, D)`` float array.
+
+    Parameters
+    ----------
+    path : path-like
+        ``.csv`` (one column per dimension; a header row of names is optional), ``.npy``
+        (array of shape ``(T,)`` or ``(T, D)``) or ``.npz`` (array ``data``).
+
+    Raises
+    ------
+    PlissInputError
+        Empty file, ragged rows, a non-numeric cell, NaN or infinity, wrong dimensionality.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise PlissInputError("no such file", source=str(path))
+    suffix = path.suffix.lower()
+    if suffix == ".npy":
+        data = _load_npy(path)
+    elif suffix == ".npz":
+        try:
+            with np.load(path, allow_pickle=False) as archive:
+                if "data" not in archive:
+                    raise PlissInputError(
+                        f"expected an array named 'data', found {sorted(archive.files)}",
+                        source=str(path))
+                data = archive["data"]
+        except (OSError, ValueError) as exc:
+            raise PlissInputError(f"cannot read as .npz ({exc})", source=str(path)) from None
+    else:
+        data = _read_csv(path)
+    if data.dtype.kind not in "biuf":
+        raise PlissInputError(f"expected numbers, got dtype {data.dtype}", source=str(path))
+    if data.ndim == 1:
+        data = data[:, None]
+    if data.ndim != 2:
+        raise PlissInputError(f"expected shape (T,) or (T, D), got {data.shape}", source=str(path))
+    if data.shape[0] == 0 or data.shape[1] == 0:
+        raise PlissInputError("the series is empty", source=str(path))
+    data = data.astype(float)
+    bad = ~np.isfinite(data)
+    if bad.any():
+        row, col = np.argwhere(bad)[0]
+        raise PlissInputError(
+            f"row {row}, column {col}: expected a finite number, got {data[row, col]}",
+            source=str(path))
+    return data
+
+
+def _load_npy(path: Path) -> np.ndarray:
+    try:
+        return np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        raise PlissInputError(f"cannot read as .npy ({exc})", source=str(path)) from None
+
+
+def _read_csv(path: Path) -> np.ndarray:
+    try:
+        with path.open(newline="", encoding="utf-8") as handle:
+            rows = [row for row in csv.reader(handle) if row and any(c.strip() for c in row)]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PlissInputError(f"cannot read as CSV ({exc})", source=str(path)) from None
+    if not rows:
+        raise PlissInputError("the file is empty", source=str(path))
+    start = 0
+    try:
+        [float(c) for c in rows[0]]
+    except ValueError:
+        start = 1  # a header row
+    width = len(rows[0])
+    values = []
+    for k, row in enumerate(rows[start:], start=start + 1):
+        if len(row) != width:
+            raise PlissInputError(f"line {k}: expected {width} columns, got {len(row)}",
+                                  source=str(path))
+        try:
+            values.append([float(c) for c in row])
+        except ValueError:
+            bad = next(c for c in row if not _is_number(c))
+            raise PlissInputError(f"line {k}: expected a number, got {bad!r}",
+                                  source=str(path)) from None
+    if not values:
+        raise PlissInputError("the file has a header but no data rows", source=str(path))
+    return np.array(values)
+
+
+def _is_number(cell: str) -> bool:
+    try:
+        float(cell)
+    except ValueError:
+        return False
+    return True

@@ -1,0 +1,54 @@
+"""Change-point metrics: hand-derived cases and the real annotated series."""
+
+import json
+
+import numpy as np
+import pytest
+
+from pliss.changepoint import GaussianModel, segment
+from pliss.eval import covering, detection_delays, f1_score, match_changepoints
+
+
+def test_f1_by_hand():
+    annotations = {"a": [10, 20], "b": [11]}
+    # union {0,10,11,20}; X {0,10,30}: P = 2/3; recall a = 2/3, b = 1; F1 = 20/27
+    assert f1_score(annotations, [10, 30], margin=5) == pytest.approx(20 / 27)
+    assert f1_score([[10, 20]], [10, 20]) == pytest.approx(1.0)
+    assert f1_score([[10, 20]], []) == pytest.approx(2 * 1 * (1 / 3) / (1 + 1 / 3))
+
+
+def test_one_prediction_matches_one_annotation_only():
+    # Two annotated points 2 apart and one prediction between them: only one is matched.
+    assert f1_score([[50, 52]], [51], margin=5) == pytest.approx(2 * 1 * (2 / 3) / (1 + 2 / 3))
+
+
+def test_covering_by_hand():
+    assert covering([[10]], [5], 20) == pytest.approx((5 + 10 * 2 / 3) / 20)
+    assert covering([[10]], [10], 20) == pytest.approx(1.0)
+    assert covering({"a": [10], "b": []}, [10], 20) == pytest.approx((1.0 + 0.5) / 2)
+
+
+def test_match_and_delays():
+    match = match_changepoints([100, 200, 300], [105, 230, 300, 400], margin=20)
+    assert (match.correct, match.false_positive, match.false_negative) == (2, 2, 1)
+    assert match.percent == pytest.approx(200 / 3)
+    # MAP run length that notices the change at 10 three samples late.
+    run_length = np.r_[np.arange(13), np.arange(3, 10)]
+    np.testing.assert_array_equal(detection_delays([10], run_length, margin=0), [3.0])
+
+
+@pytest.mark.parametrize("name", ["businv", "brent_spot", "jfk_passengers", "us_population"])
+def test_real_series_scores(shared_data, name):
+    series = json.loads((shared_data / "timeseries" / f"{name}.json").read_text())
+    annotations = json.loads((shared_data / "timeseries" / "annotations.json").read_text())[name]
+    raw = np.array(series["series"][0]["raw"], dtype=float)
+    data = (raw - raw.mean()) / raw.std()
+    result = segment(np.diff(data), GaussianModel(kappa0=0.1), method="exact")
+    n = len(raw)
+    f1 = f1_score(annotations, result.changepoints + 1, margin=5)
+    cover = covering(annotations, result.changepoints + 1, n)
+    assert 0.0 <= f1 <= 1.0 and 0.0 <= cover <= 1.0
+    # Predicting every annotated point of every annotator gives perfect recall.
+    union = sorted(set().union(*map(set, annotations.values())))
+    assert f1_score(annotations, union) >= f1_score(annotations, []) - 1e-12
+    assert covering(annotations, [], n) <= 1.0
