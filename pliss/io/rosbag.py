@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sqlite3
 import struct
 from collections.abc import Iterator
 from pathlib import Path
@@ -48,7 +49,8 @@ def _bag_errors() -> tuple[type[BaseException], ...]:
     from rosbags.rosbag2 import ReaderError as Reader2Error
     from rosbags.serde import SerdeError
 
-    return (AnyReaderError, Reader1Error, Reader2Error, SerdeError, struct.error, EOFError,
+    return (AnyReaderError, Reader1Error, Reader2Error, SerdeError, sqlite3.Error,
+            struct.error, EOFError,
             OSError, IndexError, KeyError, ValueError)
 
 
@@ -217,8 +219,10 @@ class BagRecording:
                             range_min=float(msg.range_min), range_max=float(msg.range_max))
                     spool.append(stamp_seconds(msg.header, record_ns), msg.ranges,
                                  source=f"{self.name} topic {topic}")
-                elif topic == info_topic and tracks.hfov is None and msg.k[0] > 0:
-                    tracks.hfov = float(2.0 * np.arctan(0.5 * msg.width / msg.k[0]))
+                elif topic == info_topic and tracks.hfov is None:
+                    fx = (msg.K if hasattr(msg, "K") else msg.k)[0]  # ROS1 spells it K
+                    if fx > 0:
+                        tracks.hfov = float(2.0 * np.arctan(0.5 * msg.width / fx))
         base = self.base_frame or "base_link"
         if times:
             tracks.poses = PoseTrack(np.asarray(times), np.asarray(poses))

@@ -27,6 +27,12 @@ def scan_ranges(k: int) -> np.ndarray:
     return ranges
 
 
+def default_pose(t: float, t0: float) -> tuple[float, float, float]:
+    """A pose linear in time whose yaw crosses +pi (so interpolation must unwrap it)."""
+    yaw = 3.0 + 2.0 * (t - t0)
+    return 0.5 * (t - t0), 0.2 * (t - t0), float((yaw + np.pi) % (2 * np.pi) - np.pi)
+
+
 def _time(store, seconds: float):
     sec = int(np.floor(seconds))
     return store.types["builtin_interfaces/msg/Time"](sec=sec, nanosec=int(round((seconds - sec) * 1e9)))
@@ -49,7 +55,8 @@ def _quat(store, yaw: float, pitch: float = 0.0):
 def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: bool = False,
               n_images: int = 6, image_times=None, odom_times=None, scan_times=None,
               extra_image_topic: bool = False, pose_fn=None, bad_image: int | None = None,
-              height: int = 48, width: int = 64, tf: bool = True) -> dict:
+              height: int = 48, width: int = 64, tf: bool = True, t0: float = 1000.0,
+              fx: float = 40.0, header_times=None) -> dict:
     """Write a bag; return what was written (times, poses, ranges, images)."""
     from rosbags.typesys import Stores, get_typestore
 
@@ -58,11 +65,10 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
         from rosbags.typesys import get_types_from_msg
         store.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms",
                                           "tf2_msgs/msg/TFMessage"))
-    t0 = 1_700_000_000.0
     image_times = t0 + 0.1 * np.arange(n_images) if image_times is None else np.asarray(image_times)
     odom_times = t0 - 0.05 + 0.05 * np.arange(2 * n_images + 4) if odom_times is None else odom_times
     scan_times = image_times + 0.01 if scan_times is None else np.asarray(scan_times)
-    pose_fn = pose_fn or (lambda t: (0.5 * (t - t0), 0.2 * (t - t0), 3.0 * (t - t0) - 0.2))
+    pose_fn = pose_fn or (lambda t: default_pose(t, t0))
     T = store.types
     if ros1:
         from rosbags.rosbag1 import Writer
@@ -74,10 +80,12 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
         writer = Writer(path, version=9, storage_plugin=plugin)
         serialize = store.serialize_cdr
     image_type = "sensor_msgs/msg/CompressedImage" if compressed else "sensor_msgs/msg/Image"
-    written = {"image_times": image_times, "odom_times": np.asarray(odom_times), "images": [],
+    # header stamps may differ from the record order (out-of-order arrivals)
+    header_times = image_times if header_times is None else np.asarray(header_times)
+    written = {"image_times": header_times, "odom_times": np.asarray(odom_times), "images": [],
                "scan_times": scan_times, "ranges": [], "poses": []}
     events = []
-    for k, t in enumerate(image_times):
+    for k, (t, stamp) in enumerate(zip(image_times, header_times, strict=True)):
         image = test_image(k, height, width)
         written["images"].append(image)
         if compressed:
@@ -85,10 +93,10 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
             data = np.frombuffer(buf, np.uint8).copy()
             if bad_image == k:
                 data = np.frombuffer(b"not an image at all", np.uint8).copy()
-            msg = T[image_type](header=_header(store, t, "camera_optical_frame", ros1),
+            msg = T[image_type](header=_header(store, stamp, "camera_optical_frame", ros1),
                                 format="png", data=data)
         else:
-            msg = T[image_type](header=_header(store, t, "camera_optical_frame", ros1),
+            msg = T[image_type](header=_header(store, stamp, "camera_optical_frame", ros1),
                                 height=height, width=width, encoding="rgb8", is_bigendian=0,
                                 step=width * 3, data=image.reshape(-1).copy())
         events.append((t, "/camera/image_raw", image_type, msg))
@@ -132,6 +140,16 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
             stamped("base_link", "camera_link", (0.2, 0.0, 1.1), 0.3, 0.1), optical,
             stamped("base_link", "laser", (0.1, 0.05, 0.3), 0.0)])
         events.append((t0 - 1.0, "/tf_static", "tf2_msgs/msg/TFMessage", static))
+    matrices = {"d": np.zeros(5), "k": np.array([fx, 0, width / 2, 0, fx, height / 2, 0, 0, 1.0]),
+                "r": np.eye(3).ravel(), "p": np.zeros(12)}
+    if ros1:  # ROS1 spells them D, K, R, P
+        matrices = {name.upper(): value for name, value in matrices.items()}
+    info = T["sensor_msgs/msg/CameraInfo"](
+        header=_header(store, t0, "camera_optical_frame", ros1), height=height, width=width,
+        distortion_model="plumb_bob", **matrices, binning_x=0, binning_y=0,
+        roi=T["sensor_msgs/msg/RegionOfInterest"](x_offset=0, y_offset=0, height=0, width=0,
+                                                  do_rectify=False))
+    events.append((t0, "/camera/camera_info", "sensor_msgs/msg/CameraInfo", info))
     events.sort(key=lambda e: e[0])
     written["camera"] = {"x": 0.2, "z": 1.1, "yaw": 0.3, "pitch": 0.1}
     with writer:

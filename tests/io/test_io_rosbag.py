@@ -1,0 +1,154 @@
+"""ROS1 and ROS2 bags written here with the rosbags writer, imported and compared."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from io_recording_makers import default_pose, write_bag
+
+from pliss.errors import PlissInputError
+from pliss.io.importer import import_recording
+from pliss.io.rosbag import BagRecording
+from pliss.io.sequence import Sequence
+
+pytest.importorskip("rosbags")
+
+KINDS = [(True, "", False), (True, "", True), (False, "sqlite3", False),
+         (False, "sqlite3", True), (False, "mcap", False), (False, "mcap", True)]
+
+
+def _bag_path(tmp_path, ros1, storage):
+    return tmp_path / ("in.bag" if ros1 else f"in_{storage}")
+
+
+def _angle_error(a, b):
+    return np.abs((np.asarray(a) - np.asarray(b) + np.pi) % (2 * np.pi) - np.pi)
+
+
+@pytest.mark.parametrize(("ros1", "storage", "compressed"), KINDS)
+def test_bag_round_trip(tmp_path, ros1, storage, compressed):
+    bag = _bag_path(tmp_path, ros1, storage)
+    written = write_bag(bag, ros1=ros1, storage=storage, compressed=compressed)
+    summary = import_recording(BagRecording(bag), tmp_path / "seq")
+    seq = Sequence(tmp_path / "seq")
+    n = len(written["image_times"])
+    assert summary.frames == n == seq.n_frames and summary.scans == n and summary.poses == n
+    np.testing.assert_allclose(seq.times, written["image_times"], rtol=0, atol=1e-9)
+    expected = np.array([default_pose(t, 1000.0) for t in written["image_times"]])
+    np.testing.assert_allclose(seq.poses[:, :2], expected[:, :2], rtol=0, atol=1e-9)
+    assert _angle_error(seq.poses[:, 2], expected[:, 2]).max() < 1e-9
+    # the yaw crosses +-pi between odometry samples: interpolation went the short way round
+    assert np.ptp(np.unwrap(seq.poses[:, 2])) < 1.5
+    ranges = np.array(written["ranges"])
+    assert seq.scans.dtype == np.float32
+    assert np.array_equal(seq.scans, ranges, equal_nan=True)
+    assert np.isnan(seq.scans[:, 3]).all() and np.isposinf(seq.scans[:, 7]).all()
+    assert np.isneginf(seq.scans[:, 11]).all()
+    for k in range(n):
+        assert np.array_equal(seq.read_frame(k), written["images"][k])
+    laser = seq.laser
+    assert laser.n_beams == 20 and laser.angle_min == pytest.approx(-1.5)
+    assert (laser.mount.x, laser.mount.y, laser.mount.z) == pytest.approx((0.1, 0.05, 0.3))
+    camera = seq.camera
+    assert (camera.width, camera.height) == (64, 48)
+    assert camera.hfov == pytest.approx(2 * np.arctan(32 / 40.0))
+    mount = camera.mount
+    assert (mount.x, mount.z, mount.yaw, mount.pitch) == pytest.approx((0.2, 1.1, 0.3, 0.1))
+
+
+def test_epoch_timestamps_keep_sub_microsecond(tmp_path):
+    bag = tmp_path / "epoch.bag"
+    written = write_bag(bag, ros1=True, t0=1_700_000_000.0)
+    import_recording(BagRecording(bag), tmp_path / "seq")
+    np.testing.assert_allclose(Sequence(tmp_path / "seq").times, written["image_times"],
+                               rtol=0, atol=5e-7)
+
+
+def test_missing_topic_lists_the_existing_ones(tmp_path):
+    bag = tmp_path / "in.bag"
+    write_bag(bag, ros1=True)
+    with pytest.raises(PlissInputError) as info:
+        BagRecording(bag, image_topic="/front/image")
+    message = str(info.value)
+    assert "/front/image" in message
+    for topic in ("/camera/image_raw", "/scan", "/odom", "/tf_static"):
+        assert topic in message
+
+
+def test_wrong_type_topic_is_refused(tmp_path):
+    bag = tmp_path / "in.bag"
+    write_bag(bag, ros1=True)
+    with pytest.raises(PlissInputError, match="sensor_msgs/msg/LaserScan"):
+        BagRecording(bag, image_topic="/scan")
+
+
+def test_several_image_topics_need_a_choice(tmp_path):
+    bag = tmp_path / "in_two"
+    write_bag(bag, ros1=False, extra_image_topic=True)
+    with pytest.raises(PlissInputError, match="/camera/image_raw, /camera2/image_raw"):
+        BagRecording(bag)
+    recording = BagRecording(bag, image_topic="/camera2/image_raw")
+    assert import_recording(recording, tmp_path / "seq").frames == 6
+
+
+@pytest.mark.parametrize(("ros1", "storage"), [(True, ""), (False, "mcap"), (False, "sqlite3")])
+def test_truncated_bag_is_a_clear_error_and_writes_nothing(tmp_path, ros1, storage):
+    bag = _bag_path(tmp_path, ros1, storage)
+    write_bag(bag, ros1=ros1, storage=storage, n_images=30)
+    target = bag if ros1 else next(bag.glob("*.mcap" if storage == "mcap" else "*.db3"))
+    data = target.read_bytes()
+    target.write_bytes(data[: len(data) // 2])
+    with pytest.raises(PlissInputError, match="bag"):
+        import_recording(BagRecording(bag), tmp_path / "seq")
+    assert not (tmp_path / "seq").exists()
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_image_that_fails_to_decode_is_skipped_and_counted(tmp_path):
+    bag = tmp_path / "bad"
+    written = write_bag(bag, ros1=False, compressed=True, bad_image=2)
+    summary = import_recording(BagRecording(bag), tmp_path / "seq")
+    assert summary.skipped == {"compressed image failed to decode": 1}
+    seq = Sequence(tmp_path / "seq")
+    assert seq.n_frames == 5
+    np.testing.assert_allclose(seq.times, np.delete(written["image_times"], 2), atol=1e-9)
+    assert np.array_equal(seq.read_frame(2), written["images"][3])
+
+
+def test_out_of_order_images_are_sorted_and_counted(tmp_path):
+    bag = tmp_path / "order.bag"
+    times = 1000.0 + 0.1 * np.array([0, 2, 1, 3, 5, 4])
+    written = write_bag(bag, ros1=True, header_times=times, scan_times=np.sort(times) + 0.01)
+    summary = import_recording(BagRecording(bag), tmp_path / "seq")
+    assert summary.reordered == 4
+    seq = Sequence(tmp_path / "seq")
+    assert np.all(np.diff(seq.times) > 0)
+    order = np.argsort(times)
+    for k, source in enumerate(order):
+        assert np.array_equal(seq.read_frame(k), written["images"][source])
+
+
+def test_frames_without_pose_or_scan_kept_or_dropped(tmp_path):
+    bag = tmp_path / "gaps.bag"
+    t0 = 1000.0
+    write_bag(bag, ros1=True, odom_times=t0 + 0.05 * np.arange(8),
+              scan_times=t0 + np.array([0.0, 0.1, 0.2, 0.3]) + 0.01)
+    kept = import_recording(BagRecording(bag), tmp_path / "kept")
+    assert kept.frames == 6 and kept.kept_without == {"no pose": 2, "no scan": 2}
+    seq = Sequence(tmp_path / "kept")
+    assert np.isnan(seq.poses[4:]).all() and np.isfinite(seq.poses[:4]).all()
+    assert np.isnan(seq.scans[4:]).all()
+    dropped = import_recording(BagRecording(bag), tmp_path / "dropped", drop_unsynced=True)
+    assert dropped.frames == 4 and dropped.dropped == {"no pose": 2, "no scan": 2}
+    assert Sequence(tmp_path / "dropped").n_frames == 4
+
+
+def test_bag_without_images_uses_scans_as_frames(tmp_path):
+    bag = tmp_path / "noimg.bag"
+    written = write_bag(bag, ros1=True, n_images=0, odom_times=1000.0 + 0.05 * np.arange(10),
+                        scan_times=1000.0 + 0.1 * np.arange(4))
+    summary = import_recording(BagRecording(bag), tmp_path / "seq")
+    seq = Sequence(tmp_path / "seq")
+    assert summary.frames == 4 and not seq.has_frames
+    np.testing.assert_allclose(seq.times, written["scan_times"], atol=1e-9)
+    assert np.array_equal(seq.scans, np.array(written["ranges"]), equal_nan=True)
