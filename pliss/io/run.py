@@ -212,7 +212,8 @@ def read_run(path: str | os.PathLike) -> Run:
         negative = (probabilities[row] < 0).any()
         if not math.isfinite(total) or abs(total - 1.0) > SUM_TOLERANCE or negative:
             raise PlissInputError(
-                f"line {row + 1} (frame {record['frame']}): distribution sums to {total!r}, "
+                f"line {row + 1} (frame {record['frame']}): distribution sums to "
+                f"{float(total):.9g}, "
                 f"expected non-negative values summing to 1 (tolerance {SUM_TOLERANCE})",
                 source=str(frames_path),
             )

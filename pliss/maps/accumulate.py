@@ -27,7 +27,7 @@ def check_distributions(distributions: np.ndarray, *, source: str = "distributio
     if bad.any():
         k = int(np.flatnonzero(bad)[0])
         raise PlissInputError(
-            f"frame {k}: label distribution sums to {sums[k]!r}, expected 1 "
+            f"frame {k}: label distribution sums to {float(sums[k]):.9g}, expected 1 "
             f"(tolerance {SUM_TOLERANCE}; {int(bad.sum())} frame(s) off)",
             source=source,
         )

@@ -86,8 +86,8 @@ def corrupt(distributions: np.ndarray, p: float, rng: np.random.Generator) -> np
     return out
 
 
-def write_world(path, *, poses: np.ndarray | None = None) -> np.ndarray:
-    """Write the world as a Sequence at ``path``; return the poses."""
+def write_world(path, *, poses: np.ndarray | None = None, features: bool = False) -> np.ndarray:
+    """Write the world as a Sequence at ``path`` (with a feature map if asked); return poses."""
     grid = world_map()
     poses = tour() if poses is None else poses
     camera = CameraInfo(width=64, height=48, hfov=float(HFOV))
@@ -99,4 +99,28 @@ def write_world(path, *, poses: np.ndarray | None = None) -> np.ndarray:
         writer.write_labels(rooms_of_frame, [NAMES[r] for r in rooms_of_frame])
         writer.write_rooms(ROOMS)
         writer.write_label_grid(label_grid(grid.geometry), NAMES, grid.geometry)
+        if features:
+            writer.write_features(wall_features(poses, grid, np.random.default_rng(0)))
     return poses
+
+
+def wall_features(poses: np.ndarray, grid: OccupancyMap, rng: np.random.Generator):
+    """Feature points on the walls (some above 2.5 m) and which frames see them."""
+    from pliss.io import FeatureMap
+    from pliss.maps.viewed_laser import raycast
+
+    rows, cols = np.nonzero(grid.occupied)
+    cells = np.repeat(np.c_[cols, rows], 3, axis=0)
+    xy = (cells + rng.random(cells.shape)) * RES
+    points = np.c_[xy, rng.uniform(0.1, 3.2, len(xy))]
+    indptr, indices = [0], []
+    for pose in poses:
+        d = points[:, :2] - pose[:2]
+        distance = np.hypot(d[:, 0], d[:, 1])
+        bearing = np.angle(np.exp(1j * (np.arctan2(d[:, 1], d[:, 0]) - pose[2])))
+        candidates = np.flatnonzero((np.abs(bearing) < HFOV / 2) & (distance < 10.0))
+        reach = raycast(grid, pose[:2], pose[2] + bearing[candidates], 10.0)
+        seen = candidates[distance[candidates] <= reach + 1.5 * RES]
+        indices.extend(seen.tolist())
+        indptr.append(len(indices))
+    return FeatureMap(points, np.array(indptr), np.array(indices, dtype=np.int64))

@@ -1,0 +1,73 @@
+"""``pliss map`` end to end: RUN input, oracle labels, outputs, exit status on bad input."""
+
+import json
+
+import maps_world as mw
+import numpy as np
+import pytest
+
+from pliss.cli import main
+from pliss.io import Sequence
+from pliss.io.run import RunWriter
+
+
+@pytest.fixture(scope="module")
+def sequence_path(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cli") / "seq"
+    mw.write_world(path)
+    return path
+
+
+def write_run(path, distributions):
+    with RunWriter(path, label_names=mw.NAMES) as run:
+        for k, row in enumerate(distributions):
+            run.write({"frame": k, "t": k / 10, "label": mw.NAMES[int(np.argmax(row))],
+                       "distribution": dict(zip(mw.NAMES, row.tolist(), strict=True))})
+
+
+def test_map_from_a_run_writes_every_output(sequence_path, tmp_path):
+    sequence = Sequence(sequence_path)
+    distributions = mw.true_distributions(sequence.poses, sequence.occupancy_map)
+    write_run(tmp_path / "run", distributions)
+    out = tmp_path / "mapdir"
+    assert main(["map", str(sequence_path), str(tmp_path / "run"), "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == [
+        "labels.npz", "labels.png", "probabilities.npz", "regions.geojson", "report.json"]
+    with np.load(out / "labels.npz") as data:
+        labels = data["labels"]
+        assert tuple(data["names"]) == mw.NAMES
+        assert data["resolution"] == sequence.occupancy_map.resolution
+        np.testing.assert_array_equal(data["origin"], [0.0, 0.0, 0.0])
+        assert labels.shape == (60, 140) and labels.min() == -1
+    with np.load(out / "probabilities.npz") as data:
+        np.testing.assert_allclose(data["probabilities"].sum(-1), 1.0)
+    report = json.loads((out / "report.json").read_text())
+    assert report["energy_after"] <= report["energy_before"]
+    assert report["accuracy"] > 0.85 and report["run_complete"] is True
+    regions = json.loads((out / "regions.geojson").read_text())
+    area = sum(f["properties"]["area_m2"] for f in regions["features"])
+    assert area == pytest.approx((labels >= 0).sum() * 0.01, rel=1e-6)
+
+
+def test_oracle_labels_with_noise_and_no_crf(sequence_path, tmp_path):
+    out = tmp_path / "oracle"
+    args = ["map", str(sequence_path), "--oracle-labels", "--noise", "0.2", "--seed", "3",
+            "--no-crf", "--out", str(out)]
+    assert main(args) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["source"] == "oracle" and report["crf"] is False
+    assert report["energy_before"] is None and 0.5 < report["accuracy"] <= 1.0
+
+
+def test_bad_input_exits_with_status_2_and_writes_nothing(sequence_path, tmp_path, capsys):
+    adjacency = tmp_path / "adjacency.csv"
+    adjacency.write_text(",kitchen,office\nkitchen,0,1\noffice,1,0\n", encoding="utf-8")
+    out = tmp_path / "never"
+    args = ["map", str(sequence_path), "--oracle-labels", "--adjacency", str(adjacency),
+            "--out", str(out)]
+    assert main(args) == 2
+    assert "one column per label" in capsys.readouterr().err
+    assert main(["map", str(sequence_path), "--out", str(out)]) == 2
+    assert main(["map", str(sequence_path), "--oracle-labels", "--noise", "1.5",
+                 "--out", str(out)]) == 2
+    assert not out.exists()

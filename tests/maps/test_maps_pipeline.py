@@ -1,0 +1,96 @@
+"""The whole pipeline on the three-room world: CRF gain, looking into a room, bad input."""
+
+import maps_world as mw
+import numpy as np
+import pytest
+import yaml
+
+from pliss.errors import PlissInputError
+from pliss.io import Sequence, read_map
+from pliss.io.sequence import LabelGrid
+from pliss.maps.baseline import trajectory_baseline
+from pliss.maps.label_map import grid_accuracy, label_map
+
+
+@pytest.fixture(scope="module")
+def world(tmp_path_factory):
+    path = tmp_path_factory.mktemp("maps") / "seq"
+    poses = mw.write_world(path, features=True)
+    sequence = Sequence(path)
+    return sequence, mw.true_distributions(poses, sequence.occupancy_map)
+
+
+def accuracy(result, sequence):
+    return grid_accuracy(result.labels, result.names, sequence.label_grid,
+                         mask=result.view_counts > 0)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_crf_beats_accumulation_on_noisy_distributions(world, seed):
+    sequence, true = world
+    noisy = mw.corrupt(true, 0.3, np.random.default_rng(seed))
+    plain = label_map(sequence, noisy, mw.NAMES, crf=False)
+    smoothed = label_map(sequence, noisy, mw.NAMES, crf=True)
+    assert plain.energy_before is None
+    assert smoothed.energy_after < smoothed.energy_before
+    np.testing.assert_array_equal(smoothed.accumulated_labels, plain.labels)
+    assert accuracy(smoothed, sequence) > accuracy(plain, sequence) + 0.01
+    assert accuracy(smoothed, sequence) > 0.85
+
+
+def test_room_only_looked_into_is_labeled_from_the_view_not_by_the_baseline(world):
+    sequence, true = world
+    bathroom = sequence.label_grid.labels == 2
+    assert not np.any(sequence.poses[:, 0] > 10.0)  # the robot never enters it
+    result = label_map(sequence, true, mw.NAMES)
+    viewed = bathroom & (result.view_counts > 0)
+    assert viewed.sum() > 500
+    assert (result.labels[viewed] == 2).mean() > 0.6
+    baseline = trajectory_baseline(sequence.poses, true, sequence.occupancy_map.geometry)
+    assert (baseline.labels()[bathroom] >= 0).sum() == 0
+    assert (baseline.labels() >= 0).sum() == len(np.unique(
+        sequence.occupancy_map.geometry.world_to_cell(sequence.poses[:, :2]), axis=0))
+
+
+def test_vslam_trapezia_label_the_map(world):
+    sequence, true = world
+    result = label_map(sequence, true, mw.NAMES, sensor="vslam")
+    assert result.n_frames_without_view == 0
+    assert accuracy(result, sequence) > 0.7
+    assert (result.labels[sequence.label_grid.labels == 2] == 2).sum() > 500
+
+
+def test_time_offset_shifts_the_views(world):
+    sequence, true = world
+    same = label_map(sequence, true, mw.NAMES, crf=False)
+    shifted = label_map(sequence, true, mw.NAMES, crf=False, time_offset=0.05)
+    assert not np.array_equal(same.view_counts, shifted.view_counts)
+
+
+def test_bad_distributions_and_poses_are_rejected(world, tmp_path):
+    sequence, true = world
+    off = true.copy()
+    off[7] *= 0.9
+    with pytest.raises(PlissInputError, match="frame 7: label distribution sums to"):
+        label_map(sequence, off, mw.NAMES)
+    with pytest.raises(PlissInputError, match="3 columns"):
+        label_map(sequence, true[:, :2] / true[:, :2].sum(1, keepdims=True), mw.NAMES)
+    poses = mw.tour()
+    poses[4, 0] = 20.0
+    mw.write_world(tmp_path / "outside", poses=poses)
+    with pytest.raises(PlissInputError, match=r"frame 4: pose .* outside the map"):
+        label_map(Sequence(tmp_path / "outside"), true, mw.NAMES)
+
+
+def test_map_yaml_that_does_not_match_its_image(tmp_path):
+    mw.write_world(tmp_path / "seq")
+    meta_path = tmp_path / "seq" / "map.yaml"
+    meta = yaml.safe_load(meta_path.read_text())
+    meta["image"] = "missing.pgm"
+    meta_path.write_text(yaml.safe_dump(meta))
+    with pytest.raises(PlissInputError, match="cannot read image"):
+        read_map(meta_path)
+    truth = Sequence(tmp_path / "seq").label_grid
+    small = LabelGrid(truth.labels[:10], truth.names, truth.geometry)
+    with pytest.raises(PlissInputError, match=r"label_grid\.npz: expected the map's shape"):
+        grid_accuracy(np.zeros((60, 140), int), mw.NAMES, small)

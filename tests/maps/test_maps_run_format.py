@@ -1,0 +1,61 @@
+"""The RUN format: round trip, labels created on the way, torn lines, bad input."""
+
+import json
+
+import numpy as np
+import pytest
+
+from pliss.errors import PlissInputError
+from pliss.io.run import RunWriter, read_run
+
+
+def frame(k, label, distribution, **extra):
+    return {"frame": k, "t": 0.1 * k, "label": label, "p_label": max(distribution.values()),
+            "cp_probability": 0.01, "map_run_length": k, "new_place": False,
+            "distribution": distribution, **extra}
+
+
+def test_round_trip_with_a_label_created_during_the_run(tmp_path):
+    path = tmp_path / "run"
+    with RunWriter(path, label_names=["kitchen", "office"], sequence="seq",
+                   settings={"hazard": 0.01}) as run:
+        assert json.loads((path / "run.json").read_text())["complete"] is False
+        run.write(frame(0, "kitchen", {"kitchen": 0.75, "office": 0.25}))
+        run.add_label("new-1")
+        run.write(frame(1, "new-1", {"kitchen": 0.1, "office": 0.1, "new-1": np.float64(0.8)},
+                        new_place=True))
+    got = read_run(path)
+    assert got.label_names == ("kitchen", "office", "new-1")
+    np.testing.assert_allclose(got.probabilities, [[0.75, 0.25, 0.0], [0.1, 0.1, 0.8]])
+    np.testing.assert_array_equal(got.frames, [0, 1])
+    assert list(got.labels) == ["kitchen", "new-1"]
+    assert got.new_place.tolist() == [False, True]
+    assert got.complete and got.torn_lines == 0
+    meta = json.loads((path / "run.json").read_text())
+    assert meta["sequence"] == "seq" and meta["settings"] == {"hazard": 0.01}
+
+
+def test_interrupted_run_keeps_its_frames_and_ignores_a_torn_line(tmp_path):
+    path = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt), RunWriter(path, label_names=["a", "b"]) as run:
+        run.write(frame(0, "a", {"a": 1.0, "b": 0.0}))
+        raise KeyboardInterrupt
+    with (path / "frames.jsonl").open("a") as handle:
+        handle.write('{"frame": 1, "lab')
+    with pytest.warns(UserWarning, match="torn last line"):
+        got = read_run(path)
+    assert not got.complete and got.torn_lines == 1 and len(got.frames) == 1
+
+
+def test_bad_runs_are_rejected(tmp_path):
+    with pytest.raises(PlissInputError, match="not a RUN folder"):
+        read_run(tmp_path)
+    path = tmp_path / "run"
+    with RunWriter(path, label_names=["a", "b"]) as run:
+        with pytest.raises(PlissInputError, match="unknown label"):
+            run.write(frame(0, "c", {"c": 1.0}))
+        run.write(frame(0, "a", {"a": 0.7, "b": 0.2}))
+    with pytest.raises(PlissInputError, match=r"frame 0\): distribution sums to 0.9"):
+        read_run(path)
+    with pytest.raises(PlissInputError, match="unique"):
+        RunWriter(path, label_names=["a", "a"])
