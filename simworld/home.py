@@ -314,6 +314,27 @@ class Home:
         return ids, categories
 
     # -- geometry for sensors --------------------------------------------------------------
+    def wall_pieces(self, z: float = 0.3) -> list[tuple[np.ndarray, bool]]:
+        """The solid parts of every wall at height ``z`` as rectangles.
+
+        Returns
+        -------
+        list of (corners (4, 2) float, glass bool)
+            Counter-clockwise corners in metres. Pieces that end at a wall end are extended
+            by ``thickness / 2`` so that walls meeting at a corner close it.
+        """
+        pieces = []
+        for wall in self.walls:
+            n = wall.normal
+            half = 0.5 * wall.thickness
+            for a, b in wall.solid_intervals(z):
+                a_ext = a - half if a == 0.0 else a
+                b_ext = b + half if b >= wall.length else b
+                p0, p1 = wall.point_at(a_ext), wall.point_at(b_ext)
+                corners = np.stack([p0 - half * n, p1 - half * n, p1 + half * n, p0 + half * n])
+                pieces.append((corners, wall.glass))
+        return pieces
+
     def wall_segments(self, z: float = 0.3, *, faces: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """The solid parts of every wall at height ``z`` as line segments, for ray casting.
 
@@ -322,9 +343,8 @@ class Home:
         z : float
             Height in metres (the laser's mounting height).
         faces : bool
-            With thickness, each solid piece becomes its rectangle's four edges (pieces that
-            end at a wall end are extended by ``thickness / 2`` so corners close); otherwise
-            the centre line is returned.
+            With thickness, each solid piece becomes the four edges of its rectangle
+            (:meth:`wall_pieces`); otherwise, or at zero thickness, its centre line.
 
         Returns
         -------
@@ -335,19 +355,17 @@ class Home:
         """
         segments, glass = [], []
         for wall in self.walls:
-            n = wall.normal
-            half = 0.5 * wall.thickness
             for a, b in wall.solid_intervals(z):
-                if not faces or half == 0.0:
-                    pieces = [(wall.point_at(a), wall.point_at(b))]
-                else:
-                    a_ext = a - half if a == 0.0 else a
-                    b_ext = b + half if b >= wall.length else b
-                    p0, p1 = wall.point_at(a_ext), wall.point_at(b_ext)
-                    corners = [p0 - half * n, p1 - half * n, p1 + half * n, p0 + half * n]
-                    pieces = [(corners[i], corners[(i + 1) % 4]) for i in range(4)]
-                segments.extend(pieces)
-                glass.extend([wall.glass] * len(pieces))
+                if faces and wall.thickness > 0:
+                    continue
+                segments.append((wall.point_at(a), wall.point_at(b)))
+                glass.append(wall.glass)
+        if faces:
+            for corners, is_glass in self.wall_pieces(z):
+                if np.allclose(corners[0], corners[3]):
+                    continue  # zero thickness: the centre line is already in
+                segments.extend((corners[i], corners[(i + 1) % 4]) for i in range(4))
+                glass.extend([is_glass] * 4)
         return np.array(segments, dtype=float).reshape(-1, 2, 2), np.array(glass, dtype=bool)
 
     def furniture_segments(self, z: float = 0.3) -> np.ndarray:
