@@ -1,0 +1,298 @@
+"""Rendering a Home offscreen: colour, depth and semantic (room id) passes per robot pose.
+
+:class:`HomeRenderer` builds the home's scene once (textures and lighting drawn from one seed)
+and renders any number of poses. Per pose:
+
+* **colour**: textured surfaces times baked light (pyrender's flat mode: no per-pixel lighting,
+  which keeps software rendering fast), glass blended over what lies behind it, optional
+  sensor noise and blur;
+* **semantic**: every non-glass surface drawn in a colour that encodes the id of the room it
+  faces (pyrender's segmentation mode: exact colours, no multisampling); pixels showing no
+  room (the sky or ground seen through a window) are ``-1``;
+* **depth**: from the same pass, metres along the optical axis, 0 where nothing was drawn.
+  Glass is not in it, so the depth is that of what the camera sees through glass.
+
+:func:`viewed_fractions` turns the semantic image into the share of pixels showing each room,
+the ground truth written to a Sequence's ``viewed.npz``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from pliss._validation import as_generator, check_positive
+from pliss.io.sequence import CameraInfo
+from simworld.render import camera as cam
+from simworld.render.lighting import draw_lighting, vertex_colours
+from simworld.render.materials import draw_furniture_materials, draw_room_materials, preset
+from simworld.render.meshes import EXTERIOR, GLASS, GROUND, build_surfaces, ceiling_heights
+from simworld.render.platform import INSTALL_HINT, BackendUnavailableError, load_pyrender
+from simworld.render.textures import TextureSpec, make_texture
+
+SKY = (0.72, 0.82, 0.93)
+"""Background RGB (seen through windows above the ground)."""
+GLASS_RGBA = (0.80, 0.90, 0.95, 0.18)
+"""Glass colour and opacity."""
+_FIXED_TEXTURES = {
+    EXTERIOR: TextureSpec("paint", (0.82, 0.80, 0.76), scale=2.0),
+    GROUND: TextureSpec("grass", (0.42, 0.55, 0.25), (0.20, 0.30, 0.12), scale=4.0),
+}
+
+
+@dataclass(frozen=True, eq=False)
+class RenderResult:
+    """The passes of one rendered pose.
+
+    Attributes
+    ----------
+    color : (H, W, 3) uint8
+        RGB image.
+    depth : (H, W) float32
+        Metres along the optical axis; 0 where nothing was drawn.
+    room_ids : (H, W) int32
+        Id of the room each pixel shows; -1 for none.
+    """
+
+    color: np.ndarray
+    depth: np.ndarray
+    room_ids: np.ndarray
+
+
+def encode_room_ids(room_ids: np.ndarray) -> np.ndarray:
+    """``(...)`` room ids (>= 0) -> ``(..., 3)`` uint8 segmentation colours (id + 1 in 24 bits)."""
+    code = np.asarray(room_ids, dtype=np.int64) + 1
+    return np.stack([code & 255, (code >> 8) & 255, (code >> 16) & 255], axis=-1).astype(np.uint8)
+
+
+def decode_room_ids(image: np.ndarray) -> np.ndarray:
+    """``(H, W, 3)`` uint8 segmentation image -> ``(H, W)`` int32 room ids (-1 for none)."""
+    image = np.asarray(image, dtype=np.int32)
+    return (image[..., 0] + (image[..., 1] << 8) + (image[..., 2] << 16) - 1).astype(np.int32)
+
+
+def viewed_fractions(room_ids: np.ndarray, n_rooms: int) -> np.ndarray:
+    """Share of the image showing each room.
+
+    Parameters
+    ----------
+    room_ids : (H, W) int
+        A semantic pass (-1 for no room).
+    n_rooms : int
+
+    Returns
+    -------
+    (n_rooms,) float
+        Fractions of all pixels; they sum to 1 minus the share showing no room.
+    """
+    ids = np.asarray(room_ids).ravel()
+    counts = np.bincount(ids[ids >= 0], minlength=n_rooms)[:n_rooms]
+    return counts / max(ids.size, 1)
+
+
+class HomeRenderer:
+    """Renders one home from any robot pose.
+
+    Parameters
+    ----------
+    home : simworld.home.Home
+    camera : pliss.io.CameraInfo
+        Image size, horizontal field of view (radians) and mount on the robot.
+    backend : {"auto", "egl", "osmesa"}
+        Offscreen GL backend (see :mod:`simworld.render.platform`; one per process).
+    preset : {"easy", "hard"} or Preset
+        Material and lighting difficulty (:mod:`simworld.render.materials`).
+    rng : int or numpy.random.Generator, optional
+        Seed of materials, lighting, furniture details and sensor noise.
+    noise_std : float
+        Standard deviation of additive Gaussian pixel noise, in grey levels (0-255).
+    blur_sigma : float
+        Gaussian blur of the colour image, pixels (0: none).
+    texture_size : int
+        Pixels per texture side.
+
+    Examples
+    --------
+    >>> renderer = HomeRenderer(home, camera, rng=0)          # doctest: +SKIP
+    >>> result = renderer.render([1.0, 2.0, 0.0])             # doctest: +SKIP
+    >>> viewed_fractions(result.room_ids, len(home.rooms))    # doctest: +SKIP
+    """
+
+    def __init__(self, home, camera: CameraInfo, *, backend: str = "auto",
+                 preset: str = "easy", rng=None, noise_std: float = 0.0, blur_sigma: float = 0.0,
+                 texture_size: int = 256):
+        self.home = home
+        self.camera = cam.check_camera(camera)
+        self.preset = _preset(preset)
+        self.noise_std = check_positive(noise_std, "noise_std", strict=False)
+        self.blur_sigma = check_positive(blur_sigma, "blur_sigma", strict=False)
+        rng = as_generator(rng)
+        self._pyrender, self.backend = load_pyrender(backend)
+        heights = ceiling_heights(home)
+        textures = self._textures(rng)
+        self.lighting = draw_lighting(home, heights, rng, self.preset)
+        surfaces = build_surfaces(home, rng=rng, room_heights=heights)
+        self._noise_seed = int(rng.integers(2**62))
+        self._scene, self._colour_nodes, self._seg_nodes = self._build_scene(
+            surfaces, textures, texture_size, rng)
+        self._seg_map = {node: encode_room_ids(room) for node, room in self._seg_nodes.items()}
+        try:
+            self._renderer = self._pyrender.OffscreenRenderer(self.camera.width, self.camera.height)
+        except Exception as exc:  # the GL stack's own errors vary by backend and driver
+            raise BackendUnavailableError(
+                f"backend {self.backend!r}: cannot create an offscreen context ({exc}); "
+                + INSTALL_HINT
+            ) from None
+        _cache_programs_per_renderer(self._renderer)
+
+    # -- construction ----------------------------------------------------------------------
+    def _textures(self, rng: np.random.Generator) -> dict[str, TextureSpec]:
+        specs = dict(_FIXED_TEXTURES)
+        for room_id, surfaces in enumerate(draw_room_materials(self.home, rng, self.preset)):
+            for surface, spec in surfaces.items():
+                specs[f"{surface}:{room_id}"] = spec
+        for role, spec in draw_furniture_materials(rng, self.preset).items():
+            specs[f"furniture:{role}"] = spec
+        return specs
+
+    def _build_scene(self, surfaces, textures, texture_size, rng):
+        pr = self._pyrender
+        scene = pr.Scene(bg_color=(*SKY, 1.0), ambient_light=(1.0, 1.0, 1.0))
+        by_material: dict[str, list] = {}
+        by_room: dict[int, list] = {}
+        for surface in surfaces:
+            by_material.setdefault(surface.material, []).append(surface)
+            if surface.room_id >= 0 and not surface.glass:
+                by_room.setdefault(surface.room_id, []).append(surface)
+        images: dict[TextureSpec, object] = {}
+        colour_nodes = []
+        for material, group in sorted(by_material.items()):
+            if material == GLASS:
+                pr_material = pr.MetallicRoughnessMaterial(baseColorFactor=GLASS_RGBA,
+                                                           alphaMode="BLEND", doubleSided=True)
+                scale = 1.0
+            else:
+                spec = textures[material]
+                if spec not in images:
+                    texture_rng = np.random.default_rng(rng.integers(2**62))
+                    image = make_texture(spec, texture_rng, size=texture_size)
+                    images[spec] = pr.Texture(source=image, source_channels="RGB")
+                pr_material = pr.MetallicRoughnessMaterial(baseColorTexture=images[spec])
+                scale = spec.scale
+            positions = np.concatenate([s.vertices for s in group]).astype(np.float32)
+            colours = np.concatenate(
+                [vertex_colours(s.vertices, s.normals, s.room_id, self.lighting) for s in group])
+            primitive = pr.Primitive(
+                positions=positions,
+                normals=np.concatenate([s.normals for s in group]).astype(np.float32),
+                texcoord_0=(np.concatenate([s.uv for s in group]) / scale).astype(np.float32),
+                color_0=colours, indices=_merged_faces(group), material=pr_material)
+            colour_nodes.append(scene.add(pr.Mesh([primitive])))
+        seg_nodes = {}
+        for room_id, group in sorted(by_room.items()):
+            primitive = pr.Primitive(
+                positions=np.concatenate([s.vertices for s in group]).astype(np.float32),
+                indices=_merged_faces(group))
+            mesh = pr.Mesh([primitive])
+            mesh.is_visible = False
+            seg_nodes[scene.add(mesh)] = room_id
+        camera = pr.IntrinsicsCamera(fx=self.camera.focal, fy=self.camera.focal,
+                                     cx=self.camera.width / 2, cy=self.camera.height / 2,
+                                     znear=cam.Z_NEAR, zfar=cam.Z_FAR)
+        self._camera_node = scene.add(camera, pose=np.eye(4))
+        return scene, colour_nodes, seg_nodes
+
+    # -- rendering -------------------------------------------------------------------------
+    def render(self, pose, *, frame: int = 0) -> RenderResult:
+        """Render the three passes for robot ``pose`` ``[x m, y m, yaw rad]``.
+
+        ``frame`` seeds this frame's sensor noise, so any frame can be re-rendered alone.
+        """
+        depth, room_ids = self.render_semantic(pose)
+        return RenderResult(self.render_color(pose, frame=frame), depth, room_ids)
+
+    def render_color(self, pose, *, frame: int = 0) -> np.ndarray:
+        """Only the colour pass: ``(H, W, 3)`` uint8."""
+        pr = self._pyrender
+        self._scene.set_pose(self._camera_node, cam.gl_camera_pose(pose, self.camera))
+        color, _ = self._renderer.render(self._scene, flags=pr.RenderFlags.FLAT)
+        return self._sensor(np.array(color[..., :3]), frame)
+
+    def render_semantic(self, pose) -> tuple[np.ndarray, np.ndarray]:
+        """Depth ``(H, W)`` float32 metres and room ids ``(H, W)`` int32 (-1 for none)."""
+        pr = self._pyrender
+        self._scene.set_pose(self._camera_node, cam.gl_camera_pose(pose, self.camera))
+        for node in self._seg_nodes:
+            node.mesh.is_visible = True
+        try:
+            seg, depth = self._renderer.render(self._scene, flags=pr.RenderFlags.SEG,
+                                               seg_node_map=self._seg_map)
+        finally:
+            for node in self._seg_nodes:
+                node.mesh.is_visible = False
+        return np.array(depth, dtype=np.float32), decode_room_ids(seg)
+
+    def _sensor(self, color: np.ndarray, frame: int) -> np.ndarray:
+        if self.blur_sigma > 0:
+            color = cv2.GaussianBlur(color, (0, 0), self.blur_sigma)
+        if self.noise_std > 0:
+            noise_rng = np.random.default_rng([self._noise_seed, int(frame)])
+            noisy = color + noise_rng.normal(0.0, self.noise_std, color.shape)
+            color = np.clip(noisy + 0.5, 0, 255).astype(np.uint8)
+        return color
+
+    def viewed_fractions(self, result: RenderResult) -> np.ndarray:
+        """``(R,)`` share of ``result``'s pixels showing each room of the home."""
+        return viewed_fractions(result.room_ids, len(self.home.rooms))
+
+    def visible_points(self, points, pose, result: RenderResult | None = None) -> np.ndarray:
+        """``(P,)`` bool: which map points ``(P, 3)`` the camera sees from ``pose`` (depth test)."""
+        depth = result.depth if result is not None else self.render_semantic(pose)[0]
+        return cam.visible_by_depth(points, depth, pose, self.camera)
+
+    def close(self) -> None:
+        """Free the GL context (idempotent)."""
+        if getattr(self, "_renderer", None) is not None:
+            self._renderer.delete()
+            self._renderer = None
+
+    def __enter__(self) -> HomeRenderer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _preset(name):
+    return preset(name)
+
+
+def _cache_programs_per_renderer(offscreen) -> None:
+    """Key pyrender's shader cache without the GL context handle.
+
+    pyrender keys compiled programs by ``OpenGL.contextdata.getContext()``; under OSMesa that
+    returns a fresh ctypes object on every call, so every draw recompiled its shaders (about
+    five times slower). Each renderer owns one context and one cache, so the handle adds
+    nothing to the key.
+    """
+    cache = offscreen._renderer._program_cache
+    compile_program = cache.get_program
+    programs: dict[tuple, object] = {}
+
+    def get_program(vertex_shader, fragment_shader, geometry_shader=None, defines=None):
+        key = (vertex_shader, fragment_shader, geometry_shader,
+               tuple(sorted((defines or {}).items())))
+        if key not in programs:
+            programs[key] = compile_program(vertex_shader, fragment_shader,
+                                            geometry_shader=geometry_shader, defines=defines)
+        return programs[key]
+
+    cache.get_program = get_program
+
+
+def _merged_faces(group) -> np.ndarray:
+    offsets = np.cumsum([0] + [len(s.vertices) for s in group[:-1]])
+    faces = [s.faces + o for s, o in zip(group, offsets, strict=True)]
+    return np.concatenate(faces).astype(np.uint32)
