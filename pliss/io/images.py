@@ -121,13 +121,14 @@ class ImageFolderRecording:
         return Tracks()
 
     def frames(self, stride: int) -> Iterator[FrameItem]:
-        for path, t in list(zip(self.files, self.times, strict=True))[::stride]:
-            yield read_image_item(path, float(t), key=path.name)
+        for index in range(0, len(self.files), stride):
+            path = self.files[index]
+            yield read_image_item(path, float(self.times[index]), key=path.name, index=index)
 
 
-def read_image_item(path: Path, t: float, *, key: str) -> FrameItem:
+def read_image_item(path: Path, t: float, *, key: str, index: int) -> FrameItem:
     """Decode one image file into a :class:`FrameItem` (``image=None`` if it will not decode)."""
     bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if bgr is None:
-        return FrameItem(t, None, key, "image failed to decode")
-    return FrameItem(t, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), key)
+        return FrameItem(t, None, key, "image failed to decode", index)
+    return FrameItem(t, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), key, "", index)

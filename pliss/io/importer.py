@@ -119,12 +119,21 @@ def read_label_csv(path: str | os.PathLike) -> tuple[str, dict[str, tuple[int | 
         except ValueError:
             raise PlissInputError(f"line {line}, column 'room_id': expected an integer, got "
                                   f"{room!r}", source=str(path)) from None
-        labels[row[keys[0]].strip()] = (room_id, row["category"].strip())
+        key = row[keys[0]].strip()
+        if keys[0] == "frame":
+            if not key.isdigit():
+                raise PlissInputError(f"line {line}, column 'frame': expected a frame index, "
+                                      f"got {key!r}", source=str(path))
+            key = str(int(key))
+        labels[key] = (room_id, row["category"].strip())
     return keys[0], labels
 
 
-def _frame_labels(path, keys: list[str], times: np.ndarray) -> tuple[np.ndarray, list[str], list]:
+def _frame_labels(path, keys: list[str], indices: list[int],
+                  times: np.ndarray) -> tuple[np.ndarray, list[str], list]:
     key_column, table = read_label_csv(path)
+    if key_column == "frame":
+        keys = [str(i) for i in indices]
     if key_column == "t":
         stamps = np.array([float(k) for k in table])
         index = NearestMatcher(stamps, tolerance=1e-6)(times)
@@ -224,7 +233,7 @@ def _write(recording, writer, tracks: Tracks, spool: ScanSpool, scratch: Path, *
                                    max_gap=max_pose_gap)
     match = NearestMatcher(spool.times, tolerance=scan_tolerance)
     skipped, dropped, kept_without = Counter(tracks.skipped), Counter(), Counter()
-    times, poses, scan_index, keys = [], [], [], []
+    times, poses, scan_index, keys, indices = [], [], [], [], []
 
     def accept(t: float, *, needs_scan: bool) -> tuple[bool, np.ndarray, int]:
         pose, valid = interpolate([t])
@@ -251,7 +260,7 @@ def _write(recording, writer, tracks: Tracks, spool: ScanSpool, scratch: Path, *
                     _set_camera(writer, item.image, tracks, hfov, notes)
                 pending.append(pool.submit(writer.write_frame, len(times), item.image))
                 times.append(item.t), poses.append(pose), scan_index.append(index)
-                keys.append(item.key)
+                keys.append(item.key), indices.append(item.index)
                 while len(pending) >= IN_FLIGHT or (pending and pending[0].done()):
                     pending.popleft().result()
             for future in pending:
@@ -262,7 +271,7 @@ def _write(recording, writer, tracks: Tracks, spool: ScanSpool, scratch: Path, *
             keep, pose, _ = accept(t, needs_scan=False)
             if keep:
                 times.append(t), poses.append(pose), scan_index.append(k * stride)
-                keys.append(str(k * stride))
+                keys.append(str(k * stride)), indices.append(k * stride)
     if not times:
         raise PlissInputError("nothing to import: no frame survived (see the skip counts "
                               f"{dict(skipped)}, dropped {dict(dropped)})", source=recording.name)
@@ -273,12 +282,13 @@ def _write(recording, writer, tracks: Tracks, spool: ScanSpool, scratch: Path, *
         writer.reorder_frames(order)
     times, poses = times[order], np.asarray(poses)[order]
     scan_index, keys = np.asarray(scan_index)[order], [keys[i] for i in order]
+    indices = [indices[i] for i in order]
     writer.set_n_frames(len(times), frame_rate=median_rate(times))
     writer.write_poses(times, poses)
     if has_scans:
         writer.write_scans(_gather_scans(spool, scan_index, scratch), tracks.laser)
     if labels is not None:
-        room_ids, categories, names = _frame_labels(labels, keys, times)
+        room_ids, categories, names = _frame_labels(labels, keys, indices, times)
         writer.write_labels(room_ids, categories)
         writer.meta["label_names"] = names
     if grid is not None:

@@ -49,15 +49,18 @@ class FrameItem:
     image : (H, W, 3) uint8 RGB or None
         ``None`` when the image could not be decoded; ``skip_reason`` says why.
     key : str
-        What a label CSV names this image by (its file name, or its source frame index).
+        The image's name in its source (file name; the message or frame index otherwise).
     skip_reason : str
         Empty for a good image.
+    index : int
+        Position in the source stream, 0-based, before any stride or skip.
     """
 
     t: float
     image: np.ndarray | None
     key: str = ""
     skip_reason: str = ""
+    index: int = -1
 
 
 @dataclass

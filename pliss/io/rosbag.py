@@ -276,7 +276,8 @@ class BagRecording:
                                           f"({type(exc).__name__}: {exc})",
                                           source=self.name) from None
                 image, reason = image_to_rgb(msg, connection.msgtype)
-                yield FrameItem(stamp_seconds(msg.header, record_ns), image, str(index), reason)
+                t = stamp_seconds(msg.header, record_ns)
+                yield FrameItem(t, image, str(index), reason, index)
 
 
 def _tf_pose(transform) -> np.ndarray:

@@ -52,8 +52,8 @@ class PoseInterpolator:
     def __call__(self, query_times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return ``poses (M, 3)`` (``nan`` rows where none) and ``valid (M,)`` bool.
 
-        A query equal to a track time gets that pose exactly; queries outside the track get
-        none (no extrapolation).
+        A query equal to a track time gets that pose exactly (yaw wrapped into [-pi, pi));
+        queries outside the track get none (no extrapolation).
         """
         query = np.atleast_1d(np.asarray(query_times, dtype=float))
         out = np.full((len(query), 3), np.nan)
@@ -71,7 +71,7 @@ class PoseInterpolator:
         for column, values in enumerate(columns):
             mixed = values[left] + weight * (values[right] - values[left])
             out[:, column] = np.where(exact, self.poses[right, column], mixed)
-        out[:, 2] = np.where(exact, out[:, 2], wrap_angle(out[:, 2]))
+        out[:, 2] = wrap_angle(out[:, 2])  # unchanged when already in [-pi, pi)
         out[~valid] = np.nan
         return out, valid
 

@@ -56,9 +56,11 @@ class VideoRecording:
                     t = capture.get(cv2.CAP_PROP_POS_MSEC) / 1000.0
                     ok, bgr = capture.retrieve()
                     if ok and bgr is not None:
-                        yield FrameItem(t, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), str(index))
+                        image = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+                        yield FrameItem(t, image, str(index), "", index)
                     else:
-                        yield FrameItem(t, None, str(index), "video frame failed to decode")
+                        yield FrameItem(t, None, str(index), "video frame failed to decode",
+                                        index)
                 index += 1
         finally:
             capture.release()

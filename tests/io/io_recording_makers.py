@@ -11,7 +11,7 @@ N_BEAMS = 20
 ANGLE_MIN, ANGLE_INC = -1.5, 0.15
 
 
-def test_image(k: int, height: int = 48, width: int = 64) -> np.ndarray:
+def sample_image(k: int, height: int = 48, width: int = 64) -> np.ndarray:
     """A distinct ``(H, W, 3)`` uint8 RGB image per index (smooth, JPEG-friendly)."""
     y, x = np.mgrid[0:height, 0:width]
     r = (x * 4 + k * 10) % 256
@@ -86,7 +86,7 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
                "scan_times": scan_times, "ranges": [], "poses": []}
     events = []
     for k, (t, stamp) in enumerate(zip(image_times, header_times, strict=True)):
-        image = test_image(k, height, width)
+        image = sample_image(k, height, width)
         written["images"].append(image)
         if compressed:
             ok, buf = cv2.imencode(".png", cv2.cvtColor(image, cv2.COLOR_RGB2BGR))

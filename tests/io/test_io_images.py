@@ -1,0 +1,149 @@
+"""Image folders (timestamps from names, a CSV or a rate; labels), videos, TUM poses."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+from io_recording_makers import sample_image
+
+from pliss.errors import PlissInputError
+from pliss.io.images import ImageFolderRecording, find_image_folders, time_from_name
+from pliss.io.importer import import_recording
+from pliss.io.recording import PoseTrack
+from pliss.io.sequence import Sequence
+from pliss.io.tum import read_tum, write_tum
+from pliss.io.video import VideoRecording
+
+CATEGORIES = ["kitchen", "kitchen", "corridor", "corridor", "bedroom", "bedroom"]
+
+
+def _folder(tmp_path, n=6, name="frames", suffix=".png"):
+    folder = tmp_path / name
+    folder.mkdir(parents=True)
+    for k in range(n):
+        cv2.imwrite(str(folder / f"frame_{1000 + 250 * k}{suffix}"), sample_image(k)[..., ::-1])
+    return folder
+
+
+def _labels(path, folder, key="file"):
+    files = sorted(p.name for p in folder.iterdir())
+    rows = [f"{key},category"]
+    rows += [f"{name if key == 'file' else k},{c}"
+             for k, (name, c) in enumerate(zip(files, CATEGORIES, strict=False))]
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def test_image_folder_with_labels_round_trips(tmp_path):
+    folder = _folder(tmp_path)
+    labels = _labels(tmp_path / "labels.csv", folder)
+    recording = ImageFolderRecording(folder, time_unit="ms")
+    summary = import_recording(recording, tmp_path / "seq", labels=labels)
+    seq = Sequence(tmp_path / "seq")
+    assert summary.frames == 6 and summary.poses == 0 and summary.scans == 0
+    np.testing.assert_allclose(seq.times, 1.0 + 0.25 * np.arange(6), atol=1e-12)
+    assert np.isnan(seq.poses).all()
+    assert list(seq.categories) == CATEGORIES
+    assert seq.label_names == ("bedroom", "corridor", "kitchen")
+    assert list(seq.changepoints()) == [2, 4]
+    for k in range(6):
+        assert np.array_equal(seq.read_frame(k), sample_image(k))
+
+
+def test_timestamps_csv_frame_rate_and_trajectory(tmp_path):
+    folder = _folder(tmp_path)
+    stamps = tmp_path / "t.csv"
+    times = 50.0 + 0.1 * np.arange(6)
+    stamps.write_text("file,t\n" + "".join(
+        f"frame_{1000 + 250 * k}.png,{float(t)!r}\n" for k, t in enumerate(times)))
+    track = PoseTrack(times, np.c_[np.arange(6.0), np.zeros(6), np.linspace(-3, 3, 6)])
+    write_tum(tmp_path / "traj.txt", track)
+    trajectory = read_tum(tmp_path / "traj.txt")
+    import_recording(ImageFolderRecording(folder, timestamps=stamps), tmp_path / "seq",
+                     trajectory=trajectory)
+    seq = Sequence(tmp_path / "seq")
+    np.testing.assert_allclose(seq.times, times, atol=1e-12)
+    np.testing.assert_allclose(seq.poses, track.poses, atol=1e-9)
+    by_rate = ImageFolderRecording(folder, frame_rate=4.0)
+    assert np.allclose(by_rate.times, np.arange(6) / 4.0)
+
+
+def test_image_that_fails_to_decode_is_skipped_and_counted(tmp_path):
+    folder = _folder(tmp_path)
+    (folder / "frame_1125.png").write_bytes(b"\x89PNG broken")
+    summary = import_recording(ImageFolderRecording(folder, time_unit="ms"), tmp_path / "seq")
+    assert summary.frames == 6 and summary.skipped == {"image failed to decode": 1}
+
+
+def test_missing_label_is_an_error_and_nothing_is_written(tmp_path):
+    folder = _folder(tmp_path)
+    labels = tmp_path / "labels.csv"
+    labels.write_text("file,category\nframe_1000.png,kitchen\n")
+    with pytest.raises(PlissInputError, match="no label for 5 frame"):
+        import_recording(ImageFolderRecording(folder, time_unit="ms"), tmp_path / "seq",
+                         labels=labels)
+    assert not (tmp_path / "seq").exists()
+
+
+def test_labels_by_frame_index_and_stride(tmp_path):
+    folder = _folder(tmp_path)
+    labels = _labels(tmp_path / "labels.csv", folder, key="frame")
+    recording = ImageFolderRecording(folder, time_unit="ms")
+    summary = import_recording(recording, tmp_path / "seq", labels=labels, stride=2)
+    seq = Sequence(tmp_path / "seq")
+    assert summary.frames == 3
+    assert list(seq.categories) == ["kitchen", "corridor", "bedroom"]
+    assert np.array_equal(seq.read_frame(1), sample_image(2))
+
+
+def test_names_without_numbers_need_a_csv_or_rate(tmp_path):
+    folder = tmp_path / "x"
+    folder.mkdir()
+    cv2.imwrite(str(folder / "first.png"), sample_image(0))
+    with pytest.raises(PlissInputError, match="timestamp in the file name"):
+        ImageFolderRecording(folder)
+    assert time_from_name(folder / "img_1700000000.250.jpg") == 1700000000.25
+
+
+def test_vpc_like_tree_is_found(tmp_path):
+    for home in ("home1/floor1", "home1/floor2", "home2/floor1"):
+        _folder(tmp_path / "vpc", n=2, name=home)
+    found = find_image_folders(tmp_path / "vpc")
+    assert [p.relative_to(tmp_path / "vpc").as_posix() for p in found] == [
+        "home1/floor1", "home1/floor2", "home2/floor1"]
+
+
+def test_video_round_trip_with_stride(tmp_path):
+    path = tmp_path / "clip.mkv"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"FFV1"), 10.0, (64, 48))
+    if not writer.isOpened():
+        pytest.skip("this OpenCV build cannot write FFV1 video")
+    for k in range(10):
+        writer.write(sample_image(k)[..., ::-1].copy())
+    writer.release()
+    summary = import_recording(VideoRecording(path), tmp_path / "all")
+    seq = Sequence(tmp_path / "all")
+    assert summary.frames == 10
+    np.testing.assert_allclose(seq.times, 0.1 * np.arange(10), atol=1e-9)
+    for k in (0, 4, 9):
+        assert np.array_equal(seq.read_frame(k), sample_image(k))
+    strided = import_recording(VideoRecording(path), tmp_path / "strided", stride=3)
+    seq = Sequence(tmp_path / "strided")
+    assert strided.frames == 4
+    np.testing.assert_allclose(seq.times, [0.0, 0.3, 0.6, 0.9], atol=1e-9)
+    assert np.array_equal(seq.read_frame(2), sample_image(6))
+
+
+def test_unreadable_video_is_a_clear_error(tmp_path):
+    path = tmp_path / "clip.mp4"
+    path.write_bytes(b"not a video")
+    with pytest.raises(PlissInputError, match="OpenCV cannot open"):
+        VideoRecording(path)
+
+
+def test_tum_malformed_line_names_its_number(tmp_path):
+    path = tmp_path / "traj.txt"
+    path.write_text("# comment\n1.0 0 0 0 0 0 0 1\n2.0 0 0 0 0 0 1\n")
+    with pytest.raises(PlissInputError, match="line 3"):
+        read_tum(path)
