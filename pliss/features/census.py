@@ -64,13 +64,12 @@ def census_transform(grey: np.ndarray, *, patch: int = 3) -> np.ndarray:
     height, width = grey.shape[0] - patch + 1, grey.shape[1] - patch + 1
     r = patch // 2
     centre = grey[r : r + height, r : r + width]
-    code_type = np.uint8 if patch == 3 else np.uint32
-    codes = np.zeros((height, width), code_type)
+    codes = np.zeros((height, width), np.uint8 if patch == 3 else np.uint32)
     bit = np.empty((height, width), bool)
-    neighbours = _neighbours(patch)
-    for k, (dy, dx) in enumerate(neighbours):
+    for dy, dx in _neighbours(patch):  # in place: shift the code left, or in the next bit
         np.greater_equal(centre, grey[dy : dy + height, dx : dx + width], out=bit)
-        codes |= bit.astype(code_type) << code_type(len(neighbours) - 1 - k)
+        np.left_shift(codes, 1, out=codes)
+        np.bitwise_or(codes, bit.view(np.uint8), out=codes)
     return codes
 
 

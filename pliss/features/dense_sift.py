@@ -52,7 +52,8 @@ def grid_centres(shape: tuple[int, int], *, patch: int = PATCH, step: int = STEP
 
 
 @lru_cache(maxsize=16)
-def _keypoints(shape: tuple[int, int]) -> tuple:
+def grid_keypoints(shape: tuple[int, int]) -> tuple:
+    """The OpenCV keypoints of the patch grid (cached per image shape)."""
     size = PATCH * SIZE_PER_PATCH
     return tuple(
         cv2.KeyPoint(float(col - 0.5), float(row - 0.5), size, 0.0)
@@ -87,7 +88,7 @@ def dense_sift(image: np.ndarray) -> np.ndarray:
     """
     image = check_image(image, min_size=PATCH)
     grey = to_grey_u8(image)
-    keypoints = _keypoints(grey.shape)
+    keypoints = grid_keypoints(grey.shape)
     computed, descriptors = _sift().compute(grey, keypoints)
     if descriptors is None or len(computed) != len(keypoints):  # pragma: no cover - OpenCV contract
         raise RuntimeError(f"OpenCV SIFT returned {len(computed)} of {len(keypoints)} descriptors")

@@ -13,6 +13,7 @@ pixel with integer index ``(r, c)`` covers ``[r, r + 1) x [c, c + 1)``, so its c
 
 from __future__ import annotations
 
+import functools
 import itertools
 
 import cv2
@@ -67,10 +68,11 @@ def point_histogram(
     return np.bincount(cells * n_words + words, minlength=n * n * n_words).astype(np.int64)
 
 
-def _cell_bounds(count: int, offset: int, length: int, levels: int) -> np.ndarray:
+@functools.lru_cache(maxsize=64)
+def _cell_bounds(count: int, offset: int, length: int, levels: int) -> tuple[int, ...]:
     """``(2^V + 1,)`` boundaries splitting ``count`` map rows (pixel ``offset`` onwards) by cell."""
     cells = cell_coordinate(np.arange(count) + offset + 0.5, length, levels)
-    return np.searchsorted(cells, np.arange(2**levels + 1))
+    return tuple(int(b) for b in np.searchsorted(cells, np.arange(2**levels + 1)))
 
 
 def grid_histogram(
