@@ -18,13 +18,12 @@ start frame, so one statistic serves it whatever path led there.
 
 from __future__ import annotations
 
+from array import array
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.special import logsumexp
-
-from pliss.changepoint.hazard import Hazard
+from pliss.changepoint.hazard import Hazard, constant_log_hazard
 
 
 @dataclass(frozen=True)
@@ -52,6 +51,14 @@ class StepResult:
     n_hypotheses: int
 
 
+def logsumexp(values: np.ndarray) -> float:
+    """``log(sum(exp(values)))`` of a 1-D array, stable (a lean version of SciPy's)."""
+    peak = values.max()
+    if not np.isfinite(peak):
+        return float(peak)
+    return float(peak + np.log(np.exp(values - peak).sum()))
+
+
 def log1mexp(log_p: np.ndarray) -> np.ndarray:
     """``log(1 - exp(log_p))`` for ``log_p <= 0``, accurate near both ends."""
     log_p = np.asarray(log_p, dtype=float)
@@ -77,12 +84,13 @@ class RunLengthFilter:
         self.hazard = hazard
         self.record_threshold = record_threshold
         self._prior = model.prior_state()
+        self._constant_log_h = constant_log_hazard(hazard)
         self.t = -1
         self._states = None
         self.run_lengths = np.zeros(0, dtype=np.int64)
         self.log_probs = np.zeros(0)
         self._log_max = np.zeros(0)
-        self._backpointers: list[int] = []
+        self._backpointers = array("q")  # 8 bytes a step: the MAP segmentation's memory
         self._records: list[np.ndarray] = []
 
     def _reduce(self, log_probs: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -103,11 +111,15 @@ class RunLengthFilter:
             self._backpointers.append(-1)
         else:
             log_pred = self.model.log_predictive(self._states, x)
-            log_h = self.hazard.log_hazard(self.run_lengths)
-            log_stay = log1mexp(log_h)
+            if self._constant_log_h is None:
+                log_h = self.hazard.log_hazard(self.run_lengths)
+                log_stay = log1mexp(log_h)
+                log_cp_prior = logsumexp(self.log_probs + log_h)
+            else:  # the previous posterior sums to one
+                log_h = log_cp_prior = self._constant_log_h
+                log_stay = float(log1mexp(log_h))
             log_joint = np.concatenate(
-                [[logsumexp(self.log_probs + log_h) + log_pred_new],
-                 self.log_probs + log_stay + log_pred]
+                [[log_cp_prior + log_pred_new], self.log_probs + log_stay + log_pred]
             )
             ended = self._log_max + log_h
             best = int(np.argmax(ended))

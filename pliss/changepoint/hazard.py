@@ -23,6 +23,16 @@ class Hazard(Protocol):
         ...
 
 
+def constant_log_hazard(hazard: Hazard) -> float | None:
+    """``log H`` if ``hazard`` says it does not depend on the run length, else None.
+
+    A hazard advertises this with a float attribute ``constant_log_hazard``; the filters then
+    skip per-hypothesis hazard arithmetic.
+    """
+    value = getattr(hazard, "constant_log_hazard", None)
+    return None if value is None else float(value)
+
+
 class ConstantHazard:
     """``H = 1 / lambda``: segment lengths are geometric with mean ``lambda`` samples.
 
@@ -45,10 +55,10 @@ class ConstantHazard:
                 f"expected_length: expected a segment length > 1 sample, got {expected_length}"
             )
         self.expected_length = expected_length
-        self._log_h = -np.log(expected_length)
+        self.constant_log_hazard = -float(np.log(expected_length))
 
     def __repr__(self) -> str:
         return f"ConstantHazard(expected_length={self.expected_length:g})"
 
     def log_hazard(self, run_lengths: np.ndarray) -> np.ndarray:
-        return np.full(np.shape(run_lengths), self._log_h)
+        return np.full(np.shape(run_lengths), self.constant_log_hazard)

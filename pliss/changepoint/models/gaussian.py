@@ -64,31 +64,38 @@ class GaussianModel:
         return x
 
     def prior_state(self) -> dict:
-        return {
-            "mu": self.mu0[None, :].copy(),
-            "kappa": np.array([self.kappa0]),
-            "alpha": np.array([self.alpha0[0]]) if np.all(self.alpha0 == self.alpha0[0])
-            else self.alpha0[None, :].copy(),
-            "beta": self.beta0[None, :].copy(),
-        }
+        # kappa = kappa0 + n and alpha = alpha0 + n / 2 follow from the count n, so the state
+        # keeps n and the terms that depend on it alone come from a cached table.
+        return {"n": np.zeros(1, dtype=np.int64), "mu": self.mu0[None, :].copy(),
+                "beta": self.beta0[None, :].copy()}
+
+    def _count_terms(self, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Cached ``(log normaliser of the Student-t, alpha)`` per count ``n``, each ``(N, D)``."""
+        table = getattr(self, "_table", None)
+        needed = int(n.max()) + 1
+        if table is None or table[0].shape[0] < needed:
+            size = max(needed, 2 * (0 if table is None else table[0].shape[0]), 64)
+            alpha = self.alpha0[None, :] + 0.5 * np.arange(size)[:, None]
+            df = 2.0 * alpha
+            log_norm = gammaln(0.5 * (df + 1.0)) - gammaln(0.5 * df) - 0.5 * np.log(np.pi * df)
+            self._table = table = (log_norm, alpha)
+        return table[0][n], table[1][n]
 
     def log_predictive(self, state: dict, x: np.ndarray) -> np.ndarray:
-        mu, kappa, alpha, beta = state["mu"], state["kappa"], state["alpha"], state["beta"]
-        alpha_d = alpha[:, None] if alpha.ndim == 1 else alpha
-        df = 2.0 * alpha_d
-        scale2 = beta * (kappa[:, None] + 1.0) / (alpha_d * kappa[:, None])
-        z2 = (x[None, :] - mu) ** 2 / (scale2 * df)
-        log_pdf = (gammaln(0.5 * (df + 1.0)) - gammaln(0.5 * df)
-                   - 0.5 * np.log(np.pi * df * scale2) - 0.5 * (df + 1.0) * np.log1p(z2))
+        n, mu, beta = state["n"], state["mu"], state["beta"]
+        log_norm, alpha = self._count_terms(n)
+        kappa = (self.kappa0 + n)[:, None]
+        scale2 = beta * (kappa + 1.0) / (alpha * kappa)
+        z2 = (x[None, :] - mu) ** 2 / (scale2 * 2.0 * alpha)
+        log_pdf = log_norm - 0.5 * np.log(scale2) - (alpha + 0.5) * np.log1p(z2)
         return log_pdf.sum(axis=1)
 
     def update(self, state: dict, x: np.ndarray) -> dict:
-        mu, kappa, alpha, beta = state["mu"], state["kappa"], state["alpha"], state["beta"]
-        k = kappa[:, None]
+        n, mu, beta = state["n"], state["mu"], state["beta"]
+        k = (self.kappa0 + n)[:, None]
         return {
+            "n": n + 1,
             "mu": (k * mu + x[None, :]) / (k + 1.0),
-            "kappa": kappa + 1.0,
-            "alpha": alpha + 0.5,
             "beta": beta + k * (x[None, :] - mu) ** 2 / (2.0 * (k + 1.0)),
         }
 
