@@ -71,7 +71,8 @@ def run_case(name: str, n: int, out: str) -> None:
         for at in (1_000, 10_000, 100_000):
             if at + window <= n:
                 extra[f"step_us_at_{at}"] = 1e6 * float(
-                    np.median(step_times[at - window: at + window]))
+                    np.median(step_times[at - window : at + window])
+                )
     elif name == "fast-bocpd":
         from fast_bocpd import BOCPD, GaussianNIG
         from fast_bocpd import ConstantHazard as FastHazard
@@ -92,7 +93,8 @@ def run_case(name: str, n: int, out: str) -> None:
         base = peak_rss_mb()
         start = time.perf_counter()
         matrix, _ = ocd.online_changepoint_detection(
-            data, partial(ocd.constant_hazard, LAMBDA), ocd.StudentT(1.0, 1.0, 1.0, 0.0))
+            data, partial(ocd.constant_hazard, LAMBDA), ocd.StudentT(1.0, 1.0, 1.0, 0.0)
+        )
         elapsed = time.perf_counter() - start
         # Its row r of column t + 1 is our run length r - 1 after sample t (its row 0 is the
         # prior mass of a change after t, always H).
@@ -101,9 +103,13 @@ def run_case(name: str, n: int, out: str) -> None:
         map_run_length = grown.argmax(axis=0)
     else:
         raise ValueError(name)
-    payload = {"elapsed": elapsed, "peak_mb": peak_rss_mb() - base,
-               "cp_probability": cp_probability.tolist(),
-               "map_run_length": np.asarray(map_run_length).tolist(), **extra}
+    payload = {
+        "elapsed": elapsed,
+        "peak_mb": peak_rss_mb() - base,
+        "cp_probability": cp_probability.tolist(),
+        "map_run_length": np.asarray(map_run_length).tolist(),
+        **extra,
+    }
     with open(out, "w") as handle:
         json.dump(payload, handle)
 
@@ -111,8 +117,11 @@ def run_case(name: str, n: int, out: str) -> None:
 def measure(name: str, n: int) -> dict | None:
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "result.json")
-        proc = subprocess.run([sys.executable, __file__, "--case", name, "--n", str(n),
-                               "--out", out], capture_output=True, text=True)
+        proc = subprocess.run(
+            [sys.executable, __file__, "--case", name, "--n", str(n), "--out", out],
+            capture_output=True,
+            text=True,
+        )
         if proc.returncode != 0:
             print(f"  {name} failed: {proc.stderr.strip().splitlines()[-1:]}")
             return None
@@ -139,32 +148,42 @@ def exact_table(sizes: list[int]) -> None:
             rate = n / result["elapsed"]
             ratio = rate / (n / ours["elapsed"])
             same = changepoints_from_run_lengths(result["map_run_length"]) == ours_cps
-            diff = np.abs(np.array(result["cp_probability"][1:])
-                          - np.array(ours["cp_probability"][1:])).max()
+            diff = np.abs(
+                np.array(result["cp_probability"][1:]) - np.array(ours["cp_probability"][1:])
+            ).max()
             agree = "same" if same else "DIFFERENT"
-            print(f"{n:>7} {name:<32} {rate:>10.0f} {result['peak_mb']:>8.1f} {ratio:>7.2f} "
-                  f"{agree} (max |dP(cp)| {diff:.1e})")
-        print(f"{'':>7} pliss MAP segmentation (online Viterbi): {len(ours['viterbi'])} change "
-              f"points; run-length-drop rule: {len(ours_cps)}")
+            print(
+                f"{n:>7} {name:<32} {rate:>10.0f} {result['peak_mb']:>8.1f} {ratio:>7.2f} "
+                f"{agree} (max |dP(cp)| {diff:.1e})"
+            )
+        print(
+            f"{'':>7} pliss MAP segmentation (online Viterbi): {len(ours['viterbi'])} change "
+            f"points; run-length-drop rule: {len(ours_cps)}"
+        )
 
 
 def particle_table(sizes: list[int]) -> None:
     print("\nParticle filter, N = 100 (median per-step time around t; peak MB over baseline)")
-    header = f"{'T':>7} {'step us @1e3':>13} {'@1e4':>9} {'@1e5':>9} {'late/early':>11} {'peak MB':>8}"
+    header = (
+        f"{'T':>7} {'step us @1e3':>13} {'@1e4':>9} {'@1e5':>9} {'late/early':>11} {'peak MB':>8}"
+    )
     print(header)
     print("-" * len(header))
     for n in sizes:
         result = measure("pliss-particles", n)
         early = result.get("step_us_at_1000")
         late = result.get("step_us_at_100000") or result.get("step_us_at_10000")
-        cells = [f"{result.get(f'step_us_at_{k}', float('nan')):>9.1f}"
-                 for k in (10_000, 100_000)]
+        cells = [f"{result.get(f'step_us_at_{k}', float('nan')):>9.1f}" for k in (10_000, 100_000)]
         ratio = late / early if early and late else float("nan")
-        print(f"{n:>7} {early or float('nan'):>13.1f} {cells[0]} {cells[1]} {ratio:>11.2f} "
-              f"{result['peak_mb']:>8.1f}")
+        print(
+            f"{n:>7} {early or float('nan'):>13.1f} {cells[0]} {cells[1]} {ratio:>11.2f} "
+            f"{result['peak_mb']:>8.1f}"
+        )
     peer = measure("fast-bocpd", 2_000)
     if peer:
-        print(f"  reference: fast-bocpd exact at T=2,000 runs {2_000 / peer['elapsed']:.0f} steps/s")
+        print(
+            f"  reference: fast-bocpd exact at T=2,000 runs {2_000 / peer['elapsed']:.0f} steps/s"
+        )
 
 
 def main() -> None:
@@ -177,8 +196,9 @@ def main() -> None:
     if args.case:
         run_case(args.case, args.n, args.out)
         return
-    print(f"machine: {os.cpu_count()} cores; numpy {np.__version__}; "
-          f"date {time.strftime('%Y-%m-%d')}")
+    print(
+        f"machine: {os.cpu_count()} cores; numpy {np.__version__}; date {time.strftime('%Y-%m-%d')}"
+    )
     if args.quick:
         exact_table([300])
         particle_table([1_200])

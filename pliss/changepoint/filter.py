@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
 from pliss.changepoint.hazard import Hazard, constant_log_hazard
 
 
