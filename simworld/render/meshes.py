@@ -236,7 +236,8 @@ def _floor_and_ceiling(collect, room, height: float, cell: float) -> None:
         for tri in shapely.get_parts(shapely.constrained_delaunay_triangles(piece)):
             triangles.append(np.asarray(tri.exterior.coords)[:3])
     tris = np.array(triangles).reshape(-1, 3, 2)
-    ccw = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]) > 0
+    a, b = tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
+    ccw = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0] > 0
     tris[~ccw] = tris[~ccw][:, ::-1]
     flat = tris.reshape(-1, 2)
     faces = np.arange(len(flat)).reshape(-1, 3)
