@@ -119,10 +119,10 @@ def crf_energy(shape, n_labels, rng, *, walls):
     return GridEnergy(unary, 1.5 * potts(n_labels), right, down, np.ones(shape, bool))
 
 
-def crf_table(cases, rng, *, scipy_sizes):
+def crf_table(cases, rng, *, repeats):
     import maxflow
 
-    print("## CRF by alpha-expansion (Potts x 1.5)")
+    print(f"## CRF by alpha-expansion (Potts x 1.5; PyMaxflow times best of {repeats})")
     print("| grid | labels | aexpansion_grid s | its energy | ours s (same energy) | ours energy "
           "| ratio | ours s with per-edge walls | ratio | SciPy backend s (same energy) "
           "| SciPy energy |")
@@ -132,13 +132,12 @@ def crf_table(cases, rng, *, scipy_sizes):
         energy = crf_energy(shape, n_labels, np.random.default_rng(seed), walls=False)
         walled = crf_energy(shape, n_labels, np.random.default_rng(seed), walls=True)
         ref_time, ref_labels = best_of(
-            lambda e=energy: maxflow.aexpansion_grid(e.unary, e.label_cost), 1)
-        ours_time, ours = best_of(lambda e=energy: alpha_expansion(e, backend="pymaxflow"), 1)
-        wall_time, _ = best_of(lambda e=walled: alpha_expansion(e, backend="pymaxflow"), 1)
-        scipy_cells = "-", "-"
-        if shape[0] * shape[1] <= scipy_sizes:
-            scipy_time, fallback = best_of(lambda e=energy: alpha_expansion(e, backend="scipy"), 1)
-            scipy_cells = f"{scipy_time:.3f}", f"{fallback.energy:.1f}"
+            lambda e=energy: maxflow.aexpansion_grid(e.unary, e.label_cost), repeats)
+        ours_time, ours = best_of(
+            lambda e=energy: alpha_expansion(e, backend="pymaxflow"), repeats)
+        wall_time, _ = best_of(lambda e=walled: alpha_expansion(e, backend="pymaxflow"), repeats)
+        scipy_time, fallback = best_of(lambda e=energy: alpha_expansion(e, backend="scipy"), 1)
+        scipy_cells = f"{scipy_time:.3f}", f"{fallback.energy:.1f}"
         print(f"| {shape[0]}x{shape[1]} | {n_labels} | {ref_time:.3f} | "
               f"{energy.energy(ref_labels):.1f} | {ours_time:.3f} | {ours.energy:.1f} | "
               f"{ours_time / ref_time:.2f} | {wall_time:.3f} | {wall_time / ref_time:.2f} | "
@@ -154,7 +153,7 @@ def main() -> None:
     rng = np.random.default_rng(0)
     accumulation_table(20 if args.quick else 500, rng)
     cases = [((30, 25), 3), ((40, 40), 4)] if args.quick else [((150, 125), 3), ((500, 500), 8)]
-    crf_table(cases, rng, scipy_sizes=10**9)
+    crf_table(cases, rng, repeats=1 if args.quick else 3)
 
 
 if __name__ == "__main__":

@@ -77,15 +77,18 @@ def _move_terms(energy: GridEnergy, labels: np.ndarray, alpha: int):
     cost_keep = np.take_along_axis(unary, labels[..., None], axis=-1)[..., 0]
     cost_alpha = unary[..., alpha].copy()
     v = energy.label_cost
+    n_labels = v.shape[0]
+    v_flat, to_alpha, from_alpha = v.ravel(), v[:, alpha], v[alpha]
+    d_value = v[alpha, alpha]
     pair = {}
     for name, weights, p, q in (
         ("right", energy.right_weights, labels[:, :-1], labels[:, 1:]),
         ("down", energy.down_weights, labels[:-1, :], labels[1:, :]),
     ):
-        b = weights * v[p, alpha]  # p keeps, q takes alpha
-        c = weights * v[alpha, q]  # p takes alpha, q keeps
-        d = weights * v[alpha, alpha]
-        a = np.minimum(weights * v[p, q], b + c - d)  # truncation keeps the move submodular
+        b = weights * to_alpha[p]  # p keeps, q takes alpha
+        c = weights * from_alpha[q]  # p takes alpha, q keeps
+        d = weights * d_value
+        a = np.minimum(weights * v_flat[p * n_labels + q], b + c - d)  # truncation: submodular
         sl_p = (slice(None), slice(0, w - 1)) if name == "right" else (slice(0, h - 1), slice(None))
         sl_q = (slice(None), slice(1, w)) if name == "right" else (slice(1, h), slice(None))
         # E(x_p, x_q) = A + (C - A) x_p + (D - C) x_q + (B + C - A - D)(1 - x_p) x_q,
@@ -181,17 +184,20 @@ def alpha_expansion(
     initial = value = energy.energy(current)
     tolerance = 1e-9 * max(1.0, abs(initial))
     cycles = 0
-    improved = True
-    while improved and (max_cycles is None or cycles < max_cycles):
-        improved = False
+    # A move depends only on the current labeling: once alpha has been tried (or just
+    # expanded) with no change since, trying it again cannot help.
+    version, settled = 0, np.full(n_labels, -1)
+    while (settled < version).any() and (max_cycles is None or cycles < max_cycles):
         cycles += 1
         for alpha in range(n_labels):
-            take = cut(*_move_terms(energy, current, alpha)) & energy.active
-            if not take.any():
+            if settled[alpha] == version:
                 continue
-            proposal = np.where(take, alpha, current)
-            new_value = energy.energy(proposal)
-            if new_value < value - tolerance:
-                current, value, improved = proposal, new_value, True
+            take = cut(*_move_terms(energy, current, alpha)) & energy.active
+            if take.any():
+                proposal = np.where(take, alpha, current)
+                new_value = energy.energy(proposal)
+                if new_value < value - tolerance:
+                    current, value, version = proposal, new_value, version + 1
+            settled[alpha] = version
     out = np.where(energy.active, current, -1)
     return ExpansionResult(out, value, initial, cycles, backend)
