@@ -56,23 +56,35 @@ def run_case(name: str, n: int, out: str) -> None:
         if name == "pliss-exact":
             detector = ExactBOCPD(model, ConstantHazard(LAMBDA))
         else:
-            detector = ParticleBOCPD(model, ConstantHazard(LAMBDA), n_particles=100, rng=0)
-        step_times = np.empty(n)
-        cp_probability, map_run_length = np.empty(n), np.empty(n, dtype=np.int64)
-        start = time.perf_counter()
-        for t, x in enumerate(data):
-            tick = time.perf_counter()
-            result = detector.update(x)
-            step_times[t] = time.perf_counter() - tick
-            cp_probability[t], map_run_length[t] = result.cp_probability, result.map_run_length
-        elapsed = time.perf_counter() - start
-        extra["viterbi"] = detector.changepoints().tolist()
-        window = max(1, min(200, n // 10))
-        for at in (1_000, 10_000, 100_000):
-            if at + window <= n:
-                extra[f"step_us_at_{at}"] = 1e6 * float(
-                    np.median(step_times[at - window : at + window])
-                )
+            # Constant memory: no Viterbi pointers, and only the timed windows are recorded.
+            detector = ParticleBOCPD(
+                model, ConstantHazard(LAMBDA), n_particles=100, rng=0, map_segmentation=False
+            )
+        if name == "pliss-exact":
+            cp_probability, map_run_length = np.empty(n), np.empty(n, dtype=np.int64)
+            start = time.perf_counter()
+            for t, x in enumerate(data):
+                result = detector.update(x)
+                cp_probability[t], map_run_length[t] = result.cp_probability, result.map_run_length
+            elapsed = time.perf_counter() - start
+            extra["viterbi"] = detector.changepoints().tolist()
+        else:
+            window = max(1, min(200, n // 10))
+            checkpoints = [at for at in (1_000, 10_000, 100_000) if at <= n]
+            timed = {at: [] for at in checkpoints}
+            cp_probability, map_run_length = np.zeros(1), np.zeros(1, dtype=np.int64)
+            start = time.perf_counter()
+            for t, x in enumerate(data):
+                tick = time.perf_counter()
+                detector.update(x)
+                for at in checkpoints:
+                    if at - 2 * window <= t < at:
+                        timed[at].append(time.perf_counter() - tick)
+                if t == n // 10:
+                    extra["peak_mb_at_tenth"] = peak_rss_mb() - base
+            elapsed = time.perf_counter() - start
+            for at in checkpoints:
+                extra[f"step_us_at_{at}"] = 1e6 * float(np.median(timed[at]))
     elif name == "fast-bocpd":
         from fast_bocpd import BOCPD, GaussianNIG
         from fast_bocpd import ConstantHazard as FastHazard
@@ -165,25 +177,25 @@ def exact_table(sizes: list[int]) -> None:
 def particle_table(sizes: list[int]) -> None:
     print("\nParticle filter, N = 100 (median per-step time around t; peak MB over baseline)")
     header = (
-        f"{'T':>7} {'step us @1e3':>13} {'@1e4':>9} {'@1e5':>9} {'late/early':>11} {'peak MB':>8}"
+        f"{'T':>7} {'step us @1e3':>13} {'@1e4':>9} {'@1e5':>9} {'late/early':>11} "
+        f"{'peak MB @T/10':>14} {'@T':>7}"
     )
     print(header)
     print("-" * len(header))
+    nan = float("nan")
     for n in sizes:
         result = measure("pliss-particles", n)
-        early = result.get("step_us_at_1000")
-        late = result.get("step_us_at_100000") or result.get("step_us_at_10000")
-        cells = [f"{result.get(f'step_us_at_{k}', float('nan')):>9.1f}" for k in (10_000, 100_000)]
-        ratio = late / early if early and late else float("nan")
+        at = {k: result.get(f"step_us_at_{k}", nan) for k in (1_000, 10_000, 100_000)}
+        late = at[100_000] if at[100_000] == at[100_000] else at[10_000]
         print(
-            f"{n:>7} {early or float('nan'):>13.1f} {cells[0]} {cells[1]} {ratio:>11.2f} "
-            f"{result['peak_mb']:>8.1f}"
+            f"{n:>7} {at[1_000]:>13.1f} {at[10_000]:>9.1f} {at[100_000]:>9.1f} "
+            f"{late / at[1_000]:>11.2f} {result.get('peak_mb_at_tenth', nan):>14.1f} "
+            f"{result['peak_mb']:>7.1f}"
         )
     peer = measure("fast-bocpd", 2_000)
     if peer:
-        print(
-            f"  reference: fast-bocpd exact at T=2,000 runs {2_000 / peer['elapsed']:.0f} steps/s"
-        )
+        rate = 2_000 / peer["elapsed"]
+        print(f"  reference: fast-bocpd exact at T=2,000 runs {rate:.0f} steps/s")
 
 
 def main() -> None:

@@ -22,7 +22,18 @@ from pliss.changepoint.particles import ParticleBOCPD
 from pliss.changepoint.segment import METHODS, Segmentation, segment
 
 __all__ = [
-    "METHODS", "MODELS", "ConstantHazard", "DCMModel", "DirichletMultinomialModel",
-    "ExactBOCPD", "GaussianModel", "Hazard", "ObservationModel", "ParticleBOCPD",
-    "RunLengthFilter", "Segmentation", "StepResult", "segment",
+    "METHODS",
+    "MODELS",
+    "ConstantHazard",
+    "DCMModel",
+    "DirichletMultinomialModel",
+    "ExactBOCPD",
+    "GaussianModel",
+    "Hazard",
+    "ObservationModel",
+    "ParticleBOCPD",
+    "RunLengthFilter",
+    "Segmentation",
+    "StepResult",
+    "segment",
 ]

@@ -25,6 +25,8 @@ class ExactBOCPD(RunLengthFilter):
         Keep at most this many of the most recent run lengths (truncation, as some peers do).
     record_threshold : float, optional
         See :class:`RunLengthFilter`.
+    map_segmentation : bool
+        See :class:`RunLengthFilter`.
 
     Examples
     --------
@@ -38,14 +40,29 @@ class ExactBOCPD(RunLengthFilter):
     [30]
     """
 
-    def __init__(self, model: Any, hazard: Hazard, *, prune_threshold: float | None = None,
-                 max_run_length: int | None = None, record_threshold: float | None = None):
-        super().__init__(model, hazard, record_threshold=record_threshold)
-        self.prune_threshold = (None if prune_threshold is None
-                                else check_probability(prune_threshold, "prune_threshold"))
-        self.max_run_length = (None if max_run_length is None
-                               else int(check_positive(max_run_length, "max_run_length",
-                                                       integer=True)))
+    def __init__(
+        self,
+        model: Any,
+        hazard: Hazard,
+        *,
+        prune_threshold: float | None = None,
+        max_run_length: int | None = None,
+        record_threshold: float | None = None,
+        map_segmentation: bool = True,
+    ):
+        super().__init__(
+            model, hazard, record_threshold=record_threshold, map_segmentation=map_segmentation
+        )
+        self.prune_threshold = (
+            None
+            if prune_threshold is None
+            else check_probability(prune_threshold, "prune_threshold")
+        )
+        self.max_run_length = (
+            None
+            if max_run_length is None
+            else int(check_positive(max_run_length, "max_run_length", integer=True))
+        )
 
     def _reduce(self, log_probs: np.ndarray):
         keep = np.ones(log_probs.shape[0], dtype=bool)
@@ -53,7 +70,7 @@ class ExactBOCPD(RunLengthFilter):
             keep &= log_probs >= np.log(self.prune_threshold)
             keep[np.argmax(log_probs)] = True
         if self.max_run_length is not None and keep.shape[0] > self.max_run_length:
-            keep[self.max_run_length:] = False
+            keep[self.max_run_length :] = False
         if keep.all():
             return None
         indices = np.flatnonzero(keep)

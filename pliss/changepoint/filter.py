@@ -78,9 +78,19 @@ class RunLengthFilter:
     record_threshold : float, optional
         If given, keep ``(t, run_length, probability)`` of every hypothesis at least this
         probable, for plots of the posterior (:meth:`posterior_triplets`).
+    map_segmentation : bool
+        Keep the online Viterbi pointers (8 bytes a step) so :meth:`changepoints` works.
+        Without them memory is constant in the stream's length.
     """
 
-    def __init__(self, model: Any, hazard: Hazard, *, record_threshold: float | None = None):
+    def __init__(
+        self,
+        model: Any,
+        hazard: Hazard,
+        *,
+        record_threshold: float | None = None,
+        map_segmentation: bool = True,
+    ):
         self.model = model
         self.hazard = hazard
         self.record_threshold = record_threshold
@@ -91,6 +101,7 @@ class RunLengthFilter:
         self.run_lengths = np.zeros(0, dtype=np.int64)
         self.log_probs = np.zeros(0)
         self._log_max = np.zeros(0)
+        self.map_segmentation = map_segmentation
         self._backpointers = array("q")  # 8 bytes a step: the MAP segmentation's memory
         self._records: list[np.ndarray] = []
 
@@ -109,7 +120,8 @@ class RunLengthFilter:
             log_max = log_joint.copy()
             run_lengths = np.zeros(1, dtype=np.int64)
             states = prior_updated
-            self._backpointers.append(-1)
+            if self.map_segmentation:
+                self._backpointers.append(-1)
         else:
             log_pred = self.model.log_predictive(self._states, x)
             if self._constant_log_h is None:
@@ -124,7 +136,8 @@ class RunLengthFilter:
             )
             ended = self._log_max + log_h
             best = int(np.argmax(ended))
-            self._backpointers.append(int(self.run_lengths[best]))
+            if self.map_segmentation:
+                self._backpointers.append(int(self.run_lengths[best]))
             log_max = np.concatenate(
                 [[ended[best] + log_pred_new], self._log_max + log_stay + log_pred]
             )
@@ -136,8 +149,11 @@ class RunLengthFilter:
         map_run_length = int(run_lengths[np.argmax(log_probs)])
         if self.record_threshold is not None:
             keep = log_probs >= np.log(self.record_threshold)
-            self._records.append(np.column_stack(
-                [np.full(keep.sum(), self.t), run_lengths[keep], np.exp(log_probs[keep])]))
+            self._records.append(
+                np.column_stack(
+                    [np.full(keep.sum(), self.t), run_lengths[keep], np.exp(log_probs[keep])]
+                )
+            )
         reduced = self._reduce(log_probs)
         if reduced is not None:
             indices, log_probs = reduced
@@ -145,11 +161,14 @@ class RunLengthFilter:
             states = self.model.take(states, indices)
         self.run_lengths, self.log_probs, self._states = run_lengths, log_probs, states
         self._log_max = log_max - log_max.max()
-        return StepResult(self.t, cp_probability, map_run_length, log_evidence,
-                          int(run_lengths.shape[0]))
+        return StepResult(
+            self.t, cp_probability, map_run_length, log_evidence, int(run_lengths.shape[0])
+        )
 
     def changepoints(self) -> np.ndarray:
         """MAP segmentation of the samples so far: the first index of each segment but 0."""
+        if not self.map_segmentation:
+            raise RuntimeError("changepoints() needs map_segmentation=True")
         if self.t < 0:
             return np.zeros(0, dtype=np.int64)
         starts = []

@@ -33,11 +33,23 @@ class ParticleBOCPD(RunLengthFilter):
         Seed of the resampling; one seed reproduces a run.
     record_threshold : float, optional
         See :class:`RunLengthFilter`.
+    map_segmentation : bool
+        See :class:`RunLengthFilter`.
     """
 
-    def __init__(self, model: Any, hazard: Hazard, *, n_particles: int = 100, rng=None,
-                 record_threshold: float | None = None):
-        super().__init__(model, hazard, record_threshold=record_threshold)
+    def __init__(
+        self,
+        model: Any,
+        hazard: Hazard,
+        *,
+        n_particles: int = 100,
+        rng=None,
+        record_threshold: float | None = None,
+        map_segmentation: bool = True,
+    ):
+        super().__init__(
+            model, hazard, record_threshold=record_threshold, map_segmentation=map_segmentation
+        )
         self.n_particles = int(check_positive(n_particles, "n_particles", integer=True))
         self.rng = as_generator(rng)
 
@@ -45,7 +57,8 @@ class ParticleBOCPD(RunLengthFilter):
         if log_probs.shape[0] <= self.n_particles:
             return None
         weights = np.exp(log_probs - log_probs.max())
-        indices, new_weights = fearnhead_clifford(weights / weights.sum(), self.n_particles,
-                                                  self.rng)
+        indices, new_weights = fearnhead_clifford(
+            weights / weights.sum(), self.n_particles, self.rng
+        )
         with np.errstate(divide="ignore"):
             return indices, np.log(new_weights)

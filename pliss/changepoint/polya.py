@@ -62,8 +62,12 @@ def dcm_log_pmf(counts: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     counts = np.asarray(counts, dtype=float)
     a_sum = alpha.sum()
     n = counts.sum(axis=-1)
-    return (log_multinomial_coefficient(counts) + gammaln(a_sum) - gammaln(n + a_sum)
-            + (gammaln(counts + alpha) - gammaln(alpha)).sum(axis=-1))
+    return (
+        log_multinomial_coefficient(counts)
+        + gammaln(a_sum)
+        - gammaln(n + a_sum)
+        + (gammaln(counts + alpha) - gammaln(alpha)).sum(axis=-1)
+    )
 
 
 def dcm_log_pmf_sparse(counts: np.ndarray, alphas: np.ndarray) -> np.ndarray:
@@ -86,8 +90,12 @@ def dcm_log_pmf_sparse(counts: np.ndarray, alphas: np.ndarray) -> np.ndarray:
     a_sum = alphas.sum(axis=1)
     a_nz = alphas[:, nonzero]
     coefficient = gammaln(n + 1.0) - gammaln(x + 1.0).sum()
-    return (coefficient + gammaln(a_sum) - gammaln(n + a_sum)
-            + (gammaln(a_nz + x) - gammaln(a_nz)).sum(axis=1))
+    return (
+        coefficient
+        + gammaln(a_sum)
+        - gammaln(n + a_sum)
+        + (gammaln(a_nz + x) - gammaln(a_nz)).sum(axis=1)
+    )
 
 
 @dataclass
@@ -149,8 +157,10 @@ class PolyaStatistics:
         return keys[:, 0], keys[:, 1].astype(float), np.array(list(self.tail.values()), dtype=float)
 
     def _total_arrays(self):
-        return (np.array(list(self.totals.keys()), dtype=float),
-                np.array(list(self.totals.values()), dtype=float))
+        return (
+            np.array(list(self.totals.keys()), dtype=float),
+            np.array(list(self.totals.values()), dtype=float),
+        )
 
     def sums(self, alpha: np.ndarray, *, order: int) -> tuple[np.ndarray, float]:
         """Per-word and total sums over histograms of a polygamma difference.

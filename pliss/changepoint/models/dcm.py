@@ -60,8 +60,9 @@ class DCMModel:
 
     name = "dcm"
 
-    def __init__(self, *, alpha0, prior_strength: float = 1.0, n_iter: int = 1,
-                 cap: int = DEFAULT_CAP):
+    def __init__(
+        self, *, alpha0, prior_strength: float = 1.0, n_iter: int = 1, cap: int = DEFAULT_CAP
+    ):
         self.alpha0 = check_alpha(alpha0, "alpha0")
         self.dim = self.alpha0.shape[0]
         self.prior_strength = check_positive(prior_strength, "prior_strength")
@@ -77,8 +78,10 @@ class DCMModel:
         self._tail_index: dict[tuple[int, int], int] = {}
 
     def __repr__(self) -> str:
-        return (f"DCMModel(dim={self.dim}, |alpha0|={self._a0_sum:.4g}, "
-                f"prior_strength={self.prior_strength:g}, n_iter={self.n_iter})")
+        return (
+            f"DCMModel(dim={self.dim}, |alpha0|={self._a0_sum:.4g}, "
+            f"prior_strength={self.prior_strength:g}, n_iter={self.n_iter})"
+        )
 
     def check_sample(self, x: Any) -> np.ndarray:
         return check_counts(x, self.dim)
@@ -154,15 +157,18 @@ class DCMModel:
         totals_values = np.asarray(self._total_values, dtype=float)
         mult = state["totals"]
         a_sum = alpha.sum(axis=1)
-        denominator = (mult * (digamma(totals_values[None, :] + a_sum[:, None])
-                               - digamma(a_sum)[:, None])).sum(axis=1)
-        per_doc_prior = (mult * (digamma(totals_values + self._a0_sum)
-                                 - digamma(self._a0_sum))[None, :]).sum(axis=1)
+        denominator = (
+            mult * (digamma(totals_values[None, :] + a_sum[:, None]) - digamma(a_sum)[:, None])
+        ).sum(axis=1)
+        per_doc_prior = (
+            mult * (digamma(totals_values + self._a0_sum) - digamma(self._a0_sum))[None, :]
+        ).sum(axis=1)
         tau = self.prior_strength * per_doc_prior / np.maximum(state["n_docs"], 1.0)
         scale = denominator + tau
         empty = scale <= 0  # only all-zero histograms so far: nothing to learn from
         new = (alpha * numerator + tau[:, None] * self.alpha0[None, :]) / np.where(
-            empty, 1.0, scale)[:, None]
+            empty, 1.0, scale
+        )[:, None]
         return np.where(empty[:, None], alpha, new)
 
 

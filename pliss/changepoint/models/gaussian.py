@@ -54,8 +54,10 @@ class GaussianModel:
                 raise PlissInputError(f"{name}: expected values > 0, got {value}")
 
     def __repr__(self) -> str:
-        return (f"GaussianModel(dim={self.dim}, mu0={self.mu0.tolist()}, kappa0={self.kappa0:g}, "
-                f"alpha0={self.alpha0.tolist()}, beta0={self.beta0.tolist()})")
+        return (
+            f"GaussianModel(dim={self.dim}, mu0={self.mu0.tolist()}, kappa0={self.kappa0:g}, "
+            f"alpha0={self.alpha0.tolist()}, beta0={self.beta0.tolist()})"
+        )
 
     def check_sample(self, x: Any) -> np.ndarray:
         x = check_array(x, "sample", ndim=(0, 1)).reshape(-1)
@@ -66,8 +68,11 @@ class GaussianModel:
     def prior_state(self) -> dict:
         # kappa = kappa0 + n and alpha = alpha0 + n / 2 follow from the count n, so the state
         # keeps n and the terms that depend on it alone come from a cached table.
-        return {"n": np.zeros(1, dtype=np.int64), "mu": self.mu0[None, :].copy(),
-                "beta": self.beta0[None, :].copy()}
+        return {
+            "n": np.zeros(1, dtype=np.int64),
+            "mu": self.mu0[None, :].copy(),
+            "beta": self.beta0[None, :].copy(),
+        }
 
     def _count_terms(self, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Cached ``(log normaliser of the Student-t, alpha)`` per count ``n``, each ``(N, D)``."""
