@@ -47,6 +47,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="viewed-area range / trapezium distance threshold (default 6 m)")
     parser.add_argument("--max-height", type=float, default=2.5, metavar="M",
                         help="trapezium height threshold (default 2.5 m)")
+    parser.add_argument("--resolution", type=float, default=None, metavar="M",
+                        help="label-grid cell side, a whole multiple of the map's "
+                             "(default the map's; the paper uses 0.2 m)")
     parser.add_argument("--out", required=True, metavar="MAPDIR", help="output folder")
 
 
@@ -117,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
         sequence, distributions, names, frames=frames, sensor=args.sensor, crf=not args.no_crf,
         smoothness=args.smoothness, adjacency=adjacency, unviewed=args.unviewed,
         backend=args.backend, time_offset=args.time_offset, max_range=args.max_range,
-        max_height=args.max_height,
+        max_height=args.max_height, resolution=args.resolution,
     )
     if sequence.has("label_grid.npz"):
         truth = sequence.label_grid

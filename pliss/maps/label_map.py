@@ -13,6 +13,7 @@ from pliss.io.sequence import LabelGrid, Mount, Sequence
 from pliss.maps.accumulate import GridAccumulator, check_distributions
 from pliss.maps.alpha_expansion import alpha_expansion
 from pliss.maps.crf import build_energy
+from pliss.maps.grid import cell_factor, coarsen_map, refine_labels
 from pliss.maps.poses import camera_poses, check_inside
 from pliss.maps.viewed_laser import LaserViewedArea
 from pliss.maps.viewed_vslam import TrapeziumViewedArea
@@ -88,6 +89,7 @@ def label_map(
     max_range: float = 6.0,
     smoothing: str = "median",
     max_height: float = 2.5,
+    resolution: float | None = None,
 ) -> MapLabeling:
     """Label the Sequence's map from per-frame label distributions.
 
@@ -116,6 +118,9 @@ def label_map(
         See :class:`pliss.maps.viewed_laser.LaserViewedArea`.
     max_height : float
         Height threshold of the trapezium (``max_range`` is its distance threshold).
+    resolution : float, optional
+        Label-grid cell side in metres, a whole multiple of the map's (e.g. 0.2 on a 0.05 m
+        map, as the paper); default the map's own. Rays are still cast on the full map.
 
     Returns
     -------
@@ -142,8 +147,9 @@ def label_map(
         )
     hfov, mount = _camera_mount(sequence)
     grid = sequence.occupancy_map
-    geometry = grid.geometry
-    check_inside(sequence.poses[frames], geometry, source=str(sequence.path / "poses.csv"))
+    check_inside(sequence.poses[frames], grid.geometry, source=str(sequence.path / "poses.csv"))
+    label_grid = coarsen_map(grid, cell_factor(grid, resolution))
+    geometry = label_grid.geometry
     cameras = camera_poses(sequence.times, sequence.poses, mount, time_offset=time_offset)[frames]
     accumulator = GridAccumulator(geometry, n_labels=len(names))
     if sensor == "laser":
@@ -169,7 +175,7 @@ def label_map(
     accumulated = accumulation.labels()
     labels, before, after, used = accumulated, None, None, None
     if crf:
-        walls = grid if sensor == "laser" else None
+        walls = label_grid if sensor == "laser" else None
         energy = build_energy(
             accumulation, walls, smoothness=smoothness, adjacency=adjacency, unviewed=unviewed
         )
@@ -190,12 +196,21 @@ def grid_accuracy(labels: np.ndarray, names, truth: LabelGrid, *, mask=None) -> 
 
     Counted over cells that have a ground-truth room (``truth.labels >= 0``) and a label
     (``labels >= 0``), further restricted by ``mask`` ``(H, W)`` bool when given (the paper
-    counts only viewed cells). NaN when no cell counts.
+    counts only viewed cells). NaN when no cell counts. A coarser label grid (whole multiples
+    of the truth's cells, same origin) is compared cell by cell on the truth's grid.
     """
     labels = np.asarray(labels)
+    big, small = truth.labels.shape, labels.shape
+    if labels.ndim == 2 and small != big:  # a coarser label grid: find its cell factor
+        for factor in range(2, big[0] + 1):
+            if small == (-(-big[0] // factor), -(-big[1] // factor)):
+                labels = refine_labels(labels, factor, big)
+                mask = None if mask is None else refine_labels(mask, factor, big)
+                break
     if truth.labels.shape != labels.shape:
         raise PlissInputError(
-            f"label_grid.npz: expected the map's shape {labels.shape}, got {truth.labels.shape}"
+            f"label_grid.npz: expected the map's shape {labels.shape} (or a whole multiple of "
+            f"it), got {truth.labels.shape}"
         )
     lookup = np.array([truth.names.index(n) if n in truth.names else -2 for n in names] + [-3])
     predicted = lookup[np.where(labels >= 0, labels, len(names))]

@@ -60,6 +60,15 @@ def test_vslam_trapezia_label_the_map(world):
     assert (result.labels[sequence.label_grid.labels == 2] == 2).sum() > 500
 
 
+def test_coarse_label_grid_as_the_paper(world):
+    sequence, true = world
+    noisy = mw.corrupt(true, 0.3, np.random.default_rng(5))
+    result = label_map(sequence, noisy, mw.NAMES, resolution=0.2)
+    assert result.labels.shape == (30, 70) and result.geometry.resolution == pytest.approx(0.2)
+    assert result.geometry.origin == sequence.occupancy_map.geometry.origin
+    assert accuracy(result, sequence) > 0.9
+
+
 def test_time_offset_shifts_the_views(world):
     sequence, true = world
     same = label_map(sequence, true, mw.NAMES, crf=False)

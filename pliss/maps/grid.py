@@ -1,0 +1,61 @@
+"""A label grid coarser than the map: whole multiples of the map's cells, same origin.
+
+ROS maps are often 5 cm; the paper labels a 20 cm grid. A label cell is a ``factor x factor``
+block of map cells, so the label grid stays aligned with ``map.yaml`` (same origin).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pliss.errors import PlissInputError
+from pliss.io.mapserver import GridGeometry, OccupancyMap
+
+
+def cell_factor(grid: OccupancyMap, resolution: float | None) -> int:
+    """Map cells per label cell along each axis for a label ``resolution`` in metres."""
+    if resolution is None:
+        return 1
+    ratio = float(resolution) / grid.resolution
+    factor = round(ratio)
+    if factor < 1 or abs(ratio - factor) > 1e-6 * max(ratio, 1.0):
+        raise PlissInputError(
+            f"resolution: expected a whole multiple of the map's {grid.resolution} m cells, "
+            f"got {resolution!r} m"
+        )
+    return factor
+
+
+def coarsen_geometry(geometry: GridGeometry, factor: int) -> GridGeometry:
+    """The label grid covering ``geometry`` with cells ``factor`` times larger."""
+    h, w = geometry.shape
+    return GridGeometry(
+        (-(-h // factor), -(-w // factor)), geometry.resolution * factor, geometry.origin
+    )
+
+
+def coarsen_map(grid: OccupancyMap, factor: int) -> OccupancyMap:
+    """Pool blocks of ``factor x factor`` cells: occupied if any is, else free if any is.
+
+    A wall thinner than a label cell thus makes its cell a wall, so the CRF still cannot
+    smooth across it; a block that is all unknown stays unknown.
+    """
+    if factor == 1:
+        return grid
+    h, w = grid.occupancy.shape
+    geometry = coarsen_geometry(grid.geometry, factor)
+    hh, ww = geometry.shape
+    pad = np.full((hh * factor, ww * factor), -1.0)
+    pad[:h, :w] = grid.occupancy
+    blocks = pad.reshape(hh, factor, ww, factor)
+    occupied = (blocks > grid.occupied_thresh).any(axis=(1, 3))
+    free = ((blocks >= 0) & (blocks < grid.free_thresh)).any(axis=(1, 3))
+    occupancy = np.where(occupied, 1.0, np.where(free, 0.0, -1.0))
+    return OccupancyMap(occupancy, geometry.resolution, grid.origin, grid.occupied_thresh,
+                        grid.free_thresh)
+
+
+def refine_labels(labels: np.ndarray, factor: int, shape: tuple[int, int]) -> np.ndarray:
+    """Labels of a coarse grid ``(h, w)`` spread onto the fine grid of ``shape`` (H, W)."""
+    fine = np.repeat(np.repeat(np.asarray(labels), factor, axis=0), factor, axis=1)
+    return fine[: shape[0], : shape[1]]

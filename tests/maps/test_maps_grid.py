@@ -1,0 +1,44 @@
+"""A label grid coarser than the map: cell factors, pooled walls, accuracy on the fine grid."""
+
+import numpy as np
+import pytest
+
+from pliss.errors import PlissInputError
+from pliss.io.mapserver import OccupancyMap
+from pliss.io.sequence import LabelGrid
+from pliss.maps.grid import cell_factor, coarsen_map, refine_labels
+from pliss.maps.label_map import grid_accuracy
+
+
+def test_cell_factor_must_be_a_whole_multiple():
+    grid = OccupancyMap(np.zeros((10, 10)), 0.05, (0.0, 0.0, 0.0))
+    assert cell_factor(grid, None) == 1 and cell_factor(grid, 0.2) == 4
+    with pytest.raises(PlissInputError, match="whole multiple"):
+        cell_factor(grid, 0.12)
+    with pytest.raises(PlissInputError, match="whole multiple"):
+        cell_factor(grid, 0.01)
+
+
+def test_pooling_keeps_thin_walls_and_unknown_blocks():
+    occupancy = np.zeros((8, 9))
+    occupancy[:, 5] = 1.0  # a one-cell wall inside the second coarse column
+    occupancy[:4, 6:] = -1.0
+    grid = OccupancyMap(occupancy, 0.05, (1.0, 2.0, 0.0))
+    coarse = coarsen_map(grid, 4)
+    assert coarse.occupancy.shape == (2, 3) and coarse.resolution == pytest.approx(0.2)
+    assert coarse.origin == (1.0, 2.0, 0.0)
+    np.testing.assert_array_equal(coarse.occupied, [[False, True, False], [False, True, False]])
+    # The padded last column: its block is partly unknown, partly free (row 1) or unknown.
+    assert coarse.unknown[0, 2] and coarse.free[1, 2]
+
+
+def test_accuracy_of_a_coarse_grid_is_counted_on_the_fine_grid():
+    truth = OccupancyMap(np.zeros((5, 6)), 0.1, (0.0, 0.0, 0.0)).geometry
+    fine = np.zeros((5, 6), int)
+    fine[:, 3:] = 1
+    coarse = np.array([[0, 1, 1], [0, 1, 1], [0, 0, 1]])
+    np.testing.assert_array_equal(refine_labels(coarse, 2, (5, 6))[:, 2:4], [[1, 1]] * 4 + [[0, 0]])
+    names = ("a", "b")
+    accuracy = grid_accuracy(coarse, names, LabelGrid(fine, names, truth))
+    expected = (refine_labels(coarse, 2, (5, 6)) == fine).mean()
+    assert accuracy == pytest.approx(expected) and accuracy < 1.0
