@@ -21,8 +21,9 @@ import cv2
 import numpy as np
 
 from pliss.errors import PlissInputError
+from pliss.io import images as image_folders
+from pliss.io.images import IMAGE_SUFFIXES
 
-IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".ppm", ".pgm", ".webp")
 _FLOAT_SLACK = 1e-6  # rounding slack accepted around [0, 1]
 
 
@@ -144,13 +145,11 @@ def read_image(path: str | os.PathLike) -> np.ndarray:
 
 
 def list_images(folder: str | os.PathLike) -> list[Path]:
-    """The image files directly inside ``folder``, sorted by name; raise if there are none."""
+    """Image files directly in ``folder``, ``img2`` before ``img10``; raise if there are none."""
     folder = Path(folder)
     if not folder.is_dir():
         raise PlissInputError("expected a folder of images", source=str(folder))
-    files = sorted(
-        p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES
-    )
+    files = image_folders.list_images(folder)
     if not files:
         raise PlissInputError(
             f"no image files ({', '.join(IMAGE_SUFFIXES)}) in the folder", source=str(folder)

@@ -68,7 +68,7 @@ def test_image_folder_without_labels(tmp_path):
     with np.load(out) as data:
         assert data["histograms"].shape == (3, 256)
         assert (data["histograms"].sum(axis=1) == 28 * 38).all()
-        assert data["frames"].tolist() == ["a.jpg", "b.png", "c.png"]
+        assert data["frames"].tolist() == ["a.jpg", "b.png", "c.png"]  # natural name order
         assert "labels" not in data.files
 
 
