@@ -199,7 +199,7 @@ def sink(L, W, H, rng) -> list[Part]:
         _box("ceramic", -L / 2, L / 2, -W / 2, W / 2, H - 0.15, H),
         _box("metal", -L / 2 + 0.08, L / 2 - 0.08, -W / 2 + 0.12, W / 2 - 0.06, H, H + 0.003),
         _cylinder("metal", 0.0, -W / 2 + 0.06, 0.015, H, H + 0.2, sections=8),
-        _box("screen", -L / 2, L / 2, -W / 2, -W / 2 + 0.02, H + 0.35, H + 1.0),  # mirror
+        _box("metal", -L / 2, L / 2, -W / 2, -W / 2 + 0.02, H + 0.35, H + 1.0),  # mirror
     ]
 
 

@@ -35,6 +35,8 @@ class Lighting:
         Each room's light strength (1 = nominal).
     tints : (R, 3) float
         Each room's RGB light colour (warm to cool white), max channel 1.
+    reach : (R,) float
+        Metres at which each room's light falls to half (larger rooms have more lamps).
     """
 
     exposure: float
@@ -42,6 +44,7 @@ class Lighting:
     positions: np.ndarray
     intensities: np.ndarray
     tints: np.ndarray
+    reach: np.ndarray
 
 
 def _tint(temperature: float) -> np.ndarray:
@@ -81,8 +84,9 @@ def draw_lighting(home, heights: np.ndarray, rng: np.random.Generator, preset: P
         intensities.append(float(np.exp(rng.normal(0.0, 0.15 * spread))))
         temperature = home_temperature + rng.normal(0.0, 0.15 * spread)
         tints.append(_tint(temperature))
+    reach = np.array([max(3.0, 0.6 * np.sqrt(room.area)) for room in home.rooms])
     return Lighting(exposure, ambient, np.array(positions).reshape(-1, 3),
-                    np.array(intensities), np.array(tints).reshape(-1, 3))
+                    np.array(intensities), np.array(tints).reshape(-1, 3), reach)
 
 
 def vertex_colours(vertices: np.ndarray, normals: np.ndarray, room_id: int,
@@ -108,7 +112,7 @@ def vertex_colours(vertices: np.ndarray, normals: np.ndarray, room_id: int,
         offset = lighting.positions[room_id] - vertices
         distance = np.linalg.norm(offset, axis=1)
         cosine = np.clip(np.einsum("ij,ij->i", normals, offset) / np.maximum(distance, 1e-6), 0, 1)
-        falloff = 1.0 / (1.0 + (distance / 3.0) ** 2)
+        falloff = 1.0 / (1.0 + (distance / lighting.reach[room_id]) ** 2)
         direct = (1.0 - lighting.ambient) * cosine * falloff * 1.6
         level = lighting.exposure * lighting.intensities[room_id] * (lighting.ambient + direct)
         rgb = level[:, None] * lighting.tints[room_id]

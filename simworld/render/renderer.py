@@ -146,6 +146,7 @@ class HomeRenderer:
                 + INSTALL_HINT
             ) from None
         _cache_programs_per_renderer(self._renderer)
+        _LIVE[self.backend] += 1
 
     # -- construction ----------------------------------------------------------------------
     def _textures(self, rng: np.random.Generator) -> dict[str, TextureSpec]:
@@ -255,6 +256,9 @@ class HomeRenderer:
     def close(self) -> None:
         """Free the GL context (idempotent)."""
         if getattr(self, "_renderer", None) is not None:
+            _LIVE[self.backend] -= 1
+            if self.backend == "egl" and _LIVE["egl"] > 0:
+                _keep_egl_display(self._renderer)
             self._renderer.delete()
             self._renderer = None
 
@@ -267,6 +271,29 @@ class HomeRenderer:
 
 def _preset(name):
     return preset(name)
+
+
+_LIVE = {"egl": 0, "osmesa": 0}
+"""Open renderers per backend in this process."""
+
+
+def _keep_egl_display(offscreen) -> None:
+    """Make ``offscreen.delete()`` destroy its EGL context but keep the display initialised.
+
+    pyrender terminates the EGL display when a renderer is deleted, and all renderers of a
+    process share that display: terminating it would break the others still open.
+    """
+    platform = offscreen._platform
+
+    def delete_context():
+        from OpenGL.EGL import eglDestroyContext
+
+        if platform._egl_context is not None:
+            eglDestroyContext(platform._egl_display, platform._egl_context)
+        platform._egl_context = None
+        platform._egl_display = None
+
+    platform.delete_context = delete_context
 
 
 def _cache_programs_per_renderer(offscreen) -> None:

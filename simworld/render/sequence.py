@@ -11,6 +11,7 @@ or not) of a known home, through a temporary copy renamed into place.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import shutil
@@ -21,8 +22,10 @@ import numpy as np
 from pliss._validation import as_generator
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_directory
-from pliss.io.sequence import CameraInfo, Sequence, SequenceWriter
-from simworld.render.camera import check_camera
+from pliss.io.sequence import CameraInfo, Mount, Sequence, SequenceWriter
+from simworld.render.camera import camera_from_degrees, check_camera
+from simworld.render.materials import PRESETS
+from simworld.render.platform import BACKENDS
 from simworld.render.renderer import HomeRenderer, viewed_fractions
 
 
@@ -75,6 +78,53 @@ class SequenceRenderer:
         if self._renderer is not None:
             self._renderer.close()
         self._renderer, self._home = None, None
+
+
+def sequence_renderer(home=None, *, rng=None, width: int = 320, height: int = 240,
+                      fov: float = 65.0, backend: str = "auto", preset: str = "easy",
+                      noise_std: float = 0.0, blur_sigma: float = 0.0,
+                      mount: Mount | None = None) -> SequenceRenderer:
+    """The renderer ``simworld generate`` hands to ``write_sequence``.
+
+    Parameters
+    ----------
+    home : simworld.home.Home, optional
+        Unused (a renderer serves any home); accepted so call sites can name it.
+    rng : int or numpy.random.Generator, optional
+    width, height : int
+        Pixels.
+    fov : float
+        Horizontal field of view in degrees (65 as on Albert-B; 100 as in the VSLAM runs).
+    backend, preset, noise_std, blur_sigma
+        As for :class:`SequenceRenderer`.
+    mount : Mount, optional
+        The camera on the robot (default 1.2 m up, level).
+    """
+    camera = camera_from_degrees(width, height, fov, mount=mount)
+    return SequenceRenderer(camera, backend=backend, preset=preset, rng=rng,
+                            noise_std=noise_std, blur_sigma=blur_sigma)
+
+
+def add_render_arguments(parser: argparse.ArgumentParser) -> None:
+    """The camera and rendering options of ``simworld generate``."""
+    group = parser.add_argument_group("camera and rendering")
+    group.add_argument("--width", type=int, default=320, help="image width, pixels")
+    group.add_argument("--height", type=int, default=240, help="image height, pixels")
+    group.add_argument("--fov", type=float, default=65.0, help="horizontal field of view, degrees")
+    group.add_argument("--backend", default="auto", choices=BACKENDS,
+                       help="offscreen GL backend (auto: EGL, else OSMesa)")
+    group.add_argument("--preset", default="easy", choices=tuple(PRESETS),
+                       help="appearance difficulty: hard shares materials across categories")
+    group.add_argument("--image-noise", type=float, default=0.0,
+                       help="Gaussian pixel noise, grey levels")
+    group.add_argument("--blur", type=float, default=0.0, help="Gaussian blur, pixels")
+
+
+def renderer_options(args: argparse.Namespace) -> dict:
+    """Keyword arguments of :func:`sequence_renderer` from :func:`add_render_arguments`'s."""
+    return {"width": args.width, "height": args.height, "fov": args.fov,
+            "backend": args.backend, "preset": args.preset, "noise_std": args.image_noise,
+            "blur_sigma": args.blur}
 
 
 def render_sequence(sequence_dir: str | os.PathLike, home, *, camera: CameraInfo | None = None,

@@ -105,7 +105,7 @@ def _mix(a: np.ndarray, b: np.ndarray, weight: np.ndarray) -> np.ndarray:
 
 
 def _paint(spec, size, rng, grid):
-    mottle = 0.035 * periodic_noise(size, size / 10, rng) + 0.012 * periodic_noise(size, 1.0, rng)
+    mottle = 0.02 * periodic_noise(size, size / 10, rng) + 0.012 * periodic_noise(size, 1.0, rng)
     return np.asarray(spec.colour) * (1.0 + mottle[..., None])
 
 

@@ -59,7 +59,7 @@ def test_requested_material_is_used():
 
 def test_unknown_furniture_kind_lists_the_known_ones():
     item = Furniture("spaceship", np.zeros(2), np.ones(2), room_id=0)
-    with pytest.raises(PlissInputError, match="spaceship.*expected one of armchair"):
+    with pytest.raises(PlissInputError, match=r"spaceship.*expected one of armchair"):
         furniture_parts(item, np.random.default_rng(0))
     assert {"bed", "wardrobe", "sofa", "tv_unit", "table", "chair", "counter", "cabinet",
             "stove", "fridge", "toilet", "sink", "bathtub", "desk", "monitor", "shelf",

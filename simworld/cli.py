@@ -1,0 +1,139 @@
+"""The ``simworld`` command line: ``generate`` a Sequence, ``show`` one, list ``scenes``.
+
+Exit status 0 on success, 2 on bad input (a :class:`~pliss.errors.PlissInputError`, printed as
+one line naming the file and field).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from pliss.errors import PlissInputError
+
+
+def _home(args):
+    if args.scene:
+        from simworld.scene import load_scene
+
+        return load_scene(args.scene)
+    if args.plan:
+        from simworld.floorplans import load_plan
+
+        return load_plan(args.plan, args.plan_format)
+    from simworld.generate import generate_home
+
+    return generate_home(args.rooms, rng=args.seed)
+
+
+def _renderer(home, args):
+    """The renderer of ``simworld.render`` behind the seam of ``write_sequence``."""
+    try:
+        from simworld.render.sequence import sequence_renderer
+    except ImportError as exc:
+        raise PlissInputError(
+            f"rendering is not available ({exc}); pass --no-render for an image-less Sequence"
+        ) from None
+    from simworld.render.sequence import renderer_options
+
+    return sequence_renderer(home, rng=args.seed, **renderer_options(args))
+
+
+def generate(args) -> int:
+    from simworld.laser import LaserModel
+    from simworld.sequence_writer import write_sequence
+    from simworld.trajectory import TrajectoryConfig, make_trajectory
+
+    start = time.perf_counter()
+    home = _home(args)
+    config = TrajectoryConfig(speed=args.speed, frame_rate=args.frame_rate,
+                              yaw_policy=args.yaw_policy)
+    trajectory = make_trajectory(home, args.frames, config=config, rng=args.seed,
+                                 skip_unreachable=args.skip_unreachable)
+    laser = LaserModel(glass=args.laser_glass, sigma=args.laser_noise)
+    render = None if args.no_render else _renderer(home, args)
+    write_sequence(home, trajectory, args.out, laser=laser, render=render, rng=args.seed)
+    print(f"wrote {args.out}: {len(home.rooms)} rooms, {len(home.doors)} doors, "
+          f"{len(trajectory.poses)} frames, {'no ' if render is None else ''}images "
+          f"({time.perf_counter() - start:.1f} s)")
+    if trajectory.skipped:
+        print(f"skipped unreachable rooms {list(trajectory.skipped)}")
+    return 0
+
+
+def show(args) -> int:
+    from simworld.show import show_sequence
+
+    out = show_sequence(args.sequence, args.out, n_scans=args.scans)
+    print(f"wrote {out}")
+    return 0
+
+
+def scenes(args) -> int:
+    from simworld.scene import SCENES_DIR, list_scenes
+
+    for name in list_scenes():
+        print(f"{name}\t{SCENES_DIR / (name + '.yaml')}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="simworld",
+                                     description="Synthetic homes with exact ground truth.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    gen = sub.add_parser("generate", help="write a Sequence of a tour through a home")
+    source = gen.add_mutually_exclusive_group()
+    source.add_argument("--scene", help="scene YAML file (or the name of a shipped scene)")
+    source.add_argument("--plan", help="floor plan file (R2V .txt or HouseExpo .json)")
+    gen.add_argument("--seed", type=int, default=0,
+                     help="seed of the procedural home, the tour and the sensor noise")
+    gen.add_argument("--plan-format", choices=("r2v", "houseexpo"),
+                     help="format of --plan (default: from the file's suffix)")
+    gen.add_argument("--rooms", type=int, default=8, help="rooms of a procedural home")
+    gen.add_argument("--frames", type=int, help="frames (default: one tour plus revisits)")
+    gen.add_argument("--no-render", action="store_true", help="write no images")
+    from simworld.render.sequence import add_render_arguments  # no OpenGL import
+
+    add_render_arguments(gen)
+    gen.add_argument("--skip-unreachable", action="store_true",
+                     help="tour only the rooms the robot can reach (the rest are counted)")
+    gen.add_argument("--speed", type=float, default=0.5, help="m/s")
+    gen.add_argument("--frame-rate", type=float, default=10.0, help="Hz")
+    gen.add_argument("--yaw-policy", default="mixed", choices=("ahead", "look_around", "mixed"))
+    gen.add_argument("--laser-glass", default="transparent",
+                     choices=("transparent", "opaque", "specular"))
+    gen.add_argument("--laser-noise", type=float, default=0.01, help="range noise, m")
+    gen.add_argument("--out", required=True, help="Sequence folder to write")
+    gen.set_defaults(_run=generate)
+    sh = sub.add_parser("show", help="draw a Sequence's plan, trajectory and scans as a PNG")
+    sh.add_argument("sequence", help="Sequence folder")
+    sh.add_argument("--out", help="PNG path (default: SEQUENCE/plan.png)")
+    sh.add_argument("--scans", type=int, default=4, help="scans to draw")
+    sh.set_defaults(_run=show)
+    sc = sub.add_parser("scenes", help="list the shipped scenes")
+    sc.set_defaults(_run=scenes)
+    from simworld.render.contact_sheet import add_contact_sheet_command
+
+    add_contact_sheet_command(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; return the exit status (0 ok, 2 bad input)."""
+    args = build_parser().parse_args(argv)
+    if args.command == "generate" and args.plan_format and not args.plan:
+        print("simworld generate: error: --plan-format needs --plan", file=sys.stderr)
+        return 2
+    try:
+        return int(args._run(args) or 0)
+    except PlissInputError as exc:
+        print(f"simworld {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"simworld {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

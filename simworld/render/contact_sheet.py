@@ -1,0 +1,151 @@
+"""A contact sheet: rendered frames arranged by room category, one row per category.
+
+Each example is a view into one room of one home (procedural homes from consecutive seeds,
+plus the shipped scenes, which bring labs, printer rooms and glass meeting rooms): the camera
+stands just inside one of the room's doors and looks at the room's centre, as a robot entering
+it would. ``simworld contact-sheet --out docs/contact-sheet.png`` writes the sheet in the docs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+import cv2
+import numpy as np
+
+from pliss._validation import as_generator, check_positive
+from pliss.io.atomic import atomic_path
+from pliss.io.sequence import Mount
+from simworld.render.camera import camera_from_degrees
+from simworld.render.renderer import HomeRenderer
+
+
+def room_viewpoint(home, room_id: int, rng: np.random.Generator) -> np.ndarray:
+    """A robot pose ``[x, y, yaw]`` just inside a door of ``room_id``, facing the room's centre."""
+    room = home.rooms[room_id]
+    centre = np.array(room.shape.representative_point().coords[0])
+    if room.shape.contains(room.shape.centroid):
+        centre = room.centroid
+    doors = [d for d in home.doors if room_id in d.rooms]
+    if doors:
+        door = doors[int(rng.integers(len(doors)))]
+        inward = door.normal if door.rooms[1] == room_id else -door.normal
+        position = door.position + 0.35 * inward
+    else:  # a room without doors: from its farthest corner
+        corners = room.polygon
+        corner = corners[np.argmax(np.linalg.norm(corners - centre, axis=1))]
+        position = corner + 0.6 * (centre - corner) / np.linalg.norm(centre - corner)
+    yaw = float(np.arctan2(*(centre - position)[::-1]))
+    return np.array([*position, yaw])
+
+
+def collect_views(homes, per_category: int, rng) -> dict[str, list[tuple[object, int]]]:
+    """Up to ``per_category`` (home, room id) pairs per category, from as many homes as possible."""
+    views: dict[str, list[tuple[object, int]]] = {}
+    taken = set()
+    # First one room per category per home (variety across homes), then fill from the rest.
+    for one_per_home in (True, False):
+        for home in homes:
+            seen = set()
+            for room in home.rooms:
+                full = len(views.get(room.category, [])) >= per_category
+                if full or (id(home), room.id) in taken:
+                    continue
+                if one_per_home and room.category in seen:
+                    continue
+                seen.add(room.category)
+                taken.add((id(home), room.id))
+                views.setdefault(room.category, []).append((home, room.id))
+    return views
+
+
+def contact_sheet(homes, *, per_category: int = 5, width: int = 200, height: int = 150,
+                  fov: float = 75.0, backend: str = "auto", preset: str = "easy",
+                  rng=None) -> np.ndarray:
+    """Render a contact sheet.
+
+    Parameters
+    ----------
+    homes : sequence of simworld.home.Home
+    per_category : int
+        Examples per row.
+    width, height : int
+        Pixels per frame.
+    fov : float
+        Horizontal field of view, degrees.
+    backend, preset
+        As for :class:`HomeRenderer`.
+    rng : int or numpy.random.Generator, optional
+
+    Returns
+    -------
+    (rows * (height + 22), per_category * width, 3) uint8
+        RGB; each row starts with a caption band naming its category.
+    """
+    per_category = int(check_positive(per_category, "per_category", integer=True))
+    rng = as_generator(rng)
+    camera = camera_from_degrees(width, height, fov, mount=Mount(z=1.3, pitch=0.12))
+    views = collect_views(homes, per_category, rng)
+    renderers: dict[int, HomeRenderer] = {}
+    rows = []
+    try:
+        for category in sorted(views):
+            tiles = []
+            for home, room_id in views[category]:
+                key = id(home)
+                if key not in renderers:
+                    renderers[key] = HomeRenderer(home, camera, backend=backend, preset=preset,
+                                                  rng=int(rng.integers(2**31)))
+                pose = room_viewpoint(home, room_id, rng)
+                tiles.append(renderers[key].render_color(pose))
+            tiles += [np.full((height, width, 3), 255, np.uint8)] * (per_category - len(tiles))
+            caption = np.full((22, per_category * width, 3), 255, np.uint8)
+            cv2.putText(caption, category.replace("_", " "), (6, 16), cv2.FONT_HERSHEY_SIMPLEX,
+                        0.5, (0, 0, 0), 1, cv2.LINE_AA)
+            rows.append(np.concatenate([caption, np.concatenate(tiles, axis=1)], axis=0))
+    finally:
+        for renderer in renderers.values():
+            renderer.close()
+    return np.concatenate(rows, axis=0)
+
+
+def default_homes(n_homes: int, seed: int = 0) -> list:
+    """Procedural homes of 8 to 10 rooms from ``seed``, plus every shipped scene."""
+    from simworld.generate import generate_home
+    from simworld.scene import list_scenes, load_scene
+
+    homes = [generate_home(8 + k % 3, rng=seed + k) for k in range(n_homes)]
+    return homes + [load_scene(name) for name in list_scenes()]
+
+
+def add_contact_sheet_command(subparsers) -> None:
+    """Register ``simworld contact-sheet`` on the ``simworld`` command's subparsers."""
+    sheet = subparsers.add_parser("contact-sheet", help="render frames by room category as a PNG")
+    sheet.add_argument("--out", default="docs/contact-sheet.png", help="PNG path")
+    sheet.add_argument("--homes", type=int, default=6, help="procedural homes to draw from")
+    sheet.add_argument("--per-category", type=int, default=5, help="frames per category")
+    sheet.add_argument("--seed", type=int, default=0, help="seed of the homes and their looks")
+    sheet.add_argument("--width", type=int, default=200)
+    sheet.add_argument("--height", type=int, default=150)
+    sheet.add_argument("--fov", type=float, default=75.0, help="degrees")
+    sheet.add_argument("--backend", default="auto", choices=("auto", "egl", "osmesa"))
+    sheet.add_argument("--preset", default="easy", choices=("easy", "hard"))
+    sheet.set_defaults(_run=run_contact_sheet)
+
+
+def run_contact_sheet(args: argparse.Namespace) -> int:
+    """Render and write the sheet (atomically)."""
+    image = contact_sheet(default_homes(args.homes, args.seed), per_category=args.per_category,
+                          width=args.width, height=args.height, fov=args.fov,
+                          backend=args.backend, preset=args.preset, rng=args.seed)
+    write_png(args.out, image)
+    print(f"wrote {args.out}: {image.shape[1]}x{image.shape[0]} pixels")
+    return 0
+
+
+def write_png(path: str | os.PathLike, image: np.ndarray) -> None:
+    """Write an RGB image as PNG through a temporary file."""
+    with atomic_path(path, suffix=".png") as tmp:
+        if not cv2.imwrite(str(tmp), cv2.cvtColor(image, cv2.COLOR_RGB2BGR)):
+            raise OSError(f"{path}: could not write the PNG")
