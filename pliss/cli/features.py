@@ -15,7 +15,7 @@ HELP = "Turn every frame of a Sequence or image folder into a spatial-pyramid wo
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("source", metavar="SEQUENCE_OR_IMAGE_DIR",
                         help="a Sequence folder (frames/ and, optionally, labels.csv) or a folder "
-                             "of images (read in name order)")
+                             "of images (natural name order: img2 before img10)")
     parser.add_argument("--kind", required=True, choices=list(KINDS),
                         help="; ".join(f"{k}: {v.summary}" for k, v in KINDS.items()))
     parser.add_argument("--codebook", metavar="CB",

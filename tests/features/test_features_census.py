@@ -7,6 +7,7 @@ from pliss.features import census_transform, centrist3_histogram, centrist5_hist
 from pliss.features.census import census_bits
 from pliss.features.codebook import learn_codebook
 from pliss.features.images import to_grey, to_grey_u8
+from pliss.features.pyramid import pyramid_levels
 
 
 def brute_force_census(grey, patch):
@@ -105,3 +106,12 @@ def test_census_rejects_bad_patch_and_small_images():
         census_transform(np.zeros((4, 9)), patch=5)
     with pytest.raises(PlissInputError, match="at least 3x3"):
         centrist3_histogram(np.zeros((2, 9), np.uint8))
+
+
+def test_coarser_levels_of_a_deep_pyramid_equal_shallower_extractions():
+    image = scene(np.random.default_rng(6), 61, 77)
+    deep = centrist3_histogram(image, levels=3)
+    pyramid = pyramid_levels(deep, levels=3, n_words=256)
+    for level in range(3):
+        np.testing.assert_array_equal(pyramid[level].ravel(),
+                                      centrist3_histogram(image, levels=level))
