@@ -43,8 +43,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="seconds: no pose is interpolated across a longer gap")
     parser.add_argument("--drop-unsynced", action="store_true",
                         help="drop frames without a pose or scan (default: keep, with nan)")
-    parser.add_argument("--png-compression", type=int, default=1, choices=range(10),
-                        metavar="0-9", help="frame PNG level: 0 fastest, 9 smallest")
+    parser.add_argument("--png", default="fast", choices=("fast", "compact", "small"),
+                        help="frame PNG preset: fast (unfiltered, largest), compact (about "
+                        "half the size, a quarter the speed), small (zlib 6, slowest)")
 
 
 def _recording(args: argparse.Namespace, source: Path, *, timestamps=None):
@@ -84,7 +85,7 @@ def _import_one(args, source: Path, out: Path, *, labels, timestamps) -> None:
             stride=args.stride, scan_tolerance=args.scan_tolerance,
             max_pose_gap=args.max_pose_gap, drop_unsynced=args.drop_unsynced,
             hfov=None if args.hfov is None else float(np.deg2rad(args.hfov)),
-            png_compression=args.png_compression, progress=bar.update)
+            png=args.png, progress=bar.update)
     print(summary.format())
 
 

@@ -19,9 +19,10 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
 import numpy as np
 
-from pliss._validation import check_positive
+from pliss._validation import check_choice, check_positive
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import read_map
 from pliss.io.recording import PoseTrack, Recording, ScanSpool, Tracks
@@ -30,6 +31,16 @@ from pliss.io.sync import NearestMatcher, PoseInterpolator, median_rate
 
 LABEL_KEYS = ("file", "frame", "t")
 IN_FLIGHT = 8  # frames queued for encoding at most: bounds memory
+# Frame PNG settings, fastest first. "fast" stores pixels unfiltered (about 0.9 MB per
+# 640x480 frame); "compact" halves that with Huffman coding of row differences at about a
+# quarter of the speed; "small" is zlib level 6 with adaptive filters, the slowest.
+PNG_PRESETS = {
+    "fast": (cv2.IMWRITE_PNG_COMPRESSION, 0, cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_NONE),
+    "compact": (cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_STRATEGY,
+                cv2.IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY, cv2.IMWRITE_PNG_FILTER,
+                cv2.IMWRITE_PNG_FILTER_UP),
+    "small": (cv2.IMWRITE_PNG_COMPRESSION, 6),
+}
 
 
 @dataclass(frozen=True)
@@ -163,7 +174,7 @@ def import_recording(
     max_pose_gap: float = 1.0,
     drop_unsynced: bool = False,
     hfov: float | None = None,
-    png_compression: int = 1,
+    png: str = "fast",
     workers: int = 2,
     progress: Callable[[int], None] | None = None,
 ) -> ImportSummary:
@@ -192,8 +203,8 @@ def import_recording(
         otherwise keep them with ``nan`` poses / ``nan`` ranges. Counted either way.
     hfov : float, optional
         Camera horizontal field of view in radians, when the recording does not say.
-    png_compression : int
-        0 (fastest, largest) to 9.
+    png : {"fast", "compact", "small"}
+        Frame PNG preset (``PNG_PRESETS``): speed against size on disk.
     workers : int
         Threads encoding frames.
     progress : callable, optional
@@ -201,6 +212,7 @@ def import_recording(
     """
     stride = int(check_positive(stride, "stride", integer=True))
     check_positive(scan_tolerance, "scan_tolerance", strict=False)
+    check_choice(png, "png", PNG_PRESETS)
     out = Path(out)
     grid = read_map(map_yaml) if map_yaml is not None else None  # fail before any work
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -209,7 +221,7 @@ def import_recording(
         try:
             tracks = recording.read_tracks(spool)
             with SequenceWriter(out, n_frames=None, frame_rate=0.0,
-                                png_compression=png_compression) as writer:
+                                png_params=PNG_PRESETS[png]) as writer:
                 summary = _write(recording, writer, tracks, spool, Path(scratch),
                                  trajectory=trajectory, labels=labels, grid=grid, stride=stride,
                                  scan_tolerance=scan_tolerance, max_pose_gap=max_pose_gap,
@@ -226,66 +238,42 @@ def _write(recording, writer, tracks: Tracks, spool: ScanSpool, scratch: Path, *
     notes = list(tracks.notes)
     track = trajectory if trajectory is not None else tracks.poses
     has_poses = track is not None and len(track) > 0
-    has_scans = len(spool) > 0
     if not has_poses:
         notes.append("no poses in the recording: poses.csv holds timestamps with nan poses")
-    interpolate = PoseInterpolator(track if has_poses else PoseTrack(np.zeros(0), np.zeros((0, 3))),
-                                   max_gap=max_pose_gap)
-    match = NearestMatcher(spool.times, tolerance=scan_tolerance)
-    skipped, dropped, kept_without = Counter(tracks.skipped), Counter(), Counter()
-    times, poses, scan_index, keys, indices = [], [], [], [], []
-
-    def accept(t: float, *, needs_scan: bool) -> tuple[bool, np.ndarray, int]:
-        pose, valid = interpolate([t])
-        index = int(match([t])[0]) if needs_scan else -1
-        missing = [name for name, lack in (("no pose", has_poses and not valid[0]),
-                                            ("no scan", needs_scan and index < 0)) if lack]
-        for reason in missing:
-            (dropped if drop_unsynced else kept_without)[reason] += 1
-        return not (missing and drop_unsynced), pose[0], index
-
+        track = PoseTrack(np.zeros(0), np.zeros((0, 3)))
+    skipped = Counter(tracks.skipped)
     if recording.has_images:
-        pending: deque = deque()
-        with ThreadPoolExecutor(max_workers=max(1, int(workers))) as pool:
-            for item in recording.frames(stride):
-                if progress is not None:
-                    progress(1)
-                if item.image is None:
-                    skipped[item.skip_reason or "image failed to decode"] += 1
-                    continue
-                keep, pose, index = accept(item.t, needs_scan=has_scans)
-                if not keep:
-                    continue
-                if not times:
-                    _set_camera(writer, item.image, tracks, hfov, notes)
-                pending.append(pool.submit(writer.write_frame, len(times), item.image))
-                times.append(item.t), poses.append(pose), scan_index.append(index)
-                keys.append(item.key), indices.append(item.index)
-                while len(pending) >= IN_FLIGHT or (pending and pending[0].done()):
-                    pending.popleft().result()
-            for future in pending:
-                future.result()
+        times, keys, indices = _write_frames(recording, writer, tracks, stride, hfov, workers,
+                                             progress, skipped, notes)
     else:
         notes.append("no images: the laser scans are the frames")
-        for k, t in enumerate(spool.times[::stride]):
-            keep, pose, _ = accept(t, needs_scan=False)
-            if keep:
-                times.append(t), poses.append(pose), scan_index.append(k * stride)
-                keys.append(str(k * stride)), indices.append(k * stride)
-    if not times:
-        raise PlissInputError("nothing to import: no frame survived (see the skip counts "
-                              f"{dict(skipped)}, dropped {dict(dropped)})", source=recording.name)
-    times = np.asarray(times, dtype=float)
-    order = np.argsort(times, kind="stable")
-    reordered = int(np.count_nonzero(order != np.arange(len(order))))
-    if reordered and recording.has_images:
+        indices = list(range(0, len(spool), stride))
+        times, keys = spool.times[indices], [str(i) for i in indices]
+    # Every frame is decided at once, vectorised: pose, scan, keep or drop.
+    poses, has_pose = PoseInterpolator(track, max_gap=max_pose_gap)(times)
+    needs_scan = recording.has_images and len(spool) > 0
+    if needs_scan:
+        scan_index = NearestMatcher(spool.times, tolerance=scan_tolerance)(times)
+    else:
+        scan_index = np.asarray(indices if len(spool) else np.full(len(times), -1), dtype=int)
+    lacks = {"no pose": ~has_pose if has_poses else np.zeros(len(times), bool),
+             "no scan": scan_index < 0 if needs_scan else np.zeros(len(times), bool)}
+    counts = {reason: int(mask.sum()) for reason, mask in lacks.items() if mask.any()}
+    keep = ~(lacks["no pose"] | lacks["no scan"]) if drop_unsynced else np.ones(len(times), bool)
+    kept = np.flatnonzero(keep)
+    if len(kept) == 0:
+        raise PlissInputError("nothing to import: no frame survived (skipped "
+                              f"{dict(skipped)}, without pose/scan {counts})",
+                              source=recording.name)
+    order = kept[np.argsort(times[kept], kind="stable")]
+    reordered = int(np.count_nonzero(order != kept))
+    if recording.has_images and (reordered or len(kept) < len(times)):
         writer.reorder_frames(order)
-    times, poses = times[order], np.asarray(poses)[order]
-    scan_index, keys = np.asarray(scan_index)[order], [keys[i] for i in order]
-    indices = [indices[i] for i in order]
+    times, poses, scan_index = times[order], poses[order], scan_index[order]
+    keys, indices = [keys[i] for i in order], [indices[i] for i in order]
     writer.set_n_frames(len(times), frame_rate=median_rate(times))
     writer.write_poses(times, poses)
-    if has_scans:
+    if len(spool):
         writer.write_scans(_gather_scans(spool, scan_index, scratch), tracks.laser)
     if labels is not None:
         room_ids, categories, names = _frame_labels(labels, keys, indices, times)
@@ -296,10 +284,34 @@ def _write(recording, writer, tracks: Tracks, spool: ScanSpool, scratch: Path, *
     writer.meta["source"] = {"path": recording.name, "skipped": dict(skipped), "notes": notes}
     return ImportSummary(
         source=recording.name, out=str(out), frames=len(times),
-        scans=int(np.count_nonzero(scan_index >= 0)) if has_scans else 0,
-        poses=int(np.count_nonzero(np.isfinite(poses[:, 0]))), dropped=dict(dropped),
-        kept_without=dict(kept_without), skipped=dict(skipped), reordered=reordered,
+        scans=int(np.count_nonzero(scan_index >= 0)),
+        poses=int(np.count_nonzero(np.isfinite(poses[:, 0]))),
+        dropped=counts if drop_unsynced else {}, kept_without={} if drop_unsynced else counts,
+        skipped=dict(skipped), reordered=reordered,
         time_span=(float(times[0]), float(times[-1])), notes=tuple(notes))
+
+
+def _write_frames(recording, writer, tracks, stride, hfov, workers, progress, skipped,
+                  notes) -> tuple[np.ndarray, list[str], list[int]]:
+    """Stream the images into numbered frames on a few threads; return their times and keys."""
+    times, keys, indices = [], [], []
+    pending: deque = deque()
+    with ThreadPoolExecutor(max_workers=max(1, int(workers))) as pool:
+        for item in recording.frames(stride):
+            if progress is not None:
+                progress(1)
+            if item.image is None:
+                skipped[item.skip_reason or "image failed to decode"] += 1
+                continue
+            if not times:
+                _set_camera(writer, item.image, tracks, hfov, notes)
+            pending.append(pool.submit(writer.write_frame, len(times), item.image))
+            times.append(item.t), keys.append(item.key), indices.append(item.index)
+            while len(pending) >= IN_FLIGHT or (pending and pending[0].done()):
+                pending.popleft().result()
+        for future in pending:
+            future.result()
+    return np.asarray(times, dtype=float), keys, indices
 
 
 def _set_camera(writer, image: np.ndarray, tracks: Tracks, hfov, notes: list[str]) -> None:

@@ -361,7 +361,7 @@ class SequenceWriter:
 
     Streaming (a source whose length is unknown up front): pass ``n_frames=None``, write
     frames one by one as they are read, then call :meth:`set_n_frames` before the per-frame
-    arrays; ``png_compression`` (0-9) trades frame size for speed.
+    arrays. ``png_params`` are OpenCV ``imwrite`` flags for the frames (speed vs size).
     """
 
     def __init__(
@@ -374,12 +374,10 @@ class SequenceWriter:
         laser: LaserInfo | None = None,
         label_names: tuple[str, ...] | list[str] = (),
         extra: dict | None = None,
-        png_compression: int | None = None,
+        png_params: tuple[int, ...] = (),
     ):
         self.path = Path(path)
-        self._png_params = (
-            [] if png_compression is None else [cv2.IMWRITE_PNG_COMPRESSION, int(png_compression)]
-        )
+        self._png_params = [int(v) for v in png_params]
         self.meta = {
             "format": FORMAT_NAME,
             "version": FORMAT_VERSION,
@@ -425,16 +423,21 @@ class SequenceWriter:
         self.meta["camera"] = asdict(camera)
 
     def reorder_frames(self, order: np.ndarray) -> None:
-        """Renumber written frames so new frame ``k`` is old frame ``order[k]`` (a permutation)."""
+        """Renumber written frames: new frame ``k`` is old frame ``order[k]``.
+
+        Written frames missing from ``order`` are deleted (a streaming importer writes frames
+        as they come and drops or sorts them once it has seen them all).
+        """
         folder = self.tmp / "frames"
-        for old in order:
-            name = f"{int(old):0{FRAME_DIGITS}d}.png"
+        keep = {f"{int(old):0{FRAME_DIGITS}d}.png" for old in order}
+        for path in folder.iterdir():
+            if path.name not in keep:
+                path.unlink()
+        for name in keep:
             os.replace(folder / name, folder / f"old-{name}")
         for new, old in enumerate(order):
-            os.replace(
-                folder / f"old-{int(old):0{FRAME_DIGITS}d}.png",
-                folder / f"{new:0{FRAME_DIGITS}d}.png",
-            )
+            name = f"{int(old):0{FRAME_DIGITS}d}.png"
+            os.replace(folder / f"old-{name}", folder / f"{new:0{FRAME_DIGITS}d}.png")
 
     def _check_length(self, name: str, n: int) -> None:
         if self.meta["n_frames"] is None:
