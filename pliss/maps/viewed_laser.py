@@ -46,9 +46,12 @@ def raycast(
     """
     origin = check_array(origin, "origin", ndim=1)
     angles = check_array(angles, "angles", ndim=1)
-    geometry = grid.geometry
-    res = geometry.resolution
     blocked = grid.occupied | (grid.unknown if unknown_blocks else False)
+    return _raycast(blocked, grid.geometry, origin, angles, max_range)
+
+
+def _raycast(blocked, geometry, origin, angles, max_range) -> np.ndarray:
+    res = geometry.resolution
     h, w = blocked.shape
     u0 = (origin[0] - geometry.origin[0]) / res
     v0 = (origin[1] - geometry.origin[1]) / res
@@ -161,6 +164,7 @@ class LaserViewedArea:
         self.window = check_positive(window, "window", strict=False)
         self.smoothing = check_choice(smoothing, "smoothing", SMOOTHING)
         self.unknown_blocks = bool(unknown_blocks)
+        self._blocked = grid.occupied | (grid.unknown if self.unknown_blocks else False)
         n = max(int(np.ceil(self.hfov / self.beam_step)), 1) + 1
         self.offsets = np.linspace(-0.5 * self.hfov, 0.5 * self.hfov, n)  # right to left
         self.half_width = round(0.5 * self.window / (self.hfov / (n - 1)))
@@ -168,9 +172,7 @@ class LaserViewedArea:
     def ranges(self, camera_pose: np.ndarray) -> np.ndarray:
         """Smoothed ranges ``(B,)`` in metres over the field of view, right to left."""
         angles = camera_pose[2] + self.offsets
-        raw = raycast(
-            self.grid, camera_pose[:2], angles, self.max_range, unknown_blocks=self.unknown_blocks
-        )
+        raw = _raycast(self._blocked, self.grid.geometry, camera_pose[:2], angles, self.max_range)
         return smooth_ranges(raw, self.half_width, method=self.smoothing)
 
     def polygon(self, camera_pose: np.ndarray) -> np.ndarray | None:
