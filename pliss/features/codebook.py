@@ -93,10 +93,13 @@ class Codebook:
             )
         weights, bias = self._projection
         words = np.empty(len(descriptors), np.intp)
+        buffer = np.empty((min(len(descriptors), _ASSIGN_CHUNK), self.n_words), np.float32)
         for start in range(0, len(descriptors), _ASSIGN_CHUNK):
-            scores = descriptors[start : start + _ASSIGN_CHUNK] @ weights
+            part = descriptors[start : start + _ASSIGN_CHUNK]
+            scores = buffer[: len(part)]  # one buffer: no fresh pages per chunk
+            np.matmul(part, weights, out=scores)
             scores -= bias
-            words[start : start + _ASSIGN_CHUNK] = scores.argmax(axis=1)
+            scores.argmax(axis=1, out=words[start : start + len(part)])
         return words
 
 
