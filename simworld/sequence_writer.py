@@ -140,8 +140,9 @@ def write_sequence(
     extra = {
         "source": f"simworld: {home.source or home.name}",
         "home": home_metadata(home),
-        "trajectory": {"room_order": list(trajectory.room_order),
-                       "peeks": list(trajectory.peeks)},
+        "trajectory": {"room_order": [int(r) for r in trajectory.room_order],
+                       "peeks": [int(r) for r in trajectory.peeks],
+                       "skipped_rooms": [int(r) for r in trajectory.skipped]},
         "maps": {"map.yaml": "exact occupancy from the geometry",
                  "map_scans.yaml": "counting occupancy built from the simulated scans"},
     }

@@ -65,6 +65,7 @@ class Trajectory:
     room_order: tuple[int, ...]
     peeks: tuple[int, ...]
     frame_rate: float
+    skipped: tuple[int, ...] = ()
 
 
 def _wrap(angle):
@@ -138,9 +139,24 @@ class _Motion:
             self.poses.append((float(x), float(y), yaw))
 
 
-def _tour(home: Home, start: int, rng) -> list[int]:
-    """Depth-first walk over enterable rooms from ``start``, backtracking steps included."""
-    graph = home.room_graph.subgraph([r.id for r in home.rooms if r.enterable])
+def _passable_graph(home: Home, planner: GridPlanner) -> nx.Graph:
+    """Enterable rooms with free space, joined by the doors the robot fits through."""
+    graph = nx.Graph()
+    for room in home.rooms:
+        if room.enterable and len(planner.free_points(room.id, 0.0)):
+            graph.add_node(room.id)
+    for k, door in enumerate(home.doors):
+        a, b = door.rooms
+        if a in graph and b in graph:
+            before, after, _ = _door_points(home, k, a, planner)
+            if planner.segment_clear(before, after):
+                doors = graph.edges[a, b]["doors"] if graph.has_edge(a, b) else ()
+                graph.add_edge(a, b, doors=(*doors, k))
+    return graph
+
+
+def _tour(home: Home, graph: nx.Graph, start: int, rng) -> list[int]:
+    """Depth-first walk over ``graph`` from ``start``, backtracking steps included."""
     order, seen, last_new = [start], {start}, [0]
 
     def visit(room: int) -> None:
@@ -157,24 +173,32 @@ def _tour(home: Home, start: int, rng) -> list[int]:
 
     visit(start)
     del order[last_new[0] + 1 :]  # no need to walk back to the start at the end
-    missing = sorted(set(graph) - seen)
-    if missing:
-        names = [home.rooms[r].name for r in missing]
-        raise PlissInputError(
-            f"trajectory: rooms {missing} {names} cannot be reached through enterable rooms",
-            source=home.source or home.name)
     return order
 
 
 def make_trajectory(home: Home, n_frames: int | None = None, *,
                     config: TrajectoryConfig | None = None, rng=None,
-                    start_room: int | None = None) -> Trajectory:
+                    start_room: int | None = None, skip_unreachable: bool = False) -> Trajectory:
     """A tour of ``home`` of ``n_frames`` frames (default: one full tour plus revisits).
+
+    Parameters
+    ----------
+    home : Home
+    n_frames : int, optional
+        Frames to produce; the tour is cut or extended by random visits to fit.
+    config : TrajectoryConfig, optional
+    rng : int or numpy.random.Generator, optional
+    start_room : int, optional
+        Default: a random room of the largest group of rooms the robot can pass between.
+    skip_unreachable : bool
+        Tour only the rooms the robot can reach and list the others in ``Trajectory.skipped``
+        instead of raising.
 
     Raises
     ------
     PlissInputError
-        If a room cannot be reached (no free path for the robot through its door).
+        If an enterable room cannot be reached (no free space in it, or no door on the way the
+        robot fits through), naming the rooms; or a leg has no free path.
     """
     config = config or TrajectoryConfig()
     rng = as_generator(rng)
@@ -182,11 +206,29 @@ def make_trajectory(home: Home, n_frames: int | None = None, *,
     if not enterable:
         raise PlissInputError("trajectory: the home has no enterable room",
                               source=home.source or home.name)
-    if start_room is None:
-        start_room = int(rng.choice(enterable))
     planner = GridPlanner(home, robot_radius=config.robot_radius, resolution=config.resolution)
-    graph = home.room_graph.subgraph(enterable)
-    order = _tour(home, start_room, rng)
+    passable = _passable_graph(home, planner)
+    if start_room is None:
+        groups = sorted(nx.connected_components(passable), key=lambda g: (-len(g), min(g)))
+        if not groups:
+            raise PlissInputError("trajectory: no room has space for the robot",
+                                  source=home.source or home.name)
+        start_room = int(rng.choice(sorted(groups[0])))
+    if start_room not in passable:
+        raise PlissInputError(f"trajectory: start room {start_room} has no space for the robot",
+                              source=home.source or home.name)
+    reached = nx.node_connected_component(passable, start_room)
+    skipped = tuple(sorted(set(enterable) - reached))
+    if skipped and not skip_unreachable:
+        names = [f"{r} ({home.rooms[r].name}, {home.rooms[r].category})" for r in skipped]
+        raise PlissInputError(
+            f"trajectory: cannot reach room(s) {', '.join(names)} from room {start_room}: no "
+            f"free space in them or no door on the way wide enough for a robot of radius "
+            f"{config.robot_radius} m (skip_unreachable, --skip-unreachable, tours the rest)",
+            source=home.source or home.name)
+    graph = passable.subgraph(reached)
+    enterable = sorted(reached)
+    order = _tour(home, graph, start_room, rng)
     for _ in range(config.revisits):
         target = int(rng.choice(enterable))
         order += nx.shortest_path(graph, order[-1], target)[1:]
@@ -208,32 +250,45 @@ def make_trajectory(home: Home, n_frames: int | None = None, *,
                 break
         room = order[k]
         if k > 0 and order[k - 1] != room:
-            _cross(home, planner, motion, order[k - 1], room)
+            _cross(home, graph, planner, motion, order[k - 1], room)
         if motion.full:
             break
         _visit(home, planner, motion, room, config, rng, peeked)
         k += 1
     poses = np.array(motion.poses[: limit])
     times = np.arange(len(poses)) / config.frame_rate
-    return Trajectory(times, poses, tuple(order[:k]), tuple(peeked), config.frame_rate)
+    return Trajectory(times, poses, tuple(order[:k]), tuple(peeked), config.frame_rate, skipped)
 
 
-def _door_between(home: Home, a: int, b: int, near) -> int:
-    doors = home.room_graph.edges[a, b]["doors"]
+def _door_between(graph: nx.Graph, home: Home, a: int, b: int, near) -> int:
+    doors = graph.edges[a, b]["doors"]
     return min(doors, key=lambda d: np.hypot(*(home.doors[d].position - near)))
 
 
-def _door_points(home: Home, door_id: int, inside: int) -> tuple[np.ndarray, np.ndarray]:
-    """(point before the door on room ``inside``'s side, unit vector through the door)."""
+def _door_points(home: Home, door_id: int, inside: int,
+                 planner: GridPlanner) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where to cross door ``door_id`` from room ``inside``: (before, after, unit direction).
+
+    The crossing is the point of the doorway nearest its centre whose before and after points
+    (``APPROACH`` metres, or a little less or more) and the straight line between them are free.
+    """
     door = home.doors[door_id]
     into = door.normal if door.rooms[0] == inside else -door.normal
-    return door.position - APPROACH * into, into
+    along = np.array([door.normal[1], -door.normal[0]])
+    offsets = np.linspace(-0.5, 0.5, 21) * max(door.width - 2 * planner.robot_radius, 0.0)
+    for offset in offsets[np.argsort(np.abs(offsets), kind="stable")]:
+        centre = door.position + offset * along
+        for reach in (APPROACH, 0.45, 0.8, 1.0):
+            before, after = centre - reach * into, centre + reach * into
+            if planner.segment_clear(before, after):
+                return before, after, into
+    return door.position - APPROACH * into, door.position + APPROACH * into, into
 
 
-def _cross(home: Home, planner: GridPlanner, motion: _Motion, a: int, b: int) -> None:
-    door_id = _door_between(home, a, b, motion.position)
-    before, into = _door_points(home, door_id, a)
-    after = home.doors[door_id].position + APPROACH * into
+def _cross(home: Home, graph: nx.Graph, planner: GridPlanner, motion: _Motion, a: int,
+           b: int) -> None:
+    door_id = _door_between(graph, home, a, b, motion.position)
+    before, after, _ = _door_points(home, door_id, a, planner)
     what = (f"leaving room {a} ({home.rooms[a].name}) for room {b} ({home.rooms[b].name}) "
             f"through door {door_id}")
     motion.follow(planner.plan(motion.position, before, (a,), what=what))
@@ -259,8 +314,8 @@ def _visit(home: Home, planner: GridPlanner, motion: _Motion, room: int,
     for other in home.room_graph.neighbors(room):
         if home.rooms[other].enterable or motion.full:
             continue
-        door_id = _door_between(home, room, other, motion.position)
-        before, into = _door_points(home, door_id, room)
+        door_id = _door_between(home.room_graph, home, room, other, motion.position)
+        before, _, into = _door_points(home, door_id, room, planner)
         motion.follow(planner.plan(motion.position, before, (room,),
                                    what=f"peeking into room {other} from {name}"))
         if motion.full:

@@ -164,6 +164,15 @@ def _merge_runs(edges: dict[tuple, list[int]], rooms: list[Room]) -> list[tuple]
     return walls
 
 
+def derive_walls(room_specs: Sequence[RoomSpec], *, source: str = "") -> list[tuple]:
+    """The walls of tiling rooms before doors: ``[(start (2,), end (2,), (right, left)), ...]``."""
+    polygons = [_checked_polygon(spec, k, source) for k, spec in enumerate(room_specs)]
+    rooms = [Room(k, spec.category, poly) for k, (spec, poly)
+             in enumerate(zip(room_specs, polygons, strict=True))]
+    _check_overlaps(rooms, source)
+    return _merge_runs(_elementary_edges(rooms), rooms)
+
+
 def build_home(
     room_specs: Sequence[RoomSpec],
     door_specs: Sequence[DoorSpec],
@@ -256,7 +265,7 @@ def build_home(
 
     if open_walls:
         door_specs = list(door_specs) + [
-            DoorSpec(0.5 * (start + end), float(np.hypot(*(end - start))))
+            DoorSpec(0.5 * (start + end), float(np.hypot(*(end - start))), height=wall_height)
             for start, end, pair in raw_walls if OUTSIDE not in pair
         ]
     for k, spec in enumerate(door_specs):

@@ -1,0 +1,84 @@
+"""A PNG of a Sequence's plan: rooms by category, walls, glass, doors, furniture, the trajectory
+and a few laser scans. It reads only the Sequence folder, so it shows any Sequence with
+``rooms.geojson`` (the occupancy map stands in for walls when the ``home`` block is absent).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from pliss.io.atomic import atomic_path
+from pliss.io.sequence import Sequence
+
+
+def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None, *,
+                  n_scans: int = 4, dpi: int = 110) -> Path:
+    """Draw the Sequence at ``path`` into ``out`` (default ``<path>/plan.png``); return ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon as PatchPolygon
+
+    seq = Sequence(path)
+    out = Path(out) if out is not None else seq.path / "plan.png"
+    rooms = seq.rooms
+    home = seq.meta.get("home", {})
+    categories = sorted({r["category"] for r in rooms})
+    cmap = plt.get_cmap("tab20", max(len(categories), 1))
+    colour = {c: cmap(k) for k, c in enumerate(categories)}
+    fig, ax = plt.subplots(figsize=(10, 7))
+    if seq.has("map.yaml"):
+        grid = seq.occupancy_map
+        ax.imshow(np.where(grid.occupied, 0.0, np.where(grid.free, 1.0, 0.8)), cmap="gray",
+                  origin="lower", extent=grid.geometry.extent, vmin=0, vmax=1, zorder=0)
+    for room in rooms:
+        patch = PatchPolygon(room["polygon"], closed=True, alpha=0.35 if room.get("enterable", True)
+                             else 0.15, facecolor=colour[room["category"]], edgecolor="k",
+                             linewidth=0.6, hatch=None if room.get("enterable", True) else "//",
+                             zorder=1)
+        ax.add_patch(patch)
+        cx, cy = np.mean(room["polygon"], axis=0)
+        ax.text(cx, cy, f"{room.get('name', room['id'])}\n{room['category']}", ha="center",
+                va="center", fontsize=7, zorder=5)
+    for item in home.get("furniture", []):
+        ax.add_patch(PatchPolygon(item["footprint"], closed=True, facecolor="0.55",
+                                  edgecolor="0.3", linewidth=0.4, zorder=2))
+    for wall in home.get("glass_walls", []):
+        xs, ys = zip(wall["start"], wall["end"], strict=True)
+        ax.plot(xs, ys, color="deepskyblue", linewidth=3, zorder=3)
+    for door in home.get("doors", []):
+        p, n = np.array(door["position"]), np.array(door["normal"])
+        along = np.array([n[1], -n[0]]) * door["width"] / 2
+        ax.plot(*np.stack([p - along, p + along]).T, color="darkorange", linewidth=3, zorder=4)
+    if seq.has("poses.csv"):
+        poses = seq.poses
+        ax.plot(poses[:, 0], poses[:, 1], color="crimson", linewidth=0.8, zorder=6,
+                label="trajectory")
+        ax.plot(*poses[0, :2], "o", color="crimson", zorder=7)
+        if seq.has("scans.npz") and seq.laser is not None and n_scans > 0:
+            angles = seq.laser.angles + seq.laser.mount.yaw
+            ranges = seq.scans
+            for k in np.linspace(0, len(poses) - 1, n_scans).round().astype(int):
+                x, y, yaw = poses[k]
+                ok = np.isfinite(ranges[k])
+                ex = x + ranges[k][ok] * np.cos(yaw + angles[ok])
+                ey = y + ranges[k][ok] * np.sin(yaw + angles[ok])
+                ax.scatter(ex, ey, s=1.5, color="navy", zorder=6)
+                ax.plot(x, y, "^", color="navy", markersize=4, zorder=7)
+    handles = [PatchPolygon(np.zeros((3, 2)), facecolor=colour[c], alpha=0.5, label=c)
+               for c in categories]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"{home.get('name', seq.path.name)}: {seq.n_frames} frames")
+    fig.tight_layout()
+    with atomic_path(out, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=dpi)
+    plt.close(fig)
+    return out
