@@ -401,9 +401,11 @@ class SequenceWriter:
         return self
 
     def __exit__(self, exc_type, exc, tb):
+        if exc_type is None and self.meta["n_frames"] is None:
+            error = PlissInputError("streaming SequenceWriter: set_n_frames was never called")
+            self._context.__exit__(PlissInputError, error, None)  # removes the temporary folder
+            raise error
         if exc_type is None:
-            if self.meta["n_frames"] is None:
-                raise PlissInputError("streaming SequenceWriter: set_n_frames was never called")
             frames = self.tmp / "frames"
             if not any(frames.iterdir()):
                 frames.rmdir()

@@ -35,7 +35,8 @@ def default_pose(t: float, t0: float) -> tuple[float, float, float]:
 
 def _time(store, seconds: float):
     sec = int(np.floor(seconds))
-    return store.types["builtin_interfaces/msg/Time"](sec=sec, nanosec=int(round((seconds - sec) * 1e9)))
+    nanosec = round((seconds - sec) * 1e9)
+    return store.types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec)
 
 
 def _header(store, seconds: float, frame: str, ros1: bool):
@@ -65,8 +66,11 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
         from rosbags.typesys import get_types_from_msg
         store.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms",
                                           "tf2_msgs/msg/TFMessage"))
-    image_times = t0 + 0.1 * np.arange(n_images) if image_times is None else np.asarray(image_times)
-    odom_times = t0 - 0.05 + 0.05 * np.arange(2 * n_images + 4) if odom_times is None else odom_times
+    if image_times is None:
+        image_times = t0 + 0.1 * np.arange(n_images)
+    if odom_times is None:
+        odom_times = t0 - 0.05 + 0.05 * np.arange(2 * n_images + 4)
+    image_times = np.asarray(image_times)
     scan_times = image_times + 0.01 if scan_times is None else np.asarray(scan_times)
     pose_fn = pose_fn or (lambda t: default_pose(t, t0))
     T = store.types
@@ -89,7 +93,7 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
         image = sample_image(k, height, width)
         written["images"].append(image)
         if compressed:
-            ok, buf = cv2.imencode(".png", cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+            _, buf = cv2.imencode(".png", cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
             data = np.frombuffer(buf, np.uint8).copy()
             if bad_image == k:
                 data = np.frombuffer(b"not an image at all", np.uint8).copy()
@@ -102,7 +106,7 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
         events.append((t, "/camera/image_raw", image_type, msg))
         if extra_image_topic:
             events.append((t, "/camera2/image_raw", image_type, msg))
-    for k, t in enumerate(odom_times):
+    for t in odom_times:
         x, y, yaw = pose_fn(t)
         written["poses"].append((x, y, yaw))
         pose = T["geometry_msgs/msg/Pose"](
@@ -157,7 +161,7 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
         for _, topic, kind, _ in events:
             if topic not in connections:
                 connections[topic] = writer.add_connection(topic, kind, typestore=store)
-        for k, (t, topic, kind, msg) in enumerate(events):
-            record_ns = int(round(t0 * 1e9)) + k * 1000  # strictly increasing record times
+        for k, (_, topic, kind, msg) in enumerate(events):
+            record_ns = round(t0 * 1e9) + k * 1000  # strictly increasing record times
             writer.write(connections[topic], record_ns, serialize(msg, kind))
     return written

@@ -169,7 +169,9 @@ def test_out_of_order_lines_are_sorted(tmp_path):
 
 
 def test_carmen_beam_conventions():
-    assert laser_fov(181) == pytest.approx(np.pi) and laser_increment(181) == pytest.approx(np.pi / 180)
-    assert laser_fov(361) == pytest.approx(np.pi) and laser_increment(360) == pytest.approx(np.pi / 360)
+    assert laser_fov(181) == pytest.approx(np.pi)
+    assert laser_increment(181) == pytest.approx(np.pi / 180)
+    assert laser_fov(361) == pytest.approx(np.pi)
+    assert laser_increment(360) == pytest.approx(np.pi / 360)
     assert laser_increment(401) == pytest.approx(np.pi / 720)
     assert laser_increment(91) == pytest.approx(np.pi / 90)

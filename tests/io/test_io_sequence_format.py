@@ -1,0 +1,144 @@
+"""The Sequence folder and map_server maps: round trips, streaming writes, map semantics."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from pliss.errors import PlissInputError
+from pliss.io.mapserver import GridGeometry, OccupancyMap, read_map, write_map
+from pliss.io.sequence import (
+    CameraInfo,
+    FeatureMap,
+    LaserInfo,
+    Mount,
+    Sequence,
+    SequenceWriter,
+)
+
+
+def _grid():
+    occupancy = np.full((4, 5), -1.0)
+    occupancy[0] = 0.0
+    occupancy[1, :2] = 1.0
+    return OccupancyMap(occupancy=occupancy, resolution=0.05, origin=(-1.0, 2.0, 0.0))
+
+
+def test_sequence_round_trip_of_every_file(tmp_path):
+    rng = np.random.default_rng(3)
+    times = np.array([0.0, 0.1, 0.2])
+    poses = rng.normal(size=(3, 3))
+    laser = LaserInfo(angle_min=-1.0, angle_increment=0.5, n_beams=5, range_min=0.1,
+                      range_max=8.0, mount=Mount(x=0.1, z=0.3))
+    camera = CameraInfo(width=8, height=6, hfov=1.2, mount=Mount(z=1.0, pitch=0.1))
+    ranges = rng.uniform(0.2, 7.0, (3, 5))
+    ranges[1, 2] = np.inf
+    images = rng.integers(0, 256, (3, 6, 8, 3), dtype=np.uint8)
+    features = FeatureMap(rng.normal(size=(4, 3)), np.array([0, 2, 3, 4]), np.array([0, 1, 2, 3]))
+    with SequenceWriter(tmp_path / "s", n_frames=3, frame_rate=10.0, camera=camera,
+                        label_names=["kitchen", "hall"]) as writer:
+        writer.write_poses(times, poses)
+        writer.write_labels(np.array([0, 0, 1]), ["kitchen", "kitchen", "hall"])
+        writer.write_scans(ranges, laser)
+        writer.write_map(_grid())
+        writer.write_rooms([{"id": 0, "category": "kitchen",
+                             "polygon": np.array([[0, 0], [1, 0], [1, 1]])}])
+        writer.write_label_grid(np.array([[0, -1], [1, 1]]), ["kitchen", "hall"],
+                                GridGeometry((2, 2), 0.5, (0.0, 0.0)))
+        writer.write_features(features)
+        writer.write_viewed(np.array([[1.0, 0.0], [0.5, 0.5], [0.0, 1.0]]), np.array([0, 1]))
+        for k in range(3):
+            writer.write_frame(k, images[k])
+    seq = Sequence(tmp_path / "s")
+    assert seq.n_frames == 3 and seq.frame_rate == 10.0
+    assert np.array_equal(seq.times, times) and np.array_equal(seq.poses, poses)
+    assert seq.categories.tolist() == ["kitchen", "kitchen", "hall"]
+    assert seq.changepoints().tolist() == [2]
+    assert np.array_equal(seq.scans, ranges) and seq.laser == laser and seq.camera == camera
+    assert np.array_equal(seq.occupancy_map.occupancy, _grid().occupancy)
+    assert seq.rooms[0]["polygon"].shape == (3, 2)
+    assert seq.label_grid.labels.tolist() == [[0, -1], [1, 1]]
+    assert np.array_equal(seq.features.visible(0), [0, 1])
+    assert seq.viewed[0].shape == (3, 2)
+    for k in range(3):
+        assert np.array_equal(seq.read_frame(k), images[k])
+
+
+def test_streaming_writer_sets_the_count_last_and_reorders(tmp_path):
+    images = [np.full((4, 4, 3), 10 * k, np.uint8) for k in range(4)]
+    with SequenceWriter(tmp_path / "s", n_frames=None, frame_rate=0.0) as writer:
+        for k, image in enumerate(images):
+            writer.write_frame(k, image)
+        with pytest.raises(PlissInputError, match="set_n_frames"):
+            writer.write_poses(np.zeros(4), np.zeros((4, 3)))
+        writer.reorder_frames(np.array([3, 1, 0]))  # frame 2 dropped
+        writer.set_n_frames(3, frame_rate=5.0)
+        writer.set_camera(CameraInfo(width=4, height=4, hfov=1.0))
+        writer.write_poses(np.arange(3.0), np.zeros((3, 3)))
+    seq = Sequence(tmp_path / "s")
+    assert seq.n_frames == 3 and seq.frame_rate == 5.0 and seq.camera.width == 4
+    assert [seq.read_frame(k)[0, 0, 0] for k in range(3)] == [30, 10, 0]
+    assert sorted(p.name for p in (tmp_path / "s" / "frames").iterdir()) == [
+        "000000.png", "000001.png", "000002.png"]
+
+
+def test_streaming_writer_without_a_count_leaves_nothing(tmp_path):
+    with pytest.raises(PlissInputError, match="set_n_frames was never called"):
+        with SequenceWriter(tmp_path / "s", n_frames=None, frame_rate=0.0) as writer:
+            writer.write_frame(0, np.zeros((2, 2, 3), np.uint8))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_wrong_length_is_refused(tmp_path):
+    with pytest.raises(PlissInputError, match="expected 3 frames, got 2"):
+        with SequenceWriter(tmp_path / "s", n_frames=3, frame_rate=1.0) as writer:
+            writer.write_poses(np.zeros(2), np.zeros((2, 3)))
+    assert not (tmp_path / "s").exists()
+
+
+def _map_files(tmp_path, pixels, **fields):
+    cv2.imwrite(str(tmp_path / "m.pgm"), np.asarray(pixels, np.uint8))
+    meta = {"image": "m.pgm", "resolution": 0.1, "origin": [0.0, 0.0, 0.0], **fields}
+    lines = [f"{k}: {v}" for k, v in meta.items()]
+    (tmp_path / "m.yaml").write_text("\n".join(lines) + "\n")
+    return tmp_path / "m.yaml"
+
+
+def test_map_server_trinary_semantics(tmp_path):
+    # occ = (255 - p) / 255: 0 -> 1.0 occupied, 254 -> 0.004 free, 205 -> 0.196 unknown
+    pixels = [[0, 254, 205], [100, 200, 255]]
+    grid = read_map(_map_files(tmp_path, pixels, occupied_thresh=0.65, free_thresh=0.196))
+    # row 0 on disk is the top (highest y): map order flips it
+    # 100 -> 0.61 and 200 -> 0.22 lie between the thresholds: unknown
+    assert grid.occupancy.tolist() == [[-1.0, -1.0, 0.0], [1.0, 0.0, -1.0]]
+    assert grid.occupied.tolist() == [[False, False, False], [True, False, False]]
+
+
+def test_map_server_negate_and_scale_and_raw(tmp_path):
+    negated = read_map(_map_files(tmp_path, [[0, 255, 128]], negate=1))
+    assert negated.occupancy.tolist() == [[0.0, 1.0, -1.0]]
+    scale = read_map(_map_files(tmp_path, [[0, 255, 128, 51]], mode="scale"))
+    np.testing.assert_allclose(scale.occupancy, [[1.0, 0.0, -1.0, 0.8]])
+    raw = read_map(_map_files(tmp_path, [[0, 65, 100, 101]], mode="raw"))
+    np.testing.assert_allclose(raw.occupancy, [[0.0, 0.65, 1.0, -1.0]])
+
+
+def test_map_round_trip_keeps_the_partition(tmp_path):
+    grid = _grid()
+    write_map(tmp_path / "map.yaml", grid)
+    back = read_map(tmp_path / "map.yaml")
+    assert np.array_equal(back.occupied, grid.occupied) and np.array_equal(back.free, grid.free)
+    assert back.geometry == grid.geometry
+
+
+@pytest.mark.parametrize(("fields", "match"), [
+    ({"image": "missing.pgm"}, "field 'image'"),
+    ({"image": "m.yaml"}, "field 'image'"),
+    ({"origin": [0.0, 0.0, 0.5]}, "rotated map"),
+    ({"resolution": -1}, "field 'resolution'"),
+    ({"mode": "fancy"}, "field 'mode'"),
+])
+def test_yaml_that_does_not_match_its_image_or_format(tmp_path, fields, match):
+    with pytest.raises(PlissInputError, match=match):
+        read_map(_map_files(tmp_path, [[0, 254]], **fields))
