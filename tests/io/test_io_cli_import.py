@@ -1,0 +1,69 @@
+"""``pliss import`` end to end: exit codes, the printed summary, the VPC-like tree, the benchmark."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+from io_recording_makers import sample_image, write_bag
+
+from pliss.cli import main
+from pliss.io.mapserver import OccupancyMap, write_map
+from pliss.io.sequence import Sequence
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_import_a_bag_with_a_map(tmp_path, capsys):
+    bag = tmp_path / "run.bag"
+    write_bag(bag, ros1=True)
+    occupancy = np.zeros((3, 4))
+    occupancy[0, 0] = 1.0
+    write_map(tmp_path / "map.yaml", OccupancyMap(occupancy=occupancy, resolution=0.1))
+    status = main(["import", str(bag), "--format", "rosbag", "--out", str(tmp_path / "seq"),
+                   "--map", str(tmp_path / "map.yaml"), "--stride", "2"])
+    assert status == 0
+    out = capsys.readouterr().out
+    assert "frames 3, with scan 3, with pose 3" in out and "time span" in out
+    seq = Sequence(tmp_path / "seq")
+    assert seq.n_frames == 3 and seq.occupancy_map.occupied.sum() == 1
+    assert np.array_equal(seq.read_frame(1), sample_image(2))
+
+
+def test_missing_topic_exits_2_listing_topics(tmp_path, capsys):
+    bag = tmp_path / "run.bag"
+    write_bag(bag, ros1=True)
+    status = main(["import", str(bag), "--format", "rosbag", "--out", str(tmp_path / "seq"),
+                   "--scan-topic", "/base_scan"])
+    assert status == 2
+    err = capsys.readouterr().err
+    assert "/base_scan" in err and "/scan (sensor_msgs/msg/LaserScan)" in err
+    assert not (tmp_path / "seq").exists()
+
+
+def test_vpc_like_tree_gives_one_sequence_per_floor(tmp_path, capsys):
+    root = tmp_path / "vpc"
+    for home in ("home1/floor1", "home2/floor1"):
+        folder = root / home
+        folder.mkdir(parents=True)
+        for k in range(3):
+            cv2.imwrite(str(folder / f"img_{k}.png"), sample_image(k))
+        (folder / "labels.csv").write_text("frame,category\n0,kitchen\n1,kitchen\n2,hall\n")
+    status = main(["import", str(root), "--format", "images", "--frame-rate", "5",
+                   "--labels", "labels.csv", "--out", str(tmp_path / "out")])
+    assert status == 0
+    for home in ("home1/floor1", "home2/floor1"):
+        seq = Sequence(tmp_path / "out" / home)
+        assert seq.n_frames == 3 and seq.categories.tolist() == ["kitchen", "kitchen", "hall"]
+        np.testing.assert_allclose(seq.times, [0.0, 0.2, 0.4])
+    assert capsys.readouterr().out.count("imported") == 2
+
+
+def test_io_benchmark_quick_runs():
+    result = subprocess.run([sys.executable, str(REPO / "benchmarks" / "io.py"), "--quick"],
+                            capture_output=True, text=True, timeout=300, cwd=REPO)
+    assert result.returncode == 0, result.stderr
+    assert "import fps, png=fast" in result.stdout and "traced_peak" in result.stdout
