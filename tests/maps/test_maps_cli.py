@@ -71,3 +71,19 @@ def test_bad_input_exits_with_status_2_and_writes_nothing(sequence_path, tmp_pat
     assert main(["map", str(sequence_path), "--oracle-labels", "--noise", "1.5",
                  "--out", str(out)]) == 2
     assert not out.exists()
+
+
+def test_vslam_sensor_and_a_dear_adjacency(tmp_path):
+    path = tmp_path / "seq"
+    mw.write_world(path, features=True)
+    adjacency = tmp_path / "adjacency.csv"
+    adjacency.write_text(",kitchen,office,bathroom\nkitchen,0,1,5\noffice,1,0,1\n"
+                         "bathroom,5,1,0\n", encoding="utf-8")
+    out = tmp_path / "vslam"
+    args = ["map", str(path), "--oracle-labels", "--sensor", "vslam", "--adjacency",
+            str(adjacency), "--smoothness", "2", "--resolution", "0.2", "--out", str(out)]
+    assert main(args) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["sensor"] == "vslam" and report["energy_after"] <= report["energy_before"]
+    with np.load(out / "labels.npz") as data:
+        assert data["labels"].shape == (30, 70) and float(data["resolution"]) == pytest.approx(0.2)

@@ -146,3 +146,18 @@ def test_read_adjacency_reorders_by_name(tmp_path):
     np.testing.assert_array_equal(read_adjacency(path, ("kitchen", "office")), [[0, 2], [2, 0]])
     with pytest.raises(PlissInputError, match="one column per label"):
         read_adjacency(path, ("kitchen", "office", "bathroom"))
+
+
+def test_auto_backend_falls_back_to_scipy_without_pymaxflow(monkeypatch):
+    import importlib
+    import importlib.util
+
+    module = importlib.import_module("pliss.maps.alpha_expansion")
+    real = importlib.util.find_spec
+    monkeypatch.setattr(module.importlib.util, "find_spec",
+                        lambda name: None if name == "maxflow" else real(name))
+    assert module.resolve_backend("auto") == "scipy"
+    with pytest.raises(PlissInputError, match=r"pliss\[graphcut\]"):
+        module.resolve_backend("pymaxflow")
+    with pytest.raises(PlissInputError, match="expected one of"):
+        module.resolve_backend("gco")
