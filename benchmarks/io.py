@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -163,7 +164,8 @@ def main(argv: list[str] | None = None) -> int:
             rows.append((f"import fps, png={png}", fps, "rosbags read+deserialise", read_rate))
             rows.append((f"import fps, png={png}", fps, "cv2 PNG encode, 1 thread", encode))
         peaks = {n: measure_peak(bag, scratch / f"peak_{n}") for n, bag in bags.items()}
-    print(f"bag: {long} frames of {width}x{height} rgb8 + {N_BEAMS}-beam scans + odometry")
+    print(f"bag: {long} frames of {width}x{height} rgb8 + {N_BEAMS}-beam scans + odometry; "
+          f"load average at the end {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     print(f"{'figure':<28} {'value':>10}  {'reference':<28} {'value':>10} {'ratio':>7}")
     for name, value, ref_name, ref in rows:
         print(f"{name:<28} {value:>10.1f}  {ref_name:<28} {ref:>10.1f} {value / ref:>7.2f}")

@@ -128,9 +128,15 @@ class CarmenRecording:
         self.has_images = self._images is not None
         self.expected_frames = self._images.expected_frames if self._images else None
         self.params: dict[str, str] = {}
+        self.tracks = Tracks()
 
-    def read_tracks(self, spool: ScanSpool) -> Tracks:
-        """Pass 1 over the log: scans into ``spool``, laser and odometry poses, parameters."""
+    def read(self, spool: ScanSpool, stride: int) -> Iterator[FrameItem]:
+        """Read the log (scans into ``spool``, poses, parameters), then yield the images."""
+        self.tracks = self._read_log(spool)
+        if self._images is not None:
+            yield from self._images.read(spool, stride)
+
+    def _read_log(self, spool: ScanSpool) -> Tracks:
         tracks = Tracks()
         laser_times, laser_poses, odom_times, odom_poses = [], [], [], []
         configs = []
@@ -208,7 +214,3 @@ class CarmenRecording:
         return LaserInfo(angle_min=float(start), angle_increment=float(increment),
                          n_beams=int(n_beams), range_min=0.0, range_max=float(max_range),
                          mount=mount)
-
-    def frames(self, stride: int) -> Iterator[FrameItem]:
-        if self._images is not None:
-            yield from self._images.frames(stride)

@@ -116,11 +116,11 @@ class ImageFolderRecording:
             self.times = np.array([time_from_name(p, unit=time_unit) for p in self.files])
         self.has_images = True
         self.expected_frames = len(self.files)
+        self.tracks = Tracks()
 
-    def read_tracks(self, spool: ScanSpool) -> Tracks:
-        return Tracks()
-
-    def frames(self, stride: int) -> Iterator[FrameItem]:
+    def read(self, spool: ScanSpool, stride: int) -> Iterator[FrameItem]:
+        """Decode every ``stride``-th image in name order (an image folder has no scans)."""
+        self.tracks = Tracks()
         for index in range(0, len(self.files), stride):
             path = self.files[index]
             yield read_image_item(path, float(self.times[index]), key=path.name, index=index)

@@ -1,9 +1,10 @@
 """Glue: any :class:`~pliss.io.recording.Recording` in, one Sequence folder out.
 
-Pass 1 reads the small streams (poses, scans spooled to disk, mounts); pass 2 streams the
-images, decides per frame which pose and scan it gets, and writes it at once (PNG encoding runs
-on a small thread pool, at most a few frames in flight). The Sequence appears only when
-complete; any error leaves nothing at ``out``.
+One streaming pass: each image is written as a PNG frame as soon as it is read (encoding runs
+on a small thread pool, at most a few frames in flight) while the reader files poses and scans
+(scans spooled to disk). Then every frame gets its pose and scan at once, vectorised, and is
+kept, dropped or renumbered into time order. The Sequence appears only when complete; any
+error leaves nothing at ``out``.
 
 The frame clock is the image stream; a recording without images uses its laser scans as frames.
 """
@@ -219,10 +220,9 @@ def import_recording(
     with tempfile.TemporaryDirectory(prefix=f".{out.name}.scratch.", dir=out.parent) as scratch:
         spool = ScanSpool(scratch)
         try:
-            tracks = recording.read_tracks(spool)
             with SequenceWriter(out, n_frames=None, frame_rate=0.0,
                                 png_params=PNG_PRESETS[png]) as writer:
-                summary = _write(recording, writer, tracks, spool, Path(scratch),
+                summary = _write(recording, writer, spool, Path(scratch),
                                  trajectory=trajectory, labels=labels, grid=grid, stride=stride,
                                  scan_tolerance=scan_tolerance, max_pose_gap=max_pose_gap,
                                  drop_unsynced=drop_unsynced, hfov=hfov, workers=workers,
@@ -232,20 +232,23 @@ def import_recording(
     return summary
 
 
-def _write(recording, writer, tracks: Tracks, spool: ScanSpool, scratch: Path, *, trajectory,
-           labels, grid, stride, scan_tolerance, max_pose_gap, drop_unsynced, hfov, workers,
-           progress, out) -> ImportSummary:
+def _write(recording, writer, spool: ScanSpool, scratch: Path, *, trajectory, labels, grid,
+           stride, scan_tolerance, max_pose_gap, drop_unsynced, hfov, workers, progress,
+           out) -> ImportSummary:
+    skipped: Counter = Counter()
+    times, keys, indices, shape = _write_frames(recording.read(spool, stride), writer, workers,
+                                                progress, skipped)
+    tracks = recording.tracks
+    skipped.update(tracks.skipped)
     notes = list(tracks.notes)
+    if recording.has_images and shape is not None:
+        _set_camera(writer, shape, tracks, hfov, notes)
     track = trajectory if trajectory is not None else tracks.poses
     has_poses = track is not None and len(track) > 0
     if not has_poses:
         notes.append("no poses in the recording: poses.csv holds timestamps with nan poses")
         track = PoseTrack(np.zeros(0), np.zeros((0, 3)))
-    skipped = Counter(tracks.skipped)
-    if recording.has_images:
-        times, keys, indices = _write_frames(recording, writer, tracks, stride, hfov, workers,
-                                             progress, skipped, notes)
-    else:
+    if not recording.has_images:
         notes.append("no images: the laser scans are the frames")
         indices = list(range(0, len(spool), stride))
         times, keys = spool.times[indices], [str(i) for i in indices]
@@ -291,35 +294,36 @@ def _write(recording, writer, tracks: Tracks, spool: ScanSpool, scratch: Path, *
         time_span=(float(times[0]), float(times[-1])), notes=tuple(notes))
 
 
-def _write_frames(recording, writer, tracks, stride, hfov, workers, progress, skipped,
-                  notes) -> tuple[np.ndarray, list[str], list[int]]:
-    """Stream the images into numbered frames on a few threads; return their times and keys."""
-    times, keys, indices = [], [], []
+def _write_frames(items, writer, workers, progress, skipped):
+    """Stream images into numbered frames on a few threads.
+
+    Returns ``times (N,)``, ``keys``, ``indices`` and the first image's shape (or None).
+    """
+    times, keys, indices, shape = [], [], [], None
     pending: deque = deque()
     with ThreadPoolExecutor(max_workers=max(1, int(workers))) as pool:
-        for item in recording.frames(stride):
+        for item in items:
             if progress is not None:
                 progress(1)
             if item.image is None:
                 skipped[item.skip_reason or "image failed to decode"] += 1
                 continue
-            if not times:
-                _set_camera(writer, item.image, tracks, hfov, notes)
+            shape = shape or item.image.shape
             pending.append(pool.submit(writer.write_frame, len(times), item.image))
             times.append(item.t), keys.append(item.key), indices.append(item.index)
             while len(pending) >= IN_FLIGHT or (pending and pending[0].done()):
                 pending.popleft().result()
         for future in pending:
             future.result()
-    return np.asarray(times, dtype=float), keys, indices
+    return np.asarray(times, dtype=float), keys, indices, shape
 
 
-def _set_camera(writer, image: np.ndarray, tracks: Tracks, hfov, notes: list[str]) -> None:
+def _set_camera(writer, shape: tuple, tracks: Tracks, hfov, notes: list[str]) -> None:
     hfov = hfov if hfov is not None else tracks.hfov
     if hfov is None:
         notes.append("camera block absent: the recording gives no field of view (pass hfov)")
         return
-    height, width = image.shape[:2]
+    height, width = shape[:2]
     writer.set_camera(CameraInfo(width=int(width), height=int(height), hfov=float(hfov),
                                  mount=tracks.camera_mount or Mount()))
 

@@ -1,8 +1,8 @@
 """What every recording reader hands the importer: a small protocol and its value types.
 
-A reader is read in two passes. :meth:`Recording.read_tracks` streams everything small
-(poses, laser scans into a :class:`ScanSpool` on disk, sensor mounts); :meth:`Recording.frames`
-then streams the images one at a time. Neither pass holds a whole recording in memory.
+A reader is read in one streaming pass: :meth:`Recording.read` yields the images one at a
+time while it files everything small on the way (poses and mounts in :attr:`Recording.tracks`,
+laser scans in a :class:`ScanSpool` on disk). Nothing holds a whole recording in memory.
 """
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ class FrameItem:
 
 @dataclass
 class Tracks:
-    """What the first pass found (mutable while a reader fills it)."""
+    """What a reader found besides images (mutable while the reader fills it)."""
 
     poses: PoseTrack | None = None
     laser: LaserInfo | None = None
@@ -81,10 +81,11 @@ class Recording(Protocol):
     name: str
     has_images: bool
     expected_frames: int | None  # for the progress bar; None when unknown
+    tracks: Tracks  # complete once read() is exhausted
 
-    def read_tracks(self, spool: ScanSpool) -> Tracks: ...
-
-    def frames(self, stride: int) -> Iterator[FrameItem]: ...
+    def read(self, spool: ScanSpool, stride: int) -> Iterator[FrameItem]:
+        """Yield every ``stride``-th image; append scans to ``spool``; fill ``tracks``."""
+        ...
 
 
 class ScanSpool:

@@ -8,7 +8,7 @@ poses; without one, the ``/tf`` transform whose child is the base frame), ``tf``
 
 A topic is chosen by option; when none is given the only topic of the right type is taken, and
 when there are several the error lists them. Timestamps are ``header.stamp`` (the bag's record
-time when a stamp is zero). Messages are iterated one at a time, never loaded whole.
+time when a stamp is zero). One pass over the bag, one message at a time.
 """
 
 from __future__ import annotations
@@ -130,6 +130,7 @@ class BagRecording:
         self.odom_topic = self._choose("odom_topic", odom_topic, POSE_TYPES)
         self.has_images = self.image_topic is not None
         self.expected_frames = counts.get(self.image_topic) if self.has_images else None
+        self.tracks = Tracks()
 
     @contextlib.contextmanager
     def _open(self) -> Iterator:
@@ -167,39 +168,46 @@ class BagRecording:
                 f"choose one (--{option.replace('_', '-')})", source=self.name)
         return found[0] if found else None
 
-    def _messages(self, reader, topics: list[str | None]) -> Iterator[tuple[str, str, int, object]]:
-        """``(topic, msgtype, record time ns, message)`` in bag order, errors made clear."""
-        wanted = [c for c in reader.connections if c.topic in topics]
-        if not wanted:
-            return
-        errors = _bag_errors()
-        stream = reader.messages(connections=wanted)
-        count = 0
-        while True:
-            try:
-                connection, record_ns, raw = next(stream)
-                message = reader.deserialize(raw, connection.msgtype)
-            except StopIteration:
-                return
-            except errors as exc:
-                raise PlissInputError(f"truncated or corrupt bag after {count} messages "
-                                      f"({type(exc).__name__}: {exc})", source=self.name) from None
-            count += 1
-            yield connection.topic, connection.msgtype, record_ns, message
+    def read(self, spool: ScanSpool, stride: int) -> Iterator[FrameItem]:
+        """One pass over the bag: yield every ``stride``-th image; file the rest on the way.
 
-    def read_tracks(self, spool: ScanSpool) -> Tracks:
-        """Pass 1: poses, scans (into ``spool``), transforms, camera info; no images."""
-        tracks = Tracks()
+        Poses, scans (into ``spool``), transforms and camera info fill :attr:`tracks`, which is
+        complete once the iterator is exhausted. Images skipped by the stride are not decoded.
+        """
+        self.tracks = tracks = Tracks()
         tf_topics = [t for t, kind in self.topics.items() if kind == TF_TYPE]
         info_topics = sorted(t for t, kind in self.topics.items() if kind == INFO_TYPE)
         info_topic = self._camera_info_topic(info_topics)
+        wanted = {self.image_topic, self.odom_topic, self.scan_topic, info_topic, *tf_topics}
         tree, times, poses, tf_poses = TransformTree(), [], [], {}
-        laser_frame = None
+        laser_frame = camera_frame = None
+        errors = _bag_errors()
         with self._open() as reader:
-            camera_frame = self._first_image_frame(reader)
-            streams = [self.odom_topic, self.scan_topic, info_topic, *tf_topics]
-            for topic, kind, record_ns, msg in self._messages(reader, streams):
-                if kind == TF_TYPE:
+            stream = reader.messages(
+                connections=[c for c in reader.connections if c.topic in wanted])
+            count, image_index = 0, -1
+            while True:
+                try:
+                    connection, record_ns, raw = next(stream)
+                    topic, kind = connection.topic, connection.msgtype
+                    if topic == self.image_topic:
+                        image_index += 1
+                        if image_index % stride:
+                            continue
+                    msg = reader.deserialize(raw, kind)
+                except StopIteration:
+                    break
+                except errors as exc:
+                    raise PlissInputError(f"truncated or corrupt bag after {count} messages "
+                                          f"({type(exc).__name__}: {exc})",
+                                          source=self.name) from None
+                count += 1
+                if topic == self.image_topic:
+                    camera_frame = camera_frame or msg.header.frame_id.lstrip("/")
+                    image, reason = image_to_rgb(msg, kind)
+                    t = stamp_seconds(msg.header, record_ns)
+                    yield FrameItem(t, image, str(image_index), reason, image_index)
+                elif kind == TF_TYPE:
                     for transform in msg.transforms:
                         tree.add(transform, static=topic.endswith("tf_static"))
                         child = transform.child_frame_id.lstrip("/")
@@ -238,7 +246,6 @@ class BagRecording:
             tracks.laser = LaserInfo(**{**tracks.laser.__dict__, "mount": mount})
         tracks.notes.append(f"topics: image {self.image_topic}, scan {self.scan_topic}, "
                             f"pose {self.odom_topic}, camera_info {info_topic}")
-        return tracks
 
     def _camera_info_topic(self, candidates: list[str]) -> str | None:
         if self.image_topic is not None:
@@ -247,37 +254,6 @@ class BagRecording:
             if len(near) == 1:
                 return near[0]
         return candidates[0] if len(candidates) == 1 else None
-
-    def _first_image_frame(self, reader) -> str | None:
-        for _, _, _, msg in self._messages(reader, [self.image_topic]):
-            return msg.header.frame_id.lstrip("/")
-        return None
-
-    def frames(self, stride: int) -> Iterator[FrameItem]:
-        """Pass 2: every ``stride``-th image message, decoded, in bag order."""
-        if self.image_topic is None:
-            return
-        with self._open() as reader:
-            connections = [c for c in reader.connections if c.topic == self.image_topic]
-            errors = _bag_errors()
-            stream = reader.messages(connections=connections)
-            index = -1
-            while True:
-                try:
-                    connection, record_ns, raw = next(stream)
-                    index += 1
-                    if index % stride:
-                        continue
-                    msg = reader.deserialize(raw, connection.msgtype)
-                except StopIteration:
-                    return
-                except errors as exc:
-                    raise PlissInputError(f"truncated or corrupt bag at image {index} "
-                                          f"({type(exc).__name__}: {exc})",
-                                          source=self.name) from None
-                image, reason = image_to_rgb(msg, connection.msgtype)
-                t = stamp_seconds(msg.header, record_ns)
-                yield FrameItem(t, image, str(index), reason, index)
 
 
 def _tf_pose(transform) -> np.ndarray:

@@ -36,6 +36,7 @@ class VideoRecording:
         capture.release()
         self.has_images = True
         self.expected_frames = count if count > 0 else None
+        self.tracks = Tracks()
 
     def _open(self) -> cv2.VideoCapture:
         capture = cv2.VideoCapture(str(self.path))
@@ -44,10 +45,9 @@ class VideoRecording:
                                   source=self.name)
         return capture
 
-    def read_tracks(self, spool: ScanSpool) -> Tracks:
-        return Tracks()
-
-    def frames(self, stride: int) -> Iterator[FrameItem]:
+    def read(self, spool: ScanSpool, stride: int) -> Iterator[FrameItem]:
+        """Grab every frame, decode every ``stride``-th (a video has no scans)."""
+        self.tracks = Tracks()
         capture = self._open()
         try:
             index = 0
