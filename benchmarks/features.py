@@ -128,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.quick:
         sizes, repeats, n_words, n_images, n_kmeans = [(48, 64)], 3, 16, 4, 2000
     else:
-        sizes, repeats, n_words, n_images, n_kmeans = [(240, 320), (480, 640)], 30, 256, 12, 100_000
+        sizes, repeats, n_words, n_images, n_kmeans = [(240, 320), (480, 640)], 50, 256, 12, 100_000
     with threadpool_limits(limits=1):
         codebooks = learn_codebooks(rng, n_words, n_images, (240, 320) if not args.quick else
                                     sizes[0])

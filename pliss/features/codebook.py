@@ -1,8 +1,8 @@
 """Visual-word codebooks: k-means centres, nearest-centre assignment, a safe file format.
 
-Learning uses scikit-learn's ``MiniBatchKMeans`` (k-means++ seeding, mini-batch Lloyd steps):
-100k x 128 descriptors into 256 words take about a second, where SciPy's ``kmeans2`` takes
-minutes. One seed reproduces the codebook.
+Learning uses scikit-learn's ``MiniBatchKMeans`` (k-means++ seeding, mini-batch Lloyd steps,
+best of 3 starts): 100k x 128 descriptors into 256 words take a few seconds on one core, where
+SciPy's ``kmeans2`` takes minutes. One seed reproduces the codebook.
 
 Some descriptors mix units (the texton filter bank puts colour, blur and derivative responses
 side by side), so a codebook may standardise each dimension by the learning set's mean and
@@ -126,7 +126,7 @@ def check_codebook(codebook, *, kind: str, width: int) -> Codebook:
 
 def learn_codebook(
     descriptors: np.ndarray, *, kind: str, n_words: int = 256, standardise: bool = False,
-    rng=None, batch_size: int = 4096, n_init: int = 3, max_iter: int = 100,
+    rng=None, batch_size: int = 1024, n_init: int = 3, max_iter: int = 100,
 ) -> Codebook:
     """Cluster descriptors into ``n_words`` words with mini-batch k-means.
 
