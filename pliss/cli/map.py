@@ -125,9 +125,10 @@ def run(args: argparse.Namespace) -> int:
     if sequence.has("label_grid.npz"):
         truth = sequence.label_grid
         viewed = result.view_counts > 0
-        report["accuracy_accumulated"] = grid_accuracy(result.accumulated_labels, names, truth,
-                                                       mask=viewed)
-        report["accuracy"] = grid_accuracy(result.labels, names, truth, mask=viewed)
+        report["accuracy_accumulated"] = grid_accuracy(
+            result.accumulated_labels, names, truth, mask=viewed, geometry=result.geometry)
+        report["accuracy"] = grid_accuracy(result.labels, names, truth, mask=viewed,
+                                           geometry=result.geometry)
     report = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in report.items()}
     write_outputs(result, args.out, report=report)
     line = f"{args.out}: {int((result.view_counts > 0).sum())} cells viewed"

@@ -191,15 +191,27 @@ def label_map(
     )
 
 
-def grid_accuracy(labels: np.ndarray, names, truth: LabelGrid, *, mask=None) -> float:
+def grid_accuracy(
+    labels: np.ndarray, names, truth: LabelGrid, *, mask=None, geometry: GridGeometry | None = None
+) -> float:
     """Share of cells whose label name equals the ground truth's.
 
     Counted over cells that have a ground-truth room (``truth.labels >= 0``) and a label
     (``labels >= 0``), further restricted by ``mask`` ``(H, W)`` bool when given (the paper
     counts only viewed cells). NaN when no cell counts. A coarser label grid (whole multiples
-    of the truth's cells, same origin) is compared cell by cell on the truth's grid.
+    of the truth's cells, same origin) is compared cell by cell on the truth's grid. With
+    ``geometry`` (the labels' grid) the truth's origin and resolution are checked against it.
     """
     labels = np.asarray(labels)
+    if geometry is not None:
+        ratio = geometry.resolution / truth.geometry.resolution
+        if (np.abs(np.subtract(geometry.origin, truth.geometry.origin)).max() > 1e-6
+                or abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1):
+            raise PlissInputError(
+                f"label_grid.npz: resolution {truth.geometry.resolution} m and origin "
+                f"{truth.geometry.origin} do not match the map's grid (resolution "
+                f"{geometry.resolution} m, origin {geometry.origin})"
+            )
     big, small = truth.labels.shape, labels.shape
     if labels.ndim == 2 and small != big:  # a coarser label grid: find its cell factor
         for factor in range(2, big[0] + 1):

@@ -6,7 +6,7 @@ import pytest
 import yaml
 
 from pliss.errors import PlissInputError
-from pliss.io import Sequence, read_map
+from pliss.io import GridGeometry, Sequence, read_map
 from pliss.io.sequence import LabelGrid
 from pliss.maps.baseline import trajectory_baseline
 from pliss.maps.label_map import grid_accuracy, label_map
@@ -103,3 +103,7 @@ def test_map_yaml_that_does_not_match_its_image(tmp_path):
     small = LabelGrid(truth.labels[:10], truth.names, truth.geometry)
     with pytest.raises(PlissInputError, match=r"label_grid\.npz: expected the map's shape"):
         grid_accuracy(np.zeros((60, 140), int), mw.NAMES, small)
+    geometry = truth.geometry  # the map is unreadable now; its grid equals the truth's
+    shifted = LabelGrid(truth.labels, truth.names, GridGeometry(geometry.shape, 0.1, (0.5, 0.0)))
+    with pytest.raises(PlissInputError, match="do not match the map's grid"):
+        grid_accuracy(np.zeros((60, 140), int), mw.NAMES, shifted, geometry=geometry)
