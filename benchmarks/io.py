@@ -1,9 +1,10 @@
 """Import speed and memory: a bag of 640x480 raw images plus laser scans into a Sequence.
 
-Prints frames per second of ``pliss.io`` importing a ROS1 bag, next to the raw primitives
-measured in the same run (rosbags reading and deserialising the same messages; OpenCV
-encoding the same frames as PNG), and the peak memory of imports of two bag lengths, which
-must not grow with the length (the readers stream). ``--quick`` runs a tiny bag.
+Prints frames per second of ``pliss.io`` importing a ROS1 bag (wall clock, against the
+300 frames/s target, and per CPU second, which a shared machine's load does not change), next
+to the raw primitives measured in the same run (rosbags reading and deserialising the same
+messages; OpenCV encoding the same frames as PNG), and the peak memory of imports of two bag
+lengths, which must not grow with the length (the readers stream). ``--quick``: a tiny bag.
 """
 
 from __future__ import annotations
@@ -89,41 +90,47 @@ def write_bench_bag(path: Path, n_frames: int, height: int, width: int) -> None:
                          store.serialize_ros1(scan, "sensor_msgs/msg/LaserScan"))
 
 
-def import_bag(bag: Path, out: Path, png: str) -> float:
+def _cpu_seconds() -> float:
+    usage = resource.getrusage(resource.RUSAGE_SELF)  # all threads of this process
+    return usage.ru_utime + usage.ru_stime
+
+
+def import_bag(bag: Path, out: Path, png: str) -> tuple[float, float]:
+    """``(frames per wall second, frames per CPU second)`` of one import."""
     from pliss.io.importer import import_recording
     from pliss.io.rosbag import BagRecording
 
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), _cpu_seconds()
     summary = import_recording(BagRecording(bag), out, png=png)
-    elapsed = time.perf_counter() - start
+    elapsed, cpu = time.perf_counter() - start, _cpu_seconds() - cpu
     assert summary.scans == summary.frames
-    return summary.frames / elapsed
+    return summary.frames / elapsed, summary.frames / cpu
 
 
 def raw_read(bag: Path) -> float:
-    """Messages per second: rosbags reading and deserialising the image topic only."""
+    """Messages per CPU second: rosbags reading and deserialising the image topic only."""
     from rosbags.highlevel import AnyReader
 
-    start = time.perf_counter()
+    start = _cpu_seconds()
     with AnyReader([bag]) as reader:
         wanted = [c for c in reader.connections if c.topic == "/camera/image_raw"]
         count = 0
         for connection, _, raw in reader.messages(connections=wanted):
             reader.deserialize(raw, connection.msgtype)
             count += 1
-    return count / (time.perf_counter() - start)
+    return count / (_cpu_seconds() - start)
 
 
 def raw_encode(height: int, width: int, png: str, n: int = 30) -> float:
-    """Frames per second: cv2.imencode of the same PNG preset alone, one thread."""
+    """Frames per CPU second: cv2.imencode of the same PNG preset alone, one thread."""
     from pliss.io.importer import PNG_PRESETS
 
     rng = np.random.default_rng(1)
     image = camera_like_image(0, height, width, rng)
-    start = time.perf_counter()
+    start = _cpu_seconds()
     for _ in range(n):
         cv2.imencode(".png", image, list(PNG_PRESETS[png]))
-    return n / (time.perf_counter() - start)
+    return n / (_cpu_seconds() - start)
 
 
 def child_peak(bag: Path, out: Path) -> None:
@@ -159,10 +166,12 @@ def main(argv: list[str] | None = None) -> int:
         read_rate = raw_read(bags[long])
         rows = []
         for png in ("fast", "compact"):
-            fps = import_bag(bags[long], scratch / f"seq_{png}", png)
+            fps, per_cpu = import_bag(bags[long], scratch / f"seq_{png}", png)
             encode = raw_encode(height, width, png)
-            rows.append((f"import fps, png={png}", fps, "rosbags read+deserialise", read_rate))
-            rows.append((f"import fps, png={png}", fps, "cv2 PNG encode, 1 thread", encode))
+            rows.append((f"import frames/s, png={png}", fps, "target", 300.0))
+            rows.append((f"import frames/CPU-s, {png}", per_cpu, "rosbags read+deser./CPU-s",
+                         read_rate))
+            rows.append((f"import frames/CPU-s, {png}", per_cpu, "cv2 PNG encode/CPU-s", encode))
         peaks = {n: measure_peak(bag, scratch / f"peak_{n}") for n, bag in bags.items()}
     print(f"bag: {long} frames of {width}x{height} rgb8 + {N_BEAMS}-beam scans + odometry; "
           f"load average at the end {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")

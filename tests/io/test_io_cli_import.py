@@ -1,4 +1,4 @@
-"""``pliss import`` end to end: exit codes, the printed summary, the VPC-like tree, the benchmark."""
+"""``pliss import`` end to end: exit codes, summary, the VPC-like tree, the benchmark."""
 
 from __future__ import annotations
 
@@ -66,4 +66,4 @@ def test_io_benchmark_quick_runs():
     result = subprocess.run([sys.executable, str(REPO / "benchmarks" / "io.py"), "--quick"],
                             capture_output=True, text=True, timeout=300, cwd=REPO)
     assert result.returncode == 0, result.stderr
-    assert "import fps, png=fast" in result.stdout and "traced_peak" in result.stdout
+    assert "import frames/s, png=fast" in result.stdout and "traced_peak" in result.stdout
