@@ -67,3 +67,29 @@ def test_io_benchmark_quick_runs():
                             capture_output=True, text=True, timeout=300, cwd=REPO)
     assert result.returncode == 0, result.stderr
     assert "import frames/s, png=fast" in result.stdout and "traced_peak" in result.stdout
+
+
+def test_an_imported_bag_feeds_pliss_map(tmp_path):
+    from pliss.cli import COMMANDS
+
+    if "map" not in COMMANDS:
+        return
+    bag = tmp_path / "run.bag"
+    write_bag(bag, ros1=True, n_images=10, odom_times=1000 - 0.05 + 0.05 * np.arange(18))
+    occupancy = np.zeros((60, 60))
+    occupancy[[0, -1], :] = 1.0  # outer walls
+    occupancy[:, [0, -1]] = 1.0
+    occupancy[:, 30] = 1.0  # a wall between two rooms, with a door
+    occupancy[25:35, 30] = 0.0
+    write_map(tmp_path / "map.yaml",
+              OccupancyMap(occupancy=occupancy, resolution=0.1, origin=(-3.0, -3.0, 0.0)))
+    (tmp_path / "labels.csv").write_text("frame,category\n" + "".join(
+        f"{k},{'kitchen' if k < 5 else 'hall'}\n" for k in range(10)))
+    assert main(["import", str(bag), "--format", "rosbag", "--map", str(tmp_path / "map.yaml"),
+                 "--labels", str(tmp_path / "labels.csv"), "--drop-unsynced",
+                 "--out", str(tmp_path / "seq")]) == 0
+    seq = Sequence(tmp_path / "seq")
+    assert seq.n_frames == 9 and np.isfinite(seq.poses).all()  # the last image had no odometry
+    assert main(["map", str(tmp_path / "seq"), "--oracle-labels",
+                 "--out", str(tmp_path / "mapdir")]) == 0
+    assert (tmp_path / "mapdir" / "report.json").exists()
