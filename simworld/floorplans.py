@@ -34,7 +34,7 @@ from shapely.ops import split
 from pliss.errors import PlissInputError
 from simworld.furnish import furnish
 from simworld.home import Furniture, Home
-from simworld.walls import DoorSpec, RoomSpec, build_home, derive_walls
+from simworld.walls import DoorSpec, RoomSpec, build_home, cross2, derive_walls
 
 R2V_CATEGORIES = {
     "bedroom": "bedroom", "kitchen": "kitchen", "living_room": "living_room",
@@ -176,6 +176,10 @@ def load_r2v(path: str | os.PathLike, *, door_width: float = 0.85, snap: float =
         else:
             door_specs.append(spec)
     specs, door_specs = _keep_reachable(specs, door_specs, report)
+    kept = [Polygon(s.polygon) for s in specs]
+    inside = [f for f in furniture if any(p.contains(shapely.Point(f.center)) for p in kept)]
+    report["dropped_fixtures"] = len(furniture) - len(inside)
+    furniture = inside
     return build_home(specs, door_specs, furniture=furniture, wall_thickness=wall_thickness,
                       name=path.stem, source=str(path), extra={"import_report": report})
 
@@ -189,7 +193,7 @@ def _fit_door(p, width, raw_walls, tolerance: float = 0.06) -> DoorSpec | None:
         d = end - start
         length = float(np.hypot(*d))
         s = float(np.dot(p - start, d) / length)
-        offset = abs(float(np.cross(d / length, p - start)))
+        offset = abs(float(cross2(d / length, p - start)))
         if offset <= best_offset and 0 <= s <= length:
             best, best_offset = (start, d, length, s), offset
     if best is not None:
@@ -210,7 +214,7 @@ def _keep_reachable(specs, door_specs, report):
             if -1 in pair:
                 continue
             d = end - start
-            if abs(float(np.cross(d / np.hypot(*d), door.position - start))) < 1e-6:
+            if abs(float(cross2(d / np.hypot(*d), door.position - start))) < 1e-6:
                 s = float(np.dot(door.position - start, d) / np.hypot(*d))
                 if 0 <= s <= np.hypot(*d):
                     graph.add_edge(*pair)

@@ -166,10 +166,10 @@ class Wall:
         for opening in self.openings:
             if not opening.covers_height(z):
                 continue
-            if opening.start > cursor:
+            if opening.start > cursor + 1e-9:
                 pieces.append((cursor, opening.start))
             cursor = max(cursor, opening.end)
-        if cursor < self.length:
+        if cursor < self.length - 1e-9:
             pieces.append((cursor, self.length))
         return pieces
 
@@ -282,6 +282,7 @@ class Home:
         flat = xy.reshape(-1, 2)
         ids = np.full(len(flat), OUTSIDE, dtype=np.int64)
         for room in reversed(self.rooms):
+            shapely.prepare(room.shape)  # idempotent; makes point queries fast
             inside = shapely.intersects_xy(room.shape, flat[:, 0], flat[:, 1])
             ids[inside] = room.id
         return ids.reshape(xy.shape[:-1])

@@ -4,24 +4,25 @@ All grids share one :class:`~pliss.io.mapserver.GridGeometry` (map order, row 0 
 so the exact map, the scan-built map and the label grid align cell for cell.
 
 * :func:`exact_occupancy`: occupied where a wall piece or a piece of furniture taller than the
-  scan plane covers the cell centre, free elsewhere inside the footprint, unknown outside.
+  scan plane touches the cell, free elsewhere inside the footprint, unknown outside.
 * :func:`scan_occupancy`: a counting map from scans: each keyframe's beams mark the cells they
   cross as free and the cell of the return as occupied; a cell's occupancy is
   ``hits / (hits + passes)``, unknown where no beam reached. Keyframes are scans taken after the
   robot moved ``keyframe_distance`` or turned ``keyframe_angle`` since the last one, as a SLAM
-  front end would pick them.
-* :func:`label_grid`: the category index of the room covering each cell centre, -1 outside.
+  front end would pick them. Counts are per beam: a cell crossed by three beams of a keyframe
+  counts three passes.
+* :func:`label_grid`: the category index of the room containing each cell centre, -1 outside
+  (the same rule as the per-frame labels, :meth:`simworld.home.Home.room_at`).
 """
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
+import shapely
+from shapely.geometry import Polygon
 
 from pliss.io.mapserver import GridGeometry, OccupancyMap
 from simworld.home import Home
-
-_SHIFT = 8  # sub-pixel bits for cv2.fillPoly
 
 
 def grid_geometry(home: Home, resolution: float = 0.05, margin: float = 0.5) -> GridGeometry:
@@ -34,32 +35,37 @@ def grid_geometry(home: Home, resolution: float = 0.05, margin: float = 0.5) -> 
     return GridGeometry((h, w), float(resolution), (float(ox), float(oy)))
 
 
-def _fill(mask: np.ndarray, polygon: np.ndarray, geometry: GridGeometry, value: int) -> None:
-    """Set cells whose centres lie in ``polygon`` ``(N, 2)`` metres to ``value`` (in place)."""
-    pixels = (np.asarray(polygon) - geometry.origin) / geometry.resolution - 0.5
-    points = np.round(pixels * (1 << _SHIFT)).astype(np.int32)
-    cv2.fillPoly(mask, [points], int(value), lineType=cv2.LINE_8, shift=_SHIFT)
+def _centres(geometry: GridGeometry) -> tuple[np.ndarray, np.ndarray]:
+    xs, ys = geometry.cell_centers()
+    return xs.ravel(), ys.ravel()
+
+
+def room_id_grid(home: Home, geometry: GridGeometry) -> np.ndarray:
+    """``(H, W)`` int64: id of the room containing each cell centre (:meth:`Home.room_at`)."""
+    xs, ys = _centres(geometry)
+    return home.room_at(np.column_stack([xs, ys])).reshape(geometry.shape)
 
 
 def footprint_mask(home: Home, geometry: GridGeometry) -> np.ndarray:
-    """``(H, W)`` bool: cells inside some room."""
-    mask = np.zeros(geometry.shape, dtype=np.uint8)
-    for room in home.rooms:
-        _fill(mask, room.polygon, geometry, 1)
-    return mask.astype(bool)
+    """``(H, W)`` bool: cells whose centre lies in some room."""
+    return room_id_grid(home, geometry) >= 0
 
 
 def obstacle_mask(home: Home, geometry: GridGeometry, z: float = 0.3, *,
                   furniture: bool = True) -> np.ndarray:
-    """``(H, W)`` bool: cells covered by a wall solid at height ``z`` (or furniture taller)."""
-    mask = np.zeros(geometry.shape, dtype=np.uint8)
-    for corners, _ in home.wall_pieces(z):
-        _fill(mask, corners, geometry, 1)
+    """``(H, W)`` bool: cells whose square touches a wall solid at height ``z`` (or furniture
+    taller than ``z``), so even a wall thinner than a cell leaves no gap in the grid."""
+    shapes = [Polygon(corners) for corners, _ in home.wall_pieces(z)]
     if furniture:
-        for item in home.furniture:
-            if item.height > z:
-                _fill(mask, item.footprint, geometry, 1)
-    return mask.astype(bool)
+        shapes += [Polygon(item.footprint) for item in home.furniture if item.height > z]
+    if not shapes:
+        return np.zeros(geometry.shape, dtype=bool)
+    # A cell square touches a shape iff its centre lies in the shape grown by half a cell
+    # with square corners (the Minkowski sum with the cell).
+    grown = shapely.union_all(shapes).buffer(0.5 * geometry.resolution, join_style="mitre")
+    shapely.prepare(grown)
+    xs, ys = _centres(geometry)
+    return shapely.intersects_xy(grown, xs, ys).reshape(geometry.shape)
 
 
 def exact_occupancy(home: Home, resolution: float = 0.05, *, z: float = 0.3,
@@ -73,14 +79,11 @@ def exact_occupancy(home: Home, resolution: float = 0.05, *, z: float = 0.3,
 
 
 def label_grid(home: Home, geometry: GridGeometry, names: tuple[str, ...]) -> np.ndarray:
-    """``(H, W)`` int32: index into ``names`` of the category of each cell's room, -1 outside."""
-    labels = np.full(geometry.shape, -1, dtype=np.int32)
-    lookup = {name: k for k, name in enumerate(names)}
-    for room in home.rooms:
-        mask = np.zeros(geometry.shape, dtype=np.uint8)
-        _fill(mask, room.polygon, geometry, 1)
-        labels[(mask > 0) & (labels < 0)] = lookup[room.category]
-    return labels
+    """``(H, W)`` int32: index into ``names`` of the category of each cell centre's room, -1
+    outside every room."""
+    lookup = np.array([names.index(room.category) for room in home.rooms] + [-1], dtype=np.int32)
+    ids = room_id_grid(home, geometry)
+    return lookup[np.where(ids >= 0, ids, len(home.rooms))]
 
 
 def keyframes(poses: np.ndarray, *, distance: float = 0.25, angle: float = 0.3) -> np.ndarray:
@@ -130,16 +133,17 @@ def scan_occupancy(poses: np.ndarray, ranges: np.ndarray, angles: np.ndarray,
         dx, dy = np.cos(theta), np.sin(theta)
         ij = geometry.world_to_cell(np.stack([ox + r * dx, oy + r * dy], axis=1))
         inside = (ij[:, 0] >= 0) & (ij[:, 0] < h) & (ij[:, 1] >= 0) & (ij[:, 1] < w)
-        hit_cells = np.unique(ij[inside, 0] * w + ij[inside, 1])
-        hits[hit_cells] += 1
+        hits += np.bincount(ij[inside, 0] * w + ij[inside, 1], minlength=h * w)
         n = np.floor(np.maximum(r - res, 0.0) / step).astype(np.int64)
         beam = np.repeat(np.arange(len(r)), n)
         dist = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) * step
         pts = np.stack([ox + dist * dx[beam], oy + dist * dy[beam]], axis=1)
         ij = geometry.world_to_cell(pts)
         inside = (ij[:, 0] >= 0) & (ij[:, 0] < h) & (ij[:, 1] >= 0) & (ij[:, 1] < w)
-        cells = np.setdiff1d(ij[inside, 0] * w + ij[inside, 1], hit_cells)  # sorted, unique
-        passes[cells] += 1
+        cells = np.where(inside, ij[:, 0] * w + ij[:, 1], -1)
+        first = np.ones(len(cells), dtype=bool)  # a beam's samples: count each cell once
+        first[1:] = (cells[1:] != cells[:-1]) | (beam[1:] != beam[:-1])
+        passes += np.bincount(cells[first & inside], minlength=h * w)
     seen = hits + passes
     occupancy = np.full(h * w, -1.0)
     occupancy[seen > 0] = hits[seen > 0] / seen[seen > 0]

@@ -17,7 +17,7 @@ from skimage.graph import MCP_Geometric
 
 from pliss.errors import PlissInputError
 from simworld.home import Home
-from simworld.occupancy import _fill, footprint_mask, grid_geometry, obstacle_mask
+from simworld.occupancy import grid_geometry, obstacle_mask, room_id_grid
 
 
 class GridPlanner:
@@ -39,15 +39,11 @@ class GridPlanner:
         self.home = home
         self.robot_radius = float(robot_radius)
         self.geometry = grid_geometry(home, resolution, margin=0.3)
-        blocked = obstacle_mask(home, self.geometry, 0.05) | ~footprint_mask(home, self.geometry)
+        self.room_ids = room_id_grid(home, self.geometry)
+        blocked = obstacle_mask(home, self.geometry, 0.05) | (self.room_ids < 0)
         self.clearance = ndimage.distance_transform_edt(~blocked) * resolution
         self.free = self.clearance >= self.robot_radius
         self.costs = 1.0 + 3.0 * np.clip(comfort - self.clearance, 0.0, None) / comfort
-        self.room_ids = np.full(self.geometry.shape, -1, dtype=np.int64)
-        for room in home.rooms:
-            mask = np.zeros(self.geometry.shape, dtype=np.uint8)
-            _fill(mask, room.polygon, self.geometry, 1)
-            self.room_ids[(mask > 0) & (self.room_ids < 0)] = room.id
 
     def cell(self, xy) -> tuple[int, int]:
         i, j = self.geometry.world_to_cell(np.asarray(xy, dtype=float))

@@ -116,14 +116,22 @@ def _wall_occluded(cam, pts, home: Home) -> np.ndarray:
 def _furniture_occluded(cam, pts, home: Home) -> np.ndarray:
     """``(K,)`` bool: segment ``cam[k] -> pts[k]`` passes through a box below its top."""
     blocked = np.zeros(len(cam), dtype=bool)
+    lo_xy = np.minimum(cam[:, :2], pts[:, :2])
+    hi_xy = np.maximum(cam[:, :2], pts[:, :2])
     for item in home.furniture:
+        corners = item.footprint
+        near = np.flatnonzero((lo_xy <= corners.max(axis=0)).all(axis=1)
+                              & (hi_xy >= corners.min(axis=0)).all(axis=1)
+                              & (np.minimum(cam[:, 2], pts[:, 2]) < item.height))
+        if not len(near):
+            continue
         c, s = np.cos(item.yaw), np.sin(item.yaw)
         rot = np.array([[c, -s], [s, c]])  # box frame -> map; its transpose maps back
-        p0 = (cam[:, :2] - item.center) @ rot
-        p1 = (pts[:, :2] - item.center) @ rot
+        p0 = (cam[near, :2] - item.center) @ rot
+        p1 = (pts[near, :2] - item.center) @ rot
         d = p1 - p0
-        t0 = np.zeros(len(cam))
-        t1 = np.full(len(cam), 1.0 - 1e-6)
+        t0 = np.zeros(len(near))
+        t1 = np.full(len(near), 1.0 - 1e-6)
         for axis in (0, 1):
             half = 0.5 * item.size[axis]
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -134,10 +142,10 @@ def _furniture_occluded(cam, pts, home: Home) -> np.ndarray:
             lo = np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(ta, tb))
             hi = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(ta, tb))
             t0, t1 = np.maximum(t0, lo), np.minimum(t1, hi)
-        cross = t0 < t1
-        z0 = cam[:, 2] + t0 * (pts[:, 2] - cam[:, 2])
-        z1 = cam[:, 2] + t1 * (pts[:, 2] - cam[:, 2])
-        blocked |= cross & (np.minimum(z0, z1) < item.height - 1e-6)
+        rise = pts[near, 2] - cam[near, 2]
+        z0 = cam[near, 2] + t0 * rise
+        z1 = cam[near, 2] + t1 * rise
+        blocked[near] |= (t0 < t1) & (np.minimum(z0, z1) < item.height - 1e-6)
     return blocked
 
 

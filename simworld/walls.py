@@ -29,6 +29,15 @@ TOLERANCE = 1e-6
 """Metres: points closer than this are the same point."""
 
 
+MIN_OPEN_PASSAGE = 0.3
+"""Metres: with ``open_walls``, shorter boundary pieces between rooms stay solid walls."""
+
+
+def cross2(a, b) -> float:
+    """The z component of the cross product of two 2D vectors."""
+    return float(a[0] * b[1] - a[1] * b[0])
+
+
 @dataclass(frozen=True)
 class RoomSpec:
     """A room before walls exist: category, polygon ``(N, 2)`` metres, optional flags."""
@@ -145,7 +154,7 @@ def _merge_runs(edges: dict[tuple, list[int]], rooms: list[Room]) -> list[tuple]
         angle = np.arctan2(d[1], d[0]) % np.pi
         angle = 0.0 if angle > np.pi - 1e-9 else angle
         direction = np.array([np.cos(angle), np.sin(angle)])
-        offset = float(np.cross(direction, p))
+        offset = float(cross2(direction, p))
         key = (tuple(sorted(ids)), round(angle, 6), round(offset, 6))
         s0, s1 = sorted((float(np.dot(direction, p)), float(np.dot(direction, q))))
         groups[key].append((s0, s1, direction, offset))
@@ -205,7 +214,8 @@ def build_home(
         Metres.
     open_walls : bool
         Walls between two rooms are open passages (one opening over their whole length, a
-        door at their middle), as in plans that give rooms but no inner walls.
+        door at their middle), as in plans that give rooms but no inner walls; pieces shorter
+        than ``MIN_OPEN_PASSAGE`` stay solid.
     name, source : str
         The home's name and where it came from (used in error messages).
 
@@ -238,7 +248,7 @@ def build_home(
             d = end - start
             length = np.hypot(*d)
             s = float(np.dot(position - start, d) / length)
-            dist = abs(float(np.cross(d / length, position - start)))
+            dist = abs(float(cross2(d / length, position - start)))
             if -TOLERANCE <= s <= length + TOLERANCE and dist < best_d:
                 best, best_d, best_s = k, dist, s
         if best < 0 or best_d > 0.05:
@@ -266,7 +276,8 @@ def build_home(
     if open_walls:
         door_specs = list(door_specs) + [
             DoorSpec(0.5 * (start + end), float(np.hypot(*(end - start))), height=wall_height)
-            for start, end, pair in raw_walls if OUTSIDE not in pair
+            for start, end, pair in raw_walls
+            if OUTSIDE not in pair and np.hypot(*(end - start)) >= MIN_OPEN_PASSAGE
         ]
     for k, spec in enumerate(door_specs):
         label = f"doors[{k}]" + (f" ({spec.label})" if spec.label else "")
@@ -302,11 +313,15 @@ def build_home(
         glass = inner and (bool(glass_rooms & set(pair)) or tuple(sorted(pair)) in glass_set)
         walls.append(Wall(start, end, wall_thickness, wall_height, glass, tuple(holes), pair))
     placed = []
-    for item in furniture:
+    for k, item in enumerate(furniture):
         rid = -1
         for room in rooms:
             if room.shape.contains(shapely.Point(item.center)):
                 rid = room.id
+        if rid < 0:
+            raise PlissInputError(
+                f"furniture[{k}] ({item.kind}) at {np.round(item.center, 3).tolist()}: not inside "
+                "any room", source=source)
         placed.append(Furniture(item.kind, item.center, item.size, item.yaw, item.height, rid))
     home = Home(tuple(rooms), tuple(walls), tuple(doors), tuple(placed), name, source,
                 dict(extra or {}))

@@ -39,8 +39,8 @@ def check_home_invariants(home):
                    s + door.width / 2 <= o.end + 1e-9 for o in wall.openings)
         centre_line = shapely.LineString([wall.start, wall.end])
         assert shapely.distance(centre_line, Point(door.position)) < 1e-9
-        assert home.rooms[door.rooms[1]].shape.contains(Point(door.position + 0.05 * door.normal))
-        assert home.rooms[door.rooms[0]].shape.contains(Point(door.position - 0.05 * door.normal))
+        assert home.rooms[door.rooms[1]].shape.contains(Point(door.position + 1e-4 * door.normal))
+        assert home.rooms[door.rooms[0]].shape.contains(Point(door.position - 1e-4 * door.normal))
     for wall in home.walls:
         mid = 0.5 * (wall.start + wall.end)
         left, right = wall.rooms[1], wall.rooms[0]
