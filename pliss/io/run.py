@@ -96,6 +96,15 @@ class RunWriter:
                 f"frame {result['frame']}: distribution names unknown label(s) {unknown}; "
                 "register them with add_label first"
             )
+        if self._handle is None:
+            raise RuntimeError("RunWriter.write: use the writer as a context manager")
+        values = [float(p) for p in result["distribution"].values()]
+        total = math.fsum(values)
+        if abs(total - 1.0) > SUM_TOLERANCE or min(values, default=-1.0) < 0:
+            raise PlissInputError(
+                f"frame {result['frame']}: distribution sums to {total:.9g}, expected "
+                f"non-negative values summing to 1 (tolerance {SUM_TOLERANCE})"
+            )
         record = {key: _plain(value) for key, value in result.items()}
         self._handle.write(json.dumps(record) + "\n")
         self._handle.flush()

@@ -54,7 +54,11 @@ def test_bad_runs_are_rejected(tmp_path):
     with RunWriter(path, label_names=["a", "b"]) as run:
         with pytest.raises(PlissInputError, match="unknown label"):
             run.write(frame(0, "c", {"c": 1.0}))
-        run.write(frame(0, "a", {"a": 0.7, "b": 0.2}))
+        with pytest.raises(PlissInputError, match=r"frame 0: distribution sums to 0\.9"):
+            run.write(frame(0, "a", {"a": 0.7, "b": 0.2}))
+        run.write(frame(0, "a", {"a": 0.7, "b": 0.3}))
+    lines = (path / "frames.jsonl").read_text().replace("0.3", "0.2")
+    (path / "frames.jsonl").write_text(lines)
     with pytest.raises(PlissInputError, match=r"frame 0\): distribution sums to 0.9"):
         read_run(path)
     with pytest.raises(PlissInputError, match="unique"):
