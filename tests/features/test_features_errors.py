@@ -92,3 +92,15 @@ def test_cli_exit_status_2_and_no_output(tmp_path, capsys):
     assert "wrong.npz" in capsys.readouterr().err
     status = main(["codebook", str(tmp_path), "--kind", "sift", "--out", str(out), "--quiet"])
     assert status == 2 and "at least 256 descriptors" in capsys.readouterr().err
+
+
+def test_sequence_without_frames_and_bad_levels(tmp_path, capsys):
+    from pliss.io.sequence import SequenceWriter
+
+    with SequenceWriter(tmp_path / "seq", n_frames=2, frame_rate=1.0) as writer:
+        writer.write_labels(np.array([0, 1]), ["a", "b"])
+    status = main(["features", str(tmp_path / "seq"), "--kind", "centrist3", "--out",
+                   str(tmp_path / "h.npz"), "--quiet"])
+    assert status == 2 and "needs frames" in capsys.readouterr().err
+    with pytest.raises(PlissInputError, match=r"levels: expected 0 <= levels <= 5, got 9"):
+        FeatureExtractor("centrist3", levels=9)
