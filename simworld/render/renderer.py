@@ -31,6 +31,7 @@ from simworld.render.materials import draw_furniture_materials, draw_room_materi
 from simworld.render.meshes import EXTERIOR, GLASS, GROUND, build_surfaces, ceiling_heights
 from simworld.render.platform import INSTALL_HINT, BackendUnavailableError, load_pyrender
 from simworld.render.textures import TextureSpec, make_texture
+from simworld.render.visibility import home_portals, view_half_angle, visible_rooms
 
 SKY = (0.72, 0.82, 0.93)
 """Background RGB (seen through windows above the ground)."""
@@ -112,6 +113,9 @@ class HomeRenderer:
         Gaussian blur of the colour image, pixels (0: none).
     texture_size : int
         Pixels per texture side.
+    cull : bool
+        Skip rooms no chain of doors, glass walls or windows lets the camera see
+        (:mod:`simworld.render.visibility`); the pixels are the same either way.
 
     Examples
     --------
@@ -122,12 +126,15 @@ class HomeRenderer:
 
     def __init__(self, home, camera: CameraInfo, *, backend: str = "auto",
                  preset: str = "easy", rng=None, noise_std: float = 0.0, blur_sigma: float = 0.0,
-                 texture_size: int = 256):
+                 texture_size: int = 256, cull: bool = True):
         self.home = home
         self.camera = cam.check_camera(camera)
         self.preset = _preset(preset)
         self.noise_std = check_positive(noise_std, "noise_std", strict=False)
         self.blur_sigma = check_positive(blur_sigma, "blur_sigma", strict=False)
+        self.cull = bool(cull)
+        self._portals = home_portals(home)
+        self._half_angle = view_half_angle(self.camera)
         rng = as_generator(rng)
         self._pyrender, self.backend = load_pyrender(backend)
         heights = ceiling_heights(home)
@@ -146,6 +153,13 @@ class HomeRenderer:
                 + INSTALL_HINT
             ) from None
         _cache_programs_per_renderer(self._renderer)
+        # pyrender draws opaque nodes in the iteration order of a set (memory addresses), so
+        # where two surfaces tie in depth (a wall meeting the ceiling) the winner would vary
+        # between runs. A fixed order makes the pixels a function of the seed alone.
+        order = [*self._colour_nodes, *self._seg_nodes]
+        glass = [n for n in order if n.mesh.is_transparent]
+        self._draw_order = [n for n in order if not n.mesh.is_transparent] + glass
+        self._renderer._renderer._sorted_mesh_nodes = lambda scene: self._draw_order
         _LIVE[self.backend] += 1
 
     # -- construction ----------------------------------------------------------------------
@@ -161,15 +175,16 @@ class HomeRenderer:
     def _build_scene(self, surfaces, textures, texture_size, rng):
         pr = self._pyrender
         scene = pr.Scene(bg_color=(*SKY, 1.0), ambient_light=(1.0, 1.0, 1.0))
-        by_material: dict[str, list] = {}
+        by_material: dict[tuple[int, str], list] = {}
         by_room: dict[int, list] = {}
         for surface in surfaces:
-            by_material.setdefault(surface.material, []).append(surface)
+            # One node per (room, material): rooms the camera cannot see are skipped whole.
+            by_material.setdefault((surface.room_id, surface.material), []).append(surface)
             if surface.room_id >= 0 and not surface.glass:
                 by_room.setdefault(surface.room_id, []).append(surface)
         images: dict[TextureSpec, object] = {}
-        colour_nodes = []
-        for material, group in sorted(by_material.items()):
+        colour_nodes = {}
+        for (room_id, material), group in sorted(by_material.items()):
             if material == GLASS:
                 pr_material = pr.MetallicRoughnessMaterial(baseColorFactor=GLASS_RGBA,
                                                            alphaMode="BLEND", doubleSided=True)
@@ -190,7 +205,7 @@ class HomeRenderer:
                 normals=np.concatenate([s.normals for s in group]).astype(np.float32),
                 texcoord_0=(np.concatenate([s.uv for s in group]) / scale).astype(np.float32),
                 color_0=colours, indices=_merged_faces(group), material=pr_material)
-            colour_nodes.append(scene.add(pr.Mesh([primitive])))
+            colour_nodes[scene.add(pr.Mesh([primitive]))] = room_id
         seg_nodes = {}
         for room_id, group in sorted(by_room.items()):
             primitive = pr.Primitive(
@@ -214,10 +229,18 @@ class HomeRenderer:
         depth, room_ids = self.render_semantic(pose)
         return RenderResult(self.render_color(pose, frame=frame), depth, room_ids)
 
+    def _visible(self, pose) -> set[int] | None:
+        if not self.cull:
+            return None
+        return visible_rooms(self.home, self._portals, pose, self.camera, self._half_angle)
+
     def render_color(self, pose, *, frame: int = 0) -> np.ndarray:
         """Only the colour pass: ``(H, W, 3)`` uint8."""
         pr = self._pyrender
         self._scene.set_pose(self._camera_node, cam.gl_camera_pose(pose, self.camera))
+        rooms = self._visible(pose)
+        for node, room_id in self._colour_nodes.items():
+            node.mesh.is_visible = rooms is None or room_id < 0 or room_id in rooms
         color, _ = self._renderer.render(self._scene, flags=pr.RenderFlags.FLAT)
         return self._sensor(np.array(color[..., :3]), frame)
 
@@ -225,13 +248,16 @@ class HomeRenderer:
         """Depth ``(H, W)`` float32 metres and room ids ``(H, W)`` int32 (-1 for none)."""
         pr = self._pyrender
         self._scene.set_pose(self._camera_node, cam.gl_camera_pose(pose, self.camera))
-        for node in self._seg_nodes:
+        rooms = self._visible(pose)
+        drawn = {node: colour for node, colour in self._seg_map.items()
+                 if rooms is None or self._seg_nodes[node] in rooms}
+        for node in drawn:
             node.mesh.is_visible = True
         try:
             seg, depth = self._renderer.render(self._scene, flags=pr.RenderFlags.SEG,
-                                               seg_node_map=self._seg_map)
+                                               seg_node_map=drawn)
         finally:
-            for node in self._seg_nodes:
+            for node in drawn:
                 node.mesh.is_visible = False
         return np.array(depth, dtype=np.float32), decode_room_ids(seg)
 

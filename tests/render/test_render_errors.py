@@ -75,9 +75,13 @@ def _no_gl(name: str) -> str:
     return f"simulated: shared library for {name} not found"
 
 
-def test_no_backend_error_says_what_to_install():
-    if "OpenGL" in sys.modules:  # bound already: the probe is not consulted, test in a child
-        pytest.skip("this process already imported OpenGL; see the subprocess test")
+def test_no_backend_error_says_what_to_install(monkeypatch):
+    import simworld.render.platform as platform
+
+    # As if this process had not bound a backend yet (other tests may have rendered).
+    monkeypatch.setattr(platform, "active_backend", lambda: None)
+    monkeypatch.delenv("PYOPENGL_PLATFORM", raising=False)
+    monkeypatch.delitem(sys.modules, "OpenGL", raising=False)
     with pytest.raises(BackendUnavailableError) as info:
         select_backend("auto", probe=_no_gl)
     message = str(info.value)
