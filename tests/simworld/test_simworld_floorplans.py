@@ -56,7 +56,8 @@ def test_malformed_plans(tmp_path):
     with pytest.raises(PlissInputError, match=r"novert.json: missing field 'verts'"):
         load_plan(no_verts, "houseexpo")
     bad_box = tmp_path / "box.json"
-    bad_box.write_text('{"verts": [[0,0],[4,0],[4,4],[0,4]], "room_category": {"Kitchen": [[0,1]]}}')
+    bad_box.write_text('{"verts": [[0,0],[4,0],[4,4],[0,4]], '
+                       '"room_category": {"Kitchen": [[0,1]]}}')
     with pytest.raises(PlissInputError, match=r"room_category.Kitchen\[0\]': expected"):
         load_plan(bad_box)
     bad_r2v = tmp_path / "plan.txt"

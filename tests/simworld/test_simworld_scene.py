@@ -17,7 +17,8 @@ def test_albert_b_like_lab():
     x0, y0, x1, y1 = home.footprint.bounds
     assert (x1 - x0, y1 - y0) == pytest.approx((25.0, 15.0))
     corridor = categories.index("corridor")
-    assert all(home.room_graph.has_edge(corridor, k) for k, c in enumerate(categories) if c != "corridor")
+    others = [k for k, c in enumerate(categories) if c != "corridor"]
+    assert all(home.room_graph.has_edge(corridor, k) for k in others)
 
 
 def test_office_with_glass_meeting_rooms():
@@ -50,13 +51,16 @@ doors:
     ("rooms: [ {name: a", r"malformed YAML"),
     ("rooms: 3", r"rooms: expected a list, got 3"),
     ("doors: []", r"scene: missing required key 'rooms'"),
-    (GOOD.replace("[4, 4], [0, 4]]}", "[0, 4], [4, 4]]}"), r"rooms\[0\] \(a\)\.polygon: not a simple"),
-    (GOOD.replace("at: [4, 2]", "at: [2, 2]"), r"doors\[0\] \(a - b\) at \[2.0, 2.0\]: not on a wall"),
+    (GOOD.replace("[4, 4], [0, 4]]}", "[0, 4], [4, 4]]}"),
+     r"rooms\[0\] \(a\)\.polygon: not a simple"),
+    (GOOD.replace("at: [4, 2]", "at: [2, 2]"),
+     r"doors\[0\] \(a - b\) at \[2.0, 2.0\]: not on a wall"),
     (GOOD.replace("between: [a, b]", "between: [a, c]"), r"doors\[0\]\.between: expected names"),
     (GOOD.replace("category: kitchen,", "category: kitchen, colour: red,"),
      r"rooms\[0\]: expected only the keys"),
     (GOOD + "wall_height: -1\n", r"wall_height: expected a number > 0, got -1"),
-    (GOOD.replace("at: [4, 2]", "at: [4, 2], width: wide"), r"doors\[0\]\.width: expected a number"),
+    (GOOD.replace("at: [4, 2]", "at: [4, 2], width: wide"),
+     r"doors\[0\]\.width: expected a number"),
     (GOOD.replace("doors:\n  - {between: [a, b], at: [4, 2]}", "doors: []"), r"no door leads"),
 ])
 def test_bad_scenes_name_the_file_and_field(tmp_path, text, message):

@@ -127,6 +127,7 @@ def test_renderer_seam_and_nothing_half_written(tmp_path):
     seq = Sequence(tmp_path / "ok")
     assert seq.read_frame(19).shape == (24, 32, 3)
     fractions, room_ids = seq.viewed
+    assert room_ids.tolist() == list(range(len(home.rooms)))
     assert fractions.shape == (20, len(home.rooms)) and (fractions.sum(axis=1) == 1).all()
     assert (fractions.argmax(axis=1) == seq.room_ids).all()
     with pytest.raises(RuntimeError):
