@@ -51,38 +51,37 @@ def raycast(
 
 
 def _raycast(blocked, geometry, origin, angles, max_range) -> np.ndarray:
+    # A ray enters a new cell exactly where it crosses a grid line. For each axis the crossings
+    # form an arithmetic sequence, and the cell entered at each is known in closed form, so
+    # the first blocking cell is found without sorting the crossings of the two axes.
     res = geometry.resolution
     h, w = blocked.shape
     u0 = (origin[0] - geometry.origin[0]) / res
     v0 = (origin[1] - geometry.origin[1]) / res
-    du, dv = np.cos(angles), np.sin(angles)
-    steps = int(np.ceil(max_range / res)) + 2
-    k = np.arange(steps)
-
-    def crossings(start: float, direction: np.ndarray) -> np.ndarray:
-        # Distances (in cells) at which the ray crosses the integer lines of one axis.
-        first = np.where(direction > 0, np.floor(start) + 1, np.ceil(start) - 1)
-        lines = first[:, None] + np.sign(direction)[:, None] * k
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (lines - start) / direction[:, None]
-        return np.where(direction[:, None] != 0, t, np.inf)
-
-    t = np.sort(np.concatenate([crossings(u0, du), crossings(v0, dv)], axis=1), axis=1)
     limit = max_range / res
-    t = np.concatenate([np.zeros((angles.size, 1)), np.minimum(t, limit)], axis=1)
-    mid = 0.5 * (t[:, :-1] + t[:, 1:])
-    col = np.floor(u0 + mid * du[:, None]).astype(np.int64)
-    row = np.floor(v0 + mid * dv[:, None]).astype(np.int64)
-    outside = (row < 0) | (row >= h) | (col < 0) | (col >= w)
-    stop = outside.copy()
-    stop[~outside] = blocked[row[~outside], col[~outside]]
-    stop[:, 0] = outside[:, 0]  # the camera's own cell never blocks
-    stop[t[:, 1:] <= t[:, :-1]] = False  # zero-length pieces (a ray through a grid corner)
-    stop |= t[:, :-1] >= limit
-    first = np.argmax(stop, axis=1)
-    hit = stop[np.arange(angles.size), first]
-    dist = np.where(hit, t[np.arange(angles.size), first], limit)
-    return np.minimum(dist * res, max_range)
+    k = np.arange(int(np.ceil(limit)) + 1)
+    rays = np.arange(angles.size)
+    hit = np.full(angles.size, limit)
+    for start, other, along, across, x_axis in (
+        (u0, v0, np.cos(angles), np.sin(angles), True),
+        (v0, u0, np.sin(angles), np.cos(angles), False),
+    ):
+        moving = along != 0
+        step = np.where(along > 0, 1.0, -1.0)
+        first = np.where(along > 0, np.floor(start) + 1, np.ceil(start) - 1)
+        lines = first[:, None] + step[:, None] * k  # (B, K) grid lines crossed
+        safe = np.where(moving, along, 1.0)
+        t = np.where(moving[:, None], (lines - start) / safe[:, None], limit + 1.0)
+        entered = (lines - (along < 0)[:, None]).astype(np.int64)  # index of the new cell
+        side = np.floor(other + np.minimum(t, limit + 1.0) * across[:, None]).astype(np.int64)
+        row, col = (side, entered) if x_axis else (entered, side)
+        outside = (row < 0) | (row >= h) | (col < 0) | (col >= w)
+        stop = outside | blocked[np.clip(row, 0, h - 1), np.clip(col, 0, w - 1)]
+        stop &= t <= limit
+        first_stop = np.argmax(stop, axis=1)
+        found = stop[rays, first_stop]
+        hit = np.where(found, np.minimum(hit, t[rays, first_stop]), hit)
+    return np.minimum(hit * res, max_range)
 
 
 def smooth_ranges(ranges: np.ndarray, half_width: int, *, method: str = "median") -> np.ndarray:
