@@ -181,25 +181,20 @@ def sample_descriptors(
                      disable=not progress, leave=False):
         source, index = catalogue[pick]
         name = str(source.files[index])
-        image = read_and_check(source, index, spec.min_size)
-        descriptors = spec.descriptors(limit_size(image, max_side))
+        image = limit_size(source.read(index), max_side)
+        if min(image.shape[:2]) < spec.min_size:
+            raise PlissInputError(
+                f"expected at least {spec.min_size}x{spec.min_size} pixels (one {kind} patch) "
+                f"after resizing to max_side={max_side}, got {image.shape[1]}x{image.shape[0]}",
+                source=name,
+            )
+        descriptors = spec.descriptors(image)
         if len(descriptors) > share:
             descriptors = descriptors[rng.choice(len(descriptors), share, replace=False)]
         if not len(descriptors):
             raise PlissInputError(f"no {kind} descriptors in the image", source=name)
         parts.append(descriptors)
     return np.concatenate(parts).astype(np.float32, copy=False)
-
-
-def read_and_check(source: ImageSource, index: int, min_size: int) -> np.ndarray:
-    """Read image ``index`` of ``source``; refuse one smaller than ``min_size``, naming the file."""
-    image = source.read(index)
-    if min(image.shape[:2]) < min_size:
-        raise PlissInputError(
-            f"expected at least {min_size}x{min_size} pixels (one patch), got "
-            f"{image.shape[1]}x{image.shape[0]}", source=str(source.files[index]),
-        )
-    return image
 
 
 def learn_codebook_from_images(

@@ -174,7 +174,14 @@ class FeatureExtractor:
     def prepare(self, image: np.ndarray, *, source: str | None = None) -> np.ndarray:
         """Check ``image`` and apply the resizing policy."""
         image = check_image(image, min_size=self.spec.min_size, source=source)
-        return limit_size(image, self.max_side)
+        resized = limit_size(image, self.max_side)
+        if min(resized.shape[:2]) < self.spec.min_size:  # a very elongated image
+            raise PlissInputError(
+                f"image: {image.shape[1]}x{image.shape[0]} shrunk to max_side={self.max_side} is "
+                f"{resized.shape[1]}x{resized.shape[0]}, smaller than one {self.kind} patch "
+                f"({self.spec.min_size} px); raise max_side", source=source,
+            )
+        return resized
 
     def histogram(self, image: np.ndarray, *, source: str | None = None) -> np.ndarray:
         """Finest-level histogram ``(dimension,)`` int64 of ``image``.

@@ -104,3 +104,19 @@ def test_sequence_without_frames_and_bad_levels(tmp_path, capsys):
     assert status == 2 and "needs frames" in capsys.readouterr().err
     with pytest.raises(PlissInputError, match=r"levels: expected 0 <= levels <= 5, got 9"):
         FeatureExtractor("centrist3", levels=9)
+
+
+def test_resizing_below_one_patch_is_refused():
+    extractor = FeatureExtractor("sift", codebook=codebook("sift", 128), max_side=100)
+    with pytest.raises(PlissInputError, match=r"frame7: image: 20x1000 shrunk .* raise max_side"):
+        extractor.histogram(np.zeros((1000, 20), np.uint8), source="frame7")
+
+
+def test_codebook_learning_names_a_too_small_image(tmp_path):
+    import cv2
+
+    from pliss.features.extract import learn_codebook_from_images
+
+    cv2.imwrite(str(tmp_path / "small.png"), np.zeros((12, 40, 3), np.uint8))
+    with pytest.raises(PlissInputError, match=r"small\.png: expected at least 16x16"):
+        learn_codebook_from_images([tmp_path], "sift", n_words=2, progress=False)
