@@ -31,6 +31,32 @@ def test_raycast_distances_are_exact():
     assert raycast(grid, np.array([1.05, 2.5]), np.array([np.pi]), 0.5)[0] == pytest.approx(0.5)
 
 
+def slow_raycast(grid, origin, angle, max_range, step=1e-3):
+    """March along the ray in 1 mm steps: the first sample in a blocking cell or off the map."""
+    distances = np.arange(step, max_range + step / 2, step)
+    points = origin + distances[:, None] * [np.cos(angle), np.sin(angle)]
+    cells = grid.geometry.world_to_cell(points)
+    h, w = grid.occupancy.shape
+    off = (cells[:, 0] < 0) | (cells[:, 0] >= h) | (cells[:, 1] < 0) | (cells[:, 1] >= w)
+    stop = off.copy()
+    stop[~off] = grid.occupied[cells[~off, 0], cells[~off, 1]]
+    return distances[np.argmax(stop)] if stop.any() else max_range
+
+
+def test_raycast_matches_a_slow_march_on_random_maps():
+    rng = np.random.default_rng(4)
+    for _ in range(3):
+        occupancy = (rng.random((60, 70)) < 0.04).astype(float)
+        origin = np.array([-1.0, 2.0]) + rng.uniform([0.5, 0.5], [3.0, 2.5])
+        i, j = np.floor((origin[::-1] - [2.0, -1.0]) / 0.05).astype(int)
+        occupancy[i, j] = 0.0  # the camera's own cell never blocks
+        grid = OccupancyMap(occupancy, 0.05, (-1.0, 2.0, 0.0))
+        angles = rng.uniform(-np.pi, np.pi, 40)
+        ranges = raycast(grid, origin, angles, 2.5)
+        expected = [slow_raycast(grid, origin, a, 2.5) for a in angles]
+        np.testing.assert_allclose(ranges, expected, atol=1.5e-3)
+
+
 def test_unknown_cells_block_only_when_asked():
     occupancy = np.zeros((10, 10))
     occupancy[:, 5] = -1.0
