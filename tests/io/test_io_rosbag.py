@@ -152,3 +152,30 @@ def test_bag_without_images_uses_scans_as_frames(tmp_path):
     assert summary.frames == 4 and not seq.has_frames
     np.testing.assert_allclose(seq.times, written["scan_times"], atol=1e-9)
     assert np.array_equal(seq.scans, np.array(written["ranges"]), equal_nan=True)
+
+
+def _raw(encoding, data, height=2, width=3, step=None, big=0):
+    from types import SimpleNamespace
+
+    channels = {"rgb8": 3, "bgr8": 3, "mono8": 1, "mono16": 2, "bgra8": 4, "32FC1": 4}[encoding]
+    return SimpleNamespace(encoding=encoding, height=height, width=width, is_bigendian=big,
+                           step=step or width * channels, data=np.asarray(data, np.uint8))
+
+
+def test_raw_image_encodings_padding_and_failures():
+    from pliss.io.rosbag import image_to_rgb
+
+    rgb = np.arange(18, dtype=np.uint8).reshape(2, 3, 3)
+    kind = "sensor_msgs/msg/Image"
+    assert np.array_equal(image_to_rgb(_raw("rgb8", rgb.ravel()), kind)[0], rgb)
+    assert np.array_equal(image_to_rgb(_raw("bgr8", rgb[..., ::-1].ravel()), kind)[0], rgb)
+    padded = np.concatenate([rgb.reshape(2, 9), np.zeros((2, 3), np.uint8)], axis=1)
+    assert np.array_equal(image_to_rgb(_raw("rgb8", padded.ravel(), step=12), kind)[0], rgb)
+    grey = image_to_rgb(_raw("mono8", [0, 1, 2, 3, 4, 5]), kind)[0]
+    assert grey.shape == (2, 3, 3) and grey[1, 2].tolist() == [5, 5, 5]
+    deep = np.array([0x1234, 0xFF00, 0, 1, 2, 0xABCD], ">u2").view(np.uint8)
+    assert image_to_rgb(_raw("mono16", deep, big=1), kind)[0][0, :, 0].tolist() == [0x12, 0xFF, 0]
+    assert image_to_rgb(_raw("rgb8", rgb.ravel()[:10]), kind) == (
+        None, "raw image data shorter than height * step")
+    assert image_to_rgb(_raw("32FC1", np.zeros(24)), kind) == (
+        None, "unsupported image encoding '32FC1'")
