@@ -86,8 +86,12 @@ def corrupt(distributions: np.ndarray, p: float, rng: np.random.Generator) -> np
     return out
 
 
-def write_world(path, *, poses: np.ndarray | None = None, features: bool = False) -> np.ndarray:
-    """Write the world as a Sequence at ``path`` (with a feature map if asked); return poses."""
+def write_world(path, *, poses: np.ndarray | None = None, features: bool = False,
+                viewed: bool = False) -> np.ndarray:
+    """Write the world as a Sequence at ``path``; return the poses.
+
+    ``features`` adds a feature map, ``viewed`` the per-frame viewed-room shares.
+    """
     grid = world_map()
     poses = tour() if poses is None else poses
     camera = CameraInfo(width=64, height=48, hfov=float(HFOV))
@@ -101,6 +105,8 @@ def write_world(path, *, poses: np.ndarray | None = None, features: bool = False
         writer.write_label_grid(label_grid(grid.geometry), NAMES, grid.geometry)
         if features:
             writer.write_features(wall_features(poses, grid, np.random.default_rng(0)))
+        if viewed:
+            writer.write_viewed(true_distributions(poses, grid), np.array([0, 1, 2]))
     return poses
 
 

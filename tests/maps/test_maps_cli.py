@@ -59,6 +59,19 @@ def test_oracle_labels_with_noise_and_no_crf(sequence_path, tmp_path):
     assert report["energy_before"] is None and 0.5 < report["accuracy"] <= 1.0
 
 
+def test_oracle_prefers_viewed_room_shares_when_present(tmp_path):
+    mw.write_world(tmp_path / "seq", viewed=True)
+    scores = {}
+    for name in ("viewed", "robot-room"):
+        if name == "robot-room":
+            (tmp_path / "seq" / "viewed.npz").unlink()
+        out = tmp_path / name
+        assert main(["map", str(tmp_path / "seq"), "--oracle-labels", "--out", str(out)]) == 0
+        scores[name] = json.loads((out / "report.json").read_text())["accuracy"]
+    # Labeling what the camera saw beats labeling it with the robot's room.
+    assert scores["viewed"] > scores["robot-room"] + 0.02 and scores["viewed"] > 0.9
+
+
 def test_bad_input_exits_with_status_2_and_writes_nothing(sequence_path, tmp_path, capsys):
     adjacency = tmp_path / "adjacency.csv"
     adjacency.write_text(",kitchen,office\nkitchen,0,1\noffice,1,0\n", encoding="utf-8")
