@@ -15,6 +15,7 @@ from pliss.maps.alpha_expansion import BACKENDS
 from pliss.maps.crf import UNVIEWED, read_adjacency
 from pliss.maps.label_map import SENSORS, grid_accuracy, label_map
 from pliss.maps.outputs import write_outputs
+from pliss.maps.viewed_laser import SMOOTHING
 
 HELP = "Label a map (laser or visual SLAM) from what the camera viewed, cleaned by a CRF."
 
@@ -31,6 +32,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the corruption (default 0)")
     parser.add_argument("--sensor", choices=SENSORS, default="laser",
                         help="viewed-area model (default laser)")
+    parser.add_argument("--smoothing", choices=SMOOTHING, default="median",
+                        help="laser scan smoothing over the 5° window (default median)")
+    parser.add_argument("--drop-label", action="append", default=[], metavar="NAME",
+                        help="leave a label out of the map (e.g. transition); each frame's "
+                             "distribution is renormalised over the rest, frames with nothing "
+                             "left are left out and counted (repeatable)")
     parser.add_argument("--no-crf", action="store_true", help="accumulate only, no CRF")
     parser.add_argument("--smoothness", type=float, default=1.0, metavar="W",
                         help="weight of the CRF's pairwise term (default 1)")
@@ -95,6 +102,21 @@ def oracle_distributions(
     return distributions, frames, names, sequence.n_frames - len(frames)
 
 
+def drop_labels(distributions, frames, names, dropped):
+    """Remove the ``dropped`` labels, renormalise, leave out frames with no mass left."""
+    unknown = [n for n in dropped if n not in names]
+    if unknown:
+        raise PlissInputError(f"--drop-label: unknown label(s) {unknown}; labels are {list(names)}")
+    keep = [k for k, n in enumerate(names) if n not in dropped]
+    if not keep:
+        raise PlissInputError("--drop-label: no label would be left")
+    kept = distributions[:, keep]
+    totals = kept.sum(axis=1)
+    rows = totals > 1e-12
+    return (kept[rows] / totals[rows, None], frames[rows], tuple(names[k] for k in keep),
+            int((~rows).sum()))
+
+
 def run(args: argparse.Namespace) -> int:
     sequence = Sequence(args.sequence)
     report: dict = {"sequence": str(sequence.path)}
@@ -115,12 +137,17 @@ def run(args: argparse.Namespace) -> int:
         names = recorded.label_names
         report.update({"source": str(args.run), "run_complete": recorded.complete,
                        "torn_lines": recorded.torn_lines})
+    if args.drop_label:
+        distributions, frames, names, emptied = drop_labels(
+            distributions, frames, names, args.drop_label)
+        report.update({"dropped_labels": list(args.drop_label),
+                       "frames_left_out_by_drop": emptied})
     adjacency = read_adjacency(args.adjacency, names) if args.adjacency else None
     result = label_map(
         sequence, distributions, names, frames=frames, sensor=args.sensor, crf=not args.no_crf,
         smoothness=args.smoothness, adjacency=adjacency, unviewed=args.unviewed,
         backend=args.backend, time_offset=args.time_offset, max_range=args.max_range,
-        max_height=args.max_height, resolution=args.resolution,
+        max_height=args.max_height, resolution=args.resolution, smoothing=args.smoothing,
     )
     if sequence.has("label_grid.npz"):
         truth = sequence.label_grid

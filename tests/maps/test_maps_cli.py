@@ -52,10 +52,11 @@ def test_map_from_a_run_writes_every_output(sequence_path, tmp_path):
 def test_oracle_labels_with_noise_and_no_crf(sequence_path, tmp_path):
     out = tmp_path / "oracle"
     args = ["map", str(sequence_path), "--oracle-labels", "--noise", "0.2", "--seed", "3",
-            "--no-crf", "--out", str(out)]
+            "--no-crf", "--drop-label", "bathroom", "--smoothing", "mean", "--out", str(out)]
     assert main(args) == 0
     report = json.loads((out / "report.json").read_text())
     assert report["source"] == "oracle" and report["crf"] is False
+    assert report["names"] == ["kitchen", "office"] and report["frames_left_out_by_drop"] > 0
     assert report["energy_before"] is None and 0.5 < report["accuracy"] <= 1.0
 
 
@@ -83,6 +84,9 @@ def test_bad_input_exits_with_status_2_and_writes_nothing(sequence_path, tmp_pat
     assert main(["map", str(sequence_path), "--out", str(out)]) == 2
     assert main(["map", str(sequence_path), "--oracle-labels", "--noise", "1.5",
                  "--out", str(out)]) == 2
+    assert main(["map", str(sequence_path), "--oracle-labels", "--drop-label", "garage",
+                 "--out", str(out)]) == 2
+    assert "unknown label(s) ['garage']" in capsys.readouterr().err
     assert not out.exists()
 
 
