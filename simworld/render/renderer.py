@@ -18,6 +18,8 @@ the ground truth written to a Sequence's ``viewed.npz``.
 
 from __future__ import annotations
 
+import atexit
+import weakref
 from dataclasses import dataclass
 
 import cv2
@@ -161,6 +163,7 @@ class HomeRenderer:
         self._draw_order = [n for n in order if not n.mesh.is_transparent] + glass
         self._renderer._renderer._sorted_mesh_nodes = lambda scene: self._draw_order
         _LIVE[self.backend] += 1
+        _OPEN.add(self)
 
     # -- construction ----------------------------------------------------------------------
     def _textures(self, rng: np.random.Generator) -> dict[str, TextureSpec]:
@@ -301,6 +304,14 @@ def _preset(name):
 
 _LIVE = {"egl": 0, "osmesa": 0}
 """Open renderers per backend in this process."""
+_OPEN: weakref.WeakSet = weakref.WeakSet()
+
+
+@atexit.register
+def _close_open_renderers() -> None:
+    # Free GL contexts before the interpreter tears PyOpenGL down (else it prints noise).
+    for renderer in list(_OPEN):
+        renderer.close()
 
 
 def _keep_egl_display(offscreen) -> None:
