@@ -67,9 +67,11 @@ class _Line:
 
     def floats(self, count: int, what: str) -> np.ndarray:
         chunk = self.tokens[self.at : self.at + count]
+        if len(chunk) < count:
+            raise PlissInputError(
+                f"line {self.number} ({self.tokens[0]}): expected {count} value(s) for {what} "
+                f"from field {self.at}, but the line ends after {len(chunk)}", source=self.source)
         try:
-            if len(chunk) < count:
-                raise ValueError
             values = np.array([float(v) for v in chunk])
         except ValueError:
             raise self.fail(what) from None

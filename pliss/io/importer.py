@@ -87,9 +87,10 @@ class ImportSummary:
             f"imported {self.source} -> {self.out}",
             f"  frames {self.frames}, with scan {self.scans}, with pose {self.poses}",
             f"  time span {t0:.3f} .. {t1:.3f} s ({t1 - t0:.3f} s)",
-            f"  dropped {sum(self.dropped.values())} {_counts(self.dropped)}",
-            f"  kept without pose/scan {_counts(self.kept_without)}",
-            f"  skipped {sum(self.skipped.values())} {_counts(self.skipped)}",
+            f"  dropped {sum(self.dropped.values())} {_counts(self.dropped)}".rstrip(),
+            f"  kept without pose/scan {sum(self.kept_without.values())} "
+            f"{_counts(self.kept_without)}".rstrip(),
+            f"  skipped {sum(self.skipped.values())} {_counts(self.skipped)}".rstrip(),
             f"  out of timestamp order (sorted) {self.reordered}",
         ]
         return "\n".join(lines + [f"  note: {n}" for n in self.notes])
