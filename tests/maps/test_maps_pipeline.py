@@ -82,6 +82,8 @@ def test_bad_distributions_and_poses_are_rejected(world, tmp_path):
     off[7] *= 0.9
     with pytest.raises(PlissInputError, match="frame 7: label distribution sums to"):
         label_map(sequence, off, mw.NAMES)
+    with pytest.raises(PlissInputError, match=r"frames: expected values in \[0, 204\)"):
+        label_map(sequence, true, mw.NAMES, frames=np.arange(len(true)) + 1)
     with pytest.raises(PlissInputError, match="3 columns"):
         label_map(sequence, true[:, :2] / true[:, :2].sum(1, keepdims=True), mw.NAMES)
     poses = mw.tour()
