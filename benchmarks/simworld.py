@@ -5,7 +5,8 @@
    features with visibility), written to a temporary folder. Reference: writing the same
    arrays with NumPy alone (``np.savez_compressed`` of scans, poses and the feature map), the
    disk-and-compression floor no Sequence writer can go below. Target: <= 10 s.
-2. Laser: 360-beam scans per second in that home, :func:`simworld.laser.cast_rays` against two
+2. Laser: 360-beam scans per second in that home along the tour, :func:`simworld.laser.cast_rays`
+   (as :func:`simworld.laser.simulate_scans` calls it, back faces skipped) against two
    references on the same poses and segments: dense vectorised NumPy (every beam against every
    segment) and trimesh's ray-mesh intersection on the walls and furniture extruded to a mesh
    (a peer library). The ranges must agree. Target: >= 1,000 scans/s.
@@ -99,11 +100,11 @@ def main() -> None:
                                 visible_indices=fmap.visible_indices)
         floor = time.perf_counter() - start
     model = LaserModel()
-    segments, glass = home.obstacle_segments(model.mount.z)
-    segments = segments[~glass]
+    segments, glass, closed = home.sided_obstacle_segments(model.mount.z)
+    segments, closed = segments[~glass], closed[~glass]
     poses = run.poses
     kwargs = dict(angle_min=model.angle_min, angle_increment=model.angle_increment,
-                  n_beams=model.n_beams, range_max=np.inf)
+                  n_beams=model.n_beams, range_max=np.inf, closed=closed)
     cast_rays(poses[:10, :2], poses[:10, 2], segments, **kwargs)  # warm up
     start = time.perf_counter()
     ours = cast_rays(poses[:, :2], poses[:, 2], segments, **kwargs)

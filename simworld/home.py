@@ -384,3 +384,17 @@ class Home:
         furniture = self.furniture_segments(z)
         return (np.concatenate([walls, furniture]),
                 np.concatenate([glass, np.zeros(len(furniture), dtype=bool)]))
+
+    def sided_obstacle_segments(self, z: float = 0.3) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`obstacle_segments` plus ``closed`` ``(S,)`` bool: the segment is an edge of a
+        counter-clockwise wall-piece or furniture outline, so only its outer (right) side can
+        be seen from outside the solid (ray casters may skip it from the inner side)."""
+        walls, glass = self.wall_segments(z)
+        furniture = self.furniture_segments(z)
+        thin = sum(
+            len(w.solid_intervals(z)) for w in self.walls if w.thickness == 0.0
+        )  # centre lines come first in wall_segments
+        closed = np.ones(len(walls) + len(furniture), dtype=bool)
+        closed[:thin] = False
+        return (np.concatenate([walls, furniture]),
+                np.concatenate([glass, np.zeros(len(furniture), dtype=bool)]), closed)

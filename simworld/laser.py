@@ -100,6 +100,7 @@ def cast_rays(
     range_max: float = np.inf,
     specular: np.ndarray | None = None,
     max_incidence: float = np.pi / 2,
+    closed: np.ndarray | None = None,
 ) -> np.ndarray:
     """Exact distance along each beam to the nearest segment.
 
@@ -118,6 +119,9 @@ def cast_rays(
         Segments entirely farther than this are skipped (their hits would be discarded).
     specular : (S,) bool, optional
         Segments that return only within ``max_incidence`` of their normal.
+    closed : (S,) bool, optional
+        Edges of counter-clockwise outlines of solids: skipped when the laser is on their
+        inner (left) side, where a nearer edge of the same outline always hits first.
 
     Returns
     -------
@@ -142,6 +146,8 @@ def cast_rays(
         u = np.clip(-np.einsum("tsk,tsk->ts", a, e) / np.maximum(np.einsum("tsk,tsk->ts", e, e),
                                                                   1e-300), 0.0, 1.0)
         near = np.hypot(a[..., 0] + u * e[..., 0], a[..., 1] + u * e[..., 1]) <= range_max
+        if closed is not None:  # back faces: the laser lies to the left of the edge
+            near &= ~closed[None] | (e[..., 0] * a[..., 1] - e[..., 1] * a[..., 0] >= 0)
         rel = (-headings[c0 : c0 + chunk, None] - angle_min) % two_pi
         ang_a = (np.arctan2(a[..., 1], a[..., 0]) + rel) % two_pi
         ang_b = (np.arctan2(b[..., 1], b[..., 0]) + rel) % two_pi
@@ -189,10 +195,10 @@ def simulate_scans(home: Home, poses: np.ndarray, model: LaserModel | None = Non
     model = model or LaserModel()
     poses = check_array(poses, "poses", ndim=2)
     rng = as_generator(rng)
-    segments, glass = home.obstacle_segments(model.mount.z)
+    segments, glass, closed = home.sided_obstacle_segments(model.mount.z)
     specular = None
     if model.glass == "transparent":
-        segments, glass = segments[~glass], glass[~glass]
+        segments, closed, glass = segments[~glass], closed[~glass], glass[~glass]
     elif model.glass == "specular":
         specular = glass
     m = model.mount
@@ -201,7 +207,7 @@ def simulate_scans(home: Home, poses: np.ndarray, model: LaserModel | None = Non
     ranges = cast_rays(origins, poses[:, 2] + m.yaw, segments, angle_min=model.angle_min,
                        angle_increment=model.angle_increment, n_beams=model.n_beams,
                        range_max=model.range_max, specular=specular,
-                       max_incidence=model.glass_max_incidence)
+                       max_incidence=model.glass_max_incidence, closed=closed)
     if noise:
         std = model.sigma + model.sigma_per_metre * np.where(np.isfinite(ranges), ranges, 0.0)
         ranges = ranges + rng.normal(size=ranges.shape) * std

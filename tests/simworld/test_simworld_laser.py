@@ -75,6 +75,18 @@ def test_cast_rays_matches_a_brute_force_loop_in_a_furnished_home():
     np.testing.assert_allclose(fast, brute_force(origins, headings, segments, angles), atol=1e-9)
 
 
+def test_simulated_scans_match_brute_force_along_a_tour():
+    from simworld.trajectory import make_trajectory
+
+    home = generate_home(6, rng=4)
+    poses = make_trajectory(home, 400, rng=0).poses[::80]  # free-space poses
+    model = LaserModel(n_beams=60, angle_increment=2 * np.pi / 60, range_max=50.0)
+    segments, _ = home.obstacle_segments(model.mount.z)
+    expected = brute_force(poses[:, :2], poses[:, 2], segments, model.angles)
+    np.testing.assert_allclose(simulate_scans(home, poses, model, noise=False), expected,
+                               atol=1e-9)
+
+
 def test_glass_modes():
     home = two_rooms(glass=True, door=False)  # kitchen's walls to other rooms are glass
     pose = np.array([[2.0, 1.5, 0.0]])  # facing +x, the glass wall at x = 4 (thickness 0.1)
