@@ -57,8 +57,13 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
               n_images: int = 6, image_times=None, odom_times=None, scan_times=None,
               extra_image_topic: bool = False, pose_fn=None, bad_image: int | None = None,
               height: int = 48, width: int = 64, tf: bool = True, t0: float = 1000.0,
-              fx: float = 40.0, header_times=None) -> dict:
-    """Write a bag; return what was written (times, poses, ranges, images)."""
+              fx: float = 40.0, header_times=None, pose_as: str = "odom",
+              version: int = 9) -> dict:
+    """Write a bag; return what was written (times, poses, ranges, images).
+
+    ``pose_as``: the robot poses as ``odom`` (nav_msgs/Odometry on /odom), ``pose``
+    (geometry_msgs/PoseStamped on /robot_pose) or ``tf`` (odom -> base_link on /tf).
+    """
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
@@ -81,7 +86,7 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
     else:
         from rosbags.rosbag2 import StoragePlugin, Writer
         plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
-        writer = Writer(path, version=9, storage_plugin=plugin)
+        writer = Writer(path, version=version, storage_plugin=plugin)
         serialize = store.serialize_cdr
     image_type = "sensor_msgs/msg/CompressedImage" if compressed else "sensor_msgs/msg/Image"
     # header stamps may differ from the record order (out-of-order arrivals)
@@ -113,6 +118,20 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
             position=T["geometry_msgs/msg/Point"](x=x, y=y, z=0.0), orientation=_quat(store, yaw))
         twist = T["geometry_msgs/msg/Twist"](linear=T["geometry_msgs/msg/Vector3"](x=0, y=0, z=0),
                                              angular=T["geometry_msgs/msg/Vector3"](x=0, y=0, z=0))
+        if pose_as == "pose":
+            msg = T["geometry_msgs/msg/PoseStamped"](header=_header(store, t, "map", ros1),
+                                                     pose=pose)
+            events.append((t, "/robot_pose", "geometry_msgs/msg/PoseStamped", msg))
+            continue
+        if pose_as == "tf":
+            moving = T["geometry_msgs/msg/TransformStamped"](
+                header=_header(store, t, "odom", ros1), child_frame_id="base_link",
+                transform=T["geometry_msgs/msg/Transform"](
+                    translation=T["geometry_msgs/msg/Vector3"](x=x, y=y, z=0.0),
+                    rotation=_quat(store, yaw)))
+            events.append((t, "/tf", "tf2_msgs/msg/TFMessage",
+                           T["tf2_msgs/msg/TFMessage"](transforms=[moving])))
+            continue
         msg = T["nav_msgs/msg/Odometry"](
             header=_header(store, t, "odom", ros1), child_frame_id="base_link",
             pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=np.zeros(36)),

@@ -179,3 +179,44 @@ def test_raw_image_encodings_padding_and_failures():
         None, "raw image data shorter than height * step")
     assert image_to_rgb(_raw("32FC1", np.zeros(24)), kind) == (
         None, "unsupported image encoding '32FC1'")
+
+
+@pytest.mark.parametrize(("ros1", "pose_as"), [(True, "pose"), (False, "pose"), (True, "tf"),
+                                               (False, "tf")])
+def test_poses_from_posestamped_or_tf(tmp_path, ros1, pose_as):
+    bag = tmp_path / ("in.bag" if ros1 else "in2")
+    written = write_bag(bag, ros1=ros1, pose_as=pose_as)
+    summary = import_recording(BagRecording(bag), tmp_path / "seq")
+    seq = Sequence(tmp_path / "seq")
+    assert summary.poses == 6
+    expected = np.array([default_pose(t, 1000.0) for t in written["image_times"]])
+    np.testing.assert_allclose(seq.poses[:, :2], expected[:, :2], rtol=0, atol=1e-9)
+    assert _angle_error(seq.poses[:, 2], expected[:, 2]).max() < 1e-9
+    if pose_as == "tf":
+        assert any("poses from /tf" in note for note in summary.notes)
+        # the moving odom -> base_link edge does not disturb the static camera mount
+        assert seq.camera.mount.yaw == pytest.approx(0.3)
+
+
+def test_ros2_bag_by_storage_file_and_without_embedded_definitions(tmp_path):
+    bag = tmp_path / "v8"
+    written = write_bag(bag, ros1=False, storage="mcap", version=8)
+    storage_file = next(bag.glob("*.mcap"))
+    summary = import_recording(BagRecording(storage_file), tmp_path / "seq")
+    assert summary.frames == 6
+    seq = Sequence(tmp_path / "seq")
+    assert np.array_equal(seq.read_frame(5), written["images"][5])
+
+
+def test_labels_by_timestamp(tmp_path):
+    bag = tmp_path / "in.bag"
+    written = write_bag(bag, ros1=True)
+    labels = tmp_path / "labels.csv"
+    labels.write_text("t,category,room_id\n" + "".join(
+        f"{float(t)!r},{'lab' if k < 3 else 'corridor'},{7 if k < 3 else 9}\n"
+        for k, t in enumerate(written["image_times"])))
+    import_recording(BagRecording(bag), tmp_path / "seq", labels=labels)
+    seq = Sequence(tmp_path / "seq")
+    assert seq.categories.tolist() == ["lab"] * 3 + ["corridor"] * 3
+    assert seq.room_ids.tolist() == [7, 7, 7, 9, 9, 9]
+    assert seq.label_names == ("corridor", "lab")
