@@ -7,6 +7,7 @@ laser scans in a :class:`ScanSpool` on disk). Nothing holds a whole recording in
 
 from __future__ import annotations
 
+from array import array
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -100,7 +101,7 @@ class ScanSpool:
     def __init__(self, folder: str | Path):
         self.path = Path(folder) / "scans.f32"
         self._handle = self.path.open("wb")
-        self._times: list[float] = []
+        self._times = array("d")  # 8 bytes per scan
         self.n_beams: int | None = None
 
     def append(self, t: float, ranges: np.ndarray, *, source: str) -> None:
@@ -121,7 +122,7 @@ class ScanSpool:
     @property
     def times(self) -> np.ndarray:
         """``(S,)`` scan timestamps in seconds, in the order appended."""
-        return np.asarray(self._times, dtype=float)
+        return np.frombuffer(self._times, dtype=float).copy()
 
     def ranges(self) -> np.ndarray:
         """``(S, B)`` float32 read-only memory map of every appended scan."""
