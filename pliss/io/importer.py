@@ -133,6 +133,12 @@ def read_label_csv(path: str | os.PathLike) -> tuple[str, dict[str, tuple[int | 
             raise PlissInputError(f"line {line}, column 'room_id': expected an integer, got "
                                   f"{room!r}", source=str(path)) from None
         key = row[keys[0]].strip()
+        if keys[0] == "t":
+            try:
+                float(key)
+            except ValueError:
+                raise PlissInputError(f"line {line}, column 't': expected seconds, got {key!r}",
+                                      source=str(path)) from None
         if keys[0] == "frame":
             if not key.isdigit():
                 raise PlissInputError(f"line {line}, column 'frame': expected a frame index, "
@@ -142,15 +148,15 @@ def read_label_csv(path: str | os.PathLike) -> tuple[str, dict[str, tuple[int | 
     return keys[0], labels
 
 
-def _frame_labels(path, keys: list[str], indices: list[int],
+def _frame_labels(path, label_table, keys: list[str], indices: list[int],
                   times: np.ndarray) -> tuple[np.ndarray, list[str], list]:
-    key_column, table = read_label_csv(path)
+    key_column, table = label_table
     if key_column == "frame":
         keys = [str(i) for i in indices]
     if key_column == "t":
-        stamps = np.array([float(k) for k in table])
+        stamps, values = np.array([float(k) for k in table]), list(table.values())
         index = NearestMatcher(stamps, tolerance=1e-6)(times)
-        lookup = [list(table.values())[i] if i >= 0 else None for i in index]
+        lookup = [values[i] if i >= 0 else None for i in index]
     else:
         lookup = [table.get(k) for k in keys]
     missing = [k if key_column != "t" else f"t={t:.6f}"
@@ -216,7 +222,9 @@ def import_recording(
     check_positive(scan_tolerance, "scan_tolerance", strict=False)
     check_choice(png, "png", PNG_PRESETS)
     out = Path(out)
-    grid = read_map(map_yaml) if map_yaml is not None else None  # fail before any work
+    # Read the map and the label CSV first: a bad file fails before any work.
+    grid = read_map(map_yaml) if map_yaml is not None else None
+    label_table = read_label_csv(labels) if labels is not None else None
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=f".{out.name}.scratch.", dir=out.parent) as scratch:
         spool = ScanSpool(scratch)
@@ -224,7 +232,8 @@ def import_recording(
             with SequenceWriter(out, n_frames=None, frame_rate=0.0,
                                 png_params=PNG_PRESETS[png]) as writer:
                 summary = _write(recording, writer, spool, Path(scratch),
-                                 trajectory=trajectory, labels=labels, grid=grid, stride=stride,
+                                 trajectory=trajectory, labels=(labels, label_table),
+                                 grid=grid, stride=stride,
                                  scan_tolerance=scan_tolerance, max_pose_gap=max_pose_gap,
                                  drop_unsynced=drop_unsynced, hfov=hfov, workers=workers,
                                  progress=progress, out=out)
@@ -279,8 +288,8 @@ def _write(recording, writer, spool: ScanSpool, scratch: Path, *, trajectory, la
     writer.write_poses(times, poses)
     if len(spool):
         writer.write_scans(_gather_scans(spool, scan_index, scratch), tracks.laser)
-    if labels is not None:
-        room_ids, categories, names = _frame_labels(labels, keys, indices, times)
+    if labels[1] is not None:
+        room_ids, categories, names = _frame_labels(*labels, keys, indices, times)
         writer.write_labels(room_ids, categories)
         writer.meta["label_names"] = names
     if grid is not None:
