@@ -43,7 +43,16 @@ ENCODINGS = {
 }
 
 
+def _require_rosbags() -> None:
+    try:
+        import rosbags  # noqa: F401
+    except ModuleNotFoundError:
+        raise ModuleNotFoundError(
+            "reading ROS bags needs rosbags: pip install 'pliss[ros]'") from None
+
+
 def _bag_errors() -> tuple[type[BaseException], ...]:
+    _require_rosbags()
     from rosbags.highlevel import AnyReaderError
     from rosbags.rosbag1 import ReaderError as Reader1Error
     from rosbags.rosbag2 import ReaderError as Reader2Error
@@ -134,6 +143,7 @@ class BagRecording:
 
     @contextlib.contextmanager
     def _open(self) -> Iterator:
+        _require_rosbags()
         from rosbags.highlevel import AnyReader
         from rosbags.typesys import Stores, get_typestore
 
