@@ -24,6 +24,7 @@ import time
 
 import cv2
 import numpy as np
+import sklearn.cluster  # noqa: F401  (loaded before threadpool_limits, so its OpenMP is pinned too)
 from threadpoolctl import threadpool_limits
 
 from pliss.features import FeatureExtractor, dense_sift, learn_codebook
