@@ -59,3 +59,20 @@ def refine_labels(labels: np.ndarray, factor: int, shape: tuple[int, int]) -> np
     """Labels of a coarse grid ``(h, w)`` spread onto the fine grid of ``shape`` (H, W)."""
     fine = np.repeat(np.repeat(np.asarray(labels), factor, axis=0), factor, axis=1)
     return fine[: shape[0], : shape[1]]
+
+
+def feature_geometry(
+    points: np.ndarray, poses: np.ndarray, resolution: float, *, margin: float = 0.5
+) -> GridGeometry:
+    """A grid covering feature points ``(P, 3)`` and poses ``(T, 3)`` plus ``margin`` metres.
+
+    For a visual-SLAM Sequence without ``map.yaml``; the origin is a multiple of
+    ``resolution`` so grids of the same place line up.
+    """
+    xy = np.vstack([np.asarray(points)[:, :2], np.asarray(poses)[:, :2]])
+    if not len(xy) or not np.isfinite(xy).all():
+        raise PlissInputError("features and poses: expected finite points to size the grid")
+    low = np.floor((xy.min(axis=0) - margin) / resolution) * resolution
+    high = xy.max(axis=0) + margin
+    w, h = np.ceil((high - low) / resolution).astype(int)
+    return GridGeometry((int(h), int(w)), float(resolution), (float(low[0]), float(low[1])))

@@ -13,12 +13,13 @@ from pliss.io.sequence import LabelGrid, Mount, Sequence
 from pliss.maps.accumulate import GridAccumulator, check_distributions
 from pliss.maps.alpha_expansion import alpha_expansion
 from pliss.maps.crf import build_energy
-from pliss.maps.grid import cell_factor, coarsen_map, refine_labels
+from pliss.maps.grid import cell_factor, coarsen_map, feature_geometry, refine_labels
 from pliss.maps.poses import camera_poses, check_inside
 from pliss.maps.viewed_laser import LaserViewedArea
 from pliss.maps.viewed_vslam import TrapeziumViewedArea
 
 SENSORS = ("laser", "vslam")
+VSLAM_RESOLUTION = 0.2  # label cells of a visual-SLAM map without map.yaml (the paper's)
 
 
 @dataclass(frozen=True)
@@ -97,7 +98,8 @@ def label_map(
     ----------
     sequence : Sequence
         Needs ``poses.csv``, the ``camera`` block and ``map.yaml`` (laser) or
-        ``features.npz`` (vslam; the grid is ``map.yaml``'s, without its walls).
+        ``features.npz`` (vslam: the grid is ``map.yaml``'s when there is one, walls unused;
+        otherwise one around the features and poses, 0.2 m cells unless ``resolution``).
     distributions : (T, L) float
         Label distribution per frame, rows summing to 1.
     names : sequence of str
@@ -146,10 +148,16 @@ def label_map(
             f"{frames.max()}]"
         )
     hfov, mount = _camera_mount(sequence)
-    grid = sequence.occupancy_map
-    check_inside(sequence.poses[frames], grid.geometry, source=str(sequence.path / "poses.csv"))
-    label_grid = coarsen_map(grid, cell_factor(grid, resolution))
-    geometry = label_grid.geometry
+    poses_source = str(sequence.path / "poses.csv")
+    if sensor == "laser" or sequence.has("map.yaml"):
+        grid = sequence.occupancy_map
+        check_inside(sequence.poses[frames], grid.geometry, source=poses_source)
+        label_grid = coarsen_map(grid, cell_factor(grid, resolution))
+        geometry = label_grid.geometry
+    else:  # a visual-SLAM map alone: a grid around the features and the trajectory
+        label_grid = None
+        geometry = feature_geometry(sequence.features.points, sequence.poses,
+                                    VSLAM_RESOLUTION if resolution is None else resolution)
     cameras = camera_poses(sequence.times, sequence.poses, mount, time_offset=time_offset)[frames]
     accumulator = GridAccumulator(geometry, n_labels=len(names))
     if sensor == "laser":

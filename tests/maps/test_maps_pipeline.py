@@ -60,6 +60,27 @@ def test_vslam_trapezia_label_the_map(world):
     assert (result.labels[sequence.label_grid.labels == 2] == 2).sum() > 500
 
 
+def test_vslam_without_an_occupancy_map(world, tmp_path):
+    _, true = world
+    path = tmp_path / "vslam"
+    mw.write_world(path, features=True)
+    (path / "map.yaml").unlink()
+    (path / "map.pgm").unlink()
+    result = label_map(Sequence(path), true, mw.NAMES, sensor="vslam")
+    geometry = result.geometry
+    assert geometry.resolution == pytest.approx(0.2)
+    assert np.allclose(np.divide(geometry.origin, 0.2), np.round(np.divide(geometry.origin, 0.2)))
+    xs, ys = geometry.cell_centers()
+    inner = (ys > 0.5) & (ys < 5.5)
+    # Without walls trapezia from the kitchen reach into the office (the paper's caveat), so
+    # check the kitchen and the bathroom seen through the door.
+    for label, (x0, x1) in ((0, (0.5, 5.5)), (2, (10.5, 13.5))):
+        cells = inner & (xs > x0) & (xs < x1) & (result.labels >= 0)
+        assert np.bincount(result.labels[cells]).argmax() == label
+    with pytest.raises(PlissInputError, match=r"needs map\.yaml"):
+        label_map(Sequence(path), true, mw.NAMES, sensor="laser")
+
+
 def test_coarse_label_grid_as_the_paper(world):
     sequence, true = world
     noisy = mw.corrupt(true, 0.3, np.random.default_rng(5))
