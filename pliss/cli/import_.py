@@ -28,10 +28,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--map", help="map_server YAML to copy into the Sequence")
     parser.add_argument("--trajectory", help="TUM trajectory file giving the poses")
     parser.add_argument("--stride", type=int, default=1, help="keep every K-th image")
-    parser.add_argument("--timestamps", help="images: file,t CSV (in a tree: a file name)")
+    parser.add_argument("--timestamps", help="images, carmen: file,t CSV of image times (in "
+                        "an images tree: a file name looked up in each folder)")
     parser.add_argument("--frame-rate", type=float, help="images: frames at this rate (Hz)")
     parser.add_argument("--time-unit", default="s", choices=("s", "ms", "us", "ns"),
-                        help="images: unit of timestamps in file names")
+                        help="images, carmen: unit of timestamps in image file names")
     parser.add_argument("--images", help="carmen: folder of images named by timestamp")
     parser.add_argument("--laser", default="front", choices=("front", "rear"), help="carmen")
     parser.add_argument("--pose", default="laser", choices=("laser", "odom"),
@@ -61,7 +62,8 @@ def _recording(args: argparse.Namespace, source: Path, *, timestamps=None):
     if args.format == "carmen":
         from pliss.io.carmen import CarmenRecording
 
-        return CarmenRecording(source, images=args.images, laser=args.laser, pose=args.pose)
+        return CarmenRecording(source, images=args.images, image_timestamps=timestamps,
+                               time_unit=args.time_unit, laser=args.laser, pose=args.pose)
     from pliss.io.rosbag import BagRecording
 
     return BagRecording(source, image_topic=args.image_topic, scan_topic=args.scan_topic,

@@ -103,8 +103,12 @@ class CarmenRecording:
     path : path-like
         The ``.log``/``.clf`` file.
     images : path-like, optional
-        Folder of images named by timestamp (seconds); default: the log's own folder if it
-        holds images, else none.
+        Folder of images named by timestamp; default: the log's own folder if it holds
+        images, else none.
+    image_timestamps : path-like, optional
+        A ``file,t`` CSV giving the images' timestamps instead of their names.
+    time_unit : str
+        Unit of the timestamps in image file names (``s``, ``ms``, ``us``, ``ns``).
     laser : {"front", "rear"}
         FLASER/ROBOTLASER1 or RLASER/ROBOTLASER2; lines of the other laser are counted as skipped.
     pose : {"laser", "odom"}
@@ -113,6 +117,7 @@ class CarmenRecording:
     """
 
     def __init__(self, path: str | os.PathLike, *, images: str | os.PathLike | None = None,
+                 image_timestamps: str | os.PathLike | None = None, time_unit: str = "s",
                  laser: str = "front", pose: str = "laser"):
         self.path = Path(path)
         self.name = str(self.path)
@@ -126,7 +131,8 @@ class CarmenRecording:
         folder = Path(images) if images is not None else self.path.parent
         self._images = None
         if images is not None or list_images(folder):
-            self._images = ImageFolderRecording(folder)
+            self._images = ImageFolderRecording(folder, timestamps=image_timestamps,
+                                                time_unit=time_unit)
         self.has_images = self._images is not None
         self.expected_frames = self._images.expected_frames if self._images else None
         self.params: dict[str, str] = {}

@@ -175,3 +175,21 @@ def test_carmen_beam_conventions():
     assert laser_increment(360) == pytest.approx(np.pi / 360)
     assert laser_increment(401) == pytest.approx(np.pi / 720)
     assert laser_increment(91) == pytest.approx(np.pi / 90)
+
+
+def test_image_timestamps_from_a_csv_beside_the_log(tmp_path):
+    times = 100.0 + 0.2 * np.arange(5)
+    log = _standard_log(tmp_path, times)
+    folder = tmp_path / "camera"
+    folder.mkdir()
+    rows = ["file,t"]
+    for k in range(3):
+        cv2.imwrite(str(folder / f"img{k}.jpg"), sample_image(k)[..., ::-1])
+        rows.append(f"img{k}.jpg,{float(times[k] + 0.01)!r}")
+    (tmp_path / "stamps.csv").write_text("\n".join(rows) + "\n")
+    recording = CarmenRecording(log, images=folder, image_timestamps=tmp_path / "stamps.csv")
+    summary = import_recording(recording, tmp_path / "seq")
+    seq = Sequence(tmp_path / "seq")
+    assert summary.frames == 3 and summary.scans == 3
+    np.testing.assert_allclose(seq.times, times[:3] + 0.01, atol=1e-12)
+    assert seq.read_frame(1).shape == (48, 64, 3)
