@@ -34,10 +34,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time-unit", default="s", choices=("s", "ms", "us", "ns"),
                         help="images, carmen: unit of timestamps in image file names")
     parser.add_argument("--images", help="carmen: folder of images named by timestamp")
-    parser.add_argument("--laser", default="front", choices=("front", "rear"), help="carmen")
+    parser.add_argument("--laser", default="front", choices=("front", "rear"),
+                        help="carmen: FLASER/ROBOTLASER1 (front) or RLASER/ROBOTLASER2 (rear)")
     parser.add_argument("--pose", default="laser", choices=("laser", "odom"),
                         help="carmen: poses from the laser lines or the ODOM lines")
-    parser.add_argument("--hfov", type=float, help="camera horizontal field of view, degrees")
+    parser.add_argument("--hfov-deg", type=float, help="camera horizontal field of view in "
+                        "degrees, when the recording has no CameraInfo")
     parser.add_argument("--scan-tolerance", type=float, default=0.05,
                         help="seconds between a frame and its nearest scan at most")
     parser.add_argument("--max-pose-gap", type=float, default=1.0,
@@ -86,7 +88,7 @@ def _import_one(args, source: Path, out: Path, *, labels, timestamps) -> None:
             recording, out, trajectory=trajectory, labels=labels, map_yaml=args.map,
             stride=args.stride, scan_tolerance=args.scan_tolerance,
             max_pose_gap=args.max_pose_gap, drop_unsynced=args.drop_unsynced,
-            hfov=None if args.hfov is None else float(np.deg2rad(args.hfov)),
+            hfov=None if args.hfov_deg is None else float(np.deg2rad(args.hfov_deg)),
             png=args.png, progress=bar.update)
     print(summary.format())
 

@@ -331,7 +331,7 @@ def _write_frames(items, writer, workers, progress, skipped):
 def _set_camera(writer, shape: tuple, tracks: Tracks, hfov, notes: list[str]) -> None:
     hfov = hfov if hfov is not None else tracks.hfov
     if hfov is None:
-        notes.append("camera block absent: the recording gives no field of view (pass hfov)")
+        notes.append("camera block absent: no CameraInfo gives the field of view (--hfov-deg)")
         return
     height, width = shape[:2]
     writer.set_camera(CameraInfo(width=int(width), height=int(height), hfov=float(hfov),
