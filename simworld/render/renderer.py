@@ -197,7 +197,8 @@ class HomeRenderer:
                 if spec not in images:
                     texture_rng = np.random.default_rng(rng.integers(2**62))
                     image = make_texture(spec, texture_rng, size=texture_size)
-                    images[spec] = pr.Texture(source=image, source_channels="RGB")
+                    images[spec] = pr.Texture(source=image, source_channels="RGB",
+                                              sampler=_sampler(pr))
                 pr_material = pr.MetallicRoughnessMaterial(baseColorTexture=images[spec])
                 scale = spec.scale
             positions = np.concatenate([s.vertices for s in group]).astype(np.float32)
@@ -354,6 +355,13 @@ def _cache_programs_per_renderer(offscreen) -> None:
         return programs[key]
 
     cache.get_program = get_program
+
+
+def _sampler(pr):
+    # Bilinear within the nearest mipmap level: trilinear costs a software rasteriser about
+    # twice as much per textured pixel for a difference invisible at these resolutions.
+    gltf = pr.constants.GLTF
+    return pr.Sampler(magFilter=gltf.LINEAR, minFilter=gltf.LINEAR_MIPMAP_NEAREST)
 
 
 def _merged_faces(group) -> np.ndarray:

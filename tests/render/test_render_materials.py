@@ -1,0 +1,92 @@
+"""Textures tile and repeat; material presets overlap across categories, hard more than easy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pliss.errors import PlissInputError
+from simworld.generate import generate_home
+from simworld.render.materials import (
+    FAMILIES,
+    PRESETS,
+    category_weights,
+    draw_furniture_materials,
+    draw_room_materials,
+)
+from simworld.render.textures import PATTERNS, TEXTURE_KINDS, TextureSpec, make_texture
+
+CATEGORIES = ("bedroom", "kitchen", "living_room", "bathroom", "dining_room", "corridor",
+              "office")
+
+
+def _spec(kind):
+    return TextureSpec(kind, (0.7, 0.5, 0.3), (0.3, 0.2, 0.1), pattern=PATTERNS.get(kind, ("",))[0])
+
+
+@pytest.mark.parametrize("kind", TEXTURE_KINDS)
+def test_textures_tile_seamlessly_and_repeat(kind):
+    image = make_texture(_spec(kind), rng=3, size=64).astype(float)
+    assert image.shape == (64, 64, 3)
+    assert image.std() > 1.0  # not flat: every kind has structure or noise
+    # The wrap-around seam is no sharper than the sharpest step inside the image (tile and
+    # plank edges recur inside too).
+    columns = np.abs(np.diff(image, axis=1)).mean(axis=(0, 2))
+    assert np.abs(image[:, 0] - image[:, -1]).mean() <= columns.max() + 1.0
+    rows = np.abs(np.diff(image, axis=0)).mean(axis=(1, 2))
+    assert np.abs(image[0] - image[-1]).mean() <= rows.max() + 1.0
+    np.testing.assert_array_equal(make_texture(_spec(kind), rng=3, size=64), image)
+    if kind not in ("brick", "grass"):  # photographs: the seed has nothing to vary
+        assert np.any(make_texture(_spec(kind), rng=4, size=64) != image)
+
+
+def test_texture_spec_is_validated():
+    with pytest.raises(PlissInputError, match="kind: expected one of"):
+        TextureSpec("marble", (1, 1, 1))
+    with pytest.raises(PlissInputError, match="pattern"):
+        TextureSpec("tiles", (1, 1, 1), pattern="herringbone")
+    with pytest.raises(PlissInputError, match="scale"):
+        TextureSpec("paint", (1, 1, 1), scale=0.0)
+
+
+def _overlap(p: dict, q: dict) -> float:
+    """Bhattacharyya coefficient of two family distributions (1 = identical)."""
+    return sum(np.sqrt(p.get(k, 0.0) * q.get(k, 0.0)) for k in set(p) | set(q))
+
+
+@pytest.mark.parametrize("surface", ["wall", "floor"])
+def test_categories_overlap_and_hard_shares_more(surface):
+    pairs = [(a, b) for i, a in enumerate(CATEGORIES) for b in CATEGORIES[i + 1:]]
+    easy = [_overlap(category_weights(a, surface, "easy"), category_weights(b, surface, "easy"))
+            for a, b in pairs]
+    hard = [_overlap(category_weights(a, surface, "hard"), category_weights(b, surface, "hard"))
+            for a, b in pairs]
+    assert all(0.0 <= v <= 1.0 + 1e-12 for v in easy + hard)
+    assert np.mean(hard) > np.mean(easy) + 0.15
+    assert max(easy) < 0.95  # categories stay distinguishable
+    if surface == "wall":  # kitchens and bathrooms share tiles
+        kitchen = category_weights("kitchen", "wall")
+        bathroom = category_weights("bathroom", "wall")
+        assert _overlap(kitchen, bathroom) > 0.3
+    for category in CATEGORIES:
+        weights = category_weights(category, surface, "hard")
+        assert set(weights) <= set(FAMILIES) and sum(weights.values()) == pytest.approx(1.0)
+
+
+def test_per_home_draws_are_seeded_and_vary_between_homes():
+    home = generate_home(10, rng=0)
+    first = draw_room_materials(home, np.random.default_rng(1))
+    again = draw_room_materials(home, np.random.default_rng(1))
+    other = draw_room_materials(home, np.random.default_rng(2))
+    assert first == again and first != other
+    assert set(draw_furniture_materials(np.random.default_rng(0))) >= {"wood", "ceramic", "screen"}
+    # Learnable: across many homes the most common kitchen floor differs from the bedroom's.
+    counts: dict[str, dict[str, int]] = {"kitchen": {}, "bedroom": {}}
+    for seed in range(30):
+        for room, specs in zip(home.rooms, draw_room_materials(home, np.random.default_rng(seed),
+                                                               PRESETS["easy"]), strict=True):
+            if room.category in counts:
+                kind = specs["floor"].kind
+                counts[room.category][kind] = counts[room.category].get(kind, 0) + 1
+    top = {c: max(v, key=v.get) for c, v in counts.items()}
+    assert top["kitchen"] == "tiles" and top["bedroom"] in ("carpet", "wood")
