@@ -151,8 +151,8 @@ class BagRecording:
             reader = AnyReader([self.path], default_typestore=get_typestore(Stores.LATEST))
             reader.open()
         except _bag_errors() as exc:
-            raise PlissInputError(f"cannot open the bag ({type(exc).__name__}: {exc}); "
-                                  "a truncated ROS1 bag must be reindexed first",
+            hint = "; a truncated ROS1 bag must be reindexed first" if self.path.is_file() else ""
+            raise PlissInputError(f"cannot open the bag ({type(exc).__name__}: {exc}){hint}",
                                   source=self.name) from None
         try:
             yield reader
