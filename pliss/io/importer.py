@@ -55,9 +55,12 @@ class ImportSummary:
     frames, scans, poses : int
         Frames written, and how many of them got a scan and a pose.
     dropped : dict
-        Frames left out, reason -> count (only with ``drop_unsynced``).
+        Frames left out, reason -> count (only with ``drop_unsynced``); a frame lacking both
+        a pose and a scan counts under both reasons.
     kept_without : dict
         Frames kept although they lack a pose or scan, reason -> count.
+    unsynced : int
+        Frames lacking a pose or a scan or both (dropped or kept).
     skipped : dict
         Messages, lines or images that could not be used, reason -> count.
     reordered : int
@@ -79,6 +82,7 @@ class ImportSummary:
     reordered: int
     time_span: tuple[float, float]
     notes: tuple[str, ...] = ()
+    unsynced: int = 0
 
     def format(self) -> str:
         """A few lines for people."""
@@ -87,8 +91,8 @@ class ImportSummary:
             f"imported {self.source} -> {self.out}",
             f"  frames {self.frames}, with scan {self.scans}, with pose {self.poses}",
             f"  time span {t0:.3f} .. {t1:.3f} s ({t1 - t0:.3f} s)",
-            f"  dropped {sum(self.dropped.values())} {_counts(self.dropped)}".rstrip(),
-            f"  kept without pose/scan {sum(self.kept_without.values())} "
+            f"  dropped {self.unsynced if self.dropped else 0} {_counts(self.dropped)}".rstrip(),
+            f"  kept without pose/scan {self.unsynced if self.kept_without else 0} "
             f"{_counts(self.kept_without)}".rstrip(),
             f"  skipped {sum(self.skipped.values())} {_counts(self.skipped)}".rstrip(),
             f"  out of timestamp order (sorted) {self.reordered}",
@@ -301,7 +305,8 @@ def _write(recording, writer, spool: ScanSpool, scratch: Path, *, trajectory, la
         poses=int(np.count_nonzero(np.isfinite(poses[:, 0]))),
         dropped=counts if drop_unsynced else {}, kept_without={} if drop_unsynced else counts,
         skipped=dict(skipped), reordered=reordered,
-        time_span=(float(times[0]), float(times[-1])), notes=tuple(notes))
+        time_span=(float(times[0]), float(times[-1])), notes=tuple(notes),
+        unsynced=int(np.count_nonzero(lacks["no pose"] | lacks["no scan"])))
 
 
 def _write_frames(items, writer, workers, progress, skipped):

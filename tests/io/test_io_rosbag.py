@@ -135,6 +135,8 @@ def test_frames_without_pose_or_scan_kept_or_dropped(tmp_path):
               scan_times=t0 + np.array([0.0, 0.1, 0.2, 0.3]) + 0.01)
     kept = import_recording(BagRecording(bag), tmp_path / "kept")
     assert kept.frames == 6 and kept.kept_without == {"no pose": 2, "no scan": 2}
+    assert kept.unsynced == 2 and "kept without pose/scan 2 (no pose: 2, no scan: 2)" in (
+        kept.format())
     seq = Sequence(tmp_path / "kept")
     assert np.isnan(seq.poses[4:]).all() and np.isfinite(seq.poses[:4]).all()
     assert np.isnan(seq.scans[4:]).all()
