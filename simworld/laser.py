@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pliss._validation import as_generator, check_array, check_choice
+from pliss.errors import PlissInputError
 from pliss.io.sequence import LaserInfo, Mount
 from simworld.home import Home
 
@@ -194,6 +195,8 @@ def simulate_scans(home: Home, poses: np.ndarray, model: LaserModel | None = Non
     """
     model = model or LaserModel()
     poses = check_array(poses, "poses", ndim=2)
+    if poses.shape[1] != 3:
+        raise PlissInputError(f"poses: expected shape (T, 3) [x, y, yaw], got {poses.shape}")
     rng = as_generator(rng)
     segments, glass, closed = home.sided_obstacle_segments(model.mount.z)
     specular = None

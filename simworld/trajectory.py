@@ -202,6 +202,8 @@ def make_trajectory(home: Home, n_frames: int | None = None, *,
     """
     config = config or TrajectoryConfig()
     rng = as_generator(rng)
+    if n_frames is not None:
+        n_frames = int(check_positive(n_frames, "n_frames", integer=True))
     enterable = [r.id for r in home.rooms if r.enterable]
     if not enterable:
         raise PlissInputError("trajectory: the home has no enterable room",

@@ -36,6 +36,8 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
     assert "bad.yaml" in err and "rooms[0]" in err and "polygon" in err
     assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]
     assert main(["generate", "--plan-format", "r2v", "--no-render", "--out", str(out)]) == 2
+    assert main(["generate", "--frames", "0", "--no-render", "--out", str(out)]) == 2
+    assert "n_frames: expected" in capsys.readouterr().err and not out.exists()
     assert main(["show", str(tmp_path / "missing")]) == 2
     assert "sequence.json is missing" in capsys.readouterr().err
 

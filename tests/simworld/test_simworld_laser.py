@@ -112,6 +112,13 @@ def test_furniture_blocks_only_above_the_scan_plane():
     assert simulate_scans(low, pose, LaserModel(**one), noise=False)[0, 0] == pytest.approx(3.5)
 
 
+def test_bad_poses_are_rejected():
+    from pliss.errors import PlissInputError
+
+    with pytest.raises(PlissInputError, match=r"poses: expected shape \(T, 3\)"):
+        simulate_scans(box_home(), np.zeros((4, 2)))
+
+
 def test_noise_range_limits_and_mount():
     home = box_home(20.0, 20.0)
     poses = np.tile([[10.0, 10.0, 0.0]], (400, 1))
