@@ -222,3 +222,20 @@ def test_labels_by_timestamp(tmp_path):
     assert seq.categories.tolist() == ["lab"] * 3 + ["corridor"] * 3
     assert seq.room_ids.tolist() == [7, 7, 7, 9, 9, 9]
     assert seq.label_names == ("corridor", "lab")
+
+
+def test_import_streams_instead_of_loading_the_bag(tmp_path):
+    import tracemalloc
+
+    bag = tmp_path / "big.bag"
+    write_bag(bag, ros1=True, n_images=80, height=480, width=640, tf=False)
+    size = bag.stat().st_size  # about 74 MB of 640x480 frames
+    recording = BagRecording(bag)
+    tracemalloc.start()
+    try:
+        import_recording(recording, tmp_path / "seq")
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 0.25 * size, f"peak {peak / 2**20:.1f} MiB for a {size / 2**20:.1f} MiB bag"
+    assert Sequence(tmp_path / "seq").n_frames == 80
