@@ -1,7 +1,9 @@
 """Video files through OpenCV: frames with a stride, timestamps from the container.
 
 Frames are grabbed one at a time; skipped ones (the stride) are grabbed but not decoded.
-A frame's time is the container's presentation time (``CAP_PROP_POS_MSEC``), in seconds.
+A frame's time is the container's presentation time (``CAP_PROP_POS_MSEC``), in seconds;
+where a container gives none (a time that does not increase), frame index / frame rate is used
+and counted in the import notes.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import cv2
+import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io.recording import FrameItem, ScanSpool, Tracks
@@ -49,11 +52,15 @@ class VideoRecording:
         """Grab every frame, decode every ``stride``-th (a video has no scans)."""
         self.tracks = Tracks()
         capture = self._open()
+        previous, guessed = -np.inf, 0
         try:
             index = 0
             while capture.grab():
                 if index % stride == 0:
                     t = capture.get(cv2.CAP_PROP_POS_MSEC) / 1000.0
+                    if t <= previous and self.fps > 0:  # the container gave no usable time
+                        t, guessed = index / self.fps, guessed + 1
+                    previous = t
                     ok, bgr = capture.retrieve()
                     if ok and bgr is not None:
                         image = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
@@ -64,3 +71,6 @@ class VideoRecording:
                 index += 1
         finally:
             capture.release()
+            if guessed:
+                self.tracks.notes.append(f"{guessed} frame(s) without a container timestamp: "
+                                         f"frame index / {self.fps:g} fps used")
