@@ -131,7 +131,10 @@ def load_r2v(path: str | os.PathLike, *, door_width: float = 0.85, snap: float =
     scale = door_width / float(np.median(lengths))  # metres per pixel
     # Flip y: image rows grow downwards, REP-103 y grows to the left of x (up on the page).
     y_top = max(max(c[1], c[3]) for _, c, _ in rows)
-    to_m = lambda x, y: (x * scale, (y_top - y) * scale)  # noqa: E731
+
+    def to_m(x: float, y: float) -> tuple[float, float]:
+        return (x * scale, (y_top - y) * scale)
+
     lines = []
     for c in walls:
         a, b = np.array(to_m(c[0], c[1])), np.array(to_m(c[2], c[3]))
