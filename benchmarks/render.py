@@ -106,8 +106,9 @@ def worker(backend: str, width: int, height: int, n_frames: int, n_rooms: int) -
 
 def run_child(backend, width, height, n_frames, n_rooms) -> dict:
     out = subprocess.run(
-        [sys.executable, __file__, "--worker", backend, str(width), str(height), str(n_frames),
-         str(n_rooms)], capture_output=True, text=True, timeout=900)
+        # -P: no script folder on sys.path (benchmarks/simworld.py would shadow the package).
+        [sys.executable, "-P", __file__, "--worker", backend, str(width), str(height),
+         str(n_frames), str(n_rooms)], capture_output=True, text=True, timeout=900)
     if out.returncode != 0:
         return {"backend": backend, "width": width, "height": height,
                 "error": (out.stderr.strip().splitlines() or ["failed"])[-1]}
@@ -141,8 +142,9 @@ def main(argv=None) -> int:
         row = run_child(backend, width, height, n_frames, n_rooms)
         size = f"{width}x{height}"
         if "error" in row:
+            # A machine without a GL backend is reported; any other failure fails the run.
             print(f"{backend:8} {size:>8} unavailable: {row['error']}")
-            failed = failed or not args.quick
+            failed = failed or "BackendUnavailableError" not in row["error"]
             continue
         target = TARGETS.get((row["backend"], width, height))
         verdict = "" if target is None else (f"{target:.0f} " + ("ok" if row["full"] >= target

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -69,5 +70,5 @@ def test_cli_generate_renders_and_refuses_impossible_cameras(gl_backend, tmp_pat
 def test_benchmark_quick_runs():
     out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "render.py"), "--quick"],
                          capture_output=True, text=True, timeout=300, cwd=ROOT)
-    assert out.returncode == 0, out.stderr
-    assert "frames/s" in out.stdout and "80x60" in out.stdout
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert re.search(r"80x60\s+\d+\.\d\s+\d+\.\d", out.stdout), out.stdout
