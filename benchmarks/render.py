@@ -6,6 +6,8 @@ poses of a tour through it:
 
 * ``full``: a complete frame, colour + depth + semantic passes (what ``simworld generate``
   writes per frame, PNG encoding excluded);
+* ``full/CPU-s``: full frames per CPU second summed over all threads (Mesa's llvmpipe
+  rasterises on several), which does not depend on how busy the machine is;
 * ``colour``: the colour pass alone;
 * reference, measured in the same child: pyrender's own default path on the raw primitive
   scene, one textured box room lit by a point light (pyrender's PBR shader), which is the
@@ -89,10 +91,11 @@ def worker(backend: str, width: int, height: int, n_frames: int, n_rooms: int) -
     renderer = HomeRenderer(home, camera, backend=backend, rng=0)
     build = time.perf_counter() - start
     renderer.render(poses[0])  # first frame uploads the scene
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     for k, pose in enumerate(poses):
         renderer.render(pose, frame=k)
     full = n_frames / (time.perf_counter() - start)
+    full_cpu = n_frames / (time.process_time() - cpu)  # all threads: independent of load
     start = time.perf_counter()
     for pose in poses:
         renderer.render_color(pose)
@@ -100,6 +103,7 @@ def worker(backend: str, width: int, height: int, n_frames: int, n_rooms: int) -
     renderer.close()
     reference = _reference_fps(renderer._pyrender, width, height, n_frames)
     return {"backend": renderer.backend, "width": width, "height": height, "full": full,
+            "full_cpu": full_cpu,
             "colour": colour, "reference": reference, "build_s": build,
             "furniture": len(home.furniture), "rooms": len(home.rooms)}
 
@@ -133,8 +137,8 @@ def main(argv=None) -> int:
         n_frames, n_rooms = args.frames, 10
     print(f"simworld.render: frames/s on a furnished {n_rooms}-room home, {n_frames} poses of a "
           "tour; reference = pyrender's lit PBR path on one textured box room")
-    header = (f"{'backend':8} {'size':>8} {'full':>8} {'colour':>8} {'reference':>10} "
-              f"{'ratio':>6} {'target':>7}")
+    header = (f"{'backend':8} {'size':>8} {'full':>8} {'full/CPU-s':>10} {'colour':>8} "
+              f"{'reference':>10} {'ratio':>6} {'target':>9}")
     print(header)
     print("-" * len(header))
     failed = False
@@ -149,8 +153,9 @@ def main(argv=None) -> int:
         target = TARGETS.get((row["backend"], width, height))
         verdict = "" if target is None else (f"{target:.0f} " + ("ok" if row["full"] >= target
                                                                  else "MISSED"))
-        print(f"{row['backend']:8} {size:>8} {row['full']:8.1f} {row['colour']:8.1f} "
-              f"{row['reference']:10.1f} {row['full'] / row['reference']:6.2f} {verdict:>7}")
+        print(f"{row['backend']:8} {size:>8} {row['full']:8.1f} {row['full_cpu']:10.1f} "
+              f"{row['colour']:8.1f} {row['reference']:10.1f} "
+              f"{row['full'] / row['reference']:6.2f} {verdict:>9}")
     return 1 if failed else 0
 
 
