@@ -132,3 +132,27 @@ def test_depth_check_of_feature_visibility(gl_backend, small_camera):
     forward = body_rotation(0.0, 0.1)[:, 0]
     assert forward[0] > 0.99
     np.testing.assert_array_equal(visible, [True, False, True, False])
+
+
+def test_simworld_feature_visibility_agrees_with_the_depth_pass(gl_backend):
+    from simworld.generate import generate_home
+    from simworld.sparse_features import make_points, visibility
+    from simworld.trajectory import make_trajectory
+
+    home = generate_home(5, rng=1)
+    poses = make_trajectory(home, 40, rng=1).poses[::5]
+    camera = CameraInfo(width=96, height=72, hfov=float(np.deg2rad(65)),
+                        mount=Mount(z=1.2, pitch=0.15))
+    points = make_points(home, rng=1, texture_density=4.0)
+    geometric = visibility(home, points, poses, camera, max_range=6.0)
+    seen = agree = 0
+    with HomeRenderer(home, camera, backend=gl_backend, rng=0) as renderer:
+        for k, pose in enumerate(poses):
+            theirs = geometric.visible(k)
+            by_depth = renderer.visible_points(points.points[theirs], pose)
+            seen += len(theirs)
+            agree += int(by_depth.sum())
+    # Disagreements come from furniture details above their boxes (headboards, a television
+    # on its stand, wall cabinets), which the geometric test does not know.
+    assert seen > 100
+    assert agree / seen > 0.95  # 0.99 here; a pitch of the wrong sign gives 0.62
