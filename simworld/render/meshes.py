@@ -230,10 +230,10 @@ def _floor_and_ceiling(collect, room, height: float, cell: float) -> None:
                         np.meshgrid(xs + cell, ys + cell)[1]).ravel()
     pieces = shapely.intersection(cells, room.shape)
     triangles = []
-    for piece in pieces:
-        if piece.is_empty or piece.area < 1e-9:
-            continue
-        for tri in shapely.get_parts(shapely.constrained_delaunay_triangles(piece)):
+    # A cell cut from a concave room can be several polygons, or touch it along a line only.
+    polygons = [p for p in shapely.get_parts(pieces) if p.geom_type == "Polygon" and p.area > 1e-9]
+    for polygon in polygons:
+        for tri in shapely.get_parts(shapely.constrained_delaunay_triangles(polygon)):
             triangles.append(np.asarray(tri.exterior.coords)[:3])
     tris = np.array(triangles).reshape(-1, 3, 2)
     a, b = tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
