@@ -32,6 +32,8 @@ EXTERIOR = "exterior"
 GROUND = "ground"
 """Material key of the ground around the home (seen through windows)."""
 FRAME_ROLE = "metal"
+SURFACE_KINDS: tuple[str, ...] = ("wall", "floor", "ceiling", "furniture")
+"""What a non-glass surface inside the home is; the semantic pass labels pixels with it."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -30,7 +30,14 @@ from pliss.io.sequence import CameraInfo
 from simworld.render import camera as cam
 from simworld.render.lighting import draw_lighting, vertex_colours
 from simworld.render.materials import draw_furniture_materials, draw_room_materials, preset
-from simworld.render.meshes import EXTERIOR, GLASS, GROUND, build_surfaces, ceiling_heights
+from simworld.render.meshes import (
+    EXTERIOR,
+    GLASS,
+    GROUND,
+    SURFACE_KINDS,
+    build_surfaces,
+    ceiling_heights,
+)
 from simworld.render.platform import INSTALL_HINT, BackendUnavailableError, load_pyrender
 from simworld.render.textures import TextureSpec, make_texture
 from simworld.render.visibility import home_portals, view_half_angle, visible_rooms
@@ -57,23 +64,40 @@ class RenderResult:
         Metres along the optical axis; 0 where nothing was drawn.
     room_ids : (H, W) int32
         Id of the room each pixel shows; -1 for none.
+    surfaces : (H, W) int8
+        What each pixel shows, indexing :data:`~simworld.render.meshes.SURFACE_KINDS`
+        (wall, floor, ceiling, furniture); -1 for none.
     """
 
     color: np.ndarray
     depth: np.ndarray
     room_ids: np.ndarray
+    surfaces: np.ndarray
 
 
-def encode_room_ids(room_ids: np.ndarray) -> np.ndarray:
-    """``(...)`` room ids (>= 0) -> ``(..., 3)`` uint8 segmentation colours (id + 1 in 24 bits)."""
-    code = np.asarray(room_ids, dtype=np.int64) + 1
-    return np.stack([code & 255, (code >> 8) & 255, (code >> 16) & 255], axis=-1).astype(np.uint8)
+def encode_labels(room_id: int, surface_kind: int) -> np.ndarray:
+    """A segmentation colour ``(3,)`` uint8: ``room_id + 1`` in red and green, kind + 1 in blue."""
+    code = int(room_id) + 1
+    if not 0 < code < 2**16 or not 0 <= surface_kind < 255:
+        raise ValueError(f"room id {room_id} or surface kind {surface_kind} out of range")
+    return np.array([code & 255, code >> 8, surface_kind + 1], dtype=np.uint8)
 
 
-def decode_room_ids(image: np.ndarray) -> np.ndarray:
-    """``(H, W, 3)`` uint8 segmentation image -> ``(H, W)`` int32 room ids (-1 for none)."""
+def decode_labels(image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(H, W, 3)`` uint8 segmentation image -> room ids ``(H, W)`` int32, kinds ``(H, W)`` int8.
+
+    Both are -1 where nothing was drawn.
+    """
     image = np.asarray(image, dtype=np.int32)
-    return (image[..., 0] + (image[..., 1] << 8) + (image[..., 2] << 16) - 1).astype(np.int32)
+    room_ids = (image[..., 0] + (image[..., 1] << 8) - 1).astype(np.int32)
+    return room_ids, (image[..., 2] - 1).astype(np.int8)
+
+
+def surface_fractions(surfaces: np.ndarray) -> np.ndarray:
+    """``(K,)`` share of the image's pixels showing each surface kind (wall, floor, ...)."""
+    kinds = np.asarray(surfaces).ravel()
+    counts = np.bincount(kinds[kinds >= 0], minlength=len(SURFACE_KINDS))[: len(SURFACE_KINDS)]
+    return counts / max(kinds.size, 1)
 
 
 def viewed_fractions(room_ids: np.ndarray, n_rooms: int) -> np.ndarray:
@@ -146,7 +170,7 @@ class HomeRenderer:
         self._noise_seed = int(rng.integers(2**62))
         self._scene, self._colour_nodes, self._seg_nodes = self._build_scene(
             surfaces, textures, texture_size, rng)
-        self._seg_map = {node: encode_room_ids(room) for node, room in self._seg_nodes.items()}
+        self._seg_map = {node: encode_labels(*key) for node, key in self._seg_nodes.items()}
         try:
             self._renderer = self._pyrender.OffscreenRenderer(self.camera.width, self.camera.height)
         except Exception as exc:  # the GL stack's own errors vary by backend and driver
@@ -179,12 +203,13 @@ class HomeRenderer:
         pr = self._pyrender
         scene = pr.Scene(bg_color=(*SKY, 1.0), ambient_light=(1.0, 1.0, 1.0))
         by_material: dict[tuple[int, str], list] = {}
-        by_room: dict[int, list] = {}
+        by_room: dict[tuple[int, int], list] = {}
         for surface in surfaces:
             # One node per (room, material): rooms the camera cannot see are skipped whole.
             by_material.setdefault((surface.room_id, surface.material), []).append(surface)
             if surface.room_id >= 0 and not surface.glass:
-                by_room.setdefault(surface.room_id, []).append(surface)
+                kind = SURFACE_KINDS.index(surface.material.split(":")[0])
+                by_room.setdefault((surface.room_id, kind), []).append(surface)
         images: dict[TextureSpec, object] = {}
         colour_nodes = {}
         for (room_id, material), group in sorted(by_material.items()):
@@ -211,13 +236,13 @@ class HomeRenderer:
                 color_0=colours, indices=_merged_faces(group), material=pr_material)
             colour_nodes[scene.add(pr.Mesh([primitive]))] = room_id
         seg_nodes = {}
-        for room_id, group in sorted(by_room.items()):
+        for key, group in sorted(by_room.items()):
             primitive = pr.Primitive(
                 positions=np.concatenate([s.vertices for s in group]).astype(np.float32),
                 indices=_merged_faces(group))
             mesh = pr.Mesh([primitive])
             mesh.is_visible = False
-            seg_nodes[scene.add(mesh)] = room_id
+            seg_nodes[scene.add(mesh)] = key
         camera = pr.IntrinsicsCamera(fx=self.camera.focal, fy=self.camera.focal,
                                      cx=self.camera.width / 2, cy=self.camera.height / 2,
                                      znear=cam.Z_NEAR, zfar=cam.Z_FAR)
@@ -230,8 +255,8 @@ class HomeRenderer:
 
         ``frame`` seeds this frame's sensor noise, so any frame can be re-rendered alone.
         """
-        depth, room_ids = self.render_semantic(pose)
-        return RenderResult(self.render_color(pose, frame=frame), depth, room_ids)
+        depth, room_ids, surfaces = self.render_semantic(pose)
+        return RenderResult(self.render_color(pose, frame=frame), depth, room_ids, surfaces)
 
     def _visible(self, pose) -> set[int] | None:
         if not self.cull:
@@ -248,13 +273,14 @@ class HomeRenderer:
         color, _ = self._renderer.render(self._scene, flags=pr.RenderFlags.FLAT)
         return self._sensor(np.array(color[..., :3]), frame)
 
-    def render_semantic(self, pose) -> tuple[np.ndarray, np.ndarray]:
-        """Depth ``(H, W)`` float32 metres and room ids ``(H, W)`` int32 (-1 for none)."""
+    def render_semantic(self, pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Depth ``(H, W)`` float32 metres, room ids ``(H, W)`` int32 and surface kinds
+        ``(H, W)`` int8 (both -1 where nothing was drawn)."""
         pr = self._pyrender
         self._scene.set_pose(self._camera_node, cam.gl_camera_pose(pose, self.camera))
         rooms = self._visible(pose)
         drawn = {node: colour for node, colour in self._seg_map.items()
-                 if rooms is None or self._seg_nodes[node] in rooms}
+                 if rooms is None or self._seg_nodes[node][0] in rooms}
         for node in drawn:
             node.mesh.is_visible = True
         try:
@@ -263,7 +289,7 @@ class HomeRenderer:
         finally:
             for node in drawn:
                 node.mesh.is_visible = False
-        return np.array(depth, dtype=np.float32), decode_room_ids(seg)
+        return (np.array(depth, dtype=np.float32), *decode_labels(seg))
 
     def _sensor(self, color: np.ndarray, frame: int) -> np.ndarray:
         if self.blur_sigma > 0:

@@ -9,6 +9,7 @@ from conftest import box_home, two_room_home
 from pliss.io.sequence import CameraInfo, Mount
 from simworld.render import HomeRenderer, viewed_fractions
 from simworld.render.camera import body_rotation, camera_position_rotation
+from simworld.render.renderer import surface_fractions
 
 pytestmark = pytest.mark.render
 
@@ -42,7 +43,7 @@ def test_box_room_depth_equals_analytic_distance(gl_backend, pose, pitch):
                         mount=Mount(x=0.1, z=1.2, yaw=0.05, pitch=pitch))
     home = box_home(4.0, 3.0)
     with HomeRenderer(home, camera, backend=gl_backend, rng=0) as renderer:
-        depth, room_ids = renderer.render_semantic(pose)
+        depth, room_ids, surfaces = renderer.render_semantic(pose)
     # Inner wall faces are half a thickness (0.05 m) inside the room polygon.
     expected = box_depth(camera, pose, (0.05, 3.95, 0.05, 2.95, 0.0, 2.5))
     # A pixel's quantisation: how much the analytic depth changes across half a pixel, plus
@@ -55,6 +56,15 @@ def test_box_room_depth_equals_analytic_distance(gl_backend, pose, pitch):
     assert np.median(error) < 1e-3
     assert np.all(room_ids == 0)
     assert viewed_fractions(room_ids, 1)[0] == pytest.approx(1.0)
+    # Surface kinds agree with the hit points: floor at z = 0, ceiling at 2.5, walls between.
+    centre, rays = pixel_rays(camera, pose)
+    z = (centre + rays * expected[..., None])[..., 2]
+    kind = np.where(z < 1e-6, 1, np.where(z > 2.5 - 1e-6, 2, 0))
+    clear = np.abs(grad_rows) + np.abs(grad_cols) < 0.05  # away from the room's edges
+    clear &= (np.abs(z) > 0.02) | (kind == 1)
+    clear &= (np.abs(z - 2.5) > 0.02) | (kind == 2)
+    np.testing.assert_array_equal(surfaces[clear], kind[clear])
+    assert surface_fractions(surfaces).sum() == pytest.approx(1.0)
 
 
 def test_semantic_pass_agrees_with_geometry(gl_backend, small_camera):
