@@ -13,9 +13,15 @@ triangle batches), ``lighting`` (baked light), ``camera`` (intrinsics, frames, d
 
 from simworld.render.camera import camera_from_degrees, check_camera, project, visible_by_depth
 from simworld.render.platform import BACKENDS, BackendUnavailableError, select_backend
-from simworld.render.renderer import HomeRenderer, RenderResult, viewed_fractions
+from simworld.render.renderer import (
+    HomeRenderer,
+    RenderResult,
+    surface_fractions,
+    viewed_fractions,
+)
 
 __all__ = [
     "BACKENDS", "BackendUnavailableError", "HomeRenderer", "RenderResult", "camera_from_degrees",
-    "check_camera", "project", "select_backend", "viewed_fractions", "visible_by_depth",
+    "check_camera", "project", "select_backend", "surface_fractions", "viewed_fractions",
+    "visible_by_depth",
 ]

@@ -149,6 +149,12 @@ def render_sequence(sequence_dir: str | os.PathLike, home, *, camera: CameraInfo
         The Sequence folder, now with frames; it is replaced only once complete.
     """
     sequence = Sequence(sequence_dir)
+    recorded = sequence.camera
+    if camera is not None and recorded not in (None, camera) and sequence.has("features.npz"):
+        raise PlissInputError(
+            f"camera: the Sequence's features.npz visibility was computed for {recorded}; "
+            f"rendering with {camera} would contradict it (write the Sequence again instead)",
+            source=str(sequence.path))
     camera = camera or sequence.camera
     if camera is None:
         raise PlissInputError("no camera block in sequence.json and no camera given",

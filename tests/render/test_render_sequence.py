@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pliss.errors import PlissInputError
 from pliss.io import Sequence
 from simworld.cli import main as simworld_main
 from simworld.generate import generate_home
@@ -43,12 +44,14 @@ def test_write_sequence_with_the_renderer(gl_backend, tmp_path):
 def test_render_sequence_adds_frames_to_an_image_less_sequence(gl_backend, tmp_path):
     home = generate_home(4, rng=3)
     trajectory = make_trajectory(home, 6, rng=3)
-    write_sequence(home, trajectory, tmp_path / "seq", rng=3)
-    assert not Sequence(tmp_path / "seq").has("frames")
     from simworld.render.camera import camera_from_degrees
 
-    render_sequence(tmp_path / "seq", home, camera=camera_from_degrees(40, 30, 65),
-                    backend=gl_backend, rng=0)
+    camera = camera_from_degrees(40, 30, 65)
+    write_sequence(home, trajectory, tmp_path / "seq", camera=camera, rng=3)
+    assert not Sequence(tmp_path / "seq").has("frames")
+    with pytest.raises(PlissInputError, match=r"features\.npz visibility was computed for"):
+        render_sequence(tmp_path / "seq", home, camera=camera_from_degrees(40, 30, 100))
+    render_sequence(tmp_path / "seq", home, backend=gl_backend, rng=0)
     sequence = Sequence(tmp_path / "seq")
     assert sequence.has("frames") and sequence.has("viewed.npz") and sequence.has("scans.npz")
     assert sequence.read_frame(5).shape == (30, 40, 3)
