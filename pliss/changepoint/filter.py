@@ -165,6 +165,24 @@ class RunLengthFilter:
             self.t, cp_probability, map_run_length, log_evidence, int(run_lengths.shape[0])
         )
 
+    @property
+    def states(self) -> Any:
+        """The model statistics of the current hypotheses (ordered as ``run_lengths``)."""
+        return self._states
+
+    @states.setter
+    def states(self, value: Any) -> None:
+        self._states = value
+
+    def refresh_prior(self) -> None:
+        """Ask the model for its prior again (after the model itself changed)."""
+        self._prior = self.model.prior_state()
+
+    @property
+    def map_index(self) -> int:
+        """Index of the most probable current hypothesis."""
+        return int(np.argmax(self.log_probs))
+
     def changepoints(self) -> np.ndarray:
         """MAP segmentation of the samples so far: the first index of each segment but 0."""
         if not self.map_segmentation:

@@ -248,6 +248,7 @@ def fit_alpha(
     prior_strength: float = 0.0,
     tol: float = 1e-10,
     max_iter: int = 1000,
+    floor: float = 1e-8,
 ) -> PolyaFit:
     """Maximum-likelihood (or MAP) DCM parameter from sufficient statistics.
 
@@ -270,6 +271,8 @@ def fit_alpha(
     tol : float
         Stop when the largest relative change of ``alpha`` is below this.
     max_iter : int
+    floor : float
+        Smallest value an entry may take (a word never seen has maximum-likelihood 0).
 
     Returns
     -------
@@ -285,9 +288,9 @@ def fit_alpha(
     n_iter = 0
     for n_iter in range(1, max_iter + 1):  # noqa: B007 (n_iter is reported)
         if method == "fixed-point":
-            new = fixed_point_step(stats, alpha, shape_minus_one, prior_strength)
+            new = np.maximum(fixed_point_step(stats, alpha, shape_minus_one, prior_strength), floor)
         else:
-            new = _newton_step(stats, alpha, shape_minus_one, prior_strength)
+            new = _newton_step(stats, alpha, shape_minus_one, prior_strength, floor)
         change = np.max(np.abs(new - alpha) / alpha)
         alpha = new
         if change < tol:
@@ -302,20 +305,38 @@ def fixed_point_step(stats, alpha, shape_minus_one=0.0, rate=0.0) -> np.ndarray:
     return (alpha * numerator + shape_minus_one) / (denominator + rate)
 
 
-def _newton_step(stats, alpha, shape_minus_one, rate) -> np.ndarray:
+def _newton_step(stats, alpha, shape_minus_one, rate, floor) -> np.ndarray:
     digamma_w, digamma_total = stats.sums(alpha, order=0)
     trigamma_w, trigamma_total = stats.sums(alpha, order=1)
     gradient = digamma_w - digamma_total + shape_minus_one / alpha - rate
     q = trigamma_w - shape_minus_one / alpha**2  # diagonal of the Hessian
     z = -trigamma_total  # the rank-one term: H = diag(q) + z 1 1^T
-    if np.any(q >= 0):  # a word never seen and no prior: fall back to the fixed point
-        return fixed_point_step(stats, alpha, shape_minus_one, rate)
-    b = np.sum(gradient / q) / (1.0 / z + np.sum(1.0 / q))
-    step = (gradient - b) / q
-    # Halve the step until alpha stays positive (Minka's safeguard).
+    # Words never seen (and without a prior) have no curvature: their ML value is 0.
+    active = q < 0
+    new = np.full_like(alpha, floor)
+    if not active.any():
+        return new
+    g, qa = gradient[active], q[active]
+    b = np.sum(g / qa) / (1.0 / z + np.sum(1.0 / qa)) if z != 0 else 0.0
+    step = (g - b) / qa
+    # Halve the step until alpha stays positive and the objective does not fall (Newton can
+    # overshoot far from the optimum); fall back to a fixed-point step, which never decreases it.
+    current = alpha[active]
+    before = _objective(stats, alpha, shape_minus_one, rate)
     scale = 1.0
-    while np.any(alpha - scale * step <= 0):
+    while scale > 1e-6:
+        candidate = current - scale * step
+        if np.all(candidate > 0):
+            new[active] = candidate
+            if _objective(stats, new, shape_minus_one, rate) >= before:
+                return new
         scale *= 0.5
-        if scale < 1e-10:
-            return fixed_point_step(stats, alpha, shape_minus_one, rate)
-    return alpha - scale * step
+    return np.maximum(fixed_point_step(stats, alpha, shape_minus_one, rate), floor)
+
+
+def _objective(stats, alpha, shape_minus_one, rate) -> float:
+    """Log-likelihood plus the Gamma log prior (up to constants)."""
+    value = stats.log_likelihood(alpha)
+    if rate:
+        value += float(np.sum(shape_minus_one * np.log(alpha) - rate * alpha))
+    return value

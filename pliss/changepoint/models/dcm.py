@@ -26,7 +26,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.special import digamma
+from scipy.special import digamma, gammaln
 
 from pliss._validation import check_positive
 from pliss.changepoint.models.dirichlet_multinomial import check_counts
@@ -99,20 +99,57 @@ class DCMModel:
         return dcm_log_pmf_sparse(x, state["alpha"])
 
     def update(self, state: dict, x: np.ndarray) -> dict:
-        total_col = self._register_total(int(x.sum()))
-        tail_cols = [self._register_tail(int(w), int(x[w])) for w in np.flatnonzero(x >= self.cap)]
+        """Absorb ``x``: one ``(W,)`` histogram for every hypothesis, or ``(N, W)``, one each."""
+        rows = x if x.ndim == 2 else x[None, :]
+        totals = _pad_columns(state["totals"], 0)
+        tail = state["tail"]
+        total_cols = [self._register_total(int(n)) for n in rows.sum(axis=1)]
+        big = np.argwhere(rows >= self.cap)
+        tail_cols = [self._register_tail(int(w), int(rows[r, w])) for r, w in big]
         totals = _pad_columns(state["totals"], len(self._total_values))
         tail = _pad_columns(state["tail"], len(self._tail_values))
-        totals[:, total_col] += 1.0
-        if tail_cols:
-            tail[:, tail_cols] += 1.0
-        exceed = state["exceed"] + (x[:, None] > np.arange(self.cap)[None, :])[None]
+        if x.ndim == 2:
+            totals[np.arange(rows.shape[0]), total_cols] += 1.0
+            if tail_cols:
+                np.add.at(tail, (big[:, 0], tail_cols), 1.0)
+        else:
+            totals[:, total_cols[0]] += 1.0
+            if tail_cols:
+                tail[:, tail_cols] += 1.0
+        exceed = state["exceed"] + (rows[:, :, None] > np.arange(self.cap)[None, None, :])
         new = {"exceed": exceed, "n_docs": state["n_docs"] + 1.0, "totals": totals, "tail": tail}
         alpha = state["alpha"]
         for _ in range(self.n_iter):
             alpha = self._fixed_point(new, alpha)
         new["alpha"] = alpha
         return new
+
+    def segment_log_likelihood(self, state: dict, index: int, alphas: np.ndarray) -> np.ndarray:
+        """``sum_d log P(y_d | alpha_l)`` over hypothesis ``index``'s histograms, per row of
+        ``alphas`` ``(L, W)``, without the multinomial coefficients (they cancel in every
+        likelihood ratio); from the sufficient statistics alone. Returns ``(L,)``."""
+        j = np.arange(self.cap)
+        per_word = (state["exceed"][index][None] * np.log(alphas[:, :, None] + j)).sum(axis=(1, 2))
+        tail = np.broadcast_to(state["tail"][index], (alphas.shape[0], state["tail"].shape[1]))
+        per_word = per_word + self._tail_sum(tail, alphas, -1).sum(axis=1)
+        mult = state["totals"][index]
+        used = np.flatnonzero(mult)
+        totals = np.asarray(self._total_values, dtype=float)[used]
+        a_sum = alphas.sum(axis=1)[:, None]
+        total = (mult[used] * (gammaln(totals + a_sum) - gammaln(a_sum))).sum(axis=1)
+        return per_word - total
+
+    def segment_log_likelihoods(self, state: dict, alphas: np.ndarray) -> np.ndarray:
+        """Like :meth:`segment_log_likelihood` for every hypothesis at once: hypothesis ``n``
+        under ``alphas[n]`` (``(N, W)``) or all under one ``(W,)``. Returns ``(N,)``."""
+        alphas = np.broadcast_to(alphas, state["alpha"].shape)
+        j = np.arange(self.cap)
+        per_word = (state["exceed"] * np.log(alphas[:, :, None] + j)).sum(axis=(1, 2))
+        per_word = per_word + self._tail_sum(state["tail"], alphas, -1).sum(axis=1)
+        totals = np.asarray(self._total_values, dtype=float)
+        a_sum = alphas.sum(axis=1)[:, None]
+        total = (state["totals"] * (gammaln(totals[None, :] + a_sum) - gammaln(a_sum))).sum(1)
+        return per_word - total
 
     def concat(self, first: dict, second: dict) -> dict:
         out = {}
@@ -128,6 +165,24 @@ class DCMModel:
         return {key: value[indices] for key, value in state.items()}
 
     # -- internals ---------------------------------------------------------------------------
+    def _tail_sum(self, tail: np.ndarray, alpha: np.ndarray, order: int) -> np.ndarray:
+        """Per-hypothesis, per-word sum over the tail of ``f(k + a_w) - f(cap + a_w)``, with
+        ``f`` lgamma (order -1) or digamma (0), touching only the non-zero multiplicities.
+
+        ``tail`` is ``(N, P)``, ``alpha`` ``(N, W)``; returns ``(N, W)``.
+        """
+        out = np.zeros(alpha.shape)
+        rows, cols = np.nonzero(tail)
+        if rows.size == 0:
+            return out
+        words = np.asarray(self._tail_words)[cols]
+        values = np.asarray(self._tail_values, dtype=float)[cols]
+        a = alpha[rows, words]
+        f = gammaln if order == -1 else digamma
+        weights = tail[rows, cols] * (f(values + a) - f(self.cap + a))
+        flat = np.bincount(rows * alpha.shape[1] + words, weights=weights, minlength=out.size)
+        return flat.reshape(out.shape)
+
     def _register_total(self, total: int) -> int:
         if total not in self._total_index:
             self._total_index[total] = len(self._total_values)
@@ -146,14 +201,7 @@ class DCMModel:
         """One regularised fixed-point step for every hypothesis; ``alpha`` is ``(N, W)``."""
         j = np.arange(self.cap)
         numerator = (state["exceed"] / (alpha[:, :, None] + j)).sum(axis=2)
-        tail = state["tail"]
-        if tail.shape[1]:
-            words = np.asarray(self._tail_words)
-            values = np.asarray(self._tail_values, dtype=float)
-            a = alpha[:, words]
-            contribution = tail * (digamma(values + a) - digamma(self.cap + a))
-            for col, word in enumerate(words):
-                numerator[:, word] += contribution[:, col]
+        numerator += self._tail_sum(state["tail"], alpha, 0)
         totals_values = np.asarray(self._total_values, dtype=float)
         mult = state["totals"]
         a_sum = alpha.sum(axis=1)

@@ -1,0 +1,22 @@
+"""Place inference on histogram streams (sections V-VI and Algorithm 1 of the PLISS paper).
+
+- :class:`PlaceModels`, :func:`fit_place_models`, :func:`learn_prior`: trained place models.
+- :class:`PlaceLabeler`: PLISS online; one :class:`FrameResult` per frame.
+- :mod:`pliss.places.novelty`: the likelihood-ratio test and its calibration.
+- :func:`make_place_stream`: synthetic streams with ground truth.
+"""
+
+from pliss.places.labeler import FrameResult, PlaceLabeler
+from pliss.places.models import PlaceModels, fit_place_models, learn_prior
+from pliss.places.synthetic import PlaceStream, make_place_stream, training_set
+
+__all__ = [
+    "FrameResult",
+    "PlaceLabeler",
+    "PlaceModels",
+    "PlaceStream",
+    "fit_place_models",
+    "learn_prior",
+    "make_place_stream",
+    "training_set",
+]

@@ -1,0 +1,291 @@
+"""PLISS online (Algorithm 1 of the paper): change points, place labels, new places.
+
+Per frame:
+
+1. the frame's likelihood under every place model is computed once;
+2. the run-length filter (particles or exact) absorbs the frame; each hypothesis's DCM
+   parameter takes one online fixed-point step and its label distribution is multiplied by the
+   frame's likelihoods (:mod:`pliss.places.observation`);
+3. the MAP hypothesis's segment is tested against every place model (eq. 8, calibrated
+   thresholds, :mod:`pliss.places.novelty`); when all reject, a new label is created with the
+   segment's own DCM parameter and the label prior ``p(x | new label)``;
+4. a place found this way keeps learning from its segment until the segment ends; then its
+   model is frozen and its novelty thresholds are calibrated, so a revisit is recognised.
+
+Decisions where the paper is silent (documented in ``docs/architecture.md``): the novelty test
+runs on the MAP hypothesis only (once per frame, not once per particle) and needs a segment of
+``min_segment`` frames; when no label exists at all (unsupervised start) the first frame opens
+one. When a label is created, hypotheses whose segment lies inside the novel segment take the
+new-label prior; older, longer hypotheses give it the probability of their least likely label.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pliss._validation import as_generator, check_positive, check_probability
+from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCPD
+from pliss.errors import PlissInputError
+from pliss.places.models import PlaceModels
+from pliss.places.novelty import Calibration, calibrate, statistic
+from pliss.places.observation import PlaceObservationModel
+
+
+@dataclass(frozen=True)
+class FrameResult:
+    """PLISS's output for one frame.
+
+    Attributes
+    ----------
+    frame : int
+    label : str
+        MAP label of the MAP run length's segment.
+    p_label : float
+        Its probability.
+    label_names : tuple of str
+        Labels known at this frame (trained first, then ``new-1``, ``new-2``...).
+    distribution : (L,) float
+        The MAP run length's label distribution over ``label_names``.
+    marginal : (L,) float
+        The label distribution marginalised over run lengths.
+    cp_probability : float
+    map_run_length : int
+    new_place : bool
+        Whether a new label was created at this frame.
+    """
+
+    frame: int
+    label: str
+    p_label: float
+    label_names: tuple[str, ...]
+    distribution: np.ndarray
+    marginal: np.ndarray
+    cp_probability: float
+    map_run_length: int
+    new_place: bool
+
+    def to_record(self, t: float | None = None) -> dict:
+        """The RUN format's per-frame record (:mod:`pliss.io.run`)."""
+        return {
+            "frame": self.frame,
+            "t": t,
+            "label": self.label,
+            "p_label": self.p_label,
+            "cp_probability": self.cp_probability,
+            "map_run_length": self.map_run_length,
+            "new_place": self.new_place,
+            "distribution": dict(zip(self.label_names, map(float, self.distribution), strict=True)),
+        }
+
+
+class PlaceLabeler:
+    """Online place labeling of a histogram stream.
+
+    Parameters
+    ----------
+    places : PlaceModels, optional
+        Trained models (supervised). Without them PLISS runs unsupervised and ``alpha0`` is
+        required.
+    alpha0 : (D,) float, optional
+        Prior DCM parameter of a new segment; defaults to ``places.alpha0``.
+    expected_length : float
+        ``lambda`` of the constant hazard, in frames.
+    n_particles : int or None
+        Particles of the run-length filter; ``None`` runs the exact filter.
+    significance : float
+        Level of the novelty test.
+    new_label_prior : float
+        ``p(x = new | new label)``; the other labels share the rest equally.
+    min_segment : int
+        Frames a segment needs before it is tested for novelty.
+    keep_new_places : bool
+        Keep discovered places for later revisits (default) or forget them when their segment
+        ends.
+    frame_total : int, optional
+        Counts per histogram used by calibration; defaults to the models' or the first frame's.
+    calibration_replicates : int
+        Bootstrap draws per calibration.
+    prior_strength : float
+        See :class:`pliss.changepoint.DCMModel`.
+    rng : int or numpy.random.Generator
+    """
+
+    def __init__(
+        self,
+        *,
+        places: PlaceModels | None = None,
+        alpha0=None,
+        expected_length: float = 250.0,
+        n_particles: int | None = 100,
+        significance: float = 0.01,
+        new_label_prior: float = 0.75,
+        min_segment: int = 5,
+        keep_new_places: bool = True,
+        frame_total: int | None = None,
+        calibration_replicates: int = 500,
+        prior_strength: float = 1.0,
+        rng=None,
+    ):
+        if places is None and alpha0 is None:
+            raise PlissInputError("alpha0: unsupervised PLISS needs a prior (or trained places)")
+        alpha0 = places.alpha0 if alpha0 is None else np.asarray(alpha0, dtype=float)
+        self.significance = check_probability(significance, "significance")
+        self.new_label_prior = check_probability(new_label_prior, "new_label_prior")
+        self.min_segment = int(check_positive(min_segment, "min_segment", integer=True))
+        self.keep_new_places = keep_new_places
+        self.calibration_replicates = int(calibration_replicates)
+        self.rng = as_generator(rng)
+        self.segments = DCMModel(alpha0=alpha0, prior_strength=prior_strength)
+        label_alphas = np.zeros((0, alpha0.shape[0])) if places is None else places.alphas
+        if places is not None and places.dim != alpha0.shape[0]:
+            raise PlissInputError(f"alpha0: expected {places.dim} values, got {alpha0.shape[0]}")
+        self.model = PlaceObservationModel(self.segments, label_alphas)
+        self.label_names: list[str] = [] if places is None else list(places.names)
+        hazard = ConstantHazard(expected_length)
+        self.filter = (
+            ExactBOCPD(self.model, hazard)
+            if n_particles is None
+            else ParticleBOCPD(self.model, hazard, n_particles=n_particles, rng=self.rng)
+        )
+        self.frame_total = frame_total or (
+            int(places.frame_total) if places is not None and places.frame_total else None
+        )
+        self._calibrations: list[Calibration | None] = []
+        if places is not None:
+            self._calibrations = self._known_calibrations(places)
+        self._default: Calibration | None = None
+        self._discovering: tuple[int, int] | None = None  # (label index, segment start)
+        self._n_new = 0
+
+    # -- public ------------------------------------------------------------------------------
+    def update(self, histogram) -> FrameResult:
+        """Absorb one histogram ``(D,)`` and return the frame's labeling."""
+        x = self.model.check_sample(histogram)
+        if self.frame_total is None:
+            self.frame_total = max(int(x.sum()), 1)
+        self.model.set_frame(x)
+        step = self.filter.update(x)
+        t = step.t
+        best = self.filter.map_index
+        start = t - int(self.filter.run_lengths[best])
+        self._follow_discovery(best, start)
+        created = False
+        if self.model.n_labels == 0 or (
+            t - start + 1 >= self.min_segment and self._all_rejected(best, t - start + 1)
+        ):
+            created = self._discovering is None or self._discovering[1] != start
+            if created:
+                self._create_label(best, start, t)
+        labels = self.filter.states["labels"]
+        distribution = np.exp(labels[best])
+        weights = np.exp(self.filter.log_probs)
+        marginal = weights @ np.exp(labels)
+        k = int(np.argmax(distribution))
+        return FrameResult(
+            frame=t,
+            label=self.label_names[k],
+            p_label=float(distribution[k]),
+            label_names=tuple(self.label_names),
+            distribution=distribution,
+            marginal=marginal,
+            cp_probability=step.cp_probability,
+            map_run_length=step.map_run_length,
+            new_place=created,
+        )
+
+    def changepoints(self) -> np.ndarray:
+        """MAP segmentation of the frames so far."""
+        return self.filter.changepoints()
+
+    # -- novelty -----------------------------------------------------------------------------
+    def _known_calibrations(self, places: PlaceModels) -> list[Calibration | None]:
+        if places.thresholds is None or places.threshold_lengths is None:
+            return [None] * places.n_labels  # calibrated lazily, once the frame total is known
+        return [
+            Calibration(places.threshold_lengths, row, places.significance, np.nan)
+            for row in places.thresholds
+        ]
+
+    def _calibration(self, label: int) -> Calibration:
+        if self._calibrations[label] is None:
+            self._calibrations[label] = calibrate(
+                self.model.label_alphas[label],
+                self.segments,
+                total=self.frame_total,
+                significance=self.significance,
+                replicates=self.calibration_replicates,
+                rng=self.rng,
+            )
+        return self._calibrations[label]
+
+    def _default_calibration(self) -> Calibration:
+        if self._default is None:
+            self._default = calibrate(
+                self.segments.alpha0,
+                self.segments,
+                total=self.frame_total,
+                significance=self.significance,
+                replicates=self.calibration_replicates,
+                rng=self.rng,
+            )
+        return self._default
+
+    def _all_rejected(self, index: int, length: int) -> bool:
+        stats = statistic(self.segments, self.filter.states, index, self.model.label_alphas)
+        for label, value in enumerate(stats):
+            discovering = self._discovering is not None and self._discovering[0] == label
+            calibration = self._default_calibration() if discovering else self._calibration(label)
+            if value <= calibration.threshold(length):
+                return False
+        return True
+
+    # -- discovered places ---------------------------------------------------------------------
+    def _create_label(self, index: int, start: int, t: int) -> None:
+        states = self.filter.states
+        self._n_new += 1
+        self.label_names.append(f"new-{self._n_new}")
+        self.model.add_label(states["alpha"][index].copy())
+        self._calibrations.append(None)
+        old = states["labels"]
+        n_old = old.shape[1]
+        starts = t - self.filter.run_lengths
+        inside = starts >= start
+        column = old.min(axis=1, keepdims=True) if n_old else np.zeros((old.shape[0], 1))
+        labels = np.hstack([old, column])
+        if n_old:
+            prior = np.full(n_old + 1, np.log((1.0 - self.new_label_prior) / n_old))
+            prior[-1] = np.log(self.new_label_prior)
+        else:
+            prior = np.zeros(1)
+        labels[inside] = prior
+        labels -= np.logaddexp.reduce(labels, axis=1, keepdims=True)
+        states["labels"] = labels
+        self.filter.refresh_prior()
+        self._discovering = (len(self.label_names) - 1, start)
+
+    def _follow_discovery(self, index: int, start: int) -> None:
+        """Keep learning a discovered place while its segment lasts; freeze it after."""
+        if self._discovering is None:
+            return
+        label, discovery_start = self._discovering
+        if start == discovery_start:
+            self.model.set_label_alpha(label, self.filter.states["alpha"][index])
+            return
+        self._discovering = None
+        if not self.keep_new_places:
+            self._forget(label)
+        else:
+            self._calibrations[label] = None  # calibrated on its final model when next needed
+
+    def _forget(self, label: int) -> None:
+        states = self.filter.states
+        labels = np.delete(states["labels"], label, axis=1)
+        if labels.shape[1]:
+            labels -= np.logaddexp.reduce(labels, axis=1, keepdims=True)
+        states["labels"] = labels
+        self.model.label_alphas = np.delete(self.model.label_alphas, label, axis=0)
+        del self._calibrations[label]
+        del self.label_names[label]
+        self.filter.refresh_prior()

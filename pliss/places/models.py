@@ -1,0 +1,229 @@
+"""Place models: one DCM parameter per label, the prior ``alpha0``, and their file format.
+
+A place (or place category) is a Dirichlet compound multinomial over visual-word histograms
+(eq. 12 of the PLISS paper). Training fits one ``alpha`` per label by maximum likelihood
+(:func:`pliss.changepoint.polya.fit_alpha`, Newton or fixed point) and the prior ``alpha0`` that
+every new segment starts from on a sample of unlabeled histograms (the paper: 500 random images).
+
+File format (``.npz``, no pickled objects): ``format = "pliss-places"``, ``version = 1``,
+``names`` (L,) str, ``alphas`` (L, D) float, ``alpha0`` (D,) float, ``thresholds`` (L, M) float
+and ``threshold_lengths`` (M,) int (the calibrated novelty thresholds,
+:mod:`pliss.places.novelty`), ``significance`` float, ``frame_total`` float (typical counts per
+histogram), and ``meta`` (a JSON string of free-form provenance).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from pliss._validation import as_generator, check_array
+from pliss.changepoint.polya import PolyaStatistics, fit_alpha
+from pliss.errors import PlissInputError
+from pliss.io.atomic import save_npz
+
+FORMAT_NAME = "pliss-places"
+FORMAT_VERSION = 1
+EXCLUDED_LABELS = ("transition", "")
+ALPHA_FLOOR = 1e-3  # words a label never showed keep a little mass
+
+
+@dataclass(frozen=True)
+class PlaceModels:
+    """Trained place models.
+
+    Attributes
+    ----------
+    names : tuple of str
+        ``L`` label names.
+    alphas : (L, D) float
+        DCM parameter per label.
+    alpha0 : (D,) float
+        Prior parameter of a new segment.
+    thresholds : (L, M) float, optional
+        Calibrated novelty thresholds per label and segment length.
+    threshold_lengths : (M,) int, optional
+        The segment lengths (frames) of the threshold columns.
+    significance : float
+        Level the thresholds were calibrated at.
+    frame_total : float
+        Typical number of features per histogram (used by calibration).
+    meta : dict
+        Free-form provenance (feature kind, codebook, training files).
+    """
+
+    names: tuple[str, ...]
+    alphas: np.ndarray
+    alpha0: np.ndarray
+    thresholds: np.ndarray | None = None
+    threshold_lengths: np.ndarray | None = None
+    significance: float = 0.01
+    frame_total: float = 0.0
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def dim(self) -> int:
+        return int(self.alpha0.shape[0])
+
+    @property
+    def n_labels(self) -> int:
+        return len(self.names)
+
+    def with_thresholds(self, thresholds, lengths, significance) -> PlaceModels:
+        return replace(
+            self,
+            thresholds=np.asarray(thresholds, dtype=float),
+            threshold_lengths=np.asarray(lengths, dtype=np.int64),
+            significance=float(significance),
+        )
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the models to ``path`` (``.npz``), atomically."""
+        arrays = {
+            "format": np.array(FORMAT_NAME),
+            "version": np.array(FORMAT_VERSION),
+            "names": np.array(self.names, dtype=str),
+            "alphas": self.alphas,
+            "alpha0": self.alpha0,
+            "significance": np.array(self.significance),
+            "frame_total": np.array(self.frame_total),
+            "meta": np.array(json.dumps(self.meta)),
+        }
+        if self.thresholds is not None:
+            arrays["thresholds"] = self.thresholds
+            arrays["threshold_lengths"] = self.threshold_lengths
+        save_npz(path, **arrays)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> PlaceModels:
+        """Read models written by :meth:`save`; a corrupt or foreign file raises clearly."""
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                fields = {key: data[key] for key in data.files}
+        except (OSError, ValueError, EOFError) as exc:
+            raise PlissInputError(f"cannot read place models ({exc})", source=str(path)) from None
+        if str(fields.get("format", "")) != FORMAT_NAME:
+            raise PlissInputError(
+                f"field 'format': expected {FORMAT_NAME!r}, got {fields.get('format')!r}",
+                source=str(path),
+            )
+        for key in ("names", "alphas", "alpha0"):
+            if key not in fields:
+                raise PlissInputError(f"missing field {key!r}", source=str(path))
+        names = tuple(str(n) for n in fields["names"])
+        alphas = check_array(fields["alphas"], "alphas", ndim=2, source=str(path))
+        alpha0 = check_array(fields["alpha0"], "alpha0", ndim=1, source=str(path))
+        if alphas.shape != (len(names), alpha0.shape[0]):
+            raise PlissInputError(
+                f"field 'alphas': expected shape ({len(names)}, {alpha0.shape[0]}) for "
+                f"{len(names)} names, got {alphas.shape}",
+                source=str(path),
+            )
+        if np.any(alphas <= 0) or np.any(alpha0 <= 0):
+            raise PlissInputError("fields 'alphas'/'alpha0': expected values > 0", source=str(path))
+        try:
+            meta = json.loads(str(fields.get("meta", "{}")))
+        except json.JSONDecodeError:
+            raise PlissInputError("field 'meta': not valid JSON", source=str(path)) from None
+        return cls(
+            names=names,
+            alphas=alphas,
+            alpha0=alpha0,
+            thresholds=fields.get("thresholds"),
+            threshold_lengths=fields.get("threshold_lengths"),
+            significance=float(fields.get("significance", 0.01)),
+            frame_total=float(fields.get("frame_total", 0.0)),
+            meta=meta,
+        )
+
+
+def check_histograms(
+    histograms, name: str = "histograms", dim: int | None = None, source: str | None = None
+) -> np.ndarray:
+    """Validate ``(T, D)`` non-negative whole-number histograms; returns int64."""
+    histograms = check_array(
+        histograms, name, ndim=2, nonnegative=True, integral=True, source=source
+    )
+    if dim is not None and histograms.shape[1] != dim:
+        raise PlissInputError(
+            f"{name}: expected histograms of {dim} bins (the place models' width), got "
+            f"{histograms.shape[1]}",
+            source=source,
+        )
+    return histograms.astype(np.int64)
+
+
+def learn_prior(histograms, *, method: str = "newton", max_iter: int = 500) -> np.ndarray:
+    """The prior ``alpha0``: a DCM fitted to a sample of (unlabeled) histograms."""
+    histograms = check_histograms(histograms)
+    fit = fit_alpha(
+        PolyaStatistics.from_histograms(histograms), method=method, max_iter=max_iter, tol=1e-8
+    )
+    return np.maximum(fit.alpha, ALPHA_FLOOR)
+
+
+def fit_place_models(
+    histograms,
+    labels,
+    *,
+    prior_sample: int = 500,
+    include: tuple[str, ...] | None = None,
+    method: str = "newton",
+    max_iter: int = 500,
+    rng=None,
+) -> PlaceModels:
+    """Fit one DCM per label and the prior ``alpha0`` from labeled histograms.
+
+    Parameters
+    ----------
+    histograms : (T, D) int
+    labels : (T,) str
+        Frames labeled ``transition`` or empty are left out unless ``include`` names them.
+    prior_sample : int
+        The prior is fitted to this many frames drawn at random (all when fewer).
+    include : tuple of str, optional
+        Labels to keep even though they are excluded by default.
+    method : {"newton", "fixed-point"}
+    rng : int or numpy.random.Generator, optional
+        Seed of the prior's sample.
+
+    Returns
+    -------
+    PlaceModels
+    """
+    histograms = check_histograms(histograms)
+    labels = np.asarray(labels).astype(str)
+    if labels.shape != (histograms.shape[0],):
+        raise PlissInputError(
+            f"labels: expected {histograms.shape[0]} labels (one per histogram), got "
+            f"{labels.shape[0] if labels.ndim else 0}"
+        )
+    keep_always = set(include or ())
+    names = sorted({lab for lab in labels if lab not in EXCLUDED_LABELS or lab in keep_always})
+    if not names:
+        raise PlissInputError("labels: no frame carries a label to train on")
+    rng = as_generator(rng)
+    sample = rng.choice(histograms.shape[0], min(prior_sample, histograms.shape[0]), replace=False)
+    alpha0 = learn_prior(histograms[np.sort(sample)], method=method, max_iter=max_iter)
+    alphas = []
+    for name in names:
+        rows = histograms[labels == name]
+        fit = fit_alpha(
+            PolyaStatistics.from_histograms(rows),
+            method=method,
+            max_iter=max_iter,
+            tol=1e-8,
+            alpha_init=alpha0 * 1.0,
+        )
+        alphas.append(np.maximum(fit.alpha, ALPHA_FLOOR))
+    return PlaceModels(
+        names=tuple(names),
+        alphas=np.array(alphas),
+        alpha0=alpha0,
+        frame_total=float(np.median(histograms.sum(axis=1))),
+    )

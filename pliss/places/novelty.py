@@ -1,0 +1,133 @@
+"""The likelihood-ratio novelty test (eq. 8 of the PLISS paper) and its calibration.
+
+For the current segment ``y^c`` and a place model ``alpha_l`` the statistic is::
+
+    -2 ln R = 2 [ log p(y^c | alpha_hat) - log p(y^c | alpha_l) ]
+
+with ``alpha_hat`` the segment's own (online, regularised) DCM parameter, the one the
+change-point filter already keeps (:class:`pliss.changepoint.DCMModel`), and both
+log-likelihoods summed over the segment's histograms from its sufficient statistics.
+
+Calibration
+-----------
+The paper compares the statistic with a chi-square of ``k - 1`` degrees of freedom (``k`` the
+number of words). At the dimensions PLISS uses (1,024 words and more, a few hundred features a
+frame) that approximation does not hold: most bins are empty or hold one count, ``alpha_hat``
+is a regularised online estimate rather than the maximum-likelihood one, and the segment is
+short. Measured on segments drawn from the tested model itself, the chi-square threshold
+rejects almost never (the statistic is far below ``k - 1``), so novelty would go unseen.
+PLISS therefore calibrates the threshold by a parametric bootstrap: it draws ``replicates``
+segments from each place model, runs the same online estimator over them, and takes the
+``1 - significance`` quantile of the statistic at each segment length in ``lengths``. Between
+lengths the threshold is interpolated linearly, beyond the last it is held. The false-rejection
+rate on fresh draws then matches the significance (tested).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import chi2
+
+from pliss._validation import as_generator
+from pliss.changepoint import DCMModel
+
+DEFAULT_LENGTHS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)
+
+
+def simulate_dcm(alpha: np.ndarray, n_docs: int, total: int, rng: np.random.Generator):
+    """``(n_docs, W)`` histograms of ``total`` counts each drawn from ``DCM(alpha)``."""
+    theta = rng.gamma(alpha[None, :].repeat(n_docs, axis=0))
+    theta /= theta.sum(axis=1, keepdims=True)
+    return np.vstack([rng.multinomial(total, p) for p in theta])
+
+
+def null_statistics(
+    alpha: np.ndarray,
+    model: DCMModel,
+    *,
+    total: int,
+    lengths=DEFAULT_LENGTHS,
+    replicates: int = 500,
+    rng=None,
+) -> np.ndarray:
+    """Draws of the statistic under the null ``segment ~ DCM(alpha)``.
+
+    Returns
+    -------
+    (replicates, len(lengths)) float
+        Column ``k`` holds the statistic after ``lengths[k]`` frames.
+    """
+    rng = as_generator(rng)
+    lengths = sorted(int(m) for m in lengths)
+    # The same estimator with a wider dense part: independent replicates share no tail
+    # entries, so a wide cap is faster here (the cap never changes the result).
+    model = DCMModel(
+        alpha0=model.alpha0,
+        prior_strength=model.prior_strength,
+        n_iter=model.n_iter,
+        cap=max(model.cap, 32),
+    )
+    state = model.take(model.prior_state(), np.zeros(replicates, dtype=np.int64))
+    out = np.empty((replicates, len(lengths)))
+    column = 0
+    for frame in range(1, lengths[-1] + 1):
+        state = model.update(state, simulate_dcm(alpha, replicates, total, rng))
+        if frame == lengths[column]:
+            own = model.segment_log_likelihoods(state, state["alpha"])
+            out[:, column] = 2.0 * (own - model.segment_log_likelihoods(state, alpha))
+            column += 1
+    return out
+
+
+def statistic(model: DCMModel, state: dict, index: int, alphas: np.ndarray) -> np.ndarray:
+    """``-2 ln R`` of hypothesis ``index``'s segment against each row of ``alphas``; ``(L,)``."""
+    own = model.segment_log_likelihood(state, index, state["alpha"][index][None, :])[0]
+    return 2.0 * (own - model.segment_log_likelihood(state, index, alphas))
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Calibrated thresholds of one place model.
+
+    Attributes
+    ----------
+    lengths : (M,) int
+        Segment lengths in frames.
+    thresholds : (M,) float
+        Reject when the statistic exceeds ``thresholds`` at the segment's length.
+    significance : float
+    chi_square_threshold : float
+        The paper's uncorrected threshold, for reference.
+    """
+
+    lengths: np.ndarray
+    thresholds: np.ndarray
+    significance: float
+    chi_square_threshold: float
+
+    def threshold(self, length: int) -> float:
+        return float(np.interp(length, self.lengths, self.thresholds))
+
+
+def calibrate(
+    alpha: np.ndarray,
+    model: DCMModel,
+    *,
+    total: int,
+    significance: float = 0.01,
+    lengths=DEFAULT_LENGTHS,
+    replicates: int = 500,
+    rng=None,
+) -> Calibration:
+    """Bootstrap thresholds of the novelty test for place model ``alpha`` (module docstring)."""
+    draws = null_statistics(
+        alpha, model, total=total, lengths=lengths, replicates=replicates, rng=rng
+    )
+    return Calibration(
+        lengths=np.array(sorted(int(m) for m in lengths)),
+        thresholds=np.quantile(draws, 1.0 - significance, axis=0),
+        significance=float(significance),
+        chi_square_threshold=float(chi2.ppf(1.0 - significance, alpha.shape[0] - 1)),
+    )

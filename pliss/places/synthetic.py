@@ -1,0 +1,118 @@
+"""Synthetic histogram streams with ground truth, shared by tests, docs and benchmarks.
+
+Places are DCMs over ``dim`` words: each place's word distribution mixes a distribution shared
+by the whole world with one of its own (so places overlap, as real rooms do), and its precision
+sets how much frames of one place vary. A tour visits places for random dwell times, revisits
+trained places, and enters places no model was trained on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pliss._validation import as_generator
+
+
+@dataclass(frozen=True)
+class PlaceStream:
+    """A synthetic stream and its truth.
+
+    Attributes
+    ----------
+    histograms : (T, D) int64
+    labels : (T,) str
+        Place name per frame (``place-k`` for trained places, ``unseen-k`` for the others).
+    changepoints : (K,) int
+        First frame of every visit but the first.
+    alphas : dict
+        Place name -> ``(D,)`` DCM parameter.
+    world : (D,) float
+        The shared word distribution (its scaled version is a natural ``alpha0``).
+    """
+
+    histograms: np.ndarray
+    labels: np.ndarray
+    changepoints: np.ndarray
+    alphas: dict
+    world: np.ndarray
+
+
+def place_alphas(
+    names, *, dim: int, precision: float, sharing: float, rng
+) -> tuple[dict, np.ndarray]:
+    """DCM parameters of places that share ``sharing`` of their word mass with the world."""
+    world = rng.dirichlet(np.full(dim, 0.5))
+    alphas = {}
+    for name in names:
+        own = rng.dirichlet(np.full(dim, 0.2))
+        alphas[name] = precision * (sharing * world + (1.0 - sharing) * own) + 1e-3
+    return alphas, world
+
+
+def sample_histograms(alpha: np.ndarray, n: int, total: int, rng) -> np.ndarray:
+    """``(n, D)`` histograms of ``total`` counts from ``DCM(alpha)``."""
+    theta = rng.gamma(np.broadcast_to(alpha, (n, alpha.shape[0])))
+    theta /= theta.sum(axis=1, keepdims=True)
+    return np.vstack([rng.multinomial(total, p) for p in theta]).astype(np.int64)
+
+
+def make_place_stream(
+    *,
+    n_known: int = 5,
+    n_unseen: int = 2,
+    dim: int = 1024,
+    frame_total: int = 1200,
+    n_visits: int = 20,
+    dwell=(60, 200),
+    precision: float = 400.0,
+    sharing: float = 0.5,
+    rng=None,
+) -> PlaceStream:
+    """A tour over ``n_known`` trained and ``n_unseen`` unseen places.
+
+    Every unseen place is visited once, after every trained place has been visited; trained
+    places are revisited. Consecutive visits are to different places.
+    """
+    rng = as_generator(rng)
+    known = [f"place-{k}" for k in range(n_known)]
+    unseen = [f"unseen-{k}" for k in range(n_unseen)]
+    alphas, world = place_alphas(
+        known + unseen, dim=dim, precision=precision, sharing=sharing, rng=rng
+    )
+    order = list(rng.permutation(known))
+    while len(order) < n_visits - n_unseen:
+        choice = known[rng.integers(n_known)]
+        if choice != order[-1]:
+            order.append(choice)
+    for name in unseen:  # unseen places enter after the first tour, between known ones
+        slot = int(rng.integers(n_known, len(order)))
+        order.insert(slot, name)
+    for k in range(1, len(order)):  # keep neighbours distinct after the insertions
+        if order[k] == order[k - 1]:
+            order[k] = next(
+                n for n in known if n not in (order[k - 1], order[min(k + 1, len(order) - 1)])
+            )
+    lengths = rng.integers(dwell[0], dwell[1] + 1, len(order))
+    histograms = np.vstack(
+        [
+            sample_histograms(alphas[name], int(m), frame_total, rng)
+            for name, m in zip(order, lengths, strict=True)
+        ]
+    )
+    labels = np.repeat(np.array(order, dtype=str), lengths)
+    return PlaceStream(histograms, labels, np.cumsum(lengths)[:-1], alphas, world)
+
+
+def training_set(
+    stream: PlaceStream, *, per_place: int = 100, frame_total: int | None = None, rng=None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Fresh labeled histograms of the trained places (``place-k``) of ``stream``."""
+    rng = as_generator(rng)
+    total = frame_total or int(np.median(stream.histograms.sum(axis=1)))
+    names = [n for n in stream.alphas if n.startswith("place-")]
+    histograms = np.vstack(
+        [sample_histograms(stream.alphas[n], per_place, total, rng) for n in names]
+    )
+    return histograms, np.repeat(np.array(names, dtype=str), per_place)
