@@ -6,9 +6,10 @@ and renders any number of poses. Per pose:
 * **colour**: textured surfaces times baked light (pyrender's flat mode: no per-pixel lighting,
   which keeps software rendering fast), glass blended over what lies behind it, optional
   sensor noise and blur;
-* **semantic**: every non-glass surface drawn in a colour that encodes the id of the room it
-  faces (pyrender's segmentation mode: exact colours, no multisampling); pixels showing no
-  room (the sky or ground seen through a window) are ``-1``;
+* **semantic**: every non-glass surface drawn flat, untextured, in a colour that encodes the
+  id of the room it faces and its kind (wall, floor, ceiling, furniture); one sample per
+  pixel and no blending, so every pixel holds exactly one label; pixels showing no room (the
+  sky or ground seen through a window) are ``-1``;
 * **depth**: from the same pass, metres along the optical axis, 0 where nothing was drawn.
   Glass is not in it, so the depth is that of what the camera sees through glass.
 
@@ -170,7 +171,6 @@ class HomeRenderer:
         self._noise_seed = int(rng.integers(2**62))
         self._scene, self._colour_nodes, self._seg_nodes = self._build_scene(
             surfaces, textures, texture_size, rng)
-        self._seg_map = {node: encode_labels(*key) for node, key in self._seg_nodes.items()}
         try:
             self._renderer = self._pyrender.OffscreenRenderer(self.camera.width, self.camera.height)
         except Exception as exc:  # the GL stack's own errors vary by backend and driver
@@ -203,13 +203,12 @@ class HomeRenderer:
         pr = self._pyrender
         scene = pr.Scene(bg_color=(*SKY, 1.0), ambient_light=(1.0, 1.0, 1.0))
         by_material: dict[tuple[int, str], list] = {}
-        by_room: dict[tuple[int, int], list] = {}
+        by_room: dict[int, list] = {}
         for surface in surfaces:
             # One node per (room, material): rooms the camera cannot see are skipped whole.
             by_material.setdefault((surface.room_id, surface.material), []).append(surface)
             if surface.room_id >= 0 and not surface.glass:
-                kind = SURFACE_KINDS.index(surface.material.split(":")[0])
-                by_room.setdefault((surface.room_id, kind), []).append(surface)
+                by_room.setdefault(surface.room_id, []).append(surface)
         images: dict[TextureSpec, object] = {}
         colour_nodes = {}
         for (room_id, material), group in sorted(by_material.items()):
@@ -235,14 +234,20 @@ class HomeRenderer:
                 texcoord_0=(np.concatenate([s.uv for s in group]) / scale).astype(np.float32),
                 color_0=colours, indices=_merged_faces(group), material=pr_material)
             colour_nodes[scene.add(pr.Mesh([primitive]))] = room_id
+        # The semantic pass: one node per room, its labels in vertex colours drawn flat and
+        # untextured (one sample per pixel, no blending: every pixel gets exactly one label).
         seg_nodes = {}
-        for key, group in sorted(by_room.items()):
+        label_material = pr.MetallicRoughnessMaterial(baseColorFactor=(1.0, 1.0, 1.0, 1.0))
+        for room_id, group in sorted(by_room.items()):
+            labels = [np.broadcast_to(np.append(encode_labels(room_id, _kind(s)) / 255.0, 1.0),
+                                      (len(s.vertices), 4)) for s in group]
             primitive = pr.Primitive(
                 positions=np.concatenate([s.vertices for s in group]).astype(np.float32),
-                indices=_merged_faces(group))
+                color_0=np.concatenate(labels).astype(np.float32),
+                indices=_merged_faces(group), material=label_material)
             mesh = pr.Mesh([primitive])
             mesh.is_visible = False
-            seg_nodes[scene.add(mesh)] = key
+            seg_nodes[scene.add(mesh)] = room_id
         camera = pr.IntrinsicsCamera(fx=self.camera.focal, fy=self.camera.focal,
                                      cx=self.camera.width / 2, cy=self.camera.height / 2,
                                      znear=cam.Z_NEAR, zfar=cam.Z_FAR)
@@ -279,17 +284,20 @@ class HomeRenderer:
         pr = self._pyrender
         self._scene.set_pose(self._camera_node, cam.gl_camera_pose(pose, self.camera))
         rooms = self._visible(pose)
-        drawn = {node: colour for node, colour in self._seg_map.items()
-                 if rooms is None or self._seg_nodes[node][0] in rooms}
+        drawn = [node for node, room_id in self._seg_nodes.items()
+                 if rooms is None or room_id in rooms]
+        for node in self._colour_nodes:
+            node.mesh.is_visible = False
         for node in drawn:
             node.mesh.is_visible = True
+        self._scene.bg_color = np.zeros(4)  # label 0: nothing drawn
         try:
-            seg, depth = self._renderer.render(self._scene, flags=pr.RenderFlags.SEG,
-                                               seg_node_map=drawn)
+            seg, depth = self._renderer.render(self._scene, flags=pr.RenderFlags.FLAT)
         finally:
+            self._scene.bg_color = np.array([*SKY, 1.0])
             for node in drawn:
                 node.mesh.is_visible = False
-        return (np.array(depth, dtype=np.float32), *decode_labels(seg))
+        return (np.array(depth, dtype=np.float32), *decode_labels(seg[..., :3]))
 
     def _sensor(self, color: np.ndarray, frame: int) -> np.ndarray:
         if self.blur_sigma > 0:
@@ -381,6 +389,10 @@ def _cache_programs_per_renderer(offscreen) -> None:
         return programs[key]
 
     cache.get_program = get_program
+
+
+def _kind(surface) -> int:
+    return SURFACE_KINDS.index(surface.material.split(":")[0])
 
 
 def _sampler(pr):
