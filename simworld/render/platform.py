@@ -191,27 +191,10 @@ def load_pyrender(backend: str = "auto", *, probe: Callable[[str], str | None] |
         raise BackendUnavailableError(
             f"backend: cannot import pyrender ({exc}); {INSTALL_HINT}"
         ) from None
-    _single_sample_framebuffers(pyrender.renderer)
+    from simworld.render.pyrender_fixes import single_sample_framebuffers
+
+    single_sample_framebuffers(pyrender.renderer)
     return pyrender, name
-
-
-def _single_sample_framebuffers(renderer_module) -> None:
-    """Give pyrender's offscreen framebuffers one sample per pixel instead of four.
-
-    pyrender renders EGL frames into a 4x multisampled framebuffer (OSMesa has none). In
-    software that costs a large share of the frame, and it makes the two backends' images
-    differ; with one sample both draw the same pixels. Idempotent; pyrender is only driven by
-    simworld.render in this process.
-    """
-    original = renderer_module.glRenderbufferStorageMultisample
-    if getattr(original, "_single_sample", False):
-        return
-
-    def storage(target, samples, internal_format, width, height):
-        return original(target, 0, internal_format, width, height)
-
-    storage._single_sample = True
-    renderer_module.glRenderbufferStorageMultisample = storage
 
 
 def _library_check(name: str) -> str | None:

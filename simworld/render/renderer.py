@@ -40,6 +40,11 @@ from simworld.render.meshes import (
     ceiling_heights,
 )
 from simworld.render.platform import INSTALL_HINT, BackendUnavailableError, load_pyrender
+from simworld.render.pyrender_fixes import (
+    cache_programs_per_renderer,
+    fix_draw_order,
+    keep_egl_display,
+)
 from simworld.render.textures import TextureSpec, make_texture
 from simworld.render.visibility import home_portals, view_half_angle, visible_rooms
 
@@ -178,14 +183,8 @@ class HomeRenderer:
                 f"backend {self.backend!r}: cannot create an offscreen context ({exc}); "
                 + INSTALL_HINT
             ) from None
-        _cache_programs_per_renderer(self._renderer)
-        # pyrender draws opaque nodes in the iteration order of a set (memory addresses), so
-        # where two surfaces tie in depth (a wall meeting the ceiling) the winner would vary
-        # between runs. A fixed order makes the pixels a function of the seed alone.
-        order = [*self._colour_nodes, *self._seg_nodes]
-        glass = [n for n in order if n.mesh.is_transparent]
-        self._draw_order = [n for n in order if not n.mesh.is_transparent] + glass
-        self._renderer._renderer._sorted_mesh_nodes = lambda scene: self._draw_order
+        cache_programs_per_renderer(self._renderer)
+        fix_draw_order(self._renderer, [*self._colour_nodes, *self._seg_nodes])
         _LIVE[self.backend] += 1
         _OPEN.add(self)
 
@@ -322,7 +321,7 @@ class HomeRenderer:
         if getattr(self, "_renderer", None) is not None:
             _LIVE[self.backend] -= 1
             if self.backend == "egl" and _LIVE["egl"] > 0:
-                _keep_egl_display(self._renderer)
+                keep_egl_display(self._renderer)
             self._renderer.delete()
             self._renderer = None
 
@@ -347,48 +346,6 @@ def _close_open_renderers() -> None:
     # Free GL contexts before the interpreter tears PyOpenGL down (else it prints noise).
     for renderer in list(_OPEN):
         renderer.close()
-
-
-def _keep_egl_display(offscreen) -> None:
-    """Make ``offscreen.delete()`` destroy its EGL context but keep the display initialised.
-
-    pyrender terminates the EGL display when a renderer is deleted, and all renderers of a
-    process share that display: terminating it would break the others still open.
-    """
-    platform = offscreen._platform
-
-    def delete_context():
-        from OpenGL.EGL import eglDestroyContext
-
-        if platform._egl_context is not None:
-            eglDestroyContext(platform._egl_display, platform._egl_context)
-        platform._egl_context = None
-        platform._egl_display = None
-
-    platform.delete_context = delete_context
-
-
-def _cache_programs_per_renderer(offscreen) -> None:
-    """Key pyrender's shader cache without the GL context handle.
-
-    pyrender keys compiled programs by ``OpenGL.contextdata.getContext()``; under OSMesa that
-    returns a fresh ctypes object on every call, so every draw recompiled its shaders (about
-    five times slower). Each renderer owns one context and one cache, so the handle adds
-    nothing to the key.
-    """
-    cache = offscreen._renderer._program_cache
-    compile_program = cache.get_program
-    programs: dict[tuple, object] = {}
-
-    def get_program(vertex_shader, fragment_shader, geometry_shader=None, defines=None):
-        key = (vertex_shader, fragment_shader, geometry_shader,
-               tuple(sorted((defines or {}).items())))
-        if key not in programs:
-            programs[key] = compile_program(vertex_shader, fragment_shader,
-                                            geometry_shader=geometry_shader, defines=defines)
-        return programs[key]
-
-    cache.get_program = get_program
 
 
 def _kind(surface) -> int:
