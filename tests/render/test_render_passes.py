@@ -166,3 +166,13 @@ def test_simworld_feature_visibility_agrees_with_the_depth_pass(gl_backend):
     # on its stand, wall cabinets), which the geometric test does not know.
     assert seen > 100
     assert agree / seen > 0.95  # 0.99 here; a pitch of the wrong sign gives 0.62
+
+
+def test_several_renderers_open_at_once(gl_backend, small_camera):
+    first = HomeRenderer(two_room_home(), small_camera, backend=gl_backend, rng=0)
+    second = HomeRenderer(box_home(), small_camera, backend=gl_backend, rng=0)
+    before = first.render_color((1.0, 1.0, 0.3))
+    second.close()  # closing one must leave the other's GL context working
+    np.testing.assert_array_equal(first.render_color((1.0, 1.0, 0.3)), before)
+    first.close()
+    first.close()  # idempotent
