@@ -259,8 +259,9 @@ class HomeRenderer:
 
         ``frame`` seeds this frame's sensor noise, so any frame can be re-rendered alone.
         """
-        depth, room_ids, surfaces = self.render_semantic(pose)
-        return RenderResult(self.render_color(pose, frame=frame), depth, room_ids, surfaces)
+        rooms = self._visible(pose)  # once for both passes
+        depth, room_ids, surfaces = self._semantic(pose, rooms)
+        return RenderResult(self._color(pose, frame, rooms), depth, room_ids, surfaces)
 
     def _visible(self, pose) -> set[int] | None:
         if not self.cull:
@@ -269,20 +270,24 @@ class HomeRenderer:
 
     def render_color(self, pose, *, frame: int = 0) -> np.ndarray:
         """Only the colour pass: ``(H, W, 3)`` uint8."""
+        return self._color(pose, frame, self._visible(pose))
+
+    def render_semantic(self, pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Depth ``(H, W)`` float32 metres, room ids ``(H, W)`` int32 and surface kinds
+        ``(H, W)`` int8 (both -1 where nothing was drawn)."""
+        return self._semantic(pose, self._visible(pose))
+
+    def _color(self, pose, frame: int, rooms: set[int] | None) -> np.ndarray:
         pr = self._pyrender
         self._scene.set_pose(self._camera_node, cam.gl_camera_pose(pose, self.camera))
-        rooms = self._visible(pose)
         for node, room_id in self._colour_nodes.items():
             node.mesh.is_visible = rooms is None or room_id < 0 or room_id in rooms
         color, _ = self._renderer.render(self._scene, flags=pr.RenderFlags.FLAT)
         return self._sensor(np.array(color[..., :3]), frame)
 
-    def render_semantic(self, pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Depth ``(H, W)`` float32 metres, room ids ``(H, W)`` int32 and surface kinds
-        ``(H, W)`` int8 (both -1 where nothing was drawn)."""
+    def _semantic(self, pose, rooms: set[int] | None):
         pr = self._pyrender
         self._scene.set_pose(self._camera_node, cam.gl_camera_pose(pose, self.camera))
-        rooms = self._visible(pose)
         drawn = [node for node, room_id in self._seg_nodes.items()
                  if rooms is None or room_id in rooms]
         for node in self._colour_nodes:
