@@ -132,9 +132,20 @@ class PolyaStatistics:
     def from_histograms(cls, histograms: np.ndarray, *, cap: int = DEFAULT_CAP) -> PolyaStatistics:
         """Statistics of ``(M, W)`` count histograms."""
         histograms = check_array(histograms, "histograms", ndim=2, nonnegative=True, integral=True)
+        histograms = histograms.astype(np.int64)
         stats = cls(dim=histograms.shape[1], cap=cap)
-        for row in histograms.astype(np.int64):
-            stats.add(row)
+        stats.n_docs = histograms.shape[0]
+        for j in range(cap):
+            stats.exceed[:, j] = (histograms > j).sum(axis=0)
+        rows, words = np.nonzero(histograms >= cap)
+        if rows.size:
+            keys, mult = np.unique(
+                np.column_stack([words, histograms[rows, words]]), axis=0, return_counts=True
+            )
+            stats.tail = {(int(w), int(k)): int(m) for (w, k), m in zip(keys, mult, strict=True)}
+        totals, mult = np.unique(histograms.sum(axis=1), return_counts=True)
+        stats.totals = {int(n): int(m) for n, m in zip(totals, mult, strict=True)}
+        stats.log_coefficient = float(log_multinomial_coefficient(histograms).sum())
         return stats
 
     def add(self, counts: np.ndarray) -> None:

@@ -29,7 +29,7 @@ from pliss._validation import as_generator, check_positive, check_probability
 from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCPD
 from pliss.errors import PlissInputError
 from pliss.places.models import PlaceModels
-from pliss.places.novelty import Calibration, calibrate, statistic
+from pliss.places.novelty import DEFAULT_LENGTHS, Calibration, calibrate, statistic
 from pliss.places.observation import PlaceObservationModel
 
 
@@ -121,7 +121,7 @@ class PlaceLabeler:
         n_particles: int | None = 100,
         significance: float = 0.01,
         new_label_prior: float = 0.75,
-        min_segment: int = 5,
+        min_segment: int = 6,
         keep_new_places: bool = True,
         frame_total: int | None = None,
         calibration_replicates: int = 500,
@@ -153,9 +153,17 @@ class PlaceLabeler:
             int(places.frame_total) if places is not None and places.frame_total else None
         )
         self._calibrations: list[Calibration | None] = []
+        self._train_counts: list[int | None] = []
         if places is not None:
             self._calibrations = self._known_calibrations(places)
+            self._train_counts = (
+                list(map(int, places.train_counts))
+                if places.train_counts is not None
+                else [None] * places.n_labels
+            )
         self._default: Calibration | None = None
+        self._test_lengths = set(DEFAULT_LENGTHS)
+        self._last_rejection: tuple[int, int] | None = None
         self._discovering: tuple[int, int] | None = None  # (label index, segment start)
         self._n_new = 0
 
@@ -172,12 +180,18 @@ class PlaceLabeler:
         start = t - int(self.filter.run_lengths[best])
         self._follow_discovery(best, start)
         created = False
-        if self.model.n_labels == 0 or (
-            t - start + 1 >= self.min_segment and self._all_rejected(best, t - start + 1)
-        ):
-            created = self._discovering is None or self._discovering[1] != start
-            if created:
-                self._create_label(best, start, t)
+        length = t - start + 1
+        if self.model.n_labels == 0:
+            created = True
+        elif self._is_test_length(length) and self._all_rejected(best, length):
+            # Two rejections in a row of the same segment (at consecutive test lengths) make a
+            # new place: a single test at 1% per length would fire on every few known visits.
+            created = self._last_rejection == (start, self._previous_test_length(length))
+            self._last_rejection = (start, length)
+        if created and (self._discovering is None or self._discovering[1] != start):
+            self._create_label(best, start, t)
+        else:
+            created = False
         labels = self.filter.states["labels"]
         distribution = np.exp(labels[best])
         weights = np.exp(self.filter.log_probs)
@@ -232,6 +246,15 @@ class PlaceLabeler:
             )
         return self._default
 
+    def _is_test_length(self, length: int) -> bool:
+        """Segments are tested at the calibrated lengths from ``min_segment`` on: a handful of
+        tests per segment, so false alarms do not add up over its frames."""
+        return length >= self.min_segment and length in self._test_lengths
+
+    def _previous_test_length(self, length: int) -> int:
+        earlier = [m for m in self._test_lengths if self.min_segment <= m < length]
+        return max(earlier) if earlier else -1
+
     def _all_rejected(self, index: int, length: int) -> bool:
         stats = statistic(self.segments, self.filter.states, index, self.model.label_alphas)
         for label, value in enumerate(stats):
@@ -248,6 +271,7 @@ class PlaceLabeler:
         self.label_names.append(f"new-{self._n_new}")
         self.model.add_label(states["alpha"][index].copy())
         self._calibrations.append(None)
+        self._train_counts.append(None)
         old = states["labels"]
         n_old = old.shape[1]
         starts = t - self.filter.run_lengths
@@ -276,8 +300,9 @@ class PlaceLabeler:
         self._discovering = None
         if not self.keep_new_places:
             self._forget(label)
-        else:
-            self._calibrations[label] = None  # calibrated on its final model when next needed
+        else:  # calibrated on its final model, fitted to the segment, when next needed
+            self._calibrations[label] = None
+            self._train_counts[label] = self.filter.t - discovery_start
 
     def _forget(self, label: int) -> None:
         states = self.filter.states
@@ -287,5 +312,6 @@ class PlaceLabeler:
         states["labels"] = labels
         self.model.label_alphas = np.delete(self.model.label_alphas, label, axis=0)
         del self._calibrations[label]
+        del self._train_counts[label]
         del self.label_names[label]
         self.filter.refresh_prior()

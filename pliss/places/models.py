@@ -9,7 +9,8 @@ File format (``.npz``, no pickled objects): ``format = "pliss-places"``, ``versi
 ``names`` (L,) str, ``alphas`` (L, D) float, ``alpha0`` (D,) float, ``thresholds`` (L, M) float
 and ``threshold_lengths`` (M,) int (the calibrated novelty thresholds,
 :mod:`pliss.places.novelty`), ``significance`` float, ``frame_total`` float (typical counts per
-histogram), and ``meta`` (a JSON string of free-form provenance).
+histogram), ``train_counts`` (L,) int (training histograms per label), and ``meta`` (a JSON
+string of free-form provenance).
 """
 
 from __future__ import annotations
@@ -52,6 +53,8 @@ class PlaceModels:
         Level the thresholds were calibrated at.
     frame_total : float
         Typical number of features per histogram (used by calibration).
+    train_counts : (L,) int, optional
+        Histograms each label was fitted to (used by calibration).
     meta : dict
         Free-form provenance (feature kind, codebook, training files).
     """
@@ -63,6 +66,7 @@ class PlaceModels:
     threshold_lengths: np.ndarray | None = None
     significance: float = 0.01
     frame_total: float = 0.0
+    train_counts: np.ndarray | None = None
     meta: dict = field(default_factory=dict)
 
     @property
@@ -93,6 +97,8 @@ class PlaceModels:
             "frame_total": np.array(self.frame_total),
             "meta": np.array(json.dumps(self.meta)),
         }
+        if self.train_counts is not None:
+            arrays["train_counts"] = np.asarray(self.train_counts, dtype=np.int64)
         if self.thresholds is not None:
             arrays["thresholds"] = self.thresholds
             arrays["threshold_lengths"] = self.threshold_lengths
@@ -138,6 +144,7 @@ class PlaceModels:
             threshold_lengths=fields.get("threshold_lengths"),
             significance=float(fields.get("significance", 0.01)),
             frame_total=float(fields.get("frame_total", 0.0)),
+            train_counts=fields.get("train_counts"),
             meta=meta,
         )
 
@@ -210,9 +217,10 @@ def fit_place_models(
     rng = as_generator(rng)
     sample = rng.choice(histograms.shape[0], min(prior_sample, histograms.shape[0]), replace=False)
     alpha0 = learn_prior(histograms[np.sort(sample)], method=method, max_iter=max_iter)
-    alphas = []
+    alphas, counts = [], []
     for name in names:
         rows = histograms[labels == name]
+        counts.append(rows.shape[0])
         fit = fit_alpha(
             PolyaStatistics.from_histograms(rows),
             method=method,
@@ -226,4 +234,5 @@ def fit_place_models(
         alphas=np.array(alphas),
         alpha0=alpha0,
         frame_total=float(np.median(histograms.sum(axis=1))),
+        train_counts=np.array(counts, dtype=np.int64),
     )

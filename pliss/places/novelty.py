@@ -15,12 +15,19 @@ number of words). At the dimensions PLISS uses (1,024 words and more, a few hund
 frame) that approximation does not hold: most bins are empty or hold one count, ``alpha_hat``
 is a regularised online estimate rather than the maximum-likelihood one, and the segment is
 short. Measured on segments drawn from the tested model itself, the chi-square threshold
-rejects almost never (the statistic is far below ``k - 1``), so novelty would go unseen.
+rejects almost never on short segments and several times too often on long ones.
+
 PLISS therefore calibrates the threshold by a parametric bootstrap: it draws ``replicates``
 segments from each place model, runs the same online estimator over them, and takes the
-``1 - significance`` quantile of the statistic at each segment length in ``lengths``. Between
-lengths the threshold is interpolated linearly, beyond the last it is held. The false-rejection
-rate on fresh draws then matches the significance (tested).
+``1 - significance`` quantile of the statistic at each segment length in ``lengths``. A place
+model is itself estimated from ``training_frames`` histograms, and a likelihood-ratio test
+against a point estimate gains power against that estimate's own error as the segment grows;
+so each bootstrap segment is tested against a model re-fitted to a fresh training set of that
+size (``refits`` of them, shared among the replicates). Between lengths the threshold is
+interpolated linearly. Segments are tested only while their length lies within the calibrated
+range (``lengths[-1]`` frames): novelty is decided early in a segment, as a robot decides on
+entering a room. The false-rejection rate on fresh draws then matches the significance
+(tested).
 """
 
 from __future__ import annotations
@@ -32,6 +39,7 @@ from scipy.stats import chi2
 
 from pliss._validation import as_generator
 from pliss.changepoint import DCMModel
+from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 
 DEFAULT_LENGTHS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)
 
@@ -50,9 +58,14 @@ def null_statistics(
     total: int,
     lengths=DEFAULT_LENGTHS,
     replicates: int = 500,
+    training_frames: int | None = None,
+    refits: int = 40,
     rng=None,
 ) -> np.ndarray:
     """Draws of the statistic under the null ``segment ~ DCM(alpha)``.
+
+    With ``training_frames``, each segment is tested against a model re-fitted to that many
+    fresh histograms from ``alpha`` (``refits`` distinct fits), as the real test is.
 
     Returns
     -------
@@ -69,6 +82,25 @@ def null_statistics(
         n_iter=model.n_iter,
         cap=max(model.cap, 32),
     )
+    if training_frames:
+        fits = np.array(
+            [
+                fit_alpha(
+                    PolyaStatistics.from_histograms(
+                        simulate_dcm(alpha, training_frames, total, rng)
+                    ),
+                    method="newton",
+                    alpha_init=alpha,
+                    tol=1e-6,
+                    max_iter=200,
+                    floor=1e-3,
+                ).alpha
+                for _ in range(refits)
+            ]
+        )
+        tested = fits[np.arange(replicates) % refits]
+    else:
+        tested = alpha
     state = model.take(model.prior_state(), np.zeros(replicates, dtype=np.int64))
     out = np.empty((replicates, len(lengths)))
     column = 0
@@ -76,7 +108,7 @@ def null_statistics(
         state = model.update(state, simulate_dcm(alpha, replicates, total, rng))
         if frame == lengths[column]:
             own = model.segment_log_likelihoods(state, state["alpha"])
-            out[:, column] = 2.0 * (own - model.segment_log_likelihoods(state, alpha))
+            out[:, column] = 2.0 * (own - model.segment_log_likelihoods(state, tested))
             column += 1
     return out
 
@@ -107,6 +139,11 @@ class Calibration:
     significance: float
     chi_square_threshold: float
 
+    @property
+    def max_length(self) -> int:
+        """Longest calibrated segment: longer segments are not tested."""
+        return int(self.lengths[-1])
+
     def threshold(self, length: int) -> float:
         return float(np.interp(length, self.lengths, self.thresholds))
 
@@ -119,11 +156,18 @@ def calibrate(
     significance: float = 0.01,
     lengths=DEFAULT_LENGTHS,
     replicates: int = 500,
+    training_frames: int | None = None,
     rng=None,
 ) -> Calibration:
     """Bootstrap thresholds of the novelty test for place model ``alpha`` (module docstring)."""
     draws = null_statistics(
-        alpha, model, total=total, lengths=lengths, replicates=replicates, rng=rng
+        alpha,
+        model,
+        total=total,
+        lengths=lengths,
+        replicates=replicates,
+        training_frames=training_frames,
+        rng=rng,
     )
     return Calibration(
         lengths=np.array(sorted(int(m) for m in lengths)),
@@ -131,3 +175,34 @@ def calibrate(
         significance=float(significance),
         chi_square_threshold=float(chi2.ppf(1.0 - significance, alpha.shape[0] - 1)),
     )
+
+
+def calibrate_places(
+    places,
+    model: DCMModel,
+    *,
+    significance: float = 0.01,
+    lengths=DEFAULT_LENGTHS,
+    replicates: int = 500,
+    rng=None,
+):
+    """Calibrate every label of ``places`` (a :class:`pliss.places.PlaceModels`) and return a
+    copy that stores the thresholds."""
+    rng = as_generator(rng)
+    total = int(places.frame_total) or 1
+    rows = []
+    for label in range(places.n_labels):
+        frames = None if places.train_counts is None else int(places.train_counts[label])
+        rows.append(
+            calibrate(
+                places.alphas[label],
+                model,
+                total=total,
+                significance=significance,
+                lengths=lengths,
+                replicates=replicates,
+                training_frames=frames,
+                rng=rng,
+            ).thresholds
+        )
+    return places.with_thresholds(np.array(rows), sorted(int(m) for m in lengths), significance)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pliss._validation import as_generator
+from pliss.errors import PlissInputError
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,11 @@ def make_place_stream(
     places are revisited. Consecutive visits are to different places.
     """
     rng = as_generator(rng)
+    if n_known < 2 or n_visits < n_known + n_unseen:
+        raise PlissInputError(
+            f"n_visits: expected at least n_known + n_unseen = {n_known + n_unseen} visits and "
+            f"n_known >= 2, got n_visits={n_visits}, n_known={n_known}"
+        )
     known = [f"place-{k}" for k in range(n_known)]
     unseen = [f"unseen-{k}" for k in range(n_unseen)]
     alphas, world = place_alphas(
@@ -87,7 +93,7 @@ def make_place_stream(
         if choice != order[-1]:
             order.append(choice)
     for name in unseen:  # unseen places enter after the first tour, between known ones
-        slot = int(rng.integers(n_known, len(order)))
+        slot = int(rng.integers(n_known, len(order) + 1))
         order.insert(slot, name)
     for k in range(1, len(order)):  # keep neighbours distinct after the insertions
         if order[k] == order[k - 1]:

@@ -48,6 +48,11 @@ class DCMModel:
     cap : int
         Counts below ``cap`` are kept as dense exceedance counts, larger ones in an exact
         sparse tail; only speed depends on it.
+    refit_window : int or None
+        Segments of up to this many histograms refit ``alpha`` after every histogram; a longer
+        segment of ``m`` histograms refits every ``m // refit_window`` histograms (its
+        estimate then moves little per histogram), so the cost of a step is dominated by the
+        young hypotheses. ``None`` refits every hypothesis at every step.
 
     Examples
     --------
@@ -61,13 +66,24 @@ class DCMModel:
     name = "dcm"
 
     def __init__(
-        self, *, alpha0, prior_strength: float = 1.0, n_iter: int = 1, cap: int = DEFAULT_CAP
+        self,
+        *,
+        alpha0,
+        prior_strength: float = 1.0,
+        n_iter: int = 1,
+        cap: int = DEFAULT_CAP,
+        refit_window: int | None = 16,
     ):
         self.alpha0 = check_alpha(alpha0, "alpha0")
         self.dim = self.alpha0.shape[0]
         self.prior_strength = check_positive(prior_strength, "prior_strength")
         self.n_iter = int(check_positive(n_iter, "n_iter", integer=True))
         self.cap = int(check_positive(cap, "cap", integer=True))
+        self.refit_window = (
+            None
+            if refit_window is None
+            else int(check_positive(refit_window, "refit_window", integer=True))
+        )
         self._a0_sum = float(self.alpha0.sum())
         # Registries of the distinct totals and of the distinct (word, count >= cap) pairs
         # seen so far; states keep multiplicities per registered column.
@@ -89,7 +105,7 @@ class DCMModel:
     def prior_state(self) -> dict:
         return {
             "alpha": self.alpha0[None, :].copy(),
-            "exceed": np.zeros((1, self.dim, self.cap)),
+            "exceed": np.zeros((1, self.dim, self.cap), dtype=np.float32),
             "n_docs": np.zeros(1),
             "totals": np.zeros((1, len(self._total_values))),
             "tail": np.zeros((1, len(self._tail_values))),
@@ -116,13 +132,25 @@ class DCMModel:
             totals[:, total_cols[0]] += 1.0
             if tail_cols:
                 tail[:, tail_cols] += 1.0
+        # Exceedance counts are whole numbers: float32 holds them exactly and halves the traffic.
         exceed = state["exceed"] + (rows[:, :, None] > np.arange(self.cap)[None, None, :])
         new = {"exceed": exceed, "n_docs": state["n_docs"] + 1.0, "totals": totals, "tail": tail}
-        alpha = state["alpha"]
-        for _ in range(self.n_iter):
-            alpha = self._fixed_point(new, alpha)
+        refit = self._refit_rows(new["n_docs"])
+        alpha = state["alpha"].copy()
+        if refit.size:
+            subset = new if refit.size == alpha.shape[0] else self.take(new, refit)
+            current = alpha[refit]
+            for _ in range(self.n_iter):
+                current = self._fixed_point(subset, current)
+            alpha[refit] = current
         new["alpha"] = alpha
         return new
+
+    def _refit_rows(self, n_docs: np.ndarray) -> np.ndarray:
+        if self.refit_window is None:
+            return np.arange(n_docs.shape[0])
+        period = np.maximum(n_docs // self.refit_window, 1)
+        return np.flatnonzero((n_docs <= self.refit_window) | (n_docs % period == 0))
 
     def segment_log_likelihood(self, state: dict, index: int, alphas: np.ndarray) -> np.ndarray:
         """``sum_d log P(y_d | alpha_l)`` over hypothesis ``index``'s histograms, per row of
@@ -199,8 +227,9 @@ class DCMModel:
 
     def _fixed_point(self, state: dict, alpha: np.ndarray) -> np.ndarray:
         """One regularised fixed-point step for every hypothesis; ``alpha`` is ``(N, W)``."""
-        j = np.arange(self.cap)
-        numerator = (state["exceed"] / (alpha[:, :, None] + j)).sum(axis=2)
+        j = np.arange(self.cap, dtype=np.float32)
+        shifted = alpha.astype(np.float32)[:, :, None] + j
+        numerator = (state["exceed"] / shifted).sum(axis=2, dtype=np.float64)
         numerator += self._tail_sum(state["tail"], alpha, 0)
         totals_values = np.asarray(self._total_values, dtype=float)
         mult = state["totals"]
