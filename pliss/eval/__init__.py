@@ -8,6 +8,13 @@ from pliss.eval.changepoints import (
     match_changepoints,
     true_positives,
 )
+from pliss.eval.labels import (
+    Matching,
+    frame_accuracy,
+    hungarian_matching,
+    per_category_accuracy,
+)
 
-__all__ = ["ChangepointMatch", "covering", "detection_delays", "f1_score", "match_changepoints",
+__all__ = ["ChangepointMatch", "Matching", "covering", "detection_delays", "f1_score",
+           "frame_accuracy", "hungarian_matching", "match_changepoints", "per_category_accuracy",
            "true_positives"]

@@ -1,0 +1,84 @@
+"""Frame-labeling metrics: plain accuracy, per category, and after Hungarian matching."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from pliss.errors import PlissInputError
+
+
+def _pair(truth, predicted) -> tuple[np.ndarray, np.ndarray]:
+    truth = np.asarray(truth).astype(str)
+    predicted = np.asarray(predicted).astype(str)
+    if truth.shape != predicted.shape or truth.ndim != 1:
+        raise PlissInputError(
+            f"labels: expected two (T,) label arrays of equal length, got {truth.shape} and "
+            f"{predicted.shape}")
+    return truth, predicted
+
+
+def frame_accuracy(truth, predicted) -> float:
+    """Share of frames whose predicted label equals the true one."""
+    truth, predicted = _pair(truth, predicted)
+    return float(np.mean(truth == predicted)) if truth.size else float("nan")
+
+
+def per_category_accuracy(truth, predicted) -> dict[str, float]:
+    """Accuracy over the frames of each true category (recall per class)."""
+    truth, predicted = _pair(truth, predicted)
+    return {name: float(np.mean(predicted[truth == name] == name)) for name in np.unique(truth)}
+
+
+@dataclass(frozen=True)
+class Matching:
+    """A one-to-one assignment of predicted labels to true labels.
+
+    Attributes
+    ----------
+    accuracy : float
+        Share of frames whose predicted label maps onto their true label.
+    mapping : dict
+        Predicted label -> true label (unmatched predicted labels are absent).
+    """
+
+    accuracy: float
+    mapping: dict
+
+    def relabel(self, predicted) -> np.ndarray:
+        """Predicted labels translated through the mapping (unmatched ones kept)."""
+        return np.array([self.mapping.get(p, p) for p in np.asarray(predicted).astype(str)])
+
+
+def hungarian_matching(truth, predicted, *, keep: tuple[str, ...] = ()) -> Matching:
+    """Match predicted labels to true ones so the most frames agree (Hungarian algorithm).
+
+    Used when labels are discovered (``new-1``, ``new-2``...) rather than named: each
+    predicted label may stand for at most one true label and vice versa.
+
+    Parameters
+    ----------
+    truth, predicted : (T,) str
+    keep : tuple of str
+        Predicted labels that keep their own name (known, trained labels).
+    """
+    truth, predicted = _pair(truth, predicted)
+    true_names = list(np.unique(truth))
+    free = [p for p in np.unique(predicted) if p not in keep]
+    mapping = {p: p for p in keep}
+    if free:
+        t_index = {n: k for k, n in enumerate(true_names)}
+        p_index = {n: k for k, n in enumerate(free)}
+        counts = np.zeros((len(free), len(true_names)))
+        taken = set(keep)
+        for t, p in zip(truth, predicted, strict=True):
+            if p in p_index and t not in taken:
+                counts[p_index[p], t_index[t]] += 1
+        rows, cols = linear_sum_assignment(-counts)
+        for r, c in zip(rows, cols, strict=True):
+            if counts[r, c] > 0:
+                mapping[free[r]] = true_names[c]
+    mapped = np.array([mapping.get(p, "\0unmatched") for p in predicted])
+    return Matching(float(np.mean(mapped == truth)) if truth.size else float("nan"), mapping)
