@@ -123,6 +123,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="tiny run (80x60, 5 frames)")
     parser.add_argument("--frames", type=int, default=200)
+    parser.add_argument("--backends", nargs="+", default=["osmesa", "egl"],
+                        choices=["osmesa", "egl"], help="backends to time")
     parser.add_argument("--worker", nargs=5, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
@@ -133,7 +135,7 @@ def main(argv=None) -> int:
         runs = [("auto", 80, 60)]
         n_frames, n_rooms = 5, 4
     else:
-        runs = [(b, w, h) for b in ("osmesa", "egl") for w, h in ((320, 240), (640, 480))]
+        runs = [(b, w, h) for b in args.backends for w, h in ((320, 240), (640, 480))]
         n_frames, n_rooms = args.frames, 10
     print(f"simworld.render: frames/s on a furnished {n_rooms}-room home, {n_frames} poses of a "
           "tour; reference = pyrender's lit PBR path on one textured box room")
