@@ -4,8 +4,11 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
-# Debian packages: OSMesa / EGL for offscreen rendering, libGL for OpenCV's import.
-APT_PACKAGES := libosmesa6 libegl1 libegl-mesa0 libgl1 libglib2.0-0 python3-venv
+# Debian packages: OSMesa / EGL for offscreen rendering (libgl1 brings Mesa's DRI drivers,
+# libxrender1 is loaded by pyglet when pyrender is imported), a C compiler and Python headers
+# (fast-bocpd, in the bench extra, ships no wheel), venv.
+APT_PACKAGES := libosmesa6 libegl1 libegl-mesa0 libgl1 libxrender1 libglib2.0-0 \
+    gcc libc6-dev python3-dev python3-venv
 EXTRAS := all,dev,bench
 
 .PHONY: setup test demo bench lint clean
