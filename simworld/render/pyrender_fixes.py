@@ -12,8 +12,8 @@ def single_sample_framebuffers(renderer_module) -> None:
 
     pyrender renders EGL frames into a 4x multisampled framebuffer (OSMesa has none). In
     software that costs a large share of the frame, and it makes the two backends' images
-    differ; with one sample both draw the same pixels. Idempotent; pyrender is only driven by
-    simworld.render in this process.
+    differ; with one sample both draw the same labels and all but a few pixels' colours.
+    Idempotent; pyrender is only driven by simworld.render in this process.
     """
     original = renderer_module.glRenderbufferStorageMultisample
     if getattr(original, "_single_sample", False):
