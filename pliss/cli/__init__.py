@@ -16,10 +16,16 @@ from pliss.errors import PlissInputError
 # name -> module; the order is the order of ``pliss --help``.
 COMMANDS: dict[str, str] = {
     "segment": "pliss.cli.segment",
+    "fit-places": "pliss.cli.fit_places",
+    "label": "pliss.cli.label",
     "features": "pliss.cli.features",
     "codebook": "pliss.cli.codebook",
     "map": "pliss.cli.map",
     "import": "pliss.cli.import_",
+    "train": "pliss.cli.train",
+    "run": "pliss.cli.run",
+    "eval": "pliss.cli.eval",
+    "demo": "pliss.cli.demo",
 }
 
 

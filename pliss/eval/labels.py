@@ -79,6 +79,6 @@ def hungarian_matching(truth, predicted, *, keep: tuple[str, ...] = ()) -> Match
         rows, cols = linear_sum_assignment(-counts)
         for r, c in zip(rows, cols, strict=True):
             if counts[r, c] > 0:
-                mapping[free[r]] = true_names[c]
+                mapping[str(free[r])] = str(true_names[c])
     mapped = np.array([mapping.get(p, "\0unmatched") for p in predicted])
     return Matching(float(np.mean(mapped == truth)) if truth.size else float("nan"), mapping)

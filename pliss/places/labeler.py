@@ -21,14 +21,16 @@ new-label prior; older, longer hypotheses give it the probability of their least
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
 from pliss._validation import as_generator, check_positive, check_probability
 from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCPD
+from pliss.changepoint.polya import fit_alpha
 from pliss.errors import PlissInputError
-from pliss.places.models import PlaceModels
+from pliss.places.models import ALPHA_FLOOR, PlaceModels
 from pliss.places.novelty import DEFAULT_LENGTHS, Calibration, calibrate, statistic
 from pliss.places.observation import PlaceObservationModel
 
@@ -165,6 +167,7 @@ class PlaceLabeler:
         self._test_lengths = set(DEFAULT_LENGTHS)
         self._last_rejection: tuple[int, int] | None = None
         self._discovering: tuple[int, int] | None = None  # (label index, segment start)
+        self._discovery_rows: deque = deque(maxlen=32)
         self._n_new = 0
 
     # -- public ------------------------------------------------------------------------------
@@ -230,6 +233,7 @@ class PlaceLabeler:
                 total=self.frame_total,
                 significance=self.significance,
                 replicates=self.calibration_replicates,
+                training_frames=self._train_counts[label],
                 rng=self.rng,
             )
         return self._calibrations[label]
@@ -288,6 +292,7 @@ class PlaceLabeler:
         states["labels"] = labels
         self.filter.refresh_prior()
         self._discovering = (len(self.label_names) - 1, start)
+        self._discovery_rows.clear()
 
     def _follow_discovery(self, index: int, start: int) -> None:
         """Keep learning a discovered place while its segment lasts; freeze it after."""
@@ -296,13 +301,32 @@ class PlaceLabeler:
         label, discovery_start = self._discovering
         if start == discovery_start:
             self.model.set_label_alpha(label, self.filter.states["alpha"][index])
+            # The filter notices the segment's end a few frames late: keep recent snapshots so
+            # the place is fitted to its own frames only.
+            self._discovery_rows.append(
+                (self.filter.t, self.segments.take(self.filter.states, [index]))
+            )
             return
         self._discovering = None
         if not self.keep_new_places:
             self._forget(label)
-        else:  # calibrated on its final model, fitted to the segment, when next needed
-            self._calibrations[label] = None
-            self._train_counts[label] = self.filter.t - discovery_start
+            return
+        # The segment is over: its place model becomes the ML fit to the whole segment (the
+        # online estimate lags), and is calibrated on that model when next needed.
+        end = start - 1  # the last frame before the segment that replaced it
+        rows = [row for t, row in self._discovery_rows if t <= end] or [self._discovery_rows[0][1]]
+        stats = self.segments.statistics(rows[-1], 0)
+        fit = fit_alpha(
+            stats,
+            method="newton",
+            alpha_init=self.model.label_alphas[label],
+            tol=1e-6,
+            max_iter=200,
+            floor=ALPHA_FLOOR,
+        )
+        self.model.set_label_alpha(label, fit.alpha)
+        self._calibrations[label] = None
+        self._train_counts[label] = stats.n_docs
 
     def _forget(self, label: int) -> None:
         states = self.filter.states

@@ -30,7 +30,12 @@ from scipy.special import digamma, gammaln
 
 from pliss._validation import check_positive
 from pliss.changepoint.models.dirichlet_multinomial import check_counts
-from pliss.changepoint.polya import DEFAULT_CAP, check_alpha, dcm_log_pmf_sparse
+from pliss.changepoint.polya import (
+    DEFAULT_CAP,
+    PolyaStatistics,
+    check_alpha,
+    dcm_log_pmf_sparse,
+)
 
 
 class DCMModel:
@@ -117,8 +122,6 @@ class DCMModel:
     def update(self, state: dict, x: np.ndarray) -> dict:
         """Absorb ``x``: one ``(W,)`` histogram for every hypothesis, or ``(N, W)``, one each."""
         rows = x if x.ndim == 2 else x[None, :]
-        totals = _pad_columns(state["totals"], 0)
-        tail = state["tail"]
         total_cols = [self._register_total(int(n)) for n in rows.sum(axis=1)]
         big = np.argwhere(rows >= self.cap)
         tail_cols = [self._register_tail(int(w), int(rows[r, w])) for r, w in big]
@@ -178,6 +181,22 @@ class DCMModel:
         a_sum = alphas.sum(axis=1)[:, None]
         total = (state["totals"] * (gammaln(totals[None, :] + a_sum) - gammaln(a_sum))).sum(1)
         return per_word - total
+
+    def statistics(self, state: dict, index: int) -> PolyaStatistics:
+        """Hypothesis ``index``'s sufficient statistics as a :class:`PolyaStatistics` (for a
+        batch fit; its ``log_coefficient`` is not tracked and left 0)."""
+        stats = PolyaStatistics(
+            dim=self.dim,
+            cap=self.cap,
+            n_docs=int(state["n_docs"][index]),
+            exceed=state["exceed"][index].astype(np.float64),
+        )
+        for col in np.flatnonzero(state["tail"][index]):
+            key = (self._tail_words[col], self._tail_values[col])
+            stats.tail[key] = int(state["tail"][index, col])
+        for col in np.flatnonzero(state["totals"][index]):
+            stats.totals[self._total_values[col]] = int(state["totals"][index, col])
+        return stats
 
     def concat(self, first: dict, second: dict) -> dict:
         out = {}

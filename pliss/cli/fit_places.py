@@ -1,0 +1,59 @@
+"""``pliss fit-places``: place models and calibrated novelty thresholds from labeled histograms."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from pliss.changepoint import DCMModel
+from pliss.places.histfile import read_histograms
+from pliss.places.models import fit_place_models
+from pliss.places.novelty import calibrate_places
+
+HELP = "Fit one DCM place model per label, the prior alpha0, and the novelty thresholds."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("hist", metavar="HIST.npz", help="histograms (T, D) and labels (T,)")
+    parser.add_argument("--out", required=True, metavar="PLACES", help="output .npz")
+    parser.add_argument(
+        "--include",
+        action="append",
+        default=[],
+        metavar="LABEL",
+        help="train on frames labeled LABEL too (e.g. transition)",
+    )
+    parser.add_argument(
+        "--prior-sample",
+        type=int,
+        default=500,
+        help="frames the prior alpha0 is fitted to (drawn at random)",
+    )
+    parser.add_argument("--significance", type=float, default=0.01)
+    parser.add_argument(
+        "--replicates",
+        type=int,
+        default=300,
+        help="bootstrap draws per label for the novelty thresholds",
+    )
+    parser.add_argument("--seed", type=int, default=0)
+
+
+def run(args: argparse.Namespace) -> int:
+    histograms, labels = read_histograms(args.hist, need_labels=True)
+    rng = np.random.default_rng(args.seed)
+    places = fit_place_models(
+        histograms, labels, prior_sample=args.prior_sample, include=tuple(args.include), rng=rng
+    )
+    places = calibrate_places(
+        places,
+        DCMModel(alpha0=places.alpha0),
+        significance=args.significance,
+        replicates=args.replicates,
+        rng=rng,
+    )
+    places.save(args.out)
+    counts = ", ".join(f"{n} ({c})" for n, c in zip(places.names, places.train_counts, strict=True))
+    print(f"{places.n_labels} place models of {places.dim} bins: {counts} -> {args.out}")
+    return 0

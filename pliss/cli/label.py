@@ -1,0 +1,113 @@
+"""``pliss label``: PLISS online over a histogram stream, with or without trained places."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+
+import numpy as np
+
+from pliss.errors import PlissInputError
+from pliss.io.atomic import atomic_path
+from pliss.places.histfile import read_histograms
+from pliss.places.labeler import PlaceLabeler
+from pliss.places.models import PlaceModels, learn_prior
+
+HELP = "Label places online in a histogram stream (unsupervised without --places)."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("hist", metavar="HIST.npz", help="histograms (T, D)")
+    parser.add_argument("--places", metavar="PLACES", help="trained models (pliss fit-places)")
+    parser.add_argument(
+        "--particles",
+        type=int,
+        default=100,
+        metavar="N",
+        help="run-length particles (0: the exact filter)",
+    )
+    parser.add_argument(
+        "--hazard",
+        type=float,
+        default=250.0,
+        metavar="LAMBDA",
+        help="expected place length in frames",
+    )
+    parser.add_argument("--significance", type=float, default=0.01, metavar="A")
+    parser.add_argument("--new-label-prior", type=float, default=0.75, metavar="P")
+    parser.add_argument(
+        "--forget-new-places",
+        action="store_true",
+        help="discard a discovered place when its segment ends",
+    )
+    parser.add_argument(
+        "--prior-sample",
+        type=int,
+        default=500,
+        help="unsupervised: frames of the stream the prior alpha0 is fitted to",
+    )
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--json", action="store_true", help='print {"labels", "changepoints", "new_places"}'
+    )
+    parser.add_argument("--output", metavar="OUT", help="per-frame CSV")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.particles < 0:
+        raise PlissInputError(f"--particles: expected an integer >= 0, got {args.particles}")
+    places = PlaceModels.load(args.places) if args.places else None
+    histograms, _ = read_histograms(args.hist, dim=None if places is None else places.dim)
+    rng = np.random.default_rng(args.seed)
+    alpha0 = None
+    if places is None:  # as the paper: the prior from a random sample of the stream's frames
+        sample = rng.choice(len(histograms), min(args.prior_sample, len(histograms)), replace=False)
+        alpha0 = learn_prior(histograms[np.sort(sample)])
+    labeler = PlaceLabeler(
+        places=places,
+        alpha0=alpha0,
+        expected_length=args.hazard,
+        n_particles=args.particles or None,
+        significance=args.significance,
+        new_label_prior=args.new_label_prior,
+        keep_new_places=not args.forget_new_places,
+        rng=rng,
+    )
+    results = [labeler.update(h) for h in histograms]
+    changepoints = labeler.changepoints().tolist()
+    if args.output:
+        with atomic_path(args.output) as tmp, tmp.open("w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(
+                ("frame", "label", "p_label", "cp_probability", "map_run_length", "new_place")
+            )
+            for r in results:
+                writer.writerow(
+                    (
+                        r.frame,
+                        r.label,
+                        f"{r.p_label:.6g}",
+                        f"{r.cp_probability:.6g}",
+                        r.map_run_length,
+                        int(r.new_place),
+                    )
+                )
+    new_places = [{"frame": r.frame, "label": r.label} for r in results if r.new_place]
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "labels": [r.label for r in results],
+                    "changepoints": changepoints,
+                    "new_places": new_places,
+                }
+            )
+        )
+    else:
+        print(
+            f"{len(results)} frames, {len(changepoints)} change points, "
+            f"{len(new_places)} new places: "
+            + ", ".join(f"{p['label']}@{p['frame']}" for p in new_places)
+        )
+    return 0

@@ -1,0 +1,48 @@
+"""Read the HIST.npz files ``pliss features`` writes: ``histograms`` (T, D), optional ``labels``."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from pliss.errors import PlissInputError
+from pliss.places.models import check_histograms
+
+
+def read_histograms(
+    path: str | os.PathLike, *, dim: int | None = None, need_labels: bool = False
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Histograms ``(T, D)`` int64 and labels ``(T,)`` str (or None) from a HIST.npz.
+
+    Raises
+    ------
+    PlissInputError
+        Unreadable file, missing arrays, negative or fractional counts, a width other than
+        ``dim``, or labels that do not match the histograms one to one.
+    """
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if "histograms" not in data.files:
+                raise PlissInputError(
+                    f"expected an array named 'histograms', found {sorted(data.files)}",
+                    source=str(path),
+                )
+            histograms = data["histograms"]
+            labels = data["labels"] if "labels" in data.files else None
+    except (OSError, ValueError, EOFError) as exc:
+        raise PlissInputError(f"cannot read as .npz ({exc})", source=str(path)) from None
+    histograms = check_histograms(histograms, "histograms", dim=dim, source=str(path))
+    if labels is not None:
+        labels = np.asarray(labels).astype(str)
+        if labels.shape != (histograms.shape[0],):
+            raise PlissInputError(
+                f"field 'labels': expected {histograms.shape[0]} labels (one per histogram), "
+                f"got shape {labels.shape}",
+                source=str(path),
+            )
+    elif need_labels:
+        raise PlissInputError("expected an array named 'labels' to train on", source=str(path))
+    return histograms, labels

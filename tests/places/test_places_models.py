@@ -1,0 +1,76 @@
+"""Place models: fitting, the file format, and the calibrated novelty test."""
+
+import numpy as np
+import pytest
+
+from pliss.changepoint import DCMModel
+from pliss.errors import PlissInputError
+from pliss.places import PlaceModels, fit_place_models
+from pliss.places.novelty import calibrate, null_statistics
+
+
+def test_fit_recovers_place_parameters(world):
+    stream, places, _ = world
+    for name, alpha in zip(places.names, places.alphas, strict=True):
+        truth = stream.alphas[name]
+        # mean word proportions within a few percent (L1), precision within 25%
+        assert np.abs(alpha / alpha.sum() - truth / truth.sum()).sum() < 0.15
+        assert alpha.sum() == pytest.approx(truth.sum(), rel=0.25)
+    assert "transition" not in places.names
+
+
+def test_transition_frames_are_left_out_unless_asked(world):
+    _, _, (histograms, labels) = world
+    labels = labels.astype("<U16")
+    labels[:10] = "transition"
+    assert "transition" not in fit_place_models(histograms, labels, rng=0).names
+    assert "transition" in fit_place_models(histograms, labels, include=("transition",),
+                                            rng=0).names
+
+
+def test_save_load_round_trip(tmp_path, world):
+    _, places, _ = world
+    path = tmp_path / "places.npz"
+    places.save(path)
+    loaded = PlaceModels.load(path)
+    assert loaded.names == places.names
+    np.testing.assert_array_equal(loaded.alphas, places.alphas)
+    np.testing.assert_array_equal(loaded.thresholds, places.thresholds)
+    np.testing.assert_array_equal(loaded.train_counts, places.train_counts)
+
+
+def test_corrupt_or_foreign_files_raise(tmp_path):
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(PlissInputError, match="cannot read place models"):
+        PlaceModels.load(bad)
+    np.savez(tmp_path / "other.npz", format=np.array("something-else"))
+    with pytest.raises(PlissInputError, match="format"):
+        PlaceModels.load(tmp_path / "other.npz")
+    np.savez(tmp_path / "shape.npz", format=np.array("pliss-places"), names=np.array(["a", "b"]),
+             alphas=np.ones((3, 4)), alpha0=np.ones(4))
+    with pytest.raises(PlissInputError, match="expected shape"):
+        PlaceModels.load(tmp_path / "shape.npz")
+
+
+def test_mismatched_labels_are_rejected(world):
+    _, _, (histograms, labels) = world
+    with pytest.raises(PlissInputError, match="labels"):
+        fit_place_models(histograms, labels[:-1])
+    with pytest.raises(PlissInputError, match="non-negative"):
+        fit_place_models(-histograms, labels)
+
+
+def test_calibrated_false_rejection_rate_matches_significance(world):
+    """On segments drawn from a known model, the test rejects ~1% of the time (and the
+    uncorrected chi-square threshold does not)."""
+    _, places, _ = world
+    alpha = places.alphas[0]
+    model = DCMModel(alpha0=places.alpha0)
+    calibration = calibrate(alpha, model, total=400, significance=0.01, replicates=2000, rng=1)
+    fresh = null_statistics(alpha, model, total=400, replicates=4000, rng=2)
+    rates = (fresh > calibration.thresholds).mean(axis=0)
+    assert np.all((rates >= 0.005) & (rates <= 0.02)), rates
+    chi_square = (fresh > calibration.chi_square_threshold).mean(axis=0)
+    assert np.abs(chi_square - 0.01).max() > 0.01 or chi_square.min() < 0.002, chi_square
+    assert np.all(np.diff(calibration.thresholds) > 0)
