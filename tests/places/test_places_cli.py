@@ -1,0 +1,67 @@
+"""``pliss fit-places`` and ``pliss label`` end to end, and their bad input."""
+
+import json
+
+import numpy as np
+import pytest
+
+from pliss.cli import main
+
+
+@pytest.fixture
+def files(tmp_path, world):
+    stream, _, (histograms, labels) = world
+    train = tmp_path / "train.npz"
+    np.savez(train, histograms=histograms, labels=labels)
+    test = tmp_path / "test.npz"
+    np.savez(test, histograms=stream.histograms[:400])
+    return tmp_path, train, test
+
+
+def test_fit_then_label(files, world, capsys):
+    tmp_path, train, test = files
+    places = tmp_path / "places.npz"
+    assert main(["fit-places", str(train), "--out", str(places), "--replicates", "100"]) == 0
+    capsys.readouterr()
+    out_csv = tmp_path / "frames.csv"
+    assert main(["label", str(test), "--places", str(places), "--particles", "50", "--json",
+                 "--output", str(out_csv)]) == 0
+    result = json.loads(capsys.readouterr().out)
+    stream = world[0]
+    truth = stream.labels[:400]
+    assert len(result["labels"]) == 400
+    known = np.char.startswith(truth, "place-")
+    assert np.mean(np.array(result["labels"])[known] == truth[known]) >= 0.9
+    rows = out_csv.read_text().splitlines()
+    assert rows[0] == "frame,label,p_label,cp_probability,map_run_length,new_place"
+    assert len(rows) == 401
+
+
+def test_label_unsupervised(files, capsys):
+    _, _, test = files
+    assert main(["label", str(test), "--particles", "30", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["labels"][0] == "new-1"
+    assert result["new_places"][0] == {"frame": 0, "label": "new-1"}
+
+
+def test_bad_inputs_exit_2(files, tmp_path, capsys):
+    _, train, test = files
+    places = tmp_path / "p.npz"
+    assert main(["fit-places", str(test), "--out", str(places)]) == 2
+    assert "labels" in capsys.readouterr().err
+    assert not places.exists()
+    np.savez(tmp_path / "neg.npz", histograms=-np.ones((3, 4)), labels=np.array(["a"] * 3))
+    assert main(["fit-places", str(tmp_path / "neg.npz"), "--out", str(places)]) == 2
+    assert "non-negative" in capsys.readouterr().err
+    np.savez(tmp_path / "ragged.npz", histograms=np.ones((3, 4)), labels=np.array(["a"] * 2))
+    assert main(["fit-places", str(tmp_path / "ragged.npz"), "--out", str(places)]) == 2
+    assert "one per histogram" in capsys.readouterr().err
+    # Histograms of the wrong width for the models.
+    assert main(["fit-places", str(train), "--out", str(places), "--replicates", "20"]) == 0
+    np.savez(tmp_path / "wide.npz", histograms=np.ones((5, 7), dtype=int))
+    assert main(["label", str(tmp_path / "wide.npz"), "--places", str(places)]) == 2
+    assert "expected histograms of" in capsys.readouterr().err
+    (tmp_path / "corrupt.npz").write_bytes(b"garbage")
+    assert main(["label", str(test), "--places", str(tmp_path / "corrupt.npz")]) == 2
+    assert "cannot read place models" in capsys.readouterr().err
