@@ -1,0 +1,26 @@
+"""``pliss demo``: train, run, map and evaluate on small synthetic homes; write a report."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "The whole pipeline on small generated homes, ending in a report with figures."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", default="demo-out", metavar="DIR",
+                        help="output folder (default demo-out)")
+    parser.add_argument("--frames", type=int, default=300, help="frames per home (default 300)")
+    parser.add_argument("--width", type=int, default=160)
+    parser.add_argument("--height", type=int, default=120)
+    parser.add_argument("--particles", type=int, default=50)
+    parser.add_argument("--seed", type=int, default=0)
+
+
+def run(args: argparse.Namespace) -> int:
+    from pliss.pipeline.demo import demo
+
+    path = demo(args.out, frames=args.frames, width=args.width, height=args.height,
+                particles=args.particles, seed=args.seed)
+    print(f"report: {path}")
+    return 0

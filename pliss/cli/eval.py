@@ -1,0 +1,88 @@
+"""``pliss eval``: score a RUN (and optionally its labeled map) against ground truth."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from collections import Counter
+
+from pliss.io.run import read_run
+from pliss.io.sequence import Sequence
+
+HELP = "Score a RUN (change points, frame labels) and a MAPDIR (map accuracy) vs ground truth."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("sequence", metavar="SEQUENCE", help="Sequence with ground truth")
+    parser.add_argument("run", metavar="RUN", help="RUN folder (pliss run)")
+    parser.add_argument("mapdir", metavar="MAPDIR", nargs="?", help="map folder (pliss map)")
+    parser.add_argument("--margin", type=int, default=20,
+                        help="change-point tolerance in frames (default 20, as the paper)")
+    parser.add_argument("--json", action="store_true", help="print the metrics as JSON")
+
+
+def room_categories(sequence: Sequence) -> dict[str, str]:
+    """``room-<id>`` -> the category most of the room's non-transition frames carry."""
+    votes: dict[str, Counter] = {}
+    for room, category in zip(sequence.room_ids, sequence.categories, strict=True):
+        if category != "transition" and room >= 0:
+            votes.setdefault(f"room-{int(room)}", Counter())[str(category)] += 1
+    return {room: counter.most_common(1)[0][0] for room, counter in votes.items()}
+
+
+def evaluate(sequence_path, run_path, mapdir=None, *, margin: int = 20) -> dict:
+    """Every metric of ``pliss eval`` as one dict (the ``--json`` output)."""
+    from pliss.eval.runs import evaluate_labels
+
+    sequence = Sequence(sequence_path)
+    recorded = read_run(run_path)
+    report = evaluate_labels(recorded, sequence, margin=margin)
+    if mapdir is not None:
+        from pliss.eval.maps import evaluate_map
+
+        rooms = room_categories(sequence)
+        rename = {label: rooms.get(room, room) for label, room in report["mapping"].items()}
+        rename.update({name: rooms[name] for name in recorded.label_names if name in rooms})
+        report["map"] = evaluate_map(sequence, recorded, mapdir, rename=rename)
+    return report
+
+
+def _clean(value):
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    return value
+
+
+def format_text(report: dict) -> str:
+    """The metrics as a few human-readable lines."""
+    cp = report["changepoints"]
+    lines = [
+        f"mode {report['mode']}, {report['frames']} frames"
+        + ("" if report["complete"] else " (run incomplete)"),
+        f"change points (±{cp['margin']} frames): correct {cp['correct']}, false positive "
+        f"{cp['false_positive']}, false negative {cp['false_negative']}, "
+        f"{cp['percent']:.1f}%",
+        f"labeling accuracy {100 * report['labeling_accuracy']:.1f}%",
+        "per category: " + ", ".join(f"{k} {100 * v:.1f}%"
+                                     for k, v in report["per_category"].items()),
+    ]
+    if "map" in report:
+        m = report["map"]
+        lines.append(f"map ({m['cells_viewed']} viewed cells): CRF {100 * m['accuracy']:.1f}%, "
+                     f"no CRF {100 * m['accuracy_no_crf']:.1f}%, trajectory baseline "
+                     f"{100 * m['trajectory_baseline']:.1f}%")
+        if "unentered" in m:
+            u = m["unentered"]
+            lines.append(f"never-entered rooms ({u['cells_viewed']} cells): CRF "
+                         f"{100 * u['accuracy']:.1f}%, baseline "
+                         f"{100 * u['trajectory_baseline']:.1f}%")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    report = evaluate(args.sequence, args.run, args.mapdir, margin=args.margin)
+    print(json.dumps(_clean(report), indent=2) if args.json else format_text(report))
+    return 0

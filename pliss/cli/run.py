@@ -1,0 +1,55 @@
+"""``pliss run``: PLISS online over a Sequence, per-frame results written to a RUN folder."""
+
+from __future__ import annotations
+
+import argparse
+
+from pliss.errors import PlissInputError
+from pliss.features import KINDS
+from pliss.io.run import read_run
+from pliss.pipeline.bundle import ModelBundle
+from pliss.pipeline.online import run_sequence
+
+HELP = "Label a Sequence's frames online (change points, places, new places) into a RUN folder."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("sequence", metavar="SEQUENCE", help="Sequence folder with frames/")
+    parser.add_argument("--model", metavar="MODEL", help="model folder (pliss train)")
+    parser.add_argument("--unsupervised", action="store_true",
+                        help="no trained places: discover them (with --model: its features and "
+                             "prior only)")
+    parser.add_argument("--features", choices=tuple(KINDS), default="centrist3",
+                        help="unsupervised without --model: feature kind (codebook-free kinds "
+                             "only; default centrist3)")
+    parser.add_argument("--levels", type=int, default=1)
+    parser.add_argument("--particles", type=int, default=100, metavar="N",
+                        help="run-length particles (0: the exact filter; default 100)")
+    parser.add_argument("--hazard", type=float, default=250.0, metavar="LAMBDA",
+                        help="expected place length in frames (default 250)")
+    parser.add_argument("--significance", type=float, default=0.01)
+    parser.add_argument("--replicates", type=int, default=500,
+                        help="bootstrap draws calibrating each discovered place (default 500)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--resume", action="store_true", help="continue an interrupted RUN")
+    parser.add_argument("--overwrite", action="store_true", help="replace an existing RUN")
+    parser.add_argument("--out", required=True, metavar="RUN", help="RUN folder")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.model is None and not args.unsupervised:
+        raise PlissInputError("give --model MODEL or --unsupervised")
+    if args.particles < 0:
+        raise PlissInputError(f"--particles: expected an integer >= 0, got {args.particles}")
+    bundle = ModelBundle.load(args.model) if args.model else None
+    run_sequence(args.sequence, args.out, bundle=bundle, model_path=args.model,
+                 unsupervised=args.unsupervised, kind=args.features, levels=args.levels,
+                 particles=args.particles or None, expected_length=args.hazard,
+                 significance=args.significance, replicates=args.replicates, seed=args.seed,
+                 resume=args.resume,
+                 overwrite=args.overwrite)
+    recorded = read_run(args.out)
+    new = [n for n in recorded.label_names if n.startswith("new-")]
+    print(f"{args.out}: {len(recorded.frames)} frames, {len(recorded.label_names)} labels "
+          f"({len(new)} discovered)")
+    return 0

@@ -1,0 +1,41 @@
+"""``pliss train``: a model bundle (codebook, prior, place models) from labeled images."""
+
+from __future__ import annotations
+
+import argparse
+
+from pliss.features import KINDS
+from pliss.pipeline.training import LABEL_BY, train_model
+
+HELP = "Train place models (and the codebook and prior) from labeled Sequences or image folders."
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("sources", metavar="SEQUENCE", nargs="+",
+                        help="Sequence with labels.csv, or a folder of one image folder per "
+                             "category")
+    parser.add_argument("--features", choices=tuple(KINDS), default="centrist3",
+                        help="feature kind (default centrist3)")
+    parser.add_argument("--every", type=int, default=3, metavar="K",
+                        help="train the place models on every K-th frame (default 3)")
+    parser.add_argument("--levels", type=int, default=1,
+                        help="finest spatial-pyramid level (default 1: two levels)")
+    parser.add_argument("--words", type=int, default=256, help="codebook size (default 256)")
+    parser.add_argument("--by", choices=LABEL_BY, default="category",
+                        help="labels: room categories (default) or rooms (place recognition)")
+    parser.add_argument("--replicates", type=int, default=300,
+                        help="bootstrap draws of the novelty thresholds (default 300)")
+    parser.add_argument("--significance", type=float, default=0.01)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", required=True, metavar="MODEL", help="model folder to write")
+
+
+def run(args: argparse.Namespace) -> int:
+    bundle = train_model(args.sources, kind=args.features, every=args.every, levels=args.levels,
+                         n_words=args.words, label_by=args.by, replicates=args.replicates,
+                         significance=args.significance, rng=args.seed)
+    bundle.save(args.out)
+    counts = ", ".join(f"{n} ({c})" for n, c in bundle.meta["frames_per_label"].items())
+    print(f"{args.out}: {bundle.kind} x{bundle.places.dim} bins, {bundle.places.n_labels} "
+          f"places: {counts}")
+    return 0

@@ -1,0 +1,199 @@
+"""Figures and a Markdown report of a run: the Figure-1-like strip, labeled maps, tables.
+
+* :func:`strip_figure`: thumbnails along the sequence, the ground-truth labeling, PLISS's
+  maximum-likelihood labeling and the run-length posterior as a heat map (from the run's
+  ``posterior.npz`` triplets; without them the MAP run length is drawn) - the layout of
+  Figure 1 / Figure 6 of the PLISS paper;
+* :func:`map_figure`: ground truth, the accumulated labels (no CRF) and the CRF's, one legend;
+* :func:`write_report`: ``report.md`` with the metric tables and the figures beside it.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Patch
+
+from pliss.io.atomic import atomic_path, write_text
+from pliss.io.run import Run
+from pliss.io.sequence import Sequence
+
+UNLABELED = (0.92, 0.92, 0.92)
+
+
+def label_colours(names) -> dict[str, tuple]:
+    """A fixed colour per label name (tab20 order; ``transition`` grey)."""
+    palette = plt.get_cmap("tab20").colors
+    colours = {}
+    for k, name in enumerate(sorted(set(names) - {"transition"})):
+        colours[name] = palette[(2 * k) % 20 if k < 10 else (2 * k + 1) % 20]
+    colours["transition"] = (0.45, 0.45, 0.45)
+    return colours
+
+
+def _bar(ax, labels, colours, title: str) -> None:
+    rgb = np.array([[colours.get(str(label), UNLABELED) for label in labels]])
+    ax.imshow(rgb, aspect="auto", interpolation="nearest")
+    ax.set_yticks([])
+    ax.set_ylabel(title, rotation=0, ha="right", va="center")
+    ax.set_xticks([])
+
+
+def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
+                 scored_labels=None, posterior: np.ndarray | None = None,
+                 n_thumbnails: int = 10) -> Path:
+    """The Figure-1-like strip of a run, as a PNG.
+
+    Parameters
+    ----------
+    sequence, run
+        The Sequence (frames, ground truth) and its RUN.
+    out : path-like
+        PNG path.
+    scored_labels : (T,) str, optional
+        Labels to draw for PLISS (e.g. discovered labels renamed to what they were matched
+        to); default the run's MAP labels.
+    posterior : (K, 3) float, optional
+        ``(t, run_length, probability)`` triplets of the run-length posterior.
+    n_thumbnails : int
+    """
+    n = len(run.frames)
+    truth = sequence.categories[:n].astype(str)
+    predicted = np.asarray(run.labels if scored_labels is None else scored_labels).astype(str)
+    colours = label_colours([*truth, *predicted])
+    fig = plt.figure(figsize=(12, 5.2))
+    grid = fig.add_gridspec(4, n_thumbnails, height_ratios=[1.2, 0.25, 0.25, 1.6], hspace=0.15)
+    picks = np.linspace(0, n - 1, n_thumbnails).round().astype(int)
+    for k, frame in enumerate(picks):
+        ax = fig.add_subplot(grid[0, k])
+        if sequence.has_frames:
+            ax.imshow(sequence.read_frame(int(frame)))
+        ax.set_title(f"{frame}", fontsize=7)
+        ax.axis("off")
+    _bar(fig.add_subplot(grid[1, :]), truth, colours, "ground truth")
+    _bar(fig.add_subplot(grid[2, :]), predicted, colours, "PLISS (ML)")
+    ax = fig.add_subplot(grid[3, :])
+    if posterior is not None and len(posterior):
+        top = int(max(posterior[:, 1].max(), 1)) + 1
+        image = np.zeros((top, n))
+        t, r = posterior[:, 0].astype(int), posterior[:, 1].astype(int)
+        inside = t < n
+        image[r[inside], t[inside]] = posterior[inside, 2]
+        ax.imshow(np.log10(image + 1e-4), aspect="auto", origin="lower", cmap="magma",
+                  interpolation="nearest", extent=(-0.5, n - 0.5, -0.5, top - 0.5))
+        ax.set_ylabel("run length\n(log10 posterior)")
+    else:
+        ax.plot(np.arange(n), run.map_run_length, lw=1)
+        ax.set_ylabel("MAP run length")
+    for change in np.flatnonzero(truth[1:] != truth[:-1]) + 1:
+        ax.axvline(change, color="cyan", lw=0.5, alpha=0.6)
+    ax.set_xlim(-0.5, n - 0.5)
+    ax.set_xlabel("frame")
+    fig.legend(handles=[Patch(color=c, label=name) for name, c in colours.items()],
+               loc="lower center", ncol=min(len(colours), 8), fontsize=8, frameon=False)
+    fig.subplots_adjust(left=0.12, right=0.98, top=0.95, bottom=0.17)
+    return _save(fig, out)
+
+
+def _grid_rgb(labels: np.ndarray, names, colours) -> np.ndarray:
+    table = np.array([*(colours.get(str(n), UNLABELED) for n in names), UNLABELED])
+    return table[np.where(labels >= 0, labels, len(names))]
+
+
+def map_figure(sequence: Sequence, map_labels: dict, out: str | os.PathLike, *,
+               rename: dict | None = None) -> Path:
+    """Ground truth, accumulation alone and the CRF's labels side by side, as a PNG.
+
+    ``map_labels`` is :func:`pliss.eval.maps.read_map_labels`'s dict; ``rename`` translates
+    discovered labels to the categories they were matched to.
+    """
+    rename = dict(rename or {})
+    truth = sequence.label_grid
+    names = [rename.get(n, n) for n in map_labels["names"]]
+    colours = label_colours([*truth.names, *names])
+    geometry = map_labels["geometry"]
+    extent = (geometry.origin[0], geometry.origin[0] + geometry.shape[1] * geometry.resolution,
+              geometry.origin[1], geometry.origin[1] + geometry.shape[0] * geometry.resolution)
+    panels = [("ground truth", _grid_rgb(truth.labels, truth.names, colours)),
+              ("accumulated (no CRF)", _grid_rgb(map_labels["accumulated_labels"], names,
+                                                 colours)),
+              ("with CRF", _grid_rgb(map_labels["labels"], names, colours))]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.6))
+    occupied = None
+    if sequence.has("map.yaml"):
+        occupancy = sequence.occupancy_map
+        if occupancy.geometry.shape == geometry.shape:
+            occupied = occupancy.occupied
+    for ax, (title, rgb) in zip(axes, panels, strict=True):
+        if occupied is not None:
+            rgb = rgb.copy()
+            rgb[occupied] = (0.0, 0.0, 0.0)
+        ax.imshow(rgb, origin="lower", extent=extent, interpolation="nearest")
+        ax.plot(sequence.poses[:, 0], sequence.poses[:, 1], color="white", lw=0.5, alpha=0.8)
+        ax.set_title(title)
+        ax.set_xlabel("x (m)")
+    axes[0].set_ylabel("y (m)")
+    used = sorted(set(truth.names) | set(names))
+    fig.legend(handles=[Patch(color=colours[n], label=n) for n in used if n in colours],
+               loc="lower center", ncol=min(len(used), 8), fontsize=8, frameon=False)
+    fig.subplots_adjust(left=0.05, right=0.99, top=0.93, bottom=0.2, wspace=0.15)
+    return _save(fig, out)
+
+
+def _save(fig, out) -> Path:
+    out = Path(out)
+    with atomic_path(out, suffix=".png") as tmp:
+        fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def _percent(value) -> str:
+    return "n/a" if value is None or (isinstance(value, float) and np.isnan(value)) \
+        else f"{100 * value:.1f}"
+
+
+def metric_tables(report: dict) -> str:
+    """Markdown tables of one :func:`pliss.cli.eval.evaluate` report."""
+    cp = report["changepoints"]
+    lines = [
+        f"Mode: **{report['mode']}**, {report['frames']} frames.", "",
+        f"| change points (±{cp['margin']} frames) | correct | false positive | "
+        "false negative | % correct |", "|---|---|---|---|---|",
+        f"| PLISS | {cp['correct']} | {cp['false_positive']} | {cp['false_negative']} | "
+        f"{cp['percent']:.1f} |", "",
+        f"Frame labeling accuracy: **{_percent(report['labeling_accuracy'])} %**", "",
+        "| category | accuracy (%) |", "|---|---|",
+        *(f"| {k} | {_percent(v)} |" for k, v in report["per_category"].items()),
+    ]
+    if "map" in report:
+        m = report["map"]
+        lines += ["", f"| map ({m['cells_viewed']} viewed cells) | accuracy (%) |", "|---|---|",
+                  f"| with CRF | {_percent(m['accuracy'])} |",
+                  f"| accumulation alone | {_percent(m['accuracy_no_crf'])} |",
+                  f"| trajectory baseline | {_percent(m['trajectory_baseline'])} |"]
+        if "unentered" in m:
+            u = m["unentered"]
+            lines += [f"| never-entered rooms, CRF ({u['cells_viewed']} cells) | "
+                      f"{_percent(u['accuracy'])} |",
+                      f"| never-entered rooms, baseline | {_percent(u['trajectory_baseline'])} |"]
+        lines += ["", "| class | map accuracy with CRF (%) |", "|---|---|",
+                  *(f"| {k} | {_percent(v)} |" for k, v in m["per_class"].items())]
+    return "\n".join(lines)
+
+
+def write_report(out: str | os.PathLike, sections: list[tuple[str, str]], *,
+                 title: str = "PLISS report") -> Path:
+    """``out/report.md`` from ``(heading, markdown body)`` sections (figures by file name)."""
+    out = Path(out)
+    text = [f"# {title}", ""]
+    for heading, body in sections:
+        text += [f"## {heading}", "", body, ""]
+    write_text(out / "report.md", "\n".join(text))
+    return out / "report.md"

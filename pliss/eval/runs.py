@@ -1,0 +1,115 @@
+"""Scoring a RUN against its Sequence's ground truth: change points and frame labels.
+
+Three kinds of run, told apart by their label names:
+
+* **categorization** (trained on room categories): a discovered label (``new-*``) counts as
+  ``transition``, as the paper labels "any frame not belonging to one of the known labels";
+* **place recognition** (trained on rooms, labels ``room-<id>``): the truth is the room;
+  discovered labels are matched one-to-one to rooms (Hungarian);
+* **unsupervised** (only discovered labels): the truth is the room, so a revisit must get the
+  label of the first visit and two rooms of one category different labels (the paper's
+  "distinct places"); labels are matched to rooms one-to-one (Hungarian).
+
+Change points fire online: frame ``t`` fires when its MAP segment start ``t - r_t`` moves past
+the previous frame's, and the detection is that start. Truth: frames where the category
+changes (``transition`` included), within ``margin`` frames (the paper: 20).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pliss.errors import PlissInputError
+from pliss.eval.changepoints import match_changepoints
+from pliss.eval.labels import frame_accuracy, hungarian_matching
+from pliss.io.run import Run
+from pliss.io.sequence import Sequence
+
+MODES = ("categorization", "recognition", "unsupervised")
+TRANSITION = "transition"
+
+
+def run_mode(run: Run, sequence: Sequence) -> str:
+    """Which kind of run ``run`` is (module docstring)."""
+    trained = [n for n in run.label_names if not n.startswith("new-")]
+    if not trained:
+        return "unsupervised"
+    if all(n.startswith("room-") for n in trained):
+        return "recognition"
+    unknown = sorted(set(trained) - set(sequence.label_names))
+    if unknown:
+        raise PlissInputError(
+            f"labels {unknown} of the run are not categories of the Sequence "
+            f"{list(sequence.label_names)}; the model does not match this Sequence",
+            source=str(sequence.path / "sequence.json"))
+    return "categorization"
+
+
+def online_changepoints(map_run_length: np.ndarray) -> np.ndarray:
+    """Detected change points: the new segment starts of the online MAP run length."""
+    map_run_length = np.asarray(map_run_length, dtype=np.int64)
+    starts = np.arange(len(map_run_length)) - map_run_length
+    detected, latest = [], 0
+    for start in starts:
+        if start > latest:
+            detected.append(int(start))
+            latest = start
+    return np.array(detected, dtype=np.int64)
+
+
+def _check_frames(run: Run, sequence: Sequence) -> np.ndarray:
+    frames = run.frames
+    if len(frames) == 0:
+        raise PlissInputError("the run holds no frames", source=str(sequence.path))
+    if frames.min() < 0 or frames.max() >= sequence.n_frames:
+        raise PlissInputError(
+            f"run frames [{frames.min()}, {frames.max()}] are outside the Sequence's "
+            f"{sequence.n_frames} frames; the run was not made from this Sequence",
+            source=str(sequence.path))
+    if not np.array_equal(frames, np.arange(len(frames))):
+        raise PlissInputError("run frames are not 0, 1, 2, ... in order", source=str(sequence.path))
+    return frames
+
+
+def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20) -> dict:
+    """Change-point counts, labeling accuracy and per-category accuracy of a run.
+
+    Returns
+    -------
+    dict
+        ``mode``, ``frames``, ``changepoints`` (correct, false_positive, false_negative,
+        percent, and the ``truth``/``detected`` frames), ``labeling_accuracy``,
+        ``per_category`` (category -> accuracy over its frames) and ``mapping`` (discovered
+        label -> what it was matched to).
+    """
+    sequence.require("labels.csv")
+    frames = _check_frames(run, sequence)
+    n = len(frames)
+    mode = run_mode(run, sequence)
+    categories = sequence.categories[:n].astype(str)
+    rooms = np.array([f"room-{int(r)}" for r in sequence.room_ids[:n]])
+    predicted = run.labels.astype(str)
+    mapping: dict = {}
+    if mode == "categorization":
+        scored = np.array([TRANSITION if p.startswith("new-") else p for p in predicted])
+        truth = categories
+    else:
+        truth = rooms
+        keep = tuple(n for n in run.label_names if not n.startswith("new-"))
+        matching = hungarian_matching(rooms, predicted, keep=keep)
+        mapping = {k: v for k, v in matching.mapping.items() if k not in keep}
+        scored = np.array([matching.mapping.get(p, "\0unmatched") for p in predicted])
+    correct = scored == truth
+    per_category = {name: float(correct[categories == name].mean())
+                    for name in sequence.label_names if (categories == name).any()}
+    true_cps = np.flatnonzero(categories[1:] != categories[:-1]) + 1
+    detected = online_changepoints(run.map_run_length)
+    match = match_changepoints(true_cps, detected, margin=margin)
+    return {
+        "mode": mode, "frames": n, "complete": run.complete,
+        "changepoints": {**match.to_dict(), "margin": margin, "truth": true_cps.tolist(),
+                         "detected": detected.tolist()},
+        "labeling_accuracy": frame_accuracy(truth, scored),
+        "per_category": per_category,
+        "mapping": mapping,
+    }

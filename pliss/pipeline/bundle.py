@@ -1,0 +1,112 @@
+"""A trained model bundle: everything ``pliss run`` needs to turn images into place labels.
+
+The bundle is one folder (``MODEL``), written atomically:
+
+* ``model.json``: ``format = "pliss-model"``, ``version = 1``, ``kind`` (a
+  :data:`pliss.features.KINDS` name), ``levels`` (finest pyramid level), ``max_side`` (image
+  resizing of :class:`pliss.features.FeatureExtractor`, null for none), ``codebook`` (file
+  name or null), ``places`` (file name) and ``meta`` (training provenance: sources, ``every``,
+  frame counts per label);
+* ``places.npz``: the :class:`pliss.places.PlaceModels` (names, alphas, alpha0, thresholds);
+* ``codebook.npz``: the :class:`pliss.features.Codebook`, for every kind but ``centrist3``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pliss.errors import PlissInputError
+from pliss.features import Codebook, FeatureExtractor, load_codebook, save_codebook
+from pliss.features.registry import get_kind
+from pliss.io.atomic import atomic_directory
+from pliss.places import PlaceModels
+
+FORMAT_NAME = "pliss-model"
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class ModelBundle:
+    """Feature extraction settings and place models, saved and loaded together.
+
+    Attributes
+    ----------
+    kind : str
+        Feature kind (``sift``, ``centrist3``, ``centrist5``, ``texton``).
+    levels : int
+        Finest spatial-pyramid level (1: the paper's two-level pyramid).
+    max_side : int or None
+        Longer image side features are computed at (pixels).
+    codebook : Codebook or None
+        Visual words (None for ``centrist3``).
+    places : PlaceModels
+        One DCM per trained label and the prior ``alpha0``.
+    meta : dict
+        JSON-serialisable provenance.
+    """
+
+    kind: str
+    levels: int
+    max_side: int | None
+    codebook: Codebook | None
+    places: PlaceModels
+    meta: dict = field(default_factory=dict)
+
+    def extractor(self) -> FeatureExtractor:
+        """The :class:`FeatureExtractor` the models were trained with."""
+        return FeatureExtractor(self.kind, codebook=self.codebook, levels=self.levels,
+                                max_side=self.max_side)
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the bundle folder ``path`` (replaced only once complete)."""
+        path = Path(path)
+        with atomic_directory(path) as tmp:
+            self.places.save(tmp / "places.npz")
+            if self.codebook is not None:
+                save_codebook(tmp / "codebook.npz", self.codebook)
+            description = {
+                "format": FORMAT_NAME, "version": FORMAT_VERSION, "kind": self.kind,
+                "levels": self.levels, "max_side": self.max_side,
+                "codebook": None if self.codebook is None else "codebook.npz",
+                "places": "places.npz", "labels": list(self.places.names), "meta": self.meta,
+            }
+            (tmp / "model.json").write_text(json.dumps(description, indent=2), encoding="utf-8")
+        return path
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> ModelBundle:
+        """Read a bundle folder; a missing or foreign file raises naming it."""
+        path = Path(path)
+        description_path = path / "model.json"
+        try:
+            description = json.loads(description_path.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise PlissInputError(f"not a model folder ({exc})",
+                                  source=str(description_path)) from None
+        if not isinstance(description, dict) or description.get("format") != FORMAT_NAME:
+            raise PlissInputError(f"field 'format': expected {FORMAT_NAME!r}",
+                                  source=str(description_path))
+        if int(description.get("version", -1)) > FORMAT_VERSION:
+            raise PlissInputError(
+                f"field 'version': this reader knows versions <= {FORMAT_VERSION}, got "
+                f"{description.get('version')}", source=str(description_path))
+        for key in ("kind", "levels", "places"):
+            if key not in description:
+                raise PlissInputError(f"missing field {key!r}", source=str(description_path))
+        kind = get_kind(str(description["kind"])).name
+        codebook = None
+        if description.get("codebook"):
+            codebook = load_codebook(path / str(description["codebook"]))
+        places = PlaceModels.load(path / str(description["places"]))
+        bundle = cls(kind=kind, levels=int(description["levels"]),
+                     max_side=description.get("max_side"), codebook=codebook, places=places,
+                     meta=dict(description.get("meta") or {}))
+        extractor = bundle.extractor()  # checks kind, codebook and levels agree
+        if extractor.dimension != places.dim:
+            raise PlissInputError(
+                f"places.npz: expected {extractor.dimension} bins ({kind}, levels "
+                f"{bundle.levels}), got {places.dim}", source=str(path))
+        return bundle

@@ -1,0 +1,134 @@
+"""``pliss demo``: the whole job on small synthetic homes, ending in a report with figures.
+
+Steps (each prints a line): generate and render ``n_train`` procedural homes and one test
+home with ``simworld generate`` (run as a separate program: ``pliss`` never imports
+``simworld``; they meet in the Sequence format), train CENTRIST 3x3 place models on the
+training homes (``every`` 3rd frame), run PLISS online on the test home, label its map with
+and without the CRF, evaluate, run PLISS unsupervised on the same home, and write
+``report.md`` with the Figure-1-like strips, the labeled maps and the metric tables.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from pliss.errors import PlissInputError
+from pliss.io.run import read_run
+
+DEMO_HOMES = (5, 6, 7)  # seeds of the training homes, then the test home
+DEMO_ROOMS = 6
+
+
+def generate_home(out: Path, *, seed: int, rooms: int, frames: int, width: int, height: int,
+                  preset: str = "easy", scene: str | None = None) -> Path:
+    """Write a rendered Sequence with ``simworld generate`` (a subprocess)."""
+    if (out / "sequence.json").is_file():
+        return out
+    executable = shutil.which("simworld", path=str(Path(sys.executable).parent)) or "simworld"
+    command = [executable, "generate", "--seed", str(seed), "--frames", str(frames),
+               "--width", str(width), "--height", str(height), "--preset", preset,
+               "--out", str(out)]
+    command += ["--scene", scene] if scene else ["--rooms", str(rooms)]
+    try:
+        done = subprocess.run(command, capture_output=True, text=True, check=False)
+    except FileNotFoundError:
+        raise PlissInputError("the demo needs the `simworld` program (pip install -e .)") from None
+    if done.returncode != 0:
+        raise PlissInputError(f"simworld generate failed: {done.stderr.strip()[-400:]}",
+                              source=str(out))
+    return out
+
+
+def demo(out: str | os.PathLike, *, frames: int = 300, width: int = 160, height: int = 120,
+         particles: int = 50, seed: int = 0, log=print) -> Path:
+    """Run the demo into ``out``; returns the report's path."""
+    from pliss.cli.eval import evaluate, room_categories
+    from pliss.eval.maps import read_map_labels
+    from pliss.eval.report import map_figure, metric_tables, strip_figure, write_report
+    from pliss.pipeline.online import read_posterior, run_sequence
+    from pliss.pipeline.training import train_model
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    homes = []
+    for home_seed in DEMO_HOMES:
+        path = generate_home(out / "homes" / f"home-{home_seed}", seed=home_seed,
+                             rooms=DEMO_ROOMS, frames=frames, width=width, height=height)
+        homes.append(path)
+        log(f"home {path} ({time.perf_counter() - start:.0f} s)")
+    train, test = homes[:-1], homes[-1]
+    bundle = train_model(train, kind="centrist3", every=3, replicates=100, rng=seed)
+    bundle.save(out / "model")
+    log(f"trained {bundle.places.n_labels} places on {len(train)} homes "
+        f"({time.perf_counter() - start:.0f} s)")
+    sections = [("What was run", _commands(out, train, test, particles, seed))]
+    runs = [("supervised", {"bundle": bundle, "model_path": str(out / "model")}),
+            ("unsupervised", {"unsupervised": True})]
+    for name, options in runs:
+        run_dir = out / f"run-{name}"
+        run_sequence(test, run_dir, particles=particles, seed=seed, overwrite=True,
+                     **options)
+        log(f"ran PLISS {name} ({time.perf_counter() - start:.0f} s)")
+        map_dir = out / f"map-{name}"
+        _label_map(test, run_dir, map_dir)
+        report = evaluate(test, run_dir, map_dir)
+        (out / f"metrics-{name}.json").write_text(json.dumps(report, indent=2, default=str),
+                                                  encoding="utf-8")
+        recorded = read_run(run_dir)
+        rooms = room_categories(_sequence(test))
+        rename = {label: rooms.get(room, room) for label, room in report["mapping"].items()}
+        scored = [rename.get(label, "transition" if label.startswith("new-") else label)
+                  for label in recorded.labels]
+        strip_figure(_sequence(test), recorded, out / f"strip-{name}.png", scored_labels=scored,
+                     posterior=read_posterior(run_dir))
+        map_figure(_sequence(test), read_map_labels(map_dir), out / f"map-{name}.png",
+                   rename={**rename, **rooms})
+        body = (f"![strip](strip-{name}.png)\n\n![map](map-{name}.png)\n\n"
+                + metric_tables(report))
+        sections.append((f"PLISS {name} on the test home", body))
+        log(f"evaluated {name} ({time.perf_counter() - start:.0f} s)")
+    path = write_report(out, sections, title="PLISS demo: synthetic homes")
+    log(f"wrote {path} ({time.perf_counter() - start:.0f} s)")
+    return path
+
+
+def _sequence(path):
+    from pliss.io.sequence import Sequence
+
+    return Sequence(path)
+
+
+def _label_map(sequence_path: Path, run_dir: Path, map_dir: Path) -> None:
+    from pliss.cli import main
+
+    status = main(["map", str(sequence_path), str(run_dir), "--out", str(map_dir)])
+    if status != 0:
+        raise PlissInputError("pliss map failed", source=str(map_dir))
+
+
+def _commands(out: Path, train, test, particles: int, seed: int) -> str:
+    names = " ".join(str(p) for p in train)
+    return "\n".join([
+        "```",
+        f"simworld generate --rooms {DEMO_ROOMS} --seed S --frames N --width W --height H "
+        "--out HOME        # S in " + ", ".join(map(str, DEMO_HOMES)),
+        f"pliss train {names} --features centrist3 --every 3 --replicates 100 --seed {seed} "
+        f"--out {out / 'model'}",
+        f"pliss run {test} --model {out / 'model'} --particles {particles} "
+        f"--out {out / 'run-supervised'}",
+        f"pliss run {test} --unsupervised --particles {particles} --out "
+        f"{out / 'run-unsupervised'}",
+        f"pliss map {test} RUN --out MAPDIR",
+        f"pliss eval {test} RUN MAPDIR --json",
+        "```",
+        "",
+        f"Training homes: {', '.join(p.name for p in train)}; test home: {test.name}. "
+        "Features: CENTRIST 3x3, two-level spatial pyramid (1,024 bins).",
+    ])

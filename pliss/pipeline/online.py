@@ -1,0 +1,226 @@
+"""PLISS online over a Sequence, writing a RUN folder (:mod:`pliss.io.run`) as it goes.
+
+Every frame is read, turned into a histogram and given to a
+:class:`pliss.places.PlaceLabeler`; its :class:`~pliss.places.FrameResult` is appended to
+``frames.jsonl`` and flushed before the next frame is read, so an interrupted run keeps every
+frame it finished (``run.json`` says ``complete: false``).
+
+When the run completes, ``posterior.npz`` gets ``triplets`` (K, 3) float: ``(t,
+run_length, probability)`` of every run length at least 1e-3 probable at each frame (the
+heat map of the report's strip figure).
+
+Resuming (``resume=True``) relies on one seed reproducing a run: the recorded frames are
+written back at once, then replayed through a fresh labeler (features recomputed, nothing
+written) and each replayed result is checked against its record, so a RUN made with other
+settings, another model or another Sequence is refused naming the file and the first frame
+that differs. The run then continues where it stopped.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from pliss._validation import as_generator
+from pliss.errors import PlissInputError
+from pliss.features import FeatureExtractor, ImageSource
+from pliss.io.atomic import save_npz
+from pliss.io.run import RunWriter
+from pliss.pipeline.bundle import ModelBundle
+from pliss.places import PlaceLabeler, learn_prior
+
+PRIOR_SAMPLE = 500  # frames the unsupervised prior is fitted to (the paper's 500 images)
+POSTERIOR_THRESHOLD = 1e-3  # run lengths at least this probable go to posterior.npz
+
+
+def read_posterior(run: str | os.PathLike) -> np.ndarray | None:
+    """``(K, 3)`` ``(t, run_length, probability)`` rows of ``posterior.npz``, None if absent."""
+    path = Path(run) / "posterior.npz"
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return np.asarray(data["triplets"], dtype=float)
+    except (OSError, KeyError, ValueError) as exc:
+        raise PlissInputError(f"cannot read the posterior ({exc})", source=str(path)) from None
+
+
+def _records(path: Path) -> list[dict]:
+    """Whole lines of an existing ``frames.jsonl`` (a torn last line is dropped)."""
+    frames_path = path / "frames.jsonl"
+    if not frames_path.is_file():
+        return []
+    records = []
+    lines = frames_path.read_text(encoding="utf-8").splitlines()
+    for number, line in enumerate(lines, start=1):
+        try:
+            records.append(json.loads(line))
+        except json.JSONDecodeError:
+            if number != len(lines):
+                raise PlissInputError(f"line {number}: not valid JSON",
+                                      source=str(frames_path)) from None
+    return records
+
+
+def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool) -> list[dict]:
+    meta_path = path / "run.json"
+    if not meta_path.exists():
+        if resume:
+            raise PlissInputError("--resume: there is no run to resume", source=str(meta_path))
+        return []
+    try:
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise PlissInputError(f"not a RUN folder ({exc})", source=str(meta_path)) from None
+    if not resume:
+        if overwrite:
+            return []
+        state = "a complete" if meta.get("complete") else "an interrupted"
+        raise PlissInputError(
+            f"{state} run is already there; pass --resume to continue it or --overwrite to "
+            "start again", source=str(path))
+    if meta.get("complete"):
+        raise PlissInputError("--resume: the run is complete already", source=str(meta_path))
+    if meta.get("settings") != settings:
+        differing = sorted(k for k in set(settings) | set(meta.get("settings") or {})
+                           if settings.get(k) != (meta.get("settings") or {}).get(k))
+        raise PlissInputError(f"--resume: the run was made with other settings ({differing})",
+                              source=str(meta_path))
+    return _records(path)
+
+
+def _same(record: dict, replayed: dict) -> bool:
+    if record.get("frame") != replayed["frame"] or record.get("label") != replayed["label"]:
+        return False
+    p, q = record.get("p_label"), replayed["p_label"]
+    return p is None or math.isclose(float(p), float(q), rel_tol=1e-6, abs_tol=1e-9)
+
+
+def make_labeler(bundle: ModelBundle | None, histograms_for_prior, *, unsupervised: bool,
+                 particles: int | None, expected_length: float, significance: float,
+                 replicates: int, rng) -> PlaceLabeler:
+    """The labeler of a run: trained places, or unsupervised from the bundle's or a new prior."""
+    places = None if unsupervised or bundle is None else bundle.places
+    alpha0 = None
+    if places is None:
+        alpha0 = bundle.places.alpha0 if bundle is not None else learn_prior(histograms_for_prior())
+    return PlaceLabeler(places=places, alpha0=alpha0, expected_length=expected_length,
+                        n_particles=particles, significance=significance,
+                        calibration_replicates=replicates, rng=rng)
+
+
+def run_sequence(
+    sequence: str | os.PathLike,
+    out: str | os.PathLike,
+    *,
+    bundle: ModelBundle | None = None,
+    model_path: str | None = None,
+    unsupervised: bool = False,
+    kind: str = "centrist3",
+    levels: int = 1,
+    particles: int | None = 100,
+    expected_length: float = 250.0,
+    significance: float = 0.01,
+    replicates: int = 500,
+    seed: int = 0,
+    resume: bool = False,
+    overwrite: bool = False,
+    progress: bool = True,
+) -> Path:
+    """Label a Sequence online and write the RUN folder ``out``.
+
+    Parameters
+    ----------
+    sequence : path-like
+        Sequence folder with ``frames/``.
+    out : path-like
+        RUN folder.
+    bundle : ModelBundle, optional
+        Trained model. Without it the run is unsupervised with ``kind``/``levels`` features
+        and a prior fitted to up to 500 frames of the Sequence drawn at random.
+    model_path : str, optional
+        Recorded in the settings.
+    unsupervised : bool
+        Ignore the bundle's place models (its features and prior are still used).
+    particles : int or None
+        Run-length particles; None runs the exact filter.
+    expected_length, significance
+        Hazard ``lambda`` (frames) and the novelty test's level.
+    replicates : int
+        Bootstrap draws calibrating the novelty test of each place found during the run.
+    seed : int
+        Seed of the labeler (and the prior's sample).
+    resume, overwrite : bool
+        Continue an interrupted run / replace an existing one (see the module docstring).
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    Path
+        ``out``.
+    """
+    out = Path(out)
+    source = ImageSource(sequence)
+    if source.sequence is None:
+        raise PlissInputError("expected a Sequence folder (with sequence.json)",
+                              source=str(sequence))
+    extractor = (bundle.extractor() if bundle is not None
+                 else FeatureExtractor(kind, levels=levels))
+    settings = {
+        "model": model_path, "unsupervised": bool(unsupervised or bundle is None),
+        "kind": extractor.kind, "levels": extractor.levels, "particles": particles,
+        "expected_length": float(expected_length), "significance": float(significance),
+        "replicates": int(replicates), "seed": int(seed), "n_frames": len(source),
+    }
+    done = _existing_run(out, settings, resume=resume, overwrite=overwrite)
+    rng = as_generator(seed)
+    cache: dict[int, np.ndarray] = {}
+
+    def histogram(index: int) -> np.ndarray:
+        if index not in cache:
+            cache[index] = extractor.histogram(source.read(index), source=str(source.files[index]))
+        return cache[index]
+
+    def prior_histograms() -> np.ndarray:
+        sample = np.sort(rng.choice(len(source), min(PRIOR_SAMPLE, len(source)), replace=False))
+        return np.stack([histogram(int(i)) for i in sample])
+
+    labeler = make_labeler(bundle, prior_histograms, unsupervised=unsupervised,
+                           particles=particles, expected_length=expected_length,
+                           significance=significance, replicates=replicates, rng=rng)
+    labeler.filter.record_threshold = POSTERIOR_THRESHOLD
+    times = source.sequence.times if source.sequence.has("poses.csv") else None
+    writer = RunWriter(out, label_names=list(labeler.label_names), sequence=str(sequence),
+                       settings=settings)
+    with writer, tqdm(total=len(source), desc="PLISS", unit="frame", disable=not progress,
+                      leave=False) as bar:
+        for record in done:  # written back first: nothing recorded is lost while replaying
+            for name in record.get("distribution", {}):
+                if name not in writer.label_names:
+                    writer.add_label(name)
+            writer.write(record)
+        for index in range(len(source)):
+            result = labeler.update(histogram(index))
+            cache.pop(index, None)
+            t = None if times is None else float(times[index])
+            record = result.to_record(t)
+            for name in result.label_names:
+                if name not in writer.label_names:
+                    writer.add_label(name)
+            if index < len(done):
+                if not _same(done[index], record):
+                    raise PlissInputError(
+                        f"--resume: frame {index} replays as {record['label']!r} but was "
+                        f"recorded as {done[index].get('label')!r}; the run was not made from "
+                        "this Sequence and model", source=str(out / "frames.jsonl"))
+            else:
+                writer.write(record)
+            bar.update()
+        save_npz(out / "posterior.npz", triplets=labeler.filter.posterior_triplets())
+    return out

@@ -1,0 +1,177 @@
+"""Training a :class:`~pliss.pipeline.ModelBundle` from labeled images.
+
+A training source is either a Sequence with ``labels.csv`` (frames labeled by room category,
+or by room for place recognition) or a folder holding one sub-folder of images per category
+(``kitchen/``, ``office/``...). As the paper (Sec. VII.B): the codebook and the prior are
+learned on the whole training set, the place models on every ``every``-th frame, and frames
+labeled ``transition`` train no model.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from pliss._validation import as_generator, check_choice, check_positive
+from pliss.changepoint import DCMModel
+from pliss.errors import PlissInputError
+from pliss.features import FeatureExtractor, ImageSource, learn_codebook_from_images
+from pliss.features.images import list_images
+from pliss.features.registry import DEFAULT_MAX_SIDE, get_kind
+from pliss.pipeline.bundle import ModelBundle
+from pliss.places import fit_place_models
+from pliss.places.novelty import calibrate_places
+
+LABEL_BY = ("category", "room")
+
+
+def room_label(room_id: int) -> str:
+    """The place-recognition label of a room id (``room-3``)."""
+    return f"room-{int(room_id)}"
+
+
+@dataclass(frozen=True)
+class LabeledImages:
+    """Images with one label each, drawn from one training source.
+
+    Attributes
+    ----------
+    source : ImageSource
+        Where the images are read from.
+    indices : (N,) int
+        Images of ``source`` used.
+    labels : (N,) str
+        Their labels.
+    """
+
+    source: ImageSource
+    indices: np.ndarray
+    labels: np.ndarray
+
+
+def labeled_images(path: str | os.PathLike, *, every: int = 1,
+                   label_by: str = "category") -> list[LabeledImages]:
+    """Every ``every``-th labeled image of a Sequence or of a folder of category folders."""
+    path = Path(path)
+    every = int(check_positive(every, "--every", integer=True))
+    check_choice(label_by, "label_by", LABEL_BY)
+    if (path / "sequence.json").is_file():
+        source = ImageSource(path)
+        known = source.labels()
+        if known is None:
+            raise PlissInputError("training needs labels.csv (ground-truth labels)",
+                                  source=str(path / "labels.csv"))
+        categories, room_ids = known
+        indices = np.arange(0, len(source), every)
+        if label_by == "room":
+            keep = indices[room_ids[indices] >= 0]
+            labels = np.array([room_label(r) for r in room_ids[keep]], dtype=object)
+        else:
+            keep = indices
+            labels = categories[keep].astype(object)
+        return [LabeledImages(source, keep, labels)]
+    if not path.is_dir():
+        raise PlissInputError("expected a Sequence or a folder of category folders",
+                              source=str(path))
+    if label_by == "room":
+        raise PlissInputError("--by room: needs Sequences (room ids come from labels.csv)",
+                              source=str(path))
+    folders = sorted(p for p in path.iterdir() if p.is_dir() and not p.name.startswith("."))
+    if not folders:
+        raise PlissInputError("expected one sub-folder of images per category, found none",
+                              source=str(path))
+    parts = []
+    for folder in folders:
+        list_images(folder)  # raises naming the folder when it holds no image
+        source = ImageSource(folder)
+        indices = np.arange(0, len(source), every)
+        parts.append(LabeledImages(source, indices,
+                                   np.array([folder.name] * len(indices), dtype=object)))
+    return parts
+
+
+def train_model(
+    paths: list[str | os.PathLike],
+    *,
+    kind: str = "centrist3",
+    every: int = 3,
+    levels: int = 1,
+    n_words: int = 256,
+    max_side: int | None = DEFAULT_MAX_SIDE,
+    label_by: str = "category",
+    codebook_images: int = 500,
+    replicates: int = 300,
+    significance: float = 0.01,
+    rng=None,
+    progress: bool = True,
+) -> ModelBundle:
+    """Codebook, prior ``alpha0``, place models and novelty thresholds from labeled images.
+
+    Parameters
+    ----------
+    paths : list of path-like
+        Sequences with ``labels.csv`` or folders of category folders.
+    kind : str
+        Feature kind (:data:`pliss.features.KINDS`).
+    every : int
+        Train the place models on every ``every``-th frame (the paper: 3).
+    levels : int
+        Finest pyramid level (1: two levels, as the paper).
+    n_words : int
+        Codebook size for kinds that learn one (the paper: 256).
+    max_side : int or None
+        Image resizing (see :class:`pliss.features.FeatureExtractor`).
+    label_by : {"category", "room"}
+        Categories (categorization) or rooms (place recognition, labels ``room-<id>``).
+    codebook_images : int
+        Images the codebook's descriptors are sampled from (the paper: 500).
+    replicates, significance
+        Bootstrap draws and level of the novelty thresholds
+        (:func:`pliss.places.novelty.calibrate_places`).
+    rng : int or numpy.random.Generator
+        One seed for the codebook, the prior's sample and the calibration.
+    progress : bool
+        Show progress bars.
+
+    Returns
+    -------
+    ModelBundle
+    """
+    if not paths:
+        raise PlissInputError("SEQUENCE: expected at least one training source")
+    rng = as_generator(rng)
+    spec = get_kind(kind)
+    parts = [part for p in paths for part in labeled_images(p, every=every, label_by=label_by)]
+    codebook = None
+    if spec.needs_codebook:
+        folders = [part.source.path for part in parts]
+        codebook = learn_codebook_from_images(folders, spec.name, n_words=n_words,
+                                              n_images=codebook_images, max_side=max_side,
+                                              rng=rng, progress=progress)
+    extractor = FeatureExtractor(spec.name, codebook=codebook, levels=levels, max_side=max_side)
+    total = sum(len(part.indices) for part in parts)
+    histograms = np.empty((total, extractor.dimension), np.int64)
+    row = 0
+    with tqdm(total=total, desc=f"{spec.name} training features", unit="frame",
+              disable=not progress, leave=False) as bar:
+        for part in parts:
+            for index in part.indices:
+                histograms[row] = extractor.histogram(
+                    part.source.read(int(index)), source=str(part.source.files[int(index)]))
+                row += 1
+                bar.update()
+    labels = np.concatenate([part.labels for part in parts]).astype(str)
+    places = fit_place_models(histograms, labels, rng=rng)
+    places = calibrate_places(places, DCMModel(alpha0=places.alpha0), significance=significance,
+                              replicates=replicates, rng=rng)
+    meta = {
+        "sources": [str(Path(p)) for p in paths], "every": int(every), "label_by": label_by,
+        "frames": int(total), "n_words": extractor.n_words,
+        "frames_per_label": {name: int((labels == name).sum()) for name in places.names},
+    }
+    return ModelBundle(kind=spec.name, levels=extractor.levels, max_side=max_side,
+                       codebook=codebook, places=places, meta=meta)
