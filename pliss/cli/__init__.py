@@ -26,10 +26,6 @@ COMMANDS: dict[str, str] = {
     "run": "pliss.cli.run",
     "eval": "pliss.cli.eval",
     "demo": "pliss.cli.demo",
-    "train": "pliss.cli.train",
-    "run": "pliss.cli.run",
-    "eval": "pliss.cli.eval",
-    "demo": "pliss.cli.demo",
 }
 
 
