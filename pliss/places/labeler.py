@@ -30,7 +30,7 @@ from pliss._validation import as_generator, check_positive, check_probability
 from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCPD
 from pliss.changepoint.polya import fit_alpha
 from pliss.errors import PlissInputError
-from pliss.places.models import ALPHA_FLOOR, PlaceModels
+from pliss.places.models import ALPHA_FLOOR, DEFAULT_MAX_TOTAL, PlaceModels, thin_histograms
 from pliss.places.novelty import DEFAULT_LENGTHS, Calibration, calibrate, statistic
 from pliss.places.observation import PlaceObservationModel
 
@@ -111,6 +111,9 @@ class PlaceLabeler:
         Bootstrap draws per calibration.
     prior_strength : float
         See :class:`pliss.changepoint.DCMModel`.
+    max_total : int or None, optional
+        Thin each histogram to at most this many counts (:func:`pliss.places.models.
+        thin_histograms`); defaults to the models' setting (2,000 without models).
     rng : int or numpy.random.Generator
     """
 
@@ -128,11 +131,15 @@ class PlaceLabeler:
         frame_total: int | None = None,
         calibration_replicates: int = 500,
         prior_strength: float = 1.0,
+        max_total: int | str | None = "models",
         rng=None,
     ):
         if places is None and alpha0 is None:
             raise PlissInputError("alpha0: unsupervised PLISS needs a prior (or trained places)")
         alpha0 = places.alpha0 if alpha0 is None else np.asarray(alpha0, dtype=float)
+        if max_total == "models":
+            max_total = DEFAULT_MAX_TOTAL if places is None else places.max_total
+        self.max_total = max_total
         self.significance = check_probability(significance, "significance")
         self.new_label_prior = check_probability(new_label_prior, "new_label_prior")
         self.min_segment = int(check_positive(min_segment, "min_segment", integer=True))
@@ -173,7 +180,7 @@ class PlaceLabeler:
     # -- public ------------------------------------------------------------------------------
     def update(self, histogram) -> FrameResult:
         """Absorb one histogram ``(D,)`` and return the frame's labeling."""
-        x = self.model.check_sample(histogram)
+        x = thin_histograms(self.model.check_sample(histogram), self.max_total)
         if self.frame_total is None:
             self.frame_total = max(int(x.sum()), 1)
         self.model.set_frame(x)

@@ -30,6 +30,7 @@ from pliss.io.atomic import save_npz
 FORMAT_NAME = "pliss-places"
 FORMAT_VERSION = 1
 EXCLUDED_LABELS = ("transition", "")
+DEFAULT_MAX_TOTAL = 2000
 ALPHA_FLOOR = 1e-3  # words a label never showed keep a little mass
 
 
@@ -55,6 +56,9 @@ class PlaceModels:
         Typical number of features per histogram (used by calibration).
     train_counts : (L,) int, optional
         Histograms each label was fitted to (used by calibration).
+    max_total : int or None
+        Histograms were thinned to at most this many counts (:func:`thin_histograms`); the
+        labeler thins its input the same way.
     meta : dict
         Free-form provenance (feature kind, codebook, training files).
     """
@@ -67,6 +71,7 @@ class PlaceModels:
     significance: float = 0.01
     frame_total: float = 0.0
     train_counts: np.ndarray | None = None
+    max_total: int | None = DEFAULT_MAX_TOTAL
     meta: dict = field(default_factory=dict)
 
     @property
@@ -97,6 +102,7 @@ class PlaceModels:
             "frame_total": np.array(self.frame_total),
             "meta": np.array(json.dumps(self.meta)),
         }
+        arrays["max_total"] = np.array(-1 if self.max_total is None else self.max_total)
         if self.train_counts is not None:
             arrays["train_counts"] = np.asarray(self.train_counts, dtype=np.int64)
         if self.thresholds is not None:
@@ -145,8 +151,39 @@ class PlaceModels:
             significance=float(fields.get("significance", 0.01)),
             frame_total=float(fields.get("frame_total", 0.0)),
             train_counts=fields.get("train_counts"),
+            max_total=(None if int(fields.get("max_total", -1)) < 0 else int(fields["max_total"])),
             meta=meta,
         )
+
+
+def thin_histograms(histograms: np.ndarray, max_total: int | None) -> np.ndarray:
+    """Scale histograms ``(..., D)`` whose total exceeds ``max_total`` down to it.
+
+    Proportional, deterministic (largest remainders), so the word proportions are kept. Dense
+    features such as census codes give tens of thousands of counts a frame that are far from
+    independent draws; taken at face value they make every DCM absurdly confident and its
+    sufficient statistics large. ``None`` keeps the counts as they are.
+    """
+    histograms = np.asarray(histograms)
+    if max_total is None:
+        return histograms
+    totals = histograms.sum(axis=-1, keepdims=True)
+    over = (totals > max_total)[..., 0]
+    if not over.any():
+        return histograms
+    out = histograms.copy()
+    scaled = histograms[over] * (max_total / totals[over])
+    floor = np.floor(scaled).astype(histograms.dtype)
+    missing = max_total - floor.sum(axis=-1)
+    remainders = scaled - floor
+    order = np.argsort(-remainders, axis=-1, kind="stable")
+    ranks = np.empty_like(order)
+    np.put_along_axis(
+        ranks, order, np.arange(order.shape[-1])[None, :].repeat(len(order), 0), axis=-1
+    )
+    floor += ranks < missing[:, None]
+    out[over] = floor
+    return out
 
 
 def check_histograms(
@@ -165,9 +202,16 @@ def check_histograms(
     return histograms.astype(np.int64)
 
 
-def learn_prior(histograms, *, method: str = "newton", max_iter: int = 500) -> np.ndarray:
-    """The prior ``alpha0``: a DCM fitted to a sample of (unlabeled) histograms."""
-    histograms = check_histograms(histograms)
+def learn_prior(
+    histograms,
+    *,
+    method: str = "newton",
+    max_iter: int = 500,
+    max_total: int | None = DEFAULT_MAX_TOTAL,
+) -> np.ndarray:
+    """The prior ``alpha0``: a DCM fitted to a sample of (unlabeled) histograms (thinned to
+    ``max_total`` counts, see :func:`thin_histograms`)."""
+    histograms = thin_histograms(check_histograms(histograms), max_total)
     fit = fit_alpha(
         PolyaStatistics.from_histograms(histograms), method=method, max_iter=max_iter, tol=1e-8
     )
@@ -182,6 +226,7 @@ def fit_place_models(
     include: tuple[str, ...] | None = None,
     method: str = "newton",
     max_iter: int = 500,
+    max_total: int | None = DEFAULT_MAX_TOTAL,
     rng=None,
 ) -> PlaceModels:
     """Fit one DCM per label and the prior ``alpha0`` from labeled histograms.
@@ -203,7 +248,7 @@ def fit_place_models(
     -------
     PlaceModels
     """
-    histograms = check_histograms(histograms)
+    histograms = thin_histograms(check_histograms(histograms), max_total)
     labels = np.asarray(labels).astype(str)
     if labels.shape != (histograms.shape[0],):
         raise PlissInputError(
@@ -235,4 +280,5 @@ def fit_place_models(
         alpha0=alpha0,
         frame_total=float(np.median(histograms.sum(axis=1))),
         train_counts=np.array(counts, dtype=np.int64),
+        max_total=max_total,
     )
