@@ -10,7 +10,8 @@ HELP = "The whole pipeline on small generated homes, ending in a report with fig
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="demo-out", metavar="DIR",
                         help="output folder (default demo-out)")
-    parser.add_argument("--frames", type=int, default=300, help="frames per home (default 300)")
+    parser.add_argument("--frames", type=int, default=None,
+                        help="frames per home (default: one whole tour, about 250-300)")
     parser.add_argument("--width", type=int, default=160)
     parser.add_argument("--height", type=int, default=120)
     parser.add_argument("--particles", type=int, default=50)

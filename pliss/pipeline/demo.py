@@ -22,18 +22,21 @@ from pliss.errors import PlissInputError
 from pliss.io.run import read_run
 
 DEMO_HOMES = (5, 6, 7)  # seeds of the training homes, then the test home
-DEMO_ROOMS = 6
+DEMO_ROOMS = 4  # corridor, living room, kitchen, bathroom: every home has every category
+DEMO_FRAME_RATE = 3.0  # Hz: one whole tour of a 4-room home in about 250-300 frames
 
 
-def generate_home(out: Path, *, seed: int, rooms: int, frames: int, width: int, height: int,
-                  preset: str = "easy", scene: str | None = None) -> Path:
+def generate_home(out: Path, *, seed: int, rooms: int, frames: int | None, width: int,
+                  height: int, preset: str = "easy", scene: str | None = None,
+                  frame_rate: float = DEMO_FRAME_RATE) -> Path:
     """Write a rendered Sequence with ``simworld generate`` (a subprocess)."""
     if (out / "sequence.json").is_file():
         return out
     executable = shutil.which("simworld", path=str(Path(sys.executable).parent)) or "simworld"
-    command = [executable, "generate", "--seed", str(seed), "--frames", str(frames),
-               "--width", str(width), "--height", str(height), "--preset", preset,
+    command = [executable, "generate", "--seed", str(seed), "--width", str(width),
+               "--height", str(height), "--preset", preset, "--frame-rate", str(frame_rate),
                "--out", str(out)]
+    command += ["--frames", str(frames)] if frames else []
     command += ["--scene", scene] if scene else ["--rooms", str(rooms)]
     try:
         done = subprocess.run(command, capture_output=True, text=True, check=False)
@@ -45,7 +48,7 @@ def generate_home(out: Path, *, seed: int, rooms: int, frames: int, width: int, 
     return out
 
 
-def demo(out: str | os.PathLike, *, frames: int = 300, width: int = 160, height: int = 120,
+def demo(out: str | os.PathLike, *, frames: int | None = None, width: int = 160, height: int = 120,
          particles: int = 50, seed: int = 0, log=print) -> Path:
     """Run the demo into ``out``; returns the report's path."""
     from pliss.cli.eval import evaluate, room_categories
@@ -69,19 +72,23 @@ def demo(out: str | os.PathLike, *, frames: int = 300, width: int = 160, height:
     log(f"trained {bundle.places.n_labels} places on {len(train)} homes "
         f"({time.perf_counter() - start:.0f} s)")
     sections = [("What was run", _commands(out, train, test, particles, seed))]
-    runs = [("supervised", {"bundle": bundle, "model_path": str(out / "model")}),
-            ("unsupervised", {"unsupervised": True})]
+    runs = [("supervised", {"bundle": bundle, "model_path": str(out / "model"),
+                            "replicates": 100}),
+            ("unsupervised", {"unsupervised": True, "replicates": 50})]
     for name, options in runs:
         run_dir = out / f"run-{name}"
         run_sequence(test, run_dir, particles=particles, seed=seed, overwrite=True,
                      **options)
         log(f"ran PLISS {name} ({time.perf_counter() - start:.0f} s)")
         map_dir = out / f"map-{name}"
-        _label_map(test, run_dir, map_dir)
+        # Categorization maps the trained categories only (discovered labels are "transition").
+        recorded = read_run(run_dir)
+        dropped = [n for n in recorded.label_names if n.startswith("new-")] \
+            if name == "supervised" else []
+        _label_map(test, run_dir, map_dir, dropped)
         report = evaluate(test, run_dir, map_dir)
         (out / f"metrics-{name}.json").write_text(json.dumps(report, indent=2, default=str),
                                                   encoding="utf-8")
-        recorded = read_run(run_dir)
         rooms = room_categories(_sequence(test))
         rename = {label: rooms.get(room, room) for label, room in report["mapping"].items()}
         scored = [rename.get(label, "transition" if label.startswith("new-") else label)
@@ -105,10 +112,11 @@ def _sequence(path):
     return Sequence(path)
 
 
-def _label_map(sequence_path: Path, run_dir: Path, map_dir: Path) -> None:
+def _label_map(sequence_path: Path, run_dir: Path, map_dir: Path, dropped) -> None:
     from pliss.cli import main
 
-    status = main(["map", str(sequence_path), str(run_dir), "--out", str(map_dir)])
+    drops = [arg for name in dropped for arg in ("--drop-label", name)]
+    status = main(["map", str(sequence_path), str(run_dir), "--out", str(map_dir), *drops])
     if status != 0:
         raise PlissInputError("pliss map failed", source=str(map_dir))
 
@@ -117,15 +125,15 @@ def _commands(out: Path, train, test, particles: int, seed: int) -> str:
     names = " ".join(str(p) for p in train)
     return "\n".join([
         "```",
-        f"simworld generate --rooms {DEMO_ROOMS} --seed S --frames N --width W --height H "
-        "--out HOME        # S in " + ", ".join(map(str, DEMO_HOMES)),
+        f"simworld generate --rooms {DEMO_ROOMS} --seed S --frame-rate {DEMO_FRAME_RATE} "
+        "--width W --height H --out HOME        # S in " + ", ".join(map(str, DEMO_HOMES)),
         f"pliss train {names} --features centrist3 --every 3 --replicates 100 --seed {seed} "
         f"--out {out / 'model'}",
         f"pliss run {test} --model {out / 'model'} --particles {particles} "
         f"--out {out / 'run-supervised'}",
         f"pliss run {test} --unsupervised --particles {particles} --out "
         f"{out / 'run-unsupervised'}",
-        f"pliss map {test} RUN --out MAPDIR",
+        f"pliss map {test} RUN --out MAPDIR   # supervised: --drop-label new-K for each K",
         f"pliss eval {test} RUN MAPDIR --json",
         "```",
         "",

@@ -1,0 +1,263 @@
+"""The papers' experiments on synthetic homes (PLISS Sec. VII, map labeling Sec. VI).
+
+1. No training data (PLISS VII.A): homes run unsupervised; change points within 20 frames per
+   feature kind (Figure 5a) and place labeling accuracy, discovered labels matched one-to-one
+   to rooms (Figure 5b).
+2. Place recognition (VII.B, Figure 7): per home, place models of every room trained on every
+   3rd frame, tested on the other frames.
+3. Categorization, leave one home out (VII.B, Figure 8): trained on every 3rd frame of the
+   other homes, tested on the held-out one; discovered labels count as ``transition``.
+4. Map labeling (map-labeling paper VI): the held-out homes' PLISS categorization
+   distributions mapped with the laser viewed area and the visual-SLAM trapezium, with and
+   without the CRF, beside the trajectory-only baseline; and the glass-walled office, whose
+   meeting rooms are only looked into, mapped from the rendered ground-truth view shares with
+   30 % of frames replaced by a wrong label.
+
+Each runs for the ``easy`` and ``hard`` rendering presets and prints the tables beside the
+papers' numbers. Usage: ``python benchmarks/experiments.py [--quick] [--homes N]
+[--kinds centrist3,sift,...] [--presets easy,hard]``. ``--quick``: 3 small homes, CENTRIST 3x3,
+easy preset only, few particles (a smoke run, not a measurement).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pliss.changepoint import DCMModel
+from pliss.cli.map import oracle_distributions
+from pliss.eval.changepoints import match_changepoints
+from pliss.eval.labels import frame_accuracy, hungarian_matching, per_category_accuracy
+from pliss.eval.maps import room_mask
+from pliss.eval.runs import online_changepoints
+from pliss.features import FeatureExtractor, extract_histograms, learn_codebook_from_images
+from pliss.io.sequence import Sequence
+from pliss.maps.baseline import trajectory_baseline
+from pliss.maps.label_map import grid_accuracy, label_map
+from pliss.places import PlaceLabeler, fit_place_models, learn_prior
+from pliss.places.novelty import calibrate_places
+
+PAPER_CHANGEPOINTS = {"sift": 81.6, "centrist3": 72.3, "centrist5": 77.6, "texton": 67.1}
+PAPER_UNSUPERVISED = {"sift": 61.2, "centrist3": 53.9, "centrist5": 58.3, "texton": 52.0}
+PAPER_RECOGNITION = {"sift": 84.2, "centrist3": 81.6, "centrist5": 83.0, "texton": 81.2}
+PAPER_CATEGORIZATION = {"sift": 44.9}
+PAPER_MAP = {"laser": 95.5, "vslam": 90.3}
+
+
+def generate(root: Path, seed: int, *, rooms: int, preset: str, size, frame_rate: float,
+             scene: str | None = None, frames: int | None = None) -> Path:
+    """A rendered tour of a procedural home (or a shipped scene)."""
+    from simworld.generate import generate_home
+    from simworld.render.sequence import sequence_renderer
+    from simworld.scene import load_scene
+    from simworld.sequence_writer import write_sequence
+    from simworld.trajectory import TrajectoryConfig, make_trajectory
+
+    out = root / f"{scene or 'home'}-{preset}-{seed}"
+    if (out / "sequence.json").is_file():
+        return out
+    home = load_scene(scene) if scene else generate_home(rooms, rng=seed)
+    trajectory = make_trajectory(home, frames, config=TrajectoryConfig(frame_rate=frame_rate),
+                                 rng=seed, skip_unreachable=True)
+    render = sequence_renderer(home, rng=seed, width=size[0], height=size[1], preset=preset)
+    write_sequence(home, trajectory, out, render=render, rng=seed)
+    return out
+
+
+def extractor_for(kind: str, homes: list[Path], seed: int) -> FeatureExtractor:
+    codebook = None
+    if kind != "centrist3":
+        codebook = learn_codebook_from_images(homes, kind, n_words=256, n_images=500, rng=seed,
+                                              progress=False)
+    return FeatureExtractor(kind, codebook=codebook, levels=1)
+
+
+def label_stream(histograms, *, places=None, alpha0=None, particles, replicates, seed):
+    labeler = PlaceLabeler(places=places, alpha0=alpha0, n_particles=particles,
+                           calibration_replicates=replicates, rng=seed)
+    results = [labeler.update(h) for h in histograms]
+    return (np.array([r.label for r in results]), np.array([r.map_run_length for r in results]),
+            results)
+
+
+def trained(histograms, labels, *, replicates, seed):
+    places = fit_place_models(histograms, labels, rng=seed)
+    return calibrate_places(places, DCMModel(alpha0=places.alpha0), replicates=replicates,
+                            rng=seed)
+
+
+def category_changes(categories) -> np.ndarray:
+    return np.flatnonzero(categories[1:] != categories[:-1]) + 1
+
+
+def experiment_unsupervised(data, kind, args) -> dict:
+    totals = np.zeros(3, int)
+    correct = frames = 0
+    for h, categories, rooms in data:
+        alpha0 = learn_prior(h[np.sort(np.random.default_rng(args.seed).choice(
+            len(h), min(500, len(h)), replace=False))])
+        labels, run_lengths, _ = label_stream(h, alpha0=alpha0, particles=args.particles,
+                                              replicates=args.replicates, seed=args.seed)
+        match = match_changepoints(category_changes(categories), online_changepoints(run_lengths),
+                                   margin=20)
+        totals += (match.correct, match.false_positive, match.false_negative)
+        matching = hungarian_matching(rooms, labels)
+        correct += matching.accuracy * len(h)
+        frames += len(h)
+    percent = 100 * totals[0] / max(totals[0] + totals[2], 1)
+    return {"correct": int(totals[0]), "false_positive": int(totals[1]),
+            "false_negative": int(totals[2]), "percent": percent,
+            "labeling": 100 * correct / frames}
+
+
+def experiment_recognition(data, kind, args) -> float:
+    correct = frames = 0
+    for h, _, rooms in data:
+        train = np.arange(len(h)) % 3 == 0
+        places = trained(h[train], rooms[train], replicates=args.replicates, seed=args.seed)
+        labels, _, _ = label_stream(h[~train], places=places, particles=args.particles,
+                                    replicates=args.replicates, seed=args.seed)
+        matching = hungarian_matching(rooms[~train], labels, keep=tuple(places.names))
+        correct += matching.accuracy * (~train).sum()
+        frames += (~train).sum()
+    return 100 * correct / frames
+
+
+def experiment_categorization(data, kind, args):
+    per_category: dict[str, list] = {}
+    outputs = []
+    for k, (h, categories, _) in enumerate(data):
+        rest = [d for j, d in enumerate(data) if j != k]
+        train_h = np.concatenate([d[0][::3] for d in rest])
+        train_c = np.concatenate([d[1][::3] for d in rest])
+        places = trained(train_h, train_c, replicates=args.replicates, seed=args.seed)
+        labels, _, results = label_stream(h, places=places, particles=args.particles,
+                                          replicates=args.replicates, seed=args.seed)
+        scored = np.array(["transition" if lab.startswith("new-") else lab for lab in labels])
+        for name, value in per_category_accuracy(categories, scored).items():
+            per_category.setdefault(name, []).append((value, (categories == name).sum()))
+        known = list(places.names)
+        distributions = np.array([r.distribution[:len(known)] for r in results])
+        outputs.append((known, distributions, frame_accuracy(categories, scored)))
+    table = {name: 100 * sum(v * n for v, n in rows) / sum(n for _, n in rows)
+             for name, rows in per_category.items()}
+    table["average"] = float(np.mean(list(table.values())))
+    return table, outputs
+
+
+def counted_wrong_if_unlabeled(labels, names, truth, mask) -> float:
+    """Accuracy over ``mask`` where a cell left unlabeled counts as wrong (the baseline's)."""
+    labels = np.where(mask & (labels < 0), len(names), labels)
+    return 100 * grid_accuracy(labels, (*names, "\0none"), truth, mask=mask)
+
+
+def map_scores(sequence: Sequence, distributions, names, sensor: str) -> dict:
+    totals = distributions.sum(axis=1)
+    rows = totals > 1e-9
+    frames = np.flatnonzero(rows)
+    distributions = distributions[rows] / totals[rows, None]
+    result = label_map(sequence, distributions, names, frames=frames, sensor=sensor)
+    truth = sequence.label_grid
+    viewed = result.view_counts > 0
+    baseline = trajectory_baseline(sequence.poses[frames], distributions,
+                                   result.geometry).labels()
+    return {
+        "crf": 100 * grid_accuracy(result.labels, names, truth, mask=viewed),
+        "no_crf": 100 * grid_accuracy(result.accumulated_labels, names, truth, mask=viewed),
+        "baseline": counted_wrong_if_unlabeled(baseline, names, truth, viewed),
+    }
+
+
+def experiment_maps(homes, outputs) -> dict:
+    scores = {}
+    for sensor in ("laser", "vslam"):
+        rows = [map_scores(Sequence(path), d, names, sensor)
+                for path, (names, d, _) in zip(homes, outputs, strict=True)]
+        scores[sensor] = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+    return scores
+
+
+def experiment_glass(root: Path, args, preset: str) -> dict:
+    path = generate(root, args.seed, rooms=0, preset=preset, size=args.size,
+                    frame_rate=args.frame_rate, scene="glass_office", frames=args.frames)
+    sequence = Sequence(path)
+    distributions, frames, names, _ = oracle_distributions(sequence, noise=0.3,
+                                                           rng=np.random.default_rng(args.seed))
+    result = label_map(sequence, distributions, names, frames=frames, sensor="laser")
+    truth = sequence.label_grid
+    unentered = np.zeros(truth.labels.shape, bool)
+    for room in sequence.rooms:
+        if room.get("enterable", True) is False:
+            unentered |= room_mask(room, result.geometry)
+    mask = unentered & (result.view_counts > 0)
+    baseline = trajectory_baseline(sequence.poses[frames], distributions,
+                                   result.geometry).labels()
+    return {"cells": int(mask.sum()),
+            "crf": 100 * grid_accuracy(result.labels, names, truth, mask=mask),
+            "baseline": counted_wrong_if_unlabeled(baseline, names, truth, mask)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--homes", type=int, default=6)
+    parser.add_argument("--kinds", default="centrist3,centrist5,sift,texton")
+    parser.add_argument("--presets", default="easy,hard")
+    parser.add_argument("--particles", type=int, default=100)
+    parser.add_argument("--replicates", type=int, default=300)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workdir", help="keep the generated homes here (default: temporary)")
+    args = parser.parse_args()
+    args.size, args.frame_rate, args.frames = (320, 240), 3.0, None
+    kinds, presets = args.kinds.split(","), args.presets.split(",")
+    if args.quick:
+        args.homes, args.particles, args.replicates, args.size = 3, 20, 30, (96, 72)
+        args.frames = 120
+        kinds, presets = ["centrist3"], ["easy"]
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(args.workdir or tmp)
+        for preset in presets:
+            start = time.perf_counter()
+            homes = [generate(root, 100 + k, rooms=4 if args.quick else 6, preset=preset,
+                              size=args.size, frame_rate=args.frame_rate, frames=args.frames)
+                     for k in range(args.homes)]
+            print(f"\n## preset {preset}: {len(homes)} homes "
+                  f"({sum(Sequence(h).n_frames for h in homes)} frames)")
+            print("| experiment | feature | measured | paper |\n|---|---|---|---|")
+            for kind in kinds:
+                extractor = extractor_for(kind, homes, args.seed)
+                data = []
+                for h in homes:
+                    table = extract_histograms(h, extractor, progress=False)
+                    data.append((table.histograms, table.labels.astype(str),
+                                 np.array([f"room-{r}" for r in table.room_ids])))
+                u = experiment_unsupervised(data, kind, args)
+                print(f"| 1. change points within 20 (C/FP/FN) | {kind} | {u['correct']}/"
+                      f"{u['false_positive']}/{u['false_negative']} = {u['percent']:.1f}% | "
+                      f"{PAPER_CHANGEPOINTS[kind]}% |")
+                print(f"| 1. unsupervised labeling | {kind} | {u['labeling']:.1f}% | "
+                      f"{PAPER_UNSUPERVISED[kind]}% |")
+                print(f"| 2. recognition | {kind} | {experiment_recognition(data, kind, args):.1f}%"
+                      f" | {PAPER_RECOGNITION[kind]}% |")
+                table, outputs = experiment_categorization(data, kind, args)
+                cells = ", ".join(f"{k} {v:.1f}" for k, v in table.items())
+                print(f"| 3. categorization (per category, %) | {kind} | {cells} | "
+                      f"{PAPER_CATEGORIZATION.get(kind, 'n/a')} (average) |")
+                if kind == kinds[0]:
+                    for sensor, s in experiment_maps(homes, outputs).items():
+                        print(f"| 4. map, {sensor} (CRF / no CRF / baseline) | {kind} | "
+                              f"{s['crf']:.1f} / {s['no_crf']:.1f} / {s['baseline']:.1f} | "
+                              f"{PAPER_MAP[sensor]} |")
+            g = experiment_glass(root, args, preset)
+            print(f"| 4. glass office, never-entered rooms ({g['cells']} viewed cells; CRF / "
+                  f"baseline) | oracle, 30% noise | {g['crf']:.1f} / {g['baseline']:.1f} | "
+                  "correct vs wrong |")
+            print(f"\n({time.perf_counter() - start:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()

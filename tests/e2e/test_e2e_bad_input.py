@@ -1,0 +1,69 @@
+"""Bad input end to end: clear errors naming the file, nothing half-written, resumable runs."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+
+from pliss.cli import main
+from pliss.errors import PlissInputError
+from pliss.pipeline import ModelBundle, run_sequence
+
+
+def test_e2e_train_needs_labels(homes, tmp_path, capsys):
+    bare = tmp_path / "bare"
+    shutil.copytree(homes["short"], bare)
+    (bare / "labels.csv").unlink()
+    assert main(["train", str(bare), "--out", str(tmp_path / "m")]) == 2
+    assert "labels.csv" in capsys.readouterr().err
+    assert not (tmp_path / "m").exists()
+
+
+def test_e2e_unreadable_frame_names_file(homes, tmp_path, capsys):
+    broken = tmp_path / "broken"
+    shutil.copytree(homes["short"], broken)
+    (broken / "frames" / "000005.png").write_bytes(b"not a png")
+    assert main(["run", str(broken), "--unsupervised", "--particles", "10", "--replicates",
+                 "20", "--out", str(tmp_path / "run")]) == 2
+    assert "000005.png" in capsys.readouterr().err
+
+
+def test_e2e_model_folder_checked(tmp_path, capsys):
+    (tmp_path / "m").mkdir()
+    (tmp_path / "m" / "model.json").write_text(json.dumps({"format": "other"}))
+    with pytest.raises(PlissInputError, match=r"model\.json"):
+        ModelBundle.load(tmp_path / "m")
+
+
+def test_e2e_model_that_does_not_match(homes, model, tmp_path, capsys):
+    bundle = ModelBundle.load(model)
+    other = bundle.places.__class__(names=("attic", "cellar"), alphas=bundle.places.alphas[:2],
+                                   alpha0=bundle.places.alpha0)
+    run_dir = tmp_path / "run"
+    type(bundle)(kind=bundle.kind, levels=bundle.levels, max_side=bundle.max_side,
+                 codebook=None, places=other).save(tmp_path / "m3")
+    assert main(["run", str(homes["short"]), "--model", str(tmp_path / "m3"), "--particles",
+                 "10", "--replicates", "20", "--out", str(run_dir)]) == 0
+    assert main(["eval", str(homes["short"]), str(run_dir)]) == 2
+    assert "attic" in capsys.readouterr().err
+
+
+def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    options = dict(unsupervised=True, particles=20, replicates=30, seed=3, progress=False)
+    run_sequence(homes["short"], full, **options)
+    lines = (full / "frames.jsonl").read_text().splitlines()
+    cut.mkdir()
+    meta = json.loads((full / "run.json").read_text())
+    meta["complete"] = False
+    (cut / "run.json").write_text(json.dumps(meta))
+    (cut / "frames.jsonl").write_text("\n".join(lines[:30]) + "\n" + lines[30][:17])  # torn
+    with pytest.raises(PlissInputError, match="--resume"):
+        run_sequence(homes["short"], cut, **options)
+    with pytest.raises(PlissInputError, match="other settings"):
+        run_sequence(homes["short"], cut, **{**options, "seed": 4}, resume=True)
+    run_sequence(homes["short"], cut, **options, resume=True)
+    assert (cut / "frames.jsonl").read_text().splitlines() == lines
+    assert json.loads((cut / "run.json").read_text())["complete"] is True

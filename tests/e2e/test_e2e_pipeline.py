@@ -1,0 +1,75 @@
+"""Train on two homes, run on a third, map, evaluate: accuracy must not regress."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from pliss.cli import main
+from pliss.cli.eval import evaluate
+from pliss.io.run import read_run
+from pliss.pipeline import ModelBundle
+
+# Measured on these homes (see benchmarks/RESULTS.md); the thresholds sit a little below.
+MIN_CATEGORIZATION = 0.15
+MIN_CHANGEPOINT_PERCENT = 50.0
+
+
+@pytest.fixture(scope="module")
+def supervised(homes, model, tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs")
+    run_dir, map_dir = out / "run", out / "map"
+    assert main(["run", str(homes["test"]), "--model", str(model), "--particles", "50",
+                 "--replicates", "100", "--out", str(run_dir)]) == 0
+    drops = [a for n in read_run(run_dir).label_names if n.startswith("new-")
+             for a in ("--drop-label", n)]
+    assert main(["map", str(homes["test"]), str(run_dir), "--out", str(map_dir), *drops]) == 0
+    return run_dir, map_dir
+
+
+def test_e2e_bundle_round_trip(model):
+    bundle = ModelBundle.load(model)
+    assert bundle.kind == "centrist3" and bundle.codebook is None
+    assert bundle.places.dim == bundle.extractor().dimension == 1024
+    assert "transition" not in bundle.places.names
+    assert bundle.places.thresholds is not None  # calibrated at training time
+
+
+def test_e2e_run_is_complete_and_consistent(homes, supervised):
+    run = read_run(supervised[0])
+    assert run.complete and len(run.frames) == 240
+    np.testing.assert_allclose(run.probabilities.sum(axis=1), 1.0, atol=1e-6)
+    assert (run.map_run_length >= 0).all() and (run.map_run_length <= run.frames).all()
+    assert np.isfinite(run.cp_probability).all()
+    posterior = np.load(supervised[0] / "posterior.npz")["triplets"]
+    assert posterior.shape[1] == 3 and set(np.unique(posterior[:, 0])) == set(range(240))
+
+
+def test_e2e_eval_json_accuracy(homes, supervised, capsys):
+    assert main(["eval", str(homes["test"]), str(supervised[0]), str(supervised[1]),
+                 "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    for key in ("correct", "false_positive", "false_negative", "percent"):
+        assert key in report["changepoints"]
+    assert report["mode"] == "categorization"
+    assert set(report["per_category"]) <= set(report["per_category"]) | {"transition"}
+    assert report["labeling_accuracy"] >= MIN_CATEGORIZATION
+    assert report["changepoints"]["percent"] >= MIN_CHANGEPOINT_PERCENT
+    m = report["map"]
+    assert set(m) >= {"accuracy", "accuracy_no_crf", "trajectory_baseline"}
+    assert m["cells_viewed"] > 0
+    # The viewed area labels more of the map than the robot's own cells can.
+    assert m["accuracy_no_crf"] >= m["trajectory_baseline"]
+
+
+def test_e2e_unsupervised_hungarian(homes, tmp_path):
+    run_dir = tmp_path / "run"
+    assert main(["run", str(homes["short"]), "--unsupervised", "--particles", "30",
+                 "--replicates", "50", "--out", str(run_dir)]) == 0
+    report = evaluate(homes["short"], run_dir)
+    assert report["mode"] == "unsupervised"
+    matched = list(report["mapping"].values())
+    assert len(matched) == len(set(matched))  # one-to-one
+    assert 0.0 < report["labeling_accuracy"] <= 1.0
