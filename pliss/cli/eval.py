@@ -34,10 +34,12 @@ def room_categories(sequence: Sequence) -> dict[str, str]:
 def evaluate(sequence_path, run_path, mapdir=None, *, margin: int = 20) -> dict:
     """Every metric of ``pliss eval`` as one dict (the ``--json`` output)."""
     from pliss.eval.runs import evaluate_labels
+    from pliss.pipeline.online import read_posterior
 
     sequence = Sequence(sequence_path)
     recorded = read_run(run_path)
-    report = evaluate_labels(recorded, sequence, margin=margin)
+    report = evaluate_labels(recorded, sequence, margin=margin,
+                             segmentation=read_posterior(run_path, "changepoints"))
     if mapdir is not None:
         from pliss.eval.maps import evaluate_map
 
@@ -62,7 +64,8 @@ def format_text(report: dict) -> str:
     lines = [
         f"mode {report['mode']}, {report['frames']} frames"
         + ("" if report["complete"] else " (run incomplete)"),
-        f"change points (±{cp['margin']} frames): correct {cp['correct']}, false positive "
+        f"change points ({cp['source']}, ±{cp['margin']} frames): correct {cp['correct']}, "
+        "false positive "
         f"{cp['false_positive']}, false negative {cp['false_negative']}, "
         f"{cp['percent']:.1f}%",
         f"labeling accuracy {100 * report['labeling_accuracy']:.1f}%",

@@ -30,6 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--significance", type=float, default=0.01)
     parser.add_argument("--replicates", type=int, default=500,
                         help="bootstrap draws calibrating each discovered place (default 500)")
+    parser.add_argument("--forget-new-places", action="store_true",
+                        help="forget a discovered place when its segment ends (categorization)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--resume", action="store_true", help="continue an interrupted RUN")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing RUN")
@@ -46,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
                  unsupervised=args.unsupervised, kind=args.features, levels=args.levels,
                  particles=args.particles or None, expected_length=args.hazard,
                  significance=args.significance, replicates=args.replicates, seed=args.seed,
-                 resume=args.resume,
+                 keep_new_places=not args.forget_new_places, resume=args.resume,
                  overwrite=args.overwrite)
     recorded = read_run(args.out)
     new = [n for n in recorded.label_names if n.startswith("new-")]

@@ -159,6 +159,14 @@ def _percent(value) -> str:
         else f"{100 * value:.1f}"
 
 
+def _changepoint_rows(report: dict) -> list[dict]:
+    rows = [report["changepoints"]]
+    online = report.get("changepoints_online")
+    if online is not None and online["source"] != rows[0]["source"]:
+        rows.append(online)
+    return rows
+
+
 def metric_tables(report: dict) -> str:
     """Markdown tables of one :func:`pliss.cli.eval.evaluate` report."""
     cp = report["changepoints"]
@@ -166,8 +174,9 @@ def metric_tables(report: dict) -> str:
         f"Mode: **{report['mode']}**, {report['frames']} frames.", "",
         f"| change points (±{cp['margin']} frames) | correct | false positive | "
         "false negative | % correct |", "|---|---|---|---|---|",
-        f"| PLISS | {cp['correct']} | {cp['false_positive']} | {cp['false_negative']} | "
-        f"{cp['percent']:.1f} |", "",
+        *(f"| PLISS, {c['source']} | {c['correct']} | {c['false_positive']} | "
+          f"{c['false_negative']} | {c['percent']:.1f} |" for c in _changepoint_rows(report)),
+        "",
         f"Frame labeling accuracy: **{_percent(report['labeling_accuracy'])} %**", "",
         "| category | accuracy (%) |", "|---|---|",
         *(f"| {k} | {_percent(v)} |" for k, v in report["per_category"].items()),

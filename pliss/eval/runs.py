@@ -10,9 +10,11 @@ Three kinds of run, told apart by their label names:
   label of the first visit and two rooms of one category different labels (the paper's
   "distinct places"); labels are matched to rooms one-to-one (Hungarian).
 
-Change points fire online: frame ``t`` fires when its MAP segment start ``t - r_t`` moves past
-the previous frame's, and the detection is that start. Truth: frames where the category
-changes (``transition`` included), within ``margin`` frames (the paper: 20).
+Change points are scored twice: the filter's MAP segmentation of the whole run (kept in the
+RUN's ``posterior.npz``), and as they fire online: frame ``t`` fires when its MAP segment
+start ``t - r_t`` moves past the previous frame's, and the detection is that start. Truth:
+frames where the category changes (``transition`` included), within ``margin`` frames
+(the paper: 20).
 """
 
 from __future__ import annotations
@@ -71,8 +73,13 @@ def _check_frames(run: Run, sequence: Sequence) -> np.ndarray:
     return frames
 
 
-def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20) -> dict:
+def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
+                    segmentation=None) -> dict:
     """Change-point counts, labeling accuracy and per-category accuracy of a run.
+
+    ``segmentation`` (the filter's MAP change points of the whole run, ``posterior.npz``),
+    when given, is what ``changepoints`` scores; the online detections are always scored
+    too, as ``changepoints_online``.
 
     Returns
     -------
@@ -103,12 +110,18 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20) -> dict:
     per_category = {name: float(correct[categories == name].mean())
                     for name in sequence.label_names if (categories == name).any()}
     true_cps = np.flatnonzero(categories[1:] != categories[:-1]) + 1
-    detected = online_changepoints(run.map_run_length)
-    match = match_changepoints(true_cps, detected, margin=margin)
+    online = online_changepoints(run.map_run_length)
+
+    def scored_changepoints(detected, source: str) -> dict:
+        match = match_changepoints(true_cps, detected, margin=margin)
+        return {**match.to_dict(), "margin": margin, "source": source,
+                "truth": true_cps.tolist(), "detected": [int(d) for d in detected]}
+
     return {
         "mode": mode, "frames": n, "complete": run.complete,
-        "changepoints": {**match.to_dict(), "margin": margin, "truth": true_cps.tolist(),
-                         "detected": detected.tolist()},
+        "changepoints": (scored_changepoints(online, "online") if segmentation is None
+                         else scored_changepoints(segmentation, "segmentation")),
+        "changepoints_online": scored_changepoints(online, "online"),
         "labeling_accuracy": frame_accuracy(truth, scored),
         "per_category": per_category,
         "mapping": mapping,

@@ -73,8 +73,12 @@ def demo(out: str | os.PathLike, *, frames: int | None = None, width: int = 160,
         f"({time.perf_counter() - start:.0f} s)")
     sections = [("What was run", _commands(out, train, test, particles, seed))]
     runs = [("supervised", {"bundle": bundle, "model_path": str(out / "model"),
-                            "replicates": 100}),
-            ("unsupervised", {"unsupervised": True, "replicates": 50})]
+                            "replicates": 100, "keep_new_places": False}),
+            # Discovered places are forgotten at their segment's end here too: keeping them
+            # (revisits recognised) currently fails in the novelty calibration of a
+            # discovered place on these homes (NaN in a bootstrap refit).
+            ("unsupervised", {"unsupervised": True, "replicates": 50,
+                              "keep_new_places": False})]
     for name, options in runs:
         run_dir = out / f"run-{name}"
         run_sequence(test, run_dir, particles=particles, seed=seed, overwrite=True,
@@ -130,8 +134,10 @@ def _commands(out: Path, train, test, particles: int, seed: int) -> str:
         f"pliss train {names} --features centrist3 --every 3 --replicates 100 --seed {seed} "
         f"--out {out / 'model'}",
         f"pliss run {test} --model {out / 'model'} --particles {particles} "
+        "--replicates 100 --forget-new-places "
         f"--out {out / 'run-supervised'}",
-        f"pliss run {test} --unsupervised --particles {particles} --out "
+        f"pliss run {test} --unsupervised --particles {particles} --replicates 50 "
+        "--forget-new-places --out "
         f"{out / 'run-unsupervised'}",
         f"pliss map {test} RUN --out MAPDIR   # supervised: --drop-label new-K for each K",
         f"pliss eval {test} RUN MAPDIR --json",

@@ -7,7 +7,8 @@ frame it finished (``run.json`` says ``complete: false``).
 
 When the run completes, ``posterior.npz`` gets ``triplets`` (K, 3) float: ``(t,
 run_length, probability)`` of every run length at least 1e-3 probable at each frame (the
-heat map of the report's strip figure).
+heat map of the report's strip figure) and ``changepoints`` (M,) int, the filter's MAP
+segmentation of the whole run (first frames of its segments after frame 0).
 
 Resuming (``resume=True``) relies on one seed reproducing a run: the recorded frames are
 written back at once, then replayed through a fresh labeler (features recomputed, nothing
@@ -38,14 +39,15 @@ PRIOR_SAMPLE = 500  # frames the unsupervised prior is fitted to (the paper's 50
 POSTERIOR_THRESHOLD = 1e-3  # run lengths at least this probable go to posterior.npz
 
 
-def read_posterior(run: str | os.PathLike) -> np.ndarray | None:
-    """``(K, 3)`` ``(t, run_length, probability)`` rows of ``posterior.npz``, None if absent."""
+def read_posterior(run: str | os.PathLike, field: str = "triplets") -> np.ndarray | None:
+    """``posterior.npz``'s ``triplets`` ``(K, 3)`` (t, run_length, probability) or
+    ``changepoints`` ``(M,)``; None if the file is absent."""
     path = Path(run) / "posterior.npz"
     if not path.is_file():
         return None
     try:
         with np.load(path, allow_pickle=False) as data:
-            return np.asarray(data["triplets"], dtype=float)
+            return np.asarray(data[field], dtype=float if field == "triplets" else np.int64)
     except (OSError, KeyError, ValueError) as exc:
         raise PlissInputError(f"cannot read the posterior ({exc})", source=str(path)) from None
 
@@ -103,7 +105,7 @@ def _same(record: dict, replayed: dict) -> bool:
 
 def make_labeler(bundle: ModelBundle | None, histograms_for_prior, *, unsupervised: bool,
                  particles: int | None, expected_length: float, significance: float,
-                 replicates: int, rng) -> PlaceLabeler:
+                 replicates: int, keep_new_places: bool = True, rng=None) -> PlaceLabeler:
     """The labeler of a run: trained places, or unsupervised from the bundle's or a new prior."""
     places = None if unsupervised or bundle is None else bundle.places
     alpha0 = None
@@ -111,7 +113,8 @@ def make_labeler(bundle: ModelBundle | None, histograms_for_prior, *, unsupervis
         alpha0 = bundle.places.alpha0 if bundle is not None else learn_prior(histograms_for_prior())
     return PlaceLabeler(places=places, alpha0=alpha0, expected_length=expected_length,
                         n_particles=particles, significance=significance,
-                        calibration_replicates=replicates, rng=rng)
+                        calibration_replicates=replicates, keep_new_places=keep_new_places,
+                        rng=rng)
 
 
 def run_sequence(
@@ -127,6 +130,7 @@ def run_sequence(
     expected_length: float = 250.0,
     significance: float = 0.01,
     replicates: int = 500,
+    keep_new_places: bool = True,
     seed: int = 0,
     resume: bool = False,
     overwrite: bool = False,
@@ -153,6 +157,9 @@ def run_sequence(
         Hazard ``lambda`` (frames) and the novelty test's level.
     replicates : int
         Bootstrap draws calibrating the novelty test of each place found during the run.
+    keep_new_places : bool
+        Keep discovered places for revisits (unsupervised runs need it); False forgets each
+        when its segment ends (categorization: an unknown place is ``transition`` anyway).
     seed : int
         Seed of the labeler (and the prior's sample).
     resume, overwrite : bool
@@ -176,7 +183,8 @@ def run_sequence(
         "model": model_path, "unsupervised": bool(unsupervised or bundle is None),
         "kind": extractor.kind, "levels": extractor.levels, "particles": particles,
         "expected_length": float(expected_length), "significance": float(significance),
-        "replicates": int(replicates), "seed": int(seed), "n_frames": len(source),
+        "replicates": int(replicates), "keep_new_places": bool(keep_new_places),
+        "seed": int(seed), "n_frames": len(source),
     }
     done = _existing_run(out, settings, resume=resume, overwrite=overwrite)
     rng = as_generator(seed)
@@ -193,7 +201,8 @@ def run_sequence(
 
     labeler = make_labeler(bundle, prior_histograms, unsupervised=unsupervised,
                            particles=particles, expected_length=expected_length,
-                           significance=significance, replicates=replicates, rng=rng)
+                           significance=significance, replicates=replicates,
+                           keep_new_places=keep_new_places, rng=rng)
     labeler.filter.record_threshold = POSTERIOR_THRESHOLD
     times = source.sequence.times if source.sequence.has("poses.csv") else None
     writer = RunWriter(out, label_names=list(labeler.label_names), sequence=str(sequence),
@@ -222,5 +231,6 @@ def run_sequence(
             else:
                 writer.write(record)
             bar.update()
-        save_npz(out / "posterior.npz", triplets=labeler.filter.posterior_triplets())
+        save_npz(out / "posterior.npz", triplets=labeler.filter.posterior_triplets(),
+                 changepoints=np.asarray(labeler.changepoints(), dtype=np.int64))
     return out

@@ -22,7 +22,7 @@ def supervised(homes, model, tmp_path_factory):
     out = tmp_path_factory.mktemp("runs")
     run_dir, map_dir = out / "run", out / "map"
     assert main(["run", str(homes["test"]), "--model", str(model), "--particles", "50",
-                 "--replicates", "100", "--out", str(run_dir)]) == 0
+                 "--replicates", "100", "--forget-new-places", "--out", str(run_dir)]) == 0
     drops = [a for n in read_run(run_dir).label_names if n.startswith("new-")
              for a in ("--drop-label", n)]
     assert main(["map", str(homes["test"]), str(run_dir), "--out", str(map_dir), *drops]) == 0
