@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -12,20 +14,17 @@ SIZE = (160, 120)
 
 
 def _generate(out: Path, seed: int, frames: int) -> Path:
-    pytest.importorskip("pyrender")
-    from simworld.generate import generate_home
-    from simworld.render.sequence import sequence_renderer
-    from simworld.sequence_writer import write_sequence
-    from simworld.trajectory import TrajectoryConfig, make_trajectory
-
-    home = generate_home(ROOMS, rng=seed)
-    # 3 Hz: a whole tour of the home fits in a few hundred frames.
-    trajectory = make_trajectory(home, frames, config=TrajectoryConfig(frame_rate=3.0), rng=seed)
-    try:
-        render = sequence_renderer(home, rng=seed, width=SIZE[0], height=SIZE[1])
-    except Exception as exc:  # no OpenGL backend on this machine
-        pytest.skip(f"rendering unavailable: {exc}")
-    write_sequence(home, trajectory, out, render=render, rng=seed)
+    # A separate process: OpenGL binds one platform per process, and other tests may have
+    # imported it already.
+    command = [sys.executable, "-c", "from simworld.cli import main; raise SystemExit(main())",
+               "generate", "--rooms", str(ROOMS), "--seed", str(seed), "--frames", str(frames),
+               "--frame-rate", "3", "--width", str(SIZE[0]), "--height", str(SIZE[1]),
+               "--out", str(out)]
+    done = subprocess.run(command, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        if "render" in done.stderr.lower() or "opengl" in done.stderr.lower():
+            pytest.skip(f"rendering unavailable: {done.stderr.strip()[-300:]}")
+        raise AssertionError(done.stderr)
     return out
 
 

@@ -45,14 +45,15 @@ def test_e2e_model_that_does_not_match(homes, model, tmp_path, capsys):
     type(bundle)(kind=bundle.kind, levels=bundle.levels, max_side=bundle.max_side,
                  codebook=None, places=other).save(tmp_path / "m3")
     assert main(["run", str(homes["short"]), "--model", str(tmp_path / "m3"), "--particles",
-                 "10", "--replicates", "20", "--out", str(run_dir)]) == 0
+                 "10", "--replicates", "20", "--forget-new-places", "--out", str(run_dir)]) == 0
     assert main(["eval", str(homes["short"]), str(run_dir)]) == 2
     assert "attic" in capsys.readouterr().err
 
 
 def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
     full, cut = tmp_path / "full", tmp_path / "cut"
-    options = dict(unsupervised=True, particles=20, replicates=30, seed=3, progress=False)
+    options = dict(unsupervised=True, particles=20, replicates=30, seed=3, progress=False,
+                   keep_new_places=False)
     run_sequence(homes["short"], full, **options)
     lines = (full / "frames.jsonl").read_text().splitlines()
     cut.mkdir()

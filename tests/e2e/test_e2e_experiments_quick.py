@@ -6,13 +6,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "experiments.py"
 
 
 def test_e2e_experiments_quick():
-    pytest.importorskip("pyrender")
     done = subprocess.run([sys.executable, "-P", str(SCRIPT), "--quick"], capture_output=True,
                           text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]

@@ -12,9 +12,13 @@ from pliss.cli.eval import evaluate
 from pliss.io.run import read_run
 from pliss.pipeline import ModelBundle
 
-# Measured on these homes (see benchmarks/RESULTS.md); the thresholds sit a little below.
-MIN_CATEGORIZATION = 0.15
-MIN_CHANGEPOINT_PERCENT = 50.0
+# Measured on these homes (2026-12-14): categorization 37.1 %, change points 100 % found with
+# 46 false positives, map 58.8 % with the CRF, 58.6 % without, baseline 0.3 %. The
+# thresholds sit a little below (above, for false positives) so a regression fails.
+MIN_CATEGORIZATION = 0.30
+MIN_CHANGEPOINT_PERCENT = 80.0
+MAX_FALSE_POSITIVES = 60
+MIN_MAP_ACCURACY = 0.50
 
 
 @pytest.fixture(scope="module")
@@ -54,12 +58,15 @@ def test_e2e_eval_json_accuracy(homes, supervised, capsys):
     for key in ("correct", "false_positive", "false_negative", "percent"):
         assert key in report["changepoints"]
     assert report["mode"] == "categorization"
-    assert set(report["per_category"]) <= set(report["per_category"]) | {"transition"}
+    assert "transition" in report["per_category"]
     assert report["labeling_accuracy"] >= MIN_CATEGORIZATION
     assert report["changepoints"]["percent"] >= MIN_CHANGEPOINT_PERCENT
+    assert report["changepoints"]["false_positive"] <= MAX_FALSE_POSITIVES
     m = report["map"]
     assert set(m) >= {"accuracy", "accuracy_no_crf", "trajectory_baseline"}
     assert m["cells_viewed"] > 0
+    assert m["accuracy"] >= MIN_MAP_ACCURACY
+    assert m["accuracy"] >= m["accuracy_no_crf"] - 0.005  # the CRF does not make it worse
     # The viewed area labels more of the map than the robot's own cells can.
     assert m["accuracy_no_crf"] >= m["trajectory_baseline"]
 
@@ -67,7 +74,7 @@ def test_e2e_eval_json_accuracy(homes, supervised, capsys):
 def test_e2e_unsupervised_hungarian(homes, tmp_path):
     run_dir = tmp_path / "run"
     assert main(["run", str(homes["short"]), "--unsupervised", "--particles", "30",
-                 "--replicates", "50", "--out", str(run_dir)]) == 0
+                 "--replicates", "50", "--forget-new-places", "--out", str(run_dir)]) == 0
     report = evaluate(homes["short"], run_dir)
     assert report["mode"] == "unsupervised"
     matched = list(report["mapping"].values())
