@@ -1,8 +1,8 @@
 """The papers' experiments on synthetic homes (PLISS Sec. VII, map labeling Sec. VI).
 
-1. No training data (PLISS VII.A): homes run unsupervised; change points within 20 frames per
-   feature kind (Figure 5a) and place labeling accuracy, discovered labels matched one-to-one
-   to rooms (Figure 5b).
+1. No training data (PLISS VII.A): homes run unsupervised; change points (the filter's MAP
+   segmentation) within 20 frames per feature kind (Figure 5a) and place labeling accuracy,
+   discovered labels matched one-to-one to rooms (Figure 5b).
 2. Place recognition (VII.B, Figure 7): per home, place models of every room trained on every
    3rd frame, tested on the other frames.
 3. Categorization, leave one home out (VII.B, Figure 8): trained on every 3rd frame of the
@@ -29,11 +29,9 @@ from pathlib import Path
 import numpy as np
 
 from pliss.changepoint import DCMModel
-from pliss.cli.map import oracle_distributions
 from pliss.eval.changepoints import match_changepoints
 from pliss.eval.labels import frame_accuracy, hungarian_matching, per_category_accuracy
 from pliss.eval.maps import room_mask
-from pliss.eval.runs import online_changepoints
 from pliss.features import FeatureExtractor, extract_histograms, learn_codebook_from_images
 from pliss.io.sequence import Sequence
 from pliss.maps.baseline import trajectory_baseline
@@ -44,8 +42,8 @@ from pliss.places.novelty import calibrate_places
 PAPER_CHANGEPOINTS = {"sift": 81.6, "centrist3": 72.3, "centrist5": 77.6, "texton": 67.1}
 PAPER_UNSUPERVISED = {"sift": 61.2, "centrist3": 53.9, "centrist5": 58.3, "texton": 52.0}
 PAPER_RECOGNITION = {"sift": 84.2, "centrist3": 81.6, "centrist5": 83.0, "texton": 81.2}
-PAPER_CATEGORIZATION = {"sift": 44.9}
-PAPER_MAP = {"laser": 95.5, "vslam": 90.3}
+PAPER_CATEGORIZATION = {"sift": 44.9, "centrist3": 39.0, "centrist5": 42.2, "texton": 35.9}
+PAPER_MAP = {"laser": "95.5 / 92.8", "vslam": "90.3 / 86.1"}
 
 
 def generate(root: Path, seed: int, *, rooms: int, preset: str, size, frame_rate: float,
@@ -76,12 +74,12 @@ def extractor_for(kind: str, homes: list[Path], seed: int) -> FeatureExtractor:
     return FeatureExtractor(kind, codebook=codebook, levels=1)
 
 
-def label_stream(histograms, *, places=None, alpha0=None, particles, replicates, seed):
+def label_stream(histograms, *, places=None, alpha0=None, particles, replicates, seed,
+                 keep=False):
     labeler = PlaceLabeler(places=places, alpha0=alpha0, n_particles=particles,
-                           calibration_replicates=replicates, rng=seed)
+                           calibration_replicates=replicates, keep_new_places=keep, rng=seed)
     results = [labeler.update(h) for h in histograms]
-    return (np.array([r.label for r in results]), np.array([r.map_run_length for r in results]),
-            results)
+    return np.array([r.label for r in results]), labeler.changepoints(), results
 
 
 def trained(histograms, labels, *, replicates, seed):
@@ -100,10 +98,10 @@ def experiment_unsupervised(data, kind, args) -> dict:
     for h, categories, rooms in data:
         alpha0 = learn_prior(h[np.sort(np.random.default_rng(args.seed).choice(
             len(h), min(500, len(h)), replace=False))])
-        labels, run_lengths, _ = label_stream(h, alpha0=alpha0, particles=args.particles,
-                                              replicates=args.replicates, seed=args.seed)
-        match = match_changepoints(category_changes(categories), online_changepoints(run_lengths),
-                                   margin=20)
+        labels, segmentation, _ = label_stream(h, alpha0=alpha0, particles=args.particles,
+                                              replicates=args.replicates, seed=args.seed,
+                                              keep=args.keep_new_places)
+        match = match_changepoints(category_changes(categories), segmentation, margin=20)
         totals += (match.correct, match.false_positive, match.false_negative)
         matching = hungarian_matching(rooms, labels)
         correct += matching.accuracy * len(h)
@@ -181,12 +179,32 @@ def experiment_maps(homes, outputs) -> dict:
     return scores
 
 
+def viewed_distributions(sequence: Sequence, *, noise: float, seed: int):
+    """Per-frame shares of the pixels showing each room category (every room's category,
+    entered or not), with ``noise`` of the frames replaced by certainty in a wrong one."""
+    rooms = sequence.rooms
+    names = tuple(sorted({room["category"] for room in rooms}))
+    category = {int(room["id"]): names.index(room["category"]) for room in rooms}
+    fractions, room_ids = sequence.viewed
+    distributions = np.zeros((sequence.n_frames, len(names)))
+    for r, room_id in enumerate(room_ids):
+        distributions[:, category[int(room_id)]] += fractions[:, r]
+    frames = np.flatnonzero(distributions.sum(axis=1) > 0)
+    distributions = distributions[frames] / distributions[frames].sum(axis=1, keepdims=True)
+    rng = np.random.default_rng(seed)
+    hit = np.flatnonzero(rng.random(len(frames)) < noise)
+    wrong = (distributions[hit].argmax(axis=1) + rng.integers(1, len(names), hit.size)) \
+        % len(names)
+    distributions[hit] = 0.0
+    distributions[hit, wrong] = 1.0
+    return distributions, frames, names
+
+
 def experiment_glass(root: Path, args, preset: str) -> dict:
     path = generate(root, args.seed, rooms=0, preset=preset, size=args.size,
                     frame_rate=args.frame_rate, scene="glass_office", frames=args.frames)
     sequence = Sequence(path)
-    distributions, frames, names, _ = oracle_distributions(sequence, noise=0.3,
-                                                           rng=np.random.default_rng(args.seed))
+    distributions, frames, names = viewed_distributions(sequence, noise=0.3, seed=args.seed)
     result = label_map(sequence, distributions, names, frames=frames, sensor="laser")
     truth = sequence.label_grid
     unentered = np.zeros(truth.labels.shape, bool)
@@ -210,6 +228,9 @@ def main() -> None:
     parser.add_argument("--particles", type=int, default=100)
     parser.add_argument("--replicates", type=int, default=300)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--keep-new-places", action="store_true",
+                        help="unsupervised runs keep discovered places for revisits (default: "
+                             "forgotten at their segment's end)")
     parser.add_argument("--workdir", help="keep the generated homes here (default: temporary)")
     args = parser.parse_args()
     args.size, args.frame_rate, args.frames = (320, 240), 3.0, None
