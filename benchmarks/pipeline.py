@@ -1,0 +1,70 @@
+"""Whole-pipeline speed: frames per second of PLISS online at 320x240 with CENTRIST 3x3.
+
+Per frame: read the PNG, CENTRIST 3x3 two-level histogram, one ``PlaceLabeler.update``
+(supervised, 100 particles, discovered places forgotten at their segment's end), as
+``pliss run`` does; rendering excluded (the frames are rendered first). The reference,
+measured in the same run, is the raw primitive alone: reading and CENTRIST features.
+One core (``OMP_NUM_THREADS=1`` etc. are set before NumPy is imported).
+
+Usage: ``python benchmarks/pipeline.py [--quick]``.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
+
+import argparse  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true")
+    args = parser.parse_args()
+    cv2.setNumThreads(1)
+    from pliss.features import FeatureExtractor
+    from pliss.features.extract import ImageSource
+    from pliss.places import PlaceLabeler, fit_place_models
+
+    width, height, frames = (96, 72, 40) if args.quick else (320, 240, 400)
+    with tempfile.TemporaryDirectory() as tmp:
+        home = Path(tmp) / "home"
+        command = [sys.executable, "-c", "from simworld.cli import main; raise SystemExit(main())",
+                   "generate", "--rooms", "4", "--seed", "3", "--frames", str(frames),
+                   "--frame-rate", "3", "--width", str(width), "--height", str(height),
+                   "--out", str(home)]
+        subprocess.run(command, check=True, capture_output=True)
+        source = ImageSource(home)
+        extractor = FeatureExtractor("centrist3", levels=1)
+        start = time.perf_counter()
+        histograms = np.stack([extractor.histogram(source.read(i)) for i in range(len(source))])
+        features_time = time.perf_counter() - start
+        categories = source.labels()[0]
+        places = fit_place_models(histograms[::3], categories[::3], rng=0)
+        labeler = PlaceLabeler(places=places, n_particles=100, calibration_replicates=100,
+                               keep_new_places=False, rng=0)
+        labeler.update(histograms[0])  # calibrations of the trained places, once
+        start = time.perf_counter()
+        for i in range(len(source)):
+            labeler.update(extractor.histogram(source.read(i)))
+        pipeline_time = time.perf_counter() - start
+    n = len(source)
+    print(f"| measure ({width}x{height}, {n} frames, 1 core) | frames/s | reference: read + "
+          "CENTRIST only, frames/s | ratio |")
+    print("|---|---|---|---|")
+    print(f"| PLISS online (read, CENTRIST 3x3, labeler) | {n / pipeline_time:.1f} | "
+          f"{n / features_time:.1f} | {features_time / pipeline_time:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
