@@ -25,6 +25,7 @@ from pliss.io.run import Run
 from pliss.io.sequence import Sequence
 
 UNLABELED = (0.92, 0.92, 0.92)
+UNMATCHED = "unmatched label"
 
 
 def label_colours(names) -> dict[str, tuple]:
@@ -34,6 +35,8 @@ def label_colours(names) -> dict[str, tuple]:
     for k, name in enumerate(sorted(set(names) - {"transition"})):
         colours[name] = palette[(2 * k) % 20 if k < 10 else (2 * k + 1) % 20]
     colours["transition"] = (0.45, 0.45, 0.45)
+    if UNMATCHED in colours:
+        colours[UNMATCHED] = (0.75, 0.6, 0.85)
     return colours
 
 
@@ -115,7 +118,9 @@ def map_figure(sequence: Sequence, map_labels: dict, out: str | os.PathLike, *,
     """
     rename = dict(rename or {})
     truth = sequence.label_grid
-    names = [rename.get(n, n) for n in map_labels["names"]]
+    # Labels that are no category (discovered, unmatched) share one colour and legend entry.
+    names = [rename.get(n, n) if rename.get(n, n) in truth.names else UNMATCHED
+             for n in map_labels["names"]]
     colours = label_colours([*truth.names, *names])
     geometry = map_labels["geometry"]
     extent = (geometry.origin[0], geometry.origin[0] + geometry.shape[1] * geometry.resolution,
