@@ -175,6 +175,7 @@ class PlaceLabeler:
         self._last_rejection: tuple[int, int] | None = None
         self._discovering: tuple[int, int] | None = None  # (label index, segment start)
         self._discovery_rows: deque = deque(maxlen=32)
+        self._previous_label = -1
         self._n_new = 0
 
     # -- public ------------------------------------------------------------------------------
@@ -207,6 +208,7 @@ class PlaceLabeler:
         weights = np.exp(self.filter.log_probs)
         marginal = weights @ np.exp(labels)
         k = int(np.argmax(distribution))
+        self._previous_label = k
         return FrameResult(
             frame=t,
             label=self.label_names[k],
@@ -310,19 +312,29 @@ class PlaceLabeler:
             self.model.set_label_alpha(label, self.filter.states["alpha"][index])
             # The filter notices the segment's end a few frames late: keep recent snapshots so
             # the place is fitted to its own frames only.
+            # (frame, the segment's statistics at it, the label output one frame earlier)
             self._discovery_rows.append(
-                (self.filter.t, self.segments.take(self.filter.states, [index]))
+                (
+                    self.filter.t,
+                    self.segments.take(self.filter.states, [index]),
+                    self._previous_label,
+                )
             )
             return
         self._discovering = None
-        if not self.keep_new_places:
+        end = start - 1  # the last frame before the segment that replaced it
+        kept = [entry for entry in self._discovery_rows if entry[0] <= end]
+        _, row, _ = kept[-1] if kept else self._discovery_rows[0]
+        later = [entry for entry in self._discovery_rows if entry[0] <= end + 1]
+        final_label = (later[-1] if later else self._discovery_rows[0])[2]
+        # A place whose own segment ended up labeled as another (known) place was a false
+        # alarm of the test: forget it, or it would take that place over on later visits.
+        if not self.keep_new_places or final_label != label:
             self._forget(label)
             return
         # The segment is over: its place model becomes the ML fit to the whole segment (the
         # online estimate lags), and is calibrated on that model when next needed.
-        end = start - 1  # the last frame before the segment that replaced it
-        rows = [row for t, row in self._discovery_rows if t <= end] or [self._discovery_rows[0][1]]
-        stats = self.segments.statistics(rows[-1], 0)
+        stats = self.segments.statistics(row, 0)
         fit = fit_alpha(
             stats,
             method="newton",
