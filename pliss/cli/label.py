@@ -47,6 +47,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=500,
         help="unsupervised: frames of the stream the prior alpha0 is fitted to",
     )
+    parser.add_argument(
+        "--calibration-replicates",
+        type=int,
+        default=300,
+        metavar="R",
+        help="bootstrap draws when a discovered place is calibrated",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
         "--json", action="store_true", help='print {"labels", "changepoints", "new_places"}'
@@ -72,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
         significance=args.significance,
         new_label_prior=args.new_label_prior,
         keep_new_places=not args.forget_new_places,
+        calibration_replicates=args.calibration_replicates,
         rng=rng,
     )
     results = [labeler.update(h) for h in histograms]

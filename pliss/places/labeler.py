@@ -25,6 +25,7 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.special import digamma
 
 from pliss._validation import as_generator, check_positive, check_probability
 from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCPD
@@ -182,8 +183,8 @@ class PlaceLabeler:
     def update(self, histogram) -> FrameResult:
         """Absorb one histogram ``(D,)`` and return the frame's labeling."""
         x = thin_histograms(self.model.check_sample(histogram), self.max_total)
-        if self.frame_total is None:
-            self.frame_total = max(int(x.sum()), 1)
+        if self.frame_total is None and x.sum() > 0:  # calibration draws frames this large
+            self.frame_total = int(x.sum())
         self.model.set_frame(x)
         step = self.filter.update(x)
         t = step.t
@@ -235,6 +236,13 @@ class PlaceLabeler:
         ]
 
     def _calibration(self, label: int) -> Calibration:
+        if self.frame_total is None:  # only empty frames so far: nothing can be rejected
+            return Calibration(
+                np.array(DEFAULT_LENGTHS),
+                np.full(len(DEFAULT_LENGTHS), np.inf),
+                self.significance,
+                np.inf,
+            )
         if self._calibrations[label] is None:
             self._calibrations[label] = calibrate(
                 self.model.label_alphas[label],
@@ -248,6 +256,8 @@ class PlaceLabeler:
         return self._calibrations[label]
 
     def _default_calibration(self) -> Calibration:
+        if self.frame_total is None:
+            return self._calibration(-1)
         if self._default is None:
             self._default = calibrate(
                 self.segments.alpha0,
@@ -302,6 +312,9 @@ class PlaceLabeler:
         self.filter.refresh_prior()
         self._discovering = (len(self.label_names) - 1, start)
         self._discovery_rows.clear()
+        self._discovery_rows.append(
+            (t, self.segments.take(states, [index]), len(self.label_names) - 1)
+        )
 
     def _follow_discovery(self, index: int, start: int) -> None:
         """Keep learning a discovered place while its segment lasts; freeze it after."""
@@ -335,10 +348,19 @@ class PlaceLabeler:
         # The segment is over: its place model becomes the ML fit to the whole segment (the
         # online estimate lags), and is calibrated on that model when next needed.
         stats = self.segments.statistics(row, 0)
+        # The segment model's own regularised estimate, run to convergence: maximum
+        # likelihood would be degenerate for a short segment.
+        a0 = self.segments.alpha0.sum()
+        per_frame = np.mean(
+            [digamma(n + a0) - digamma(a0) for n in stats.totals for _ in range(stats.totals[n])]
+            or [0.0]
+        )
         fit = fit_alpha(
             stats,
             method="newton",
             alpha_init=self.model.label_alphas[label],
+            prior_alpha=self.segments.alpha0,
+            prior_strength=self.segments.prior_strength * per_frame,
             tol=1e-6,
             max_iter=200,
             floor=ALPHA_FLOOR,

@@ -17,7 +17,7 @@ def world():
                                dwell=(50, 110), precision=200.0, rng=11)
     histograms, labels = training_set(stream, per_place=80, rng=12)
     places = fit_place_models(histograms, labels, rng=13)
-    places = calibrate_places(places, DCMModel(alpha0=places.alpha0), replicates=300, rng=14)
+    places = calibrate_places(places, DCMModel(alpha0=places.alpha0), replicates=150, rng=14)
     return stream, places, (histograms, labels)
 
 

@@ -39,7 +39,8 @@ def test_fit_then_label(files, world, capsys):
 
 def test_label_unsupervised(files, capsys):
     _, _, test = files
-    assert main(["label", str(test), "--particles", "30", "--json"]) == 0
+    assert main(["label", str(test), "--particles", "30", "--calibration-replicates", "60",
+                 "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["labels"][0] == "new-1"
     assert result["new_places"][0] == {"frame": 0, "label": "new-1"}

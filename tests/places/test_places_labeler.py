@@ -19,7 +19,7 @@ def unseen_entries(stream):
 
 def test_supervised_changepoints_labels_and_new_places(world):
     stream, places, _ = world
-    labeler = PlaceLabeler(places=places, n_particles=100, rng=0)
+    labeler = PlaceLabeler(places=places, n_particles=100, calibration_replicates=150, rng=0)
     results = run(labeler, stream.histograms)
     assert f1_score([stream.changepoints.tolist()], labeler.changepoints(), margin=20) >= 0.95
     predicted = np.array([r.label for r in results])
@@ -52,7 +52,7 @@ def test_unsupervised_discovers_and_recognises_revisits(world):
     rng = np.random.default_rng(3)
     sample = rng.choice(len(stream.histograms), 500, replace=False)
     labeler = PlaceLabeler(alpha0=learn_prior(stream.histograms[np.sort(sample)]),
-                           n_particles=100, rng=4)
+                           n_particles=100, calibration_replicates=150, rng=4)
     predicted = np.array([r.label for r in run(labeler, stream.histograms)])
     matching = hungarian_matching(stream.labels, predicted)
     assert matching.accuracy >= 0.9

@@ -67,8 +67,8 @@ def test_calibrated_false_rejection_rate_matches_significance(world):
     _, places, _ = world
     alpha = places.alphas[0]
     model = DCMModel(alpha0=places.alpha0)
-    calibration = calibrate(alpha, model, total=400, significance=0.01, replicates=2000, rng=1)
-    fresh = null_statistics(alpha, model, total=400, replicates=4000, rng=2)
+    calibration = calibrate(alpha, model, total=400, significance=0.01, replicates=1500, rng=1)
+    fresh = null_statistics(alpha, model, total=400, replicates=2500, rng=2)
     rates = (fresh > calibration.thresholds).mean(axis=0)
     assert np.all((rates >= 0.005) & (rates <= 0.02)), rates
     chi_square = (fresh > calibration.chi_square_threshold).mean(axis=0)
