@@ -237,7 +237,7 @@ def main() -> None:
     kinds, presets = args.kinds.split(","), args.presets.split(",")
     if args.quick:
         args.homes, args.particles, args.replicates, args.size = 3, 20, 30, (96, 72)
-        args.frames = 120
+        args.frames = 80
         kinds, presets = ["centrist3"], ["easy"]
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(args.workdir or tmp)
