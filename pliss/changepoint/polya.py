@@ -294,9 +294,6 @@ def fit_alpha(
     if stats.n_docs == 0 and prior_strength == 0:
         raise PlissInputError("stats: cannot fit a DCM to zero histograms without a prior")
     alpha = initial_alpha(stats) if alpha_init is None else check_alpha(alpha_init, "alpha_init")
-    if not any(total > 0 for total in stats.totals) and prior_strength == 0:
-        # Only empty histograms: every alpha explains them equally well; nothing to fit.
-        return PolyaFit(alpha, stats.log_likelihood(alpha), 0, True)
     shape_minus_one = prior_strength * prior_alpha if prior_strength > 0 else 0.0
     converged = False
     n_iter = 0
@@ -316,10 +313,7 @@ def fit_alpha(
 def fixed_point_step(stats, alpha, shape_minus_one=0.0, rate=0.0) -> np.ndarray:
     """One step of Minka's fixed point, with the Gamma-prior terms when given."""
     numerator, denominator = stats.sums(alpha, order=0)
-    scale = denominator + rate
-    if scale <= 0:  # only empty histograms and no prior: nothing moves alpha
-        return alpha
-    return (alpha * numerator + shape_minus_one) / scale
+    return (alpha * numerator + shape_minus_one) / (denominator + rate)
 
 
 def _newton_step(stats, alpha, shape_minus_one, rate, floor) -> np.ndarray:

@@ -12,15 +12,15 @@ from pliss.cli.eval import evaluate
 from pliss.io.run import read_run
 from pliss.pipeline import ModelBundle
 
-# Measured on these homes (2026-12-14): categorization 37.1 % with the labeler of 844d9f2,
-# 15.0 % with bc60b88's (see benchmarks/RESULTS.md), change points 100 % found with 46 false
-# positives, map 58.8 % with the CRF, 58.6 % without, baseline 0.3 % (844d9f2) and 16.8 %,
-# 16.8 %, 0.1 % (bc60b88). The thresholds sit a little below the current values (above,
-# for false positives) so a further regression fails.
-MIN_CATEGORIZATION = 0.12
+# Measured on these homes (2026-12-14): categorization 37.1 %, change points 100 % found with
+# 46 false positives, map 58.8 % with the CRF, 58.6 % without, baseline 0.3 %. The
+# thresholds sit a little below (above, for false positives) so a regression fails (a
+# guard added to the DCM fixed point once broke one place's calibration and dropped
+# categorization to 15 %: this test caught it).
+MIN_CATEGORIZATION = 0.30
 MIN_CHANGEPOINT_PERCENT = 80.0
 MAX_FALSE_POSITIVES = 60
-MIN_MAP_ACCURACY = 0.14
+MIN_MAP_ACCURACY = 0.50
 
 
 @pytest.fixture(scope="module")
