@@ -37,23 +37,15 @@ from pliss.features.filterbank import (
     gaussian_kernels,
     texton_descriptors,
 )
+from pliss.features.synthetic import synthetic_scene
 
 TARGET_FPS = {"centrist3": 300.0, "sift": 60.0, "texton": 30.0}  # at 320x240, one core
 TARGET_RATIO = 1.5
 
 
 def scene(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
-    """``(height, width, 3)`` uint8 RGB: shaded walls, 25 coloured boxes, texture and noise."""
-    image = np.empty((height, width, 3), np.float32)
-    image[:] = rng.random(3) * 0.5
-    image += np.linspace(0.0, 0.2, width, dtype=np.float32)[None, :, None]
-    for _ in range(25):
-        y0, x0 = rng.integers(0, height), rng.integers(0, width)
-        y1, x1 = y0 + rng.integers(4, height // 2), x0 + rng.integers(4, width // 2)
-        image[y0:y1, x0:x1] = rng.random(3)
-    texture = cv2.GaussianBlur(rng.normal(size=(height, width, 3)).astype(np.float32), (0, 0), 1.5)
-    image += 0.05 * texture + 0.02 * rng.normal(size=(height, width, 3)).astype(np.float32)
-    return (np.clip(image, 0.0, 1.0) * 255).astype(np.uint8)
+    """``(height, width, 3)`` uint8 RGB with 25 coloured boxes (a busier room than the tests')."""
+    return synthetic_scene(rng, height, width, n_boxes=25)
 
 
 def best_ms(*functions, repeats: int) -> list[float]:
