@@ -30,6 +30,10 @@ from pliss._validation import check_array
 from pliss.errors import PlissInputError
 
 DEFAULT_CAP = 16
+# Largest precision sum(alpha) a fit may reach. Histograms less variable than multinomial draws
+# have their maximum likelihood at alpha -> infinity (the multinomial); at 1e10 the DCM is that
+# limit to within n**2 / 1e10 nats for a histogram of n counts.
+MAX_PRECISION = 1e10
 
 
 def check_alpha(alpha, name: str = "alpha") -> np.ndarray:
@@ -64,9 +68,8 @@ def dcm_log_pmf(counts: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     n = counts.sum(axis=-1)
     return (
         log_multinomial_coefficient(counts)
-        + gammaln(a_sum)
-        - gammaln(n + a_sum)
-        + (gammaln(counts + alpha) - gammaln(alpha)).sum(axis=-1)
+        - lgamma_difference(a_sum, n)
+        + lgamma_difference(alpha, counts).sum(axis=-1)
     )
 
 
@@ -90,12 +93,7 @@ def dcm_log_pmf_sparse(counts: np.ndarray, alphas: np.ndarray) -> np.ndarray:
     a_sum = alphas.sum(axis=1)
     a_nz = alphas[:, nonzero]
     coefficient = gammaln(n + 1.0) - gammaln(x + 1.0).sum()
-    return (
-        coefficient
-        + gammaln(a_sum)
-        - gammaln(n + a_sum)
-        + (gammaln(a_nz + x) - gammaln(a_nz)).sum(axis=1)
-    )
+    return coefficient - lgamma_difference(a_sum, n) + lgamma_difference(a_nz, x).sum(axis=1)
 
 
 @dataclass
@@ -212,10 +210,82 @@ class PolyaStatistics:
 def _polygamma_difference(x: np.ndarray, y: np.ndarray, order: int) -> np.ndarray:
     """``f(x) - f(y)`` with ``f`` = lgamma (order -1), digamma (0) or trigamma (1)."""
     if order == -1:
-        return gammaln(x) - gammaln(y)
+        return lgamma_difference(y, x - y)
     if order == 0:
-        return digamma(x) - digamma(y)
-    return polygamma(1, x) - polygamma(1, y)
+        return digamma_difference(y, x - y)
+    return trigamma_difference(y, x - y)
+
+
+# Above this the differences are taken from Stirling's series (truncation error < 1e-20):
+# subtracting two lgamma values of 1e4 already loses three digits of a difference of one, and
+# the fits of under-dispersed data send alpha to 1e15 and beyond.
+_ASYMPTOTIC = 100.0
+
+
+def _inverse_power_difference(a: np.ndarray, d: np.ndarray, k: int) -> np.ndarray:
+    """``(a + d)**-k - a**-k`` without cancellation (``a > 0``, ``a + d > 0``)."""
+    return np.expm1(-k * np.log1p(d / a)) / a**k
+
+
+def lgamma_difference(a, d) -> np.ndarray:
+    """``lgamma(a + d) - lgamma(a)``, accurate also when ``a`` is much larger than ``d``."""
+    a, d = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(d, dtype=float))
+    out = np.empty(a.shape)
+    big = a > _ASYMPTOTIC
+    small = ~big
+    out[small] = gammaln(a[small] + d[small]) - gammaln(a[small])
+    if big.any():
+        ab, db = a[big], d[big]
+        out[big] = (
+            (ab - 0.5) * np.log1p(db / ab)
+            + db * np.log(ab + db)
+            - db
+            + _inverse_power_difference(ab, db, 1) / 12.0
+            - _inverse_power_difference(ab, db, 3) / 360.0
+            + _inverse_power_difference(ab, db, 5) / 1260.0
+            - _inverse_power_difference(ab, db, 7) / 1680.0
+        )
+    return out
+
+
+def digamma_difference(a, d) -> np.ndarray:
+    """``digamma(a + d) - digamma(a)``, accurate also when ``a`` is much larger than ``d``."""
+    a, d = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(d, dtype=float))
+    out = np.empty(a.shape)
+    big = a > _ASYMPTOTIC
+    small = ~big
+    out[small] = digamma(a[small] + d[small]) - digamma(a[small])
+    if big.any():
+        ab, db = a[big], d[big]
+        out[big] = (
+            np.log1p(db / ab)
+            - _inverse_power_difference(ab, db, 1) / 2.0
+            - _inverse_power_difference(ab, db, 2) / 12.0
+            + _inverse_power_difference(ab, db, 4) / 120.0
+            - _inverse_power_difference(ab, db, 6) / 252.0
+            + _inverse_power_difference(ab, db, 8) / 240.0
+        )
+    return out
+
+
+def trigamma_difference(a, d) -> np.ndarray:
+    """``trigamma(a + d) - trigamma(a)``, accurate also when ``a`` is much larger than ``d``."""
+    a, d = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(d, dtype=float))
+    out = np.empty(a.shape)
+    big = a > _ASYMPTOTIC
+    small = ~big
+    out[small] = polygamma(1, a[small] + d[small]) - polygamma(1, a[small])
+    if big.any():
+        ab, db = a[big], d[big]
+        out[big] = (
+            _inverse_power_difference(ab, db, 1)
+            + _inverse_power_difference(ab, db, 2) / 2.0
+            + _inverse_power_difference(ab, db, 3) / 6.0
+            - _inverse_power_difference(ab, db, 5) / 30.0
+            + _inverse_power_difference(ab, db, 7) / 42.0
+            - _inverse_power_difference(ab, db, 9) / 30.0
+        )
+    return out
 
 
 @dataclass(frozen=True)
@@ -302,6 +372,9 @@ def fit_alpha(
             new = np.maximum(fixed_point_step(stats, alpha, shape_minus_one, prior_strength), floor)
         else:
             new = _newton_step(stats, alpha, shape_minus_one, prior_strength, floor)
+        precision = new.sum()
+        if precision > MAX_PRECISION:
+            new = new * (MAX_PRECISION / precision)
         change = np.max(np.abs(new - alpha) / alpha)
         alpha = new
         if change < tol:

@@ -1,5 +1,7 @@
 """The DCM / Polya distribution: log mass, sufficient statistics, fixed-point and Newton fits."""
 
+import math
+
 import numpy as np
 import pytest
 from scipy.optimize import minimize
@@ -11,7 +13,11 @@ from pliss.changepoint.polya import (
     PolyaStatistics,
     dcm_log_pmf,
     dcm_log_pmf_sparse,
+    digamma_difference,
     fit_alpha,
+    lgamma_difference,
+    log_multinomial_coefficient,
+    trigamma_difference,
 )
 from pliss.errors import PlissInputError
 
@@ -138,3 +144,30 @@ def test_bad_counts_are_rejected():
             model.check_sample(np.array(bad, dtype=float))
     with pytest.raises(PlissInputError, match="alpha0"):
         DCMModel(alpha0=np.array([1.0, 0.0]))
+
+
+@pytest.mark.parametrize("a", [0.3, 50.0, 99.0, 101.0, 9.9e3, 1.0e4 + 1, 3.7e5, 2.0e9, 1.0e15])
+@pytest.mark.parametrize("d", [1, 3, 16, 2000])
+def test_polygamma_differences_keep_their_digits_for_large_alpha(a, d):
+    # For whole d the differences are finite sums, summed here exactly term by term.
+    j = np.arange(d, dtype=float)
+    assert lgamma_difference(a, d) == pytest.approx(math.fsum(np.log(a + j)), rel=1e-13)
+    assert digamma_difference(a, d) == pytest.approx(math.fsum(1.0 / (a + j)), rel=1e-13)
+    assert trigamma_difference(a, d) == pytest.approx(-math.fsum(1.0 / (a + j) ** 2), rel=1e-12)
+
+
+def test_fit_of_under_dispersed_histograms_approaches_the_multinomial():
+    # Histograms less variable than multinomial draws (e.g. proportionally thinned frames)
+    # have their maximum likelihood at alpha -> infinity; the fit must climb towards the
+    # multinomial limit, never past it into numerical garbage.
+    rng = np.random.default_rng(3)
+    p = rng.dirichlet(np.ones(64))
+    histograms = np.floor(p[None, :] * 2000 + rng.random((40, 64)) * 0.5).astype(int)
+    stats = PolyaStatistics.from_histograms(histograms)
+    fit = fit_alpha(stats, method="newton", max_iter=300)
+    pooled = histograms.sum(axis=0) / histograms.sum()
+    multinomial = float(np.sum(log_multinomial_coefficient(histograms))
+                        + (histograms * np.log(np.maximum(pooled, 1e-300))).sum())
+    assert fit.log_likelihood <= multinomial + 1e-6
+    assert fit.log_likelihood >= multinomial - 1.0
+    assert np.all(np.isfinite(fit.alpha))

@@ -26,7 +26,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.special import digamma, gammaln
 
 from pliss._validation import check_positive
 from pliss.changepoint.models.dirichlet_multinomial import check_counts
@@ -35,6 +34,8 @@ from pliss.changepoint.polya import (
     PolyaStatistics,
     check_alpha,
     dcm_log_pmf_sparse,
+    digamma_difference,
+    lgamma_difference,
 )
 
 
@@ -167,7 +168,7 @@ class DCMModel:
         used = np.flatnonzero(mult)
         totals = np.asarray(self._total_values, dtype=float)[used]
         a_sum = alphas.sum(axis=1)[:, None]
-        total = (mult[used] * (gammaln(totals + a_sum) - gammaln(a_sum))).sum(axis=1)
+        total = (mult[used] * lgamma_difference(a_sum, totals)).sum(axis=1)
         return per_word - total
 
     def segment_log_likelihoods(self, state: dict, alphas: np.ndarray) -> np.ndarray:
@@ -179,7 +180,7 @@ class DCMModel:
         per_word = per_word + self._tail_sum(state["tail"], alphas, -1).sum(axis=1)
         totals = np.asarray(self._total_values, dtype=float)
         a_sum = alphas.sum(axis=1)[:, None]
-        total = (state["totals"] * (gammaln(totals[None, :] + a_sum) - gammaln(a_sum))).sum(1)
+        total = (state["totals"] * lgamma_difference(a_sum, totals[None, :])).sum(1)
         return per_word - total
 
     def statistics(self, state: dict, index: int) -> PolyaStatistics:
@@ -225,8 +226,8 @@ class DCMModel:
         words = np.asarray(self._tail_words)[cols]
         values = np.asarray(self._tail_values, dtype=float)[cols]
         a = alpha[rows, words]
-        f = gammaln if order == -1 else digamma
-        weights = tail[rows, cols] * (f(values + a) - f(self.cap + a))
+        f = lgamma_difference if order == -1 else digamma_difference
+        weights = tail[rows, cols] * f(self.cap + a, values - self.cap)
         flat = np.bincount(rows * alpha.shape[1] + words, weights=weights, minlength=out.size)
         return flat.reshape(out.shape)
 
@@ -254,10 +255,10 @@ class DCMModel:
         mult = state["totals"]
         a_sum = alpha.sum(axis=1)
         denominator = (
-            mult * (digamma(totals_values[None, :] + a_sum[:, None]) - digamma(a_sum)[:, None])
+            mult * digamma_difference(a_sum[:, None], totals_values[None, :])
         ).sum(axis=1)
         per_doc_prior = (
-            mult * (digamma(totals_values + self._a0_sum) - digamma(self._a0_sum))[None, :]
+            mult * digamma_difference(self._a0_sum, totals_values)[None, :]
         ).sum(axis=1)
         tau = self.prior_strength * per_doc_prior / np.maximum(state["n_docs"], 1.0)
         scale = denominator + tau
