@@ -228,9 +228,9 @@ def main() -> None:
     parser.add_argument("--particles", type=int, default=100)
     parser.add_argument("--replicates", type=int, default=300)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--keep-new-places", action="store_true",
-                        help="unsupervised runs keep discovered places for revisits (default: "
-                             "forgotten at their segment's end)")
+    parser.add_argument("--forget-new-places", dest="keep_new_places", action="store_false",
+                        help="unsupervised runs forget discovered places at their segment's end "
+                             "(default: kept, so a revisit gets the same label, as in the paper)")
     parser.add_argument("--workdir", help="keep the generated homes here (default: temporary)")
     args = parser.parse_args()
     args.size, args.frame_rate, args.frames = (320, 240), 3.0, None

@@ -111,7 +111,14 @@ class PlaceLabeler:
     calibration_replicates : int
         Bootstrap draws per calibration.
     prior_strength : float
-        See :class:`pliss.changepoint.DCMModel`.
+        Frames' worth of ``alpha0`` that regularise each segment's online ``alpha``
+        (:class:`pliss.changepoint.DCMModel`). Small values let a segment fit the first few
+        frames of a room so closely that the next view of it looks like a new segment; large
+        ones miss short visits. 50 is measured in ``benchmarks/RESULTS.md``.
+    new_place_prior_strength : float
+        Frames' worth of ``alpha0`` that regularise a discovered place's model when its
+        segment ends (the segments' ``prior_strength`` keeps them near ``alpha0`` on purpose,
+        a place's model should be its segment's).
     max_total : int or None, optional
         Thin each histogram to at most this many counts (:func:`pliss.places.models.
         thin_histograms`); defaults to the models' setting (2,000 without models).
@@ -131,7 +138,8 @@ class PlaceLabeler:
         keep_new_places: bool = True,
         frame_total: int | None = None,
         calibration_replicates: int = 500,
-        prior_strength: float = 1.0,
+        prior_strength: float = 50.0,
+        new_place_prior_strength: float = 1.0,
         max_total: int | str | None = "models",
         rng=None,
     ):
@@ -145,8 +153,12 @@ class PlaceLabeler:
         self.new_label_prior = check_probability(new_label_prior, "new_label_prior")
         self.min_segment = int(check_positive(min_segment, "min_segment", integer=True))
         self.keep_new_places = keep_new_places
+        self.new_place_prior_strength = float(
+            check_positive(new_place_prior_strength, "new_place_prior_strength")
+        )
         self.calibration_replicates = int(calibration_replicates)
         self.rng = as_generator(rng)
+        self._thinning = np.random.default_rng(self.rng.integers(2**63))
         self.segments = DCMModel(alpha0=alpha0, prior_strength=prior_strength)
         label_alphas = np.zeros((0, alpha0.shape[0])) if places is None else places.alphas
         if places is not None and places.dim != alpha0.shape[0]:
@@ -182,7 +194,7 @@ class PlaceLabeler:
     # -- public ------------------------------------------------------------------------------
     def update(self, histogram) -> FrameResult:
         """Absorb one histogram ``(D,)`` and return the frame's labeling."""
-        x = thin_histograms(self.model.check_sample(histogram), self.max_total)
+        x = thin_histograms(self.model.check_sample(histogram), self.max_total, self._thinning)
         if self.frame_total is None and x.sum() > 0:  # calibration draws frames this large
             self.frame_total = int(x.sum())
         self.model.set_frame(x)
@@ -360,7 +372,7 @@ class PlaceLabeler:
             method="newton",
             alpha_init=self.model.label_alphas[label],
             prior_alpha=self.segments.alpha0,
-            prior_strength=self.segments.prior_strength * per_frame,
+            prior_strength=self.new_place_prior_strength * per_frame,
             tol=1e-6,
             max_iter=200,
             floor=ALPHA_FLOOR,

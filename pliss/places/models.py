@@ -156,33 +156,43 @@ class PlaceModels:
         )
 
 
-def thin_histograms(histograms: np.ndarray, max_total: int | None) -> np.ndarray:
-    """Scale histograms ``(..., D)`` whose total exceeds ``max_total`` down to it.
+def thin_histograms(histograms: np.ndarray, max_total: int | None, rng=0) -> np.ndarray:
+    """Subsample histograms ``(..., D)`` whose total exceeds ``max_total`` to that many counts.
 
-    Proportional, deterministic (largest remainders), so the word proportions are kept. Dense
-    features such as census codes give tens of thousands of counts a frame that are far from
-    independent draws; taken at face value they make every DCM absurdly confident and its
-    sufficient statistics large. ``None`` keeps the counts as they are.
+    Each such histogram keeps a random ``max_total`` of its features, drawn without
+    replacement (a multivariate hypergeometric draw), so it becomes exactly what the DCM
+    assumes: multinomial draws from the frame's word proportions. Dense features such as census
+    codes give tens of thousands of counts a frame that are far from independent draws; taken
+    at face value they make every DCM absurdly confident and its sufficient statistics large.
+    A deterministic proportional rounding would be *less* variable than multinomial draws, and
+    the DCM fits of such data run off to the multinomial limit, where a word a place never
+    showed in training costs tens of nats per occurrence. ``None`` keeps the counts as they
+    are.
+
+    Parameters
+    ----------
+    histograms : (..., D) int
+    max_total : int or None
+    rng : int or numpy.random.Generator
+        Seed of the subsample (the same seed thins the same histograms the same way).
+
+    Returns
+    -------
+    (..., D) int
     """
     histograms = np.asarray(histograms)
     if max_total is None:
         return histograms
-    totals = histograms.sum(axis=-1, keepdims=True)
-    over = (totals > max_total)[..., 0]
+    totals = histograms.sum(axis=-1)
+    over = totals > max_total
     if not over.any():
         return histograms
+    rng = as_generator(rng)
     out = histograms.copy()
-    scaled = histograms[over] * (max_total / totals[over])
-    floor = np.floor(scaled).astype(histograms.dtype)
-    missing = max_total - floor.sum(axis=-1)
-    remainders = scaled - floor
-    order = np.argsort(-remainders, axis=-1, kind="stable")
-    ranks = np.empty_like(order)
-    np.put_along_axis(
-        ranks, order, np.arange(order.shape[-1])[None, :].repeat(len(order), 0), axis=-1
-    )
-    floor += ranks < missing[:, None]
-    out[over] = floor
+    flat_in = histograms.reshape(-1, histograms.shape[-1])
+    flat_out = out.reshape(-1, histograms.shape[-1])
+    for row in np.flatnonzero(over.reshape(-1)):
+        flat_out[row] = rng.multivariate_hypergeometric(flat_in[row].astype(np.int64), max_total)
     return out
 
 
@@ -208,10 +218,11 @@ def learn_prior(
     method: str = "newton",
     max_iter: int = 500,
     max_total: int | None = DEFAULT_MAX_TOTAL,
+    rng=0,
 ) -> np.ndarray:
     """The prior ``alpha0``: a DCM fitted to a sample of (unlabeled) histograms (thinned to
-    ``max_total`` counts, see :func:`thin_histograms`)."""
-    histograms = thin_histograms(check_histograms(histograms), max_total)
+    ``max_total`` counts with seed ``rng``, see :func:`thin_histograms`)."""
+    histograms = thin_histograms(check_histograms(histograms), max_total, rng)
     fit = fit_alpha(
         PolyaStatistics.from_histograms(histograms), method=method, max_iter=max_iter, tol=1e-8
     )
@@ -242,13 +253,14 @@ def fit_place_models(
         Labels to keep even though they are excluded by default.
     method : {"newton", "fixed-point"}
     rng : int or numpy.random.Generator, optional
-        Seed of the prior's sample.
+        Seed of the prior's sample and of the thinning.
 
     Returns
     -------
     PlaceModels
     """
-    histograms = thin_histograms(check_histograms(histograms), max_total)
+    rng = as_generator(rng)
+    histograms = thin_histograms(check_histograms(histograms), max_total, rng)
     labels = np.asarray(labels).astype(str)
     if labels.shape != (histograms.shape[0],):
         raise PlissInputError(
@@ -259,9 +271,10 @@ def fit_place_models(
     names = sorted({lab for lab in labels if lab not in EXCLUDED_LABELS or lab in keep_always})
     if not names:
         raise PlissInputError("labels: no frame carries a label to train on")
-    rng = as_generator(rng)
     sample = rng.choice(histograms.shape[0], min(prior_sample, histograms.shape[0]), replace=False)
-    alpha0 = learn_prior(histograms[np.sort(sample)], method=method, max_iter=max_iter)
+    alpha0 = learn_prior(
+        histograms[np.sort(sample)], method=method, max_iter=max_iter, max_total=None
+    )
     alphas, counts = [], []
     for name in names:
         rows = histograms[labels == name]

@@ -12,15 +12,17 @@ from pliss.cli.eval import evaluate
 from pliss.io.run import read_run
 from pliss.pipeline import ModelBundle
 
-# Measured on these homes (2026-12-14): categorization 37.1 %, change points 100 % found with
-# 46 false positives, map 58.8 % with the CRF, 58.6 % without, baseline 0.3 %. The
-# thresholds sit a little below (above, for false positives) so a regression fails (a
-# guard added to the DCM fixed point once broke one place's calibration and dropped
-# categorization to 15 %: this test caught it).
-MIN_CATEGORIZATION = 0.30
-MIN_CHANGEPOINT_PERCENT = 80.0
-MAX_FALSE_POSITIVES = 60
-MIN_MAP_ACCURACY = 0.50
+# Measured on these homes (2026-12-14): categorization 32.5 %, change points 5 of 8 found
+# (each door crossing is two changes, into and out of `transition`, four frames apart) with 2
+# false positives, map 66.2 % with the CRF, 63.7 % without, baseline 0.4 %. The thresholds sit
+# a little below (above, for false positives) so a regression fails: a guard added to the DCM
+# fixed point once broke one place's calibration and dropped categorization to 15 %, and the
+# proportional thinning of frames (since replaced by a random subsample) gave 46 false
+# positives here.
+MIN_CATEGORIZATION = 0.28
+MIN_CHANGEPOINT_PERCENT = 50.0
+MAX_FALSE_POSITIVES = 8
+MIN_MAP_ACCURACY = 0.58
 
 
 @pytest.fixture(scope="module")

@@ -6,6 +6,7 @@ import pytest
 from pliss.changepoint import DCMModel
 from pliss.errors import PlissInputError
 from pliss.places import PlaceModels, fit_place_models
+from pliss.places.models import thin_histograms
 from pliss.places.novelty import calibrate, null_statistics
 
 
@@ -74,3 +75,30 @@ def test_calibrated_false_rejection_rate_matches_significance(world):
     chi_square = (fresh > calibration.chi_square_threshold).mean(axis=0)
     assert np.abs(chi_square - 0.01).max() > 0.01 or chi_square.min() < 0.002, chi_square
     assert np.all(np.diff(calibration.thresholds) > 0)
+
+
+def test_thinning_is_a_seeded_subsample_of_each_frame():
+    rng = np.random.default_rng(0)
+    p = rng.dirichlet(np.full(64, 0.3))
+    histograms = rng.multinomial(20_000, p, size=30)
+    histograms[0] = 0  # an empty frame and a small one stay as they are
+    histograms[1] = rng.multinomial(500, p)
+    thinned = thin_histograms(histograms, 2_000, rng=7)
+    np.testing.assert_array_equal(thinned, thin_histograms(histograms, 2_000, rng=7))
+    np.testing.assert_array_equal(thinned[:2], histograms[:2])
+    assert (thinned[2:].sum(axis=1) == 2_000).all()
+    assert (thinned <= histograms).all()  # features are kept, never invented
+    # Unbiased: on average a word keeps its share of the frame.
+    shares = thinned[2:].sum(axis=0) / thinned[2:].sum()
+    assert np.abs(shares - histograms[2:].sum(axis=0) / histograms[2:].sum()).sum() < 0.03
+
+
+def test_thinned_frames_of_one_place_recover_its_dcm():
+    # Frames with their own word proportions (a DCM of precision 300), 50,000 features each:
+    # thinned to 1,000 they are DCM draws of 1,000 counts, and the fit finds the precision.
+    rng = np.random.default_rng(1)
+    alpha = rng.dirichlet(np.full(128, 2.0)) * 300.0
+    frames = np.array([rng.multinomial(50_000, rng.dirichlet(alpha)) for _ in range(200)])
+    places = fit_place_models(thin_histograms(frames, 1_000, rng=2), np.array(["a"] * 200),
+                              max_total=None, rng=0)
+    assert places.alphas[0].sum() == pytest.approx(300.0, rel=0.15)
