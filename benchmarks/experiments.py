@@ -15,8 +15,9 @@
 
 Each runs for the ``easy`` and ``hard`` rendering presets and prints the tables beside the
 papers' numbers. Usage: ``python benchmarks/experiments.py [--quick] [--homes N]
-[--kinds centrist3,sift,...] [--presets easy,hard]``. ``--quick``: 3 small homes, CENTRIST 3x3,
-easy preset only, few particles (a smoke run, not a measurement).
+[--kinds centrist3,sift,...] [--presets easy,hard] [--experiments 1,2,3,4]``.
+``--quick``: 3 small homes, CENTRIST 3x3, easy preset only, few particles (a smoke run, not a
+measurement).
 """
 
 from __future__ import annotations
@@ -231,10 +232,13 @@ def main() -> None:
     parser.add_argument("--forget-new-places", dest="keep_new_places", action="store_false",
                         help="unsupervised runs forget discovered places at their segment's end "
                              "(default: kept, so a revisit gets the same label, as in the paper)")
+    parser.add_argument("--experiments", default="1,2,3,4",
+                        help="which experiments to run (comma-separated numbers)")
     parser.add_argument("--workdir", help="keep the generated homes here (default: temporary)")
     args = parser.parse_args()
     args.size, args.frame_rate, args.frames = (320, 240), 3.0, None
     kinds, presets = args.kinds.split(","), args.presets.split(",")
+    chosen = {int(k) for k in args.experiments.split(",")}
     if args.quick:
         args.homes, args.particles, args.replicates, args.size = 3, 20, 30, (96, 72)
         args.frames = 80
@@ -256,27 +260,32 @@ def main() -> None:
                     table = extract_histograms(h, extractor, progress=False)
                     data.append((table.histograms, table.labels.astype(str),
                                  np.array([f"room-{r}" for r in table.room_ids])))
-                u = experiment_unsupervised(data, kind, args)
-                print(f"| 1. change points within 20 (C/FP/FN) | {kind} | {u['correct']}/"
-                      f"{u['false_positive']}/{u['false_negative']} = {u['percent']:.1f}% | "
-                      f"{PAPER_CHANGEPOINTS[kind]}% |")
-                print(f"| 1. unsupervised labeling | {kind} | {u['labeling']:.1f}% | "
-                      f"{PAPER_UNSUPERVISED[kind]}% |")
-                print(f"| 2. recognition | {kind} | {experiment_recognition(data, kind, args):.1f}%"
-                      f" | {PAPER_RECOGNITION[kind]}% |")
-                table, outputs = experiment_categorization(data, kind, args)
-                cells = ", ".join(f"{k} {v:.1f}" for k, v in table.items())
-                print(f"| 3. categorization (per category, %) | {kind} | {cells} | "
-                      f"{PAPER_CATEGORIZATION.get(kind, 'n/a')} (average) |")
-                if kind == kinds[0]:
+                if 1 in chosen:
+                    u = experiment_unsupervised(data, kind, args)
+                    print(f"| 1. change points within 20 (C/FP/FN) | {kind} | {u['correct']}/"
+                          f"{u['false_positive']}/{u['false_negative']} = {u['percent']:.1f}% "
+                          f"| {PAPER_CHANGEPOINTS[kind]}% |")
+                    print(f"| 1. unsupervised labeling | {kind} | {u['labeling']:.1f}% | "
+                          f"{PAPER_UNSUPERVISED[kind]}% |")
+                if 2 in chosen:
+                    print(f"| 2. recognition | {kind} | "
+                          f"{experiment_recognition(data, kind, args):.1f}% | "
+                          f"{PAPER_RECOGNITION[kind]}% |")
+                if chosen & {3, 4}:
+                    table, outputs = experiment_categorization(data, kind, args)
+                    cells = ", ".join(f"{k} {v:.1f}" for k, v in table.items())
+                    print(f"| 3. categorization (per category, %) | {kind} | {cells} | "
+                          f"{PAPER_CATEGORIZATION.get(kind, 'n/a')} (average) |")
+                if 4 in chosen and kind == kinds[0]:
                     for sensor, s in experiment_maps(homes, outputs).items():
                         print(f"| 4. map, {sensor} (CRF / no CRF / baseline) | {kind} | "
                               f"{s['crf']:.1f} / {s['no_crf']:.1f} / {s['baseline']:.1f} | "
                               f"{PAPER_MAP[sensor]} |")
-            g = experiment_glass(root, args, preset)
-            print(f"| 4. glass office, never-entered rooms ({g['cells']} viewed cells; CRF / "
-                  f"baseline) | oracle, 30% noise | {g['crf']:.1f} / {g['baseline']:.1f} | "
-                  "correct vs wrong |")
+            if 4 in chosen:
+                g = experiment_glass(root, args, preset)
+                print(f"| 4. glass office, never-entered rooms ({g['cells']} viewed cells; "
+                      f"CRF / baseline) | oracle, 30% noise | {g['crf']:.1f} / "
+                      f"{g['baseline']:.1f} | correct vs wrong |")
             print(f"\n({time.perf_counter() - start:.0f} s)")
 
 
