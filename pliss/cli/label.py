@@ -54,6 +54,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="R",
         help="bootstrap draws when a discovered place is calibrated",
     )
+    parser.add_argument(
+        "--prior-strength",
+        type=float,
+        default=50.0,
+        metavar="K",
+        help="frames' worth of alpha0 regularising each segment's model (default 50)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
         "--json", action="store_true", help='print {"labels", "changepoints", "new_places"}'
@@ -80,6 +87,7 @@ def run(args: argparse.Namespace) -> int:
         new_label_prior=args.new_label_prior,
         keep_new_places=not args.forget_new_places,
         calibration_replicates=args.calibration_replicates,
+        prior_strength=args.prior_strength,
         rng=rng,
     )
     results = [labeler.update(h) for h in histograms]

@@ -32,6 +32,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="bootstrap draws calibrating each discovered place (default 500)")
     parser.add_argument("--forget-new-places", action="store_true",
                         help="forget a discovered place when its segment ends (categorization)")
+    parser.add_argument("--prior-strength", type=float, default=50.0, metavar="K",
+                        help="frames' worth of the prior alpha0 regularising each segment's "
+                             "model: lower finds more changes, and more false ones (default 50)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--resume", action="store_true", help="continue an interrupted RUN")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing RUN")
@@ -48,7 +51,8 @@ def run(args: argparse.Namespace) -> int:
                  unsupervised=args.unsupervised, kind=args.features, levels=args.levels,
                  particles=args.particles or None, expected_length=args.hazard,
                  significance=args.significance, replicates=args.replicates, seed=args.seed,
-                 keep_new_places=not args.forget_new_places, resume=args.resume,
+                 keep_new_places=not args.forget_new_places,
+                 prior_strength=args.prior_strength, resume=args.resume,
                  overwrite=args.overwrite)
     recorded = read_run(args.out)
     new = [n for n in recorded.label_names if n.startswith("new-")]

@@ -105,7 +105,8 @@ def _same(record: dict, replayed: dict) -> bool:
 
 def make_labeler(bundle: ModelBundle | None, histograms_for_prior, *, unsupervised: bool,
                  particles: int | None, expected_length: float, significance: float,
-                 replicates: int, keep_new_places: bool = True, rng=None) -> PlaceLabeler:
+                 replicates: int, keep_new_places: bool = True, prior_strength: float = 50.0,
+                 rng=None) -> PlaceLabeler:
     """The labeler of a run: trained places, or unsupervised from the bundle's or a new prior."""
     places = None if unsupervised or bundle is None else bundle.places
     alpha0 = None
@@ -114,7 +115,7 @@ def make_labeler(bundle: ModelBundle | None, histograms_for_prior, *, unsupervis
     return PlaceLabeler(places=places, alpha0=alpha0, expected_length=expected_length,
                         n_particles=particles, significance=significance,
                         calibration_replicates=replicates, keep_new_places=keep_new_places,
-                        rng=rng)
+                        prior_strength=prior_strength, rng=rng)
 
 
 def run_sequence(
@@ -131,6 +132,7 @@ def run_sequence(
     significance: float = 0.01,
     replicates: int = 500,
     keep_new_places: bool = True,
+    prior_strength: float = 50.0,
     seed: int = 0,
     resume: bool = False,
     overwrite: bool = False,
@@ -160,6 +162,9 @@ def run_sequence(
     keep_new_places : bool
         Keep discovered places for revisits (unsupervised runs need it); False forgets each
         when its segment ends (categorization: an unknown place is ``transition`` anyway).
+    prior_strength : float
+        Frames' worth of ``alpha0`` regularising each segment's online DCM parameter
+        (:class:`pliss.places.PlaceLabeler`).
     seed : int
         Seed of the labeler (and the prior's sample).
     resume, overwrite : bool
@@ -184,7 +189,7 @@ def run_sequence(
         "kind": extractor.kind, "levels": extractor.levels, "particles": particles,
         "expected_length": float(expected_length), "significance": float(significance),
         "replicates": int(replicates), "keep_new_places": bool(keep_new_places),
-        "seed": int(seed), "n_frames": len(source),
+        "prior_strength": float(prior_strength), "seed": int(seed), "n_frames": len(source),
     }
     done = _existing_run(out, settings, resume=resume, overwrite=overwrite)
     rng = as_generator(seed)
@@ -202,7 +207,8 @@ def run_sequence(
     labeler = make_labeler(bundle, prior_histograms, unsupervised=unsupervised,
                            particles=particles, expected_length=expected_length,
                            significance=significance, replicates=replicates,
-                           keep_new_places=keep_new_places, rng=rng)
+                           keep_new_places=keep_new_places, prior_strength=prior_strength,
+                           rng=rng)
     labeler.filter.record_threshold = POSTERIOR_THRESHOLD
     times = source.sequence.times if source.sequence.has("poses.csv") else None
     writer = RunWriter(out, label_names=list(labeler.label_names), sequence=str(sequence),

@@ -66,3 +66,5 @@ def test_bad_inputs_exit_2(files, tmp_path, capsys):
     (tmp_path / "corrupt.npz").write_bytes(b"garbage")
     assert main(["label", str(test), "--places", str(tmp_path / "corrupt.npz")]) == 2
     assert "cannot read place models" in capsys.readouterr().err
+    assert main(["label", str(test), "--places", str(places), "--prior-strength", "-1"]) == 2
+    assert "prior_strength: expected a finite number > 0, got -1" in capsys.readouterr().err
