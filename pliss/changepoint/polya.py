@@ -227,65 +227,56 @@ def _inverse_power_difference(a: np.ndarray, d: np.ndarray, k: int) -> np.ndarra
     return np.expm1(-k * np.log1p(d / a)) / a**k
 
 
-def lgamma_difference(a, d) -> np.ndarray:
-    """``lgamma(a + d) - lgamma(a)``, accurate also when ``a`` is much larger than ``d``."""
+def _series(a: np.ndarray, d: np.ndarray, terms) -> np.ndarray:
+    """``sum_k c_k * ((a + d)**-k - a**-k)`` over ``terms = ((k, c_k), ...)``."""
+    return sum(c * _inverse_power_difference(a, d, k) for k, c in terms)
+
+
+def _difference(a, d, exact, asymptotic) -> np.ndarray:
+    """``f(a + d) - f(a)``: ``exact(a + d) - exact(a)`` up to ``_ASYMPTOTIC``, above it
+    ``asymptotic(a, d)`` (the difference of ``f``'s Stirling series, taken term by term)."""
     a, d = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(d, dtype=float))
     out = np.empty(a.shape)
     big = a > _ASYMPTOTIC
     small = ~big
-    out[small] = gammaln(a[small] + d[small]) - gammaln(a[small])
+    out[small] = exact(a[small] + d[small]) - exact(a[small])
     if big.any():
-        ab, db = a[big], d[big]
-        out[big] = (
-            (ab - 0.5) * np.log1p(db / ab)
-            + db * np.log(ab + db)
-            - db
-            + _inverse_power_difference(ab, db, 1) / 12.0
-            - _inverse_power_difference(ab, db, 3) / 360.0
-            + _inverse_power_difference(ab, db, 5) / 1260.0
-            - _inverse_power_difference(ab, db, 7) / 1680.0
-        )
+        out[big] = asymptotic(a[big], d[big])
     return out
+
+
+# Stirling's series: lgamma(z) ~ (z - 1/2) log z - z + log(2 pi) / 2 + sum_k c_k z**-k, and
+# its derivatives; the (k, c_k) of the terms beyond the logarithms.
+_LGAMMA_TERMS = ((1, 1 / 12), (3, -1 / 360), (5, 1 / 1260), (7, -1 / 1680))
+_DIGAMMA_TERMS = ((1, -1 / 2), (2, -1 / 12), (4, 1 / 120), (6, -1 / 252), (8, 1 / 240))
+_TRIGAMMA_TERMS = ((1, 1.0), (2, 1 / 2), (3, 1 / 6), (5, -1 / 30), (7, 1 / 42), (9, -1 / 30))
+
+
+def lgamma_difference(a, d) -> np.ndarray:
+    """``lgamma(a + d) - lgamma(a)``, accurate also when ``a`` is much larger than ``d``."""
+    return _difference(
+        a,
+        d,
+        gammaln,
+        lambda a, d: (a - 0.5) * np.log1p(d / a)
+        + d * np.log(a + d)
+        - d
+        + _series(a, d, _LGAMMA_TERMS),
+    )
 
 
 def digamma_difference(a, d) -> np.ndarray:
     """``digamma(a + d) - digamma(a)``, accurate also when ``a`` is much larger than ``d``."""
-    a, d = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(d, dtype=float))
-    out = np.empty(a.shape)
-    big = a > _ASYMPTOTIC
-    small = ~big
-    out[small] = digamma(a[small] + d[small]) - digamma(a[small])
-    if big.any():
-        ab, db = a[big], d[big]
-        out[big] = (
-            np.log1p(db / ab)
-            - _inverse_power_difference(ab, db, 1) / 2.0
-            - _inverse_power_difference(ab, db, 2) / 12.0
-            + _inverse_power_difference(ab, db, 4) / 120.0
-            - _inverse_power_difference(ab, db, 6) / 252.0
-            + _inverse_power_difference(ab, db, 8) / 240.0
-        )
-    return out
+    return _difference(
+        a, d, digamma, lambda a, d: np.log1p(d / a) + _series(a, d, _DIGAMMA_TERMS)
+    )
 
 
 def trigamma_difference(a, d) -> np.ndarray:
     """``trigamma(a + d) - trigamma(a)``, accurate also when ``a`` is much larger than ``d``."""
-    a, d = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(d, dtype=float))
-    out = np.empty(a.shape)
-    big = a > _ASYMPTOTIC
-    small = ~big
-    out[small] = polygamma(1, a[small] + d[small]) - polygamma(1, a[small])
-    if big.any():
-        ab, db = a[big], d[big]
-        out[big] = (
-            _inverse_power_difference(ab, db, 1)
-            + _inverse_power_difference(ab, db, 2) / 2.0
-            + _inverse_power_difference(ab, db, 3) / 6.0
-            - _inverse_power_difference(ab, db, 5) / 30.0
-            + _inverse_power_difference(ab, db, 7) / 42.0
-            - _inverse_power_difference(ab, db, 9) / 30.0
-        )
-    return out
+    return _difference(
+        a, d, lambda x: polygamma(1, x), lambda a, d: _series(a, d, _TRIGAMMA_TERMS)
+    )
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,6 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import digamma
 
 from pliss._validation import as_generator, check_positive, check_probability
 from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCPD
@@ -362,11 +361,7 @@ class PlaceLabeler:
         stats = self.segments.statistics(row, 0)
         # The segment model's own regularised estimate, run to convergence: maximum
         # likelihood would be degenerate for a short segment.
-        a0 = self.segments.alpha0.sum()
-        per_frame = np.mean(
-            [digamma(n + a0) - digamma(a0) for n in stats.totals for _ in range(stats.totals[n])]
-            or [0.0]
-        )
+        per_frame = self.segments.prior_rate_per_frame(stats)
         fit = fit_alpha(
             stats,
             method="newton",

@@ -183,6 +183,14 @@ class DCMModel:
         total = (state["totals"] * lgamma_difference(a_sum, totals[None, :])).sum(1)
         return per_word - total
 
+    def prior_rate_per_frame(self, stats: PolyaStatistics) -> float:
+        """``mean_d [psi(n_d + A0) - psi(A0)]`` over the histograms of ``stats``: the Gamma
+        prior's rate that one frame's worth of ``alpha0`` contributes (0 without frames)."""
+        if not stats.totals:
+            return 0.0
+        totals, mult = stats._total_arrays()
+        return float((mult * digamma_difference(self._a0_sum, totals)).sum() / mult.sum())
+
     def statistics(self, state: dict, index: int) -> PolyaStatistics:
         """Hypothesis ``index``'s sufficient statistics as a :class:`PolyaStatistics` (for a
         batch fit; its ``log_coefficient`` is not tracked and left 0)."""
