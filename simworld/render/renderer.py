@@ -330,6 +330,11 @@ class HomeRenderer:
             self._renderer.delete()
             self._renderer = None
 
+    def __del__(self) -> None:
+        # A renderer dropped without close() must still take the shared-display path: left to
+        # pyrender's own finaliser it would terminate the EGL display under the others.
+        self.close()
+
     def __enter__(self) -> HomeRenderer:
         return self
 

@@ -176,3 +176,16 @@ def test_several_renderers_open_at_once(gl_backend, small_camera):
     np.testing.assert_array_equal(first.render_color((1.0, 1.0, 0.3)), before)
     first.close()
     first.close()  # idempotent
+
+
+def test_a_renderer_dropped_without_close_leaves_the_others_working(gl_backend, small_camera):
+    import gc
+
+    first = HomeRenderer(two_room_home(), small_camera, backend=gl_backend, rng=0)
+    before = first.render_color((1.0, 1.0, 0.3))
+    second = HomeRenderer(box_home(), small_camera, backend=gl_backend, rng=0)
+    second.render_color((1.0, 1.0, 0.3))
+    del second  # never closed: its finaliser must not tear down the shared display
+    gc.collect()
+    np.testing.assert_array_equal(first.render_color((1.0, 1.0, 0.3)), before)
+    first.close()
