@@ -81,9 +81,9 @@ FAMILIES: dict[str, Family] = {
     "patterned_wallpaper": Family(_WP, (0.30, 0.15, 0.85), (0.25, 0.08, 0.05), (0.10, 0.25, -0.30),
                                   (0.6, 1.0), ("diamonds", "dots"), (3, 4)),
     "white_wall_tiles": Family(_T, (0.55, 0.03, 0.93), (0.05, 0.02, 0.03), (0.0, 0.0, -0.25),
-                               (0.6, 1.0), ("plain",), (4, 6)),
-    "blue_wall_tiles": Family(_T, (0.56, 0.35, 0.80), (0.04, 0.10, 0.08), (0.0, 0.0, -0.25),
-                              (0.6, 1.0), ("plain",), (4, 6)),
+                               (0.9, 1.2), ("plain",), (4,)),
+    "blue_wall_tiles": Family(_T, (0.56, 0.35, 0.80), (0.04, 0.10, 0.08), (0.0, 0.0, -0.45),
+                              (0.6, 0.8), ("plain",), (8,)),
     "brick": Family("brick", (0.03, 0.55, 0.60), (0.02, 0.08, 0.08), (0.03, -0.35, 0.25),
                     (1.5, 2.0)),
     # floors
@@ -113,32 +113,37 @@ FAMILIES: dict[str, Family] = {
 }
 """The named families; :func:`family` looks one up with a helpful error."""
 
-# Per category: {surface: {family: weight}}. Overlaps (tiles in kitchens and bathrooms,
-# paint everywhere) are deliberate.
+# Per category: {surface: {family: weight}}. Each home category has a signature family per
+# surface (weight 8 of 10: tiled kitchens with a checkered floor, mosaic bathrooms, wallpapered
+# carpeted bedrooms, brick living rooms on dark wood, striped dining rooms on parquet, painted
+# corridors on stone) and rarer alternatives that overlap other categories (tiles in kitchens
+# and bathrooms, paint everywhere), so a category is learnable from other homes' rooms yet
+# not every kitchen looks the same. The signatures differ in grey-level structure (grid
+# period, stripes, bricks, planks), not only in colour: the features see no colour.
 _EASY: dict[str, dict[str, dict[str, float]]] = {
     "bedroom": {
-        "wall": {"warm_paint": 3, "pastel_paint": 3, "patterned_wallpaper": 3, "green_paint": 1},
-        "floor": {"beige_carpet": 4, "red_carpet": 1, "oak_floor": 3, "parquet": 1},
+        "wall": {"patterned_wallpaper": 8, "pastel_paint": 1, "warm_paint": 1},
+        "floor": {"beige_carpet": 8, "red_carpet": 1, "oak_floor": 1},
     },
     "kitchen": {
-        "wall": {"white_wall_tiles": 5, "blue_wall_tiles": 1, "white_paint": 2, "green_paint": 1},
-        "floor": {"checker_tiles": 4, "floor_tiles": 3, "stone_floor": 2, "vinyl_floor": 1},
+        "wall": {"white_wall_tiles": 8, "blue_wall_tiles": 1, "white_paint": 1},
+        "floor": {"checker_tiles": 8, "floor_tiles": 1, "vinyl_floor": 1},
     },
     "living_room": {
-        "wall": {"warm_paint": 3, "striped_wallpaper": 3, "brick": 2, "white_paint": 1},
-        "floor": {"oak_floor": 3, "dark_wood_floor": 3, "parquet": 2, "red_carpet": 1},
+        "wall": {"brick": 8, "striped_wallpaper": 1, "warm_paint": 1},
+        "floor": {"dark_wood_floor": 8, "oak_floor": 1, "red_carpet": 1},
     },
     "bathroom": {
-        "wall": {"blue_wall_tiles": 4, "white_wall_tiles": 4, "cool_paint": 1},
-        "floor": {"small_floor_tiles": 5, "stone_floor": 2, "checker_tiles": 1},
+        "wall": {"blue_wall_tiles": 8, "white_wall_tiles": 1, "cool_paint": 1},
+        "floor": {"small_floor_tiles": 8, "stone_floor": 1},
     },
     "dining_room": {
-        "wall": {"striped_wallpaper": 3, "patterned_wallpaper": 2, "warm_paint": 2, "brick": 1},
-        "floor": {"parquet": 4, "dark_wood_floor": 3, "stone_floor": 1},
+        "wall": {"striped_wallpaper": 8, "patterned_wallpaper": 1, "warm_paint": 1},
+        "floor": {"parquet": 8, "oak_floor": 1},
     },
     "corridor": {
         "wall": {"white_paint": 4, "cool_paint": 2, "warm_paint": 1},
-        "floor": {"stone_floor": 3, "floor_tiles": 2, "oak_floor": 2, "vinyl_floor": 2},
+        "floor": {"stone_floor": 8, "vinyl_floor": 1, "floor_tiles": 1},
     },
     "office": {
         "wall": {"white_paint": 3, "cool_paint": 3, "green_paint": 1},

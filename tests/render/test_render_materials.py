@@ -73,6 +73,21 @@ def test_categories_overlap_and_hard_shares_more(surface):
         assert set(weights) <= set(FAMILIES) and sum(weights.values()) == pytest.approx(1.0)
 
 
+@pytest.mark.parametrize("surface", ["wall", "floor"])
+def test_easy_home_categories_have_their_own_signature_family(surface):
+    # Learnable across homes: each category mostly draws one family no other category's
+    # signature is; hard mixes the signatures down towards the shared pool.
+    signatures = {}
+    homes = CATEGORIES[:6] if surface == "floor" else CATEGORIES[:5]  # corridors: plain paint
+    for category in homes:
+        weights = category_weights(category, surface, "easy")
+        name = max(weights, key=weights.get)
+        assert weights[name] >= 0.75
+        assert category_weights(category, surface, "hard")[name] < 0.5
+        signatures[category] = name
+    assert len(set(signatures.values())) == len(signatures), signatures
+
+
 def test_per_home_draws_are_seeded_and_vary_between_homes():
     home = generate_home(10, rng=0)
     first = draw_room_materials(home, np.random.default_rng(1))
