@@ -12,17 +12,18 @@ from pliss.cli.eval import evaluate
 from pliss.io.run import read_run
 from pliss.pipeline import ModelBundle
 
-# Measured on these homes (2026-12-14): categorization 32.5 %, change points 5 of 8 found
-# (each door crossing is two changes, into and out of `transition`, four frames apart) with 2
-# false positives, map 66.2 % with the CRF, 63.7 % without, baseline 0.4 %. The thresholds sit
-# a little below (above, for false positives) so a regression fails: a guard added to the DCM
-# fixed point once broke one place's calibration and dropped categorization to 15 %, and the
-# proportional thinning of frames (since replaced by a random subsample) gave 46 false
-# positives here.
-MIN_CATEGORIZATION = 0.28
-MIN_CHANGEPOINT_PERCENT = 50.0
-MAX_FALSE_POSITIVES = 8
-MIN_MAP_ACCURACY = 0.58
+# Measured on these homes (2026-12-15, easy preset with a signature family per category):
+# categorization 75.0 %, change points 3 of 8 found (each door crossing is two changes, into
+# and out of `transition`, four frames apart, so one detection per crossing finds at most half)
+# with no false positive, map 84.2 % with the CRF, 82.1 % without, baseline 0.5 %. The
+# thresholds sit below (above, for false positives) so a regression fails: a guard added to
+# the DCM fixed point once broke one place's calibration and dropped categorization to 15 %,
+# the proportional thinning of frames (since replaced by a random subsample) gave 46 false
+# positives here, and the earlier overlapping materials gave 32.5 % and a 66.2 % map.
+MIN_CATEGORIZATION = 0.65
+MIN_CHANGEPOINT_PERCENT = 25.0
+MAX_FALSE_POSITIVES = 4
+MIN_MAP_ACCURACY = 0.78
 
 
 @pytest.fixture(scope="module")
