@@ -149,8 +149,13 @@ def run(args: argparse.Namespace) -> int:
         backend=args.backend, time_offset=args.time_offset, max_range=args.max_range,
         max_height=args.max_height, resolution=args.resolution, smoothing=args.smoothing,
     )
-    if sequence.has("label_grid.npz"):
-        truth = sequence.label_grid
+    truth = sequence.label_grid if sequence.has("label_grid.npz") else None
+    if truth is not None and not set(names) & set(truth.names):
+        # Discovered labels (new-1, ...) name no ground-truth category: a direct comparison
+        # would read 0 %; `pliss eval` matches them to the rooms first.
+        report["accuracy_note"] = "labels are not ground-truth categories; see pliss eval"
+        truth = None
+    if truth is not None:
         viewed = result.view_counts > 0
         report["accuracy_accumulated"] = grid_accuracy(
             result.accumulated_labels, names, truth, mask=viewed, geometry=result.geometry)
@@ -163,5 +168,7 @@ def run(args: argparse.Namespace) -> int:
         line += f", CRF energy {result.energy_before:.1f} -> {result.energy_after:.1f}"
     if "accuracy" in report and report["accuracy"] is not None:
         line += f", accuracy {report['accuracy_accumulated']:.3f} -> {report['accuracy']:.3f}"
+    if "accuracy_note" in report:
+        line += f" ({report['accuracy_note']})"
     print(line)
     return 0

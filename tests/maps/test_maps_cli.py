@@ -104,3 +104,19 @@ def test_vslam_sensor_and_a_dear_adjacency(tmp_path):
     assert report["sensor"] == "vslam" and report["energy_after"] <= report["energy_before"]
     with np.load(out / "labels.npz") as data:
         assert data["labels"].shape == (30, 70) and float(data["resolution"]) == pytest.approx(0.2)
+
+
+def test_discovered_labels_get_no_direct_accuracy(sequence_path, tmp_path, capsys):
+    # An unsupervised run's labels (new-1, ...) name no category: comparing names would read 0 %.
+    names = ("new-1", "new-2", "new-3")
+    distributions = mw.true_distributions(Sequence(sequence_path).poses,
+                                          Sequence(sequence_path).occupancy_map)
+    with RunWriter(tmp_path / "run", label_names=names) as run:
+        for k, row in enumerate(distributions):
+            run.write({"frame": k, "t": k / 10, "label": names[int(np.argmax(row))],
+                       "distribution": dict(zip(names, row.tolist(), strict=True))})
+    out = tmp_path / "mapdir"
+    assert main(["map", str(sequence_path), str(tmp_path / "run"), "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert "accuracy" not in report and "pliss eval" in report["accuracy_note"]
+    assert "see pliss eval" in capsys.readouterr().out
