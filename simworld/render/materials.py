@@ -114,12 +114,13 @@ FAMILIES: dict[str, Family] = {
 """The named families; :func:`family` looks one up with a helpful error."""
 
 # Per category: {surface: {family: weight}}. Each home category has a signature family per
-# surface (weight 8 of 10: tiled kitchens with a checkered floor, mosaic bathrooms, wallpapered
-# carpeted bedrooms, brick living rooms on dark wood, striped dining rooms on parquet, painted
-# corridors on stone) and rarer alternatives that overlap other categories (tiles in kitchens
-# and bathrooms, paint everywhere), so a category is learnable from other homes' rooms yet
-# not every kitchen looks the same. The signatures differ in grey-level structure (grid
-# period, stripes, bricks, planks), not only in colour: the features see no colour.
+# surface (weight 8 against 1 or 2 for the rest): tiled kitchens with a checkered floor,
+# mosaic bathrooms, wallpapered carpeted bedrooms, brick living rooms on dark wood, striped
+# dining rooms on parquet, painted corridors on stone. The rarer alternatives overlap other
+# categories (tiles in kitchens and bathrooms, paint everywhere), so a category is learnable
+# from other homes' rooms yet not every kitchen looks the same. The signatures differ in
+# grey-level structure (grid period, stripes, bricks, planks), not only in colour: the
+# features see no colour.
 _EASY: dict[str, dict[str, dict[str, float]]] = {
     "bedroom": {
         "wall": {"patterned_wallpaper": 8, "pastel_paint": 1, "warm_paint": 1},
