@@ -8,10 +8,10 @@
 3. Categorization, leave one home out (VII.B, Figure 8): trained on every 3rd frame of the
    other homes, tested on the held-out one; discovered labels count as ``transition``.
 4. Map labeling (map-labeling paper VI): the held-out homes' PLISS categorization
-   distributions mapped with the laser viewed area and the visual-SLAM trapezium, with and
-   without the CRF, beside the trajectory-only baseline; and the glass-walled office, whose
-   meeting rooms are only looked into, mapped from the rendered ground-truth view shares with
-   30 % of frames replaced by a wrong label.
+   distributions mapped with the laser viewed area and the visual-SLAM trapezium (and the
+   feature fan, an extension), with and without the CRF, beside the trajectory-only
+   baseline; and the glass-walled office, whose meeting rooms are only looked into, mapped
+   from the rendered ground-truth view shares with 30 % of frames replaced by a wrong label.
 
 Each runs for the ``easy`` and ``hard`` rendering presets and prints the tables beside the
 papers' numbers. Usage: ``python benchmarks/experiments.py [--quick] [--homes N]
@@ -44,7 +44,7 @@ PAPER_CHANGEPOINTS = {"sift": 81.6, "centrist3": 72.3, "centrist5": 77.6, "texto
 PAPER_UNSUPERVISED = {"sift": 61.2, "centrist3": 53.9, "centrist5": 58.3, "texton": 52.0}
 PAPER_RECOGNITION = {"sift": 84.2, "centrist3": 81.6, "centrist5": 83.0, "texton": 81.2}
 PAPER_CATEGORIZATION = {"sift": 44.9, "centrist3": 39.0, "centrist5": 42.2, "texton": 35.9}
-PAPER_MAP = {"laser": "95.5 / 92.8", "vslam": "90.3 / 86.1"}
+PAPER_MAP = {"laser": "95.5 / 92.8", "vslam": "90.3 / 86.1", "vslam-fan": "not in the paper"}
 
 
 def generate(root: Path, seed: int, *, rooms: int, preset: str, size, frame_rate: float,
@@ -173,7 +173,7 @@ def map_scores(sequence: Sequence, distributions, names, sensor: str) -> dict:
 
 def experiment_maps(homes, outputs) -> dict:
     scores = {}
-    for sensor in ("laser", "vslam"):
+    for sensor in ("laser", "vslam", "vslam-fan"):
         rows = [map_scores(Sequence(path), d, names, sensor)
                 for path, (names, d, _) in zip(homes, outputs, strict=True)]
         scores[sensor] = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}

@@ -31,7 +31,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "probability P, by certainty in a random wrong label")
     parser.add_argument("--seed", type=int, default=0, help="seed of the corruption (default 0)")
     parser.add_argument("--sensor", choices=SENSORS, default="laser",
-                        help="viewed-area model (default laser)")
+                        help="viewed-area model: laser ray tracing (default), vslam (the paper's "
+                             "trapezium from the visible features) or vslam-fan (wedges "
+                             "reaching the visible features, which follow the walls)")
     parser.add_argument("--smoothing", choices=SMOOTHING, default="median",
                         help="laser scan smoothing over the 5° window (default median)")
     parser.add_argument("--drop-label", action="append", default=[], metavar="NAME",

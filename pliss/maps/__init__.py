@@ -13,11 +13,12 @@ from pliss.maps.crf import GridEnergy, build_energy, check_adjacency, potts, rea
 from pliss.maps.label_map import MapLabeling, grid_accuracy, label_map
 from pliss.maps.outputs import write_outputs
 from pliss.maps.viewed_laser import LaserViewedArea, raycast, smooth_ranges
-from pliss.maps.viewed_vslam import TrapeziumViewedArea
+from pliss.maps.viewed_vslam import FeatureFanViewedArea, TrapeziumViewedArea
 
 __all__ = [
-    "Accumulation", "Coverage", "ExpansionResult", "GridAccumulator", "GridEnergy",
-    "LaserViewedArea", "MapLabeling", "TrapeziumViewedArea", "alpha_expansion", "build_energy",
+    "Accumulation", "Coverage", "ExpansionResult", "FeatureFanViewedArea", "GridAccumulator",
+    "GridEnergy", "LaserViewedArea", "MapLabeling", "TrapeziumViewedArea", "alpha_expansion",
+    "build_energy",
     "check_adjacency", "check_distributions", "grid_accuracy", "label_map", "polygon_coverage",
     "potts", "raycast", "read_adjacency", "smooth_ranges", "trajectory_baseline",
     "write_outputs",

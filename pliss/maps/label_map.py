@@ -16,9 +16,9 @@ from pliss.maps.crf import build_energy
 from pliss.maps.grid import cell_factor, coarsen_map, feature_geometry, refine_labels
 from pliss.maps.poses import camera_poses, check_inside
 from pliss.maps.viewed_laser import LaserViewedArea
-from pliss.maps.viewed_vslam import TrapeziumViewedArea
+from pliss.maps.viewed_vslam import FeatureFanViewedArea, TrapeziumViewedArea
 
-SENSORS = ("laser", "vslam")
+SENSORS = ("laser", "vslam", "vslam-fan")
 VSLAM_RESOLUTION = 0.2  # label cells of a visual-SLAM map without map.yaml (the paper's)
 
 
@@ -47,7 +47,7 @@ class MapLabeling:
     n_frames_without_view : int
         Frames that gave no viewed area (nothing in view), counted, not hidden.
     sensor : str
-        ``"laser"`` or ``"vslam"``.
+        ``"laser"``, ``"vslam"`` or ``"vslam-fan"``.
     backend : str or None
         Max-flow backend the CRF used.
     """
@@ -106,8 +106,10 @@ def label_map(
         ``L`` label names.
     frames : (T,) int, optional
         Sequence frame of each row (default ``0 .. T-1``).
-    sensor : {"laser", "vslam"}
-        Viewed-area model: laser ray-trace or visual-SLAM trapezium.
+    sensor : {"laser", "vslam", "vslam-fan"}
+        Viewed-area model: laser ray-trace, visual-SLAM trapezium (the paper's), or a fan of
+        wedges reaching the visible features (:class:`FeatureFanViewedArea`, not in the
+        paper).
     crf : bool
         Run the CRF (alpha-expansion) after accumulation.
     smoothness, adjacency, unviewed
@@ -170,7 +172,8 @@ def label_map(
                 f"visible_indptr: expected {sequence.n_frames + 1} entries, got "
                 f"{len(features.visible_indptr)}", source=str(sequence.path / "features.npz"),
             )
-        viewer = TrapeziumViewedArea(hfov=hfov, max_distance=max_range, max_height=max_height)
+        kind = TrapeziumViewedArea if sensor == "vslam" else FeatureFanViewedArea
+        viewer = kind(hfov=hfov, max_distance=max_range, max_height=max_height)
         polygons = (
             viewer.polygon(c, features.points[features.visible(int(f))])
             for c, f in zip(cameras, frames, strict=True)

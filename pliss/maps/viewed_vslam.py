@@ -7,6 +7,11 @@ features; its base passes through the nearest feature and its far side through t
 farthest, both perpendicular to the heading, the far side no farther than a distance
 threshold. Only features below a height threshold count, so ceiling points seen from afar do
 not stretch the view.
+
+:class:`FeatureFanViewedArea` is an extension beyond the paper: the same features, but the
+view is a fan of narrow wedges, each reaching as far as the features seen in its bearing
+band. Where the trapezium's far side, set by one far feature seen through a door, spans the
+whole field of view and crosses the walls beside the door, the fan follows the walls.
 """
 
 from __future__ import annotations
@@ -64,20 +69,9 @@ class TrapeziumViewedArea:
             threshold, in front of the camera and inside the field of view) or they span no
             area.
         """
-        camera_pose = check_array(camera_pose, "camera_pose", ndim=1)
-        points = check_array(points, "points", ndim=2)
-        if points.shape[1] != 3:
-            raise PlissInputError(f"points: expected shape (K, 3), got {points.shape}")
-        cos, sin = np.cos(camera_pose[2]), np.sin(camera_pose[2])
-        dx, dy = points[:, 0] - camera_pose[0], points[:, 1] - camera_pose[1]
-        forward = cos * dx + sin * dy
-        left = -sin * dx + cos * dy
-        bearing = np.arctan2(left, forward)
-        usable = (points[:, 2] < self.max_height) & (forward > 0)
-        usable &= np.abs(bearing) <= 0.5 * self.hfov
-        if usable.sum() < self.min_features:
+        forward, _, bearing = _camera_frame(camera_pose, points, self.hfov, self.max_height)
+        if len(forward) < self.min_features:
             return None
-        forward, bearing = forward[usable], bearing[usable]
         near = forward.min()
         far = min(forward.max(), self.max_distance)
         right, leftmost = bearing.min(), bearing.max()
@@ -87,5 +81,95 @@ class TrapeziumViewedArea:
             [near, near * np.tan(right)], [far, far * np.tan(right)],
             [far, far * np.tan(leftmost)], [near, near * np.tan(leftmost)],
         ])
-        rotation = np.array([[cos, -sin], [sin, cos]])
-        return camera_pose[:2] + local @ rotation.T
+        return _to_map(camera_pose, local)
+
+
+def _to_map(camera_pose, local: np.ndarray) -> np.ndarray:
+    """Points ``(K, 2)`` from the camera's ground frame (x forward, y left) to the map's."""
+    cos, sin = np.cos(camera_pose[2]), np.sin(camera_pose[2])
+    return np.asarray(camera_pose[:2]) + local @ np.array([[cos, -sin], [sin, cos]]).T
+
+
+def _camera_frame(camera_pose, points, hfov, max_height):
+    """Forward and left distances (m) and bearings (rad) of the usable features."""
+    camera_pose = check_array(camera_pose, "camera_pose", ndim=1)
+    points = check_array(points, "points", ndim=2)
+    if points.shape[1] != 3:
+        raise PlissInputError(f"points: expected shape (K, 3), got {points.shape}")
+    cos, sin = np.cos(camera_pose[2]), np.sin(camera_pose[2])
+    dx, dy = points[:, 0] - camera_pose[0], points[:, 1] - camera_pose[1]
+    forward = cos * dx + sin * dy
+    left = -sin * dx + cos * dy
+    bearing = np.arctan2(left, forward)
+    usable = (points[:, 2] < max_height) & (forward > 0) & (np.abs(bearing) <= 0.5 * hfov)
+    return forward[usable], left[usable], bearing[usable]
+
+
+class FeatureFanViewedArea:
+    """Viewed area as a fan of wedges reaching the features seen in each bearing band.
+
+    The field of view is cut into ``bins`` equal bearing bands; a band reaches the farthest
+    usable feature in it (ground distance, at most ``max_distance``), a band without features
+    the nearer of its nearest non-empty neighbours' reaches. The fan starts at the camera,
+    like the laser's viewed area (the trapezium's base at the nearest feature would leave
+    nothing of a wall seen square on). Not in the paper.
+
+    Parameters
+    ----------
+    hfov : float
+        Camera horizontal field of view, radians.
+    max_distance : float
+        Distance threshold in metres (default 6 m).
+    max_height : float
+        Height threshold in metres above the floor (default 2.5 m).
+    bins : int
+        Bearing bands across the field of view (default 32: about 2° each at 65°).
+    min_features : int
+        Fewer usable features than this give no polygon (default 2).
+    """
+
+    def __init__(self, *, hfov: float, max_distance: float = 6.0, max_height: float = 2.5,
+                 bins: int = 32, min_features: int = 2):
+        self.hfov = check_positive(hfov, "hfov")
+        if self.hfov >= np.pi:
+            raise PlissInputError(f"hfov: a fan needs a field of view below π, got {hfov!r}")
+        self.max_distance = check_positive(max_distance, "max_distance")
+        self.max_height = float(max_height)
+        self.bins = int(check_positive(bins, "bins", integer=True))
+        self.min_features = int(check_positive(min_features, "min_features", integer=True))
+
+    def polygon(self, camera_pose: np.ndarray, points: np.ndarray) -> np.ndarray | None:
+        """Fan ``(2 * bins + 1, 2)`` metres: the camera, then the band ends from the right.
+
+        Parameters
+        ----------
+        camera_pose : (3,) float
+            Camera ``[x m, y m, yaw rad]`` in the map frame.
+        points : (K, 3) float
+            Map-frame positions of the features the frame sees (z above the floor).
+
+        Returns
+        -------
+        (2 * bins + 1, 2) float or None
+            Counter-clockwise; None when fewer than ``min_features`` features are usable.
+        """
+        forward, left, bearing = _camera_frame(camera_pose, points, self.hfov, self.max_height)
+        if len(forward) < self.min_features:
+            return None
+        edges = np.linspace(-0.5 * self.hfov, 0.5 * self.hfov, self.bins + 1)
+        band = np.clip(np.searchsorted(edges, bearing, side="right") - 1, 0, self.bins - 1)
+        reach = np.full(self.bins, np.nan)
+        np.fmax.at(reach, band, np.minimum(np.hypot(forward, left), self.max_distance))
+        filled = np.flatnonzero(~np.isnan(reach))
+        # An empty band takes the nearer of its nearest filled neighbours on either side.
+        after = np.searchsorted(filled, np.arange(self.bins))
+        above = filled[np.minimum(after, len(filled) - 1)]
+        below = filled[np.maximum(after - 1, 0)]
+        reach = np.where(np.isnan(reach), np.minimum(reach[below], reach[above]), reach)
+        angles = np.column_stack([edges[:-1], edges[1:]]).ravel()
+        radii = np.repeat(reach, 2)
+        local = np.concatenate([
+            [[0.0, 0.0]],
+            np.column_stack([radii * np.cos(angles), radii * np.sin(angles)]),
+        ])
+        return _to_map(camera_pose, local)

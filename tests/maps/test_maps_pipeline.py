@@ -60,6 +60,15 @@ def test_vslam_trapezia_label_the_map(world):
     assert (result.labels[sequence.label_grid.labels == 2] == 2).sum() > 500
 
 
+def test_vslam_fan_labels_the_map_at_least_as_well_as_the_trapezium(world):
+    sequence, true = world
+    fan = label_map(sequence, true, mw.NAMES, sensor="vslam-fan")
+    trapezium = label_map(sequence, true, mw.NAMES, sensor="vslam")
+    assert fan.sensor == "vslam-fan" and fan.n_frames_without_view == 0
+    assert accuracy(fan, sequence) >= accuracy(trapezium, sequence) - 0.01
+    assert (fan.view_counts > 0).sum() <= (trapezium.view_counts > 0).sum()
+
+
 def test_vslam_without_an_occupancy_map(world, tmp_path):
     _, true = world
     path = tmp_path / "vslam"

@@ -9,7 +9,7 @@ from pliss.io.mapserver import OccupancyMap
 from pliss.io.sequence import Mount
 from pliss.maps.poses import camera_poses, interpolate_poses
 from pliss.maps.viewed_laser import LaserViewedArea, raycast, smooth_ranges
-from pliss.maps.viewed_vslam import TrapeziumViewedArea
+from pliss.maps.viewed_vslam import FeatureFanViewedArea, TrapeziumViewedArea
 
 
 def wall_map(res=0.1, slit=False):
@@ -139,3 +139,57 @@ def test_trapezium_needs_two_usable_features():
     assert viewer.polygon(camera, np.array([[2.0, 0.0, 1.0], [3.0, 0.0, 4.0]])) is None
     with pytest.raises(PlissInputError, match="points"):
         viewer.polygon(camera, np.zeros((3, 2)))
+
+
+def _wall_with_a_door(distance=3.0, door=(-0.4, 0.4), beyond=6.0):
+    """Features on a wall ``distance`` m ahead of a camera at the origin facing +x, and
+    through a door in it (``door``: its left-right extent, m) on a wall ``beyond`` m ahead."""
+    lateral = np.linspace(-2.0, 2.0, 81)
+    wall = lateral[(lateral < door[0]) | (lateral > door[1])]
+    through = np.linspace(0.6 * door[0], 0.6 * door[1], 5) * beyond / distance
+    points = [[distance, y, z] for y in wall for z in (0.5, 1.5)]
+    points += [[beyond, y, 1.0] for y in through]
+    return np.array(points, dtype=float)
+
+
+def test_fan_follows_the_wall_where_the_trapezium_crosses_it():
+    hfov = np.deg2rad(65)
+    camera = np.array([0.0, 0.0, 0.0])
+    points = _wall_with_a_door()
+    fan = shapely.Polygon(FeatureFanViewedArea(hfov=hfov).polygon(camera, points))
+    trapezium = shapely.Polygon(TrapeziumViewedArea(hfov=hfov).polygon(camera, points))
+    assert fan.is_valid and trapezium.is_valid
+    behind_the_wall = shapely.Point(5.0, -1.5)  # beside the door, past the wall
+    through_the_door = shapely.Point(5.0, 0.0)
+    assert trapezium.contains(behind_the_wall) and not fan.contains(behind_the_wall)
+    assert fan.contains(through_the_door) and fan.contains(shapely.Point(2.9, -1.0))
+    assert fan.area < 0.6 * trapezium.area
+    # Every vertex but the base lies within the wall (or the far wall through the door).
+    reach = np.hypot(*np.asarray(fan.exterior.coords).T)
+    assert reach.max() <= np.hypot(6.0, 0.6 * 0.4 * 2) + 1e-9
+
+
+def test_fan_empty_bands_take_the_nearer_neighbour_and_rotate_with_the_camera():
+    viewer = FeatureFanViewedArea(hfov=np.deg2rad(60), bins=3, max_distance=6.0)
+    # Right band reaches 2 m, left band 4 m, middle band empty: it takes 2 m.
+    right = [2.0 * np.cos(-0.4), 2.0 * np.sin(-0.4), 1.0]
+    left = [4.0 * np.cos(0.4), 4.0 * np.sin(0.4), 1.0]
+    got = viewer.polygon(np.zeros(3), np.array([right, left]))
+    assert got.shape == (2 * 3 + 1, 2)
+    np.testing.assert_array_equal(got[0], [0.0, 0.0])  # the fan starts at the camera
+    np.testing.assert_allclose(np.hypot(*got[1:].T), [2.0, 2.0, 2.0, 2.0, 4.0, 4.0], atol=1e-12)
+    np.testing.assert_allclose(np.arctan2(got[1:, 1], got[1:, 0]),
+                               np.deg2rad([-30, -10, -10, 10, 10, 30]), atol=1e-12)
+    turned = viewer.polygon(np.array([1.0, 2.0, np.pi / 2]),
+                            np.array([[1.0 - p[1], 2.0 + p[0], p[2]] for p in (right, left)]))
+    np.testing.assert_allclose(turned, np.c_[1.0 - got[:, 1], 2.0 + got[:, 0]], atol=1e-12)
+
+
+def test_fan_needs_two_usable_features_and_checks_its_input():
+    viewer = FeatureFanViewedArea(hfov=1.0)
+    camera = np.array([0.0, 0.0, 0.0])
+    assert viewer.polygon(camera, np.array([[2.0, 0.0, 1.0], [3.0, 0.0, 4.0]])) is None
+    with pytest.raises(PlissInputError, match="points"):
+        viewer.polygon(camera, np.zeros((3, 2)))
+    with pytest.raises(PlissInputError, match="bins"):
+        FeatureFanViewedArea(hfov=1.0, bins=0)
