@@ -22,7 +22,23 @@ from pliss._validation import check_array, check_positive
 from pliss.errors import PlissInputError
 
 
-class TrapeziumViewedArea:
+class _FeatureViewedArea:
+    """What both viewed areas from features share: thresholds and the usable features."""
+
+    shape = "viewed area"
+
+    def __init__(self, *, hfov: float, max_distance: float = 6.0, max_height: float = 2.5,
+                 min_features: int = 2):
+        self.hfov = check_positive(hfov, "hfov")
+        if self.hfov >= np.pi:
+            raise PlissInputError(
+                f"hfov: a {self.shape} needs a field of view below π, got {hfov!r}")
+        self.max_distance = check_positive(max_distance, "max_distance")
+        self.max_height = float(max_height)
+        self.min_features = int(check_positive(min_features, "min_features", integer=True))
+
+
+class TrapeziumViewedArea(_FeatureViewedArea):
     """Viewed-area trapezia from the features a frame sees.
 
     Parameters
@@ -37,20 +53,7 @@ class TrapeziumViewedArea:
         Fewer usable features than this give no polygon (default 2).
     """
 
-    def __init__(
-        self,
-        *,
-        hfov: float,
-        max_distance: float = 6.0,
-        max_height: float = 2.5,
-        min_features: int = 2,
-    ):
-        self.hfov = check_positive(hfov, "hfov")
-        if self.hfov >= np.pi:
-            raise PlissInputError(f"hfov: a trapezium needs a field of view below π, got {hfov!r}")
-        self.max_distance = check_positive(max_distance, "max_distance")
-        self.max_height = float(max_height)
-        self.min_features = int(check_positive(min_features, "min_features", integer=True))
+    shape = "trapezium"
 
     def polygon(self, camera_pose: np.ndarray, points: np.ndarray) -> np.ndarray | None:
         """Trapezium ``(4, 2)`` metres (near-right, far-right, far-left, near-left), or None.
@@ -105,7 +108,7 @@ def _camera_frame(camera_pose, points, hfov, max_height):
     return forward[usable], left[usable], bearing[usable]
 
 
-class FeatureFanViewedArea:
+class FeatureFanViewedArea(_FeatureViewedArea):
     """Viewed area as a fan of wedges reaching the features seen in each bearing band.
 
     The field of view is cut into ``bins`` equal bearing bands; a band reaches the farthest
@@ -128,15 +131,13 @@ class FeatureFanViewedArea:
         Fewer usable features than this give no polygon (default 2).
     """
 
+    shape = "fan"
+
     def __init__(self, *, hfov: float, max_distance: float = 6.0, max_height: float = 2.5,
                  bins: int = 32, min_features: int = 2):
-        self.hfov = check_positive(hfov, "hfov")
-        if self.hfov >= np.pi:
-            raise PlissInputError(f"hfov: a fan needs a field of view below π, got {hfov!r}")
-        self.max_distance = check_positive(max_distance, "max_distance")
-        self.max_height = float(max_height)
+        super().__init__(hfov=hfov, max_distance=max_distance, max_height=max_height,
+                         min_features=min_features)
         self.bins = int(check_positive(bins, "bins", integer=True))
-        self.min_features = int(check_positive(min_features, "min_features", integer=True))
 
     def polygon(self, camera_pose: np.ndarray, points: np.ndarray) -> np.ndarray | None:
         """Fan ``(2 * bins + 1, 2)`` metres: the camera, then the band ends from the right.

@@ -193,3 +193,6 @@ def test_fan_needs_two_usable_features_and_checks_its_input():
         viewer.polygon(camera, np.zeros((3, 2)))
     with pytest.raises(PlissInputError, match="bins"):
         FeatureFanViewedArea(hfov=1.0, bins=0)
+    for kind, name in ((FeatureFanViewedArea, "a fan"), (TrapeziumViewedArea, "a trapezium")):
+        with pytest.raises(PlissInputError, match=f"hfov: {name} needs a field of view below"):
+            kind(hfov=4.0)
