@@ -18,7 +18,9 @@ from pliss.maps.poses import camera_poses, check_inside
 from pliss.maps.viewed_laser import LaserViewedArea
 from pliss.maps.viewed_vslam import FeatureFanViewedArea, TrapeziumViewedArea
 
-SENSORS = ("laser", "vslam", "vslam-fan")
+FEATURE_VIEWS = {"vslam": TrapeziumViewedArea, "vslam-fan": FeatureFanViewedArea}
+"""Viewed-area model of each visual-SLAM sensor name."""
+SENSORS = ("laser", *FEATURE_VIEWS)
 VSLAM_RESOLUTION = 0.2  # label cells of a visual-SLAM map without map.yaml (the paper's)
 
 
@@ -172,8 +174,7 @@ def label_map(
                 f"visible_indptr: expected {sequence.n_frames + 1} entries, got "
                 f"{len(features.visible_indptr)}", source=str(sequence.path / "features.npz"),
             )
-        kind = TrapeziumViewedArea if sensor == "vslam" else FeatureFanViewedArea
-        viewer = kind(hfov=hfov, max_distance=max_range, max_height=max_height)
+        viewer = FEATURE_VIEWS[sensor](hfov=hfov, max_distance=max_range, max_height=max_height)
         polygons = (
             viewer.polygon(c, features.points[features.visible(int(f))])
             for c, f in zip(cameras, frames, strict=True)

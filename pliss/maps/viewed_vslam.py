@@ -37,6 +37,12 @@ class _FeatureViewedArea:
         self.max_height = float(max_height)
         self.min_features = int(check_positive(min_features, "min_features", integer=True))
 
+    def _usable(self, camera_pose, points):
+        """Forward, left (m) and bearing (rad) of the features in view below the height
+        threshold, or None when fewer than ``min_features``."""
+        forward, left, bearing = _camera_frame(camera_pose, points, self.hfov, self.max_height)
+        return None if len(forward) < self.min_features else (forward, left, bearing)
+
 
 class TrapeziumViewedArea(_FeatureViewedArea):
     """Viewed-area trapezia from the features a frame sees.
@@ -72,9 +78,10 @@ class TrapeziumViewedArea(_FeatureViewedArea):
             threshold, in front of the camera and inside the field of view) or they span no
             area.
         """
-        forward, _, bearing = _camera_frame(camera_pose, points, self.hfov, self.max_height)
-        if len(forward) < self.min_features:
+        usable = self._usable(camera_pose, points)
+        if usable is None:
             return None
+        forward, _, bearing = usable
         near = forward.min()
         far = min(forward.max(), self.max_distance)
         right, leftmost = bearing.min(), bearing.max()
@@ -154,9 +161,10 @@ class FeatureFanViewedArea(_FeatureViewedArea):
         (2 * bins + 1, 2) float or None
             Counter-clockwise; None when fewer than ``min_features`` features are usable.
         """
-        forward, left, bearing = _camera_frame(camera_pose, points, self.hfov, self.max_height)
-        if len(forward) < self.min_features:
+        usable = self._usable(camera_pose, points)
+        if usable is None:
             return None
+        forward, left, bearing = usable
         edges = np.linspace(-0.5 * self.hfov, 0.5 * self.hfov, self.bins + 1)
         band = np.clip(np.searchsorted(edges, bearing, side="right") - 1, 0, self.bins - 1)
         reach = np.full(self.bins, np.nan)

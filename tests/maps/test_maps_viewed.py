@@ -133,14 +133,6 @@ def test_trapezium_matches_a_hand_built_case():
     np.testing.assert_allclose(got, expected, atol=1e-12)
 
 
-def test_trapezium_needs_two_usable_features():
-    viewer = TrapeziumViewedArea(hfov=1.0)
-    camera = np.array([0.0, 0.0, 0.0])
-    assert viewer.polygon(camera, np.array([[2.0, 0.0, 1.0], [3.0, 0.0, 4.0]])) is None
-    with pytest.raises(PlissInputError, match="points"):
-        viewer.polygon(camera, np.zeros((3, 2)))
-
-
 def _wall_with_a_door(distance=3.0, door=(-0.4, 0.4), beyond=6.0):
     """Features on a wall ``distance`` m ahead of a camera at the origin facing +x, and
     through a door in it (``door``: its left-right extent, m) on a wall ``beyond`` m ahead."""
@@ -185,14 +177,18 @@ def test_fan_empty_bands_take_the_nearer_neighbour_and_rotate_with_the_camera():
     np.testing.assert_allclose(turned, np.c_[1.0 - got[:, 1], 2.0 + got[:, 0]], atol=1e-12)
 
 
-def test_fan_needs_two_usable_features_and_checks_its_input():
-    viewer = FeatureFanViewedArea(hfov=1.0)
+@pytest.mark.parametrize("kind, name", [(TrapeziumViewedArea, "a trapezium"),
+                                        (FeatureFanViewedArea, "a fan")])
+def test_feature_views_need_two_usable_features_and_check_their_input(kind, name):
+    viewer = kind(hfov=1.0)
     camera = np.array([0.0, 0.0, 0.0])
     assert viewer.polygon(camera, np.array([[2.0, 0.0, 1.0], [3.0, 0.0, 4.0]])) is None
     with pytest.raises(PlissInputError, match="points"):
         viewer.polygon(camera, np.zeros((3, 2)))
+    with pytest.raises(PlissInputError, match=f"hfov: {name} needs a field of view below"):
+        kind(hfov=4.0)
+
+
+def test_fan_checks_its_bands():
     with pytest.raises(PlissInputError, match="bins"):
         FeatureFanViewedArea(hfov=1.0, bins=0)
-    for kind, name in ((FeatureFanViewedArea, "a fan"), (TrapeziumViewedArea, "a trapezium")):
-        with pytest.raises(PlissInputError, match=f"hfov: {name} needs a field of view below"):
-            kind(hfov=4.0)
