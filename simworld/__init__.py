@@ -8,7 +8,7 @@ by :func:`simworld.sequence_writer.write_sequence`. ``simworld generate`` does a
 
 Examples
 --------
->>> import tempfile, os
+>>> import tempfile, os, shutil
 >>> from simworld.generate import generate_home
 >>> from simworld.trajectory import make_trajectory
 >>> from simworld.sequence_writer import write_sequence
@@ -19,4 +19,5 @@ Examples
 >>> write_sequence(home, run, out, rng=0)
 >>> Sequence(out).scans.shape
 (50, 360)
+>>> shutil.rmtree(os.path.dirname(out))
 """

@@ -42,13 +42,14 @@ class RunWriter:
 
     Examples
     --------
-    >>> import tempfile, os
+    >>> import tempfile, os, shutil
     >>> path = os.path.join(tempfile.mkdtemp(), "run")
     >>> with RunWriter(path, label_names=["kitchen", "office"]) as run:
     ...     run.write({"frame": 0, "label": "kitchen", "distribution": {"kitchen": 0.75,
     ...                "office": 0.25}})
     >>> read_run(path).probabilities.tolist()
     [[0.75, 0.25]]
+    >>> shutil.rmtree(os.path.dirname(path))
     """
 
     def __init__(self, path: str | os.PathLike, *, label_names, sequence=None, settings=None):

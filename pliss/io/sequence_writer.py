@@ -36,13 +36,14 @@ class SequenceWriter:
 
     Examples
     --------
-    >>> import numpy as np, tempfile, os
+    >>> import numpy as np, tempfile, os, shutil
     >>> from pliss.io.sequence import Sequence
     >>> out = os.path.join(tempfile.mkdtemp(), "seq")
     >>> with SequenceWriter(out, n_frames=2, frame_rate=10.0) as w:
     ...     w.write_poses(np.array([0.0, 0.1]), np.zeros((2, 3)))
     >>> Sequence(out).poses.shape
     (2, 3)
+    >>> shutil.rmtree(os.path.dirname(out))
 
     Streaming (a source whose length is unknown up front): pass ``n_frames=None``, write
     frames one by one as they are read, then call :meth:`set_n_frames` before the per-frame
