@@ -63,7 +63,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
-        "--json", action="store_true", help='print {"labels", "changepoints", "new_places"}'
+        "--json",
+        action="store_true",
+        help='print {"labels", "changepoints", "new_places", "forgotten"}',
     )
     parser.add_argument("--output", metavar="OUT", help="per-frame CSV")
 
@@ -109,7 +111,10 @@ def run(args: argparse.Namespace) -> int:
                         int(r.new_place),
                     )
                 )
-    new_places = [{"frame": r.frame, "label": r.label} for r in results if r.new_place]
+    forgotten = [{"frame": r.frame, "label": name} for r in results for name in r.forgotten]
+    dropped = {entry["label"] for entry in forgotten}
+    new_places = [{"frame": r.frame, "label": r.label} for r in results
+                  if r.new_place and r.label not in dropped]
     if args.json:
         print(
             json.dumps(
@@ -117,6 +122,7 @@ def run(args: argparse.Namespace) -> int:
                     "labels": [r.label for r in results],
                     "changepoints": changepoints,
                     "new_places": new_places,
+                    "forgotten": forgotten,
                 }
             )
         )
@@ -125,5 +131,6 @@ def run(args: argparse.Namespace) -> int:
             f"{len(results)} frames, {len(changepoints)} change points, "
             f"{len(new_places)} new places: "
             + ", ".join(f"{p['label']}@{p['frame']}" for p in new_places)
+            + (f" ({len(forgotten)} dropped again as false alarms)" if forgotten else "")
         )
     return 0

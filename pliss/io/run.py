@@ -139,6 +139,9 @@ class Run:
         MAP run length (-1 where absent).
     new_place : (T,) bool
         Whether the frame opened a new place.
+    forgotten : dict of str to int
+        Discovered labels the run dropped again (false alarms of the novelty test), each with
+        the frame it was dropped at; their columns of ``probabilities`` are 0 from then on.
     complete : bool
         Whether the run finished.
     torn_lines : int
@@ -153,6 +156,7 @@ class Run:
     cp_probability: np.ndarray
     map_run_length: np.ndarray
     new_place: np.ndarray
+    forgotten: dict[str, int]
     complete: bool
     torn_lines: int
 
@@ -240,6 +244,7 @@ def read_run(path: str | os.PathLike) -> Run:
         cp_probability=column("cp_probability", math.nan, float),
         map_run_length=column("map_run_length", -1, np.int64),
         new_place=column("new_place", False, bool),
+        forgotten={str(name): int(r["frame"]) for r in records for name in r.get("forgotten", ())},
         complete=bool(meta.get("complete", False)),
         torn_lines=torn,
     )

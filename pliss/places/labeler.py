@@ -56,6 +56,10 @@ class FrameResult:
     map_run_length : int
     new_place : bool
         Whether a new label was created at this frame.
+    forgotten : tuple of str
+        Discovered labels dropped at this frame: false alarms of the novelty test (their
+        segment ended up labeled as a known place) or, with ``keep_new_places=False``, every
+        discovered place whose segment ended. They are absent from ``label_names``.
     """
 
     frame: int
@@ -67,6 +71,7 @@ class FrameResult:
     cp_probability: float
     map_run_length: int
     new_place: bool
+    forgotten: tuple[str, ...] = ()
 
     def to_record(self, t: float | None = None) -> dict:
         """The RUN format's per-frame record (:mod:`pliss.io.run`)."""
@@ -78,6 +83,7 @@ class FrameResult:
             "cp_probability": self.cp_probability,
             "map_run_length": self.map_run_length,
             "new_place": self.new_place,
+            "forgotten": list(self.forgotten),
             "distribution": dict(zip(self.label_names, map(float, self.distribution), strict=True)),
         }
 
@@ -189,11 +195,13 @@ class PlaceLabeler:
         self._discovery_rows: deque = deque(maxlen=32)
         self._previous_label = -1
         self._n_new = 0
+        self._forgotten: list[str] = []  # labels dropped while absorbing the current frame
 
     # -- public ------------------------------------------------------------------------------
     def update(self, histogram) -> FrameResult:
         """Absorb one histogram ``(D,)`` and return the frame's labeling."""
         x = thin_histograms(self.model.check_sample(histogram), self.max_total, self._thinning)
+        self._forgotten = []
         if self.frame_total is None and x.sum() > 0:  # calibration draws frames this large
             self.frame_total = int(x.sum())
         self.model.set_frame(x)
@@ -231,6 +239,7 @@ class PlaceLabeler:
             cp_probability=step.cp_probability,
             map_run_length=step.map_run_length,
             new_place=created,
+            forgotten=tuple(self._forgotten),
         )
 
     def changepoints(self) -> np.ndarray:
@@ -385,5 +394,5 @@ class PlaceLabeler:
         self.model.label_alphas = np.delete(self.model.label_alphas, label, axis=0)
         del self._calibrations[label]
         del self._train_counts[label]
-        del self.label_names[label]
+        self._forgotten.append(self.label_names.pop(label))
         self.filter.refresh_prior()

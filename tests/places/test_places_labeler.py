@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from pliss.eval import f1_score, hungarian_matching
+from pliss.io.run import RunWriter, read_run
 from pliss.places import PlaceLabeler, learn_prior
 
 
@@ -78,3 +79,28 @@ def test_same_seed_same_run(world):
     b = [r.to_record() for r in run(PlaceLabeler(places=places, n_particles=30, rng=5),
                                     stream.histograms[:150])]
     assert a == b
+
+
+def test_places_not_kept_are_reported_forgotten_when_their_segment_ends(world, tmp_path):
+    stream, places, _ = world
+    labeler = PlaceLabeler(places=places, n_particles=100, calibration_replicates=150,
+                           keep_new_places=False, rng=0)
+    results = run(labeler, stream.histograms)
+    created = {r.label: r.frame for r in results if r.new_place}
+    dropped = {name: r.frame for r in results for name in r.forgotten}
+    assert len(created) >= len(unseen_entries(stream))
+    # Every discovered place is dropped once its segment has ended, and never output again.
+    assert set(dropped) == set(created) - set(results[-1].label_names)
+    alive = [name for name in results[-1].label_names if name.startswith("new-")]
+    assert len(alive) <= 1  # at most the place of the segment still going on
+    for name, frame in dropped.items():
+        assert frame > created[name]
+        assert all(r.label != name and name not in r.label_names for r in results[frame:])
+    # The RUN keeps the events.
+    with RunWriter(tmp_path / "run", label_names=list(places.names)) as writer:
+        for r in results:
+            for name in r.label_names:
+                if name not in writer.label_names:
+                    writer.add_label(name)
+            writer.write(r.to_record())
+    assert read_run(tmp_path / "run").forgotten == dropped
