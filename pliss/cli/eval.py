@@ -72,6 +72,9 @@ def format_text(report: dict) -> str:
         "per category: " + ", ".join(f"{k} {100 * v:.1f}%"
                                      for k, v in report["per_category"].items()),
     ]
+    if report.get("untrained_as_transition"):
+        lines.append("scored as transition (the model has no place for them): "
+                     + ", ".join(report["untrained_as_transition"]))
     if "map" in report:
         m = report["map"]
         lines.append(f"map ({m['cells_viewed']} viewed cells): CRF {100 * m['accuracy']:.1f}%, "

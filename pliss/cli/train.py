@@ -26,6 +26,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--replicates", type=int, default=300,
                         help="bootstrap draws of the novelty thresholds (default 300)")
     parser.add_argument("--significance", type=float, default=0.01)
+    parser.add_argument("--untrained", action="append", default=[], metavar="CATEGORY",
+                        help="train no place model on this category's frames (repeatable): "
+                             "PLISS finds it as a new place and `pliss eval` scores it as "
+                             "transition, as the paper's categorization does with every "
+                             "category but five")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, metavar="MODEL", help="model folder to write")
 
@@ -33,7 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     bundle = train_model(args.sources, kind=args.features, every=args.every, levels=args.levels,
                          n_words=args.words, label_by=args.by, replicates=args.replicates,
-                         significance=args.significance, rng=args.seed)
+                         significance=args.significance, untrained=tuple(args.untrained),
+                         rng=args.seed)
     bundle.save(args.out)
     counts = ", ".join(f"{n} ({c})" for n, c in bundle.meta["frames_per_label"].items())
     print(f"{args.out}: {bundle.kind} x{bundle.places.dim} bins, {bundle.places.n_labels} "

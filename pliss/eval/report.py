@@ -186,6 +186,9 @@ def metric_tables(report: dict) -> str:
         "| category | accuracy (%) |", "|---|---|",
         *(f"| {k} | {_percent(v)} |" for k, v in report["per_category"].items()),
     ]
+    if report.get("untrained_as_transition"):
+        lines += ["", "Scored as `transition` (the model has no place for them): "
+                  + ", ".join(report["untrained_as_transition"]) + "."]
     if "map" in report:
         m = report["map"]
         lines += ["", f"| map ({m['cells_viewed']} viewed cells) | accuracy (%) |", "|---|---|",

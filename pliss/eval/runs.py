@@ -4,6 +4,8 @@ Three kinds of run, told apart by their label names:
 
 * **categorization** (trained on room categories): a discovered label (``new-*``) counts as
   ``transition``, as the paper labels "any frame not belonging to one of the known labels";
+  so does the truth of a frame whose category the model was not trained on (the paper trains
+  five categories and scores everything else as ``transition``; ``pliss train --untrained``);
 * **place recognition** (trained on rooms, labels ``room-<id>``): the truth is the room;
   discovered labels are matched one-to-one to rooms (Hungarian);
 * **unsupervised** (only discovered labels): the truth is the room, so a revisit must get the
@@ -86,8 +88,9 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
     dict
         ``mode``, ``frames``, ``changepoints`` (correct, false_positive, false_negative,
         percent, and the ``truth``/``detected`` frames), ``labeling_accuracy``,
-        ``per_category`` (category -> accuracy over its frames) and ``mapping`` (discovered
-        label -> what it was matched to).
+        ``per_category`` (category -> accuracy over its frames), ``mapping`` (discovered
+        label -> what it was matched to) and ``untrained_as_transition`` (the Sequence's
+        categories the model lacks, scored as ``transition``; categorization only).
     """
     sequence.require("labels.csv")
     frames = _check_frames(run, sequence)
@@ -97,9 +100,13 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
     rooms = np.array([f"room-{int(r)}" for r in sequence.room_ids[:n]])
     predicted = run.labels.astype(str)
     mapping: dict = {}
+    untrained: list[str] = []
+    scored_categories = categories  # the categories the per-category table is over
     if mode == "categorization":
         scored = np.array([TRANSITION if p.startswith("new-") else p for p in predicted])
-        truth = categories
+        untrained = sorted(set(categories) - set(run.label_names) - {TRANSITION})
+        scored_categories = np.where(np.isin(categories, untrained), TRANSITION, categories)
+        truth = scored_categories
     else:
         truth = rooms
         keep = tuple(n for n in run.label_names if not n.startswith("new-"))
@@ -107,8 +114,8 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
         mapping = {k: v for k, v in matching.mapping.items() if k not in keep}
         scored = np.array([matching.mapping.get(p, "\0unmatched") for p in predicted])
     correct = scored == truth
-    per_category = {name: float(correct[categories == name].mean())
-                    for name in sequence.label_names if (categories == name).any()}
+    per_category = {name: float(correct[scored_categories == name].mean())
+                    for name in sequence.label_names if (scored_categories == name).any()}
     true_cps = np.flatnonzero(categories[1:] != categories[:-1]) + 1
     online = online_changepoints(run.map_run_length)
 
@@ -125,4 +132,5 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
         "labeling_accuracy": frame_accuracy(truth, scored),
         "per_category": per_category,
         "mapping": mapping,
+        "untrained_as_transition": untrained,
     }

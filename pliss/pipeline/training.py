@@ -4,7 +4,8 @@ A training source is either a Sequence with ``labels.csv`` (frames labeled by ro
 or by room for place recognition) or a folder holding one sub-folder of images per category
 (``kitchen/``, ``office/``...). As the paper (Sec. VII.B): the codebook and the prior are
 learned on the whole training set, the place models on every ``every``-th frame, and frames
-labeled ``transition`` train no model.
+labeled ``transition`` train no model; nor do the categories named ``untrained`` (the paper
+trains the five VPC categories and treats every other frame as ``transition``).
 """
 
 from __future__ import annotations
@@ -106,6 +107,7 @@ def train_model(
     codebook_images: int = 500,
     replicates: int = 300,
     significance: float = 0.01,
+    untrained: tuple[str, ...] = (),
     rng=None,
     progress: bool = True,
 ) -> ModelBundle:
@@ -132,6 +134,10 @@ def train_model(
     replicates, significance
         Bootstrap draws and level of the novelty thresholds
         (:func:`pliss.places.novelty.calibrate_places`).
+    untrained : tuple of str
+        Labels whose frames train no place model (they still feed the codebook and the
+        prior); at run time such places are found as new ones, and ``pliss eval`` scores
+        them as ``transition``.
     rng : int or numpy.random.Generator
         One seed for the codebook, the prior's sample and the calibration.
     progress : bool
@@ -165,12 +171,17 @@ def train_model(
                 row += 1
                 bar.update()
     labels = np.concatenate([part.labels for part in parts]).astype(str)
+    absent = sorted(set(untrained) - set(labels))
+    if absent:
+        raise PlissInputError(f"--untrained: {absent} label no training frame; the labels are "
+                              f"{sorted(set(labels))}")
+    labels = np.where(np.isin(labels, list(untrained)), "transition", labels)
     places = fit_place_models(histograms, labels, rng=rng)
     places = calibrate_places(places, DCMModel(alpha0=places.alpha0), significance=significance,
                               replicates=replicates, rng=rng)
     meta = {
         "sources": [str(Path(p)) for p in paths], "every": int(every), "label_by": label_by,
-        "frames": int(total), "n_words": extractor.n_words,
+        "frames": int(total), "n_words": extractor.n_words, "untrained": sorted(untrained),
         "frames_per_label": {name: int((labels == name).sum()) for name in places.names},
     }
     return ModelBundle(kind=spec.name, levels=extractor.levels, max_side=max_side,

@@ -21,6 +21,14 @@ def test_e2e_train_needs_labels(homes, tmp_path, capsys):
     assert not (tmp_path / "m").exists()
 
 
+def test_e2e_untrained_category_must_label_some_frame(homes, tmp_path, capsys):
+    assert main(["train", str(homes["short"]), "--untrained", "office", "--replicates", "20",
+                 "--out", str(tmp_path / "m")]) == 2
+    err = capsys.readouterr().err
+    assert "--untrained" in err and "office" in err and "corridor" in err  # what there is
+    assert not (tmp_path / "m").exists()
+
+
 def test_e2e_unreadable_frame_names_file(homes, tmp_path, capsys):
     broken = tmp_path / "broken"
     shutil.copytree(homes["short"], broken)

@@ -85,3 +85,24 @@ def test_e2e_unsupervised_hungarian(homes, tmp_path):
     matched = list(report["mapping"].values())
     assert len(matched) == len(set(matched))  # one-to-one
     assert 0.0 < report["labeling_accuracy"] <= 1.0
+
+
+def test_e2e_untrained_category_is_found_and_scored_as_transition(homes, tmp_path, capsys):
+    # The paper's categorization protocol: a category left untrained (here the corridor) is
+    # "any frame not belonging to one of the known labels".
+    model, run_dir = tmp_path / "model", tmp_path / "run"
+    assert main(["train", str(homes["train-a"]), str(homes["train-b"]), "--untrained",
+                 "corridor", "--replicates", "100", "--out", str(model)]) == 0
+    assert "corridor" not in ModelBundle.load(model).places.names
+    assert main(["run", str(homes["test"]), "--model", str(model), "--particles", "50",
+                 "--replicates", "100", "--out", str(run_dir)]) == 0
+    capsys.readouterr()
+    assert main(["eval", str(homes["test"]), str(run_dir), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["untrained_as_transition"] == ["corridor"]
+    assert set(report["per_category"]) <= {"living_room", "kitchen", "bathroom", "transition"}
+    # Measured 97.9 % (living room) and 77.8 % (bathroom). The corridor frames, scored as
+    # transition, are not found new on these small homes (0 %): against category models
+    # fitted to two homes the novelty test rarely rejects (benchmarks/RESULTS.md).
+    trained = [v for k, v in report["per_category"].items() if k != "transition"]
+    assert trained and np.mean(trained) >= MIN_CATEGORIZATION

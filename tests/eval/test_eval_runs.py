@@ -1,0 +1,56 @@
+"""Scoring a RUN against its Sequence: categories a model lacks are transition."""
+
+import numpy as np
+import pytest
+
+from pliss.eval.runs import evaluate_labels
+from pliss.io.run import RunWriter, read_run
+from pliss.io.sequence import Sequence
+from pliss.io.sequence_writer import SequenceWriter
+
+# 12 frames: kitchen, a doorway, corridor, a doorway, bathroom.
+CATEGORIES = ["kitchen"] * 4 + ["transition"] + ["corridor"] * 3 + ["transition"] + \
+    ["bathroom"] * 3
+ROOMS = [0] * 5 + [1] * 3 + [2] * 4
+
+
+@pytest.fixture
+def sequence(tmp_path):
+    with SequenceWriter(tmp_path / "seq", n_frames=12, frame_rate=3.0,
+                        label_names=["bathroom", "corridor", "kitchen", "transition"]) as w:
+        w.write_poses(np.arange(12) / 3.0, np.zeros((12, 3)))
+        w.write_labels(np.array(ROOMS), CATEGORIES)
+    return Sequence(tmp_path / "seq")
+
+
+def run_of(path, labels, names):
+    with RunWriter(path, label_names=names) as run:
+        for frame, label in enumerate(labels):
+            known = [n for n in names if not n.startswith("new-") or n in labels[:frame + 1]]
+            run.write({"frame": frame, "label": label, "map_run_length": 0,
+                       "distribution": {n: float(n == label) for n in known}})
+    return read_run(path)
+
+
+def test_a_category_the_model_lacks_is_scored_as_transition(sequence, tmp_path):
+    # Trained on kitchen and bathroom only; the corridor is found as new-1.
+    labels = ["kitchen"] * 4 + ["new-1"] * 4 + ["kitchen"] + ["bathroom"] * 3
+    run = run_of(tmp_path / "run", labels, ["bathroom", "kitchen", "new-1"])
+    report = evaluate_labels(run, sequence)
+    assert report["mode"] == "categorization"
+    assert report["untrained_as_transition"] == ["corridor"]
+    assert set(report["per_category"]) == {"kitchen", "transition", "bathroom"}
+    # transition: the doorway into the corridor and its 3 frames right, the last doorway not.
+    assert report["per_category"]["transition"] == pytest.approx(4 / 5)
+    assert report["labeling_accuracy"] == pytest.approx(11 / 12)
+    # Change points stay those of the Sequence's own categories.
+    assert report["changepoints"]["truth"] == [4, 5, 8, 9]
+
+
+def test_a_trained_category_keeps_its_own_truth(sequence, tmp_path):
+    labels = ["kitchen"] * 4 + ["new-1"] + ["corridor"] * 3 + ["new-1"] + ["bathroom"] * 3
+    run = run_of(tmp_path / "run", labels, ["bathroom", "corridor", "kitchen", "new-1"])
+    report = evaluate_labels(run, sequence)
+    assert report["untrained_as_transition"] == []
+    assert report["per_category"] == {"bathroom": 1.0, "corridor": 1.0, "kitchen": 1.0,
+                                      "transition": 1.0}
