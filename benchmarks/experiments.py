@@ -6,16 +6,23 @@
 2. Place recognition (VII.B, Figure 7): per home, place models of every room trained on every
    3rd frame, tested on the other frames.
 3. Categorization, leave one home out (VII.B, Figure 8): trained on every 3rd frame of the
-   other homes, tested on the held-out one; discovered labels count as ``transition``.
+   other homes, tested on the held-out one; discovered labels count as ``transition``. As the
+   paper: the VPC data's five categories are trained and every other frame (corridors and
+   doorways here) is ``transition``, "any frame not belonging to one of 5 known labels".
+   Beside it, all six home categories trained (corridors too) and only doorways
+   ``transition``: the run experiment 4 maps, since its maps have corridors.
 4. Map labeling (map-labeling paper VI): the held-out homes' PLISS categorization
-   distributions mapped with the laser viewed area and the visual-SLAM trapezium (and the
-   feature fan, an extension), with and without the CRF, beside the trajectory-only
-   baseline; and the glass-walled office, whose meeting rooms are only looked into, mapped
-   from the rendered ground-truth view shares with 30 % of frames replaced by a wrong label.
+   distributions (six categories) mapped with the laser viewed area and the visual-SLAM
+   trapezium (and the feature fan, an extension), with and without the CRF, beside the
+   trajectory-only baseline; and the glass-walled office, whose meeting rooms are only
+   looked into, mapped from the rendered ground-truth view shares with 30 % of frames
+   replaced by a wrong label.
 
 Each runs for the ``easy`` and ``hard`` rendering presets and prints the tables beside the
-papers' numbers. Usage: ``python benchmarks/experiments.py [--quick] [--homes N]
-[--kinds centrist3,sift,...] [--presets easy,hard] [--experiments 1,2,3,4]``.
+papers' numbers. Discovered places are kept for revisits in every experiment (the labeler's
+default, as in the paper; ``--forget-new-places`` drops each when its segment ends). Usage:
+``python benchmarks/experiments.py [--quick] [--homes N] [--kinds centrist3,sift,...]
+[--presets easy,hard] [--experiments 1,2,3,4]``.
 ``--quick``: 3 small homes, CENTRIST 3x3, easy preset only, few particles (a smoke run, not a
 measurement).
 """
@@ -44,6 +51,8 @@ PAPER_CHANGEPOINTS = {"sift": 81.6, "centrist3": 72.3, "centrist5": 77.6, "texto
 PAPER_UNSUPERVISED = {"sift": 61.2, "centrist3": 53.9, "centrist5": 58.3, "texton": 52.0}
 PAPER_RECOGNITION = {"sift": 84.2, "centrist3": 81.6, "centrist5": 83.0, "texton": 81.2}
 PAPER_CATEGORIZATION = {"sift": 44.9, "centrist3": 39.0, "centrist5": 42.2, "texton": 35.9}
+PAPER_CATEGORIES = ("bedroom", "kitchen", "living_room", "bathroom", "dining_room")
+"""The VPC data's five categories (PLISS Figure 8); any other frame is ``transition``."""
 PAPER_MAP = {"laser": "95.5 / 92.8", "vslam": "90.3 / 86.1", "vslam-fan": "not in the paper"}
 
 
@@ -75,8 +84,7 @@ def extractor_for(kind: str, homes: list[Path], seed: int) -> FeatureExtractor:
     return FeatureExtractor(kind, codebook=codebook, levels=1)
 
 
-def label_stream(histograms, *, places=None, alpha0=None, particles, replicates, seed,
-                 keep=False):
+def label_stream(histograms, *, places=None, alpha0=None, particles, replicates, seed, keep):
     labeler = PlaceLabeler(places=places, alpha0=alpha0, n_particles=particles,
                            calibration_replicates=replicates, keep_new_places=keep, rng=seed)
     results = [labeler.update(h) for h in histograms]
@@ -119,14 +127,24 @@ def experiment_recognition(data, kind, args) -> float:
         train = np.arange(len(h)) % 3 == 0
         places = trained(h[train], rooms[train], replicates=args.replicates, seed=args.seed)
         labels, _, _ = label_stream(h[~train], places=places, particles=args.particles,
-                                    replicates=args.replicates, seed=args.seed)
+                                    replicates=args.replicates, seed=args.seed,
+                                    keep=args.keep_new_places)
         matching = hungarian_matching(rooms[~train], labels, keep=tuple(places.names))
         correct += matching.accuracy * (~train).sum()
         frames += (~train).sum()
     return 100 * correct / frames
 
 
-def experiment_categorization(data, kind, args):
+def as_paper_categories(categories: np.ndarray) -> np.ndarray:
+    """``categories`` with every one outside :data:`PAPER_CATEGORIES` made ``transition``."""
+    return np.where(np.isin(categories, PAPER_CATEGORIES), categories, "transition")
+
+
+def experiment_categorization(data, kind, args, *, paper_categories=False):
+    """Per-category accuracy table (with ``average`` over the categories and ``frames``) and,
+    per home, (trained names, per-frame distributions over them, frame accuracy)."""
+    if paper_categories:
+        data = [(h, as_paper_categories(c), rooms) for h, c, rooms in data]
     per_category: dict[str, list] = {}
     outputs = []
     for k, (h, categories, _) in enumerate(data):
@@ -135,7 +153,8 @@ def experiment_categorization(data, kind, args):
         train_c = np.concatenate([d[1][::3] for d in rest])
         places = trained(train_h, train_c, replicates=args.replicates, seed=args.seed)
         labels, _, results = label_stream(h, places=places, particles=args.particles,
-                                          replicates=args.replicates, seed=args.seed)
+                                          replicates=args.replicates, seed=args.seed,
+                                          keep=args.keep_new_places)
         scored = np.array(["transition" if lab.startswith("new-") else lab for lab in labels])
         for name, value in per_category_accuracy(categories, scored).items():
             per_category.setdefault(name, []).append((value, (categories == name).sum()))
@@ -145,6 +164,8 @@ def experiment_categorization(data, kind, args):
     table = {name: 100 * sum(v * n for v, n in rows) / sum(n for _, n in rows)
              for name, rows in per_category.items()}
     table["average"] = float(np.mean(list(table.values())))
+    n_frames = [len(d[0]) for d in data]
+    table["frames"] = 100 * float(np.average([o[2] for o in outputs], weights=n_frames))
     return table, outputs
 
 
@@ -230,8 +251,8 @@ def main() -> None:
     parser.add_argument("--replicates", type=int, default=300)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--forget-new-places", dest="keep_new_places", action="store_false",
-                        help="unsupervised runs forget discovered places at their segment's end "
-                             "(default: kept, so a revisit gets the same label, as in the paper)")
+                        help="forget discovered places at their segment's end (default: kept, "
+                             "so a revisit gets the same label, as in the paper)")
     parser.add_argument("--experiments", default="1,2,3,4",
                         help="which experiments to run (comma-separated numbers)")
     parser.add_argument("--workdir", help="keep the generated homes here (default: temporary)")
@@ -271,11 +292,17 @@ def main() -> None:
                     print(f"| 2. recognition | {kind} | "
                           f"{experiment_recognition(data, kind, args):.1f}% | "
                           f"{PAPER_RECOGNITION[kind]}% |")
+                if 3 in chosen:
+                    table, _ = experiment_categorization(data, kind, args, paper_categories=True)
+                    cells = ", ".join(f"{k} {v:.1f}" for k, v in table.items())
+                    print(f"| 3. categorization, the paper's 5 categories + transition "
+                          f"(per category, %) | {kind} | {cells} | "
+                          f"{PAPER_CATEGORIZATION.get(kind, 'n/a')} (average) |")
                 if chosen & {3, 4}:
                     table, outputs = experiment_categorization(data, kind, args)
                     cells = ", ".join(f"{k} {v:.1f}" for k, v in table.items())
-                    print(f"| 3. categorization (per category, %) | {kind} | {cells} | "
-                          f"{PAPER_CATEGORIZATION.get(kind, 'n/a')} (average) |")
+                    print(f"| 3. categorization, 6 categories (corridor trained) + transition "
+                          f"(per category, %) | {kind} | {cells} | not in the paper |")
                 if 4 in chosen and kind == kinds[0]:
                     for sensor, s in experiment_maps(homes, outputs).items():
                         print(f"| 4. map, {sensor} (CRF / no CRF / baseline) | {kind} | "
