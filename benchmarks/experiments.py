@@ -36,7 +36,6 @@ from pathlib import Path
 
 import numpy as np
 
-from pliss.changepoint import DCMModel
 from pliss.eval.changepoints import match_changepoints
 from pliss.eval.labels import frame_accuracy, hungarian_matching, per_category_accuracy
 from pliss.eval.maps import room_mask
@@ -84,17 +83,18 @@ def extractor_for(kind: str, homes: list[Path], seed: int) -> FeatureExtractor:
     return FeatureExtractor(kind, codebook=codebook, levels=1)
 
 
-def label_stream(histograms, *, places=None, alpha0=None, particles, replicates, seed, keep):
+def label_stream(histograms, *, places=None, alpha0=None, particles, replicates, seed, keep,
+                 significance):
     labeler = PlaceLabeler(places=places, alpha0=alpha0, n_particles=particles,
-                           calibration_replicates=replicates, keep_new_places=keep, rng=seed)
+                           significance=significance, calibration_replicates=replicates,
+                           keep_new_places=keep, rng=seed)
     results = [labeler.update(h) for h in histograms]
     return np.array([r.label for r in results]), labeler.changepoints(), results
 
 
-def trained(histograms, labels, *, replicates, seed):
+def trained(histograms, labels, *, replicates, seed, significance):
     places = fit_place_models(histograms, labels, rng=seed)
-    return calibrate_places(places, DCMModel(alpha0=places.alpha0), replicates=replicates,
-                            rng=seed)
+    return calibrate_places(places, significance=significance, replicates=replicates, rng=seed)
 
 
 def category_changes(categories) -> np.ndarray:
@@ -109,7 +109,8 @@ def experiment_unsupervised(data, kind, args) -> dict:
             len(h), min(500, len(h)), replace=False))])
         labels, segmentation, _ = label_stream(h, alpha0=alpha0, particles=args.particles,
                                               replicates=args.replicates, seed=args.seed,
-                                              keep=args.keep_new_places)
+                                              keep=args.keep_new_places,
+                                              significance=args.significance)
         match = match_changepoints(category_changes(categories), segmentation, margin=20)
         totals += (match.correct, match.false_positive, match.false_negative)
         matching = hungarian_matching(rooms, labels)
@@ -125,10 +126,12 @@ def experiment_recognition(data, kind, args) -> float:
     correct = frames = 0
     for h, _, rooms in data:
         train = np.arange(len(h)) % 3 == 0
-        places = trained(h[train], rooms[train], replicates=args.replicates, seed=args.seed)
+        places = trained(h[train], rooms[train], replicates=args.replicates, seed=args.seed,
+                         significance=args.significance)
         labels, _, _ = label_stream(h[~train], places=places, particles=args.particles,
                                     replicates=args.replicates, seed=args.seed,
-                                    keep=args.keep_new_places)
+                                    keep=args.keep_new_places,
+                                    significance=args.significance)
         matching = hungarian_matching(rooms[~train], labels, keep=tuple(places.names))
         correct += matching.accuracy * (~train).sum()
         frames += (~train).sum()
@@ -151,10 +154,12 @@ def experiment_categorization(data, kind, args, *, paper_categories=False):
         rest = [d for j, d in enumerate(data) if j != k]
         train_h = np.concatenate([d[0][::3] for d in rest])
         train_c = np.concatenate([d[1][::3] for d in rest])
-        places = trained(train_h, train_c, replicates=args.replicates, seed=args.seed)
+        places = trained(train_h, train_c, replicates=args.replicates, seed=args.seed,
+                         significance=args.significance)
         labels, _, results = label_stream(h, places=places, particles=args.particles,
                                           replicates=args.replicates, seed=args.seed,
-                                          keep=args.keep_new_places)
+                                          keep=args.keep_new_places,
+                                          significance=args.significance)
         scored = np.array(["transition" if lab.startswith("new-") else lab for lab in labels])
         for name, value in per_category_accuracy(categories, scored).items():
             per_category.setdefault(name, []).append((value, (categories == name).sum()))
@@ -250,6 +255,8 @@ def main() -> None:
     parser.add_argument("--particles", type=int, default=100)
     parser.add_argument("--replicates", type=int, default=300)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--significance", type=float, default=0.01,
+                        help="level of the novelty test (default 0.01)")
     parser.add_argument("--forget-new-places", dest="keep_new_places", action="store_false",
                         help="forget discovered places at their segment's end (default: kept, "
                              "so a revisit gets the same label, as in the paper)")

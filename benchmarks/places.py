@@ -44,7 +44,7 @@ def accuracy_table(dim: int, visits: int, replicates: int, dwell=(60, 200)) -> N
     histograms, labels = training_set(stream, per_place=100, rng=1)
     tick = time.perf_counter()
     places = fit_place_models(histograms, labels, rng=2)
-    places = calibrate_places(places, DCMModel(alpha0=places.alpha0), replicates=replicates, rng=3)
+    places = calibrate_places(places, replicates=replicates, rng=3)
     print(
         f"   {len(stream.histograms)} frames; training + calibration "
         f"{time.perf_counter() - tick:.1f} s"

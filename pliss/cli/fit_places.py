@@ -6,7 +6,6 @@ import argparse
 
 import numpy as np
 
-from pliss.changepoint import DCMModel
 from pliss.places.histfile import read_histograms
 from pliss.places.models import fit_place_models
 from pliss.places.novelty import calibrate_places
@@ -48,7 +47,6 @@ def run(args: argparse.Namespace) -> int:
     )
     places = calibrate_places(
         places,
-        DCMModel(alpha0=places.alpha0),
         significance=args.significance,
         replicates=args.replicates,
         rng=rng,

@@ -12,7 +12,7 @@ from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path
 from pliss.places.histfile import read_histograms
 from pliss.places.labeler import PlaceLabeler
-from pliss.places.models import PlaceModels, learn_prior
+from pliss.places.models import DEFAULT_PRIOR_STRENGTH, PlaceModels, learn_prior
 
 HELP = "Label places online in a histogram stream (unsupervised without --places)."
 
@@ -57,9 +57,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--prior-strength",
         type=float,
-        default=50.0,
+        default=DEFAULT_PRIOR_STRENGTH,
         metavar="K",
-        help="frames' worth of alpha0 regularising each segment's model (default 50)",
+        help="frames' worth of alpha0 regularising each segment's model (default "
+        f"{DEFAULT_PRIOR_STRENGTH:g}; another value recalibrates the novelty thresholds)",
     )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(

@@ -9,6 +9,7 @@ from pliss.features import KINDS
 from pliss.io.run import read_run
 from pliss.pipeline.bundle import ModelBundle
 from pliss.pipeline.online import run_sequence
+from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 
 HELP = "Label a Sequence's frames online (change points, places, new places) into a RUN folder."
 
@@ -32,9 +33,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="bootstrap draws calibrating each discovered place (default 500)")
     parser.add_argument("--forget-new-places", action="store_true",
                         help="forget a discovered place when its segment ends (categorization)")
-    parser.add_argument("--prior-strength", type=float, default=50.0, metavar="K",
+    parser.add_argument("--prior-strength", type=float, default=DEFAULT_PRIOR_STRENGTH,
+                        metavar="K",
                         help="frames' worth of the prior alpha0 regularising each segment's "
-                             "model: lower finds more changes, and more false ones (default 50)")
+                             "model: lower finds more changes, and more false ones (default "
+                             f"{DEFAULT_PRIOR_STRENGTH:g}; another value recalibrates the "
+                             "model's novelty thresholds at the start)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--resume", action="store_true", help="continue an interrupted RUN")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing RUN")

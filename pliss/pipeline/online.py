@@ -34,6 +34,7 @@ from pliss.io.atomic import save_npz
 from pliss.io.run import RunWriter
 from pliss.pipeline.bundle import ModelBundle
 from pliss.places import PlaceLabeler, learn_prior
+from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 
 PRIOR_SAMPLE = 500  # frames the unsupervised prior is fitted to (the paper's 500 images)
 POSTERIOR_THRESHOLD = 1e-3  # run lengths at least this probable go to posterior.npz
@@ -105,8 +106,8 @@ def _same(record: dict, replayed: dict) -> bool:
 
 def make_labeler(bundle: ModelBundle | None, histograms_for_prior, *, unsupervised: bool,
                  particles: int | None, expected_length: float, significance: float,
-                 replicates: int, keep_new_places: bool = True, prior_strength: float = 50.0,
-                 rng=None) -> PlaceLabeler:
+                 replicates: int, keep_new_places: bool = True,
+                 prior_strength: float = DEFAULT_PRIOR_STRENGTH, rng=None) -> PlaceLabeler:
     """The labeler of a run: trained places, or unsupervised from the bundle's or a new prior."""
     places = None if unsupervised or bundle is None else bundle.places
     alpha0 = None
@@ -132,7 +133,7 @@ def run_sequence(
     significance: float = 0.01,
     replicates: int = 500,
     keep_new_places: bool = True,
-    prior_strength: float = 50.0,
+    prior_strength: float = DEFAULT_PRIOR_STRENGTH,
     seed: int = 0,
     resume: bool = False,
     overwrite: bool = False,

@@ -18,7 +18,6 @@ import numpy as np
 from tqdm import tqdm
 
 from pliss._validation import as_generator, check_choice, check_positive
-from pliss.changepoint import DCMModel
 from pliss.errors import PlissInputError
 from pliss.features import FeatureExtractor, ImageSource, learn_codebook_from_images
 from pliss.features.images import list_images
@@ -177,7 +176,7 @@ def train_model(
                               f"{sorted(set(labels))}")
     labels = np.where(np.isin(labels, list(untrained)), "transition", labels)
     places = fit_place_models(histograms, labels, rng=rng)
-    places = calibrate_places(places, DCMModel(alpha0=places.alpha0), significance=significance,
+    places = calibrate_places(places, significance=significance,
                               replicates=replicates, rng=rng)
     meta = {
         "sources": [str(Path(p)) for p in paths], "every": int(every), "label_by": label_by,

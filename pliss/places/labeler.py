@@ -30,7 +30,13 @@ from pliss._validation import as_generator, check_positive, check_probability
 from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCPD
 from pliss.changepoint.polya import fit_alpha
 from pliss.errors import PlissInputError
-from pliss.places.models import ALPHA_FLOOR, DEFAULT_MAX_TOTAL, PlaceModels, thin_histograms
+from pliss.places.models import (
+    ALPHA_FLOOR,
+    DEFAULT_MAX_TOTAL,
+    DEFAULT_PRIOR_STRENGTH,
+    PlaceModels,
+    thin_histograms,
+)
 from pliss.places.novelty import DEFAULT_LENGTHS, Calibration, calibrate, statistic
 from pliss.places.observation import PlaceObservationModel
 
@@ -119,7 +125,9 @@ class PlaceLabeler:
         Frames' worth of ``alpha0`` that regularise each segment's online ``alpha``
         (:class:`pliss.changepoint.DCMModel`). Small values let a segment fit the first few
         frames of a room so closely that the next view of it looks like a new segment; large
-        ones miss short visits. 50 is measured in ``benchmarks/RESULTS.md``.
+        ones miss short visits. 50 is measured in ``benchmarks/RESULTS.md``. The novelty
+        thresholds stored with ``places`` are used only if they were calibrated for this value
+        and ``significance``; otherwise each label is calibrated again when first tested.
     new_place_prior_strength : float
         Frames' worth of ``alpha0`` that regularise a discovered place's model when its
         segment ends (the segments' ``prior_strength`` keeps them near ``alpha0`` on purpose,
@@ -143,7 +151,7 @@ class PlaceLabeler:
         keep_new_places: bool = True,
         frame_total: int | None = None,
         calibration_replicates: int = 500,
-        prior_strength: float = 50.0,
+        prior_strength: float = DEFAULT_PRIOR_STRENGTH,
         new_place_prior_strength: float = 1.0,
         max_total: int | str | None = "models",
         rng=None,
@@ -248,7 +256,9 @@ class PlaceLabeler:
 
     # -- novelty -----------------------------------------------------------------------------
     def _known_calibrations(self, places: PlaceModels) -> list[Calibration | None]:
-        if places.thresholds is None or places.threshold_lengths is None:
+        # The statistic's null distribution depends on the segment estimator: thresholds
+        # calibrated for another one would make the test far too lax or too strict.
+        if not places.thresholds_hold_for(self.significance, self.segments.prior_strength):
             return [None] * places.n_labels  # calibrated lazily, once the frame total is known
         return [
             Calibration(places.threshold_lengths, row, places.significance, np.nan)

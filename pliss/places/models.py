@@ -8,7 +8,9 @@ every new segment starts from on a sample of unlabeled histograms (the paper: 50
 File format (``.npz``, no pickled objects): ``format = "pliss-places"``, ``version = 1``,
 ``names`` (L,) str, ``alphas`` (L, D) float, ``alpha0`` (D,) float, ``thresholds`` (L, M) float
 and ``threshold_lengths`` (M,) int (the calibrated novelty thresholds,
-:mod:`pliss.places.novelty`), ``significance`` float, ``frame_total`` float (typical counts per
+:mod:`pliss.places.novelty`), ``significance`` float, ``threshold_prior_strength`` float
+(the segment estimator's regularisation the thresholds hold for; absent in older files),
+``frame_total`` float (typical counts per
 histogram), ``train_counts`` (L,) int (training histograms per label), and ``meta`` (a JSON
 string of free-form provenance).
 """
@@ -31,6 +33,9 @@ FORMAT_NAME = "pliss-places"
 FORMAT_VERSION = 1
 EXCLUDED_LABELS = ("transition", "")
 DEFAULT_MAX_TOTAL = 2000
+DEFAULT_PRIOR_STRENGTH = 50.0
+"""Frames' worth of ``alpha0`` regularising a segment's online DCM parameter (the labeler's
+default, and the estimator the stored novelty thresholds are calibrated for)."""
 ALPHA_FLOOR = 1e-3  # words a label never showed keep a little mass
 
 
@@ -52,6 +57,10 @@ class PlaceModels:
         The segment lengths (frames) of the threshold columns.
     significance : float
         Level the thresholds were calibrated at.
+    threshold_prior_strength : float, optional
+        ``prior_strength`` of the segment estimator the thresholds were calibrated with: the
+        statistic's null distribution depends on it, so a labeler using another value
+        calibrates again (None: unknown, as in files written before it was recorded).
     frame_total : float
         Typical number of features per histogram (used by calibration).
     train_counts : (L,) int, optional
@@ -69,6 +78,7 @@ class PlaceModels:
     thresholds: np.ndarray | None = None
     threshold_lengths: np.ndarray | None = None
     significance: float = 0.01
+    threshold_prior_strength: float | None = None
     frame_total: float = 0.0
     train_counts: np.ndarray | None = None
     max_total: int | None = DEFAULT_MAX_TOTAL
@@ -82,12 +92,22 @@ class PlaceModels:
     def n_labels(self) -> int:
         return len(self.names)
 
-    def with_thresholds(self, thresholds, lengths, significance) -> PlaceModels:
+    def with_thresholds(self, thresholds, lengths, significance, prior_strength) -> PlaceModels:
         return replace(
             self,
             thresholds=np.asarray(thresholds, dtype=float),
             threshold_lengths=np.asarray(lengths, dtype=np.int64),
             significance=float(significance),
+            threshold_prior_strength=float(prior_strength),
+        )
+
+    def thresholds_hold_for(self, significance: float, prior_strength: float) -> bool:
+        """Whether the stored thresholds were calibrated at this level for this estimator."""
+        return (
+            self.thresholds is not None
+            and self.threshold_prior_strength is not None
+            and np.isclose(self.significance, significance)
+            and np.isclose(self.threshold_prior_strength, prior_strength)
         )
 
     def save(self, path: str | os.PathLike) -> None:
@@ -108,6 +128,8 @@ class PlaceModels:
         if self.thresholds is not None:
             arrays["thresholds"] = self.thresholds
             arrays["threshold_lengths"] = self.threshold_lengths
+            if self.threshold_prior_strength is not None:
+                arrays["threshold_prior_strength"] = np.array(self.threshold_prior_strength)
         save_npz(path, **arrays)
 
     @classmethod
@@ -149,6 +171,8 @@ class PlaceModels:
             thresholds=fields.get("thresholds"),
             threshold_lengths=fields.get("threshold_lengths"),
             significance=float(fields.get("significance", 0.01)),
+            threshold_prior_strength=(float(fields["threshold_prior_strength"])
+                                      if "threshold_prior_strength" in fields else None),
             frame_total=float(fields.get("frame_total", 0.0)),
             train_counts=fields.get("train_counts"),
             max_total=(None if int(fields.get("max_total", -1)) < 0 else int(fields["max_total"])),

@@ -40,6 +40,7 @@ from scipy.stats import chi2
 from pliss._validation import as_generator
 from pliss.changepoint import DCMModel
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
+from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 
 DEFAULT_LENGTHS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)
 
@@ -179,7 +180,7 @@ def calibrate(
 
 def calibrate_places(
     places,
-    model: DCMModel,
+    model: DCMModel | None = None,
     *,
     significance: float = 0.01,
     lengths=DEFAULT_LENGTHS,
@@ -187,8 +188,15 @@ def calibrate_places(
     rng=None,
 ):
     """Calibrate every label of ``places`` (a :class:`pliss.places.PlaceModels`) and return a
-    copy that stores the thresholds."""
+    copy that stores the thresholds.
+
+    ``model`` is the segment estimator the labeler will run (its ``prior_strength`` is stored
+    with the thresholds); by default the labeler's default one,
+    ``DCMModel(alpha0=places.alpha0, prior_strength=DEFAULT_PRIOR_STRENGTH)``.
+    """
     rng = as_generator(rng)
+    if model is None:
+        model = DCMModel(alpha0=places.alpha0, prior_strength=DEFAULT_PRIOR_STRENGTH)
     total = int(places.frame_total) or 1
     rows = []
     for label in range(places.n_labels):
@@ -205,4 +213,5 @@ def calibrate_places(
                 rng=rng,
             ).thresholds
         )
-    return places.with_thresholds(np.array(rows), sorted(int(m) for m in lengths), significance)
+    return places.with_thresholds(np.array(rows), sorted(int(m) for m in lengths), significance,
+                                  model.prior_strength)

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-from pliss.changepoint import DCMModel
 from pliss.places import fit_place_models, make_place_stream, training_set
 from pliss.places.novelty import calibrate_places
 
@@ -17,7 +16,7 @@ def world():
                                dwell=(50, 110), precision=200.0, rng=11)
     histograms, labels = training_set(stream, per_place=80, rng=12)
     places = fit_place_models(histograms, labels, rng=13)
-    places = calibrate_places(places, DCMModel(alpha0=places.alpha0), replicates=150, rng=14)
+    places = calibrate_places(places, replicates=150, rng=14)
     return stream, places, (histograms, labels)
 
 

@@ -6,7 +6,8 @@ import pytest
 from pliss.changepoint import DCMModel
 from pliss.errors import PlissInputError
 from pliss.places import PlaceModels, fit_place_models
-from pliss.places.models import thin_histograms
+from pliss.places.labeler import PlaceLabeler
+from pliss.places.models import DEFAULT_PRIOR_STRENGTH, thin_histograms
 from pliss.places.novelty import calibrate, null_statistics
 
 
@@ -38,6 +39,7 @@ def test_save_load_round_trip(tmp_path, world):
     np.testing.assert_array_equal(loaded.alphas, places.alphas)
     np.testing.assert_array_equal(loaded.thresholds, places.thresholds)
     np.testing.assert_array_equal(loaded.train_counts, places.train_counts)
+    assert loaded.threshold_prior_strength == places.threshold_prior_strength
 
 
 def test_corrupt_or_foreign_files_raise(tmp_path):
@@ -102,3 +104,26 @@ def test_thinned_frames_of_one_place_recover_its_dcm():
     places = fit_place_models(thin_histograms(frames, 1_000, rng=2), np.array(["a"] * 200),
                               max_total=None, rng=0)
     assert places.alphas[0].sum() == pytest.approx(300.0, rel=0.15)
+
+
+def test_stored_thresholds_hold_for_the_labelers_estimator(world):
+    """The statistic's null distribution depends on the segment estimator's regularisation:
+    thresholds stored at training hold for the labeler's, and another needs its own."""
+    _, places, _ = world
+    assert places.threshold_prior_strength == DEFAULT_PRIOR_STRENGTH
+    alpha, frames = places.alphas[0], int(places.train_counts[0])
+
+    def rejection_rates(prior_strength):
+        model = DCMModel(alpha0=places.alpha0, prior_strength=prior_strength)
+        fresh = null_statistics(alpha, model, total=400, replicates=600,
+                                training_frames=frames, rng=5)
+        return (fresh > places.thresholds[0]).mean(axis=0)
+
+    assert rejection_rates(DEFAULT_PRIOR_STRENGTH).max() <= 0.05  # 150 draws: a rough quantile
+    assert rejection_rates(1.0).max() > 0.2  # far from the 1 % the test promises
+    # So a labeler running another estimator does not use the stored thresholds.
+    assert all(c is not None for c in PlaceLabeler(places=places, rng=0)._calibrations)
+    assert all(c is None for c in PlaceLabeler(places=places, prior_strength=1.0,
+                                               rng=0)._calibrations)
+    assert all(c is None for c in PlaceLabeler(places=places, significance=0.05,
+                                               rng=0)._calibrations)
