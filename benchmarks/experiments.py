@@ -39,6 +39,7 @@ import numpy as np
 from pliss.eval.changepoints import match_changepoints
 from pliss.eval.labels import frame_accuracy, hungarian_matching, per_category_accuracy
 from pliss.eval.maps import room_mask
+from pliss.eval.runs import as_transition_unless
 from pliss.features import FeatureExtractor, extract_histograms, learn_codebook_from_images
 from pliss.io.sequence import Sequence
 from pliss.maps.baseline import trajectory_baseline
@@ -138,16 +139,11 @@ def experiment_recognition(data, kind, args) -> float:
     return 100 * correct / frames
 
 
-def as_paper_categories(categories: np.ndarray) -> np.ndarray:
-    """``categories`` with every one outside :data:`PAPER_CATEGORIES` made ``transition``."""
-    return np.where(np.isin(categories, PAPER_CATEGORIES), categories, "transition")
-
-
 def experiment_categorization(data, kind, args, *, paper_categories=False):
     """Per-category accuracy table (with ``average`` over the categories and ``frames``) and,
     per home, (trained names, per-frame distributions over them, frame accuracy)."""
     if paper_categories:
-        data = [(h, as_paper_categories(c), rooms) for h, c, rooms in data]
+        data = [(h, as_transition_unless(c, PAPER_CATEGORIES), rooms) for h, c, rooms in data]
     per_category: dict[str, list] = {}
     outputs = []
     for k, (h, categories, _) in enumerate(data):

@@ -49,6 +49,13 @@ def run_mode(run: Run, sequence: Sequence) -> str:
     return "categorization"
 
 
+def as_transition_unless(categories: np.ndarray, known) -> np.ndarray:
+    """``categories`` ``(T,)`` with every category outside ``known`` made ``transition``: what
+    a model trained on ``known`` is scored against (the paper: "any frame not belonging to one
+    of 5 known labels")."""
+    return np.where(np.isin(categories, list(known)), categories, TRANSITION)
+
+
 def online_changepoints(map_run_length: np.ndarray) -> np.ndarray:
     """Detected change points: the new segment starts of the online MAP run length."""
     map_run_length = np.asarray(map_run_length, dtype=np.int64)
@@ -105,7 +112,7 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
     if mode == "categorization":
         scored = np.array([TRANSITION if p.startswith("new-") else p for p in predicted])
         untrained = sorted(set(categories) - set(run.label_names) - {TRANSITION})
-        scored_categories = np.where(np.isin(categories, untrained), TRANSITION, categories)
+        scored_categories = as_transition_unless(categories, run.label_names)
         truth = scored_categories
     else:
         truth = rooms
