@@ -1,0 +1,193 @@
+"""Where recognition and categorization accuracy is lost (experiments 2 and 3, as the paper).
+
+On the homes of ``benchmarks/experiments.py`` (same seeds, sizes and models), each trained
+place model set labels the test frames in several ways, from a frame on its own to the true
+room visits, beside PLISS online with and without its novelty test:
+
+- each frame alone: the trained model of maximum DCM likelihood;
+- each true visit, so far: a ground-truth room visit as one segment, each frame labeled by the
+  product of the likelihoods of the visit's frames up to it (PLISS with a perfect, immediate
+  segmentation);
+- each true visit, whole: the same over the whole visit (offline);
+- PLISS online: the labeler as the experiments run it;
+- PLISS online, novelty test off: the same labeler, but no place is ever discovered;
+- PLISS segments, read after the run: each segment of the filter's final MAP segmentation
+  labeled by the product of its frames' likelihoods under the trained models.
+
+Accuracy is over the frames whose truth is a trained label (all frames in recognition, the
+five categories' frames in categorization); untrained frames (corridors and doorways under
+the paper's protocol) are correct only when PLISS labels them a new place, reported apart.
+For PLISS online the errors on trained frames are split into frames labeled a new place and
+frames labeled another trained place, and the new places created are counted with the share
+whose segment, when created, spanned more than one room visit.
+
+Usage: ``python -P benchmarks/losses.py --preset easy --workdir W [--homes 6]``
+(the homes are generated into ``W`` unless already there; about 25 minutes a preset).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pliss.changepoint.polya import dcm_log_pmf_sparse
+from pliss.eval.runs import as_transition_unless
+from pliss.features import extract_histograms
+from pliss.places import PlaceLabeler
+from pliss.places.models import thin_histograms
+
+# The experiments' own homes and models (loaded by path: run with ``python -P``, since
+# benchmarks/simworld.py would shadow the simworld package).
+_spec = importlib.util.spec_from_file_location("experiments",
+                                               Path(__file__).with_name("experiments.py"))
+experiments = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(experiments)
+
+
+class ClosedSetLabeler(PlaceLabeler):
+    """The labeler with its novelty test switched off: only the trained places are labels."""
+
+    def _all_rejected(self, index: int, length: int) -> bool:
+        return False
+
+
+def visits(truth: np.ndarray) -> np.ndarray:
+    """Id of the unbroken run of one truth label each frame belongs to."""
+    return np.concatenate([[0], np.cumsum(truth[1:] != truth[:-1])])
+
+
+def segment_labels(log_likelihoods: np.ndarray, segment_ids: np.ndarray, *, causal: bool):
+    """Index of the best label per frame from the summed log likelihoods of its segment."""
+    out = np.empty(len(segment_ids), dtype=np.int64)
+    for s in np.unique(segment_ids):
+        rows = np.flatnonzero(segment_ids == s)
+        sums = np.cumsum(log_likelihoods[rows], axis=0)
+        out[rows] = sums.argmax(axis=1) if causal else sums[-1].argmax()
+    return out
+
+
+def one_test(train_h, train_t, test_h, test_t, test_rooms, args) -> dict:
+    """Counts of correct frames per labeling for one trained model set and one test stream."""
+    places = experiments.trained(train_h, train_t, replicates=args.replicates, seed=args.seed,
+                     significance=args.significance)
+    names = np.array(places.names)
+    known = np.isin(test_t, names)
+    thinned = thin_histograms(test_h, places.max_total, args.seed)
+    loglik = np.array([dcm_log_pmf_sparse(row, places.alphas) for row in thinned])
+    counts = {"trained frames": int(known.sum()), "untrained frames": int((~known).sum())}
+
+    def score(name, labels):
+        counts[name] = int((labels[known] == test_t[known]).sum())
+
+    score("each frame alone", names[loglik.argmax(axis=1)])
+    score("each true visit, so far", names[segment_labels(loglik, visits(test_rooms),
+                                                          causal=True)])
+    score("each true visit, whole", names[segment_labels(loglik, visits(test_rooms),
+                                                         causal=False)])
+    labels, changepoints, results = experiments.label_stream(
+        test_h, places=places, particles=args.particles, replicates=args.replicates,
+        seed=args.seed, keep=True, significance=args.significance)
+    score("PLISS online", labels)
+    new = np.char.startswith(labels.astype(str), "new-")
+    counts["trained frames labeled new"] = int((known & new).sum())
+    counts["trained frames labeled another trained place"] = int(
+        (known & ~new & (labels != test_t)).sum())
+    counts["untrained frames labeled new"] = int((~known & new).sum())
+    created = [k for k, r in enumerate(results) if r.new_place]
+    counts["new places created"] = len(created)
+    counts["created spanning two visits"] = sum(
+        len(set(test_rooms[k - results[k].map_run_length:k + 1])) > 1 for k in created)
+    closed = ClosedSetLabeler(places=places, n_particles=args.particles,
+                              significance=args.significance,
+                              calibration_replicates=args.replicates, rng=args.seed)
+    score("PLISS online, novelty test off", np.array([closed.update(h).label for h in test_h]))
+    edges = np.zeros(len(test_t), dtype=np.int64)
+    edges[[int(c) for c in changepoints if 0 < c < len(test_t)]] = 1
+    score("PLISS segments, read after the run",
+          names[segment_labels(loglik, np.cumsum(edges), causal=False)])
+    return counts
+
+
+def add(total: dict, counts: dict) -> None:
+    for key, value in counts.items():
+        total[key] = total.get(key, 0) + value
+
+
+def recognition(data, args) -> dict:
+    total: dict = {}
+    for histograms, _, rooms in data:
+        test = np.ones(len(histograms), dtype=bool)
+        test[::3] = False
+        add(total, one_test(histograms[::3], rooms[::3], histograms[test], rooms[test],
+                            rooms[test], args))
+    return total
+
+
+def categorization(data, args) -> dict:
+    total: dict = {}
+    paper = experiments.PAPER_CATEGORIES
+    for k, (histograms, categories, rooms) in enumerate(data):
+        rest = [d for j, d in enumerate(data) if j != k]
+        train_h = np.concatenate([d[0][::3] for d in rest])
+        train_t = as_transition_unless(np.concatenate([d[1][::3] for d in rest]), paper)
+        add(total, one_test(train_h, train_t, histograms,
+                            as_transition_unless(categories, paper), rooms, args))
+    return total
+
+
+ROWS = ("each frame alone", "each true visit, so far", "each true visit, whole", "PLISS online",
+        "PLISS online, novelty test off", "PLISS segments, read after the run")
+
+
+def print_tables(results: dict) -> None:
+    print("| labeling | " + " | ".join(results) + " |")
+    print("|---|" + "---|" * len(results))
+    for row in ROWS:
+        cells = [f"{100 * r[row] / r['trained frames']:.1f} %" for r in results.values()]
+        print(f"| {row} | " + " | ".join(cells) + " |")
+    print()
+    for name, r in results.items():
+        untrained = (f"; untrained frames labeled new {r['untrained frames labeled new']} of "
+                     f"{r['untrained frames']}" if r["untrained frames"] else "")
+        print(f"{name}, PLISS online: of {r['trained frames']} trained frames "
+              f"{r['trained frames labeled new']} labeled new and "
+              f"{r['trained frames labeled another trained place']} another trained place"
+              f"{untrained}; {r['new places created']} new places created, "
+              f"{r['created spanning two visits']} of them from a segment spanning two visits")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--preset", default="easy")
+    parser.add_argument("--homes", type=int, default=6)
+    parser.add_argument("--particles", type=int, default=100)
+    parser.add_argument("--replicates", type=int, default=300)
+    parser.add_argument("--significance", type=float, default=0.01)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workdir", help="keep the generated homes here (default: temporary)")
+    args = parser.parse_args()
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(args.workdir or tmp)
+        homes = [experiments.generate(root, 100 + k, rooms=6, preset=args.preset, size=(320, 240),
+                          frame_rate=3.0) for k in range(args.homes)]
+        extractor = experiments.extractor_for("centrist3", homes, args.seed)
+        data = []
+        for home in homes:
+            table = extract_histograms(home, extractor, progress=False)
+            data.append((table.histograms, table.labels.astype(str),
+                         np.array([f"room-{r}" for r in table.room_ids])))
+        results = {"recognition": recognition(data, args),
+                   "categorization as the paper": categorization(data, args)}
+    print(f"## preset {args.preset}: {len(data)} homes, CENTRIST 3x3\n")
+    print_tables(results)
+    print(f"\n({time.perf_counter() - start:.0f} s; {vars(args)})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,53 @@
+"""benchmarks/losses.py: its segment readings and the partition of PLISS's errors."""
+
+from __future__ import annotations
+
+import importlib.util
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pliss.places import make_place_stream, training_set
+
+SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "losses.py"
+
+
+@pytest.fixture(scope="module")
+def losses():
+    spec = importlib.util.spec_from_file_location("losses", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_visits_and_segment_labels(losses):
+    truth = np.array(["a", "a", "b", "b", "b", "a"])
+    np.testing.assert_array_equal(losses.visits(truth), [0, 0, 1, 1, 1, 2])
+    # Two labels; the second frame of segment 0 outweighs the first.
+    loglik = np.array([[0.0, -1.0], [-5.0, 0.0], [0.0, -2.0], [-1.0, 0.0], [-3.0, 0.0]])
+    segments = np.array([0, 0, 1, 1, 1])
+    np.testing.assert_array_equal(losses.segment_labels(loglik, segments, causal=True),
+                                  [0, 1, 0, 0, 1])
+    np.testing.assert_array_equal(losses.segment_labels(loglik, segments, causal=False),
+                                  [1, 1, 1, 1, 1])
+
+
+def test_one_test_partitions_the_errors(losses):
+    stream = make_place_stream(n_known=3, n_unseen=1, dim=64, frame_total=200, n_visits=6,
+                               dwell=(30, 50), precision=200.0, rng=3)
+    train_h, train_t = training_set(stream, per_place=40, rng=4)
+    args = types.SimpleNamespace(particles=20, replicates=30, significance=0.01, seed=0)
+    rooms = np.array([f"visit-{v}" for v in losses.visits(stream.labels)])
+    counts = losses.one_test(train_h, train_t, stream.histograms, stream.labels, rooms, args)
+    trained = np.isin(stream.labels, np.unique(train_t))
+    assert counts["trained frames"] == trained.sum()
+    assert counts["untrained frames"] == (~trained).sum() > 0
+    assert (counts["PLISS online"] + counts["trained frames labeled new"]
+            + counts["trained frames labeled another trained place"]) == counts["trained frames"]
+    assert 0 <= counts["created spanning two visits"] <= counts["new places created"]
+    assert counts["untrained frames labeled new"] > 0  # the unseen place is found
+    # Well separated places: the true visits and PLISS both label nearly every frame right.
+    for row in losses.ROWS:
+        assert counts[row] >= 0.9 * counts["trained frames"], row
