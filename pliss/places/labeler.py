@@ -14,8 +14,11 @@ Per frame:
 
 Decisions where the paper is silent (documented in ``docs/architecture.md``): the novelty test
 runs on the MAP hypothesis only (once per frame, not once per particle) and needs a segment of
-``min_segment`` frames; when no label exists at all (unsupervised start) the first frame opens
-one. When a label is created, hypotheses whose segment lies inside the novel segment take the
+``min_segment`` frames, rejected at two test lengths in a row; the segment's most recent
+``min_segment`` frames, as a segment of their own, must be rejected too, since the filter
+notices a change a few frames late and a segment that has run past a door into a known place
+is a mixture no single place model explains. When no label exists at all (unsupervised start)
+the first frame opens one. When a label is created, hypotheses whose segment lies inside the novel segment take the
 new-label prior; older, longer hypotheses give it the probability of their least likely label.
 """
 
@@ -113,7 +116,8 @@ class PlaceLabeler:
     new_label_prior : float
         ``p(x = new | new label)``; the other labels share the rest equally.
     min_segment : int
-        Frames a segment needs before it is tested for novelty.
+        Frames a segment needs before it is tested for novelty; a new place also needs the
+        segment's last ``min_segment`` frames rejected as a segment of their own.
     keep_new_places : bool
         Keep discovered places for later revisits (default) or forget them when their segment
         ends.
@@ -201,6 +205,7 @@ class PlaceLabeler:
         self._last_rejection: tuple[int, int] | None = None
         self._discovering: tuple[int, int] | None = None  # (label index, segment start)
         self._discovery_rows: deque = deque(maxlen=32)
+        self._recent: deque = deque(maxlen=self.min_segment)  # the last thinned frames
         self._previous_label = -1
         self._n_new = 0
         self._forgotten: list[str] = []  # labels dropped while absorbing the current frame
@@ -213,6 +218,8 @@ class PlaceLabeler:
         if self.frame_total is None and x.sum() > 0:  # calibration draws frames this large
             self.frame_total = int(x.sum())
         self.model.set_frame(x)
+        if x.any():  # an empty frame says nothing about the place
+            self._recent.append(x)
         step = self.filter.update(x)
         t = step.t
         best = self.filter.map_index
@@ -227,6 +234,7 @@ class PlaceLabeler:
             # new place: a single test at 1% per length would fire on every few known visits.
             created = self._last_rejection == (start, self._previous_test_length(length))
             self._last_rejection = (start, length)
+            created = created and self._recent_frames_rejected(length)
         if created and (self._discovering is None or self._discovering[1] != start):
             self._create_label(best, start, t)
         else:
@@ -310,6 +318,20 @@ class PlaceLabeler:
 
     def _all_rejected(self, index: int, length: int) -> bool:
         stats = statistic(self.segments, self.filter.states, index, self.model.label_alphas)
+        return self._rejected_by_all(stats, length)
+
+    def _recent_frames_rejected(self, length: int) -> bool:
+        """The last ``min_segment`` frames, run through the segment estimator on their own,
+        are rejected by every place too (a segment of ``length`` frames that holds them)."""
+        if length <= len(self._recent):  # they are the whole segment, tested already
+            return True
+        state = self.segments.prior_state()
+        for x in self._recent:
+            state = self.segments.update(state, x)
+        stats = statistic(self.segments, state, 0, self.model.label_alphas)
+        return self._rejected_by_all(stats, len(self._recent))
+
+    def _rejected_by_all(self, stats: np.ndarray, length: int) -> bool:
         for label, value in enumerate(stats):
             discovering = self._discovering is not None and self._discovering[0] == label
             calibration = self._default_calibration() if discovering else self._calibration(label)

@@ -6,6 +6,7 @@ import pytest
 from pliss.eval import f1_score, hungarian_matching
 from pliss.io.run import RunWriter, read_run
 from pliss.places import PlaceLabeler, learn_prior
+from pliss.places.synthetic import sample_histograms
 
 
 def run(labeler, histograms):
@@ -104,3 +105,41 @@ def test_places_not_kept_are_reported_forgotten_when_their_segment_ends(world, t
                     writer.add_label(name)
             writer.write(r.to_record())
     assert read_run(tmp_path / "run").forgotten == dropped
+
+
+def test_a_segment_run_past_a_change_into_a_known_place_makes_no_new_place(world):
+    """A new place needs the segment's last frames rejected on their own as well: frames of a
+    known place after a few of another are a mixture no model explains, not a new place."""
+    stream, places, _ = world
+    rng = np.random.default_rng(8)
+
+    def recent_rejected(*sources):
+        labeler = PlaceLabeler(places=places, n_particles=20, calibration_replicates=100, rng=0)
+        for name, n in sources:
+            labeler._recent.extend(sample_histograms(stream.alphas[name], n, 400, rng))
+        return labeler._recent_frames_rejected(16)
+
+    window = PlaceLabeler(places=places, rng=0).min_segment
+    assert not recent_rejected(("place-0", window))
+    assert not recent_rejected(("unseen-0", 3), ("place-1", window))  # the window holds the last
+    assert recent_rejected(("unseen-0", window))
+    assert recent_rejected(("place-1", 3), ("unseen-1", window))
+    # A segment no longer than the window was tested whole already.
+    labeler = PlaceLabeler(places=places, rng=0)
+    assert labeler._recent_frames_rejected(window)
+
+
+def test_few_new_places_when_known_places_follow_each_other(world):
+    """Known places in turn, each entered without a pause: the filter notices each change a
+    few frames late, and those mixed segments make no new place (without the recent-frames
+    check these three tours create 4)."""
+    stream, places, _ = world
+    created = 0
+    for seed in (9, 10, 11):
+        rng = np.random.default_rng(seed)
+        frames = np.vstack([sample_histograms(stream.alphas[f"place-{k % 5}"], 25, 400, rng)
+                            for k in range(12)])
+        results = run(PlaceLabeler(places=places, n_particles=50, calibration_replicates=100,
+                                   rng=1), frames)
+        created += sum(r.new_place for r in results)
+    assert created <= 1
