@@ -13,15 +13,16 @@ from pliss.io.run import read_run
 from pliss.pipeline import ModelBundle
 
 # Measured on these homes (2026-12-15, easy preset with a signature family per category):
-# categorization 54.6 % (living room 89.8 %, bathroom 66.7 %, corridor 41.6 %, transition
-# 33.3 %), change points 3 of 8 found (each door crossing is two changes, into and out of
+# categorization 52.1 % (living room 89.8 %, bathroom 52.8 %, corridor 41.6 %, transition
+# 27.8 %), change points 3 of 8 found (each door crossing is two changes, into and out of
 # `transition`, four frames apart, so one detection per crossing finds at most half) with no
-# false positive, map 88.6 % with the CRF, 86.0 % without, baseline 0.4 %. Categorization
+# false positive, map 88.2 % with the CRF, 84.1 % without, baseline 0.4 % (54.6 % and a
+# 88.6 % map before a new place needed its last frames rejected too, commit 3238e83). Categorization
 # was 75.0 % (map 84.2 %) while the trained models' novelty thresholds were calibrated for a
 # less regularised segment estimator than the labeler runs, so the test hardly ever rejected
 # them; calibrated for the labeler's own, it finds this home's corridor new (it looks unlike
 # the training homes'). On the paper's protocol (corridor untrained, so `transition`):
-# 77.5 %, transition 76.1 %.
+# 73.3 %, transition 74.2 % (77.5 % and 76.1 % before commit 3238e83).
 # The thresholds sit below (above, for false positives) so a regression fails: a guard added
 # to the DCM fixed point once broke one place's calibration and dropped categorization to
 # 15 %, the proportional thinning of frames (since replaced by a random subsample) gave 46
@@ -109,7 +110,7 @@ def test_e2e_untrained_category_is_found_and_scored_as_transition(homes, tmp_pat
     report = json.loads(capsys.readouterr().out)
     assert report["untrained_as_transition"] == ["corridor"]
     assert set(report["per_category"]) <= {"living_room", "kitchen", "bathroom", "transition"}
-    # Measured 89.8 % (living room), 66.7 % (bathroom), 76.1 % (transition: the corridor
+    # Measured 89.8 % (living room), 47.2 % (bathroom), 74.2 % (transition: the corridor
     # found as a new place, and the doorways).
     assert report["labeling_accuracy"] >= MIN_CATEGORIZATION_UNTRAINED
     assert report["per_category"]["transition"] >= MIN_TRANSITION_UNTRAINED
