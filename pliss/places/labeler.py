@@ -18,8 +18,9 @@ runs on the MAP hypothesis only (once per frame, not once per particle) and need
 ``min_segment`` frames, as a segment of their own, must be rejected too, since the filter
 notices a change a few frames late and a segment that has run past a door into a known place
 is a mixture no single place model explains. When no label exists at all (unsupervised start)
-the first frame opens one. When a label is created, hypotheses whose segment lies inside the novel segment take the
-new-label prior; older, longer hypotheses give it the probability of their least likely label.
+the first frame opens one. When a label is created, hypotheses whose segment lies inside the
+novel segment take the new-label prior; older, longer hypotheses give it the probability of
+their least likely label.
 """
 
 from __future__ import annotations
