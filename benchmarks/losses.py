@@ -22,7 +22,8 @@ frames labeled another trained place, and the new places created are counted wit
 whose segment, when created, spanned more than one room visit.
 
 Usage: ``python -P benchmarks/losses.py --preset easy --workdir W [--homes 6]``
-(the homes are generated into ``W`` unless already there; about 25 minutes a preset).
+(the homes are generated into ``W`` unless already there; about 15 minutes a preset on one
+core).
 """
 
 from __future__ import annotations
