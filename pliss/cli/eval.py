@@ -34,12 +34,16 @@ def room_categories(sequence: Sequence) -> dict[str, str]:
 def evaluate(sequence_path, run_path, mapdir=None, *, margin: int = 20) -> dict:
     """Every metric of ``pliss eval`` as one dict (the ``--json`` output)."""
     from pliss.eval.runs import evaluate_labels
-    from pliss.pipeline.online import read_posterior
+    from pliss.pipeline.online import read_posterior, read_run_by_segments
 
     sequence = Sequence(sequence_path)
     recorded = read_run(run_path)
-    report = evaluate_labels(recorded, sequence, margin=margin,
-                             segmentation=read_posterior(run_path, "changepoints"))
+    segmentation = read_posterior(run_path, "changepoints")
+    report = evaluate_labels(recorded, sequence, margin=margin, segmentation=segmentation)
+    if segmentation is not None:
+        by_segments = evaluate_labels(read_run_by_segments(run_path), sequence, margin=margin)
+        report["by_segments"] = {key: by_segments[key]
+                                 for key in ("labeling_accuracy", "per_category", "mapping")}
     if mapdir is not None:
         from pliss.eval.maps import evaluate_map
 
@@ -72,6 +76,12 @@ def format_text(report: dict) -> str:
         "per category: " + ", ".join(f"{k} {100 * v:.1f}%"
                                      for k, v in report["per_category"].items()),
     ]
+    if "by_segments" in report:
+        segments = report["by_segments"]
+        lines.append(f"read by segments after the run: labeling accuracy "
+                     f"{100 * segments['labeling_accuracy']:.1f}%; per category: "
+                     + ", ".join(f"{k} {100 * v:.1f}%"
+                                 for k, v in segments["per_category"].items()))
     if report.get("untrained_as_transition"):
         lines.append("scored as transition (the model has no place for them): "
                      + ", ".join(report["untrained_as_transition"]))

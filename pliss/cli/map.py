@@ -36,6 +36,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "reaching the visible features, which follow the walls)")
     parser.add_argument("--smoothing", choices=SMOOTHING, default="median",
                         help="laser scan smoothing over the 5° window (default median)")
+    parser.add_argument("--by-segments", action="store_true",
+                        help="read the finished RUN by segments: every frame takes the labels "
+                             "its whole segment of the MAP segmentation was given, not its "
+                             "online ones")
     parser.add_argument("--drop-label", action="append", default=[], metavar="NAME",
                         help="leave a label out of the map (e.g. transition); each frame's "
                              "distribution is renormalised over the rest, frames with nothing "
@@ -124,6 +128,8 @@ def run(args: argparse.Namespace) -> int:
     report: dict = {"sequence": str(sequence.path)}
     if args.oracle_labels == (args.run is not None):
         raise PlissInputError("give either RUN or --oracle-labels (exactly one)")
+    if args.oracle_labels and args.by_segments:
+        raise PlissInputError("--by-segments: only with a RUN, not with --oracle-labels")
     if args.oracle_labels:
         noise = check_probability(args.noise, "--noise", open_interval=False)
         distributions, frames, names, left_out = oracle_distributions(
@@ -134,10 +140,16 @@ def run(args: argparse.Namespace) -> int:
     else:
         if args.noise:
             raise PlissInputError("--noise: only with --oracle-labels")
-        recorded = read_run(args.run)
+        if args.by_segments:
+            from pliss.pipeline.online import read_run_by_segments
+
+            recorded = read_run_by_segments(args.run)
+        else:
+            recorded = read_run(args.run)
         distributions, frames = recorded.probabilities, recorded.frames
         names = recorded.label_names
-        report.update({"source": str(args.run), "run_complete": recorded.complete,
+        report.update({"source": str(args.run), "by_segments": args.by_segments,
+                       "run_complete": recorded.complete,
                        "torn_lines": recorded.torn_lines})
     if args.drop_label:
         distributions, frames, names, emptied = drop_labels(

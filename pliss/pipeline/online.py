@@ -8,7 +8,9 @@ frame it finished (``run.json`` says ``complete: false``).
 When the run completes, ``posterior.npz`` gets ``triplets`` (K, 3) float: ``(t,
 run_length, probability)`` of every run length at least 1e-3 probable at each frame (the
 heat map of the report's strip figure) and ``changepoints`` (M,) int, the filter's MAP
-segmentation of the whole run (first frames of its segments after frame 0).
+segmentation of the whole run (first frames of its segments after frame 0), from which
+:func:`read_run_by_segments` reads the finished run with every frame labeled from its whole
+segment.
 
 Resuming (``resume=True``) relies on one seed reproducing a run: the recorded frames are
 written back at once, then replayed through a fresh labeler (features recomputed, nothing
@@ -19,6 +21,7 @@ that differs. The run then continues where it stopped.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -31,10 +34,11 @@ from pliss._validation import as_generator
 from pliss.errors import PlissInputError
 from pliss.features import FeatureExtractor, ImageSource
 from pliss.io.atomic import save_npz
-from pliss.io.run import RunWriter
+from pliss.io.run import Run, RunWriter, read_run
 from pliss.pipeline.bundle import ModelBundle
 from pliss.places import PlaceLabeler, learn_prior
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
+from pliss.places.segments import segment_rows
 
 PRIOR_SAMPLE = 500  # frames the unsupervised prior is fitted to (the paper's 500 images)
 POSTERIOR_THRESHOLD = 1e-3  # run lengths at least this probable go to posterior.npz
@@ -51,6 +55,33 @@ def read_posterior(run: str | os.PathLike, field: str = "triplets") -> np.ndarra
             return np.asarray(data[field], dtype=float if field == "triplets" else np.int64)
     except (OSError, KeyError, ValueError) as exc:
         raise PlissInputError(f"cannot read the posterior ({exc})", source=str(path)) from None
+
+
+def read_run_by_segments(run: str | os.PathLike) -> Run:
+    """A finished RUN read by segments (:mod:`pliss.places.segments`).
+
+    Every frame's ``labels``, ``probabilities`` and ``p_label`` are those recorded at the
+    frame its segment of the MAP segmentation (``posterior.npz``) is read from; the online
+    change-point probability, run length and new-place events are kept as recorded.
+
+    Raises
+    ------
+    PlissInputError
+        If the run has no ``posterior.npz`` (it is written when the run completes) or its
+        segmentation does not fit the recorded frames.
+    """
+    recorded = read_run(run)
+    changepoints = read_posterior(run, "changepoints")
+    if changepoints is None:
+        raise PlissInputError("no MAP segmentation to read the run by: posterior.npz is "
+                              "written when a run completes", source=str(Path(run)))
+    try:
+        rows = segment_rows(recorded.map_run_length, changepoints)
+    except PlissInputError as exc:
+        raise PlissInputError(str(exc), source=str(Path(run))) from None
+    return dataclasses.replace(recorded, labels=recorded.labels[rows],
+                               probabilities=recorded.probabilities[rows],
+                               p_label=recorded.p_label[rows])
 
 
 def _records(path: Path) -> list[dict]:

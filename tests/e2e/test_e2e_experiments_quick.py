@@ -8,9 +8,10 @@ import sys
 from pathlib import Path
 
 SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "experiments.py"
-ROWS = ("1. change points", "1. unsupervised labeling", "2. recognition",
-        "3. categorization, the paper's 5 categories", "3. categorization, 6 categories",
-        "4. map, laser", "4. map, vslam ", "4. map, vslam-fan", "4. glass office")
+# Row -> how many times it is printed (categorization and maps: online and read by segments).
+ROWS = {"1. change points": 1, "1. unsupervised labeling": 1, "2. recognition": 1,
+        "3. categorization, the paper's 5 categories": 2, "3. categorization, 6 categories": 2,
+        "4. map, laser,": 2, "4. map, vslam,": 2, "4. map, vslam-fan,": 2, "4. glass office": 1}
 
 
 def test_e2e_experiments_quick():
@@ -19,9 +20,14 @@ def test_e2e_experiments_quick():
                           text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
     lines = done.stdout.splitlines()
-    for row in ROWS:
+    for row, count in ROWS.items():
         found = [line for line in lines if line.startswith(f"| {row}")]
-        assert len(found) == 1, (row, done.stdout)
-        measured = found[0].split("|")[3]
-        values = [float(v) for v in re.findall(r"\d+\.\d+", measured)]  # the percentages
-        assert values and all(0.0 <= v <= 100.0 for v in values), (row, measured)
+        assert len(found) == count, (row, done.stdout)
+        for line in found:
+            measured = line.split("|")[3]
+            if "labels by segments" in line and measured.split() == ["nan", "/"] * 2 + ["nan"]:
+                # The quick homes' runs read by segments can leave no frame with a trained
+                # label to map (every segment read as a discovered place).
+                continue
+            values = [float(v) for v in re.findall(r"\d+\.\d+", measured)]  # percentages
+            assert values and all(0.0 <= v <= 100.0 for v in values), (row, measured)

@@ -33,6 +33,12 @@ MIN_TRANSITION_UNTRAINED = 0.60
 MIN_CHANGEPOINT_PERCENT = 25.0
 MAX_FALSE_POSITIVES = 4
 MIN_MAP_ACCURACY = 0.82
+# Read by segments (the same run): 71.3 % of frames, map 63.7 % with the CRF. The MAP
+# segmentation keeps three changes; its last segment runs 147 frames through the corridor,
+# the bathroom and the corridor again and is read as corridor, so the bathroom is lost from
+# frames and map alike (online it was 52.8 % of its frames).
+MIN_CATEGORIZATION_BY_SEGMENTS = 0.65
+MIN_MAP_ACCURACY_BY_SEGMENTS = 0.58
 
 
 @pytest.fixture(scope="module")
@@ -83,6 +89,23 @@ def test_e2e_eval_json_accuracy(homes, supervised, capsys):
     assert m["accuracy"] >= m["accuracy_no_crf"] - 0.005  # the CRF does not make it worse
     # The viewed area labels more of the map than the robot's own cells can.
     assert m["accuracy_no_crf"] >= m["trajectory_baseline"]
+
+
+def test_e2e_run_read_by_segments(homes, supervised, tmp_path, capsys):
+    # The finished run read by its MAP segmentation: every frame labeled from its whole
+    # segment, for the evaluation and for the map.
+    run_dir, map_dir = supervised[0], tmp_path / "map"
+    drops = [a for n in read_run(run_dir).label_names if n.startswith("new-")
+             for a in ("--drop-label", n)]
+    assert main(["map", str(homes["test"]), str(run_dir), "--by-segments", "--out",
+                 str(map_dir), *drops]) == 0
+    assert json.loads((map_dir / "report.json").read_text())["by_segments"] is True
+    capsys.readouterr()
+    assert main(["eval", str(homes["test"]), str(run_dir), str(map_dir), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["by_segments"]["labeling_accuracy"] >= MIN_CATEGORIZATION_BY_SEGMENTS
+    assert set(report["by_segments"]["per_category"]) == set(report["per_category"])
+    assert report["map"]["accuracy"] >= MIN_MAP_ACCURACY_BY_SEGMENTS
 
 
 def test_e2e_unsupervised_hungarian(homes, tmp_path):
