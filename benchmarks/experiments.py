@@ -46,6 +46,7 @@ from pliss.maps.baseline import trajectory_baseline
 from pliss.maps.label_map import grid_accuracy, label_map
 from pliss.places import PlaceLabeler, fit_place_models, learn_prior
 from pliss.places.novelty import calibrate_places
+from pliss.places.segments import segment_rows
 
 PAPER_CHANGEPOINTS = {"sift": 81.6, "centrist3": 72.3, "centrist5": 77.6, "texton": 67.1}
 PAPER_UNSUPERVISED = {"sift": 61.2, "centrist3": 53.9, "centrist5": 58.3, "texton": 52.0}
@@ -93,6 +94,12 @@ def label_stream(histograms, *, places=None, alpha0=None, particles, replicates,
     return np.array([r.label for r in results]), labeler.changepoints(), results
 
 
+def by_segments(values: np.ndarray, changepoints, results) -> np.ndarray:
+    """Per-frame ``values`` (labels or distributions) of a finished run read by segments
+    (:mod:`pliss.places.segments`)."""
+    return values[segment_rows([r.map_run_length for r in results], changepoints)]
+
+
 def trained(histograms, labels, *, replicates, seed, significance):
     places = fit_place_models(histograms, labels, rng=seed)
     return calibrate_places(places, significance=significance, replicates=replicates, rng=seed)
@@ -104,11 +111,11 @@ def category_changes(categories) -> np.ndarray:
 
 def experiment_unsupervised(data, kind, args) -> dict:
     totals = np.zeros(3, int)
-    correct = frames = 0
+    correct = correct_by_segments = frames = 0
     for h, categories, rooms in data:
         alpha0 = learn_prior(h[np.sort(np.random.default_rng(args.seed).choice(
             len(h), min(500, len(h)), replace=False))])
-        labels, segmentation, _ = label_stream(h, alpha0=alpha0, particles=args.particles,
+        labels, segmentation, results = label_stream(h, alpha0=alpha0, particles=args.particles,
                                               replicates=args.replicates, seed=args.seed,
                                               keep=args.keep_new_places,
                                               significance=args.significance)
@@ -116,58 +123,75 @@ def experiment_unsupervised(data, kind, args) -> dict:
         totals += (match.correct, match.false_positive, match.false_negative)
         matching = hungarian_matching(rooms, labels)
         correct += matching.accuracy * len(h)
+        read = hungarian_matching(rooms, by_segments(labels, segmentation, results))
+        correct_by_segments += read.accuracy * len(h)
         frames += len(h)
     percent = 100 * totals[0] / max(totals[0] + totals[2], 1)
     return {"correct": int(totals[0]), "false_positive": int(totals[1]),
             "false_negative": int(totals[2]), "percent": percent,
-            "labeling": 100 * correct / frames}
+            "labeling": 100 * correct / frames,
+            "labeling_by_segments": 100 * correct_by_segments / frames}
 
 
-def experiment_recognition(data, kind, args) -> float:
-    correct = frames = 0
+def experiment_recognition(data, kind, args) -> tuple[float, float]:
+    """Accuracy online and read by segments, %."""
+    correct = correct_by_segments = frames = 0
     for h, _, rooms in data:
         train = np.arange(len(h)) % 3 == 0
         places = trained(h[train], rooms[train], replicates=args.replicates, seed=args.seed,
                          significance=args.significance)
-        labels, _, _ = label_stream(h[~train], places=places, particles=args.particles,
-                                    replicates=args.replicates, seed=args.seed,
-                                    keep=args.keep_new_places,
-                                    significance=args.significance)
-        matching = hungarian_matching(rooms[~train], labels, keep=tuple(places.names))
-        correct += matching.accuracy * (~train).sum()
-        frames += (~train).sum()
-    return 100 * correct / frames
+        labels, segmentation, results = label_stream(
+            h[~train], places=places, particles=args.particles, replicates=args.replicates,
+            seed=args.seed, keep=args.keep_new_places, significance=args.significance)
+        read, keep, tested = by_segments(labels, segmentation, results), tuple(places.names), \
+            (~train).sum()
+        correct += hungarian_matching(rooms[~train], labels, keep=keep).accuracy * tested
+        correct_by_segments += hungarian_matching(rooms[~train], read, keep=keep).accuracy * tested
+        frames += tested
+    return 100 * correct / frames, 100 * correct_by_segments / frames
 
 
 def experiment_categorization(data, kind, args, *, paper_categories=False):
-    """Per-category accuracy table (with ``average`` over the categories and ``frames``) and,
-    per home, (trained names, per-frame distributions over them, frame accuracy)."""
+    """Per-category accuracy tables (with ``average`` over the categories and ``frames``),
+    online and read by segments, and per home and reading (trained names, per-frame
+    distributions over them)."""
     if paper_categories:
         data = [(h, as_transition_unless(c, PAPER_CATEGORIES), rooms) for h, c, rooms in data]
-    per_category: dict[str, list] = {}
-    outputs = []
+    readings = ("online", "by segments")
+    per_category: dict[str, dict[str, list]] = {reading: {} for reading in readings}
+    accuracies: dict[str, list] = {reading: [] for reading in readings}
+    outputs: dict[str, list] = {reading: [] for reading in readings}
     for k, (h, categories, _) in enumerate(data):
         rest = [d for j, d in enumerate(data) if j != k]
         train_h = np.concatenate([d[0][::3] for d in rest])
         train_c = np.concatenate([d[1][::3] for d in rest])
         places = trained(train_h, train_c, replicates=args.replicates, seed=args.seed,
                          significance=args.significance)
-        labels, _, results = label_stream(h, places=places, particles=args.particles,
-                                          replicates=args.replicates, seed=args.seed,
-                                          keep=args.keep_new_places,
-                                          significance=args.significance)
-        scored = np.array(["transition" if lab.startswith("new-") else lab for lab in labels])
-        for name, value in per_category_accuracy(categories, scored).items():
-            per_category.setdefault(name, []).append((value, (categories == name).sum()))
+        labels, segmentation, results = label_stream(
+            h, places=places, particles=args.particles, replicates=args.replicates,
+            seed=args.seed, keep=args.keep_new_places, significance=args.significance)
         known = list(places.names)
         distributions = np.array([r.distribution[:len(known)] for r in results])
-        outputs.append((known, distributions, frame_accuracy(categories, scored)))
-    table = {name: 100 * sum(v * n for v, n in rows) / sum(n for _, n in rows)
-             for name, rows in per_category.items()}
-    table["average"] = float(np.mean(list(table.values())))
-    n_frames = [len(d[0]) for d in data]
-    table["frames"] = 100 * float(np.average([o[2] for o in outputs], weights=n_frames))
-    return table, outputs
+        for reading in readings:
+            if reading == "by segments":
+                labels = by_segments(labels, segmentation, results)
+                distributions = by_segments(distributions, segmentation, results)
+            scored = np.array(["transition" if lab.startswith("new-") else lab
+                               for lab in labels])
+            for name, value in per_category_accuracy(categories, scored).items():
+                per_category[reading].setdefault(name, []).append(
+                    (value, (categories == name).sum()))
+            accuracies[reading].append(frame_accuracy(categories, scored))
+            outputs[reading].append((known, distributions))
+    tables = {}
+    for reading in readings:
+        table = {name: 100 * sum(v * n for v, n in rows) / sum(n for _, n in rows)
+                 for name, rows in per_category[reading].items()}
+        table["average"] = float(np.mean(list(table.values())))
+        table["frames"] = 100 * float(np.average(accuracies[reading],
+                                                 weights=[len(d[0]) for d in data]))
+        tables[reading] = table
+    return tables, outputs
 
 
 def counted_wrong_if_unlabeled(labels, names, truth, mask) -> float:
@@ -197,7 +221,7 @@ def experiment_maps(homes, outputs) -> dict:
     scores = {}
     for sensor in ("laser", "vslam", "vslam-fan"):
         rows = [map_scores(Sequence(path), d, names, sensor)
-                for path, (names, d, _) in zip(homes, outputs, strict=True)]
+                for path, (names, d) in zip(homes, outputs, strict=True)]
         scores[sensor] = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
     return scores
 
@@ -289,28 +313,34 @@ def main() -> None:
                     print(f"| 1. change points within 20 (C/FP/FN) | {kind} | {u['correct']}/"
                           f"{u['false_positive']}/{u['false_negative']} = {u['percent']:.1f}% "
                           f"| {PAPER_CHANGEPOINTS[kind]}% |")
-                    print(f"| 1. unsupervised labeling | {kind} | {u['labeling']:.1f}% | "
+                    print(f"| 1. unsupervised labeling (online / read by segments) | {kind} | "
+                          f"{u['labeling']:.1f}% / {u['labeling_by_segments']:.1f}% | "
                           f"{PAPER_UNSUPERVISED[kind]}% |")
                 if 2 in chosen:
-                    print(f"| 2. recognition | {kind} | "
-                          f"{experiment_recognition(data, kind, args):.1f}% | "
-                          f"{PAPER_RECOGNITION[kind]}% |")
+                    online, read = experiment_recognition(data, kind, args)
+                    print(f"| 2. recognition (online / read by segments) | {kind} | "
+                          f"{online:.1f}% / {read:.1f}% | {PAPER_RECOGNITION[kind]}% |")
                 if 3 in chosen:
-                    table, _ = experiment_categorization(data, kind, args, paper_categories=True)
-                    cells = ", ".join(f"{k} {v:.1f}" for k, v in table.items())
-                    print(f"| 3. categorization, the paper's 5 categories + transition "
-                          f"(per category, %) | {kind} | {cells} | "
-                          f"{PAPER_CATEGORIZATION.get(kind, 'n/a')} (average) |")
+                    tables, _ = experiment_categorization(data, kind, args,
+                                                          paper_categories=True)
+                    for reading, table in tables.items():
+                        cells = ", ".join(f"{k} {v:.1f}" for k, v in table.items())
+                        print(f"| 3. categorization, the paper's 5 categories + transition "
+                              f"({reading}, per category, %) | {kind} | {cells} | "
+                              f"{PAPER_CATEGORIZATION.get(kind, 'n/a')} (average) |")
                 if chosen & {3, 4}:
-                    table, outputs = experiment_categorization(data, kind, args)
-                    cells = ", ".join(f"{k} {v:.1f}" for k, v in table.items())
-                    print(f"| 3. categorization, 6 categories (corridor trained) + transition "
-                          f"(per category, %) | {kind} | {cells} | not in the paper |")
+                    tables, outputs = experiment_categorization(data, kind, args)
+                    for reading, table in tables.items():
+                        cells = ", ".join(f"{k} {v:.1f}" for k, v in table.items())
+                        print(f"| 3. categorization, 6 categories (corridor trained) + "
+                              f"transition ({reading}, per category, %) | {kind} | {cells} | "
+                              "not in the paper |")
                 if 4 in chosen and kind == kinds[0]:
-                    for sensor, s in experiment_maps(homes, outputs).items():
-                        print(f"| 4. map, {sensor} (CRF / no CRF / baseline) | {kind} | "
-                              f"{s['crf']:.1f} / {s['no_crf']:.1f} / {s['baseline']:.1f} | "
-                              f"{PAPER_MAP[sensor]} |")
+                    for reading, runs in outputs.items():
+                        for sensor, s in experiment_maps(homes, runs).items():
+                            print(f"| 4. map, {sensor}, labels {reading} (CRF / no CRF / "
+                                  f"baseline) | {kind} | {s['crf']:.1f} / {s['no_crf']:.1f} / "
+                                  f"{s['baseline']:.1f} | {PAPER_MAP[sensor]} |")
             if 4 in chosen:
                 g = experiment_glass(root, args, preset)
                 print(f"| 4. glass office, never-entered rooms ({g['cells']} viewed cells; "
