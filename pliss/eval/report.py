@@ -182,10 +182,20 @@ def metric_tables(report: dict) -> str:
         *(f"| PLISS, {c['source']} | {c['correct']} | {c['false_positive']} | "
           f"{c['false_negative']} | {c['percent']:.1f} |" for c in _changepoint_rows(report)),
         "",
-        f"Frame labeling accuracy: **{_percent(report['labeling_accuracy'])} %**", "",
-        "| category | accuracy (%) |", "|---|---|",
-        *(f"| {k} | {_percent(v)} |" for k, v in report["per_category"].items()),
     ]
+    accuracy = f"Frame labeling accuracy: **{_percent(report['labeling_accuracy'])} %**"
+    segments = report.get("by_segments")
+    if segments is None:
+        lines += [accuracy, "", "| category | accuracy (%) |", "|---|---|",
+                  *(f"| {k} | {_percent(v)} |" for k, v in report["per_category"].items())]
+    else:
+        lines += [
+            f"{accuracy} online, **{_percent(segments['labeling_accuracy'])} %** read by "
+            "segments after the run (every frame labeled from its whole segment of the MAP "
+            "segmentation).", "",
+            "| category | online (%) | read by segments (%) |", "|---|---|---|",
+            *(f"| {k} | {_percent(v)} | {_percent(segments['per_category'].get(k))} |"
+              for k, v in report["per_category"].items())]
     if report.get("untrained_as_transition"):
         lines += ["", "Scored as `transition` (the model has no place for them): "
                   + ", ".join(report["untrained_as_transition"]) + "."]

@@ -54,3 +54,40 @@ def test_a_trained_category_keeps_its_own_truth(sequence, tmp_path):
     assert report["untrained_as_transition"] == []
     assert report["per_category"] == {"bathroom": 1.0, "corridor": 1.0, "kitchen": 1.0,
                                       "transition": 1.0}
+
+
+def test_pliss_eval_scores_the_run_read_by_segments_too(sequence, tmp_path):
+    from pliss.cli.eval import evaluate
+    from pliss.eval.report import metric_tables
+    from pliss.io.atomic import save_npz
+
+    # Online the doorway at 4 is still read as the kitchen and frame 9 as the corridor's
+    # place; the segmentation (changes at 4 and 9) gives each frame its segment's label.
+    labels = ["kitchen"] * 5 + ["new-1"] * 5 + ["bathroom"] * 2
+    run_lengths = [0, 1, 2, 3, 4, 1, 2, 3, 4, 5, 1, 2]
+    names = ["bathroom", "kitchen", "new-1"]
+    path = tmp_path / "run"
+    with RunWriter(path, label_names=names) as run:
+        for frame, (label, r) in enumerate(zip(labels, run_lengths, strict=True)):
+            known = [n for n in names if n != "new-1" or "new-1" in labels[:frame + 1]]
+            run.write({"frame": frame, "label": label, "map_run_length": r,
+                       "distribution": {n: float(n == label) for n in known}})
+    save_npz(path / "posterior.npz", triplets=np.zeros((0, 3)),
+             changepoints=np.array([4, 9]))
+    report = evaluate(sequence.path, path)
+    assert report["labeling_accuracy"] == pytest.approx(10 / 12)
+    assert report["by_segments"]["labeling_accuracy"] == 1.0
+    assert report["by_segments"]["per_category"] == {"bathroom": 1.0, "kitchen": 1.0,
+                                                     "transition": 1.0}
+    assert report["per_category"]["kitchen"] == 1.0  # the doorway frame is transition
+    tables = metric_tables(report)
+    assert "| category | online (%) | read by segments (%) |" in tables
+    assert "| bathroom | 66.7 | 100.0 |" in tables
+
+
+def test_a_run_without_its_segmentation_cannot_be_read_by_segments(sequence, tmp_path):
+    from pliss.pipeline.online import read_run_by_segments
+
+    run_of(tmp_path / "run", ["kitchen"] * 12, ["kitchen"])
+    with pytest.raises(ValueError, match=r"run: no MAP segmentation .* posterior\.npz"):
+        read_run_by_segments(tmp_path / "run")

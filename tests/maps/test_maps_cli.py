@@ -87,6 +87,14 @@ def test_bad_input_exits_with_status_2_and_writes_nothing(sequence_path, tmp_pat
     assert main(["map", str(sequence_path), "--oracle-labels", "--drop-label", "garage",
                  "--out", str(out)]) == 2
     assert "unknown label(s) ['garage']" in capsys.readouterr().err
+    assert main(["map", str(sequence_path), "--oracle-labels", "--by-segments",
+                 "--out", str(out)]) == 2
+    assert "--by-segments: only with a RUN" in capsys.readouterr().err
+    sequence = Sequence(sequence_path)
+    write_run(tmp_path / "run", mw.true_distributions(sequence.poses, sequence.occupancy_map))
+    assert main(["map", str(sequence_path), str(tmp_path / "run"), "--by-segments",
+                 "--out", str(out)]) == 2  # a RUN without posterior.npz has no segmentation
+    assert "posterior.npz is written when a run completes" in capsys.readouterr().err
     assert not out.exists()
 
 
