@@ -12,7 +12,10 @@ room visits, beside PLISS online with and without its novelty test:
 - PLISS online: the labeler as the experiments run it;
 - PLISS online, novelty test off: the same labeler, but no place is ever discovered;
 - PLISS segments, read after the run: each segment of the filter's final MAP segmentation
-  labeled by the product of its frames' likelihoods under the trained models.
+  labeled by the product of its frames' likelihoods under the trained models;
+- PLISS online, read by segments: the online run read by the same segmentation, every frame
+  of a segment taking the labeling recorded at its end (:mod:`pliss.places.segments`, what
+  ``pliss eval`` reports as ``by_segments``; discovered places included).
 
 Accuracy is over the frames whose truth is a trained label (all frames in recognition, the
 five categories' frames in categorization); untrained frames (corridors and doorways under
@@ -41,6 +44,7 @@ from pliss.eval.runs import as_transition_unless
 from pliss.features import extract_histograms
 from pliss.places import PlaceLabeler
 from pliss.places.models import thin_histograms
+from pliss.places.segments import segment_rows
 
 # The experiments' own homes and models (loaded by path: run with ``python -P``, since
 # benchmarks/simworld.py would shadow the simworld package).
@@ -111,6 +115,10 @@ def one_test(train_h, train_t, test_h, test_t, test_rooms, args) -> dict:
     edges[[int(c) for c in changepoints if 0 < c < len(test_t)]] = 1
     score("PLISS segments, read after the run",
           names[segment_labels(loglik, np.cumsum(edges), causal=False)])
+    read = labels[segment_rows([r.map_run_length for r in results], changepoints)]
+    score("PLISS online, read by segments", read)
+    counts["untrained frames labeled new, read by segments"] = int(
+        (~known & np.char.startswith(read.astype(str), "new-")).sum())
     return counts
 
 
@@ -142,7 +150,8 @@ def categorization(data, args) -> dict:
 
 
 ROWS = ("each frame alone", "each true visit, so far", "each true visit, whole", "PLISS online",
-        "PLISS online, novelty test off", "PLISS segments, read after the run")
+        "PLISS online, novelty test off", "PLISS segments, read after the run",
+        "PLISS online, read by segments")
 
 
 def print_tables(results: dict) -> None:
@@ -154,7 +163,9 @@ def print_tables(results: dict) -> None:
     print()
     for name, r in results.items():
         untrained = (f"; untrained frames labeled new {r['untrained frames labeled new']} of "
-                     f"{r['untrained frames']}" if r["untrained frames"] else "")
+                     f"{r['untrained frames']} (read by segments "
+                     f"{r['untrained frames labeled new, read by segments']})"
+                     if r["untrained frames"] else "")
         print(f"{name}, PLISS online: of {r['trained frames']} trained frames "
               f"{r['trained frames labeled new']} labeled new and "
               f"{r['trained frames labeled another trained place']} another trained place"

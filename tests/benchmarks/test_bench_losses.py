@@ -48,6 +48,8 @@ def test_one_test_partitions_the_errors(losses):
             + counts["trained frames labeled another trained place"]) == counts["trained frames"]
     assert 0 <= counts["created spanning two visits"] <= counts["new places created"]
     assert counts["untrained frames labeled new"] > 0  # the unseen place is found
+    assert 0 < counts["untrained frames labeled new, read by segments"] <= counts[
+        "untrained frames"]
     # Well separated places: the true visits and PLISS both label nearly every frame right.
     for row in losses.ROWS:
         assert counts[row] >= 0.9 * counts["trained frames"], row
