@@ -37,8 +37,7 @@ demo: setup
 	$(BIN)/pliss demo --out demo-out
 
 bench: setup
-	@# -P: benchmarks/simworld.py must not shadow the simworld package in the other scripts.
-	@for b in benchmarks/*.py; do echo "== $$b"; $(BIN)/python -P $$b || exit 1; done
+	@for b in benchmarks/*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 lint: setup
 	$(BIN)/ruff check .

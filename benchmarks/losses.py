@@ -24,7 +24,7 @@ For PLISS online the errors on trained frames are split into frames labeled a ne
 frames labeled another trained place, and the new places created are counted with the share
 whose segment, when created, spanned more than one room visit.
 
-Usage: ``python -P benchmarks/losses.py --preset easy --workdir W [--homes 6]``
+Usage: ``python benchmarks/losses.py --preset easy --workdir W [--homes 6]``
 (the homes are generated into ``W`` unless already there; about 15 minutes a preset on one
 core).
 """
@@ -46,8 +46,7 @@ from pliss.places import PlaceLabeler
 from pliss.places.models import thin_histograms
 from pliss.places.segments import segment_rows
 
-# The experiments' own homes and models (loaded by path: run with ``python -P``, since
-# benchmarks/simworld.py would shadow the simworld package).
+# The experiments' own homes and models, loaded by path.
 _spec = importlib.util.spec_from_file_location("experiments",
                                                Path(__file__).with_name("experiments.py"))
 experiments = importlib.util.module_from_spec(_spec)

@@ -110,8 +110,7 @@ def worker(backend: str, width: int, height: int, n_frames: int, n_rooms: int) -
 
 def run_child(backend, width, height, n_frames, n_rooms) -> dict:
     out = subprocess.run(
-        # -P: no script folder on sys.path (benchmarks/simworld.py would shadow the package).
-        [sys.executable, "-P", __file__, "--worker", backend, str(width), str(height),
+        [sys.executable, __file__, "--worker", backend, str(width), str(height),
          str(n_frames), str(n_rooms)], capture_output=True, text=True, timeout=900)
     if out.returncode != 0:
         return {"backend": backend, "width": width, "height": height,

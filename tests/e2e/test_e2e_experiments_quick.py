@@ -15,8 +15,7 @@ ROWS = {"1. change points": 1, "1. unsupervised labeling": 1, "2. recognition": 
 
 
 def test_e2e_experiments_quick():
-    # -P: benchmarks/simworld.py must not shadow the simworld package.
-    done = subprocess.run([sys.executable, "-P", str(SCRIPT), "--quick"], capture_output=True,
+    done = subprocess.run([sys.executable, str(SCRIPT), "--quick"], capture_output=True,
                           text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
     lines = done.stdout.splitlines()

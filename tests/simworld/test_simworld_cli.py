@@ -9,7 +9,7 @@ from pathlib import Path
 from pliss.io import Sequence
 from simworld.cli import main
 
-BENCHMARK = Path(__file__).resolve().parents[2] / "benchmarks" / "simworld.py"
+BENCHMARK = Path(__file__).resolve().parents[2] / "benchmarks" / "simulation.py"
 
 
 def test_generate_and_show(tmp_path, capsys):

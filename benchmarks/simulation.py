@@ -11,7 +11,7 @@
    segment) and trimesh's ray-mesh intersection on the walls and furniture extruded to a mesh
    (a peer library). The ranges must agree. Target: >= 1,000 scans/s.
 
-Usage: ``python benchmarks/simworld.py [--quick]`` (``--quick``: a 4-room home, 60 frames).
+Usage: ``python benchmarks/simulation.py [--quick]`` (``--quick``: a 4-room home, 60 frames).
 """
 
 from __future__ import annotations
