@@ -28,9 +28,9 @@ from pliss.eval.changepoints import match_changepoints
 from pliss.eval.labels import frame_accuracy, hungarian_matching
 from pliss.io.run import Run
 from pliss.io.sequence import Sequence
+from pliss.places.models import TRANSITION
 
 MODES = ("categorization", "recognition", "unsupervised")
-TRANSITION = "transition"
 
 
 def run_mode(run: Run, sequence: Sequence) -> str:

@@ -24,6 +24,7 @@ from pliss.features.images import list_images
 from pliss.features.registry import DEFAULT_MAX_SIDE, get_kind
 from pliss.pipeline.bundle import ModelBundle
 from pliss.places import fit_place_models
+from pliss.places.models import TRANSITION
 from pliss.places.novelty import calibrate_places
 
 LABEL_BY = ("category", "room")
@@ -174,7 +175,7 @@ def train_model(
     if absent:
         raise PlissInputError(f"--untrained: {absent} label no training frame; the labels are "
                               f"{sorted(set(labels))}")
-    labels = np.where(np.isin(labels, list(untrained)), "transition", labels)
+    labels = np.where(np.isin(labels, list(untrained)), TRANSITION, labels)
     places = fit_place_models(histograms, labels, rng=rng)
     places = calibrate_places(places, significance=significance,
                               replicates=replicates, rng=rng)

@@ -31,7 +31,8 @@ from pliss.io.atomic import save_npz
 
 FORMAT_NAME = "pliss-places"
 FORMAT_VERSION = 1
-EXCLUDED_LABELS = ("transition", "")
+TRANSITION = "transition"  # frames between places (doorways); no model is trained for it
+EXCLUDED_LABELS = (TRANSITION, "")
 DEFAULT_MAX_TOTAL = 2000
 DEFAULT_PRIOR_STRENGTH = 50.0
 """Frames' worth of ``alpha0`` regularising a segment's online DCM parameter (the labeler's
