@@ -62,7 +62,9 @@ def read_run_by_segments(run: str | os.PathLike) -> Run:
 
     Every frame's ``labels``, ``probabilities`` and ``p_label`` are those recorded at the
     frame its segment of the MAP segmentation (``posterior.npz``) is read from; the online
-    change-point probability, run length and new-place events are kept as recorded.
+    change-point probability, run length and new-place and forgotten events are kept as
+    recorded. A frame recorded after a discovered label was forgotten may so carry it again,
+    when its segment is read from a frame before.
 
     Raises
     ------
