@@ -49,8 +49,8 @@ def _bar(ax, labels, colours, title: str) -> None:
 
 
 def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
-                 scored_labels=None, posterior: np.ndarray | None = None,
-                 n_thumbnails: int = 10) -> Path:
+                 scored_labels=None, segment_labels=None,
+                 posterior: np.ndarray | None = None, n_thumbnails: int = 10) -> Path:
     """The Figure-1-like strip of a run, as a PNG.
 
     Parameters
@@ -62,6 +62,9 @@ def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
     scored_labels : (T,) str, optional
         Labels to draw for PLISS (e.g. discovered labels renamed to what they were matched
         to); default the run's MAP labels.
+    segment_labels : (T,) str, optional
+        The run read by segments (:func:`pliss.pipeline.online.read_run_by_segments`), drawn
+        as a row of its own below PLISS's.
     posterior : (K, 3) float, optional
         ``(t, run_length, probability)`` triplets of the run-length posterior.
     n_thumbnails : int
@@ -69,9 +72,13 @@ def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
     n = len(run.frames)
     truth = sequence.categories[:n].astype(str)
     predicted = np.asarray(run.labels if scored_labels is None else scored_labels).astype(str)
-    colours = label_colours([*truth, *predicted])
-    fig = plt.figure(figsize=(12, 5.2))
-    grid = fig.add_gridspec(4, n_thumbnails, height_ratios=[1.2, 0.25, 0.25, 1.6], hspace=0.15)
+    bars = [("ground truth", truth), ("PLISS (ML)", predicted)]
+    if segment_labels is not None:
+        bars.append(("read by segments", np.asarray(segment_labels).astype(str)))
+    colours = label_colours(np.concatenate([labels for _, labels in bars]))
+    fig = plt.figure(figsize=(12, 5.2 + 0.3 * (len(bars) - 2)))
+    grid = fig.add_gridspec(2 + len(bars), n_thumbnails,
+                            height_ratios=[1.2, *[0.25] * len(bars), 1.6], hspace=0.15)
     picks = np.linspace(0, n - 1, n_thumbnails).round().astype(int)
     for k, frame in enumerate(picks):
         ax = fig.add_subplot(grid[0, k])
@@ -79,9 +86,9 @@ def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
             ax.imshow(sequence.read_frame(int(frame)))
         ax.set_title(f"{frame}", fontsize=7)
         ax.axis("off")
-    _bar(fig.add_subplot(grid[1, :]), truth, colours, "ground truth")
-    _bar(fig.add_subplot(grid[2, :]), predicted, colours, "PLISS (ML)")
-    ax = fig.add_subplot(grid[3, :])
+    for row, (title, labels) in enumerate(bars, start=1):
+        _bar(fig.add_subplot(grid[row, :]), labels, colours, title)
+    ax = fig.add_subplot(grid[1 + len(bars), :])
     if posterior is not None and len(posterior):
         top = int(max(posterior[:, 1].max(), 1)) + 1
         image = np.zeros((top, n))

@@ -54,7 +54,7 @@ def demo(out: str | os.PathLike, *, frames: int | None = None, width: int = 160,
     from pliss.cli.eval import evaluate, room_categories
     from pliss.eval.maps import read_map_labels
     from pliss.eval.report import map_figure, metric_tables, strip_figure, write_report
-    from pliss.pipeline.online import read_posterior, run_sequence
+    from pliss.pipeline.online import read_posterior, read_run_by_segments, run_sequence
     from pliss.pipeline.training import train_model
 
     out = Path(out)
@@ -95,9 +95,10 @@ def demo(out: str | os.PathLike, *, frames: int | None = None, width: int = 160,
                                                   encoding="utf-8")
         rooms = room_categories(_sequence(test))
         rename = {label: rooms.get(room, room) for label, room in report["mapping"].items()}
-        scored = [rename.get(label, "transition" if label.startswith("new-") else label)
-                  for label in recorded.labels]
-        strip_figure(_sequence(test), recorded, out / f"strip-{name}.png", scored_labels=scored,
+        strip_figure(_sequence(test), recorded, out / f"strip-{name}.png",
+                     scored_labels=_as_categories(recorded.labels, report["mapping"], rooms),
+                     segment_labels=_as_categories(read_run_by_segments(run_dir).labels,
+                                                   report["by_segments"]["mapping"], rooms),
                      posterior=read_posterior(run_dir))
         map_figure(_sequence(test), read_map_labels(map_dir), out / f"map-{name}.png",
                    rename={**rename, **rooms})
@@ -114,6 +115,14 @@ def _sequence(path):
     from pliss.io.sequence import Sequence
 
     return Sequence(path)
+
+
+def _as_categories(labels, mapping: dict, rooms: dict) -> list[str]:
+    """Labels as the strip draws them: a discovered label as the category of the room it was
+    matched to (``mapping``: label -> ``room-<id>``), else ``transition``."""
+    rename = {label: rooms.get(room, room) for label, room in mapping.items()}
+    return [rename.get(label, "transition" if label.startswith("new-") else label)
+            for label in labels]
 
 
 def _label_map(sequence_path: Path, run_dir: Path, map_dir: Path, dropped) -> None:
