@@ -143,8 +143,8 @@ def experiment_recognition(data, kind, args) -> tuple[float, float]:
         labels, segmentation, results = label_stream(
             h[~train], places=places, particles=args.particles, replicates=args.replicates,
             seed=args.seed, keep=args.keep_new_places, significance=args.significance)
-        read, keep, tested = by_segments(labels, segmentation, results), tuple(places.names), \
-            (~train).sum()
+        keep, tested = tuple(places.names), (~train).sum()
+        read = by_segments(labels, segmentation, results)
         correct += hungarian_matching(rooms[~train], labels, keep=keep).accuracy * tested
         correct_by_segments += hungarian_matching(rooms[~train], read, keep=keep).accuracy * tested
         frames += tested
@@ -172,17 +172,17 @@ def experiment_categorization(data, kind, args, *, paper_categories=False):
             seed=args.seed, keep=args.keep_new_places, significance=args.significance)
         known = list(places.names)
         distributions = np.array([r.distribution[:len(known)] for r in results])
-        for reading in readings:
-            if reading == "by segments":
-                labels = by_segments(labels, segmentation, results)
-                distributions = by_segments(distributions, segmentation, results)
+        read = {"online": (labels, distributions),
+                "by segments": (by_segments(labels, segmentation, results),
+                                by_segments(distributions, segmentation, results))}
+        for reading, (read_labels, read_distributions) in read.items():
             scored = np.array(["transition" if lab.startswith("new-") else lab
-                               for lab in labels])
+                               for lab in read_labels])
             for name, value in per_category_accuracy(categories, scored).items():
                 per_category[reading].setdefault(name, []).append(
                     (value, (categories == name).sum()))
             accuracies[reading].append(frame_accuracy(categories, scored))
-            outputs[reading].append((known, distributions))
+            outputs[reading].append((known, read_distributions))
     tables = {}
     for reading in readings:
         table = {name: 100 * sum(v * n for v, n in rows) / sum(n for _, n in rows)
