@@ -44,7 +44,6 @@ from pliss.eval.runs import as_transition_unless
 from pliss.features import extract_histograms
 from pliss.places import PlaceLabeler
 from pliss.places.models import thin_histograms
-from pliss.places.segments import segment_rows
 
 # The experiments' own homes and models, loaded by path.
 _spec = importlib.util.spec_from_file_location("experiments",
@@ -114,7 +113,7 @@ def one_test(train_h, train_t, test_h, test_t, test_rooms, args) -> dict:
     edges[[int(c) for c in changepoints if 0 < c < len(test_t)]] = 1
     score("PLISS segments, read after the run",
           names[segment_labels(loglik, np.cumsum(edges), causal=False)])
-    read = labels[segment_rows([r.map_run_length for r in results], changepoints)]
+    read = experiments.by_segments(labels, changepoints, results)
     score("PLISS online, read by segments", read)
     counts["untrained frames labeled new, read by segments"] = int(
         (~known & np.char.startswith(read.astype(str), "new-")).sum())

@@ -34,14 +34,16 @@ def room_categories(sequence: Sequence) -> dict[str, str]:
 def evaluate(sequence_path, run_path, mapdir=None, *, margin: int = 20) -> dict:
     """Every metric of ``pliss eval`` as one dict (the ``--json`` output)."""
     from pliss.eval.runs import evaluate_labels
-    from pliss.pipeline.online import read_posterior, read_run_by_segments
+    from pliss.pipeline.online import read_posterior, run_by_segments
 
     sequence = Sequence(sequence_path)
     recorded = read_run(run_path)
     segmentation = read_posterior(run_path, "changepoints")
     report = evaluate_labels(recorded, sequence, margin=margin, segmentation=segmentation)
     if segmentation is not None:
-        by_segments = evaluate_labels(read_run_by_segments(run_path), sequence, margin=margin)
+        by_segments = evaluate_labels(
+            run_by_segments(recorded, segmentation, source=str(run_path)), sequence,
+            margin=margin)
         report["by_segments"] = {key: by_segments[key]
                                  for key in ("labeling_accuracy", "per_category", "mapping")}
     if mapdir is not None:
@@ -62,6 +64,10 @@ def _clean(value):
     return value
 
 
+def _per_category(accuracies: dict) -> str:
+    return ", ".join(f"{k} {100 * v:.1f}%" for k, v in accuracies.items())
+
+
 def format_text(report: dict) -> str:
     """The metrics as a few human-readable lines."""
     cp = report["changepoints"]
@@ -73,15 +79,13 @@ def format_text(report: dict) -> str:
         f"{cp['false_positive']}, false negative {cp['false_negative']}, "
         f"{cp['percent']:.1f}%",
         f"labeling accuracy {100 * report['labeling_accuracy']:.1f}%",
-        "per category: " + ", ".join(f"{k} {100 * v:.1f}%"
-                                     for k, v in report["per_category"].items()),
+        "per category: " + _per_category(report["per_category"]),
     ]
     if "by_segments" in report:
         segments = report["by_segments"]
         lines.append(f"read by segments after the run: labeling accuracy "
                      f"{100 * segments['labeling_accuracy']:.1f}%; per category: "
-                     + ", ".join(f"{k} {100 * v:.1f}%"
-                                 for k, v in segments["per_category"].items()))
+                     + _per_category(segments["per_category"]))
     if report.get("untrained_as_transition"):
         lines.append("scored as transition (the model has no place for them): "
                      + ", ".join(report["untrained_as_transition"]))

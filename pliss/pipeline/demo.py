@@ -54,7 +54,7 @@ def demo(out: str | os.PathLike, *, frames: int | None = None, width: int = 160,
     from pliss.cli.eval import evaluate, room_categories
     from pliss.eval.maps import read_map_labels
     from pliss.eval.report import map_figure, metric_tables, strip_figure, write_report
-    from pliss.pipeline.online import read_posterior, read_run_by_segments, run_sequence
+    from pliss.pipeline.online import read_posterior, run_by_segments, run_sequence
     from pliss.pipeline.training import train_model
 
     out = Path(out)
@@ -94,11 +94,12 @@ def demo(out: str | os.PathLike, *, frames: int | None = None, width: int = 160,
         (out / f"metrics-{name}.json").write_text(json.dumps(report, indent=2, default=str),
                                                   encoding="utf-8")
         rooms = room_categories(_sequence(test))
-        rename = {label: rooms.get(room, room) for label, room in report["mapping"].items()}
+        rename = _renaming(report["mapping"], rooms)
+        by_segments = run_by_segments(recorded, read_posterior(run_dir, "changepoints"))
         strip_figure(_sequence(test), recorded, out / f"strip-{name}.png",
-                     scored_labels=_as_categories(recorded.labels, report["mapping"], rooms),
-                     segment_labels=_as_categories(read_run_by_segments(run_dir).labels,
-                                                   report["by_segments"]["mapping"], rooms),
+                     scored_labels=_as_categories(recorded.labels, rename),
+                     segment_labels=_as_categories(
+                         by_segments.labels, _renaming(report["by_segments"]["mapping"], rooms)),
                      posterior=read_posterior(run_dir))
         map_figure(_sequence(test), read_map_labels(map_dir), out / f"map-{name}.png",
                    rename={**rename, **rooms})
@@ -117,10 +118,14 @@ def _sequence(path):
     return Sequence(path)
 
 
-def _as_categories(labels, mapping: dict, rooms: dict) -> list[str]:
-    """Labels as the strip draws them: a discovered label as the category of the room it was
-    matched to (``mapping``: label -> ``room-<id>``), else ``transition``."""
-    rename = {label: rooms.get(room, room) for label, room in mapping.items()}
+def _renaming(mapping: dict, rooms: dict) -> dict:
+    """Discovered label -> the category of the room it was matched to (``mapping``: label ->
+    ``room-<id>``; ``rooms``: ``room-<id>`` -> category)."""
+    return {label: rooms.get(room, room) for label, room in mapping.items()}
+
+
+def _as_categories(labels, rename: dict) -> list[str]:
+    """Labels as the strip draws them: renamed, an unmatched discovered label ``transition``."""
     return [rename.get(label, "transition" if label.startswith("new-") else label)
             for label in labels]
 

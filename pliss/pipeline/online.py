@@ -57,8 +57,8 @@ def read_posterior(run: str | os.PathLike, field: str = "triplets") -> np.ndarra
         raise PlissInputError(f"cannot read the posterior ({exc})", source=str(path)) from None
 
 
-def read_run_by_segments(run: str | os.PathLike) -> Run:
-    """A finished RUN read by segments (:mod:`pliss.places.segments`).
+def run_by_segments(recorded: Run, changepoints, *, source: str | None = None) -> Run:
+    """``recorded`` read by its MAP segmentation ``changepoints`` (:mod:`pliss.places.segments`).
 
     Every frame's ``labels``, ``probabilities`` and ``p_label`` are those recorded at the
     frame its segment of the MAP segmentation (``posterior.npz``) is read from; the online
@@ -69,21 +69,31 @@ def read_run_by_segments(run: str | os.PathLike) -> Run:
     Raises
     ------
     PlissInputError
+        If the segmentation does not fit the recorded frames (named by ``source``).
+    """
+    try:
+        rows = segment_rows(recorded.map_run_length, changepoints)
+    except PlissInputError as exc:
+        raise PlissInputError(str(exc), source=source) from None
+    return dataclasses.replace(recorded, labels=recorded.labels[rows],
+                               probabilities=recorded.probabilities[rows],
+                               p_label=recorded.p_label[rows])
+
+
+def read_run_by_segments(run: str | os.PathLike) -> Run:
+    """A finished RUN folder read by segments (:func:`run_by_segments`).
+
+    Raises
+    ------
+    PlissInputError
         If the run has no ``posterior.npz`` (it is written when the run completes) or its
         segmentation does not fit the recorded frames.
     """
-    recorded = read_run(run)
     changepoints = read_posterior(run, "changepoints")
     if changepoints is None:
         raise PlissInputError("no MAP segmentation to read the run by: posterior.npz is "
                               "written when a run completes", source=str(Path(run)))
-    try:
-        rows = segment_rows(recorded.map_run_length, changepoints)
-    except PlissInputError as exc:
-        raise PlissInputError(str(exc), source=str(Path(run))) from None
-    return dataclasses.replace(recorded, labels=recorded.labels[rows],
-                               probabilities=recorded.probabilities[rows],
-                               p_label=recorded.p_label[rows])
+    return run_by_segments(read_run(run), changepoints, source=str(Path(run)))
 
 
 def _records(path: Path) -> list[dict]:

@@ -62,14 +62,17 @@ def segment_rows(map_run_length, changepoints) -> np.ndarray:
     run_lengths = run_lengths.astype(np.int64)
     n = len(run_lengths)
     cuts = check_array(changepoints, "changepoints", ndim=1, integral=True).astype(np.int64)
-    if (run_lengths < 0).any() or (run_lengths > np.arange(n)).any():
-        t = int(np.flatnonzero((run_lengths < 0) | (run_lengths > np.arange(n)))[0])
-        raise PlissInputError(f"map_run_length: frame {t} holds {run_lengths[t]}, expected a run "
-                         f"length in [0, {t}] (recorded online; -1 marks one never recorded)")
+    frames = np.arange(n)
+    starts = frames - run_lengths
+    outside = (starts < 0) | (starts > frames)  # a segment starting before 0 or after t
+    if outside.any():
+        t = int(np.flatnonzero(outside)[0])
+        raise PlissInputError(f"map_run_length: frame {t} holds {run_lengths[t]}, expected a "
+                              f"run length in [0, {t}] (recorded online; -1 marks one never "
+                              "recorded)")
     if len(cuts) and (cuts[0] <= 0 or cuts[-1] >= n or (np.diff(cuts) <= 0).any()):
         raise PlissInputError(f"changepoints: expected strictly increasing frames in (0, {n}), "
-                         f"got {cuts.tolist()}")
-    starts = np.arange(n) - run_lengths
+                              f"got {cuts.tolist()}")
     rows = np.empty(n, dtype=np.int64)
     bounds = np.concatenate([[0], cuts, [n]])
     for first, end in itertools.pairwise(bounds):

@@ -41,15 +41,21 @@ MIN_CATEGORIZATION_BY_SEGMENTS = 0.65
 MIN_MAP_ACCURACY_BY_SEGMENTS = 0.58
 
 
+def discovered_drops(run_dir) -> list[str]:
+    """``--drop-label`` arguments for every discovered label of a RUN (the map shows the
+    trained categories)."""
+    return [a for n in read_run(run_dir).label_names if n.startswith("new-")
+            for a in ("--drop-label", n)]
+
+
 @pytest.fixture(scope="module")
 def supervised(homes, model, tmp_path_factory):
     out = tmp_path_factory.mktemp("runs")
     run_dir, map_dir = out / "run", out / "map"
     assert main(["run", str(homes["test"]), "--model", str(model), "--particles", "50",
                  "--replicates", "100", "--forget-new-places", "--out", str(run_dir)]) == 0
-    drops = [a for n in read_run(run_dir).label_names if n.startswith("new-")
-             for a in ("--drop-label", n)]
-    assert main(["map", str(homes["test"]), str(run_dir), "--out", str(map_dir), *drops]) == 0
+    assert main(["map", str(homes["test"]), str(run_dir), "--out", str(map_dir),
+                 *discovered_drops(run_dir)]) == 0
     return run_dir, map_dir
 
 
@@ -95,10 +101,8 @@ def test_e2e_run_read_by_segments(homes, supervised, tmp_path, capsys):
     # The finished run read by its MAP segmentation: every frame labeled from its whole
     # segment, for the evaluation and for the map.
     run_dir, map_dir = supervised[0], tmp_path / "map"
-    drops = [a for n in read_run(run_dir).label_names if n.startswith("new-")
-             for a in ("--drop-label", n)]
     assert main(["map", str(homes["test"]), str(run_dir), "--by-segments", "--out",
-                 str(map_dir), *drops]) == 0
+                 str(map_dir), *discovered_drops(run_dir)]) == 0
     assert json.loads((map_dir / "report.json").read_text())["by_segments"] is True
     capsys.readouterr()
     assert main(["eval", str(homes["test"]), str(run_dir), str(map_dir), "--json"]) == 0
