@@ -24,9 +24,9 @@ For PLISS online the errors on trained frames are split into frames labeled a ne
 frames labeled another trained place, and the new places created are counted with the share
 whose segment, when created, spanned more than one room visit.
 
-Usage: ``python benchmarks/losses.py --preset easy --workdir W [--homes 6]``
+Usage: ``python benchmarks/losses.py --preset easy --workdir W [--homes 6] [--kind sift]``
 (the homes are generated into ``W`` unless already there; about 15 minutes a preset on one
-core).
+core with CENTRIST 3x3, the default kind).
 """
 
 from __future__ import annotations
@@ -42,6 +42,7 @@ import numpy as np
 from pliss.changepoint.polya import dcm_log_pmf_sparse
 from pliss.eval.runs import as_transition_unless
 from pliss.features import extract_histograms
+from pliss.features.registry import KINDS
 from pliss.places import PlaceLabeler
 from pliss.places.models import thin_histograms
 
@@ -174,6 +175,8 @@ def print_tables(results: dict) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--preset", default="easy")
+    parser.add_argument("--kind", default="centrist3", choices=tuple(KINDS),
+                        help="feature kind (default centrist3)")
     parser.add_argument("--homes", type=int, default=6)
     parser.add_argument("--particles", type=int, default=100)
     parser.add_argument("--replicates", type=int, default=300)
@@ -186,7 +189,7 @@ def main() -> None:
         root = Path(args.workdir or tmp)
         homes = [experiments.generate(root, 100 + k, rooms=6, preset=args.preset, size=(320, 240),
                           frame_rate=3.0) for k in range(args.homes)]
-        extractor = experiments.extractor_for("centrist3", homes, args.seed)
+        extractor = experiments.extractor_for(args.kind, homes, args.seed)
         data = []
         for home in homes:
             table = extract_histograms(home, extractor, progress=False)
@@ -194,7 +197,7 @@ def main() -> None:
                          np.array([f"room-{r}" for r in table.room_ids])))
         results = {"recognition": recognition(data, args),
                    "categorization as the paper": categorization(data, args)}
-    print(f"## preset {args.preset}: {len(data)} homes, CENTRIST 3x3\n")
+    print(f"## preset {args.preset}: {len(data)} homes, {KINDS[args.kind].summary}\n")
     print_tables(results)
     print(f"\n({time.perf_counter() - start:.0f} s; {vars(args)})")
 
