@@ -194,6 +194,11 @@ def experiment_categorization(data, kind, args, *, paper_categories=False):
     return tables, outputs
 
 
+def table_cells(table: dict) -> str:
+    """A per-category table as one table cell: ``name value, ...`` in %."""
+    return ", ".join(f"{name} {value:.1f}" for name, value in table.items())
+
+
 def counted_wrong_if_unlabeled(labels, names, truth, mask) -> float:
     """Accuracy over ``mask`` where a cell left unlabeled counts as wrong (the baseline's)."""
     labels = np.where(mask & (labels < 0), len(names), labels)
@@ -324,17 +329,15 @@ def main() -> None:
                     tables, _ = experiment_categorization(data, kind, args,
                                                           paper_categories=True)
                     for reading, table in tables.items():
-                        cells = ", ".join(f"{k} {v:.1f}" for k, v in table.items())
                         print(f"| 3. categorization, the paper's 5 categories + transition "
-                              f"({reading}, per category, %) | {kind} | {cells} | "
+                              f"({reading}, per category, %) | {kind} | {table_cells(table)} | "
                               f"{PAPER_CATEGORIZATION.get(kind, 'n/a')} (average) |")
                 if chosen & {3, 4}:
                     tables, outputs = experiment_categorization(data, kind, args)
                     for reading, table in tables.items():
-                        cells = ", ".join(f"{k} {v:.1f}" for k, v in table.items())
                         print(f"| 3. categorization, 6 categories (corridor trained) + "
-                              f"transition ({reading}, per category, %) | {kind} | {cells} | "
-                              "not in the paper |")
+                              f"transition ({reading}, per category, %) | {kind} | "
+                              f"{table_cells(table)} | not in the paper |")
                 if 4 in chosen and kind == kinds[0]:
                     for reading, runs in outputs.items():
                         for sensor, s in experiment_maps(homes, runs).items():
