@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from pliss.cli._options import add_seed
+
 HELP = "The whole pipeline on small generated homes, ending in a report with figures."
 
 
@@ -12,10 +14,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="output folder (default demo-out)")
     parser.add_argument("--frames", type=int, default=None,
                         help="frames per home (default: one whole tour, about 250-300)")
-    parser.add_argument("--width", type=int, default=160)
-    parser.add_argument("--height", type=int, default=120)
-    parser.add_argument("--particles", type=int, default=50)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--width", type=int, default=160,
+                        help="frame width in pixels (default 160)")
+    parser.add_argument("--height", type=int, default=120,
+                        help="frame height in pixels (default 120)")
+    parser.add_argument("--particles", type=int, default=50, metavar="N",
+                        help="run-length particles of every run (default 50)")
+    add_seed(parser, "the homes, their rendering and the runs")
 
 
 def run(args: argparse.Namespace) -> int:

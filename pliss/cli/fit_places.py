@@ -6,6 +6,7 @@ import argparse
 
 import numpy as np
 
+from pliss.cli._options import add_seed, add_significance
 from pliss.places.histfile import read_histograms
 from pliss.places.models import fit_place_models
 from pliss.places.novelty import calibrate_places
@@ -29,14 +30,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=500,
         help="frames the prior alpha0 is fitted to (drawn at random)",
     )
-    parser.add_argument("--significance", type=float, default=0.01)
+    add_significance(parser)
     parser.add_argument(
         "--replicates",
         type=int,
         default=300,
         help="bootstrap draws per label for the novelty thresholds",
     )
-    parser.add_argument("--seed", type=int, default=0)
+    add_seed(parser)
 
 
 def run(args: argparse.Namespace) -> int:

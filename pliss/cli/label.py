@@ -8,11 +8,12 @@ import json
 
 import numpy as np
 
+from pliss.cli._options import add_labeler_options, add_seed
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path
 from pliss.places.histfile import read_histograms
 from pliss.places.labeler import PlaceLabeler
-from pliss.places.models import DEFAULT_PRIOR_STRENGTH, PlaceModels, learn_prior
+from pliss.places.models import PlaceModels, learn_prior
 
 HELP = "Label places online in a histogram stream (unsupervised without --places)."
 
@@ -20,27 +21,10 @@ HELP = "Label places online in a histogram stream (unsupervised without --places
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("hist", metavar="HIST.npz", help="histograms (T, D)")
     parser.add_argument("--places", metavar="PLACES", help="trained models (pliss fit-places)")
-    parser.add_argument(
-        "--particles",
-        type=int,
-        default=100,
-        metavar="N",
-        help="run-length particles (0: the exact filter)",
-    )
-    parser.add_argument(
-        "--hazard",
-        type=float,
-        default=250.0,
-        metavar="LAMBDA",
-        help="expected place length in frames",
-    )
-    parser.add_argument("--significance", type=float, default=0.01, metavar="A")
-    parser.add_argument("--new-label-prior", type=float, default=0.75, metavar="P")
-    parser.add_argument(
-        "--forget-new-places",
-        action="store_true",
-        help="discard a discovered place when its segment ends",
-    )
+    add_labeler_options(parser)
+    parser.add_argument("--new-label-prior", type=float, default=0.75, metavar="P",
+                        help="p(new | a new label is created); the other labels share the "
+                             "rest (default 0.75, the paper's)")
     parser.add_argument(
         "--prior-sample",
         type=int,
@@ -54,15 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="R",
         help="bootstrap draws when a discovered place is calibrated",
     )
-    parser.add_argument(
-        "--prior-strength",
-        type=float,
-        default=DEFAULT_PRIOR_STRENGTH,
-        metavar="K",
-        help="frames' worth of alpha0 regularising each segment's model (default "
-        f"{DEFAULT_PRIOR_STRENGTH:g}; another value recalibrates the novelty thresholds)",
-    )
-    parser.add_argument("--seed", type=int, default=0)
+    add_seed(parser)
     parser.add_argument(
         "--json",
         action="store_true",

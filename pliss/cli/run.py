@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 
+from pliss.cli._options import add_labeler_options, add_seed
 from pliss.errors import PlissInputError
 from pliss.features import KINDS
 from pliss.io.run import read_run
 from pliss.pipeline.bundle import ModelBundle
 from pliss.pipeline.online import run_sequence
-from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 
 HELP = "Label a Sequence's frames online (change points, places, new places) into a RUN folder."
 
@@ -23,23 +23,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--features", choices=tuple(KINDS), default="centrist3",
                         help="unsupervised without --model: feature kind (codebook-free kinds "
                              "only; default centrist3)")
-    parser.add_argument("--levels", type=int, default=1)
-    parser.add_argument("--particles", type=int, default=100, metavar="N",
-                        help="run-length particles (0: the exact filter; default 100)")
-    parser.add_argument("--hazard", type=float, default=250.0, metavar="LAMBDA",
-                        help="expected place length in frames (default 250)")
-    parser.add_argument("--significance", type=float, default=0.01)
+    parser.add_argument("--levels", type=int, default=1,
+                        help="unsupervised without --model: finest spatial-pyramid level "
+                             "(default 1: two levels)")
+    add_labeler_options(parser)
     parser.add_argument("--replicates", type=int, default=500,
                         help="bootstrap draws calibrating each discovered place (default 500)")
-    parser.add_argument("--forget-new-places", action="store_true",
-                        help="forget a discovered place when its segment ends (categorization)")
-    parser.add_argument("--prior-strength", type=float, default=DEFAULT_PRIOR_STRENGTH,
-                        metavar="K",
-                        help="frames' worth of the prior alpha0 regularising each segment's "
-                             "model: lower finds more changes, and more false ones (default "
-                             f"{DEFAULT_PRIOR_STRENGTH:g}; another value recalibrates the "
-                             "model's novelty thresholds at the start)")
-    parser.add_argument("--seed", type=int, default=0)
+    add_seed(parser)
     parser.add_argument("--resume", action="store_true", help="continue an interrupted RUN")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing RUN")
     parser.add_argument("--out", required=True, metavar="RUN", help="RUN folder")

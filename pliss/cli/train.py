@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from pliss.cli._options import add_seed, add_significance
 from pliss.features import KINDS
 from pliss.pipeline.training import LABEL_BY, train_model
 
@@ -25,13 +26,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="labels: room categories (default) or rooms (place recognition)")
     parser.add_argument("--replicates", type=int, default=300,
                         help="bootstrap draws of the novelty thresholds (default 300)")
-    parser.add_argument("--significance", type=float, default=0.01)
+    add_significance(parser)
     parser.add_argument("--untrained", action="append", default=[], metavar="CATEGORY",
                         help="train no place model on this category's frames (repeatable): "
                              "PLISS finds it as a new place and `pliss eval` scores it as "
                              "transition, as the paper's categorization does with every "
                              "category but five")
-    parser.add_argument("--seed", type=int, default=0)
+    add_seed(parser)
     parser.add_argument("--out", required=True, metavar="MODEL", help="model folder to write")
 
 

@@ -1,0 +1,36 @@
+"""Options several subcommands share, defined once so their names, defaults and help agree."""
+
+from __future__ import annotations
+
+import argparse
+
+from pliss.places.models import DEFAULT_PRIOR_STRENGTH
+
+
+def add_seed(parser: argparse.ArgumentParser, what: str = "the whole run") -> None:
+    parser.add_argument("--seed", type=int, default=0,
+                        help=f"seed of {what} (default 0): the same seed gives the same output")
+
+
+def add_significance(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--significance", type=float, default=0.01, metavar="A",
+                        help="level of the novelty test (default 0.01, the paper's): lower "
+                             "takes fewer known places for new and finds fewer new ones")
+
+
+def add_labeler_options(parser: argparse.ArgumentParser, *, particles: int = 100) -> None:
+    """The online labeler's options (``pliss run``, ``pliss label``)."""
+    parser.add_argument("--particles", type=int, default=particles, metavar="N",
+                        help=f"run-length particles (0: the exact filter; default {particles})")
+    parser.add_argument("--hazard", type=float, default=250.0, metavar="LAMBDA",
+                        help="expected place length in frames (default 250)")
+    add_significance(parser)
+    parser.add_argument("--forget-new-places", action="store_true",
+                        help="forget a discovered place when its segment ends (default: kept, "
+                             "so a revisit gets its label)")
+    parser.add_argument("--prior-strength", type=float, default=DEFAULT_PRIOR_STRENGTH,
+                        metavar="K",
+                        help="frames' worth of the prior alpha0 regularising each segment's "
+                             "model: lower finds more changes, and more false ones (default "
+                             f"{DEFAULT_PRIOR_STRENGTH:g}; another value recalibrates the "
+                             "model's novelty thresholds at the start)")
