@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from pliss.errors import PlissInputError
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 
 
@@ -18,10 +19,21 @@ def add_significance(parser: argparse.ArgumentParser) -> None:
                              "takes fewer known places for new and finds fewer new ones")
 
 
-def add_labeler_options(parser: argparse.ArgumentParser, *, particles: int = 100) -> None:
+def add_particles(parser: argparse.ArgumentParser, default: int = 100) -> None:
+    parser.add_argument("--particles", type=int, default=default, metavar="N",
+                        help=f"run-length particles (0: the exact filter; default {default})")
+
+
+def particle_count(args: argparse.Namespace) -> int | None:
+    """``--particles`` as the filters take it: None (the exact filter) for 0."""
+    if args.particles < 0:
+        raise PlissInputError(f"--particles: expected an integer >= 0, got {args.particles}")
+    return args.particles or None
+
+
+def add_labeler_options(parser: argparse.ArgumentParser) -> None:
     """The online labeler's options (``pliss run``, ``pliss label``)."""
-    parser.add_argument("--particles", type=int, default=particles, metavar="N",
-                        help=f"run-length particles (0: the exact filter; default {particles})")
+    add_particles(parser)
     parser.add_argument("--hazard", type=float, default=250.0, metavar="LAMBDA",
                         help="expected place length in frames (default 250)")
     add_significance(parser)

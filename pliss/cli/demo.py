@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from pliss.cli._options import add_seed
+from pliss.cli._options import add_particles, add_seed, particle_count
 
 HELP = "The whole pipeline on small generated homes, ending in a report with figures."
 
@@ -18,8 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="frame width in pixels (default 160)")
     parser.add_argument("--height", type=int, default=120,
                         help="frame height in pixels (default 120)")
-    parser.add_argument("--particles", type=int, default=50, metavar="N",
-                        help="run-length particles of every run (default 50)")
+    add_particles(parser, default=50)
     add_seed(parser, "the homes, their rendering and the runs")
 
 
@@ -27,6 +26,6 @@ def run(args: argparse.Namespace) -> int:
     from pliss.pipeline.demo import demo
 
     path = demo(args.out, frames=args.frames, width=args.width, height=args.height,
-                particles=args.particles, seed=args.seed)
+                particles=particle_count(args), seed=args.seed)
     print(f"report: {path}")
     return 0

@@ -8,8 +8,7 @@ import json
 
 import numpy as np
 
-from pliss.cli._options import add_labeler_options, add_seed
-from pliss.errors import PlissInputError
+from pliss.cli._options import add_labeler_options, add_seed, particle_count
 from pliss.io.atomic import atomic_path
 from pliss.places.histfile import read_histograms
 from pliss.places.labeler import PlaceLabeler
@@ -48,8 +47,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.particles < 0:
-        raise PlissInputError(f"--particles: expected an integer >= 0, got {args.particles}")
     places = PlaceModels.load(args.places) if args.places else None
     histograms, _ = read_histograms(args.hist, dim=None if places is None else places.dim)
     rng = np.random.default_rng(args.seed)
@@ -61,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         places=places,
         alpha0=alpha0,
         expected_length=args.hazard,
-        n_particles=args.particles or None,
+        n_particles=particle_count(args),
         significance=args.significance,
         new_label_prior=args.new_label_prior,
         keep_new_places=not args.forget_new_places,

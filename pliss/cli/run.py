@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from pliss.cli._options import add_labeler_options, add_seed
+from pliss.cli._options import add_labeler_options, add_seed, particle_count
 from pliss.errors import PlissInputError
 from pliss.features import KINDS
 from pliss.io.run import read_run
@@ -38,12 +38,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.model is None and not args.unsupervised:
         raise PlissInputError("give --model MODEL or --unsupervised")
-    if args.particles < 0:
-        raise PlissInputError(f"--particles: expected an integer >= 0, got {args.particles}")
     bundle = ModelBundle.load(args.model) if args.model else None
     run_sequence(args.sequence, args.out, bundle=bundle, model_path=args.model,
                  unsupervised=args.unsupervised, kind=args.features, levels=args.levels,
-                 particles=args.particles or None, expected_length=args.hazard,
+                 particles=particle_count(args), expected_length=args.hazard,
                  significance=args.significance, replicates=args.replicates, seed=args.seed,
                  keep_new_places=not args.forget_new_places,
                  prior_strength=args.prior_strength, resume=args.resume,

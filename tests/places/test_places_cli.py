@@ -68,3 +68,17 @@ def test_bad_inputs_exit_2(files, tmp_path, capsys):
     assert "cannot read place models" in capsys.readouterr().err
     assert main(["label", str(test), "--places", str(places), "--prior-strength", "-1"]) == 2
     assert "prior_strength: expected a finite number > 0, got -1" in capsys.readouterr().err
+
+
+
+@pytest.mark.parametrize("command", ["label", "run", "demo"])
+def test_negative_particles_exit_2(files, tmp_path, capsys, command):
+    """Every command with ``--particles`` refuses a negative count before any work."""
+    _, _, test = files
+    out = tmp_path / "out"
+    argv = {"label": ["label", str(test), "--output", str(out)],
+            "run": ["run", str(tmp_path), "--unsupervised", "--out", str(out)],
+            "demo": ["demo", "--out", str(out)]}[command]
+    assert main([*argv, "--particles", "-1"]) == 2
+    assert "--particles: expected an integer >= 0, got -1" in capsys.readouterr().err
+    assert not out.exists()
