@@ -25,8 +25,8 @@ frames labeled another trained place, and the new places created are counted wit
 whose segment, when created, spanned more than one room visit.
 
 Usage: ``python benchmarks/losses.py --preset easy --workdir W [--homes 6] [--kind sift]``
-(the homes are generated into ``W`` unless already there; about 15 minutes a preset on one
-core with CENTRIST 3x3, the default kind).
+(the homes are generated into ``W`` unless already there; on one core about 15 minutes a
+preset with CENTRIST 3x3, the default kind, and 20-35 with dense SIFT).
 """
 
 from __future__ import annotations
