@@ -86,10 +86,10 @@ def extractor_for(kind: str, homes: list[Path], seed: int) -> FeatureExtractor:
 
 
 def label_stream(histograms, *, places=None, alpha0=None, particles, replicates, seed, keep,
-                 significance):
+                 significance, min_segment=6):
     labeler = PlaceLabeler(places=places, alpha0=alpha0, n_particles=particles,
                            significance=significance, calibration_replicates=replicates,
-                           keep_new_places=keep, rng=seed)
+                           keep_new_places=keep, min_segment=min_segment, rng=seed)
     results = [labeler.update(h) for h in histograms]
     return np.array([r.label for r in results]), labeler.changepoints(), results
 
@@ -118,7 +118,8 @@ def experiment_unsupervised(data, kind, args) -> dict:
         labels, segmentation, results = label_stream(h, alpha0=alpha0, particles=args.particles,
                                               replicates=args.replicates, seed=args.seed,
                                               keep=args.keep_new_places,
-                                              significance=args.significance)
+                                              significance=args.significance,
+                                              min_segment=args.min_segment)
         match = match_changepoints(category_changes(categories), segmentation, margin=20)
         totals += (match.correct, match.false_positive, match.false_negative)
         matching = hungarian_matching(rooms, labels)
@@ -142,7 +143,8 @@ def experiment_recognition(data, kind, args) -> tuple[float, float]:
                          significance=args.significance)
         labels, segmentation, results = label_stream(
             h[~train], places=places, particles=args.particles, replicates=args.replicates,
-            seed=args.seed, keep=args.keep_new_places, significance=args.significance)
+            seed=args.seed, keep=args.keep_new_places, significance=args.significance,
+            min_segment=args.min_segment)
         keep, tested = tuple(places.names), (~train).sum()
         read = by_segments(labels, segmentation, results)
         correct += hungarian_matching(rooms[~train], labels, keep=keep).accuracy * tested
@@ -169,7 +171,8 @@ def experiment_categorization(data, kind, args, *, paper_categories=False):
                          significance=args.significance)
         labels, segmentation, results = label_stream(
             h, places=places, particles=args.particles, replicates=args.replicates,
-            seed=args.seed, keep=args.keep_new_places, significance=args.significance)
+            seed=args.seed, keep=args.keep_new_places, significance=args.significance,
+            min_segment=args.min_segment)
         known = list(places.names)
         distributions = np.array([r.distribution[:len(known)] for r in results])
         read = {"online": (labels, distributions),
@@ -282,6 +285,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--significance", type=float, default=0.01,
                         help="level of the novelty test (default 0.01)")
+    parser.add_argument("--min-segment", type=int, default=6,
+                        help="frames a segment needs before the novelty test (default 6)")
     parser.add_argument("--forget-new-places", dest="keep_new_places", action="store_false",
                         help="forget discovered places at their segment's end (default: kept, "
                              "so a revisit gets the same label, as in the paper)")
