@@ -45,6 +45,7 @@ from pliss.io.sequence import Sequence
 from pliss.maps.baseline import trajectory_baseline
 from pliss.maps.label_map import grid_accuracy, label_map
 from pliss.places import PlaceLabeler, fit_place_models, learn_prior
+from pliss.places.labeler import DEFAULT_MIN_SEGMENT
 from pliss.places.novelty import calibrate_places
 from pliss.places.segments import segment_rows
 
@@ -86,7 +87,7 @@ def extractor_for(kind: str, homes: list[Path], seed: int) -> FeatureExtractor:
 
 
 def label_stream(histograms, *, places=None, alpha0=None, particles, replicates, seed, keep,
-                 significance, min_segment=6):
+                 significance, min_segment=DEFAULT_MIN_SEGMENT):
     labeler = PlaceLabeler(places=places, alpha0=alpha0, n_particles=particles,
                            significance=significance, calibration_replicates=replicates,
                            keep_new_places=keep, min_segment=min_segment, rng=seed)
@@ -285,8 +286,9 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--significance", type=float, default=0.01,
                         help="level of the novelty test (default 0.01)")
-    parser.add_argument("--min-segment", type=int, default=6,
-                        help="frames a segment needs before the novelty test (default 6)")
+    parser.add_argument("--min-segment", type=int, default=DEFAULT_MIN_SEGMENT,
+                        help="frames a segment needs before the novelty test (default "
+                             f"{DEFAULT_MIN_SEGMENT})")
     parser.add_argument("--forget-new-places", dest="keep_new_places", action="store_false",
                         help="forget discovered places at their segment's end (default: kept, "
                              "so a revisit gets the same label, as in the paper)")

@@ -41,8 +41,7 @@ import numpy as np
 
 from pliss.changepoint.polya import dcm_log_pmf_sparse
 from pliss.eval.runs import as_transition_unless
-from pliss.features import extract_histograms
-from pliss.features.registry import KINDS
+from pliss.features import KINDS, extract_histograms
 from pliss.places import PlaceLabeler
 from pliss.places.models import thin_histograms
 

@@ -47,6 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    n_particles = particle_count(args)
     places = PlaceModels.load(args.places) if args.places else None
     histograms, _ = read_histograms(args.hist, dim=None if places is None else places.dim)
     rng = np.random.default_rng(args.seed)
@@ -58,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
         places=places,
         alpha0=alpha0,
         expected_length=args.hazard,
-        n_particles=particle_count(args),
+        n_particles=n_particles,
         significance=args.significance,
         new_label_prior=args.new_label_prior,
         keep_new_places=not args.forget_new_places,

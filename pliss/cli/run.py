@@ -36,12 +36,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    particles = particle_count(args)
     if args.model is None and not args.unsupervised:
         raise PlissInputError("give --model MODEL or --unsupervised")
     bundle = ModelBundle.load(args.model) if args.model else None
     run_sequence(args.sequence, args.out, bundle=bundle, model_path=args.model,
                  unsupervised=args.unsupervised, kind=args.features, levels=args.levels,
-                 particles=particle_count(args), expected_length=args.hazard,
+                 particles=particles, expected_length=args.hazard,
                  significance=args.significance, replicates=args.replicates, seed=args.seed,
                  keep_new_places=not args.forget_new_places,
                  prior_strength=args.prior_strength, resume=args.resume,

@@ -44,6 +44,9 @@ from pliss.places.models import (
 from pliss.places.novelty import DEFAULT_LENGTHS, Calibration, calibrate, statistic
 from pliss.places.observation import PlaceObservationModel
 
+DEFAULT_MIN_SEGMENT = 6
+"""Frames a segment needs before the novelty test, and the recent frames it also tests."""
+
 
 @dataclass(frozen=True)
 class FrameResult:
@@ -152,7 +155,7 @@ class PlaceLabeler:
         n_particles: int | None = 100,
         significance: float = 0.01,
         new_label_prior: float = 0.75,
-        min_segment: int = 6,
+        min_segment: int = DEFAULT_MIN_SEGMENT,
         keep_new_places: bool = True,
         frame_total: int | None = None,
         calibration_replicates: int = 500,
