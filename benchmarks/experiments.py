@@ -101,8 +101,8 @@ def by_segments(values: np.ndarray, changepoints, results) -> np.ndarray:
     return values[segment_rows([r.map_run_length for r in results], changepoints)]
 
 
-def trained(histograms, labels, *, replicates, seed, significance):
-    places = fit_place_models(histograms, labels, rng=seed)
+def trained(histograms, labels, *, replicates, seed, significance, groups=None):
+    places = fit_place_models(histograms, labels, groups=groups, rng=seed)
     return calibrate_places(places, significance=significance, replicates=replicates, rng=seed)
 
 
@@ -168,8 +168,9 @@ def experiment_categorization(data, kind, args, *, paper_categories=False):
         rest = [d for j, d in enumerate(data) if j != k]
         train_h = np.concatenate([d[0][::3] for d in rest])
         train_c = np.concatenate([d[1][::3] for d in rest])
+        homes = np.concatenate([np.full(len(d[0][::3]), j) for j, d in enumerate(rest)])
         places = trained(train_h, train_c, replicates=args.replicates, seed=args.seed,
-                         significance=args.significance)
+                         significance=args.significance, groups=homes)
         labels, segmentation, results = label_stream(
             h, places=places, particles=args.particles, replicates=args.replicates,
             seed=args.seed, keep=args.keep_new_places, significance=args.significance,

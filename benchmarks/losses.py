@@ -74,10 +74,11 @@ def segment_labels(log_likelihoods: np.ndarray, segment_ids: np.ndarray, *, caus
     return out
 
 
-def one_test(train_h, train_t, test_h, test_t, test_rooms, args) -> dict:
-    """Counts of correct frames per labeling for one trained model set and one test stream."""
+def one_test(train_h, train_t, test_h, test_t, test_rooms, args, groups=None) -> dict:
+    """Counts of correct frames per labeling for one trained model set and one test stream
+    (``groups``: the home of each training frame)."""
     places = experiments.trained(train_h, train_t, replicates=args.replicates, seed=args.seed,
-                     significance=args.significance)
+                                 significance=args.significance, groups=groups)
     names = np.array(places.names)
     known = np.isin(test_t, names)
     thinned = thin_histograms(test_h, places.max_total, args.seed)
@@ -142,8 +143,9 @@ def categorization(data, args) -> dict:
         rest = [d for j, d in enumerate(data) if j != k]
         train_h = np.concatenate([d[0][::3] for d in rest])
         train_t = as_transition_unless(np.concatenate([d[1][::3] for d in rest]), paper)
+        homes = np.concatenate([np.full(len(d[0][::3]), j) for j, d in enumerate(rest)])
         add(total, one_test(train_h, train_t, histograms,
-                            as_transition_unless(categories, paper), rooms, args))
+                            as_transition_unless(categories, paper), rooms, args, groups=homes))
     return total
 
 

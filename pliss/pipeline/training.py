@@ -176,7 +176,8 @@ def train_model(
         raise PlissInputError(f"--untrained: {absent} label no training frame; the labels are "
                               f"{sorted(set(labels))}")
     labels = np.where(np.isin(labels, list(untrained)), TRANSITION, labels)
-    places = fit_place_models(histograms, labels, rng=rng)
+    sources = np.repeat(np.arange(len(parts)), [len(part.indices) for part in parts])
+    places = fit_place_models(histograms, labels, groups=sources, rng=rng)
     places = calibrate_places(places, significance=significance,
                               replicates=replicates, rng=rng)
     meta = {

@@ -197,6 +197,9 @@ class PlaceLabeler:
         )
         self._calibrations: list[Calibration | None] = []
         self._train_counts: list[int | None] = []
+        # Every label's null shares the trained models' view concentration; unsupervised, none
+        # is known and a segment's frames are taken as independent.
+        self.view_concentration = None if places is None else places.view_concentration
         if places is not None:
             self._calibrations = self._known_calibrations(places)
             self._train_counts = (
@@ -293,6 +296,7 @@ class PlaceLabeler:
                 significance=self.significance,
                 replicates=self.calibration_replicates,
                 training_frames=self._train_counts[label],
+                view_concentration=self.view_concentration,
                 rng=self.rng,
             )
         return self._calibrations[label]
@@ -307,6 +311,7 @@ class PlaceLabeler:
                 total=self.frame_total,
                 significance=self.significance,
                 replicates=self.calibration_replicates,
+                view_concentration=self.view_concentration,
                 rng=self.rng,
             )
         return self._default

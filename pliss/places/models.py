@@ -11,8 +11,9 @@ and ``threshold_lengths`` (M,) int (the calibrated novelty thresholds,
 :mod:`pliss.places.novelty`), ``significance`` float, ``threshold_prior_strength`` float
 (the segment estimator's regularisation the thresholds hold for; absent in older files),
 ``frame_total`` float (typical counts per
-histogram), ``train_counts`` (L,) int (training histograms per label), and ``meta`` (a JSON
-string of free-form provenance).
+histogram), ``train_counts`` (L,) int (training histograms per label),
+``view_concentration`` float (how alike consecutive frames of one label are; absent when
+unknown) and ``meta`` (a JSON string of free-form provenance).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass, field, replace
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +40,8 @@ DEFAULT_PRIOR_STRENGTH = 50.0
 """Frames' worth of ``alpha0`` regularising a segment's online DCM parameter (the labeler's
 default, and the estimator the stored novelty thresholds are calibrated for)."""
 ALPHA_FLOOR = 1e-3  # words a label never showed keep a little mass
+DEFAULT_VIEW_WINDOW = 8
+"""Consecutive training frames of one label that :func:`estimate_view_concentration` fits."""
 
 
 @dataclass(frozen=True)
@@ -66,6 +70,10 @@ class PlaceModels:
         Typical number of features per histogram (used by calibration).
     train_counts : (L,) int, optional
         Histograms each label was fitted to (used by calibration).
+    view_concentration : float, optional
+        DCM precision of a few consecutive training frames of one label
+        (:func:`estimate_view_concentration`): the novelty test's bootstrap segments share a
+        view this alike (:mod:`pliss.places.novelty`). None: frames are taken as independent.
     max_total : int or None
         Histograms were thinned to at most this many counts (:func:`thin_histograms`); the
         labeler thins its input the same way.
@@ -82,6 +90,7 @@ class PlaceModels:
     threshold_prior_strength: float | None = None
     frame_total: float = 0.0
     train_counts: np.ndarray | None = None
+    view_concentration: float | None = None
     max_total: int | None = DEFAULT_MAX_TOTAL
     meta: dict = field(default_factory=dict)
 
@@ -126,6 +135,8 @@ class PlaceModels:
         arrays["max_total"] = np.array(-1 if self.max_total is None else self.max_total)
         if self.train_counts is not None:
             arrays["train_counts"] = np.asarray(self.train_counts, dtype=np.int64)
+        if self.view_concentration is not None:
+            arrays["view_concentration"] = np.array(self.view_concentration)
         if self.thresholds is not None:
             arrays["thresholds"] = self.thresholds
             arrays["threshold_lengths"] = self.threshold_lengths
@@ -176,9 +187,20 @@ class PlaceModels:
                                       if "threshold_prior_strength" in fields else None),
             frame_total=float(fields.get("frame_total", 0.0)),
             train_counts=fields.get("train_counts"),
+            view_concentration=_positive_or_none(fields, "view_concentration", path),
             max_total=(None if int(fields.get("max_total", -1)) < 0 else int(fields["max_total"])),
             meta=meta,
         )
+
+
+def _positive_or_none(fields: dict, key: str, path: Path) -> float | None:
+    if key not in fields:
+        return None
+    value = float(fields[key])
+    if not value > 0:
+        raise PlissInputError(f"field {key!r}: expected a value > 0, got {value}",
+                              source=str(path))
+    return value
 
 
 def thin_histograms(histograms: np.ndarray, max_total: int | None, rng=0) -> np.ndarray:
@@ -254,10 +276,62 @@ def learn_prior(
     return np.maximum(fit.alpha, ALPHA_FLOOR)
 
 
+def estimate_view_concentration(
+    histograms, labels, *, groups=None, window: int = DEFAULT_VIEW_WINDOW
+) -> float | None:
+    """How alike consecutive frames of one label are: the median DCM precision of windows.
+
+    The frames are split into runs of one label (and one ``group``, e.g. the Sequence they
+    come from), each run into windows of ``window`` consecutive frames, and a DCM is fitted
+    to each window by maximum likelihood; frames of one visit share a view, so a window's
+    precision is far above that of its label's model, fitted to all its views.
+
+    Parameters
+    ----------
+    histograms : (T, D) int
+        In time order (frames of a Sequence, or every k-th of them).
+    labels : (T,) str
+        Frames labeled ``transition`` or empty are left out.
+    groups : (T,), optional
+        Runs never cross a change of group.
+    window : int
+        Frames per window.
+
+    Returns
+    -------
+    float or None
+        None when no run holds ``window`` frames.
+    """
+    labels = np.asarray(labels).astype(str)
+    change = labels[1:] != labels[:-1]
+    if groups is not None:
+        groups = np.asarray(groups)
+        if groups.shape != labels.shape:
+            raise PlissInputError(f"groups: expected {labels.shape[0]} values (one per "
+                                  f"histogram), got {groups.shape[0] if groups.ndim else 0}")
+        change |= groups[1:] != groups[:-1]
+    starts = np.flatnonzero(np.r_[True, change, True])
+    precisions = []
+    for start, end in pairwise(starts):
+        if labels[start] in EXCLUDED_LABELS:
+            continue
+        for first in range(start, end - window + 1, window):
+            fit = fit_alpha(
+                PolyaStatistics.from_histograms(histograms[first:first + window]),
+                method="newton",
+                tol=1e-6,
+                max_iter=200,
+                floor=ALPHA_FLOOR,
+            )
+            precisions.append(fit.alpha.sum())
+    return float(np.median(precisions)) if precisions else None
+
+
 def fit_place_models(
     histograms,
     labels,
     *,
+    groups=None,
     prior_sample: int = 500,
     include: tuple[str, ...] | None = None,
     method: str = "newton",
@@ -272,6 +346,10 @@ def fit_place_models(
     histograms : (T, D) int
     labels : (T,) str
         Frames labeled ``transition`` or empty are left out unless ``include`` names them.
+    groups : (T,), optional
+        Where the frames come from (e.g. one id per Sequence): runs of consecutive frames of
+        one label, which give the models' ``view_concentration``, do not cross a change of
+        group. The histograms are taken in time order.
     prior_sample : int
         The prior is fitted to this many frames drawn at random (all when fewer).
     include : tuple of str, optional
@@ -318,5 +396,6 @@ def fit_place_models(
         alpha0=alpha0,
         frame_total=float(np.median(histograms.sum(axis=1))),
         train_counts=np.array(counts, dtype=np.int64),
+        view_concentration=estimate_view_concentration(histograms, labels, groups=groups),
         max_total=max_total,
     )

@@ -28,6 +28,21 @@ interpolated linearly. Segments are tested only while their length lies within t
 range (``lengths[-1]`` frames): novelty is decided early in a segment, as a robot decides on
 entering a room. The false-rejection rate on fresh draws then matches the significance
 (tested).
+
+Frames of one segment share a view
+----------------------------------
+A place model spreads over every view of its room, but the frames of one segment show one
+view: consecutive frames are far more alike than two frames drawn from the model. A segment's
+own estimate fits them correspondingly better than the room's model does, and a null whose
+frames are independent draws from the model rejects real visits of known rooms many times
+more often than ``significance`` (dense SIFT, ``benchmarks/RESULTS.md``). With a
+``view_concentration`` ``c`` (the DCM precision of a few consecutive training frames of one
+label, :func:`pliss.places.models.estimate_view_concentration`), each bootstrap segment draws
+its view as the model draws one frame's word proportions, ``theta ~ Dir(alpha)``, and its
+frames from ``DCM(c theta)``: around their view they scatter as consecutive training frames
+do. One frame then varies a little more than the model says (by the scatter ``1 / c`` on top
+of the model's ``1 / sum(alpha)``); measured on rendered homes, this null keeps the test's
+false alarms on known rooms near its level where independent draws did not.
 """
 
 from __future__ import annotations
@@ -46,10 +61,25 @@ DEFAULT_LENGTHS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)
 
 
 def simulate_dcm(alpha: np.ndarray, n_docs: int, total: int, rng: np.random.Generator):
-    """``(n_docs, W)`` histograms of ``total`` counts each drawn from ``DCM(alpha)``."""
-    theta = rng.gamma(alpha[None, :].repeat(n_docs, axis=0))
+    """``(n_docs, W)`` histograms of ``total`` counts each drawn from ``DCM(alpha)``;
+    ``alpha`` is ``(W,)`` (shared) or ``(n_docs, W)`` (one per histogram)."""
+    theta = rng.gamma(np.broadcast_to(alpha, (n_docs, alpha.shape[-1])))
     theta /= theta.sum(axis=1, keepdims=True)
     return np.vstack([rng.multinomial(total, p) for p in theta])
+
+
+def segment_parameters(
+    alpha: np.ndarray, n_segments: int, view_concentration: float | None, rng
+) -> np.ndarray:
+    """``(n_segments, W)``: the DCM parameter of each bootstrap segment's frames, ``c theta``
+    with one view ``theta ~ Dir(alpha)`` per segment (module docstring); ``alpha`` itself
+    when ``view_concentration`` is None (independent frames)."""
+    if view_concentration is None:
+        return np.broadcast_to(alpha, (n_segments, alpha.shape[0]))
+    theta = rng.gamma(np.broadcast_to(alpha, (n_segments, alpha.shape[0])))
+    theta /= theta.sum(axis=1, keepdims=True)
+    # The floor keeps words a view lacks drawable (a zero gamma shape is not).
+    return np.maximum(view_concentration * theta, 1e-6)
 
 
 def null_statistics(
@@ -61,12 +91,15 @@ def null_statistics(
     replicates: int = 500,
     training_frames: int | None = None,
     refits: int = 40,
+    view_concentration: float | None = None,
     rng=None,
 ) -> np.ndarray:
-    """Draws of the statistic under the null ``segment ~ DCM(alpha)``.
+    """Draws of the statistic under the null: the segment's frames come from place ``alpha``.
 
     With ``training_frames``, each segment is tested against a model re-fitted to that many
-    fresh histograms from ``alpha`` (``refits`` distinct fits), as the real test is.
+    fresh histograms from ``alpha`` (``refits`` distinct fits), as the real test is. With
+    ``view_concentration``, a segment's frames share one view (module docstring); without,
+    they are independent draws from ``DCM(alpha)``.
 
     Returns
     -------
@@ -102,11 +135,12 @@ def null_statistics(
         tested = fits[np.arange(replicates) % refits]
     else:
         tested = alpha
+    frames = segment_parameters(alpha, replicates, view_concentration, rng)
     state = model.take(model.prior_state(), np.zeros(replicates, dtype=np.int64))
     out = np.empty((replicates, len(lengths)))
     column = 0
     for frame in range(1, lengths[-1] + 1):
-        state = model.update(state, simulate_dcm(alpha, replicates, total, rng))
+        state = model.update(state, simulate_dcm(frames, replicates, total, rng))
         if frame == lengths[column]:
             own = model.segment_log_likelihoods(state, state["alpha"])
             out[:, column] = 2.0 * (own - model.segment_log_likelihoods(state, tested))
@@ -158,6 +192,7 @@ def calibrate(
     lengths=DEFAULT_LENGTHS,
     replicates: int = 500,
     training_frames: int | None = None,
+    view_concentration: float | None = None,
     rng=None,
 ) -> Calibration:
     """Bootstrap thresholds of the novelty test for place model ``alpha`` (module docstring)."""
@@ -168,6 +203,7 @@ def calibrate(
         lengths=lengths,
         replicates=replicates,
         training_frames=training_frames,
+        view_concentration=view_concentration,
         rng=rng,
     )
     return Calibration(
@@ -192,7 +228,8 @@ def calibrate_places(
 
     ``model`` is the segment estimator the labeler will run (its ``prior_strength`` is stored
     with the thresholds); by default the labeler's default one,
-    ``DCMModel(alpha0=places.alpha0, prior_strength=DEFAULT_PRIOR_STRENGTH)``.
+    ``DCMModel(alpha0=places.alpha0, prior_strength=DEFAULT_PRIOR_STRENGTH)``. Segments
+    share a view with the models' ``view_concentration`` (None: independent frames).
     """
     rng = as_generator(rng)
     if model is None:
@@ -210,6 +247,7 @@ def calibrate_places(
                 lengths=lengths,
                 replicates=replicates,
                 training_frames=frames,
+                view_concentration=places.view_concentration,
                 rng=rng,
             ).thresholds
         )

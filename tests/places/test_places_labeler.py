@@ -124,8 +124,10 @@ def test_a_segment_run_past_a_change_into_a_known_place_makes_no_new_place(world
     assert not recent_rejected(("unseen-0", 3), ("place-1", window))  # the window holds the last
     assert recent_rejected(("unseen-0", window))
     assert recent_rejected(("place-1", 3), ("unseen-1", window))
-    # A segment no longer than the window was tested whole already.
+    # A segment no longer than the window was tested whole already: even frames of a known
+    # place pass this check (the whole segment's test decided).
     labeler = PlaceLabeler(places=places, rng=0)
+    labeler._recent.extend(sample_histograms(stream.alphas["place-0"], window, 400, rng))
     assert labeler._recent_frames_rejected(window)
 
 
