@@ -3,7 +3,9 @@
 Places are DCMs over ``dim`` words: each place's word distribution mixes a distribution shared
 by the whole world with one of its own (so places overlap, as real rooms do), and its precision
 sets how much frames of one place vary. A tour visits places for random dwell times, revisits
-trained places, and enters places no model was trained on.
+trained places, and enters places no model was trained on. With a ``view_concentration``, the
+frames of one visit share a view, as a camera's consecutive frames do: the visit draws its
+word proportions ``theta ~ Dir(alpha)`` once and its frames from ``DCM(c theta)``.
 """
 
 from __future__ import annotations
@@ -52,8 +54,14 @@ def place_alphas(
     return alphas, world
 
 
-def sample_histograms(alpha: np.ndarray, n: int, total: int, rng) -> np.ndarray:
-    """``(n, D)`` histograms of ``total`` counts from ``DCM(alpha)``."""
+def sample_histograms(
+    alpha: np.ndarray, n: int, total: int, rng, view_concentration: float | None = None
+) -> np.ndarray:
+    """``(n, D)`` histograms of ``total`` counts from ``DCM(alpha)``; with
+    ``view_concentration``, ``n`` frames of one visit (module docstring)."""
+    if view_concentration is not None:
+        view = rng.dirichlet(alpha)
+        alpha = np.maximum(view_concentration * view, 1e-6)
     theta = rng.gamma(np.broadcast_to(alpha, (n, alpha.shape[0])))
     theta /= theta.sum(axis=1, keepdims=True)
     return np.vstack([rng.multinomial(total, p) for p in theta]).astype(np.int64)
@@ -69,12 +77,14 @@ def make_place_stream(
     dwell=(60, 200),
     precision: float = 400.0,
     sharing: float = 0.5,
+    view_concentration: float | None = None,
     rng=None,
 ) -> PlaceStream:
     """A tour over ``n_known`` trained and ``n_unseen`` unseen places.
 
     Every unseen place is visited once, after every trained place has been visited; trained
-    places are revisited. Consecutive visits are to different places.
+    places are revisited. Consecutive visits are to different places. With
+    ``view_concentration``, each visit's frames share a view (module docstring).
     """
     rng = as_generator(rng)
     if n_known < 2 or n_visits < n_known + n_unseen:
@@ -103,7 +113,7 @@ def make_place_stream(
     lengths = rng.integers(dwell[0], dwell[1] + 1, len(order))
     histograms = np.vstack(
         [
-            sample_histograms(alphas[name], int(m), frame_total, rng)
+            sample_histograms(alphas[name], int(m), frame_total, rng, view_concentration)
             for name, m in zip(order, lengths, strict=True)
         ]
     )
@@ -112,13 +122,26 @@ def make_place_stream(
 
 
 def training_set(
-    stream: PlaceStream, *, per_place: int = 100, frame_total: int | None = None, rng=None
+    stream: PlaceStream,
+    *,
+    per_place: int = 100,
+    frame_total: int | None = None,
+    view_concentration: float | None = None,
+    visit_frames: int = 20,
+    rng=None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Fresh labeled histograms of the trained places (``place-k``) of ``stream``."""
+    """Fresh labeled histograms of the trained places (``place-k``) of ``stream``, in time
+    order; with ``view_concentration``, in visits of ``visit_frames`` frames sharing a view."""
     rng = as_generator(rng)
     total = frame_total or int(np.median(stream.histograms.sum(axis=1)))
     names = [n for n in stream.alphas if n.startswith("place-")]
+    visit = per_place if view_concentration is None else visit_frames
     histograms = np.vstack(
-        [sample_histograms(stream.alphas[n], per_place, total, rng) for n in names]
+        [
+            sample_histograms(stream.alphas[n], min(visit, per_place - first), total, rng,
+                              view_concentration)
+            for n in names
+            for first in range(0, per_place, visit)
+        ]
     )
     return histograms, np.repeat(np.array(names, dtype=str), per_place)

@@ -1,5 +1,7 @@
 """PLISS online on synthetic streams: change points, labels, new places, unsupervised mode."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -145,3 +147,18 @@ def test_few_new_places_when_known_places_follow_each_other(world):
                                    rng=1), frames)
         created += sum(r.new_place for r in results)
     assert created <= 1
+
+
+def test_the_labeler_calibrates_for_the_models_view_concentration(world):
+    """Known, discovered and default calibrations all draw segments sharing the models' view
+    (higher thresholds than independent frames give); unsupervised there is none."""
+    _, places, _ = world
+    bare = replace(places, thresholds=None)
+    shared = PlaceLabeler(places=replace(bare, view_concentration=1000.0),
+                          calibration_replicates=300, rng=0)
+    independent = PlaceLabeler(places=replace(bare, view_concentration=None),
+                               calibration_replicates=300, rng=0)
+    assert shared.view_concentration == 1000.0 and independent.view_concentration is None
+    for make in (lambda lab: lab._calibration(0), lambda lab: lab._default_calibration()):
+        assert np.all(make(shared).thresholds[1:] > make(independent).thresholds[1:])
+    assert PlaceLabeler(alpha0=places.alpha0, rng=0).view_concentration is None

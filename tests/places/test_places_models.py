@@ -1,5 +1,7 @@
 """Place models: fitting, the file format, and the calibrated novelty test."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -7,8 +9,13 @@ from pliss.changepoint import DCMModel
 from pliss.errors import PlissInputError
 from pliss.places import PlaceModels, fit_place_models
 from pliss.places.labeler import PlaceLabeler
-from pliss.places.models import DEFAULT_PRIOR_STRENGTH, thin_histograms
+from pliss.places.models import (
+    DEFAULT_PRIOR_STRENGTH,
+    estimate_view_concentration,
+    thin_histograms,
+)
 from pliss.places.novelty import calibrate, null_statistics
+from pliss.places.synthetic import sample_histograms
 
 
 def test_fit_recovers_place_parameters(world):
@@ -127,3 +134,65 @@ def test_stored_thresholds_hold_for_the_labelers_estimator(world):
                                                rng=0)._calibrations)
     assert all(c is None for c in PlaceLabeler(places=places, significance=0.05,
                                                rng=0)._calibrations)
+
+
+def _visits(alpha, concentration, n_visits, frames, rng):
+    return np.vstack([sample_histograms(alpha, frames, 400, rng, concentration)
+                      for _ in range(n_visits)])
+
+
+def test_view_concentration_is_estimated_from_consecutive_frames(world):
+    """Frames of one visit sharing a view give a window precision far above the place
+    model's; independent frames give about the model's precision. Fitted to 8 frames, the
+    maximum-likelihood precision runs high (about 1.4-1.9 times the truth here)."""
+    stream, places, (histograms, labels) = world
+    rng = np.random.default_rng(3)
+    alpha = stream.alphas["place-0"]
+    visits = _visits(alpha, 1000.0, 10, 16, rng)
+    names = np.array(["a"] * len(visits))
+    assert 1000.0 < estimate_view_concentration(visits, names) < 2500.0
+    assert 1000.0 < fit_place_models(visits, names, rng=0).view_concentration < 2500.0
+    # Independent frames: windows vary as the place does (precision 200 here).
+    assert 120.0 < estimate_view_concentration(histograms, labels) < 330.0
+    assert places.view_concentration == estimate_view_concentration(histograms, labels)
+    # Runs break at a label or group change, transition frames are skipped, and too short
+    # runs give no estimate.
+    short = np.array(["a", "b"] * 40)
+    assert estimate_view_concentration(visits[:80], short) is None
+    assert estimate_view_concentration(visits[:80], np.array(["transition"] * 80)) is None
+    assert estimate_view_concentration(visits[:80], names[:80], groups=np.arange(80)) is None
+    with pytest.raises(PlissInputError, match="groups: expected 80"):
+        estimate_view_concentration(visits[:80], names[:80], groups=np.arange(3))
+
+
+def test_a_null_whose_frames_share_a_view_keeps_the_level_on_such_segments(world):
+    """Segments whose frames share a view are rejected at about the significance by
+    thresholds calibrated for them, and many times more often by thresholds calibrated on
+    independent frames (the failure the shared-view null mends)."""
+    _, places, _ = world
+    alpha = places.alphas[0]
+    model = DCMModel(alpha0=places.alpha0)
+    shared = calibrate(alpha, model, total=400, replicates=1500, view_concentration=1000.0,
+                       rng=1)
+    independent = calibrate(alpha, model, total=400, replicates=1500, rng=1)
+    fresh = null_statistics(alpha, model, total=400, replicates=2500, view_concentration=1000.0,
+                            rng=2)
+    rates = (fresh > shared.thresholds).mean(axis=0)
+    assert np.all((rates >= 0.004) & (rates <= 0.02)), rates
+    # One frame is one view either way; from two frames on, the shared view shows.
+    assert (fresh > independent.thresholds).mean(axis=0)[1:].min() > 0.5
+    assert np.all(shared.thresholds > independent.thresholds)
+
+
+def test_view_concentration_round_trips_and_is_checked(tmp_path, world):
+    _, places, _ = world
+    path = tmp_path / "places.npz"
+    replace(places, view_concentration=812.5).save(path)
+    assert PlaceModels.load(path).view_concentration == 812.5
+    replace(places, view_concentration=None).save(path)
+    assert PlaceModels.load(path).view_concentration is None
+    with np.load(path) as data:
+        fields = dict(data)
+    np.savez(tmp_path / "bad.npz", **fields, view_concentration=np.array(-2.0))
+    with pytest.raises(PlissInputError, match=r"view_concentration.*expected a value > 0"):
+        PlaceModels.load(tmp_path / "bad.npz")
