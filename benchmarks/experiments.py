@@ -87,10 +87,11 @@ def extractor_for(kind: str, homes: list[Path], seed: int) -> FeatureExtractor:
 
 
 def label_stream(histograms, *, places=None, alpha0=None, particles, replicates, seed, keep,
-                 significance, min_segment=DEFAULT_MIN_SEGMENT):
+                 significance, min_segment=DEFAULT_MIN_SEGMENT, shared_views=False):
     labeler = PlaceLabeler(places=places, alpha0=alpha0, n_particles=particles,
                            significance=significance, calibration_replicates=replicates,
-                           keep_new_places=keep, min_segment=min_segment, rng=seed)
+                           keep_new_places=keep, min_segment=min_segment,
+                           shared_views=shared_views, rng=seed)
     results = [labeler.update(h) for h in histograms]
     return np.array([r.label for r in results]), labeler.changepoints(), results
 
@@ -145,7 +146,7 @@ def experiment_recognition(data, kind, args) -> tuple[float, float]:
         labels, segmentation, results = label_stream(
             h[~train], places=places, particles=args.particles, replicates=args.replicates,
             seed=args.seed, keep=args.keep_new_places, significance=args.significance,
-            min_segment=args.min_segment)
+            min_segment=args.min_segment, shared_views=args.shared_views)
         keep, tested = tuple(places.names), (~train).sum()
         read = by_segments(labels, segmentation, results)
         correct += hungarian_matching(rooms[~train], labels, keep=keep).accuracy * tested
@@ -174,7 +175,7 @@ def experiment_categorization(data, kind, args, *, paper_categories=False):
         labels, segmentation, results = label_stream(
             h, places=places, particles=args.particles, replicates=args.replicates,
             seed=args.seed, keep=args.keep_new_places, significance=args.significance,
-            min_segment=args.min_segment)
+            min_segment=args.min_segment, shared_views=args.shared_views)
         known = list(places.names)
         distributions = np.array([r.distribution[:len(known)] for r in results])
         read = {"online": (labels, distributions),
@@ -290,6 +291,9 @@ def main() -> None:
     parser.add_argument("--min-segment", type=int, default=DEFAULT_MIN_SEGMENT,
                         help="frames a segment needs before the novelty test (default "
                              f"{DEFAULT_MIN_SEGMENT})")
+    parser.add_argument("--shared-views", action="store_true",
+                        help="novelty test calibrated for segments whose frames share a view "
+                             "(experiments 2-4; PlaceLabeler(shared_views=True))")
     parser.add_argument("--forget-new-places", dest="keep_new_places", action="store_false",
                         help="forget discovered places at their segment's end (default: kept, "
                              "so a revisit gets the same label, as in the paper)")

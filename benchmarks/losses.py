@@ -95,7 +95,7 @@ def one_test(train_h, train_t, test_h, test_t, test_rooms, args, groups=None) ->
                                                          causal=False)])
     labels, changepoints, results = experiments.label_stream(
         test_h, places=places, particles=args.particles, replicates=args.replicates,
-        seed=args.seed, keep=True, significance=args.significance)
+        seed=args.seed, keep=True, significance=args.significance, shared_views=args.shared_views)
     score("PLISS online", labels)
     new = np.char.startswith(labels.astype(str), "new-")
     counts["trained frames labeled new"] = int((known & new).sum())
@@ -183,6 +183,8 @@ def main() -> None:
     parser.add_argument("--replicates", type=int, default=300)
     parser.add_argument("--significance", type=float, default=0.01)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--shared-views", action="store_true",
+                        help="novelty test calibrated for segments whose frames share a view")
     parser.add_argument("--workdir", help="keep the generated homes here (default: temporary)")
     args = parser.parse_args()
     start = time.perf_counter()

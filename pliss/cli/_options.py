@@ -46,3 +46,8 @@ def add_labeler_options(parser: argparse.ArgumentParser) -> None:
                              "model: lower finds more changes, and more false ones (default "
                              f"{DEFAULT_PRIOR_STRENGTH:g}; another value recalibrates the "
                              "model's novelty thresholds at the start)")
+    parser.add_argument("--shared-views", action="store_true",
+                        help="calibrate the novelty test for segments whose frames share a "
+                             "view (the model's view concentration): far fewer false new "
+                             "places, and fewer true ones; recalibrates the model's "
+                             "thresholds at the start (benchmarks/RESULTS.md)")

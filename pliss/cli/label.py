@@ -65,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
         keep_new_places=not args.forget_new_places,
         calibration_replicates=args.calibration_replicates,
         prior_strength=args.prior_strength,
+        shared_views=args.shared_views,
         rng=rng,
     )
     results = [labeler.update(h) for h in histograms]

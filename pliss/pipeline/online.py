@@ -150,7 +150,8 @@ def _same(record: dict, replayed: dict) -> bool:
 def make_labeler(bundle: ModelBundle | None, histograms_for_prior, *, unsupervised: bool,
                  particles: int | None, expected_length: float, significance: float,
                  replicates: int, keep_new_places: bool = True,
-                 prior_strength: float = DEFAULT_PRIOR_STRENGTH, rng=None) -> PlaceLabeler:
+                 prior_strength: float = DEFAULT_PRIOR_STRENGTH, shared_views: bool = False,
+                 rng=None) -> PlaceLabeler:
     """The labeler of a run: trained places, or unsupervised from the bundle's or a new prior."""
     places = None if unsupervised or bundle is None else bundle.places
     alpha0 = None
@@ -159,7 +160,7 @@ def make_labeler(bundle: ModelBundle | None, histograms_for_prior, *, unsupervis
     return PlaceLabeler(places=places, alpha0=alpha0, expected_length=expected_length,
                         n_particles=particles, significance=significance,
                         calibration_replicates=replicates, keep_new_places=keep_new_places,
-                        prior_strength=prior_strength, rng=rng)
+                        prior_strength=prior_strength, shared_views=shared_views, rng=rng)
 
 
 def run_sequence(
@@ -177,6 +178,7 @@ def run_sequence(
     replicates: int = 500,
     keep_new_places: bool = True,
     prior_strength: float = DEFAULT_PRIOR_STRENGTH,
+    shared_views: bool = False,
     seed: int = 0,
     resume: bool = False,
     overwrite: bool = False,
@@ -209,6 +211,9 @@ def run_sequence(
     prior_strength : float
         Frames' worth of ``alpha0`` regularising each segment's online DCM parameter
         (:class:`pliss.places.PlaceLabeler`).
+    shared_views : bool
+        Calibrate the novelty test for segments whose frames share a view
+        (:class:`pliss.places.PlaceLabeler`).
     seed : int
         Seed of the labeler (and the prior's sample).
     resume, overwrite : bool
@@ -233,7 +238,8 @@ def run_sequence(
         "kind": extractor.kind, "levels": extractor.levels, "particles": particles,
         "expected_length": float(expected_length), "significance": float(significance),
         "replicates": int(replicates), "keep_new_places": bool(keep_new_places),
-        "prior_strength": float(prior_strength), "seed": int(seed), "n_frames": len(source),
+        "prior_strength": float(prior_strength), "shared_views": bool(shared_views),
+        "seed": int(seed), "n_frames": len(source),
     }
     done = _existing_run(out, settings, resume=resume, overwrite=overwrite)
     rng = as_generator(seed)
@@ -252,7 +258,7 @@ def run_sequence(
                            particles=particles, expected_length=expected_length,
                            significance=significance, replicates=replicates,
                            keep_new_places=keep_new_places, prior_strength=prior_strength,
-                           rng=rng)
+                           shared_views=shared_views, rng=rng)
     labeler.filter.record_threshold = POSTERIOR_THRESHOLD
     times = source.sequence.times if source.sequence.has("poses.csv") else None
     writer = RunWriter(out, label_names=list(labeler.label_names), sequence=str(sequence),

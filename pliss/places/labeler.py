@@ -140,6 +140,11 @@ class PlaceLabeler:
         Frames' worth of ``alpha0`` that regularise a discovered place's model when its
         segment ends (the segments' ``prior_strength`` keeps them near ``alpha0`` on purpose,
         a place's model should be its segment's).
+    shared_views : bool
+        Calibrate the novelty test on bootstrap segments whose frames share a view, with the
+        trained models' ``view_concentration`` (:mod:`pliss.places.novelty`): far fewer false
+        new places on real streams of known rooms, and fewer true ones (measured in
+        ``benchmarks/RESULTS.md``). By default, and unsupervised, the frames are independent.
     max_total : int or None, optional
         Thin each histogram to at most this many counts (:func:`pliss.places.models.
         thin_histograms`); defaults to the models' setting (2,000 without models).
@@ -161,6 +166,7 @@ class PlaceLabeler:
         calibration_replicates: int = 500,
         prior_strength: float = DEFAULT_PRIOR_STRENGTH,
         new_place_prior_strength: float = 1.0,
+        shared_views: bool = False,
         max_total: int | str | None = "models",
         rng=None,
     ):
@@ -197,9 +203,11 @@ class PlaceLabeler:
         )
         self._calibrations: list[Calibration | None] = []
         self._train_counts: list[int | None] = []
-        # Every label's null shares the trained models' view concentration; unsupervised, none
-        # is known and a segment's frames are taken as independent.
-        self.view_concentration = None if places is None else places.view_concentration
+        # With shared views every label's null (trained, discovered and the prior's) takes the
+        # trained models' view concentration; unsupervised none is known.
+        self.view_concentration = (
+            places.view_concentration if shared_views and places is not None else None
+        )
         if places is not None:
             self._calibrations = self._known_calibrations(places)
             self._train_counts = (
@@ -273,7 +281,9 @@ class PlaceLabeler:
     def _known_calibrations(self, places: PlaceModels) -> list[Calibration | None]:
         # The statistic's null distribution depends on the segment estimator: thresholds
         # calibrated for another one would make the test far too lax or too strict.
-        if not places.thresholds_hold_for(self.significance, self.segments.prior_strength):
+        if not places.thresholds_hold_for(
+            self.significance, self.segments.prior_strength, self.view_concentration
+        ):
             return [None] * places.n_labels  # calibrated lazily, once the frame total is known
         return [
             Calibration(places.threshold_lengths, row, places.significance, np.nan)

@@ -13,7 +13,8 @@ and ``threshold_lengths`` (M,) int (the calibrated novelty thresholds,
 ``frame_total`` float (typical counts per
 histogram), ``train_counts`` (L,) int (training histograms per label),
 ``view_concentration`` float (how alike consecutive frames of one label are; absent when
-unknown) and ``meta`` (a JSON string of free-form provenance).
+unknown), ``threshold_view_concentration`` float (the one the thresholds were calibrated
+with; absent for a null of independent frames) and ``meta`` (a JSON string of free-form provenance).
 """
 
 from __future__ import annotations
@@ -73,7 +74,11 @@ class PlaceModels:
     view_concentration : float, optional
         DCM precision of a few consecutive training frames of one label
         (:func:`estimate_view_concentration`): the novelty test's bootstrap segments share a
-        view this alike (:mod:`pliss.places.novelty`). None: frames are taken as independent.
+        view this alike when the labeler is asked to (:mod:`pliss.places.novelty`). None:
+        unknown.
+    threshold_view_concentration : float, optional
+        The view concentration the stored thresholds were calibrated with (None: segments of
+        independent frames, the default null).
     max_total : int or None
         Histograms were thinned to at most this many counts (:func:`thin_histograms`); the
         labeler thins its input the same way.
@@ -91,6 +96,7 @@ class PlaceModels:
     frame_total: float = 0.0
     train_counts: np.ndarray | None = None
     view_concentration: float | None = None
+    threshold_view_concentration: float | None = None
     max_total: int | None = DEFAULT_MAX_TOTAL
     meta: dict = field(default_factory=dict)
 
@@ -102,22 +108,37 @@ class PlaceModels:
     def n_labels(self) -> int:
         return len(self.names)
 
-    def with_thresholds(self, thresholds, lengths, significance, prior_strength) -> PlaceModels:
+    def with_thresholds(
+        self, thresholds, lengths, significance, prior_strength, view_concentration=None
+    ) -> PlaceModels:
         return replace(
             self,
             thresholds=np.asarray(thresholds, dtype=float),
             threshold_lengths=np.asarray(lengths, dtype=np.int64),
             significance=float(significance),
             threshold_prior_strength=float(prior_strength),
+            threshold_view_concentration=(
+                None if view_concentration is None else float(view_concentration)
+            ),
         )
 
-    def thresholds_hold_for(self, significance: float, prior_strength: float) -> bool:
-        """Whether the stored thresholds were calibrated at this level for this estimator."""
+    def thresholds_hold_for(
+        self, significance: float, prior_strength: float, view_concentration=None
+    ) -> bool:
+        """Whether the stored thresholds were calibrated at this level for this estimator and
+        this null (``view_concentration``, None for independent frames)."""
+        stored = self.threshold_view_concentration
+        same_null = (stored is None and view_concentration is None) or (
+            stored is not None
+            and view_concentration is not None
+            and np.isclose(stored, view_concentration)
+        )
         return (
             self.thresholds is not None
             and self.threshold_prior_strength is not None
             and np.isclose(self.significance, significance)
             and np.isclose(self.threshold_prior_strength, prior_strength)
+            and same_null
         )
 
     def save(self, path: str | os.PathLike) -> None:
@@ -142,6 +163,10 @@ class PlaceModels:
             arrays["threshold_lengths"] = self.threshold_lengths
             if self.threshold_prior_strength is not None:
                 arrays["threshold_prior_strength"] = np.array(self.threshold_prior_strength)
+            if self.threshold_view_concentration is not None:
+                arrays["threshold_view_concentration"] = np.array(
+                    self.threshold_view_concentration
+                )
         save_npz(path, **arrays)
 
     @classmethod
@@ -188,6 +213,9 @@ class PlaceModels:
             frame_total=float(fields.get("frame_total", 0.0)),
             train_counts=fields.get("train_counts"),
             view_concentration=_positive_or_none(fields, "view_concentration", path),
+            threshold_view_concentration=_positive_or_none(
+                fields, "threshold_view_concentration", path
+            ),
             max_total=(None if int(fields.get("max_total", -1)) < 0 else int(fields["max_total"])),
             meta=meta,
         )

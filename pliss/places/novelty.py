@@ -37,12 +37,13 @@ own estimate fits them correspondingly better than the room's model does, and a 
 frames are independent draws from the model rejects real visits of known rooms many times
 more often than ``significance`` (dense SIFT, ``benchmarks/RESULTS.md``). With a
 ``view_concentration`` ``c`` (the DCM precision of a few consecutive training frames of one
-label, :func:`pliss.places.models.estimate_view_concentration`), each bootstrap segment draws
-its view as the model draws one frame's word proportions, ``theta ~ Dir(alpha)``, and its
-frames from ``DCM(c theta)``: around their view they scatter as consecutive training frames
-do. One frame then varies a little more than the model says (by the scatter ``1 / c`` on top
-of the model's ``1 / sum(alpha)``); measured on rendered homes, this null keeps the test's
-false alarms on known rooms near its level where independent draws did not.
+label, :func:`pliss.places.models.estimate_view_concentration`), each bootstrap segment first
+draws its view, ``theta ~ Dir(s_v m)``, and then its frames from ``DCM(c theta)``; ``m`` and
+``s`` are the model's mean and precision, and the view precision ``s_v`` splits the model's
+spread between views and frames so that one frame varies as much as under the model,
+``s / (s + 1) = s_v / (s_v + 1) * c / (c + 1)`` (the proportions' variance factors into a
+view's and a frame's around it). When ``c <= s``, a segment's frames vary as much as the
+room's, every view is the mean view and the frames are independent draws again.
 """
 
 from __future__ import annotations
@@ -68,15 +69,27 @@ def simulate_dcm(alpha: np.ndarray, n_docs: int, total: int, rng: np.random.Gene
     return np.vstack([rng.multinomial(total, p) for p in theta])
 
 
+def view_precision(precision: float, view_concentration: float | None) -> float:
+    """Precision ``s_v`` of the views of a place of precision ``s`` whose frames scatter
+    around their view with precision ``c`` (module docstring); ``inf`` when ``c`` is None or
+    ``c <= s`` (every segment shows the mean view)."""
+    if view_concentration is None or view_concentration <= precision:
+        return np.inf
+    share = precision / (precision + 1.0) * (view_concentration + 1.0) / view_concentration
+    return share / (1.0 - share)
+
+
 def segment_parameters(
     alpha: np.ndarray, n_segments: int, view_concentration: float | None, rng
 ) -> np.ndarray:
     """``(n_segments, W)``: the DCM parameter of each bootstrap segment's frames, ``c theta``
-    with one view ``theta ~ Dir(alpha)`` per segment (module docstring); ``alpha`` itself
-    when ``view_concentration`` is None (independent frames)."""
-    if view_concentration is None:
+    with one view ``theta ~ Dir(s_v m)`` per segment (module docstring); ``alpha`` itself when
+    the frames are independent."""
+    precision = float(alpha.sum())
+    views = view_precision(precision, view_concentration)
+    if np.isinf(views):
         return np.broadcast_to(alpha, (n_segments, alpha.shape[0]))
-    theta = rng.gamma(np.broadcast_to(alpha, (n_segments, alpha.shape[0])))
+    theta = rng.gamma(np.broadcast_to(alpha * (views / precision), (n_segments, alpha.shape[0])))
     theta /= theta.sum(axis=1, keepdims=True)
     # The floor keeps words a view lacks drawable (a zero gamma shape is not).
     return np.maximum(view_concentration * theta, 1e-6)
@@ -221,6 +234,7 @@ def calibrate_places(
     significance: float = 0.01,
     lengths=DEFAULT_LENGTHS,
     replicates: int = 500,
+    shared_views: bool = False,
     rng=None,
 ):
     """Calibrate every label of ``places`` (a :class:`pliss.places.PlaceModels`) and return a
@@ -228,13 +242,15 @@ def calibrate_places(
 
     ``model`` is the segment estimator the labeler will run (its ``prior_strength`` is stored
     with the thresholds); by default the labeler's default one,
-    ``DCMModel(alpha0=places.alpha0, prior_strength=DEFAULT_PRIOR_STRENGTH)``. Segments
-    share a view with the models' ``view_concentration`` (None: independent frames).
+    ``DCMModel(alpha0=places.alpha0, prior_strength=DEFAULT_PRIOR_STRENGTH)``. With
+    ``shared_views``, a segment's frames share a view with the models' ``view_concentration``
+    (module docstring); by default, and when it is unknown, they are independent.
     """
     rng = as_generator(rng)
     if model is None:
         model = DCMModel(alpha0=places.alpha0, prior_strength=DEFAULT_PRIOR_STRENGTH)
     total = int(places.frame_total) or 1
+    view_concentration = places.view_concentration if shared_views else None
     rows = []
     for label in range(places.n_labels):
         frames = None if places.train_counts is None else int(places.train_counts[label])
@@ -247,9 +263,9 @@ def calibrate_places(
                 lengths=lengths,
                 replicates=replicates,
                 training_frames=frames,
-                view_concentration=places.view_concentration,
+                view_concentration=view_concentration,
                 rng=rng,
             ).thresholds
         )
     return places.with_thresholds(np.array(rows), sorted(int(m) for m in lengths), significance,
-                                  model.prior_strength)
+                                  model.prior_strength, view_concentration)

@@ -8,6 +8,7 @@ import pytest
 from pliss.eval import f1_score, hungarian_matching
 from pliss.io.run import RunWriter, read_run
 from pliss.places import PlaceLabeler, learn_prior
+from pliss.places.novelty import calibrate_places
 from pliss.places.synthetic import sample_histograms
 
 
@@ -149,16 +150,25 @@ def test_few_new_places_when_known_places_follow_each_other(world):
     assert created <= 1
 
 
-def test_the_labeler_calibrates_for_the_models_view_concentration(world):
-    """Known, discovered and default calibrations all draw segments sharing the models' view
-    (higher thresholds than independent frames give); unsupervised there is none."""
+def test_shared_views_calibrate_with_the_models_view_concentration(world):
+    """With ``shared_views``, known, discovered and default calibrations draw segments sharing
+    the models' view (higher thresholds than independent frames give); by default, and
+    unsupervised, frames are independent."""
     _, places, _ = world
-    bare = replace(places, thresholds=None)
-    shared = PlaceLabeler(places=replace(bare, view_concentration=1000.0),
-                          calibration_replicates=300, rng=0)
-    independent = PlaceLabeler(places=replace(bare, view_concentration=None),
-                               calibration_replicates=300, rng=0)
+    bare = replace(places, thresholds=None, view_concentration=1000.0)
+    shared = PlaceLabeler(places=bare, shared_views=True, calibration_replicates=300, rng=0)
+    independent = PlaceLabeler(places=bare, calibration_replicates=300, rng=0)
     assert shared.view_concentration == 1000.0 and independent.view_concentration is None
     for make in (lambda lab: lab._calibration(0), lambda lab: lab._default_calibration()):
         assert np.all(make(shared).thresholds[1:] > make(independent).thresholds[1:])
-    assert PlaceLabeler(alpha0=places.alpha0, rng=0).view_concentration is None
+    assert PlaceLabeler(alpha0=places.alpha0, shared_views=True, rng=0).view_concentration is None
+    # Thresholds stored for one null are not used for the other.
+    assert places.threshold_view_concentration is None
+    assert all(c is not None for c in PlaceLabeler(places=places, rng=0)._calibrations)
+    assert all(c is None for c in PlaceLabeler(places=places, shared_views=True,
+                                               rng=0)._calibrations)
+    stored = calibrate_places(bare, replicates=50, shared_views=True, rng=0)
+    assert stored.threshold_view_concentration == 1000.0
+    assert all(c is not None for c in PlaceLabeler(places=stored, shared_views=True,
+                                                   rng=0)._calibrations)
+    assert all(c is None for c in PlaceLabeler(places=stored, rng=0)._calibrations)

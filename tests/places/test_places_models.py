@@ -187,8 +187,9 @@ def test_a_null_whose_frames_share_a_view_keeps_the_level_on_such_segments(world
 def test_view_concentration_round_trips_and_is_checked(tmp_path, world):
     _, places, _ = world
     path = tmp_path / "places.npz"
-    replace(places, view_concentration=812.5).save(path)
+    replace(places, view_concentration=812.5, threshold_view_concentration=700.0).save(path)
     assert PlaceModels.load(path).view_concentration == 812.5
+    assert PlaceModels.load(path).threshold_view_concentration == 700.0
     replace(places, view_concentration=None).save(path)
     assert PlaceModels.load(path).view_concentration is None
     with np.load(path) as data:
