@@ -32,10 +32,10 @@ entering a room. The false-rejection rate on fresh draws then matches the signif
 Frames of one segment share a view
 ----------------------------------
 A place model spreads over every view of its room, but the frames of one segment show one
-view: consecutive frames are far more alike than two frames drawn from the model. A segment's
+view: consecutive frames are more alike than two frames drawn from the model. A segment's
 own estimate fits them correspondingly better than the room's model does, and a null whose
-frames are independent draws from the model rejects real visits of known rooms many times
-more often than ``significance`` (dense SIFT, ``benchmarks/RESULTS.md``). With a
+frames are independent draws from the model rejects real visits of known rooms more often
+than ``significance`` (dense SIFT most, ``benchmarks/RESULTS.md``). With a
 ``view_concentration`` ``c`` (the DCM precision of a few consecutive training frames of one
 label, :func:`pliss.places.models.estimate_view_concentration`), each bootstrap segment first
 draws its view, ``theta ~ Dir(s_v m)``, and then its frames from ``DCM(c theta)``; ``m`` and
@@ -43,7 +43,9 @@ draws its view, ``theta ~ Dir(s_v m)``, and then its frames from ``DCM(c theta)`
 spread between views and frames so that one frame varies as much as under the model,
 ``s / (s + 1) = s_v / (s_v + 1) * c / (c + 1)`` (the proportions' variance factors into a
 view's and a frame's around it). When ``c <= s``, a segment's frames vary as much as the
-room's, every view is the mean view and the frames are independent draws again.
+room's, every view is the mean view and the frames are independent draws again. Such
+thresholds are higher: fewer false new places, and fewer true ones, so the labeler uses them
+only when asked (``PlaceLabeler(shared_views=True)``, ``--shared-views``).
 """
 
 from __future__ import annotations
