@@ -24,7 +24,12 @@ For PLISS online the errors on trained frames are split into frames labeled a ne
 frames labeled another trained place, and the new places created are counted with the share
 whose segment, when created, spanned more than one room visit.
 
-Usage: ``python benchmarks/losses.py --preset easy --workdir W [--homes 6] [--kind sift]``
+A third block, recognition with one room untrained, measures the other side of the novelty
+test: in each home the room with the most frames gets no model, so its frames are correct only
+when PLISS labels them a new place (matched one-to-one to rooms, as experiment 2 scores).
+
+Usage: ``python benchmarks/losses.py --preset easy --workdir W [--homes 6] [--kind sift]
+[--blocks recognition,categorization,untrained] [--shared-views]``
 (the homes are generated into ``W`` unless already there; on one core about 15 minutes a
 preset with CENTRIST 3x3, the default kind, and 20-35 with dense SIFT).
 """
@@ -136,6 +141,19 @@ def recognition(data, args) -> dict:
     return total
 
 
+def recognition_one_untrained(data, args) -> dict:
+    """Recognition with the room of the most frames of each home left untrained."""
+    total: dict = {}
+    for histograms, _, rooms in data:
+        names, counts = np.unique(rooms, return_counts=True)
+        train = np.zeros(len(histograms), dtype=bool)
+        train[::3] = True
+        fitted = train & (rooms != names[np.argmax(counts)])
+        add(total, one_test(histograms[fitted], rooms[fitted], histograms[~train], rooms[~train],
+                            rooms[~train], args))
+    return total
+
+
 def categorization(data, args) -> dict:
     total: dict = {}
     paper = experiments.PAPER_CATEGORIES
@@ -149,6 +167,8 @@ def categorization(data, args) -> dict:
     return total
 
 
+BLOCK_NAMES = {"recognition": "recognition", "categorization": "categorization as the paper",
+               "untrained": "recognition, one room untrained"}
 ROWS = ("each frame alone", "each true visit, so far", "each true visit, whole", "PLISS online",
         "PLISS online, novelty test off", "PLISS segments, read after the run",
         "PLISS online, read by segments")
@@ -185,8 +205,14 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--shared-views", action="store_true",
                         help="novelty test calibrated for segments whose frames share a view")
+    parser.add_argument("--blocks", type=lambda text: text.split(","),
+                        default=list(BLOCK_NAMES), metavar="LIST",
+                        help="comma-separated blocks: " + ", ".join(BLOCK_NAMES))
     parser.add_argument("--workdir", help="keep the generated homes here (default: temporary)")
     args = parser.parse_args()
+    unknown = sorted(set(args.blocks) - set(BLOCK_NAMES))
+    if unknown:
+        parser.error(f"--blocks: unknown {unknown}; expected some of {list(BLOCK_NAMES)}")
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(args.workdir or tmp)
@@ -198,8 +224,9 @@ def main() -> None:
             table = extract_histograms(home, extractor, progress=False)
             data.append((table.histograms, table.labels.astype(str),
                          np.array([f"room-{r}" for r in table.room_ids])))
-        results = {"recognition": recognition(data, args),
-                   "categorization as the paper": categorization(data, args)}
+        blocks = {"recognition": recognition, "categorization": categorization,
+                  "untrained": recognition_one_untrained}
+        results = {BLOCK_NAMES[name]: blocks[name](data, args) for name in args.blocks}
     print(f"## preset {args.preset}: {len(data)} homes, {KINDS[args.kind].summary}\n")
     print_tables(results)
     print(f"\n({time.perf_counter() - start:.0f} s; {vars(args)})")

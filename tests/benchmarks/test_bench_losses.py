@@ -38,7 +38,8 @@ def test_one_test_partitions_the_errors(losses):
     stream = make_place_stream(n_known=3, n_unseen=1, dim=64, frame_total=200, n_visits=6,
                                dwell=(30, 50), precision=200.0, rng=3)
     train_h, train_t = training_set(stream, per_place=40, rng=4)
-    args = types.SimpleNamespace(particles=20, replicates=30, significance=0.01, seed=0)
+    args = types.SimpleNamespace(particles=20, replicates=30, significance=0.01, seed=0,
+                                 shared_views=False)
     rooms = np.array([f"visit-{v}" for v in losses.visits(stream.labels)])
     counts = losses.one_test(train_h, train_t, stream.histograms, stream.labels, rooms, args)
     trained = np.isin(stream.labels, np.unique(train_t))
@@ -53,3 +54,19 @@ def test_one_test_partitions_the_errors(losses):
     # Well separated places: the true visits and PLISS both label nearly every frame right.
     for row in losses.ROWS:
         assert counts[row] >= 0.9 * counts["trained frames"], row
+
+
+def test_one_room_untrained_leaves_the_largest_room_out(losses):
+    stream = make_place_stream(n_known=3, n_unseen=0, dim=64, frame_total=200, n_visits=5,
+                               dwell=(30, 50), precision=200.0, rng=5)
+    args = types.SimpleNamespace(particles=20, replicates=30, significance=0.01, seed=0,
+                                 shared_views=True)
+    labels = stream.labels.astype(str)
+    counts = losses.recognition_one_untrained([(stream.histograms, labels, labels)], args)
+    names, frames = np.unique(labels, return_counts=True)
+    tested = np.ones(len(labels), dtype=bool)
+    tested[::3] = False
+    largest = labels[tested] == names[np.argmax(frames)]
+    assert counts["untrained frames"] == largest.sum() > 0
+    assert counts["trained frames"] == (~largest).sum()
+    assert 0 < counts["untrained frames labeled new"] <= counts["untrained frames"]
