@@ -10,11 +10,11 @@ File format (``.npz``, no pickled objects): ``format = "pliss-places"``, ``versi
 and ``threshold_lengths`` (M,) int (the calibrated novelty thresholds,
 :mod:`pliss.places.novelty`), ``significance`` float, ``threshold_prior_strength`` float
 (the segment estimator's regularisation the thresholds hold for; absent in older files),
-``frame_total`` float (typical counts per
-histogram), ``train_counts`` (L,) int (training histograms per label),
-``view_concentration`` float (how alike consecutive frames of one label are; absent when
-unknown), ``threshold_view_concentration`` float (the one the thresholds were calibrated
-with; absent for a null of independent frames) and ``meta`` (a JSON string of free-form provenance).
+``frame_total`` float (typical counts per histogram), ``train_counts`` (L,) int (training
+histograms per label), ``view_concentration`` float (how alike consecutive frames of one
+label are; absent when unknown), ``threshold_view_concentration`` float (the one the
+thresholds were calibrated with; absent for a null of independent frames) and ``meta`` (a
+JSON string of free-form provenance).
 """
 
 from __future__ import annotations
@@ -311,8 +311,9 @@ def estimate_view_concentration(
 
     The frames are split into runs of one label (and one ``group``, e.g. the Sequence they
     come from), each run into windows of ``window`` consecutive frames, and a DCM is fitted
-    to each window by maximum likelihood; frames of one visit share a view, so a window's
-    precision is far above that of its label's model, fitted to all its views.
+    to each window by maximum likelihood. Frames of one visit share a view, so a window's
+    precision lies above that of its label's model, fitted to all its views (on rendered
+    homes 1.1-1.8 times it with CENTRIST, 0.6-3.4 times with dense SIFT).
 
     Parameters
     ----------
@@ -330,7 +331,11 @@ def estimate_view_concentration(
     float or None
         None when no run holds ``window`` frames.
     """
+    histograms = check_histograms(histograms)
     labels = np.asarray(labels).astype(str)
+    if labels.shape != (histograms.shape[0],):
+        raise PlissInputError(f"labels: expected {histograms.shape[0]} labels (one per "
+                              f"histogram), got {labels.shape[0] if labels.ndim else 0}")
     change = labels[1:] != labels[:-1]
     if groups is not None:
         groups = np.asarray(groups)
