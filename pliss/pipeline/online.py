@@ -113,6 +113,10 @@ def _records(path: Path) -> list[dict]:
     return records
 
 
+SETTINGS_BEFORE_RECORDED = {"shared_views": False}
+"""Settings a RUN's ``run.json`` may lack (recorded later), with the value such runs used."""
+
+
 def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool) -> list[dict]:
     meta_path = path / "run.json"
     if not meta_path.exists():
@@ -132,9 +136,11 @@ def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool) 
             "start again", source=str(path))
     if meta.get("complete"):
         raise PlissInputError("--resume: the run is complete already", source=str(meta_path))
-    if meta.get("settings") != settings:
-        differing = sorted(k for k in set(settings) | set(meta.get("settings") or {})
-                           if settings.get(k) != (meta.get("settings") or {}).get(k))
+    # Runs recorded before a setting existed ran with its default.
+    recorded = {**SETTINGS_BEFORE_RECORDED, **(meta.get("settings") or {})}
+    if recorded != settings:
+        differing = sorted(k for k in set(settings) | set(recorded)
+                           if settings.get(k) != recorded.get(k))
         raise PlissInputError(f"--resume: the run was made with other settings ({differing})",
                               source=str(meta_path))
     return _records(path)

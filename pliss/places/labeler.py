@@ -38,6 +38,7 @@ from pliss.places.models import (
     ALPHA_FLOOR,
     DEFAULT_MAX_TOTAL,
     DEFAULT_PRIOR_STRENGTH,
+    DEFAULT_VIEW_WINDOW,
     PlaceModels,
     thin_histograms,
 )
@@ -142,9 +143,10 @@ class PlaceLabeler:
         a place's model should be its segment's).
     shared_views : bool
         Calibrate the novelty test on bootstrap segments whose frames share a view, with the
-        trained models' ``view_concentration`` (:mod:`pliss.places.novelty`): far fewer false
-        new places on real streams of known rooms, and fewer true ones (measured in
-        ``benchmarks/RESULTS.md``). By default, and unsupervised, the frames are independent.
+        trained models' ``view_concentration`` (:mod:`pliss.places.novelty`): fewer false new
+        places on real streams of known rooms, and fewer true ones (measured in
+        ``benchmarks/RESULTS.md``). Needs trained models that carry a view concentration;
+        by default the frames are independent.
     max_total : int or None, optional
         Thin each histogram to at most this many counts (:func:`pliss.places.models.
         thin_histograms`); defaults to the models' setting (2,000 without models).
@@ -204,10 +206,16 @@ class PlaceLabeler:
         self._calibrations: list[Calibration | None] = []
         self._train_counts: list[int | None] = []
         # With shared views every label's null (trained, discovered and the prior's) takes the
-        # trained models' view concentration; unsupervised none is known.
-        self.view_concentration = (
-            places.view_concentration if shared_views and places is not None else None
-        )
+        # trained models' view concentration.
+        self.view_concentration = None
+        if shared_views:
+            if places is None or places.view_concentration is None:
+                raise PlissInputError(
+                    "shared_views: needs trained place models with a view_concentration (none "
+                    + ("for an unsupervised run)" if places is None else
+                       "in these models: trained before it was recorded, or no label had "
+                       f"{DEFAULT_VIEW_WINDOW} consecutive training frames; train again)"))
+            self.view_concentration = places.view_concentration
         if places is not None:
             self._calibrations = self._known_calibrations(places)
             self._train_counts = (

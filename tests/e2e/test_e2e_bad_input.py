@@ -67,12 +67,15 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
     cut.mkdir()
     meta = json.loads((full / "run.json").read_text())
     meta["complete"] = False
+    del meta["settings"]["shared_views"]  # as recorded before the setting existed
     (cut / "run.json").write_text(json.dumps(meta))
     (cut / "frames.jsonl").write_text("\n".join(lines[:30]) + "\n" + lines[30][:17])  # torn
     with pytest.raises(PlissInputError, match="--resume"):
         run_sequence(homes["short"], cut, **options)
     with pytest.raises(PlissInputError, match="other settings"):
         run_sequence(homes["short"], cut, **{**options, "seed": 4}, resume=True)
+    with pytest.raises(PlissInputError, match=r"other settings \(\['shared_views'\]\)"):
+        run_sequence(homes["short"], cut, **options, shared_views=True, resume=True)
     run_sequence(homes["short"], cut, **options, resume=True)
     assert (cut / "frames.jsonl").read_text().splitlines() == lines
     assert json.loads((cut / "run.json").read_text())["complete"] is True

@@ -68,6 +68,9 @@ def test_bad_inputs_exit_2(files, tmp_path, capsys):
     assert "cannot read place models" in capsys.readouterr().err
     assert main(["label", str(test), "--places", str(places), "--prior-strength", "-1"]) == 2
     assert "prior_strength: expected a finite number > 0, got -1" in capsys.readouterr().err
+    # Shared views need the trained models' view concentration.
+    assert main(["label", str(test), "--shared-views", "--json"]) == 2
+    assert "shared_views: needs trained place models" in capsys.readouterr().err
 
 
 

@@ -5,6 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from pliss.errors import PlissInputError
 from pliss.eval import f1_score, hungarian_matching
 from pliss.io.run import RunWriter, read_run
 from pliss.places import PlaceLabeler, learn_prior
@@ -161,7 +162,10 @@ def test_shared_views_calibrate_with_the_models_view_concentration(world):
     assert shared.view_concentration == 1000.0 and independent.view_concentration is None
     for make in (lambda lab: lab._calibration(0), lambda lab: lab._default_calibration()):
         assert np.all(make(shared).thresholds[1:] > make(independent).thresholds[1:])
-    assert PlaceLabeler(alpha0=places.alpha0, shared_views=True, rng=0).view_concentration is None
+    with pytest.raises(PlissInputError, match=r"shared_views: .*unsupervised"):
+        PlaceLabeler(alpha0=places.alpha0, shared_views=True, rng=0)
+    with pytest.raises(PlissInputError, match=r"shared_views: .*train again"):
+        PlaceLabeler(places=replace(places, view_concentration=None), shared_views=True, rng=0)
     # Thresholds stored for one null are not used for the other.
     assert places.threshold_view_concentration is None
     assert all(c is not None for c in PlaceLabeler(places=places, rng=0)._calibrations)
