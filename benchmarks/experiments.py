@@ -107,6 +107,14 @@ def trained(histograms, labels, *, replicates, seed, significance, groups=None):
     return calibrate_places(places, significance=significance, replicates=replicates, rng=seed)
 
 
+def other_homes(data, k: int):
+    """Every third frame of every home but ``k``: histograms, categories and each frame's home
+    (the training set of a leave-one-home-out fold)."""
+    rest = [d for j, d in enumerate(data) if j != k]
+    return (np.concatenate([d[0][::3] for d in rest]), np.concatenate([d[1][::3] for d in rest]),
+            np.concatenate([np.full(len(d[0][::3]), j) for j, d in enumerate(rest)]))
+
+
 def category_changes(categories) -> np.ndarray:
     return np.flatnonzero(categories[1:] != categories[:-1]) + 1
 
@@ -166,10 +174,7 @@ def experiment_categorization(data, kind, args, *, paper_categories=False):
     accuracies: dict[str, list] = {reading: [] for reading in readings}
     outputs: dict[str, list] = {reading: [] for reading in readings}
     for k, (h, categories, _) in enumerate(data):
-        rest = [d for j, d in enumerate(data) if j != k]
-        train_h = np.concatenate([d[0][::3] for d in rest])
-        train_c = np.concatenate([d[1][::3] for d in rest])
-        homes = np.concatenate([np.full(len(d[0][::3]), j) for j, d in enumerate(rest)])
+        train_h, train_c, homes = other_homes(data, k)
         places = trained(train_h, train_c, replicates=args.replicates, seed=args.seed,
                          significance=args.significance, groups=homes)
         labels, segmentation, results = label_stream(

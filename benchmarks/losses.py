@@ -158,10 +158,8 @@ def categorization(data, args) -> dict:
     total: dict = {}
     paper = experiments.PAPER_CATEGORIES
     for k, (histograms, categories, rooms) in enumerate(data):
-        rest = [d for j, d in enumerate(data) if j != k]
-        train_h = np.concatenate([d[0][::3] for d in rest])
-        train_t = as_transition_unless(np.concatenate([d[1][::3] for d in rest]), paper)
-        homes = np.concatenate([np.full(len(d[0][::3]), j) for j, d in enumerate(rest)])
+        train_h, train_c, homes = experiments.other_homes(data, k)
+        train_t = as_transition_unless(train_c, paper)
         add(total, one_test(train_h, train_t, histograms,
                             as_transition_unless(categories, paper), rooms, args, groups=homes))
     return total

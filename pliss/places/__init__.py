@@ -6,8 +6,9 @@
 - :func:`make_place_stream`: synthetic streams with ground truth.
 """
 
-from pliss.places.labeler import FrameResult, PlaceLabeler
+from pliss.places.labeler import PlaceLabeler
 from pliss.places.models import PlaceModels, fit_place_models, learn_prior
+from pliss.places.results import FrameResult
 from pliss.places.synthetic import PlaceStream, make_place_stream, training_set
 
 __all__ = [
