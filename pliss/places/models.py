@@ -307,13 +307,20 @@ def learn_prior(
 def estimate_view_concentration(
     histograms, labels, *, groups=None, window: int = DEFAULT_VIEW_WINDOW
 ) -> float | None:
-    """How alike consecutive frames of one label are: the median DCM precision of windows.
+    """How alike consecutive frames of one label are: the DCM precision ``c`` of a view.
 
     The frames are split into runs of one label (and one ``group``, e.g. the Sequence they
-    come from), each run into windows of ``window`` consecutive frames, and a DCM is fitted
-    to each window by maximum likelihood. Frames of one visit share a view, so a window's
-    precision lies above that of its label's model, fitted to all its views (on rendered
-    homes 1.1-1.8 times it with CENTRIST, 0.6-3.4 times with dense SIFT).
+    come from), each run into windows of ``window`` consecutive frames. Within a window the
+    frames are taken as draws of ``DCM(c theta)`` around the window's own view ``theta``, and
+    ``rho = 1 / (1 + c)`` is solved from one moment equation pooled over every window::
+
+        sum_w Q_w (1 - e_w - f_w rho) = sum_w P_w (a_w + b_w rho)
+
+    ``Q_w`` is the window's spread of counts about its mean proportions ``p`` (each frame's
+    squared deviations divided by its total), ``P_w = sum_k p_k (1 - p_k)``, and ``a, b, e, f``
+    depend only on the frames' totals; both sides have the same expectation for every view,
+    so the estimate is unbiased however short the windows (a maximum-likelihood precision per
+    window is not: fitted to 8 frames it runs far high, and often diverges).
 
     Parameters
     ----------
@@ -324,18 +331,22 @@ def estimate_view_concentration(
     groups : (T,), optional
         Runs never cross a change of group.
     window : int
-        Frames per window.
+        Frames per window (at least 2).
 
     Returns
     -------
     float or None
-        None when no run holds ``window`` frames.
+        None when no run holds ``window`` frames (of more than one count). Clipped to
+        ``[1e-6, 1e10]``: windows whose frames vary no more than multinomial draws of one view
+        give the upper bound.
     """
     histograms = check_histograms(histograms)
     labels = np.asarray(labels).astype(str)
     if labels.shape != (histograms.shape[0],):
         raise PlissInputError(f"labels: expected {histograms.shape[0]} labels (one per "
                               f"histogram), got {labels.shape[0] if labels.ndim else 0}")
+    if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 2:
+        raise PlissInputError(f"window: expected an integer >= 2, got {window!r}")
     change = labels[1:] != labels[:-1]
     if groups is not None:
         groups = np.asarray(groups)
@@ -344,20 +355,38 @@ def estimate_view_concentration(
                                   f"histogram), got {groups.shape[0] if groups.ndim else 0}")
         change |= groups[1:] != groups[:-1]
     starts = np.flatnonzero(np.r_[True, change, True])
-    precisions = []
+    constant = slope = 0.0
     for start, end in pairwise(starts):
         if labels[start] in EXCLUDED_LABELS:
             continue
         for first in range(start, end - window + 1, window):
-            fit = fit_alpha(
-                PolyaStatistics.from_histograms(histograms[first:first + window]),
-                method="newton",
-                tol=1e-6,
-                max_iter=200,
-                floor=ALPHA_FLOOR,
-            )
-            precisions.append(fit.alpha.sum())
-    return float(np.median(precisions)) if precisions else None
+            terms = _window_moments(histograms[first:first + window])
+            constant += terms[0]
+            slope += terms[1]
+    if slope <= 0.0:
+        return None  # no window, or none whose frames hold more than one count
+    rho = float(np.clip(constant / slope, 1e-10, 1.0 / (1.0 + 1e-6)))
+    return 1.0 / rho - 1.0
+
+
+def _window_moments(counts: np.ndarray) -> tuple[float, float]:
+    """One window's terms of the moment equation: ``(Q (1 - e) - P a, Q f + P b)``."""
+    counts = counts.astype(np.float64)
+    totals = counts.sum(axis=1)
+    if np.any(totals <= 0):
+        return 0.0, 0.0  # an empty frame says nothing about the view
+    grand = totals.sum()
+    mean = counts.sum(axis=0) / grand
+    spread = float(((counts - totals[:, None] * mean) ** 2).sum(axis=1) @ (1.0 / totals))
+    between = float((mean * (1.0 - mean)).sum())
+    # E[spread] = T (a + b rho), E[between] = T (1 - e - f rho), T = sum_k theta_k (1 - theta_k):
+    # deviations about the pooled mean weigh frame j by w_ij = [i == j] - N_i / M.
+    weights = (np.eye(totals.size) - totals[:, None] / grand) ** 2 / totals[:, None]
+    a = float((weights @ totals).sum())
+    b = float((weights @ (totals * (totals - 1.0))).sum())
+    e = 1.0 / grand
+    f = float((totals * (totals - 1.0)).sum()) / grand**2
+    return spread * (1.0 - e) - between * a, spread * f + between * b
 
 
 def fit_place_models(

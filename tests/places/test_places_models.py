@@ -142,19 +142,26 @@ def _visits(alpha, concentration, n_visits, frames, rng):
 
 
 def test_view_concentration_is_estimated_from_consecutive_frames(world):
-    """Frames of one visit sharing a view give a window precision far above the place
-    model's; independent frames give about the model's precision. Fitted to 8 frames, the
-    maximum-likelihood precision runs high (about 1.4-1.9 times the truth here)."""
+    """Frames of one visit sharing a view give their view's precision, without the bias of
+    a maximum-likelihood fit to each 8-frame window (1.4-1.9 times the truth at 1,000, and
+    diverging at 3,000); independent frames give the place model's precision."""
     stream, places, (histograms, labels) = world
     rng = np.random.default_rng(3)
     alpha = stream.alphas["place-0"]
+    for truth in (300.0, 1000.0, 3000.0):
+        visits = _visits(alpha, truth, 10, 16, rng)
+        names = np.array(["a"] * len(visits))
+        assert 0.8 * truth < estimate_view_concentration(visits, names) < 1.25 * truth
     visits = _visits(alpha, 1000.0, 10, 16, rng)
-    names = np.array(["a"] * len(visits))
-    assert 1000.0 < estimate_view_concentration(visits, names) < 2500.0
-    assert 1000.0 < fit_place_models(visits, names, rng=0).view_concentration < 2500.0
+    assert 800.0 < fit_place_models(visits, names, rng=0).view_concentration < 1250.0
     # Independent frames: windows vary as the place does (precision 200 here).
-    assert 120.0 < estimate_view_concentration(histograms, labels) < 330.0
+    assert 180.0 < estimate_view_concentration(histograms, labels) < 220.0
     assert places.view_concentration == estimate_view_concentration(histograms, labels)
+    # Frames that vary less than multinomial draws of one view: the upper bound.
+    same = np.repeat(visits[:1], 16, axis=0)
+    assert estimate_view_concentration(same, names[:16]) == pytest.approx(1e10)
+    with pytest.raises(PlissInputError, match="window: expected an integer >= 2, got 1"):
+        estimate_view_concentration(visits, names, window=1)
     # Runs break at a label or group change, transition frames are skipped, and too short
     # runs give no estimate.
     short = np.array(["a", "b"] * 40)
