@@ -44,6 +44,7 @@ from pliss.places.models import (
 from pliss.places.novelty import DEFAULT_LENGTHS, Calibration, calibrate, statistic
 from pliss.places.observation import PlaceObservationModel
 from pliss.places.results import FrameResult
+from pliss.places.views import view_concentration
 
 DEFAULT_MIN_SEGMENT = 6
 """Frames a segment needs before the novelty test, and the recent frames it also tests."""
@@ -90,9 +91,9 @@ class PlaceLabeler:
         a place's model should be its segment's).
     shared_views : bool
         Calibrate the novelty test on bootstrap segments whose frames share a view, with the
-        trained models' ``view_concentration`` (:mod:`pliss.places.novelty`): fewer false new
+        trained models' ``view_ratio`` (:mod:`pliss.places.novelty`): fewer false new
         places on real streams of known rooms, and fewer true ones (measured in
-        ``benchmarks/RESULTS.md``). Needs trained models that carry a view concentration;
+        ``benchmarks/RESULTS.md``). Needs trained models that carry a view ratio;
         by default the frames are independent.
     max_total : int or None, optional
         Thin each histogram to at most this many counts (:func:`pliss.places.models.
@@ -153,16 +154,16 @@ class PlaceLabeler:
         self._calibrations: list[Calibration | None] = []
         self._train_counts: list[int | None] = []
         # With shared views every label's null (trained, discovered and the prior's) takes the
-        # trained models' view concentration.
-        self.view_concentration = None
+        # trained models' view ratio.
+        self.view_ratio = None
         if shared_views:
-            if places is None or places.view_concentration is None:
+            if places is None or places.view_ratio is None:
                 raise PlissInputError(
-                    "shared_views: needs trained place models with a view_concentration (none "
+                    "shared_views: needs trained place models with a view_ratio (none "
                     + ("for an unsupervised run)" if places is None else
                        "in these models: trained before it was recorded, or no label had "
                        f"{DEFAULT_VIEW_WINDOW} consecutive training frames; train again)"))
-            self.view_concentration = places.view_concentration
+            self.view_ratio = places.view_ratio
         if places is not None:
             self._calibrations = self._known_calibrations(places)
             self._train_counts = (
@@ -237,7 +238,7 @@ class PlaceLabeler:
         # The statistic's null distribution depends on the segment estimator: thresholds
         # calibrated for another one would make the test far too lax or too strict.
         if not places.thresholds_hold_for(
-            self.significance, self.segments.prior_strength, self.view_concentration
+            self.significance, self.segments.prior_strength, self.view_ratio
         ):
             return [None] * places.n_labels  # calibrated lazily, once the frame total is known
         return [
@@ -261,7 +262,7 @@ class PlaceLabeler:
                 significance=self.significance,
                 replicates=self.calibration_replicates,
                 training_frames=self._train_counts[label],
-                view_concentration=self.view_concentration,
+                view_concentration=self._view_concentration(self.model.label_alphas[label]),
                 rng=self.rng,
             )
         return self._calibrations[label]
@@ -276,10 +277,15 @@ class PlaceLabeler:
                 total=self.frame_total,
                 significance=self.significance,
                 replicates=self.calibration_replicates,
-                view_concentration=self.view_concentration,
+                view_concentration=self._view_concentration(self.segments.alpha0),
                 rng=self.rng,
             )
         return self._default
+
+    def _view_concentration(self, alpha: np.ndarray) -> float | None:
+        if self.view_ratio is None:
+            return None
+        return float(view_concentration(alpha.sum(), self.view_ratio))
 
     def _is_test_length(self, length: int) -> bool:
         """Segments are tested at the calibrated lengths from ``min_segment`` on: a handful of

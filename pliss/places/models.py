@@ -11,10 +11,12 @@ and ``threshold_lengths`` (M,) int (the calibrated novelty thresholds,
 :mod:`pliss.places.novelty`), ``significance`` float, ``threshold_prior_strength`` float
 (the segment estimator's regularisation the thresholds hold for; absent in older files),
 ``frame_total`` float (typical counts per histogram), ``train_counts`` (L,) int (training
-histograms per label), ``view_concentration`` float (how alike consecutive frames of one
-label are; absent when unknown), ``threshold_view_concentration`` float (the one the
-thresholds were calibrated with; absent for a null of independent frames) and ``meta`` (a
-JSON string of free-form provenance).
+histograms per label), ``view_ratio`` float (how much more alike consecutive frames of one
+label are than the label's frames at large; absent when unknown), ``threshold_view_ratio``
+float (the one the thresholds were calibrated with; absent for a null of independent frames)
+and ``meta`` (a JSON string of free-form provenance). Files that instead hold
+``view_concentration`` (written before the view ratio) load without it, and their thresholds,
+if calibrated for shared views, are dropped: they held for another null.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from pliss._validation import as_generator, check_array
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
 from pliss.io.atomic import save_npz
+from pliss.places.views import pooled_correlation, view_concentration
 
 FORMAT_NAME = "pliss-places"
 FORMAT_VERSION = 1
@@ -42,7 +45,7 @@ DEFAULT_PRIOR_STRENGTH = 50.0
 default, and the estimator the stored novelty thresholds are calibrated for)."""
 ALPHA_FLOOR = 1e-3  # words a label never showed keep a little mass
 DEFAULT_VIEW_WINDOW = 8
-"""Consecutive training frames of one label that :func:`estimate_view_concentration` fits."""
+"""Consecutive training frames of one label that :func:`estimate_view_ratio` compares."""
 
 
 @dataclass(frozen=True)
@@ -71,13 +74,14 @@ class PlaceModels:
         Typical number of features per histogram (used by calibration).
     train_counts : (L,) int, optional
         Histograms each label was fitted to (used by calibration).
-    view_concentration : float, optional
-        DCM precision of a few consecutive training frames of one label
-        (:func:`estimate_view_concentration`): the novelty test's bootstrap segments share a
-        view this alike when the labeler is asked to (:mod:`pliss.places.novelty`). None:
-        unknown.
-    threshold_view_concentration : float, optional
-        The view concentration the stored thresholds were calibrated with (None: segments of
+    view_ratio : float, optional
+        How much more alike a few consecutive training frames of one label are than the
+        label's frames at large (:func:`estimate_view_ratio`): the view of a place of
+        precision ``s`` has precision ``(s + 1) * view_ratio - 1``
+        (:meth:`view_concentrations`), and the novelty test's bootstrap segments share such
+        a view when the labeler is asked to (:mod:`pliss.places.novelty`). None: unknown.
+    threshold_view_ratio : float, optional
+        The view ratio the stored thresholds were calibrated with (None: segments of
         independent frames, the default null).
     max_total : int or None
         Histograms were thinned to at most this many counts (:func:`thin_histograms`); the
@@ -95,8 +99,8 @@ class PlaceModels:
     threshold_prior_strength: float | None = None
     frame_total: float = 0.0
     train_counts: np.ndarray | None = None
-    view_concentration: float | None = None
-    threshold_view_concentration: float | None = None
+    view_ratio: float | None = None
+    threshold_view_ratio: float | None = None
     max_total: int | None = DEFAULT_MAX_TOTAL
     meta: dict = field(default_factory=dict)
 
@@ -108,8 +112,14 @@ class PlaceModels:
     def n_labels(self) -> int:
         return len(self.names)
 
+    def view_concentrations(self) -> np.ndarray | None:
+        """``(L,)`` DCM precision of one view of each label (None when the ratio is unknown)."""
+        if self.view_ratio is None:
+            return None
+        return view_concentration(self.alphas.sum(axis=1), self.view_ratio)
+
     def with_thresholds(
-        self, thresholds, lengths, significance, prior_strength, view_concentration=None
+        self, thresholds, lengths, significance, prior_strength, view_ratio=None
     ) -> PlaceModels:
         return replace(
             self,
@@ -117,21 +127,17 @@ class PlaceModels:
             threshold_lengths=np.asarray(lengths, dtype=np.int64),
             significance=float(significance),
             threshold_prior_strength=float(prior_strength),
-            threshold_view_concentration=(
-                None if view_concentration is None else float(view_concentration)
-            ),
+            threshold_view_ratio=None if view_ratio is None else float(view_ratio),
         )
 
     def thresholds_hold_for(
-        self, significance: float, prior_strength: float, view_concentration=None
+        self, significance: float, prior_strength: float, view_ratio=None
     ) -> bool:
         """Whether the stored thresholds were calibrated at this level for this estimator and
-        this null (``view_concentration``, None for independent frames)."""
-        stored = self.threshold_view_concentration
-        same_null = (stored is None and view_concentration is None) or (
-            stored is not None
-            and view_concentration is not None
-            and np.isclose(stored, view_concentration)
+        this null (``view_ratio``, None for independent frames)."""
+        stored = self.threshold_view_ratio
+        same_null = (stored is None and view_ratio is None) or (
+            stored is not None and view_ratio is not None and np.isclose(stored, view_ratio)
         )
         return (
             self.thresholds is not None
@@ -156,17 +162,15 @@ class PlaceModels:
         arrays["max_total"] = np.array(-1 if self.max_total is None else self.max_total)
         if self.train_counts is not None:
             arrays["train_counts"] = np.asarray(self.train_counts, dtype=np.int64)
-        if self.view_concentration is not None:
-            arrays["view_concentration"] = np.array(self.view_concentration)
+        if self.view_ratio is not None:
+            arrays["view_ratio"] = np.array(self.view_ratio)
         if self.thresholds is not None:
             arrays["thresholds"] = self.thresholds
             arrays["threshold_lengths"] = self.threshold_lengths
             if self.threshold_prior_strength is not None:
                 arrays["threshold_prior_strength"] = np.array(self.threshold_prior_strength)
-            if self.threshold_view_concentration is not None:
-                arrays["threshold_view_concentration"] = np.array(
-                    self.threshold_view_concentration
-                )
+            if self.threshold_view_ratio is not None:
+                arrays["threshold_view_ratio"] = np.array(self.threshold_view_ratio)
         save_npz(path, **arrays)
 
     @classmethod
@@ -201,21 +205,22 @@ class PlaceModels:
             meta = json.loads(str(fields.get("meta", "{}")))
         except json.JSONDecodeError:
             raise PlissInputError("field 'meta': not valid JSON", source=str(path)) from None
+        thresholds, lengths = fields.get("thresholds"), fields.get("threshold_lengths")
+        if "threshold_view_concentration" in fields:  # a shared-view null of an older kind
+            thresholds = lengths = None
         return cls(
             names=names,
             alphas=alphas,
             alpha0=alpha0,
-            thresholds=fields.get("thresholds"),
-            threshold_lengths=fields.get("threshold_lengths"),
+            thresholds=thresholds,
+            threshold_lengths=lengths,
             significance=float(fields.get("significance", 0.01)),
             threshold_prior_strength=(float(fields["threshold_prior_strength"])
                                       if "threshold_prior_strength" in fields else None),
             frame_total=float(fields.get("frame_total", 0.0)),
             train_counts=fields.get("train_counts"),
-            view_concentration=_positive_or_none(fields, "view_concentration", path),
-            threshold_view_concentration=_positive_or_none(
-                fields, "threshold_view_concentration", path
-            ),
+            view_ratio=_positive_or_none(fields, "view_ratio", path),
+            threshold_view_ratio=_positive_or_none(fields, "threshold_view_ratio", path),
             max_total=(None if int(fields.get("max_total", -1)) < 0 else int(fields["max_total"])),
             meta=meta,
         )
@@ -304,23 +309,27 @@ def learn_prior(
     return np.maximum(fit.alpha, ALPHA_FLOOR)
 
 
-def estimate_view_concentration(
+def estimate_view_ratio(
     histograms, labels, *, groups=None, window: int = DEFAULT_VIEW_WINDOW
 ) -> float | None:
-    """How alike consecutive frames of one label are: the DCM precision ``c`` of a view.
+    """How much more alike consecutive frames of one label are than its frames at large.
 
-    The frames are split into runs of one label (and one ``group``, e.g. the Sequence they
-    come from), each run into windows of ``window`` consecutive frames. Within a window the
-    frames are taken as draws of ``DCM(c theta)`` around the window's own view ``theta``, and
-    ``rho = 1 / (1 + c)`` is solved from one moment equation pooled over every window::
+    Frames are taken as draws of ``DCM(c theta)``, and the precision is measured as
+    ``rho = 1 / (1 + c)``, the correlation of two features of one frame: once with ``theta``
+    the view of a window of ``window`` consecutive frames of one label (runs of one label and
+    one ``group``, e.g. the Sequence they come from), once with ``theta`` the label's mean
+    over all its frames. Each ``rho`` is solved from one moment equation pooled over its
+    windows::
 
         sum_w Q_w (1 - e_w - f_w rho) = sum_w P_w (a_w + b_w rho)
 
     ``Q_w`` is the window's spread of counts about its mean proportions ``p`` (each frame's
     squared deviations divided by its total), ``P_w = sum_k p_k (1 - p_k)``, and ``a, b, e, f``
     depend only on the frames' totals; both sides have the same expectation for every view,
-    so the estimate is unbiased however short the windows (a maximum-likelihood precision per
-    window is not: fitted to 8 frames it runs far high, and often diverges).
+    so neither estimate is biased however short the windows (a maximum-likelihood precision
+    of 8 frames runs far high, and often diverges). The ratio of the two, one metric for
+    both, carries over to the labels' maximum-likelihood models
+    (:func:`pliss.places.views.view_concentration`).
 
     Parameters
     ----------
@@ -336,9 +345,8 @@ def estimate_view_concentration(
     Returns
     -------
     float or None
-        None when no run holds ``window`` frames (of more than one count). Clipped to
-        ``[1e-6, 1e10]``: windows whose frames vary no more than multinomial draws of one view
-        give the upper bound.
+        ``rho`` of the labels over ``rho`` of the windows; above 1 when a window's frames
+        share a view. None when no run holds ``window`` frames (of more than one count).
     """
     histograms = check_histograms(histograms)
     labels = np.asarray(labels).astype(str)
@@ -355,38 +363,18 @@ def estimate_view_concentration(
                                   f"histogram), got {groups.shape[0] if groups.ndim else 0}")
         change |= groups[1:] != groups[:-1]
     starts = np.flatnonzero(np.r_[True, change, True])
-    constant = slope = 0.0
+    windows, names = [], set()
     for start, end in pairwise(starts):
-        if labels[start] in EXCLUDED_LABELS:
-            continue
-        for first in range(start, end - window + 1, window):
-            terms = _window_moments(histograms[first:first + window])
-            constant += terms[0]
-            slope += terms[1]
-    if slope <= 0.0:
-        return None  # no window, or none whose frames hold more than one count
-    rho = float(np.clip(constant / slope, 1e-10, 1.0 / (1.0 + 1e-6)))
-    return 1.0 / rho - 1.0
-
-
-def _window_moments(counts: np.ndarray) -> tuple[float, float]:
-    """One window's terms of the moment equation: ``(Q (1 - e) - P a, Q f + P b)``."""
-    counts = counts.astype(np.float64)
-    totals = counts.sum(axis=1)
-    if np.any(totals <= 0):
-        return 0.0, 0.0  # an empty frame says nothing about the view
-    grand = totals.sum()
-    mean = counts.sum(axis=0) / grand
-    spread = float(((counts - totals[:, None] * mean) ** 2).sum(axis=1) @ (1.0 / totals))
-    between = float((mean * (1.0 - mean)).sum())
-    # E[spread] = T (a + b rho), E[between] = T (1 - e - f rho), T = sum_k theta_k (1 - theta_k):
-    # deviations about the pooled mean weigh frame j by w_ij = [i == j] - N_i / M.
-    weights = (np.eye(totals.size) - totals[:, None] / grand) ** 2 / totals[:, None]
-    a = float((weights @ totals).sum())
-    b = float((weights @ (totals * (totals - 1.0))).sum())
-    e = 1.0 / grand
-    f = float((totals * (totals - 1.0)).sum()) / grand**2
-    return spread * (1.0 - e) - between * a, spread * f + between * b
+        if labels[start] not in EXCLUDED_LABELS:
+            windows += [histograms[first:first + window]
+                        for first in range(start, end - window + 1, window)]
+            names.add(labels[start])
+    views = pooled_correlation(windows)
+    if views is None:
+        return None
+    # Only labels that gave windows, so that both correlations speak of the same frames.
+    places = pooled_correlation([histograms[labels == name] for name in sorted(names)])
+    return None if places is None else places / views
 
 
 def fit_place_models(
@@ -410,7 +398,7 @@ def fit_place_models(
         Frames labeled ``transition`` or empty are left out unless ``include`` names them.
     groups : (T,), optional
         Where the frames come from (e.g. one id per Sequence): runs of consecutive frames of
-        one label, which give the models' ``view_concentration``, do not cross a change of
+        one label, which give the models' ``view_ratio``, do not cross a change of
         group. The histograms are taken in time order.
     prior_sample : int
         The prior is fitted to this many frames drawn at random (all when fewer).
@@ -458,6 +446,6 @@ def fit_place_models(
         alpha0=alpha0,
         frame_total=float(np.median(histograms.sum(axis=1))),
         train_counts=np.array(counts, dtype=np.int64),
-        view_concentration=estimate_view_concentration(histograms, labels, groups=groups),
+        view_ratio=estimate_view_ratio(histograms, labels, groups=groups),
         max_total=max_total,
     )

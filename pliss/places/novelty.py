@@ -36,9 +36,10 @@ view: consecutive frames are more alike than two frames drawn from the model. A 
 own estimate fits them correspondingly better than the room's model does, and a null whose
 frames are independent draws from the model rejects real visits of known rooms more often
 than ``significance`` (dense SIFT most, ``benchmarks/RESULTS.md``). With a
-``view_concentration`` ``c`` (the DCM precision of a few consecutive training frames of one
-label, :func:`pliss.places.models.estimate_view_concentration`), each bootstrap segment first
-draws its view, ``theta ~ Dir(s_v m)``, and then its frames from ``DCM(c theta)``; ``m`` and
+``view_concentration`` ``c`` (the DCM precision of a few consecutive frames of one place: the
+models' ``view_ratio``, :func:`pliss.places.models.estimate_view_ratio`, carried over to the
+place's precision by :func:`pliss.places.views.view_concentration`), each bootstrap segment
+first draws its view, ``theta ~ Dir(s_v m)``, and then its frames from ``DCM(c theta)``; ``m`` and
 ``s`` are the model's mean and precision, and the view precision ``s_v`` splits the model's
 spread between views and frames so that one frame varies as much as under the model,
 ``s / (s + 1) = s_v / (s_v + 1) * c / (c + 1)`` (the proportions' variance factors into a
@@ -245,14 +246,15 @@ def calibrate_places(
     ``model`` is the segment estimator the labeler will run (its ``prior_strength`` is stored
     with the thresholds); by default the labeler's default one,
     ``DCMModel(alpha0=places.alpha0, prior_strength=DEFAULT_PRIOR_STRENGTH)``. With
-    ``shared_views``, a segment's frames share a view with the models' ``view_concentration``
-    (module docstring); by default, and when it is unknown, they are independent.
+    ``shared_views``, a segment's frames share a view of each label's view concentration
+    (``places.view_concentrations()``, module docstring); by default, and when the models'
+    ``view_ratio`` is unknown, they are independent.
     """
     rng = as_generator(rng)
     if model is None:
         model = DCMModel(alpha0=places.alpha0, prior_strength=DEFAULT_PRIOR_STRENGTH)
     total = int(places.frame_total) or 1
-    view_concentration = places.view_concentration if shared_views else None
+    views = places.view_concentrations() if shared_views else None
     rows = []
     for label in range(places.n_labels):
         frames = None if places.train_counts is None else int(places.train_counts[label])
@@ -265,9 +267,10 @@ def calibrate_places(
                 lengths=lengths,
                 replicates=replicates,
                 training_frames=frames,
-                view_concentration=view_concentration,
+                view_concentration=None if views is None else float(views[label]),
                 rng=rng,
             ).thresholds
         )
     return places.with_thresholds(np.array(rows), sorted(int(m) for m in lengths), significance,
-                                  model.prior_strength, view_concentration)
+                                  model.prior_strength,
+                                  None if views is None else places.view_ratio)

@@ -151,28 +151,30 @@ def test_few_new_places_when_known_places_follow_each_other(world):
     assert created <= 1
 
 
-def test_shared_views_calibrate_with_the_models_view_concentration(world):
+def test_shared_views_calibrate_with_the_models_view_ratio(world):
     """With ``shared_views``, known, discovered and default calibrations draw segments sharing
-    the models' view (higher thresholds than independent frames give); by default, and
-    unsupervised, frames are independent."""
+    a view of each model's precision times the models' view ratio (higher thresholds than
+    independent frames give); by default, and unsupervised, frames are independent."""
     _, places, _ = world
-    bare = replace(places, thresholds=None, view_concentration=1000.0)
+    bare = replace(places, thresholds=None, view_ratio=5.0)
     shared = PlaceLabeler(places=bare, shared_views=True, calibration_replicates=300, rng=0)
     independent = PlaceLabeler(places=bare, calibration_replicates=300, rng=0)
-    assert shared.view_concentration == 1000.0 and independent.view_concentration is None
+    assert shared.view_ratio == 5.0 and independent.view_ratio is None
+    alpha = places.alphas[0]
+    assert shared._view_concentration(alpha) == pytest.approx((alpha.sum() + 1.0) * 5.0 - 1.0)
     for make in (lambda lab: lab._calibration(0), lambda lab: lab._default_calibration()):
         assert np.all(make(shared).thresholds[1:] > make(independent).thresholds[1:])
     with pytest.raises(PlissInputError, match=r"shared_views: .*unsupervised"):
         PlaceLabeler(alpha0=places.alpha0, shared_views=True, rng=0)
     with pytest.raises(PlissInputError, match=r"shared_views: .*train again"):
-        PlaceLabeler(places=replace(places, view_concentration=None), shared_views=True, rng=0)
+        PlaceLabeler(places=replace(places, view_ratio=None), shared_views=True, rng=0)
     # Thresholds stored for one null are not used for the other.
-    assert places.threshold_view_concentration is None
+    assert places.threshold_view_ratio is None
     assert all(c is not None for c in PlaceLabeler(places=places, rng=0)._calibrations)
     assert all(c is None for c in PlaceLabeler(places=places, shared_views=True,
                                                rng=0)._calibrations)
     stored = calibrate_places(bare, replicates=50, shared_views=True, rng=0)
-    assert stored.threshold_view_concentration == 1000.0
+    assert stored.threshold_view_ratio == 5.0
     assert all(c is not None for c in PlaceLabeler(places=stored, shared_views=True,
                                                    rng=0)._calibrations)
     assert all(c is None for c in PlaceLabeler(places=stored, rng=0)._calibrations)

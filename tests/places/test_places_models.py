@@ -11,7 +11,7 @@ from pliss.places import PlaceModels, fit_place_models
 from pliss.places.labeler import PlaceLabeler
 from pliss.places.models import (
     DEFAULT_PRIOR_STRENGTH,
-    estimate_view_concentration,
+    estimate_view_ratio,
     thin_histograms,
 )
 from pliss.places.novelty import calibrate, null_statistics
@@ -141,35 +141,35 @@ def _visits(alpha, concentration, n_visits, frames, rng):
                       for _ in range(n_visits)])
 
 
-def test_view_concentration_is_estimated_from_consecutive_frames(world):
-    """Frames of one visit sharing a view give their view's precision, without the bias of
-    a maximum-likelihood fit to each 8-frame window (1.4-1.9 times the truth at 1,000, and
-    diverging at 3,000); independent frames give the place model's precision."""
+def test_view_ratio_is_estimated_from_consecutive_frames(world):
+    """Frames of one visit sharing a view give a view ratio that, carried over to the fitted
+    model, is the view's precision, without the bias of a maximum-likelihood fit to each
+    8-frame window (1.4-1.9 times the truth at 1,000, diverging at 3,000); independent frames
+    give a ratio of 1."""
     stream, places, (histograms, labels) = world
     rng = np.random.default_rng(3)
     alpha = stream.alphas["place-0"]
     for truth in (300.0, 1000.0, 3000.0):
         visits = _visits(alpha, truth, 10, 16, rng)
         names = np.array(["a"] * len(visits))
-        assert 0.8 * truth < estimate_view_concentration(visits, names) < 1.25 * truth
-    visits = _visits(alpha, 1000.0, 10, 16, rng)
-    assert 800.0 < fit_place_models(visits, names, rng=0).view_concentration < 1250.0
-    # Independent frames: windows vary as the place does (precision 200 here).
-    assert 180.0 < estimate_view_concentration(histograms, labels) < 220.0
-    assert places.view_concentration == estimate_view_concentration(histograms, labels)
-    # Frames that vary less than multinomial draws of one view: the upper bound.
-    same = np.repeat(visits[:1], 16, axis=0)
-    assert estimate_view_concentration(same, names[:16]) == pytest.approx(1e10)
+        fitted = fit_place_models(visits, names, rng=0)
+        assert fitted.view_ratio == estimate_view_ratio(visits, names)
+        assert 0.75 * truth < fitted.view_concentrations()[0] < 1.25 * truth
+    # Independent frames: windows vary as the place does.
+    assert 0.98 < estimate_view_ratio(histograms, labels) < 1.02
+    assert places.view_ratio == estimate_view_ratio(histograms, labels)
+    np.testing.assert_allclose(places.view_concentrations(),
+                               (places.alphas.sum(axis=1) + 1.0) * places.view_ratio - 1.0)
     with pytest.raises(PlissInputError, match="window: expected an integer >= 2, got 1"):
-        estimate_view_concentration(visits, names, window=1)
+        estimate_view_ratio(visits, names, window=1)
     # Runs break at a label or group change, transition frames are skipped, and too short
     # runs give no estimate.
     short = np.array(["a", "b"] * 40)
-    assert estimate_view_concentration(visits[:80], short) is None
-    assert estimate_view_concentration(visits[:80], np.array(["transition"] * 80)) is None
-    assert estimate_view_concentration(visits[:80], names[:80], groups=np.arange(80)) is None
+    assert estimate_view_ratio(visits[:80], short) is None
+    assert estimate_view_ratio(visits[:80], np.array(["transition"] * 80)) is None
+    assert estimate_view_ratio(visits[:80], names[:80], groups=np.arange(80)) is None
     with pytest.raises(PlissInputError, match="groups: expected 80"):
-        estimate_view_concentration(visits[:80], names[:80], groups=np.arange(3))
+        estimate_view_ratio(visits[:80], names[:80], groups=np.arange(3))
 
 
 def test_a_null_whose_frames_share_a_view_keeps_the_level_on_such_segments(world):
@@ -191,16 +191,23 @@ def test_a_null_whose_frames_share_a_view_keeps_the_level_on_such_segments(world
     assert np.all(shared.thresholds > independent.thresholds)
 
 
-def test_view_concentration_round_trips_and_is_checked(tmp_path, world):
+def test_view_ratio_round_trips_and_is_checked(tmp_path, world):
     _, places, _ = world
     path = tmp_path / "places.npz"
-    replace(places, view_concentration=812.5, threshold_view_concentration=700.0).save(path)
-    assert PlaceModels.load(path).view_concentration == 812.5
-    assert PlaceModels.load(path).threshold_view_concentration == 700.0
-    replace(places, view_concentration=None).save(path)
-    assert PlaceModels.load(path).view_concentration is None
+    replace(places, view_ratio=1.25, threshold_view_ratio=1.5).save(path)
+    assert PlaceModels.load(path).view_ratio == 1.25
+    assert PlaceModels.load(path).threshold_view_ratio == 1.5
+    replace(places, view_ratio=None).save(path)
+    assert PlaceModels.load(path).view_ratio is None
     with np.load(path) as data:
         fields = dict(data)
-    np.savez(tmp_path / "bad.npz", **fields, view_concentration=np.array(-2.0))
-    with pytest.raises(PlissInputError, match=r"view_concentration.*expected a value > 0"):
+    np.savez(tmp_path / "bad.npz", **fields, view_ratio=np.array(-2.0))
+    with pytest.raises(PlissInputError, match=r"view_ratio.*expected a value > 0"):
         PlaceModels.load(tmp_path / "bad.npz")
+    # A file of the earlier kind: its view concentration is not a ratio, and thresholds it
+    # calibrated for shared views held for another null.
+    np.savez(tmp_path / "old.npz", **fields, view_concentration=np.array(800.0),
+             threshold_view_concentration=np.array(800.0))
+    old = PlaceModels.load(tmp_path / "old.npz")
+    assert old.view_ratio is None and old.thresholds is None
+    assert PlaceModels.load(path).thresholds is not None
