@@ -28,7 +28,7 @@ from pliss.eval.changepoints import match_changepoints
 from pliss.eval.labels import frame_accuracy, hungarian_matching
 from pliss.io.run import Run
 from pliss.io.sequence import Sequence
-from pliss.places.models import TRANSITION
+from pliss.places.frames import TRANSITION
 
 MODES = ("categorization", "recognition", "unsupervised")
 

@@ -24,7 +24,7 @@ from pliss.features.images import list_images
 from pliss.features.registry import DEFAULT_MAX_SIDE, get_kind
 from pliss.pipeline.bundle import ModelBundle
 from pliss.places import fit_place_models
-from pliss.places.models import TRANSITION
+from pliss.places.frames import TRANSITION
 from pliss.places.novelty import calibrate_places
 
 LABEL_BY = ("category", "room")

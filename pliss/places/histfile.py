@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from pliss.errors import PlissInputError
-from pliss.places.models import check_histograms
+from pliss.places.frames import check_histograms
 
 
 def read_histograms(

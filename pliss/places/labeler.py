@@ -37,14 +37,13 @@ from pliss.places.models import (
     ALPHA_FLOOR,
     DEFAULT_MAX_TOTAL,
     DEFAULT_PRIOR_STRENGTH,
-    DEFAULT_VIEW_WINDOW,
     PlaceModels,
     thin_histograms,
 )
 from pliss.places.novelty import DEFAULT_LENGTHS, Calibration, calibrate, statistic
 from pliss.places.observation import PlaceObservationModel
 from pliss.places.results import FrameResult
-from pliss.places.views import view_concentration
+from pliss.places.views import DEFAULT_VIEW_WINDOW, view_concentration
 
 DEFAULT_MIN_SEGMENT = 6
 """Frames a segment needs before the novelty test, and the recent frames it also tests."""
@@ -152,7 +151,8 @@ class PlaceLabeler:
             int(places.frame_total) if places is not None and places.frame_total else None
         )
         self._calibrations: list[Calibration | None] = []
-        self._train_counts: list[int | None] = []
+        self._train_counts: list[int | None] = []  # frames, and visits, each model saw
+        self._train_visits: list[int | None] = []
         # With shared views every label's null (trained, discovered and the prior's) takes the
         # trained models' view ratio.
         self.view_ratio = None
@@ -169,6 +169,11 @@ class PlaceLabeler:
             self._train_counts = (
                 list(map(int, places.train_counts))
                 if places.train_counts is not None
+                else [None] * places.n_labels
+            )
+            self._train_visits = (
+                list(map(int, places.train_visits))
+                if places.train_visits is not None
                 else [None] * places.n_labels
             )
         self._default: Calibration | None = None
@@ -262,6 +267,7 @@ class PlaceLabeler:
                 significance=self.significance,
                 replicates=self.calibration_replicates,
                 training_frames=self._train_counts[label],
+                training_visits=self._train_visits[label],
                 view_concentration=self._view_concentration(self.model.label_alphas[label]),
                 rng=self.rng,
             )
@@ -327,6 +333,7 @@ class PlaceLabeler:
         self.model.add_label(states["alpha"][index].copy())
         self._calibrations.append(None)
         self._train_counts.append(None)
+        self._train_visits.append(None)
         old = states["labels"]
         n_old = old.shape[1]
         starts = t - self.filter.run_lengths
@@ -396,6 +403,7 @@ class PlaceLabeler:
         self.model.set_label_alpha(label, fit.alpha)
         self._calibrations[label] = None
         self._train_counts[label] = stats.n_docs
+        self._train_visits[label] = 1  # one segment: one visit
 
     def _forget(self, label: int) -> None:
         states = self.filter.states
@@ -406,5 +414,6 @@ class PlaceLabeler:
         self.model.label_alphas = np.delete(self.model.label_alphas, label, axis=0)
         del self._calibrations[label]
         del self._train_counts[label]
+        del self._train_visits[label]
         self._forgotten.append(self.label_names.pop(label))
         self.filter.refresh_prior()

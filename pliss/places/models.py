@@ -11,12 +11,13 @@ and ``threshold_lengths`` (M,) int (the calibrated novelty thresholds,
 :mod:`pliss.places.novelty`), ``significance`` float, ``threshold_prior_strength`` float
 (the segment estimator's regularisation the thresholds hold for; absent in older files),
 ``frame_total`` float (typical counts per histogram), ``train_counts`` (L,) int (training
-histograms per label), ``view_ratio`` float (how much more alike consecutive frames of one
-label are than the label's frames at large; absent when unknown), ``threshold_view_ratio``
-float (the one the thresholds were calibrated with; absent for a null of independent frames)
-and ``meta`` (a JSON string of free-form provenance). Files that instead hold
-``view_concentration`` (written before the view ratio) load without it, and their thresholds,
-if calibrated for shared views, are dropped: they held for another null.
+histograms per label), ``train_visits`` (L,) int (runs of them), ``view_ratio`` float (how
+much more alike consecutive frames of one label are than the label's frames at large; absent
+when unknown), ``threshold_view_ratio`` float (the one the thresholds were calibrated with;
+absent for a null of independent frames) and ``meta`` (a JSON string of free-form
+provenance). Files that instead hold ``view_concentration`` (written before the view ratio)
+load without it, and their thresholds, if calibrated for shared views, are dropped: they held
+for another null.
 """
 
 from __future__ import annotations
@@ -24,7 +25,6 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass, field, replace
-from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -33,19 +33,16 @@ from pliss._validation import as_generator, check_array
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
 from pliss.io.atomic import save_npz
-from pliss.places.views import pooled_correlation, view_concentration
+from pliss.places.frames import EXCLUDED_LABELS, check_histograms, run_starts
+from pliss.places.views import estimate_view_ratio, view_concentration
 
 FORMAT_NAME = "pliss-places"
 FORMAT_VERSION = 1
-TRANSITION = "transition"  # frames between places (doorways); no model is trained for it
-EXCLUDED_LABELS = (TRANSITION, "")
 DEFAULT_MAX_TOTAL = 2000
 DEFAULT_PRIOR_STRENGTH = 50.0
 """Frames' worth of ``alpha0`` regularising a segment's online DCM parameter (the labeler's
 default, and the estimator the stored novelty thresholds are calibrated for)."""
 ALPHA_FLOOR = 1e-3  # words a label never showed keep a little mass
-DEFAULT_VIEW_WINDOW = 8
-"""Consecutive training frames of one label that :func:`estimate_view_ratio` compares."""
 
 
 @dataclass(frozen=True)
@@ -74,6 +71,10 @@ class PlaceModels:
         Typical number of features per histogram (used by calibration).
     train_counts : (L,) int, optional
         Histograms each label was fitted to (used by calibration).
+    train_visits : (L,) int, optional
+        Runs of consecutive training histograms of each label: the visits, hence the views,
+        its model was fitted to (used by calibration with shared views; None: unknown, each
+        histogram its own view).
     view_ratio : float, optional
         How much more alike a few consecutive training frames of one label are than the
         label's frames at large (:func:`estimate_view_ratio`): the view of a place of
@@ -99,6 +100,7 @@ class PlaceModels:
     threshold_prior_strength: float | None = None
     frame_total: float = 0.0
     train_counts: np.ndarray | None = None
+    train_visits: np.ndarray | None = None
     view_ratio: float | None = None
     threshold_view_ratio: float | None = None
     max_total: int | None = DEFAULT_MAX_TOTAL
@@ -162,6 +164,8 @@ class PlaceModels:
         arrays["max_total"] = np.array(-1 if self.max_total is None else self.max_total)
         if self.train_counts is not None:
             arrays["train_counts"] = np.asarray(self.train_counts, dtype=np.int64)
+        if self.train_visits is not None:
+            arrays["train_visits"] = np.asarray(self.train_visits, dtype=np.int64)
         if self.view_ratio is not None:
             arrays["view_ratio"] = np.array(self.view_ratio)
         if self.thresholds is not None:
@@ -219,6 +223,7 @@ class PlaceModels:
                                       if "threshold_prior_strength" in fields else None),
             frame_total=float(fields.get("frame_total", 0.0)),
             train_counts=fields.get("train_counts"),
+            train_visits=fields.get("train_visits"),
             view_ratio=_positive_or_none(fields, "view_ratio", path),
             threshold_view_ratio=_positive_or_none(fields, "threshold_view_ratio", path),
             max_total=(None if int(fields.get("max_total", -1)) < 0 else int(fields["max_total"])),
@@ -276,22 +281,6 @@ def thin_histograms(histograms: np.ndarray, max_total: int | None, rng=0) -> np.
     return out
 
 
-def check_histograms(
-    histograms, name: str = "histograms", dim: int | None = None, source: str | None = None
-) -> np.ndarray:
-    """Validate ``(T, D)`` non-negative whole-number histograms; returns int64."""
-    histograms = check_array(
-        histograms, name, ndim=2, nonnegative=True, integral=True, source=source
-    )
-    if dim is not None and histograms.shape[1] != dim:
-        raise PlissInputError(
-            f"{name}: expected histograms of {dim} bins (the place models' width), got "
-            f"{histograms.shape[1]}",
-            source=source,
-        )
-    return histograms.astype(np.int64)
-
-
 def learn_prior(
     histograms,
     *,
@@ -307,74 +296,6 @@ def learn_prior(
         PolyaStatistics.from_histograms(histograms), method=method, max_iter=max_iter, tol=1e-8
     )
     return np.maximum(fit.alpha, ALPHA_FLOOR)
-
-
-def estimate_view_ratio(
-    histograms, labels, *, groups=None, window: int = DEFAULT_VIEW_WINDOW
-) -> float | None:
-    """How much more alike consecutive frames of one label are than its frames at large.
-
-    Frames are taken as draws of ``DCM(c theta)``, and the precision is measured as
-    ``rho = 1 / (1 + c)``, the correlation of two features of one frame: once with ``theta``
-    the view of a window of ``window`` consecutive frames of one label (runs of one label and
-    one ``group``, e.g. the Sequence they come from), once with ``theta`` the label's mean
-    over all its frames. Each ``rho`` is solved from one moment equation pooled over its
-    windows::
-
-        sum_w Q_w (1 - e_w - f_w rho) = sum_w P_w (a_w + b_w rho)
-
-    ``Q_w`` is the window's spread of counts about its mean proportions ``p`` (each frame's
-    squared deviations divided by its total), ``P_w = sum_k p_k (1 - p_k)``, and ``a, b, e, f``
-    depend only on the frames' totals; both sides have the same expectation for every view,
-    so neither estimate is biased however short the windows (a maximum-likelihood precision
-    of 8 frames runs far high, and often diverges). The ratio of the two, one metric for
-    both, carries over to the labels' maximum-likelihood models
-    (:func:`pliss.places.views.view_concentration`).
-
-    Parameters
-    ----------
-    histograms : (T, D) int
-        In time order (frames of a Sequence, or every k-th of them).
-    labels : (T,) str
-        Frames labeled ``transition`` or empty are left out.
-    groups : (T,), optional
-        Runs never cross a change of group.
-    window : int
-        Frames per window (at least 2).
-
-    Returns
-    -------
-    float or None
-        ``rho`` of the labels over ``rho`` of the windows; above 1 when a window's frames
-        share a view. None when no run holds ``window`` frames (of more than one count).
-    """
-    histograms = check_histograms(histograms)
-    labels = np.asarray(labels).astype(str)
-    if labels.shape != (histograms.shape[0],):
-        raise PlissInputError(f"labels: expected {histograms.shape[0]} labels (one per "
-                              f"histogram), got {labels.shape[0] if labels.ndim else 0}")
-    if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 2:
-        raise PlissInputError(f"window: expected an integer >= 2, got {window!r}")
-    change = labels[1:] != labels[:-1]
-    if groups is not None:
-        groups = np.asarray(groups)
-        if groups.shape != labels.shape:
-            raise PlissInputError(f"groups: expected {labels.shape[0]} values (one per "
-                                  f"histogram), got {groups.shape[0] if groups.ndim else 0}")
-        change |= groups[1:] != groups[:-1]
-    starts = np.flatnonzero(np.r_[True, change, True])
-    windows, names = [], set()
-    for start, end in pairwise(starts):
-        if labels[start] not in EXCLUDED_LABELS:
-            windows += [histograms[first:first + window]
-                        for first in range(start, end - window + 1, window)]
-            names.add(labels[start])
-    views = pooled_correlation(windows)
-    if views is None:
-        return None
-    # Only labels that gave windows, so that both correlations speak of the same frames.
-    places = pooled_correlation([histograms[labels == name] for name in sorted(names)])
-    return None if places is None else places / views
 
 
 def fit_place_models(
@@ -398,8 +319,8 @@ def fit_place_models(
         Frames labeled ``transition`` or empty are left out unless ``include`` names them.
     groups : (T,), optional
         Where the frames come from (e.g. one id per Sequence): runs of consecutive frames of
-        one label, which give the models' ``view_ratio``, do not cross a change of
-        group. The histograms are taken in time order.
+        one label, which give the models' ``view_ratio`` and ``train_visits``, do not cross
+        a change of group. The histograms are taken in time order.
     prior_sample : int
         The prior is fitted to this many frames drawn at random (all when fewer).
     include : tuple of str, optional
@@ -440,12 +361,15 @@ def fit_place_models(
             alpha_init=alpha0 * 1.0,
         )
         alphas.append(np.maximum(fit.alpha, ALPHA_FLOOR))
+    starts = run_starts(labels, groups)[:-1]
     return PlaceModels(
         names=tuple(names),
         alphas=np.array(alphas),
         alpha0=alpha0,
         frame_total=float(np.median(histograms.sum(axis=1))),
         train_counts=np.array(counts, dtype=np.int64),
+        train_visits=np.array([np.sum(labels[starts] == name) for name in names],
+                              dtype=np.int64),
         view_ratio=estimate_view_ratio(histograms, labels, groups=groups),
         max_total=max_total,
     )

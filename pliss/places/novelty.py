@@ -44,7 +44,10 @@ first draws its view, ``theta ~ Dir(s_v m)``, and then its frames from ``DCM(c t
 spread between views and frames so that one frame varies as much as under the model,
 ``s / (s + 1) = s_v / (s_v + 1) * c / (c + 1)`` (the proportions' variance factors into a
 view's and a frame's around it). When ``c <= s``, a segment's frames vary as much as the
-room's, every view is the mean view and the frames are independent draws again. Such
+room's, every view is the mean view and the frames are independent draws again. A model
+trained on a few visits has seen only a few views, and its error is that of a few views rather
+than of as many independent frames: each re-fitted model's training set draws its frames
+from ``train_visits`` views too (:attr:`pliss.places.PlaceModels.train_visits`). Such
 thresholds are higher: fewer false new places, and fewer true ones, so the labeler uses them
 only when asked (``PlaceLabeler(shared_views=True)``, ``--shared-views``).
 """
@@ -98,6 +101,16 @@ def segment_parameters(
     return np.maximum(view_concentration * theta, 1e-6)
 
 
+def training_draws(alpha, frames: int, visits, view_concentration, total: int, rng):
+    """A fresh training set of ``frames`` histograms of place ``alpha``: ``visits`` views of
+    it, each shown by an equal share of the frames (independent frames when either is None)."""
+    if view_concentration is None or not visits:
+        return simulate_dcm(alpha, frames, total, rng)
+    views = segment_parameters(alpha, min(int(visits), frames), view_concentration, rng)
+    sizes = [len(part) for part in np.array_split(np.arange(frames), views.shape[0])]
+    return simulate_dcm(np.repeat(views, sizes, axis=0), frames, total, rng)
+
+
 def null_statistics(
     alpha: np.ndarray,
     model: DCMModel,
@@ -108,6 +121,7 @@ def null_statistics(
     training_frames: int | None = None,
     refits: int = 40,
     view_concentration: float | None = None,
+    training_visits: int | None = None,
     rng=None,
 ) -> np.ndarray:
     """Draws of the statistic under the null: the segment's frames come from place ``alpha``.
@@ -115,7 +129,8 @@ def null_statistics(
     With ``training_frames``, each segment is tested against a model re-fitted to that many
     fresh histograms from ``alpha`` (``refits`` distinct fits), as the real test is. With
     ``view_concentration``, a segment's frames share one view (module docstring); without,
-    they are independent draws from ``DCM(alpha)``.
+    they are independent draws from ``DCM(alpha)``. With both and ``training_visits``, a
+    re-fit's training histograms show that many views, as the model's own did.
 
     Returns
     -------
@@ -136,9 +151,9 @@ def null_statistics(
         fits = np.array(
             [
                 fit_alpha(
-                    PolyaStatistics.from_histograms(
-                        simulate_dcm(alpha, training_frames, total, rng)
-                    ),
+                    PolyaStatistics.from_histograms(training_draws(
+                        alpha, training_frames, training_visits, view_concentration, total, rng
+                    )),
                     method="newton",
                     alpha_init=alpha,
                     tol=1e-6,
@@ -209,6 +224,7 @@ def calibrate(
     replicates: int = 500,
     training_frames: int | None = None,
     view_concentration: float | None = None,
+    training_visits: int | None = None,
     rng=None,
 ) -> Calibration:
     """Bootstrap thresholds of the novelty test for place model ``alpha`` (module docstring)."""
@@ -220,6 +236,7 @@ def calibrate(
         replicates=replicates,
         training_frames=training_frames,
         view_concentration=view_concentration,
+        training_visits=training_visits,
         rng=rng,
     )
     return Calibration(
@@ -247,8 +264,9 @@ def calibrate_places(
     with the thresholds); by default the labeler's default one,
     ``DCMModel(alpha0=places.alpha0, prior_strength=DEFAULT_PRIOR_STRENGTH)``. With
     ``shared_views``, a segment's frames share a view of each label's view concentration
-    (``places.view_concentrations()``, module docstring); by default, and when the models'
-    ``view_ratio`` is unknown, they are independent.
+    (``places.view_concentrations()``, module docstring), and so do the frames of each
+    re-fitted model's training set, in ``places.train_visits`` views; by default, and when
+    the models' ``view_ratio`` is unknown, they are independent.
     """
     rng = as_generator(rng)
     if model is None:
@@ -258,6 +276,7 @@ def calibrate_places(
     rows = []
     for label in range(places.n_labels):
         frames = None if places.train_counts is None else int(places.train_counts[label])
+        visits = None if places.train_visits is None else int(places.train_visits[label])
         rows.append(
             calibrate(
                 places.alphas[label],
@@ -268,6 +287,7 @@ def calibrate_places(
                 replicates=replicates,
                 training_frames=frames,
                 view_concentration=None if views is None else float(views[label]),
+                training_visits=visits,
                 rng=rng,
             ).thresholds
         )

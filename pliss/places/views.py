@@ -3,14 +3,22 @@
 A frame is taken as a draw of ``DCM(c theta)`` around a view ``theta``; ``rho = 1 / (1 + c)`` is
 the correlation of two of its features. :func:`pooled_correlation` solves ``rho`` from one
 moment equation pooled over windows of frames that share a ``theta`` (unbiased however short the
-windows, unlike a maximum-likelihood fit); :func:`pliss.places.models.estimate_view_ratio`
+windows, unlike a maximum-likelihood fit); :func:`estimate_view_ratio`
 compares the ``rho`` of a label's consecutive frames with that of all its frames, and
 :func:`view_concentration` carries the ratio over to a place model of any precision.
 """
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
+
+from pliss.errors import PlissInputError
+from pliss.places.frames import EXCLUDED_LABELS, check_histograms, run_starts
+
+DEFAULT_VIEW_WINDOW = 8
+"""Consecutive training frames of one label that :func:`estimate_view_ratio` compares."""
 
 
 def view_concentration(precision, view_ratio: float):
@@ -19,10 +27,70 @@ def view_concentration(precision, view_ratio: float):
     return (np.asarray(precision, dtype=float) + 1.0) * float(view_ratio) - 1.0
 
 
+def estimate_view_ratio(
+    histograms, labels, *, groups=None, window: int = DEFAULT_VIEW_WINDOW
+) -> float | None:
+    """How much more alike consecutive frames of one label are than its frames at large.
+
+    Frames are taken as draws of ``DCM(c theta)``, and the precision is measured as
+    ``rho = 1 / (1 + c)``, the correlation of two features of one frame: once with ``theta``
+    the view of a window of ``window`` consecutive frames of one label (runs of one label and
+    one ``group``, e.g. the Sequence they come from), once with ``theta`` the label's mean
+    over all its frames. Each ``rho`` is solved from one moment equation pooled over its
+    windows::
+
+        sum_w Q_w (1 - e_w - f_w rho) = sum_w P_w (a_w + b_w rho)
+
+    ``Q_w`` is the window's spread of counts about its mean proportions ``p`` (each frame's
+    squared deviations divided by its total), ``P_w = sum_k p_k (1 - p_k)``, and ``a, b, e, f``
+    depend only on the frames' totals; both sides have the same expectation for every view,
+    so neither estimate is biased however short the windows (a maximum-likelihood precision
+    of 8 frames runs far high, and often diverges). The ratio of the two, one metric for
+    both, carries over to the labels' maximum-likelihood models
+    (:func:`view_concentration`).
+
+    Parameters
+    ----------
+    histograms : (T, D) int
+        In time order (frames of a Sequence, or every k-th of them).
+    labels : (T,) str
+        Frames labeled ``transition`` or empty are left out.
+    groups : (T,), optional
+        Runs never cross a change of group.
+    window : int
+        Frames per window (at least 2).
+
+    Returns
+    -------
+    float or None
+        ``rho`` of the labels over ``rho`` of the windows; above 1 when a window's frames
+        share a view. None when no run holds ``window`` frames (of more than one count).
+    """
+    histograms = check_histograms(histograms)
+    labels = np.asarray(labels).astype(str)
+    if labels.shape != (histograms.shape[0],):
+        raise PlissInputError(f"labels: expected {histograms.shape[0]} labels (one per "
+                              f"histogram), got {labels.shape[0] if labels.ndim else 0}")
+    if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 2:
+        raise PlissInputError(f"window: expected an integer >= 2, got {window!r}")
+    windows, names = [], set()
+    for start, end in pairwise(run_starts(labels, groups)):
+        if labels[start] not in EXCLUDED_LABELS:
+            windows += [histograms[first:first + window]
+                        for first in range(start, end - window + 1, window)]
+            names.add(labels[start])
+    views = pooled_correlation(windows)
+    if views is None:
+        return None
+    # Only labels that gave windows, so that both correlations speak of the same frames.
+    places = pooled_correlation([histograms[labels == name] for name in sorted(names)])
+    return None if places is None else places / views
+
+
 def pooled_correlation(windows) -> float | None:
     """``rho = 1 / (1 + c)`` of frames drawn from ``DCM(c theta)`` with one ``theta`` per
     window, solved from the moment equation of
-    :func:`pliss.places.models.estimate_view_ratio`; clipped to
+    :func:`estimate_view_ratio`; clipped to
     ``[1e-10, 1)``, None when no window has frames of more than one count."""
     constant = slope = 0.0
     for counts in windows:

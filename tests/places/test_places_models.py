@@ -9,13 +9,10 @@ from pliss.changepoint import DCMModel
 from pliss.errors import PlissInputError
 from pliss.places import PlaceModels, fit_place_models
 from pliss.places.labeler import PlaceLabeler
-from pliss.places.models import (
-    DEFAULT_PRIOR_STRENGTH,
-    estimate_view_ratio,
-    thin_histograms,
-)
+from pliss.places.models import DEFAULT_PRIOR_STRENGTH, thin_histograms
 from pliss.places.novelty import calibrate, null_statistics
 from pliss.places.synthetic import sample_histograms
+from pliss.places.views import estimate_view_ratio
 
 
 def test_fit_recovers_place_parameters(world):
@@ -155,6 +152,10 @@ def test_view_ratio_is_estimated_from_consecutive_frames(world):
         fitted = fit_place_models(visits, names, rng=0)
         assert fitted.view_ratio == estimate_view_ratio(visits, names)
         assert 0.75 * truth < fitted.view_concentrations()[0] < 1.25 * truth
+    # Each run of consecutive frames of a label (and a group) is a visit.
+    assert list(fit_place_models(visits, names, rng=0).train_visits) == [1]
+    groups = np.arange(len(visits)) // 16
+    assert list(fit_place_models(visits, names, groups=groups, rng=0).train_visits) == [10]
     # Independent frames: windows vary as the place does.
     assert 0.98 < estimate_view_ratio(histograms, labels) < 1.02
     assert places.view_ratio == estimate_view_ratio(histograms, labels)
@@ -194,8 +195,9 @@ def test_a_null_whose_frames_share_a_view_keeps_the_level_on_such_segments(world
 def test_view_ratio_round_trips_and_is_checked(tmp_path, world):
     _, places, _ = world
     path = tmp_path / "places.npz"
-    replace(places, view_ratio=1.25, threshold_view_ratio=1.5).save(path)
+    replace(places, view_ratio=1.25, threshold_view_ratio=1.5, train_visits=np.arange(5)).save(path)
     assert PlaceModels.load(path).view_ratio == 1.25
+    assert list(PlaceModels.load(path).train_visits) == [0, 1, 2, 3, 4]
     assert PlaceModels.load(path).threshold_view_ratio == 1.5
     replace(places, view_ratio=None).save(path)
     assert PlaceModels.load(path).view_ratio is None

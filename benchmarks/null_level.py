@@ -1,0 +1,170 @@
+"""How often the novelty test rejects true visits of trained rooms: its real false-alarm rate.
+
+The novelty thresholds are calibrated so that a segment drawn from a place's own model exceeds
+them with probability ``significance`` at each test length (:mod:`pliss.places.novelty`). On a
+real stream the test meets visits of the trained rooms themselves, whose frames are not draws
+of the model: they show one part of the room, and their features are not the model's
+independent counts. On the homes of ``benchmarks/experiments.py`` (same seeds, sizes and
+models), this script tests every ground-truth visit of a trained room against its own room's
+model, as the labeler tests a segment (the segment's online estimate, the calibrated
+threshold at each test length from 6 frames on), and reports the share of visits rejected at
+each length and at two test lengths in a row (the labeler's rule for a new place), for the
+null of independent frames and the null whose frames share a view (``--shared-views``).
+
+Protocols: recognition (train on every third frame of a home, test on the others) and
+categorization as the paper (leave one home out, the paper's five categories).
+
+Usage: ``python benchmarks/null_level.py --preset easy --workdir W [--homes 6] [--kind sift]``
+(about 5 minutes a preset with CENTRIST 3x3, the default kind, on one core; 15 with dense SIFT).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import tempfile
+import time
+from itertools import pairwise
+from pathlib import Path
+
+import numpy as np
+
+from pliss.changepoint import DCMModel
+from pliss.eval.runs import as_transition_unless
+from pliss.features import KINDS, extract_histograms
+from pliss.places.labeler import DEFAULT_MIN_SEGMENT
+from pliss.places.models import DEFAULT_PRIOR_STRENGTH, fit_place_models, thin_histograms
+from pliss.places.novelty import DEFAULT_LENGTHS, calibrate_places, statistic
+
+_spec = importlib.util.spec_from_file_location("experiments",
+                                               Path(__file__).with_name("experiments.py"))
+experiments = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(experiments)
+
+TEST_LENGTHS = tuple(m for m in DEFAULT_LENGTHS if m >= DEFAULT_MIN_SEGMENT)
+IN_A_ROW = "two test lengths in a row"
+
+
+def visit_rejections(places, histograms, truth, *, seed=0) -> dict:
+    """Visits of trained labels rejected by their own label's calibrated test.
+
+    Parameters
+    ----------
+    places : PlaceModels
+        With thresholds (:func:`pliss.places.novelty.calibrate_places`).
+    histograms : (T, D) int
+        The test stream.
+    truth : (T,) str
+        Its true labels; runs of one trained label are the visits tested.
+
+    Returns
+    -------
+    dict
+        ``{length: [rejected, tested]}`` for each test length reached by a visit, and
+        ``IN_A_ROW: [rejected, tested]`` over all visits of at least two test lengths.
+    """
+    segments = DCMModel(alpha0=places.alpha0, prior_strength=DEFAULT_PRIOR_STRENGTH)
+    thinned = thin_histograms(histograms, places.max_total, seed)
+    truth = np.asarray(truth).astype(str)
+    counts = {m: [0, 0] for m in (*TEST_LENGTHS, IN_A_ROW)}
+    starts = np.flatnonzero(np.r_[True, truth[1:] != truth[:-1], True])
+    for start, end in pairwise(starts):
+        if truth[start] not in places.names:
+            continue
+        label = places.names.index(truth[start])
+        state, outcomes = segments.prior_state(), []
+        for length, row in enumerate(thinned[start:min(end, start + TEST_LENGTHS[-1])], 1):
+            state = segments.update(state, row[None, :])
+            if length in TEST_LENGTHS:
+                value = statistic(segments, state, 0, places.alphas[label:label + 1])[0]
+                threshold = np.interp(length, places.threshold_lengths, places.thresholds[label])
+                outcomes.append(bool(value > threshold))
+                counts[length][0] += outcomes[-1]
+                counts[length][1] += 1
+        if len(outcomes) >= 2:
+            counts[IN_A_ROW][0] += any(a and b for a, b in pairwise(outcomes))
+            counts[IN_A_ROW][1] += 1
+    return {key: value for key, value in counts.items() if value[1]}
+
+
+def add(total: dict, counts: dict) -> None:
+    for key, (rejected, tested) in counts.items():
+        total.setdefault(key, [0, 0])
+        total[key][0] += rejected
+        total[key][1] += tested
+
+
+def calibrated(train_h, train_t, args, shared_views, groups=None):
+    places = fit_place_models(train_h, train_t, groups=groups, rng=args.seed)
+    return calibrate_places(places, significance=args.significance, replicates=args.replicates,
+                            shared_views=shared_views, rng=args.seed)
+
+
+def recognition(data, args, shared_views) -> dict:
+    total: dict = {}
+    for histograms, _, rooms in data:
+        test = np.ones(len(histograms), dtype=bool)
+        test[::3] = False
+        places = calibrated(histograms[::3], rooms[::3], args, shared_views)
+        add(total, visit_rejections(places, histograms[test], rooms[test], seed=args.seed))
+    return total
+
+
+def categorization(data, args, shared_views) -> dict:
+    total: dict = {}
+    paper = experiments.PAPER_CATEGORIES
+    for k, (histograms, categories, _) in enumerate(data):
+        train_h, train_c, homes = experiments.other_homes(data, k)
+        places = calibrated(train_h, as_transition_unless(train_c, paper), args, shared_views,
+                            groups=homes)
+        add(total, visit_rejections(places, histograms, as_transition_unless(categories, paper),
+                                    seed=args.seed))
+    return total
+
+
+def print_table(results: dict, significance: float) -> None:
+    print("| visits rejected by their own room's test | " + " | ".join(results) + " |")
+    print("|---|" + "---|" * len(results))
+    for key in (*TEST_LENGTHS, IN_A_ROW):
+        cells = [f"{100 * r[key][0] / r[key][1]:.0f} % of {r[key][1]}" if key in r else "-"
+                 for r in results.values()]
+        name = f"at {key} frames" if isinstance(key, int) else f"at {key}"
+        print(f"| {name} | " + " | ".join(cells) + " |")
+    print(f"\n(calibrated for {100 * significance:g} % at each length)")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--preset", default="easy")
+    parser.add_argument("--kind", default="centrist3", choices=tuple(KINDS),
+                        help="feature kind (default centrist3)")
+    parser.add_argument("--homes", type=int, default=6)
+    parser.add_argument("--replicates", type=int, default=300)
+    parser.add_argument("--significance", type=float, default=0.01)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workdir", help="keep the generated homes here (default: temporary)")
+    args = parser.parse_args()
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(args.workdir or tmp)
+        homes = [experiments.generate(root, 100 + k, rooms=6, preset=args.preset, size=(320, 240),
+                                      frame_rate=3.0) for k in range(args.homes)]
+        extractor = experiments.extractor_for(args.kind, homes, args.seed)
+        data = []
+        for home in homes:
+            table = extract_histograms(home, extractor, progress=False)
+            data.append((table.histograms, table.labels.astype(str),
+                         np.array([f"room-{r}" for r in table.room_ids])))
+        results = {}
+        for name, protocol in (("recognition", recognition),
+                               ("categorization as the paper", categorization)):
+            for shared in (False, True):
+                null = "shared views" if shared else "independent frames"
+                results[f"{name}, {null}"] = protocol(data, args, shared)
+    print(f"## preset {args.preset}: {len(data)} homes, {KINDS[args.kind].summary}\n")
+    print_table(results, args.significance)
+    print(f"\n({time.perf_counter() - start:.0f} s; {vars(args)})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,50 @@
+"""benchmarks/null_level.py: the novelty test's rejections of true visits of trained rooms."""
+
+from __future__ import annotations
+
+import importlib.util
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pliss.places import make_place_stream, training_set
+
+SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "null_level.py"
+
+
+@pytest.fixture(scope="module")
+def null_level():
+    spec = importlib.util.spec_from_file_location("null_level", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _rates(module, view_concentration, shared_views):
+    stream = make_place_stream(n_known=3, n_unseen=0, dim=128, frame_total=300, n_visits=24,
+                               dwell=(40, 60), precision=150.0,
+                               view_concentration=view_concentration, rng=5)
+    train_h, train_t = training_set(stream, per_place=120, view_concentration=view_concentration,
+                                    rng=6)
+    args = types.SimpleNamespace(seed=0, significance=0.01, replicates=300)
+    # Training visits of one place follow each other: groups keep the view windows in one.
+    visits = np.arange(len(train_h)) // 20
+    places = module.calibrated(train_h, train_t, args, shared_views, groups=visits)
+    counts = module.visit_rejections(places, stream.histograms, stream.labels)
+    assert set(counts) == {*module.TEST_LENGTHS, module.IN_A_ROW}
+    assert all(tested == 24 for _, tested in counts.values())
+    return sum(r for r, _ in counts.values()) / sum(t for _, t in counts.values())
+
+
+def test_visits_drawn_from_the_models_are_rejected_at_about_the_significance(null_level):
+    assert _rates(null_level, None, shared_views=False) <= 0.04
+
+
+def test_visits_sharing_a_view_are_rejected_unless_the_null_shares_it(null_level):
+    """Independent frames' thresholds reject nearly every visit; the shared-view null about
+    8 % of the tests (above the 1 % it is calibrated for: each model's precision and view
+    ratio are themselves estimated from six training visits)."""
+    assert _rates(null_level, 1500.0, shared_views=False) > 0.9
+    assert _rates(null_level, 1500.0, shared_views=True) <= 0.12
