@@ -48,6 +48,7 @@ def add_labeler_options(parser: argparse.ArgumentParser) -> None:
                              "model's novelty thresholds at the start)")
     parser.add_argument("--shared-views", action="store_true",
                         help="calibrate the novelty test for segments whose frames share a "
-                             "view (the model's view concentration): fewer false new places "
-                             "(half as many with SIFT), and fewer true ones; needs a model, "
-                             "recalibrates its thresholds at the start (benchmarks/RESULTS.md)")
+                             "view (the model's view ratio) and for models trained on few "
+                             "visits: fewer false new places, and fewer true ones; needs a "
+                             "model, recalibrates its thresholds at the start "
+                             "(benchmarks/RESULTS.md)")

@@ -2,10 +2,10 @@
 
 A frame is taken as a draw of ``DCM(c theta)`` around a view ``theta``; ``rho = 1 / (1 + c)`` is
 the correlation of two of its features. :func:`pooled_correlation` solves ``rho`` from one
-moment equation pooled over windows of frames that share a ``theta`` (unbiased however short the
-windows, unlike a maximum-likelihood fit); :func:`estimate_view_ratio`
-compares the ``rho`` of a label's consecutive frames with that of all its frames, and
-:func:`view_concentration` carries the ratio over to a place model of any precision.
+moment equation pooled over windows of frames that share a ``theta`` (unbiased however short
+the windows, unlike a maximum-likelihood fit); :func:`estimate_view_ratio` compares the ``rho``
+of a label's consecutive frames with that of all its frames, and :func:`view_concentration`
+carries the ratio over to a place model of any precision.
 """
 
 from __future__ import annotations
@@ -89,9 +89,8 @@ def estimate_view_ratio(
 
 def pooled_correlation(windows) -> float | None:
     """``rho = 1 / (1 + c)`` of frames drawn from ``DCM(c theta)`` with one ``theta`` per
-    window, solved from the moment equation of
-    :func:`estimate_view_ratio`; clipped to
-    ``[1e-10, 1)``, None when no window has frames of more than one count."""
+    window ``(n_w, D)``, solved from the moment equation of :func:`estimate_view_ratio`;
+    clipped to ``[1e-10, 1)``, None when no window has two frames of more than one count."""
     constant = slope = 0.0
     for counts in windows:
         terms = _window_moments(counts)
