@@ -86,6 +86,18 @@ def extractor_for(kind: str, homes: list[Path], seed: int) -> FeatureExtractor:
     return FeatureExtractor(kind, codebook=codebook, levels=1)
 
 
+def home_data(homes: list[Path], kind: str, seed: int) -> list[tuple]:
+    """Per home: its histograms ``(T, D)``, categories ``(T,)`` and rooms ``(T,)``
+    (``room-<id>``), with the features of ``kind`` (a codebook learned on ``homes``)."""
+    extractor = extractor_for(kind, homes, seed)
+    data = []
+    for home in homes:
+        table = extract_histograms(home, extractor, progress=False)
+        data.append((table.histograms, table.labels.astype(str),
+                     np.array([f"room-{r}" for r in table.room_ids])))
+    return data
+
+
 def label_stream(histograms, *, places=None, alpha0=None, particles, replicates, seed, keep,
                  significance, min_segment=DEFAULT_MIN_SEGMENT, shared_views=False):
     labeler = PlaceLabeler(places=places, alpha0=alpha0, n_particles=particles,
@@ -324,12 +336,7 @@ def main() -> None:
                   f"({sum(Sequence(h).n_frames for h in homes)} frames)")
             print("| experiment | feature | measured | paper |\n|---|---|---|---|")
             for kind in kinds:
-                extractor = extractor_for(kind, homes, args.seed)
-                data = []
-                for h in homes:
-                    table = extract_histograms(h, extractor, progress=False)
-                    data.append((table.histograms, table.labels.astype(str),
-                                 np.array([f"room-{r}" for r in table.room_ids])))
+                data = home_data(homes, kind, args.seed)
                 if 1 in chosen:
                     u = experiment_unsupervised(data, kind, args)
                     print(f"| 1. change points within 20 (C/FP/FN) | {kind} | {u['correct']}/"

@@ -46,7 +46,7 @@ import numpy as np
 
 from pliss.changepoint.polya import dcm_log_pmf_sparse
 from pliss.eval.runs import as_transition_unless
-from pliss.features import KINDS, extract_histograms
+from pliss.features import KINDS
 from pliss.places import PlaceLabeler
 from pliss.places.models import thin_histograms
 
@@ -216,12 +216,7 @@ def main() -> None:
         root = Path(args.workdir or tmp)
         homes = [experiments.generate(root, 100 + k, rooms=6, preset=args.preset, size=(320, 240),
                           frame_rate=3.0) for k in range(args.homes)]
-        extractor = experiments.extractor_for(args.kind, homes, args.seed)
-        data = []
-        for home in homes:
-            table = extract_histograms(home, extractor, progress=False)
-            data.append((table.histograms, table.labels.astype(str),
-                         np.array([f"room-{r}" for r in table.room_ids])))
+        data = experiments.home_data(homes, args.kind, args.seed)
         blocks = {"recognition": recognition, "categorization": categorization,
                   "untrained": recognition_one_untrained}
         results = {BLOCK_NAMES[name]: blocks[name](data, args) for name in args.blocks}

@@ -31,7 +31,7 @@ import numpy as np
 
 from pliss.changepoint import DCMModel
 from pliss.eval.runs import as_transition_unless
-from pliss.features import KINDS, extract_histograms
+from pliss.features import KINDS
 from pliss.places.labeler import DEFAULT_MIN_SEGMENT
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH, fit_place_models, thin_histograms
 from pliss.places.novelty import DEFAULT_LENGTHS, calibrate_places, statistic
@@ -149,12 +149,7 @@ def main() -> None:
         root = Path(args.workdir or tmp)
         homes = [experiments.generate(root, 100 + k, rooms=6, preset=args.preset, size=(320, 240),
                                       frame_rate=3.0) for k in range(args.homes)]
-        extractor = experiments.extractor_for(args.kind, homes, args.seed)
-        data = []
-        for home in homes:
-            table = extract_histograms(home, extractor, progress=False)
-            data.append((table.histograms, table.labels.astype(str),
-                         np.array([f"room-{r}" for r in table.room_ids])))
+        data = experiments.home_data(homes, args.kind, args.seed)
         results = {}
         for name, protocol in (("recognition", recognition),
                                ("categorization as the paper", categorization)):
