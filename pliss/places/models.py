@@ -77,8 +77,8 @@ class PlaceModels:
         histogram its own view).
     view_ratio : float, optional
         How much more alike a few consecutive training frames of one label are than the
-        label's frames at large (:func:`estimate_view_ratio`): the view of a place of
-        precision ``s`` has precision ``(s + 1) * view_ratio - 1``
+        label's frames at large (:func:`pliss.places.views.estimate_view_ratio`): the view
+        of a place of precision ``s`` has precision ``(s + 1) * view_ratio - 1``
         (:meth:`view_concentrations`), and the novelty test's bootstrap segments share such
         a view when the labeler is asked to (:mod:`pliss.places.novelty`). None: unknown.
     threshold_view_ratio : float, optional

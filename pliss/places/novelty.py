@@ -37,7 +37,7 @@ own estimate fits them correspondingly better than the room's model does, and a 
 frames are independent draws from the model rejects real visits of known rooms more often
 than ``significance`` (dense SIFT most, ``benchmarks/RESULTS.md``). With a
 ``view_concentration`` ``c`` (the DCM precision of a few consecutive frames of one place: the
-models' ``view_ratio``, :func:`pliss.places.models.estimate_view_ratio`, carried over to the
+models' ``view_ratio``, :func:`pliss.places.views.estimate_view_ratio`, carried over to the
 place's precision by :func:`pliss.places.views.view_concentration`), each bootstrap segment
 first draws its view, ``theta ~ Dir(s_v m)``, and then its frames from ``DCM(c theta)``; ``m`` and
 ``s`` are the model's mean and precision, and the view precision ``s_v`` splits the model's
