@@ -40,7 +40,7 @@ from pliss.eval.changepoints import match_changepoints
 from pliss.eval.labels import frame_accuracy, hungarian_matching, per_category_accuracy
 from pliss.eval.maps import room_mask
 from pliss.eval.runs import as_transition_unless
-from pliss.features import FeatureExtractor, extract_histograms, learn_codebook_from_images
+from pliss.features import KINDS, FeatureExtractor, extract_histograms, learn_codebook_from_images
 from pliss.io.sequence import Sequence
 from pliss.maps.baseline import trajectory_baseline
 from pliss.maps.label_map import grid_accuracy, label_map
@@ -114,9 +114,34 @@ def by_segments(values: np.ndarray, changepoints, results) -> np.ndarray:
     return values[segment_rows([r.map_run_length for r in results], changepoints)]
 
 
-def trained(histograms, labels, *, replicates, seed, significance, groups=None):
+def trained(histograms, labels, *, replicates, seed, significance, groups=None,
+            shared_views=False):
+    """Place models of ``labels``, their novelty thresholds stored (for segments sharing a
+    view with ``shared_views``)."""
     places = fit_place_models(histograms, labels, groups=groups, rng=seed)
-    return calibrate_places(places, significance=significance, replicates=replicates, rng=seed)
+    return calibrate_places(places, significance=significance, replicates=replicates,
+                            shared_views=shared_views, rng=seed)
+
+
+def add_home_options(parser) -> None:
+    """The options of the scripts that study the experiments' homes (losses.py,
+    null_level.py): which homes, which features, which test."""
+    parser.add_argument("--preset", default="easy")
+    parser.add_argument("--kind", default="centrist3", choices=tuple(KINDS),
+                        help="feature kind (default centrist3)")
+    parser.add_argument("--homes", type=int, default=6)
+    parser.add_argument("--replicates", type=int, default=300)
+    parser.add_argument("--significance", type=float, default=0.01)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workdir", help="keep the generated homes here (default: temporary)")
+
+
+def studied_homes(root: Path, args) -> list[tuple]:
+    """:func:`home_data` of the experiments' homes for :func:`add_home_options`' ``args``
+    (generated into ``root`` unless already there)."""
+    homes = [generate(root, 100 + k, rooms=6, preset=args.preset, size=(320, 240),
+                      frame_rate=3.0) for k in range(args.homes)]
+    return home_data(homes, args.kind, args.seed)
 
 
 def other_homes(data, k: int):

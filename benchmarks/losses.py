@@ -193,30 +193,20 @@ def print_tables(results: dict) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--preset", default="easy")
-    parser.add_argument("--kind", default="centrist3", choices=tuple(KINDS),
-                        help="feature kind (default centrist3)")
-    parser.add_argument("--homes", type=int, default=6)
+    experiments.add_home_options(parser)
     parser.add_argument("--particles", type=int, default=100)
-    parser.add_argument("--replicates", type=int, default=300)
-    parser.add_argument("--significance", type=float, default=0.01)
-    parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--shared-views", action="store_true",
                         help="novelty test calibrated for segments whose frames share a view")
     parser.add_argument("--blocks", type=lambda text: text.split(","),
                         default=list(BLOCK_NAMES), metavar="LIST",
                         help="comma-separated blocks: " + ", ".join(BLOCK_NAMES))
-    parser.add_argument("--workdir", help="keep the generated homes here (default: temporary)")
     args = parser.parse_args()
     unknown = sorted(set(args.blocks) - set(BLOCK_NAMES))
     if unknown:
         parser.error(f"--blocks: unknown {unknown}; expected some of {list(BLOCK_NAMES)}")
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        root = Path(args.workdir or tmp)
-        homes = [experiments.generate(root, 100 + k, rooms=6, preset=args.preset, size=(320, 240),
-                          frame_rate=3.0) for k in range(args.homes)]
-        data = experiments.home_data(homes, args.kind, args.seed)
+        data = experiments.studied_homes(Path(args.workdir or tmp), args)
         blocks = {"recognition": recognition, "categorization": categorization,
                   "untrained": recognition_one_untrained}
         results = {BLOCK_NAMES[name]: blocks[name](data, args) for name in args.blocks}

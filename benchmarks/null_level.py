@@ -33,8 +33,8 @@ from pliss.changepoint import DCMModel
 from pliss.eval.runs import as_transition_unless
 from pliss.features import KINDS
 from pliss.places.labeler import DEFAULT_MIN_SEGMENT
-from pliss.places.models import DEFAULT_PRIOR_STRENGTH, fit_place_models, thin_histograms
-from pliss.places.novelty import DEFAULT_LENGTHS, calibrate_places, statistic
+from pliss.places.models import DEFAULT_PRIOR_STRENGTH, thin_histograms
+from pliss.places.novelty import DEFAULT_LENGTHS, statistic
 
 _spec = importlib.util.spec_from_file_location("experiments",
                                                Path(__file__).with_name("experiments.py"))
@@ -95,9 +95,9 @@ def add(total: dict, counts: dict) -> None:
 
 
 def calibrated(train_h, train_t, args, shared_views, groups=None):
-    places = fit_place_models(train_h, train_t, groups=groups, rng=args.seed)
-    return calibrate_places(places, significance=args.significance, replicates=args.replicates,
-                            shared_views=shared_views, rng=args.seed)
+    return experiments.trained(train_h, train_t, replicates=args.replicates, seed=args.seed,
+                               significance=args.significance, groups=groups,
+                               shared_views=shared_views)
 
 
 def recognition(data, args, shared_views) -> dict:
@@ -135,21 +135,11 @@ def print_table(results: dict, significance: float) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--preset", default="easy")
-    parser.add_argument("--kind", default="centrist3", choices=tuple(KINDS),
-                        help="feature kind (default centrist3)")
-    parser.add_argument("--homes", type=int, default=6)
-    parser.add_argument("--replicates", type=int, default=300)
-    parser.add_argument("--significance", type=float, default=0.01)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--workdir", help="keep the generated homes here (default: temporary)")
+    experiments.add_home_options(parser)
     args = parser.parse_args()
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        root = Path(args.workdir or tmp)
-        homes = [experiments.generate(root, 100 + k, rooms=6, preset=args.preset, size=(320, 240),
-                                      frame_rate=3.0) for k in range(args.homes)]
-        data = experiments.home_data(homes, args.kind, args.seed)
+        data = experiments.studied_homes(Path(args.workdir or tmp), args)
         results = {}
         for name, protocol in (("recognition", recognition),
                                ("categorization as the paper", categorization)):

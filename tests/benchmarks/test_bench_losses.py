@@ -2,24 +2,11 @@
 
 from __future__ import annotations
 
-import importlib.util
 import types
-from pathlib import Path
 
 import numpy as np
-import pytest
 
 from pliss.places import make_place_stream, training_set
-
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "losses.py"
-
-
-@pytest.fixture(scope="module")
-def losses():
-    spec = importlib.util.spec_from_file_location("losses", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_visits_and_segment_labels(losses):
