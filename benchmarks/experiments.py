@@ -99,11 +99,12 @@ def home_data(homes: list[Path], kind: str, seed: int) -> list[tuple]:
 
 
 def label_stream(histograms, *, places=None, alpha0=None, particles, replicates, seed, keep,
-                 significance, min_segment=DEFAULT_MIN_SEGMENT, shared_views=False):
+                 significance, min_segment=DEFAULT_MIN_SEGMENT, shared_views=False,
+                 heldout_null=False):
     labeler = PlaceLabeler(places=places, alpha0=alpha0, n_particles=particles,
                            significance=significance, calibration_replicates=replicates,
                            keep_new_places=keep, min_segment=min_segment,
-                           shared_views=shared_views, rng=seed)
+                           shared_views=shared_views, heldout_null=heldout_null, rng=seed)
     results = [labeler.update(h) for h in histograms]
     return np.array([r.label for r in results]), labeler.changepoints(), results
 
@@ -115,12 +116,23 @@ def by_segments(values: np.ndarray, changepoints, results) -> np.ndarray:
 
 
 def trained(histograms, labels, *, replicates, seed, significance, groups=None,
-            shared_views=False):
+            shared_views=False, heldout_null=False):
     """Place models of ``labels``, their novelty thresholds stored (for segments sharing a
-    view with ``shared_views``)."""
+    view with ``shared_views``; at the level of held-out training visits with
+    ``heldout_null``)."""
     places = fit_place_models(histograms, labels, groups=groups, rng=seed)
     return calibrate_places(places, significance=significance, replicates=replicates,
-                            shared_views=shared_views, rng=seed)
+                            shared_views=shared_views,
+                            heldout=(histograms, labels, groups) if heldout_null else None,
+                            rng=seed)
+
+
+def null_options(args) -> dict:
+    """``trained``'s null for the scripts' ``--shared-views`` and ``--heldout-null``: without
+    a held-out level a shared-view null is left to the labeler to calibrate, as the results
+    of ``benchmarks/RESULTS.md`` were."""
+    return {"shared_views": args.shared_views and args.heldout_null,
+            "heldout_null": args.heldout_null}
 
 
 def add_home_options(parser) -> None:
@@ -187,11 +199,12 @@ def experiment_recognition(data, kind, args) -> tuple[float, float]:
     for h, _, rooms in data:
         train = np.arange(len(h)) % 3 == 0
         places = trained(h[train], rooms[train], replicates=args.replicates, seed=args.seed,
-                         significance=args.significance)
+                         significance=args.significance, **null_options(args))
         labels, segmentation, results = label_stream(
             h[~train], places=places, particles=args.particles, replicates=args.replicates,
             seed=args.seed, keep=args.keep_new_places, significance=args.significance,
-            min_segment=args.min_segment, shared_views=args.shared_views)
+            min_segment=args.min_segment, shared_views=args.shared_views,
+            heldout_null=args.heldout_null)
         keep, tested = tuple(places.names), (~train).sum()
         read = by_segments(labels, segmentation, results)
         correct += hungarian_matching(rooms[~train], labels, keep=keep).accuracy * tested
@@ -213,11 +226,12 @@ def experiment_categorization(data, kind, args, *, paper_categories=False):
     for k, (h, categories, _) in enumerate(data):
         train_h, train_c, homes = other_homes(data, k)
         places = trained(train_h, train_c, replicates=args.replicates, seed=args.seed,
-                         significance=args.significance, groups=homes)
+                         significance=args.significance, groups=homes, **null_options(args))
         labels, segmentation, results = label_stream(
             h, places=places, particles=args.particles, replicates=args.replicates,
             seed=args.seed, keep=args.keep_new_places, significance=args.significance,
-            min_segment=args.min_segment, shared_views=args.shared_views)
+            min_segment=args.min_segment, shared_views=args.shared_views,
+            heldout_null=args.heldout_null)
         known = list(places.names)
         distributions = np.array([r.distribution[:len(known)] for r in results])
         read = {"online": (labels, distributions),
@@ -336,6 +350,9 @@ def main() -> None:
     parser.add_argument("--shared-views", action="store_true",
                         help="novelty test calibrated for segments whose frames share a view "
                              "(experiments 2-4; PlaceLabeler(shared_views=True))")
+    parser.add_argument("--heldout-null", action="store_true",
+                        help="novelty test at the level of held-out training visits "
+                             "(experiments 2-4; PlaceLabeler(heldout_null=True))")
     parser.add_argument("--forget-new-places", dest="keep_new_places", action="store_false",
                         help="forget discovered places at their segment's end (default: kept, "
                              "so a revisit gets the same label, as in the paper)")

@@ -9,7 +9,8 @@ models), this script tests every ground-truth visit of a trained room against it
 model, as the labeler tests a segment (the segment's online estimate, the calibrated
 threshold at each test length from 6 frames on), and reports the share of visits rejected at
 each length and at two test lengths in a row (the labeler's rule for a new place), for the
-null of independent frames and the null whose frames share a view (``--shared-views``).
+null of independent frames, the null whose frames share a view (``--shared-views``) and the
+level of held-out training visits (``--heldout-null``).
 
 Protocols: recognition (train on every third frame of a home, test on the others) and
 categorization as the paper (leave one home out, the paper's five categories).
@@ -94,28 +95,32 @@ def add(total: dict, counts: dict) -> None:
         total[key][1] += tested
 
 
-def calibrated(train_h, train_t, args, shared_views, groups=None):
+NULLS = {"independent frames": {}, "shared views": {"shared_views": True},
+         "held-out level": {"heldout_null": True}}
+"""The nulls compared: ``experiments.trained``'s options for each."""
+
+
+def calibrated(train_h, train_t, args, null, groups=None):
     return experiments.trained(train_h, train_t, replicates=args.replicates, seed=args.seed,
-                               significance=args.significance, groups=groups,
-                               shared_views=shared_views)
+                               significance=args.significance, groups=groups, **NULLS[null])
 
 
-def recognition(data, args, shared_views) -> dict:
+def recognition(data, args, null) -> dict:
     total: dict = {}
     for histograms, _, rooms in data:
         test = np.ones(len(histograms), dtype=bool)
         test[::3] = False
-        places = calibrated(histograms[::3], rooms[::3], args, shared_views)
+        places = calibrated(histograms[::3], rooms[::3], args, null)
         add(total, visit_rejections(places, histograms[test], rooms[test], seed=args.seed))
     return total
 
 
-def categorization(data, args, shared_views) -> dict:
+def categorization(data, args, null) -> dict:
     total: dict = {}
     paper = experiments.PAPER_CATEGORIES
     for k, (histograms, categories, _) in enumerate(data):
         train_h, train_c, homes = experiments.other_homes(data, k)
-        places = calibrated(train_h, as_transition_unless(train_c, paper), args, shared_views,
+        places = calibrated(train_h, as_transition_unless(train_c, paper), args, null,
                             groups=homes)
         add(total, visit_rejections(places, histograms, as_transition_unless(categories, paper),
                                     seed=args.seed))
@@ -136,16 +141,21 @@ def print_table(results: dict, significance: float) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     experiments.add_home_options(parser)
+    parser.add_argument("--nulls", default=",".join(NULLS),
+                        help=f"comma-separated, of {', '.join(NULLS)} (default: all)")
     args = parser.parse_args()
+    unknown = set(args.nulls.split(",")) - set(NULLS)
+    if unknown:
+        parser.error(f"--nulls: unknown {', '.join(sorted(unknown))}; expected of "
+                     f"{', '.join(NULLS)}")
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         data = experiments.studied_homes(Path(args.workdir or tmp), args)
         results = {}
         for name, protocol in (("recognition", recognition),
                                ("categorization as the paper", categorization)):
-            for shared in (False, True):
-                null = "shared views" if shared else "independent frames"
-                results[f"{name}, {null}"] = protocol(data, args, shared)
+            for null in args.nulls.split(","):
+                results[f"{name}, {null}"] = protocol(data, args, null)
     print(f"## preset {args.preset}: {len(data)} homes, {KINDS[args.kind].summary}\n")
     print_table(results, args.significance)
     print(f"\n({time.perf_counter() - start:.0f} s; {vars(args)})")

@@ -94,6 +94,11 @@ class PlaceLabeler:
         places on real streams of known rooms, and fewer true ones (measured in
         ``benchmarks/RESULTS.md``). Needs trained models that carry a view ratio;
         by default the frames are independent.
+    heldout_null : bool
+        Use the novelty test at the level measured on held-out training visits
+        (:mod:`pliss.places.heldout`): the trained models' ``heldout_quantiles`` set every
+        label's thresholds, the places discovered on the way too. Needs models calibrated
+        with it (``calibrate_places(..., heldout=...)``, ``pliss train --heldout-null``).
     max_total : int or None, optional
         Thin each histogram to at most this many counts (:func:`pliss.places.models.
         thin_histograms`); defaults to the models' setting (2,000 without models).
@@ -116,6 +121,7 @@ class PlaceLabeler:
         prior_strength: float = DEFAULT_PRIOR_STRENGTH,
         new_place_prior_strength: float = 1.0,
         shared_views: bool = False,
+        heldout_null: bool = False,
         max_total: int | str | None = "models",
         rng=None,
     ):
@@ -164,6 +170,25 @@ class PlaceLabeler:
                        "in these models: trained before it was recorded, or no label had "
                        f"{DEFAULT_VIEW_WINDOW} consecutive training frames; train again)"))
             self.view_ratio = places.view_ratio
+        self.level_quantiles = None
+        if heldout_null:
+            if places is None or places.heldout_quantiles is None:
+                raise PlissInputError(
+                    "heldout_null: needs trained place models calibrated on held-out training "
+                    "visits (" + ("none for an unsupervised run)" if places is None else
+                                  "these were not; train them with --heldout-null)"))
+            if (places.threshold_view_ratio is None) != (self.view_ratio is None):
+                # The quantiles are in units of the null they were measured against.
+                raise PlissInputError(
+                    "heldout_null: the models' held-out level was measured against the null of "
+                    + ("shared views" if places.threshold_view_ratio is not None else
+                       "independent frames") + "; calibrate them again for this one")
+            if tuple(places.threshold_lengths) != DEFAULT_LENGTHS:
+                raise PlissInputError(
+                    "heldout_null: the models' threshold lengths "
+                    f"{places.threshold_lengths.tolist()} are not the labeler's "
+                    f"{list(DEFAULT_LENGTHS)}; calibrate them again")
+            self.level_quantiles = places.heldout_quantiles
         if places is not None:
             self._calibrations = self._known_calibrations(places)
             self._train_counts = (
@@ -243,7 +268,8 @@ class PlaceLabeler:
         # The statistic's null distribution depends on the segment estimator: thresholds
         # calibrated for another one would make the test far too lax or too strict.
         if not places.thresholds_hold_for(
-            self.significance, self.segments.prior_strength, self.view_ratio
+            self.significance, self.segments.prior_strength, self.view_ratio,
+            self.level_quantiles is not None,
         ):
             return [None] * places.n_labels  # calibrated lazily, once the frame total is known
         return [
@@ -269,6 +295,7 @@ class PlaceLabeler:
                 training_frames=self._train_counts[label],
                 training_visits=self._train_visits[label],
                 view_concentration=self._view_concentration(self.model.label_alphas[label]),
+                level_quantiles=self.level_quantiles,
                 rng=self.rng,
             )
         return self._calibrations[label]
@@ -284,6 +311,7 @@ class PlaceLabeler:
                 significance=self.significance,
                 replicates=self.calibration_replicates,
                 view_concentration=self._view_concentration(self.segments.alpha0),
+                level_quantiles=self.level_quantiles,
                 rng=self.rng,
             )
         return self._default

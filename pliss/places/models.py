@@ -14,7 +14,9 @@ and ``threshold_lengths`` (M,) int (the calibrated novelty thresholds,
 histograms per label), ``train_visits`` (L,) int (runs of them), ``view_ratio`` float (how
 much more alike consecutive frames of one label are than the label's frames at large; absent
 when unknown), ``threshold_view_ratio`` float (the one the thresholds were calibrated with;
-absent for a null of independent frames) and ``meta`` (a JSON string of free-form
+absent for a null of independent frames), ``heldout_quantiles`` (M,) float (the level the
+thresholds were set at on held-out training visits, :mod:`pliss.places.heldout`; absent for
+the bootstrap's own level) and ``meta`` (a JSON string of free-form
 provenance). Files that instead hold ``view_concentration`` (written before the view ratio)
 load without it, and their thresholds, if calibrated for shared views, are dropped: they held
 for another null.
@@ -84,6 +86,10 @@ class PlaceModels:
     threshold_view_ratio : float, optional
         The view ratio the stored thresholds were calibrated with (None: segments of
         independent frames, the default null).
+    heldout_quantiles : (M,) float, optional
+        The standardised level the stored thresholds were set at on held-out training
+        visits (:mod:`pliss.places.heldout`; NaN at lengths too few windows reached). None:
+        the bootstrap's own level, the default.
     max_total : int or None
         Histograms were thinned to at most this many counts (:func:`thin_histograms`); the
         labeler thins its input the same way.
@@ -103,6 +109,7 @@ class PlaceModels:
     train_visits: np.ndarray | None = None
     view_ratio: float | None = None
     threshold_view_ratio: float | None = None
+    heldout_quantiles: np.ndarray | None = None
     max_total: int | None = DEFAULT_MAX_TOTAL
     meta: dict = field(default_factory=dict)
 
@@ -121,7 +128,8 @@ class PlaceModels:
         return view_concentration(self.alphas.sum(axis=1), self.view_ratio)
 
     def with_thresholds(
-        self, thresholds, lengths, significance, prior_strength, view_ratio=None
+        self, thresholds, lengths, significance, prior_strength, view_ratio=None,
+        heldout_quantiles=None,
     ) -> PlaceModels:
         return replace(
             self,
@@ -130,13 +138,16 @@ class PlaceModels:
             significance=float(significance),
             threshold_prior_strength=float(prior_strength),
             threshold_view_ratio=None if view_ratio is None else float(view_ratio),
+            heldout_quantiles=(None if heldout_quantiles is None
+                               else np.asarray(heldout_quantiles, dtype=float)),
         )
 
     def thresholds_hold_for(
-        self, significance: float, prior_strength: float, view_ratio=None
+        self, significance: float, prior_strength: float, view_ratio=None, heldout=False
     ) -> bool:
         """Whether the stored thresholds were calibrated at this level for this estimator and
-        this null (``view_ratio``, None for independent frames)."""
+        this null (``view_ratio``, None for independent frames; ``heldout``, set at the level
+        of held-out training visits)."""
         stored = self.threshold_view_ratio
         same_null = (stored is None and view_ratio is None) or (
             stored is not None and view_ratio is not None and np.isclose(stored, view_ratio)
@@ -147,6 +158,7 @@ class PlaceModels:
             and np.isclose(self.significance, significance)
             and np.isclose(self.threshold_prior_strength, prior_strength)
             and same_null
+            and (self.heldout_quantiles is not None) == bool(heldout)
         )
 
     def save(self, path: str | os.PathLike) -> None:
@@ -175,6 +187,8 @@ class PlaceModels:
                 arrays["threshold_prior_strength"] = np.array(self.threshold_prior_strength)
             if self.threshold_view_ratio is not None:
                 arrays["threshold_view_ratio"] = np.array(self.threshold_view_ratio)
+            if self.heldout_quantiles is not None:
+                arrays["heldout_quantiles"] = self.heldout_quantiles
         save_npz(path, **arrays)
 
     @classmethod
@@ -210,8 +224,14 @@ class PlaceModels:
         except json.JSONDecodeError:
             raise PlissInputError("field 'meta': not valid JSON", source=str(path)) from None
         thresholds, lengths = fields.get("thresholds"), fields.get("threshold_lengths")
+        quantiles = fields.get("heldout_quantiles")
         if "threshold_view_concentration" in fields:  # a shared-view null of an older kind
-            thresholds = lengths = None
+            thresholds = lengths = quantiles = None
+        if quantiles is not None and (lengths is None or quantiles.shape != lengths.shape):
+            raise PlissInputError(
+                "field 'heldout_quantiles': expected one value per threshold length "
+                f"({'none' if lengths is None else lengths.shape[0]}), got {quantiles.shape}",
+                source=str(path))
         return cls(
             names=names,
             alphas=alphas,
@@ -226,6 +246,7 @@ class PlaceModels:
             train_visits=fields.get("train_visits"),
             view_ratio=_positive_or_none(fields, "view_ratio", path),
             threshold_view_ratio=_positive_or_none(fields, "threshold_view_ratio", path),
+            heldout_quantiles=None if quantiles is None else quantiles.astype(float),
             max_total=(None if int(fields.get("max_total", -1)) < 0 else int(fields["max_total"])),
             meta=meta,
         )

@@ -62,6 +62,7 @@ from scipy.stats import chi2
 from pliss._validation import as_generator
 from pliss.changepoint import DCMModel
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
+from pliss.places.heldout import heldout_statistics, level_quantiles
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 
 DEFAULT_LENGTHS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)
@@ -214,6 +215,17 @@ class Calibration:
         return float(np.interp(length, self.lengths, self.thresholds))
 
 
+def thresholds_from(draws: np.ndarray, significance: float, level_quantiles=None) -> np.ndarray:
+    """``(M,)`` thresholds from the bootstrap ``draws`` ``(R, M)``: their ``1 - significance``
+    quantile, raised to ``mean + q * sd`` where the held-out quantile ``q`` is known
+    (:mod:`pliss.places.heldout`)."""
+    thresholds = np.quantile(draws, 1.0 - significance, axis=0)
+    if level_quantiles is None:
+        return thresholds
+    empirical = draws.mean(axis=0) + np.asarray(level_quantiles) * draws.std(axis=0)
+    return np.where(np.isnan(empirical), thresholds, np.maximum(thresholds, empirical))
+
+
 def calibrate(
     alpha: np.ndarray,
     model: DCMModel,
@@ -225,9 +237,12 @@ def calibrate(
     training_frames: int | None = None,
     view_concentration: float | None = None,
     training_visits: int | None = None,
+    level_quantiles: np.ndarray | None = None,
     rng=None,
 ) -> Calibration:
-    """Bootstrap thresholds of the novelty test for place model ``alpha`` (module docstring)."""
+    """Bootstrap thresholds of the novelty test for place model ``alpha`` (module docstring);
+    with ``level_quantiles`` (:func:`pliss.places.heldout.level_quantiles`), set at the
+    empirical level of held-out training visits."""
     draws = null_statistics(
         alpha,
         model,
@@ -241,7 +256,7 @@ def calibrate(
     )
     return Calibration(
         lengths=np.array(sorted(int(m) for m in lengths)),
-        thresholds=np.quantile(draws, 1.0 - significance, axis=0),
+        thresholds=thresholds_from(draws, significance, level_quantiles),
         significance=float(significance),
         chi_square_threshold=float(chi2.ppf(1.0 - significance, alpha.shape[0] - 1)),
     )
@@ -255,6 +270,7 @@ def calibrate_places(
     lengths=DEFAULT_LENGTHS,
     replicates: int = 500,
     shared_views: bool = False,
+    heldout=None,
     rng=None,
 ):
     """Calibrate every label of ``places`` (a :class:`pliss.places.PlaceModels`) and return a
@@ -266,31 +282,42 @@ def calibrate_places(
     ``shared_views``, a segment's frames share a view of each label's view concentration
     (``places.view_concentrations()``, module docstring), and so do the frames of each
     re-fitted model's training set, in ``places.train_visits`` views; by default, and when
-    the models' ``view_ratio`` is unknown, they are independent.
+    the models' ``view_ratio`` is unknown, they are independent. With ``heldout``, the
+    ``(histograms, labels, groups)`` the models were fitted to, the thresholds are set at the
+    level of held-out training visits (:mod:`pliss.places.heldout`), and the models keep its
+    quantiles for the places a run discovers.
     """
     rng = as_generator(rng)
     if model is None:
         model = DCMModel(alpha0=places.alpha0, prior_strength=DEFAULT_PRIOR_STRENGTH)
     total = int(places.frame_total) or 1
     views = places.view_concentrations() if shared_views else None
-    rows = []
+    draws = []
     for label in range(places.n_labels):
         frames = None if places.train_counts is None else int(places.train_counts[label])
         visits = None if places.train_visits is None else int(places.train_visits[label])
-        rows.append(
-            calibrate(
+        draws.append(
+            null_statistics(
                 places.alphas[label],
                 model,
                 total=total,
-                significance=significance,
                 lengths=lengths,
                 replicates=replicates,
                 training_frames=frames,
                 view_concentration=None if views is None else float(views[label]),
                 training_visits=visits,
                 rng=rng,
-            ).thresholds
+            )
         )
+    quantiles = None
+    if heldout is not None:
+        histograms, labels, groups = heldout
+        quantiles = level_quantiles(
+            draws,
+            heldout_statistics(histograms, labels, groups, places, model, lengths=lengths),
+            significance,
+        )
+    rows = [thresholds_from(d, significance, quantiles) for d in draws]
     return places.with_thresholds(np.array(rows), sorted(int(m) for m in lengths), significance,
                                   model.prior_strength,
-                                  None if views is None else places.view_ratio)
+                                  None if views is None else places.view_ratio, quantiles)
