@@ -50,5 +50,21 @@ def add_labeler_options(parser: argparse.ArgumentParser) -> None:
                         help="calibrate the novelty test for segments whose frames share a "
                              "view (the model's view ratio) and for models trained on few "
                              "visits: fewer false new places, and fewer true ones; needs a "
-                             "model, recalibrates its thresholds at the start "
+                             "model, recalibrates its thresholds at the start unless it was "
+                             "trained with --shared-views (benchmarks/RESULTS.md)")
+    parser.add_argument("--heldout-null", action="store_true",
+                        help="the novelty test at the level measured on held-out training "
+                             "visits; needs a model trained with --heldout-null "
                              "(benchmarks/RESULTS.md)")
+
+
+def add_null_options(parser: argparse.ArgumentParser) -> None:
+    """The novelty test's null the stored thresholds are calibrated for (``pliss train``,
+    ``pliss fit-places``); a run asks for the same one with the labeler's options."""
+    parser.add_argument("--shared-views", action="store_true",
+                        help="store thresholds for segments whose frames share a view (for "
+                             "runs with --shared-views)")
+    parser.add_argument("--heldout-null", action="store_true",
+                        help="store thresholds at the level measured on held-out training "
+                             "visits (for runs with --heldout-null; a label needs two "
+                             "visits, or two Sequences, to contribute)")

@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from pliss.cli._options import add_seed, add_significance
+from pliss.cli._options import add_null_options, add_seed, add_significance
 from pliss.places.histfile import read_histograms
 from pliss.places.models import fit_place_models
 from pliss.places.novelty import calibrate_places
@@ -37,6 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=300,
         help="bootstrap draws per label for the novelty thresholds",
     )
+    add_null_options(parser)
     add_seed(parser)
 
 
@@ -50,6 +51,8 @@ def run(args: argparse.Namespace) -> int:
         places,
         significance=args.significance,
         replicates=args.replicates,
+        shared_views=args.shared_views,
+        heldout=(histograms, labels, None) if args.heldout_null else None,
         rng=rng,
     )
     places.save(args.out)

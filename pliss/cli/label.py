@@ -66,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
         calibration_replicates=args.calibration_replicates,
         prior_strength=args.prior_strength,
         shared_views=args.shared_views,
+        heldout_null=args.heldout_null,
         rng=rng,
     )
     results = [labeler.update(h) for h in histograms]

@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
                  significance=args.significance, replicates=args.replicates, seed=args.seed,
                  keep_new_places=not args.forget_new_places,
                  prior_strength=args.prior_strength, shared_views=args.shared_views,
-                 resume=args.resume,
+                 heldout_null=args.heldout_null, resume=args.resume,
                  overwrite=args.overwrite)
     recorded = read_run(args.out)
     new = [n for n in recorded.label_names if n.startswith("new-")]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from pliss.cli._options import add_seed, add_significance
+from pliss.cli._options import add_null_options, add_seed, add_significance
 from pliss.features import KINDS
 from pliss.pipeline.training import LABEL_BY, train_model
 
@@ -33,6 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "transition, as the paper's categorization does with every "
                              "category but five")
     add_seed(parser)
+    add_null_options(parser)
     parser.add_argument("--out", required=True, metavar="MODEL", help="model folder to write")
 
 
@@ -40,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
     bundle = train_model(args.sources, kind=args.features, every=args.every, levels=args.levels,
                          n_words=args.words, label_by=args.by, replicates=args.replicates,
                          significance=args.significance, untrained=tuple(args.untrained),
+                         shared_views=args.shared_views, heldout_null=args.heldout_null,
                          rng=args.seed)
     bundle.save(args.out)
     counts = ", ".join(f"{n} ({c})" for n, c in bundle.meta["frames_per_label"].items())

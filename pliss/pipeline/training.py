@@ -108,6 +108,8 @@ def train_model(
     replicates: int = 300,
     significance: float = 0.01,
     untrained: tuple[str, ...] = (),
+    shared_views: bool = False,
+    heldout_null: bool = False,
     rng=None,
     progress: bool = True,
 ) -> ModelBundle:
@@ -138,6 +140,11 @@ def train_model(
         Labels whose frames train no place model (they still feed the codebook and the
         prior); at run time such places are found as new ones, and ``pliss eval`` scores
         them as ``transition``.
+    shared_views, heldout_null : bool
+        The null the stored novelty thresholds are calibrated for: segments whose frames
+        share a view, and the level of held-out training visits (one source at a time where
+        a label has several, one visit otherwise); runs asking for the same null use them
+        (:class:`pliss.places.PlaceLabeler`).
     rng : int or numpy.random.Generator
         One seed for the codebook, the prior's sample and the calibration.
     progress : bool
@@ -178,12 +185,15 @@ def train_model(
     labels = np.where(np.isin(labels, list(untrained)), TRANSITION, labels)
     sources = np.repeat(np.arange(len(parts)), [len(part.indices) for part in parts])
     places = fit_place_models(histograms, labels, groups=sources, rng=rng)
-    places = calibrate_places(places, significance=significance,
-                              replicates=replicates, rng=rng)
+    places = calibrate_places(places, significance=significance, replicates=replicates,
+                              shared_views=shared_views,
+                              heldout=(histograms, labels, sources) if heldout_null else None,
+                              rng=rng)
     meta = {
         "sources": [str(Path(p)) for p in paths], "every": int(every), "label_by": label_by,
         "frames": int(total), "n_words": extractor.n_words, "untrained": sorted(untrained),
         "frames_per_label": {name: int((labels == name).sum()) for name in places.names},
+        "shared_views": bool(shared_views), "heldout_null": bool(heldout_null),
     }
     return ModelBundle(kind=spec.name, levels=extractor.levels, max_side=max_side,
                        codebook=codebook, places=places, meta=meta)

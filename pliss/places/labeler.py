@@ -26,6 +26,7 @@ their least likely label.
 from __future__ import annotations
 
 from collections import deque
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -40,13 +41,29 @@ from pliss.places.models import (
     PlaceModels,
     thin_histograms,
 )
-from pliss.places.novelty import DEFAULT_LENGTHS, Calibration, calibrate, statistic
+from pliss.places.novelty import (
+    DEFAULT_LENGTHS,
+    Calibration,
+    calibrate,
+    null_settings,
+    statistic,
+)
 from pliss.places.observation import PlaceObservationModel
 from pliss.places.results import FrameResult
-from pliss.places.views import DEFAULT_VIEW_WINDOW, view_concentration
+from pliss.places.views import view_concentration
 
 DEFAULT_MIN_SEGMENT = 6
 """Frames a segment needs before the novelty test, and the recent frames it also tests."""
+
+
+@dataclass
+class _PlaceNull:
+    """A label's novelty thresholds (None until calibrated) and the training its re-fitted
+    bootstrap models repeat: frames and visits (None: unknown)."""
+
+    calibration: Calibration | None = None
+    training_frames: int | None = None
+    training_visits: int | None = None
 
 
 class PlaceLabeler:
@@ -156,51 +173,19 @@ class PlaceLabeler:
         self.frame_total = frame_total or (
             int(places.frame_total) if places is not None and places.frame_total else None
         )
-        self._calibrations: list[Calibration | None] = []
-        self._train_counts: list[int | None] = []  # frames, and visits, each model saw
-        self._train_visits: list[int | None] = []
-        # With shared views every label's null (trained, discovered and the prior's) takes the
-        # trained models' view ratio.
-        self.view_ratio = None
-        if shared_views:
-            if places is None or places.view_ratio is None:
-                raise PlissInputError(
-                    "shared_views: needs trained place models with a view_ratio (none "
-                    + ("for an unsupervised run)" if places is None else
-                       "in these models: trained before it was recorded, or no label had "
-                       f"{DEFAULT_VIEW_WINDOW} consecutive training frames; train again)"))
-            self.view_ratio = places.view_ratio
-        self.level_quantiles = None
-        if heldout_null:
-            if places is None or places.heldout_quantiles is None:
-                raise PlissInputError(
-                    "heldout_null: needs trained place models calibrated on held-out training "
-                    "visits (" + ("none for an unsupervised run)" if places is None else
-                                  "these were not; train them with --heldout-null)"))
-            if (places.threshold_view_ratio is None) != (self.view_ratio is None):
-                # The quantiles are in units of the null they were measured against.
-                raise PlissInputError(
-                    "heldout_null: the models' held-out level was measured against the null of "
-                    + ("shared views" if places.threshold_view_ratio is not None else
-                       "independent frames") + "; calibrate them again for this one")
-            if tuple(places.threshold_lengths) != DEFAULT_LENGTHS:
-                raise PlissInputError(
-                    "heldout_null: the models' threshold lengths "
-                    f"{places.threshold_lengths.tolist()} are not the labeler's "
-                    f"{list(DEFAULT_LENGTHS)}; calibrate them again")
-            self.level_quantiles = places.heldout_quantiles
+        # Every label's null (trained, discovered and the prior's) takes the trained models'
+        # view ratio with shared views, and their held-out quantiles with the held-out level.
+        self.view_ratio, self.level_quantiles = null_settings(places, shared_views, heldout_null)
+        self._nulls: list[_PlaceNull] = []
         if places is not None:
-            self._calibrations = self._known_calibrations(places)
-            self._train_counts = (
-                list(map(int, places.train_counts))
-                if places.train_counts is not None
-                else [None] * places.n_labels
-            )
-            self._train_visits = (
-                list(map(int, places.train_visits))
-                if places.train_visits is not None
-                else [None] * places.n_labels
-            )
+            frames = places.train_counts
+            visits = places.train_visits
+            self._nulls = [
+                _PlaceNull(calibration,
+                           None if frames is None else int(frames[label]),
+                           None if visits is None else int(visits[label]))
+                for label, calibration in enumerate(self._known_calibrations(places))
+            ]
         self._default: Calibration | None = None
         self._test_lengths = set(DEFAULT_LENGTHS)
         self._last_rejection: tuple[int, int] | None = None
@@ -263,6 +248,11 @@ class PlaceLabeler:
         """MAP segmentation of the frames so far."""
         return self.filter.changepoints()
 
+    @property
+    def _calibrations(self) -> list[Calibration | None]:
+        """Each label's calibration, None until calibrated."""
+        return [null.calibration for null in self._nulls]
+
     # -- novelty -----------------------------------------------------------------------------
     def _known_calibrations(self, places: PlaceModels) -> list[Calibration | None]:
         # The statistic's null distribution depends on the segment estimator: thresholds
@@ -285,20 +275,21 @@ class PlaceLabeler:
                 self.significance,
                 np.inf,
             )
-        if self._calibrations[label] is None:
-            self._calibrations[label] = calibrate(
+        null = self._nulls[label]
+        if null.calibration is None:
+            null.calibration = calibrate(
                 self.model.label_alphas[label],
                 self.segments,
                 total=self.frame_total,
                 significance=self.significance,
                 replicates=self.calibration_replicates,
-                training_frames=self._train_counts[label],
-                training_visits=self._train_visits[label],
+                training_frames=null.training_frames,
+                training_visits=null.training_visits,
                 view_concentration=self._view_concentration(self.model.label_alphas[label]),
                 level_quantiles=self.level_quantiles,
                 rng=self.rng,
             )
-        return self._calibrations[label]
+        return null.calibration
 
     def _default_calibration(self) -> Calibration:
         if self.frame_total is None:
@@ -359,9 +350,7 @@ class PlaceLabeler:
         self._n_new += 1
         self.label_names.append(f"new-{self._n_new}")
         self.model.add_label(states["alpha"][index].copy())
-        self._calibrations.append(None)
-        self._train_counts.append(None)
-        self._train_visits.append(None)
+        self._nulls.append(_PlaceNull())
         old = states["labels"]
         n_old = old.shape[1]
         starts = t - self.filter.run_lengths
@@ -429,9 +418,7 @@ class PlaceLabeler:
             floor=ALPHA_FLOOR,
         )
         self.model.set_label_alpha(label, fit.alpha)
-        self._calibrations[label] = None
-        self._train_counts[label] = stats.n_docs
-        self._train_visits[label] = 1  # one segment: one visit
+        self._nulls[label] = _PlaceNull(training_frames=stats.n_docs, training_visits=1)
 
     def _forget(self, label: int) -> None:
         states = self.filter.states
@@ -440,8 +427,6 @@ class PlaceLabeler:
             labels -= np.logaddexp.reduce(labels, axis=1, keepdims=True)
         states["labels"] = labels
         self.model.label_alphas = np.delete(self.model.label_alphas, label, axis=0)
-        del self._calibrations[label]
-        del self._train_counts[label]
-        del self._train_visits[label]
+        del self._nulls[label]
         self._forgotten.append(self.label_names.pop(label))
         self.filter.refresh_prior()

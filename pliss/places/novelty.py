@@ -50,6 +50,14 @@ than of as many independent frames: each re-fitted model's training set draws it
 from ``train_visits`` views too (:attr:`pliss.places.PlaceModels.train_visits`). Such
 thresholds are higher: fewer false new places, and fewer true ones, so the labeler uses them
 only when asked (``PlaceLabeler(shared_views=True)``, ``--shared-views``).
+
+The level of held-out training visits
+-------------------------------------
+Either null is a model of real visits. With ``calibrate_places(..., heldout=...)`` the
+thresholds are set instead at the level the test has on the training data's own visits, each
+held out from its label's model in turn (:mod:`pliss.places.heldout`): the bootstrap gives
+each label's shape, the held-out visits the level (``PlaceLabeler(heldout_null=True)``,
+``--heldout-null``).
 """
 
 from __future__ import annotations
@@ -62,8 +70,10 @@ from scipy.stats import chi2
 from pliss._validation import as_generator
 from pliss.changepoint import DCMModel
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
+from pliss.errors import PlissInputError
 from pliss.places.heldout import heldout_statistics, level_quantiles
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
+from pliss.places.views import DEFAULT_VIEW_WINDOW
 
 DEFAULT_LENGTHS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)
 
@@ -321,3 +331,45 @@ def calibrate_places(
     return places.with_thresholds(np.array(rows), sorted(int(m) for m in lengths), significance,
                                   model.prior_strength,
                                   None if views is None else places.view_ratio, quantiles)
+
+def null_settings(places, shared_views: bool, heldout_null: bool):
+    """The labeler's null from trained ``places`` (a :class:`pliss.places.PlaceModels` or
+    None): ``(view_ratio, level_quantiles)``, each None when not asked for.
+
+    Raises
+    ------
+    PlissInputError
+        When the models cannot give what is asked: no view ratio, no held-out quantiles, or
+        quantiles measured against the other null or at other lengths.
+    """
+    view_ratio = _view_ratio(places) if shared_views else None
+    return view_ratio, _level_quantiles(places, view_ratio) if heldout_null else None
+
+
+def _view_ratio(places) -> float:
+    if places is None or places.view_ratio is None:
+        raise PlissInputError(
+            "shared_views: needs trained place models with a view_ratio (none "
+            + ("for an unsupervised run)" if places is None else
+               "in these models: trained before it was recorded, or no label had "
+               f"{DEFAULT_VIEW_WINDOW} consecutive training frames; train again)"))
+    return places.view_ratio
+
+
+def _level_quantiles(places, view_ratio) -> np.ndarray:
+    if places is None or places.heldout_quantiles is None:
+        raise PlissInputError(
+            "heldout_null: needs trained place models calibrated on held-out training visits ("
+            + ("none for an unsupervised run)" if places is None else
+               "these were not; train them with --heldout-null)"))
+    if (places.threshold_view_ratio is None) != (view_ratio is None):
+        # The quantiles are in units of the null they were measured against.
+        raise PlissInputError(
+            "heldout_null: the models' held-out level was measured against the null of "
+            + ("shared views" if places.threshold_view_ratio is not None else
+               "independent frames") + "; calibrate them again for this one")
+    if tuple(places.threshold_lengths) != DEFAULT_LENGTHS:
+        raise PlissInputError(
+            f"heldout_null: the models' threshold lengths {places.threshold_lengths.tolist()} "
+            f"are not the labeler's {list(DEFAULT_LENGTHS)}; calibrate them again")
+    return places.heldout_quantiles

@@ -67,7 +67,8 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
     cut.mkdir()
     meta = json.loads((full / "run.json").read_text())
     meta["complete"] = False
-    del meta["settings"]["shared_views"]  # as recorded before the setting existed
+    for setting in ("shared_views", "heldout_null"):  # as recorded before they existed
+        del meta["settings"][setting]
     (cut / "run.json").write_text(json.dumps(meta))
     (cut / "frames.jsonl").write_text("\n".join(lines[:30]) + "\n" + lines[30][:17])  # torn
     with pytest.raises(PlissInputError, match="--resume"):
@@ -79,3 +80,24 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
     run_sequence(homes["short"], cut, **options, resume=True)
     assert (cut / "frames.jsonl").read_text().splitlines() == lines
     assert json.loads((cut / "run.json").read_text())["complete"] is True
+
+
+def test_e2e_heldout_null_is_trained_and_asked_for(homes, model, tmp_path, capsys):
+    """``pliss train --heldout-null`` stores its thresholds and quantiles (one home held out
+    at a time); a run asks for them, and a model without them is refused by name."""
+    trained = tmp_path / "held"
+    assert main(["train", str(homes["train-a"]), str(homes["train-b"]), "--heldout-null",
+                 "--replicates", "30", "--out", str(trained)]) == 0
+    places = ModelBundle.load(trained).places
+    assert places.heldout_quantiles is not None
+    assert places.thresholds_hold_for(0.01, 50.0, heldout=True)
+    assert ModelBundle.load(trained).meta["heldout_null"] is True
+    run_dir = tmp_path / "run"
+    assert main(["run", str(homes["short"]), "--model", str(trained), "--heldout-null",
+                 "--particles", "10", "--replicates", "20", "--out", str(run_dir)]) == 0
+    assert json.loads((run_dir / "run.json").read_text())["settings"]["heldout_null"] is True
+    capsys.readouterr()
+    assert main(["run", str(homes["short"]), "--model", str(model), "--heldout-null",
+                 "--particles", "10", "--out", str(tmp_path / "refused")]) == 2
+    assert "--heldout-null" in capsys.readouterr().err
+    assert not (tmp_path / "refused" / "frames.jsonl").exists()
