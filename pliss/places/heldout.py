@@ -1,22 +1,24 @@
-"""An empirical level for the novelty test: its statistic on held-out training visits.
+"""An empirical level for the novelty test: its decision on held-out training visits.
 
 The bootstrap null of :mod:`pliss.places.novelty` draws segments from the place models. Real
 visits of a trained room are not such draws (their frames share a view, and their features
 are not a DCM's counts), and the test rejects them far more often than its significance
-(``benchmarks/null_level.py``). The training data hold real visits: for each label, one unit
-of its frames is held out, the label's model is re-fitted to the rest, and the labeler's
-segment estimator runs over windows of the held-out frames, each window tested against the
-re-fitted model as the labeler tests a segment. A unit is one group (for instance one home)
-when the label's frames come from several, as in leave-one-home-out categorization, and one
-visit (a run of the label in one group) otherwise.
+(``benchmarks/null_level.py``). The training data hold real visits: one unit of them is held
+out, the models of its labels are re-fitted to the rest, and the labeler's segment estimator
+runs over windows of the held-out frames, each window tested against every model as the
+labeler tests a segment. A unit is one group (for instance one home, as in leave-one-home-out
+categorization) when some label's frames come from several groups, and one visit (a run of a
+label in one group) otherwise; a label with no frames outside the unit has no model for it,
+and its windows are not used.
 
-Each window's statistic at each segment length, standardised by the bootstrap null of the
-label's full model (its mean ``mu_l`` and standard deviation ``sd_l`` at that length), is a
-draw of an empirical null in units the labels share. Its ``1 - significance`` quantile
-``q``, pooled over labels, sets the thresholds ``mu_l + q sd_l``, never below the
-bootstrap's own: real visits vary at least as much as draws of the model. The level is then
-that of a test that meets a new visit of a trained room as the held-out windows met their
-re-fitted model: a new home for a category trained on other homes, a new visit for a room.
+The labeler makes a new place when every model rejects the segment. With each model's
+statistic standardised by its bootstrap null at that length (mean ``mu_l``, standard
+deviation ``sd_l``), every model rejects when the smallest standardised statistic exceeds a
+common ``q``; the thresholds ``mu_l + q sd_l``, never below the bootstrap's own, make that
+decision at the level of the held-out windows when ``q`` is the ``1 - significance``
+quantile of their smallest standardised statistic. A known room's frames of a new home often
+lie nearer another category's model than their own, so the level is set on the decision, not
+on each window's own model.
 """
 
 from __future__ import annotations
@@ -36,27 +38,25 @@ MIN_WINDOWS = 20
 quantile of the previous length."""
 
 
-def heldout_units(labels, groups, names) -> list[list[list[np.ndarray]]]:
-    """The units held out for each of ``names``: each unit a list of its runs (row indices).
+def heldout_units(labels, groups, names) -> list[list[np.ndarray]]:
+    """The units held out in turn, each a list of its runs (row indices) of ``names``.
 
-    A label whose frames come from several groups holds out one group at a time, any other
-    one visit (run) at a time; a label with a single unit has none (nothing is left to fit).
+    Units are groups when some label of ``names`` has frames in several groups, and single
+    runs otherwise; a stream with fewer than two units gives none (nothing is left to fit).
     """
     labels = np.asarray(labels).astype(str)
     starts = run_starts(labels, groups)
-    groups = None if groups is None else np.asarray(groups)
-    out = []
-    for name in names:
-        runs = [np.arange(a, b) for a, b in pairwise(starts) if labels[a] == name]
-        if groups is not None and len({groups[run[0]] for run in runs}) > 1:
-            by_group: dict = {}
-            for run in runs:
-                by_group.setdefault(groups[run[0]], []).append(run)
-            units = list(by_group.values())
-        else:
-            units = [[run] for run in runs]
-        out.append(units if len(units) > 1 else [])
-    return out
+    runs = [np.arange(a, b) for a, b in pairwise(starts) if labels[a] in set(names)]
+    if groups is not None:
+        groups = np.asarray(groups)
+        by_group: dict = {}
+        for run in runs:
+            by_group.setdefault(groups[run[0]], []).append(run)
+        spread = any(len({groups[r[0]] for r in runs if labels[r[0]] == name}) > 1
+                     for name in names)
+        if spread:
+            return list(by_group.values()) if len(by_group) > 1 else []
+    return [[run] for run in runs] if len(runs) > 1 else []
 
 
 def heldout_statistics(
@@ -69,7 +69,7 @@ def heldout_statistics(
     lengths,
     stride: int = 1,
     batch: int = 256,
-) -> list[np.ndarray]:
+) -> np.ndarray:
     """The novelty statistic of windows of held-out training frames (module docstring).
 
     Parameters
@@ -89,9 +89,10 @@ def heldout_statistics(
 
     Returns
     -------
-    list of (n_l, M) float
-        Per label, one row per window: the statistic at each of ``lengths``, NaN where the
-        window's run ends earlier.
+    (N, M, L) float
+        Window ``n``'s statistic after ``lengths[m]`` frames against label ``l``'s model
+        re-fitted without the window's unit; NaN where the window's run ends earlier and for
+        a label without frames outside the unit.
     """
     # Thinned as the models' training frames were (with a seed of its own).
     histograms = thin_histograms(check_histograms(histograms, dim=places.dim),
@@ -101,29 +102,34 @@ def heldout_statistics(
     model = DCMModel(alpha0=model.alpha0, prior_strength=model.prior_strength,
                      n_iter=model.n_iter, cap=max(model.cap, 32))
     labels = np.asarray(labels).astype(str)
-    out = []
-    for label, units in enumerate(heldout_units(labels, groups, places.names)):
-        rows = []
-        mine = labels == places.names[label]
-        for unit in units:
-            kept = mine.copy()
-            kept[np.concatenate(unit)] = False
-            fit = fit_alpha(PolyaStatistics.from_histograms(histograms[kept]), method="newton",
-                            alpha_init=places.alphas[label], tol=1e-6, max_iter=200,
-                            floor=ALPHA_FLOOR)
-            windows = [run[s:s + lengths[-1]] for run in unit
-                       for s in range(0, max(len(run) - 1, 1), stride)]
-            for first in range(0, len(windows), batch):
-                rows.append(_window_statistics(histograms, windows[first:first + batch],
-                                               fit.alpha, model, lengths))
-        out.append(np.vstack(rows) if rows else np.empty((0, len(lengths))))
-    return out
+    out = [np.empty((0, len(lengths), places.n_labels))]
+    for unit in heldout_units(labels, groups, places.names):
+        held = np.zeros(len(labels), dtype=bool)
+        held[np.concatenate(unit)] = True
+        alphas = np.full(places.alphas.shape, np.nan)
+        for label, name in enumerate(places.names):
+            mine = labels == name
+            if not (mine & held).any():
+                alphas[label] = places.alphas[label]  # the unit never showed it
+            elif (mine & ~held).any():
+                alphas[label] = fit_alpha(
+                    PolyaStatistics.from_histograms(histograms[mine & ~held]), method="newton",
+                    alpha_init=places.alphas[label], tol=1e-6, max_iter=200, floor=ALPHA_FLOOR,
+                ).alpha
+        fitted = ~np.isnan(alphas[:, 0])
+        windows = [run[s:s + lengths[-1]] for run in unit
+                   if fitted[places.names.index(labels[run[0]])]
+                   for s in range(0, max(len(run) - 1, 1), stride)]
+        for first in range(0, len(windows), batch):
+            out.append(_window_statistics(histograms, windows[first:first + batch], alphas,
+                                          model, lengths))
+    return np.concatenate(out)
 
 
-def _window_statistics(histograms, windows, alpha, model, lengths) -> np.ndarray:
+def _window_statistics(histograms, windows, alphas, model, lengths) -> np.ndarray:
     sizes = np.array([len(w) for w in windows])
     state = model.take(model.prior_state(), np.zeros(len(windows), dtype=np.int64))
-    out = np.full((len(windows), len(lengths)), np.nan)
+    out = np.full((len(windows), len(lengths), alphas.shape[0]), np.nan)
     column = 0
     for frame in range(1, min(sizes.max(), lengths[-1]) + 1):
         # A window that has ended repeats its last frame; its later statistics are not kept.
@@ -131,22 +137,25 @@ def _window_statistics(histograms, windows, alpha, model, lengths) -> np.ndarray
         state = model.update(state, histograms[rows])
         if frame == lengths[column]:
             own = model.segment_log_likelihoods(state, state["alpha"])
-            value = 2.0 * (own - model.segment_log_likelihoods(state, alpha))
-            out[:, column] = np.where(sizes >= frame, value, np.nan)
+            for label, alpha in enumerate(alphas):
+                if not np.isnan(alpha[0]):
+                    value = 2.0 * (own - model.segment_log_likelihoods(state, alpha))
+                    out[:, column, label] = np.where(sizes >= frame, value, np.nan)
             column += 1
     return out
 
 
-def level_quantiles(draws, heldout, significance: float,
+def level_quantiles(draws, heldout: np.ndarray, significance: float,
                     min_windows: int = MIN_WINDOWS) -> np.ndarray:
-    """``(M,)`` quantiles ``q`` of the standardised held-out statistics (module docstring).
+    """``(M,)`` quantiles ``q`` of the held-out windows' smallest standardised statistic
+    (module docstring).
 
     Parameters
     ----------
     draws : list of (R, M) float
         Per label, the bootstrap null's draws (:func:`pliss.places.novelty.null_statistics`).
-    heldout : list of (n_l, M) float
-        Per label, :func:`heldout_statistics`.
+    heldout : (N, M, L) float
+        :func:`heldout_statistics`.
     significance : float
 
     Returns
@@ -157,17 +166,20 @@ def level_quantiles(draws, heldout, significance: float,
     Raises
     ------
     PlissInputError
-        When no label has a unit to hold out (every label seen in one visit).
+        When no window was held out (every label seen in one visit).
     """
-    scores = [(h - d.mean(axis=0)) / np.maximum(d.std(axis=0), 1e-12)
-              for d, h in zip(draws, heldout, strict=True) if len(h)]
-    if not scores:
+    if not len(heldout):
         raise PlissInputError("heldout: no label has two visits (or groups) of training "
                               "frames, one to hold out and one to fit")
-    scores = np.vstack(scores)
-    out = np.full(scores.shape[1], np.nan)
-    for column in range(scores.shape[1]):
-        values = scores[:, column][~np.isnan(scores[:, column])]
+    mean = np.stack([d.mean(axis=0) for d in draws], axis=-1)  # (M, L)
+    spread = np.stack([np.maximum(d.std(axis=0), 1e-12) for d in draws], axis=-1)
+    scores = (heldout - mean) / spread
+    tested = ~np.isnan(scores).all(axis=2)
+    smallest = np.where(tested, np.nanmin(np.where(np.isnan(scores), np.inf, scores), axis=2),
+                        np.nan)
+    out = np.full(smallest.shape[1], np.nan)
+    for column in range(smallest.shape[1]):
+        values = smallest[:, column][tested[:, column]]
         if values.size >= min_windows:
             out[column] = np.quantile(values, 1.0 - significance)
         elif column:

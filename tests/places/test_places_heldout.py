@@ -20,18 +20,18 @@ def as_lists(units):
 
 
 def test_units_are_groups_when_a_label_spans_several_and_visits_otherwise():
-    labels = np.array([*"aabbaab", "c"])
-    one_stream = heldout_units(labels, None, ["a", "b", "c"])
-    assert as_lists(one_stream[0]) == [[[0, 1]], [[4, 5]]]
-    assert as_lists(one_stream[1]) == [[[2, 3]], [[6]]]
-    assert one_stream[2] == []  # one visit: nothing left to fit
-    homes = np.array([0, 0, 0, 0, 1, 1, 1, 1])
-    by_home = heldout_units(labels, homes, ["a", "b", "c"])
-    assert as_lists(by_home[0]) == [[[0, 1]], [[4, 5]]]
-    # A home's two visits are held out together; a label of one home holds out visits.
-    labels[6] = "a"
-    assert as_lists(heldout_units(labels, homes, ["a"])[0]) == [[[0, 1]], [[4, 5, 6]]]
-    assert as_lists(heldout_units(labels, np.zeros(8), ["a"])[0]) == [[[0, 1]], [[4, 5, 6]]]
+    labels = np.array([*"aabbaab", "c", "t"])
+    assert as_lists(heldout_units(labels, None, ["a", "b", "c"])) == [
+        [[0, 1]], [[2, 3]], [[4, 5]], [[6]], [[7]]]  # each visit; "t" is not trained
+    homes = np.array([0, 0, 0, 0, 1, 1, 1, 1, 1])
+    # "a" and "b" span both homes: a home is held out with all its visits.
+    assert as_lists(heldout_units(labels, homes, ["a", "b", "c"])) == [
+        [[0, 1], [2, 3]], [[4, 5], [6], [7]]]
+    # No label spans two groups (rooms of their own Sequence): visits again.
+    assert as_lists(heldout_units(labels, np.r_[0, 0, 1, 1, 2, 2, 3, 4, 4], ["a", "b"])) == [
+        [[0, 1]], [[2, 3]], [[4, 5]], [[6]]]
+    assert heldout_units(labels[:2], None, ["a"]) == []  # one visit: nothing left to fit
+    assert heldout_units(labels[:4], np.zeros(4), ["a"]) == []
 
 
 @pytest.fixture(scope="module")
@@ -46,41 +46,46 @@ def visits():
     return stream, places, (histograms, labels, groups)
 
 
-def test_window_statistics_are_the_labelers_against_the_refitted_model(visits):
+def test_window_statistics_are_the_labelers_against_the_refitted_models(visits):
     _, places, (histograms, labels, groups) = visits
     segments = DCMModel(alpha0=places.alpha0, prior_strength=DEFAULT_PRIOR_STRENGTH)
     lengths = (2, 6, 32)
     stats = heldout_statistics(histograms, labels, groups, places, segments, lengths=lengths)
-    # Six groups of 20 frames a label, a window from every frame but each run's last.
-    assert [s.shape for s in stats] == [(6 * 19, 3)] * 3
-    # Windows end with their run: 15 of a run's 19 reach six frames, none 32.
-    assert np.isfinite(stats[0]).sum(axis=0).tolist() == [6 * 19, 6 * 15, 0]
-    # The first window of label 0: its first group's first six frames, tested against the
-    # model fitted to the other five groups (frames thinned as in training: none here).
-    rest = histograms[20:120]
-    refit = fit_alpha(PolyaStatistics.from_histograms(rest), method="newton",
+    # Three labels of six groups of 20 frames (one label each), a window from every frame
+    # but each run's last; windows end with their run: 15 of a run's 19 reach six frames.
+    assert stats.shape == (3 * 6 * 19, 3, 3)
+    assert np.isfinite(stats[:, :, 0]).sum(axis=0).tolist() == [3 * 6 * 19, 3 * 6 * 15, 0]
+    # The first window: label 0's first group's first six frames, against label 0's model
+    # fitted to its other five groups and the other labels' models (frames thinned as in
+    # training: none here).
+    refit = fit_alpha(PolyaStatistics.from_histograms(histograms[20:120]), method="newton",
                       alpha_init=places.alphas[0], tol=1e-6, max_iter=200, floor=1e-3).alpha
     state = segments.prior_state()
     for row in histograms[:6]:
         state = segments.update(state, row)
-    assert stats[0][0, 1] == pytest.approx(statistic(segments, state, 0, refit[None, :])[0],
-                                           rel=1e-6)
+    expected = statistic(segments, state, 0, np.vstack([refit, places.alphas[1:]]))
+    np.testing.assert_allclose(stats[0, 1], expected, rtol=1e-6)
 
 
-def test_level_quantiles_standardise_pool_and_carry_forward():
+def test_level_quantiles_take_the_smallest_standardised_statistic():
     rng = np.random.default_rng(0)
     draws = [rng.normal(10.0, 2.0, (4000, 3)), rng.normal(-5.0, 0.5, (4000, 3))]
-    heldout = [np.column_stack([rng.normal(10.0, 2.0, 3000), rng.normal(14.0, 2.0, 3000),
-                                np.full(3000, np.nan)]),
-               np.column_stack([rng.normal(-5.0, 0.5, 3000), rng.normal(-4.0, 0.5, 3000),
-                                np.r_[np.zeros(5), np.full(2995, np.nan)]])]
+    n = 6000
+    heldout = np.stack([
+        np.column_stack([rng.normal(10.0, 2.0, n), rng.normal(14.0, 2.0, n), np.full(n, np.nan)]),
+        np.column_stack([np.full(n, 100.0), np.full(n, 100.0),
+                         np.r_[np.zeros(5), np.full(n - 5, np.nan)]]),
+    ], axis=-1)
     q = level_quantiles(draws, heldout, 0.01)
+    # The second model is far off every window: the first decides.
     assert q[0] == pytest.approx(2.326, abs=0.15)  # the normal's 99 % point
-    assert q[1] == pytest.approx(2.0 + 2.326, abs=0.3)  # both labels two sd off
+    assert q[1] == pytest.approx(2.0 + 2.326, abs=0.3)  # two sd off
     assert q[2] == q[1]  # five windows are too few: the previous length's quantile
-    assert np.isnan(level_quantiles(draws, [h[:9] for h in heldout], 0.01)).all()
+    heldout[:, 0, 1] = -5.0  # now the second model fits every window at its mean
+    assert level_quantiles(draws, heldout, 0.01)[0] == pytest.approx(0.0, abs=0.05)
+    assert np.isnan(level_quantiles(draws, heldout[:19], 0.01)).all()
     with pytest.raises(PlissInputError, match="heldout: no label has two visits"):
-        level_quantiles(draws, [np.empty((0, 3))] * 2, 0.01)
+        level_quantiles(draws, np.empty((0, 3, 2)), 0.01)
 
 
 def test_thresholds_are_never_below_the_bootstraps():
