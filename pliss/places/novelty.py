@@ -54,9 +54,9 @@ only when asked (``PlaceLabeler(shared_views=True)``, ``--shared-views``).
 The level of held-out training visits
 -------------------------------------
 Either null is a model of real visits. With ``calibrate_places(..., heldout=...)`` the
-thresholds are set instead at the level the test has on the training data's own visits, each
-held out from its label's model in turn (:mod:`pliss.places.heldout`): the bootstrap gives
-each label's shape, the held-out visits the level (``PlaceLabeler(heldout_null=True)``,
+thresholds are set instead at the level the labeler's decision has on the training data's own
+visits, each held out from the models in turn (:mod:`pliss.places.heldout`): the bootstrap
+gives each label's shape, the held-out visits the level (``PlaceLabeler(heldout_null=True)``,
 ``--heldout-null``).
 """
 
