@@ -45,17 +45,16 @@ def heldout_units(labels, groups, names) -> list[list[np.ndarray]]:
     runs otherwise; a stream with fewer than two units gives none (nothing is left to fit).
     """
     labels = np.asarray(labels).astype(str)
-    starts = run_starts(labels, groups)
-    runs = [np.arange(a, b) for a, b in pairwise(starts) if labels[a] in set(names)]
+    trained = set(names)
+    runs = [np.arange(a, b) for a, b in pairwise(run_starts(labels, groups))
+            if labels[a] in trained]
     if groups is not None:
         groups = np.asarray(groups)
-        by_group: dict = {}
-        for run in runs:
-            by_group.setdefault(groups[run[0]], []).append(run)
-        spread = any(len({groups[r[0]] for r in runs if labels[r[0]] == name}) > 1
-                     for name in names)
-        if spread:
-            return list(by_group.values()) if len(by_group) > 1 else []
+        if any(len({groups[r[0]] for r in runs if labels[r[0]] == name}) > 1 for name in names):
+            by_group: dict = {}
+            for run in runs:
+                by_group.setdefault(groups[run[0]], []).append(run)
+            return list(by_group.values())
     return [[run] for run in runs] if len(runs) > 1 else []
 
 
