@@ -5,10 +5,11 @@ them with probability ``significance`` at each test length (:mod:`pliss.places.n
 real stream the test meets visits of the trained rooms themselves, whose frames are not draws
 of the model: they show one part of the room, and their features are not the model's
 independent counts. On the homes of ``benchmarks/experiments.py`` (same seeds, sizes and
-models), this script tests every ground-truth visit of a trained room against its own room's
-model, as the labeler tests a segment (the segment's online estimate, the calibrated
-threshold at each test length from 6 frames on), and reports the share of visits rejected at
-each length and at two test lengths in a row (the labeler's rule for a new place), for the
+models), this script tests every ground-truth visit of a trained room as the labeler tests a
+segment (the segment's online estimate, the calibrated thresholds at each test length from 6
+frames on), and reports the share of visits rejected by their own room's model, and by every
+model (which makes a new place), at each length and at two test lengths in a row (the
+labeler's rule), for the
 null of independent frames, the null whose frames share a view (``--shared-views``) and the
 level of held-out training visits (``--heldout-null``).
 
@@ -61,13 +62,14 @@ def visit_rejections(places, histograms, truth, *, seed=0) -> dict:
     Returns
     -------
     dict
-        ``{length: [rejected, tested]}`` for each test length reached by a visit, and
-        ``IN_A_ROW: [rejected, tested]`` over all visits of at least two test lengths.
+        ``{length: [rejected, rejected by every model, tested]}`` for each test length reached
+        by a visit, and ``IN_A_ROW`` the same over all visits of at least two test lengths:
+        rejected by the room's own model, and by every model (the labeler's decision).
     """
     segments = DCMModel(alpha0=places.alpha0, prior_strength=DEFAULT_PRIOR_STRENGTH)
     thinned = thin_histograms(histograms, places.max_total, seed)
     truth = np.asarray(truth).astype(str)
-    counts = {m: [0, 0] for m in (*TEST_LENGTHS, IN_A_ROW)}
+    counts = {m: [0, 0, 0] for m in (*TEST_LENGTHS, IN_A_ROW)}
     starts = np.flatnonzero(np.r_[True, truth[1:] != truth[:-1], True])
     for start, end in pairwise(starts):
         if truth[start] not in places.names:
@@ -77,22 +79,24 @@ def visit_rejections(places, histograms, truth, *, seed=0) -> dict:
         for length, row in enumerate(thinned[start:min(end, start + TEST_LENGTHS[-1])], 1):
             state = segments.update(state, row[None, :])
             if length in TEST_LENGTHS:
-                value = statistic(segments, state, 0, places.alphas[label:label + 1])[0]
-                threshold = np.interp(length, places.threshold_lengths, places.thresholds[label])
-                outcomes.append(bool(value > threshold))
-                counts[length][0] += outcomes[-1]
-                counts[length][1] += 1
+                values = statistic(segments, state, 0, places.alphas)
+                thresholds = [np.interp(length, places.threshold_lengths, row)
+                              for row in places.thresholds]
+                rejected = values > np.array(thresholds)
+                outcomes.append((bool(rejected[label]), bool(rejected.all())))
+                for rule, outcome in enumerate(outcomes[-1]):
+                    counts[length][rule] += outcome
+                counts[length][2] += 1
         if len(outcomes) >= 2:
-            counts[IN_A_ROW][0] += any(a and b for a, b in pairwise(outcomes))
-            counts[IN_A_ROW][1] += 1
-    return {key: value for key, value in counts.items() if value[1]}
+            for rule in (0, 1):
+                counts[IN_A_ROW][rule] += any(a[rule] and b[rule] for a, b in pairwise(outcomes))
+            counts[IN_A_ROW][2] += 1
+    return {key: value for key, value in counts.items() if value[2]}
 
 
 def add(total: dict, counts: dict) -> None:
-    for key, (rejected, tested) in counts.items():
-        total.setdefault(key, [0, 0])
-        total[key][0] += rejected
-        total[key][1] += tested
+    for key, value in counts.items():
+        total[key] = [a + b for a, b in zip(total.get(key, [0, 0, 0]), value, strict=True)]
 
 
 NULLS = {"independent frames": {}, "shared views": {"shared_views": True},
@@ -128,11 +132,12 @@ def categorization(data, args, null) -> dict:
 
 
 def print_table(results: dict, significance: float) -> None:
-    print("| visits rejected by their own room's test | " + " | ".join(results) + " |")
+    print("| visits rejected: by their own room's test / by every room's (a new place) | "
+          + " | ".join(results) + " |")
     print("|---|" + "---|" * len(results))
     for key in (*TEST_LENGTHS, IN_A_ROW):
-        cells = [f"{100 * r[key][0] / r[key][1]:.0f} % of {r[key][1]}" if key in r else "-"
-                 for r in results.values()]
+        cells = [f"{100 * r[key][0] / r[key][2]:.0f} / {100 * r[key][1] / r[key][2]:.0f} % "
+                 f"of {r[key][2]}" if key in r else "-" for r in results.values()]
         name = f"at {key} frames" if isinstance(key, int) else f"at {key}"
         print(f"| {name} | " + " | ".join(cells) + " |")
     print(f"\n(calibrated for {100 * significance:g} % at each length)")

@@ -71,7 +71,7 @@ from pliss._validation import as_generator
 from pliss.changepoint import DCMModel
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
-from pliss.places.heldout import heldout_statistics, level_quantiles
+from pliss.places import heldout as held_out
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 from pliss.places.views import DEFAULT_VIEW_WINDOW
 
@@ -322,9 +322,10 @@ def calibrate_places(
     quantiles = None
     if heldout is not None:
         histograms, labels, groups = heldout
-        quantiles = level_quantiles(
+        quantiles = held_out.level_quantiles(
             draws,
-            heldout_statistics(histograms, labels, groups, places, model, lengths=lengths),
+            held_out.heldout_statistics(histograms, labels, groups, places, model,
+                                        lengths=lengths),
             significance,
         )
     rows = [thresholds_from(d, significance, quantiles) for d in draws]

@@ -21,8 +21,10 @@ def _rates(module, view_concentration, null):
     places = module.calibrated(train_h, train_t, args, null, groups=visits)
     counts = module.visit_rejections(places, stream.histograms, stream.labels)
     assert set(counts) == {*module.TEST_LENGTHS, module.IN_A_ROW}
-    assert all(tested == 24 for _, tested in counts.values())
-    return sum(r for r, _ in counts.values()) / sum(t for _, t in counts.values())
+    assert all(tested == 24 for *_, tested in counts.values())
+    # Every model rejecting is rarer than the own model rejecting.
+    assert all(every <= own for own, every, _ in counts.values())
+    return sum(r for r, _, _ in counts.values()) / sum(t for *_, t in counts.values())
 
 
 def test_visits_drawn_from_the_models_are_rejected_at_about_the_significance(null_level):
