@@ -98,7 +98,8 @@ def _steady_labeler(places, dim):
     lengths = np.array(DEFAULT_LENGTHS)
     labeler = PlaceLabeler(places=places, n_particles=100, rng=0)
     never = Calibration(lengths, np.full(lengths.shape, np.inf), 0.01, np.nan)
-    labeler._calibrations = [never] * places.n_labels
+    for null in labeler._nulls:
+        null.calibration = never
     labeler._default = never
     return labeler
 
