@@ -9,9 +9,8 @@ models), this script tests every ground-truth visit of a trained room as the lab
 segment (the segment's online estimate, the calibrated thresholds at each test length from 6
 frames on), and reports the share of visits rejected by their own room's model, and by every
 model (which makes a new place), at each length and at two test lengths in a row (the
-labeler's rule), for the
-null of independent frames, the null whose frames share a view (``--shared-views``) and the
-level of held-out training visits (``--heldout-null``).
+labeler's rule), for the null of independent frames, the null whose frames share a view
+(``--shared-views``) and the level of held-out training visits (``--heldout-null``).
 
 Protocols: recognition (train on every third frame of a home, test on the others) and
 categorization as the paper (leave one home out, the paper's five categories).
@@ -70,6 +69,8 @@ def visit_rejections(places, histograms, truth, *, seed=0) -> dict:
     thinned = thin_histograms(histograms, places.max_total, seed)
     truth = np.asarray(truth).astype(str)
     counts = {m: [0, 0, 0] for m in (*TEST_LENGTHS, IN_A_ROW)}
+    thresholds = {m: np.array([np.interp(m, places.threshold_lengths, row)
+                               for row in places.thresholds]) for m in TEST_LENGTHS}
     starts = np.flatnonzero(np.r_[True, truth[1:] != truth[:-1], True])
     for start, end in pairwise(starts):
         if truth[start] not in places.names:
@@ -79,10 +80,7 @@ def visit_rejections(places, histograms, truth, *, seed=0) -> dict:
         for length, row in enumerate(thinned[start:min(end, start + TEST_LENGTHS[-1])], 1):
             state = segments.update(state, row[None, :])
             if length in TEST_LENGTHS:
-                values = statistic(segments, state, 0, places.alphas)
-                thresholds = [np.interp(length, places.threshold_lengths, row)
-                              for row in places.thresholds]
-                rejected = values > np.array(thresholds)
+                rejected = statistic(segments, state, 0, places.alphas) > thresholds[length]
                 outcomes.append((bool(rejected[label]), bool(rejected.all())))
                 for rule, outcome in enumerate(outcomes[-1]):
                     counts[length][rule] += outcome

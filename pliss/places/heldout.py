@@ -97,9 +97,7 @@ def heldout_statistics(
     histograms = thin_histograms(check_histograms(histograms, dim=places.dim),
                                  places.max_total, 0)
     lengths = sorted(int(m) for m in lengths)
-    # A wide cap is faster for many independent windows (the cap never changes the result).
-    model = DCMModel(alpha0=model.alpha0, prior_strength=model.prior_strength,
-                     n_iter=model.n_iter, cap=max(model.cap, 32))
+    model = model.with_cap(max(model.cap, 32))  # independent windows: a wide cap
     labels = np.asarray(labels).astype(str)
     out = [np.empty((0, len(lengths), places.n_labels))]
     for unit in heldout_units(labels, groups, places.names):
@@ -173,12 +171,11 @@ def level_quantiles(draws, heldout: np.ndarray, significance: float,
     mean = np.stack([d.mean(axis=0) for d in draws], axis=-1)  # (M, L)
     spread = np.stack([np.maximum(d.std(axis=0), 1e-12) for d in draws], axis=-1)
     scores = (heldout - mean) / spread
-    tested = ~np.isnan(scores).all(axis=2)
-    smallest = np.where(tested, np.nanmin(np.where(np.isnan(scores), np.inf, scores), axis=2),
-                        np.nan)
+    # NaN (a window already over, a label without a model) never decides; inf: none tested.
+    smallest = np.where(np.isnan(scores), np.inf, scores).min(axis=2)
     out = np.full(smallest.shape[1], np.nan)
     for column in range(smallest.shape[1]):
-        values = smallest[:, column][tested[:, column]]
+        values = smallest[:, column][np.isfinite(smallest[:, column])]
         if values.size >= min_windows:
             out[column] = np.quantile(values, 1.0 - significance)
         elif column:

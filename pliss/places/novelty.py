@@ -150,14 +150,7 @@ def null_statistics(
     """
     rng = as_generator(rng)
     lengths = sorted(int(m) for m in lengths)
-    # The same estimator with a wider dense part: independent replicates share no tail
-    # entries, so a wide cap is faster here (the cap never changes the result).
-    model = DCMModel(
-        alpha0=model.alpha0,
-        prior_strength=model.prior_strength,
-        n_iter=model.n_iter,
-        cap=max(model.cap, 32),
-    )
+    model = model.with_cap(max(model.cap, 32))  # independent replicates: a wide cap
     if training_frames:
         fits = np.array(
             [

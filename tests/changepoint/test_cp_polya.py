@@ -171,3 +171,21 @@ def test_fit_of_under_dispersed_histograms_approaches_the_multinomial():
     assert fit.log_likelihood <= multinomial + 1e-6
     assert fit.log_likelihood >= multinomial - 1.0
     assert np.all(np.isfinite(fit.alpha))
+
+
+def test_dcm_model_with_another_cap_keeps_its_settings_and_results():
+    from pliss.changepoint import DCMModel
+
+    rng = np.random.default_rng(2)
+    docs = rng.poisson(2.0, (6, 12))
+    docs[0, 3] = 40  # above either cap: kept in the exact tail
+    narrow = DCMModel(alpha0=np.full(12, 0.5), prior_strength=3.0, n_iter=2, cap=4,
+                      refit_window=5)
+    wide = narrow.with_cap(32)
+    assert (wide.cap, wide.prior_strength, wide.n_iter, wide.refit_window) == (32, 3.0, 2, 5)
+    states = [model.prior_state() for model in (narrow, wide)]
+    for row in docs:
+        states = [m.update(s, row) for m, s in zip((narrow, wide), states, strict=True)]
+    np.testing.assert_allclose(states[0]["alpha"], states[1]["alpha"], rtol=1e-7)
+    np.testing.assert_allclose(narrow.segment_log_likelihoods(states[0], np.ones(12)),
+                               wide.segment_log_likelihoods(states[1], np.ones(12)), rtol=1e-7)

@@ -99,6 +99,13 @@ class DCMModel:
         self._tail_values: list[int] = []
         self._tail_index: dict[tuple[int, int], int] = {}
 
+    def with_cap(self, cap: int) -> DCMModel:
+        """The same estimator with a dense part ``cap`` counts wide (a fresh one: registries
+        are not shared). The cap never changes a result, only where counts are kept; many
+        independent hypotheses share few tail entries, so a wide cap is faster for them."""
+        return DCMModel(alpha0=self.alpha0, prior_strength=self.prior_strength,
+                        n_iter=self.n_iter, cap=cap, refit_window=self.refit_window)
+
     def __repr__(self) -> str:
         return (
             f"DCMModel(dim={self.dim}, |alpha0|={self._a0_sum:.4g}, "
