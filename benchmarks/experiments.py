@@ -100,11 +100,12 @@ def home_data(homes: list[Path], kind: str, seed: int) -> list[tuple]:
 
 def label_stream(histograms, *, places=None, alpha0=None, particles, replicates, seed, keep,
                  significance, min_segment=DEFAULT_MIN_SEGMENT, shared_views=False,
-                 heldout_null=False):
+                 heldout_null=False, **labeler_options):
     labeler = PlaceLabeler(places=places, alpha0=alpha0, n_particles=particles,
                            significance=significance, calibration_replicates=replicates,
                            keep_new_places=keep, min_segment=min_segment,
-                           shared_views=shared_views, heldout_null=heldout_null, rng=seed)
+                           shared_views=shared_views, heldout_null=heldout_null, rng=seed,
+                           **labeler_options)
     results = [labeler.update(h) for h in histograms]
     return np.array([r.label for r in results]), labeler.changepoints(), results
 
@@ -133,6 +134,20 @@ def null_options(args) -> dict:
     of ``benchmarks/RESULTS.md`` were."""
     return {"shared_views": args.shared_views and args.heldout_null,
             "heldout_null": args.heldout_null}
+
+
+def segment_options(args) -> dict:
+    """The labeler's segment model for the scripts' ``--model-choice`` and
+    ``--likelihood-power``."""
+    return {"model_choice": args.model_choice, "likelihood_power": args.likelihood_power}
+
+
+def add_segment_options(parser) -> None:
+    parser.add_argument("--model-choice", action="store_true",
+                        help="segments predicted by the place models too "
+                             "(PlaceLabeler(model_choice=True))")
+    parser.add_argument("--likelihood-power", type=float, default=1.0,
+                        help="power on the frames' place likelihoods (default 1)")
 
 
 def add_home_options(parser) -> None:
@@ -178,7 +193,8 @@ def experiment_unsupervised(data, kind, args) -> dict:
                                               replicates=args.replicates, seed=args.seed,
                                               keep=args.keep_new_places,
                                               significance=args.significance,
-                                              min_segment=args.min_segment)
+                                              min_segment=args.min_segment,
+                                              **segment_options(args))
         match = match_changepoints(category_changes(categories), segmentation, margin=20)
         totals += (match.correct, match.false_positive, match.false_negative)
         matching = hungarian_matching(rooms, labels)
@@ -204,7 +220,7 @@ def experiment_recognition(data, kind, args) -> tuple[float, float]:
             h[~train], places=places, particles=args.particles, replicates=args.replicates,
             seed=args.seed, keep=args.keep_new_places, significance=args.significance,
             min_segment=args.min_segment, shared_views=args.shared_views,
-            heldout_null=args.heldout_null)
+            heldout_null=args.heldout_null, **segment_options(args))
         keep, tested = tuple(places.names), (~train).sum()
         read = by_segments(labels, segmentation, results)
         correct += hungarian_matching(rooms[~train], labels, keep=keep).accuracy * tested
@@ -231,7 +247,7 @@ def experiment_categorization(data, kind, args, *, paper_categories=False):
             h, places=places, particles=args.particles, replicates=args.replicates,
             seed=args.seed, keep=args.keep_new_places, significance=args.significance,
             min_segment=args.min_segment, shared_views=args.shared_views,
-            heldout_null=args.heldout_null)
+            heldout_null=args.heldout_null, **segment_options(args))
         known = list(places.names)
         distributions = np.array([r.distribution[:len(known)] for r in results])
         read = {"online": (labels, distributions),
@@ -353,6 +369,7 @@ def main() -> None:
     parser.add_argument("--heldout-null", action="store_true",
                         help="novelty test at the level of held-out training visits "
                              "(experiments 2-4; PlaceLabeler(heldout_null=True))")
+    add_segment_options(parser)
     parser.add_argument("--forget-new-places", dest="keep_new_places", action="store_false",
                         help="forget discovered places at their segment's end (default: kept, "
                              "so a revisit gets the same label, as in the paper)")

@@ -31,6 +31,14 @@ def particle_count(args: argparse.Namespace) -> int | None:
     return args.particles or None
 
 
+def likelihood_power(args: argparse.Namespace) -> float:
+    """``--likelihood-power``, checked: a power in (0, 1]."""
+    if not 0.0 < args.likelihood_power <= 1.0:
+        raise PlissInputError(
+            f"--likelihood-power: expected a power in (0, 1], got {args.likelihood_power}")
+    return args.likelihood_power
+
+
 def add_labeler_options(parser: argparse.ArgumentParser) -> None:
     """The online labeler's options (``pliss run``, ``pliss label``)."""
     add_particles(parser)
@@ -56,6 +64,16 @@ def add_labeler_options(parser: argparse.ArgumentParser) -> None:
                         help="the novelty test at the level measured on held-out training "
                              "visits; needs a model trained with --heldout-null "
                              "(benchmarks/RESULTS.md)")
+    parser.add_argument("--model-choice", action="store_true",
+                        help="predict each segment's frames by the trained (and discovered) "
+                             "places' models as well as its own, weighted by their posterior: "
+                             "a segment lasts while its place explains the frames, whichever "
+                             "view they show (benchmarks/RESULTS.md)")
+    parser.add_argument("--likelihood-power", type=float, default=1.0, metavar="P",
+                        help="power in (0, 1] on each frame's place likelihoods: consecutive "
+                             "frames share a view and are less evidence than independent "
+                             "draws (default 1; with --model-choice, 0.05 is measured in "
+                             "benchmarks/RESULTS.md)")
 
 
 def add_null_options(parser: argparse.ArgumentParser) -> None:

@@ -8,7 +8,12 @@ import json
 
 import numpy as np
 
-from pliss.cli._options import add_labeler_options, add_seed, particle_count
+from pliss.cli._options import (
+    add_labeler_options,
+    add_seed,
+    likelihood_power,
+    particle_count,
+)
 from pliss.io.atomic import atomic_path
 from pliss.places.histfile import read_histograms
 from pliss.places.labeler import PlaceLabeler
@@ -67,6 +72,8 @@ def run(args: argparse.Namespace) -> int:
         prior_strength=args.prior_strength,
         shared_views=args.shared_views,
         heldout_null=args.heldout_null,
+        model_choice=args.model_choice,
+        likelihood_power=likelihood_power(args),
         rng=rng,
     )
     results = [labeler.update(h) for h in histograms]

@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import argparse
 
-from pliss.cli._options import add_labeler_options, add_seed, particle_count
+from pliss.cli._options import (
+    add_labeler_options,
+    add_seed,
+    likelihood_power,
+    particle_count,
+)
 from pliss.errors import PlissInputError
 from pliss.features import KINDS
 from pliss.io.run import read_run
@@ -46,7 +51,8 @@ def run(args: argparse.Namespace) -> int:
                  significance=args.significance, replicates=args.replicates, seed=args.seed,
                  keep_new_places=not args.forget_new_places,
                  prior_strength=args.prior_strength, shared_views=args.shared_views,
-                 heldout_null=args.heldout_null, resume=args.resume,
+                 heldout_null=args.heldout_null, model_choice=args.model_choice,
+                 likelihood_power=likelihood_power(args), resume=args.resume,
                  overwrite=args.overwrite)
     recorded = read_run(args.out)
     new = [n for n in recorded.label_names if n.startswith("new-")]

@@ -113,7 +113,8 @@ def _records(path: Path) -> list[dict]:
     return records
 
 
-SETTINGS_BEFORE_RECORDED = {"shared_views": False, "heldout_null": False}
+SETTINGS_BEFORE_RECORDED = {"shared_views": False, "heldout_null": False,
+                            "model_choice": False, "likelihood_power": 1.0}
 """Settings a RUN's ``run.json`` may lack (recorded later), with the value such runs used."""
 
 
@@ -157,7 +158,8 @@ def make_labeler(bundle: ModelBundle | None, histograms_for_prior, *, unsupervis
                  particles: int | None, expected_length: float, significance: float,
                  replicates: int, keep_new_places: bool = True,
                  prior_strength: float = DEFAULT_PRIOR_STRENGTH, shared_views: bool = False,
-                 heldout_null: bool = False, rng=None) -> PlaceLabeler:
+                 heldout_null: bool = False, model_choice: bool = False,
+                 likelihood_power: float = 1.0, rng=None) -> PlaceLabeler:
     """The labeler of a run: trained places, or unsupervised from the bundle's or a new prior."""
     places = None if unsupervised or bundle is None else bundle.places
     alpha0 = None
@@ -167,7 +169,8 @@ def make_labeler(bundle: ModelBundle | None, histograms_for_prior, *, unsupervis
                         n_particles=particles, significance=significance,
                         calibration_replicates=replicates, keep_new_places=keep_new_places,
                         prior_strength=prior_strength, shared_views=shared_views,
-                        heldout_null=heldout_null, rng=rng)
+                        heldout_null=heldout_null, model_choice=model_choice,
+                        likelihood_power=likelihood_power, rng=rng)
 
 
 def run_sequence(
@@ -187,6 +190,8 @@ def run_sequence(
     prior_strength: float = DEFAULT_PRIOR_STRENGTH,
     shared_views: bool = False,
     heldout_null: bool = False,
+    model_choice: bool = False,
+    likelihood_power: float = 1.0,
     seed: int = 0,
     resume: bool = False,
     overwrite: bool = False,
@@ -225,6 +230,11 @@ def run_sequence(
     heldout_null : bool
         The novelty test at the level of held-out training visits (a model trained with it;
         :class:`pliss.places.PlaceLabeler`).
+    model_choice : bool
+        Segments predicted by the places' models as well as their own
+        (:class:`pliss.places.PlaceLabeler`).
+    likelihood_power : float
+        Power in (0, 1] on the frames' place likelihoods (:class:`pliss.places.PlaceLabeler`).
     seed : int
         Seed of the labeler (and the prior's sample).
     resume, overwrite : bool
@@ -250,7 +260,9 @@ def run_sequence(
         "expected_length": float(expected_length), "significance": float(significance),
         "replicates": int(replicates), "keep_new_places": bool(keep_new_places),
         "prior_strength": float(prior_strength), "shared_views": bool(shared_views),
-        "heldout_null": bool(heldout_null), "seed": int(seed), "n_frames": len(source),
+        "heldout_null": bool(heldout_null), "model_choice": bool(model_choice),
+        "likelihood_power": float(likelihood_power), "seed": int(seed),
+        "n_frames": len(source),
     }
     done = _existing_run(out, settings, resume=resume, overwrite=overwrite)
     rng = as_generator(seed)
@@ -269,7 +281,9 @@ def run_sequence(
                            particles=particles, expected_length=expected_length,
                            significance=significance, replicates=replicates,
                            keep_new_places=keep_new_places, prior_strength=prior_strength,
-                           shared_views=shared_views, heldout_null=heldout_null, rng=rng)
+                           shared_views=shared_views, heldout_null=heldout_null,
+                           model_choice=model_choice, likelihood_power=likelihood_power,
+                           rng=rng)
     labeler.filter.record_threshold = POSTERIOR_THRESHOLD
     times = source.sequence.times if source.sequence.has("poses.csv") else None
     writer = RunWriter(out, label_names=list(labeler.label_names), sequence=str(sequence),

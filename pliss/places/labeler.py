@@ -116,6 +116,17 @@ class PlaceLabeler:
         (:mod:`pliss.places.heldout`): the trained models' ``heldout_quantiles`` set every
         label's thresholds, the places discovered on the way too. Needs models calibrated
         with it (``calibrate_places(..., heldout=...)``, ``pliss train --heldout-null``).
+    model_choice : bool
+        Predict each segment's frames by the mixture of the places' models (trained and
+        discovered) and the segment's own DCM, weighted by their posterior given the
+        segment (:class:`pliss.places.observation.PlaceObservationModel`), rather than by
+        its own DCM alone: a camera turning to another wall of a known room no longer
+        looks like a new segment, and entering another known room is noticed sooner.
+    likelihood_power : float
+        Power in (0, 1] on every frame's place likelihoods (the label distribution, and the
+        mixture with ``model_choice``): consecutive frames share a view, so one is far less
+        evidence than an independent draw. 1 (the paper) by default; 0.05 with
+        ``model_choice`` is measured in ``benchmarks/RESULTS.md``.
     max_total : int or None, optional
         Thin each histogram to at most this many counts (:func:`pliss.places.models.
         thin_histograms`); defaults to the models' setting (2,000 without models).
@@ -139,6 +150,8 @@ class PlaceLabeler:
         new_place_prior_strength: float = 1.0,
         shared_views: bool = False,
         heldout_null: bool = False,
+        model_choice: bool = False,
+        likelihood_power: float = 1.0,
         max_total: int | str | None = "models",
         rng=None,
     ):
@@ -162,7 +175,11 @@ class PlaceLabeler:
         label_alphas = np.zeros((0, alpha0.shape[0])) if places is None else places.alphas
         if places is not None and places.dim != alpha0.shape[0]:
             raise PlissInputError(f"alpha0: expected {places.dim} values, got {alpha0.shape[0]}")
-        self.model = PlaceObservationModel(self.segments, label_alphas)
+        power = check_positive(likelihood_power, "likelihood_power")
+        if power > 1:
+            raise PlissInputError(f"likelihood_power: expected a power in (0, 1], got {power}")
+        self.model = PlaceObservationModel(self.segments, label_alphas,
+                                           model_choice=model_choice, likelihood_power=power)
         self.label_names: list[str] = [] if places is None else list(places.names)
         hazard = ConstantHazard(expected_length)
         self.filter = (

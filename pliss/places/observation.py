@@ -19,6 +19,8 @@ import numpy as np
 from pliss.changepoint import DCMModel
 from pliss.changepoint.polya import dcm_log_pmf_sparse
 
+_PLACE_KEYS = ("labels", "own")  # the state's entries beside the segment's DCM statistics
+
 
 class PlaceObservationModel:
     """DCM observation model with per-hypothesis label distributions.
@@ -29,11 +31,25 @@ class PlaceObservationModel:
         The change-point observation model.
     label_alphas : (L, W) float
         One DCM parameter per known label (L may be 0).
+    model_choice : bool
+        Predict a segment's next frame by the mixture of the known places' models and the
+        segment's own DCM, weighted by their posterior given the segment's frames (Fearnhead
+        and Liu's choice among segment models), rather than by the segment's own DCM alone.
+        A segment then lasts while the place it is labeled predicts its frames, whichever
+        view of the place they show, and a new segment predicts a frame as well as the best
+        place does.
+    likelihood_power : float
+        Power in (0, 1] on every frame likelihood the label distribution and the mixture
+        take (a tempered likelihood): consecutive frames share a view, so a frame is far
+        less evidence than an independent draw from its place would be.
     """
 
-    def __init__(self, segments: DCMModel, label_alphas: np.ndarray):
+    def __init__(self, segments: DCMModel, label_alphas: np.ndarray, *,
+                 model_choice: bool = False, likelihood_power: float = 1.0):
         self.segments = segments
         self.label_alphas = np.asarray(label_alphas, dtype=float).reshape(-1, segments.dim)
+        self.model_choice = bool(model_choice)
+        self.likelihood_power = float(likelihood_power)
         self._frame_log_likelihood = np.zeros(self.n_labels)
 
     @property
@@ -50,7 +66,9 @@ class PlaceObservationModel:
     def set_frame(self, x: np.ndarray) -> np.ndarray:
         """Compute the frame's log likelihood under every label; returns it, ``(L,)``."""
         if self.n_labels:
-            self._frame_log_likelihood = dcm_log_pmf_sparse(x, self.label_alphas)
+            self._frame_log_likelihood = (
+                self.likelihood_power * dcm_log_pmf_sparse(x, self.label_alphas)
+            )
         else:
             self._frame_log_likelihood = np.zeros(0)
         return self._frame_log_likelihood
@@ -58,27 +76,42 @@ class PlaceObservationModel:
     def prior_state(self) -> dict:
         state = self.segments.prior_state()
         state["labels"] = np.full((1, self.n_labels), -np.log(max(self.n_labels, 1)))
+        # The log odds of the segment's own DCM against the places: a priori it is as likely
+        # as each place.
+        state["own"] = np.full(1, -np.log(max(self.n_labels, 1)))
         return state
 
     def log_predictive(self, state: dict, x: np.ndarray) -> np.ndarray:
-        return self.segments.log_predictive(state, x)
+        own = self.segments.log_predictive(state, x)
+        if not (self.model_choice and self.n_labels):
+            return own
+        places = _logsumexp_rows(state["labels"] + self._frame_log_likelihood[None, :])
+        odds = state["own"]
+        return np.logaddexp(places - np.logaddexp(0.0, odds),
+                            self.likelihood_power * own - np.logaddexp(0.0, -odds))
 
     def update(self, state: dict, x: np.ndarray) -> dict:
-        labels = state["labels"]
-        new = self.segments.update({k: v for k, v in state.items() if k != "labels"}, x)
+        labels, odds = state["labels"], state["own"]
+        segment_state = {k: v for k, v in state.items() if k not in _PLACE_KEYS}
+        if self.model_choice and self.n_labels:
+            places = _logsumexp_rows(labels + self._frame_log_likelihood[None, :])
+            own = self.likelihood_power * self.segments.log_predictive(segment_state, x)
+            odds = odds + own - places
+        new = self.segments.update(segment_state, x)
         if self.n_labels:
             labels = labels + self._frame_log_likelihood[None, :]
             labels = labels - _logsumexp_rows(labels)[:, None]
         new["labels"] = labels
+        new["own"] = odds
         return new
 
     def concat(self, first: dict, second: dict) -> dict:
-        labels = np.concatenate([first["labels"], second["labels"]])
         out = self.segments.concat(
-            {k: v for k, v in first.items() if k != "labels"},
-            {k: v for k, v in second.items() if k != "labels"},
+            {k: v for k, v in first.items() if k not in _PLACE_KEYS},
+            {k: v for k, v in second.items() if k not in _PLACE_KEYS},
         )
-        out["labels"] = labels
+        for key in _PLACE_KEYS:
+            out[key] = np.concatenate([first[key], second[key]])
         return out
 
     def take(self, state: dict, indices: np.ndarray) -> dict:

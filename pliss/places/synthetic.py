@@ -78,13 +78,16 @@ def make_place_stream(
     precision: float = 400.0,
     sharing: float = 0.5,
     view_concentration: float | None = None,
+    view_frames: int | None = None,
     rng=None,
 ) -> PlaceStream:
     """A tour over ``n_known`` trained and ``n_unseen`` unseen places.
 
     Every unseen place is visited once, after every trained place has been visited; trained
     places are revisited. Consecutive visits are to different places. With
-    ``view_concentration``, each visit's frames share a view (module docstring).
+    ``view_concentration``, each visit's frames share a view (module docstring), or, with
+    ``view_frames`` too, each run of ``view_frames`` frames of a visit does (a camera turning
+    from one wall to the next).
     """
     rng = as_generator(rng)
     if n_known < 2 or n_visits < n_known + n_unseen:
@@ -111,10 +114,13 @@ def make_place_stream(
                 n for n in known if n not in (order[k - 1], order[min(k + 1, len(order) - 1)])
             )
     lengths = rng.integers(dwell[0], dwell[1] + 1, len(order))
+    step = None if view_frames is None else int(view_frames)
     histograms = np.vstack(
         [
-            sample_histograms(alphas[name], int(m), frame_total, rng, view_concentration)
-            for name, m in zip(order, lengths, strict=True)
+            sample_histograms(alphas[name], min(step or m, m - first), frame_total, rng,
+                              view_concentration)
+            for name, m in zip(order, lengths.tolist(), strict=True)
+            for first in range(0, m, step or m)
         ]
     )
     labels = np.repeat(np.array(order, dtype=str), lengths)

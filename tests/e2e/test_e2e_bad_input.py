@@ -67,7 +67,8 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
     cut.mkdir()
     meta = json.loads((full / "run.json").read_text())
     meta["complete"] = False
-    for setting in ("shared_views", "heldout_null"):  # as recorded before they existed
+    # as recorded before they existed
+    for setting in ("shared_views", "heldout_null", "model_choice", "likelihood_power"):
         del meta["settings"][setting]
     (cut / "run.json").write_text(json.dumps(meta))
     (cut / "frames.jsonl").write_text("\n".join(lines[:30]) + "\n" + lines[30][:17])  # torn
@@ -84,7 +85,8 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
 
 def test_e2e_heldout_null_is_trained_and_asked_for(homes, model, tmp_path, capsys):
     """``pliss train --heldout-null`` stores its thresholds and quantiles (one home held out
-    at a time); a run asks for them, and a model without them is refused by name."""
+    at a time); a run asks for them (here with segments predicted by the places' models), a
+    model without them is refused by name, and so is a likelihood power above one."""
     trained = tmp_path / "held"
     assert main(["train", str(homes["train-a"]), str(homes["train-b"]), "--heldout-null",
                  "--replicates", "30", "--out", str(trained)]) == 0
@@ -94,9 +96,16 @@ def test_e2e_heldout_null_is_trained_and_asked_for(homes, model, tmp_path, capsy
     assert ModelBundle.load(trained).meta["heldout_null"] is True
     run_dir = tmp_path / "run"
     assert main(["run", str(homes["short"]), "--model", str(trained), "--heldout-null",
-                 "--particles", "10", "--replicates", "20", "--out", str(run_dir)]) == 0
-    assert json.loads((run_dir / "run.json").read_text())["settings"]["heldout_null"] is True
+                 "--model-choice", "--likelihood-power", "0.05", "--particles", "10",
+                 "--replicates", "20", "--out", str(run_dir)]) == 0
+    settings = json.loads((run_dir / "run.json").read_text())["settings"]
+    assert settings["heldout_null"] is True and settings["model_choice"] is True
+    assert settings["likelihood_power"] == 0.05
     capsys.readouterr()
+    assert main(["run", str(homes["short"]), "--model", str(trained), "--model-choice",
+                 "--likelihood-power", "2", "--out", str(tmp_path / "too-high")]) == 2
+    assert "--likelihood-power: expected a power in (0, 1], got 2.0" in capsys.readouterr().err
+    assert not (tmp_path / "too-high").exists()
     assert main(["run", str(homes["short"]), "--model", str(model), "--heldout-null",
                  "--particles", "10", "--out", str(tmp_path / "refused")]) == 2
     assert "--heldout-null" in capsys.readouterr().err
