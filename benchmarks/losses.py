@@ -29,7 +29,8 @@ test: in each home the room with the most frames gets no model, so its frames ar
 when PLISS labels them a new place (matched one-to-one to rooms, as experiment 2 scores).
 
 Usage: ``python benchmarks/losses.py --preset easy --workdir W [--homes 6] [--kind sift]
-[--blocks recognition,categorization,untrained] [--shared-views]``
+[--blocks recognition,categorization,untrained] [--shared-views] [--heldout-null]
+[--model-choice --likelihood-power P]``
 (the homes are generated into ``W`` unless already there; on one core about 15 minutes a
 preset with CENTRIST 3x3, the default kind, and 20-35 with dense SIFT).
 """
@@ -83,7 +84,9 @@ def one_test(train_h, train_t, test_h, test_t, test_rooms, args, groups=None) ->
     """Counts of correct frames per labeling for one trained model set and one test stream
     (``groups``: the home of each training frame)."""
     places = experiments.trained(train_h, train_t, replicates=args.replicates, seed=args.seed,
-                                 significance=args.significance, groups=groups)
+                                 significance=args.significance, groups=groups,
+                                 **experiments.null_options(args))
+    options = experiments.segment_options(args)
     names = np.array(places.names)
     known = np.isin(test_t, names)
     thinned = thin_histograms(test_h, places.max_total, args.seed)
@@ -100,7 +103,8 @@ def one_test(train_h, train_t, test_h, test_t, test_rooms, args, groups=None) ->
                                                          causal=False)])
     labels, changepoints, results = experiments.label_stream(
         test_h, places=places, particles=args.particles, replicates=args.replicates,
-        seed=args.seed, keep=True, significance=args.significance, shared_views=args.shared_views)
+        seed=args.seed, keep=True, significance=args.significance, shared_views=args.shared_views,
+        heldout_null=args.heldout_null, **options)
     score("PLISS online", labels)
     new = np.char.startswith(labels.astype(str), "new-")
     counts["trained frames labeled new"] = int((known & new).sum())
@@ -113,7 +117,7 @@ def one_test(train_h, train_t, test_h, test_t, test_rooms, args, groups=None) ->
         len(set(test_rooms[k - results[k].map_run_length:k + 1])) > 1 for k in created)
     closed = ClosedSetLabeler(places=places, n_particles=args.particles,
                               significance=args.significance,
-                              calibration_replicates=args.replicates, rng=args.seed)
+                              calibration_replicates=args.replicates, rng=args.seed, **options)
     score("PLISS online, novelty test off", np.array([closed.update(h).label for h in test_h]))
     edges = np.zeros(len(test_t), dtype=np.int64)
     edges[[int(c) for c in changepoints if 0 < c < len(test_t)]] = 1
@@ -197,6 +201,9 @@ def main() -> None:
     parser.add_argument("--particles", type=int, default=100)
     parser.add_argument("--shared-views", action="store_true",
                         help="novelty test calibrated for segments whose frames share a view")
+    parser.add_argument("--heldout-null", action="store_true",
+                        help="novelty test at the level of held-out training visits")
+    experiments.add_segment_options(parser)
     parser.add_argument("--blocks", type=lambda text: text.split(","),
                         default=list(BLOCK_NAMES), metavar="LIST",
                         help="comma-separated blocks: " + ", ".join(BLOCK_NAMES))

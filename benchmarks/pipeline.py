@@ -2,7 +2,9 @@
 
 Per frame: read the PNG, CENTRIST 3x3 two-level histogram, one ``PlaceLabeler.update``
 (supervised, 100 particles, discovered places forgotten at their segment's end), as
-``pliss run`` does; rendering excluded (the frames are rendered first). The reference,
+``pliss run`` does, and again with segments predicted by the places' models
+(``model_choice=True, likelihood_power=0.05``); rendering excluded (the frames are rendered
+first). The reference,
 measured in the same run, is the raw primitive alone: reading and CENTRIST features.
 One core (``OMP_NUM_THREADS=1`` etc. are set before NumPy is imported).
 
@@ -51,19 +53,23 @@ def main() -> None:
         features_time = time.perf_counter() - start
         categories = source.labels()[0]
         places = fit_place_models(histograms[::3], categories[::3], rng=0)
-        labeler = PlaceLabeler(places=places, n_particles=100, calibration_replicates=100,
-                               keep_new_places=False, rng=0)
-        labeler.update(histograms[0])  # calibrations of the trained places, once
-        start = time.perf_counter()
-        for i in range(len(source)):
-            labeler.update(extractor.histogram(source.read(i)))
-        pipeline_time = time.perf_counter() - start
+        times = {}
+        for name, options in (("", {}), (", model choice",
+                                          {"model_choice": True, "likelihood_power": 0.05})):
+            labeler = PlaceLabeler(places=places, n_particles=100, calibration_replicates=100,
+                                   keep_new_places=False, rng=0, **options)
+            labeler.update(histograms[0])  # calibrations of the trained places, once
+            start = time.perf_counter()
+            for i in range(len(source)):
+                labeler.update(extractor.histogram(source.read(i)))
+            times[name] = time.perf_counter() - start
     n = len(source)
     print(f"| measure ({width}x{height}, {n} frames, 1 core) | frames/s | reference: read + "
           "CENTRIST only, frames/s | ratio |")
     print("|---|---|---|---|")
-    print(f"| PLISS online (read, CENTRIST 3x3, labeler) | {n / pipeline_time:.1f} | "
-          f"{n / features_time:.1f} | {features_time / pipeline_time:.2f} |")
+    for name, pipeline_time in times.items():
+        print(f"| PLISS online (read, CENTRIST 3x3, labeler{name}) | {n / pipeline_time:.1f} | "
+              f"{n / features_time:.1f} | {features_time / pipeline_time:.2f} |")
 
 
 if __name__ == "__main__":

@@ -26,7 +26,8 @@ def test_one_test_partitions_the_errors(losses):
                                dwell=(30, 50), precision=200.0, rng=3)
     train_h, train_t = training_set(stream, per_place=40, rng=4)
     args = types.SimpleNamespace(particles=20, replicates=30, significance=0.01, seed=0,
-                                 shared_views=False)
+                                 shared_views=False, heldout_null=False, model_choice=False,
+                                 likelihood_power=1.0)
     rooms = np.array([f"visit-{v}" for v in losses.visits(stream.labels)])
     counts = losses.one_test(train_h, train_t, stream.histograms, stream.labels, rooms, args)
     trained = np.isin(stream.labels, np.unique(train_t))
@@ -47,7 +48,8 @@ def test_one_room_untrained_leaves_the_largest_room_out(losses):
     stream = make_place_stream(n_known=3, n_unseen=0, dim=64, frame_total=200, n_visits=5,
                                dwell=(30, 50), precision=200.0, rng=5)
     args = types.SimpleNamespace(particles=20, replicates=30, significance=0.01, seed=0,
-                                 shared_views=True)
+                                 shared_views=True, heldout_null=False, model_choice=False,
+                                 likelihood_power=1.0)
     labels = stream.labels.astype(str)
     counts = losses.recognition_one_untrained([(stream.histograms, labels, labels)], args)
     names, frames = np.unique(labels, return_counts=True)
