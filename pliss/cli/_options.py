@@ -36,6 +36,9 @@ def likelihood_power(args: argparse.Namespace) -> float:
     if not 0.0 < args.likelihood_power <= 1.0:
         raise PlissInputError(
             f"--likelihood-power: expected a power in (0, 1], got {args.likelihood_power}")
+    if args.likelihood_power != 1.0 and not args.model_choice:
+        raise PlissInputError("--likelihood-power: tempers the mixture of --model-choice; "
+                              "give both")
     return args.likelihood_power
 
 
@@ -70,10 +73,10 @@ def add_labeler_options(parser: argparse.ArgumentParser) -> None:
                              "a segment lasts while its place explains the frames, whichever "
                              "view they show (benchmarks/RESULTS.md)")
     parser.add_argument("--likelihood-power", type=float, default=1.0, metavar="P",
-                        help="power in (0, 1] on each frame's place likelihoods: consecutive "
-                             "frames share a view and are less evidence than independent "
-                             "draws (default 1; with --model-choice, 0.05 is measured in "
-                             "benchmarks/RESULTS.md)")
+                        help="with --model-choice, the power in (0, 1] on the frames' "
+                             "likelihoods in the mixture: consecutive frames share a view and "
+                             "are less evidence than independent draws (default 1; 0.05 is "
+                             "measured in benchmarks/RESULTS.md)")
 
 
 def add_null_options(parser: argparse.ArgumentParser) -> None:

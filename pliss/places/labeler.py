@@ -123,10 +123,10 @@ class PlaceLabeler:
         its own DCM alone: a camera turning to another wall of a known room no longer
         looks like a new segment, and entering another known room is noticed sooner.
     likelihood_power : float
-        Power in (0, 1] on every frame's place likelihoods (the label distribution, and the
-        mixture with ``model_choice``): consecutive frames share a view, so one is far less
-        evidence than an independent draw. 1 (the paper) by default; 0.05 with
-        ``model_choice`` is measured in ``benchmarks/RESULTS.md``.
+        With ``model_choice``, the power in (0, 1] on the frames' likelihoods in the mixture
+        (the places weigh by the label distribution raised to it; the distribution reported
+        stays eq. 7's): consecutive frames share a view, so one is far less evidence than an
+        independent draw. 0.05 is measured in ``benchmarks/RESULTS.md``; 1 by default.
     max_total : int or None, optional
         Thin each histogram to at most this many counts (:func:`pliss.places.models.
         thin_histograms`); defaults to the models' setting (2,000 without models).
@@ -178,6 +178,9 @@ class PlaceLabeler:
         power = check_positive(likelihood_power, "likelihood_power")
         if power > 1:
             raise PlissInputError(f"likelihood_power: expected a power in (0, 1], got {power}")
+        if power != 1 and not model_choice:
+            raise PlissInputError(f"likelihood_power: {power} tempers the segment models' "
+                                  "mixture, which needs model_choice=True")
         self.model = PlaceObservationModel(self.segments, label_alphas,
                                            model_choice=model_choice, likelihood_power=power)
         self.label_names: list[str] = [] if places is None else list(places.names)

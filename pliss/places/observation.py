@@ -39,9 +39,10 @@ class PlaceObservationModel:
         view of the place they show, and a new segment predicts a frame as well as the best
         place does.
     likelihood_power : float
-        Power in (0, 1] on every frame likelihood the label distribution and the mixture
-        take (a tempered likelihood): consecutive frames share a view, so a frame is far
-        less evidence than an independent draw from its place would be.
+        Power in (0, 1] on the frame likelihoods the mixture takes (a tempered likelihood:
+        the places weigh by the label distribution raised to it): consecutive frames share a
+        view, so a frame is far less evidence than an independent draw from its place would
+        be. The label distribution itself stays eq. 7's.
     """
 
     def __init__(self, segments: DCMModel, label_alphas: np.ndarray, *,
@@ -66,9 +67,7 @@ class PlaceObservationModel:
     def set_frame(self, x: np.ndarray) -> np.ndarray:
         """Compute the frame's log likelihood under every label; returns it, ``(L,)``."""
         if self.n_labels:
-            self._frame_log_likelihood = (
-                self.likelihood_power * dcm_log_pmf_sparse(x, self.label_alphas)
-            )
+            self._frame_log_likelihood = dcm_log_pmf_sparse(x, self.label_alphas)
         else:
             self._frame_log_likelihood = np.zeros(0)
         return self._frame_log_likelihood
@@ -85,18 +84,24 @@ class PlaceObservationModel:
         own = self.segments.log_predictive(state, x)
         if not (self.model_choice and self.n_labels):
             return own
-        places = _logsumexp_rows(state["labels"] + self._frame_log_likelihood[None, :])
+        places = self._places_predictive(state["labels"])
         odds = state["own"]
         return np.logaddexp(places - np.logaddexp(0.0, odds),
                             self.likelihood_power * own - np.logaddexp(0.0, -odds))
+
+    def _places_predictive(self, labels: np.ndarray) -> np.ndarray:
+        """``(N,)`` tempered predictive of the places, each weighed by the label distribution
+        ``(N, L)`` raised to the likelihood power."""
+        weights = self.likelihood_power * labels
+        weights = weights - _logsumexp_rows(weights)[:, None]
+        return _logsumexp_rows(weights + self.likelihood_power * self._frame_log_likelihood)
 
     def update(self, state: dict, x: np.ndarray) -> dict:
         labels, odds = state["labels"], state["own"]
         segment_state = {k: v for k, v in state.items() if k not in _PLACE_KEYS}
         if self.model_choice and self.n_labels:
-            places = _logsumexp_rows(labels + self._frame_log_likelihood[None, :])
             own = self.likelihood_power * self.segments.log_predictive(segment_state, x)
-            odds = odds + own - places
+            odds = odds + own - self._places_predictive(labels)
         new = self.segments.update(segment_state, x)
         if self.n_labels:
             labels = labels + self._frame_log_likelihood[None, :]

@@ -47,8 +47,10 @@ def test_model_choice_keeps_a_visit_whole_across_its_views(turning_world):
     assert chosen_accuracy >= 0.84
 
 
-def test_likelihood_power_must_be_a_power_in_zero_one(turning_world):
+def test_likelihood_power_is_a_power_in_zero_one_for_the_mixture(turning_world):
     _, places = turning_world
     for bad in (0.0, 1.5, -1.0):
         with pytest.raises(PlissInputError, match="likelihood_power"):
             PlaceLabeler(places=places, model_choice=True, likelihood_power=bad)
+    with pytest.raises(PlissInputError, match="model_choice=True"):
+        PlaceLabeler(places=places, likelihood_power=0.05)

@@ -62,8 +62,10 @@ def test_model_choice_predicts_by_the_posterior_mixture(places_and_frames, power
         log_weights = log_weights + component
         dcm_state = segments.update(dcm_state, x)
     np.testing.assert_allclose(predictives, expected, rtol=1e-9)
-    places = log_weights[:3] - np.logaddexp.reduce(log_weights[:3])
-    np.testing.assert_allclose(state["labels"][0], places, rtol=1e-9)
+    # The label distribution stays eq. 7's, untempered.
+    places = log_weights[:3] / power
+    np.testing.assert_allclose(state["labels"][0], places - np.logaddexp.reduce(places),
+                               rtol=1e-9)
     own_odds = log_weights[3] - np.logaddexp.reduce(log_weights[:3])
     np.testing.assert_allclose(state["own"][0], own_odds, rtol=1e-9)
 
