@@ -175,14 +175,8 @@ class PlaceLabeler:
         label_alphas = np.zeros((0, alpha0.shape[0])) if places is None else places.alphas
         if places is not None and places.dim != alpha0.shape[0]:
             raise PlissInputError(f"alpha0: expected {places.dim} values, got {alpha0.shape[0]}")
-        power = check_positive(likelihood_power, "likelihood_power")
-        if power > 1:
-            raise PlissInputError(f"likelihood_power: expected a power in (0, 1], got {power}")
-        if power != 1 and not model_choice:
-            raise PlissInputError(f"likelihood_power: {power} tempers the segment models' "
-                                  "mixture, which needs model_choice=True")
-        self.model = PlaceObservationModel(self.segments, label_alphas,
-                                           model_choice=model_choice, likelihood_power=power)
+        self.model = PlaceObservationModel(self.segments, label_alphas, model_choice=model_choice,
+                                           likelihood_power=likelihood_power)
         self.label_names: list[str] = [] if places is None else list(places.names)
         hazard = ConstantHazard(expected_length)
         self.filter = (

@@ -16,8 +16,10 @@ from typing import Any
 
 import numpy as np
 
+from pliss._validation import check_positive
 from pliss.changepoint import DCMModel
 from pliss.changepoint.polya import dcm_log_pmf_sparse
+from pliss.errors import PlissInputError
 
 _PLACE_KEYS = ("labels", "own")  # the state's entries beside the segment's DCM statistics
 
@@ -50,7 +52,13 @@ class PlaceObservationModel:
         self.segments = segments
         self.label_alphas = np.asarray(label_alphas, dtype=float).reshape(-1, segments.dim)
         self.model_choice = bool(model_choice)
-        self.likelihood_power = float(likelihood_power)
+        power = float(check_positive(likelihood_power, "likelihood_power"))
+        if power > 1:
+            raise PlissInputError(f"likelihood_power: expected a power in (0, 1], got {power}")
+        if power != 1 and not model_choice:
+            raise PlissInputError(f"likelihood_power: {power} tempers the segment models' "
+                                  "mixture, which needs model_choice=True")
+        self.likelihood_power = power
         self._frame_log_likelihood = np.zeros(self.n_labels)
 
     @property
