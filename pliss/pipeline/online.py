@@ -234,7 +234,8 @@ def run_sequence(
         Segments predicted by the places' models as well as their own
         (:class:`pliss.places.PlaceLabeler`).
     likelihood_power : float
-        Power in (0, 1] on the frames' place likelihoods (:class:`pliss.places.PlaceLabeler`).
+        With ``model_choice``, the power in (0, 1] on the frames' likelihoods in the mixture
+        (:class:`pliss.places.PlaceLabeler`).
     seed : int
         Seed of the labeler (and the prior's sample).
     resume, overwrite : bool

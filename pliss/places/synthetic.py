@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pliss._validation import as_generator
+from pliss._validation import as_generator, check_positive
 from pliss.errors import PlissInputError
 
 
@@ -114,7 +114,12 @@ def make_place_stream(
                 n for n in known if n not in (order[k - 1], order[min(k + 1, len(order) - 1)])
             )
     lengths = rng.integers(dwell[0], dwell[1] + 1, len(order))
-    step = None if view_frames is None else int(view_frames)
+    step = None
+    if view_frames is not None:
+        if view_concentration is None:
+            raise PlissInputError("view_frames: the frames of a view share it only with a "
+                                  "view_concentration; give both")
+        step = int(check_positive(view_frames, "view_frames", integer=True))
     histograms = np.vstack(
         [
             sample_histograms(alphas[name], min(step or m, m - first), frame_total, rng,

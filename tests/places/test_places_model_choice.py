@@ -54,3 +54,22 @@ def test_likelihood_power_is_a_power_in_zero_one_for_the_mixture(turning_world):
             PlaceLabeler(places=places, model_choice=True, likelihood_power=bad)
     with pytest.raises(PlissInputError, match="model_choice=True"):
         PlaceLabeler(places=places, likelihood_power=0.05)
+
+
+def test_view_frames_turn_the_view_within_a_visit():
+    options = dict(n_known=3, n_unseen=0, dim=32, frame_total=500, n_visits=6, dwell=(40, 40),
+                   precision=20.0, view_concentration=2000.0, rng=3)
+    whole = make_place_stream(**options)
+    assert np.array_equal(make_place_stream(**options, view_frames=40).histograms,
+                          whole.histograms)
+    turning = make_place_stream(**options, view_frames=10).histograms
+    proportions = turning / turning.sum(axis=1, keepdims=True)
+    step = np.abs(np.diff(proportions, axis=0)).sum(axis=1)
+    # Within a view consecutive frames barely differ; at every tenth frame the view changes.
+    inside = np.ones(len(step), dtype=bool)
+    inside[9::10] = False
+    assert np.median(step[~inside]) > 3 * np.median(step[inside])
+    for bad, error in (({"view_frames": 0}, "view_frames"),
+                       ({"view_frames": 5, "view_concentration": None}, "view_concentration")):
+        with pytest.raises(PlissInputError, match=error):
+            make_place_stream(**{**options, **bad})
