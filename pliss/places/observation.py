@@ -106,7 +106,7 @@ class PlaceObservationModel:
 
     def update(self, state: dict, x: np.ndarray) -> dict:
         labels, odds = state["labels"], state["own"]
-        segment_state = {k: v for k, v in state.items() if k not in _PLACE_KEYS}
+        segment_state = _segment_part(state)
         if self.model_choice and self.n_labels:
             own = self.likelihood_power * self.segments.log_predictive(segment_state, x)
             odds = odds + own - self._places_predictive(labels)
@@ -119,10 +119,7 @@ class PlaceObservationModel:
         return new
 
     def concat(self, first: dict, second: dict) -> dict:
-        out = self.segments.concat(
-            {k: v for k, v in first.items() if k not in _PLACE_KEYS},
-            {k: v for k, v in second.items() if k not in _PLACE_KEYS},
-        )
+        out = self.segments.concat(_segment_part(first), _segment_part(second))
         for key in _PLACE_KEYS:
             out[key] = np.concatenate([first[key], second[key]])
         return out
@@ -137,6 +134,11 @@ class PlaceObservationModel:
     def set_label_alpha(self, index: int, alpha: np.ndarray) -> None:
         """Replace label ``index``'s parameter (online learning of a discovered place)."""
         self.label_alphas[index] = alpha
+
+
+def _segment_part(state: dict) -> dict:
+    """The segment's DCM statistics of a state, without the places' entries."""
+    return {key: value for key, value in state.items() if key not in _PLACE_KEYS}
 
 
 def _logsumexp_rows(values: np.ndarray) -> np.ndarray:
