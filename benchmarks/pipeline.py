@@ -1,12 +1,15 @@
 """Whole-pipeline speed: frames per second of PLISS online at 320x240 with CENTRIST 3x3.
 
 Per frame: read the PNG, CENTRIST 3x3 two-level histogram, one ``PlaceLabeler.update``
-(supervised, 100 particles, discovered places forgotten at their segment's end), as
-``pliss run`` does, and again with segments predicted by the places' models
-(``model_choice=True, likelihood_power=0.05``); rendering excluded (the frames are rendered
-first). The reference,
-measured in the same run, is the raw primitive alone: reading and CENTRIST features.
-One core (``OMP_NUM_THREADS=1`` etc. are set before NumPy is imported).
+(supervised, 100 particles, 500 bootstrap draws when a discovered place is calibrated,
+discovered places forgotten at their segment's end), as ``pliss run --model`` does, and
+again with segments predicted by the places' models (``model_choice=True,
+likelihood_power=0.05``); rendering excluded (the frames are rendered first). The place
+models hold their novelty thresholds, as ``pliss train`` stores them: calibrating the
+trained places is training's work, timed on its own row (100 draws per label, as ``pliss
+demo`` trains). The reference, measured in the same run, is the raw primitive alone: reading
+and CENTRIST features. One core (``OMP_NUM_THREADS=1`` etc. are set before NumPy is
+imported).
 
 Usage: ``python benchmarks/pipeline.py [--quick]``.
 """
@@ -37,6 +40,7 @@ def main() -> None:
     from pliss.features import FeatureExtractor
     from pliss.features.extract import ImageSource
     from pliss.places import PlaceLabeler, fit_place_models
+    from pliss.places.novelty import calibrate_places
 
     width, height, frames = (96, 72, 40) if args.quick else (320, 240, 400)
     with tempfile.TemporaryDirectory() as tmp:
@@ -53,12 +57,14 @@ def main() -> None:
         features_time = time.perf_counter() - start
         categories = source.labels()[0]
         places = fit_place_models(histograms[::3], categories[::3], rng=0)
+        start = time.perf_counter()
+        places = calibrate_places(places, replicates=100, rng=0)
+        calibration_time = time.perf_counter() - start
         times = {}
         for name, options in (("", {}), (", model choice",
                                           {"model_choice": True, "likelihood_power": 0.05})):
-            labeler = PlaceLabeler(places=places, n_particles=100, calibration_replicates=100,
-                                   keep_new_places=False, rng=0, **options)
-            labeler.update(histograms[0])  # calibrations of the trained places, once
+            labeler = PlaceLabeler(places=places, n_particles=100, keep_new_places=False,
+                                   rng=0, **options)
             start = time.perf_counter()
             for i in range(len(source)):
                 labeler.update(extractor.histogram(source.read(i)))
@@ -70,6 +76,8 @@ def main() -> None:
     for name, pipeline_time in times.items():
         print(f"| PLISS online (read, CENTRIST 3x3, labeler{name}) | {n / pipeline_time:.1f} | "
               f"{n / features_time:.1f} | {features_time / pipeline_time:.2f} |")
+    print(f"\ntraining's calibration of the {places.n_labels} trained places (once per model, "
+          f"not per frame): {calibration_time:.1f} s")
 
 
 if __name__ == "__main__":
