@@ -47,6 +47,7 @@ from pliss.places.novelty import (
     calibrate,
     null_settings,
     statistic,
+    stored_calibrations,
 )
 from pliss.places.observation import PlaceObservationModel
 from pliss.places.results import FrameResult
@@ -191,16 +192,19 @@ class PlaceLabeler:
         # view ratio with shared views, and their held-out quantiles with the held-out level.
         self.view_ratio, self.level_quantiles = null_settings(places, shared_views, heldout_null)
         self._nulls: list[_PlaceNull] = []
+        self._default: Calibration | None = None  # the prior's, for discovering places
         if places is not None:
             frames = places.train_counts
             visits = places.train_visits
+            stored, self._default = stored_calibrations(
+                places, self.segments, self.significance, self.view_ratio,
+                self.level_quantiles is not None)
             self._nulls = [
                 _PlaceNull(calibration,
                            None if frames is None else int(frames[label]),
                            None if visits is None else int(visits[label]))
-                for label, calibration in enumerate(self._known_calibrations(places))
+                for label, calibration in enumerate(stored)
             ]
-        self._default: Calibration | None = None
         self._test_lengths = set(DEFAULT_LENGTHS)
         self._last_rejection: tuple[int, int] | None = None
         self._discovering: tuple[int, int] | None = None  # (label index, segment start)
@@ -268,19 +272,6 @@ class PlaceLabeler:
         return [null.calibration for null in self._nulls]
 
     # -- novelty -----------------------------------------------------------------------------
-    def _known_calibrations(self, places: PlaceModels) -> list[Calibration | None]:
-        # The statistic's null distribution depends on the segment estimator: thresholds
-        # calibrated for another one would make the test far too lax or too strict.
-        if not places.thresholds_hold_for(
-            self.significance, self.segments.prior_strength, self.view_ratio,
-            self.level_quantiles is not None,
-        ):
-            return [None] * places.n_labels  # calibrated lazily, once the frame total is known
-        return [
-            Calibration(places.threshold_lengths, row, places.significance, np.nan)
-            for row in places.thresholds
-        ]
-
     def _calibration(self, label: int) -> Calibration:
         if self.frame_total is None:  # only empty frames so far: nothing can be rejected
             return Calibration(

@@ -16,10 +16,11 @@ much more alike consecutive frames of one label are than the label's frames at l
 when unknown), ``threshold_view_ratio`` float (the one the thresholds were calibrated with;
 absent for a null of independent frames), ``heldout_quantiles`` (M,) float (the level the
 thresholds were set at on held-out training visits, :mod:`pliss.places.heldout`; absent for
-the bootstrap's own level) and ``meta`` (a JSON string of free-form
-provenance). Files that instead hold ``view_concentration`` (written before the view ratio)
-load without it, and their thresholds, if calibrated for shared views, are dropped: they held
-for another null.
+the bootstrap's own level), ``prior_thresholds`` (M,) float (the same test's thresholds
+for the prior ``alpha0``, which a place must fail to be new; absent in older files) and
+``meta`` (a JSON string of free-form provenance). Files that instead hold
+``view_concentration`` (written before the view ratio) load without it, and their
+thresholds, if calibrated for shared views, are dropped: they held for another null.
 """
 
 from __future__ import annotations
@@ -90,6 +91,12 @@ class PlaceModels:
         The standardised level the stored thresholds were set at on held-out training
         visits (:mod:`pliss.places.heldout`; NaN at lengths too few windows reached). None:
         the bootstrap's own level, the default.
+    prior_thresholds : (M,) float, optional
+        The novelty test's thresholds for the prior ``alpha0``, calibrated with the labels'
+        (same lengths, level, estimator and null, ``frame_total`` counts per histogram): a
+        segment is a new place only if the prior's model rejects it too. Stored so that a
+        labeler does not stop to calibrate it at its first test. None: calibrated by the
+        labeler (files written before they were stored).
     max_total : int or None
         Histograms were thinned to at most this many counts (:func:`thin_histograms`); the
         labeler thins its input the same way.
@@ -110,6 +117,7 @@ class PlaceModels:
     view_ratio: float | None = None
     threshold_view_ratio: float | None = None
     heldout_quantiles: np.ndarray | None = None
+    prior_thresholds: np.ndarray | None = None
     max_total: int | None = DEFAULT_MAX_TOTAL
     meta: dict = field(default_factory=dict)
 
@@ -129,8 +137,12 @@ class PlaceModels:
 
     def with_thresholds(
         self, thresholds, lengths, significance, prior_strength, view_ratio=None,
-        heldout_quantiles=None,
+        heldout_quantiles=None, prior_thresholds=None,
     ) -> PlaceModels:
+        """A copy holding calibrated thresholds: ``thresholds`` (L, M) and the prior's
+        ``prior_thresholds`` (M,) (None: not calibrated) at ``lengths`` (M,), for the
+        ``significance``, the segment estimator's ``prior_strength``, the null's
+        ``view_ratio`` and the held-out level's ``heldout_quantiles`` (M,)."""
         return replace(
             self,
             thresholds=np.asarray(thresholds, dtype=float),
@@ -140,6 +152,8 @@ class PlaceModels:
             threshold_view_ratio=None if view_ratio is None else float(view_ratio),
             heldout_quantiles=(None if heldout_quantiles is None
                                else np.asarray(heldout_quantiles, dtype=float)),
+            prior_thresholds=(None if prior_thresholds is None
+                              else np.asarray(prior_thresholds, dtype=float)),
         )
 
     def thresholds_hold_for(
@@ -189,6 +203,8 @@ class PlaceModels:
                 arrays["threshold_view_ratio"] = np.array(self.threshold_view_ratio)
             if self.heldout_quantiles is not None:
                 arrays["heldout_quantiles"] = self.heldout_quantiles
+            if self.prior_thresholds is not None:
+                arrays["prior_thresholds"] = self.prior_thresholds
         save_npz(path, **arrays)
 
     @classmethod
@@ -225,13 +241,15 @@ class PlaceModels:
             raise PlissInputError("field 'meta': not valid JSON", source=str(path)) from None
         thresholds, lengths = fields.get("thresholds"), fields.get("threshold_lengths")
         quantiles = fields.get("heldout_quantiles")
+        prior = fields.get("prior_thresholds")
         if "threshold_view_concentration" in fields:  # a shared-view null of an older kind
-            thresholds = lengths = quantiles = None
-        if quantiles is not None and (lengths is None or quantiles.shape != lengths.shape):
-            raise PlissInputError(
-                "field 'heldout_quantiles': expected one value per threshold length "
-                f"({'none' if lengths is None else lengths.shape[0]}), got {quantiles.shape}",
-                source=str(path))
+            thresholds = lengths = quantiles = prior = None
+        for key, values in (("heldout_quantiles", quantiles), ("prior_thresholds", prior)):
+            if values is not None and (lengths is None or values.shape != lengths.shape):
+                raise PlissInputError(
+                    f"field {key!r}: expected one value per threshold length "
+                    f"({'none' if lengths is None else lengths.shape[0]}), got {values.shape}",
+                    source=str(path))
         return cls(
             names=names,
             alphas=alphas,
@@ -247,6 +265,7 @@ class PlaceModels:
             view_ratio=_positive_or_none(fields, "view_ratio", path),
             threshold_view_ratio=_positive_or_none(fields, "threshold_view_ratio", path),
             heldout_quantiles=None if quantiles is None else quantiles.astype(float),
+            prior_thresholds=None if prior is None else prior.astype(float),
             max_total=(None if int(fields.get("max_total", -1)) < 0 else int(fields["max_total"])),
             meta=meta,
         )

@@ -72,6 +72,7 @@ from pliss.changepoint import DCMModel
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
 from pliss.places import heldout as held_out
+from pliss.places import views as place_views
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 from pliss.places.views import DEFAULT_VIEW_WINDOW
 
@@ -322,9 +323,41 @@ def calibrate_places(
             significance,
         )
     rows = [thresholds_from(d, significance, quantiles) for d in draws]
+    # The prior's null last, so the labels' thresholds do not depend on it; as the labeler
+    # would calibrate it: independent frames or views of alpha0's own concentration.
+    prior_views = (None if views is None
+                   else float(place_views.view_concentration(places.alpha0.sum(),
+                                                             places.view_ratio)))
+    prior = null_statistics(places.alpha0, model, total=total, lengths=lengths,
+                            replicates=replicates, view_concentration=prior_views, rng=rng)
     return places.with_thresholds(np.array(rows), sorted(int(m) for m in lengths), significance,
                                   model.prior_strength,
-                                  None if views is None else places.view_ratio, quantiles)
+                                  None if views is None else places.view_ratio, quantiles,
+                                  thresholds_from(prior, significance, quantiles))
+
+def stored_calibrations(places, model: DCMModel, significance: float, view_ratio, heldout: bool):
+    """The calibrations trained ``places`` store, for a labeler testing at ``significance``
+    with the segment estimator ``model`` and the null ``view_ratio`` / ``heldout``.
+
+    Returns
+    -------
+    labels : list of (Calibration or None)
+        One per label; all None when the stored thresholds hold for another test (the
+        statistic's null distribution depends on the estimator: thresholds calibrated for
+        another one would make the test far too lax or too strict).
+    prior : Calibration or None
+        The prior's, for discovering places; None when absent, when the labels' do not hold,
+        or when ``model`` starts segments from another ``alpha0``.
+    """
+    if not places.thresholds_hold_for(significance, model.prior_strength, view_ratio, heldout):
+        return [None] * places.n_labels, None  # calibrated lazily, once the frame total is known
+    labels = [Calibration(places.threshold_lengths, row, places.significance, np.nan)
+              for row in places.thresholds]
+    if places.prior_thresholds is None or not np.array_equal(places.alpha0, model.alpha0):
+        return labels, None
+    return labels, Calibration(places.threshold_lengths, places.prior_thresholds,
+                               places.significance, np.nan)
+
 
 def null_settings(places, shared_views: bool, heldout_null: bool):
     """The labeler's null from trained ``places`` (a :class:`pliss.places.PlaceModels` or

@@ -148,9 +148,15 @@ def test_models_keep_the_quantiles_and_the_labeler_asks_for_them(visits, tmp_pat
 def test_a_discovered_place_is_calibrated_at_the_held_out_level(visits):
     _, places, heldout = visits
     calibrated = calibrate_places(places, replicates=100, heldout=heldout, rng=0)
-    raised = PlaceLabeler(places=calibrated, heldout_null=True, calibration_replicates=300,
-                          rng=0)
-    plain = PlaceLabeler(places=replace(calibrated, heldout_quantiles=None),
+    # Training stores the prior's thresholds at the held-out level: the same bootstrap draws
+    # (the held-out statistics draw no random numbers) raised where the level is known.
+    bootstrap = calibrate_places(places, replicates=100, rng=0).prior_thresholds
+    assert np.all(calibrated.prior_thresholds >= bootstrap)
+    assert np.any(calibrated.prior_thresholds > bootstrap)
+    # A labeler calibrating the prior itself (models without its thresholds) does the same.
+    lazy = replace(calibrated, prior_thresholds=None)
+    raised = PlaceLabeler(places=lazy, heldout_null=True, calibration_replicates=300, rng=0)
+    plain = PlaceLabeler(places=replace(lazy, heldout_quantiles=None),
                          calibration_replicates=300, rng=0)
     for labeler in (raised, plain):
         labeler.frame_total = 300

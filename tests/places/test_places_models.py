@@ -44,6 +44,18 @@ def test_save_load_round_trip(tmp_path, world):
     np.testing.assert_array_equal(loaded.thresholds, places.thresholds)
     np.testing.assert_array_equal(loaded.train_counts, places.train_counts)
     assert loaded.threshold_prior_strength == places.threshold_prior_strength
+    assert places.prior_thresholds.shape == places.threshold_lengths.shape
+    np.testing.assert_array_equal(loaded.prior_thresholds, places.prior_thresholds)
+    arrays = dict(np.load(path))
+    arrays["prior_thresholds"] = arrays["prior_thresholds"][:2]
+    np.savez(tmp_path / "bad.npz", **arrays)
+    with pytest.raises(PlissInputError, match=r"'prior_thresholds': expected one value per "
+                                              r"threshold length \(10\), got \(2,\)"):
+        PlaceModels.load(tmp_path / "bad.npz")
+    # Files written before the prior's thresholds were stored load without them.
+    del arrays["prior_thresholds"]
+    np.savez(tmp_path / "older.npz", **arrays)
+    assert PlaceModels.load(tmp_path / "older.npz").prior_thresholds is None
 
 
 def test_corrupt_or_foreign_files_raise(tmp_path):
@@ -131,6 +143,39 @@ def test_stored_thresholds_hold_for_the_labelers_estimator(world):
                                                rng=0)._calibrations)
     assert all(c is None for c in PlaceLabeler(places=places, significance=0.05,
                                                rng=0)._calibrations)
+
+
+def test_the_prior_is_calibrated_in_training_not_at_the_first_test(world, monkeypatch):
+    """Training stores the prior's thresholds, so a labeler does not stop at its first novelty
+    test to bootstrap them; they are those the labeler would find, up to the bootstrap."""
+    stream, places, _ = world
+    labeler = PlaceLabeler(places=places, rng=0)
+    stored = labeler._default
+    np.testing.assert_array_equal(stored.thresholds, places.prior_thresholds)
+    np.testing.assert_array_equal(stored.lengths, places.threshold_lengths)
+    lazy = PlaceLabeler(places=replace(places, prior_thresholds=None),
+                        calibration_replicates=600, rng=0)
+    assert lazy._default is None
+    computed = lazy._default_calibration().thresholds
+    # 150 draws at training against 600: the 99th percentiles agree to a few per cent.
+    np.testing.assert_allclose(places.prior_thresholds, computed, rtol=0.1)
+    # Not for another prior, nor for a test the labels' thresholds do not hold for.
+    other_prior = PlaceLabeler(places=places, alpha0=places.alpha0 * 2.0, rng=0)
+    assert other_prior._default is None and other_prior._calibrations[0] is not None
+    assert PlaceLabeler(places=places, significance=0.05, rng=0)._default is None
+    assert PlaceLabeler(places=places, shared_views=True, rng=0)._default is None
+    # A run that discovers places never calibrates the prior.
+    import pliss.places.labeler as labeler_module
+
+    calls = []
+    original = labeler_module.calibrate
+    monkeypatch.setattr(labeler_module, "calibrate",
+                        lambda alpha, *a, **k: calls.append(alpha) or original(alpha, *a, **k))
+    first_unseen = int(np.flatnonzero(np.char.startswith(stream.labels, "unseen"))[0])
+    results = [labeler.update(h) for h in stream.histograms[: first_unseen + 40]]
+    assert any(r.new_place for r in results)
+    assert labeler._default is stored
+    assert not any(np.array_equal(alpha, places.alpha0) for alpha in calls)
 
 
 def _visits(alpha, concentration, n_visits, frames, rng):
