@@ -335,6 +335,7 @@ def calibrate_places(
                                   None if views is None else places.view_ratio, quantiles,
                                   thresholds_from(prior, significance, quantiles))
 
+
 def stored_calibrations(places, model: DCMModel, significance: float, view_ratio, heldout: bool):
     """The calibrations trained ``places`` store, for a labeler testing at ``significance``
     with the segment estimator ``model`` and the null ``view_ratio`` / ``heldout``.
