@@ -1,4 +1,5 @@
-"""benchmarks/pipeline.py --quick runs and prints its table."""
+"""benchmarks/pipeline.py --quick runs and prints its table, with training's calibration
+timed apart from the per-frame work."""
 
 from __future__ import annotations
 
@@ -13,4 +14,9 @@ def test_e2e_benchmark_pipeline_quick():
     done = subprocess.run([sys.executable, str(SCRIPT), "--quick"], capture_output=True,
                           text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert "PLISS online" in done.stdout
+    rows = [line for line in done.stdout.splitlines() if line.startswith("| PLISS online")]
+    assert len(rows) == 2  # the default and model choice
+    for row in rows:
+        fps, reference, ratio = (float(cell) for cell in row.strip("|").split("|")[1:4])
+        assert fps > 0 and reference > 0 and ratio > 0  # figures, not timings to judge
+    assert "training's calibration of the" in done.stdout
