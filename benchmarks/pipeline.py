@@ -6,8 +6,8 @@ discovered places forgotten at their segment's end), as ``pliss run --model`` do
 again with segments predicted by the places' models (``model_choice=True,
 likelihood_power=0.05``); rendering excluded (the frames are rendered first). The place
 models hold their novelty thresholds, as ``pliss train`` stores them: calibrating the
-trained places is training's work, timed on its own row (100 draws per label, as ``pliss
-demo`` trains). The reference, measured in the same run, is the raw primitive alone: reading
+trained places and the prior is training's work, timed on its own line (100 draws each, as
+``pliss demo`` trains). The reference, measured in the same run, is the raw primitive alone: reading
 and CENTRIST features. One core (``OMP_NUM_THREADS=1`` etc. are set before NumPy is
 imported).
 
@@ -76,8 +76,8 @@ def main() -> None:
     for name, pipeline_time in times.items():
         print(f"| PLISS online (read, CENTRIST 3x3, labeler{name}) | {n / pipeline_time:.1f} | "
               f"{n / features_time:.1f} | {features_time / pipeline_time:.2f} |")
-    print(f"\ntraining's calibration of the {places.n_labels} trained places (once per model, "
-          f"not per frame): {calibration_time:.1f} s")
+    print(f"\ntraining's calibration of the {places.n_labels} trained places and the prior "
+          f"(once per model, not per frame): {calibration_time:.1f} s")
 
 
 if __name__ == "__main__":
