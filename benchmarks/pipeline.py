@@ -7,9 +7,12 @@ again with segments predicted by the places' models (``model_choice=True,
 likelihood_power=0.05``); rendering excluded (the frames are rendered first). The place
 models hold their novelty thresholds, as ``pliss train`` stores them: calibrating the
 trained places and the prior is training's work, timed on its own line (100 draws each, as
-``pliss demo`` trains). The reference, measured in the same run, is the raw primitive alone: reading
-and CENTRIST features. One core (``OMP_NUM_THREADS=1`` etc. are set before NumPy is
-imported).
+``pliss demo`` trains). Then unsupervised, as ``pliss run --unsupervised`` does: the prior
+fitted to 500 frames of the stream before the loop, every place found kept and calibrated
+when its segment ends (500 draws; 100 with ``--quick``), inside the loop; the time those
+calibrations take is printed apart. The reference, measured in the same run, is the raw
+primitive alone: reading and CENTRIST features. One core (``OMP_NUM_THREADS=1`` etc. are set
+before NumPy is imported).
 
 Usage: ``python benchmarks/pipeline.py [--quick]``.
 """
@@ -37,9 +40,10 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
     cv2.setNumThreads(1)
+    import pliss.places.labeler as labeler_module
     from pliss.features import FeatureExtractor
     from pliss.features.extract import ImageSource
-    from pliss.places import PlaceLabeler, fit_place_models
+    from pliss.places import PlaceLabeler, fit_place_models, learn_prior
     from pliss.places.novelty import calibrate_places
 
     width, height, frames = (96, 72, 40) if args.quick else (320, 240, 400)
@@ -69,15 +73,39 @@ def main() -> None:
             for i in range(len(source)):
                 labeler.update(extractor.histogram(source.read(i)))
             times[name] = time.perf_counter() - start
+        rng = np.random.default_rng(0)
+        sample = rng.choice(len(histograms), min(500, len(histograms)), replace=False)
+        labeler = PlaceLabeler(alpha0=learn_prior(histograms[np.sort(sample)]), n_particles=100,
+                               calibration_replicates=100 if args.quick else 500, rng=rng)
+        calibrations = []
+        calibrate = labeler_module.calibrate
+
+        def timed_calibrate(*args, **kwargs):
+            begin = time.perf_counter()
+            result = calibrate(*args, **kwargs)
+            calibrations.append(time.perf_counter() - begin)
+            return result
+
+        labeler_module.calibrate = timed_calibrate  # only to time them
+        try:
+            start = time.perf_counter()
+            for i in range(len(source)):
+                labeler.update(extractor.histogram(source.read(i)))
+            times[", unsupervised"] = time.perf_counter() - start
+        finally:
+            labeler_module.calibrate = calibrate
     n = len(source)
     print(f"| measure ({width}x{height}, {n} frames, 1 core) | frames/s | reference: read + "
           "CENTRIST only, frames/s | ratio |")
     print("|---|---|---|---|")
     for name, pipeline_time in times.items():
         print(f"| PLISS online (read, CENTRIST 3x3, labeler{name}) | {n / pipeline_time:.1f} | "
-              f"{n / features_time:.1f} | {features_time / pipeline_time:.2f} |")
+              f"{n / features_time:.1f} | {features_time / pipeline_time:.2g} |")
     print(f"\ntraining's calibration of the {places.n_labels} trained places and the prior "
           f"(once per model, not per frame): {calibration_time:.1f} s")
+    print(f"unsupervised: {len(calibrations)} calibrations in the loop (the prior and the places "
+          f"found, {labeler.model.n_labels} labels) took {sum(calibrations):.1f} of "
+          f"{times[', unsupervised']:.1f} s")
 
 
 if __name__ == "__main__":
