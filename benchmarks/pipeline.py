@@ -25,6 +25,7 @@ for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_name, "1")
 
 import argparse  # noqa: E402
+import contextlib  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
@@ -40,7 +41,6 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
     cv2.setNumThreads(1)
-    import pliss.places.labeler as labeler_module
     from pliss.features import FeatureExtractor
     from pliss.features.extract import ImageSource
     from pliss.places import PlaceLabeler, fit_place_models, learn_prior
@@ -56,6 +56,14 @@ def main() -> None:
         subprocess.run(command, check=True, capture_output=True)
         source = ImageSource(home)
         extractor = FeatureExtractor("centrist3", levels=1)
+
+        def run(labeler) -> float:
+            """Seconds to read, describe and label every frame."""
+            start = time.perf_counter()
+            for i in range(len(source)):
+                labeler.update(extractor.histogram(source.read(i)))
+            return time.perf_counter() - start
+
         start = time.perf_counter()
         histograms = np.stack([extractor.histogram(source.read(i)) for i in range(len(source))])
         features_time = time.perf_counter() - start
@@ -67,33 +75,15 @@ def main() -> None:
         times = {}
         for name, options in (("", {}), (", model choice",
                                           {"model_choice": True, "likelihood_power": 0.05})):
-            labeler = PlaceLabeler(places=places, n_particles=100, keep_new_places=False,
-                                   rng=0, **options)
-            start = time.perf_counter()
-            for i in range(len(source)):
-                labeler.update(extractor.histogram(source.read(i)))
-            times[name] = time.perf_counter() - start
+            times[name] = run(PlaceLabeler(places=places, n_particles=100,
+                                           keep_new_places=False, rng=0, **options))
         rng = np.random.default_rng(0)
         sample = rng.choice(len(histograms), min(500, len(histograms)), replace=False)
-        labeler = PlaceLabeler(alpha0=learn_prior(histograms[np.sort(sample)]), n_particles=100,
-                               calibration_replicates=100 if args.quick else 500, rng=rng)
-        calibrations = []
-        calibrate = labeler_module.calibrate
-
-        def timed_calibrate(*args, **kwargs):
-            begin = time.perf_counter()
-            result = calibrate(*args, **kwargs)
-            calibrations.append(time.perf_counter() - begin)
-            return result
-
-        labeler_module.calibrate = timed_calibrate  # only to time them
-        try:
-            start = time.perf_counter()
-            for i in range(len(source)):
-                labeler.update(extractor.histogram(source.read(i)))
-            times[", unsupervised"] = time.perf_counter() - start
-        finally:
-            labeler_module.calibrate = calibrate
+        unsupervised = PlaceLabeler(alpha0=learn_prior(histograms[np.sort(sample)]),
+                                    n_particles=100,
+                                    calibration_replicates=100 if args.quick else 500, rng=rng)
+        with _timed_calibrations() as calibrations:
+            times[", unsupervised"] = run(unsupervised)
     n = len(source)
     print(f"| measure ({width}x{height}, {n} frames, 1 core) | frames/s | reference: read + "
           "CENTRIST only, frames/s | ratio |")
@@ -104,8 +94,29 @@ def main() -> None:
     print(f"\ntraining's calibration of the {places.n_labels} trained places and the prior "
           f"(once per model, not per frame): {calibration_time:.1f} s")
     print(f"unsupervised: {len(calibrations)} calibrations in the loop (the prior and the places "
-          f"found, {labeler.model.n_labels} labels) took {sum(calibrations):.1f} of "
+          f"found, {unsupervised.model.n_labels} labels) took {sum(calibrations):.1f} of "
           f"{times[', unsupervised']:.1f} s")
+
+
+@contextlib.contextmanager
+def _timed_calibrations():
+    """Seconds of each novelty calibration the labeler runs meanwhile (a list, filled)."""
+    import pliss.places.labeler as labeler_module
+
+    seconds: list[float] = []
+    calibrate = labeler_module.calibrate
+
+    def timed(*args, **kwargs):
+        start = time.perf_counter()
+        result = calibrate(*args, **kwargs)
+        seconds.append(time.perf_counter() - start)
+        return result
+
+    labeler_module.calibrate = timed
+    try:
+        yield seconds
+    finally:
+        labeler_module.calibrate = calibrate
 
 
 if __name__ == "__main__":
