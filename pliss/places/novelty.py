@@ -328,12 +328,13 @@ def calibrate_places(
     prior_views = (None if views is None
                    else float(place_views.view_concentration(places.alpha0.sum(),
                                                              places.view_ratio)))
-    prior = null_statistics(places.alpha0, model, total=total, lengths=lengths,
-                            replicates=replicates, view_concentration=prior_views, rng=rng)
+    prior = calibrate(places.alpha0, model, total=total, significance=significance,
+                      lengths=lengths, replicates=replicates, view_concentration=prior_views,
+                      level_quantiles=quantiles, rng=rng)
     return places.with_thresholds(np.array(rows), sorted(int(m) for m in lengths), significance,
                                   model.prior_strength,
                                   None if views is None else places.view_ratio, quantiles,
-                                  thresholds_from(prior, significance, quantiles))
+                                  prior.thresholds)
 
 
 def stored_calibrations(places, model: DCMModel, significance: float, view_ratio, heldout: bool):

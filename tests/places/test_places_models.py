@@ -5,6 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+import pliss.places.labeler as labeler_module
 from pliss.changepoint import DCMModel
 from pliss.errors import PlissInputError
 from pliss.places import PlaceModels, fit_place_models
@@ -165,8 +166,6 @@ def test_the_prior_is_calibrated_in_training_not_at_the_first_test(world, monkey
     assert PlaceLabeler(places=places, significance=0.05, rng=0)._default is None
     assert PlaceLabeler(places=places, shared_views=True, rng=0)._default is None
     # A run that discovers places never calibrates the prior.
-    import pliss.places.labeler as labeler_module
-
     calls = []
     original = labeler_module.calibrate
     monkeypatch.setattr(labeler_module, "calibrate",
