@@ -33,9 +33,10 @@ import numpy as np
 from pliss.changepoint import DCMModel
 from pliss.eval.runs import as_transition_unless
 from pliss.features import KINDS
+from pliss.places.bootstrap import DEFAULT_LENGTHS
 from pliss.places.labeler import DEFAULT_MIN_SEGMENT
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH, thin_histograms
-from pliss.places.novelty import DEFAULT_LENGTHS, statistic
+from pliss.places.novelty import statistic
 
 _spec = importlib.util.spec_from_file_location("experiments",
                                                Path(__file__).with_name("experiments.py"))

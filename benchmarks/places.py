@@ -28,13 +28,8 @@ from pliss.changepoint import DCMModel
 from pliss.changepoint.polya import dcm_log_pmf_sparse
 from pliss.eval import f1_score, hungarian_matching
 from pliss.places import PlaceLabeler, fit_place_models, learn_prior, make_place_stream
-from pliss.places.novelty import (
-    DEFAULT_LENGTHS,
-    Calibration,
-    calibrate,
-    calibrate_places,
-    null_statistics,
-)
+from pliss.places.bootstrap import DEFAULT_LENGTHS, null_statistics
+from pliss.places.novelty import Calibration, calibrate, calibrate_places
 from pliss.places.synthetic import place_alphas, sample_histograms, training_set
 
 

@@ -150,7 +150,7 @@ def level_quantiles(draws, heldout: np.ndarray, significance: float,
     Parameters
     ----------
     draws : list of (R, M) float
-        Per label, the bootstrap null's draws (:func:`pliss.places.novelty.null_statistics`).
+        Per label, the bootstrap null's draws (:func:`pliss.places.bootstrap.null_statistics`).
     heldout : (N, M, L) float
         :func:`heldout_statistics`.
     significance : float

@@ -18,11 +18,12 @@ short. Measured on segments drawn from the tested model itself, the chi-square t
 rejects almost never on short segments and several times too often on long ones.
 
 PLISS therefore calibrates the threshold by a parametric bootstrap: it draws ``replicates``
-segments from each place model, runs the same online estimator over them, and takes the
-``1 - significance`` quantile of the statistic at each segment length in ``lengths``. A place
-model is itself estimated from ``training_frames`` histograms, and a likelihood-ratio test
-against a point estimate gains power against that estimate's own error as the segment grows;
-so each bootstrap segment is tested against a model re-fitted to a fresh training set of that
+segments from each place model, runs the same online estimator over them
+(:mod:`pliss.places.bootstrap`), and takes the ``1 - significance`` quantile of the statistic
+at each segment length in ``lengths``. A place model is itself estimated from
+``training_frames`` histograms, and a likelihood-ratio test against a point estimate gains
+power against that estimate's own error as the segment grows; so each bootstrap segment is
+tested against a model re-fitted to a fresh training set of that
 size (``refits`` of them, shared among the replicates). Between lengths the threshold is
 interpolated linearly. Segments are tested only while their length lies within the calibrated
 range (``lengths[-1]`` frames): novelty is decided early in a segment, as a robot decides on
@@ -69,119 +70,12 @@ from scipy.stats import chi2
 
 from pliss._validation import as_generator
 from pliss.changepoint import DCMModel
-from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
 from pliss.places import heldout as held_out
 from pliss.places import views as place_views
+from pliss.places.bootstrap import DEFAULT_LENGTHS, null_statistics
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 from pliss.places.views import DEFAULT_VIEW_WINDOW
-
-DEFAULT_LENGTHS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)
-
-
-def simulate_dcm(alpha: np.ndarray, n_docs: int, total: int, rng: np.random.Generator):
-    """``(n_docs, W)`` histograms of ``total`` counts each drawn from ``DCM(alpha)``;
-    ``alpha`` is ``(W,)`` (shared) or ``(n_docs, W)`` (one per histogram)."""
-    theta = rng.gamma(np.broadcast_to(alpha, (n_docs, alpha.shape[-1])))
-    theta /= theta.sum(axis=1, keepdims=True)
-    return np.vstack([rng.multinomial(total, p) for p in theta])
-
-
-def view_precision(precision: float, view_concentration: float | None) -> float:
-    """Precision ``s_v`` of the views of a place of precision ``s`` whose frames scatter
-    around their view with precision ``c`` (module docstring); ``inf`` when ``c`` is None or
-    ``c <= s`` (every segment shows the mean view)."""
-    if view_concentration is None or view_concentration <= precision:
-        return np.inf
-    share = precision / (precision + 1.0) * (view_concentration + 1.0) / view_concentration
-    return share / (1.0 - share)
-
-
-def segment_parameters(
-    alpha: np.ndarray, n_segments: int, view_concentration: float | None, rng
-) -> np.ndarray:
-    """``(n_segments, W)``: the DCM parameter of each bootstrap segment's frames, ``c theta``
-    with one view ``theta ~ Dir(s_v m)`` per segment (module docstring); ``alpha`` itself when
-    the frames are independent."""
-    precision = float(alpha.sum())
-    views = view_precision(precision, view_concentration)
-    if np.isinf(views):
-        return np.broadcast_to(alpha, (n_segments, alpha.shape[0]))
-    theta = rng.gamma(np.broadcast_to(alpha * (views / precision), (n_segments, alpha.shape[0])))
-    theta /= theta.sum(axis=1, keepdims=True)
-    # The floor keeps words a view lacks drawable (a zero gamma shape is not).
-    return np.maximum(view_concentration * theta, 1e-6)
-
-
-def training_draws(alpha, frames: int, visits, view_concentration, total: int, rng):
-    """A fresh training set of ``frames`` histograms of place ``alpha``: ``visits`` views of
-    it, each shown by an equal share of the frames (independent frames when either is None)."""
-    if view_concentration is None or not visits:
-        return simulate_dcm(alpha, frames, total, rng)
-    views = segment_parameters(alpha, min(int(visits), frames), view_concentration, rng)
-    sizes = [len(part) for part in np.array_split(np.arange(frames), views.shape[0])]
-    return simulate_dcm(np.repeat(views, sizes, axis=0), frames, total, rng)
-
-
-def null_statistics(
-    alpha: np.ndarray,
-    model: DCMModel,
-    *,
-    total: int,
-    lengths=DEFAULT_LENGTHS,
-    replicates: int = 500,
-    training_frames: int | None = None,
-    refits: int = 40,
-    view_concentration: float | None = None,
-    training_visits: int | None = None,
-    rng=None,
-) -> np.ndarray:
-    """Draws of the statistic under the null: the segment's frames come from place ``alpha``.
-
-    With ``training_frames``, each segment is tested against a model re-fitted to that many
-    fresh histograms from ``alpha`` (``refits`` distinct fits), as the real test is. With
-    ``view_concentration``, a segment's frames share one view (module docstring); without,
-    they are independent draws from ``DCM(alpha)``. With both and ``training_visits``, a
-    re-fit's training histograms show that many views, as the model's own did.
-
-    Returns
-    -------
-    (replicates, len(lengths)) float
-        Column ``k`` holds the statistic after ``lengths[k]`` frames.
-    """
-    rng = as_generator(rng)
-    lengths = sorted(int(m) for m in lengths)
-    model = model.with_cap(max(model.cap, 32))  # independent replicates: a wide cap
-    if training_frames:
-        fits = np.array(
-            [
-                fit_alpha(
-                    PolyaStatistics.from_histograms(training_draws(
-                        alpha, training_frames, training_visits, view_concentration, total, rng
-                    )),
-                    method="newton",
-                    alpha_init=alpha,
-                    tol=1e-6,
-                    max_iter=200,
-                    floor=1e-3,
-                ).alpha
-                for _ in range(refits)
-            ]
-        )
-        tested = fits[np.arange(replicates) % refits]
-    else:
-        tested = alpha
-    frames = segment_parameters(alpha, replicates, view_concentration, rng)
-    state = model.take(model.prior_state(), np.zeros(replicates, dtype=np.int64))
-    out = np.empty((replicates, len(lengths)))
-    column = 0
-    for frame in range(1, lengths[-1] + 1):
-        state = model.update(state, simulate_dcm(frames, replicates, total, rng))
-        if frame == lengths[column]:
-            own = model.segment_log_likelihoods(state, state["alpha"])
-            out[:, column] = 2.0 * (own - model.segment_log_likelihoods(state, tested))
-            column += 1
-    return out
 
 
 def statistic(model: DCMModel, state: dict, index: int, alphas: np.ndarray) -> np.ndarray:

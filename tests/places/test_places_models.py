@@ -9,9 +9,10 @@ import pliss.places.labeler as labeler_module
 from pliss.changepoint import DCMModel
 from pliss.errors import PlissInputError
 from pliss.places import PlaceModels, fit_place_models
+from pliss.places.bootstrap import null_statistics
 from pliss.places.labeler import PlaceLabeler
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH, thin_histograms
-from pliss.places.novelty import calibrate, null_statistics
+from pliss.places.novelty import calibrate
 from pliss.places.synthetic import sample_histograms
 from pliss.places.views import estimate_view_ratio
 

@@ -146,7 +146,7 @@ class DCMModel:
         # Exceedance counts are whole numbers: float32 holds them exactly and halves the traffic.
         exceed = state["exceed"] + (rows[:, :, None] > np.arange(self.cap)[None, None, :])
         new = {"exceed": exceed, "n_docs": state["n_docs"] + 1.0, "totals": totals, "tail": tail}
-        refit = self._refit_rows(new["n_docs"])
+        refit = self.refit_rows(new["n_docs"])
         alpha = state["alpha"].copy()
         if refit.size:
             subset = new if refit.size == alpha.shape[0] else self.take(new, refit)
@@ -157,7 +157,9 @@ class DCMModel:
         new["alpha"] = alpha
         return new
 
-    def _refit_rows(self, n_docs: np.ndarray) -> np.ndarray:
+    def refit_rows(self, n_docs: np.ndarray) -> np.ndarray:
+        """Indices of the hypotheses, with ``n_docs`` ``(N,)`` histograms each after an
+        update, whose ``alpha`` that update refits (``refit_window``)."""
         if self.refit_window is None:
             return np.arange(n_docs.shape[0])
         period = np.maximum(n_docs // self.refit_window, 1)

@@ -1,0 +1,64 @@
+"""The bootstrap's replicate estimator runs the labeler's own segment estimator."""
+
+import numpy as np
+import pytest
+
+from pliss.changepoint import DCMModel
+from pliss.places.bootstrap import ReplicateSegments, null_statistics, simulate_dcm
+
+
+def _reference(frames, model, lengths, tested):
+    """The statistic's two terms as the labeler computes them: DCMModel's own state."""
+    state = model.take(model.prior_state(), np.zeros(frames.shape[0], dtype=np.int64))
+    own, against = [], []
+    for t in range(1, max(lengths) + 1):
+        state = model.update(state, frames[:, t - 1])
+        if t in lengths:
+            own.append(model.segment_log_likelihoods(state, state["alpha"]))
+            against.append(model.segment_log_likelihoods(state, tested))
+    return np.array(own).T, np.array(against).T
+
+
+@pytest.mark.parametrize("refit_window, n_iter", [(16, 1), (3, 2), (None, 1)])
+def test_replicates_follow_the_labelers_estimator(refit_window, n_iter):
+    rng = np.random.default_rng(0)
+    alpha0 = rng.gamma(0.5, 1.0, 40) + 0.05
+    alpha = rng.gamma(0.4, 2.0, 40) + 0.01
+    # 300 counts over 40 words: many counts beyond the estimator's dense cap of 16.
+    frames = np.stack([simulate_dcm(alpha, 25, 300, rng) for _ in range(12)], axis=1)
+    assert (frames >= 16).any() and (frames == 0).any()
+    model = DCMModel(alpha0=alpha0, prior_strength=5.0, n_iter=n_iter,
+                     refit_window=refit_window)
+    tested = rng.gamma(1.0, 1.0, (25, 40)) + 0.1
+    lengths = [1, 2, 5, 8, 12]
+    own, against = ReplicateSegments(frames, model).log_likelihoods(lengths, tested)
+    ref_own, ref_against = _reference(frames, model, lengths, tested)
+    assert own.shape == (25, 5)
+    np.testing.assert_allclose(own, ref_own, rtol=1e-7)
+    np.testing.assert_allclose(against, ref_against, rtol=1e-7)
+    # The statistic itself, a small difference of two large numbers, to a hundredth of a nat.
+    np.testing.assert_allclose(own - against, ref_own - ref_against, atol=1e-2)
+    assert np.ptp(own - against) > 10.0
+
+
+def test_null_statistics_are_reproducible_and_count_the_refits_error():
+    alpha = np.random.default_rng(3).gamma(0.5, 2.0, 60) + 0.01
+    model = DCMModel(alpha0=np.full(60, alpha.mean()), prior_strength=5.0)
+    first = null_statistics(alpha, model, total=200, replicates=50, training_frames=10,
+                            refits=5, rng=4)
+    again = null_statistics(alpha, model, total=200, replicates=50, training_frames=10,
+                            refits=5, rng=4)
+    np.testing.assert_array_equal(first, again)
+    assert first.shape == (50, 10)
+    exact = null_statistics(alpha, model, total=200, replicates=50, rng=4)
+    # Against models re-fitted to 10 frames the statistic gains their error as it grows.
+    gap = first.mean(axis=0) - exact.mean(axis=0)
+    assert gap[-1] > 5 * exact.std(axis=0)[-1] / np.sqrt(50) and gap[-1] > gap[0]
+
+
+def test_frames_of_unequal_totals_are_refused():
+    frames = np.ones((2, 3, 4), dtype=np.int64)
+    frames[1, 2, 0] = 5
+    model = DCMModel(alpha0=np.ones(4))
+    with pytest.raises(ValueError, match="one total"):
+        ReplicateSegments(frames, model).log_likelihoods([1, 3], np.ones((2, 4)))
