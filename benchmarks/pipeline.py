@@ -1,7 +1,7 @@
 """Whole-pipeline speed: frames per second of PLISS online at 320x240 with CENTRIST 3x3.
 
 Per frame: read the PNG, CENTRIST 3x3 two-level histogram, one ``PlaceLabeler.update``
-(supervised, 100 particles, 500 bootstrap draws when a discovered place is calibrated,
+(supervised, 100 particles, 200 bootstrap draws when a discovered place is calibrated,
 discovered places forgotten at their segment's end), as ``pliss run --model`` does, and
 again with segments predicted by the places' models (``model_choice=True,
 likelihood_power=0.05``); rendering excluded (the frames are rendered first). The place
@@ -9,8 +9,9 @@ models hold their novelty thresholds, as ``pliss train`` stores them: calibratin
 trained places and the prior is training's work, timed on its own line (100 draws each, as
 ``pliss demo`` trains). Then unsupervised, as ``pliss run --unsupervised`` does: the prior
 fitted to 500 frames of the stream before the loop, every place found kept and calibrated
-when its segment ends (500 draws; 100 with ``--quick``), inside the loop; the time those
-calibrations take is printed apart. The reference, measured in the same run, is the raw
+when its segment ends, inside the loop, with ``pliss run``'s 200 draws and with 500
+(``--replicates 500``; 100 and 50 with ``--quick``); the time those calibrations take is
+printed apart. The reference, measured in the same run, is the raw
 primitive alone: reading and CENTRIST features. One core (``OMP_NUM_THREADS=1`` etc. are set
 before NumPy is imported).
 
@@ -77,13 +78,16 @@ def main() -> None:
                                           {"model_choice": True, "likelihood_power": 0.05})):
             times[name] = run(PlaceLabeler(places=places, n_particles=100,
                                            keep_new_places=False, rng=0, **options))
-        rng = np.random.default_rng(0)
-        sample = rng.choice(len(histograms), min(500, len(histograms)), replace=False)
-        unsupervised = PlaceLabeler(alpha0=learn_prior(histograms[np.sort(sample)]),
-                                    n_particles=100,
-                                    calibration_replicates=100 if args.quick else 500, rng=rng)
-        with _timed_calibrations() as calibrations:
-            times[", unsupervised"] = run(unsupervised)
+        found = {}
+        for draws in (100, 50) if args.quick else (200, 500):
+            rng = np.random.default_rng(0)
+            sample = rng.choice(len(histograms), min(500, len(histograms)), replace=False)
+            unsupervised = PlaceLabeler(alpha0=learn_prior(histograms[np.sort(sample)]),
+                                        n_particles=100, calibration_replicates=draws, rng=rng)
+            name = f", unsupervised, {draws} draws"
+            with _timed_calibrations() as calibrations:
+                times[name] = run(unsupervised)
+            found[name] = (calibrations, unsupervised.model.n_labels)
     n = len(source)
     print(f"| measure ({width}x{height}, {n} frames, 1 core) | frames/s | reference: read + "
           "CENTRIST only, frames/s | ratio |")
@@ -93,10 +97,10 @@ def main() -> None:
               f"{n / features_time:.1f} | {features_time / pipeline_time:.2g} |")
     print(f"\ntraining's calibration of the {places.n_labels} trained places and the prior "
           f"(once per model, not per frame): {calibration_time:.1f} s")
-    print(f"unsupervised: {len(calibrations)} calibrations in the loop (the prior and the places "
-          f"found, {unsupervised.model.n_labels} labels) took {sum(calibrations):.1f} of "
-          f"{times[', unsupervised']:.1f} s")
-
+    for name, (calibrations, labels) in found.items():
+        print(f"{name.lstrip(', ')}: {len(calibrations)} calibrations in the loop (the prior "
+              f"and the places found, {labels} labels) took {sum(calibrations):.1f} of "
+              f"{times[name]:.1f} s")
 
 @contextlib.contextmanager
 def _timed_calibrations():

@@ -16,7 +16,7 @@ from pliss.cli._options import (
 )
 from pliss.io.atomic import atomic_path
 from pliss.places.histfile import read_histograms
-from pliss.places.labeler import PlaceLabeler
+from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES, PlaceLabeler
 from pliss.places.models import PlaceModels, learn_prior
 
 HELP = "Label places online in a histogram stream (unsupervised without --places)."
@@ -38,9 +38,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--calibration-replicates",
         type=int,
-        default=300,
+        default=DEFAULT_CALIBRATION_REPLICATES,
         metavar="R",
-        help="bootstrap draws when a discovered place is calibrated",
+        help="bootstrap draws when a discovered place is calibrated (default "
+             f"{DEFAULT_CALIBRATION_REPLICATES})",
     )
     add_seed(parser)
     parser.add_argument(

@@ -15,6 +15,7 @@ from pliss.features import KINDS
 from pliss.io.run import read_run
 from pliss.pipeline.bundle import ModelBundle
 from pliss.pipeline.online import run_sequence
+from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES
 
 HELP = "Label a Sequence's frames online (change points, places, new places) into a RUN folder."
 
@@ -32,8 +33,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="unsupervised without --model: finest spatial-pyramid level "
                              "(default 1: two levels)")
     add_labeler_options(parser)
-    parser.add_argument("--replicates", type=int, default=500,
-                        help="bootstrap draws calibrating each discovered place (default 500)")
+    parser.add_argument("--replicates", type=int, default=DEFAULT_CALIBRATION_REPLICATES,
+                        help="bootstrap draws calibrating each discovered place (default "
+                             f"{DEFAULT_CALIBRATION_REPLICATES})")
     add_seed(parser)
     parser.add_argument("--resume", action="store_true", help="continue an interrupted RUN")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing RUN")

@@ -37,6 +37,7 @@ from pliss.io.atomic import save_npz
 from pliss.io.run import Run, RunWriter, read_run
 from pliss.pipeline.bundle import ModelBundle
 from pliss.places import PlaceLabeler, learn_prior
+from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 from pliss.places.segments import segment_rows
 
@@ -185,7 +186,7 @@ def run_sequence(
     particles: int | None = 100,
     expected_length: float = 250.0,
     significance: float = 0.01,
-    replicates: int = 500,
+    replicates: int = DEFAULT_CALIBRATION_REPLICATES,
     keep_new_places: bool = True,
     prior_strength: float = DEFAULT_PRIOR_STRENGTH,
     shared_views: bool = False,

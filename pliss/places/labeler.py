@@ -56,6 +56,12 @@ from pliss.places.views import view_concentration
 DEFAULT_MIN_SEGMENT = 6
 """Frames a segment needs before the novelty test, and the recent frames it also tests."""
 
+DEFAULT_CALIBRATION_REPLICATES = 200
+"""Bootstrap draws calibrating a place a run discovers (or the prior, when its models store
+no thresholds for it), inside the run: each calibration stalls the labeler for about 2 s
+at 1,024 words, and 200 to 500 draws label the rendered homes equally well
+(``benchmarks/RESULTS.md``)."""
+
 
 @dataclass
 class _PlaceNull:
@@ -94,7 +100,7 @@ class PlaceLabeler:
     frame_total : int, optional
         Counts per histogram used by calibration; defaults to the models' or the first frame's.
     calibration_replicates : int
-        Bootstrap draws per calibration.
+        Bootstrap draws per calibration (``DEFAULT_CALIBRATION_REPLICATES``).
     prior_strength : float
         Frames' worth of ``alpha0`` that regularise each segment's online ``alpha``
         (:class:`pliss.changepoint.DCMModel`). Small values let a segment fit the first few
@@ -146,7 +152,7 @@ class PlaceLabeler:
         min_segment: int = DEFAULT_MIN_SEGMENT,
         keep_new_places: bool = True,
         frame_total: int | None = None,
-        calibration_replicates: int = 500,
+        calibration_replicates: int = DEFAULT_CALIBRATION_REPLICATES,
         prior_strength: float = DEFAULT_PRIOR_STRENGTH,
         new_place_prior_strength: float = 1.0,
         shared_views: bool = False,
