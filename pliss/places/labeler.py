@@ -191,8 +191,11 @@ class PlaceLabeler:
             if n_particles is None
             else ParticleBOCPD(self.model, hazard, n_particles=n_particles, rng=self.rng)
         )
+        # The models' counts per frame hold only for frames thinned as theirs were.
         self.frame_total = frame_total or (
-            int(places.frame_total) if places is not None and places.frame_total else None
+            int(places.frame_total)
+            if places is not None and places.frame_total and max_total == places.max_total
+            else None
         )
         # Every label's null (trained, discovered and the prior's) takes the trained models'
         # view ratio with shared views, and their held-out quantiles with the held-out level.
@@ -204,7 +207,7 @@ class PlaceLabeler:
             visits = places.train_visits
             stored, self._default = stored_calibrations(
                 places, self.segments, self.significance, self.view_ratio,
-                self.level_quantiles is not None)
+                self.level_quantiles is not None, self.frame_total)
             self._nulls = [
                 _PlaceNull(calibration,
                            None if frames is None else int(frames[label]),

@@ -231,21 +231,25 @@ def calibrate_places(
                                   prior.thresholds)
 
 
-def stored_calibrations(places, model: DCMModel, significance: float, view_ratio, heldout: bool):
+def stored_calibrations(places, model: DCMModel, significance: float, view_ratio, heldout: bool,
+                        frame_total: int | None):
     """The calibrations trained ``places`` store, for a labeler testing at ``significance``
-    with the segment estimator ``model`` and the null ``view_ratio`` / ``heldout``.
+    with the segment estimator ``model`` and the null ``view_ratio`` / ``heldout``, on frames
+    of ``frame_total`` counts (None: not known yet).
 
     Returns
     -------
     labels : list of (Calibration or None)
         One per label; all None when the stored thresholds hold for another test (the
-        statistic's null distribution depends on the estimator: thresholds calibrated for
-        another one would make the test far too lax or too strict).
+        statistic's null distribution depends on the estimator and on the counts per frame:
+        thresholds calibrated for another would make the test far too lax or too strict).
     prior : Calibration or None
         The prior's, for discovering places; None when absent, when the labels' do not hold,
         or when ``model`` starts segments from another ``alpha0``.
     """
-    if not places.thresholds_hold_for(significance, model.prior_strength, view_ratio, heldout):
+    if (frame_total != (int(places.frame_total) or 1)  # as calibrate_places drew them
+            or not places.thresholds_hold_for(significance, model.prior_strength, view_ratio,
+                                              heldout)):
         return [None] * places.n_labels, None  # calibrated lazily, once the frame total is known
     labels = [Calibration(places.threshold_lengths, row, places.significance, np.nan)
               for row in places.thresholds]

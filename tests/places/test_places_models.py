@@ -166,6 +166,16 @@ def test_the_prior_is_calibrated_in_training_not_at_the_first_test(world, monkey
     assert other_prior._default is None and other_prior._calibrations[0] is not None
     assert PlaceLabeler(places=places, significance=0.05, rng=0)._default is None
     assert PlaceLabeler(places=places, shared_views=True, rng=0)._default is None
+    # Nor for frames of other totals: given, or thinned otherwise than the models' were.
+    for other in ({"frame_total": int(places.frame_total) // 2}, {"max_total": None},
+                  {"max_total": int(places.frame_total) // 2}):
+        labeler_other = PlaceLabeler(places=places, rng=0, **other)
+        assert labeler_other._default is None
+        assert labeler_other._calibrations == [None] * places.n_labels
+    thinned = PlaceLabeler(places=places, max_total=int(places.frame_total) // 2, rng=0)
+    thinned.update(stream.histograms[0])
+    assert thinned.frame_total == int(places.frame_total) // 2  # learnt from its first frame
+    assert PlaceLabeler(places=places, frame_total=int(places.frame_total), rng=0)._default
     # A run that discovers places never calibrates the prior.
     calls = []
     original = labeler_module.calibrate
