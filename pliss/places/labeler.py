@@ -291,35 +291,25 @@ class PlaceLabeler:
             )
         null = self._nulls[label]
         if null.calibration is None:
-            null.calibration = calibrate(
-                self.model.label_alphas[label],
-                self.segments,
-                total=self.frame_total,
-                significance=self.significance,
-                replicates=self.calibration_replicates,
-                training_frames=null.training_frames,
-                training_visits=null.training_visits,
-                view_concentration=self._view_concentration(self.model.label_alphas[label]),
-                level_quantiles=self.level_quantiles,
-                rng=self.rng,
-            )
+            null.calibration = self._calibrate(self.model.label_alphas[label], null)
         return null.calibration
 
     def _default_calibration(self) -> Calibration:
         if self.frame_total is None:
             return self._calibration(-1)
         if self._default is None:
-            self._default = calibrate(
-                self.segments.alpha0,
-                self.segments,
-                total=self.frame_total,
-                significance=self.significance,
-                replicates=self.calibration_replicates,
-                view_concentration=self._view_concentration(self.segments.alpha0),
-                level_quantiles=self.level_quantiles,
-                rng=self.rng,
-            )
+            self._default = self._calibrate(self.segments.alpha0, _PlaceNull())
         return self._default
+
+    def _calibrate(self, alpha: np.ndarray, null: _PlaceNull) -> Calibration:
+        """Bootstrap thresholds of place ``alpha`` under this labeler's null, its re-fitted
+        models trained as ``null`` says (none for the prior)."""
+        return calibrate(
+            alpha, self.segments, total=self.frame_total, significance=self.significance,
+            replicates=self.calibration_replicates, training_frames=null.training_frames,
+            training_visits=null.training_visits,
+            view_concentration=self._view_concentration(alpha),
+            level_quantiles=self.level_quantiles, rng=self.rng)
 
     def _view_concentration(self, alpha: np.ndarray) -> float | None:
         if self.view_ratio is None:
