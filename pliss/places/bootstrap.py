@@ -24,6 +24,7 @@ from pliss.changepoint.polya import (
     fit_alpha,
     lgamma_difference,
 )
+from pliss.errors import PlissInputError
 
 DEFAULT_LENGTHS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)
 
@@ -169,12 +170,13 @@ class ReplicateSegments:
         """
         model = self.model
         totals = self.frames[:, 0].sum(axis=1).astype(float)
-        if np.any(self.frames.sum(axis=2) != totals[:, None]):
-            raise ValueError("ReplicateSegments: every frame of a replicate needs one total")
+        frame_totals = self.frames.sum(axis=2)
+        if np.any(frame_totals != totals[:, None]):
+            raise PlissInputError(
+                "frames: expected every frame of a replicate to hold one total (the bootstrap "
+                f"draws them so), got totals from {frame_totals.min()} to {frame_totals.max()}")
         exceed = [np.zeros((pairs.size, levels.size)) for pairs, levels, _ in self.groups]
-        tested_logs = [np.log(tested.reshape(-1)[pairs][:, None] + levels)
-                       for pairs, levels, _ in self.groups]
-        tested_sums = tested.sum(axis=1)
+        tested_logs = self._logs(tested)
         # tau: the prior weighs prior_strength frames' worth of alpha0 (DCMModel's docstring).
         tau = model.prior_strength * digamma_difference(float(model.alpha0.sum()), totals)
         alpha = np.broadcast_to(model.alpha0, self.shape).copy()
@@ -189,10 +191,16 @@ class ReplicateSegments:
                     alpha = self._fixed_point(alpha, exceed, t, totals, tau)
             if t in lengths:
                 column = lengths.index(t)
-                own[:, column] = self._log_likelihood(exceed, t, totals, alpha=alpha)
-                against[:, column] = self._log_likelihood(exceed, t, totals, tested_logs,
-                                                          tested_sums)
+                own[:, column] = self._log_likelihood(exceed, self._logs(alpha),
+                                                      alpha.sum(axis=1), t, totals)
+                against[:, column] = self._log_likelihood(exceed, tested_logs,
+                                                          tested.sum(axis=1), t, totals)
         return own, against
+
+    def _logs(self, alpha: np.ndarray) -> list[np.ndarray]:
+        """``log(alpha_rw + j)`` of every group's pairs and levels; ``alpha`` is ``(R, W)``."""
+        flat = alpha.reshape(-1)
+        return [np.log(flat[pairs][:, None] + levels) for pairs, levels, _ in self.groups]
 
     def _fixed_point(self, alpha, exceed, n_docs, totals, tau) -> np.ndarray:
         flat = alpha.reshape(-1)
@@ -204,12 +212,10 @@ class ReplicateSegments:
         return (alpha * numerator + tau[:, None] * self.model.alpha0) / (denominator
                                                                          + tau)[:, None]
 
-    def _log_likelihood(self, exceed, n_docs, totals, logs=None, sums=None, alpha=None):
+    def _log_likelihood(self, exceed, logs, sums, n_docs, totals) -> np.ndarray:
+        """``(R,)``: ``sum_d log P(y_d | alpha)`` from the exceedance counts, ``logs`` of
+        :meth:`_logs` and ``sums`` ``(R,)`` the precisions of ``alpha``."""
         per_word = np.zeros(self.shape[0])
-        for k, ((pairs, levels, rows), block) in enumerate(zip(self.groups, exceed,
-                                                               strict=True)):
-            log = (logs[k] if alpha is None
-                   else np.log(alpha.reshape(-1)[pairs][:, None] + levels))
+        for (_, _, rows), block, log in zip(self.groups, exceed, logs, strict=True):
             per_word += np.bincount(rows, (block * log).sum(axis=1), minlength=self.shape[0])
-        sums = alpha.sum(axis=1) if alpha is not None else sums
         return per_word - n_docs * lgamma_difference(sums, totals)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from pliss.changepoint import DCMModel
+from pliss.errors import PlissInputError
 from pliss.places.bootstrap import ReplicateSegments, null_statistics, simulate_dcm
 
 
@@ -60,5 +61,5 @@ def test_frames_of_unequal_totals_are_refused():
     frames = np.ones((2, 3, 4), dtype=np.int64)
     frames[1, 2, 0] = 5
     model = DCMModel(alpha0=np.ones(4))
-    with pytest.raises(ValueError, match="one total"):
+    with pytest.raises(PlissInputError, match=r"frames: expected .* one total.* from 4 to 8"):
         ReplicateSegments(frames, model).log_likelihoods([1, 3], np.ones((2, 4)))
