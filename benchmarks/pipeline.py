@@ -44,7 +44,7 @@ def main() -> None:
     cv2.setNumThreads(1)
     from pliss.features import FeatureExtractor
     from pliss.features.extract import ImageSource
-    from pliss.places import PlaceLabeler, fit_place_models, learn_prior
+    from pliss.places import PlaceLabeler, fit_place_models, learn_prior, stream_view_ratio
     from pliss.places.novelty import calibrate_places
 
     width, height, frames = (96, 72, 40) if args.quick else (320, 240, 400)
@@ -83,6 +83,7 @@ def main() -> None:
             rng = np.random.default_rng(0)
             sample = rng.choice(len(histograms), min(500, len(histograms)), replace=False)
             unsupervised = PlaceLabeler(alpha0=learn_prior(histograms[np.sort(sample)]),
+                                        view_ratio=stream_view_ratio(histograms),
                                         n_particles=100, calibration_replicates=draws, rng=rng)
             name = f", unsupervised, {draws} draws"
             with _timed_calibrations() as calibrations:

@@ -17,7 +17,7 @@ from pliss.cli._options import (
 from pliss.io.atomic import atomic_path
 from pliss.places.histfile import read_histograms
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES, PlaceLabeler
-from pliss.places.models import PlaceModels, learn_prior
+from pliss.places.models import PlaceModels, learn_prior, stream_view_ratio
 
 HELP = "Label places online in a histogram stream (unsupervised without --places)."
 
@@ -61,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
     if places is None:  # as the paper: the prior from a random sample of the stream's frames
         sample = rng.choice(len(histograms), min(args.prior_sample, len(histograms)), replace=False)
         alpha0 = learn_prior(histograms[np.sort(sample)])
+    view_ratio = None if places is not None else stream_view_ratio(histograms)
     labeler = PlaceLabeler(
         places=places,
         alpha0=alpha0,
@@ -72,6 +73,7 @@ def run(args: argparse.Namespace) -> int:
         calibration_replicates=args.calibration_replicates,
         prior_strength=args.prior_strength,
         shared_views=args.shared_views,
+        view_ratio=view_ratio,
         heldout_null=args.heldout_null,
         model_choice=args.model_choice,
         likelihood_power=likelihood_power(args),

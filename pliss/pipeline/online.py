@@ -36,10 +36,11 @@ from pliss.features import FeatureExtractor, ImageSource
 from pliss.io.atomic import save_npz
 from pliss.io.run import Run, RunWriter, read_run
 from pliss.pipeline.bundle import ModelBundle
-from pliss.places import PlaceLabeler, learn_prior
+from pliss.places import PlaceLabeler, learn_prior, stream_view_ratio
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 from pliss.places.segments import segment_rows
+from pliss.places.views import DEFAULT_VIEW_WINDOW
 
 PRIOR_SAMPLE = 500  # frames the unsupervised prior is fitted to (the paper's 500 images)
 POSTERIOR_THRESHOLD = 1e-3  # run lengths at least this probable go to posterior.npz
@@ -155,18 +156,23 @@ def _same(record: dict, replayed: dict) -> bool:
     return p is None or math.isclose(float(p), float(q), rel_tol=1e-6, abs_tol=1e-9)
 
 
-def make_labeler(bundle: ModelBundle | None, histograms_for_prior, *, unsupervised: bool,
+def make_labeler(bundle: ModelBundle | None, histograms_for_prior, windows=None, *,
+                 unsupervised: bool,
                  particles: int | None, expected_length: float, significance: float,
                  replicates: int, keep_new_places: bool = True,
                  prior_strength: float = DEFAULT_PRIOR_STRENGTH, shared_views: bool = False,
                  heldout_null: bool = False, model_choice: bool = False,
                  likelihood_power: float = 1.0, rng=None) -> PlaceLabeler:
-    """The labeler of a run: trained places, or unsupervised from the bundle's or a new prior."""
+    """The labeler of a run: trained places, or unsupervised from the bundle's or a new prior,
+    its null at the view ratio of the stream's ``windows()`` (``(histograms, groups)``, see
+    :func:`pliss.places.models.stream_view_ratio`) when given."""
     places = None if unsupervised or bundle is None else bundle.places
-    alpha0 = None
+    alpha0 = view_ratio = None
     if places is None:
         alpha0 = bundle.places.alpha0 if bundle is not None else learn_prior(histograms_for_prior())
-    return PlaceLabeler(places=places, alpha0=alpha0, expected_length=expected_length,
+        view_ratio = None if windows is None else stream_view_ratio(*windows())
+    return PlaceLabeler(places=places, alpha0=alpha0, view_ratio=view_ratio,
+                        expected_length=expected_length,
                         n_particles=particles, significance=significance,
                         calibration_replicates=replicates, keep_new_places=keep_new_places,
                         prior_strength=prior_strength, shared_views=shared_views,
@@ -279,7 +285,17 @@ def run_sequence(
         sample = np.sort(rng.choice(len(source), min(PRIOR_SAMPLE, len(source)), replace=False))
         return np.stack([histogram(int(i)) for i in sample])
 
-    labeler = make_labeler(bundle, prior_histograms, unsupervised=unsupervised,
+    def view_windows() -> tuple[np.ndarray, np.ndarray]:
+        # As many frames as the prior's sample, in tiles of consecutive frames.
+        tiles = max(len(source) // DEFAULT_VIEW_WINDOW, 1)
+        chosen = rng.choice(tiles, min(max(PRIOR_SAMPLE // DEFAULT_VIEW_WINDOW, 1), tiles),
+                            replace=False)
+        rows = [np.arange(DEFAULT_VIEW_WINDOW * k, min(DEFAULT_VIEW_WINDOW * (k + 1),
+                                                       len(source))) for k in np.sort(chosen)]
+        return (np.stack([histogram(int(i)) for i in np.concatenate(rows)]),
+                np.repeat(np.arange(len(rows)), [len(r) for r in rows]))
+
+    labeler = make_labeler(bundle, prior_histograms, view_windows, unsupervised=unsupervised,
                            particles=particles, expected_length=expected_length,
                            significance=significance, replicates=replicates,
                            keep_new_places=keep_new_places, prior_strength=prior_strength,

@@ -86,12 +86,15 @@ def null_statistics(
     refits: int = 40,
     view_concentration: float | None = None,
     training_visits: int | None = None,
+    refit_prior: tuple[np.ndarray, float] | None = None,
     rng=None,
 ) -> np.ndarray:
     """Draws of the statistic under the null: the segment's frames come from place ``alpha``.
 
     With ``training_frames``, each segment is tested against a model re-fitted to that many
-    fresh histograms from ``alpha`` (``refits`` distinct fits), as the real test is. With
+    fresh histograms from ``alpha`` (``refits`` distinct fits), as the real test is: by
+    maximum likelihood, or with ``refit_prior`` ``(prior_alpha, prior_strength)`` by the
+    regularised fit a place discovered on a few frames gets (:func:`fit_alpha`). With
     ``view_concentration``, a segment's frames share one view (:mod:`pliss.places.novelty`);
     without, they are independent draws from ``DCM(alpha)``. With both and
     ``training_visits``, a re-fit's training histograms show that many views, as the model's
@@ -113,6 +116,8 @@ def null_statistics(
                     )),
                     method="newton",
                     alpha_init=alpha,
+                    prior_alpha=None if refit_prior is None else refit_prior[0],
+                    prior_strength=0.0 if refit_prior is None else float(refit_prior[1]),
                     tol=1e-6,
                     max_iter=200,
                     floor=1e-3,

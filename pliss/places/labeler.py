@@ -66,11 +66,13 @@ at 1,024 words, and 200 to 500 draws label the rendered homes equally well
 @dataclass
 class _PlaceNull:
     """A label's novelty thresholds (None until calibrated) and the training its re-fitted
-    bootstrap models repeat: frames and visits (None: unknown)."""
+    bootstrap models repeat: frames and visits (None: unknown), and the prior strength of a
+    discovered place's regularised fit towards ``alpha0`` (None: maximum likelihood)."""
 
     calibration: Calibration | None = None
     training_frames: int | None = None
     training_visits: int | None = None
+    prior_strength: float | None = None
 
 
 class PlaceLabeler:
@@ -118,6 +120,11 @@ class PlaceLabeler:
         places on real streams of known rooms, and fewer true ones (measured in
         ``benchmarks/RESULTS.md``). Needs trained models that carry a view ratio;
         by default the frames are independent.
+    view_ratio : float, optional
+        Unsupervised runs: how much more alike the stream's consecutive frames are than its
+        frames at large (:func:`pliss.places.models.stream_view_ratio`); the prior's and the
+        discovered places' nulls then have segments sharing a view. Trained places carry
+        their own (``shared_views``): refused with them.
     heldout_null : bool
         Use the novelty test at the level measured on held-out training visits
         (:mod:`pliss.places.heldout`): the trained models' ``heldout_quantiles`` set every
@@ -156,6 +163,7 @@ class PlaceLabeler:
         prior_strength: float = DEFAULT_PRIOR_STRENGTH,
         new_place_prior_strength: float = 1.0,
         shared_views: bool = False,
+        view_ratio: float | None = None,
         heldout_null: bool = False,
         model_choice: bool = False,
         likelihood_power: float = 1.0,
@@ -199,7 +207,9 @@ class PlaceLabeler:
         )
         # Every label's null (trained, discovered and the prior's) takes the trained models'
         # view ratio with shared views, and their held-out quantiles with the held-out level.
-        self.view_ratio, self.level_quantiles = null_settings(places, shared_views, heldout_null)
+        self.view_ratio, self.level_quantiles = null_settings(places, shared_views, heldout_null,
+                                                             view_ratio)
+        self._unsupervised = places is None  # the places it finds are all the run's places
         self._nulls: list[_PlaceNull] = []
         self._default: Calibration | None = None  # the prior's, for discovering places
         if places is not None:
@@ -258,18 +268,11 @@ class PlaceLabeler:
         marginal = weights @ np.exp(labels)
         k = int(np.argmax(distribution))
         self._previous_label = k
-        return FrameResult(
-            frame=t,
-            label=self.label_names[k],
-            p_label=float(distribution[k]),
-            label_names=tuple(self.label_names),
-            distribution=distribution,
-            marginal=marginal,
-            cp_probability=step.cp_probability,
-            map_run_length=step.map_run_length,
-            new_place=created,
-            forgotten=tuple(self._forgotten),
-        )
+        return FrameResult(frame=t, label=self.label_names[k], p_label=float(distribution[k]),
+                           label_names=tuple(self.label_names), distribution=distribution,
+                           marginal=marginal, cp_probability=step.cp_probability,
+                           map_run_length=step.map_run_length, new_place=created,
+                           forgotten=tuple(self._forgotten))
 
     def changepoints(self) -> np.ndarray:
         """MAP segmentation of the frames so far."""
@@ -283,12 +286,8 @@ class PlaceLabeler:
     # -- novelty -----------------------------------------------------------------------------
     def _calibration(self, label: int) -> Calibration:
         if self.frame_total is None:  # only empty frames so far: nothing can be rejected
-            return Calibration(
-                np.array(DEFAULT_LENGTHS),
-                np.full(len(DEFAULT_LENGTHS), np.inf),
-                self.significance,
-                np.inf,
-            )
+            return Calibration(np.array(DEFAULT_LENGTHS), np.full(len(DEFAULT_LENGTHS), np.inf),
+                               self.significance, np.inf)
         null = self._nulls[label]
         if null.calibration is None:
             null.calibration = self._calibrate(self.model.label_alphas[label], null)
@@ -308,6 +307,8 @@ class PlaceLabeler:
             alpha, self.segments, total=self.frame_total, significance=self.significance,
             replicates=self.calibration_replicates, training_frames=null.training_frames,
             training_visits=null.training_visits,
+            refit_prior=(None if null.prior_strength is None
+                         else (self.segments.alpha0, null.prior_strength)),
             view_concentration=self._view_concentration(alpha),
             level_quantiles=self.level_quantiles, rng=self.rng)
 
@@ -410,19 +411,18 @@ class PlaceLabeler:
         stats = self.segments.statistics(row, 0)
         # The segment model's own regularised estimate, run to convergence: maximum
         # likelihood would be degenerate for a short segment.
-        per_frame = self.segments.prior_rate_per_frame(stats)
-        fit = fit_alpha(
-            stats,
-            method="newton",
-            alpha_init=self.model.label_alphas[label],
-            prior_alpha=self.segments.alpha0,
-            prior_strength=self.new_place_prior_strength * per_frame,
-            tol=1e-6,
-            max_iter=200,
-            floor=ALPHA_FLOOR,
-        )
+        strength = self.new_place_prior_strength * self.segments.prior_rate_per_frame(stats)
+        fit = fit_alpha(stats, method="newton", alpha_init=self.model.label_alphas[label],
+                        prior_alpha=self.segments.alpha0, prior_strength=strength, tol=1e-6,
+                        max_iter=200, floor=ALPHA_FLOOR)
         self.model.set_label_alpha(label, fit.alpha)
-        self._nulls[label] = _PlaceNull(training_frames=stats.n_docs, training_visits=1)
+        # Unsupervised, its null's models are re-fitted as it was, regularised alike: by
+        # maximum likelihood the words a dozen frames lack sink to the floor and the
+        # thresholds rise above every real segment's statistic. A supervised run keeps that
+        # laxer null: its places found are extras, and the trained labels lose less by them
+        # (benchmarks/RESULTS.md).
+        self._nulls[label] = _PlaceNull(training_frames=stats.n_docs, training_visits=1,
+                                        prior_strength=strength if self._unsupervised else None)
 
     def _forget(self, label: int) -> None:
         states = self.filter.states

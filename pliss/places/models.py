@@ -338,6 +338,21 @@ def learn_prior(
     return np.maximum(fit.alpha, ALPHA_FLOOR)
 
 
+def stream_view_ratio(histograms, groups=None, *, max_total: int | None = DEFAULT_MAX_TOTAL,
+                      rng=0) -> float | None:
+    """How much more alike an unlabeled stream's consecutive frames are than its frames at
+    large: :func:`pliss.places.views.estimate_view_ratio` with the stream as one label, on
+    frames thinned to ``max_total`` counts (seed ``rng``) as the labeler thins them.
+
+    ``histograms`` ``(T, D)`` are in time order; with ``groups`` ``(T,)``, consecutive only
+    within a group (windows of consecutive frames drawn from a longer stream). An unsupervised
+    run's null takes it (``PlaceLabeler(view_ratio=...)``): a place it discovers has seen
+    one view of its room. None when no group holds a window of frames.
+    """
+    histograms = thin_histograms(check_histograms(histograms), max_total, rng)
+    return estimate_view_ratio(histograms, np.full(histograms.shape[0], "stream"), groups=groups)
+
+
 def fit_place_models(
     histograms,
     labels,

@@ -68,7 +68,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2
 
-from pliss._validation import as_generator
+from pliss._validation import as_generator, check_positive
 from pliss.changepoint import DCMModel
 from pliss.errors import PlissInputError
 from pliss.places import heldout as held_out
@@ -135,6 +135,7 @@ def calibrate(
     training_frames: int | None = None,
     view_concentration: float | None = None,
     training_visits: int | None = None,
+    refit_prior: tuple[np.ndarray, float] | None = None,
     level_quantiles: np.ndarray | None = None,
     rng=None,
 ) -> Calibration:
@@ -150,6 +151,7 @@ def calibrate(
         training_frames=training_frames,
         view_concentration=view_concentration,
         training_visits=training_visits,
+        refit_prior=refit_prior,
         rng=rng,
     )
     return Calibration(
@@ -259,9 +261,10 @@ def stored_calibrations(places, model: DCMModel, significance: float, view_ratio
                                places.significance, np.nan)
 
 
-def null_settings(places, shared_views: bool, heldout_null: bool):
+def null_settings(places, shared_views: bool, heldout_null: bool, stream_view_ratio=None):
     """The labeler's null from trained ``places`` (a :class:`pliss.places.PlaceModels` or
-    None): ``(view_ratio, level_quantiles)``, each None when not asked for.
+    None): ``(view_ratio, level_quantiles)``, each None when not asked for; an unsupervised
+    run's view ratio is the stream's, ``stream_view_ratio``, when given.
 
     Raises
     ------
@@ -270,6 +273,11 @@ def null_settings(places, shared_views: bool, heldout_null: bool):
         quantiles measured against the other null or at other lengths.
     """
     view_ratio = _view_ratio(places) if shared_views else None
+    if stream_view_ratio is not None:
+        if places is not None:
+            raise PlissInputError("view_ratio: trained places carry their own view ratio (use "
+                                  "shared_views); a stream's is for unsupervised runs")
+        view_ratio = float(check_positive(stream_view_ratio, "view_ratio"))
     return view_ratio, _level_quantiles(places, view_ratio) if heldout_null else None
 
 
@@ -277,7 +285,8 @@ def _view_ratio(places) -> float:
     if places is None or places.view_ratio is None:
         raise PlissInputError(
             "shared_views: needs trained place models with a view_ratio (none "
-            + ("for an unsupervised run)" if places is None else
+            + ("for an unsupervised run, whose null takes its stream's view_ratio)"
+               if places is None else
                "in these models: trained before it was recorded, or no label had "
                f"{DEFAULT_VIEW_WINDOW} consecutive training frames; train again)"))
     return places.view_ratio

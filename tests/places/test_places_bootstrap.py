@@ -63,3 +63,18 @@ def test_frames_of_unequal_totals_are_refused():
     model = DCMModel(alpha0=np.ones(4))
     with pytest.raises(PlissInputError, match=r"frames: expected .* one total.* from 4 to 8"):
         ReplicateSegments(frames, model).log_likelihoods([1, 3], np.ones((2, 4)))
+
+
+def test_refits_regularised_as_a_discovered_place_are_nearer_it():
+    """A place found on a few frames is a regularised fit: re-fitted by maximum likelihood,
+    the words those frames lack (here 6 frames of 300 counts over 200 words) sink to the
+    floor and the null's statistics soar."""
+    rng = np.random.default_rng(5)
+    alpha0 = rng.gamma(1.0, 1.0, 200) + 0.1
+    alpha = alpha0 * rng.gamma(2.0, 0.5, 200)
+    model = DCMModel(alpha0=alpha0, prior_strength=5.0)
+    options = {"total": 300, "replicates": 100, "training_frames": 6, "refits": 10, "rng": 1}
+    ml = np.quantile(null_statistics(alpha, model, **options), 0.99, axis=0)
+    regularised = np.quantile(null_statistics(alpha, model, refit_prior=(alpha0, 5.0),
+                                              **options), 0.99, axis=0)
+    assert np.all(regularised[4:] < 0.5 * ml[4:])

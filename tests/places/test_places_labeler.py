@@ -5,6 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+import pliss.places.labeler as labeler_module
 from pliss.errors import PlissInputError
 from pliss.eval import f1_score, hungarian_matching
 from pliss.io.run import RunWriter, read_run
@@ -178,3 +179,38 @@ def test_shared_views_calibrate_with_the_models_view_ratio(world):
     assert all(c is not None for c in PlaceLabeler(places=stored, shared_views=True,
                                                    rng=0)._calibrations)
     assert all(c is None for c in PlaceLabeler(places=stored, rng=0)._calibrations)
+
+
+def test_a_discovered_place_is_calibrated_as_it_was_fitted(world, monkeypatch):
+    """Unsupervised, a place the run finds is tested against re-fits as regularised as its
+    own fit, to as many frames of one view, and with the stream's view ratio the prior's null
+    and the found places' share views."""
+    stream, places, _ = world
+    calls = []
+    original = labeler_module.calibrate
+    monkeypatch.setattr(labeler_module, "calibrate",
+                        lambda *a, **k: calls.append(k) or original(*a, **k))
+    alpha0 = learn_prior(stream.histograms[::4])
+    labeler = PlaceLabeler(alpha0=alpha0, view_ratio=2.0, n_particles=30,
+                           calibration_replicates=30, rng=0)
+    for h in stream.histograms[:600]:
+        labeler.update(h)
+    found = [k for k in calls if k["training_frames"] is not None]
+    prior = [k for k in calls if k["training_frames"] is None]
+    assert found and prior
+    assert all(k["training_visits"] == 1 and k["refit_prior"][1] > 0
+               and k["view_concentration"] is not None for k in found)
+    assert all(k["refit_prior"] is None and k["view_concentration"] is not None for k in prior)
+    # Supervised, the places found keep the laxer null of maximum-likelihood re-fits.
+    calls.clear()
+    supervised = PlaceLabeler(places=places, n_particles=30, calibration_replicates=30, rng=0)
+    first_unseen = int(np.flatnonzero(np.char.startswith(stream.labels, "unseen"))[0])
+    for h in stream.histograms[first_unseen:first_unseen + 400]:
+        supervised.update(h)
+    found = [k for k in calls if k["training_visits"] == 1]
+    assert found and all(k["refit_prior"] is None and k["view_concentration"] is None
+                         for k in found)
+    with pytest.raises(PlissInputError, match="view_ratio: trained places carry their own"):
+        PlaceLabeler(places=places, view_ratio=2.0, rng=0)
+    with pytest.raises(PlissInputError, match="view_ratio"):
+        PlaceLabeler(alpha0=alpha0, view_ratio=-1.0, rng=0)

@@ -11,7 +11,7 @@ from pliss.errors import PlissInputError
 from pliss.places import PlaceModels, fit_place_models
 from pliss.places.bootstrap import null_statistics
 from pliss.places.labeler import PlaceLabeler
-from pliss.places.models import DEFAULT_PRIOR_STRENGTH, thin_histograms
+from pliss.places.models import DEFAULT_PRIOR_STRENGTH, stream_view_ratio, thin_histograms
 from pliss.places.novelty import calibrate
 from pliss.places.synthetic import sample_histograms
 from pliss.places.views import estimate_view_ratio
@@ -268,3 +268,20 @@ def test_view_ratio_round_trips_and_is_checked(tmp_path, world):
     old = PlaceModels.load(tmp_path / "old.npz")
     assert old.view_ratio is None and old.thresholds is None
     assert PlaceModels.load(path).thresholds is not None
+
+
+def test_a_streams_view_ratio_is_its_consecutive_frames_likeness(world):
+    """An unlabeled stream of one place's visits gives the view ratio its labels would;
+    independent frames give about 1; windows of consecutive frames drawn from a longer
+    stream give it too when each is a group."""
+    stream, _, _ = world
+    rng = np.random.default_rng(4)
+    alpha = stream.alphas["place-0"]
+    visits = _visits(alpha, 1000.0, 10, 16, rng)
+    labeled = estimate_view_ratio(visits, np.array(["a"] * len(visits)))
+    assert stream_view_ratio(visits) == pytest.approx(labeled) and labeled > 1.5
+    independent = sample_histograms(alpha, 160, 400, rng)
+    assert 0.9 < stream_view_ratio(independent) < 1.1
+    groups = np.arange(len(visits)) // 8
+    assert stream_view_ratio(visits, groups) == pytest.approx(labeled, rel=0.2)
+    assert stream_view_ratio(visits[:5]) is None  # no window of 8 frames
