@@ -57,11 +57,11 @@ def run(args: argparse.Namespace) -> int:
     places = PlaceModels.load(args.places) if args.places else None
     histograms, _ = read_histograms(args.hist, dim=None if places is None else places.dim)
     rng = np.random.default_rng(args.seed)
-    alpha0 = None
+    alpha0 = view_ratio = None
     if places is None:  # as the paper: the prior from a random sample of the stream's frames
         sample = rng.choice(len(histograms), min(args.prior_sample, len(histograms)), replace=False)
         alpha0 = learn_prior(histograms[np.sort(sample)])
-    view_ratio = None if places is not None else stream_view_ratio(histograms)
+        view_ratio = stream_view_ratio(histograms)
     labeler = PlaceLabeler(
         places=places,
         alpha0=alpha0,

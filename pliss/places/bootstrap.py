@@ -181,7 +181,7 @@ class ReplicateSegments:
                 "frames: expected every frame of a replicate to hold one total (the bootstrap "
                 f"draws them so), got totals from {frame_totals.min()} to {frame_totals.max()}")
         exceed = [np.zeros((pairs.size, levels.size)) for pairs, levels, _ in self.groups]
-        tested_logs = self._logs(tested)
+        tested_logs, tested_sums = self._logs(tested), tested.sum(axis=1)
         # tau: the prior weighs prior_strength frames' worth of alpha0 (DCMModel's docstring).
         tau = model.prior_strength * digamma_difference(float(model.alpha0.sum()), totals)
         alpha = np.broadcast_to(model.alpha0, self.shape).copy()
@@ -198,8 +198,8 @@ class ReplicateSegments:
                 column = lengths.index(t)
                 own[:, column] = self._log_likelihood(exceed, self._logs(alpha),
                                                       alpha.sum(axis=1), t, totals)
-                against[:, column] = self._log_likelihood(exceed, tested_logs,
-                                                          tested.sum(axis=1), t, totals)
+                against[:, column] = self._log_likelihood(exceed, tested_logs, tested_sums,
+                                                          t, totals)
         return own, against
 
     def _logs(self, alpha: np.ndarray) -> list[np.ndarray]:
