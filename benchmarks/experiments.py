@@ -138,8 +138,9 @@ def null_options(args) -> dict:
 
 def segment_options(args) -> dict:
     """The labeler's segment model for the scripts' ``--model-choice`` and
-    ``--likelihood-power``."""
-    return {"model_choice": args.model_choice, "likelihood_power": args.likelihood_power}
+    ``--likelihood-power``, and its places' learning (``--learn-revisits``)."""
+    return {"model_choice": args.model_choice, "likelihood_power": args.likelihood_power,
+            "learn_revisits": args.learn_revisits}
 
 
 def add_segment_options(parser) -> None:
@@ -148,6 +149,9 @@ def add_segment_options(parser) -> None:
                              "(PlaceLabeler(model_choice=True))")
     parser.add_argument("--likelihood-power", type=float, default=1.0,
                         help="power on the frames' place likelihoods (default 1)")
+    parser.add_argument("--learn-revisits", action="store_true",
+                        help="discovered places learn from later segments labeled as them "
+                             "(PlaceLabeler(learn_revisits=True))")
 
 
 def add_home_options(parser) -> None:

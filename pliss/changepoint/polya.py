@@ -158,6 +158,21 @@ class PolyaStatistics:
         self.totals[n] = self.totals.get(n, 0) + 1
         self.log_coefficient += float(log_multinomial_coefficient(counts))
 
+    def merged(self, other: PolyaStatistics) -> PolyaStatistics:
+        """Statistics of both sets of histograms (a new object)."""
+        if (other.dim, other.cap) != (self.dim, self.cap):
+            raise PlissInputError(f"other: expected statistics of {self.dim} words capped at "
+                                  f"{self.cap}, got {other.dim} capped at {other.cap}")
+        out = PolyaStatistics(dim=self.dim, cap=self.cap, n_docs=self.n_docs + other.n_docs,
+                              exceed=self.exceed + other.exceed,
+                              log_coefficient=self.log_coefficient + other.log_coefficient)
+        for target, first, second in ((out.tail, self.tail, other.tail),
+                                      (out.totals, self.totals, other.totals)):
+            target.update(first)
+            for key, count in second.items():
+                target[key] = target.get(key, 0) + count
+        return out
+
     def _tail_arrays(self):
         if not self.tail:
             empty = np.zeros(0)

@@ -10,7 +10,9 @@ Per frame:
    thresholds, :mod:`pliss.places.novelty`); when all reject, a new label is created with the
    segment's own DCM parameter and the label prior ``p(x | new label)``;
 4. a place found this way keeps learning from its segment until the segment ends; then its
-   model is frozen and its novelty thresholds are calibrated, so a revisit is recognised.
+   model is fitted to the segment and its novelty thresholds are calibrated, so a revisit is
+   recognised; with ``learn_revisits`` each later segment labeled as the place is added to
+   its frames and the model fitted again (:mod:`pliss.places.learning`).
 
 Decisions where the paper is silent (documented in ``docs/architecture.md``): the novelty test
 runs on the MAP hypothesis only (once per frame, not once per particle) and needs a segment of
@@ -32,10 +34,10 @@ import numpy as np
 
 from pliss._validation import as_generator, check_positive, check_probability
 from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCPD
-from pliss.changepoint.polya import fit_alpha
+from pliss.changepoint.polya import PolyaStatistics
 from pliss.errors import PlissInputError
+from pliss.places.learning import SegmentTrail, fit_place
 from pliss.places.models import (
-    ALPHA_FLOOR,
     DEFAULT_MAX_TOTAL,
     DEFAULT_PRIOR_STRENGTH,
     PlaceModels,
@@ -67,12 +69,14 @@ at 1,024 words, and 200 to 500 draws label the rendered homes equally well
 class _PlaceNull:
     """A label's novelty thresholds (None until calibrated) and the training its re-fitted
     bootstrap models repeat: frames and visits (None: unknown), and the prior strength of a
-    discovered place's regularised fit towards ``alpha0`` (None: maximum likelihood)."""
+    discovered place's regularised fit towards ``alpha0`` (None: maximum likelihood); a
+    discovered place's ``statistics`` are the frames it has learnt from (None: trained)."""
 
     calibration: Calibration | None = None
     training_frames: int | None = None
     training_visits: int | None = None
     prior_strength: float | None = None
+    statistics: PolyaStatistics | None = None
 
 
 class PlaceLabeler:
@@ -99,6 +103,10 @@ class PlaceLabeler:
     keep_new_places : bool
         Keep discovered places for later revisits (default) or forget them when their segment
         ends.
+    learn_revisits : bool
+        A kept discovered place learns from every later segment labeled as it (of at least
+        ``min_segment`` frames): its model is fitted again to all its frames and calibrated
+        again when next tested. Trained places keep their models.
     frame_total : int, optional
         Counts per histogram used by calibration; defaults to the models' or the first frame's.
     calibration_replicates : int
@@ -158,6 +166,7 @@ class PlaceLabeler:
         new_label_prior: float = 0.75,
         min_segment: int = DEFAULT_MIN_SEGMENT,
         keep_new_places: bool = True,
+        learn_revisits: bool = False,
         frame_total: int | None = None,
         calibration_replicates: int = DEFAULT_CALIBRATION_REPLICATES,
         prior_strength: float = DEFAULT_PRIOR_STRENGTH,
@@ -180,6 +189,7 @@ class PlaceLabeler:
         self.new_label_prior = check_probability(new_label_prior, "new_label_prior")
         self.min_segment = int(check_positive(min_segment, "min_segment", integer=True))
         self.keep_new_places = keep_new_places
+        self.learn_revisits = learn_revisits
         self.new_place_prior_strength = float(
             check_positive(new_place_prior_strength, "new_place_prior_strength")
         )
@@ -227,7 +237,9 @@ class PlaceLabeler:
         self._test_lengths = set(DEFAULT_LENGTHS)
         self._last_rejection: tuple[int, int] | None = None
         self._discovering: tuple[int, int] | None = None  # (label index, segment start)
-        self._discovery_rows: deque = deque(maxlen=32)
+        self._discovery = SegmentTrail()  # the discovered place's segment
+        self._segment = SegmentTrail()  # the MAP segment, for revisits (label names)
+        self._learnt_until = -1  # the last frame a place learnt from
         self._recent: deque = deque(maxlen=self.min_segment)  # the last thinned frames
         self._previous_label = -1
         self._n_new = 0
@@ -247,6 +259,8 @@ class PlaceLabeler:
         t = step.t
         best = self.filter.map_index
         start = t - int(self.filter.run_lengths[best])
+        if self.learn_revisits:
+            self._follow_segment(best, start)
         self._follow_discovery(best, start)
         created = False
         length = t - start + 1
@@ -372,57 +386,74 @@ class PlaceLabeler:
         states["labels"] = labels
         self.filter.refresh_prior()
         self._discovering = (len(self.label_names) - 1, start)
-        self._discovery_rows.clear()
-        self._discovery_rows.append(
-            (t, self.segments.take(states, [index]), len(self.label_names) - 1)
-        )
+        self._discovery.restart(start, t, self.segments.take(states, [index]),
+                                len(self.label_names) - 1)
 
     def _follow_discovery(self, index: int, start: int) -> None:
-        """Keep learning a discovered place while its segment lasts; freeze it after."""
+        """Keep learning a discovered place while its segment lasts; fit it to the segment after."""
         if self._discovering is None:
             return
         label, discovery_start = self._discovering
         if start == discovery_start:
             self.model.set_label_alpha(label, self.filter.states["alpha"][index])
-            # The filter notices the segment's end a few frames late: keep recent snapshots so
-            # the place is fitted to its own frames only.
-            # (frame, the segment's statistics at it, the label output one frame earlier)
-            self._discovery_rows.append(
-                (
-                    self.filter.t,
-                    self.segments.take(self.filter.states, [index]),
-                    self._previous_label,
-                )
-            )
+            self._discovery.append(self.filter.t, self.segments.take(self.filter.states, [index]),
+                                   self._previous_label)
             return
         self._discovering = None
-        end = start - 1  # the last frame before the segment that replaced it
-        kept = [entry for entry in self._discovery_rows if entry[0] <= end]
-        _, row, _ = kept[-1] if kept else self._discovery_rows[0]
-        later = [entry for entry in self._discovery_rows if entry[0] <= end + 1]
-        final_label = (later[-1] if later else self._discovery_rows[0])[2]
+        row, final_label = self._discovery.at_end(start - 1)
         # A place whose own segment ended up labeled as another (known) place was a false
         # alarm of the test: forget it, or it would take that place over on later visits.
         if not self.keep_new_places or final_label != label:
             self._forget(label)
             return
-        # The segment is over: its place model becomes the ML fit to the whole segment (the
+        # The segment is over: its place model becomes the fit to the whole segment (the
         # online estimate lags), and is calibrated on that model when next needed.
-        stats = self.segments.statistics(row, 0)
-        # The segment model's own regularised estimate, run to convergence: maximum
-        # likelihood would be degenerate for a short segment.
-        strength = self.new_place_prior_strength * self.segments.prior_rate_per_frame(stats)
-        fit = fit_alpha(stats, method="newton", alpha_init=self.model.label_alphas[label],
-                        prior_alpha=self.segments.alpha0, prior_strength=strength, tol=1e-6,
-                        max_iter=200, floor=ALPHA_FLOOR)
-        self.model.set_label_alpha(label, fit.alpha)
+        self._learn(label, self.segments.statistics(row, 0), _PlaceNull(training_visits=0))
+        self._learnt_until = start - 1
+
+    def _follow_segment(self, index: int, start: int) -> None:
+        """Follow the MAP segment; when it ends, the discovered place it was labeled as learns
+        from it."""
+        trail = self._segment
+        row = self.segments.take(self.filter.states, [index])
+        previous = self.label_names[self._previous_label] if self._previous_label >= 0 else None
+        if start == trail.start:
+            trail.append(self.filter.t, row, previous)
+            return
+        if trail.start is not None and start > trail.start:
+            self._learn_revisit(trail, start - 1)
+        trail.restart(start, self.filter.t, row, previous)
+
+    def _learn_revisit(self, trail: SegmentTrail, end: int) -> None:
+        if end - trail.start + 1 < self.min_segment or trail.start <= self._learnt_until:
+            return  # too short to trust, or partly learnt already
+        if self._discovering is not None and self._discovering[1] == trail.start:
+            return  # the discovery's own segment
+        row, name = trail.at_end(end)
+        if name not in self.label_names:
+            return
+        label = self.label_names.index(name)
+        null = self._nulls[label]
+        if null.statistics is None:  # a trained place
+            return
+        self._learn(label, null.statistics.merged(self.segments.statistics(row, 0)), null)
+        self._learnt_until = end
+
+    def _learn(self, label: int, stats: PolyaStatistics, null: _PlaceNull) -> None:
+        """Fit discovered place ``label`` to ``stats``, one visit more than ``null``'s; it is
+        calibrated again when next tested."""
+        alpha, strength = fit_place(self.segments, stats, self.model.label_alphas[label],
+                                    self.new_place_prior_strength)
+        self.model.set_label_alpha(label, alpha)
         # Unsupervised, its null's models are re-fitted as it was, regularised alike: by
         # maximum likelihood the words a dozen frames lack sink to the floor and the
         # thresholds rise above every real segment's statistic. A supervised run keeps that
         # laxer null: its places found are extras, and the trained labels lose less by them
         # (benchmarks/RESULTS.md).
-        self._nulls[label] = _PlaceNull(training_frames=stats.n_docs, training_visits=1,
-                                        prior_strength=strength if self._unsupervised else None)
+        self._nulls[label] = _PlaceNull(training_frames=stats.n_docs,
+                                        training_visits=null.training_visits + 1,
+                                        prior_strength=strength if self._unsupervised else None,
+                                        statistics=stats)
 
     def _forget(self, label: int) -> None:
         states = self.filter.states

@@ -58,6 +58,21 @@ def test_statistics_log_likelihood_equals_sum_of_pmfs():
     assert stats.log_likelihood(probe) == pytest.approx(dcm_log_pmf(docs, probe).sum(), abs=1e-8)
 
 
+def test_merged_statistics_are_those_of_all_the_histograms():
+    rng = np.random.default_rng(7)
+    alpha = rng.gamma(0.5, 2.0, 30) + 0.01
+    first, second = sample_dcm(rng, alpha, 20, 300), sample_dcm(rng, alpha, 15, 250)
+    merged = PolyaStatistics.from_histograms(first, cap=4).merged(
+        PolyaStatistics.from_histograms(second, cap=4))
+    whole = PolyaStatistics.from_histograms(np.vstack([first, second]), cap=4)
+    assert merged.n_docs == 35 and merged.tail == whole.tail and merged.totals == whole.totals
+    np.testing.assert_array_equal(merged.exceed, whole.exceed)
+    probe = rng.gamma(1.0, 1.0, 30) + 0.1
+    assert merged.log_likelihood(probe) == pytest.approx(whole.log_likelihood(probe), abs=1e-8)
+    with pytest.raises(PlissInputError, match="capped at 4, got 30 capped at 16"):
+        whole.merged(PolyaStatistics.from_histograms(first))
+
+
 @pytest.mark.parametrize("cap", [1, 4, 16, 64])
 def test_fixed_point_from_statistics_equals_stored_histograms(cap):
     rng = np.random.default_rng(2)

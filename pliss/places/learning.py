@@ -1,0 +1,88 @@
+"""Online learning of the places a run discovers.
+
+A place found in a run is first the regularised DCM fit to its own segment. PLISS "can learn
+and update place models online, which is helpful in cases where measurements from the same
+category show variation" (Sec. I of the paper): each later segment labeled as the place adds
+its statistics to the place's and the model is fitted again to all of them, so a room first
+seen from one wall comes to know its other walls when the robot returns.
+
+The filter notices a segment's end a few frames late, so the segment a place learns from is
+read from a :class:`SegmentTrail`: the MAP segment's statistics at each of its last frames.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from pliss.changepoint import DCMModel
+from pliss.changepoint.polya import PolyaStatistics, fit_alpha
+from pliss.places.models import ALPHA_FLOOR
+
+TRAIL_LENGTH = 32
+"""Frames of statistics a trail keeps: the filter confirms a change within a few frames."""
+
+
+class SegmentTrail:
+    """The MAP segment's statistics over its last frames, each with the label the run output
+    one frame before.
+
+    Attributes
+    ----------
+    start : int or None
+        First frame of the segment followed (None before the first).
+    """
+
+    def __init__(self, length: int = TRAIL_LENGTH):
+        self.start: int | None = None
+        self._entries: deque = deque(maxlen=length)
+
+    def restart(self, start: int, frame: int, row: dict, label) -> None:
+        """Follow a new segment from ``start``, its statistics ``row`` at ``frame``."""
+        self.start = start
+        self._entries.clear()
+        self.append(frame, row, label)
+
+    def append(self, frame: int, row: dict, label) -> None:
+        """The segment's statistics ``row`` at ``frame`` and the label output at ``frame - 1``."""
+        self._entries.append((frame, row, label))
+
+    def at_end(self, end: int) -> tuple[dict, object]:
+        """The segment's statistics at frame ``end`` (its last) and the label output at it.
+
+        Frames older than the trail give its oldest entry.
+        """
+        kept = [entry for entry in self._entries if entry[0] <= end]
+        row = (kept[-1] if kept else self._entries[0])[1]
+        later = [entry for entry in self._entries if entry[0] <= end + 1]
+        label = (later[-1] if later else self._entries[0])[2]
+        return row, label
+
+
+def fit_place(segments: DCMModel, stats: PolyaStatistics, alpha_init: np.ndarray,
+              prior_frames: float) -> tuple[np.ndarray, float]:
+    """A discovered place's model: the segment model's regularised estimate on ``stats``,
+    run to convergence (maximum likelihood is degenerate on a short segment).
+
+    Parameters
+    ----------
+    segments : DCMModel
+        The run's segment model; its ``alpha0`` is the prior.
+    stats : PolyaStatistics
+        The frames the place has been seen in.
+    alpha_init : (D,) float
+        Starting point (the place's current model).
+    prior_frames : float
+        Frames' worth of ``alpha0`` in the fit.
+
+    Returns
+    -------
+    alpha : (D,) float
+    prior_strength : float
+        The Gamma prior's rate used (``tau`` of :func:`pliss.changepoint.polya.fit_alpha`).
+    """
+    strength = prior_frames * segments.prior_rate_per_frame(stats)
+    fit = fit_alpha(stats, method="newton", alpha_init=alpha_init, prior_alpha=segments.alpha0,
+                    prior_strength=strength, tol=1e-6, max_iter=200, floor=ALPHA_FLOOR)
+    return fit.alpha, strength
