@@ -149,9 +149,10 @@ def add_segment_options(parser) -> None:
                              "(PlaceLabeler(model_choice=True))")
     parser.add_argument("--likelihood-power", type=float, default=1.0,
                         help="power on the frames' place likelihoods (default 1)")
-    parser.add_argument("--learn-revisits", action="store_true",
+    parser.add_argument("--learn-revisits", action=argparse.BooleanOptionalAction,
+                        default=None,
                         help="discovered places learn from later segments labeled as them "
-                             "(PlaceLabeler(learn_revisits=True))")
+                             "(default: in unsupervised runs; PlaceLabeler(learn_revisits=))")
 
 
 def add_home_options(parser) -> None:

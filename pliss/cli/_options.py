@@ -51,6 +51,10 @@ def add_labeler_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--forget-new-places", action="store_true",
                         help="forget a discovered place when its segment ends (default: kept, "
                              "so a revisit gets its label)")
+    parser.add_argument("--learn-revisits", action=argparse.BooleanOptionalAction,
+                        default=None,
+                        help="a discovered place learns from every later segment labeled as "
+                             "it (default: on when unsupervised, off with trained places)")
     parser.add_argument("--prior-strength", type=float, default=DEFAULT_PRIOR_STRENGTH,
                         metavar="K",
                         help="frames' worth of the prior alpha0 regularising each segment's "

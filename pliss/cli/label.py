@@ -70,6 +70,7 @@ def run(args: argparse.Namespace) -> int:
         significance=args.significance,
         new_label_prior=args.new_label_prior,
         keep_new_places=not args.forget_new_places,
+        learn_revisits=args.learn_revisits,
         calibration_replicates=args.calibration_replicates,
         prior_strength=args.prior_strength,
         shared_views=args.shared_views,

@@ -52,6 +52,7 @@ def run(args: argparse.Namespace) -> int:
                  particles=particles, expected_length=args.hazard,
                  significance=args.significance, replicates=args.replicates, seed=args.seed,
                  keep_new_places=not args.forget_new_places,
+                 learn_revisits=args.learn_revisits,
                  prior_strength=args.prior_strength, shared_views=args.shared_views,
                  heldout_null=args.heldout_null, model_choice=args.model_choice,
                  likelihood_power=likelihood_power(args), resume=args.resume,

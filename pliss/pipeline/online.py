@@ -116,7 +116,8 @@ def _records(path: Path) -> list[dict]:
 
 
 SETTINGS_BEFORE_RECORDED = {"shared_views": False, "heldout_null": False,
-                            "model_choice": False, "likelihood_power": 1.0}
+                            "model_choice": False, "likelihood_power": 1.0,
+                            "learn_revisits": False}
 """Settings a RUN's ``run.json`` may lack (recorded later), with the value such runs used."""
 
 
@@ -160,6 +161,7 @@ def make_labeler(bundle: ModelBundle | None, histograms_for_prior, windows=None,
                  unsupervised: bool,
                  particles: int | None, expected_length: float, significance: float,
                  replicates: int, keep_new_places: bool = True,
+                 learn_revisits: bool | None = None,
                  prior_strength: float = DEFAULT_PRIOR_STRENGTH, shared_views: bool = False,
                  heldout_null: bool = False, model_choice: bool = False,
                  likelihood_power: float = 1.0, rng=None) -> PlaceLabeler:
@@ -175,6 +177,7 @@ def make_labeler(bundle: ModelBundle | None, histograms_for_prior, windows=None,
                         expected_length=expected_length,
                         n_particles=particles, significance=significance,
                         calibration_replicates=replicates, keep_new_places=keep_new_places,
+                        learn_revisits=learn_revisits,
                         prior_strength=prior_strength, shared_views=shared_views,
                         heldout_null=heldout_null, model_choice=model_choice,
                         likelihood_power=likelihood_power, rng=rng)
@@ -194,6 +197,7 @@ def run_sequence(
     significance: float = 0.01,
     replicates: int = DEFAULT_CALIBRATION_REPLICATES,
     keep_new_places: bool = True,
+    learn_revisits: bool | None = None,
     prior_strength: float = DEFAULT_PRIOR_STRENGTH,
     shared_views: bool = False,
     heldout_null: bool = False,
@@ -228,6 +232,9 @@ def run_sequence(
     keep_new_places : bool
         Keep discovered places for revisits (unsupervised runs need it); False forgets each
         when its segment ends (categorization: an unknown place is ``transition`` anyway).
+    learn_revisits : bool, optional
+        Discovered places learn from later segments labeled as them; by default when the run
+        is unsupervised (:class:`pliss.places.PlaceLabeler`).
     prior_strength : float
         Frames' worth of ``alpha0`` regularising each segment's online DCM parameter
         (:class:`pliss.places.PlaceLabeler`).
@@ -262,11 +269,14 @@ def run_sequence(
                               source=str(sequence))
     extractor = (bundle.extractor() if bundle is not None
                  else FeatureExtractor(kind, levels=levels))
+    unsupervised = bool(unsupervised or bundle is None)
+    learn_revisits = unsupervised if learn_revisits is None else bool(learn_revisits)
     settings = {
-        "model": model_path, "unsupervised": bool(unsupervised or bundle is None),
+        "model": model_path, "unsupervised": unsupervised,
         "kind": extractor.kind, "levels": extractor.levels, "particles": particles,
         "expected_length": float(expected_length), "significance": float(significance),
         "replicates": int(replicates), "keep_new_places": bool(keep_new_places),
+        "learn_revisits": learn_revisits,
         "prior_strength": float(prior_strength), "shared_views": bool(shared_views),
         "heldout_null": bool(heldout_null), "model_choice": bool(model_choice),
         "likelihood_power": float(likelihood_power), "seed": int(seed),
@@ -298,10 +308,10 @@ def run_sequence(
     labeler = make_labeler(bundle, prior_histograms, view_windows, unsupervised=unsupervised,
                            particles=particles, expected_length=expected_length,
                            significance=significance, replicates=replicates,
-                           keep_new_places=keep_new_places, prior_strength=prior_strength,
-                           shared_views=shared_views, heldout_null=heldout_null,
-                           model_choice=model_choice, likelihood_power=likelihood_power,
-                           rng=rng)
+                           keep_new_places=keep_new_places, learn_revisits=learn_revisits,
+                           prior_strength=prior_strength, shared_views=shared_views,
+                           heldout_null=heldout_null, model_choice=model_choice,
+                           likelihood_power=likelihood_power, rng=rng)
     labeler.filter.record_threshold = POSTERIOR_THRESHOLD
     times = source.sequence.times if source.sequence.has("poses.csv") else None
     writer = RunWriter(out, label_names=list(labeler.label_names), sequence=str(sequence),

@@ -28,7 +28,6 @@ their least likely label.
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -36,7 +35,7 @@ from pliss._validation import as_generator, check_positive, check_probability
 from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCPD
 from pliss.changepoint.polya import PolyaStatistics
 from pliss.errors import PlissInputError
-from pliss.places.learning import SegmentTrail, fit_place
+from pliss.places.learning import PlaceNull, SegmentTrail, fit_place
 from pliss.places.models import (
     DEFAULT_MAX_TOTAL,
     DEFAULT_PRIOR_STRENGTH,
@@ -65,20 +64,6 @@ at 1,024 words, and 200 to 500 draws label the rendered homes equally well
 (``benchmarks/RESULTS.md``)."""
 
 
-@dataclass
-class _PlaceNull:
-    """A label's novelty thresholds (None until calibrated) and the training its re-fitted
-    bootstrap models repeat: frames and visits (None: unknown), and the prior strength of a
-    discovered place's regularised fit towards ``alpha0`` (None: maximum likelihood); a
-    discovered place's ``statistics`` are the frames it has learnt from (None: trained)."""
-
-    calibration: Calibration | None = None
-    training_frames: int | None = None
-    training_visits: int | None = None
-    prior_strength: float | None = None
-    statistics: PolyaStatistics | None = None
-
-
 class PlaceLabeler:
     """Online place labeling of a histogram stream.
 
@@ -103,10 +88,12 @@ class PlaceLabeler:
     keep_new_places : bool
         Keep discovered places for later revisits (default) or forget them when their segment
         ends.
-    learn_revisits : bool
+    learn_revisits : bool, optional
         A kept discovered place learns from every later segment labeled as it (of at least
-        ``min_segment`` frames): its model is fitted again to all its frames and calibrated
-        again when next tested. Trained places keep their models.
+        ``min_segment`` frames): its model is fitted again to all its frames, and calibrated
+        again when they have grown by half since its last calibration. Trained places keep
+        their models. By default on for unsupervised runs, where it is measured
+        (``benchmarks/RESULTS.md``), and off with trained places.
     frame_total : int, optional
         Counts per histogram used by calibration; defaults to the models' or the first frame's.
     calibration_replicates : int
@@ -166,7 +153,7 @@ class PlaceLabeler:
         new_label_prior: float = 0.75,
         min_segment: int = DEFAULT_MIN_SEGMENT,
         keep_new_places: bool = True,
-        learn_revisits: bool = False,
+        learn_revisits: bool | None = None,
         frame_total: int | None = None,
         calibration_replicates: int = DEFAULT_CALIBRATION_REPLICATES,
         prior_strength: float = DEFAULT_PRIOR_STRENGTH,
@@ -189,7 +176,7 @@ class PlaceLabeler:
         self.new_label_prior = check_probability(new_label_prior, "new_label_prior")
         self.min_segment = int(check_positive(min_segment, "min_segment", integer=True))
         self.keep_new_places = keep_new_places
-        self.learn_revisits = learn_revisits
+        self.learn_revisits = places is None if learn_revisits is None else bool(learn_revisits)
         self.new_place_prior_strength = float(
             check_positive(new_place_prior_strength, "new_place_prior_strength")
         )
@@ -220,7 +207,7 @@ class PlaceLabeler:
         self.view_ratio, self.level_quantiles = null_settings(places, shared_views, heldout_null,
                                                              view_ratio)
         self._unsupervised = places is None  # the places it finds are all the run's places
-        self._nulls: list[_PlaceNull] = []
+        self._nulls: list[PlaceNull] = []
         self._default: Calibration | None = None  # the prior's, for discovering places
         if places is not None:
             frames = places.train_counts
@@ -229,7 +216,7 @@ class PlaceLabeler:
                 places, self.segments, self.significance, self.view_ratio,
                 self.level_quantiles is not None, self.frame_total)
             self._nulls = [
-                _PlaceNull(calibration,
+                PlaceNull(calibration,
                            None if frames is None else int(frames[label]),
                            None if visits is None else int(visits[label]))
                 for label, calibration in enumerate(stored)
@@ -305,16 +292,17 @@ class PlaceLabeler:
         null = self._nulls[label]
         if null.calibration is None:
             null.calibration = self._calibrate(self.model.label_alphas[label], null)
+            null.calibrated_frames = null.training_frames
         return null.calibration
 
     def _default_calibration(self) -> Calibration:
         if self.frame_total is None:
             return self._calibration(-1)
         if self._default is None:
-            self._default = self._calibrate(self.segments.alpha0, _PlaceNull())
+            self._default = self._calibrate(self.segments.alpha0, PlaceNull())
         return self._default
 
-    def _calibrate(self, alpha: np.ndarray, null: _PlaceNull) -> Calibration:
+    def _calibrate(self, alpha: np.ndarray, null: PlaceNull) -> Calibration:
         """Bootstrap thresholds of place ``alpha`` under this labeler's null, its re-fitted
         models trained as ``null`` says (none for the prior)."""
         return calibrate(
@@ -369,7 +357,7 @@ class PlaceLabeler:
         self._n_new += 1
         self.label_names.append(f"new-{self._n_new}")
         self.model.add_label(states["alpha"][index].copy())
-        self._nulls.append(_PlaceNull())
+        self._nulls.append(PlaceNull())
         old = states["labels"]
         n_old = old.shape[1]
         starts = t - self.filter.run_lengths
@@ -408,8 +396,8 @@ class PlaceLabeler:
             return
         # The segment is over: its place model becomes the fit to the whole segment (the
         # online estimate lags), and is calibrated on that model when next needed.
-        self._learn(label, self.segments.statistics(row, 0), _PlaceNull(training_visits=0))
-        self._learnt_until = start - 1
+        self._learn(label, self.segments.statistics(row, 0), PlaceNull(training_visits=0))
+        self._learnt_until = max(self._learnt_until, start - 1)
 
     def _follow_segment(self, index: int, start: int) -> None:
         """Follow the MAP segment; when it ends, the discovered place it was labeled as learns
@@ -430,18 +418,15 @@ class PlaceLabeler:
         if self._discovering is not None and self._discovering[1] == trail.start:
             return  # the discovery's own segment
         row, name = trail.at_end(end)
-        if name not in self.label_names:
+        null = self._nulls[self.label_names.index(name)] if name in self.label_names else None
+        if null is None or null.statistics is None:  # forgotten, or a trained place
             return
         label = self.label_names.index(name)
-        null = self._nulls[label]
-        if null.statistics is None:  # a trained place
-            return
         self._learn(label, null.statistics.merged(self.segments.statistics(row, 0)), null)
         self._learnt_until = end
 
-    def _learn(self, label: int, stats: PolyaStatistics, null: _PlaceNull) -> None:
-        """Fit discovered place ``label`` to ``stats``, one visit more than ``null``'s; it is
-        calibrated again when next tested."""
+    def _learn(self, label: int, stats: PolyaStatistics, null: PlaceNull) -> None:
+        """Fit discovered place ``label`` to ``stats``, one visit more than ``null``'s."""
         alpha, strength = fit_place(self.segments, stats, self.model.label_alphas[label],
                                     self.new_place_prior_strength)
         self.model.set_label_alpha(label, alpha)
@@ -450,10 +435,7 @@ class PlaceLabeler:
         # thresholds rise above every real segment's statistic. A supervised run keeps that
         # laxer null: its places found are extras, and the trained labels lose less by them
         # (benchmarks/RESULTS.md).
-        self._nulls[label] = _PlaceNull(training_frames=stats.n_docs,
-                                        training_visits=null.training_visits + 1,
-                                        prior_strength=strength if self._unsupervised else None,
-                                        statistics=stats)
+        self._nulls[label] = null.learnt(stats, strength if self._unsupervised else None)
 
     def _forget(self, label: int) -> None:
         states = self.filter.states

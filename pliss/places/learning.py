@@ -13,15 +13,59 @@ read from a :class:`SegmentTrail`: the MAP segment's statistics at each of its l
 from __future__ import annotations
 
 from collections import deque
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from pliss.changepoint import DCMModel
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.places.models import ALPHA_FLOOR
+from pliss.places.novelty import Calibration
 
 TRAIL_LENGTH = 32
 """Frames of statistics a trail keeps: the filter confirms a change within a few frames."""
+
+RECALIBRATION_GROWTH = 1.5
+"""A discovered place learning from its revisits is calibrated again once its frames have
+grown by this factor since its last calibration: the thresholds follow the frames' number
+slowly, and every calibration stalls the run (``benchmarks/RESULTS.md``)."""
+
+
+@dataclass
+class PlaceNull:
+    """A label's novelty thresholds and the training its null's re-fitted models repeat.
+
+    Attributes
+    ----------
+    calibration : Calibration or None
+        None until calibrated.
+    training_frames, training_visits : int or None
+        Frames and visits the place was fitted to (None: unknown).
+    prior_strength : float or None
+        The Gamma prior's rate of a discovered place's regularised fit towards ``alpha0``,
+        which the re-fits repeat (None: maximum likelihood).
+    statistics : PolyaStatistics or None
+        The frames a discovered place has learnt from (None: a trained place).
+    calibrated_frames : int or None
+        ``training_frames`` when ``calibration`` was made.
+    """
+
+    calibration: Calibration | None = None
+    training_frames: int | None = None
+    training_visits: int | None = None
+    prior_strength: float | None = None
+    statistics: PolyaStatistics | None = None
+    calibrated_frames: int | None = None
+
+    def learnt(self, stats: PolyaStatistics, prior_strength: float | None) -> PlaceNull:
+        """The null of the place fitted to ``stats``, one visit more: its calibration is
+        kept until the frames grow by ``RECALIBRATION_GROWTH``."""
+        keep = (self.calibration is not None
+                and stats.n_docs < RECALIBRATION_GROWTH * self.calibrated_frames)
+        return replace(self, calibration=self.calibration if keep else None,
+                       training_frames=stats.n_docs, training_visits=self.training_visits + 1,
+                       prior_strength=prior_strength, statistics=stats,
+                       calibrated_frames=self.calibrated_frames if keep else None)
 
 
 class SegmentTrail:

@@ -198,8 +198,9 @@ def test_a_discovered_place_is_calibrated_as_it_was_fitted(world, monkeypatch):
     found = [k for k in calls if k["training_frames"] is not None]
     prior = [k for k in calls if k["training_frames"] is None]
     assert found and prior
-    assert all(k["training_visits"] == 1 and k["refit_prior"][1] > 0
+    assert all(k["training_visits"] >= 1 and k["refit_prior"][1] > 0
                and k["view_concentration"] is not None for k in found)
+    assert any(k["training_visits"] == 1 for k in found)  # first calibrated on its segment
     assert all(k["refit_prior"] is None and k["view_concentration"] is not None for k in prior)
     # Supervised, the places found keep the laxer null of maximum-likelihood re-fits.
     calls.clear()
