@@ -68,12 +68,17 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
     meta = json.loads((full / "run.json").read_text())
     meta["complete"] = False
     # as recorded before they existed
-    for setting in ("shared_views", "heldout_null", "model_choice", "likelihood_power"):
+    for setting in ("shared_views", "heldout_null", "model_choice", "likelihood_power",
+                    "learn_revisits"):
         del meta["settings"][setting]
     (cut / "run.json").write_text(json.dumps(meta))
     (cut / "frames.jsonl").write_text("\n".join(lines[:30]) + "\n" + lines[30][:17])  # torn
     with pytest.raises(PlissInputError, match="--resume"):
         run_sequence(homes["short"], cut, **options)
+    # Runs recorded before it did not learn their places' revisits.
+    with pytest.raises(PlissInputError, match=r"other settings \(\['learn_revisits'\]\)"):
+        run_sequence(homes["short"], cut, **options, resume=True)
+    options["learn_revisits"] = False
     with pytest.raises(PlissInputError, match="other settings"):
         run_sequence(homes["short"], cut, **{**options, "seed": 4}, resume=True)
     with pytest.raises(PlissInputError, match=r"other settings \(\['shared_views'\]\)"):
@@ -100,7 +105,7 @@ def test_e2e_heldout_null_is_trained_and_asked_for(homes, model, tmp_path, capsy
                  "--replicates", "20", "--out", str(run_dir)]) == 0
     settings = json.loads((run_dir / "run.json").read_text())["settings"]
     assert settings["heldout_null"] is True and settings["model_choice"] is True
-    assert settings["likelihood_power"] == 0.05
+    assert settings["likelihood_power"] == 0.05 and settings["learn_revisits"] is False
     capsys.readouterr()
     assert main(["run", str(homes["short"]), "--model", str(trained), "--model-choice",
                  "--likelihood-power", "2", "--out", str(tmp_path / "too-high")]) == 2

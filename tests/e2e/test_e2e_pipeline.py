@@ -118,6 +118,8 @@ def test_e2e_unsupervised_hungarian(homes, tmp_path):
                  "--replicates", "50", "--forget-new-places", "--out", str(run_dir)]) == 0
     report = evaluate(homes["short"], run_dir)
     assert report["mode"] == "unsupervised"
+    # Unsupervised, the places found learn their revisits unless told not to.
+    assert json.loads((run_dir / "run.json").read_text())["settings"]["learn_revisits"] is True
     matched = list(report["mapping"].values())
     assert len(matched) == len(set(matched))  # one-to-one
     assert 0.0 < report["labeling_accuracy"] <= 1.0
