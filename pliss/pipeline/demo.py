@@ -74,11 +74,9 @@ def demo(out: str | os.PathLike, *, frames: int | None = None, width: int = 160,
     sections = [("What was run", _commands(out, train, test, particles, seed))]
     runs = [("supervised", {"bundle": bundle, "model_path": str(out / "model"),
                             "replicates": 100, "keep_new_places": False}),
-            # Discovered places are forgotten at their segment's end here too: keeping them
-            # (revisits recognised) currently fails in the novelty calibration of a
-            # discovered place on these homes (NaN in a bootstrap refit).
-            ("unsupervised", {"unsupervised": True, "replicates": 50,
-                              "keep_new_places": False})]
+            # Unsupervised, the places found are kept and learn their revisits (the
+            # defaults): a revisit of a room gets its label.
+            ("unsupervised", {"unsupervised": True, "replicates": 50})]
     for name, options in runs:
         run_dir = out / f"run-{name}"
         run_sequence(test, run_dir, particles=particles, seed=seed, overwrite=True,
@@ -151,8 +149,7 @@ def _commands(out: Path, train, test, particles: int, seed: int) -> str:
         "--replicates 100 --forget-new-places "
         f"--out {out / 'run-supervised'}",
         f"pliss run {test} --unsupervised --particles {particles} --replicates 50 "
-        "--forget-new-places --out "
-        f"{out / 'run-unsupervised'}",
+        f"--out {out / 'run-unsupervised'}",
         f"pliss map {test} RUN --out MAPDIR   # supervised: --drop-label new-K for each K",
         f"pliss eval {test} RUN MAPDIR --json",
         "```",

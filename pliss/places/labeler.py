@@ -217,8 +217,8 @@ class PlaceLabeler:
                 self.level_quantiles is not None, self.frame_total)
             self._nulls = [
                 PlaceNull(calibration,
-                           None if frames is None else int(frames[label]),
-                           None if visits is None else int(visits[label]))
+                          None if frames is None else int(frames[label]),
+                          None if visits is None else int(visits[label]))
                 for label, calibration in enumerate(stored)
             ]
         self._test_lengths = set(DEFAULT_LENGTHS)
