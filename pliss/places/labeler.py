@@ -92,8 +92,7 @@ class PlaceLabeler:
         A kept discovered place learns from every later segment labeled as it (of at least
         ``min_segment`` frames): its model is fitted again to all its frames, and calibrated
         again when they have grown by half since its last calibration. Trained places keep
-        their models. By default on for unsupervised runs, where it is measured
-        (``benchmarks/RESULTS.md``), and off with trained places.
+        their models. By default on unsupervised (measured, ``benchmarks/RESULTS.md``).
     frame_total : int, optional
         Counts per histogram used by calibration; defaults to the models' or the first frame's.
     calibration_replicates : int
@@ -118,8 +117,8 @@ class PlaceLabeler:
     view_ratio : float, optional
         Unsupervised runs: how much more alike the stream's consecutive frames are than its
         frames at large (:func:`pliss.places.models.stream_view_ratio`); the prior's and the
-        discovered places' nulls then have segments sharing a view. Trained places carry
-        their own (``shared_views``): refused with them.
+        discovered places' nulls then have segments sharing a view, and re-fit the places
+        as they were fitted. Trained places carry their own (``shared_views``): refused.
     heldout_null : bool
         Use the novelty test at the level measured on held-out training visits
         (:mod:`pliss.places.heldout`): the trained models' ``heldout_quantiles`` set every
@@ -430,12 +429,14 @@ class PlaceLabeler:
         alpha, strength = fit_place(self.segments, stats, self.model.label_alphas[label],
                                     self.new_place_prior_strength)
         self.model.set_label_alpha(label, alpha)
-        # Unsupervised, its null's models are re-fitted as it was, regularised alike: by
-        # maximum likelihood the words a dozen frames lack sink to the floor and the
-        # thresholds rise above every real segment's statistic. A supervised run keeps that
-        # laxer null: its places found are extras, and the trained labels lose less by them
+        # Unsupervised with the stream's view ratio, its null's models are re-fitted as it
+        # was, regularised alike: by maximum likelihood the words a dozen frames lack sink to
+        # the floor and the thresholds rise above every real segment's statistic. Without a
+        # view ratio, or supervised, the null keeps that laxer test: regularised re-fits of
+        # independent frames do worse, and a supervised run's places found are extras
         # (benchmarks/RESULTS.md).
-        self._nulls[label] = null.learnt(stats, strength if self._unsupervised else None)
+        regularised = self._unsupervised and self.view_ratio is not None
+        self._nulls[label] = null.learnt(stats, strength if regularised else None)
 
     def _forget(self, label: int) -> None:
         states = self.filter.states

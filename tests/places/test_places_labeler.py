@@ -211,6 +211,14 @@ def test_a_discovered_place_is_calibrated_as_it_was_fitted(world, monkeypatch):
     found = [k for k in calls if k["training_visits"] == 1]
     assert found and all(k["refit_prior"] is None and k["view_concentration"] is None
                          for k in found)
+    # Unsupervised without a view ratio, the re-fits stay maximum-likelihood too.
+    calls.clear()
+    independent = PlaceLabeler(alpha0=alpha0, n_particles=30, calibration_replicates=30, rng=0)
+    for h in stream.histograms[:600]:
+        independent.update(h)
+    found = [k for k in calls if k["training_frames"] is not None]
+    assert found and all(k["refit_prior"] is None and k["view_concentration"] is None
+                         for k in found)
     with pytest.raises(PlissInputError, match="view_ratio: trained places carry their own"):
         PlaceLabeler(places=places, view_ratio=2.0, rng=0)
     with pytest.raises(PlissInputError, match="view_ratio"):
