@@ -8,10 +8,10 @@ likelihood_power=0.05``); rendering excluded (the frames are rendered first). Th
 models hold their novelty thresholds, as ``pliss train`` stores them: calibrating the
 trained places and the prior is training's work, timed on its own line (100 draws each, as
 ``pliss demo`` trains). Then unsupervised, as ``pliss run --unsupervised`` does: the prior
-fitted to 500 frames of the stream before the loop, every place found kept and calibrated
-when its segment ends, inside the loop, with ``pliss run``'s 200 draws and with 500
-(``--replicates 500``; 100 and 50 with ``--quick``); the time those calibrations take is
-printed apart. The reference, measured in the same run, is the raw
+fitted to 500 frames of the stream before the loop, every place found kept, learning its
+revisits and calibrated inside the loop, with ``pliss run``'s 200 draws and with 500
+(``--replicates 500``; 100 and 50 with ``--quick``), and at 200 without learning
+(``--no-learn-revisits``); the time those calibrations take is printed apart. The reference, measured in the same run, is the raw
 primitive alone: reading and CENTRIST features. One core (``OMP_NUM_THREADS=1`` etc. are set
 before NumPy is imported).
 
@@ -79,13 +79,15 @@ def main() -> None:
             times[name] = run(PlaceLabeler(places=places, n_particles=100,
                                            keep_new_places=False, rng=0, **options))
         found = {}
-        for draws in (100, 50) if args.quick else (200, 500):
+        few, many = (100, 50) if args.quick else (200, 500)
+        for draws, learn in ((few, True), (many, True), (few, False)):
             rng = np.random.default_rng(0)
             sample = rng.choice(len(histograms), min(500, len(histograms)), replace=False)
             unsupervised = PlaceLabeler(alpha0=learn_prior(histograms[np.sort(sample)]),
                                         view_ratio=stream_view_ratio(histograms),
-                                        n_particles=100, calibration_replicates=draws, rng=rng)
-            name = f", unsupervised, {draws} draws"
+                                        n_particles=100, calibration_replicates=draws,
+                                        learn_revisits=learn, rng=rng)
+            name = f", unsupervised, {draws} draws" + ("" if learn else ", revisits not learnt")
             with _timed_calibrations() as calibrations:
                 times[name] = run(unsupervised)
             found[name] = (calibrations, unsupervised.model.n_labels)

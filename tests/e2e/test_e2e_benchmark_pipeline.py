@@ -15,10 +15,12 @@ def test_e2e_benchmark_pipeline_quick():
                           text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     rows = [line for line in done.stdout.splitlines() if line.startswith("| PLISS online")]
-    assert len(rows) == 4  # the default, model choice, unsupervised at two numbers of draws
+    # the default, model choice, unsupervised at two numbers of draws, and without learning
+    assert len(rows) == 5
     for row in rows:
         fps, reference, ratio = (float(cell) for cell in row.strip("|").split("|")[1:4])
         assert fps > 0 and reference > 0 and ratio > 0  # figures, not timings to judge
     assert "training's calibration of the" in done.stdout
-    assert done.stdout.count(" calibrations in the loop") == 2
+    assert done.stdout.count(" calibrations in the loop") == 3
     assert "unsupervised, 100 draws: " in done.stdout and "unsupervised, 50 draws: " in done.stdout
+    assert "unsupervised, 100 draws, revisits not learnt: " in done.stdout
