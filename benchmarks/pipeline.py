@@ -11,8 +11,9 @@ trained places and the prior is training's work, timed on its own line (100 draw
 fitted to 500 frames of the stream before the loop, every place found kept, learning its
 revisits and calibrated inside the loop, with ``pliss run``'s 200 draws and with 500
 (``--replicates 500``; 100 and 50 with ``--quick``), and at 200 without learning
-(``--no-learn-revisits``); the time those calibrations take is printed apart. The reference, measured in the same run, is the raw
-primitive alone: reading and CENTRIST features. One core (``OMP_NUM_THREADS=1`` etc. are set
+(``--no-learn-revisits``); the time those calibrations take is printed apart. The
+reference, measured in the same run, is the raw primitive alone: reading and CENTRIST
+features. One core (``OMP_NUM_THREADS=1`` etc. are set
 before NumPy is imported).
 
 Usage: ``python benchmarks/pipeline.py [--quick]``.

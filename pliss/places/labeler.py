@@ -417,10 +417,10 @@ class PlaceLabeler:
         if self._discovering is not None and self._discovering[1] == trail.start:
             return  # the discovery's own segment
         row, name = trail.at_end(end)
-        null = self._nulls[self.label_names.index(name)] if name in self.label_names else None
-        if null is None or null.statistics is None:  # forgotten, or a trained place
+        label = self.label_names.index(name) if name in self.label_names else None
+        if label is None or self._nulls[label].statistics is None:  # forgotten, or trained
             return
-        label = self.label_names.index(name)
+        null = self._nulls[label]
         self._learn(label, null.statistics.merged(self.segments.statistics(row, 0)), null)
         self._learnt_until = end
 

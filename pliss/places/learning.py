@@ -4,7 +4,9 @@ A place found in a run is first the regularised DCM fit to its own segment. PLIS
 and update place models online, which is helpful in cases where measurements from the same
 category show variation" (Sec. I of the paper): each later segment labeled as the place adds
 its statistics to the place's and the model is fitted again to all of them, so a room first
-seen from one wall comes to know its other walls when the robot returns.
+seen from one wall comes to know its other walls when the robot returns. The place's novelty
+thresholds are bootstrapped again for the frames and visits it has learnt from (its
+:class:`PlaceNull`), once the frames have grown by ``RECALIBRATION_GROWTH``.
 
 The filter notices a segment's end a few frames late, so the segment a place learns from is
 read from a :class:`SegmentTrail`: the MAP segment's statistics at each of its last frames.
@@ -70,7 +72,7 @@ class PlaceNull:
 
 class SegmentTrail:
     """The MAP segment's statistics over its last frames, each with the label the run output
-    one frame before.
+    one frame before (whatever the caller records: an index or a name).
 
     Attributes
     ----------
