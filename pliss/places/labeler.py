@@ -245,9 +245,12 @@ class PlaceLabeler:
         t = step.t
         best = self.filter.map_index
         start = t - int(self.filter.run_lengths[best])
+        # The MAP segment's statistics at this frame, once for the trails that follow it.
+        row = (self.segments.take(self.filter.states, [best])
+               if self.learn_revisits or self._discovering is not None else None)
         if self.learn_revisits:
-            self._follow_segment(best, start)
-        self._follow_discovery(best, start)
+            self._follow_segment(row, start)
+        self._follow_discovery(best, start, row)
         created = False
         length = t - start + 1
         if self.model.n_labels == 0:
@@ -376,18 +379,17 @@ class PlaceLabeler:
         self._discovery.restart(start, t, self.segments.take(states, [index]),
                                 len(self.label_names) - 1)
 
-    def _follow_discovery(self, index: int, start: int) -> None:
+    def _follow_discovery(self, index: int, start: int, row: dict | None) -> None:
         """Keep learning a discovered place while its segment lasts; fit it to the segment after."""
         if self._discovering is None:
             return
         label, discovery_start = self._discovering
         if start == discovery_start:
             self.model.set_label_alpha(label, self.filter.states["alpha"][index])
-            self._discovery.append(self.filter.t, self.segments.take(self.filter.states, [index]),
-                                   self._previous_label)
+            self._discovery.append(self.filter.t, row, self._previous_label)
             return
         self._discovering = None
-        row, final_label = self._discovery.at_end(start - 1)
+        end_row, final_label = self._discovery.at_end(start - 1)
         # A place whose own segment ended up labeled as another (known) place was a false
         # alarm of the test: forget it, or it would take that place over on later visits.
         if not self.keep_new_places or final_label != label:
@@ -395,14 +397,12 @@ class PlaceLabeler:
             return
         # The segment is over: its place model becomes the fit to the whole segment (the
         # online estimate lags), and is calibrated on that model when next needed.
-        self._learn(label, self.segments.statistics(row, 0), PlaceNull(training_visits=0))
+        self._learn(label, self.segments.statistics(end_row, 0), PlaceNull(training_visits=0))
         self._learnt_until = max(self._learnt_until, start - 1)
 
-    def _follow_segment(self, index: int, start: int) -> None:
-        """Follow the MAP segment; when it ends, the discovered place it was labeled as learns
-        from it."""
+    def _follow_segment(self, row: dict, start: int) -> None:
+        """Follow the MAP segment; at its end the found place it was labeled as learns from it."""
         trail = self._segment
-        row = self.segments.take(self.filter.states, [index])
         previous = self.label_names[self._previous_label] if self._previous_label >= 0 else None
         if start == trail.start:
             trail.append(self.filter.t, row, previous)
