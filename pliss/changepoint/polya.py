@@ -133,14 +133,20 @@ class PolyaStatistics:
         histograms = histograms.astype(np.int64)
         stats = cls(dim=histograms.shape[1], cap=cap)
         stats.n_docs = histograms.shape[0]
-        for j in range(cap):
-            stats.exceed[:, j] = (histograms > j).sum(axis=0)
+        # exceed[w, j] = #{d : n_dw > j}: the reversed cumulative sum of each word's count
+        # histogram below the cap.
+        below = np.minimum(histograms, cap)
+        flat = (np.arange(stats.dim) * (cap + 1) + below).ravel()
+        counts = np.bincount(flat, minlength=stats.dim * (cap + 1)).reshape(stats.dim, cap + 1)
+        stats.exceed[:] = np.cumsum(counts[:, ::-1], axis=1)[:, ::-1][:, 1:]
         rows, words = np.nonzero(histograms >= cap)
         if rows.size:
-            keys, mult = np.unique(
-                np.column_stack([words, histograms[rows, words]]), axis=0, return_counts=True
-            )
-            stats.tail = {(int(w), int(k)): int(m) for (w, k), m in zip(keys, mult, strict=True)}
+            # One integer key per (word, count), ordered as (word, count) pairs are.
+            values = histograms[rows, words]
+            width = int(values.max()) + 1
+            keys, mult = np.unique(words * width + values, return_counts=True)
+            stats.tail = {(int(k // width), int(k % width)): int(m)
+                          for k, m in zip(keys, mult, strict=True)}
         totals, mult = np.unique(histograms.sum(axis=1), return_counts=True)
         stats.totals = {int(n): int(m) for n, m in zip(totals, mult, strict=True)}
         stats.log_coefficient = float(log_multinomial_coefficient(histograms).sum())
@@ -186,6 +192,12 @@ class PolyaStatistics:
             np.array(list(self.totals.values()), dtype=float),
         )
 
+    def arrays(self) -> _StatisticArrays:
+        """The statistics as arrays, for the many sums of one fit (a snapshot: later
+        :meth:`add` calls do not reach it)."""
+        return _StatisticArrays(self.dim, self.cap, self.exceed, *self._tail_arrays(),
+                                *self._total_arrays(), self.log_coefficient)
+
     def sums(self, alpha: np.ndarray, *, order: int) -> tuple[np.ndarray, float]:
         """Per-word and total sums over histograms of a polygamma difference.
 
@@ -198,26 +210,49 @@ class PolyaStatistics:
         per_word : (W,) float
         total : float
         """
-        j = np.arange(self.cap)
-        shifted = alpha[:, None] + j[None, :]
+        return self.arrays().sums(alpha, order=order)
+
+    def log_likelihood(self, alpha: np.ndarray) -> float:
+        """``sum_d log P(y_d | alpha)`` over the absorbed histograms."""
+        return self.arrays().log_likelihood(alpha)
+
+
+@dataclass(frozen=True)
+class _StatisticArrays:
+    """:class:`PolyaStatistics` with its tail and totals as arrays (``words``, ``values``,
+    ``mult``; ``totals``, ``total_mult``): a fit sums over them dozens of times."""
+
+    dim: int
+    cap: int
+    exceed: np.ndarray
+    words: np.ndarray
+    values: np.ndarray
+    mult: np.ndarray
+    totals: np.ndarray
+    total_mult: np.ndarray
+    log_coefficient: float
+
+    def sums(self, alpha: np.ndarray, *, order: int) -> tuple[np.ndarray, float]:
+        """:meth:`PolyaStatistics.sums`."""
+        shifted = alpha[:, None] + np.arange(self.cap)[None, :]
         if order == -1:
             per_word = (self.exceed * np.log(shifted)).sum(axis=1)
         elif order == 0:
             per_word = (self.exceed / shifted).sum(axis=1)
         else:
             per_word = -(self.exceed / shifted**2).sum(axis=1)
-        words, values, mult = self._tail_arrays()
-        if words.size:
-            a = alpha[words]
-            f = _polygamma_difference(values + a, self.cap + a, order)
-            per_word = per_word + np.bincount(words, weights=mult * f, minlength=self.dim)
-        totals, tmult = self._total_arrays()
+        if self.words.size:
+            a = alpha[self.words]
+            f = _polygamma_difference(self.values + a, self.cap + a, order)
+            per_word = per_word + np.bincount(self.words, weights=self.mult * f,
+                                              minlength=self.dim)
         a_sum = alpha.sum()
-        total = float((tmult * _polygamma_difference(totals + a_sum, a_sum, order)).sum())
+        total = float((self.total_mult
+                       * _polygamma_difference(self.totals + a_sum, a_sum, order)).sum())
         return per_word, total
 
     def log_likelihood(self, alpha: np.ndarray) -> float:
-        """``sum_d log P(y_d | alpha)`` over the absorbed histograms."""
+        """:meth:`PolyaStatistics.log_likelihood`."""
         per_word, total = self.sums(alpha, order=-1)
         return float(self.log_coefficient + per_word.sum() - total)
 
@@ -370,34 +405,42 @@ def fit_alpha(
     if stats.n_docs == 0 and prior_strength == 0:
         raise PlissInputError("stats: cannot fit a DCM to zero histograms without a prior")
     alpha = initial_alpha(stats) if alpha_init is None else check_alpha(alpha_init, "alpha_init")
+    arrays = stats.arrays()
     shape_minus_one = prior_strength * prior_alpha if prior_strength > 0 else 0.0
     converged = False
     n_iter = 0
+    objective = None  # at alpha, when a Newton step has computed it
     for n_iter in range(1, max_iter + 1):  # noqa: B007 (n_iter is reported)
         if method == "fixed-point":
-            new = np.maximum(fixed_point_step(stats, alpha, shape_minus_one, prior_strength), floor)
+            new = np.maximum(fixed_point_step(arrays, alpha, shape_minus_one, prior_strength),
+                             floor)
         else:
-            new = _newton_step(stats, alpha, shape_minus_one, prior_strength, floor)
+            new, objective = _newton_step(arrays, alpha, shape_minus_one, prior_strength, floor,
+                                          objective, tol)
         precision = new.sum()
         if precision > MAX_PRECISION:
-            new = new * (MAX_PRECISION / precision)
+            new, objective = new * (MAX_PRECISION / precision), None
         change = np.max(np.abs(new - alpha) / alpha)
         alpha = new
         if change < tol:
             converged = True
             break
-    return PolyaFit(alpha, stats.log_likelihood(alpha), n_iter, converged)
+    return PolyaFit(alpha, arrays.log_likelihood(alpha), n_iter, converged)
 
 
 def fixed_point_step(stats, alpha, shape_minus_one=0.0, rate=0.0) -> np.ndarray:
-    """One step of Minka's fixed point, with the Gamma-prior terms when given."""
+    """One step of Minka's fixed point, with the Gamma-prior terms when given; ``stats`` is a
+    :class:`PolyaStatistics` or its :meth:`~PolyaStatistics.arrays`."""
     numerator, denominator = stats.sums(alpha, order=0)
     return (alpha * numerator + shape_minus_one) / (denominator + rate)
 
 
-def _newton_step(stats, alpha, shape_minus_one, rate, floor) -> np.ndarray:
-    digamma_w, digamma_total = stats.sums(alpha, order=0)
-    trigamma_w, trigamma_total = stats.sums(alpha, order=1)
+def _newton_step(arrays, alpha, shape_minus_one, rate, floor, before, tol):
+    """One Newton step from ``alpha``, and the objective at the new point (None when the step
+    fell back to the fixed point or was below ``tol``); ``before`` is the objective at
+    ``alpha`` when known."""
+    digamma_w, digamma_total = arrays.sums(alpha, order=0)
+    trigamma_w, trigamma_total = arrays.sums(alpha, order=1)
     gradient = digamma_w - digamma_total + shape_minus_one / alpha - rate
     q = trigamma_w - shape_minus_one / alpha**2  # diagonal of the Hessian
     z = -trigamma_total  # the rank-one term: H = diag(q) + z 1 1^T
@@ -405,28 +448,40 @@ def _newton_step(stats, alpha, shape_minus_one, rate, floor) -> np.ndarray:
     active = q < 0
     new = np.full_like(alpha, floor)
     if not active.any():
-        return new
+        return new, None
     g, qa = gradient[active], q[active]
     b = np.sum(g / qa) / (1.0 / z + np.sum(1.0 / qa)) if z != 0 else 0.0
     step = (g - b) / qa
+    current = alpha[active]
+    if np.dot(g, step) >= 0:
+        # Far from the optimum the Hessian need not be negative definite (its rank-one term
+        # is positive) and the step then descends: no step size would help.
+        return np.maximum(fixed_point_step(arrays, alpha, shape_minus_one, rate), floor), None
+    candidate = current - step
+    if np.all(candidate > 0) and np.max(np.abs(step) / current) < tol:
+        # The fit stops on this step: at that size the objective's change is rounding, and a
+        # line search on it would only halve the step (the fit has converged either way).
+        new[active] = candidate
+        return new, None
     # Halve the step until alpha stays positive and the objective does not fall (Newton can
     # overshoot far from the optimum); fall back to a fixed-point step, which never decreases it.
-    current = alpha[active]
-    before = _objective(stats, alpha, shape_minus_one, rate)
+    if before is None:
+        before = _objective(arrays, alpha, shape_minus_one, rate)
     scale = 1.0
     while scale > 1e-6:
         candidate = current - scale * step
         if np.all(candidate > 0):
             new[active] = candidate
-            if _objective(stats, new, shape_minus_one, rate) >= before:
-                return new
+            objective = _objective(arrays, new, shape_minus_one, rate)
+            if objective >= before:
+                return new, objective
         scale *= 0.5
-    return np.maximum(fixed_point_step(stats, alpha, shape_minus_one, rate), floor)
+    return np.maximum(fixed_point_step(arrays, alpha, shape_minus_one, rate), floor), None
 
 
-def _objective(stats, alpha, shape_minus_one, rate) -> float:
+def _objective(arrays, alpha, shape_minus_one, rate) -> float:
     """Log-likelihood plus the Gamma log prior (up to constants)."""
-    value = stats.log_likelihood(alpha)
+    value = arrays.log_likelihood(alpha)
     if rate:
         value += float(np.sum(shape_minus_one * np.log(alpha) - rate * alpha))
     return value

@@ -121,6 +121,41 @@ def test_map_fit_stays_at_prior_without_data_and_newton_agrees():
     np.testing.assert_allclose(at_prior.alpha, prior)
 
 
+def test_newton_fit_far_from_the_optimum_evaluates_its_objective_sparingly(monkeypatch):
+    # Frames of one view, fitted from a start of a quarter of the optimum's precision: there
+    # the Hessian is indefinite and a Newton step descends; the fit must take a fixed-point
+    # step instead of halving a useless step, and still reach the optimum.
+    import pliss.changepoint.polya as polya
+
+    rng = np.random.default_rng(0)
+    alpha = rng.gamma(1.0, 1.0, 40) + 0.05
+    alpha *= 400.0 / alpha.sum()
+    view = rng.dirichlet(alpha)
+    docs = np.array([rng.multinomial(2000, rng.dirichlet(4000.0 * view)) for _ in range(12)])
+    stats = PolyaStatistics.from_histograms(docs)
+    fixed = fit_alpha(stats, method="fixed-point", tol=1e-12, max_iter=100000)
+    calls = []
+    objective = polya._objective
+    monkeypatch.setattr(polya, "_objective", lambda *a: calls.append(1) or objective(*a))
+    start = 3.0 * alpha
+    newton = fit_alpha(stats, alpha_init=start, tol=1e-10, max_iter=1000)
+    assert newton.converged and start.sum() < fixed.alpha.sum() / 4
+    np.testing.assert_allclose(newton.alpha, fixed.alpha, rtol=1e-6)
+    assert len(calls) <= 2 * newton.n_iter
+
+
+def test_statistics_count_each_word_s_values_as_defined():
+    rng = np.random.default_rng(8)
+    docs = rng.integers(0, 12, size=(25, 9)) * rng.integers(0, 2, size=(25, 9))
+    stats = PolyaStatistics.from_histograms(docs, cap=5)
+    for j in range(5):
+        np.testing.assert_array_equal(stats.exceed[:, j], (docs > j).sum(axis=0))
+    rows, words = np.nonzero(docs >= 5)
+    pairs = sorted(zip(words.tolist(), docs[rows, words].tolist(), strict=True))
+    assert list(stats.tail) == sorted(set(pairs))
+    assert stats.tail == {pair: pairs.count(pair) for pair in set(pairs)}
+
+
 def test_online_dcm_alpha_converges_to_the_batch_map_fit():
     rng = np.random.default_rng(5)
     alpha0 = np.full(15, 0.5)
