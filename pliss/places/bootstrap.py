@@ -180,7 +180,10 @@ class ReplicateSegments:
             raise PlissInputError(
                 "frames: expected every frame of a replicate to hold one total (the bootstrap "
                 f"draws them so), got totals from {frame_totals.min()} to {frame_totals.max()}")
-        exceed = [np.zeros((pairs.size, levels.size)) for pairs, levels, _ in self.groups]
+        # Exceedance counts never pass the segment's length: a compact integer layout.
+        count_type = np.min_scalar_type(max(lengths))
+        exceed = [np.zeros((pairs.size, levels.size), count_type) for pairs, levels, _ in
+                  self.groups]
         tested_logs, tested_sums = self._logs(tested), tested.sum(axis=1)
         # tau: the prior weighs prior_strength frames' worth of alpha0 (DCMModel's docstring).
         tau = model.prior_strength * digamma_difference(float(model.alpha0.sum()), totals)
@@ -211,7 +214,8 @@ class ReplicateSegments:
         flat = alpha.reshape(-1)
         numerator = np.zeros(flat.size)
         for (pairs, levels, _), block in zip(self.groups, exceed, strict=True):
-            numerator[pairs] = (block / (flat[pairs][:, None] + levels)).sum(axis=1)
+            numerator[pairs] = np.einsum("ij,ij->i", block,
+                                         np.reciprocal(flat[pairs][:, None] + levels))
         denominator = n_docs * digamma_difference(alpha.sum(axis=1), totals)
         numerator = numerator.reshape(alpha.shape)
         return (alpha * numerator + tau[:, None] * self.model.alpha0) / (denominator
@@ -222,5 +226,6 @@ class ReplicateSegments:
         :meth:`_logs` and ``sums`` ``(R,)`` the precisions of ``alpha``."""
         per_word = np.zeros(self.shape[0])
         for (_, _, rows), block, log in zip(self.groups, exceed, logs, strict=True):
-            per_word += np.bincount(rows, (block * log).sum(axis=1), minlength=self.shape[0])
+            per_word += np.bincount(rows, np.einsum("ij,ij->i", block, log),
+                                    minlength=self.shape[0])
         return per_word - n_docs * lgamma_difference(sums, totals)
