@@ -272,14 +272,12 @@ def _polygamma_difference(x: np.ndarray, y: np.ndarray, order: int) -> np.ndarra
 _ASYMPTOTIC = 100.0
 
 
-def _inverse_power_difference(a: np.ndarray, d: np.ndarray, k: int) -> np.ndarray:
-    """``(a + d)**-k - a**-k`` without cancellation (``a > 0``, ``a + d > 0``)."""
-    return np.expm1(-k * np.log1p(d / a)) / a**k
-
-
 def _series(a: np.ndarray, d: np.ndarray, terms) -> np.ndarray:
-    """``sum_k c_k * ((a + d)**-k - a**-k)`` over ``terms = ((k, c_k), ...)``."""
-    return sum(c * _inverse_power_difference(a, d, k) for k, c in terms)
+    """``sum_k c_k * ((a + d)**-k - a**-k)`` over ``terms = ((k, c_k), ...)``, each term
+    without cancellation (``a > 0``, ``a + d > 0``): ``expm1(-k log1p(d / a)) / a**k``."""
+    terms = np.array(terms, dtype=float)
+    powers, coefficients = terms[:, :1], terms[:, 1:]
+    return (coefficients * np.expm1(-powers * np.log1p(d / a)) / a**powers).sum(axis=0)
 
 
 def _difference(a, d, exact, asymptotic) -> np.ndarray:
