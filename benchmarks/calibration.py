@@ -5,7 +5,8 @@ revisits (:mod:`pliss.places.learning`): most of its time goes there
 (``benchmarks/pipeline.py``). The figure: one ``calibrate`` of a discovered place learnt from
 ``F`` frames of ``V`` visits (16 of 1, 64 of 2, 200 of 4), with ``pliss run``'s 200 draws, the
 regularised re-fits and the stream's view ratio, as the labeler calls it; CENTRIST 3x3 at
-320x240 from a rendered home (the place's model fitted to frames of its largest room). The
+320x240 from a rendered home, thinned to the labeler's 2,000 counts a frame (the place's model
+fitted to frames of its largest room). The
 reference, measured in the same run, is the raw primitive: drawing the same histograms (the
 200 replicate segments of 32 frames and the 40 re-fits' training sets) with NumPy's gamma
 and multinomial draws and nothing else. Best of three; one core (``OMP_NUM_THREADS=1`` etc.
@@ -44,6 +45,7 @@ def main() -> None:
     from pliss.places import PlaceLabeler, learn_prior, stream_view_ratio
     from pliss.places.bootstrap import DEFAULT_LENGTHS, simulate_dcm
     from pliss.places.learning import fit_place
+    from pliss.places.models import thin_histograms
     from pliss.places.novelty import calibrate
     from pliss.places.views import view_concentration
 
@@ -61,6 +63,7 @@ def main() -> None:
         rooms = source.labels()[0]
     labeler = PlaceLabeler(alpha0=learn_prior(histograms), view_ratio=stream_view_ratio(histograms))
     segments = labeler.segments
+    histograms = thin_histograms(histograms, labeler.max_total)  # the labeler's frames
     values, counts = np.unique(rooms, return_counts=True)
     room_frames = histograms[rooms == values[np.argmax(counts)]]
     total = int(histograms[0].sum())
