@@ -23,8 +23,6 @@ for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_name, "1")
 
 import argparse  # noqa: E402
-import subprocess  # noqa: E402
-import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -39,6 +37,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
+    from pipeline import rendered_home  # this folder's pipeline benchmark: the same home
+
     from pliss.changepoint.polya import PolyaStatistics
     from pliss.features import FeatureExtractor
     from pliss.features.extract import ImageSource
@@ -51,13 +51,7 @@ def main() -> None:
 
     width, height, frames = (96, 72, 60) if args.quick else (320, 240, 400)
     with tempfile.TemporaryDirectory() as tmp:
-        home = Path(tmp) / "home"
-        command = [sys.executable, "-c", "from simworld.cli import main; raise SystemExit(main())",
-                   "generate", "--rooms", "4", "--seed", "3", "--frames", str(frames),
-                   "--frame-rate", "3", "--width", str(width), "--height", str(height),
-                   "--out", str(home)]
-        subprocess.run(command, check=True, capture_output=True)
-        source = ImageSource(home)
+        source = ImageSource(rendered_home(Path(tmp) / "home", width, height, frames))
         extractor = FeatureExtractor("centrist3", levels=1)
         histograms = np.stack([extractor.histogram(source.read(i)) for i in range(len(source))])
         rooms = source.labels()[0]

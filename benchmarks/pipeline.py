@@ -38,6 +38,16 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 
+def rendered_home(out: Path, width: int, height: int, frames: int) -> Path:
+    """The benchmarks' home: 4 rooms (seed 3) toured at 3 frames/s, rendered into ``out``."""
+    command = [sys.executable, "-c", "from simworld.cli import main; raise SystemExit(main())",
+               "generate", "--rooms", "4", "--seed", "3", "--frames", str(frames),
+               "--frame-rate", "3", "--width", str(width), "--height", str(height),
+               "--out", str(out)]
+    subprocess.run(command, check=True, capture_output=True)
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true")
@@ -50,13 +60,7 @@ def main() -> None:
 
     width, height, frames = (96, 72, 40) if args.quick else (320, 240, 400)
     with tempfile.TemporaryDirectory() as tmp:
-        home = Path(tmp) / "home"
-        command = [sys.executable, "-c", "from simworld.cli import main; raise SystemExit(main())",
-                   "generate", "--rooms", "4", "--seed", "3", "--frames", str(frames),
-                   "--frame-rate", "3", "--width", str(width), "--height", str(height),
-                   "--out", str(home)]
-        subprocess.run(command, check=True, capture_output=True)
-        source = ImageSource(home)
+        source = ImageSource(rendered_home(Path(tmp) / "home", width, height, frames))
         extractor = FeatureExtractor("centrist3", levels=1)
 
         def run(labeler) -> float:
