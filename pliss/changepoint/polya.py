@@ -193,8 +193,8 @@ class PolyaStatistics:
         )
 
     def arrays(self) -> _StatisticArrays:
-        """The statistics as arrays, for the many sums of one fit (a snapshot: later
-        :meth:`add` calls do not reach it)."""
+        """The statistics as arrays, for the many sums of one fit; valid until the next
+        :meth:`add` (the exceedance counts are shared, the tail and totals copied)."""
         return _StatisticArrays(self.dim, self.cap, self.exceed, *self._tail_arrays(),
                                 *self._total_arrays(), self.log_coefficient)
 
