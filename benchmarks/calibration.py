@@ -12,7 +12,8 @@ reference, measured in the same run, is the raw primitive: drawing the same hist
 and multinomial draws and nothing else. Best of three; one core (``OMP_NUM_THREADS=1`` etc.
 are set before NumPy is imported).
 
-Usage: ``python benchmarks/calibration.py [--quick]``.
+Usage: ``python benchmarks/calibration.py [--quick]`` (``--quick``: a small home, 50 draws,
+one repeat).
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ def main() -> None:
     from pliss.places.views import view_concentration
 
     width, height, frames = (96, 72, 60) if args.quick else (320, 240, 400)
+    replicates, repeats = (50, 1) if args.quick else (REPLICATES, 3)
     with tempfile.TemporaryDirectory() as tmp:
         source = ImageSource(rendered_home(Path(tmp) / "home", width, height, frames))
         extractor = FeatureExtractor("centrist3", levels=1)
@@ -61,7 +63,7 @@ def main() -> None:
     values, counts = np.unique(rooms, return_counts=True)
     room_frames = histograms[rooms == values[np.argmax(counts)]]
     total = int(histograms[0].sum())
-    print(f"| place learnt from (frames, visits), {REPLICATES} draws | calibration s | reference: "
+    print(f"| place learnt from (frames, visits), {replicates} draws | calibration s | reference: "
           "its draws alone, s | ratio |")
     print("|---|---|---|---|")
     for n_frames, visits in ((16, 1), (64, 2), (200, 4)):
@@ -71,9 +73,9 @@ def main() -> None:
                                     labeler.new_place_prior_strength)
         concentration = float(view_concentration(alpha.sum(), labeler.view_ratio))
         calibration, draws = [], []
-        for repeat in range(3):
+        for repeat in range(repeats):
             start = time.perf_counter()
-            calibrate(alpha, segments, total=total, replicates=REPLICATES,
+            calibrate(alpha, segments, total=total, replicates=replicates,
                       training_frames=n_frames, training_visits=visits,
                       refit_prior=(segments.alpha0, strength), view_concentration=concentration,
                       rng=repeat)
@@ -81,7 +83,7 @@ def main() -> None:
             rng = np.random.default_rng(repeat)
             start = time.perf_counter()
             for _ in range(max(DEFAULT_LENGTHS)):
-                simulate_dcm(alpha, REPLICATES, total, rng)
+                simulate_dcm(alpha, replicates, total, rng)
             for _ in range(REFITS):
                 simulate_dcm(alpha, n_frames, total, rng)
             draws.append(time.perf_counter() - start)

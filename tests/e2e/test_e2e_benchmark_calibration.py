@@ -1,0 +1,23 @@
+"""benchmarks/calibration.py --quick runs and prints one row per learnt place, each beside
+its draws alone."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "calibration.py"
+
+
+def test_e2e_benchmark_calibration_quick():
+    done = subprocess.run([sys.executable, str(SCRIPT), "--quick"], capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "| place learnt from (frames, visits), 50 draws |" in done.stdout
+    rows = [line for line in done.stdout.splitlines() if line.startswith("| ")
+            and line.split("|")[1].strip()[:1].isdigit()]
+    assert [row.split("|")[1].strip() for row in rows] == ["16, 1", "64, 2", "200, 4"]
+    for row in rows:
+        calibration, draws, ratio = (float(cell) for cell in row.strip("|").split("|")[1:4])
+        assert calibration > 0 and draws > 0 and ratio > 0  # figures, not timings to judge
