@@ -433,6 +433,11 @@ def fixed_point_step(stats, alpha, shape_minus_one=0.0, rate=0.0) -> np.ndarray:
     return (alpha * numerator + shape_minus_one) / (denominator + rate)
 
 
+# The objective's relative rounding: it sums thousands of terms, so two values within this
+# share of each other are equal as far as a line search can tell.
+_OBJECTIVE_ROUNDING = 1e-11
+
+
 def _newton_step(arrays, alpha, shape_minus_one, rate, floor, before, tol):
     """One Newton step from ``alpha``, and the objective at the new point (None when the step
     fell back to the fixed point or was below ``tol``); ``before`` is the objective at
@@ -463,15 +468,17 @@ def _newton_step(arrays, alpha, shape_minus_one, rate, floor, before, tol):
         return new, None
     # Halve the step until alpha stays positive and the objective does not fall (Newton can
     # overshoot far from the optimum); fall back to a fixed-point step, which never decreases it.
+    # A fall within the objective's rounding is no fall: near the optimum a good step gains less.
     if before is None:
         before = _objective(arrays, alpha, shape_minus_one, rate)
+    lowest = before - _OBJECTIVE_ROUNDING * abs(before)
     scale = 1.0
     while scale > 1e-6:
         candidate = current - scale * step
         if np.all(candidate > 0):
             new[active] = candidate
             objective = _objective(arrays, new, shape_minus_one, rate)
-            if objective >= before:
+            if objective >= lowest:
                 return new, objective
         scale *= 0.5
     return np.maximum(fixed_point_step(arrays, alpha, shape_minus_one, rate), floor), None
