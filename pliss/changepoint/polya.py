@@ -24,9 +24,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.special import digamma, gammaln, polygamma
+from scipy.special import gammaln
 
 from pliss._validation import check_array
+from pliss.changepoint.gamma_differences import (
+    lgamma_difference,
+    polygamma_difference,
+)
 from pliss.errors import PlissInputError
 
 DEFAULT_CAP = 16
@@ -243,88 +247,18 @@ class _StatisticArrays:
             per_word = -(self.exceed / shifted**2).sum(axis=1)
         if self.words.size:
             a = alpha[self.words]
-            f = _polygamma_difference(self.values + a, self.cap + a, order)
+            f = polygamma_difference(self.values + a, self.cap + a, order)
             per_word = per_word + np.bincount(self.words, weights=self.mult * f,
                                               minlength=self.dim)
         a_sum = alpha.sum()
         total = float((self.total_mult
-                       * _polygamma_difference(self.totals + a_sum, a_sum, order)).sum())
+                       * polygamma_difference(self.totals + a_sum, a_sum, order)).sum())
         return per_word, total
 
     def log_likelihood(self, alpha: np.ndarray) -> float:
         """:meth:`PolyaStatistics.log_likelihood`."""
         per_word, total = self.sums(alpha, order=-1)
         return float(self.log_coefficient + per_word.sum() - total)
-
-
-def _polygamma_difference(x: np.ndarray, y: np.ndarray, order: int) -> np.ndarray:
-    """``f(x) - f(y)`` with ``f`` = lgamma (order -1), digamma (0) or trigamma (1)."""
-    if order == -1:
-        return lgamma_difference(y, x - y)
-    if order == 0:
-        return digamma_difference(y, x - y)
-    return trigamma_difference(y, x - y)
-
-
-# Above this the differences are taken from Stirling's series (truncation error < 1e-20):
-# subtracting two lgamma values of 1e4 already loses three digits of a difference of one, and
-# the fits of under-dispersed data send alpha to 1e15 and beyond.
-_ASYMPTOTIC = 100.0
-
-
-def _series(a: np.ndarray, d: np.ndarray, terms) -> np.ndarray:
-    """``sum_k c_k * ((a + d)**-k - a**-k)`` over ``terms = ((k, c_k), ...)``, each term
-    without cancellation (``a > 0``, ``a + d > 0``): ``expm1(-k log1p(d / a)) / a**k``."""
-    terms = np.array(terms, dtype=float)
-    powers, coefficients = terms[:, :1], terms[:, 1:]
-    return (coefficients * np.expm1(-powers * np.log1p(d / a)) / a**powers).sum(axis=0)
-
-
-def _difference(a, d, exact, asymptotic) -> np.ndarray:
-    """``f(a + d) - f(a)``: ``exact(a + d) - exact(a)`` up to ``_ASYMPTOTIC``, above it
-    ``asymptotic(a, d)`` (the difference of ``f``'s Stirling series, taken term by term)."""
-    a, d = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(d, dtype=float))
-    out = np.empty(a.shape)
-    big = a > _ASYMPTOTIC
-    small = ~big
-    out[small] = exact(a[small] + d[small]) - exact(a[small])
-    if big.any():
-        out[big] = asymptotic(a[big], d[big])
-    return out
-
-
-# Stirling's series: lgamma(z) ~ (z - 1/2) log z - z + log(2 pi) / 2 + sum_k c_k z**-k, and
-# its derivatives; the (k, c_k) of the terms beyond the logarithms.
-_LGAMMA_TERMS = ((1, 1 / 12), (3, -1 / 360), (5, 1 / 1260), (7, -1 / 1680))
-_DIGAMMA_TERMS = ((1, -1 / 2), (2, -1 / 12), (4, 1 / 120), (6, -1 / 252), (8, 1 / 240))
-_TRIGAMMA_TERMS = ((1, 1.0), (2, 1 / 2), (3, 1 / 6), (5, -1 / 30), (7, 1 / 42), (9, -1 / 30))
-
-
-def lgamma_difference(a, d) -> np.ndarray:
-    """``lgamma(a + d) - lgamma(a)``, accurate also when ``a`` is much larger than ``d``."""
-    return _difference(
-        a,
-        d,
-        gammaln,
-        lambda a, d: (a - 0.5) * np.log1p(d / a)
-        + d * np.log(a + d)
-        - d
-        + _series(a, d, _LGAMMA_TERMS),
-    )
-
-
-def digamma_difference(a, d) -> np.ndarray:
-    """``digamma(a + d) - digamma(a)``, accurate also when ``a`` is much larger than ``d``."""
-    return _difference(
-        a, d, digamma, lambda a, d: np.log1p(d / a) + _series(a, d, _DIGAMMA_TERMS)
-    )
-
-
-def trigamma_difference(a, d) -> np.ndarray:
-    """``trigamma(a + d) - trigamma(a)``, accurate also when ``a`` is much larger than ``d``."""
-    return _difference(
-        a, d, lambda x: polygamma(1, x), lambda a, d: _series(a, d, _TRIGAMMA_TERMS)
-    )
 
 
 @dataclass(frozen=True)

@@ -18,12 +18,8 @@ import numpy as np
 
 from pliss._validation import as_generator
 from pliss.changepoint import DCMModel
-from pliss.changepoint.polya import (
-    PolyaStatistics,
-    digamma_difference,
-    fit_alpha,
-    lgamma_difference,
-)
+from pliss.changepoint.gamma_differences import digamma_difference, lgamma_difference
+from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
 
 DEFAULT_LENGTHS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)

@@ -9,15 +9,17 @@ from scipy.special import digamma
 from scipy.stats import dirichlet_multinomial
 
 from pliss.changepoint import DCMModel
+from pliss.changepoint.gamma_differences import (
+    digamma_difference,
+    lgamma_difference,
+    trigamma_difference,
+)
 from pliss.changepoint.polya import (
     PolyaStatistics,
     dcm_log_pmf,
     dcm_log_pmf_sparse,
-    digamma_difference,
     fit_alpha,
-    lgamma_difference,
     log_multinomial_coefficient,
-    trigamma_difference,
 )
 from pliss.errors import PlissInputError
 

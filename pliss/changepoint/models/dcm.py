@@ -28,14 +28,13 @@ from typing import Any
 import numpy as np
 
 from pliss._validation import check_positive
+from pliss.changepoint.gamma_differences import digamma_difference, lgamma_difference
 from pliss.changepoint.models.dirichlet_multinomial import check_counts
 from pliss.changepoint.polya import (
     DEFAULT_CAP,
     PolyaStatistics,
     check_alpha,
     dcm_log_pmf_sparse,
-    digamma_difference,
-    lgamma_difference,
 )
 
 
