@@ -221,6 +221,10 @@ class PlaceModels:
                 f"field 'format': expected {FORMAT_NAME!r}, got {fields.get('format')!r}",
                 source=str(path),
             )
+        if int(fields.get("version", -1)) > FORMAT_VERSION:
+            raise PlissInputError(f"field 'version': this reader knows versions <= "
+                                  f"{FORMAT_VERSION}, got {int(fields['version'])}",
+                                  source=str(path))
         for key in ("names", "alphas", "alpha0"):
             if key not in fields:
                 raise PlissInputError(f"missing field {key!r}", source=str(path))

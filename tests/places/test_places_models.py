@@ -72,6 +72,11 @@ def test_corrupt_or_foreign_files_raise(tmp_path):
              alphas=np.ones((3, 4)), alpha0=np.ones(4))
     with pytest.raises(PlissInputError, match="expected shape"):
         PlaceModels.load(tmp_path / "shape.npz")
+    np.savez(tmp_path / "newer.npz", format=np.array("pliss-places"), version=np.array(2),
+             names=np.array(["a"]), alphas=np.ones((1, 4)), alpha0=np.ones(4))
+    with pytest.raises(PlissInputError, match=r"'version': this reader knows versions <= 1, "
+                                              r"got 2"):
+        PlaceModels.load(tmp_path / "newer.npz")
 
 
 def test_mismatched_labels_are_rejected(world):
