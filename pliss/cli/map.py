@@ -23,7 +23,7 @@ HELP = "Label a map (laser or visual SLAM) from what the camera viewed, cleaned 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("sequence", metavar="SEQUENCE", help="Sequence folder")
     parser.add_argument("run", metavar="RUN", nargs="?",
-                        help="RUN folder of per-frame label distributions (pliss label / run)")
+                        help="RUN folder of per-frame label distributions (pliss run)")
     parser.add_argument("--oracle-labels", action="store_true",
                         help="use the Sequence's ground truth instead of a RUN")
     parser.add_argument("--noise", type=float, default=0.0, metavar="P",
@@ -146,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
             recorded = read_run_by_segments(args.run)
         else:
             recorded = read_run(args.run)
+        recorded.check_length(sequence.n_frames, str(sequence.path))
         distributions, frames = recorded.probabilities, recorded.frames
         names = recorded.label_names
         report.update({"source": str(args.run), "by_segments": args.by_segments,

@@ -14,6 +14,7 @@ to the label grid count as wrong.
 from __future__ import annotations
 
 import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -38,7 +39,7 @@ def read_map_labels(mapdir: str | os.PathLike) -> dict:
             origin = tuple(float(v) for v in data["origin"][:2])
         with np.load(mapdir / "probabilities.npz", allow_pickle=False) as data:
             counts = data["view_counts"]
-    except (OSError, KeyError, ValueError) as exc:
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise PlissInputError(f"not a map folder of `pliss map` ({exc})",
                               source=str(mapdir)) from None
     geometry = GridGeometry(shape=tuple(labels.shape), resolution=resolution, origin=origin)

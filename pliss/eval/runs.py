@@ -79,6 +79,7 @@ def _check_frames(run: Run, sequence: Sequence) -> np.ndarray:
             source=str(sequence.path))
     if not np.array_equal(frames, np.arange(len(frames))):
         raise PlissInputError("run frames are not 0, 1, 2, ... in order", source=str(sequence.path))
+    run.check_length(sequence.n_frames, str(sequence.path))
     return frames
 
 

@@ -17,6 +17,7 @@ Files are ``.npz`` without pickled objects: ``format`` (``"pliss-codebook"``), `
 from __future__ import annotations
 
 import os
+import zipfile
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -194,7 +195,7 @@ def load_codebook(path: str | os.PathLike) -> Codebook:
             fields = {key: data[key] for key in data.files}
     except FileNotFoundError:
         raise PlissInputError("codebook file not found", source=source) from None
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise PlissInputError(f"cannot read as a codebook .npz ({exc})", source=source) from None
     required = ("format", "version", "kind", "centres", "mean", "scale")
     missing = [key for key in required if key not in fields]

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pliss.errors import PlissInputError
+
 
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterator[Path]:
@@ -29,7 +31,10 @@ def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterat
         the final file's suffix.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.is_dir():
+        raise PlissInputError("is a folder; expected the path of a file to write",
+                              source=str(path))
+    make_parent(path)
     suffix = path.suffix if suffix is None else suffix
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{suffix}", dir=path.parent)
     os.close(fd)
@@ -42,16 +47,45 @@ def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterat
             tmp_path.unlink()
 
 
+def make_parent(path: Path) -> None:
+    """Create the folder ``path`` goes in; a file in the way is an error naming it."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise PlissInputError("cannot create its folder: a file is in the way",
+                              source=str(path)) from None
+
+
+def check_replaceable(path: Path, marker: str | None) -> None:
+    """Refuse an output folder ``path`` that exists and is neither empty nor holds ``marker``
+    (the file every output of its kind has), so a mistyped output never deletes other data."""
+    if not path.exists():
+        return
+    if not path.is_dir():
+        raise PlissInputError("exists and is not a folder; refusing to replace it",
+                              source=str(path))
+    if any(path.iterdir()) and not (marker is not None and (path / marker).is_file()):
+        kind = f"holds no {marker}" if marker else "is not empty"
+        raise PlissInputError(
+            f"a folder that {kind} is already there, so it is not an earlier output of this "
+            "kind; refusing to replace it (choose another output folder or remove it)",
+            source=str(path))
+
+
 @contextlib.contextmanager
-def atomic_directory(path: str | os.PathLike, *, overwrite: bool = True) -> Iterator[Path]:
+def atomic_directory(path: str | os.PathLike, *, marker: str | None = None,
+                     overwrite: bool = True) -> Iterator[Path]:
     """Yield a temporary folder beside ``path``; move it onto ``path`` on success.
 
-    An existing folder at ``path`` is replaced only once the new one is complete.
+    An existing folder at ``path`` is replaced only once the new one is complete, and only if
+    it is empty or holds ``marker`` (an earlier output of the same kind, e.g.
+    ``"sequence.json"``): anything else there is refused before any work is done.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     if path.exists() and not overwrite:
         raise FileExistsError(f"{path}: exists and overwrite=False")
+    check_replaceable(path, marker)
+    make_parent(path)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
     try:
         yield tmp

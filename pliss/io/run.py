@@ -1,4 +1,4 @@
-"""The RUN folder: per-frame results of ``pliss label`` / ``pliss run``.
+"""The RUN folder: per-frame results of ``pliss run``.
 
 ``run.json`` holds what the run is (label names, settings, whether it finished) and is
 written atomically at the start and again at the end; ``frames.jsonl`` gets one JSON line per
@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from pliss.errors import PlissInputError
-from pliss.io.atomic import write_text
+from pliss.io.atomic import make_parent, write_text
 
 FORMAT_NAME = "pliss-run"
 FORMAT_VERSION = 1
@@ -69,7 +69,8 @@ class RunWriter:
         write_text(self.path / "run.json", json.dumps(meta, indent=2))
 
     def __enter__(self) -> RunWriter:
-        self.path.mkdir(parents=True, exist_ok=True)
+        make_parent(self.path)
+        self.path.mkdir(exist_ok=True)
         self._write_meta(False)
         self._handle = (self.path / "frames.jsonl").open("w", encoding="utf-8")
         return self
@@ -159,6 +160,15 @@ class Run:
     forgotten: dict[str, int]
     complete: bool
     torn_lines: int
+
+    def check_length(self, n_frames: int, source: str) -> None:
+        """Refuse a complete run whose frames are not the ``n_frames`` of the Sequence
+        ``source`` it is read with (a run of another Sequence); an interrupted run may hold
+        fewer."""
+        if self.complete and len(self.frames) != n_frames:
+            raise PlissInputError(
+                f"the run is complete with {len(self.frames)} frames, the Sequence has "
+                f"{n_frames}: the run was not made from this Sequence", source=source)
 
 
 def _number(value, default):

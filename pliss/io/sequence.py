@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import zipfile
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -220,6 +221,10 @@ class Sequence:
         path = self.require("poses.csv")
         rows = _read_csv(path, ("frame", "t", "x", "y", "yaw"))
         times = np.array([_number(r, "t", path, k + 2) for k, r in enumerate(rows)])
+        if len(times) and not np.all(np.isfinite(times)):  # poses may be unknown, times not
+            line = int(np.flatnonzero(~np.isfinite(times))[0]) + 2
+            raise PlissInputError(f"line {line}, column 't': expected a finite time in "
+                                  f"seconds, got {times[line - 2]}", source=str(path))
         poses = np.array(
             [[_number(r, c, path, k + 2) for c in ("x", "y", "yaw")] for k, r in enumerate(rows)]
         ).reshape(-1, 3)
@@ -274,8 +279,7 @@ class Sequence:
     @cached_property
     def scans(self) -> np.ndarray:
         """``(T, B)`` laser ranges in metres (``inf`` for no return)."""
-        with np.load(self.require("scans.npz")) as data:
-            return data["ranges"]
+        return self._arrays("scans.npz", "ranges")[0]
 
     @cached_property
     def occupancy_map(self) -> OccupancyMap:
@@ -285,7 +289,10 @@ class Sequence:
     def rooms(self) -> list[dict]:
         """Room polygons: dicts with ``id``, ``category`` and ``polygon`` ``(N, 2)`` metres."""
         path = self.require("rooms.geojson")
-        data = json.loads(path.read_text(encoding="utf-8"))
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise PlissInputError(f"cannot read as GeoJSON ({exc})", source=str(path)) from None
         rooms = []
         for k, feature in enumerate(data.get("features", [])):
             props = feature.get("properties", {})
@@ -305,28 +312,40 @@ class Sequence:
 
     @cached_property
     def label_grid(self) -> LabelGrid:
-        with np.load(self.require("label_grid.npz")) as data:
-            labels = data["labels"]
-            return LabelGrid(
-                labels=labels,
-                names=tuple(str(n) for n in data["names"]),
-                geometry=GridGeometry(
-                    tuple(labels.shape),
-                    float(data["resolution"]),
-                    tuple(map(float, data["origin"][:2])),
-                ),
-            )
+        labels, names, resolution, origin = self._arrays(
+            "label_grid.npz", "labels", "names", "resolution", "origin")
+        return LabelGrid(
+            labels=labels,
+            names=tuple(str(n) for n in names),
+            geometry=GridGeometry(tuple(labels.shape), float(resolution),
+                                  tuple(map(float, origin[:2]))),
+        )
 
     @cached_property
     def features(self) -> FeatureMap:
-        with np.load(self.require("features.npz")) as data:
-            return FeatureMap(data["points"], data["visible_indptr"], data["visible_indices"])
+        return FeatureMap(*self._arrays("features.npz", "points", "visible_indptr",
+                                        "visible_indices"))
 
     @cached_property
     def viewed(self) -> tuple[np.ndarray, np.ndarray]:
         """``(fractions (T, R), room_ids (R,))``: share of each frame's pixels showing each room."""
-        with np.load(self.require("viewed.npz")) as data:
-            return data["fractions"], data["room_ids"]
+        return self._arrays("viewed.npz", "fractions", "room_ids")
+
+    def _arrays(self, name: str, *keys: str) -> tuple[np.ndarray, ...]:
+        """Arrays ``keys`` of the Sequence's file ``name``; a damaged file or a missing array
+        is an error naming the file."""
+        path = self.require(name)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                missing = [key for key in keys if key not in data.files]
+                if missing:
+                    raise PlissInputError(f"missing arrays {missing} (it has {data.files})",
+                                          source=str(path))
+                return tuple(data[key] for key in keys)
+        except PlissInputError:
+            raise
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise PlissInputError(f"cannot read as .npz ({exc})", source=str(path)) from None
 
     def frame_path(self, frame: int) -> Path:
         return self.path / "frames" / f"{frame:0{FRAME_DIGITS}d}.png"

@@ -81,7 +81,7 @@ class SequenceWriter:
         self.tmp: Path | None = None
 
     def __enter__(self) -> SequenceWriter:
-        self._context = atomic_directory(self.path)
+        self._context = atomic_directory(self.path, marker="sequence.json")
         self.tmp = self._context.__enter__()
         (self.tmp / "frames").mkdir()
         return self

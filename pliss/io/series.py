@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +40,7 @@ def read_series(path: str | os.PathLike) -> np.ndarray:
                         f"expected an array named 'data', found {sorted(archive.files)}",
                         source=str(path))
                 data = archive["data"]
-        except (OSError, ValueError) as exc:
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             raise PlissInputError(f"cannot read as .npz ({exc})", source=str(path)) from None
     else:
         data = _read_csv(path)

@@ -113,7 +113,7 @@ def write_outputs(
     geometry = result.geometry
     origin = np.array([*geometry.origin, 0.0])
     names = np.array(result.names, dtype=str)
-    with atomic_directory(out) as tmp:
+    with atomic_directory(out, marker="report.json") as tmp:
         np.savez_compressed(
             tmp / "labels.npz", labels=result.labels.astype(np.int32),
             accumulated_labels=result.accumulated_labels.astype(np.int32), names=names,

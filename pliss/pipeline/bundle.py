@@ -63,7 +63,7 @@ class ModelBundle:
     def save(self, path: str | os.PathLike) -> Path:
         """Write the bundle folder ``path`` (replaced only once complete)."""
         path = Path(path)
-        with atomic_directory(path) as tmp:
+        with atomic_directory(path, marker="model.json") as tmp:
             self.places.save(tmp / "places.npz")
             if self.codebook is not None:
                 save_codebook(tmp / "codebook.npz", self.codebook)

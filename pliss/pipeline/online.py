@@ -25,6 +25,7 @@ import dataclasses
 import json
 import math
 import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -33,7 +34,7 @@ from tqdm import tqdm
 from pliss._validation import as_generator
 from pliss.errors import PlissInputError
 from pliss.features import FeatureExtractor, ImageSource
-from pliss.io.atomic import save_npz
+from pliss.io.atomic import check_replaceable, save_npz
 from pliss.io.run import Run, RunWriter, read_run
 from pliss.pipeline.bundle import ModelBundle
 from pliss.places import PlaceLabeler, learn_prior, stream_view_ratio
@@ -55,7 +56,7 @@ def read_posterior(run: str | os.PathLike, field: str = "triplets") -> np.ndarra
     try:
         with np.load(path, allow_pickle=False) as data:
             return np.asarray(data[field], dtype=float if field == "triplets" else np.int64)
-    except (OSError, KeyError, ValueError) as exc:
+    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise PlissInputError(f"cannot read the posterior ({exc})", source=str(path)) from None
 
 
@@ -126,6 +127,7 @@ def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool) 
     if not meta_path.exists():
         if resume:
             raise PlissInputError("--resume: there is no run to resume", source=str(meta_path))
+        check_replaceable(path, "run.json")  # never write a RUN into a Sequence or the like
         return []
     try:
         meta = json.loads(meta_path.read_text(encoding="utf-8"))

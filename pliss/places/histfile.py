@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +33,7 @@ def read_histograms(
                 )
             histograms = data["histograms"]
             labels = data["labels"] if "labels" in data.files else None
-    except (OSError, ValueError, EOFError) as exc:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise PlissInputError(f"cannot read as .npz ({exc})", source=str(path)) from None
     histograms = check_histograms(histograms, "histograms", dim=dim, source=str(path))
     if labels is not None:

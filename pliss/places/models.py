@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -214,7 +215,7 @@ class PlaceModels:
         try:
             with np.load(path, allow_pickle=False) as data:
                 fields = {key: data[key] for key in data.files}
-        except (OSError, ValueError, EOFError) as exc:
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             raise PlissInputError(f"cannot read place models ({exc})", source=str(path)) from None
         if str(fields.get("format", "")) != FORMAT_NAME:
             raise PlissInputError(

@@ -164,7 +164,7 @@ def render_sequence(sequence_dir: str | os.PathLike, home, *, camera: CameraInfo
         raise PlissInputError(f"rooms.geojson has {len(rooms)} rooms, the home {len(home.rooms)}: "
                               "not the home of this Sequence", source=str(sequence.path))
     poses = sequence.poses
-    with atomic_directory(sequence.path) as tmp:
+    with atomic_directory(sequence.path, marker="sequence.json") as tmp:
         shutil.copytree(sequence.path, tmp, dirs_exist_ok=True)
         shutil.rmtree(tmp / "frames", ignore_errors=True)
         (tmp / "frames").mkdir()

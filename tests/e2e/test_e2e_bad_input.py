@@ -115,3 +115,58 @@ def test_e2e_heldout_null_is_trained_and_asked_for(homes, model, tmp_path, capsy
                  "--particles", "10", "--out", str(tmp_path / "refused")]) == 2
     assert "--heldout-null" in capsys.readouterr().err
     assert not (tmp_path / "refused" / "frames.jsonl").exists()
+
+
+def test_e2e_outputs_never_replace_other_data(homes, model, tmp_path, capsys):
+    """A mistyped --out naming a Sequence (or any folder of another kind) is refused before
+    any work, and the folder is left as it was; an earlier output of the same kind is
+    replaced."""
+    victim = tmp_path / "victim"
+    shutil.copytree(homes["short"], victim)
+    before = sorted(p.relative_to(victim) for p in victim.rglob("*"))
+    run_dir = tmp_path / "run"
+    common = ["--particles", "10", "--replicates", "20"]
+    for overwrite in ([], ["--overwrite"]):
+        assert main(["run", str(homes["short"]), "--model", str(model), *common,
+                     "--out", str(victim), *overwrite]) == 2
+        assert "holds no run.json" in capsys.readouterr().err
+    assert main(["run", str(homes["short"]), "--model", str(model), *common,
+                 "--out", str(run_dir)]) == 0
+    assert main(["map", str(homes["short"]), str(run_dir), "--out", str(victim)]) == 2
+    assert "holds no report.json" in capsys.readouterr().err
+    assert main(["train", str(homes["short"]), "--replicates", "20", "--out", str(victim)]) == 2
+    assert "holds no model.json" in capsys.readouterr().err
+    assert sorted(p.relative_to(victim) for p in victim.rglob("*")) == before
+    assert main(["map", str(homes["short"]), str(run_dir), "--out", str(tmp_path / "m")]) == 0
+    assert main(["map", str(homes["short"]), str(run_dir), "--out", str(tmp_path / "m")]) == 0
+
+
+def test_e2e_run_of_another_sequence_and_damaged_files_are_named(homes, model, tmp_path,
+                                                                  capsys):
+    """A complete RUN of a shorter Sequence, a non-finite timestamp, and a Sequence array
+    file cut short: errors naming the file, exit 2."""
+    run_dir = tmp_path / "run"
+    assert main(["run", str(homes["short"]), "--model", str(model), "--particles", "10",
+                 "--replicates", "20", "--out", str(run_dir)]) == 0
+    capsys.readouterr()
+    for argv in (["eval", str(homes["test"]), str(run_dir)],
+                 ["map", str(homes["test"]), str(run_dir), "--out", str(tmp_path / "m")]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert "complete with 80 frames, the Sequence has 240" in err and "test" in err
+    assert not (tmp_path / "m").exists()
+    damaged = tmp_path / "damaged"
+    shutil.copytree(homes["short"], damaged)
+    poses = (damaged / "poses.csv").read_text().splitlines()
+    fields = poses[3].split(",")
+    poses[3] = ",".join([fields[0], "inf", *fields[2:]])
+    (damaged / "poses.csv").write_text("\n".join(poses) + "\n")
+    assert main(["map", str(damaged), str(run_dir), "--out", str(tmp_path / "m")]) == 2
+    assert "poses.csv: line 4, column 't': expected a finite time" in capsys.readouterr().err
+    shutil.copy(homes["short"] / "poses.csv", damaged / "poses.csv")
+    features = damaged / "features.npz"
+    features.write_bytes(features.read_bytes()[:300])
+    assert main(["map", str(damaged), str(run_dir), "--sensor", "vslam",
+                 "--out", str(tmp_path / "m")]) == 2
+    err = capsys.readouterr().err
+    assert "features.npz" in err and "cannot read as .npz" in err

@@ -1,0 +1,54 @@
+"""Atomic writes: a crash leaves old or new content, and no output replaces other data."""
+
+from __future__ import annotations
+
+import pytest
+
+from pliss.errors import PlissInputError
+from pliss.io.atomic import atomic_directory, atomic_path, write_text
+
+
+def test_a_folder_of_another_kind_is_refused_and_kept(tmp_path):
+    other = tmp_path / "sequence"
+    other.mkdir()
+    (other / "sequence.json").write_text("{}")
+    with pytest.raises(PlissInputError, match=r"holds no report\.json.*refusing to replace") as err:
+        with atomic_directory(other, marker="report.json"):
+            raise AssertionError("the work must not start")
+    assert str(other) in str(err.value)
+    assert [p.name for p in tmp_path.iterdir()] == ["sequence"]  # no temporary left
+    assert (other / "sequence.json").read_text() == "{}"
+
+
+def test_an_earlier_output_of_the_same_kind_or_an_empty_folder_is_replaced(tmp_path):
+    earlier = tmp_path / "map"
+    earlier.mkdir()
+    (earlier / "report.json").write_text("old")
+    (earlier / "stale.png").write_text("old")
+    with atomic_directory(earlier, marker="report.json") as tmp:
+        (tmp / "report.json").write_text("new")
+    assert sorted(p.name for p in earlier.iterdir()) == ["report.json"]
+    assert (earlier / "report.json").read_text() == "new"
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with atomic_directory(empty, marker="report.json") as tmp:
+        (tmp / "report.json").write_text("new")
+    assert (empty / "report.json").read_text() == "new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["empty", "map"]
+
+
+def test_a_file_in_the_way_is_an_error_naming_it(tmp_path):
+    blocker = tmp_path / "afile"
+    blocker.write_text("data")
+    with pytest.raises(PlissInputError, match="not a folder"):
+        with atomic_directory(blocker, marker="report.json"):
+            pass
+    with pytest.raises(PlissInputError, match="a file is in the way"):
+        write_text(blocker / "out.txt", "x")
+    with pytest.raises(PlissInputError, match="a file is in the way"):
+        with atomic_directory(blocker / "out", marker="report.json"):
+            pass
+    with pytest.raises(PlissInputError, match="is a folder; expected the path of a file"):
+        with atomic_path(tmp_path):
+            pass
+    assert blocker.read_text() == "data"
