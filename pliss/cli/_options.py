@@ -8,13 +8,35 @@ from pliss.errors import PlissInputError
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 
 
+def positive_int(text: str) -> int:
+    """``type=`` of options that count (draws, frames): an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+    return value
+
+
+def probability(text: str) -> float:
+    """``type=`` of a test's level: a number strictly between 0 and 1."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}") from None
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text}")
+    return value
+
+
 def add_seed(parser: argparse.ArgumentParser, what: str = "the whole run") -> None:
     parser.add_argument("--seed", type=int, default=0,
                         help=f"seed of {what} (default 0): the same seed gives the same output")
 
 
 def add_significance(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--significance", type=float, default=0.01, metavar="A",
+    parser.add_argument("--significance", type=probability, default=0.01, metavar="A",
                         help="level of the novelty test (default 0.01, the paper's): lower "
                              "takes fewer known places for new and finds fewer new ones")
 

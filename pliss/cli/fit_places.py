@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from pliss.cli._options import add_null_options, add_seed, add_significance
+from pliss.cli._options import add_null_options, add_seed, add_significance, positive_int
 from pliss.places.histfile import read_histograms
 from pliss.places.models import fit_place_models
 from pliss.places.novelty import calibrate_places
@@ -26,14 +26,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--prior-sample",
-        type=int,
+        type=positive_int,
         default=500,
         help="frames the prior alpha0 is fitted to (drawn at random)",
     )
     add_significance(parser)
     parser.add_argument(
         "--replicates",
-        type=int,
+        type=positive_int,
         default=300,
         help="bootstrap draws per label for the novelty thresholds",
     )

@@ -13,6 +13,7 @@ from pliss.cli._options import (
     add_seed,
     likelihood_power,
     particle_count,
+    positive_int,
 )
 from pliss.io.atomic import atomic_path
 from pliss.places.histfile import read_histograms
@@ -31,13 +32,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "rest (default 0.75, the paper's)")
     parser.add_argument(
         "--prior-sample",
-        type=int,
+        type=positive_int,
         default=500,
         help="unsupervised: frames of the stream the prior alpha0 is fitted to",
     )
     parser.add_argument(
         "--calibration-replicates",
-        type=int,
+        type=positive_int,
         default=DEFAULT_CALIBRATION_REPLICATES,
         metavar="R",
         help="bootstrap draws when a discovered place is calibrated (default "

@@ -9,6 +9,7 @@ from pliss.cli._options import (
     add_seed,
     likelihood_power,
     particle_count,
+    positive_int,
 )
 from pliss.errors import PlissInputError
 from pliss.features import KINDS
@@ -33,7 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="unsupervised without --model: finest spatial-pyramid level "
                              "(default 1: two levels)")
     add_labeler_options(parser)
-    parser.add_argument("--replicates", type=int, default=DEFAULT_CALIBRATION_REPLICATES,
+    parser.add_argument("--replicates", type=positive_int,
+                        default=DEFAULT_CALIBRATION_REPLICATES,
                         help="bootstrap draws calibrating each discovered place (default "
                              f"{DEFAULT_CALIBRATION_REPLICATES})")
     add_seed(parser)

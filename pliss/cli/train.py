@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from pliss.cli._options import add_null_options, add_seed, add_significance
+from pliss.cli._options import add_null_options, add_seed, add_significance, positive_int
 from pliss.features import KINDS
 from pliss.pipeline.training import LABEL_BY, train_model
 
@@ -24,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--words", type=int, default=256, help="codebook size (default 256)")
     parser.add_argument("--by", choices=LABEL_BY, default="category",
                         help="labels: room categories (default) or rooms (place recognition)")
-    parser.add_argument("--replicates", type=int, default=300,
+    parser.add_argument("--replicates", type=positive_int, default=300,
                         help="bootstrap draws of the novelty thresholds (default 300)")
     add_significance(parser)
     parser.add_argument("--untrained", action="append", default=[], metavar="CATEGORY",

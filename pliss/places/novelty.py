@@ -68,7 +68,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2
 
-from pliss._validation import as_generator, check_positive
+from pliss._validation import as_generator, check_positive, check_probability
 from pliss.changepoint import DCMModel
 from pliss.errors import PlissInputError
 from pliss.places import heldout as held_out
@@ -142,6 +142,8 @@ def calibrate(
     """Bootstrap thresholds of the novelty test for place model ``alpha`` (module docstring);
     with ``level_quantiles`` (:func:`pliss.places.heldout.level_quantiles`), set at the
     empirical level of held-out training visits."""
+    check_probability(significance, "significance")
+    replicates = int(check_positive(replicates, "replicates", integer=True))
     draws = null_statistics(
         alpha,
         model,
@@ -188,6 +190,8 @@ def calibrate_places(
     quantiles for the places a run discovers.
     """
     rng = as_generator(rng)
+    check_probability(significance, "significance")
+    check_positive(replicates, "replicates", integer=True)
     if model is None:
         model = DCMModel(alpha0=places.alpha0, prior_strength=DEFAULT_PRIOR_STRENGTH)
     total = int(places.frame_total) or 1

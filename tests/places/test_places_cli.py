@@ -71,6 +71,35 @@ def test_bad_inputs_exit_2(files, tmp_path, capsys):
     # Shared views need the trained models' view concentration.
     assert main(["label", str(test), "--shared-views", "--json"]) == 2
     assert "shared_views: needs trained place models" in capsys.readouterr().err
+    # A truncated archive (a copy cut short) is named, not a traceback.
+    (tmp_path / "cut.npz").write_bytes(places.read_bytes()[:400])
+    assert main(["label", str(test), "--places", str(tmp_path / "cut.npz")]) == 2
+    assert "cannot read place models" in capsys.readouterr().err
+    (tmp_path / "cut-hist.npz").write_bytes(train.read_bytes()[:400])
+    assert main(["fit-places", str(tmp_path / "cut-hist.npz"), "--out", str(places)]) == 2
+    assert "cut-hist.npz" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["fit-places", "TRAIN", "--replicates", "0"], "--replicates: expected an integer >= 1, got 0"),
+    (["fit-places", "TRAIN", "--significance", "2"],
+     "--significance: expected a number in (0, 1), got 2"),
+    (["fit-places", "TRAIN", "--prior-sample", "-3"],
+     "--prior-sample: expected an integer >= 1, got -3"),
+    (["label", "TEST", "--calibration-replicates", "-1"],
+     "--calibration-replicates: expected an integer >= 1, got -1"),
+    (["label", "TEST", "--significance", "nan"],
+     "--significance: expected a number in (0, 1), got nan"),
+])
+def test_counts_and_levels_are_checked_before_any_work(files, tmp_path, capsys, argv, message):
+    _, train, test = files
+    argv = [{"TRAIN": str(train), "TEST": str(test)}.get(a, a) for a in argv]
+    out = tmp_path / "out.npz"
+    with pytest.raises(SystemExit) as exit_:
+        main([*argv, *(["--out", str(out)] if argv[0] == "fit-places" else [])])
+    assert exit_.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
 
 
 
