@@ -142,6 +142,23 @@ def _number(row: dict[str, str], key: str, path: Path, line: int, kind=float):
         ) from None
 
 
+def _field(meta: dict, key: str, kind, path: Path, default=None):
+    """``meta[key]`` as ``kind`` (``int`` or ``float``); a missing required field or a value
+    that is not a finite number of that kind is an error naming the field."""
+    if key not in meta:
+        if default is None:
+            raise PlissInputError(f"missing field {key!r}", source=str(path))
+        return default
+    value = meta[key]
+    number = (not isinstance(value, bool) and isinstance(value, (int, float))
+              and np.isfinite(value))
+    if not number or (kind is int and value != int(value)):
+        expected = "an integer" if kind is int else "a finite number"
+        raise PlissInputError(f"field {key!r}: expected {expected}, got {value!r}",
+                              source=str(path))
+    return kind(value)
+
+
 class Sequence:
     """A Sequence folder opened for reading; files load lazily and are cached.
 
@@ -165,20 +182,28 @@ class Sequence:
             self.meta = json.loads(meta_path.read_text(encoding="utf-8"))
         except (OSError, json.JSONDecodeError) as exc:
             raise PlissInputError(f"cannot parse ({exc})", source=str(meta_path)) from None
-        if self.meta.get("format") != FORMAT_NAME:
+        if not isinstance(self.meta, dict) or self.meta.get("format") != FORMAT_NAME:
+            got = self.meta.get("format") if isinstance(self.meta, dict) else self.meta
             raise PlissInputError(
-                f"field 'format': expected {FORMAT_NAME!r}, got {self.meta.get('format')!r}",
+                f"field 'format': expected {FORMAT_NAME!r}, got {got!r}",
                 source=str(meta_path),
             )
-        if int(self.meta.get("version", -1)) > FORMAT_VERSION:
+        if _field(self.meta, "version", int, meta_path, -1) > FORMAT_VERSION:
             raise PlissInputError(
                 f"field 'version': this reader knows versions <= {FORMAT_VERSION}, got "
                 f"{self.meta.get('version')}",
                 source=str(meta_path),
             )
-        self.n_frames = int(self.meta["n_frames"])
-        self.frame_rate = float(self.meta.get("frame_rate", 0.0))
-        self.label_names: tuple[str, ...] = tuple(self.meta.get("label_names", ()))
+        self.n_frames = _field(self.meta, "n_frames", int, meta_path)
+        if self.n_frames < 0:
+            raise PlissInputError(f"field 'n_frames': expected an integer >= 0, got "
+                                  f"{self.n_frames}", source=str(meta_path))
+        self.frame_rate = _field(self.meta, "frame_rate", float, meta_path, 0.0)
+        names = self.meta.get("label_names", [])
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise PlissInputError(f"field 'label_names': expected a list of names, got "
+                                  f"{names!r}", source=str(meta_path))
+        self.label_names: tuple[str, ...] = tuple(names)
 
     def __repr__(self) -> str:
         return f"Sequence({str(self.path)!r}, n_frames={self.n_frames})"
@@ -202,12 +227,13 @@ class Sequence:
         info = self.meta.get("camera")
         if info is None:
             return None
-        return CameraInfo(
-            width=int(info["width"]),
-            height=int(info["height"]),
-            hfov=float(info["hfov"]),
-            mount=Mount(**info.get("mount", {})),
-        )
+        path = self.path / "sequence.json"
+        if not isinstance(info, dict):
+            raise PlissInputError(f"field 'camera': expected an object, got {info!r}",
+                                  source=str(path))
+        fields = {key: _field(info, key, kind, path) for key, kind in
+                  (("width", int), ("height", int), ("hfov", float))}
+        return CameraInfo(**fields, mount=Mount(**info.get("mount", {})))
 
     @cached_property
     def laser(self) -> LaserInfo | None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import cv2
 import numpy as np
 import pytest
@@ -142,3 +144,25 @@ def test_map_round_trip_keeps_the_partition(tmp_path):
 def test_yaml_that_does_not_match_its_image_or_format(tmp_path, fields, match):
     with pytest.raises(PlissInputError, match=match):
         read_map(_map_files(tmp_path, [[0, 254]], **fields))
+
+
+@pytest.mark.parametrize(("meta", "match"), [
+    ([1, 2], r"field 'format': expected 'pliss-sequence', got \[1, 2\]"),
+    ({"version": 1}, r"missing field 'n_frames'"),
+    ({"version": 1, "n_frames": "sixty"}, r"field 'n_frames': expected an integer, got 'sixty'"),
+    ({"version": 1, "n_frames": -5}, r"field 'n_frames': expected an integer >= 0, got -5"),
+    ({"version": "one", "n_frames": 3}, r"field 'version': expected an integer, got 'one'"),
+    ({"version": 1, "n_frames": 3, "frame_rate": "fast"},
+     r"field 'frame_rate': expected a finite number, got 'fast'"),
+    ({"version": 1, "n_frames": 3, "label_names": "kitchen"},
+     r"field 'label_names': expected a list of names, got 'kitchen'"),
+    ({"version": 1, "n_frames": 3, "camera": {"width": 160, "height": 120}},
+     r"missing field 'hfov'"),
+])
+def test_malformed_sequence_json_names_the_field(tmp_path, meta, match):
+    if isinstance(meta, dict):
+        meta = {"format": "pliss-sequence", **meta}
+    (tmp_path / "sequence.json").write_text(json.dumps(meta))
+    with pytest.raises(PlissInputError, match=match) as err:
+        Sequence(tmp_path).camera  # noqa: B018 (the camera block is read on first use)
+    assert "sequence.json" in str(err.value)
