@@ -280,6 +280,13 @@ class Sequence:
             )
         room_ids = np.array([_number(r, "room_id", path, k + 2, int) for k, r in enumerate(rows)])
         categories = np.array([r["category"] for r in rows], dtype=object)
+        if self.label_names:  # the declared categories (and transition) are all there are
+            unknown = [k for k, c in enumerate(categories) if c and c not in self.label_names]
+            if unknown:
+                raise PlissInputError(
+                    f"line {unknown[0] + 2}, column 'category': {categories[unknown[0]]!r} is not "
+                    f"one of sequence.json's label_names {list(self.label_names)}",
+                    source=str(path))
         return room_ids, categories
 
     @property

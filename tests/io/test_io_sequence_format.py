@@ -166,3 +166,14 @@ def test_malformed_sequence_json_names_the_field(tmp_path, meta, match):
     with pytest.raises(PlissInputError, match=match) as err:
         Sequence(tmp_path).camera  # noqa: B018 (the camera block is read on first use)
     assert "sequence.json" in str(err.value)
+
+
+def test_a_category_outside_label_names_is_named(tmp_path):
+    (tmp_path / "sequence.json").write_text(json.dumps(
+        {"format": "pliss-sequence", "version": 1, "n_frames": 2,
+         "label_names": ["kitchen", "transition"]}))
+    (tmp_path / "labels.csv").write_text("frame,room_id,category\n0,0,kitchen\n1,0,bathroom\n")
+    with pytest.raises(PlissInputError, match=r"labels\.csv: line 3, column 'category': "
+                                              r"'bathroom' is not one of sequence\.json's "
+                                              r"label_names \['kitchen', 'transition'\]"):
+        Sequence(tmp_path).categories  # noqa: B018
