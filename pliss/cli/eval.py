@@ -7,6 +7,7 @@ import json
 import math
 from collections import Counter
 
+from pliss.cli._options import non_negative_int
 from pliss.io.run import read_run
 from pliss.io.sequence import Sequence
 
@@ -17,7 +18,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("sequence", metavar="SEQUENCE", help="Sequence with ground truth")
     parser.add_argument("run", metavar="RUN", help="RUN folder (pliss run)")
     parser.add_argument("mapdir", metavar="MAPDIR", nargs="?", help="map folder (pliss map)")
-    parser.add_argument("--margin", type=int, default=20,
+    parser.add_argument("--margin", type=non_negative_int, default=20,
                         help="change-point tolerance in frames (default 20, as the paper)")
     parser.add_argument("--json", action="store_true", help="print the metrics as JSON")
 

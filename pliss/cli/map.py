@@ -185,5 +185,7 @@ def run(args: argparse.Namespace) -> int:
         line += f", accuracy {report['accuracy_accumulated']:.3f} -> {report['accuracy']:.3f}"
     if "accuracy_note" in report:
         line += f" ({report['accuracy_note']})"
+    if report.get("run_complete") is False:
+        line += f" (run incomplete: {len(frames)} of {sequence.n_frames} frames mapped)"
     print(line)
     return 0

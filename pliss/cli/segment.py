@@ -53,7 +53,11 @@ def _parse_prior(items: list[str], model: str, dim: int) -> dict:
                 f"--prior: expected KEY=VALUE with KEY in {', '.join(allowed)} for model "
                 f"{model!r}, got {item!r}")
         if key == "alpha0" and model != "gaussian" and value.endswith(".npy"):
-            prior[key] = np.load(value, allow_pickle=False).astype(float)
+            try:
+                prior[key] = np.load(value, allow_pickle=False).astype(float)
+            except (OSError, ValueError) as exc:
+                raise PlissInputError(f"--prior {key}: cannot read {value} as .npy ({exc})",
+                                      source=value) from None
             continue
         try:
             prior[key] = float(value)

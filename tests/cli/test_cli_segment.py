@@ -63,6 +63,8 @@ def test_counts_with_dcm_and_output_file(tmp_path, capsys):
         ("1.5,2\n", ["--model", "dirichlet-multinomial"], "whole-number"),
         ("1\n2\n", ["--prior", "gamma=1"], "--prior"),
         ("1\n2\n", ["--particles", "0", "--method", "particles"], "--particles"),
+        ("1,2\n3,4\n", ["--model", "dirichlet-multinomial", "--prior", "alpha0=nope.npy"],
+         "--prior alpha0: cannot read nope.npy as .npy"),
     ],
 )
 def test_bad_input_exits_2_with_a_clear_message(tmp_path, capsys, content, args, message):
