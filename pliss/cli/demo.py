@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from pliss.cli._options import add_particles, add_seed, particle_count
+from pliss.cli._options import add_particles, add_seed, particle_count, positive_int
 
 HELP = "The whole pipeline on small generated homes, ending in a report with figures."
 
@@ -12,11 +12,11 @@ HELP = "The whole pipeline on small generated homes, ending in a report with fig
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="demo-out", metavar="DIR",
                         help="output folder (default demo-out)")
-    parser.add_argument("--frames", type=int, default=None,
+    parser.add_argument("--frames", type=positive_int, default=None,
                         help="frames per home (default: one whole tour, about 250-300)")
-    parser.add_argument("--width", type=int, default=160,
+    parser.add_argument("--width", type=positive_int, default=160,
                         help="frame width in pixels (default 160)")
-    parser.add_argument("--height", type=int, default=120,
+    parser.add_argument("--height", type=positive_int, default=120,
                         help="frame height in pixels (default 120)")
     add_particles(parser, default=50)
     add_seed(parser, "the homes, their rendering and the runs")

@@ -181,7 +181,7 @@ def train_model(
     absent = sorted(set(untrained) - set(labels))
     if absent:
         raise PlissInputError(f"--untrained: {absent} label no training frame; the labels are "
-                              f"{sorted(set(labels))}")
+                              f"{sorted(str(name) for name in set(labels))}")
     labels = np.where(np.isin(labels, list(untrained)), TRANSITION, labels)
     sources = np.repeat(np.arange(len(parts)), [len(part.indices) for part in parts])
     places = fit_place_models(histograms, labels, groups=sources, rng=rng)
