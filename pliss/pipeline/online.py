@@ -39,6 +39,7 @@ from pliss.io.run import Run, RunWriter, read_run
 from pliss.pipeline.bundle import ModelBundle
 from pliss.places import PlaceLabeler, learn_prior, stream_view_ratio
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES
+from pliss.places.learning import FOUND_PLACE_PRIOR_FRAMES
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 from pliss.places.segments import segment_rows
 from pliss.places.views import DEFAULT_VIEW_WINDOW
@@ -118,7 +119,7 @@ def _records(path: Path) -> list[dict]:
 
 SETTINGS_BEFORE_RECORDED = {"shared_views": False, "heldout_null": False,
                             "model_choice": False, "likelihood_power": 1.0,
-                            "learn_revisits": False}
+                            "learn_revisits": False, "new_place_prior_strength": 1.0}
 """Settings a RUN's ``run.json`` may lack (recorded later), with the value such runs used."""
 
 
@@ -279,6 +280,7 @@ def run_sequence(
         "expected_length": float(expected_length), "significance": float(significance),
         "replicates": int(replicates), "keep_new_places": bool(keep_new_places),
         "learn_revisits": learn_revisits,
+        "new_place_prior_strength": FOUND_PLACE_PRIOR_FRAMES if unsupervised else 1.0,
         "prior_strength": float(prior_strength), "shared_views": bool(shared_views),
         "heldout_null": bool(heldout_null), "model_choice": bool(model_choice),
         "likelihood_power": float(likelihood_power), "seed": int(seed),

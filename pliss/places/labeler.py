@@ -35,7 +35,7 @@ from pliss._validation import as_generator, check_positive, check_probability
 from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCPD
 from pliss.changepoint.polya import PolyaStatistics
 from pliss.errors import PlissInputError
-from pliss.places.learning import PlaceNull, SegmentTrail, fit_place
+from pliss.places.learning import FOUND_PLACE_PRIOR_FRAMES, PlaceNull, SegmentTrail, fit_place
 from pliss.places.models import (
     DEFAULT_MAX_TOTAL,
     DEFAULT_PRIOR_STRENGTH,
@@ -104,10 +104,9 @@ class PlaceLabeler:
         ones miss short visits. 50 is measured in ``benchmarks/RESULTS.md``. The novelty
         thresholds stored with ``places`` are used only if they were calibrated for this value
         and ``significance``; otherwise each label is calibrated again when first tested.
-    new_place_prior_strength : float
-        Frames' worth of ``alpha0`` that regularise a discovered place's model when its
-        segment ends (the segments' ``prior_strength`` keeps them near ``alpha0`` on purpose,
-        a place's model should be its segment's).
+    new_place_prior_strength : float, optional
+        Frames' worth of ``alpha0`` that regularise a discovered place's model (fitted when its
+        segment ends): 1 with trained places, ``FOUND_PLACE_PRIOR_FRAMES`` (10) without.
     shared_views : bool
         Calibrate the novelty test on bootstrap segments whose frames share a view, with the
         trained models' ``view_ratio`` (:mod:`pliss.places.novelty`): fewer false new
@@ -156,7 +155,7 @@ class PlaceLabeler:
         frame_total: int | None = None,
         calibration_replicates: int = DEFAULT_CALIBRATION_REPLICATES,
         prior_strength: float = DEFAULT_PRIOR_STRENGTH,
-        new_place_prior_strength: float = 1.0,
+        new_place_prior_strength: float | None = None,
         shared_views: bool = False,
         view_ratio: float | None = None,
         heldout_null: bool = False,
@@ -176,9 +175,10 @@ class PlaceLabeler:
         self.min_segment = int(check_positive(min_segment, "min_segment", integer=True))
         self.keep_new_places = keep_new_places
         self.learn_revisits = places is None if learn_revisits is None else bool(learn_revisits)
-        self.new_place_prior_strength = float(
-            check_positive(new_place_prior_strength, "new_place_prior_strength")
-        )
+        default_strength = FOUND_PLACE_PRIOR_FRAMES if places is None else 1.0
+        self.new_place_prior_strength = float(check_positive(
+            default_strength if new_place_prior_strength is None else new_place_prior_strength,
+            "new_place_prior_strength"))
         self.calibration_replicates = int(calibration_replicates)
         self.rng = as_generator(rng)
         self._thinning = np.random.default_rng(self.rng.integers(2**63))

@@ -27,6 +27,11 @@ from pliss.places.novelty import Calibration
 TRAIL_LENGTH = 32
 """Frames of statistics a trail keeps: the filter confirms a change within a few frames."""
 
+FOUND_PLACE_PRIOR_FRAMES = 10.0
+"""Frames' worth of ``alpha0`` regularising the models of the places an unsupervised run finds
+(and their null's re-fits): 8-15 label the rendered homes' rooms 3-4 points better than 1,
+the supervised default (``benchmarks/RESULTS.md``)."""
+
 RECALIBRATION_GROWTH = 1.5
 """A discovered place learning from its revisits is calibrated again once its frames have
 grown by this factor since its last calibration: the thresholds follow the frames' number

@@ -78,6 +78,15 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
     # Runs recorded before it did not learn their places' revisits.
     with pytest.raises(PlissInputError, match=r"other settings \(\['learn_revisits'\]\)"):
         run_sequence(homes["short"], cut, **options, resume=True)
+    # Unsupervised runs recorded before it fitted the places they found to 1 frame of alpha0.
+    older = tmp_path / "older"
+    shutil.copytree(cut, older)
+    meta_older = json.loads((older / "run.json").read_text())
+    del meta_older["settings"]["new_place_prior_strength"]
+    (older / "run.json").write_text(json.dumps(meta_older))
+    with pytest.raises(PlissInputError, match=r"other settings \(\['learn_revisits', "
+                                              r"'new_place_prior_strength'\]\)"):
+        run_sequence(homes["short"], older, **options, resume=True)
     options["learn_revisits"] = False
     with pytest.raises(PlissInputError, match="other settings"):
         run_sequence(homes["short"], cut, **{**options, "seed": 4}, resume=True)
