@@ -8,26 +8,24 @@ from pliss.errors import PlissInputError
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 
 
-def positive_int(text: str) -> int:
-    """``type=`` of options that count (draws, frames): an integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
-    return value
+def integer_at_least(minimum: int):
+    """A ``type=`` for options that count (draws, frames, a tolerance): an integer >=
+    ``minimum``, or argparse's error naming the option."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or value < minimum:
+            got = repr(text) if value is None else value
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {got}")
+        return value
+
+    return parse
 
 
-def non_negative_int(text: str) -> int:
-    """``type=`` of a tolerance in frames: an integer >= 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
-    return value
+positive_int = integer_at_least(1)
+non_negative_int = integer_at_least(0)
 
 
 def probability(text: str) -> float:
