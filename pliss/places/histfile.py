@@ -20,8 +20,8 @@ def read_histograms(
     Raises
     ------
     PlissInputError
-        Unreadable file, missing arrays, negative or fractional counts, a width other than
-        ``dim``, or labels that do not match the histograms one to one.
+        Unreadable file, missing arrays, no histograms, negative or fractional counts, a
+        width other than ``dim``, or labels that do not match the histograms one to one.
     """
     path = Path(path)
     try:
@@ -36,6 +36,9 @@ def read_histograms(
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise PlissInputError(f"cannot read as .npz ({exc})", source=str(path)) from None
     histograms = check_histograms(histograms, "histograms", dim=dim, source=str(path))
+    if histograms.shape[0] == 0:
+        raise PlissInputError("field 'histograms': expected at least one histogram, got none",
+                              source=str(path))
     if labels is not None:
         labels = np.asarray(labels).astype(str)
         if labels.shape != (histograms.shape[0],):

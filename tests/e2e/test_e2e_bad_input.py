@@ -164,6 +164,11 @@ def test_e2e_run_of_another_sequence_and_damaged_files_are_named(homes, model, t
         err = capsys.readouterr().err
         assert "complete with 80 frames, the Sequence has 240" in err and "test" in err
     assert not (tmp_path / "m").exists()
+    empty = tmp_path / "empty-run"
+    shutil.copytree(run_dir, empty)
+    (empty / "frames.jsonl").write_text("")
+    assert main(["map", str(homes["short"]), str(empty), "--out", str(tmp_path / "m")]) == 2
+    assert "the run holds no frames" in capsys.readouterr().err
     damaged = tmp_path / "damaged"
     shutil.copytree(homes["short"], damaged)
     poses = (damaged / "poses.csv").read_text().splitlines()

@@ -71,6 +71,9 @@ def test_bad_inputs_exit_2(files, tmp_path, capsys):
     # Shared views need the trained models' view concentration.
     assert main(["label", str(test), "--shared-views", "--json"]) == 2
     assert "shared_views: needs trained place models" in capsys.readouterr().err
+    np.savez(tmp_path / "none.npz", histograms=np.zeros((0, 4), dtype=int))
+    assert main(["label", str(tmp_path / "none.npz")]) == 2
+    assert "expected at least one histogram, got none" in capsys.readouterr().err
     # A truncated archive (a copy cut short) is named, not a traceback.
     (tmp_path / "cut.npz").write_bytes(places.read_bytes()[:400])
     assert main(["label", str(test), "--places", str(tmp_path / "cut.npz")]) == 2
