@@ -389,6 +389,11 @@ class Sequence:
         image = cv2.imread(str(path), cv2.IMREAD_COLOR)
         if image is None:
             raise PlissInputError("cannot read the frame image", source=str(path))
+        camera = self.camera
+        if camera is not None and image.shape[:2] != (camera.height, camera.width):
+            raise PlissInputError(
+                f"expected a {camera.width}x{camera.height} frame (sequence.json's camera "
+                f"block), got {image.shape[1]}x{image.shape[0]}", source=str(path))
         return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
 
     @property

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import shutil
 
+import cv2
+import numpy as np
 import pytest
 
 from pliss.cli import main
@@ -36,6 +38,12 @@ def test_e2e_unreadable_frame_names_file(homes, tmp_path, capsys):
     assert main(["run", str(broken), "--unsupervised", "--particles", "10", "--replicates",
                  "20", "--out", str(tmp_path / "run")]) == 2
     assert "000005.png" in capsys.readouterr().err
+    small = np.zeros((60, 80, 3), np.uint8)  # a frame of another camera
+    assert cv2.imwrite(str(broken / "frames" / "000005.png"), small)
+    assert main(["run", str(broken), "--unsupervised", "--particles", "10", "--replicates",
+                 "20", "--out", str(tmp_path / "run"), "--overwrite"]) == 2
+    err = capsys.readouterr().err
+    assert "000005.png" in err and "expected a 160x120 frame" in err and "got 80x60" in err
 
 
 def test_e2e_model_folder_checked(tmp_path, capsys):
