@@ -146,8 +146,6 @@ def run(args: argparse.Namespace) -> int:
             recorded = read_run_by_segments(args.run)
         else:
             recorded = read_run(args.run)
-        if len(recorded.frames) == 0:
-            raise PlissInputError("the run holds no frames", source=str(args.run))
         recorded.check_length(sequence.n_frames, str(sequence.path))
         distributions, frames = recorded.probabilities, recorded.frames
         names = recorded.label_names

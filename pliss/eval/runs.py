@@ -69,9 +69,8 @@ def online_changepoints(map_run_length: np.ndarray) -> np.ndarray:
 
 
 def _check_frames(run: Run, sequence: Sequence) -> np.ndarray:
+    run.check_length(sequence.n_frames, str(sequence.path))
     frames = run.frames
-    if len(frames) == 0:
-        raise PlissInputError("the run holds no frames", source=str(sequence.path))
     if frames.min() < 0 or frames.max() >= sequence.n_frames:
         raise PlissInputError(
             f"run frames [{frames.min()}, {frames.max()}] are outside the Sequence's "
@@ -79,7 +78,6 @@ def _check_frames(run: Run, sequence: Sequence) -> np.ndarray:
             source=str(sequence.path))
     if not np.array_equal(frames, np.arange(len(frames))):
         raise PlissInputError("run frames are not 0, 1, 2, ... in order", source=str(sequence.path))
-    run.check_length(sequence.n_frames, str(sequence.path))
     return frames
 
 

@@ -162,9 +162,11 @@ class Run:
     torn_lines: int
 
     def check_length(self, n_frames: int, source: str) -> None:
-        """Refuse a complete run whose frames are not the ``n_frames`` of the Sequence
-        ``source`` it is read with (a run of another Sequence); an interrupted run may hold
-        fewer."""
+        """Refuse a run without frames, and a complete run whose frames are not the
+        ``n_frames`` of the Sequence ``source`` it is read with (a run of another Sequence);
+        an interrupted run may hold fewer."""
+        if len(self.frames) == 0:
+            raise PlissInputError("the run holds no frames", source=source)
         if self.complete and len(self.frames) != n_frames:
             raise PlissInputError(
                 f"the run is complete with {len(self.frames)} frames, the Sequence has "
