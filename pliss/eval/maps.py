@@ -14,7 +14,6 @@ to the label grid count as wrong.
 from __future__ import annotations
 
 import os
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +21,7 @@ from matplotlib.path import Path as PolygonPath
 
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import GridGeometry
+from pliss.io.npz import load_npz
 from pliss.io.run import Run
 from pliss.io.sequence import Sequence
 from pliss.maps.baseline import trajectory_baseline
@@ -30,18 +30,23 @@ from pliss.maps.baseline import trajectory_baseline
 def read_map_labels(mapdir: str | os.PathLike) -> dict:
     """``labels``, ``accumulated_labels``, ``view_counts`` (H, W), ``names``, ``geometry``."""
     mapdir = Path(mapdir)
+    if not mapdir.is_dir():
+        raise PlissInputError("expected a map folder of `pliss map`, found no folder",
+                              source=str(mapdir))
+    content = "a map of `pliss map`"
+    data = load_npz(mapdir / "labels.npz",
+                    ("labels", "accumulated_labels", "names", "resolution", "origin"),
+                    content=content)
+    counts = load_npz(mapdir / "probabilities.npz", ("view_counts",),
+                      content=content)["view_counts"]
+    labels, accumulated = data["labels"], data["accumulated_labels"]
     try:
-        with np.load(mapdir / "labels.npz", allow_pickle=False) as data:
-            labels = data["labels"]
-            accumulated = data["accumulated_labels"]
-            names = tuple(str(n) for n in data["names"])
-            resolution = float(data["resolution"])
-            origin = tuple(float(v) for v in data["origin"][:2])
-        with np.load(mapdir / "probabilities.npz", allow_pickle=False) as data:
-            counts = data["view_counts"]
-    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise PlissInputError(f"not a map folder of `pliss map` ({exc})",
-                              source=str(mapdir)) from None
+        names = tuple(str(n) for n in data["names"])
+        resolution = float(data["resolution"])
+        origin = tuple(float(v) for v in data["origin"][:2])
+    except (TypeError, ValueError, IndexError) as exc:
+        raise PlissInputError(f"cannot read {content}'s geometry ({exc})",
+                              source=str(mapdir / "labels.npz")) from None
     geometry = GridGeometry(shape=tuple(labels.shape), resolution=resolution, origin=origin)
     return {"labels": labels, "accumulated_labels": accumulated, "view_counts": counts,
             "names": names, "geometry": geometry}

@@ -17,7 +17,6 @@ Files are ``.npz`` without pickled objects: ``format`` (``"pliss-codebook"``), `
 from __future__ import annotations
 
 import os
-import zipfile
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -26,7 +25,7 @@ import numpy as np
 
 from pliss._validation import as_generator, check_array, check_positive
 from pliss.errors import PlissInputError
-from pliss.io.atomic import save_npz
+from pliss.io.npz import load_npz, save_npz
 
 FORMAT_NAME = "pliss-codebook"
 FORMAT_VERSION = 1
@@ -190,17 +189,8 @@ def load_codebook(path: str | os.PathLike) -> Codebook:
     """Read a codebook written by :func:`save_codebook`, checking every field."""
     path = Path(path)
     source = str(path)
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            fields = {key: data[key] for key in data.files}
-    except FileNotFoundError:
-        raise PlissInputError("codebook file not found", source=source) from None
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise PlissInputError(f"cannot read as a codebook .npz ({exc})", source=source) from None
-    required = ("format", "version", "kind", "centres", "mean", "scale")
-    missing = [key for key in required if key not in fields]
-    if missing:
-        raise PlissInputError(f"missing field(s) {missing} of a {FORMAT_NAME} file", source=source)
+    fields = load_npz(path, ("format", "version", "kind", "centres", "mean", "scale"),
+                      content=f"a {FORMAT_NAME} file")
     if str(fields["format"]) != FORMAT_NAME:
         raise PlissInputError(
             f"field 'format': expected {FORMAT_NAME!r}, got {str(fields['format'])!r}",

@@ -24,7 +24,7 @@ from pliss.errors import PlissInputError
 from pliss.features.codebook import Codebook, learn_codebook
 from pliss.features.images import limit_size, list_images, read_image
 from pliss.features.registry import DEFAULT_MAX_SIDE, FeatureExtractor, get_kind
-from pliss.io.atomic import save_npz
+from pliss.io.npz import save_npz
 from pliss.io.sequence import Sequence
 
 

@@ -13,8 +13,6 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-import numpy as np
-
 from pliss.errors import PlissInputError
 
 
@@ -106,8 +104,3 @@ def write_text(path: str | os.PathLike, text: str) -> None:
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
 
-
-def save_npz(path: str | os.PathLike, **arrays: np.ndarray) -> None:
-    """Save arrays to a compressed ``.npz`` atomically (no pickled objects)."""
-    with atomic_path(path, suffix=".npz") as tmp:
-        np.savez_compressed(tmp, **arrays)

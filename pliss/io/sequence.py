@@ -11,7 +11,6 @@ from __future__ import annotations
 import csv
 import json
 import os
-import zipfile
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -21,6 +20,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import GridGeometry, OccupancyMap, read_map
+from pliss.io.npz import load_npz
 
 FORMAT_NAME = "pliss-sequence"
 FORMAT_VERSION = 1
@@ -367,18 +367,8 @@ class Sequence:
     def _arrays(self, name: str, *keys: str) -> tuple[np.ndarray, ...]:
         """Arrays ``keys`` of the Sequence's file ``name``; a damaged file or a missing array
         is an error naming the file."""
-        path = self.require(name)
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                missing = [key for key in keys if key not in data.files]
-                if missing:
-                    raise PlissInputError(f"missing arrays {missing} (it has {data.files})",
-                                          source=str(path))
-                return tuple(data[key] for key in keys)
-        except PlissInputError:
-            raise
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-            raise PlissInputError(f"cannot read as .npz ({exc})", source=str(path)) from None
+        arrays = load_npz(self.require(name), keys, content=f"a Sequence's {name}")
+        return tuple(arrays[key] for key in keys)
 
     def frame_path(self, frame: int) -> Path:
         return self.path / "frames" / f"{frame:0{FRAME_DIGITS}d}.png"

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import csv
 import os
-import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from pliss.errors import PlissInputError
+from pliss.io.npz import load_npz
 
 
 def read_series(path: str | os.PathLike) -> np.ndarray:
@@ -33,15 +33,7 @@ def read_series(path: str | os.PathLike) -> np.ndarray:
     if suffix == ".npy":
         data = _load_npy(path)
     elif suffix == ".npz":
-        try:
-            with np.load(path, allow_pickle=False) as archive:
-                if "data" not in archive:
-                    raise PlissInputError(
-                        f"expected an array named 'data', found {sorted(archive.files)}",
-                        source=str(path))
-                data = archive["data"]
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-            raise PlissInputError(f"cannot read as .npz ({exc})", source=str(path)) from None
+        data = load_npz(path, ("data",), content="a series")["data"]
     else:
         data = _read_csv(path)
     if data.dtype.kind not in "biuf":

@@ -25,7 +25,6 @@ import dataclasses
 import json
 import math
 import os
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +33,8 @@ from tqdm import tqdm
 from pliss._validation import as_generator
 from pliss.errors import PlissInputError
 from pliss.features import FeatureExtractor, ImageSource
-from pliss.io.atomic import check_replaceable, save_npz
+from pliss.io.atomic import check_replaceable
+from pliss.io.npz import load_npz, save_npz
 from pliss.io.run import Run, RunWriter, read_run
 from pliss.pipeline.bundle import ModelBundle
 from pliss.places import PlaceLabeler, learn_prior, stream_view_ratio
@@ -54,11 +54,11 @@ def read_posterior(run: str | os.PathLike, field: str = "triplets") -> np.ndarra
     path = Path(run) / "posterior.npz"
     if not path.is_file():
         return None
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            return np.asarray(data[field], dtype=float if field == "triplets" else np.int64)
-    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise PlissInputError(f"cannot read the posterior ({exc})", source=str(path)) from None
+    values = load_npz(path, (field,), content="the posterior")[field]
+    if values.dtype.kind not in "biuf":
+        raise PlissInputError(f"field {field!r}: expected numbers, got dtype {values.dtype}",
+                              source=str(path))
+    return values.astype(float if field == "triplets" else np.int64)
 
 
 def run_by_segments(recorded: Run, changepoints, *, source: str | None = None) -> Run:

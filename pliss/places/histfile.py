@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import os
-import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from pliss.errors import PlissInputError
+from pliss.io.npz import load_npz
 from pliss.places.frames import check_histograms
 
 
@@ -24,17 +24,8 @@ def read_histograms(
         width other than ``dim``, or labels that do not match the histograms one to one.
     """
     path = Path(path)
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            if "histograms" not in data.files:
-                raise PlissInputError(
-                    f"expected an array named 'histograms', found {sorted(data.files)}",
-                    source=str(path),
-                )
-            histograms = data["histograms"]
-            labels = data["labels"] if "labels" in data.files else None
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise PlissInputError(f"cannot read as .npz ({exc})", source=str(path)) from None
+    arrays = load_npz(path, ("histograms",), content="histograms")
+    histograms, labels = arrays["histograms"], arrays.get("labels")
     histograms = check_histograms(histograms, "histograms", dim=dim, source=str(path))
     if histograms.shape[0] == 0:
         raise PlissInputError("field 'histograms': expected at least one histogram, got none",

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import json
 import os
-import zipfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -36,7 +35,7 @@ import numpy as np
 from pliss._validation import as_generator, check_array
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
-from pliss.io.atomic import save_npz
+from pliss.io.npz import load_npz, save_npz
 from pliss.places.frames import EXCLUDED_LABELS, check_histograms, run_starts
 from pliss.places.views import estimate_view_ratio, view_concentration
 
@@ -212,11 +211,7 @@ class PlaceModels:
     def load(cls, path: str | os.PathLike) -> PlaceModels:
         """Read models written by :meth:`save`; a corrupt or foreign file raises clearly."""
         path = Path(path)
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                fields = {key: data[key] for key in data.files}
-        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-            raise PlissInputError(f"cannot read place models ({exc})", source=str(path)) from None
+        fields = load_npz(path, content="place models")
         if str(fields.get("format", "")) != FORMAT_NAME:
             raise PlissInputError(
                 f"field 'format': expected {FORMAT_NAME!r}, got {fields.get('format')!r}",

@@ -191,4 +191,4 @@ def test_e2e_run_of_another_sequence_and_damaged_files_are_named(homes, model, t
     assert main(["map", str(damaged), str(run_dir), "--sensor", "vslam",
                  "--out", str(tmp_path / "m")]) == 2
     err = capsys.readouterr().err
-    assert "features.npz" in err and "cannot read as .npz" in err
+    assert "features.npz" in err and "cannot read a Sequence's features.npz" in err

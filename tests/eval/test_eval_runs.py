@@ -59,7 +59,7 @@ def test_a_trained_category_keeps_its_own_truth(sequence, tmp_path):
 def test_pliss_eval_scores_the_run_read_by_segments_too(sequence, tmp_path):
     from pliss.cli.eval import evaluate
     from pliss.eval.report import metric_tables
-    from pliss.io.atomic import save_npz
+    from pliss.io.npz import save_npz
 
     # Online the doorway at 4 is still read as the kitchen and frame 9 as the corridor's
     # place; the segmentation (changes at 4 and 9) gives each frame its segment's label.

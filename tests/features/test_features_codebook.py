@@ -67,11 +67,11 @@ def test_save_load_round_trip(tmp_path):
 
 
 def test_bad_codebooks_are_refused(tmp_path):
-    with pytest.raises(PlissInputError, match="not found"):
+    with pytest.raises(PlissInputError, match=r"missing\.npz: no such file"):
         load_codebook(tmp_path / "missing.npz")
     garbage = tmp_path / "garbage.npz"
     garbage.write_bytes(b"not a zip")
-    with pytest.raises(PlissInputError, match=r"garbage\.npz"):
+    with pytest.raises(PlissInputError, match=r"garbage\.npz: .*not a \.npz archive"):
         load_codebook(garbage)
     nan = tmp_path / "nan.npz"
     np.savez(nan, format="pliss-codebook", version=1, kind="sift",
@@ -85,7 +85,7 @@ def test_bad_codebooks_are_refused(tmp_path):
         load_codebook(short)
     other = tmp_path / "other.npz"
     np.savez(other, histograms=np.zeros((3, 4)))
-    with pytest.raises(PlissInputError, match="missing field"):
+    with pytest.raises(PlissInputError, match=r"expected arrays \['format', 'version'"):
         load_codebook(other)
 
 
