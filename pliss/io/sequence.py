@@ -117,6 +117,7 @@ class LabelGrid:
 
 
 def _read_csv(path: Path, columns: tuple[str, ...]) -> list[dict[str, str]]:
+    """Rows of a per-frame CSV with ``columns`` (the first is ``frame``, 0, 1, ... in order)."""
     try:
         with path.open(newline="", encoding="utf-8") as handle:
             reader = csv.DictReader(handle)
@@ -127,9 +128,14 @@ def _read_csv(path: Path, columns: tuple[str, ...]) -> list[dict[str, str]]:
                     f"{reader.fieldnames}",
                     source=str(path),
                 )
-            return list(reader)
+            rows = list(reader)
     except OSError as exc:
         raise PlissInputError(f"cannot read ({exc})", source=str(path)) from None
+    for k, row in enumerate(rows):  # row k is frame k: a reordered or gapped file is refused
+        if _number(row, "frame", path, k + 2, int) != k:
+            raise PlissInputError(f"line {k + 2}, column 'frame': expected frame {k} (one row "
+                                  f"per frame, in order), got {row['frame']!r}", source=str(path))
+    return rows
 
 
 def _number(row: dict[str, str], key: str, path: Path, line: int, kind=float):
@@ -137,7 +143,8 @@ def _number(row: dict[str, str], key: str, path: Path, line: int, kind=float):
         return kind(row[key])
     except (TypeError, ValueError):
         raise PlissInputError(
-            f"line {line}, column {key!r}: expected a {kind.__name__}, got {row[key]!r}",
+            f"line {line}, column {key!r}: expected {'an integer' if kind is int else 'a number'}"
+            f", got {row[key]!r}",
             source=str(path),
         ) from None
 

@@ -177,3 +177,19 @@ def test_a_category_outside_label_names_is_named(tmp_path):
                                               r"'bathroom' is not one of sequence\.json's "
                                               r"label_names \['kitchen', 'transition'\]"):
         Sequence(tmp_path).categories  # noqa: B018
+
+
+@pytest.mark.parametrize("name, header, rows, match", [
+    ("labels.csv", "frame,room_id,category", ["0,0,kitchen", "2,0,kitchen", "1,0,kitchen"],
+     r"line 3, column 'frame': expected frame 1 \(one row per frame, in order\), got '2'"),
+    ("poses.csv", "frame,t,x,y,yaw", ["0,0.0,0,0,0", "one,0.1,0,0,0", "2,0.2,0,0,0"],
+     r"line 3, column 'frame': expected an integer, got 'one'"),
+])
+def test_rows_out_of_frame_order_are_named(tmp_path, name, header, rows, match):
+    # Row k is frame k; a shuffled or gapped file would label the wrong frames.
+    (tmp_path / "sequence.json").write_text(json.dumps(
+        {"format": "pliss-sequence", "version": 1, "n_frames": 3}))
+    (tmp_path / name).write_text("\n".join([header, *rows]) + "\n")
+    sequence = Sequence(tmp_path)
+    with pytest.raises(PlissInputError, match=rf"{name.replace('.', '[.]')}: {match}"):
+        getattr(sequence, "categories" if name == "labels.csv" else "poses")
