@@ -8,6 +8,7 @@ from pliss.cli._options import (
     add_labeler_options,
     add_seed,
     likelihood_power,
+    non_negative_int,
     particle_count,
     positive_int,
 )
@@ -27,12 +28,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--unsupervised", action="store_true",
                         help="no trained places: discover them (with --model: its features and "
                              "prior only)")
-    parser.add_argument("--features", choices=tuple(KINDS), default="centrist3",
+    parser.add_argument("--features", choices=tuple(KINDS),
                         help="unsupervised without --model: feature kind (codebook-free kinds "
-                             "only; default centrist3)")
-    parser.add_argument("--levels", type=int, default=1,
+                             "only; default centrist3; a model brings its own)")
+    parser.add_argument("--levels", type=non_negative_int,
                         help="unsupervised without --model: finest spatial-pyramid level "
-                             "(default 1: two levels)")
+                             "(default 1: two levels; a model brings its own)")
     add_labeler_options(parser)
     parser.add_argument("--replicates", type=positive_int,
                         default=DEFAULT_CALIBRATION_REPLICATES,
@@ -49,8 +50,9 @@ def run(args: argparse.Namespace) -> int:
     if args.model is None and not args.unsupervised:
         raise PlissInputError("give --model MODEL or --unsupervised")
     bundle = ModelBundle.load(args.model) if args.model else None
+    kind, levels = _features(args, bundle)
     run_sequence(args.sequence, args.out, bundle=bundle, model_path=args.model,
-                 unsupervised=args.unsupervised, kind=args.features, levels=args.levels,
+                 unsupervised=args.unsupervised, kind=kind, levels=levels,
                  particles=particles, expected_length=args.hazard,
                  significance=args.significance, replicates=args.replicates, seed=args.seed,
                  keep_new_places=not args.forget_new_places,
@@ -64,3 +66,16 @@ def run(args: argparse.Namespace) -> int:
     print(f"{args.out}: {len(recorded.frames)} frames, {len(recorded.label_names)} labels "
           f"({len(new)} discovered)")
     return 0
+
+
+def _features(args: argparse.Namespace, bundle: ModelBundle | None) -> tuple[str, int]:
+    """The run's feature kind and pyramid level: the model's, which ``--features`` and
+    ``--levels`` may repeat but not contradict (its places live in its histograms' space)."""
+    if bundle is None:
+        return (args.features or "centrist3", 1 if args.levels is None else args.levels)
+    for option, given, trained in (("--features", args.features, bundle.kind),
+                                   ("--levels", args.levels, bundle.levels)):
+        if given is not None and given != trained:
+            raise PlissInputError(f"{option}: the model {args.model} was trained with {trained}, "
+                                  f"got {given}; drop {option} or train a model with it")
+    return bundle.kind, bundle.levels

@@ -66,6 +66,22 @@ def test_e2e_model_that_does_not_match(homes, model, tmp_path, capsys):
     assert "attic" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("option, value, trained", [
+    ("--features", "centrist5", "centrist3"), ("--levels", "2", "1")])
+def test_e2e_features_other_than_the_models_are_refused(homes, model, tmp_path, capsys,
+                                                        option, value, trained):
+    # The model's places live in its histograms' space; a run with other features would
+    # score them against histograms of another width (or silently use the model's).
+    run_dir = tmp_path / "run"
+    assert main(["run", str(homes["short"]), "--model", str(model), option, value,
+                 "--out", str(run_dir)]) == 2
+    assert (f"{option}: the model {model} was trained with {trained}, got {value}"
+            in capsys.readouterr().err)
+    assert not run_dir.exists()
+    assert main(["run", str(homes["short"]), "--model", str(model), option, trained,
+                 "--particles", "10", "--forget-new-places", "--out", str(run_dir)]) == 0
+
+
 def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
     full, cut = tmp_path / "full", tmp_path / "cut"
     options = dict(unsupervised=True, particles=20, replicates=30, seed=3, progress=False,
