@@ -4,9 +4,20 @@ from __future__ import annotations
 
 import argparse
 
-from pliss.cli._options import add_null_options, add_seed, add_significance, positive_int
+from pliss.cli._options import (
+    add_null_options,
+    add_seed,
+    add_significance,
+    integer_at_least,
+    non_negative_int,
+    positive_int,
+)
+from pliss.errors import PlissInputError
 from pliss.features import KINDS
+from pliss.features.registry import get_kind
 from pliss.pipeline.training import LABEL_BY, train_model
+
+DEFAULT_WORDS = 256  # the paper's codebook size
 
 HELP = "Train place models (and the codebook and prior) from labeled Sequences or image folders."
 
@@ -17,11 +28,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "category")
     parser.add_argument("--features", choices=tuple(KINDS), default="centrist3",
                         help="feature kind (default centrist3)")
-    parser.add_argument("--every", type=int, default=3, metavar="K",
+    parser.add_argument("--every", type=positive_int, default=3, metavar="K",
                         help="train the place models on every K-th frame (default 3)")
-    parser.add_argument("--levels", type=int, default=1,
+    parser.add_argument("--levels", type=non_negative_int, default=1,
                         help="finest spatial-pyramid level (default 1: two levels)")
-    parser.add_argument("--words", type=int, default=256, help="codebook size (default 256)")
+    parser.add_argument("--words", type=integer_at_least(2),
+                        help=f"codebook size of the kinds that learn one (default "
+                             f"{DEFAULT_WORDS}; CENTRIST 3x3 has none)")
     parser.add_argument("--by", choices=LABEL_BY, default="category",
                         help="labels: room categories (default) or rooms (place recognition)")
     parser.add_argument("--replicates", type=positive_int, default=300,
@@ -38,8 +51,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.words is not None and not get_kind(args.features).needs_codebook:
+        raise PlissInputError(f"--words: {args.features} learns no codebook (its words are "
+                              f"fixed); drop --words or choose another --features")
     bundle = train_model(args.sources, kind=args.features, every=args.every, levels=args.levels,
-                         n_words=args.words, label_by=args.by, replicates=args.replicates,
+                         n_words=args.words or DEFAULT_WORDS, label_by=args.by,
+                         replicates=args.replicates,
                          significance=args.significance, untrained=tuple(args.untrained),
                          shared_views=args.shared_views, heldout_null=args.heldout_null,
                          rng=args.seed)

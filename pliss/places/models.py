@@ -397,6 +397,9 @@ def fit_place_models(
             f"{labels.shape[0] if labels.ndim else 0}"
         )
     keep_always = set(include or ())
+    if keep_always - set(labels):
+        raise PlissInputError(f"include (--include): {sorted(keep_always - set(labels))} label no "
+                              f"frame; the labels are {sorted(set(labels))}")
     names = sorted({lab for lab in labels if lab not in EXCLUDED_LABELS or lab in keep_always})
     if not names:
         raise PlissInputError("labels: no frame carries a label to train on")

@@ -31,6 +31,13 @@ def test_e2e_untrained_category_must_label_some_frame(homes, tmp_path, capsys):
     assert not (tmp_path / "m").exists()
 
 
+def test_e2e_words_without_a_codebook_are_refused(homes, tmp_path, capsys):
+    # CENTRIST 3x3's 256 words are fixed; a codebook size would be silently ignored.
+    assert main(["train", str(homes["short"]), "--words", "64", "--out", str(tmp_path / "m")]) == 2
+    assert "--words: centrist3 learns no codebook" in capsys.readouterr().err
+    assert not (tmp_path / "m").exists()
+
+
 def test_e2e_unreadable_frame_names_file(homes, tmp_path, capsys):
     broken = tmp_path / "broken"
     shutil.copytree(homes["short"], broken)

@@ -89,6 +89,9 @@ def test_bad_inputs_exit_2(files, tmp_path, capsys):
      "--significance: expected a number in (0, 1), got 2"),
     (["fit-places", "TRAIN", "--prior-sample", "-3"],
      "--prior-sample: expected an integer >= 1, got -3"),
+    (["train", "TRAIN", "--words", "1"], "--words: expected an integer >= 2, got 1"),
+    (["train", "TRAIN", "--every", "0"], "--every: expected an integer >= 1, got 0"),
+    (["train", "TRAIN", "--levels", "-1"], "--levels: expected an integer >= 0, got -1"),
     (["label", "TEST", "--calibration-replicates", "-1"],
      "--calibration-replicates: expected an integer >= 1, got -1"),
     (["label", "TEST", "--significance", "nan"],
@@ -99,7 +102,7 @@ def test_counts_and_levels_are_checked_before_any_work(files, tmp_path, capsys, 
     argv = [{"TRAIN": str(train), "TEST": str(test)}.get(a, a) for a in argv]
     out = tmp_path / "out.npz"
     with pytest.raises(SystemExit) as exit_:
-        main([*argv, *(["--out", str(out)] if argv[0] == "fit-places" else [])])
+        main([*argv, *(["--out", str(out)] if argv[0] in ("fit-places", "train") else [])])
     assert exit_.value.code == 2
     assert message in capsys.readouterr().err
     assert not out.exists()

@@ -34,6 +34,9 @@ def test_transition_frames_are_left_out_unless_asked(world):
     assert "transition" not in fit_place_models(histograms, labels, rng=0).names
     assert "transition" in fit_place_models(histograms, labels, include=("transition",),
                                             rng=0).names
+    with pytest.raises(PlissInputError, match=r"include \(--include\): \['doorway'\] label no "
+                                              r"frame; the labels are \["):
+        fit_place_models(histograms, labels, include=("doorway",), rng=0)
 
 
 def test_save_load_round_trip(tmp_path, world):
