@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pliss._validation import as_generator, check_array, check_choice
+from pliss._validation import as_generator, check_array, check_choice, check_positive
 from pliss.errors import PlissInputError
 from pliss.io.sequence import LaserInfo, Mount
 from simworld.home import Home
@@ -69,6 +69,15 @@ class LaserModel:
 
     def __post_init__(self):
         check_choice(self.glass, "glass", GLASS_MODES)
+        check_positive(self.n_beams, "n_beams", integer=True)
+        check_positive(self.sigma, "sigma (--laser-noise)", strict=False)
+        check_positive(self.sigma_per_metre, "sigma_per_metre", strict=False)
+        if not 0.0 <= self.p_dropout < 1.0:
+            raise PlissInputError(f"p_dropout: expected a probability in [0, 1), got "
+                                  f"{self.p_dropout!r}")
+        if not 0.0 <= self.range_min < self.range_max:
+            raise PlissInputError(f"range_min, range_max: expected 0 <= range_min < range_max "
+                                  f"(m), got {self.range_min!r}, {self.range_max!r}")
 
     @property
     def info(self) -> LaserInfo:

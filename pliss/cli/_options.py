@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from pliss.errors import PlissInputError
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
@@ -28,15 +29,37 @@ positive_int = integer_at_least(1)
 non_negative_int = integer_at_least(0)
 
 
-def probability(text: str) -> float:
-    """``type=`` of a test's level: a number strictly between 0 and 1."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}") from None
-    if not 0.0 < value < 1.0:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text}")
-    return value
+def number_in(low: float = -math.inf, high: float = math.inf, *, closed_low: bool = False,
+              closed_high: bool = False):
+    """A ``type=`` for options that measure (seconds, metres, a level): a finite number in
+    the interval from ``low`` to ``high`` (open unless ``closed_*``), or argparse's error
+    naming the option and the interval."""
+    if high == math.inf:
+        wanted = "a finite number" if low == -math.inf else (
+            f"a number {'>=' if closed_low else '>'} {low:g}")
+    else:
+        wanted = (f"a number in {'[' if closed_low else '('}{low:g}, {high:g}"
+                  f"{']' if closed_high else ')'}")
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}") from None
+        above = value >= low if closed_low else value > low
+        below = value <= high if closed_high else value < high
+        if not (math.isfinite(value) and above and below):
+            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text}")
+        return value
+
+    return parse
+
+
+probability = number_in(0.0, 1.0)  # a test's level
+positive_number = number_in(0.0)
+non_negative_number = number_in(0.0, closed_low=True)
+finite_number = number_in()
+segment_length = number_in(1.0)  # a hazard's expected length, in frames or samples
 
 
 def add_seed(parser: argparse.ArgumentParser, what: str = "the whole run") -> None:
@@ -51,22 +74,17 @@ def add_significance(parser: argparse.ArgumentParser) -> None:
 
 
 def add_particles(parser: argparse.ArgumentParser, default: int = 100) -> None:
-    parser.add_argument("--particles", type=int, default=default, metavar="N",
+    parser.add_argument("--particles", type=non_negative_int, default=default, metavar="N",
                         help=f"run-length particles (0: the exact filter; default {default})")
 
 
 def particle_count(args: argparse.Namespace) -> int | None:
     """``--particles`` as the filters take it: None (the exact filter) for 0."""
-    if args.particles < 0:
-        raise PlissInputError(f"--particles: expected an integer >= 0, got {args.particles}")
     return args.particles or None
 
 
 def likelihood_power(args: argparse.Namespace) -> float:
-    """``--likelihood-power``, checked: a power in (0, 1]."""
-    if not 0.0 < args.likelihood_power <= 1.0:
-        raise PlissInputError(
-            f"--likelihood-power: expected a power in (0, 1], got {args.likelihood_power}")
+    """``--likelihood-power``, checked: it tempers ``--model-choice`` only."""
     if args.likelihood_power != 1.0 and not args.model_choice:
         raise PlissInputError("--likelihood-power: tempers the mixture of --model-choice; "
                               "give both")
@@ -76,8 +94,8 @@ def likelihood_power(args: argparse.Namespace) -> float:
 def add_labeler_options(parser: argparse.ArgumentParser) -> None:
     """The online labeler's options (``pliss run``, ``pliss label``)."""
     add_particles(parser)
-    parser.add_argument("--hazard", type=float, default=250.0, metavar="LAMBDA",
-                        help="expected place length in frames (default 250)")
+    parser.add_argument("--hazard", type=segment_length, default=250.0, metavar="LAMBDA",
+                        help="expected place length in frames, > 1 (default 250)")
     add_significance(parser)
     parser.add_argument("--forget-new-places", action="store_true",
                         help="forget a discovered place when its segment ends (default: kept, "
@@ -86,7 +104,7 @@ def add_labeler_options(parser: argparse.ArgumentParser) -> None:
                         default=None,
                         help="a discovered place learns from every later segment labeled as "
                              "it (default: on when unsupervised, off with trained places)")
-    parser.add_argument("--prior-strength", type=float, default=DEFAULT_PRIOR_STRENGTH,
+    parser.add_argument("--prior-strength", type=positive_number, default=DEFAULT_PRIOR_STRENGTH,
                         metavar="K",
                         help="frames' worth of the prior alpha0 regularising each segment's "
                              "model: lower finds more changes, and more false ones (default "
@@ -107,7 +125,8 @@ def add_labeler_options(parser: argparse.ArgumentParser) -> None:
                              "places' models as well as its own, weighted by their posterior: "
                              "a segment lasts while its place explains the frames, whichever "
                              "view they show (benchmarks/RESULTS.md)")
-    parser.add_argument("--likelihood-power", type=float, default=1.0, metavar="P",
+    parser.add_argument("--likelihood-power", type=number_in(0.0, 1.0, closed_high=True),
+                        default=1.0, metavar="P",
                         help="with --model-choice, the power in (0, 1] on the frames' "
                              "likelihoods in the mixture: consecutive frames share a view and "
                              "are less evidence than independent draws (default 1; 0.05 is "

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pliss.cli._options import non_negative_number, number_in, positive_int, positive_number
 from pliss.errors import PlissInputError
 
 HELP = "Import an image folder, video, CARMEN log or ROS1/ROS2 bag into a Sequence folder."
@@ -27,10 +28,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "and category); in an images tree, a file name looked up in each folder")
     parser.add_argument("--map", help="map_server YAML to copy into the Sequence")
     parser.add_argument("--trajectory", help="TUM trajectory file giving the poses")
-    parser.add_argument("--stride", type=int, default=1, help="keep every K-th image")
+    parser.add_argument("--stride", type=positive_int, default=1, help="keep every K-th image")
     parser.add_argument("--timestamps", help="images, carmen: file,t CSV of image times (in "
                         "an images tree: a file name looked up in each folder)")
-    parser.add_argument("--frame-rate", type=float, help="images: frames at this rate (Hz)")
+    parser.add_argument("--frame-rate", type=positive_number,
+                        help="images: frames at this rate (Hz)")
     parser.add_argument("--time-unit", default="s", choices=("s", "ms", "us", "ns"),
                         help="images, carmen: unit of timestamps in image file names")
     parser.add_argument("--images", help="carmen: folder of images named by timestamp")
@@ -38,11 +40,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="carmen: FLASER/ROBOTLASER1 (front) or RLASER/ROBOTLASER2 (rear)")
     parser.add_argument("--pose", default="laser", choices=("laser", "odom"),
                         help="carmen: poses from the laser lines or the ODOM lines")
-    parser.add_argument("--hfov-deg", type=float, help="camera horizontal field of view in "
-                        "degrees, when the recording has no CameraInfo")
-    parser.add_argument("--scan-tolerance", type=float, default=0.05,
+    parser.add_argument("--hfov-deg", type=number_in(0.0, 180.0),
+                        help="camera horizontal field of view in degrees, in (0, 180), when "
+                             "the recording has no CameraInfo")
+    parser.add_argument("--scan-tolerance", type=non_negative_number, default=0.05,
                         help="seconds between a frame and its nearest scan at most")
-    parser.add_argument("--max-pose-gap", type=float, default=1.0,
+    parser.add_argument("--max-pose-gap", type=positive_number, default=1.0,
                         help="seconds: no pose is interpolated across a longer gap")
     parser.add_argument("--drop-unsynced", action="store_true",
                         help="drop frames without a pose or scan (default: keep, with nan)")

@@ -14,6 +14,7 @@ from pliss.cli._options import (
     likelihood_power,
     particle_count,
     positive_int,
+    probability,
 )
 from pliss.io.atomic import atomic_path
 from pliss.places.histfile import read_histograms
@@ -27,7 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("hist", metavar="HIST.npz", help="histograms (T, D)")
     parser.add_argument("--places", metavar="PLACES", help="trained models (pliss fit-places)")
     add_labeler_options(parser)
-    parser.add_argument("--new-label-prior", type=float, default=0.75, metavar="P",
+    parser.add_argument("--new-label-prior", type=probability, default=0.75, metavar="P",
                         help="p(new | a new label is created); the other labels share the "
                              "rest (default 0.75, the paper's)")
     parser.add_argument(

@@ -7,7 +7,8 @@ import math
 
 import numpy as np
 
-from pliss._validation import as_generator, check_probability
+from pliss._validation import as_generator
+from pliss.cli._options import finite_number, non_negative_number, number_in, positive_number
 from pliss.errors import PlissInputError
 from pliss.io.run import read_run
 from pliss.io.sequence import Sequence
@@ -26,7 +27,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="RUN folder of per-frame label distributions (pliss run)")
     parser.add_argument("--oracle-labels", action="store_true",
                         help="use the Sequence's ground truth instead of a RUN")
-    parser.add_argument("--noise", type=float, default=0.0, metavar="P",
+    parser.add_argument("--noise", type=number_in(0.0, 1.0, closed_low=True, closed_high=True),
+                        default=0.0, metavar="P",
                         help="with --oracle-labels: replace each frame's distribution, with "
                              "probability P, by certainty in a random wrong label")
     parser.add_argument("--seed", type=int, default=0, help="seed of the corruption (default 0)")
@@ -45,7 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "distribution is renormalised over the rest, frames with nothing "
                              "left are left out and counted (repeatable)")
     parser.add_argument("--no-crf", action="store_true", help="accumulate only, no CRF")
-    parser.add_argument("--smoothness", type=float, default=1.0, metavar="W",
+    parser.add_argument("--smoothness", type=non_negative_number, default=1.0, metavar="W",
                         help="weight of the CRF's pairwise term (default 1)")
     parser.add_argument("--adjacency", metavar="FILE",
                         help="CSV label-adjacency cost matrix with label names as header and "
@@ -54,13 +56,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="unviewed cells: left out (default) or joined with a uniform term")
     parser.add_argument("--backend", choices=BACKENDS, default="auto",
                         help="max-flow backend (auto: PyMaxflow if installed, else SciPy)")
-    parser.add_argument("--time-offset", type=float, default=0.0, metavar="S",
+    parser.add_argument("--time-offset", type=finite_number, default=0.0, metavar="S",
                         help="laser-camera time offset in seconds (default 0)")
-    parser.add_argument("--max-range", type=float, default=6.0, metavar="M",
+    parser.add_argument("--max-range", type=positive_number, default=6.0, metavar="M",
                         help="viewed-area range / trapezium distance threshold (default 6 m)")
-    parser.add_argument("--max-height", type=float, default=2.5, metavar="M",
+    parser.add_argument("--max-height", type=positive_number, default=2.5, metavar="M",
                         help="trapezium height threshold (default 2.5 m)")
-    parser.add_argument("--resolution", type=float, default=None, metavar="M",
+    parser.add_argument("--resolution", type=positive_number, default=None, metavar="M",
                         help="label-grid cell side, a whole multiple of the map's "
                              "(default the map's; the paper uses 0.2 m)")
     parser.add_argument("--out", required=True, metavar="MAPDIR", help="output folder")
@@ -123,6 +125,16 @@ def drop_labels(distributions, frames, names, dropped):
             int((~rows).sum()))
 
 
+def _check_time_offset(offset: float, sequence: Sequence) -> None:
+    """An offset as long as the recording leaves no frame a pose to interpolate."""
+    times = sequence.times
+    duration = float(times[-1] - times[0]) if len(times) else 0.0
+    if offset and abs(offset) >= duration:
+        raise PlissInputError(f"--time-offset: {offset:g} s shifts every frame outside the "
+                              f"recording's poses ({duration:g} s long); expected an offset "
+                              f"shorter than that (a laser-camera lag is a fraction of a second)")
+
+
 def run(args: argparse.Namespace) -> int:
     sequence = Sequence(args.sequence)
     report: dict = {"sequence": str(sequence.path)}
@@ -131,7 +143,7 @@ def run(args: argparse.Namespace) -> int:
     if args.oracle_labels and args.by_segments:
         raise PlissInputError("--by-segments: only with a RUN, not with --oracle-labels")
     if args.oracle_labels:
-        noise = check_probability(args.noise, "--noise", open_interval=False)
+        noise = args.noise
         distributions, frames, names, left_out = oracle_distributions(
             sequence, noise=noise, rng=as_generator(args.seed)
         )
@@ -158,6 +170,7 @@ def run(args: argparse.Namespace) -> int:
         report.update({"dropped_labels": list(args.drop_label),
                        "frames_left_out_by_drop": emptied})
     adjacency = read_adjacency(args.adjacency, names) if args.adjacency else None
+    _check_time_offset(args.time_offset, sequence)
     result = label_map(
         sequence, distributions, names, frames=frames, sensor=args.sensor, crf=not args.no_crf,
         smoothness=args.smoothness, adjacency=adjacency, unviewed=args.unviewed,

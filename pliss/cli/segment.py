@@ -11,6 +11,7 @@ import numpy as np
 
 from pliss.changepoint import MODELS, ConstantHazard, segment
 from pliss.changepoint.models.dirichlet_multinomial import check_counts
+from pliss.cli._options import positive_int, segment_length
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path, write_text
 from pliss.io.series import read_series
@@ -27,10 +28,11 @@ PRIOR_KEYS = {
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", help="CSV (one column per dimension) or .npy/.npz (array 'data')")
     parser.add_argument("--model", choices=list(MODELS), default="gaussian")
-    parser.add_argument("--hazard", type=float, default=250.0, metavar="LAMBDA",
-                        help="expected segment length in samples (constant hazard 1/LAMBDA)")
+    parser.add_argument("--hazard", type=segment_length, default=250.0, metavar="LAMBDA",
+                        help="expected segment length in samples, > 1 (constant hazard "
+                             "1/LAMBDA)")
     parser.add_argument("--method", choices=["exact", "particles"], default="exact")
-    parser.add_argument("--particles", type=int, default=100, metavar="N")
+    parser.add_argument("--particles", type=positive_int, default=100, metavar="N")
     parser.add_argument("--seed", type=int, default=0, help="seed of the particle resampling")
     parser.add_argument("--prior", action="append", default=[], metavar="KEY=VALUE",
                         help="prior parameter, e.g. kappa0=0.1 (gaussian: mu0 kappa0 alpha0 "

@@ -49,7 +49,7 @@ def read_series(path: str | os.PathLike) -> np.ndarray:
     if bad.any():
         row, col = np.argwhere(bad)[0]
         raise PlissInputError(
-            f"row {row}, column {col}: expected a finite number, got {data[row, col]}",
+            f"sample {row}, column {col}: expected a finite number, got {data[row, col]}",
             source=str(path))
     return data
 
@@ -64,19 +64,21 @@ def _load_npy(path: Path) -> np.ndarray:
 def _read_csv(path: Path) -> np.ndarray:
     try:
         with path.open(newline="", encoding="utf-8") as handle:
-            rows = [row for row in csv.reader(handle) if row and any(c.strip() for c in row)]
+            reader = csv.reader(handle)  # (file line, row): messages name the file's line
+            rows = [(reader.line_num, row) for row in reader
+                    if row and any(c.strip() for c in row)]
     except (OSError, UnicodeDecodeError) as exc:
         raise PlissInputError(f"cannot read as CSV ({exc})", source=str(path)) from None
     if not rows:
         raise PlissInputError("the file is empty", source=str(path))
     start = 0
     try:
-        [float(c) for c in rows[0]]
+        [float(c) for c in rows[0][1]]
     except ValueError:
         start = 1  # a header row
-    width = len(rows[0])
+    width = len(rows[0][1])
     values = []
-    for k, row in enumerate(rows[start:], start=start + 1):
+    for k, row in rows[start:]:
         if len(row) != width:
             raise PlissInputError(f"line {k}: expected {width} columns, got {len(row)}",
                                   source=str(path))
@@ -86,6 +88,11 @@ def _read_csv(path: Path) -> np.ndarray:
             bad = next(c for c in row if not _is_number(c))
             raise PlissInputError(f"line {k}: expected a number, got {bad!r}",
                                   source=str(path)) from None
+        finite = np.isfinite(values[-1])
+        if not finite.all():
+            column = int(np.flatnonzero(~finite)[0])
+            raise PlissInputError(f"line {k}, column {column}: expected a finite number, got "
+                                  f"{row[column].strip()}", source=str(path))
     if not values:
         raise PlissInputError("the file has a header but no data rows", source=str(path))
     return np.array(values)

@@ -54,7 +54,8 @@ def test_counts_with_dcm_and_output_file(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("content", "args", "message"),
     [
-        ("1\nnan\n3\n", [], "row 1, column 0: expected a finite number"),
+        ("1\nnan\n3\n", [], "line 2, column 0: expected a finite number, got nan"),
+        ("t,x\n\n0,1\n1,inf\n", [], "line 4, column 1: expected a finite number, got inf"),
         ("1\ninf\n", [], "expected a finite number"),
         ("", [], "empty"),
         ("a,b\n1,2\n3\n", [], "line 3: expected 2 columns, got 1"),
@@ -62,7 +63,6 @@ def test_counts_with_dcm_and_output_file(tmp_path, capsys):
         ("1,2\n-1,3\n", ["--model", "dcm"], "needs counts"),
         ("1.5,2\n", ["--model", "dirichlet-multinomial"], "whole-number"),
         ("1\n2\n", ["--prior", "gamma=1"], "--prior"),
-        ("1\n2\n", ["--particles", "0", "--method", "particles"], "--particles"),
         ("1,2\n3,4\n", ["--model", "dirichlet-multinomial", "--prior", "alpha0=nope.npy"],
          "--prior alpha0: cannot read nope.npy as .npy"),
     ],
@@ -73,7 +73,7 @@ def test_bad_input_exits_2_with_a_clear_message(tmp_path, capsys, content, args,
     assert main(["segment", str(path), *args]) == 2
     err = capsys.readouterr().err
     assert message in err
-    if "--prior" not in args and "--particles" not in args:
+    if "--prior" not in args:
         assert str(path) in err
 
 
@@ -89,3 +89,11 @@ def test_wrong_dimensionality(tmp_path, capsys):
     np.save(tmp_path / "cube.npy", np.zeros((3, 2, 2)))
     assert main(["segment", str(tmp_path / "cube.npy")]) == 2
     assert "expected shape (T,) or (T, D)" in capsys.readouterr().err
+
+
+def test_a_non_finite_array_value_names_its_sample(tmp_path, capsys):
+    # An array file has no lines: the sample (row) and column are named instead.
+    np.save(tmp_path / "series.npy", np.array([[0.0, 1.0], [2.0, np.nan]]))
+    assert main(["segment", str(tmp_path / "series.npy")]) == 2
+    assert "series.npy: sample 1, column 1: expected a finite number, got nan" in (
+        capsys.readouterr().err)

@@ -147,9 +147,11 @@ def test_e2e_heldout_null_is_trained_and_asked_for(homes, model, tmp_path, capsy
     assert settings["heldout_null"] is True and settings["model_choice"] is True
     assert settings["likelihood_power"] == 0.05 and settings["learn_revisits"] is False
     capsys.readouterr()
-    assert main(["run", str(homes["short"]), "--model", str(trained), "--model-choice",
-                 "--likelihood-power", "2", "--out", str(tmp_path / "too-high")]) == 2
-    assert "--likelihood-power: expected a power in (0, 1], got 2.0" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:
+        main(["run", str(homes["short"]), "--model", str(trained), "--model-choice",
+              "--likelihood-power", "2", "--out", str(tmp_path / "too-high")])
+    assert exit_.value.code == 2
+    assert "--likelihood-power: expected a number in (0, 1], got 2" in capsys.readouterr().err
     assert not (tmp_path / "too-high").exists()
     assert main(["run", str(homes["short"]), "--model", str(model), "--heldout-null",
                  "--particles", "10", "--out", str(tmp_path / "refused")]) == 2

@@ -82,8 +82,15 @@ def test_bad_input_exits_with_status_2_and_writes_nothing(sequence_path, tmp_pat
     assert main(args) == 2
     assert "one column per label" in capsys.readouterr().err
     assert main(["map", str(sequence_path), "--out", str(out)]) == 2
-    assert main(["map", str(sequence_path), "--oracle-labels", "--noise", "1.5",
-                 "--out", str(out)]) == 2
+    with pytest.raises(SystemExit) as exit_:
+        main(["map", str(sequence_path), "--oracle-labels", "--noise", "1.5", "--out", str(out)])
+    assert exit_.value.code == 2
+    capsys.readouterr()
+    duration = float(Sequence(sequence_path).times[-1] - Sequence(sequence_path).times[0])
+    assert main(["map", str(sequence_path), "--oracle-labels", "--time-offset",
+                 f"{-1.5 * duration}", "--out", str(out)]) == 2
+    assert ("--time-offset: " in (err := capsys.readouterr().err)
+            and "shifts every frame outside the recording's poses" in err)
     assert main(["map", str(sequence_path), "--oracle-labels", "--drop-label", "garage",
                  "--out", str(out)]) == 2
     assert "unknown label(s) ['garage']" in capsys.readouterr().err

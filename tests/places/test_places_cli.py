@@ -66,8 +66,9 @@ def test_bad_inputs_exit_2(files, tmp_path, capsys):
     (tmp_path / "corrupt.npz").write_bytes(b"garbage")
     assert main(["label", str(test), "--places", str(tmp_path / "corrupt.npz")]) == 2
     assert "cannot read place models" in capsys.readouterr().err
-    assert main(["label", str(test), "--places", str(places), "--prior-strength", "-1"]) == 2
-    assert "prior_strength: expected a finite number > 0, got -1" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["label", str(test), "--places", str(places), "--prior-strength", "-1"])
+    assert "--prior-strength: expected a number > 0, got -1" in capsys.readouterr().err
     # Shared views need the trained models' view concentration.
     assert main(["label", str(test), "--shared-views", "--json"]) == 2
     assert "shared_views: needs trained place models" in capsys.readouterr().err
@@ -117,6 +118,8 @@ def test_negative_particles_exit_2(files, tmp_path, capsys, command):
     argv = {"label": ["label", str(test), "--output", str(out)],
             "run": ["run", str(tmp_path), "--unsupervised", "--out", str(out)],
             "demo": ["demo", "--out", str(out)]}[command]
-    assert main([*argv, "--particles", "-1"]) == 2
+    with pytest.raises(SystemExit) as exit_:
+        main([*argv, "--particles", "-1"])
+    assert exit_.value.code == 2
     assert "--particles: expected an integer >= 0, got -1" in capsys.readouterr().err
     assert not out.exists()

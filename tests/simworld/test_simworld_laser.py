@@ -135,3 +135,17 @@ def test_noise_range_limits_and_mount():
     assert simulate_scans(home, poses[:1], ahead, noise=False)[0, 0] == pytest.approx(9.0)
     np.testing.assert_array_equal(simulate_scans(home, poses, model, rng=5),
                                   simulate_scans(home, poses, model, rng=5))
+
+
+@pytest.mark.parametrize("fields, message", [
+    ({"sigma": -0.01}, r"sigma \(--laser-noise\): expected a finite number >= 0, got -0.01"),
+    ({"p_dropout": 1.0}, r"p_dropout: expected a probability in \[0, 1\), got 1.0"),
+    ({"range_min": 5.0, "range_max": 2.0}, r"expected 0 <= range_min < range_max"),
+    ({"n_beams": 0}, r"n_beams: expected a finite number > 0, got 0"),
+])
+def test_impossible_laser_models_are_refused(fields, message):
+    # A negative noise level was accepted and written to the Sequence as if it were valid.
+    from pliss.errors import PlissInputError
+
+    with pytest.raises(PlissInputError, match=message):
+        LaserModel(**fields)
