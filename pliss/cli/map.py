@@ -200,5 +200,8 @@ def run(args: argparse.Namespace) -> int:
         line += f" ({report['accuracy_note']})"
     if report.get("run_complete") is False:
         line += f" (run incomplete: {len(frames)} of {sequence.n_frames} frames mapped)"
+    if result.n_frames_without_pose:
+        line += (f" ({result.n_frames_without_pose} of {result.n_frames} frames left out: no "
+                 f"pose)")
     print(line)
     return 0

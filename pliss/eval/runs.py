@@ -70,14 +70,11 @@ def online_changepoints(map_run_length: np.ndarray) -> np.ndarray:
 
 def _check_frames(run: Run, sequence: Sequence) -> np.ndarray:
     run.check_length(sequence.n_frames, str(sequence.path))
-    frames = run.frames
-    if frames.min() < 0 or frames.max() >= sequence.n_frames:
+    frames = run.frames  # 0, 1, 2, ... in order (read_run checks)
+    if len(frames) > sequence.n_frames:
         raise PlissInputError(
-            f"run frames [{frames.min()}, {frames.max()}] are outside the Sequence's "
-            f"{sequence.n_frames} frames; the run was not made from this Sequence",
-            source=str(sequence.path))
-    if not np.array_equal(frames, np.arange(len(frames))):
-        raise PlissInputError("run frames are not 0, 1, 2, ... in order", source=str(sequence.path))
+            f"the run holds {len(frames)} frames, the Sequence {sequence.n_frames}; the run "
+            f"was not made from this Sequence", source=str(sequence.path))
     return frames
 
 

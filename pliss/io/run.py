@@ -227,6 +227,10 @@ def read_run(path: str | os.PathLike) -> Run:
         if missing:
             raise PlissInputError(f"line {row + 1}: missing field(s) {missing}",
                                   source=str(frames_path))
+        frame = record["frame"]
+        if isinstance(frame, bool) or not isinstance(frame, int) or frame != row:
+            raise PlissInputError(f"line {row + 1}: frame {frame!r}, expected {row} (one line "
+                                  f"per frame, in order from 0)", source=str(frames_path))
         for name, p in record["distribution"].items():
             if name not in index:
                 raise PlissInputError(

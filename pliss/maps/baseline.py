@@ -32,14 +32,17 @@ def trajectory_baseline(
     Returns
     -------
     Accumulation
-        Evidence only on the cells the trajectory passes through.
+        Evidence only on the cells the trajectory passes through; frames without a pose
+        (``nan``) add none.
     """
-    poses = check_array(poses, "poses", ndim=2)
+    poses = check_array(poses, "poses", ndim=2, finite=False)
     distributions = check_distributions(distributions)
     if len(poses) != len(distributions):
         raise PlissInputError(
             f"distributions: expected one row per pose ({len(poses)}), got {len(distributions)}"
         )
+    posed = np.isfinite(poses).all(axis=1)  # a frame without a pose (nan) marks no cell
+    poses, distributions = poses[posed], distributions[posed]
     check_inside(poses, geometry)
     cells = geometry.world_to_cell(poses[:, :2])
     accumulator = GridAccumulator(geometry, n_labels=distributions.shape[1])

@@ -48,6 +48,9 @@ class MapLabeling:
         Frames given.
     n_frames_without_view : int
         Frames that gave no viewed area (nothing in view), counted, not hidden.
+    n_frames_without_pose : int
+        Frames left out because the recording has no pose for them (``nan`` in
+        ``poses.csv``, or a ``time_offset`` past its poses), counted, not hidden.
     sensor : str
         ``"laser"``, ``"vslam"`` or ``"vslam-fan"``.
     backend : str or None
@@ -64,6 +67,7 @@ class MapLabeling:
     energy_after: float | None
     n_frames: int
     n_frames_without_view: int
+    n_frames_without_pose: int
     sensor: str
     backend: str | None
 
@@ -153,16 +157,25 @@ def label_map(
         )
     hfov, mount = _camera_mount(sequence)
     poses_source = str(sequence.path / "poses.csv")
+    cameras = camera_poses(sequence.times, sequence.poses, mount, time_offset=time_offset)[frames]
+    # A recording keeps a frame it had no pose for (nan, as imported); it views nothing here.
+    posed = np.isfinite(cameras).all(axis=1)
+    if n and not posed.any():
+        raise PlissInputError("no frame has a pose (x, y, yaw are nan in every row given)",
+                              source=poses_source)
+    frames, cameras, distributions = frames[posed], cameras[posed], distributions[posed]
     if sensor == "laser" or sequence.has("map.yaml"):
         grid = sequence.occupancy_map
-        check_inside(sequence.poses[frames], grid.geometry, source=poses_source)
+        base = sequence.poses[frames]
+        known = np.isfinite(base).all(axis=1)  # a frame moved onto a pose by time_offset
+        check_inside(base[known], grid.geometry, source=poses_source, frames=frames[known])
         label_grid = coarsen_map(grid, cell_factor(grid, resolution))
         geometry = label_grid.geometry
     else:  # a visual-SLAM map alone: a grid around the features and the trajectory
         label_grid = None
-        geometry = feature_geometry(sequence.features.points, sequence.poses,
+        poses = sequence.poses[np.isfinite(sequence.poses).all(axis=1)]
+        geometry = feature_geometry(sequence.features.points, poses,
                                     VSLAM_RESOLUTION if resolution is None else resolution)
-    cameras = camera_poses(sequence.times, sequence.poses, mount, time_offset=time_offset)[frames]
     accumulator = GridAccumulator(geometry, n_labels=len(names))
     if sensor == "laser":
         viewer = LaserViewedArea(grid, hfov=hfov, max_range=max_range, smoothing=smoothing)
@@ -199,7 +212,7 @@ def label_map(
         labels=labels, accumulated_labels=accumulated, probabilities=accumulation.probabilities(),
         view_counts=accumulation.view_counts, names=names, geometry=geometry,
         energy_before=before, energy_after=after, n_frames=n, n_frames_without_view=without_view,
-        sensor=sensor, backend=used,
+        n_frames_without_pose=int(n - posed.sum()), sensor=sensor, backend=used,
     )
 
 

@@ -129,6 +129,7 @@ def write_outputs(
         summary = {
             "sensor": result.sensor, "names": list(result.names),
             "n_frames": result.n_frames, "n_frames_without_view": result.n_frames_without_view,
+            "n_frames_without_pose": result.n_frames_without_pose,
             "n_cells_viewed": int((result.view_counts > 0).sum()),
             "crf": result.energy_after is not None, "backend": result.backend,
             "energy_before": result.energy_before, "energy_after": result.energy_after,

@@ -18,7 +18,7 @@ def interpolate_poses(times: np.ndarray, poses: np.ndarray, query: np.ndarray) -
     times : (T,) float
         Pose timestamps in seconds, non-decreasing.
     poses : (T, 3) float
-        ``[x m, y m, yaw rad]`` in the map frame.
+        ``[x m, y m, yaw rad]`` in the map frame; rows of ``nan`` (no pose) are skipped.
     query : (Q,) float
         Times to interpolate at; times outside ``[times[0], times[-1]]`` take the end pose
         (the pose is held, as a robot standing still).
@@ -28,9 +28,13 @@ def interpolate_poses(times: np.ndarray, poses: np.ndarray, query: np.ndarray) -
     (Q, 3) float
     """
     times = check_array(times, "times", ndim=1, min_rows=1)
-    poses = check_array(poses, "poses", ndim=2)
+    poses = check_array(poses, "poses", ndim=2, finite=False)
     if poses.shape != (times.size, 3):
         raise PlissInputError(f"poses: expected shape ({times.size}, 3), got {poses.shape}")
+    known = np.isfinite(poses).all(axis=1)  # rows without a pose (nan) are not interpolated
+    if not known.any():
+        raise PlissInputError("poses: no row has a pose (all nan)")
+    times, poses = times[known], poses[known]
     if np.any(np.diff(times) < 0):
         k = int(np.flatnonzero(np.diff(times) < 0)[0]) + 1
         raise PlissInputError(f"times: expected non-decreasing timestamps, row {k} goes back")
@@ -54,7 +58,8 @@ def camera_poses(
     times : (T,) float
         Frame timestamps (s) on the pose clock.
     poses : (T, 3) float
-        Robot base poses at ``times``.
+        Robot base poses at ``times``; a row of ``nan`` (no pose) gives ``nan``, unless
+        ``time_offset`` moves it between known poses.
     mount : Mount
         The camera's pose on the robot base.
     time_offset : float
@@ -67,7 +72,7 @@ def camera_poses(
     """
     times = check_array(times, "times", ndim=1)
     base = interpolate_poses(times, poses, times + float(time_offset)) if time_offset else (
-        check_array(poses, "poses", ndim=2)
+        check_array(poses, "poses", ndim=2, finite=False)
     )
     cos, sin = np.cos(base[:, 2]), np.sin(base[:, 2])
     x = base[:, 0] + cos * mount.x - sin * mount.y
@@ -75,14 +80,16 @@ def camera_poses(
     return np.stack([x, y, base[:, 2] + mount.yaw], axis=1)
 
 
-def check_inside(poses: np.ndarray, geometry: GridGeometry, *, source: str = "poses") -> None:
-    """Raise naming the first pose outside the grid."""
+def check_inside(poses: np.ndarray, geometry: GridGeometry, *, source: str = "poses",
+                 frames: np.ndarray | None = None) -> None:
+    """Raise naming the first pose outside the grid (by its entry of ``frames`` if given)."""
     outside = ~geometry.contains(np.asarray(poses)[:, :2])
     if outside.any():
-        k = int(np.flatnonzero(outside)[0])
+        row = int(np.flatnonzero(outside)[0])
+        k = row if frames is None else int(frames[row])
         x_min, x_max, y_min, y_max = geometry.extent
         raise PlissInputError(
-            f"frame {k}: pose ({poses[k, 0]:.3f}, {poses[k, 1]:.3f}) m lies outside the map "
+            f"frame {k}: pose ({poses[row, 0]:.3f}, {poses[row, 1]:.3f}) m lies outside the map "
             f"[{x_min:.3f}, {x_max:.3f}] x [{y_min:.3f}, {y_max:.3f}] m "
             f"({int(outside.sum())} of {len(poses)} poses outside)",
             source=source,

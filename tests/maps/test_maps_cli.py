@@ -135,3 +135,31 @@ def test_discovered_labels_get_no_direct_accuracy(sequence_path, tmp_path, capsy
     report = json.loads((out / "report.json").read_text())
     assert "accuracy" not in report and "pliss eval" in report["accuracy_note"]
     assert "see pliss eval" in capsys.readouterr().out
+
+
+def test_frames_without_a_pose_are_left_out_and_counted(sequence_path, tmp_path, capsys):
+    # An imported recording keeps a frame it has no pose for, its x, y, yaw nan.
+    import shutil
+
+    unposed = tmp_path / "unposed"
+    shutil.copytree(sequence_path, unposed)
+    lines = (unposed / "poses.csv").read_text().splitlines()
+    for k in (3, 4, 5):
+        frame, t, *_ = lines[k + 1].split(",")
+        lines[k + 1] = f"{frame},{t},nan,nan,nan"
+    (unposed / "poses.csv").write_text("\n".join(lines) + "\n")
+    out = tmp_path / "map"
+    assert main(["map", str(unposed), "--oracle-labels", "--out", str(out)]) == 0
+    assert "(3 of " in capsys.readouterr().out
+    report = json.loads((out / "report.json").read_text())
+    assert report["n_frames_without_pose"] == 3
+    assert report["n_frames"] == Sequence(unposed).n_frames
+    reference = tmp_path / "reference"
+    assert main(["map", str(sequence_path), "--oracle-labels", "--out", str(reference)]) == 0
+    assert json.loads((reference / "report.json").read_text())["n_frames_without_pose"] == 0
+    for k in range(1, len(lines)):
+        frame, t, *_ = lines[k].split(",")
+        lines[k] = f"{frame},{t},nan,nan,nan"
+    (unposed / "poses.csv").write_text("\n".join(lines) + "\n")
+    assert main(["map", str(unposed), "--oracle-labels", "--out", str(tmp_path / "none")]) == 2
+    assert "poses.csv: no frame has a pose" in capsys.readouterr().err

@@ -63,3 +63,19 @@ def test_bad_runs_are_rejected(tmp_path):
         read_run(path)
     with pytest.raises(PlissInputError, match="unique"):
         RunWriter(path, label_names=["a", "a"])
+
+
+@pytest.mark.parametrize("frames, line, got", [
+    ([0, 2, 3], 2, "2"), ([0, 1, 1], 3, "1"), ([1, 2], 1, "1"), ([0, 1], 2, "'1'")])
+def test_a_gap_or_reordering_of_frames_names_its_line(tmp_path, frames, line, got):
+    # Row k is frame k wherever a RUN is read (eval, map): a gap would shift every label.
+    path = tmp_path / "run"
+    with RunWriter(path, label_names=["a", "b"]) as run:
+        for k in frames:
+            run.write(frame(k, "a", {"a": 1.0, "b": 0.0}))
+    if got == "'1'":  # a frame written as text
+        text = (path / "frames.jsonl").read_text().replace('"frame": 1,', '"frame": "1",')
+        (path / "frames.jsonl").write_text(text)
+    with pytest.raises(PlissInputError, match=rf"frames\.jsonl: line {line}: frame {got}, "
+                                              rf"expected {line - 1} \(one line per frame"):
+        read_run(path)
