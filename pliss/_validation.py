@@ -144,6 +144,8 @@ def as_generator(rng: Any) -> np.random.Generator:
     """Turn a seed, ``None`` or a :class:`numpy.random.Generator` into a Generator."""
     if isinstance(rng, np.random.Generator):
         return rng
+    if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) and rng < 0:
+        raise PlissInputError(f"rng: expected a seed >= 0, got {rng}")
     if rng is None or isinstance(rng, (int, np.integer)):
         return np.random.default_rng(rng)
     raise PlissInputError(

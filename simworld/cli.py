@@ -10,6 +10,7 @@ import argparse
 import sys
 import time
 
+from pliss.cli._options import non_negative_int, non_negative_number, positive_int, positive_number
 from pliss.errors import PlissInputError
 
 
@@ -86,30 +87,32 @@ def build_parser() -> argparse.ArgumentParser:
     source = gen.add_mutually_exclusive_group()
     source.add_argument("--scene", help="scene YAML file (or the name of a shipped scene)")
     source.add_argument("--plan", help="floor plan file (R2V .txt or HouseExpo .json)")
-    gen.add_argument("--seed", type=int, default=0,
+    gen.add_argument("--seed", type=non_negative_int, default=0,
                      help="seed of the procedural home, the tour and the sensor noise")
     gen.add_argument("--plan-format", choices=("r2v", "houseexpo"),
                      help="format of --plan (default: from the file's suffix)")
-    gen.add_argument("--rooms", type=int, default=8, help="rooms of a procedural home")
-    gen.add_argument("--frames", type=int, help="frames (default: one tour plus revisits)")
+    gen.add_argument("--rooms", type=positive_int, default=8, help="rooms of a procedural home")
+    gen.add_argument("--frames", type=positive_int,
+                     help="frames (default: one tour plus revisits)")
     gen.add_argument("--no-render", action="store_true", help="write no images")
     from simworld.render.sequence import add_render_arguments  # no OpenGL import
 
     add_render_arguments(gen)
     gen.add_argument("--skip-unreachable", action="store_true",
                      help="tour only the rooms the robot can reach (the rest are counted)")
-    gen.add_argument("--speed", type=float, default=0.5, help="m/s")
-    gen.add_argument("--frame-rate", type=float, default=10.0, help="Hz")
+    gen.add_argument("--speed", type=positive_number, default=0.5, help="m/s")
+    gen.add_argument("--frame-rate", type=positive_number, default=10.0, help="Hz")
     gen.add_argument("--yaw-policy", default="mixed", choices=("ahead", "look_around", "mixed"))
     gen.add_argument("--laser-glass", default="transparent",
                      choices=("transparent", "opaque", "specular"))
-    gen.add_argument("--laser-noise", type=float, default=0.01, help="range noise, m")
+    gen.add_argument("--laser-noise", type=non_negative_number, default=0.01,
+                     help="range noise, m")
     gen.add_argument("--out", required=True, help="Sequence folder to write")
     gen.set_defaults(_run=generate)
     sh = sub.add_parser("show", help="draw a Sequence's plan, trajectory and scans as a PNG")
     sh.add_argument("sequence", help="Sequence folder")
     sh.add_argument("--out", help="PNG path (default: SEQUENCE/plan.png)")
-    sh.add_argument("--scans", type=int, default=4, help="scans to draw")
+    sh.add_argument("--scans", type=non_negative_int, default=4, help="scans to draw")
     sh.set_defaults(_run=show)
     sc = sub.add_parser("scenes", help="list the shipped scenes")
     sc.set_defaults(_run=scenes)

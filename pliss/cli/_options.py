@@ -63,7 +63,7 @@ segment_length = number_in(1.0)  # a hazard's expected length, in frames or samp
 
 
 def add_seed(parser: argparse.ArgumentParser, what: str = "the whole run") -> None:
-    parser.add_argument("--seed", type=int, default=0,
+    parser.add_argument("--seed", type=non_negative_int, default=0,
                         help=f"seed of {what} (default 0): the same seed gives the same output")
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from pliss.cli._options import add_seed
 from pliss.features.codebook import save_codebook
 from pliss.features.extract import learn_codebook_from_images
 from pliss.features.registry import DEFAULT_MAX_SIDE, KINDS
@@ -29,7 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-side", type=int, default=DEFAULT_MAX_SIDE, metavar="PX",
                         help=f"shrink images whose longer side exceeds PX (default "
                              f"{DEFAULT_MAX_SIDE}); 0 keeps every size")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the whole run (default 0)")
+    add_seed(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 

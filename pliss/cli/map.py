@@ -8,7 +8,13 @@ import math
 import numpy as np
 
 from pliss._validation import as_generator
-from pliss.cli._options import finite_number, non_negative_number, number_in, positive_number
+from pliss.cli._options import (
+    finite_number,
+    non_negative_int,
+    non_negative_number,
+    number_in,
+    positive_number,
+)
 from pliss.errors import PlissInputError
 from pliss.io.run import read_run
 from pliss.io.sequence import Sequence
@@ -31,7 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         default=0.0, metavar="P",
                         help="with --oracle-labels: replace each frame's distribution, with "
                              "probability P, by certainty in a random wrong label")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the corruption (default 0)")
+    parser.add_argument("--seed", type=non_negative_int, default=0,
+                        help="seed of the corruption (default 0)")
     parser.add_argument("--sensor", choices=SENSORS, default="laser",
                         help="viewed-area model: laser ray tracing (default), vslam (the paper's "
                              "trapezium from the visible features) or vslam-fan (wedges "

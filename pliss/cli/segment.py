@@ -11,7 +11,7 @@ import numpy as np
 
 from pliss.changepoint import MODELS, ConstantHazard, segment
 from pliss.changepoint.models.dirichlet_multinomial import check_counts
-from pliss.cli._options import positive_int, segment_length
+from pliss.cli._options import non_negative_int, positive_int, segment_length
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path, write_text
 from pliss.io.series import read_series
@@ -33,7 +33,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "1/LAMBDA)")
     parser.add_argument("--method", choices=["exact", "particles"], default="exact")
     parser.add_argument("--particles", type=positive_int, default=100, metavar="N")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the particle resampling")
+    parser.add_argument("--seed", type=non_negative_int, default=0,
+                        help="seed of the particle resampling")
     parser.add_argument("--prior", action="append", default=[], metavar="KEY=VALUE",
                         help="prior parameter, e.g. kappa0=0.1 (gaussian: mu0 kappa0 alpha0 "
                              "beta0; dirichlet-multinomial: alpha0; dcm: alpha0 prior_strength); "

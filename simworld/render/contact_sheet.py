@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 
 from pliss._validation import as_generator, check_positive
+from pliss.cli._options import non_negative_int, number_in, positive_int
 from pliss.io.atomic import atomic_path
 from pliss.io.sequence import Mount
 from simworld.render.camera import camera_from_degrees
@@ -123,12 +124,16 @@ def add_contact_sheet_command(subparsers) -> None:
     """Register ``simworld contact-sheet`` on the ``simworld`` command's subparsers."""
     sheet = subparsers.add_parser("contact-sheet", help="render frames by room category as a PNG")
     sheet.add_argument("--out", default="docs/contact-sheet.png", help="PNG path")
-    sheet.add_argument("--homes", type=int, default=6, help="procedural homes to draw from")
-    sheet.add_argument("--per-category", type=int, default=5, help="frames per category")
-    sheet.add_argument("--seed", type=int, default=0, help="seed of the homes and their looks")
-    sheet.add_argument("--width", type=int, default=200)
-    sheet.add_argument("--height", type=int, default=150)
-    sheet.add_argument("--fov", type=float, default=75.0, help="degrees")
+    sheet.add_argument("--homes", type=positive_int, default=6,
+                       help="procedural homes to draw from")
+    sheet.add_argument("--per-category", type=positive_int, default=5,
+                       help="frames per category")
+    sheet.add_argument("--seed", type=non_negative_int, default=0,
+                       help="seed of the homes and their looks")
+    sheet.add_argument("--width", type=positive_int, default=200)
+    sheet.add_argument("--height", type=positive_int, default=150)
+    sheet.add_argument("--fov", type=number_in(0.0, 180.0), default=75.0,
+                       help="degrees, in (0, 180)")
     sheet.add_argument("--backend", default="auto", choices=("auto", "egl", "osmesa"))
     sheet.add_argument("--preset", default="easy", choices=("easy", "hard"))
     sheet.set_defaults(_run=run_contact_sheet)

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from pliss._validation import as_generator
+from pliss.cli._options import non_negative_number, number_in, positive_int
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_directory
 from pliss.io.sequence import CameraInfo, Mount, Sequence, SequenceWriter
@@ -108,16 +109,18 @@ def sequence_renderer(home=None, *, rng=None, width: int = 320, height: int = 24
 def add_render_arguments(parser: argparse.ArgumentParser) -> None:
     """The camera and rendering options of ``simworld generate``."""
     group = parser.add_argument_group("camera and rendering")
-    group.add_argument("--width", type=int, default=320, help="image width, pixels")
-    group.add_argument("--height", type=int, default=240, help="image height, pixels")
-    group.add_argument("--fov", type=float, default=65.0, help="horizontal field of view, degrees")
+    group.add_argument("--width", type=positive_int, default=320, help="image width, pixels")
+    group.add_argument("--height", type=positive_int, default=240, help="image height, pixels")
+    group.add_argument("--fov", type=number_in(0.0, 180.0), default=65.0,
+                       help="horizontal field of view, degrees, in (0, 180)")
     group.add_argument("--backend", default="auto", choices=BACKENDS,
                        help="offscreen GL backend (auto: EGL, else OSMesa)")
     group.add_argument("--preset", default="easy", choices=tuple(PRESETS),
                        help="appearance difficulty: hard shares materials across categories")
-    group.add_argument("--image-noise", type=float, default=0.0,
+    group.add_argument("--image-noise", type=non_negative_number, default=0.0,
                        help="Gaussian pixel noise, grey levels")
-    group.add_argument("--blur", type=float, default=0.0, help="Gaussian blur, pixels")
+    group.add_argument("--blur", type=non_negative_number, default=0.0,
+                       help="Gaussian blur, pixels")
 
 
 def renderer_options(args: argparse.Namespace) -> dict:

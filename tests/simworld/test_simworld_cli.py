@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from pliss.io import Sequence
 from simworld.cli import main
 
@@ -36,10 +38,27 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
     assert "bad.yaml" in err and "rooms[0]" in err and "polygon" in err
     assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]
     assert main(["generate", "--plan-format", "r2v", "--no-render", "--out", str(out)]) == 2
-    assert main(["generate", "--frames", "0", "--no-render", "--out", str(out)]) == 2
-    assert "n_frames: expected" in capsys.readouterr().err and not out.exists()
     assert main(["show", str(tmp_path / "missing")]) == 2
     assert "sequence.json is missing" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("option, value, message", [
+    ("--frames", "0", "--frames: expected an integer >= 1, got 0"),
+    ("--seed", "-1", "--seed: expected an integer >= 0, got -1"),
+    ("--rooms", "0", "--rooms: expected an integer >= 1, got 0"),
+    ("--speed", "-0.5", "--speed: expected a number > 0, got -0.5"),
+    ("--frame-rate", "0", "--frame-rate: expected a number > 0, got 0"),
+    ("--laser-noise", "-0.01", "--laser-noise: expected a number >= 0, got -0.01"),
+    ("--width", "0", "--width: expected an integer >= 1, got 0"),
+    ("--fov", "180", "--fov: expected a number in (0, 180), got 180"),
+    ("--blur", "nan", "--blur: expected a number >= 0, got nan"),
+])
+def test_bad_numbers_are_named_when_parsed(tmp_path, capsys, option, value, message):
+    out = tmp_path / "never"
+    with pytest.raises(SystemExit) as exit_:
+        main(["generate", option, value, "--no-render", "--out", str(out)])
+    assert exit_.value.code == 2
+    assert message in capsys.readouterr().err and not out.exists()
 
 
 def test_benchmark_quick():

@@ -1,0 +1,24 @@
+"""The shared argument checks: one seed reproduces a run, a bad one is named."""
+
+import numpy as np
+import pytest
+
+from pliss._validation import as_generator
+from pliss.errors import PlissInputError
+
+
+def test_a_seed_gives_the_same_stream_and_a_generator_is_kept():
+    assert as_generator(7).random() == np.random.default_rng(7).random()
+    generator = np.random.default_rng(1)
+    assert as_generator(generator) is generator
+    assert as_generator(np.int64(3)).random() == np.random.default_rng(3).random()
+
+
+@pytest.mark.parametrize("seed, message", [
+    (-1, r"rng: expected a seed >= 0, got -1"),  # NumPy's own: "expected non-negative integer"
+    ("7", r"rng: expected an int seed or numpy\.random\.Generator, got"),
+    (1.5, r"rng: expected an int seed"),
+])
+def test_a_bad_seed_is_named(seed, message):
+    with pytest.raises(PlissInputError, match=message):
+        as_generator(seed)
