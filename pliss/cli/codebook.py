@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pliss.cli._options import add_seed
+from pliss.cli._options import add_seed, integer_at_least, non_negative_int, positive_int
 from pliss.features.codebook import save_codebook
 from pliss.features.extract import learn_codebook_from_images
 from pliss.features.registry import DEFAULT_MAX_SIDE, KINDS
@@ -20,14 +20,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--kind", required=True, choices=kinds,
                         help="feature kind (centrist3 needs no codebook)")
     parser.add_argument("--out", required=True, metavar="CB", help="output codebook .npz")
-    parser.add_argument("--words", type=int, default=256, metavar="K",
+    parser.add_argument("--words", type=integer_at_least(2), default=256, metavar="K",
                         help="number of words K (default 256)")
-    parser.add_argument("--images-used", type=int, default=500, metavar="N",
+    parser.add_argument("--images-used", type=positive_int, default=500, metavar="N",
                         help="images drawn at random from all given (default 500, the paper's)")
-    parser.add_argument("--descriptors", type=int, default=100_000, metavar="M",
+    parser.add_argument("--descriptors", type=positive_int, default=100_000, metavar="M",
                         help="descriptors sampled in all, an equal share per image "
                              "(default 100000)")
-    parser.add_argument("--max-side", type=int, default=DEFAULT_MAX_SIDE, metavar="PX",
+    parser.add_argument("--max-side", type=non_negative_int, default=DEFAULT_MAX_SIDE, metavar="PX",
                         help=f"shrink images whose longer side exceeds PX (default "
                              f"{DEFAULT_MAX_SIDE}); 0 keeps every size")
     add_seed(parser)

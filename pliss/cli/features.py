@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from pliss.cli._options import non_negative_int
 from pliss.features.codebook import load_codebook
 from pliss.features.extract import ImageSource, extract_histograms, save_histograms
 from pliss.features.registry import DEFAULT_MAX_SIDE, KINDS, FeatureExtractor
@@ -20,10 +21,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="; ".join(f"{k}: {v.summary}" for k, v in KINDS.items()))
     parser.add_argument("--codebook", metavar="CB",
                         help="codebook .npz from `pliss codebook` (every kind but centrist3)")
-    parser.add_argument("--levels", type=int, default=1, metavar="V",
+    parser.add_argument("--levels", type=non_negative_int, default=1, metavar="V",
                         help="finest pyramid level: 0 whole image, 1 a 2x2 grid (default), ...; "
                              "the histogram has 4^V * K bins")
-    parser.add_argument("--max-side", type=int, default=DEFAULT_MAX_SIDE, metavar="PX",
+    parser.add_argument("--max-side", type=non_negative_int, default=DEFAULT_MAX_SIDE, metavar="PX",
                         help="shrink images whose longer side exceeds PX (area averaging, never "
                              f"enlarged; default {DEFAULT_MAX_SIDE}); 0 keeps every size")
     parser.add_argument("--out", required=True, metavar="HIST.npz",

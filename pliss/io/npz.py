@@ -1,9 +1,11 @@
 """The toolkit's ``.npz`` files: written atomically, read with errors that name the file.
 
-Every array file the toolkit writes (place models, codebooks, histograms, a Sequence's
-scans and label grid, a RUN's posterior, a map folder's labels) goes through
-:func:`save_npz` and comes back through :func:`load_npz`, so a missing, truncated or
-foreign file is one clear :class:`~pliss.errors.PlissInputError` wherever it is read.
+Every array file the toolkit reads (place models, codebooks, histograms, a Sequence's
+scans and label grid, a RUN's posterior, a map folder's labels) comes back through
+:func:`load_npz`, so a missing, truncated or foreign file is one clear
+:class:`~pliss.errors.PlissInputError` wherever it is read. Files written on their own go
+through :func:`save_npz`; those of a folder written whole (a Sequence, a map) are saved
+into its temporary folder, which is renamed into place (:mod:`pliss.io.atomic`).
 """
 
 from __future__ import annotations
