@@ -138,9 +138,11 @@ def null_options(args) -> dict:
 
 def segment_options(args) -> dict:
     """The labeler's segment model for the scripts' ``--model-choice`` and
-    ``--likelihood-power``, and its places' learning (``--learn-revisits``)."""
+    ``--likelihood-power``, and its places' learning and fit (``--learn-revisits``,
+    ``--found-place-prior``)."""
     return {"model_choice": args.model_choice, "likelihood_power": args.likelihood_power,
-            "learn_revisits": args.learn_revisits}
+            "learn_revisits": args.learn_revisits,
+            "new_place_prior_strength": args.found_place_prior}
 
 
 def add_segment_options(parser) -> None:
@@ -153,6 +155,10 @@ def add_segment_options(parser) -> None:
                         default=None,
                         help="discovered places learn from later segments labeled as them "
                              "(default: in unsupervised runs; PlaceLabeler(learn_revisits=))")
+    parser.add_argument("--found-place-prior", type=float, default=None, metavar="K",
+                        help="frames' worth of alpha0 a discovered place is fitted with "
+                             "(default 10 unsupervised, 1 beside trained places; "
+                             "PlaceLabeler(new_place_prior_strength=))")
 
 
 def add_home_options(parser) -> None:

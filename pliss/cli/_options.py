@@ -110,6 +110,10 @@ def add_labeler_options(parser: argparse.ArgumentParser) -> None:
                              "model: lower finds more changes, and more false ones (default "
                              f"{DEFAULT_PRIOR_STRENGTH:g}; another value recalibrates the "
                              "model's novelty thresholds at the start)")
+    parser.add_argument("--found-place-prior", type=positive_number, metavar="K",
+                        help="frames' worth of the prior alpha0 a place the run finds is "
+                             "fitted with (default 10 unsupervised, 1 beside trained places; "
+                             "benchmarks/RESULTS.md)")
     parser.add_argument("--shared-views", action="store_true",
                         help="calibrate the novelty test for segments whose frames share a "
                              "view (the model's view ratio) and for models trained on few "

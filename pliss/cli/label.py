@@ -75,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
         learn_revisits=args.learn_revisits,
         calibration_replicates=args.calibration_replicates,
         prior_strength=args.prior_strength,
+        new_place_prior_strength=args.found_place_prior,
         shared_views=args.shared_views,
         view_ratio=view_ratio,
         heldout_null=args.heldout_null,

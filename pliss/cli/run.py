@@ -59,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
                  learn_revisits=args.learn_revisits,
                  prior_strength=args.prior_strength, shared_views=args.shared_views,
                  heldout_null=args.heldout_null, model_choice=args.model_choice,
-                 likelihood_power=likelihood_power(args), resume=args.resume,
+                 likelihood_power=likelihood_power(args),
+                 found_place_prior=args.found_place_prior, resume=args.resume,
                  overwrite=args.overwrite)
     recorded = read_run(args.out)
     new = [n for n in recorded.label_names if n.startswith("new-")]

@@ -167,7 +167,8 @@ def make_labeler(bundle: ModelBundle | None, histograms_for_prior, windows=None,
                  learn_revisits: bool | None = None,
                  prior_strength: float = DEFAULT_PRIOR_STRENGTH, shared_views: bool = False,
                  heldout_null: bool = False, model_choice: bool = False,
-                 likelihood_power: float = 1.0, rng=None) -> PlaceLabeler:
+                 likelihood_power: float = 1.0, found_place_prior: float | None = None,
+                 rng=None) -> PlaceLabeler:
     """The labeler of a run: trained places, or unsupervised from the bundle's or a new prior,
     its null at the view ratio of the stream's ``windows()`` (``(histograms, groups)``, see
     :func:`pliss.places.models.stream_view_ratio`) when given."""
@@ -183,7 +184,8 @@ def make_labeler(bundle: ModelBundle | None, histograms_for_prior, windows=None,
                         learn_revisits=learn_revisits,
                         prior_strength=prior_strength, shared_views=shared_views,
                         heldout_null=heldout_null, model_choice=model_choice,
-                        likelihood_power=likelihood_power, rng=rng)
+                        likelihood_power=likelihood_power,
+                        new_place_prior_strength=found_place_prior, rng=rng)
 
 
 def run_sequence(
@@ -206,6 +208,7 @@ def run_sequence(
     heldout_null: bool = False,
     model_choice: bool = False,
     likelihood_power: float = 1.0,
+    found_place_prior: float | None = None,
     seed: int = 0,
     resume: bool = False,
     overwrite: bool = False,
@@ -253,6 +256,9 @@ def run_sequence(
     likelihood_power : float
         With ``model_choice``, the power in (0, 1] on the frames' likelihoods in the mixture
         (:class:`pliss.places.PlaceLabeler`).
+    found_place_prior : float, optional
+        Frames' worth of ``alpha0`` a place the run finds is fitted with (the labeler's
+        ``new_place_prior_strength``; by default 10 unsupervised, 1 beside trained places).
     seed : int
         Seed of the labeler (and the prior's sample).
     resume, overwrite : bool
@@ -280,7 +286,8 @@ def run_sequence(
         "expected_length": float(expected_length), "significance": float(significance),
         "replicates": int(replicates), "keep_new_places": bool(keep_new_places),
         "learn_revisits": learn_revisits,
-        "new_place_prior_strength": FOUND_PLACE_PRIOR_FRAMES if unsupervised else 1.0,
+        "new_place_prior_strength": float(found_place_prior) if found_place_prior is not None
+        else FOUND_PLACE_PRIOR_FRAMES if unsupervised else 1.0,
         "prior_strength": float(prior_strength), "shared_views": bool(shared_views),
         "heldout_null": bool(heldout_null), "model_choice": bool(model_choice),
         "likelihood_power": float(likelihood_power), "seed": int(seed),
@@ -315,7 +322,8 @@ def run_sequence(
                            keep_new_places=keep_new_places, learn_revisits=learn_revisits,
                            prior_strength=prior_strength, shared_views=shared_views,
                            heldout_null=heldout_null, model_choice=model_choice,
-                           likelihood_power=likelihood_power, rng=rng)
+                           likelihood_power=likelihood_power,
+                           found_place_prior=found_place_prior, rng=rng)
     labeler.filter.record_threshold = POSTERIOR_THRESHOLD
     times = source.sequence.times if source.sequence.has("poses.csv") else None
     writer = RunWriter(out, label_names=list(labeler.label_names), sequence=str(sequence),

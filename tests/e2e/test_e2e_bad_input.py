@@ -123,6 +123,9 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
         run_sequence(homes["short"], cut, **{**options, "seed": 4}, resume=True)
     with pytest.raises(PlissInputError, match=r"other settings \(\['shared_views'\]\)"):
         run_sequence(homes["short"], cut, **options, shared_views=True, resume=True)
+    with pytest.raises(PlissInputError,
+                       match=r"other settings \(\['new_place_prior_strength'\]\)"):
+        run_sequence(homes["short"], cut, **options, found_place_prior=5.0, resume=True)
     run_sequence(homes["short"], cut, **options, resume=True)
     assert (cut / "frames.jsonl").read_text().splitlines() == lines
     assert json.loads((cut / "run.json").read_text())["complete"] is True

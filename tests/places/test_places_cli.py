@@ -46,6 +46,24 @@ def test_label_unsupervised(files, capsys):
     assert result["new_places"][0] == {"frame": 0, "label": "new-1"}
 
 
+@pytest.mark.parametrize("argv, strength", [([], 10.0), (["--found-place-prior", "4"], 4.0)])
+def test_found_place_prior_reaches_the_labeler(files, capsys, monkeypatch, argv, strength):
+    import pliss.cli.label as label_command
+
+    made = []
+
+    class Recording(label_command.PlaceLabeler):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            made.append(self)
+
+    monkeypatch.setattr(label_command, "PlaceLabeler", Recording)
+    _, _, test = files
+    assert main(["label", str(test), "--particles", "10", "--calibration-replicates", "20",
+                 "--json", *argv]) == 0
+    assert made[0].new_place_prior_strength == strength  # unsupervised default: 10
+
+
 def test_bad_inputs_exit_2(files, tmp_path, capsys):
     _, train, test = files
     places = tmp_path / "p.npz"
