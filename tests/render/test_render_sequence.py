@@ -61,9 +61,10 @@ def test_render_sequence_adds_frames_to_an_image_less_sequence(gl_backend, tmp_p
 
 def test_cli_generate_renders_and_refuses_impossible_cameras(gl_backend, tmp_path, capsys):
     common = ["generate", "--rooms", "3", "--frames", "4", "--seed", "1", "--backend", gl_backend]
-    assert simworld_main([*common, "--fov", "0", "--out", str(tmp_path / "bad")]) == 2
-    assert "fov" in capsys.readouterr().err
-    assert simworld_main([*common, "--width", "0", "--out", str(tmp_path / "bad")]) == 2
+    for option, value in (("--fov", "0"), ("--width", "0")):  # refused when parsed
+        with pytest.raises(SystemExit) as exit_:
+            simworld_main([*common, option, value, "--out", str(tmp_path / "bad")])
+        assert exit_.value.code == 2 and option in capsys.readouterr().err
     assert not (tmp_path / "bad").exists()
     assert simworld_main([*common, "--width", "32", "--height", "24", "--fov", "100",
                           "--out", str(tmp_path / "ok")]) == 0
