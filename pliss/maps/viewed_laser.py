@@ -59,7 +59,9 @@ def _raycast(blocked, geometry, origin, angles, max_range) -> np.ndarray:
     u0 = (origin[0] - geometry.origin[0]) / res
     v0 = (origin[1] - geometry.origin[1]) / res
     limit = max_range / res
-    k = np.arange(int(np.ceil(limit)) + 1)
+    # A ray from inside the grid leaves it within h + w crossings (and stops there), so a
+    # range longer than the map costs no more than the map.
+    k = np.arange(min(int(np.ceil(limit)), h + w) + 1)
     rays = np.arange(angles.size)
     hit = np.full(angles.size, limit)
     for start, other, along, across, x_axis in (

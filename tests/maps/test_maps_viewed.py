@@ -57,6 +57,15 @@ def test_raycast_matches_a_slow_march_on_random_maps():
         np.testing.assert_allclose(ranges, expected, atol=1.5e-3)
 
 
+def test_a_range_longer_than_the_map_costs_no_more_than_the_map():
+    # --max-range 1e12 asked for 146 TiB of grid-line crossings; the map bounds every ray.
+    grid = wall_map()
+    angles = np.linspace(-np.pi, np.pi, 73)
+    origin = np.array([1.05, 2.5])
+    np.testing.assert_array_equal(raycast(grid, origin, angles, 1e12),
+                                  raycast(grid, origin, angles, 20.0))
+
+
 def test_unknown_cells_block_only_when_asked():
     occupancy = np.zeros((10, 10))
     occupancy[:, 5] = -1.0
