@@ -23,6 +23,11 @@ def cell_factor(grid: OccupancyMap, resolution: float | None) -> int:
             f"resolution: expected a whole multiple of the map's {grid.resolution} m cells, "
             f"got {resolution!r} m"
         )
+    h, w = grid.occupancy.shape
+    if factor > max(h, w):
+        raise PlissInputError(
+            f"resolution: expected a label cell no larger than the map "
+            f"({max(h, w) * grid.resolution:g} m across), got {resolution!r} m")
     return factor
 
 
