@@ -27,7 +27,7 @@ def cell_factor(grid: OccupancyMap, resolution: float | None) -> int:
     if factor > max(h, w):
         raise PlissInputError(
             f"resolution: expected a label cell no larger than the map "
-            f"({max(h, w) * grid.resolution:g} m across), got {resolution!r} m")
+            f"({max(h, w) * grid.resolution:g} m across), got {resolution:g} m")
     return factor
 
 

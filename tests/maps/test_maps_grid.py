@@ -19,7 +19,7 @@ def test_cell_factor_must_be_a_whole_multiple():
         cell_factor(grid, 0.01)
     assert cell_factor(grid, 0.5) == 10  # one cell for the whole map
     with pytest.raises(PlissInputError,
-                       match=r"no larger than the map \(0.5 m across\), got 1e\+12"):
+                       match=r"no larger than the map \(0.5 m across\), got 1e\+12 m"):
         cell_factor(grid, 1e12)  # was a factor of 2e13 and an array too big to allocate
 
 
