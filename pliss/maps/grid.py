@@ -66,6 +66,9 @@ def refine_labels(labels: np.ndarray, factor: int, shape: tuple[int, int]) -> np
     return fine[: shape[0], : shape[1]]
 
 
+MAX_FEATURE_GRID_CELLS = 25_000_000  # 250 m square at 5 cm: any home, in a few GB at most
+
+
 def feature_geometry(
     points: np.ndarray, poses: np.ndarray, resolution: float, *, margin: float = 0.5
 ) -> GridGeometry:
@@ -80,4 +83,10 @@ def feature_geometry(
     low = np.floor((xy.min(axis=0) - margin) / resolution) * resolution
     high = xy.max(axis=0) + margin
     w, h = np.ceil((high - low) / resolution).astype(int)
+    if w * h > MAX_FEATURE_GRID_CELLS:
+        width, height = high - low
+        raise PlissInputError(
+            f"resolution: {resolution:g} m cells over the features' {width:.1f} x {height:.1f} m "
+            f"make {w * h:,} cells; expected at most {MAX_FEATURE_GRID_CELLS:,} (a coarser "
+            f"resolution)")
     return GridGeometry((int(h), int(w)), float(resolution), (float(low[0]), float(low[1])))

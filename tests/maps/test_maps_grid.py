@@ -6,7 +6,7 @@ import pytest
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import OccupancyMap
 from pliss.io.sequence import LabelGrid
-from pliss.maps.grid import cell_factor, coarsen_map, refine_labels
+from pliss.maps.grid import cell_factor, coarsen_map, feature_geometry, refine_labels
 from pliss.maps.label_map import grid_accuracy
 
 
@@ -21,6 +21,17 @@ def test_cell_factor_must_be_a_whole_multiple():
     with pytest.raises(PlissInputError,
                        match=r"no larger than the map \(0.5 m across\), got 1e\+12 m"):
         cell_factor(grid, 1e12)  # was a factor of 2e13 and an array too big to allocate
+
+
+def test_a_feature_grid_of_too_many_cells_is_refused():
+    points = np.array([[0.0, 0.0, 1.0], [12.0, 8.0, 1.0]])
+    poses = np.array([[1.0, 1.0, 0.0]])
+    geometry = feature_geometry(points, poses, 0.2)  # 13.1 x 9.1 m: margin, origin on 0.2 m
+    assert geometry.shape == (46, 66) and geometry.resolution == 0.2
+    with pytest.raises(PlissInputError, match=r"resolution: 0.0001 m cells over the features' "
+                                              r"13.0 x 9.0 m make 11,7[\d,]+ cells; expected "
+                                              r"at most 25,000,000"):
+        feature_geometry(points, poses, 1e-4)
 
 
 def test_pooling_keeps_thin_walls_and_unknown_blocks():
