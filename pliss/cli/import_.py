@@ -45,7 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "the recording has no CameraInfo")
     parser.add_argument("--scan-tolerance", type=non_negative_number, default=0.05,
                         help="seconds between a frame and its nearest scan at most")
-    parser.add_argument("--max-pose-gap", type=positive_number, default=1.0,
+    parser.add_argument("--max-pose-gap", type=non_negative_number, default=1.0,
                         help="seconds: no pose is interpolated across a longer gap")
     parser.add_argument("--drop-unsynced", action="store_true",
                         help="drop frames without a pose or scan (default: keep, with nan)")

@@ -133,10 +133,11 @@ def drop_labels(distributions, frames, names, dropped):
 
 
 def _check_time_offset(offset: float, sequence: Sequence) -> None:
-    """An offset as long as the recording leaves no frame a pose to interpolate."""
+    """An offset longer than the recording takes every frame past its poses (each would
+    take an end pose); a one-instant recording holds its pose whatever the offset."""
     times = sequence.times
     duration = float(times[-1] - times[0]) if len(times) else 0.0
-    if offset and abs(offset) >= duration:
+    if duration > 0 and abs(offset) > duration:
         raise PlissInputError(f"--time-offset: {offset:g} s shifts every frame outside the "
                               f"recording's poses ({duration:g} s long); expected an offset "
                               f"shorter than that (a laser-camera lag is a fraction of a second)")

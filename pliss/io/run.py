@@ -73,6 +73,7 @@ class RunWriter:
         self.path.mkdir(exist_ok=True)
         self._write_meta(False)
         self._handle = (self.path / "frames.jsonl").open("w", encoding="utf-8")
+        self._written = 0
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:
@@ -88,10 +89,16 @@ class RunWriter:
         self._write_meta(False)
 
     def write(self, result: dict) -> None:
-        """Append one frame's result (the keys of the RUN format) and flush it."""
+        """Append one frame's result (the keys of the RUN format) and flush it; frames come
+        one per line, 0, 1, 2, ... in order, as :func:`read_run` reads them."""
         missing = [k for k in FRAME_FIELDS if k not in result]
         if missing:
             raise PlissInputError(f"frame result: missing field(s) {missing}")
+        frame = result["frame"]
+        if isinstance(frame, bool) or not isinstance(frame, (int, np.integer)) or (
+                frame != self._written):
+            raise PlissInputError(f"frame result: frame {frame!r}, expected {self._written} "
+                                  f"(one per frame, in order from 0)")
         unknown = [k for k in result["distribution"] if k not in self.label_names]
         if unknown:
             raise PlissInputError(
@@ -110,6 +117,7 @@ class RunWriter:
         record = {key: _plain(value) for key, value in result.items()}
         self._handle.write(json.dumps(record) + "\n")
         self._handle.flush()
+        self._written += 1
 
 
 def _plain(value):
@@ -184,7 +192,8 @@ def read_run(path: str | os.PathLike) -> Run:
     ------
     PlissInputError
         If ``run.json`` is missing or not of this format, a line other than the last is not
-        valid JSON, a field is missing, or a distribution does not sum to 1 (1e-6).
+        valid JSON, a field is missing, a line's frame is not its number (from 0), or a
+        distribution does not sum to 1 (1e-6).
     """
     path = Path(path)
     meta_path = path / "run.json"

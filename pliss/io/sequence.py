@@ -261,6 +261,11 @@ class Sequence:
         poses = np.array(
             [[_number(r, c, path, k + 2) for c in ("x", "y", "yaw")] for k, r in enumerate(rows)]
         ).reshape(-1, 3)
+        if np.isinf(poses).any():  # nan is "no pose"; an infinite one is corrupt
+            line, column = np.argwhere(np.isinf(poses))[0]
+            raise PlissInputError(f"line {line + 2}, column {('x', 'y', 'yaw')[column]!r}: "
+                                  f"expected a finite pose or nan (no pose), got "
+                                  f"{poses[line, column]}", source=str(path))
         if len(rows) != self.n_frames:
             raise PlissInputError(
                 f"expected {self.n_frames} rows, got {len(rows)}", source=str(path)

@@ -43,7 +43,7 @@ def trajectory_baseline(
         )
     posed = np.isfinite(poses).all(axis=1)  # a frame without a pose (nan) marks no cell
     poses, distributions = poses[posed], distributions[posed]
-    check_inside(poses, geometry)
+    check_inside(poses, geometry, frames=np.flatnonzero(posed))
     cells = geometry.world_to_cell(poses[:, :2])
     accumulator = GridAccumulator(geometry, n_labels=distributions.shape[1])
     for (row, col), distribution in zip(cells, distributions, strict=True):

@@ -82,11 +82,14 @@ def feature_geometry(
         raise PlissInputError("features and poses: expected finite points to size the grid")
     low = np.floor((xy.min(axis=0) - margin) / resolution) * resolution
     high = xy.max(axis=0) + margin
-    w, h = np.ceil((high - low) / resolution).astype(int)
-    if w * h > MAX_FEATURE_GRID_CELLS:
-        width, height = high - low
+    width, height = (float(v) for v in high - low)
+    # Python floats: a product too large is inf, never a wrapped integer.
+    cells = float(np.ceil(width / resolution)) * float(np.ceil(height / resolution))
+    if not cells <= MAX_FEATURE_GRID_CELLS:
+        count = f"{cells:,.0f}" if cells < 1e15 else "over 10^15"
         raise PlissInputError(
             f"resolution: {resolution:g} m cells over the features' {width:.1f} x {height:.1f} m "
-            f"make {w * h:,} cells; expected at most {MAX_FEATURE_GRID_CELLS:,} (a coarser "
+            f"make {count} cells; expected at most {MAX_FEATURE_GRID_CELLS:,} (a coarser "
             f"resolution)")
+    w, h = np.ceil((high - low) / resolution).astype(int)
     return GridGeometry((int(h), int(w)), float(resolution), (float(low[0]), float(low[1])))

@@ -50,7 +50,7 @@ class MapLabeling:
         Frames that gave no viewed area (nothing in view), counted, not hidden.
     n_frames_without_pose : int
         Frames left out because the recording has no pose for them (``nan`` in
-        ``poses.csv``; with a ``time_offset``, the known poses are interpolated), counted,
+        ``poses.csv``, or a ``time_offset`` that takes them next to such a row), counted,
         not hidden.
     sensor : str
         ``"laser"``, ``"vslam"`` or ``"vslam-fan"``.

@@ -18,7 +18,7 @@ def interpolate_poses(times: np.ndarray, poses: np.ndarray, query: np.ndarray) -
     times : (T,) float
         Pose timestamps in seconds, non-decreasing.
     poses : (T, 3) float
-        ``[x m, y m, yaw rad]`` in the map frame; rows of ``nan`` (no pose) are skipped.
+        ``[x m, y m, yaw rad]`` in the map frame; a row of ``nan`` is a time without a pose.
     query : (Q,) float
         Times to interpolate at; times outside ``[times[0], times[-1]]`` take the end pose
         (the pose is held, as a robot standing still).
@@ -26,20 +26,21 @@ def interpolate_poses(times: np.ndarray, poses: np.ndarray, query: np.ndarray) -
     Returns
     -------
     (Q, 3) float
+        ``nan`` where a bracketing row has no pose: a gap in the poses is never bridged.
     """
     times = check_array(times, "times", ndim=1, min_rows=1)
     poses = check_array(poses, "poses", ndim=2, finite=False)
     if poses.shape != (times.size, 3):
         raise PlissInputError(f"poses: expected shape ({times.size}, 3), got {poses.shape}")
-    known = np.isfinite(poses).all(axis=1)  # rows without a pose (nan) are not interpolated
-    if not known.any():
-        raise PlissInputError("poses: no row has a pose (all nan)")
-    times, poses = times[known], poses[known]
     if np.any(np.diff(times) < 0):
         k = int(np.flatnonzero(np.diff(times) < 0)[0]) + 1
         raise PlissInputError(f"times: expected non-decreasing timestamps, row {k} goes back")
     query = check_array(query, "query", ndim=1)
-    yaw = np.unwrap(poses[:, 2])
+    # np.interp gives nan between a row and a nan neighbour; yaw is unwrapped over the rows
+    # with a pose only (a nan would spoil every later row's unwrapping).
+    yaw = poses[:, 2].copy()
+    known = np.isfinite(yaw)
+    yaw[known] = np.unwrap(yaw[known])
     out = np.stack(
         [np.interp(query, times, poses[:, 0]), np.interp(query, times, poses[:, 1]),
          np.interp(query, times, yaw)], axis=1,
@@ -58,8 +59,8 @@ def camera_poses(
     times : (T,) float
         Frame timestamps (s) on the pose clock.
     poses : (T, 3) float
-        Robot base poses at ``times``; a row of ``nan`` (no pose) gives ``nan``, unless
-        ``time_offset`` moves it between known poses.
+        Robot base poses at ``times``; a row of ``nan`` (no pose) gives ``nan``, and so does a
+        ``time_offset`` that takes a frame next to one.
     mount : Mount
         The camera's pose on the robot base.
     time_offset : float

@@ -71,8 +71,8 @@ def test_number_in_takes_finite_numbers_of_its_interval():
      "--stride: expected an integer >= 1, got 0"),
     (["import", "D", "--format", "rosbag", "--scan-tolerance", "-0.1"],
      "--scan-tolerance: expected a number >= 0, got -0.1"),
-    (["import", "D", "--format", "rosbag", "--max-pose-gap", "0"],
-     "--max-pose-gap: expected a number > 0, got 0"),
+    (["import", "D", "--format", "rosbag", "--max-pose-gap", "-1"],
+     "--max-pose-gap: expected a number >= 0, got -1"),
 ])
 def test_bad_numbers_are_refused_when_parsed(tmp_path, capsys, argv, message):
     out = tmp_path / "out"

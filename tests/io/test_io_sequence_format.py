@@ -193,3 +193,12 @@ def test_rows_out_of_frame_order_are_named(tmp_path, name, header, rows, match):
     sequence = Sequence(tmp_path)
     with pytest.raises(PlissInputError, match=rf"{name.replace('.', '[.]')}: {match}"):
         getattr(sequence, "categories" if name == "labels.csv" else "poses")
+
+
+def test_an_infinite_pose_is_refused_where_nan_means_no_pose(tmp_path):
+    (tmp_path / "sequence.json").write_text(json.dumps(
+        {"format": "pliss-sequence", "version": 1, "n_frames": 2}))
+    (tmp_path / "poses.csv").write_text("frame,t,x,y,yaw\n0,0.0,nan,nan,nan\n1,0.1,1.0,inf,0\n")
+    with pytest.raises(PlissInputError, match=r"poses\.csv: line 3, column 'y': expected a "
+                                              r"finite pose or nan \(no pose\), got inf"):
+        Sequence(tmp_path).poses  # noqa: B018

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from pliss.cli import main
+from pliss.errors import PlissInputError
 from pliss.io import Sequence
 from pliss.io.run import RunWriter
 
@@ -135,6 +136,19 @@ def test_discovered_labels_get_no_direct_accuracy(sequence_path, tmp_path, capsy
     report = json.loads((out / "report.json").read_text())
     assert "accuracy" not in report and "pliss eval" in report["accuracy_note"]
     assert "see pliss eval" in capsys.readouterr().out
+
+
+def test_a_time_offset_is_refused_only_past_the_recording():
+    from types import SimpleNamespace
+
+    from pliss.cli.map import _check_time_offset
+
+    two_frames = SimpleNamespace(times=np.array([0.0, 0.1]))
+    _check_time_offset(0.1, two_frames)  # the first frame lands on the last pose: fine
+    _check_time_offset(-0.1, two_frames)
+    with pytest.raises(PlissInputError, match=r"--time-offset: 0.25 s shifts every frame"):
+        _check_time_offset(0.25, two_frames)
+    _check_time_offset(5.0, SimpleNamespace(times=np.array([3.0])))  # one instant: held
 
 
 def test_frames_without_a_pose_are_left_out_and_counted(sequence_path, tmp_path, capsys):

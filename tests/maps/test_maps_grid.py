@@ -32,6 +32,8 @@ def test_a_feature_grid_of_too_many_cells_is_refused():
                                               r"13.0 x 9.0 m make 11,7[\d,]+ cells; expected "
                                               r"at most 25,000,000"):
         feature_geometry(points, poses, 1e-4)
+    with pytest.raises(PlissInputError, match=r"make over 10\^15 cells"):  # no overflow
+        feature_geometry(points, poses, 1e-300)
 
 
 def test_pooling_keeps_thin_walls_and_unknown_blocks():

@@ -139,3 +139,14 @@ def test_map_yaml_that_does_not_match_its_image(tmp_path):
     shifted = LabelGrid(truth.labels, truth.names, GridGeometry(geometry.shape, 0.1, (0.5, 0.0)))
     with pytest.raises(PlissInputError, match="do not match the map's grid"):
         grid_accuracy(np.zeros((60, 140), int), mw.NAMES, shifted, geometry=geometry)
+
+
+def test_baseline_skips_frames_without_a_pose_and_names_frames_by_number():
+    geometry = GridGeometry(shape=(10, 10), resolution=0.1, origin=(0.0, 0.0))
+    poses = np.array([[np.nan] * 3, [0.55, 0.25, 0.0], [np.nan] * 3, [0.15, 0.95, 0.0]])
+    distributions = np.tile([0.75, 0.25], (4, 1))
+    marked = trajectory_baseline(poses, distributions, geometry)
+    assert int(marked.view_counts.sum()) == 2  # one cell per posed frame
+    poses[3] = [5.0, 5.0, 0.0]
+    with pytest.raises(PlissInputError, match=r"frame 3: pose \(5.000, 5.000\) m lies outside"):
+        trajectory_baseline(poses, distributions, geometry)

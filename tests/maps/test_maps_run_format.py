@@ -47,6 +47,17 @@ def test_interrupted_run_keeps_its_frames_and_ignores_a_torn_line(tmp_path):
     assert not got.complete and got.torn_lines == 1 and len(got.frames) == 1
 
 
+def test_the_writer_takes_frames_in_order_only(tmp_path):
+    with RunWriter(tmp_path / "run", label_names=["a", "b"]) as run:
+        run.write(frame(0, "a", {"a": 1.0, "b": 0.0}))
+        for wrong in (2, 0, "1", True):
+            with pytest.raises(PlissInputError, match=rf"frame {wrong!r}, expected 1 \(one per "):
+                run.write(frame(wrong, "a", {"a": 1.0, "b": 0.0}) if wrong != "1" else
+                          {**frame(1, "a", {"a": 1.0, "b": 0.0}), "frame": wrong})
+        run.write(frame(np.int64(1), "a", {"a": 1.0, "b": 0.0}))
+    assert read_run(tmp_path / "run").frames.tolist() == [0, 1]
+
+
 def test_bad_runs_are_rejected(tmp_path):
     with pytest.raises(PlissInputError, match="not a RUN folder"):
         read_run(tmp_path)
@@ -71,11 +82,13 @@ def test_a_gap_or_reordering_of_frames_names_its_line(tmp_path, frames, line, go
     # Row k is frame k wherever a RUN is read (eval, map): a gap would shift every label.
     path = tmp_path / "run"
     with RunWriter(path, label_names=["a", "b"]) as run:
-        for k in frames:
+        for k in range(len(frames)):
             run.write(frame(k, "a", {"a": 1.0, "b": 0.0}))
-    if got == "'1'":  # a frame written as text
-        text = (path / "frames.jsonl").read_text().replace('"frame": 1,', '"frame": "1",')
-        (path / "frames.jsonl").write_text(text)
+    lines = (path / "frames.jsonl").read_text().splitlines()
+    as_text = got == "'1'"  # frame 1 written as text
+    lines = [json.dumps({**json.loads(line), "frame": str(k) if as_text and k == 1 else k})
+             for line, k in zip(lines, frames, strict=True)]
+    (path / "frames.jsonl").write_text("\n".join(lines) + "\n")
     with pytest.raises(PlissInputError, match=rf"frames\.jsonl: line {line}: frame {got}, "
                                               rf"expected {line - 1} \(one line per frame"):
         read_run(path)

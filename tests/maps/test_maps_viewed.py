@@ -121,6 +121,24 @@ def test_pose_interpolation_with_time_offset_and_yaw_wrap():
         interpolate_poses(times[::-1], poses, times)
 
 
+def test_interpolation_never_bridges_a_time_without_a_pose():
+    # An import leaves a frame without a pose (nan) across a gap in the poses; a time offset
+    # must not invent one there, nor hold an end pose the recording never had.
+    times = np.array([0.0, 0.1, 0.2, 0.3, 0.4, 0.5])
+    poses = np.array([[0.0, 0.0, 3.1], [np.nan] * 3, [np.nan] * 3, [3.0, 0.0, -3.1],
+                      [4.0, 1.0, -3.0], [5.0, 1.0, -2.9]])
+    got = interpolate_poses(times, poses, np.array([0.0, 0.05, 0.15, 0.3, 0.35, 0.6, -1.0]))
+    assert np.isnan(got[1:3]).all()  # beside and between the rows without a pose
+    np.testing.assert_allclose(got[[0, 3, 5, 6], 0], [0.0, 3.0, 5.0, 0.0])  # rows, held ends
+    assert got[4, 0] == pytest.approx(3.5)
+    np.testing.assert_allclose(np.cos(got[4, 2]), np.cos(-3.05), atol=1e-9)  # short arc
+    leading = poses.copy()
+    leading[0] = np.nan
+    assert np.isnan(interpolate_poses(times, leading, np.array([-0.5, 0.05]))).all()
+    cams = camera_poses(times, poses, Mount(), time_offset=0.05)
+    assert np.isnan(cams[:3]).all() and np.isfinite(cams[3:]).all()
+
+
 def test_trapezium_matches_a_hand_built_case():
     viewer = TrapeziumViewedArea(hfov=np.deg2rad(90), max_distance=6.0, max_height=2.5)
     camera = np.array([1.0, 2.0, np.pi / 2])  # looking along +y: forward = +y, left = -x
