@@ -152,13 +152,11 @@ def add_segment_options(parser) -> None:
     parser.add_argument("--likelihood-power", type=float, default=1.0,
                         help="power on the frames' place likelihoods (default 1)")
     parser.add_argument("--learn-revisits", action=argparse.BooleanOptionalAction,
-                        default=None,
                         help="discovered places learn from later segments labeled as them "
                              "(default: in unsupervised runs; PlaceLabeler(learn_revisits=))")
-    parser.add_argument("--found-place-prior", type=float, default=None, metavar="K",
+    parser.add_argument("--found-place-prior", type=float, metavar="K",
                         help="frames' worth of alpha0 a discovered place is fitted with "
-                             "(default 10 unsupervised, 1 beside trained places; "
-                             "PlaceLabeler(new_place_prior_strength=))")
+                             "(default 10 unsupervised, 1 with trained places)")
 
 
 def add_home_options(parser) -> None:

@@ -15,9 +15,7 @@ from pliss.cli._options import (
 from pliss.errors import PlissInputError
 from pliss.features import KINDS
 from pliss.features.registry import get_kind
-from pliss.pipeline.training import LABEL_BY, train_model
-
-DEFAULT_WORDS = 256  # the paper's codebook size
+from pliss.pipeline.training import DEFAULT_WORDS, LABEL_BY, train_model
 
 HELP = "Train place models (and the codebook and prior) from labeled Sequences or image folders."
 

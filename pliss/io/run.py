@@ -94,11 +94,7 @@ class RunWriter:
         missing = [k for k in FRAME_FIELDS if k not in result]
         if missing:
             raise PlissInputError(f"frame result: missing field(s) {missing}")
-        frame = result["frame"]
-        if isinstance(frame, bool) or not isinstance(frame, (int, np.integer)) or (
-                frame != self._written):
-            raise PlissInputError(f"frame result: frame {frame!r}, expected {self._written} "
-                                  f"(one per frame, in order from 0)")
+        _check_frame(result["frame"], self._written, "frame result", "one")
         unknown = [k for k in result["distribution"] if k not in self.label_names]
         if unknown:
             raise PlissInputError(
@@ -181,6 +177,13 @@ class Run:
                 f"{n_frames}: the run was not made from this Sequence", source=source)
 
 
+def _check_frame(frame, expected: int, where: str, unit: str) -> None:
+    """A RUN holds one line per frame, 0, 1, 2, ... in order: written so, read so."""
+    if isinstance(frame, bool) or not isinstance(frame, (int, np.integer)) or frame != expected:
+        raise PlissInputError(f"{where}: frame {frame!r}, expected {expected} ({unit} per "
+                              f"frame, in order from 0)")
+
+
 def _number(value, default):
     return default if value is None else value
 
@@ -236,10 +239,7 @@ def read_run(path: str | os.PathLike) -> Run:
         if missing:
             raise PlissInputError(f"line {row + 1}: missing field(s) {missing}",
                                   source=str(frames_path))
-        frame = record["frame"]
-        if isinstance(frame, bool) or not isinstance(frame, int) or frame != row:
-            raise PlissInputError(f"line {row + 1}: frame {frame!r}, expected {row} (one line "
-                                  f"per frame, in order from 0)", source=str(frames_path))
+        _check_frame(record["frame"], row, f"{frames_path}: line {row + 1}", "one line")
         for name, p in record["distribution"].items():
             if name not in index:
                 raise PlissInputError(

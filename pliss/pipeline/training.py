@@ -28,6 +28,7 @@ from pliss.places.frames import TRANSITION
 from pliss.places.novelty import calibrate_places
 
 LABEL_BY = ("category", "room")
+DEFAULT_WORDS = 256  # the paper's codebook size
 
 
 def room_label(room_id: int) -> str:
@@ -101,7 +102,7 @@ def train_model(
     kind: str = "centrist3",
     every: int = 3,
     levels: int = 1,
-    n_words: int = 256,
+    n_words: int = DEFAULT_WORDS,
     max_side: int | None = DEFAULT_MAX_SIDE,
     label_by: str = "category",
     codebook_images: int = 500,
