@@ -10,7 +10,7 @@ import argparse
 import sys
 import time
 
-from pliss.cli._options import non_negative_int, non_negative_number, positive_int, positive_number
+from pliss.cli.types import non_negative_int, non_negative_number, positive_int, positive_number
 from pliss.errors import PlissInputError
 
 

@@ -3,63 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import math
 
+from pliss.cli.types import (
+    non_negative_int,
+    number_in,
+    positive_number,
+    probability,
+    segment_length,
+)
 from pliss.errors import PlissInputError
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
-
-
-def integer_at_least(minimum: int):
-    """A ``type=`` for options that count (draws, frames, a tolerance): an integer >=
-    ``minimum``, or argparse's error naming the option."""
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            value = None
-        if value is None or value < minimum:
-            got = repr(text) if value is None else value
-            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {got}")
-        return value
-
-    return parse
-
-
-positive_int = integer_at_least(1)
-non_negative_int = integer_at_least(0)
-
-
-def number_in(low: float = -math.inf, high: float = math.inf, *, closed_low: bool = False,
-              closed_high: bool = False):
-    """A ``type=`` for options that measure (seconds, metres, a level): a finite number in
-    the interval from ``low`` to ``high`` (open unless ``closed_*``), or argparse's error
-    naming the option and the interval."""
-    if high == math.inf:
-        wanted = "a finite number" if low == -math.inf else (
-            f"a number {'>=' if closed_low else '>'} {low:g}")
-    else:
-        wanted = (f"a number in {'[' if closed_low else '('}{low:g}, {high:g}"
-                  f"{']' if closed_high else ')'}")
-
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}") from None
-        above = value >= low if closed_low else value > low
-        below = value <= high if closed_high else value < high
-        if not (math.isfinite(value) and above and below):
-            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text}")
-        return value
-
-    return parse
-
-
-probability = number_in(0.0, 1.0)  # a test's level
-positive_number = number_in(0.0)
-non_negative_number = number_in(0.0, closed_low=True)
-finite_number = number_in()
-segment_length = number_in(1.0)  # a hazard's expected length, in frames or samples
 
 
 def add_seed(parser: argparse.ArgumentParser, what: str = "the whole run") -> None:

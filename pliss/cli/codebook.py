@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pliss.cli._options import add_seed, integer_at_least, non_negative_int, positive_int
+from pliss.cli._options import add_seed
+from pliss.cli.types import integer_at_least, non_negative_int, positive_int
 from pliss.features.codebook import save_codebook
 from pliss.features.extract import learn_codebook_from_images
 from pliss.features.registry import DEFAULT_MAX_SIDE, KINDS

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from pliss.cli._options import add_particles, add_seed, particle_count, positive_int
+from pliss.cli._options import add_particles, add_seed, particle_count
+from pliss.cli.types import positive_int
 
 HELP = "The whole pipeline on small generated homes, ending in a report with figures."
 

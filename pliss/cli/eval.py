@@ -7,7 +7,7 @@ import json
 import math
 from collections import Counter
 
-from pliss.cli._options import non_negative_int
+from pliss.cli.types import non_negative_int
 from pliss.io.run import read_run
 from pliss.io.sequence import Sequence
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pliss.cli._options import non_negative_int
+from pliss.cli.types import non_negative_int
 from pliss.features.codebook import load_codebook
 from pliss.features.extract import ImageSource, extract_histograms, save_histograms
 from pliss.features.registry import DEFAULT_MAX_SIDE, KINDS, FeatureExtractor

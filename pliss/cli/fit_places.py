@@ -6,7 +6,8 @@ import argparse
 
 import numpy as np
 
-from pliss.cli._options import add_null_options, add_seed, add_significance, positive_int
+from pliss.cli._options import add_null_options, add_seed, add_significance
+from pliss.cli.types import positive_int
 from pliss.places.histfile import read_histograms
 from pliss.places.models import fit_place_models
 from pliss.places.novelty import calibrate_places

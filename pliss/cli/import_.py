@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pliss.cli._options import non_negative_number, number_in, positive_int, positive_number
+from pliss.cli.types import non_negative_number, number_in, positive_int, positive_number
 from pliss.errors import PlissInputError
 
 HELP = "Import an image folder, video, CARMEN log or ROS1/ROS2 bag into a Sequence folder."

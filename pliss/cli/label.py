@@ -8,14 +8,8 @@ import json
 
 import numpy as np
 
-from pliss.cli._options import (
-    add_labeler_options,
-    add_seed,
-    likelihood_power,
-    particle_count,
-    positive_int,
-    probability,
-)
+from pliss.cli._options import add_labeler_options, add_seed, likelihood_power, particle_count
+from pliss.cli.types import positive_int, probability
 from pliss.io.atomic import atomic_path
 from pliss.places.histfile import read_histograms
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES, PlaceLabeler

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from pliss._validation import as_generator
-from pliss.cli._options import (
+from pliss.cli.types import (
     finite_number,
     non_negative_int,
     non_negative_number,

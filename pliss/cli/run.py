@@ -4,14 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from pliss.cli._options import (
-    add_labeler_options,
-    add_seed,
-    likelihood_power,
-    non_negative_int,
-    particle_count,
-    positive_int,
-)
+from pliss.cli._options import add_labeler_options, add_seed, likelihood_power, particle_count
+from pliss.cli.types import non_negative_int, positive_int
 from pliss.errors import PlissInputError
 from pliss.features import KINDS
 from pliss.io.run import read_run

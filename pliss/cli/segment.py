@@ -11,7 +11,7 @@ import numpy as np
 
 from pliss.changepoint import MODELS, ConstantHazard, segment
 from pliss.changepoint.models.dirichlet_multinomial import check_counts
-from pliss.cli._options import non_negative_int, positive_int, segment_length
+from pliss.cli.types import non_negative_int, positive_int, segment_length
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path, write_text
 from pliss.io.series import read_series

@@ -4,14 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from pliss.cli._options import (
-    add_null_options,
-    add_seed,
-    add_significance,
-    integer_at_least,
-    non_negative_int,
-    positive_int,
-)
+from pliss.cli._options import add_null_options, add_seed, add_significance
+from pliss.cli.types import integer_at_least, non_negative_int, positive_int
 from pliss.errors import PlissInputError
 from pliss.features import KINDS
 from pliss.features.registry import get_kind

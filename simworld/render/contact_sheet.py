@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 
 from pliss._validation import as_generator, check_positive
-from pliss.cli._options import non_negative_int, number_in, positive_int
+from pliss.cli.types import non_negative_int, number_in, positive_int
 from pliss.io.atomic import atomic_path
 from pliss.io.sequence import Mount
 from simworld.render.camera import camera_from_degrees

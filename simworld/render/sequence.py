@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from pliss._validation import as_generator
-from pliss.cli._options import non_negative_number, number_in, positive_int
+from pliss.cli.types import non_negative_number, number_in, positive_int
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_directory
 from pliss.io.sequence import CameraInfo, Mount, Sequence, SequenceWriter

@@ -5,7 +5,7 @@ import argparse
 import pytest
 
 from pliss.cli import main
-from pliss.cli._options import finite_number, number_in, positive_number, probability
+from pliss.cli.types import finite_number, number_in, positive_number, probability
 
 
 def test_number_in_takes_finite_numbers_of_its_interval():

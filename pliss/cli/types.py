@@ -1,0 +1,70 @@
+"""Option types that check a value when it is parsed, before any work is done.
+
+Every count and measure of the ``pliss`` and ``simworld`` command lines is parsed by one of
+these, so a bad value is argparse's error naming the option and what it expects, exit 2::
+
+    parser.add_argument("--frames", type=positive_int)
+    parser.add_argument("--noise", type=number_in(0.0, 1.0, closed_low=True, closed_high=True))
+
+Each parser carries what it accepts as ``parse.expects`` (for help texts and tests).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+
+def integer_at_least(minimum: int):
+    """A ``type=`` for options that count (draws, frames, a tolerance): an integer >=
+    ``minimum``, or argparse's error naming the option."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = None
+        if value is None or value < minimum:
+            got = repr(text) if value is None else value
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {got}")
+        return value
+
+    parse.expects = f"an integer >= {minimum}"
+    return parse
+
+
+positive_int = integer_at_least(1)
+non_negative_int = integer_at_least(0)
+
+
+def number_in(low: float = -math.inf, high: float = math.inf, *, closed_low: bool = False,
+              closed_high: bool = False):
+    """A ``type=`` for options that measure (seconds, metres, a level): a finite number in
+    the interval from ``low`` to ``high`` (open unless ``closed_*``), or argparse's error
+    naming the option and the interval."""
+    if high == math.inf:
+        wanted = "a finite number" if low == -math.inf else (
+            f"a number {'>=' if closed_low else '>'} {low:g}")
+    else:
+        wanted = (f"a number in {'[' if closed_low else '('}{low:g}, {high:g}"
+                  f"{']' if closed_high else ')'}")
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}") from None
+        above = value >= low if closed_low else value > low
+        below = value <= high if closed_high else value < high
+        if not (math.isfinite(value) and above and below):
+            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text}")
+        return value
+
+    parse.expects = wanted
+    return parse
+
+
+probability = number_in(0.0, 1.0)  # a test's level
+positive_number = number_in(0.0)
+non_negative_number = number_in(0.0, closed_low=True)
+finite_number = number_in()
+segment_length = number_in(1.0)  # a hazard's expected length, in frames or samples
