@@ -112,7 +112,8 @@ def build_parser() -> argparse.ArgumentParser:
     sh = sub.add_parser("show", help="draw a Sequence's plan, trajectory and scans as a PNG")
     sh.add_argument("sequence", help="Sequence folder")
     sh.add_argument("--out", help="PNG path (default: SEQUENCE/plan.png)")
-    sh.add_argument("--scans", type=non_negative_int, default=4, help="scans to draw")
+    sh.add_argument("--scans", type=non_negative_int, default=4,
+                    help="scans to draw, spread over the run (at most one a frame)")
     sh.set_defaults(_run=show)
     sc = sub.add_parser("scenes", help="list the shipped scenes")
     sc.set_defaults(_run=scenes)

@@ -16,7 +16,8 @@ from pliss.io.sequence import Sequence
 
 def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None, *,
                   n_scans: int = 4, dpi: int = 110) -> Path:
-    """Draw the Sequence at ``path`` into ``out`` (default ``<path>/plan.png``); return ``out``."""
+    """Draw the Sequence at ``path`` into ``out`` (default ``<path>/plan.png``) with ``n_scans``
+    laser scans spread over the run (at most one a frame); return ``out``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -62,7 +63,8 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
         if seq.has("scans.npz") and seq.laser is not None and n_scans > 0:
             angles = seq.laser.angles + seq.laser.mount.yaw
             ranges = seq.scans
-            for k in np.linspace(0, len(poses) - 1, n_scans).round().astype(int):
+            # At most one scan a frame: more would draw the same scans again.
+            for k in np.linspace(0, len(poses) - 1, min(n_scans, len(poses))).round().astype(int):
                 x, y, yaw = poses[k]
                 ok = np.isfinite(ranges[k])
                 ex = x + ranges[k][ok] * np.cos(yaw + angles[ok])

@@ -34,6 +34,8 @@ from simworld.planning import GridPlanner
 
 YAW_POLICIES = ("ahead", "look_around", "mixed")
 APPROACH = 0.6  # metres before and after a door
+MAX_FRAMES = 10**6
+"""Frames a trajectory may hold (28 hours at 10 Hz): a full tour that needs more is refused."""
 
 
 @dataclass(frozen=True)
@@ -120,7 +122,11 @@ class _Motion:
         if total < 1e-9:
             return
         arc = np.concatenate([[0.0], np.cumsum(lengths)])
-        stations = np.arange(self.step, total + 1e-9, self.step)
+        # No more stations than frames left: a tiny step (a slow robot, a high frame rate)
+        # would otherwise lay out billions of them along one leg.
+        remaining = self.limit - len(self.poses)
+        stations = np.arange(self.step, min(total + 1e-9, self.step * (remaining + 0.5)),
+                             self.step)
         if total - (stations[-1] if len(stations) else 0.0) > 1e-6:
             stations = np.append(stations, total)
         xs = np.interp(stations, arc, path[:, 0])
@@ -185,7 +191,8 @@ def make_trajectory(home: Home, n_frames: int | None = None, *,
     ----------
     home : Home
     n_frames : int, optional
-        Frames to produce; the tour is cut or extended by random visits to fit.
+        Frames to produce, at most ``MAX_FRAMES``; the tour is cut or extended by random
+        visits to fit.
     config : TrajectoryConfig, optional
     rng : int or numpy.random.Generator, optional
     start_room : int, optional
@@ -198,12 +205,17 @@ def make_trajectory(home: Home, n_frames: int | None = None, *,
     ------
     PlissInputError
         If an enterable room cannot be reached (no free space in it, or no door on the way the
-        robot fits through), naming the rooms; or a leg has no free path.
+        robot fits through), naming the rooms; or a leg has no free path; or the trajectory
+        would hold more than ``MAX_FRAMES`` frames.
     """
     config = config or TrajectoryConfig()
     rng = as_generator(rng)
     if n_frames is not None:
         n_frames = int(check_positive(n_frames, "n_frames", integer=True))
+        if n_frames > MAX_FRAMES:
+            raise PlissInputError(f"n_frames (--frames): expected at most {MAX_FRAMES:,} frames "
+                                  f"({MAX_FRAMES / config.frame_rate / 3600:.3g} h at "
+                                  f"{config.frame_rate:g} Hz), got {n_frames:,}")
     enterable = [r.id for r in home.rooms if r.enterable]
     if not enterable:
         raise PlissInputError("trajectory: the home has no enterable room",
@@ -234,7 +246,7 @@ def make_trajectory(home: Home, n_frames: int | None = None, *,
     for _ in range(config.revisits):
         target = int(rng.choice(enterable))
         order += nx.shortest_path(graph, order[-1], target)[1:]
-    limit = int(n_frames) if n_frames is not None else 10**7
+    limit = int(n_frames) if n_frames is not None else MAX_FRAMES
     points = planner.free_points(start_room, 0.6)
     if not len(points):
         raise PlissInputError(f"trajectory: room {home.rooms[start_room].name} has no free space",
@@ -257,6 +269,12 @@ def make_trajectory(home: Home, n_frames: int | None = None, *,
             break
         _visit(home, planner, motion, room, config, rng, peeked)
         k += 1
+    if n_frames is None and motion.full:
+        raise PlissInputError(
+            f"trajectory: one tour of the home needs more than {MAX_FRAMES:,} frames at "
+            f"{motion.step:.3g} m a frame (speed {config.speed:g} m/s at {config.frame_rate:g} "
+            "Hz); give n_frames (--frames), a higher speed or a lower frame rate",
+            source=home.source or home.name)
     poses = np.array(motion.poses[: limit])
     times = np.arange(len(poses)) / config.frame_rate
     return Trajectory(times, poses, tuple(order[:k]), tuple(peeked), config.frame_rate, skipped)

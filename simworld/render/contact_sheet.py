@@ -16,6 +16,7 @@ import numpy as np
 
 from pliss._validation import as_generator, check_positive
 from pliss.cli.types import non_negative_int, number_in, positive_int
+from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path
 from pliss.io.sequence import Mount
 from simworld.render.camera import camera_from_degrees
@@ -39,6 +40,10 @@ def room_viewpoint(home, room_id: int, rng: np.random.Generator) -> np.ndarray:
         position = corner + 0.6 * (centre - corner) / np.linalg.norm(centre - corner)
     yaw = float(np.arctan2(*(centre - position)[::-1]))
     return np.array([*position, yaw])
+
+
+MAX_SHEET_PIXELS = 10**8
+"""Largest contact sheet drawn (300 MB of RGB)."""
 
 
 def collect_views(homes, per_category: int, rng) -> dict[str, list[tuple[object, int]]]:
@@ -88,6 +93,12 @@ def contact_sheet(homes, *, per_category: int = 5, width: int = 200, height: int
     rng = as_generator(rng)
     camera = camera_from_degrees(width, height, fov, mount=Mount(z=1.3, pitch=0.12))
     views = collect_views(homes, per_category, rng)
+    pixels = len(views) * (height + 22) * per_category * width
+    if pixels > MAX_SHEET_PIXELS:
+        raise PlissInputError(
+            f"per_category (--per-category): a sheet of {len(views)} rows of {per_category} "
+            f"tiles of {width}x{height} px holds {pixels:,} pixels; expected at most "
+            f"{MAX_SHEET_PIXELS:,}")
     renderers: dict[int, HomeRenderer] = {}
     rows = []
     try:

@@ -27,6 +27,7 @@ import cv2
 import numpy as np
 
 from pliss._validation import as_generator, check_positive
+from pliss.errors import PlissInputError
 from pliss.io.sequence import CameraInfo
 from simworld.render import camera as cam
 from simworld.render.lighting import draw_lighting, vertex_colours
@@ -125,6 +126,20 @@ def viewed_fractions(room_ids: np.ndarray, n_rooms: int) -> np.ndarray:
     return counts / max(ids.size, 1)
 
 
+def _check_framebuffer(renderer, camera: CameraInfo) -> None:
+    """Refuse an image larger than the backend's largest framebuffer (pyrender allocates it at
+    the first frame, where OpenGL's error names neither the width nor the height)."""
+    from OpenGL import GL
+
+    renderer._platform.make_current()
+    largest = min(int(GL.glGetIntegerv(GL.GL_MAX_RENDERBUFFER_SIZE)),
+                  *np.ravel(GL.glGetIntegerv(GL.GL_MAX_VIEWPORT_DIMS)).astype(int).tolist())
+    if max(camera.width, camera.height) > largest:
+        raise PlissInputError(
+            f"camera: {camera.width}x{camera.height} px is larger than the OpenGL backend's "
+            f"largest framebuffer, {largest} px a side (--width, --height)")
+
+
 class HomeRenderer:
     """Renders one home from any robot pose.
 
@@ -164,6 +179,10 @@ class HomeRenderer:
         self.preset = _preset(preset)
         self.noise_std = check_positive(noise_std, "noise_std", strict=False)
         self.blur_sigma = check_positive(blur_sigma, "blur_sigma", strict=False)
+        side = max(self.camera.width, self.camera.height)
+        if self.blur_sigma > side:  # wider than the image: a kernel too large to ever finish
+            raise PlissInputError(f"blur_sigma (--blur): expected at most the image's larger side, "
+                                  f"{side} px, got {self.blur_sigma:g}")
         self.cull = bool(cull)
         self._portals = home_portals(home)
         self._half_angle = view_half_angle(self.camera)
@@ -177,12 +196,20 @@ class HomeRenderer:
         self._scene, self._colour_nodes, self._seg_nodes = self._build_scene(
             surfaces, textures, texture_size, rng)
         try:
-            self._renderer = self._pyrender.OffscreenRenderer(self.camera.width, self.camera.height)
+            renderer = self._pyrender.OffscreenRenderer(self.camera.width, self.camera.height)
         except Exception as exc:  # the GL stack's own errors vary by backend and driver
             raise BackendUnavailableError(
                 f"backend {self.backend!r}: cannot create an offscreen context ({exc}); "
                 + INSTALL_HINT
             ) from None
+        try:
+            _check_framebuffer(renderer, self.camera)
+        except PlissInputError:
+            if self.backend == "egl" and _LIVE["egl"] > 0:  # as close() does
+                keep_egl_display(renderer)
+            renderer.delete()
+            raise
+        self._renderer = renderer
         cache_programs_per_renderer(self._renderer)
         fix_draw_order(self._renderer, [*self._colour_nodes, *self._seg_nodes])
         _LIVE[self.backend] += 1

@@ -116,3 +116,23 @@ def test_no_backend_error_from_the_renderer_in_a_fresh_process():
         assert "ERROR backend: no offscreen GL backend works" in out.stdout
         assert "apt-get install" in out.stdout
         assert "NO-OPENGL" in out.stdout  # nothing was bound before the error
+
+
+def test_a_blur_wider_than_the_image_is_refused(gl_backend):
+    from simworld.render.renderer import HomeRenderer
+
+    with pytest.raises(PlissInputError, match=r"blur_sigma \(--blur\): expected at most the "
+                                              r"image's larger side, 16 px, got 1e\+12"):
+        HomeRenderer(box_home(), camera_from_degrees(16, 12, 65), backend=gl_backend,
+                     blur_sigma=1e12)
+
+
+def test_an_image_larger_than_the_framebuffer_is_refused_and_a_renderer_still_opens(gl_backend):
+    from simworld.render.renderer import HomeRenderer
+
+    with pytest.raises(PlissInputError, match=r"camera: 100000x12 px is larger than the OpenGL "
+                                              r"backend's largest framebuffer, \d+ px a side "
+                                              r"\(--width, --height\)"):
+        HomeRenderer(box_home(), camera_from_degrees(100000, 12, 65), backend=gl_backend)
+    with HomeRenderer(box_home(), camera_from_degrees(16, 12, 65), backend=gl_backend) as fine:
+        assert fine.render([2.0, 1.5, 0.0]).color.shape == (12, 16, 3)

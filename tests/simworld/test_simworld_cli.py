@@ -22,6 +22,9 @@ def test_generate_and_show(tmp_path, capsys):
     assert seq.n_frames == 60 and seq.scans.shape == (60, 360) and not seq.has_frames
     assert main(["show", str(out), "--out", str(tmp_path / "plan.png")]) == 0
     assert (tmp_path / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # More scans than frames draws each frame's once (a billion of them hung before).
+    assert main(["show", str(out), "--scans", "1000000000",
+                 "--out", str(tmp_path / "all.png")]) == 0
     assert main(["generate", "--scene", "apartment", "--frames", "30", "--no-render",
                  "--out", str(tmp_path / "apt")]) == 0
     assert Sequence(tmp_path / "apt").meta["home"]["name"] == "apartment"
@@ -59,6 +62,21 @@ def test_bad_numbers_are_named_when_parsed(tmp_path, capsys, option, value, mess
         main(["generate", option, value, "--no-render", "--out", str(out)])
     assert exit_.value.code == 2
     assert message in capsys.readouterr().err and not out.exists()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--frames", "2000000"], "n_frames (--frames): expected at most 1,000,000 frames"),
+    (["--speed", "1e-9"], "needs more than 1,000,000 frames at 1e-10 m a frame"),
+    (["--frame-rate", "1e12", "--frames", "20"], None),  # a frame a picosecond: 20 frames
+])
+def test_extreme_but_valid_numbers_end_quickly(tmp_path, capsys, argv, message):
+    out = tmp_path / "home"
+    code = main(["generate", "--rooms", "3", "--seed", "1", *argv, "--no-render",
+                 "--out", str(out)])
+    if message is None:
+        assert code == 0 and len((out / "poses.csv").read_text().splitlines()) == 21
+    else:
+        assert code == 2 and message in capsys.readouterr().err and not out.exists()
 
 
 def test_benchmark_quick():

@@ -106,3 +106,24 @@ def test_a_room_behind_a_too_narrow_door_cannot_be_reached():
     assert len(run.skipped) == 1
     assert set(home.room_at(run.poses[:, :2]).tolist()) == {1 - run.skipped[0]}
     assert Point(run.poses[0, :2]).within(home.rooms[1 - run.skipped[0]].shape)
+
+
+def test_a_tiny_step_is_laid_out_only_as_far_as_the_frames_go():
+    home = generate_home(4, rng=0)
+    slow = TrajectoryConfig(speed=1e-9, frame_rate=10.0)  # 1e-10 m a frame
+    run = make_trajectory(home, 50, config=slow, rng=0)
+    assert run.poses.shape == (50, 3)
+    assert np.hypot(*np.diff(run.poses[:, :2], axis=0).T).max() <= 1e-10 + 1e-15
+    with pytest.raises(PlissInputError, match=r"needs more than 1,000,000 frames at 1e-10 m a "
+                                              r"frame .*give n_frames \(--frames\)"):
+        make_trajectory(home, None, config=slow, rng=0)
+    with pytest.raises(PlissInputError, match=r"n_frames \(--frames\): expected at most "
+                                              r"1,000,000 frames .*got 2,000,000"):
+        make_trajectory(home, 2_000_000, rng=0)
+
+
+def test_the_cap_on_stations_keeps_tours_as_they_were():
+    # The first frames of a tour cut short equal the same frames of a longer one.
+    home = generate_home(6, rng=1)
+    short, long = make_trajectory(home, 120, rng=3), make_trajectory(home, 400, rng=3)
+    assert np.array_equal(short.poses, long.poses[:120])
