@@ -44,7 +44,7 @@ from pliss.features import KINDS, FeatureExtractor, extract_histograms, learn_co
 from pliss.io.sequence import Sequence
 from pliss.maps.baseline import trajectory_baseline
 from pliss.maps.label_map import grid_accuracy, label_map
-from pliss.places import PlaceLabeler, fit_place_models, learn_prior, stream_view_ratio
+from pliss.places import PlaceLabeler, fit_place_models, unsupervised_prior
 from pliss.places.labeler import DEFAULT_MIN_SEGMENT
 from pliss.places.novelty import calibrate_places
 from pliss.places.segments import segment_rows
@@ -196,10 +196,8 @@ def experiment_unsupervised(data, kind, args) -> dict:
     totals = np.zeros(3, int)
     correct = correct_by_segments = frames = 0
     for h, categories, rooms in data:
-        alpha0 = learn_prior(h[np.sort(np.random.default_rng(args.seed).choice(
-            len(h), min(500, len(h)), replace=False))])
-        labels, segmentation, results = label_stream(h, alpha0=alpha0,
-                                              view_ratio=stream_view_ratio(h),
+        alpha0, view_ratio = unsupervised_prior(h, rng=args.seed)
+        labels, segmentation, results = label_stream(h, alpha0=alpha0, view_ratio=view_ratio,
                                               particles=args.particles,
                                               replicates=args.replicates, seed=args.seed,
                                               keep=args.keep_new_places,

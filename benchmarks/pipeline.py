@@ -55,7 +55,7 @@ def main() -> None:
     cv2.setNumThreads(1)
     from pliss.features import FeatureExtractor
     from pliss.features.extract import ImageSource
-    from pliss.places import PlaceLabeler, fit_place_models, learn_prior, stream_view_ratio
+    from pliss.places import PlaceLabeler, fit_place_models, unsupervised_prior
     from pliss.places.novelty import calibrate_places
 
     width, height, frames = (96, 72, 40) if args.quick else (320, 240, 400)
@@ -87,9 +87,8 @@ def main() -> None:
         few, many = (100, 50) if args.quick else (200, 500)
         for draws, learn in ((few, True), (many, True), (few, False)):
             rng = np.random.default_rng(0)
-            sample = rng.choice(len(histograms), min(500, len(histograms)), replace=False)
-            unsupervised = PlaceLabeler(alpha0=learn_prior(histograms[np.sort(sample)]),
-                                        view_ratio=stream_view_ratio(histograms),
+            alpha0, view_ratio = unsupervised_prior(histograms, rng=rng)
+            unsupervised = PlaceLabeler(alpha0=alpha0, view_ratio=view_ratio,
                                         n_particles=100, calibration_replicates=draws,
                                         learn_revisits=learn, rng=rng)
             name = f", unsupervised, {draws} draws" + ("" if learn else ", revisits not learnt")

@@ -13,7 +13,7 @@ from pliss.cli.types import positive_int, probability
 from pliss.io.atomic import atomic_path
 from pliss.places.histfile import read_histograms
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES, PlaceLabeler
-from pliss.places.models import PlaceModels, learn_prior, stream_view_ratio
+from pliss.places.models import PlaceModels, unsupervised_prior
 
 HELP = "Label places online in a histogram stream (unsupervised without --places)."
 
@@ -55,9 +55,7 @@ def run(args: argparse.Namespace) -> int:
     rng = np.random.default_rng(args.seed)
     alpha0 = view_ratio = None
     if places is None:  # as the paper: the prior from a random sample of the stream's frames
-        sample = rng.choice(len(histograms), min(args.prior_sample, len(histograms)), replace=False)
-        alpha0 = learn_prior(histograms[np.sort(sample)])
-        view_ratio = stream_view_ratio(histograms)
+        alpha0, view_ratio = unsupervised_prior(histograms, sample=args.prior_sample, rng=rng)
     labeler = PlaceLabeler(
         places=places,
         alpha0=alpha0,

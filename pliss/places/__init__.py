@@ -1,14 +1,21 @@
 """Place inference on histogram streams (sections V-VI and Algorithm 1 of the PLISS paper).
 
 - :class:`PlaceModels`, :func:`fit_place_models`, :func:`learn_prior`: trained place models;
-  :func:`stream_view_ratio`: an unlabeled stream's view ratio, for unsupervised runs.
+  :func:`stream_view_ratio`: an unlabeled stream's view ratio, and :func:`unsupervised_prior`:
+  its prior and view ratio, for unsupervised runs.
 - :class:`PlaceLabeler`: PLISS online; one :class:`FrameResult` per frame.
 - :mod:`pliss.places.novelty`: the likelihood-ratio test and its calibration.
 - :func:`make_place_stream`: synthetic streams with ground truth.
 """
 
 from pliss.places.labeler import PlaceLabeler
-from pliss.places.models import PlaceModels, fit_place_models, learn_prior, stream_view_ratio
+from pliss.places.models import (
+    PlaceModels,
+    fit_place_models,
+    learn_prior,
+    stream_view_ratio,
+    unsupervised_prior,
+)
 from pliss.places.results import FrameResult
 from pliss.places.synthetic import PlaceStream, make_place_stream, training_set
 
@@ -22,4 +29,5 @@ __all__ = [
     "make_place_stream",
     "stream_view_ratio",
     "training_set",
+    "unsupervised_prior",
 ]

@@ -353,6 +353,18 @@ def stream_view_ratio(histograms, groups=None, *, max_total: int | None = DEFAUL
     return estimate_view_ratio(histograms, np.full(histograms.shape[0], "stream"), groups=groups)
 
 
+def unsupervised_prior(histograms, *, sample: int = 500, rng=None
+                       ) -> tuple[np.ndarray, float | None]:
+    """An unsupervised run's prior and view ratio from its own stream, as the paper: ``alpha0``
+    fitted to ``sample`` frames drawn at random from ``histograms`` ``(T, D)`` (all when
+    fewer; one draw of ``rng``), and :func:`stream_view_ratio` of the whole stream, in time
+    order. Give both to ``PlaceLabeler(alpha0=..., view_ratio=...)``."""
+    histograms = check_histograms(histograms)
+    rng = as_generator(rng)
+    rows = rng.choice(histograms.shape[0], min(sample, histograms.shape[0]), replace=False)
+    return learn_prior(histograms[np.sort(rows)]), stream_view_ratio(histograms)
+
+
 def fit_place_models(
     histograms,
     labels,

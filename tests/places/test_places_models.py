@@ -11,7 +11,13 @@ from pliss.errors import PlissInputError
 from pliss.places import PlaceModels, fit_place_models
 from pliss.places.bootstrap import null_statistics
 from pliss.places.labeler import PlaceLabeler
-from pliss.places.models import DEFAULT_PRIOR_STRENGTH, stream_view_ratio, thin_histograms
+from pliss.places.models import (
+    DEFAULT_PRIOR_STRENGTH,
+    learn_prior,
+    stream_view_ratio,
+    thin_histograms,
+    unsupervised_prior,
+)
 from pliss.places.novelty import calibrate
 from pliss.places.synthetic import sample_histograms
 from pliss.places.views import estimate_view_ratio
@@ -293,3 +299,16 @@ def test_a_streams_view_ratio_is_its_consecutive_frames_likeness(world):
     groups = np.arange(len(visits)) // 8
     assert stream_view_ratio(visits, groups) == pytest.approx(labeled, rel=0.2)
     assert stream_view_ratio(visits[:5]) is None  # no window of 8 frames
+
+
+def test_the_unsupervised_prior_is_fitted_to_a_sample_of_the_stream(world):
+    stream, _, _ = world
+    h = stream.histograms
+    alpha0, view_ratio = unsupervised_prior(h, sample=40, rng=np.random.default_rng(3))
+    rows = np.sort(np.random.default_rng(3).choice(len(h), 40, replace=False))
+    assert np.array_equal(alpha0, learn_prior(h[rows]))
+    assert view_ratio == stream_view_ratio(h)
+    everything, _ = unsupervised_prior(h, sample=10 * len(h), rng=0)  # fewer frames: all
+    assert np.array_equal(everything, learn_prior(h))
+    with pytest.raises(PlissInputError, match="histograms"):
+        unsupervised_prior(np.zeros((3,)), rng=0)
