@@ -16,13 +16,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from pliss._validation import as_generator
+from pliss._validation import as_generator, check_positive
 from pliss.changepoint import DCMModel
 from pliss.changepoint.gamma_differences import digamma_difference, lgamma_difference
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
 
 DEFAULT_LENGTHS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)
+
+MAX_BOOTSTRAP_BYTES = 4 * 2**30
+"""Memory the draws of one calibration may take (about 40,000 replicates at 1,024 words)."""
 
 _WIDTH_RATIO = 1.25  # between the exceedance widths pairs are grouped by
 
@@ -103,6 +106,7 @@ def null_statistics(
     """
     rng = as_generator(rng)
     lengths = sorted(int(m) for m in lengths)
+    replicates = check_replicates(replicates, alpha.shape[0], total, lengths[-1])
     if training_frames:
         fits = np.array(
             [
@@ -130,6 +134,23 @@ def null_statistics(
                        for _ in range(lengths[-1])], axis=1)
     own, against = ReplicateSegments(frames, model).log_likelihoods(lengths, tested)
     return 2.0 * (own - against)
+
+
+def check_replicates(replicates, dim: int, total: int | None,
+                     length: int = DEFAULT_LENGTHS[-1]) -> int:
+    """``replicates`` as an int, refused unless positive and unless the draws of that many
+    bootstrap segments of ``length`` frames of ``dim`` words of ``total`` counts (4 bytes a
+    count when None) fit in ``MAX_BOOTSTRAP_BYTES``."""
+    replicates = int(check_positive(replicates, "replicates", integer=True))
+    itemsize = 4 if total is None else np.min_scalar_type(total).itemsize
+    per_replicate = dim * (length * itemsize + 3 * 8)  # the draws and three work rows
+    if replicates * per_replicate > MAX_BOOTSTRAP_BYTES:
+        raise PlissInputError(
+            f"replicates (--replicates, --calibration-replicates): {replicates:,} bootstrap "
+            f"segments of {length} frames of {dim:,} words need "
+            f"{replicates * per_replicate / 2**30:.3g} GiB; expected at most "
+            f"{MAX_BOOTSTRAP_BYTES // per_replicate:,} ({MAX_BOOTSTRAP_BYTES / 2**30:g} GiB)")
+    return replicates
 
 
 class ReplicateSegments:

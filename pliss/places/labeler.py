@@ -35,6 +35,7 @@ from pliss._validation import as_generator, check_positive, check_probability
 from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCPD
 from pliss.changepoint.polya import PolyaStatistics
 from pliss.errors import PlissInputError
+from pliss.places.bootstrap import check_replicates
 from pliss.places.learning import FOUND_PLACE_PRIOR_FRAMES, PlaceNull, SegmentTrail, fit_place
 from pliss.places.models import (
     DEFAULT_MAX_TOTAL,
@@ -179,7 +180,9 @@ class PlaceLabeler:
         self.new_place_prior_strength = float(check_positive(
             default_strength if new_place_prior_strength is None else new_place_prior_strength,
             "new_place_prior_strength"))
-        self.calibration_replicates = int(calibration_replicates)
+        # Refused now, not at the first place found.
+        self.calibration_replicates = check_replicates(calibration_replicates, alpha0.shape[0],
+                                                       max_total)
         self.rng = as_generator(rng)
         self._thinning = np.random.default_rng(self.rng.integers(2**63))
         self.segments = DCMModel(alpha0=alpha0, prior_strength=prior_strength)
@@ -197,10 +200,8 @@ class PlaceLabeler:
         )
         # The models' counts per frame hold only for frames thinned as theirs were.
         self.frame_total = frame_total or (
-            int(places.frame_total)
-            if places is not None and places.frame_total and max_total == places.max_total
-            else None
-        )
+            int(places.frame_total) if places is not None and places.frame_total
+            and max_total == places.max_total else None)
         # Every label's null (trained, discovered and the prior's) takes the trained models'
         # view ratio with shared views, and their held-out quantiles with the held-out level.
         self.view_ratio, self.level_quantiles = null_settings(places, shared_views, heldout_null,
@@ -209,8 +210,7 @@ class PlaceLabeler:
         self._nulls: list[PlaceNull] = []
         self._default: Calibration | None = None  # the prior's, for discovering places
         if places is not None:
-            frames = places.train_counts
-            visits = places.train_visits
+            frames, visits = places.train_counts, places.train_visits
             stored, self._default = stored_calibrations(
                 places, self.segments, self.significance, self.view_ratio,
                 self.level_quantiles is not None, self.frame_total)

@@ -5,7 +5,13 @@ import pytest
 
 from pliss.changepoint import DCMModel
 from pliss.errors import PlissInputError
-from pliss.places.bootstrap import ReplicateSegments, null_statistics, simulate_dcm
+from pliss.places.bootstrap import (
+    MAX_BOOTSTRAP_BYTES,
+    ReplicateSegments,
+    check_replicates,
+    null_statistics,
+    simulate_dcm,
+)
 
 
 def _reference(frames, model, lengths, tested):
@@ -78,3 +84,29 @@ def test_refits_regularised_as_a_discovered_place_are_nearer_it():
     regularised = np.quantile(null_statistics(alpha, model, refit_prior=(alpha0, 5.0),
                                               **options), 0.99, axis=0)
     assert np.all(regularised[4:] < 0.5 * ml[4:])
+
+
+def test_a_bootstrap_too_large_for_memory_is_refused_before_drawing():
+    # 1,024 words, 2,000 counts (2 bytes a count), 32 frames: 89 KiB a replicate.
+    largest = MAX_BOOTSTRAP_BYTES // (1024 * (32 * 2 + 24))
+    assert check_replicates(200, 1024, 2000) == 200
+    assert check_replicates(largest, 1024, 2000) == largest
+    with pytest.raises(PlissInputError, match=rf"replicates \(--replicates, "
+                                              rf"--calibration-replicates\): 1,000,000,000 "
+                                              rf"bootstrap segments of 32 frames of 1,024 words "
+                                              rf"need .* GiB; expected at most {largest:,}"):
+        check_replicates(10**9, 1024, 2000)
+    with pytest.raises(PlissInputError, match="replicates: expected"):
+        check_replicates(0, 1024, 2000)
+    alpha = np.full(1024, 0.5)
+    with pytest.raises(PlissInputError, match="1,000,000,000 bootstrap segments"):
+        null_statistics(alpha, DCMModel(alpha0=alpha), total=2000, replicates=10**9, rng=0)
+
+
+def test_the_labeler_refuses_its_replicates_at_once():
+    from pliss.places import PlaceLabeler
+
+    with pytest.raises(PlissInputError, match="100,000 bootstrap segments"):
+        PlaceLabeler(alpha0=np.full(1024, 0.5), calibration_replicates=100_000)
+    with pytest.raises(PlissInputError, match="replicates: expected"):
+        PlaceLabeler(alpha0=np.full(8, 0.5), calibration_replicates=0)
