@@ -23,6 +23,8 @@ import time
 
 import numpy as np
 
+from pliss.cli.types import positive_int
+
 LAMBDA = 250.0
 
 
@@ -202,7 +204,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="tiny sizes, for CI smoke runs")
     parser.add_argument("--case")
-    parser.add_argument("--n", type=int)
+    parser.add_argument("--n", type=positive_int)
     parser.add_argument("--out")
     args = parser.parse_args()
     if args.case:

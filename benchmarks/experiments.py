@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pliss.cli.types import non_negative_int, number_in, positive_int, positive_number, probability
 from pliss.eval.changepoints import match_changepoints
 from pliss.eval.labels import frame_accuracy, hungarian_matching, per_category_accuracy
 from pliss.eval.maps import room_mask
@@ -149,12 +150,12 @@ def add_segment_options(parser) -> None:
     parser.add_argument("--model-choice", action="store_true",
                         help="segments predicted by the place models too "
                              "(PlaceLabeler(model_choice=True))")
-    parser.add_argument("--likelihood-power", type=float, default=1.0,
-                        help="power on the frames' place likelihoods (default 1)")
+    parser.add_argument("--likelihood-power", type=number_in(0.0, 1.0, closed_high=True),
+                        default=1.0, help="power on the frames' place likelihoods (default 1)")
     parser.add_argument("--learn-revisits", action=argparse.BooleanOptionalAction,
                         help="discovered places learn from later segments labeled as them "
                              "(default: in unsupervised runs; PlaceLabeler(learn_revisits=))")
-    parser.add_argument("--found-place-prior", type=float, metavar="K",
+    parser.add_argument("--found-place-prior", type=positive_number, metavar="K",
                         help="frames' worth of alpha0 a discovered place is fitted with "
                              "(default 10 unsupervised, 1 with trained places)")
 
@@ -165,10 +166,10 @@ def add_home_options(parser) -> None:
     parser.add_argument("--preset", default="easy")
     parser.add_argument("--kind", default="centrist3", choices=tuple(KINDS),
                         help="feature kind (default centrist3)")
-    parser.add_argument("--homes", type=int, default=6)
-    parser.add_argument("--replicates", type=int, default=300)
-    parser.add_argument("--significance", type=float, default=0.01)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--homes", type=positive_int, default=6)
+    parser.add_argument("--replicates", type=positive_int, default=300)
+    parser.add_argument("--significance", type=probability, default=0.01)
+    parser.add_argument("--seed", type=non_negative_int, default=0)
     parser.add_argument("--workdir", help="keep the generated homes here (default: temporary)")
 
 
@@ -361,15 +362,15 @@ def experiment_glass(root: Path, args, preset: str) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--homes", type=int, default=6)
+    parser.add_argument("--homes", type=positive_int, default=6)
     parser.add_argument("--kinds", default="centrist3,centrist5,sift,texton")
     parser.add_argument("--presets", default="easy,hard")
-    parser.add_argument("--particles", type=int, default=100)
-    parser.add_argument("--replicates", type=int, default=300)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--significance", type=float, default=0.01,
+    parser.add_argument("--particles", type=positive_int, default=100)
+    parser.add_argument("--replicates", type=positive_int, default=300)
+    parser.add_argument("--seed", type=non_negative_int, default=0)
+    parser.add_argument("--significance", type=probability, default=0.01,
                         help="level of the novelty test (default 0.01)")
-    parser.add_argument("--min-segment", type=int, default=DEFAULT_MIN_SEGMENT,
+    parser.add_argument("--min-segment", type=positive_int, default=DEFAULT_MIN_SEGMENT,
                         help="frames a segment needs before the novelty test (default "
                              f"{DEFAULT_MIN_SEGMENT})")
     parser.add_argument("--shared-views", action="store_true",

@@ -46,6 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from pliss.changepoint.polya import dcm_log_pmf_sparse
+from pliss.cli.types import positive_int
 from pliss.eval.runs import as_transition_unless
 from pliss.features import KINDS
 from pliss.places import PlaceLabeler
@@ -198,7 +199,7 @@ def print_tables(results: dict) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     experiments.add_home_options(parser)
-    parser.add_argument("--particles", type=int, default=100)
+    parser.add_argument("--particles", type=positive_int, default=100)
     parser.add_argument("--shared-views", action="store_true",
                         help="novelty test calibrated for segments whose frames share a view")
     parser.add_argument("--heldout-null", action="store_true",

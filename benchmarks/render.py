@@ -26,6 +26,8 @@ import subprocess
 import sys
 import time
 
+from pliss.cli.types import positive_int
+
 TARGETS = {("egl", 320, 240): 60.0, ("osmesa", 320, 240): 15.0}
 
 
@@ -121,7 +123,7 @@ def run_child(backend, width, height, n_frames, n_rooms) -> dict:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="tiny run (80x60, 5 frames)")
-    parser.add_argument("--frames", type=int, default=200)
+    parser.add_argument("--frames", type=positive_int, default=200)
     parser.add_argument("--backends", nargs="+", default=["osmesa", "egl"],
                         choices=["osmesa", "egl"], help="backends to time")
     parser.add_argument("--worker", nargs=5, help=argparse.SUPPRESS)
