@@ -246,7 +246,7 @@ def make_trajectory(home: Home, n_frames: int | None = None, *,
     for _ in range(config.revisits):
         target = int(rng.choice(enterable))
         order += nx.shortest_path(graph, order[-1], target)[1:]
-    limit = int(n_frames) if n_frames is not None else MAX_FRAMES
+    limit = int(n_frames) if n_frames is not None else MAX_FRAMES + 1  # one more: too long
     points = planner.free_points(start_room, 0.6)
     if not len(points):
         raise PlissInputError(f"trajectory: room {home.rooms[start_room].name} has no free space",
@@ -272,8 +272,9 @@ def make_trajectory(home: Home, n_frames: int | None = None, *,
     if n_frames is None and motion.full:
         raise PlissInputError(
             f"trajectory: one tour of the home needs more than {MAX_FRAMES:,} frames at "
-            f"{motion.step:.3g} m a frame (speed {config.speed:g} m/s at {config.frame_rate:g} "
-            "Hz); give n_frames (--frames), a higher speed or a lower frame rate",
+            f"{motion.step:.3g} m and {motion.turn:.3g} rad a frame (speed {config.speed:g} "
+            f"m/s, angular speed {config.angular_speed:g} rad/s, at {config.frame_rate:g} "
+            "Hz); give n_frames (--frames), higher speeds or a lower frame rate",
             source=home.source or home.name)
     poses = np.array(motion.poses[: limit])
     times = np.arange(len(poses)) / config.frame_rate

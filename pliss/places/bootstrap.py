@@ -25,7 +25,8 @@ from pliss.errors import PlissInputError
 DEFAULT_LENGTHS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)
 
 MAX_BOOTSTRAP_BYTES = 4 * 2**30
-"""Memory the draws of one calibration may take (about 40,000 replicates at 1,024 words)."""
+"""Memory one calibration's bootstrap may take: at 1,024 words and 2,000 counts a frame, about
+9,800 replicates (``check_replicates``)."""
 
 _WIDTH_RATIO = 1.25  # between the exceedance widths pairs are grouped by
 
@@ -137,17 +138,19 @@ def null_statistics(
 
 
 def check_replicates(replicates, dim: int, total: int | None,
-                     length: int = DEFAULT_LENGTHS[-1]) -> int:
-    """``replicates`` as an int, refused unless positive and unless the draws of that many
-    bootstrap segments of ``length`` frames of ``dim`` words of ``total`` counts (4 bytes a
-    count when None) fit in ``MAX_BOOTSTRAP_BYTES``."""
-    replicates = int(check_positive(replicates, "replicates", integer=True))
+                     length: int = DEFAULT_LENGTHS[-1], name: str = "replicates") -> int:
+    """``replicates`` (argument ``name``) as an int, refused unless positive and unless one
+    calibration's bootstrap over that many segments of ``length`` frames of ``dim`` words of
+    ``total`` counts (4 bytes a count when None) fits in ``MAX_BOOTSTRAP_BYTES``."""
+    replicates = int(check_positive(replicates, name, integer=True))
     itemsize = 4 if total is None else np.min_scalar_type(total).itemsize
-    per_replicate = dim * (length * itemsize + 3 * 8)  # the draws and three work rows
+    # The draws twice (stacked from a list) and the log tables of their counts (measured:
+    # about 300 bytes a word at 2,000 counts a frame).
+    per_replicate = dim * (2 * length * itemsize + 300)
     if replicates * per_replicate > MAX_BOOTSTRAP_BYTES:
         raise PlissInputError(
-            f"replicates (--replicates, --calibration-replicates): {replicates:,} bootstrap "
-            f"segments of {length} frames of {dim:,} words need "
+            f"{name} (--replicates, --calibration-replicates): {replicates:,} bootstrap "
+            f"segments of {length} frames of {dim:,} words need about "
             f"{replicates * per_replicate / 2**30:.3g} GiB; expected at most "
             f"{MAX_BOOTSTRAP_BYTES // per_replicate:,} ({MAX_BOOTSTRAP_BYTES / 2**30:g} GiB)")
     return replicates

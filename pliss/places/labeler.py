@@ -180,12 +180,11 @@ class PlaceLabeler:
         self.new_place_prior_strength = float(check_positive(
             default_strength if new_place_prior_strength is None else new_place_prior_strength,
             "new_place_prior_strength"))
-        # Refused now, not at the first place found.
-        self.calibration_replicates = check_replicates(calibration_replicates, alpha0.shape[0],
-                                                       max_total)
         self.rng = as_generator(rng)
         self._thinning = np.random.default_rng(self.rng.integers(2**63))
         self.segments = DCMModel(alpha0=alpha0, prior_strength=prior_strength)
+        self.calibration_replicates = check_replicates(  # now, not at the first place found
+            calibration_replicates, self.segments.dim, max_total, name="calibration_replicates")
         label_alphas = np.zeros((0, alpha0.shape[0])) if places is None else places.alphas
         if places is not None and places.dim != alpha0.shape[0]:
             raise PlissInputError(f"alpha0: expected {places.dim} values, got {alpha0.shape[0]}")

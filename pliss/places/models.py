@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pliss._validation import as_generator, check_array
+from pliss._validation import as_generator, check_array, check_positive
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
 from pliss.io.npz import load_npz, save_npz
@@ -360,6 +360,7 @@ def unsupervised_prior(histograms, *, sample: int = 500, rng=None
     fewer; one draw of ``rng``), and :func:`stream_view_ratio` of the whole stream, in time
     order. Give both to ``PlaceLabeler(alpha0=..., view_ratio=...)``."""
     histograms = check_histograms(histograms)
+    sample = int(check_positive(sample, "sample", integer=True))
     rng = as_generator(rng)
     rows = rng.choice(histograms.shape[0], min(sample, histograms.shape[0]), replace=False)
     return learn_prior(histograms[np.sort(rows)]), stream_view_ratio(histograms)

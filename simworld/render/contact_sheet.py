@@ -96,7 +96,8 @@ def contact_sheet(homes, *, per_category: int = 5, width: int = 200, height: int
     pixels = len(views) * (height + 22) * per_category * width
     if pixels > MAX_SHEET_PIXELS:
         raise PlissInputError(
-            f"per_category (--per-category): a sheet of {len(views)} rows of {per_category} "
+            f"per_category, width, height (--per-category, --width, --height): a sheet of "
+            f"{len(views)} rows of {per_category} "
             f"tiles of {width}x{height} px holds {pixels:,} pixels; expected at most "
             f"{MAX_SHEET_PIXELS:,}")
     renderers: dict[int, HomeRenderer] = {}

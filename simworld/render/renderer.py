@@ -126,14 +126,23 @@ def viewed_fractions(room_ids: np.ndarray, n_rooms: int) -> np.ndarray:
     return counts / max(ids.size, 1)
 
 
-def _check_framebuffer(renderer, camera: CameraInfo) -> None:
-    """Refuse an image larger than the backend's largest framebuffer (pyrender allocates it at
-    the first frame, where OpenGL's error names neither the width nor the height)."""
+MAX_IMAGE_SIDE = 16384
+"""Widest and tallest image rendered (OSMesa's largest framebuffer; 1 GiB of RGBA)."""
+
+
+def _largest_framebuffer(renderer) -> int:
+    """The widest or tallest framebuffer the backend of ``renderer`` allocates, pixels."""
     from OpenGL import GL
 
     renderer._platform.make_current()
-    largest = min(int(GL.glGetIntegerv(GL.GL_MAX_RENDERBUFFER_SIZE)),
-                  *np.ravel(GL.glGetIntegerv(GL.GL_MAX_VIEWPORT_DIMS)).astype(int).tolist())
+    return min(int(GL.glGetIntegerv(GL.GL_MAX_RENDERBUFFER_SIZE)),
+               *np.ravel(GL.glGetIntegerv(GL.GL_MAX_VIEWPORT_DIMS)).astype(int).tolist())
+
+
+def _check_framebuffer(renderer, camera: CameraInfo) -> None:
+    """Refuse an image larger than the backend's largest framebuffer (pyrender allocates it at
+    the first frame, where OpenGL's error names neither the width nor the height)."""
+    largest = _largest_framebuffer(renderer)
     if max(camera.width, camera.height) > largest:
         raise PlissInputError(
             f"camera: {camera.width}x{camera.height} px is larger than the OpenGL backend's "
@@ -179,10 +188,14 @@ class HomeRenderer:
         self.preset = _preset(preset)
         self.noise_std = check_positive(noise_std, "noise_std", strict=False)
         self.blur_sigma = check_positive(blur_sigma, "blur_sigma", strict=False)
-        side = max(self.camera.width, self.camera.height)
-        if self.blur_sigma > side:  # wider than the image: a kernel too large to ever finish
-            raise PlissInputError(f"blur_sigma (--blur): expected at most the image's larger side, "
-                                  f"{side} px, got {self.blur_sigma:g}")
+        widest = min(self.camera.width, self.camera.height) / 10
+        if self.blur_sigma > widest:  # flattens the image, at a cost that grows with it
+            raise PlissInputError(f"blur_sigma (--blur): expected at most a tenth of the image's "
+                                  f"smaller side, {widest:g} px, got {self.blur_sigma:g}")
+        if max(self.camera.width, self.camera.height) > MAX_IMAGE_SIDE:
+            raise PlissInputError(
+                f"camera: {self.camera.width}x{self.camera.height} px is larger than "
+                f"{MAX_IMAGE_SIDE} px a side, the largest framebuffer rendered (--width, --height)")
         self.cull = bool(cull)
         self._portals = home_portals(home)
         self._half_angle = view_half_angle(self.camera)
@@ -204,7 +217,7 @@ class HomeRenderer:
             ) from None
         try:
             _check_framebuffer(renderer, self.camera)
-        except PlissInputError:
+        except BaseException:
             if self.backend == "egl" and _LIVE["egl"] > 0:  # as close() does
                 keep_egl_display(renderer)
             renderer.delete()

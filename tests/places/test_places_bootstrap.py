@@ -87,14 +87,15 @@ def test_refits_regularised_as_a_discovered_place_are_nearer_it():
 
 
 def test_a_bootstrap_too_large_for_memory_is_refused_before_drawing():
-    # 1,024 words, 2,000 counts (2 bytes a count), 32 frames: 89 KiB a replicate.
-    largest = MAX_BOOTSTRAP_BYTES // (1024 * (32 * 2 + 24))
+    # 1,024 words, 2,000 counts (2 bytes a count), 32 frames: 428 KiB a replicate.
+    largest = MAX_BOOTSTRAP_BYTES // (1024 * (2 * 32 * 2 + 300))
+    assert 9_000 < largest < 10_000
     assert check_replicates(200, 1024, 2000) == 200
     assert check_replicates(largest, 1024, 2000) == largest
     with pytest.raises(PlissInputError, match=rf"replicates \(--replicates, "
                                               rf"--calibration-replicates\): 1,000,000,000 "
                                               rf"bootstrap segments of 32 frames of 1,024 words "
-                                              rf"need .* GiB; expected at most {largest:,}"):
+                                              rf"need about .* GiB; expected at most {largest:,}"):
         check_replicates(10**9, 1024, 2000)
     with pytest.raises(PlissInputError, match="replicates: expected"):
         check_replicates(0, 1024, 2000)
@@ -108,5 +109,7 @@ def test_the_labeler_refuses_its_replicates_at_once():
 
     with pytest.raises(PlissInputError, match="100,000 bootstrap segments"):
         PlaceLabeler(alpha0=np.full(1024, 0.5), calibration_replicates=100_000)
-    with pytest.raises(PlissInputError, match="replicates: expected"):
+    with pytest.raises(PlissInputError, match="calibration_replicates: expected"):
         PlaceLabeler(alpha0=np.full(8, 0.5), calibration_replicates=0)
+    with pytest.raises(PlissInputError, match="alpha0"):  # named, before the replicates
+        PlaceLabeler(alpha0=0.5)

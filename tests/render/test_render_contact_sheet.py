@@ -24,7 +24,7 @@ def test_rows_are_the_categories_and_tiles_the_views(gl_backend):
 
 
 def test_a_sheet_too_large_to_draw_is_refused_before_rendering():
-    with pytest.raises(PlissInputError, match=r"per_category \(--per-category\): a sheet of \d+ "
-                                              r"rows of 100000 tiles .* expected at most "
+    with pytest.raises(PlissInputError, match=r"\(--per-category, --width, --height\): a "
+                                              r"sheet of \d+ rows of 100000 tiles .* at most "
                                               r"100,000,000"):
         contact_sheet([two_room_home()], per_category=100_000, backend="auto")

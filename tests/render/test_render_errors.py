@@ -121,18 +121,33 @@ def test_no_backend_error_from_the_renderer_in_a_fresh_process():
 def test_a_blur_wider_than_the_image_is_refused(gl_backend):
     from simworld.render.renderer import HomeRenderer
 
-    with pytest.raises(PlissInputError, match=r"blur_sigma \(--blur\): expected at most the "
-                                              r"image's larger side, 16 px, got 1e\+12"):
+    with pytest.raises(PlissInputError, match=r"blur_sigma \(--blur\): expected at most a tenth "
+                                              r"of the image's smaller side, 1.2 px, got 1e\+12"):
         HomeRenderer(box_home(), camera_from_degrees(16, 12, 65), backend=gl_backend,
                      blur_sigma=1e12)
+    with HomeRenderer(box_home(), camera_from_degrees(16, 12, 65), backend=gl_backend,
+                      blur_sigma=1.2) as blurred:
+        assert blurred.render([2.0, 1.5, 0.0]).color.shape == (12, 16, 3)
 
 
 def test_an_image_larger_than_the_framebuffer_is_refused_and_a_renderer_still_opens(gl_backend):
+    from simworld.render import renderer as module
     from simworld.render.renderer import HomeRenderer
 
-    with pytest.raises(PlissInputError, match=r"camera: 100000x12 px is larger than the OpenGL "
-                                              r"backend's largest framebuffer, \d+ px a side "
-                                              r"\(--width, --height\)"):
-        HomeRenderer(box_home(), camera_from_degrees(100000, 12, 65), backend=gl_backend)
+    # A renderer open meanwhile (a shared EGL display) still renders after the refusals.
     with HomeRenderer(box_home(), camera_from_degrees(16, 12, 65), backend=gl_backend) as fine:
+        with pytest.raises(PlissInputError, match=r"camera: 100000x12 px is larger than 16384 "
+                                                  r"px a side, .*\(--width, --height\)"):
+            HomeRenderer(box_home(), camera_from_degrees(100000, 12, 65), backend=gl_backend)
+        # Within that bound, the backend's own limit (here made small) is asked for.
+        limit = module.MAX_IMAGE_SIDE
+        try:
+            module.MAX_IMAGE_SIDE = 10**6
+            largest = module._largest_framebuffer(fine._renderer)
+            with pytest.raises(PlissInputError, match=r"larger than the OpenGL backend's largest "
+                                                      r"framebuffer, \d+ px a side"):
+                HomeRenderer(box_home(), camera_from_degrees(largest + 1, 12, 65),
+                             backend=gl_backend)
+        finally:
+            module.MAX_IMAGE_SIDE = limit
         assert fine.render([2.0, 1.5, 0.0]).color.shape == (12, 16, 3)

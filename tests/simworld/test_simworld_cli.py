@@ -66,7 +66,7 @@ def test_bad_numbers_are_named_when_parsed(tmp_path, capsys, option, value, mess
 
 @pytest.mark.parametrize("argv, message", [
     (["--frames", "2000000"], "n_frames (--frames): expected at most 1,000,000 frames"),
-    (["--speed", "1e-9"], "needs more than 1,000,000 frames at 1e-10 m a frame"),
+    (["--speed", "1e-9"], "needs more than 1,000,000 frames at 1e-10 m and 0.1 rad a frame"),
     (["--frame-rate", "1e12", "--frames", "20"], None),  # a frame a picosecond: 20 frames
 ])
 def test_extreme_but_valid_numbers_end_quickly(tmp_path, capsys, argv, message):

@@ -114,8 +114,8 @@ def test_a_tiny_step_is_laid_out_only_as_far_as_the_frames_go():
     run = make_trajectory(home, 50, config=slow, rng=0)
     assert run.poses.shape == (50, 3)
     assert np.hypot(*np.diff(run.poses[:, :2], axis=0).T).max() <= 1e-10 + 1e-15
-    with pytest.raises(PlissInputError, match=r"needs more than 1,000,000 frames at 1e-10 m a "
-                                              r"frame .*give n_frames \(--frames\)"):
+    with pytest.raises(PlissInputError, match=r"needs more than 1,000,000 frames at 1e-10 m "
+                                              r"and 0.1 rad a frame .*give n_frames \(--frames\)"):
         make_trajectory(home, None, config=slow, rng=0)
     with pytest.raises(PlissInputError, match=r"n_frames \(--frames\): expected at most "
                                               r"1,000,000 frames .*got 2,000,000"):
@@ -127,3 +127,9 @@ def test_the_cap_on_stations_keeps_tours_as_they_were():
     home = generate_home(6, rng=1)
     short, long = make_trajectory(home, 120, rng=3), make_trajectory(home, 400, rng=3)
     assert np.array_equal(short.poses, long.poses[:120])
+    # Tours made before the cap was written (one full tour; 700 frames of another home).
+    full = make_trajectory(generate_home(8, rng=0), None, rng=0).poses
+    assert full.shape == (2404, 3) and full.sum() == pytest.approx(27685.115135863995, abs=1e-6)
+    assert full[-1] == pytest.approx([1.025, 5.625, 2.979717148115295], abs=1e-9)
+    cut = make_trajectory(generate_home(8, rng=1), 700, rng=1).poses
+    assert cut.sum() == pytest.approx(11464.052254956672, abs=1e-6)

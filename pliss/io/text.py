@@ -1,0 +1,32 @@
+"""The one reader of the text files PLISS and simworld take (JSON, YAML, CSV, logs).
+
+A file that cannot be read, or whose bytes are not UTF-8 (an image or an archive given where
+a CSV belongs, a truncated download), is a :class:`pliss.errors.PlissInputError` naming the
+file and where its first bad byte lies, not a ``UnicodeDecodeError`` traceback.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+
+from pliss.errors import PlissInputError
+
+
+def read_text(path: str | os.PathLike) -> str:
+    """The UTF-8 text of ``path``; raises naming the file when it is missing, unreadable or
+    not UTF-8."""
+    path = Path(path)
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise PlissInputError(f"not UTF-8 text: byte 0x{exc.object[exc.start]:02x} at offset "
+                              f"{exc.start} (a binary file?)", source=str(path)) from None
+    except OSError as exc:
+        raise PlissInputError(f"cannot read ({exc.strerror or exc})", source=str(path)) from None
+
+
+def csv_text(path: str | os.PathLike) -> io.StringIO:
+    """:func:`read_text` as a stream for :mod:`csv` (newlines kept as the file has them)."""
+    return io.StringIO(read_text(path), newline="")
