@@ -32,6 +32,7 @@ from shapely.geometry import LineString, MultiLineString, Polygon, box
 from shapely.ops import split
 
 from pliss.errors import PlissInputError
+from pliss.io.text import read_text
 from simworld.furnish import furnish
 from simworld.home import Furniture, Home
 from simworld.walls import DoorSpec, RoomSpec, build_home, cross2, derive_walls
@@ -96,7 +97,7 @@ def _room_specs(regions: list[tuple[str, Polygon]], report: dict) -> list[RoomSp
 
 def _r2v_rows(path: Path):
     rows = []
-    for line_no, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+    for line_no, line in enumerate(read_text(path).splitlines(), 1):
         fields = line.strip().split()
         if not fields:
             continue
@@ -236,8 +237,8 @@ def load_houseexpo(path: str | os.PathLike, *, furnished: bool = True, rng=0,
     """Import a HouseExpo JSON plan (see the module docstring)."""
     path = Path(path)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as exc:
+        data = json.loads(read_text(path))
+    except json.JSONDecodeError as exc:
         raise PlissInputError(f"cannot parse the JSON ({exc})", source=str(path)) from None
     for key in ("verts", "room_category"):
         if not isinstance(data, dict) or key not in data:

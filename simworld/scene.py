@@ -41,6 +41,7 @@ import numpy as np
 import yaml
 
 from pliss.errors import PlissInputError
+from pliss.io.text import read_text
 from simworld.furnish import furnish
 from simworld.home import Furniture, Home
 from simworld.walls import DoorSpec, RoomSpec, WindowSpec, build_home
@@ -188,10 +189,7 @@ def load_scene(path: str | os.PathLike) -> Home:
     path = Path(path)
     if not path.exists() and (SCENES_DIR / f"{path.name}.yaml").exists():
         path = SCENES_DIR / f"{path.name}.yaml"
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise PlissInputError(f"cannot read the scene ({exc.strerror})", source=str(path)) from None
+    text = read_text(path)
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:

@@ -18,6 +18,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io.recording import FrameItem, ScanSpool, Tracks
+from pliss.io.text import csv_text
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm", ".webp")
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
@@ -59,7 +60,7 @@ def read_timestamps_csv(path: str | os.PathLike) -> dict[str, float]:
     """``file,t`` CSV (seconds) -> ``{file name: t}``."""
     path = Path(path)
     try:
-        with path.open(newline="", encoding="utf-8") as handle:
+        with csv_text(path) as handle:
             reader = csv.DictReader(handle)
             if not {"file", "t"} <= set(reader.fieldnames or []):
                 raise PlissInputError(f"expected header file,t; got {reader.fieldnames}",
@@ -72,8 +73,8 @@ def read_timestamps_csv(path: str | os.PathLike) -> dict[str, float]:
                     raise PlissInputError(f"line {line}, column 't': expected seconds, got "
                                           f"{row['t']!r}", source=str(path)) from None
             return table
-    except OSError as exc:
-        raise PlissInputError(f"cannot read ({exc})", source=str(path)) from None
+    except csv.Error as exc:
+        raise PlissInputError(f"not a CSV file ({exc})", source=str(path)) from None
 
 
 class ImageFolderRecording:

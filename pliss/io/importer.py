@@ -29,6 +29,7 @@ from pliss.io.mapserver import read_map
 from pliss.io.recording import PoseTrack, Recording, ScanSpool, Tracks
 from pliss.io.sequence import CameraInfo, Mount, SequenceWriter
 from pliss.io.sync import NearestMatcher, PoseInterpolator, median_rate
+from pliss.io.text import csv_text
 
 LABEL_KEYS = ("file", "frame", "t")
 IN_FLIGHT = 8  # frames queued for encoding at most: bounds memory
@@ -118,11 +119,11 @@ def read_label_csv(path: str | os.PathLike) -> tuple[str, dict[str, tuple[int | 
     """
     path = Path(path)
     try:
-        with path.open(newline="", encoding="utf-8") as handle:
+        with csv_text(path) as handle:
             rows = list(csv.DictReader(handle))
             header = rows[0].keys() if rows else []
-    except OSError as exc:
-        raise PlissInputError(f"cannot read the label CSV ({exc})", source=str(path)) from None
+    except csv.Error as exc:
+        raise PlissInputError(f"not a label CSV ({exc})", source=str(path)) from None
     keys = [k for k in LABEL_KEYS if k in header]
     if not rows or "category" not in header or len(keys) != 1:
         raise PlissInputError(

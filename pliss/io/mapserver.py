@@ -17,6 +17,7 @@ import yaml
 
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path, write_text
+from pliss.io.text import read_text
 
 UNKNOWN = -1.0
 
@@ -124,8 +125,8 @@ def read_map(yaml_path: str | os.PathLike) -> OccupancyMap:
     """
     yaml_path = Path(yaml_path)
     try:
-        meta = yaml.safe_load(yaml_path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as exc:
+        meta = yaml.safe_load(read_text(yaml_path))
+    except yaml.YAMLError as exc:
         raise PlissInputError(f"cannot read map YAML ({exc})", source=str(yaml_path)) from None
     if not isinstance(meta, dict):
         raise PlissInputError("expected a mapping of map fields", source=str(yaml_path))

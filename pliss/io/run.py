@@ -19,6 +19,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io.atomic import make_parent, write_text
+from pliss.io.text import read_text
 
 FORMAT_NAME = "pliss-run"
 FORMAT_VERSION = 1
@@ -200,9 +201,11 @@ def read_run(path: str | os.PathLike) -> Run:
     """
     path = Path(path)
     meta_path = path / "run.json"
+    if not meta_path.is_file():
+        raise PlissInputError("not a RUN folder: run.json is missing", source=str(meta_path))
     try:
-        meta = json.loads(meta_path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as exc:
+        meta = json.loads(read_text(meta_path))
+    except json.JSONDecodeError as exc:
         raise PlissInputError(f"not a RUN folder ({exc})", source=str(meta_path)) from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT_NAME:
         got = meta.get("format") if isinstance(meta, dict) else meta
@@ -216,10 +219,7 @@ def read_run(path: str | os.PathLike) -> Run:
     names = tuple(str(n) for n in meta.get("label_names", []))
     index = {name: k for k, name in enumerate(names)}
     frames_path = path / "frames.jsonl"
-    try:
-        lines = frames_path.read_text(encoding="utf-8").split("\n")
-    except OSError as exc:
-        raise PlissInputError(f"cannot read ({exc})", source=str(frames_path)) from None
+    lines = read_text(frames_path).split("\n")
     if lines and lines[-1] == "":
         lines.pop()
     records, torn = [], 0

@@ -21,6 +21,7 @@ import numpy as np
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import GridGeometry, OccupancyMap, read_map
 from pliss.io.npz import load_npz
+from pliss.io.text import csv_text, read_text
 
 FORMAT_NAME = "pliss-sequence"
 FORMAT_VERSION = 1
@@ -119,7 +120,7 @@ class LabelGrid:
 def _read_csv(path: Path, columns: tuple[str, ...]) -> list[dict[str, str]]:
     """Rows of a per-frame CSV with ``columns`` (the first is ``frame``, 0, 1, ... in order)."""
     try:
-        with path.open(newline="", encoding="utf-8") as handle:
+        with csv_text(path) as handle:
             reader = csv.DictReader(handle)
             missing = [c for c in columns if c not in (reader.fieldnames or [])]
             if missing:
@@ -129,8 +130,8 @@ def _read_csv(path: Path, columns: tuple[str, ...]) -> list[dict[str, str]]:
                     source=str(path),
                 )
             rows = list(reader)
-    except OSError as exc:
-        raise PlissInputError(f"cannot read ({exc})", source=str(path)) from None
+    except csv.Error as exc:  # a NUL byte, a field past the csv module's limit
+        raise PlissInputError(f"not a CSV file ({exc})", source=str(path)) from None
     for k, row in enumerate(rows):  # row k is frame k: a reordered or gapped file is refused
         if _number(row, "frame", path, k + 2, int) != k:
             raise PlissInputError(f"line {k + 2}, column 'frame': expected frame {k} (one row "
@@ -186,8 +187,8 @@ class Sequence:
         if not meta_path.is_file():
             raise PlissInputError("not a Sequence: sequence.json is missing", source=str(self.path))
         try:
-            self.meta = json.loads(meta_path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
+            self.meta = json.loads(read_text(meta_path))
+        except json.JSONDecodeError as exc:
             raise PlissInputError(f"cannot parse ({exc})", source=str(meta_path)) from None
         if not isinstance(self.meta, dict) or self.meta.get("format") != FORMAT_NAME:
             got = self.meta.get("format") if isinstance(self.meta, dict) else self.meta
@@ -335,8 +336,8 @@ class Sequence:
         """Room polygons: dicts with ``id``, ``category`` and ``polygon`` ``(N, 2)`` metres."""
         path = self.require("rooms.geojson")
         try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            data = json.loads(read_text(path))
+        except json.JSONDecodeError as exc:
             raise PlissInputError(f"cannot read as GeoJSON ({exc})", source=str(path)) from None
         rooms = []
         for k, feature in enumerate(data.get("features", [])):

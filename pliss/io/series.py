@@ -10,6 +10,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io.npz import load_npz
+from pliss.io.text import csv_text
 
 
 def read_series(path: str | os.PathLike) -> np.ndarray:
@@ -63,11 +64,11 @@ def _load_npy(path: Path) -> np.ndarray:
 
 def _read_csv(path: Path) -> np.ndarray:
     try:
-        with path.open(newline="", encoding="utf-8") as handle:
+        with csv_text(path) as handle:
             reader = csv.reader(handle)  # (file line, row): messages name the file's line
             rows = [(reader.line_num, row) for row in reader
                     if row and any(c.strip() for c in row)]
-    except (OSError, UnicodeDecodeError) as exc:
+    except csv.Error as exc:
         raise PlissInputError(f"cannot read as CSV ({exc})", source=str(path)) from None
     if not rows:
         raise PlissInputError("the file is empty", source=str(path))

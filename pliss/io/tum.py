@@ -15,15 +15,13 @@ from pliss.errors import PlissInputError
 from pliss.io.atomic import write_text
 from pliss.io.recording import PoseTrack
 from pliss.io.sync import yaw_from_quaternion
+from pliss.io.text import read_text
 
 
 def read_tum(path: str | os.PathLike) -> PoseTrack:
     """Read a TUM trajectory; a malformed line raises naming its number."""
     path = Path(path)
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except OSError as exc:
-        raise PlissInputError(f"cannot read the trajectory ({exc})", source=str(path)) from None
+    lines = read_text(path).splitlines()
     times, poses = [], []
     for number, line in enumerate(lines, start=1):
         text = line.strip()

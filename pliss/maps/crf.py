@@ -19,6 +19,7 @@ import numpy as np
 from pliss._validation import check_array, check_choice, check_positive
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import OccupancyMap
+from pliss.io.text import csv_text
 from pliss.maps.accumulate import Accumulation
 
 UNVIEWED = ("exclude", "uniform")
@@ -72,10 +73,9 @@ def read_adjacency(path: str | os.PathLike, label_names: tuple[str, ...]) -> np.
     """
     path = Path(path)
     try:
-        with path.open(newline="", encoding="utf-8") as handle:
-            rows = [r for r in csv.reader(handle) if r]
-    except OSError as exc:
-        raise PlissInputError(f"cannot read ({exc})", source=str(path)) from None
+        rows = [r for r in csv.reader(csv_text(path)) if r]
+    except csv.Error as exc:
+        raise PlissInputError(f"not a CSV file ({exc})", source=str(path)) from None
     if not rows:
         raise PlissInputError("empty file; expected a header row of label names", source=str(path))
     header = [name.strip() for name in rows[0][1:]]

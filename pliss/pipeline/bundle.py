@@ -22,6 +22,7 @@ from pliss.errors import PlissInputError
 from pliss.features import Codebook, FeatureExtractor, load_codebook, save_codebook
 from pliss.features.registry import get_kind
 from pliss.io.atomic import atomic_directory
+from pliss.io.text import read_text
 from pliss.places import PlaceModels
 
 FORMAT_NAME = "pliss-model"
@@ -81,9 +82,12 @@ class ModelBundle:
         """Read a bundle folder; a missing or foreign file raises naming it."""
         path = Path(path)
         description_path = path / "model.json"
+        if not description_path.is_file():
+            raise PlissInputError("not a model folder: model.json is missing",
+                                  source=str(description_path))
         try:
-            description = json.loads(description_path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
+            description = json.loads(read_text(description_path))
+        except json.JSONDecodeError as exc:
             raise PlissInputError(f"not a model folder ({exc})",
                                   source=str(description_path)) from None
         if not isinstance(description, dict) or description.get("format") != FORMAT_NAME:

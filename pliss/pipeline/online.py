@@ -36,6 +36,7 @@ from pliss.features import FeatureExtractor, ImageSource
 from pliss.io.atomic import check_replaceable
 from pliss.io.npz import load_npz, save_npz
 from pliss.io.run import Run, RunWriter, read_run
+from pliss.io.text import read_text
 from pliss.pipeline.bundle import ModelBundle
 from pliss.places import PlaceLabeler, learn_prior, stream_view_ratio
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES
@@ -106,7 +107,7 @@ def _records(path: Path) -> list[dict]:
     if not frames_path.is_file():
         return []
     records = []
-    lines = frames_path.read_text(encoding="utf-8").splitlines()
+    lines = read_text(frames_path).splitlines()
     for number, line in enumerate(lines, start=1):
         try:
             records.append(json.loads(line))
@@ -131,8 +132,8 @@ def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool) 
         check_replaceable(path, "run.json")  # never write a RUN into a Sequence or the like
         return []
     try:
-        meta = json.loads(meta_path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as exc:
+        meta = json.loads(read_text(meta_path))
+    except json.JSONDecodeError as exc:
         raise PlissInputError(f"not a RUN folder ({exc})", source=str(meta_path)) from None
     if not resume:
         if overwrite:
