@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path
 from pliss.io.sequence import Sequence
 
@@ -27,7 +28,7 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
     seq = Sequence(path)
     out = Path(out) if out is not None else seq.path / "plan.png"
     rooms = seq.rooms
-    home = seq.meta.get("home", {})
+    home = _home_block(seq)
     categories = sorted({r["category"] for r in rooms})
     cmap = plt.get_cmap("tab20", max(len(categories), 1))
     colour = {c: cmap(k) for k, c in enumerate(categories)}
@@ -45,15 +46,14 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
         cx, cy = np.mean(room["polygon"], axis=0)
         ax.text(cx, cy, f"{room.get('name', room['id'])}\n{room['category']}", ha="center",
                 va="center", fontsize=7, zorder=5)
-    for item in home.get("furniture", []):
-        ax.add_patch(PatchPolygon(item["footprint"], closed=True, facecolor="0.55",
+    for footprint in home["furniture"]:
+        ax.add_patch(PatchPolygon(footprint, closed=True, facecolor="0.55",
                                   edgecolor="0.3", linewidth=0.4, zorder=2))
-    for wall in home.get("glass_walls", []):
-        xs, ys = zip(wall["start"], wall["end"], strict=True)
+    for start, end in home["glass_walls"]:
+        xs, ys = zip(start, end, strict=True)
         ax.plot(xs, ys, color="deepskyblue", linewidth=3, zorder=3)
-    for door in home.get("doors", []):
-        p, n = np.array(door["position"]), np.array(door["normal"])
-        along = np.array([n[1], -n[0]]) * door["width"] / 2
+    for p, n, width in home["doors"]:
+        along = np.array([n[1], -n[0]]) * width / 2
         ax.plot(*np.stack([p - along, p + along]).T, color="darkorange", linewidth=3, zorder=4)
     if seq.has("poses.csv"):
         poses = seq.poses
@@ -84,3 +84,45 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
         fig.savefig(tmp, dpi=dpi)
     plt.close(fig)
     return out
+
+
+def _home_block(seq: Sequence) -> dict[str, list]:
+    """What ``show`` draws of ``sequence.json``'s ``home`` block (written by simworld), each
+    field checked: furniture footprints, glass walls ``(start, end)``, doors ``(position,
+    normal, width)``; a wrong field is an error naming it."""
+    home = seq.meta.get("home", {})
+    if not isinstance(home, dict):
+        raise PlissInputError(f"field 'home': expected an object, got {home!r}",
+                              source=str(seq.meta_path))
+
+    def items(key: str) -> list:
+        value = home.get(key, [])
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise PlissInputError(f"field 'home.{key}': expected a list of objects",
+                                  source=str(seq.meta_path))
+        return value
+
+    def numbers(item: dict, key: str, k: int, block: str, shape: tuple, wanted: str):
+        """``item[key]`` as finite floats of ``shape`` (``-1``: any length)."""
+        try:
+            value = np.asarray(item[key], dtype=float)
+        except (KeyError, TypeError, ValueError):
+            value = None
+        if (value is None or value.ndim != len(shape) or not np.isfinite(value).all()
+                or any(n not in (-1, m) for n, m in zip(shape, value.shape, strict=True))):
+            raise PlissInputError(f"field 'home.{block}[{k}].{key}': expected {wanted}, got "
+                                  f"{item.get(key, 'nothing')!r}", source=str(seq.meta_path))
+        return value
+
+    pair = ((2,), "[x, y] in metres")
+    walls = items("glass_walls")
+    return {
+        "furniture": [numbers(f, "footprint", k, "furniture", (-1, 2), "a list of [x, y]")
+                      for k, f in enumerate(items("furniture"))],
+        "glass_walls": [(numbers(w, "start", k, "glass_walls", *pair),
+                         numbers(w, "end", k, "glass_walls", *pair)) for k, w in enumerate(walls)],
+        "doors": [(numbers(d, "position", k, "doors", *pair),
+                   numbers(d, "normal", k, "doors", *pair),
+                   float(numbers(d, "width", k, "doors", (), "a width in metres")))
+                  for k, d in enumerate(items("doors"))],
+    }

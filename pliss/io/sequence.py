@@ -150,21 +150,39 @@ def _number(row: dict[str, str], key: str, path: Path, line: int, kind=float):
         ) from None
 
 
-def _field(meta: dict, key: str, kind, path: Path, default=None):
+def _field(meta: dict, key: str, kind, path: Path, default=None, block: str = ""):
     """``meta[key]`` as ``kind`` (``int`` or ``float``); a missing required field or a value
-    that is not a finite number of that kind is an error naming the field."""
+    that is not a finite number of that kind is an error naming the field (inside ``block``,
+    e.g. ``laser.n_beams``)."""
+    name = f"{block}.{key}" if block else key
     if key not in meta:
         if default is None:
-            raise PlissInputError(f"missing field {key!r}", source=str(path))
+            raise PlissInputError(f"missing field {name!r}", source=str(path))
         return default
     value = meta[key]
     number = (not isinstance(value, bool) and isinstance(value, (int, float))
               and np.isfinite(value))
     if not number or (kind is int and value != int(value)):
         expected = "an integer" if kind is int else "a finite number"
-        raise PlissInputError(f"field {key!r}: expected {expected}, got {value!r}",
+        raise PlissInputError(f"field {name!r}: expected {expected}, got {value!r}",
                               source=str(path))
     return kind(value)
+
+
+def _block(meta: dict, name: str, fields: tuple[tuple[str, type], ...], path: Path) -> dict:
+    """The fields of object ``name`` of ``sequence.json``, checked, with its sensor mount."""
+    info = meta[name]
+    if not isinstance(info, dict):
+        raise PlissInputError(f"field {name!r}: expected an object, got {info!r}",
+                              source=str(path))
+    mount = info.get("mount", {})
+    if not isinstance(mount, dict) or set(mount) - set(Mount.__dataclass_fields__):
+        raise PlissInputError(f"field '{name}.mount': expected an object of x, y, z, yaw, "
+                              f"pitch, got {mount!r}", source=str(path))
+    values = {key: _field(info, key, kind, path, block=name) for key, kind in fields}
+    values["mount"] = Mount(**{key: _field(mount, key, float, path, block=f"{name}.mount")
+                               for key in mount})
+    return values
 
 
 class Sequence:
@@ -183,7 +201,7 @@ class Sequence:
 
     def __init__(self, path: str | os.PathLike):
         self.path = Path(path)
-        meta_path = self.path / "sequence.json"
+        self.meta_path = meta_path = self.path / "sequence.json"
         if not meta_path.is_file():
             raise PlissInputError("not a Sequence: sequence.json is missing", source=str(self.path))
         try:
@@ -232,23 +250,22 @@ class Sequence:
     # -- sensors ---------------------------------------------------------------------------
     @cached_property
     def camera(self) -> CameraInfo | None:
-        info = self.meta.get("camera")
-        if info is None:
+        if self.meta.get("camera") is None:
             return None
-        path = self.path / "sequence.json"
-        if not isinstance(info, dict):
-            raise PlissInputError(f"field 'camera': expected an object, got {info!r}",
-                                  source=str(path))
-        fields = {key: _field(info, key, kind, path) for key, kind in
-                  (("width", int), ("height", int), ("hfov", float))}
-        return CameraInfo(**fields, mount=Mount(**info.get("mount", {})))
+        return CameraInfo(**_block(self.meta, "camera", (("width", int), ("height", int),
+                                                         ("hfov", float)), self.meta_path))
 
     @cached_property
     def laser(self) -> LaserInfo | None:
-        info = self.meta.get("laser")
-        if info is None:
+        if self.meta.get("laser") is None:
             return None
-        return LaserInfo(**{**info, "mount": Mount(**info.get("mount", {}))})
+        fields = (("angle_min", float), ("angle_increment", float), ("n_beams", int),
+                  ("range_min", float), ("range_max", float))
+        laser = LaserInfo(**_block(self.meta, "laser", fields, self.meta_path))
+        if laser.n_beams < 1:
+            raise PlissInputError(f"field 'laser.n_beams': expected at least 1 beam, got "
+                                  f"{laser.n_beams}", source=str(self.meta_path))
+        return laser
 
     @cached_property
     def _poses(self) -> tuple[np.ndarray, np.ndarray]:
@@ -325,7 +342,16 @@ class Sequence:
     @cached_property
     def scans(self) -> np.ndarray:
         """``(T, B)`` laser ranges in metres (``inf`` for no return)."""
-        return self._arrays("scans.npz", "ranges")[0]
+        ranges = self._arrays("scans.npz", "ranges")[0]
+        beams = self.laser.n_beams if self.laser is not None else None
+        if (ranges.ndim != 2 or ranges.shape[0] != self.n_frames
+                or beams not in (None, ranges.shape[1])
+                or not np.issubdtype(ranges.dtype, np.number)):
+            raise PlissInputError(
+                f"array 'ranges': expected ({self.n_frames}, {beams or 'B'}) numbers (frames, "
+                f"beams of sequence.json's laser), got {ranges.shape} of {ranges.dtype}",
+                source=str(self.path / "scans.npz"))
+        return ranges
 
     @cached_property
     def occupancy_map(self) -> OccupancyMap:

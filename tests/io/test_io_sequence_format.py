@@ -157,15 +157,49 @@ def test_yaml_that_does_not_match_its_image_or_format(tmp_path, fields, match):
     ({"version": 1, "n_frames": 3, "label_names": "kitchen"},
      r"field 'label_names': expected a list of names, got 'kitchen'"),
     ({"version": 1, "n_frames": 3, "camera": {"width": 160, "height": 120}},
-     r"missing field 'hfov'"),
+     r"missing field 'camera.hfov'"),
+    ({"version": 1, "n_frames": 3, "camera": {"width": 160, "height": 120, "hfov": 1.0,
+                                              "mount": {"z": "high"}}},
+     r"field 'camera.mount.z': expected a finite number, got 'high'"),
+    ({"version": 1, "n_frames": 3, "camera": {"width": 160, "height": 120, "hfov": 1.0,
+                                              "mount": {"roll": 0.1}}},
+     r"field 'camera.mount': expected an object of x, y, z, yaw, pitch"),
+    ({"version": 1, "n_frames": 3, "laser": "sick"},
+     r"field 'laser': expected an object, got 'sick'"),
+    ({"version": 1, "n_frames": 3, "laser": {"angle_min": -1.5, "angle_increment": 0.01,
+                                             "n_beams": "many", "range_min": 0.1,
+                                             "range_max": 8}},
+     r"field 'laser.n_beams': expected an integer, got 'many'"),
+    ({"version": 1, "n_frames": 3, "laser": {"angle_min": -1.5, "angle_increment": 0.01,
+                                             "n_beams": 0, "range_min": 0.1, "range_max": 8}},
+     r"field 'laser.n_beams': expected at least 1 beam, got 0"),
 ])
 def test_malformed_sequence_json_names_the_field(tmp_path, meta, match):
     if isinstance(meta, dict):
         meta = {"format": "pliss-sequence", **meta}
     (tmp_path / "sequence.json").write_text(json.dumps(meta))
     with pytest.raises(PlissInputError, match=match) as err:
-        Sequence(tmp_path).camera  # noqa: B018 (the camera block is read on first use)
+        sequence = Sequence(tmp_path)
+        sequence.camera, sequence.laser  # noqa: B018 (the blocks are read on first use)
     assert "sequence.json" in str(err.value)
+
+
+@pytest.mark.parametrize(("ranges", "match"), [
+    (np.ones((5, 4)), r"expected \(3, 4\) numbers .*got \(5, 4\) of float64"),
+    (np.ones((3, 9)), r"got \(3, 9\)"),
+    (np.ones(12), r"got \(12,\)"),
+    (np.full((3, 4), "far"), r"got \(3, 4\) of <U3"),
+])
+def test_scans_that_do_not_match_the_laser_are_named(tmp_path, ranges, match):
+    laser = {"angle_min": -1.5, "angle_increment": 1.0, "n_beams": 4, "range_min": 0.1,
+             "range_max": 8.0}
+    (tmp_path / "sequence.json").write_text(json.dumps(
+        {"format": "pliss-sequence", "version": 1, "n_frames": 3, "laser": laser}))
+    np.savez(tmp_path / "scans.npz", ranges=ranges)
+    with pytest.raises(PlissInputError, match=r"scans.npz: array .ranges.: .*" + match):
+        Sequence(tmp_path).scans  # noqa: B018
+    np.savez(tmp_path / "scans.npz", ranges=np.ones((3, 4), np.float32))
+    assert Sequence(tmp_path).scans.dtype == np.float32  # as written
 
 
 def test_a_category_outside_label_names_is_named(tmp_path):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -85,3 +87,28 @@ def test_benchmark_quick():
     assert proc.returncode == 0, proc.stderr
     assert "image-less Sequence" in proc.stdout and "scans/s" in proc.stdout
     assert "DIFFERENT" not in proc.stdout
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda home: "a house", r"field 'home': expected an object, got 'a house'"),
+    (lambda home: {**home, "doors": [{k: v for k, v in home["doors"][0].items()
+                                      if k != "normal"}]},
+     r"field 'home.doors\[0\].normal': expected \[x, y\] in metres, got 'nothing'"),
+    (lambda home: {**home, "doors": [{**home["doors"][0], "width": "wide"}]},
+     r"field 'home.doors\[0\].width': expected a width in metres, got 'wide'"),
+    (lambda home: {**home, "furniture": [{"footprint": [[0, 0], [1]]}]},
+     r"field 'home.furniture\[0\].footprint': expected a list of \[x, y\]"),
+    (lambda home: {**home, "glass_walls": "none"},
+     r"field 'home.glass_walls': expected a list of objects"),
+])
+def test_show_names_a_damaged_home_block(tmp_path, capsys, change, message):
+    out = tmp_path / "seq"
+    assert main(["generate", "--seed", "2", "--rooms", "4", "--frames", "10", "--no-render",
+                 "--out", str(out)]) == 0
+    meta = json.loads((out / "sequence.json").read_text())
+    meta["home"] = change(meta["home"])
+    (out / "sequence.json").write_text(json.dumps(meta))
+    assert main(["show", str(out), "--out", str(tmp_path / "plan.png")]) == 2
+    error = capsys.readouterr().err
+    assert re.search(message, error) and "sequence.json" in error, error
+    assert not (tmp_path / "plan.png").exists()
