@@ -91,7 +91,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="seed of the procedural home, the tour and the sensor noise")
     gen.add_argument("--plan-format", choices=("r2v", "houseexpo"),
                      help="format of --plan (default: from the file's suffix)")
-    gen.add_argument("--rooms", type=positive_int, default=8, help="rooms of a procedural home")
+    gen.add_argument("--rooms", type=positive_int, default=8,
+                     help="rooms of a procedural home (3 to 15)")
     gen.add_argument("--frames", type=positive_int,
                      help="frames (default: one tour plus revisits)")
     gen.add_argument("--no-render", action="store_true", help="write no images")
@@ -126,6 +127,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit status (0 ok, 2 bad input)."""
     args = build_parser().parse_args(argv)
+    if getattr(args, "out", None) == "":
+        print(f"simworld {args.command}: error: --out: expected a path, got ''", file=sys.stderr)
+        return 2
     if args.command == "generate" and args.plan_format and not args.plan:
         print("simworld generate: error: --plan-format needs --plan", file=sys.stderr)
         return 2

@@ -35,7 +35,7 @@ from pliss.errors import PlissInputError
 from pliss.io.text import read_text
 from simworld.furnish import furnish
 from simworld.home import Furniture, Home
-from simworld.walls import DoorSpec, RoomSpec, build_home, cross2, derive_walls
+from simworld.walls import DoorSpec, RoomSpec, build_home, check_extent, cross2, derive_walls
 
 R2V_CATEGORIES = {
     "bedroom": "bedroom", "kitchen": "kitchen", "living_room": "living_room",
@@ -108,8 +108,10 @@ def _r2v_rows(path: Path):
         try:
             coords = [float(v) for v in fields[:4]]
         except ValueError:
-            raise PlissInputError(f"line {line_no}: expected four pixel coordinates, got "
-                                  f"{fields[:4]}", source=str(path)) from None
+            coords = [np.nan]
+        if not np.isfinite(coords).all():
+            raise PlissInputError(f"line {line_no}: expected four finite pixel coordinates, "
+                                  f"got {fields[:4]}", source=str(path))
         rows.append((line_no, coords, fields[4]))
     return rows
 
@@ -129,6 +131,10 @@ def load_r2v(path: str | os.PathLike, *, door_width: float = 0.85, snap: float =
         raise PlissInputError("no door rows: cannot scale the plan or join its rooms",
                               source=str(path))
     lengths = [np.hypot(c[2] - c[0], c[3] - c[1]) for c in doors]
+    if not np.median(lengths) > 0:
+        raise PlissInputError("the door rows have zero length (their median): cannot scale "
+                              "the plan, whose doors are taken to be door_width wide",
+                              source=str(path))
     scale = door_width / float(np.median(lengths))  # metres per pixel
     # Flip y: image rows grow downwards, REP-103 y grows to the left of x (up on the page).
     y_top = max(max(c[1], c[3]) for _, c, _ in rows)
@@ -145,6 +151,10 @@ def load_r2v(path: str | os.PathLike, *, door_width: float = 0.85, snap: float =
             continue
         ext = snap * scale * d / n
         lines.append(LineString([a - ext, b + ext]))
+    if not lines:
+        raise PlissInputError("every wall row has zero length", source=str(path))
+    check_extent(np.concatenate([line.coords for line in lines]),
+                 f"the walls (at {scale:.3g} m a pixel, from the doors)", str(path))
     faces = list(shapely.polygonize(list(shapely.node(MultiLineString(lines)).geoms)).geoms)
     report = {"scale_m_per_px": scale, "faces": len(faces), "merged_faces": 0,
               "dropped_rooms": [], "skipped_doors": 0, "ignored_rows": 0}
@@ -248,9 +258,14 @@ def load_houseexpo(path: str | os.PathLike, *, furnished: bool = True, rng=0,
     except (TypeError, ValueError):
         raise PlissInputError("field 'verts': expected a list of [x, y]",
                               source=str(path)) from None
-    if verts.ndim != 2 or verts.shape[1] != 2 or len(verts) < 3:
-        raise PlissInputError(
-            f"field 'verts': expected at least 3 [x, y], got shape {verts.shape}", source=str(path))
+    if verts.ndim != 2 or verts.shape[1] != 2 or len(verts) < 3 or not np.isfinite(verts).all():
+        raise PlissInputError(f"field 'verts': expected at least 3 finite [x, y], got "
+                              f"{verts.shape[0] if verts.ndim else 0} of shape {verts.shape}",
+                              source=str(path))
+    check_extent(verts, "field 'verts'", str(path))
+    if not isinstance(data["room_category"], dict):
+        raise PlissInputError("field 'room_category': expected an object of category: boxes, "
+                              f"got {type(data['room_category']).__name__}", source=str(path))
     contour = Polygon(verts)
     if not contour.is_valid:
         raise PlissInputError("field 'verts': the contour is not a simple polygon",
@@ -262,9 +277,12 @@ def load_houseexpo(path: str | os.PathLike, *, furnished: bool = True, rng=0,
             raise PlissInputError(f"field 'room_category.{name}': expected a list of boxes",
                                   source=str(path))
         for k, b in enumerate(items):
-            if not (isinstance(b, list) and len(b) == 4):
+            numbers = isinstance(b, list) and len(b) == 4 and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
+                for v in b)
+            if not numbers:
                 raise PlissInputError(f"field 'room_category.{name}[{k}]': expected "
-                                      f"[x1, y1, x2, y2], got {b!r}", source=str(path))
+                                      f"[x1, y1, x2, y2] in metres, got {b!r}", source=str(path))
             x0, x1 = sorted(b[::2])
             y0, y1 = sorted(b[1::2])
             category = HOUSEEXPO_CATEGORIES.get(name.lower(), name.lower())

@@ -96,7 +96,8 @@ def generate_home(n_rooms: int = 8, *, rng=None, furnished: bool = True,
     """
     n_rooms = int(check_positive(n_rooms, "n_rooms", integer=True))
     if not 3 <= n_rooms <= len(CATEGORY_ORDER) + 1:
-        raise PlissInputError(f"n_rooms: expected 3 to {len(CATEGORY_ORDER) + 1}, got {n_rooms}")
+        raise PlissInputError(f"n_rooms (--rooms): expected 3 to {len(CATEGORY_ORDER) + 1}, "
+                              f"got {n_rooms}")
     rng = as_generator(rng)
     categories = list(CATEGORY_ORDER[: n_rooms - 1])
     end_room = categories.pop(0) if n_rooms >= 5 and rng.random() < 0.6 else None

@@ -197,6 +197,16 @@ class Door:
         return np.stack([self.position - half, self.position + half])
 
 
+FURNITURE_KINDS = (
+    "armchair", "bathtub", "bed", "bench", "bookshelf", "cabinet", "chair", "coffee_table",
+    "counter", "desk", "dining_table", "dresser", "fridge", "meeting_table", "monitor",
+    "nightstand", "oven", "printer", "reception_desk", "shelf", "sideboard", "sink", "sofa",
+    "stove", "table", "toilet", "tv_stand", "tv_unit", "wardrobe",
+)
+"""The kinds of furniture a home may hold (each has a mesh builder in
+:mod:`simworld.render.furniture`)."""
+
+
 @dataclass(frozen=True, eq=False)
 class Furniture:
     """An oriented box on the floor: ``center`` ``(2,)``, ``size`` ``(2,)``, ``yaw``, ``height``."""

@@ -43,7 +43,7 @@ import yaml
 from pliss.errors import PlissInputError
 from pliss.io.text import read_text
 from simworld.furnish import furnish
-from simworld.home import Furniture, Home
+from simworld.home import FURNITURE_KINDS, Furniture, Home
 from simworld.walls import DoorSpec, RoomSpec, WindowSpec, build_home
 
 SCENES_DIR = Path(__file__).resolve().parent / "scenes"
@@ -167,6 +167,8 @@ def parse_scene(data, source: str) -> Home:
         size = f.points(item["size"], f"{field}.size", 1)
         if (size <= 0).any():
             raise f.fail(f"{field}.size", "two lengths > 0", item["size"])
+        if item["kind"] not in FURNITURE_KINDS:
+            raise f.fail(f"{field}.kind", f"one of {', '.join(FURNITURE_KINDS)}", item["kind"])
         furniture.append(Furniture(
             f.text(item["kind"], f"{field}.kind"), f.points(item["center"], f"{field}.center", 1),
             size, f.number(item.get("yaw", 0.0), f"{field}.yaw"),

@@ -73,6 +73,29 @@ class WindowSpec:
     top: float = 2.1
 
 
+MAX_COORDINATE = 1e4
+"""Metres from the origin a home may reach: beyond, its geometry loses the millimetres
+that walls and doors are matched to."""
+MAX_EXTENT = 200.0
+"""Metres a home may span either way (its planning and map grids grow with the square)."""
+
+
+def check_extent(points, what: str, source: str) -> None:
+    """Refuse ``points`` ``(N, 2)`` metres beyond ``MAX_COORDINATE`` or spanning more than
+    ``MAX_EXTENT``, naming ``what`` they are."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    if not len(points):
+        return
+    far = float(np.abs(points).max())
+    if far > MAX_COORDINATE:
+        raise PlissInputError(f"{what}: a coordinate of {far:.4g} m; expected at most "
+                              f"{MAX_COORDINATE:g} m from the origin", source=source)
+    span = points.max(axis=0) - points.min(axis=0)
+    if span.max() > MAX_EXTENT:
+        raise PlissInputError(f"{what}: spans {span[0]:.4g} x {span[1]:.4g} m; expected at "
+                              f"most {MAX_EXTENT:g} m either way", source=source)
+
+
 def _checked_polygon(spec: RoomSpec, index: int, source: str) -> np.ndarray:
     label = f"rooms[{index}]" + (f" ({spec.name})" if spec.name else "")
     points = np.asarray(spec.polygon, dtype=float)
@@ -83,6 +106,7 @@ def _checked_polygon(spec: RoomSpec, index: int, source: str) -> np.ndarray:
         )
     if not np.isfinite(points).all():
         raise PlissInputError(f"{label}.polygon: expected finite coordinates", source=source)
+    check_extent(points, f"{label}.polygon", source)
     if np.allclose(points[0], points[-1]):
         points = points[:-1]
     shape = Polygon(points)
@@ -233,6 +257,7 @@ def build_home(
     ]
     if not rooms:
         raise PlissInputError("rooms: expected at least one room, got none", source=source)
+    check_extent(np.concatenate(polygons), "rooms", source)
     _check_overlaps(rooms, source)
     glass_rooms = {k for k, spec in enumerate(room_specs) if spec.glass}
     glass_set = {tuple(sorted(p)) for p in glass_pairs}

@@ -15,20 +15,23 @@ import argparse
 import math
 
 
-def integer_at_least(minimum: int):
+def integer_at_least(minimum: int, maximum: int | None = None):
     """A ``type=`` for options that count (draws, frames, a tolerance): an integer >=
-    ``minimum``, or argparse's error naming the option."""
+    ``minimum`` (and <= ``maximum``), or argparse's error naming the option."""
+    wanted = (f"an integer >= {minimum}" if maximum is None
+              else f"an integer in [{minimum}, {maximum}]")
+
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
             value = None
-        if value is None or value < minimum:
+        if value is None or value < minimum or (maximum is not None and value > maximum):
             got = repr(text) if value is None else value
-            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {got}")
+            raise argparse.ArgumentTypeError(f"expected {wanted}, got {got}")
         return value
 
-    parse.expects = f"an integer >= {minimum}"
+    parse.expects = wanted
     return parse
 
 

@@ -54,6 +54,22 @@ def make_parent(path: Path) -> None:
                               source=str(path)) from None
 
 
+def check_output_file(path: str | os.PathLike) -> Path:
+    """Refuse, before any work, an output file path that cannot be written: a folder, or one
+    whose folder cannot be made because a file is in the way."""
+    path = Path(path)
+    if path.is_dir():
+        raise PlissInputError("is a folder; expected the path of a file to write",
+                              source=str(path))
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise PlissInputError("cannot create its folder: a file is in the way",
+                                      source=str(path))
+            break
+    return path
+
+
 def check_replaceable(path: Path, marker: str | None) -> None:
     """Refuse an output folder ``path`` that exists and is neither empty nor holds ``marker``
     (the file every output of its kind has), so a mistyped output never deletes other data."""

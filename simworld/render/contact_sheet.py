@@ -15,9 +15,9 @@ import cv2
 import numpy as np
 
 from pliss._validation import as_generator, check_positive
-from pliss.cli.types import non_negative_int, number_in, positive_int
+from pliss.cli.types import integer_at_least, non_negative_int, number_in, positive_int
 from pliss.errors import PlissInputError
-from pliss.io.atomic import atomic_path
+from pliss.io.atomic import atomic_path, check_output_file
 from pliss.io.sequence import Mount
 from simworld.render.camera import camera_from_degrees
 from simworld.render.renderer import HomeRenderer
@@ -42,6 +42,8 @@ def room_viewpoint(home, room_id: int, rng: np.random.Generator) -> np.ndarray:
     return np.array([*position, yaw])
 
 
+MAX_HOMES = 50
+"""Procedural homes a sheet draws from (each is generated; a few give every category)."""
 MAX_SHEET_PIXELS = 10**8
 """Largest contact sheet drawn (300 MB of RGB)."""
 
@@ -136,8 +138,8 @@ def add_contact_sheet_command(subparsers) -> None:
     """Register ``simworld contact-sheet`` on the ``simworld`` command's subparsers."""
     sheet = subparsers.add_parser("contact-sheet", help="render frames by room category as a PNG")
     sheet.add_argument("--out", default="docs/contact-sheet.png", help="PNG path")
-    sheet.add_argument("--homes", type=positive_int, default=6,
-                       help="procedural homes to draw from")
+    sheet.add_argument("--homes", type=integer_at_least(1, MAX_HOMES), default=6,
+                       help=f"procedural homes to draw from (at most {MAX_HOMES})")
     sheet.add_argument("--per-category", type=positive_int, default=5,
                        help="frames per category")
     sheet.add_argument("--seed", type=non_negative_int, default=0,
@@ -153,6 +155,7 @@ def add_contact_sheet_command(subparsers) -> None:
 
 def run_contact_sheet(args: argparse.Namespace) -> int:
     """Render and write the sheet (atomically)."""
+    check_output_file(args.out)  # before minutes of rendering
     image = contact_sheet(default_homes(args.homes, args.seed), per_category=args.per_category,
                           width=args.width, height=args.height, fov=args.fov,
                           backend=args.backend, preset=args.preset, rng=args.seed)

@@ -112,3 +112,24 @@ def test_show_names_a_damaged_home_block(tmp_path, capsys, change, message):
     error = capsys.readouterr().err
     assert re.search(message, error) and "sequence.json" in error, error
     assert not (tmp_path / "plan.png").exists()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["generate", "--no-render", "--out", ""], "simworld generate: error: --out: expected a path"),
+    (["generate", "--rooms", "100", "--no-render", "--out", "OUT"],
+     "n_rooms (--rooms): expected 3 to 15, got 100"),
+    (["contact-sheet", "--homes", "51", "--out", "OUT"],
+     "--homes: expected an integer in [1, 50], got 51"),
+    (["contact-sheet", "--out", "FILE/sheet.png"],
+     "cannot create its folder: a file is in the way"),
+])
+def test_outputs_and_counts_are_named(tmp_path, capsys, argv, message):
+    (tmp_path / "FILE").write_text("in the way")
+    argv = [a.replace("OUT", str(tmp_path / "out")).replace("FILE", str(tmp_path / "FILE"))
+            for a in argv]
+    try:
+        code = main(argv)
+    except SystemExit as exit_:  # argparse's own errors
+        code = exit_.code
+    assert code == 2 and message in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

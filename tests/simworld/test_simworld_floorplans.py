@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 from test_simworld_home import check_home_invariants
 
@@ -62,7 +64,59 @@ def test_malformed_plans(tmp_path):
         load_plan(bad_box)
     bad_r2v = tmp_path / "plan.txt"
     bad_r2v.write_text("1\t2\t3\t4\twall\t1\t1\nten\t2\t3\t4\tdoor\t1\t1\n")
-    with pytest.raises(PlissInputError, match=r"plan.txt: line 2: expected four pixel"):
+    with pytest.raises(PlissInputError, match=r"plan.txt: line 2: expected four finite pixel"):
         load_plan(bad_r2v)
     with pytest.raises(PlissInputError, match="plan format"):
         load_plan(bad_r2v, "dxf")
+
+
+def _r2v_sample(shared_data, tmp_path, edit) -> object:
+    """A copy of the first R2V sample with ``edit(rows)`` applied to its rows of fields."""
+    source = plans(shared_data, "r2v")[0]
+    rows = [line.split("\t") for line in source.read_text().splitlines() if line.strip()]
+    path = tmp_path / "edited.txt"
+    path.write_text("\n".join("\t".join(r) for r in edit(rows)) + "\n")
+    return path
+
+
+def _set_first(kind, column, value):
+    def edit(rows):
+        row = next(r for r in rows if r[4] == kind)
+        row[column] = value
+        return rows
+    return edit
+
+
+@pytest.mark.parametrize("edit, message", [
+    (_set_first("wall", 0, "nan"), r"line \d+: expected four finite pixel coordinates"),
+    (_set_first("door", 2, "inf"), r"line \d+: expected four finite pixel coordinates"),
+    (lambda rows: [r[:2] + r[:2] + r[4:] if r[4] == "door" else r for r in rows],
+     r"the door rows have zero length .*cannot scale"),
+    (lambda rows: [r[:2] + r[:2] + r[4:] if r[4] == "wall" else r for r in rows],
+     r"every wall row has zero length"),
+    (_set_first("wall", 2, "1e12"), r"the walls \(at .* m a pixel, from the doors\): a "
+                                    r"coordinate of .* m; expected at most 10000 m"),
+])
+def test_r2v_numbers_are_checked(shared_data, tmp_path, edit, message):
+    with pytest.raises(PlissInputError, match=r"edited.txt: " + message):
+        load_r2v(_r2v_sample(shared_data, tmp_path, edit))
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda d: {**d, "room_category": "bedroom"},
+     r"field 'room_category': expected an object of category: boxes, got str"),
+    (lambda d: {**d, "room_category": {"Bedroom": [["a", 0, 1, 1]]}},
+     r"field 'room_category.Bedroom\[0\]': expected \[x1, y1, x2, y2\] in metres"),
+    (lambda d: {**d, "verts": [[x * 1e9, y * 1e9] for x, y in d["verts"]]},
+     r"field 'verts': a coordinate of .* m; expected at most 10000 m"),
+    (lambda d: {**d, "verts": [[x * 100, y * 100] for x, y in d["verts"]]},
+     r"field 'verts': spans .* m; expected at most 200 m either way"),
+    (lambda d: {**d, "verts": [[float("nan"), 0.0], *d["verts"][1:]]},
+     r"field 'verts': expected at least 3 finite \[x, y\]"),
+])
+def test_houseexpo_fields_are_checked(shared_data, tmp_path, edit, message):
+    data = json.loads(plans(shared_data, "houseexpo")[0].read_text())
+    path = tmp_path / "edited.json"
+    path.write_text(json.dumps(edit(data)))
+    with pytest.raises(PlissInputError, match=r"edited.json: " + message):
+        load_houseexpo(path)

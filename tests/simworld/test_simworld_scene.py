@@ -62,6 +62,13 @@ doors:
     (GOOD.replace("at: [4, 2]", "at: [4, 2], width: wide"),
      r"doors\[0\]\.width: expected a number"),
     (GOOD.replace("doors:\n  - {between: [a, b], at: [4, 2]}", "doors: []"), r"no door leads"),
+    (GOOD + "furniture:\n  - {kind: spaceship, center: [2, 2], size: [1, 1]}\n",
+     r"furniture\[0\]\.kind: expected one of armchair, .*, got 'spaceship'"),
+    (GOOD.replace("[8, 0], [8, 4]", "[1000, 0], [1000, 4]"),
+     r"rooms\[1\] \(b\)\.polygon: spans 996 x 4 m; expected at most 200 m either way"),
+    (GOOD.replace("[[0, 0], [4, 0], [4, 4], [0, 4]]",
+                  "[[0, 0], [4, 0], [4, 4], [0, 1000000000]]"),
+     r"rooms\[0\] \(a\)\.polygon: a coordinate of 1e\+09 m; expected at most 10000 m"),
 ])
 def test_bad_scenes_name_the_file_and_field(tmp_path, text, message):
     path = write(tmp_path, text)
@@ -77,3 +84,13 @@ def test_good_scene_and_missing_file(tmp_path):
     assert np.isclose(home.footprint.area, 32.0)
     with pytest.raises(PlissInputError, match=r"nope.yaml: cannot read \(No such file"):
         load_scene(tmp_path / "nope.yaml")
+
+
+def test_every_furniture_kind_has_a_mesh_and_the_templates_use_known_kinds():
+    from simworld.furnish import TEMPLATES
+    from simworld.home import FURNITURE_KINDS
+    from simworld.render.furniture import BUILDERS
+
+    assert sorted(BUILDERS) == list(FURNITURE_KINDS)
+    used = {item[0] for items in TEMPLATES.values() for item in items}
+    assert used <= set(FURNITURE_KINDS)
