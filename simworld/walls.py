@@ -73,8 +73,8 @@ class WindowSpec:
     top: float = 2.1
 
 
-MAX_COORDINATE = 1e4
-"""Metres from the origin a home may reach: beyond, its geometry loses the millimetres
+MAX_COORDINATE = 1e5
+"""Metres from the origin a home may reach (100 km): beyond, its geometry loses the millimetres
 that walls and doors are matched to."""
 MAX_EXTENT = 200.0
 """Metres a home may span either way (its planning and map grids grow with the square)."""

@@ -95,7 +95,7 @@ def _set_first(kind, column, value):
     (lambda rows: [r[:2] + r[:2] + r[4:] if r[4] == "wall" else r for r in rows],
      r"every wall row has zero length"),
     (_set_first("wall", 2, "1e12"), r"the walls \(at .* m a pixel, from the doors\): a "
-                                    r"coordinate of .* m; expected at most 10000 m"),
+                                    r"coordinate of .* m; expected at most 100000 m"),
 ])
 def test_r2v_numbers_are_checked(shared_data, tmp_path, edit, message):
     with pytest.raises(PlissInputError, match=r"edited.txt: " + message):
@@ -108,7 +108,7 @@ def test_r2v_numbers_are_checked(shared_data, tmp_path, edit, message):
     (lambda d: {**d, "room_category": {"Bedroom": [["a", 0, 1, 1]]}},
      r"field 'room_category.Bedroom\[0\]': expected \[x1, y1, x2, y2\] in metres"),
     (lambda d: {**d, "verts": [[x * 1e9, y * 1e9] for x, y in d["verts"]]},
-     r"field 'verts': a coordinate of .* m; expected at most 10000 m"),
+     r"field 'verts': a coordinate of .* m; expected at most 100000 m"),
     (lambda d: {**d, "verts": [[x * 100, y * 100] for x, y in d["verts"]]},
      r"field 'verts': spans .* m; expected at most 200 m either way"),
     (lambda d: {**d, "verts": [[float("nan"), 0.0], *d["verts"][1:]]},

@@ -68,7 +68,7 @@ doors:
      r"rooms\[1\] \(b\)\.polygon: spans 996 x 4 m; expected at most 200 m either way"),
     (GOOD.replace("[[0, 0], [4, 0], [4, 4], [0, 4]]",
                   "[[0, 0], [4, 0], [4, 4], [0, 1000000000]]"),
-     r"rooms\[0\] \(a\)\.polygon: a coordinate of 1e\+09 m; expected at most 10000 m"),
+     r"rooms\[0\] \(a\)\.polygon: a coordinate of 1e\+09 m; expected at most 100000 m"),
 ])
 def test_bad_scenes_name_the_file_and_field(tmp_path, text, message):
     path = write(tmp_path, text)
