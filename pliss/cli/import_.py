@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from pliss.cli.types import non_negative_number, number_in, positive_int, positive_number
 from pliss.errors import PlissInputError
+from pliss.io.atomic import check_replaceable, make_parent
 
 HELP = "Import an image folder, video, CARMEN log or ROS1/ROS2 bag into a Sequence folder."
 FORMATS = ("images", "video", "carmen", "rosbag")
@@ -96,7 +100,30 @@ def _import_one(args, source: Path, out: Path, *, labels, timestamps) -> None:
     print(summary.format())
 
 
+# Options each format reads; another format given one would ignore it (refused instead).
+FORMAT_OPTIONS = {
+    "image_topic": ("rosbag",), "scan_topic": ("rosbag",), "odom_topic": ("rosbag",),
+    "base_frame": ("rosbag",), "timestamps": ("images", "carmen"), "frame_rate": ("images",),
+    "images": ("carmen",), "laser": ("carmen",), "pose": ("carmen",),
+}
+DEFAULTS = {"laser": "front", "pose": "laser", "time_unit": "s"}
+
+
+def _check_options(args: argparse.Namespace) -> None:
+    for name, formats in FORMAT_OPTIONS.items():
+        if getattr(args, name) not in (None, DEFAULTS.get(name)) and args.format not in formats:
+            raise PlissInputError(f"--{name.replace('_', '-')}: read by --format "
+                                  f"{' or '.join(formats)} only, not {args.format}")
+    if args.timestamps is not None and args.frame_rate is not None:
+        raise PlissInputError("--timestamps and --frame-rate both give the image times; give one")
+    if args.time_unit != "s" and (args.frame_rate is not None or args.timestamps is not None
+                                  or args.format in ("video", "rosbag")):
+        raise PlissInputError("--time-unit: the unit of times in image file names, which "
+                              "--timestamps, --frame-rate, a video or a bag do not use")
+
+
 def run(args: argparse.Namespace) -> int:
+    _check_options(args)
     source, out = Path(args.source), Path(args.out)
     if not source.exists():
         raise PlissInputError("no such file or folder", source=str(source))
@@ -111,10 +138,27 @@ def run(args: argparse.Namespace) -> int:
     folders = find_image_folders(source)
     if not folders:
         raise PlissInputError("no images in the folder or below it", source=str(source))
-    # One folder per home/floor (VPC-like): one Sequence each, under --out.
-    for folder in folders:
-        def beside(name, folder=folder):
-            return None if name is None else folder / Path(name).name
-        _import_one(args, folder, out / folder.relative_to(source),
-                    labels=beside(args.labels), timestamps=beside(args.timestamps))
+    # One folder per home/floor (VPC-like): one Sequence each, under --out. All are imported
+    # beside --out first and moved in at the end, so a failure leaves --out as it was.
+    if (out / "sequence.json").exists() or (out.exists() and not out.is_dir()):
+        raise PlissInputError("--out: an images tree imports one Sequence per folder into a "
+                              "folder; this is a Sequence or a file", source=str(out))
+    targets = [out / folder.relative_to(source) for folder in folders]
+    for target in targets:
+        check_replaceable(target, "sequence.json")
+    make_parent(out)
+    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.tree.", dir=out.parent))
+    try:
+        for folder, target in zip(folders, targets, strict=True):
+            def beside(name, folder=folder):
+                return None if name is None else folder / Path(name).name
+            _import_one(args, folder, staging / target.relative_to(out),
+                        labels=beside(args.labels), timestamps=beside(args.timestamps))
+        for target in targets:
+            if target.exists():
+                shutil.rmtree(target)  # an earlier Sequence (checked above)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(staging / target.relative_to(out), target)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
     return 0

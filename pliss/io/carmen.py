@@ -65,18 +65,23 @@ class _Line:
         return PlissInputError(f"line {self.number} ({self.tokens[0]}): expected {what} at "
                                f"field {self.at}, got {got!r}", source=self.source)
 
-    def floats(self, count: int, what: str) -> np.ndarray:
+    def floats(self, count: int, what: str, finite: bool = True) -> np.ndarray:
+        """The next ``count`` numbers (finite unless ``finite`` is False: range readings)."""
         chunk = self.tokens[self.at : self.at + count]
         if len(chunk) < count:
             raise PlissInputError(
                 f"line {self.number} ({self.tokens[0]}): expected {count} value(s) for {what} "
                 f"from field {self.at}, but the line ends after {len(chunk)}", source=self.source)
-        try:
-            values = np.array([float(v) for v in chunk])
-        except ValueError:
-            raise self.fail(what) from None
+        for k, token in enumerate(chunk):  # name the very field that is wrong
+            try:
+                ok = np.isfinite(float(token)) or not finite
+            except ValueError:
+                ok = False
+            if not ok:
+                self.at += k
+                raise self.fail(f"a finite number ({what})" if finite else what)
         self.at += count
-        return values
+        return np.array([float(v) for v in chunk])
 
     def count(self, what: str) -> int:
         value = self.floats(1, what)[0]
@@ -186,14 +191,18 @@ class CarmenRecording:
             line.floats(1, "laser_type")
             start, _, increment, max_range = line.floats(4, "start_angle fov resolution max_range")
             line.floats(2, "accuracy remission_mode")
-            ranges = line.floats(line.count("num_readings"), "range readings")
-            line.floats(line.count("num_remissions"), "remission values")
+            ranges = line.floats(line.count("num_readings"), "range readings", finite=False)
+            line.floats(line.count("num_remissions"), "remission values", finite=False)
             laser_pose = line.floats(3, "laser_pose x y theta")
             line.floats(3, "robot_pose x y theta")
             line.floats(5, "laser_tv laser_rv forward_safety_dist side_safety_dist turn_axis")
             config = (float(start), float(increment), float(max_range))
         else:
-            ranges = line.floats(line.count("num_readings"), "range readings")
+            n_readings = line.count("num_readings")
+            if n_readings < 2:
+                line.at -= 1
+                raise line.fail("at least 2 range readings (num_readings)")
+            ranges = line.floats(n_readings, "range readings", finite=False)
             laser_pose = line.floats(3, "x y theta")
             line.floats(3, "odom_x odom_y odom_theta")
             max_range = self._param((f"robot_{self.side}_laser_max",

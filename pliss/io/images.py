@@ -65,13 +65,24 @@ def read_timestamps_csv(path: str | os.PathLike) -> dict[str, float]:
             if not {"file", "t"} <= set(reader.fieldnames or []):
                 raise PlissInputError(f"expected header file,t; got {reader.fieldnames}",
                                       source=str(path))
-            table = {}
+            table, lines = {}, {}
             for line, row in enumerate(reader, start=2):
+                if None in row or None in row.values():
+                    raise PlissInputError(f"line {line}: expected {len(reader.fieldnames)} "
+                                          f"fields ({','.join(reader.fieldnames)})",
+                                          source=str(path))
                 try:
-                    table[row["file"].strip()] = float(row["t"])
-                except (TypeError, ValueError):
-                    raise PlissInputError(f"line {line}, column 't': expected seconds, got "
-                                          f"{row['t']!r}", source=str(path)) from None
+                    t = float(row["t"])
+                except ValueError:
+                    t = np.nan
+                if not np.isfinite(t):
+                    raise PlissInputError(f"line {line}, column 't': expected finite seconds, "
+                                          f"got {row['t']!r}", source=str(path))
+                name = row["file"].strip()
+                if name in table:
+                    raise PlissInputError(f"line {line}: {name!r} has a time on line "
+                                          f"{lines[name]} already", source=str(path))
+                table[name], lines[name] = t, line
             return table
     except csv.Error as exc:
         raise PlissInputError(f"not a CSV file ({exc})", source=str(path)) from None
@@ -104,6 +115,7 @@ class ImageFolderRecording:
         if not self.files:
             raise PlissInputError(f"no images ({', '.join(IMAGE_SUFFIXES)}) in the folder",
                                   source=self.name)
+        self.notes: list[str] = []
         if timestamps is not None:
             table = read_timestamps_csv(timestamps)
             missing = [p.name for p in self.files if p.name not in table]
@@ -111,17 +123,21 @@ class ImageFolderRecording:
                 raise PlissInputError(f"no timestamp for {len(missing)} image(s), first "
                                       f"{missing[:3]}", source=str(timestamps))
             self.times = np.array([table[p.name] for p in self.files])
+            unused = sorted(set(table) - {p.name for p in self.files})
+            if unused:  # said, not silently ignored
+                self.notes.append(f"{len(unused)} timestamp row(s) name no image of the "
+                                  f"folder, first {unused[:3]} ({timestamps})")
         elif frame_rate is not None:
             self.times = np.arange(len(self.files)) / float(frame_rate)
         else:
             self.times = np.array([time_from_name(p, unit=time_unit) for p in self.files])
         self.has_images = True
         self.expected_frames = len(self.files)
-        self.tracks = Tracks()
+        self.tracks = Tracks(notes=list(self.notes))
 
     def read(self, spool: ScanSpool, stride: int) -> Iterator[FrameItem]:
         """Decode every ``stride``-th image in name order (an image folder has no scans)."""
-        self.tracks = Tracks()
+        self.tracks = Tracks(notes=list(self.notes))
         for index in range(0, len(self.files), stride):
             path = self.files[index]
             yield read_image_item(path, float(self.times[index]), key=path.name, index=index)

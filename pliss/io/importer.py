@@ -25,6 +25,7 @@ import numpy as np
 
 from pliss._validation import check_choice, check_positive
 from pliss.errors import PlissInputError
+from pliss.io.atomic import make_parent
 from pliss.io.mapserver import read_map
 from pliss.io.recording import PoseTrack, Recording, ScanSpool, Tracks
 from pliss.io.sequence import CameraInfo, Mount, SequenceWriter
@@ -129,27 +130,45 @@ def read_label_csv(path: str | os.PathLike) -> tuple[str, dict[str, tuple[int | 
         raise PlissInputError(
             f"expected a header with 'category' and exactly one of {LABEL_KEYS}, got "
             f"{list(header)}", source=str(path))
-    labels = {}
+    labels, lines, rooms = {}, {}, {}
     for line, row in enumerate(rows, start=2):
+        if None in row or None in row.values():
+            raise PlissInputError(f"line {line}: expected {len(header)} fields "
+                                  f"({','.join(header)})", source=str(path))
         room = row.get("room_id")
         try:
             room_id = int(room) if room not in (None, "") else None
         except ValueError:
-            raise PlissInputError(f"line {line}, column 'room_id': expected an integer, got "
-                                  f"{room!r}", source=str(path)) from None
+            room_id = -1
+        if room_id is not None and room_id < 0:
+            raise PlissInputError(f"line {line}, column 'room_id': expected an integer >= 0, "
+                                  f"got {room!r}", source=str(path))
+        category = row["category"].strip()
+        if not category:
+            raise PlissInputError(f"line {line}, column 'category': expected a category, got "
+                                  "an empty field", source=str(path))
+        if room_id is not None and rooms.setdefault(room_id, category) != category:
+            raise PlissInputError(f"line {line}: room {room_id} is {category!r} here and "
+                                  f"{rooms[room_id]!r} before; a room has one category",
+                                  source=str(path))
         key = row[keys[0]].strip()
         if keys[0] == "t":
             try:
-                float(key)
+                finite = np.isfinite(float(key))
             except ValueError:
-                raise PlissInputError(f"line {line}, column 't': expected seconds, got {key!r}",
-                                      source=str(path)) from None
+                finite = False
+            if not finite:
+                raise PlissInputError(f"line {line}, column 't': expected finite seconds, got "
+                                      f"{key!r}", source=str(path))
         if keys[0] == "frame":
             if not key.isdigit():
                 raise PlissInputError(f"line {line}, column 'frame': expected a frame index, "
                                       f"got {key!r}", source=str(path))
             key = str(int(key))
-        labels[key] = (room_id, row["category"].strip())
+        if key in labels:
+            raise PlissInputError(f"line {line}: {keys[0]} {key!r} is labeled on line "
+                                  f"{lines[key]} already", source=str(path))
+        labels[key], lines[key] = (room_id, category), line
     return keys[0], labels
 
 
@@ -164,6 +183,12 @@ def _frame_labels(path, label_table, keys: list[str], indices: list[int],
         lookup = [values[i] if i >= 0 else None for i in index]
     else:
         lookup = [table.get(k) for k in keys]
+    used = (set(int(i) for i in index if i >= 0) if key_column == "t"
+            else set(keys) & set(table))
+    unused = len(table) - len(used)
+    note = (f"{unused} of the {len(table)} label rows match no imported frame (frames left "
+            f"out by --stride or as unsynced, or rows of frames not in the recording)"
+            if unused else None)
     missing = [k if key_column != "t" else f"t={t:.6f}"
                for k, t, v in zip(keys, times, lookup, strict=True) if v is None]
     if missing:
@@ -172,7 +197,7 @@ def _frame_labels(path, label_table, keys: list[str], indices: list[int],
             source=str(path))
     names = sorted({category for _, category in lookup})
     room_ids = np.array([names.index(c) if r is None else r for r, c in lookup], dtype=int)
-    return room_ids, [c for _, c in lookup], names
+    return room_ids, [c for _, c in lookup], names, note
 
 
 def import_recording(
@@ -230,7 +255,7 @@ def import_recording(
     # Read the map and the label CSV first: a bad file fails before any work.
     grid = read_map(map_yaml) if map_yaml is not None else None
     label_table = read_label_csv(labels) if labels is not None else None
-    out.parent.mkdir(parents=True, exist_ok=True)
+    make_parent(out)  # a file in the way is named, before the scratch folder is made
     with tempfile.TemporaryDirectory(prefix=f".{out.name}.scratch.", dir=out.parent) as scratch:
         spool = ScanSpool(scratch)
         try:
@@ -258,7 +283,15 @@ def _write(recording, writer, spool: ScanSpool, scratch: Path, *, trajectory, la
     notes = list(tracks.notes)
     if recording.has_images and shape is not None:
         _set_camera(writer, shape, tracks, hfov, notes)
+    declared = recording.expected_frames if recording.has_images else None
+    if declared and len(times) < -(-declared // stride):
+        notes.append(f"{len(times)} of the {-(-declared // stride)} frames the recording "
+                     "declares were read (a truncated file, or images that did not decode)")
     track = trajectory if trajectory is not None else tracks.poses
+    _check_track(track, "the trajectory" if trajectory is not None else "the recording's poses",
+                 recording.name)
+    if tracks.laser is not None:
+        _check_laser(tracks.laser, recording.name)
     has_poses = track is not None and len(track) > 0
     if not has_poses:
         notes.append("no poses in the recording: poses.csv holds timestamps with nan poses")
@@ -267,6 +300,7 @@ def _write(recording, writer, spool: ScanSpool, scratch: Path, *, trajectory, la
         notes.append("no images: the laser scans are the frames")
         indices = list(range(0, len(spool), stride))
         times, keys = spool.times[indices], [str(i) for i in indices]
+    _check_frame_times(times, keys, recording.name)
     # Every frame is decided at once, vectorised: pose, scan, keep or drop.
     poses, has_pose = PoseInterpolator(track, max_gap=max_pose_gap)(times)
     needs_scan = recording.has_images and len(spool) > 0
@@ -280,9 +314,10 @@ def _write(recording, writer, spool: ScanSpool, scratch: Path, *, trajectory, la
     keep = ~(lacks["no pose"] | lacks["no scan"]) if drop_unsynced else np.ones(len(times), bool)
     kept = np.flatnonzero(keep)
     if len(kept) == 0:
-        raise PlissInputError("nothing to import: no frame survived (skipped "
-                              f"{dict(skipped)}, without pose/scan {counts})",
-                              source=recording.name)
+        what = ("no image and no laser scan was read" if not len(times)
+                else "no frame survived --drop-unsynced")
+        raise PlissInputError(f"nothing to import: {what} (skipped {dict(skipped)}, without "
+                              f"pose/scan {counts}; notes {notes})", source=recording.name)
     order = kept[np.argsort(times[kept], kind="stable")]
     reordered = int(np.count_nonzero(order != kept))
     if recording.has_images and (reordered or len(kept) < len(times)):
@@ -294,7 +329,8 @@ def _write(recording, writer, spool: ScanSpool, scratch: Path, *, trajectory, la
     if len(spool):
         writer.write_scans(_gather_scans(spool, scan_index, scratch), tracks.laser)
     if labels[1] is not None:
-        room_ids, categories, names = _frame_labels(*labels, keys, indices, times)
+        room_ids, categories, names, note = _frame_labels(*labels, keys, indices, times)
+        notes += [note] if note else []
         writer.write_labels(room_ids, categories)
         writer.meta["label_names"] = names
     if grid is not None:
@@ -325,6 +361,10 @@ def _write_frames(items, writer, workers, progress, skipped):
                 skipped[item.skip_reason or "image failed to decode"] += 1
                 continue
             shape = shape or item.image.shape
+            if item.image.shape != shape:
+                raise PlissInputError(
+                    f"image {item.key!r} is {item.image.shape[1]}x{item.image.shape[0]}, the "
+                    f"first {shape[1]}x{shape[0]}: a Sequence's frames have one size")
             pending.append(pool.submit(writer.write_frame, len(times), item.image))
             times.append(item.t), keys.append(item.key), indices.append(item.index)
             while len(pending) >= IN_FLIGHT or (pending and pending[0].done()):
@@ -332,6 +372,42 @@ def _write_frames(items, writer, workers, progress, skipped):
         for future in pending:
             future.result()
     return np.asarray(times, dtype=float), keys, indices, shape
+
+
+def _check_frame_times(times: np.ndarray, keys: list[str], source: str) -> None:
+    """Frame times must be finite and distinct: they are the Sequence's clock."""
+    bad = np.flatnonzero(~np.isfinite(times))
+    if bad.size:
+        raise PlissInputError(f"frame {keys[bad[0]]!r}: time {times[bad[0]]}; expected finite "
+                              "seconds", source=source)
+    order = np.argsort(times, kind="stable")
+    same = np.flatnonzero(np.diff(times[order]) == 0)
+    if same.size:
+        a, b = keys[order[same[0]]], keys[order[same[0] + 1]]
+        raise PlissInputError(f"frames {a!r} and {b!r} have the same time "
+                              f"{times[order[same[0]]]} s ({same.size + 1} frames share a time); "
+                              "expected distinct times", source=source)
+
+
+def _check_track(track: PoseTrack | None, what: str, source: str) -> None:
+    if track is None or not len(track):
+        return
+    values = np.column_stack([track.times, track.poses])
+    if not np.isfinite(values).all():
+        row = int(np.flatnonzero(~np.isfinite(values).all(axis=1))[0])
+        raise PlissInputError(f"{what}: pose {row} (t = {track.times[row]}) is "
+                              f"{track.poses[row].tolist()}; expected finite times, x, y, yaw",
+                              source=source)
+
+
+def _check_laser(laser, source: str) -> None:
+    fine = (np.isfinite([laser.angle_min, laser.angle_increment, laser.range_min,
+                         laser.range_max]).all() and laser.angle_increment != 0
+            and laser.n_beams >= 1 and 0 <= laser.range_min < laser.range_max)
+    if not fine:
+        raise PlissInputError(f"the laser's description {laser}: expected finite angles, a "
+                              "non-zero increment, at least one beam and 0 <= range_min < "
+                              "range_max", source=source)
 
 
 def _set_camera(writer, shape: tuple, tracks: Tracks, hfov, notes: list[str]) -> None:

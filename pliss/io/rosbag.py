@@ -224,6 +224,10 @@ class BagRecording:
                         tf_poses.setdefault(child, []).append(
                             (stamp_seconds(transform.header, record_ns), transform.transform))
                 elif topic == self.odom_topic:
+                    q = (msg.pose if kind.endswith("PoseStamped") else msg.pose.pose).orientation
+                    if np.hypot(np.hypot(q.x, q.y), np.hypot(q.z, q.w)) < 1e-9:
+                        tracks.skipped["poses with a zero quaternion (no orientation)"] += 1
+                        continue
                     times.append(stamp_seconds(msg.header, record_ns))
                     poses.append(_pose_of(msg, kind))
                     if self.base_frame is None and kind.endswith("Odometry"):

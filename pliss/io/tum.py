@@ -37,8 +37,16 @@ def read_tum(path: str | os.PathLike) -> PoseTrack:
                                   f"'timestamp tx ty tz qx qy qz qw', got {text[:80]!r}",
                                   source=str(path))
         t, x, y, _, qx, qy, qz, qw = values
+        norm = float(np.linalg.norm([qx, qy, qz, qw]))
+        if norm < 1e-9:
+            raise PlissInputError(f"line {number}: the quaternion is zero, no orientation",
+                                  source=str(path))
+        if times and t <= times[-1]:
+            raise PlissInputError(f"line {number}: timestamp {t!r} does not follow the previous "
+                                  f"line's {times[-1]!r}; expected increasing times",
+                                  source=str(path))
         times.append(t)
-        poses.append((x, y, yaw_from_quaternion(qx, qy, qz, qw)))
+        poses.append((x, y, yaw_from_quaternion(qx / norm, qy / norm, qz / norm, qw / norm)))
     if not times:
         raise PlissInputError("the trajectory has no poses", source=str(path))
     return PoseTrack(np.asarray(times), np.asarray(poses).reshape(-1, 3))

@@ -1,0 +1,164 @@
+"""``pliss import`` on damaged recordings: each is an error naming the file, line or field,
+or a note in the import report; nothing is left behind."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+from io_recording_makers import sample_image
+from test_io_carmen import flaser, odom, write_log
+
+from pliss.cli import main
+from pliss.errors import PlissInputError
+from pliss.io.carmen import CarmenRecording
+from pliss.io.images import ImageFolderRecording, read_timestamps_csv
+from pliss.io.importer import import_recording, read_label_csv
+from pliss.io.sequence import Sequence
+from pliss.io.tum import read_tum
+
+
+def _folder(tmp_path, n=4, sizes=None):
+    folder = tmp_path / "images"
+    folder.mkdir(parents=True)
+    for k in range(n):
+        image = sample_image(k)
+        if sizes is not None and sizes[k] != image.shape[:2]:
+            image = cv2.resize(image, sizes[k][::-1])
+        cv2.imwrite(str(folder / f"img_{k}.png"), image)
+    return folder
+
+
+@pytest.mark.parametrize("text, message", [
+    ("file,t\nimg_0.png,0.1\nimg_1.png\n", r"line 3: expected 2 fields \(file,t\)"),
+    ("file,t\nimg_0.png,0.1,9\n", r"line 2: expected 2 fields"),
+    ("file,t\nimg_0.png,nan\n", r"line 2, column 't': expected finite seconds, got 'nan'"),
+    ("file,t\nimg_0.png,inf\n", r"line 2, column 't': expected finite seconds"),
+    ("file,t\nimg_0.png,0.1\nimg_0.png,0.2\n", r"line 3: 'img_0.png' has a time on line 2"),
+])
+def test_timestamp_rows_are_checked(tmp_path, text, message):
+    path = tmp_path / "ts.csv"
+    path.write_text(text)
+    with pytest.raises(PlissInputError, match=r"ts.csv: " + message):
+        read_timestamps_csv(path)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("file,category\nimg_0.png\n", r"line 2: expected 2 fields"),
+    ("file,category\nimg_0.png,kitchen\nimg_0.png,hall\n",
+     r"line 3: file 'img_0.png' is labeled on line 2 already"),
+    ("file,category\nimg_0.png,\n", r"line 2, column 'category': expected a category"),
+    ("file,room_id,category\nimg_0.png,-7,kitchen\n",
+     r"line 2, column 'room_id': expected an integer >= 0, got '-7'"),
+    ("file,room_id,category\nimg_0.png,1,kitchen\nimg_1.png,1,hall\n",
+     r"line 3: room 1 is 'hall' here and 'kitchen' before"),
+    ("t,category\nnan,kitchen\n", r"line 2, column 't': expected finite seconds"),
+])
+def test_label_rows_are_checked(tmp_path, text, message):
+    path = tmp_path / "labels.csv"
+    path.write_text(text)
+    with pytest.raises(PlissInputError, match=r"labels.csv: " + message):
+        read_label_csv(path)
+
+
+def test_unused_label_and_timestamp_rows_are_noted(tmp_path):
+    folder = _folder(tmp_path)
+    (tmp_path / "ts.csv").write_text("file,t\n" + "".join(f"img_{k}.png,{k / 4}\n"
+                                                          for k in range(4)) + "gone.png,9\n")
+    (tmp_path / "labels.csv").write_text("frame,category\n" + "".join(
+        f"{k},kitchen\n" for k in range(6)))
+    summary = import_recording(ImageFolderRecording(folder, timestamps=tmp_path / "ts.csv"),
+                               tmp_path / "seq", labels=tmp_path / "labels.csv")
+    notes = " ".join(summary.notes)
+    assert "1 timestamp row(s) name no image of the folder, first ['gone.png']" in notes
+    assert "2 of the 6 label rows match no imported frame" in notes
+    assert Sequence(tmp_path / "seq").meta["source"]["notes"] == list(summary.notes)
+
+
+def test_frames_of_another_size_or_one_time_are_refused(tmp_path):
+    folder = _folder(tmp_path, sizes=[(48, 64), (48, 64), (80, 100), (48, 64)])
+    with pytest.raises(PlissInputError, match=r"image 'img_2.png' is 100x80, the first 64x48"):
+        import_recording(ImageFolderRecording(folder, frame_rate=5.0), tmp_path / "seq")
+    same = tmp_path / "same"
+    _folder(same)
+    (tmp_path / "ts.csv").write_text("file,t\n" + "".join(f"img_{k}.png,1.5\n"
+                                                          for k in range(4)))
+    with pytest.raises(PlissInputError, match=r"frames 'img_0.png' and 'img_1.png' have the "
+                                              r"same time 1.5 s \(4 frames share a time\)"):
+        import_recording(ImageFolderRecording(same / "images", timestamps=tmp_path / "ts.csv"),
+                         tmp_path / "seq")
+    assert not (tmp_path / "seq").exists()
+
+
+@pytest.mark.parametrize("line, message", [
+    ("1.0 0 0 0 0 0 0 0", r"line 2: the quaternion is zero"),
+    ("0.5 0 0 0 0 0 0 1", r"line 2: timestamp 0.5 does not follow the previous line's 1.0"),
+])
+def test_tum_orientations_and_times_are_checked(tmp_path, line, message):
+    path = tmp_path / "poses.tum"
+    path.write_text("1.0 0 0 0 0 0 0 1\n" + line + "\n")
+    with pytest.raises(PlissInputError, match=r"poses.tum: " + message):
+        read_tum(path)
+
+
+def test_tum_quaternions_are_normalised(tmp_path):
+    path = tmp_path / "poses.tum"
+    path.write_text("1.0 0 0 0 0 0 3 3\n")  # yaw pi / 2, unnormalised
+    assert read_tum(path).poses[0, 2] == pytest.approx(np.pi / 2)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda line: "FLASER 0 " + " ".join(line.split()[182:]),
+     r"expected at least 2 range readings"),
+    (lambda line: line.rsplit(" ", 3)[0] + " nan localhost 1.001",
+     r"expected a finite number \(ipc_timestamp\)"),
+    (lambda line: " ".join([*line.split()[:182], "abc", *line.split()[183:]]),
+     r"expected a finite number \(x y theta\) at field 182, got 'abc'"),
+])
+def test_carmen_values_are_checked_by_field(tmp_path, edit, message):
+    log = write_log(tmp_path / "bad.log", [odom(0.9), edit(flaser(1, 1.0)), flaser(2, 1.2)])
+    with pytest.raises(PlissInputError, match=message):
+        import_recording(CarmenRecording(log), tmp_path / "seq")
+    assert not (tmp_path / "seq").exists()
+
+
+def test_options_another_format_ignores_are_refused(tmp_path, capsys):
+    folder = _folder(tmp_path)
+    for argv, message in [
+        (["--format", "images", "--scan-topic", "/scan"], "--scan-topic: read by --format rosbag"),
+        (["--format", "images", "--frame-rate", "5", "--timestamps", "ts.csv"],
+         "--timestamps and --frame-rate both give the image times"),
+        (["--format", "images", "--frame-rate", "5", "--time-unit", "ms"], "--time-unit"),
+        (["--format", "video", "--frame-rate", "5"], "--frame-rate: read by --format images"),
+    ]:
+        assert main(["import", str(folder), *argv, "--out", str(tmp_path / "seq")]) == 2
+        assert message in capsys.readouterr().err
+    assert not (tmp_path / "seq").exists()
+
+
+def test_an_images_tree_is_imported_whole_or_not_at_all(tmp_path, capsys):
+    root = tmp_path / "tree"
+    for home in ("home1", "home2"):
+        _folder(root / home)
+        (root / home / "images" / "labels.csv").write_text("frame,category\n" + "".join(
+            f"{k},kitchen\n" for k in range(4 if home == "home1" else 2)))
+    out = tmp_path / "out"
+    argv = ["import", str(root), "--format", "images", "--frame-rate", "5", "--labels",
+            "labels.csv", "--out", str(out)]
+    assert main(argv) == 2 and "no label for 2 frame(s)" in capsys.readouterr().err
+    assert not out.exists() and [p.name for p in tmp_path.iterdir()] == ["tree"]
+    (root / "home2" / "images" / "labels.csv").write_text("frame,category\n" + "".join(
+        f"{k},hall\n" for k in range(4)))
+    assert main(argv) == 0
+    assert Sequence(out / "home2" / "images").categories.tolist() == ["hall"] * 4
+    assert main([*argv[:-1], str(out / "home1" / "images")]) == 2  # into a Sequence
+    assert "this is a Sequence or a file" in capsys.readouterr().err
+    assert main(argv) == 0  # an earlier import is replaced
+
+
+def test_out_under_a_file_is_named(tmp_path, capsys):
+    folder = _folder(tmp_path)
+    (tmp_path / "afile").write_text("x")
+    assert main(["import", str(folder), "--format", "images", "--frame-rate", "5",
+                 "--out", str(tmp_path / "afile" / "seq")]) == 2
+    assert "cannot create its folder: a file is in the way" in capsys.readouterr().err
