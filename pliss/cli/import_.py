@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import shutil
 import tempfile
@@ -79,7 +80,8 @@ def _recording(args: argparse.Namespace, source: Path, *, timestamps=None):
                         odom_topic=args.odom_topic, base_frame=args.base_frame)
 
 
-def _import_one(args, source: Path, out: Path, *, labels, timestamps) -> None:
+def _import_one(args, source: Path, out: Path, *, labels, timestamps,
+                shown: Path | None = None) -> None:
     from tqdm import tqdm
 
     from pliss.io.importer import import_recording
@@ -97,7 +99,8 @@ def _import_one(args, source: Path, out: Path, *, labels, timestamps) -> None:
             max_pose_gap=args.max_pose_gap, drop_unsynced=args.drop_unsynced,
             hfov=None if args.hfov_deg is None else float(np.deg2rad(args.hfov_deg)),
             png=args.png, progress=bar.update)
-    print(summary.format())
+    print(summary.format() if shown is None
+          else dataclasses.replace(summary, out=str(shown)).format())
 
 
 # Options each format reads; another format given one would ignore it (refused instead).
@@ -139,26 +142,55 @@ def run(args: argparse.Namespace) -> int:
     if not folders:
         raise PlissInputError("no images in the folder or below it", source=str(source))
     # One folder per home/floor (VPC-like): one Sequence each, under --out. All are imported
-    # beside --out first and moved in at the end, so a failure leaves --out as it was.
+    # into a staging folder inside --out first and moved in at the end (earlier Sequences
+    # moved aside, and back if a move fails), so a failure leaves --out as it was.
     if (out / "sequence.json").exists() or (out.exists() and not out.is_dir()):
         raise PlissInputError("--out: an images tree imports one Sequence per folder into a "
                               "folder; this is a Sequence or a file", source=str(out))
     targets = [out / folder.relative_to(source) for folder in folders]
     for target in targets:
         check_replaceable(target, "sequence.json")
+    created = not out.exists()
     make_parent(out)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.tree.", dir=out.parent))
+    out.mkdir(exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=".import-tree.", dir=out))
     try:
         for folder, target in zip(folders, targets, strict=True):
             def beside(name, folder=folder):
                 return None if name is None else folder / Path(name).name
-            _import_one(args, folder, staging / target.relative_to(out),
+            _import_one(args, folder, staging / "new" / target.relative_to(out), shown=target,
                         labels=beside(args.labels), timestamps=beside(args.timestamps))
-        for target in targets:
-            if target.exists():
-                shutil.rmtree(target)  # an earlier Sequence (checked above)
-            target.parent.mkdir(parents=True, exist_ok=True)
-            os.replace(staging / target.relative_to(out), target)
-    finally:
+        # A folder nested in another moves with it: only the outermost targets move.
+        outermost = [t for t in targets if not any(o in t.parents for o in targets)]
+        _move_in(outermost, out, staging)
+    except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
+        if created and not any(out.iterdir()):
+            out.rmdir()
+        raise
+    shutil.rmtree(staging, ignore_errors=True)
     return 0
+
+
+def _move_in(targets: list[Path], out: Path, staging: Path) -> None:
+    """Move the staged Sequences onto ``targets``, all or none."""
+    moved: list[tuple[Path, Path | None]] = []
+    try:
+        for target in targets:
+            relative = target.relative_to(out)
+            old = None
+            if target.exists():
+                old = staging / "old" / relative
+                old.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(target, old)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            moved.append((target, old))
+            os.replace(staging / "new" / relative, target)
+    except OSError as exc:
+        for target, old in reversed(moved):
+            if target.exists():
+                shutil.rmtree(target)
+            if old is not None:
+                os.replace(old, target)
+        raise PlissInputError(f"--out: cannot move the imported Sequences in ({exc}); nothing "
+                              "was changed", source=str(out)) from None

@@ -165,7 +165,8 @@ class CarmenRecording:
                     value = tokens[2:-3] if len(tokens) >= 6 else tokens[2:]
                     self.params[tokens[1]] = " ".join(value)
                 elif kind == "ODOM":
-                    pose = line.floats(ODOM_FIELDS, "x y theta tv rv accel")[:3]
+                    pose = line.floats(3, "x y theta")
+                    line.floats(ODOM_FIELDS - 3, "tv rv accel", finite=False)  # unused
                     odom_times.append(line.timestamp())
                     odom_poses.append(pose)
                 elif kind in self.laser_names:
@@ -188,14 +189,15 @@ class CarmenRecording:
 
     def _laser(self, line: _Line, kind: str):
         if kind.startswith("ROBOTLASER"):
-            line.floats(1, "laser_type")
+            line.floats(1, "laser_type", finite=False)
             start, _, increment, max_range = line.floats(4, "start_angle fov resolution max_range")
-            line.floats(2, "accuracy remission_mode")
+            line.floats(2, "accuracy remission_mode", finite=False)
             ranges = line.floats(line.count("num_readings"), "range readings", finite=False)
             line.floats(line.count("num_remissions"), "remission values", finite=False)
             laser_pose = line.floats(3, "laser_pose x y theta")
-            line.floats(3, "robot_pose x y theta")
-            line.floats(5, "laser_tv laser_rv forward_safety_dist side_safety_dist turn_axis")
+            line.floats(3, "robot_pose x y theta", finite=False)  # unused: the laser's pose
+            line.floats(5, "laser_tv laser_rv forward_safety_dist side_safety_dist turn_axis",
+                        finite=False)
             config = (float(start), float(increment), float(max_range))
         else:
             n_readings = line.count("num_readings")
@@ -204,7 +206,7 @@ class CarmenRecording:
                 raise line.fail("at least 2 range readings (num_readings)")
             ranges = line.floats(n_readings, "range readings", finite=False)
             laser_pose = line.floats(3, "x y theta")
-            line.floats(3, "odom_x odom_y odom_theta")
+            line.floats(3, "odom_x odom_y odom_theta", finite=False)  # unused
             max_range = self._param((f"robot_{self.side}_laser_max",
                                      f"laser_{self.side}_laser_max_range"), DEFAULT_MAX_RANGE)
             config = (-np.pi / 2.0, laser_increment(len(ranges)), max_range)

@@ -66,7 +66,8 @@ def read_timestamps_csv(path: str | os.PathLike) -> dict[str, float]:
                 raise PlissInputError(f"expected header file,t; got {reader.fieldnames}",
                                       source=str(path))
             table, lines = {}, {}
-            for line, row in enumerate(reader, start=2):
+            for row in reader:
+                line = reader.line_num  # the file's own line, blank lines counted
                 if None in row or None in row.values():
                     raise PlissInputError(f"line {line}: expected {len(reader.fieldnames)} "
                                           f"fields ({','.join(reader.fieldnames)})",
@@ -79,9 +80,9 @@ def read_timestamps_csv(path: str | os.PathLike) -> dict[str, float]:
                     raise PlissInputError(f"line {line}, column 't': expected finite seconds, "
                                           f"got {row['t']!r}", source=str(path))
                 name = row["file"].strip()
-                if name in table:
-                    raise PlissInputError(f"line {line}: {name!r} has a time on line "
-                                          f"{lines[name]} already", source=str(path))
+                if name in table and table[name] != t:
+                    raise PlissInputError(f"line {line}: {name!r} has another time on line "
+                                          f"{lines[name]}", source=str(path))
                 table[name], lines[name] = t, line
             return table
     except csv.Error as exc:

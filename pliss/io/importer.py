@@ -121,8 +121,9 @@ def read_label_csv(path: str | os.PathLike) -> tuple[str, dict[str, tuple[int | 
     path = Path(path)
     try:
         with csv_text(path) as handle:
-            rows = list(csv.DictReader(handle))
-            header = rows[0].keys() if rows else []
+            reader = csv.DictReader(handle)
+            rows = [(reader.line_num, row) for row in reader]  # the file's own line numbers
+            header = rows[0][1].keys() if rows else []
     except csv.Error as exc:
         raise PlissInputError(f"not a label CSV ({exc})", source=str(path)) from None
     keys = [k for k in LABEL_KEYS if k in header]
@@ -131,7 +132,7 @@ def read_label_csv(path: str | os.PathLike) -> tuple[str, dict[str, tuple[int | 
             f"expected a header with 'category' and exactly one of {LABEL_KEYS}, got "
             f"{list(header)}", source=str(path))
     labels, lines, rooms = {}, {}, {}
-    for line, row in enumerate(rows, start=2):
+    for line, row in rows:
         if None in row or None in row.values():
             raise PlissInputError(f"line {line}: expected {len(header)} fields "
                                   f"({','.join(header)})", source=str(path))
@@ -160,14 +161,15 @@ def read_label_csv(path: str | os.PathLike) -> tuple[str, dict[str, tuple[int | 
             if not finite:
                 raise PlissInputError(f"line {line}, column 't': expected finite seconds, got "
                                       f"{key!r}", source=str(path))
+            key = repr(float(key))  # 2.5 and 2.50 are one time
         if keys[0] == "frame":
             if not key.isdigit():
                 raise PlissInputError(f"line {line}, column 'frame': expected a frame index, "
                                       f"got {key!r}", source=str(path))
             key = str(int(key))
-        if key in labels:
-            raise PlissInputError(f"line {line}: {keys[0]} {key!r} is labeled on line "
-                                  f"{lines[key]} already", source=str(path))
+        if key in labels and labels[key] != (room_id, category):
+            raise PlissInputError(f"line {line}: {keys[0]} {key!r} is labeled otherwise on "
+                                  f"line {lines[key]}", source=str(path))
         labels[key], lines[key] = (room_id, category), line
     return keys[0], labels
 
@@ -277,7 +279,7 @@ def _write(recording, writer, spool: ScanSpool, scratch: Path, *, trajectory, la
            out) -> ImportSummary:
     skipped: Counter = Counter()
     times, keys, indices, shape = _write_frames(recording.read(spool, stride), writer, workers,
-                                                progress, skipped)
+                                                progress, skipped, recording.name)
     tracks = recording.tracks
     skipped.update(tracks.skipped)
     notes = list(tracks.notes)
@@ -286,7 +288,8 @@ def _write(recording, writer, spool: ScanSpool, scratch: Path, *, trajectory, la
     declared = recording.expected_frames if recording.has_images else None
     if declared and len(times) < -(-declared // stride):
         notes.append(f"{len(times)} of the {-(-declared // stride)} frames the recording "
-                     "declares were read (a truncated file, or images that did not decode)")
+                     "declares were read (a truncated file, images that did not decode, or a "
+                     "video whose frame count is an estimate)")
     track = trajectory if trajectory is not None else tracks.poses
     _check_track(track, "the trajectory" if trajectory is not None else "the recording's poses",
                  recording.name)
@@ -300,7 +303,7 @@ def _write(recording, writer, spool: ScanSpool, scratch: Path, *, trajectory, la
         notes.append("no images: the laser scans are the frames")
         indices = list(range(0, len(spool), stride))
         times, keys = spool.times[indices], [str(i) for i in indices]
-    _check_frame_times(times, keys, recording.name)
+    _check_frame_times(times, keys, recording.name, notes)
     # Every frame is decided at once, vectorised: pose, scan, keep or drop.
     poses, has_pose = PoseInterpolator(track, max_gap=max_pose_gap)(times)
     needs_scan = recording.has_images and len(spool) > 0
@@ -346,7 +349,7 @@ def _write(recording, writer, spool: ScanSpool, scratch: Path, *, trajectory, la
         unsynced=int(np.count_nonzero(lacks["no pose"] | lacks["no scan"])))
 
 
-def _write_frames(items, writer, workers, progress, skipped):
+def _write_frames(items, writer, workers, progress, skipped, source: str):
     """Stream images into numbered frames on a few threads.
 
     Returns ``times (N,)``, ``keys``, ``indices`` and the first image's shape (or None).
@@ -364,7 +367,8 @@ def _write_frames(items, writer, workers, progress, skipped):
             if item.image.shape != shape:
                 raise PlissInputError(
                     f"image {item.key!r} is {item.image.shape[1]}x{item.image.shape[0]}, the "
-                    f"first {shape[1]}x{shape[0]}: a Sequence's frames have one size")
+                    f"first {shape[1]}x{shape[0]}: a Sequence's frames have one size",
+                    source=source)
             pending.append(pool.submit(writer.write_frame, len(times), item.image))
             times.append(item.t), keys.append(item.key), indices.append(item.index)
             while len(pending) >= IN_FLIGHT or (pending and pending[0].done()):
@@ -374,19 +378,23 @@ def _write_frames(items, writer, workers, progress, skipped):
     return np.asarray(times, dtype=float), keys, indices, shape
 
 
-def _check_frame_times(times: np.ndarray, keys: list[str], source: str) -> None:
-    """Frame times must be finite and distinct: they are the Sequence's clock."""
+def _check_frame_times(times: np.ndarray, keys: list[str], source: str,
+                       notes: list[str]) -> None:
+    """Frame times must be finite, and not all one (the Sequence's clock); frames sharing a
+    time with another are noted."""
     bad = np.flatnonzero(~np.isfinite(times))
     if bad.size:
         raise PlissInputError(f"frame {keys[bad[0]]!r}: time {times[bad[0]]}; expected finite "
                               "seconds", source=source)
     order = np.argsort(times, kind="stable")
     same = np.flatnonzero(np.diff(times[order]) == 0)
+    if len(times) > 1 and same.size == len(times) - 1:
+        raise PlissInputError(f"all {len(times)} frames have the time {times[0]} s; expected "
+                              "times that advance", source=source)
     if same.size:
         a, b = keys[order[same[0]]], keys[order[same[0] + 1]]
-        raise PlissInputError(f"frames {a!r} and {b!r} have the same time "
-                              f"{times[order[same[0]]]} s ({same.size + 1} frames share a time); "
-                              "expected distinct times", source=source)
+        notes.append(f"{same.size} frame(s) share their time with another, first {a!r} and "
+                     f"{b!r} at {times[order[same[0]]]} s")
 
 
 def _check_track(track: PoseTrack | None, what: str, source: str) -> None:
@@ -402,12 +410,13 @@ def _check_track(track: PoseTrack | None, what: str, source: str) -> None:
 
 def _check_laser(laser, source: str) -> None:
     fine = (np.isfinite([laser.angle_min, laser.angle_increment, laser.range_min,
-                         laser.range_max]).all() and laser.angle_increment != 0
-            and laser.n_beams >= 1 and 0 <= laser.range_min < laser.range_max)
+                         laser.range_max]).all() and laser.n_beams >= 1
+            and (laser.angle_increment != 0 or laser.n_beams == 1)
+            and 0 <= laser.range_min <= laser.range_max)
     if not fine:
-        raise PlissInputError(f"the laser's description {laser}: expected finite angles, a "
-                              "non-zero increment, at least one beam and 0 <= range_min < "
-                              "range_max", source=source)
+        raise PlissInputError(f"the laser's description {laser}: expected finite angles and "
+                              "ranges, a non-zero increment between beams, at least one beam "
+                              "and 0 <= range_min <= range_max", source=source)
 
 
 def _set_camera(writer, shape: tuple, tracks: Tracks, hfov, notes: list[str]) -> None:

@@ -41,10 +41,6 @@ def read_tum(path: str | os.PathLike) -> PoseTrack:
         if norm < 1e-9:
             raise PlissInputError(f"line {number}: the quaternion is zero, no orientation",
                                   source=str(path))
-        if times and t <= times[-1]:
-            raise PlissInputError(f"line {number}: timestamp {t!r} does not follow the previous "
-                                  f"line's {times[-1]!r}; expected increasing times",
-                                  source=str(path))
         times.append(t)
         poses.append((x, y, yaw_from_quaternion(qx / norm, qy / norm, qz / norm, qw / norm)))
     if not times:

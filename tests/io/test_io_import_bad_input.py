@@ -34,7 +34,8 @@ def _folder(tmp_path, n=4, sizes=None):
     ("file,t\nimg_0.png,0.1,9\n", r"line 2: expected 2 fields"),
     ("file,t\nimg_0.png,nan\n", r"line 2, column 't': expected finite seconds, got 'nan'"),
     ("file,t\nimg_0.png,inf\n", r"line 2, column 't': expected finite seconds"),
-    ("file,t\nimg_0.png,0.1\nimg_0.png,0.2\n", r"line 3: 'img_0.png' has a time on line 2"),
+    ("file,t\nimg_0.png,0.1\n\nimg_0.png,0.2\n", r"line 4: 'img_0.png' has another time on "
+                                                  r"line 2"),
 ])
 def test_timestamp_rows_are_checked(tmp_path, text, message):
     path = tmp_path / "ts.csv"
@@ -45,8 +46,9 @@ def test_timestamp_rows_are_checked(tmp_path, text, message):
 
 @pytest.mark.parametrize("text, message", [
     ("file,category\nimg_0.png\n", r"line 2: expected 2 fields"),
-    ("file,category\nimg_0.png,kitchen\nimg_0.png,hall\n",
-     r"line 3: file 'img_0.png' is labeled on line 2 already"),
+    ("file,category\nimg_0.png,kitchen\n\nimg_0.png,hall\n",
+     r"line 4: file 'img_0.png' is labeled otherwise on line 2"),
+    ("t,category\n2.5,kitchen\n2.50,hall\n", r"line 3: t '2.5' is labeled otherwise on line 2"),
     ("file,category\nimg_0.png,\n", r"line 2, column 'category': expected a category"),
     ("file,room_id,category\nimg_0.png,-7,kitchen\n",
      r"line 2, column 'room_id': expected an integer >= 0, got '-7'"),
@@ -83,8 +85,8 @@ def test_frames_of_another_size_or_one_time_are_refused(tmp_path):
     _folder(same)
     (tmp_path / "ts.csv").write_text("file,t\n" + "".join(f"img_{k}.png,1.5\n"
                                                           for k in range(4)))
-    with pytest.raises(PlissInputError, match=r"frames 'img_0.png' and 'img_1.png' have the "
-                                              r"same time 1.5 s \(4 frames share a time\)"):
+    with pytest.raises(PlissInputError, match=r"all 4 frames have the time 1.5 s; expected "
+                                              r"times that advance"):
         import_recording(ImageFolderRecording(same / "images", timestamps=tmp_path / "ts.csv"),
                          tmp_path / "seq")
     assert not (tmp_path / "seq").exists()
@@ -92,9 +94,8 @@ def test_frames_of_another_size_or_one_time_are_refused(tmp_path):
 
 @pytest.mark.parametrize("line, message", [
     ("1.0 0 0 0 0 0 0 0", r"line 2: the quaternion is zero"),
-    ("0.5 0 0 0 0 0 0 1", r"line 2: timestamp 0.5 does not follow the previous line's 1.0"),
 ])
-def test_tum_orientations_and_times_are_checked(tmp_path, line, message):
+def test_tum_orientations_are_checked(tmp_path, line, message):
     path = tmp_path / "poses.tum"
     path.write_text("1.0 0 0 0 0 0 0 1\n" + line + "\n")
     with pytest.raises(PlissInputError, match=r"poses.tum: " + message):
@@ -162,3 +163,50 @@ def test_out_under_a_file_is_named(tmp_path, capsys):
     assert main(["import", str(folder), "--format", "images", "--frame-rate", "5",
                  "--out", str(tmp_path / "afile" / "seq")]) == 2
     assert "cannot create its folder: a file is in the way" in capsys.readouterr().err
+
+
+def test_agreeing_duplicates_pass_and_shared_times_are_noted(tmp_path):
+    (tmp_path / "ts.csv").write_text("file,t\nimg_0.png,0.0\nimg_0.png,0.0\nimg_1.png,0.0\n"
+                                     "img_2.png,0.5\nimg_3.png,0.75\n")
+    (tmp_path / "labels.csv").write_text("frame,category\n0,kitchen\n0,kitchen\n1,kitchen\n"
+                                         "2,hall\n3,hall\n")
+    summary = import_recording(
+        ImageFolderRecording(_folder(tmp_path), timestamps=tmp_path / "ts.csv"),
+        tmp_path / "seq", labels=tmp_path / "labels.csv")
+    assert summary.frames == 4
+    assert any("1 frame(s) share their time with another, first 'img_0.png' and 'img_1.png'"
+               in note for note in summary.notes)
+
+
+def test_a_nested_images_tree_moves_in_whole(tmp_path, capsys):
+    root = tmp_path / "nest"
+    for folder in (root / "a", root / "a" / "b", root / "c"):
+        folder.mkdir(parents=True)
+        for k in range(3):
+            cv2.imwrite(str(folder / f"img_{k}.png"), sample_image(k))
+    out = tmp_path / "out"
+    argv = ["import", str(root), "--format", "images", "--frame-rate", "5", "--out", str(out)]
+    for _ in range(2):  # the second replaces the first
+        assert main(argv) == 0
+        printed = capsys.readouterr().out
+        assert f"-> {out / 'a' / 'b'}" in printed and ".import-tree." not in printed
+        for name in ("a", "a/b", "c"):
+            assert Sequence(out / name).n_frames == 3
+        assert sorted(p.name for p in out.iterdir()) == ["a", "c"]  # no staging left
+
+
+def test_poses_and_the_laser_description_must_be_finite():
+    from pliss.io.importer import _check_laser, _check_track
+    from pliss.io.recording import PoseTrack
+    from pliss.io.sequence import LaserInfo
+
+    good = LaserInfo(angle_min=-1.0, angle_increment=-0.01, n_beams=200, range_min=0.0,
+                     range_max=8.0)
+    _check_laser(good, "bag")  # a negative increment is a scan from the left
+    for bad in (dict(angle_min=float("nan")), dict(angle_increment=0.0),
+                dict(range_min=9.0), dict(range_max=float("inf"))):
+        with pytest.raises(PlissInputError, match=r"bag: the laser's description"):
+            _check_laser(LaserInfo(**{**good.__dict__, **bad}), "bag")
+    track = PoseTrack(np.array([0.0, 1.0]), np.array([[0.0, 0.0, 0.0], [1.0, np.nan, 0.0]]))
+    with pytest.raises(PlissInputError, match=r"log: the recording's poses: pose 1 \(t = 1.0\)"):
+        _check_track(track, "the recording's poses", "log")
