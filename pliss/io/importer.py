@@ -11,6 +11,7 @@ The frame clock is the image stream; a recording without images uses its laser s
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import os
 import tempfile
@@ -253,25 +254,31 @@ def import_recording(
     stride = int(check_positive(stride, "stride", integer=True))
     check_positive(scan_tolerance, "scan_tolerance", strict=False)
     check_choice(png, "png", PNG_PRESETS)
-    out = Path(out)
+    out = Path(os.path.abspath(out))  # "." has a parent to work beside
     # Read the map and the label CSV first: a bad file fails before any work.
     grid = read_map(map_yaml) if map_yaml is not None else None
     label_table = read_label_csv(labels) if labels is not None else None
+    made = [p for p in out.parents if not p.exists()]  # deepest first: removed on error
     make_parent(out)  # a file in the way is named, before the scratch folder is made
-    with tempfile.TemporaryDirectory(prefix=f".{out.name}.scratch.", dir=out.parent) as scratch:
-        spool = ScanSpool(scratch)
-        try:
-            with SequenceWriter(out, n_frames=None, frame_rate=0.0,
-                                png_params=PNG_PRESETS[png]) as writer:
-                summary = _write(recording, writer, spool, Path(scratch),
-                                 trajectory=trajectory, labels=(labels, label_table),
-                                 grid=grid, stride=stride,
-                                 scan_tolerance=scan_tolerance, max_pose_gap=max_pose_gap,
-                                 drop_unsynced=drop_unsynced, hfov=hfov, workers=workers,
-                                 progress=progress, out=out)
-        finally:
-            spool.close()
-    return summary
+    try:
+        with tempfile.TemporaryDirectory(prefix=f".{out.name}.tmp.", dir=out.parent) as scratch:
+            spool = ScanSpool(scratch)
+            try:
+                with SequenceWriter(out, n_frames=None, frame_rate=0.0,
+                                    png_params=PNG_PRESETS[png]) as writer:
+                    return _write(recording, writer, spool, Path(scratch),
+                                  trajectory=trajectory, labels=(labels, label_table),
+                                  grid=grid, stride=stride,
+                                  scan_tolerance=scan_tolerance, max_pose_gap=max_pose_gap,
+                                  drop_unsynced=drop_unsynced, hfov=hfov, workers=workers,
+                                  progress=progress, out=out)
+            finally:
+                spool.close()
+    except BaseException:
+        for folder in made:  # the folders this import made for --out, if still empty
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        raise
 
 
 def _write(recording, writer, spool: ScanSpool, scratch: Path, *, trajectory, labels, grid,

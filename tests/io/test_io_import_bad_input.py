@@ -210,3 +210,22 @@ def test_poses_and_the_laser_description_must_be_finite():
     track = PoseTrack(np.array([0.0, 1.0]), np.array([[0.0, 0.0, 0.0], [1.0, np.nan, 0.0]]))
     with pytest.raises(PlissInputError, match=r"log: the recording's poses: pose 1 \(t = 1.0\)"):
         _check_track(track, "the recording's poses", "log")
+
+
+def test_out_may_be_the_empty_working_folder(tmp_path, monkeypatch, capsys):
+    folder = _folder(tmp_path)
+    here = tmp_path / "here"
+    here.mkdir()
+    monkeypatch.chdir(here)
+    assert main(["import", str(folder), "--format", "images", "--frame-rate", "5",
+                 "--out", "."]) == 0
+    assert Sequence(here).n_frames == 4
+
+
+def test_folders_made_for_out_are_removed_on_error(tmp_path, capsys):
+    folder = _folder(tmp_path)
+    (tmp_path / "labels.csv").write_text("frame,category\n0,kitchen\n")  # 3 frames unlabeled
+    assert main(["import", str(folder), "--format", "images", "--frame-rate", "5", "--labels",
+                 str(tmp_path / "labels.csv"), "--out", str(tmp_path / "new" / "a" / "seq")]) == 2
+    assert "no label for 3 frame(s)" in capsys.readouterr().err
+    assert not (tmp_path / "new").exists()
