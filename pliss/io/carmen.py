@@ -128,6 +128,10 @@ class CarmenRecording:
         self.name = str(self.path)
         if not self.path.is_file():
             raise PlissInputError("no such CARMEN log", source=self.name)
+        with self.path.open("rb") as head:  # text, if not UTF-8 (old logs hold Latin-1)
+            if b"\x00" in head.read(65536):
+                raise PlissInputError("a binary file (NUL bytes), not a CARMEN log",
+                                      source=self.name)
         if laser not in LASERS or pose not in POSE_SOURCES:
             raise PlissInputError(f"laser/pose: expected one of {list(LASERS)} / "
                                   f"{list(POSE_SOURCES)}, got {laser!r} / {pose!r}")

@@ -229,3 +229,11 @@ def test_folders_made_for_out_are_removed_on_error(tmp_path, capsys):
                  str(tmp_path / "labels.csv"), "--out", str(tmp_path / "new" / "a" / "seq")]) == 2
     assert "no label for 3 frame(s)" in capsys.readouterr().err
     assert not (tmp_path / "new").exists()
+
+
+def test_a_binary_file_is_not_a_carmen_log(tmp_path):
+    path = tmp_path / "run.log"
+    path.write_bytes(bytes(range(256)) * 8)
+    with pytest.raises(PlissInputError, match=r"run.log: a binary file \(NUL bytes\), not a "
+                                              r"CARMEN log"):
+        CarmenRecording(path)
