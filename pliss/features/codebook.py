@@ -158,6 +158,11 @@ def learn_codebook(
             f"descriptors: k-means into {n_words} words needs at least {n_words} descriptors, got "
             f"{len(descriptors)}"
         )
+    distinct = len(np.unique(descriptors, axis=0))
+    if distinct < n_words:  # flat images: k-means would repeat one word
+        raise PlissInputError(
+            f"descriptors: only {distinct} distinct among {len(descriptors)} (flat or repeated "
+            f"images?); k-means into {n_words} words needs at least {n_words}")
     width = descriptors.shape[1]
     mean = np.zeros(width, np.float32)
     scale = np.ones(width, np.float32)

@@ -170,6 +170,9 @@ def sample_descriptors(
     n_descriptors = int(check_positive(n_descriptors, "n_descriptors", integer=True))
     if max_side is not None:
         max_side = int(check_positive(max_side, "max_side", integer=True))
+        if max_side < spec.min_size:  # as FeatureExtractor: refused before any image is read
+            raise PlissInputError(f"max_side (--max-side): expected at least {spec.min_size} "
+                                  f"(one {kind} patch), got {max_side}")
     rng = as_generator(rng)
     catalogue = [(s, i) for s in sources for i in range(len(s))]
     if not catalogue:

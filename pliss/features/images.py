@@ -22,6 +22,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io import images as image_folders
+from pliss.io.image_file import read_image_file
 from pliss.io.images import IMAGE_SUFFIXES
 
 _FLOAT_SLACK = 1e-6  # rounding slack accepted around [0, 1]
@@ -135,13 +136,7 @@ def read_image(path: str | os.PathLike) -> np.ndarray:
     path = Path(path)
     if not path.is_file():
         raise PlissInputError("expected an image file, found none", source=str(path))
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if image is None or image.size == 0:
-        raise PlissInputError(
-            f"cannot read as an image (expected one of {', '.join(IMAGE_SUFFIXES)})",
-            source=str(path),
-        )
-    return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+    return read_image_file(path)
 
 
 def list_images(folder: str | os.PathLike) -> list[Path]:

@@ -139,7 +139,8 @@ class FeatureExtractor:
             max_side = int(check_positive(max_side, "max_side", integer=True))
             if max_side < self.spec.min_size:
                 raise PlissInputError(
-                    f"max_side: expected at least {self.spec.min_size} (one {kind} patch), got "
+                    f"max_side (--max-side): expected at least {self.spec.min_size} (one {kind} "
+                    "patch), got "
                     f"{max_side}"
                 )
         self.max_side = max_side

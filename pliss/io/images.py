@@ -13,10 +13,10 @@ import re
 from collections.abc import Iterator
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from pliss.errors import PlissInputError
+from pliss.io.image_file import decode_image
 from pliss.io.recording import FrameItem, ScanSpool, Tracks
 from pliss.io.text import csv_text
 
@@ -33,7 +33,11 @@ def natural_key(name: str) -> list:
 def list_images(folder: str | os.PathLike) -> list[Path]:
     """Image files directly in ``folder``, in natural name order."""
     folder = Path(folder)
-    files = [p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES]
+    named = [p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES]
+    broken = [p for p in named if p.is_symlink() and not p.exists()]
+    if broken:
+        raise PlissInputError("a link to nothing (a broken symlink)", source=str(broken[0]))
+    files = [p for p in named if p.is_file()]
     return sorted(files, key=lambda p: natural_key(p.name))
 
 
@@ -146,7 +150,8 @@ class ImageFolderRecording:
 
 def read_image_item(path: Path, t: float, *, key: str, index: int) -> FrameItem:
     """Decode one image file into a :class:`FrameItem` (``image=None`` if it will not decode)."""
-    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if bgr is None:
-        return FrameItem(t, None, key, "image failed to decode", index)
-    return FrameItem(t, cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), key, "", index)
+    image, why = decode_image(path)
+    if image is None:  # counted by the reason's first words ("truncated", "an empty file")
+        reason = why.split(" (")[0].split(":")[0]
+        return FrameItem(t, None, key, f"image failed to decode: {reason}", index)
+    return FrameItem(t, image, key, "", index)

@@ -15,10 +15,10 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from pliss.errors import PlissInputError
+from pliss.io.image_file import read_image_file
 from pliss.io.mapserver import GridGeometry, OccupancyMap, read_map
 from pliss.io.npz import load_npz
 from pliss.io.text import csv_text, read_text
@@ -415,15 +415,15 @@ class Sequence:
     def read_frame(self, frame: int) -> np.ndarray:
         """Frame ``frame`` as ``(H, W, 3)`` uint8 RGB."""
         path = self.frame_path(frame)
-        image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-        if image is None:
-            raise PlissInputError("cannot read the frame image", source=str(path))
+        if not path.is_file():
+            raise PlissInputError("the frame image is missing", source=str(path))
+        image = read_image_file(path)
         camera = self.camera
         if camera is not None and image.shape[:2] != (camera.height, camera.width):
             raise PlissInputError(
                 f"expected a {camera.width}x{camera.height} frame (sequence.json's camera "
                 f"block), got {image.shape[1]}x{image.shape[0]}", source=str(path))
-        return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+        return image
 
     @property
     def has_frames(self) -> bool:

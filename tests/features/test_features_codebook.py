@@ -101,3 +101,22 @@ def test_wrong_width_names_the_file():
 def test_too_few_descriptors():
     with pytest.raises(PlissInputError, match="at least 256 descriptors"):
         learn_codebook(np.zeros((100, 3)), kind="sift")
+
+
+def test_flat_descriptors_are_refused_not_clustered_into_one_word():
+    flat = np.zeros((500, 128), np.float32)
+    flat[:3, 0] = [1.0, 2.0, 3.0]  # four distinct descriptors among 500
+    with pytest.raises(PlissInputError, match=r"descriptors: only 4 distinct among 500 \(flat "
+                                              r"or repeated images\?\); k-means into 8 words"):
+        learn_codebook(flat, kind="sift", n_words=8, rng=0)
+
+
+def test_codebook_max_side_is_checked_before_any_image(tmp_path):
+    import cv2
+
+    from pliss.features.extract import learn_codebook_from_images
+
+    cv2.imwrite(str(tmp_path / "a.png"), np.full((120, 160, 3), 128, np.uint8))
+    with pytest.raises(PlissInputError, match=r"max_side \(--max-side\): expected at least "
+                                              r"\d+ \(one sift patch\), got 8"):
+        learn_codebook_from_images([tmp_path], "sift", n_words=8, max_side=8, progress=False)

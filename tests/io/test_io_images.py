@@ -73,7 +73,8 @@ def test_image_that_fails_to_decode_is_skipped_and_counted(tmp_path):
     folder = _folder(tmp_path)
     (folder / "frame_1125.png").write_bytes(b"\x89PNG broken")
     summary = import_recording(ImageFolderRecording(folder, time_unit="ms"), tmp_path / "seq")
-    assert summary.frames == 6 and summary.skipped == {"image failed to decode": 1}
+    assert summary.frames == 6
+    assert summary.skipped == {"image failed to decode: not an image OpenCV decodes": 1}
 
 
 def test_missing_label_is_an_error_and_nothing_is_written(tmp_path):
