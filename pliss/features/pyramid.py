@@ -27,9 +27,10 @@ MAX_LEVELS = 5  # 4^5 = 1024 cells; the paper never needed more than 3
 def check_levels(levels) -> int:
     """Return ``levels`` as an int in ``[0, MAX_LEVELS]`` or raise naming the argument."""
     if isinstance(levels, bool) or not isinstance(levels, (int, np.integer)):
-        raise PlissInputError(f"levels: expected an integer, got {levels!r}")
+        raise PlissInputError(f"levels (--levels): expected an integer, got {levels!r}")
     if not 0 <= levels <= MAX_LEVELS:
-        raise PlissInputError(f"levels: expected 0 <= levels <= {MAX_LEVELS}, got {levels}")
+        raise PlissInputError(f"levels (--levels): expected 0 <= levels <= {MAX_LEVELS}, got "
+                              f"{levels}")
     return int(levels)
 
 

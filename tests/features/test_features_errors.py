@@ -102,7 +102,8 @@ def test_sequence_without_frames_and_bad_levels(tmp_path, capsys):
     status = main(["features", str(tmp_path / "seq"), "--kind", "centrist3", "--out",
                    str(tmp_path / "h.npz"), "--quiet"])
     assert status == 2 and "needs frames" in capsys.readouterr().err
-    with pytest.raises(PlissInputError, match=r"levels: expected 0 <= levels <= 5, got 9"):
+    with pytest.raises(PlissInputError,
+                       match=r"levels \(--levels\): expected 0 <= levels <= 5, got 9"):
         FeatureExtractor("centrist3", levels=9)
 
 
