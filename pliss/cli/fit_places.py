@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+from tqdm import tqdm
 
 from pliss.cli._options import add_null_options, add_seed, add_significance
 from pliss.cli.types import positive_int
@@ -48,14 +49,17 @@ def run(args: argparse.Namespace) -> int:
     places = fit_place_models(
         histograms, labels, prior_sample=args.prior_sample, include=tuple(args.include), rng=rng
     )
-    places = calibrate_places(
-        places,
-        significance=args.significance,
-        replicates=args.replicates,
-        shared_views=args.shared_views,
-        heldout=(histograms, labels, None) if args.heldout_null else None,
-        rng=rng,
-    )
+    with tqdm(total=places.n_labels + 1, desc="novelty thresholds", unit="place",
+              disable=None, leave=False) as bar:
+        places = calibrate_places(
+            places,
+            significance=args.significance,
+            replicates=args.replicates,
+            shared_views=args.shared_views,
+            heldout=(histograms, labels, None) if args.heldout_null else None,
+            rng=rng,
+            progress=bar.update,
+        )
     places.save(args.out)
     counts = ", ".join(f"{n} ({c})" for n, c in zip(places.names, places.train_counts, strict=True))
     print(f"{places.n_labels} place models of {places.dim} bins: {counts} -> {args.out}")

@@ -186,10 +186,12 @@ def train_model(
     labels = np.where(np.isin(labels, list(untrained)), TRANSITION, labels)
     sources = np.repeat(np.arange(len(parts)), [len(part.indices) for part in parts])
     places = fit_place_models(histograms, labels, groups=sources, rng=rng)
-    places = calibrate_places(places, significance=significance, replicates=replicates,
-                              shared_views=shared_views,
-                              heldout=(histograms, labels, sources) if heldout_null else None,
-                              rng=rng)
+    with tqdm(total=places.n_labels + 1, desc="novelty thresholds", unit="place",
+              disable=not progress, leave=False) as bar:
+        places = calibrate_places(places, significance=significance, replicates=replicates,
+                                  shared_views=shared_views,
+                                  heldout=(histograms, labels, sources) if heldout_null else None,
+                                  rng=rng, progress=bar.update)
     meta = {
         "sources": [str(Path(p)) for p in paths], "every": int(every), "label_by": label_by,
         "frames": int(total), "n_words": extractor.n_words, "untrained": sorted(untrained),

@@ -174,9 +174,11 @@ def calibrate_places(
     shared_views: bool = False,
     heldout=None,
     rng=None,
+    progress=None,
 ):
     """Calibrate every label of ``places`` (a :class:`pliss.places.PlaceModels`) and return a
-    copy that stores the thresholds.
+    copy that stores the thresholds; ``progress``, if given, is called with 1 after each label
+    and after the prior (``n_labels + 1`` calls).
 
     ``model`` is the segment estimator the labeler will run (its ``prior_strength`` is stored
     with the thresholds); by default the labeler's default one,
@@ -213,6 +215,8 @@ def calibrate_places(
                 rng=rng,
             )
         )
+        if progress is not None:
+            progress(1)
     quantiles = None
     if heldout is not None:
         histograms, labels, groups = heldout
@@ -231,6 +235,8 @@ def calibrate_places(
     prior = calibrate(places.alpha0, model, total=total, significance=significance,
                       lengths=lengths, replicates=replicates, view_concentration=prior_views,
                       level_quantiles=quantiles, rng=rng)
+    if progress is not None:
+        progress(1)
     return places.with_thresholds(np.array(rows), sorted(int(m) for m in lengths), significance,
                                   model.prior_strength,
                                   None if views is None else places.view_ratio, quantiles,

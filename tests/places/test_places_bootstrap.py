@@ -113,3 +113,14 @@ def test_the_labeler_refuses_its_replicates_at_once():
         PlaceLabeler(alpha0=np.full(8, 0.5), calibration_replicates=0)
     with pytest.raises(PlissInputError, match="alpha0"):  # named, before the replicates
         PlaceLabeler(alpha0=0.5)
+
+
+def test_calibration_reports_progress_per_place_and_the_prior(world):
+    from pliss.places.novelty import calibrate_places
+
+    _, places, _ = world
+    steps = []
+    quiet = calibrate_places(places, replicates=20, rng=3)
+    counted = calibrate_places(places, replicates=20, rng=3, progress=steps.append)
+    assert steps == [1] * (places.n_labels + 1)
+    assert np.array_equal(quiet.thresholds, counted.thresholds)  # the same draws
