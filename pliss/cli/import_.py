@@ -19,6 +19,15 @@ HELP = "Import an image folder, video, CARMEN log or ROS1/ROS2 bag into a Sequen
 FORMATS = ("images", "video", "carmen", "rosbag")
 
 
+# Options each format reads; another format given one would ignore it (refused instead).
+FORMAT_OPTIONS = {
+    "image_topic": ("rosbag",), "scan_topic": ("rosbag",), "odom_topic": ("rosbag",),
+    "base_frame": ("rosbag",), "timestamps": ("images", "carmen"), "frame_rate": ("images",),
+    "images": ("carmen",), "laser": ("carmen",), "pose": ("carmen",),
+}
+DEFAULTS = {"laser": "front", "pose": "laser", "time_unit": "s"}  # the parser's too
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("source", help="folder, video file, CARMEN log or bag")
     parser.add_argument("--format", required=True, choices=FORMATS)
@@ -38,12 +47,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "an images tree: a file name looked up in each folder)")
     parser.add_argument("--frame-rate", type=positive_number,
                         help="images: frames at this rate (Hz)")
-    parser.add_argument("--time-unit", default="s", choices=("s", "ms", "us", "ns"),
+    parser.add_argument("--time-unit", default=DEFAULTS["time_unit"],
+                        choices=("s", "ms", "us", "ns"),
                         help="images, carmen: unit of timestamps in image file names")
     parser.add_argument("--images", help="carmen: folder of images named by timestamp")
-    parser.add_argument("--laser", default="front", choices=("front", "rear"),
+    parser.add_argument("--laser", default=DEFAULTS["laser"], choices=("front", "rear"),
                         help="carmen: FLASER/ROBOTLASER1 (front) or RLASER/ROBOTLASER2 (rear)")
-    parser.add_argument("--pose", default="laser", choices=("laser", "odom"),
+    parser.add_argument("--pose", default=DEFAULTS["pose"], choices=("laser", "odom"),
                         help="carmen: poses from the laser lines or the ODOM lines")
     parser.add_argument("--hfov-deg", type=number_in(0.0, 180.0),
                         help="camera horizontal field of view in degrees, in (0, 180), when "
@@ -103,15 +113,6 @@ def _import_one(args, source: Path, out: Path, *, labels, timestamps,
           else dataclasses.replace(summary, out=str(shown)).format())
 
 
-# Options each format reads; another format given one would ignore it (refused instead).
-FORMAT_OPTIONS = {
-    "image_topic": ("rosbag",), "scan_topic": ("rosbag",), "odom_topic": ("rosbag",),
-    "base_frame": ("rosbag",), "timestamps": ("images", "carmen"), "frame_rate": ("images",),
-    "images": ("carmen",), "laser": ("carmen",), "pose": ("carmen",),
-}
-DEFAULTS = {"laser": "front", "pose": "laser", "time_unit": "s"}
-
-
 def _check_options(args: argparse.Namespace) -> None:
     for name, formats in FORMAT_OPTIONS.items():
         if getattr(args, name) not in (None, DEFAULTS.get(name)) and args.format not in formats:
@@ -119,8 +120,9 @@ def _check_options(args: argparse.Namespace) -> None:
                                   f"{' or '.join(formats)} only, not {args.format}")
     if args.timestamps is not None and args.frame_rate is not None:
         raise PlissInputError("--timestamps and --frame-rate both give the image times; give one")
-    if args.time_unit != "s" and (args.frame_rate is not None or args.timestamps is not None
-                                  or args.format in ("video", "rosbag")):
+    if args.time_unit != DEFAULTS["time_unit"] and (
+            args.frame_rate is not None or args.timestamps is not None
+            or args.format in ("video", "rosbag")):
         raise PlissInputError("--time-unit: the unit of times in image file names, which "
                               "--timestamps, --frame-rate, a video or a bag do not use")
 

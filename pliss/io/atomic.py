@@ -28,10 +28,7 @@ def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterat
         Suffix of the temporary file (some writers pick the format from it); defaults to
         the final file's suffix.
     """
-    path = Path(path)
-    if path.is_dir():
-        raise PlissInputError("is a folder; expected the path of a file to write",
-                              source=str(path))
+    path = check_output_file(path)
     make_parent(path)
     suffix = path.suffix if suffix is None else suffix
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{suffix}", dir=path.parent)

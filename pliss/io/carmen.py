@@ -72,16 +72,18 @@ class _Line:
             raise PlissInputError(
                 f"line {self.number} ({self.tokens[0]}): expected {count} value(s) for {what} "
                 f"from field {self.at}, but the line ends after {len(chunk)}", source=self.source)
+        values = np.empty(count)
         for k, token in enumerate(chunk):  # name the very field that is wrong
             try:
-                ok = np.isfinite(float(token)) or not finite
+                values[k] = float(token)
+                ok = not finite or np.isfinite(values[k])
             except ValueError:
                 ok = False
             if not ok:
                 self.at += k
                 raise self.fail(f"a finite number ({what})" if finite else what)
         self.at += count
-        return np.array([float(v) for v in chunk])
+        return values
 
     def count(self, what: str) -> int:
         value = self.floats(1, what)[0]

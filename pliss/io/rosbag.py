@@ -98,9 +98,12 @@ def image_to_rgb(msg, msgtype: str) -> tuple[np.ndarray | None, str]:
     return cv2.cvtColor(image if channels > 1 else image[..., 0], conversion), ""
 
 
-def _pose_of(msg, msgtype: str) -> np.ndarray:
+def _pose_of(msg, msgtype: str) -> np.ndarray | None:
+    """``[x, y, yaw]`` of a pose or odometry message; None when its quaternion is zero."""
     pose = msg.pose if msgtype.endswith("PoseStamped") else msg.pose.pose
     q = pose.orientation
+    if np.linalg.norm([q.x, q.y, q.z, q.w]) < 1e-9:
+        return None
     rotation = quaternion_matrix(q.x, q.y, q.z, q.w)
     return np.array([pose.position.x, pose.position.y,
                      np.arctan2(rotation[1, 0], rotation[0, 0])])
@@ -224,12 +227,12 @@ class BagRecording:
                         tf_poses.setdefault(child, []).append(
                             (stamp_seconds(transform.header, record_ns), transform.transform))
                 elif topic == self.odom_topic:
-                    q = (msg.pose if kind.endswith("PoseStamped") else msg.pose.pose).orientation
-                    if np.hypot(np.hypot(q.x, q.y), np.hypot(q.z, q.w)) < 1e-9:
+                    pose = _pose_of(msg, kind)
+                    if pose is None:
                         tracks.skipped["poses with a zero quaternion (no orientation)"] += 1
                         continue
                     times.append(stamp_seconds(msg.header, record_ns))
-                    poses.append(_pose_of(msg, kind))
+                    poses.append(pose)
                     if self.base_frame is None and kind.endswith("Odometry"):
                         self.base_frame = msg.child_frame_id.lstrip("/") or None
                 elif topic == self.scan_topic:
