@@ -118,11 +118,11 @@ def by_segments(values: np.ndarray, changepoints, results) -> np.ndarray:
 
 
 def trained(histograms, labels, *, replicates, seed, significance, groups=None,
-            shared_views=False, heldout_null=False):
+            shared_views=False, heldout_null=False, views=False):
     """Place models of ``labels``, their novelty thresholds stored (for segments sharing a
     view with ``shared_views``; at the level of held-out training visits with
-    ``heldout_null``)."""
-    places = fit_place_models(histograms, labels, groups=groups, rng=seed)
+    ``heldout_null``), their training frames kept as views with ``views``."""
+    places = fit_place_models(histograms, labels, groups=groups, keep_views=views, rng=seed)
     return calibrate_places(places, significance=significance, replicates=replicates,
                             shared_views=shared_views,
                             heldout=(histograms, labels, groups) if heldout_null else None,
@@ -130,11 +130,11 @@ def trained(histograms, labels, *, replicates, seed, significance, groups=None,
 
 
 def null_options(args) -> dict:
-    """``trained``'s null for the scripts' ``--shared-views`` and ``--heldout-null``: without
+    """``trained``'s null for the scripts' ``--shared-views`` and ``--heldout-null`` (without
     a held-out level a shared-view null is left to the labeler to calibrate, as the results
-    of ``benchmarks/RESULTS.md`` were."""
+    of ``benchmarks/RESULTS.md`` were), and its views for ``--views``."""
     return {"shared_views": args.shared_views and args.heldout_null,
-            "heldout_null": args.heldout_null}
+            "heldout_null": args.heldout_null, "views": args.views}
 
 
 def segment_options(args) -> dict:
@@ -147,9 +147,10 @@ def segment_options(args) -> dict:
 
 
 def add_segment_options(parser) -> None:
-    parser.add_argument("--model-choice", action="store_true",
-                        help="segments predicted by the place models too "
-                             "(PlaceLabeler(model_choice=True))")
+    parser.add_argument("--views", action="store_true", help="trained places keep their "
+                        "frames as views (fit_place_models(keep_views=True))")
+    parser.add_argument("--model-choice", action="store_true", help="segments predicted by "
+                        "the place models too (PlaceLabeler(model_choice=True))")
     parser.add_argument("--likelihood-power", type=number_in(0.0, 1.0, closed_high=True),
                         default=1.0, help="power on the frames' place likelihoods (default 1)")
     parser.add_argument("--learn-revisits", action=argparse.BooleanOptionalAction,

@@ -90,6 +90,14 @@ def add_labeler_options(parser: argparse.ArgumentParser) -> None:
                              "measured in benchmarks/RESULTS.md)")
 
 
+def add_views(parser: argparse.ArgumentParser) -> None:
+    """Training frames kept as the places' views (``pliss train``, ``pliss fit-places``)."""
+    parser.add_argument("--views", action="store_true",
+                        help="keep the training frames as each place's views: runs score a "
+                             "frame by the mixture of its place's views rather than by one "
+                             "DCM (pliss.places.mixture)")
+
+
 def add_null_options(parser: argparse.ArgumentParser) -> None:
     """The novelty test's null the stored thresholds are calibrated for (``pliss train``,
     ``pliss fit-places``); a run asks for the same one with the labeler's options."""

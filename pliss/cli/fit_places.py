@@ -7,7 +7,7 @@ import argparse
 import numpy as np
 from tqdm import tqdm
 
-from pliss.cli._options import add_null_options, add_seed, add_significance
+from pliss.cli._options import add_null_options, add_seed, add_significance, add_views
 from pliss.cli.types import positive_int
 from pliss.places.histfile import read_histograms
 from pliss.places.models import fit_place_models
@@ -40,6 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="bootstrap draws per label for the novelty thresholds",
     )
     add_null_options(parser)
+    add_views(parser)
     add_seed(parser)
 
 
@@ -47,7 +48,8 @@ def run(args: argparse.Namespace) -> int:
     histograms, labels = read_histograms(args.hist, need_labels=True)
     rng = np.random.default_rng(args.seed)
     places = fit_place_models(
-        histograms, labels, prior_sample=args.prior_sample, include=tuple(args.include), rng=rng
+        histograms, labels, prior_sample=args.prior_sample, include=tuple(args.include),
+        keep_views=args.views, rng=rng
     )
     with tqdm(total=places.n_labels + 1, desc="novelty thresholds", unit="place",
               disable=None, leave=False) as bar:

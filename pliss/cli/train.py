@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from pliss.cli._options import add_null_options, add_seed, add_significance
+from pliss.cli._options import add_null_options, add_seed, add_significance, add_views
 from pliss.cli.types import integer_at_least, non_negative_int, positive_int
 from pliss.errors import PlissInputError
 from pliss.features import KINDS
@@ -39,6 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "category but five")
     add_seed(parser)
     add_null_options(parser)
+    add_views(parser)
     parser.add_argument("--out", required=True, metavar="MODEL", help="model folder to write")
 
 
@@ -51,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
                          replicates=args.replicates,
                          significance=args.significance, untrained=tuple(args.untrained),
                          shared_views=args.shared_views, heldout_null=args.heldout_null,
-                         rng=args.seed)
+                         keep_views=args.views, rng=args.seed)
     bundle.save(args.out)
     counts = ", ".join(f"{n} ({c})" for n, c in bundle.meta["frames_per_label"].items())
     print(f"{args.out}: {bundle.kind} x{bundle.places.dim} bins, {bundle.places.n_labels} "

@@ -111,6 +111,7 @@ def train_model(
     untrained: tuple[str, ...] = (),
     shared_views: bool = False,
     heldout_null: bool = False,
+    keep_views: bool = False,
     rng=None,
     progress: bool = True,
 ) -> ModelBundle:
@@ -146,6 +147,8 @@ def train_model(
         share a view, and the level of held-out training visits (one source at a time where
         a label has several, one visit otherwise); runs asking for the same null use them
         (:class:`pliss.places.PlaceLabeler`).
+    keep_views : bool
+        Keep the training frames as the places' views (:mod:`pliss.places.mixture`).
     rng : int or numpy.random.Generator
         One seed for the codebook, the prior's sample and the calibration.
     progress : bool
@@ -185,7 +188,7 @@ def train_model(
                               f"{sorted(str(name) for name in set(labels))}")
     labels = np.where(np.isin(labels, list(untrained)), TRANSITION, labels)
     sources = np.repeat(np.arange(len(parts)), [len(part.indices) for part in parts])
-    places = fit_place_models(histograms, labels, groups=sources, rng=rng)
+    places = fit_place_models(histograms, labels, groups=sources, keep_views=keep_views, rng=rng)
     with tqdm(total=places.n_labels + 1, desc="novelty thresholds", unit="place",
               disable=not progress, leave=False) as bar:
         places = calibrate_places(places, significance=significance, replicates=replicates,
@@ -197,6 +200,7 @@ def train_model(
         "frames": int(total), "n_words": extractor.n_words, "untrained": sorted(untrained),
         "frames_per_label": {name: int((labels == name).sum()) for name in places.names},
         "shared_views": bool(shared_views), "heldout_null": bool(heldout_null),
+        "views": bool(keep_views),
     }
     return ModelBundle(kind=spec.name, levels=extractor.levels, max_side=max_side,
                        codebook=codebook, places=places, meta=meta)

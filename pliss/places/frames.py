@@ -1,4 +1,4 @@
-"""Labeled training frames: histogram validation, the labels no model is trained for, and runs.
+"""Training frames: histogram validation and thinning, the labels no model is trained for, runs.
 
 A run is a stretch of consecutive frames of one label (and one group, e.g. the Sequence the
 frames come from): one visit of a room, the frames of which share a view.
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pliss._validation import check_array
+from pliss._validation import as_generator, check_array
 from pliss.errors import PlissInputError
 
 TRANSITION = "transition"  # frames between places (doorways); no model is trained for it
@@ -42,3 +42,43 @@ def run_starts(labels: np.ndarray, groups=None) -> np.ndarray:
                                   f"histogram), got {groups.shape[0] if groups.ndim else 0}")
         change |= groups[1:] != groups[:-1]
     return np.flatnonzero(np.r_[True, change, True])
+
+
+def thin_histograms(histograms: np.ndarray, max_total: int | None, rng=0) -> np.ndarray:
+    """Subsample histograms ``(..., D)`` whose total exceeds ``max_total`` to that many counts.
+
+    Each such histogram keeps a random ``max_total`` of its features, drawn without
+    replacement (a multivariate hypergeometric draw), so it becomes exactly what the DCM
+    assumes: multinomial draws from the frame's word proportions. Dense features such as census
+    codes give tens of thousands of counts a frame that are far from independent draws; taken
+    at face value they make every DCM absurdly confident and its sufficient statistics large.
+    A deterministic proportional rounding would be *less* variable than multinomial draws, and
+    the DCM fits of such data run off to the multinomial limit, where a word a place never
+    showed in training costs tens of nats per occurrence. ``None`` keeps the counts as they
+    are.
+
+    Parameters
+    ----------
+    histograms : (..., D) int
+    max_total : int or None
+    rng : int or numpy.random.Generator
+        Seed of the subsample (the same seed thins the same histograms the same way).
+
+    Returns
+    -------
+    (..., D) int
+    """
+    histograms = np.asarray(histograms)
+    if max_total is None:
+        return histograms
+    totals = histograms.sum(axis=-1)
+    over = totals > max_total
+    if not over.any():
+        return histograms
+    rng = as_generator(rng)
+    out = histograms.copy()
+    flat_in = histograms.reshape(-1, histograms.shape[-1])
+    flat_out = out.reshape(-1, histograms.shape[-1])
+    for row in np.flatnonzero(over.reshape(-1)):
+        flat_out[row] = rng.multivariate_hypergeometric(flat_in[row].astype(np.int64), max_total)
+    return out

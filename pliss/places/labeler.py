@@ -36,13 +36,10 @@ from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCP
 from pliss.changepoint.polya import PolyaStatistics
 from pliss.errors import PlissInputError
 from pliss.places.bootstrap import check_replicates
+from pliss.places.frames import thin_histograms
 from pliss.places.learning import FOUND_PLACE_PRIOR_FRAMES, PlaceNull, SegmentTrail, fit_place
-from pliss.places.models import (
-    DEFAULT_MAX_TOTAL,
-    DEFAULT_PRIOR_STRENGTH,
-    PlaceModels,
-    thin_histograms,
-)
+from pliss.places.mixture import ViewMixture
+from pliss.places.models import DEFAULT_MAX_TOTAL, DEFAULT_PRIOR_STRENGTH, PlaceModels
 from pliss.places.novelty import (
     DEFAULT_LENGTHS,
     Calibration,
@@ -71,8 +68,8 @@ class PlaceLabeler:
     Parameters
     ----------
     places : PlaceModels, optional
-        Trained models (supervised). Without them PLISS runs unsupervised and ``alpha0`` is
-        required.
+        Trained models (supervised; with views, :mod:`pliss.places.mixture`, a frame is
+        scored by them). Without them PLISS runs unsupervised and ``alpha0`` is required.
     alpha0 : (D,) float, optional
         Prior DCM parameter of a new segment; defaults to ``places.alpha0``.
     expected_length : float
@@ -188,8 +185,8 @@ class PlaceLabeler:
         label_alphas = np.zeros((0, alpha0.shape[0])) if places is None else places.alphas
         if places is not None and places.dim != alpha0.shape[0]:
             raise PlissInputError(f"alpha0: expected {places.dim} values, got {alpha0.shape[0]}")
-        self.model = PlaceObservationModel(self.segments, label_alphas, model_choice=model_choice,
-                                           likelihood_power=likelihood_power)
+        self.model = PlaceObservationModel(self.segments, label_alphas, views=ViewMixture.of(
+            places), model_choice=model_choice, likelihood_power=likelihood_power)
         self.label_names: list[str] = [] if places is None else list(places.names)
         hazard = ConstantHazard(expected_length)
         self.filter = (

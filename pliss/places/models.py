@@ -18,6 +18,8 @@ absent for a null of independent frames), ``heldout_quantiles`` (M,) float (the 
 thresholds were set at on held-out training visits, :mod:`pliss.places.heldout`; absent for
 the bootstrap's own level), ``prior_thresholds`` (M,) float (the same test's thresholds
 for the prior ``alpha0``, which a place must fail to be new; absent in older files) and
+``view_counts`` (V, D) int and ``view_labels`` (V,) int (the training frames a place keeps as
+its views, :mod:`pliss.places.mixture`; absent when it keeps none) and
 ``meta`` (a JSON string of free-form provenance). Files that instead hold
 ``view_concentration`` (written before the view ratio) load without it, and their
 thresholds, if calibrated for shared views, are dropped: they held for another null.
@@ -36,7 +38,8 @@ from pliss._validation import as_generator, check_array, check_positive
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
 from pliss.io.npz import load_npz, save_npz
-from pliss.places.frames import EXCLUDED_LABELS, check_histograms, run_starts
+from pliss.places.frames import EXCLUDED_LABELS, check_histograms, run_starts, thin_histograms
+from pliss.places.mixture import TrainingViews
 from pliss.places.views import estimate_view_ratio, view_concentration
 
 FORMAT_NAME = "pliss-places"
@@ -97,6 +100,9 @@ class PlaceModels:
         segment is a new place only if the prior's model rejects it too. Stored so that a
         labeler does not stop to calibrate it at its first test. None: calibrated by the
         labeler (files written before they were stored).
+    views : TrainingViews, optional
+        Training frames kept as the places' views: a labeler then scores a frame by each
+        place's mixture of them (:mod:`pliss.places.mixture`). None: one DCM per place.
     max_total : int or None
         Histograms were thinned to at most this many counts (:func:`thin_histograms`); the
         labeler thins its input the same way.
@@ -119,6 +125,7 @@ class PlaceModels:
     heldout_quantiles: np.ndarray | None = None
     prior_thresholds: np.ndarray | None = None
     max_total: int | None = DEFAULT_MAX_TOTAL
+    views: TrainingViews | None = None
     meta: dict = field(default_factory=dict)
 
     @property
@@ -205,6 +212,7 @@ class PlaceModels:
                 arrays["heldout_quantiles"] = self.heldout_quantiles
             if self.prior_thresholds is not None:
                 arrays["prior_thresholds"] = self.prior_thresholds
+        arrays.update({} if self.views is None else self.views.fields())
         save_npz(path, **arrays)
 
     @classmethod
@@ -267,6 +275,7 @@ class PlaceModels:
             heldout_quantiles=None if quantiles is None else quantiles.astype(float),
             prior_thresholds=None if prior is None else prior.astype(float),
             max_total=(None if int(fields.get("max_total", -1)) < 0 else int(fields["max_total"])),
+            views=TrainingViews.from_fields(fields, path, len(names), alpha0.shape[0]),
             meta=meta,
         )
 
@@ -279,46 +288,6 @@ def _positive_or_none(fields: dict, key: str, path: Path) -> float | None:
         raise PlissInputError(f"field {key!r}: expected a value > 0, got {value}",
                               source=str(path))
     return value
-
-
-def thin_histograms(histograms: np.ndarray, max_total: int | None, rng=0) -> np.ndarray:
-    """Subsample histograms ``(..., D)`` whose total exceeds ``max_total`` to that many counts.
-
-    Each such histogram keeps a random ``max_total`` of its features, drawn without
-    replacement (a multivariate hypergeometric draw), so it becomes exactly what the DCM
-    assumes: multinomial draws from the frame's word proportions. Dense features such as census
-    codes give tens of thousands of counts a frame that are far from independent draws; taken
-    at face value they make every DCM absurdly confident and its sufficient statistics large.
-    A deterministic proportional rounding would be *less* variable than multinomial draws, and
-    the DCM fits of such data run off to the multinomial limit, where a word a place never
-    showed in training costs tens of nats per occurrence. ``None`` keeps the counts as they
-    are.
-
-    Parameters
-    ----------
-    histograms : (..., D) int
-    max_total : int or None
-    rng : int or numpy.random.Generator
-        Seed of the subsample (the same seed thins the same histograms the same way).
-
-    Returns
-    -------
-    (..., D) int
-    """
-    histograms = np.asarray(histograms)
-    if max_total is None:
-        return histograms
-    totals = histograms.sum(axis=-1)
-    over = totals > max_total
-    if not over.any():
-        return histograms
-    rng = as_generator(rng)
-    out = histograms.copy()
-    flat_in = histograms.reshape(-1, histograms.shape[-1])
-    flat_out = out.reshape(-1, histograms.shape[-1])
-    for row in np.flatnonzero(over.reshape(-1)):
-        flat_out[row] = rng.multivariate_hypergeometric(flat_in[row].astype(np.int64), max_total)
-    return out
 
 
 def learn_prior(
@@ -376,6 +345,7 @@ def fit_place_models(
     method: str = "newton",
     max_iter: int = 500,
     max_total: int | None = DEFAULT_MAX_TOTAL,
+    keep_views: bool = False,
     rng=None,
 ) -> PlaceModels:
     """Fit one DCM per label and the prior ``alpha0`` from labeled histograms.
@@ -394,6 +364,8 @@ def fit_place_models(
     include : tuple of str, optional
         Labels to keep even though they are excluded by default.
     method : {"newton", "fixed-point"}
+    keep_views : bool
+        Keep the labels' (thinned) frames as the places' views (:mod:`pliss.places.mixture`).
     rng : int or numpy.random.Generator, optional
         Seed of the prior's sample and of the thinning.
 
@@ -433,6 +405,10 @@ def fit_place_models(
         )
         alphas.append(np.maximum(fit.alpha, ALPHA_FLOOR))
     starts = run_starts(labels, groups)[:-1]
+    view_ratio = estimate_view_ratio(histograms, labels, groups=groups)
+    if keep_views and view_ratio is None:
+        raise PlissInputError("keep_views (--views): no label has a run of 8 consecutive "
+                              "frames to measure how alike the frames of one view are")
     return PlaceModels(
         names=tuple(names),
         alphas=np.array(alphas),
@@ -441,6 +417,13 @@ def fit_place_models(
         train_counts=np.array(counts, dtype=np.int64),
         train_visits=np.array([np.sum(labels[starts] == name) for name in names],
                               dtype=np.int64),
-        view_ratio=estimate_view_ratio(histograms, labels, groups=groups),
+        view_ratio=view_ratio,
         max_total=max_total,
+        views=_training_views(histograms, labels, names) if keep_views else None,
     )
+
+
+def _training_views(histograms: np.ndarray, labels: np.ndarray, names) -> TrainingViews:
+    rows = [np.flatnonzero(labels == name) for name in names]
+    return TrainingViews(counts=histograms[np.concatenate(rows)].astype(np.int32),
+                         labels=np.repeat(np.arange(len(names)), [r.size for r in rows]))

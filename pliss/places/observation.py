@@ -20,6 +20,7 @@ from pliss._validation import check_positive
 from pliss.changepoint import DCMModel
 from pliss.changepoint.polya import dcm_log_pmf_sparse
 from pliss.errors import PlissInputError
+from pliss.places.mixture import ViewMixture
 
 _PLACE_KEYS = ("labels", "own")  # the state's entries beside the segment's DCM statistics
 
@@ -33,6 +34,9 @@ class PlaceObservationModel:
         The change-point observation model.
     label_alphas : (L, W) float
         One DCM parameter per known label (L may be 0).
+    views : ViewMixture, optional
+        Mixtures of views of the first ``views.n_labels`` labels (the trained places,
+        :mod:`pliss.places.mixture`): their frame likelihoods, instead of their one DCM's.
     model_choice : bool
         Predict a segment's next frame by the mixture of the known places' models and the
         segment's own DCM, weighted by their posterior given the segment's frames (Fearnhead
@@ -48,9 +52,14 @@ class PlaceObservationModel:
     """
 
     def __init__(self, segments: DCMModel, label_alphas: np.ndarray, *,
-                 model_choice: bool = False, likelihood_power: float = 1.0):
+                 views: ViewMixture | None = None, model_choice: bool = False,
+                 likelihood_power: float = 1.0):
         self.segments = segments
         self.label_alphas = np.asarray(label_alphas, dtype=float).reshape(-1, segments.dim)
+        if views is not None and views.n_labels > self.n_labels:
+            raise PlissInputError(f"views: expected mixtures of at most the {self.n_labels} "
+                                  f"labels, got {views.n_labels}")
+        self.views = views
         self.model_choice = bool(model_choice)
         power = float(check_positive(likelihood_power, "likelihood_power"))
         if power > 1:
@@ -74,11 +83,14 @@ class PlaceObservationModel:
 
     def set_frame(self, x: np.ndarray) -> np.ndarray:
         """Compute the frame's log likelihood under every label; returns it, ``(L,)``."""
-        if self.n_labels:
-            self._frame_log_likelihood = dcm_log_pmf_sparse(x, self.label_alphas)
-        else:
-            self._frame_log_likelihood = np.zeros(0)
-        return self._frame_log_likelihood
+        mixed = 0 if self.views is None else self.views.n_labels
+        frame = np.empty(self.n_labels)
+        if mixed:
+            frame[:mixed] = self.views.log_likelihood(x)
+        if self.n_labels > mixed:
+            frame[mixed:] = dcm_log_pmf_sparse(x, self.label_alphas[mixed:])
+        self._frame_log_likelihood = frame
+        return frame
 
     def prior_state(self) -> dict:
         state = self.segments.prior_state()
@@ -133,6 +145,8 @@ class PlaceObservationModel:
 
     def set_label_alpha(self, index: int, alpha: np.ndarray) -> None:
         """Replace label ``index``'s parameter (online learning of a discovered place)."""
+        if self.views is not None and index < self.views.n_labels:
+            raise PlissInputError(f"index: label {index} is scored by its views, not its alpha")
         self.label_alphas[index] = alpha
 
 

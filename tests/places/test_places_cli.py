@@ -37,6 +37,22 @@ def test_fit_then_label(files, world, capsys):
     assert len(rows) == 401
 
 
+def test_fit_with_views_then_label(files, world, capsys):
+    tmp_path, train, test = files
+    places = tmp_path / "places.npz"
+    assert main(["fit-places", str(train), "--out", str(places), "--replicates", "50",
+                 "--views"]) == 0
+    capsys.readouterr()
+    with np.load(places) as stored:
+        assert stored["view_counts"].shape == (len(world[2][1]), stored["alpha0"].shape[0])
+    assert main(["label", str(test), "--places", str(places), "--particles", "50",
+                 "--json"]) == 0
+    labels = np.array(json.loads(capsys.readouterr().out)["labels"])
+    truth = world[0].labels[:400]
+    known = np.char.startswith(truth, "place-")
+    assert np.mean(labels[known] == truth[known]) >= 0.9
+
+
 def test_label_unsupervised(files, capsys):
     _, _, test = files
     assert main(["label", str(test), "--particles", "30", "--calibration-replicates", "60",

@@ -1,0 +1,127 @@
+"""A place as the mixture of the views its training frames show.
+
+The paper models a place by one DCM (eq. 12): every frame of a room is a draw around the
+room's mean proportions. A room shows one wall, then the next, and one DCM wide enough for
+all of them tells rooms apart less well than their frames do (``benchmarks/RESULTS.md``). A
+place trained with its frames kept (:class:`TrainingViews`; ``fit_place_models(
+keep_views=True)``, ``pliss train --views``) gives a frame the likelihood of the mixture,
+over its training frames ``v``, of ``DCM(c theta_v)``:
+
+- ``theta_v = (h_v + alpha) / (n_v + |alpha|)``, the posterior mean of frame ``v``'s
+  proportions under the place's own DCM ``alpha`` (a frame of few counts leans on the
+  place);
+- ``c``, the precision of one view of the place
+  (:meth:`pliss.places.PlaceModels.view_concentrations`: frames of one view are the view
+  ratio more alike than the place's frames at large).
+
+The label distribution (eq. 7) multiplies the frames' likelihoods as before, now under these
+mixtures; the novelty test, its calibration and the places a run discovers keep one DCM.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.special import gammaln
+
+from pliss.changepoint.gamma_differences import lgamma_difference
+from pliss.errors import PlissInputError
+
+
+@dataclass(frozen=True)
+class TrainingViews:
+    """The training frames a place model keeps as its views.
+
+    Attributes
+    ----------
+    counts : (V, D) int
+        The frames' histograms (thinned as the models' were).
+    labels : (V,) int
+        Each frame's label index into the models' ``names``, in increasing order.
+    """
+
+    counts: np.ndarray
+    labels: np.ndarray
+
+    def fields(self) -> dict:
+        """The arrays :meth:`pliss.places.PlaceModels.save` writes."""
+        return {"view_counts": self.counts, "view_labels": self.labels}
+
+    @classmethod
+    def from_fields(cls, fields: dict, path: Path, n_labels: int, dim: int):
+        """The views a models file holds (None when it holds none), checked against its
+        ``n_labels`` labels of ``dim`` words."""
+        if "view_counts" not in fields and "view_labels" not in fields:
+            return None
+        if "view_counts" not in fields or "view_labels" not in fields:
+            raise PlissInputError("fields 'view_counts' and 'view_labels': expected both or "
+                                  "neither", source=str(path))
+        counts, labels = np.asarray(fields["view_counts"]), np.asarray(fields["view_labels"])
+        if (counts.ndim != 2 or counts.shape[1] != dim or not np.issubdtype(counts.dtype,
+                                                                            np.integer)):
+            raise PlissInputError(f"field 'view_counts': expected integer counts of shape "
+                                  f"(V, {dim}), got {counts.dtype} {counts.shape}",
+                                  source=str(path))
+        if labels.shape != (counts.shape[0],) or not np.issubdtype(labels.dtype, np.integer):
+            raise PlissInputError(f"field 'view_labels': expected {counts.shape[0]} label "
+                                  f"indices (one per view), got {labels.dtype} {labels.shape}",
+                                  source=str(path))
+        if np.any(counts < 0) or np.any(np.diff(labels) < 0) or set(labels.tolist()) != set(
+                range(n_labels)):
+            raise PlissInputError(f"fields 'view_counts'/'view_labels': expected counts >= 0 "
+                                  f"and every label 0..{n_labels - 1} in increasing order",
+                                  source=str(path))
+        return cls(counts=counts, labels=labels)
+
+
+class ViewMixture:
+    """Frame likelihoods under each trained place's mixture of views (module docstring).
+
+    Parameters
+    ----------
+    views : TrainingViews
+    alphas : (L, D) float
+        The places' DCM parameters.
+    concentrations : (L,) float
+        Precision of one view of each place.
+    """
+
+    def __init__(self, views: TrainingViews, alphas: np.ndarray, concentrations: np.ndarray):
+        alphas = np.asarray(alphas, dtype=float)
+        labels = np.asarray(views.labels)
+        if np.any(np.diff(labels) < 0) or not np.array_equal(np.unique(labels),
+                                                             np.arange(alphas.shape[0])):
+            raise PlissInputError(f"views: expected every label 0..{alphas.shape[0] - 1} to "
+                                  f"have a view, in increasing order; got {np.unique(labels)}")
+        counts = np.asarray(views.counts, dtype=float)
+        precision = alphas.sum(axis=1)
+        theta = (counts + alphas[labels]) / (counts.sum(axis=1) + precision[labels])[:, None]
+        self.alphas = np.asarray(concentrations, dtype=float)[labels][:, None] * theta
+        self._sums = self.alphas.sum(axis=1)
+        self.n_labels = alphas.shape[0]
+        sizes = np.bincount(labels, minlength=self.n_labels)
+        self._starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        self._sizes = sizes
+        self._log_sizes = np.log(sizes)
+
+    @classmethod
+    def of(cls, places) -> ViewMixture | None:
+        """The mixtures of trained :class:`pliss.places.PlaceModels` (None without views)."""
+        if places is None or places.views is None:
+            return None
+        return cls(places.views, places.alphas, places.view_concentrations())
+
+    def log_likelihood(self, counts: np.ndarray) -> np.ndarray:
+        """``(L,)`` log mass of histogram ``counts`` ``(D,)`` under each place's mixture."""
+        nonzero = np.flatnonzero(counts)
+        x = counts[nonzero].astype(float)
+        n = x.sum()
+        # dcm_log_pmf_sparse, with the components' precisions summed once.
+        views = (lgamma_difference(self.alphas[:, nonzero], x).sum(axis=1)
+                 - lgamma_difference(self._sums, n))
+        views += gammaln(n + 1.0) - gammaln(x + 1.0).sum()
+        peak = np.maximum.reduceat(views, self._starts)
+        spread = np.exp(views - np.repeat(peak, self._sizes))
+        return peak + np.log(np.add.reduceat(spread, self._starts)) - self._log_sizes

@@ -1,0 +1,141 @@
+"""Places as mixtures of their training frames' views."""
+
+import re
+
+import numpy as np
+import pytest
+from scipy.special import logsumexp
+
+from pliss.changepoint.polya import dcm_log_pmf_sparse
+from pliss.errors import PlissInputError
+from pliss.places import PlaceLabeler, PlaceModels, fit_place_models
+from pliss.places.mixture import TrainingViews, ViewMixture
+from pliss.places.synthetic import sample_histograms
+
+DIM = 96
+TOTAL = 400
+
+
+@pytest.fixture(scope="module")
+def world():
+    """Four places of two views each, ``u (1 + d s_k)`` and ``u (1 - d s_k)`` with ``s_k`` a
+    random sign per word: every place's mean is ``u``, so only their views tell them apart.
+    Runs of 20 frames per view, each frame ``DCM(c theta)`` of its view."""
+    rng = np.random.default_rng(11)
+    mean = rng.dirichlet(np.full(DIM, 2.0))
+    histograms, labels = [], []
+    for k in range(4):
+        signs = rng.choice([-1.0, 1.0], DIM)
+        for side in (1.0, -1.0):
+            theta = mean * (1.0 + 0.8 * side * signs)
+            theta /= theta.sum()
+            histograms.append(sample_histograms(4000.0 * theta, 20, TOTAL, rng))
+            labels += [f"place-{k}"] * 20
+    return np.vstack(histograms), np.array(labels)
+
+
+def test_mixture_equals_the_views_likelihoods_averaged(world):
+    histograms, labels = world
+    places = fit_place_models(histograms[::2], labels[::2], keep_views=True, rng=0)
+    mixture = ViewMixture.of(places)
+    concentrations = places.view_concentrations()
+    views = places.views
+    for x in histograms[1:40:7]:
+        expected = []
+        for label in range(places.n_labels):
+            counts = views.counts[views.labels == label]
+            alpha = places.alphas[label]
+            theta = (counts + alpha) / (counts.sum(axis=1) + alpha.sum())[:, None]
+            per_view = dcm_log_pmf_sparse(x, concentrations[label] * theta)
+            expected.append(logsumexp(per_view) - np.log(counts.shape[0]))
+        np.testing.assert_allclose(mixture.log_likelihood(x), expected, rtol=1e-10)
+
+
+def test_views_recognise_frames_a_single_dcm_confuses(world):
+    histograms, labels = world
+    train = np.arange(len(labels)) % 2 == 0
+    places = fit_place_models(histograms[train], labels[train], keep_views=True, rng=0)
+    names = np.array(places.names)
+    mixture = ViewMixture.of(places)
+    tested = histograms[~train]
+    single = np.mean(names[[np.argmax(dcm_log_pmf_sparse(x, places.alphas)) for x in tested]]
+                     == labels[~train])
+    mixed = np.mean(names[[np.argmax(mixture.log_likelihood(x)) for x in tested]]
+                    == labels[~train])
+    assert mixed >= 0.95
+    assert single <= 0.6
+
+
+def test_labeler_scores_trained_places_by_their_views(world):
+    histograms, labels = world
+    train = np.arange(len(labels)) % 2 == 0
+    kept = fit_place_models(histograms[train], labels[train], keep_views=True, rng=0)
+    plain = fit_place_models(histograms[train], labels[train], rng=0)
+    accuracy = {}
+    for name, places in (("views", kept), ("plain", plain)):
+        labeler = PlaceLabeler(places=places, n_particles=30, calibration_replicates=50, rng=0)
+        mixture = labeler.model.views
+        assert (mixture is not None) == (name == "views")
+        found = [labeler.update(h).label for h in histograms[~train]]
+        accuracy[name] = np.mean(np.array(found) == labels[~train])
+    # A few frames at each of the three changes go to the place before it.
+    assert accuracy["views"] >= 0.8
+    assert accuracy["plain"] <= accuracy["views"] - 0.2
+
+
+def test_views_survive_save_and_load(world, tmp_path):
+    histograms, labels = world
+    places = fit_place_models(histograms, labels, keep_views=True, rng=0)
+    path = tmp_path / "model.npz"
+    places.save(path)
+    loaded = PlaceModels.load(path)
+    np.testing.assert_array_equal(loaded.views.counts, places.views.counts)
+    np.testing.assert_array_equal(loaded.views.labels, places.views.labels)
+    assert places.views.counts.shape == (len(labels), DIM)
+    assert np.all(np.bincount(places.views.labels) == [np.sum(labels == n) for n in places.names])
+    fit_place_models(histograms, labels, rng=0).save(path)
+    assert PlaceModels.load(path).views is None
+
+
+@pytest.mark.parametrize(
+    ("fields", "message"),
+    [
+        ({"view_counts": np.zeros((2, DIM), np.int32)}, "both or neither"),
+        ({"view_counts": np.zeros((2, DIM)), "view_labels": np.zeros(2, int)}, "integer counts"),
+        ({"view_counts": np.zeros((2, DIM - 1), int), "view_labels": np.zeros(2, int)},
+         f"(V, {DIM})"),
+        ({"view_counts": np.zeros((2, DIM), int), "view_labels": np.zeros(3, int)},
+         "2 label indices"),
+        ({"view_counts": np.zeros((2, DIM), int), "view_labels": np.array([1, 0])},
+         "increasing order"),
+        ({"view_counts": np.zeros((2, DIM), int), "view_labels": np.array([0, 0])},
+         "every label 0..1"),
+        ({"view_counts": -np.ones((2, DIM), int), "view_labels": np.array([0, 1])},
+         "counts >= 0"),
+    ],
+)
+def test_bad_views_in_a_file_are_named(world, tmp_path, fields, message):
+    histograms, labels = world
+    places = fit_place_models(histograms[labels < "place-2"], labels[labels < "place-2"], rng=0)
+    path = tmp_path / "model.npz"
+    places.save(path)
+    with np.load(path) as stored:
+        arrays = dict(stored)
+    arrays.update(fields)
+    np.savez(path, **arrays)
+    with pytest.raises(PlissInputError, match=re.escape(message)):
+        PlaceModels.load(path)
+
+
+def test_views_need_runs_to_measure_a_view():
+    rng = np.random.default_rng(0)
+    histograms = rng.integers(0, 5, size=(6, DIM))
+    labels = np.array(["a", "b"] * 3)  # no run of consecutive frames of one label
+    with pytest.raises(PlissInputError, match="keep_views"):
+        fit_place_models(histograms, labels, keep_views=True, rng=0)
+
+
+def test_a_mixture_needs_a_view_of_every_place():
+    views = TrainingViews(counts=np.ones((2, 4), np.int32), labels=np.array([0, 0]))
+    with pytest.raises(PlissInputError, match=r"every label 0\.\.1"):
+        ViewMixture(views, np.ones((2, 4)), np.ones(2))
