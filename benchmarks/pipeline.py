@@ -4,7 +4,8 @@ Per frame: read the PNG, CENTRIST 3x3 two-level histogram, one ``PlaceLabeler.up
 (supervised, 100 particles, 200 bootstrap draws when a discovered place is calibrated,
 discovered places forgotten at their segment's end), as ``pliss run --model`` does, and
 again with segments predicted by the places' models (``model_choice=True,
-likelihood_power=0.05``); rendering excluded (the frames are rendered first). The place
+likelihood_power=0.05``), and with the places' training frames kept as their views
+(``pliss train --views``); rendering excluded (the frames are rendered first). The place
 models hold their novelty thresholds, as ``pliss train`` stores them: calibrating the
 trained places and the prior is training's work, timed on its own line (100 draws each, as
 ``pliss demo`` trains). Then unsupervised, as ``pliss run --unsupervised`` does: the prior
@@ -78,10 +79,16 @@ def main() -> None:
         start = time.perf_counter()
         places = calibrate_places(places, replicates=100, rng=0)
         calibration_time = time.perf_counter() - start
+        viewed = calibrate_places(fit_place_models(histograms[::3], categories[::3],
+                                                   keep_views=True, rng=0), replicates=100, rng=0)
         times = {}
-        for name, options in (("", {}), (", model choice",
-                                          {"model_choice": True, "likelihood_power": 0.05})):
-            times[name] = run(PlaceLabeler(places=places, n_particles=100,
+        for name, models, options in (
+                ("", places, {}),
+                (", model choice", places, {"model_choice": True, "likelihood_power": 0.05}),
+                (f", places' views ({viewed.views.labels.size})", viewed, {}),
+                (", places' views, model choice", viewed,
+                 {"model_choice": True, "likelihood_power": 0.05})):
+            times[name] = run(PlaceLabeler(places=models, n_particles=100,
                                            keep_new_places=False, rng=0, **options))
         found = {}
         few, many = (100, 50) if args.quick else (200, 500)
