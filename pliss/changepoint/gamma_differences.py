@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import digamma, gammaln, polygamma
 
-__all__ = ["digamma_difference", "lgamma_difference", "polygamma_difference",
+__all__ = ["ASYMPTOTIC_ABOVE", "digamma_difference", "lgamma_difference", "polygamma_difference",
            "trigamma_difference"]
 
 
@@ -28,7 +28,7 @@ def polygamma_difference(x: np.ndarray, y: np.ndarray, order: int) -> np.ndarray
 # Above this the differences are taken from Stirling's series (truncation error < 1e-20):
 # subtracting two lgamma values of 1e4 already loses three digits of a difference of one, and
 # the fits of under-dispersed data send alpha to 1e15 and beyond.
-_ASYMPTOTIC = 100.0
+ASYMPTOTIC_ABOVE = 100.0
 
 
 def _series(a: np.ndarray, d: np.ndarray, terms) -> np.ndarray:
@@ -40,11 +40,11 @@ def _series(a: np.ndarray, d: np.ndarray, terms) -> np.ndarray:
 
 
 def _difference(a, d, exact, asymptotic) -> np.ndarray:
-    """``f(a + d) - f(a)``: ``exact(a + d) - exact(a)`` up to ``_ASYMPTOTIC``, above it
+    """``f(a + d) - f(a)``: ``exact(a + d) - exact(a)`` up to ``ASYMPTOTIC_ABOVE``, above it
     ``asymptotic(a, d)`` (the difference of ``f``'s Stirling series, taken term by term)."""
     a, d = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(d, dtype=float))
     out = np.empty(a.shape)
-    big = a > _ASYMPTOTIC
+    big = a > ASYMPTOTIC_ABOVE
     small = ~big
     out[small] = exact(a[small] + d[small]) - exact(a[small])
     if big.any():

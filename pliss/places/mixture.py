@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 from scipy.special import gammaln
 
-from pliss.changepoint.gamma_differences import lgamma_difference
+from pliss.changepoint.gamma_differences import ASYMPTOTIC_ABOVE, lgamma_difference
 from pliss.errors import PlissInputError
 
 
@@ -100,6 +100,11 @@ class ViewMixture:
         theta = (counts + alphas[labels]) / (counts.sum(axis=1) + precision[labels])[:, None]
         self.alphas = np.asarray(concentrations, dtype=float)[labels][:, None] * theta
         self._sums = self.alphas.sum(axis=1)
+        # Per frame only lgamma(alpha + x) of its words is new: lgamma(alpha) is kept, words
+        # by rows. Where alpha is large that difference cancels; those few take the series.
+        self._by_word = np.ascontiguousarray(self.alphas.T)
+        self._lgamma_by_word = gammaln(self._by_word)
+        self._large_by_word = self._by_word > ASYMPTOTIC_ABOVE
         self.n_labels = alphas.shape[0]
         sizes = np.bincount(labels, minlength=self.n_labels)
         self._starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
@@ -118,9 +123,14 @@ class ViewMixture:
         nonzero = np.flatnonzero(counts)
         x = counts[nonzero].astype(float)
         n = x.sum()
-        # dcm_log_pmf_sparse, with the components' precisions summed once.
-        views = (lgamma_difference(self.alphas[:, nonzero], x).sum(axis=1)
-                 - lgamma_difference(self._sums, n))
+        # dcm_log_pmf_sparse over the views, with their lgamma(alpha) and precisions kept.
+        alphas = self._by_word[nonzero]  # (K, V)
+        words = gammaln(alphas + x[:, None]) - self._lgamma_by_word[nonzero]
+        large = self._large_by_word[nonzero]
+        if large.any():
+            words[large] = lgamma_difference(alphas[large], np.broadcast_to(
+                x[:, None], alphas.shape)[large])
+        views = words.sum(axis=0) - lgamma_difference(self._sums, n)
         views += gammaln(n + 1.0) - gammaln(x + 1.0).sum()
         peak = np.maximum.reduceat(views, self._starts)
         spread = np.exp(views - np.repeat(peak, self._sizes))

@@ -139,3 +139,19 @@ def test_a_mixture_needs_a_view_of_every_place():
     views = TrainingViews(counts=np.ones((2, 4), np.int32), labels=np.array([0, 0]))
     with pytest.raises(PlissInputError, match=r"every label 0\.\.1"):
         ViewMixture(views, np.ones((2, 4)), np.ones(2))
+
+
+def test_views_of_a_very_precise_place_keep_their_digits():
+    """Views of precision 1e9 (a place whose frames barely vary) hold words of alpha far
+    above 100, where lgamma(alpha + x) - lgamma(alpha) cancels: the series takes them."""
+    rng = np.random.default_rng(3)
+    counts = rng.multinomial(300, rng.dirichlet(np.full(DIM, 0.5)), size=5).astype(np.int32)
+    alphas = rng.gamma(1.0, 1.0, size=(2, DIM)) + 0.1
+    concentrations = np.array([1e9, 50.0])
+    mixture = ViewMixture(TrainingViews(counts, np.array([0, 0, 0, 1, 1])), alphas,
+                          concentrations)
+    assert np.any(mixture.alphas > 1e6) and np.any(mixture.alphas < 100)
+    x = counts[1]
+    expected = [logsumexp(dcm_log_pmf_sparse(x, mixture.alphas[rows])) - np.log(rows.size)
+                for rows in (np.arange(3), np.arange(3, 5))]
+    np.testing.assert_allclose(mixture.log_likelihood(x), expected, rtol=1e-12)
