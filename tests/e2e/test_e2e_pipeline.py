@@ -39,6 +39,9 @@ MIN_MAP_ACCURACY = 0.82
 # frames and map alike (online it was 52.8 % of its frames).
 MIN_CATEGORIZATION_BY_SEGMENTS = 0.65
 MIN_MAP_ACCURACY_BY_SEGMENTS = 0.58
+# The places' views with model choice (2026-12-24): 60.4 % (living room 100 %, corridor 63.5 %,
+# bathroom 22.2 %, transition 5.6 %) against 52.1 % with one DCM per place.
+MIN_CATEGORIZATION_VIEWS = 0.56
 
 
 def discovered_drops(run_dir) -> list[str]:
@@ -143,3 +146,22 @@ def test_e2e_untrained_category_is_found_and_scored_as_transition(homes, tmp_pat
     # found as a new place, and the doorways).
     assert report["labeling_accuracy"] >= MIN_CATEGORIZATION_UNTRAINED
     assert report["per_category"]["transition"] >= MIN_TRANSITION_UNTRAINED
+
+
+def test_e2e_places_views(homes, model, tmp_path, capsys):
+    """``pliss train --views``: the bundle keeps its training frames, and a run scores the
+    frames by each place's views (with model choice, the setting measured best)."""
+    viewed, run_dir = tmp_path / "model", tmp_path / "run"
+    assert main(["train", str(homes["train-a"]), str(homes["train-b"]), "--views",
+                 "--replicates", "100", "--out", str(viewed)]) == 0
+    places = ModelBundle.load(viewed).places
+    plain = ModelBundle.load(model).places
+    assert places.names == plain.names
+    assert np.array_equal(np.bincount(places.views.labels), plain.train_counts)
+    assert main(["run", str(homes["test"]), "--model", str(viewed), "--particles", "50",
+                 "--replicates", "100", "--forget-new-places", "--model-choice",
+                 "--likelihood-power", "0.05", "--out", str(run_dir)]) == 0
+    capsys.readouterr()
+    assert main(["eval", str(homes["test"]), str(run_dir), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["labeling_accuracy"] >= MIN_CATEGORIZATION_VIEWS
