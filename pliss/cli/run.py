@@ -18,7 +18,8 @@ HELP = "Label a Sequence's frames online (change points, places, new places) int
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("sequence", metavar="SEQUENCE", help="Sequence folder with frames/")
-    parser.add_argument("--model", metavar="MODEL", help="model folder (pliss train)")
+    parser.add_argument("--model", metavar="MODEL", help="model folder (pliss train; trained "
+                        "with --views, its places score frames by their views)")
     parser.add_argument("--unsupervised", action="store_true",
                         help="no trained places: discover them (with --model: its features and "
                              "prior only)")
