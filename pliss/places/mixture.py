@@ -98,11 +98,11 @@ class ViewMixture:
         counts = np.asarray(views.counts, dtype=float)
         precision = alphas.sum(axis=1)
         theta = (counts + alphas[labels]) / (counts.sum(axis=1) + precision[labels])[:, None]
-        self.alphas = np.asarray(concentrations, dtype=float)[labels][:, None] * theta
-        self._sums = self.alphas.sum(axis=1)
+        alphas_of_views = np.asarray(concentrations, dtype=float)[labels][:, None] * theta
+        self._sums = alphas_of_views.sum(axis=1)
         # Per frame only lgamma(alpha + x) of its words is new: lgamma(alpha) is kept, words
         # by rows. Where alpha is large that difference cancels; those few take the series.
-        self._by_word = np.ascontiguousarray(self.alphas.T)
+        self._by_word = np.ascontiguousarray(alphas_of_views.T)
         self._lgamma_by_word = gammaln(self._by_word)
         self._large_by_word = self._by_word > ASYMPTOTIC_ABOVE
         self.n_labels = alphas.shape[0]
@@ -111,12 +111,21 @@ class ViewMixture:
         self._sizes = sizes
         self._log_sizes = np.log(sizes)
 
+    @property
+    def alphas(self) -> np.ndarray:
+        """``(V, D)`` the views' DCM parameters ``c theta_v``."""
+        return self._by_word.T
+
     @classmethod
     def of(cls, places) -> ViewMixture | None:
         """The mixtures of trained :class:`pliss.places.PlaceModels` (None without views)."""
         if places is None or places.views is None:
             return None
-        return cls(places.views, places.alphas, places.view_concentrations())
+        concentrations = places.view_concentrations()
+        if concentrations is None:
+            raise PlissInputError("places: views need the models' view_ratio (how alike the "
+                                  "frames of one view are), and these models have none")
+        return cls(places.views, places.alphas, concentrations)
 
     def log_likelihood(self, counts: np.ndarray) -> np.ndarray:
         """``(L,)`` log mass of histogram ``counts`` ``(D,)`` under each place's mixture."""

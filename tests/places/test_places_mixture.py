@@ -1,6 +1,7 @@
 """Places as mixtures of their training frames' views."""
 
 import re
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -155,3 +156,10 @@ def test_views_of_a_very_precise_place_keep_their_digits():
     expected = [logsumexp(dcm_log_pmf_sparse(x, mixture.alphas[rows])) - np.log(rows.size)
                 for rows in (np.arange(3), np.arange(3, 5))]
     np.testing.assert_allclose(mixture.log_likelihood(x), expected, rtol=1e-12)
+
+
+def test_views_without_a_view_ratio_are_refused(world):
+    histograms, labels = world
+    places = fit_place_models(histograms, labels, keep_views=True, rng=0)
+    with pytest.raises(PlissInputError, match="view_ratio"):
+        PlaceLabeler(places=replace(places, view_ratio=None), n_particles=10)
