@@ -153,17 +153,15 @@ def add_segment_options(parser) -> None:
                         "the place models too (PlaceLabeler(model_choice=True))")
     parser.add_argument("--likelihood-power", type=number_in(0.0, 1.0, closed_high=True),
                         default=1.0, help="power on the frames' place likelihoods (default 1)")
-    parser.add_argument("--learn-revisits", action=argparse.BooleanOptionalAction,
-                        help="discovered places learn from later segments labeled as them "
-                             "(default: in unsupervised runs; PlaceLabeler(learn_revisits=))")
+    parser.add_argument("--learn-revisits", action=argparse.BooleanOptionalAction, help="found "
+                        "places learn from later segments labeled as them (default: unsupervised)")
     parser.add_argument("--found-place-prior", type=positive_number, metavar="K",
                         help="frames' worth of alpha0 a discovered place is fitted with "
                              "(default 10 unsupervised, 1 with trained places)")
 
 
 def add_home_options(parser) -> None:
-    """The options of the scripts that study the experiments' homes (losses.py,
-    null_level.py): which homes, which features, which test."""
+    """Which homes, features and test the studies of the homes take (losses.py, null_level.py)."""
     parser.add_argument("--preset", default="easy")
     parser.add_argument("--kind", default="centrist3", choices=tuple(KINDS),
                         help="feature kind (default centrist3)")
@@ -312,11 +310,14 @@ def map_scores(sequence: Sequence, distributions, names, sensor: str) -> dict:
 
 
 def experiment_maps(homes, outputs) -> dict:
+    """Per sensor, a table cell: the scores over the homes whose run labeled a trained category."""
     scores = {}
     for sensor in ("laser", "vslam", "vslam-fan"):
         rows = [map_scores(Sequence(path), d, names, sensor)
-                for path, (names, d) in zip(homes, outputs, strict=True)]
-        scores[sensor] = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+                for path, (names, d) in zip(homes, outputs, strict=True) if d.sum() > 1e-9]
+        cell = " / ".join(f"{np.mean([r[k] for r in rows]):.1f}" for k in rows[0]) if rows else ""
+        scores[sensor] = ("none: no frame labeled a trained category" if not rows else cell + (
+            "" if len(rows) == len(homes) else f" ({len(rows)} of {len(homes)} homes mapped)"))
     return scores
 
 
@@ -434,10 +435,9 @@ def main() -> None:
                               f"{table_cells(table)} | not in the paper |")
                 if 4 in chosen and kind == kinds[0]:
                     for reading, runs in outputs.items():
-                        for sensor, s in experiment_maps(homes, runs).items():
+                        for sensor, cell in experiment_maps(homes, runs).items():
                             print(f"| 4. map, {sensor}, labels {reading} (CRF / no CRF / "
-                                  f"baseline) | {kind} | {s['crf']:.1f} / {s['no_crf']:.1f} / "
-                                  f"{s['baseline']:.1f} | {PAPER_MAP[sensor]} |")
+                                  f"baseline) | {kind} | {cell} | {PAPER_MAP[sensor]} |")
             if 4 in chosen:
                 g = experiment_glass(root, args, preset)
                 print(f"| 4. glass office, never-entered rooms ({g['cells']} viewed cells; "

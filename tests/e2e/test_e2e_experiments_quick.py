@@ -24,9 +24,10 @@ def test_e2e_experiments_quick():
         assert len(found) == count, (row, done.stdout)
         for line in found:
             measured = line.split("|")[3]
-            if "labels by segments" in line and measured.split() == ["nan", "/"] * 2 + ["nan"]:
+            assert "nan" not in measured, (row, measured)
+            if "labels by segments" in line and "no frame labeled a trained" in measured:
                 # The quick homes' runs read by segments can leave no frame with a trained
-                # label to map (every segment read as a discovered place).
+                # label to map (every segment read as a discovered place): said, not nan.
                 continue
             values = [float(v) for v in re.findall(r"\d+\.\d+", measured)]  # percentages
             assert values and all(0.0 <= v <= 100.0 for v in values), (row, measured)
