@@ -45,8 +45,8 @@ def main() -> None:
     from pliss.features.extract import ImageSource
     from pliss.places import PlaceLabeler, learn_prior, stream_view_ratio
     from pliss.places.bootstrap import DEFAULT_LENGTHS, simulate_dcm
+    from pliss.places.frames import thin_histograms
     from pliss.places.learning import fit_place
-    from pliss.places.models import thin_histograms
     from pliss.places.novelty import calibrate
     from pliss.places.views import view_concentration
 

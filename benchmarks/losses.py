@@ -50,7 +50,7 @@ from pliss.cli.types import positive_int
 from pliss.eval.runs import as_transition_unless
 from pliss.features import KINDS
 from pliss.places import PlaceLabeler
-from pliss.places.models import thin_histograms
+from pliss.places.frames import thin_histograms
 
 # The experiments' own homes and models, loaded by path.
 _spec = importlib.util.spec_from_file_location("experiments",

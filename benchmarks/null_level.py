@@ -34,8 +34,9 @@ from pliss.changepoint import DCMModel
 from pliss.eval.runs import as_transition_unless
 from pliss.features import KINDS
 from pliss.places.bootstrap import DEFAULT_LENGTHS
+from pliss.places.frames import thin_histograms
 from pliss.places.labeler import DEFAULT_MIN_SEGMENT
-from pliss.places.models import DEFAULT_PRIOR_STRENGTH, thin_histograms
+from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 from pliss.places.novelty import statistic
 
 _spec = importlib.util.spec_from_file_location("experiments",

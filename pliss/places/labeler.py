@@ -133,7 +133,7 @@ class PlaceLabeler:
         stays eq. 7's): consecutive frames share a view, so one is far less evidence than an
         independent draw. 0.05 is measured in ``benchmarks/RESULTS.md``; 1 by default.
     max_total : int or None, optional
-        Thin each histogram to at most this many counts (:func:`pliss.places.models.
+        Thin each histogram to at most this many counts (:func:`pliss.places.frames.
         thin_histograms`); defaults to the models' setting (2,000 without models).
     rng : int or numpy.random.Generator
     """

@@ -51,8 +51,28 @@ class TrainingViews:
 
     @classmethod
     def from_fields(cls, fields: dict, path: Path, n_labels: int, dim: int):
-        """The views a models file holds (None when it holds none), checked against its
-        ``n_labels`` labels of ``dim`` words."""
+        """The views a models file holds, checked against its labels.
+
+        Parameters
+        ----------
+        fields : dict
+            The file's arrays (:func:`pliss.io.npz.load_npz`).
+        path : Path
+            The file, for messages.
+        n_labels, dim : int
+            The models' labels and words.
+
+        Returns
+        -------
+        TrainingViews or None
+            None when the file holds no views.
+
+        Raises
+        ------
+        PlissInputError
+            A field missing, of the wrong type or shape, or labels out of order or lacking
+            a view.
+        """
         if "view_counts" not in fields and "view_labels" not in fields:
             return None
         if "view_counts" not in fields or "view_labels" not in fields:
@@ -82,6 +102,7 @@ class ViewMixture:
     Parameters
     ----------
     views : TrainingViews
+        The places' training frames; every label ``0..L-1`` has at least one.
     alphas : (L, D) float
         The places' DCM parameters.
     concentrations : (L,) float
@@ -95,10 +116,14 @@ class ViewMixture:
                                                              np.arange(alphas.shape[0])):
             raise PlissInputError(f"views: expected every label 0..{alphas.shape[0] - 1} to "
                                   f"have a view, in increasing order; got {np.unique(labels)}")
+        concentrations = np.asarray(concentrations, dtype=float)
+        if concentrations.shape != (alphas.shape[0],) or not np.all(concentrations > 0):
+            raise PlissInputError(f"concentrations (the models' view_ratio): expected one "
+                                  f"precision > 0 per place, got {concentrations}")
         counts = np.asarray(views.counts, dtype=float)
         precision = alphas.sum(axis=1)
         theta = (counts + alphas[labels]) / (counts.sum(axis=1) + precision[labels])[:, None]
-        alphas_of_views = np.asarray(concentrations, dtype=float)[labels][:, None] * theta
+        alphas_of_views = concentrations[labels][:, None] * theta
         self._sums = alphas_of_views.sum(axis=1)
         # Per frame only lgamma(alpha + x) of its words is new: lgamma(alpha) is kept, words
         # by rows. Where alpha is large that difference cancels; those few take the series.

@@ -365,7 +365,8 @@ def fit_place_models(
         Labels to keep even though they are excluded by default.
     method : {"newton", "fixed-point"}
     keep_views : bool
-        Keep the labels' (thinned) frames as the places' views (:mod:`pliss.places.mixture`).
+        Keep the labels' (thinned) frames as the places' views (:mod:`pliss.places.mixture`);
+        refused (PlissInputError) when no view ratio can be measured.
     rng : int or numpy.random.Generator, optional
         Seed of the prior's sample and of the thinning.
 
@@ -407,8 +408,9 @@ def fit_place_models(
     starts = run_starts(labels, groups)[:-1]
     view_ratio = estimate_view_ratio(histograms, labels, groups=groups)
     if keep_views and view_ratio is None:
-        raise PlissInputError("keep_views (--views): no label has a run of 8 consecutive "
-                              "frames to measure how alike the frames of one view are")
+        raise PlissInputError("keep_views (--views): no label but transition or unlabeled "
+                              "frames has a run of 8 consecutive frames of more than one "
+                              "count, to measure how alike the frames of one view are")
     return PlaceModels(
         names=tuple(names),
         alphas=np.array(alphas),

@@ -15,8 +15,9 @@ def test_e2e_benchmark_pipeline_quick():
                           text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     rows = [line for line in done.stdout.splitlines() if line.startswith("| PLISS online")]
-    # the default, model choice, unsupervised at two numbers of draws, and without learning
-    assert len(rows) == 5
+    # the default, model choice, the places' views without and with model choice,
+    # unsupervised at two numbers of draws, and without learning
+    assert len(rows) == 7
     for row in rows:
         fps, reference, ratio = (float(cell) for cell in row.strip("|").split("|")[1:4])
         assert fps > 0 and reference > 0 and ratio > 0  # figures, not timings to judge

@@ -163,3 +163,10 @@ def test_views_without_a_view_ratio_are_refused(world):
     places = fit_place_models(histograms, labels, keep_views=True, rng=0)
     with pytest.raises(PlissInputError, match="view_ratio"):
         PlaceLabeler(places=replace(places, view_ratio=None), n_particles=10)
+
+
+def test_a_mixture_needs_positive_view_precisions():
+    """A view ratio below 1 / (s + 1) gives a place's views a precision <= 0."""
+    views = TrainingViews(counts=np.ones((2, 4), np.int32), labels=np.array([0, 1]))
+    with pytest.raises(PlissInputError, match="view_ratio"):
+        ViewMixture(views, np.ones((2, 4)), np.array([5.0, -0.1]))

@@ -10,12 +10,12 @@ from pliss.changepoint import DCMModel
 from pliss.errors import PlissInputError
 from pliss.places import PlaceModels, fit_place_models
 from pliss.places.bootstrap import null_statistics
+from pliss.places.frames import thin_histograms
 from pliss.places.labeler import PlaceLabeler
 from pliss.places.models import (
     DEFAULT_PRIOR_STRENGTH,
     learn_prior,
     stream_view_ratio,
-    thin_histograms,
     unsupervised_prior,
 )
 from pliss.places.novelty import calibrate
