@@ -28,7 +28,7 @@ def test_one_test_partitions_the_errors(losses):
     args = types.SimpleNamespace(particles=20, replicates=30, significance=0.01, seed=0,
                                  shared_views=False, heldout_null=False, model_choice=False,
                                  likelihood_power=1.0, learn_revisits=None,
-                                 found_place_prior=None)
+                                 found_place_prior=None, views=False)
     rooms = np.array([f"visit-{v}" for v in losses.visits(stream.labels)])
     counts = losses.one_test(train_h, train_t, stream.histograms, stream.labels, rooms, args)
     trained = np.isin(stream.labels, np.unique(train_t))
@@ -51,7 +51,7 @@ def test_one_room_untrained_leaves_the_largest_room_out(losses):
     args = types.SimpleNamespace(particles=20, replicates=30, significance=0.01, seed=0,
                                  shared_views=True, heldout_null=False, model_choice=False,
                                  likelihood_power=1.0, learn_revisits=None,
-                                 found_place_prior=None)
+                                 found_place_prior=None, views=False)
     labels = stream.labels.astype(str)
     counts = losses.recognition_one_untrained([(stream.histograms, labels, labels)], args)
     names, frames = np.unique(labels, return_counts=True)
