@@ -4,7 +4,8 @@ On the homes of ``benchmarks/experiments.py`` (same seeds, sizes and models), ea
 place model set labels the test frames in several ways, from a frame on its own to the true
 room visits, beside PLISS online with and without its novelty test:
 
-- each frame alone: the trained model of maximum DCM likelihood;
+- each frame alone: the trained model of maximum DCM likelihood (with ``--views``, of its
+  places' mixture of views, as the labeler scores them);
 - each true visit, so far: a ground-truth room visit as one segment, each frame labeled by the
   product of the likelihoods of the visit's frames up to it (PLISS with a perfect, immediate
   segmentation);
@@ -51,6 +52,7 @@ from pliss.eval.runs import as_transition_unless
 from pliss.features import KINDS
 from pliss.places import PlaceLabeler
 from pliss.places.frames import thin_histograms
+from pliss.places.mixture import ViewMixture
 
 # The experiments' own homes and models, loaded by path.
 _spec = importlib.util.spec_from_file_location("experiments",
@@ -91,7 +93,10 @@ def one_test(train_h, train_t, test_h, test_t, test_rooms, args, groups=None) ->
     names = np.array(places.names)
     known = np.isin(test_t, names)
     thinned = thin_histograms(test_h, places.max_total, args.seed)
-    loglik = np.array([dcm_log_pmf_sparse(row, places.alphas) for row in thinned])
+    # The frames' likelihoods as the labeler scores them: by the places' views with --views.
+    mixture = ViewMixture.of(places)
+    loglik = np.array([dcm_log_pmf_sparse(row, places.alphas) if mixture is None
+                       else mixture.log_likelihood(row) for row in thinned])
     counts = {"trained frames": int(known.sum()), "untrained frames": int((~known).sum())}
 
     def score(name, labels):
