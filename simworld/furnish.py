@@ -15,7 +15,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon
 
-from pliss._validation import as_generator
+from pliss.validation import as_generator
 from simworld.home import Furniture, Home
 
 # kind, (length, width) m, height m, placement ("wall": back against a wall, "centre")

@@ -18,8 +18,8 @@ from __future__ import annotations
 import networkx as nx
 import numpy as np
 
-from pliss._validation import as_generator, check_positive
 from pliss.errors import PlissInputError
+from pliss.validation import as_generator, check_positive
 from simworld.furnish import furnish
 from simworld.home import Home
 from simworld.walls import DoorSpec, RoomSpec, WindowSpec, build_home

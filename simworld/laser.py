@@ -21,9 +21,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pliss._validation import as_generator, check_array, check_choice, check_positive
 from pliss.errors import PlissInputError
 from pliss.io.sequence import LaserInfo, Mount
+from pliss.validation import as_generator, check_array, check_choice, check_positive
 from simworld.home import Home
 
 GLASS_MODES = ("transparent", "opaque", "specular")

@@ -24,9 +24,9 @@ from typing import Protocol
 
 import numpy as np
 
-from pliss._validation import as_generator
 from pliss.io.mapserver import write_map
 from pliss.io.sequence import CameraInfo, Mount, SequenceWriter
+from pliss.validation import as_generator
 from simworld.home import TRANSITION, TRANSITION_DISTANCE, Home
 from simworld.laser import LaserModel, simulate_scans
 from simworld.occupancy import exact_occupancy, label_grid, scan_occupancy

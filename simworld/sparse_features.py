@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pliss._validation import as_generator
 from pliss.io.sequence import CameraInfo, FeatureMap
+from pliss.validation import as_generator
 from simworld.home import OUTSIDE, Home
 
 OFFSET = 1e-3  # metres off the face

@@ -27,8 +27,8 @@ from dataclasses import dataclass
 import networkx as nx
 import numpy as np
 
-from pliss._validation import as_generator, check_choice, check_positive
 from pliss.errors import PlissInputError
+from pliss.validation import as_generator, check_choice, check_positive
 from simworld.home import Home
 from simworld.planning import GridPlanner
 

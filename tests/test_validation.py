@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from pliss._validation import as_generator
 from pliss.errors import PlissInputError
+from pliss.validation import as_generator
 
 
 def test_a_seed_gives_the_same_stream_and_a_generator_is_kept():

@@ -6,9 +6,9 @@ from typing import Any
 
 import numpy as np
 
-from pliss._validation import check_positive, check_probability
 from pliss.changepoint.filter import RunLengthFilter
 from pliss.changepoint.hazard import Hazard
+from pliss.validation import check_positive, check_probability
 
 
 class ExactBOCPD(RunLengthFilter):

@@ -11,8 +11,8 @@ from typing import Protocol
 
 import numpy as np
 
-from pliss._validation import check_positive
 from pliss.errors import PlissInputError
+from pliss.validation import check_positive
 
 
 class Hazard(Protocol):

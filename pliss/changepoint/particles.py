@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from pliss._validation import as_generator, check_positive
 from pliss.changepoint.filter import RunLengthFilter
 from pliss.changepoint.hazard import Hazard
 from pliss.changepoint.resampling import fearnhead_clifford
+from pliss.validation import as_generator, check_positive
 
 
 class ParticleBOCPD(RunLengthFilter):

@@ -26,12 +26,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import gammaln
 
-from pliss._validation import check_array
 from pliss.changepoint.gamma_differences import (
     lgamma_difference,
     polygamma_difference,
 )
 from pliss.errors import PlissInputError
+from pliss.validation import check_array
 
 DEFAULT_CAP = 16
 # Largest precision sum(alpha) a fit may reach. Histograms less variable than multinomial draws

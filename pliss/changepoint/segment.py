@@ -7,10 +7,10 @@ from typing import Any
 
 import numpy as np
 
-from pliss._validation import check_array, check_choice
 from pliss.changepoint.exact import ExactBOCPD
 from pliss.changepoint.hazard import ConstantHazard, Hazard
 from pliss.changepoint.particles import ParticleBOCPD
+from pliss.validation import check_array, check_choice
 
 METHODS = {"exact": ExactBOCPD, "particles": ParticleBOCPD}
 

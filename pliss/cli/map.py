@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 
-from pliss._validation import as_generator
 from pliss.cli.types import (
     finite_number,
     non_negative_int,
@@ -23,6 +22,7 @@ from pliss.maps.crf import UNVIEWED, read_adjacency
 from pliss.maps.label_map import SENSORS, grid_accuracy, label_map
 from pliss.maps.outputs import write_outputs
 from pliss.maps.viewed_laser import SMOOTHING
+from pliss.validation import as_generator
 
 HELP = "Label a map (laser or visual SLAM) from what the camera viewed, cleaned by a CRF."
 

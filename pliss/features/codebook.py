@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pliss._validation import as_generator, check_array, check_positive
 from pliss.errors import PlissInputError
 from pliss.io.npz import load_npz, save_npz
+from pliss.validation import as_generator, check_array, check_positive
 
 FORMAT_NAME = "pliss-codebook"
 FORMAT_VERSION = 1

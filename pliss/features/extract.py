@@ -19,13 +19,13 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from pliss._validation import as_generator, check_positive
 from pliss.errors import PlissInputError
 from pliss.features.codebook import Codebook, learn_codebook
 from pliss.features.images import limit_size, list_images, read_image
 from pliss.features.registry import DEFAULT_MAX_SIDE, FeatureExtractor, get_kind
 from pliss.io.npz import save_npz
 from pliss.io.sequence import Sequence
+from pliss.validation import as_generator, check_positive
 
 
 class ImageSource:

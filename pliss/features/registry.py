@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pliss._validation import check_choice, check_positive
 from pliss.errors import PlissInputError
 from pliss.features.census import (
     NATURAL_WORDS,
@@ -24,6 +23,7 @@ from pliss.features.dense_sift import DESCRIPTOR_WIDTH, PATCH, dense_sift, sift_
 from pliss.features.filterbank import MIN_SIZE, N_FILTERS, texton_descriptors, texton_histogram
 from pliss.features.images import check_image, limit_size
 from pliss.features.pyramid import check_levels, pyramid_dimension
+from pliss.validation import check_choice, check_positive
 
 DEFAULT_MAX_SIDE = 640
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from pliss._validation import as_generator
+from pliss.validation import as_generator
 
 
 def synthetic_scene(rng=None, height: int = 96, width: int = 128, *,

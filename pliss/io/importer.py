@@ -24,7 +24,6 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from pliss._validation import check_choice, check_positive
 from pliss.errors import PlissInputError
 from pliss.io.atomic import make_parent
 from pliss.io.mapserver import read_map
@@ -32,6 +31,7 @@ from pliss.io.recording import PoseTrack, Recording, ScanSpool, Tracks
 from pliss.io.sequence import CameraInfo, Mount, SequenceWriter
 from pliss.io.sync import NearestMatcher, PoseInterpolator, median_rate
 from pliss.io.text import csv_text
+from pliss.validation import check_choice, check_positive
 
 LABEL_KEYS = ("file", "frame", "t")
 IN_FLIGHT = 8  # frames queued for encoding at most: bounds memory

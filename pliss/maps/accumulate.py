@@ -11,10 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pliss._validation import check_array
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import GridGeometry
 from pliss.maps.coverage import polygon_coverage
+from pliss.validation import check_array
 
 SUM_TOLERANCE = 1e-6
 

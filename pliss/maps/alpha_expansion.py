@@ -23,9 +23,9 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_order, maximum_flow
 
-from pliss._validation import check_array, check_choice
 from pliss.errors import PlissInputError
 from pliss.maps.crf import GridEnergy
+from pliss.validation import check_array, check_choice
 
 BACKENDS = ("auto", "pymaxflow", "scipy")
 INTEGER_CAPACITY = 2**24  # largest scaled capacity for SciPy's integer max-flow

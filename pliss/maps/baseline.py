@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from pliss._validation import check_array
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import GridGeometry
 from pliss.maps.accumulate import Accumulation, GridAccumulator, check_distributions
 from pliss.maps.poses import check_inside
+from pliss.validation import check_array
 
 
 def trajectory_baseline(

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pliss._validation import check_array
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import GridGeometry
+from pliss.validation import check_array
 
 
 @dataclass(frozen=True)

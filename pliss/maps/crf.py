@@ -16,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pliss._validation import check_array, check_choice, check_positive
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import OccupancyMap
 from pliss.io.text import csv_text
 from pliss.maps.accumulate import Accumulation
+from pliss.validation import check_array, check_choice, check_positive
 
 UNVIEWED = ("exclude", "uniform")
 PROBABILITY_FLOOR = 1e-6  # caps the data term at -log(1e-6) ≈ 13.8

@@ -6,7 +6,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pliss._validation import check_array, check_choice
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import GridGeometry
 from pliss.io.sequence import LabelGrid, Mount, Sequence
@@ -17,6 +16,7 @@ from pliss.maps.grid import cell_factor, coarsen_map, feature_geometry, refine_l
 from pliss.maps.poses import camera_poses, check_inside
 from pliss.maps.viewed_laser import LaserViewedArea
 from pliss.maps.viewed_vslam import FeatureFanViewedArea, TrapeziumViewedArea
+from pliss.validation import check_array, check_choice
 
 FEATURE_VIEWS = {"vslam": TrapeziumViewedArea, "vslam-fan": FeatureFanViewedArea}
 """Viewed-area model of each visual-SLAM sensor name."""

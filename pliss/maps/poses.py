@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from pliss._validation import check_array
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import GridGeometry
 from pliss.io.sequence import Mount
+from pliss.validation import check_array
 
 
 def interpolate_poses(times: np.ndarray, poses: np.ndarray, query: np.ndarray) -> np.ndarray:

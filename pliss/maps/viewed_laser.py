@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from pliss._validation import check_array, check_choice, check_positive
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import OccupancyMap
+from pliss.validation import check_array, check_choice, check_positive
 
 SMOOTHING = ("median", "mean", "none")
 

@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pliss._validation import check_array, check_positive
 from pliss.errors import PlissInputError
+from pliss.validation import check_array, check_positive
 
 
 class _FeatureViewedArea:

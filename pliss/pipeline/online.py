@@ -30,7 +30,6 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from pliss._validation import as_generator
 from pliss.errors import PlissInputError
 from pliss.features import FeatureExtractor, ImageSource
 from pliss.io.atomic import check_replaceable
@@ -44,6 +43,7 @@ from pliss.places.learning import FOUND_PLACE_PRIOR_FRAMES
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 from pliss.places.segments import segment_rows
 from pliss.places.views import DEFAULT_VIEW_WINDOW
+from pliss.validation import as_generator
 
 PRIOR_SAMPLE = 500  # frames the unsupervised prior is fitted to (the paper's 500 images)
 POSTERIOR_THRESHOLD = 1e-3  # run lengths at least this probable go to posterior.npz

@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from pliss._validation import as_generator, check_choice, check_positive
 from pliss.errors import PlissInputError
 from pliss.features import FeatureExtractor, ImageSource, learn_codebook_from_images
 from pliss.features.images import list_images
@@ -26,6 +25,7 @@ from pliss.pipeline.bundle import ModelBundle
 from pliss.places import fit_place_models
 from pliss.places.frames import TRANSITION
 from pliss.places.novelty import calibrate_places
+from pliss.validation import as_generator, check_choice, check_positive
 
 LABEL_BY = ("category", "room")
 DEFAULT_WORDS = 256  # the paper's codebook size

@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from pliss._validation import as_generator, check_positive
 from pliss.changepoint import DCMModel
 from pliss.changepoint.gamma_differences import digamma_difference, lgamma_difference
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
+from pliss.validation import as_generator, check_positive
 
 DEFAULT_LENGTHS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)
 

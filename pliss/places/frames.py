@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pliss._validation import as_generator, check_array
 from pliss.errors import PlissInputError
+from pliss.validation import as_generator, check_array
 
 TRANSITION = "transition"  # frames between places (doorways); no model is trained for it
 EXCLUDED_LABELS = (TRANSITION, "")

@@ -31,7 +31,6 @@ from collections import deque
 
 import numpy as np
 
-from pliss._validation import as_generator, check_positive, check_probability
 from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCPD
 from pliss.changepoint.polya import PolyaStatistics
 from pliss.errors import PlissInputError
@@ -51,6 +50,7 @@ from pliss.places.novelty import (
 from pliss.places.observation import PlaceObservationModel
 from pliss.places.results import FrameResult
 from pliss.places.views import view_concentration
+from pliss.validation import as_generator, check_positive, check_probability
 
 DEFAULT_MIN_SEGMENT = 6
 """Frames a segment needs before the novelty test, and the recent frames it also tests."""

@@ -34,13 +34,13 @@ from pathlib import Path
 
 import numpy as np
 
-from pliss._validation import as_generator, check_array, check_positive
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
 from pliss.io.npz import load_npz, save_npz
 from pliss.places.frames import EXCLUDED_LABELS, check_histograms, run_starts, thin_histograms
 from pliss.places.mixture import TrainingViews
 from pliss.places.views import estimate_view_ratio, view_concentration
+from pliss.validation import as_generator, check_array, check_positive
 
 FORMAT_NAME = "pliss-places"
 FORMAT_VERSION = 1

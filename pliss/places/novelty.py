@@ -68,7 +68,6 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2
 
-from pliss._validation import as_generator, check_positive, check_probability
 from pliss.changepoint import DCMModel
 from pliss.errors import PlissInputError
 from pliss.places import heldout as held_out
@@ -76,6 +75,7 @@ from pliss.places import views as place_views
 from pliss.places.bootstrap import DEFAULT_LENGTHS, null_statistics
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 from pliss.places.views import DEFAULT_VIEW_WINDOW
+from pliss.validation import as_generator, check_positive, check_probability
 
 
 def statistic(model: DCMModel, state: dict, index: int, alphas: np.ndarray) -> np.ndarray:

@@ -16,11 +16,11 @@ from typing import Any
 
 import numpy as np
 
-from pliss._validation import check_positive
 from pliss.changepoint import DCMModel
 from pliss.changepoint.polya import dcm_log_pmf_sparse
 from pliss.errors import PlissInputError
 from pliss.places.mixture import ViewMixture
+from pliss.validation import check_positive
 
 _PLACE_KEYS = ("labels", "own")  # the state's entries beside the segment's DCM statistics
 

@@ -22,8 +22,8 @@ import itertools
 
 import numpy as np
 
-from pliss._validation import check_array
 from pliss.errors import PlissInputError
+from pliss.validation import check_array
 
 
 def segment_rows(map_run_length, changepoints) -> np.ndarray:

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pliss._validation import as_generator, check_positive
 from pliss.errors import PlissInputError
+from pliss.validation import as_generator, check_positive
 
 
 @dataclass(frozen=True)

@@ -20,9 +20,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.ndimage import maximum_filter
 
-from pliss._validation import check_array
 from pliss.errors import PlissInputError
 from pliss.io.sequence import CameraInfo, Mount
+from pliss.validation import check_array
 
 BODY_FROM_GL = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 """Columns: the OpenGL camera axes X, Y, Z expressed in the REP-103 camera body frame."""

@@ -14,11 +14,11 @@ import os
 import cv2
 import numpy as np
 
-from pliss._validation import as_generator, check_positive
 from pliss.cli.types import integer_at_least, non_negative_int, number_in, positive_int
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path, check_output_file
 from pliss.io.sequence import Mount
+from pliss.validation import as_generator, check_positive
 from simworld.render.camera import camera_from_degrees
 from simworld.render.renderer import HomeRenderer
 

@@ -25,8 +25,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pliss._validation import check_choice
 from pliss.errors import PlissInputError
+from pliss.validation import check_choice
 from simworld.render.textures import TextureSpec
 
 SURFACES: tuple[str, ...] = ("wall", "floor", "ceiling")

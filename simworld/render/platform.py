@@ -26,8 +26,8 @@ import subprocess
 import sys
 from collections.abc import Callable
 
-from pliss._validation import check_choice
 from pliss.errors import PlissInputError
+from pliss.validation import check_choice
 
 BACKENDS: tuple[str, ...] = ("auto", "egl", "osmesa")
 """Valid values of every ``backend`` argument."""

@@ -26,9 +26,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from pliss._validation import as_generator, check_positive
 from pliss.errors import PlissInputError
 from pliss.io.sequence import CameraInfo
+from pliss.validation import as_generator, check_positive
 from simworld.render import camera as cam
 from simworld.render.lighting import draw_lighting, vertex_colours
 from simworld.render.materials import draw_furniture_materials, draw_room_materials, preset

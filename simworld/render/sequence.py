@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pliss._validation import as_generator
 from pliss.cli.types import non_negative_number, number_in, positive_int
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_directory
 from pliss.io.sequence import CameraInfo, Mount, Sequence, SequenceWriter
+from pliss.validation import as_generator
 from simworld.render.camera import camera_from_degrees, check_camera
 from simworld.render.materials import PRESETS
 from simworld.render.platform import BACKENDS

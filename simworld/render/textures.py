@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from pliss._validation import as_generator, check_choice, check_positive
+from pliss.validation import as_generator, check_choice, check_positive
 
 TEXTURE_KINDS: tuple[str, ...] = (
     "paint", "wallpaper", "tiles", "wood", "carpet", "stone", "fabric", "brick", "grass",

@@ -27,7 +27,6 @@ from typing import Any
 
 import numpy as np
 
-from pliss._validation import check_positive
 from pliss.changepoint.gamma_differences import digamma_difference, lgamma_difference
 from pliss.changepoint.models.dirichlet_multinomial import check_counts
 from pliss.changepoint.polya import (
@@ -36,6 +35,7 @@ from pliss.changepoint.polya import (
     check_alpha,
     dcm_log_pmf_sparse,
 )
+from pliss.validation import check_positive
 
 
 class DCMModel:

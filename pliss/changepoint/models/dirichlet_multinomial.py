@@ -12,10 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from pliss._validation import check_array
 from pliss.changepoint.models.base import stack_fields, take_fields
 from pliss.changepoint.polya import check_alpha, dcm_log_pmf_sparse
 from pliss.errors import PlissInputError
+from pliss.validation import check_array
 
 
 class DirichletMultinomialModel:

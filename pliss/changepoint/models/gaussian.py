@@ -13,9 +13,9 @@ from typing import Any
 import numpy as np
 from scipy.special import gammaln
 
-from pliss._validation import check_array, check_positive
 from pliss.changepoint.models.base import stack_fields, take_fields
 from pliss.errors import PlissInputError
+from pliss.validation import check_array, check_positive
 
 
 class GaussianModel:
