@@ -77,31 +77,24 @@ def check_array(
             f"{name}: expected at least {min_rows} rows, got {array.shape[0]}", source=source
         )
     if array.dtype.kind in "fc" and finite and array.size:
-        bad = ~np.isfinite(array)
-        if bad.any():
-            where = np.argwhere(bad)[0]
-            raise PlissInputError(
-                f"{name}: expected finite values, got {array[tuple(where)]} at index "
-                f"{tuple(int(i) for i in where)}",
-                source=source,
-            )
-    if nonnegative and array.size and (array < 0).any():
-        where = np.argwhere(array < 0)[0]
+        _refuse_first(array, ~np.isfinite(array), "finite values", name, source)
+    if nonnegative and array.size:
+        _refuse_first(array, array < 0, "non-negative values", name, source)
+    if integral and array.size and array.dtype.kind == "f":
+        _refuse_first(array, array != np.round(array), "whole-number counts", name, source)
+    return array
+
+
+def _refuse_first(array: np.ndarray, bad: np.ndarray, expected: str, name: str,
+                  source: str | None) -> None:
+    """Raise naming the first element of ``array`` where ``bad`` holds, if any does."""
+    if bad.any():
+        where = np.argwhere(bad)[0]
         raise PlissInputError(
-            f"{name}: expected non-negative values, got {array[tuple(where)]} at index "
+            f"{name}: expected {expected}, got {array[tuple(where)]} at index "
             f"{tuple(int(i) for i in where)}",
             source=source,
         )
-    if integral and array.size and array.dtype.kind == "f":
-        bad = array != np.round(array)
-        if bad.any():
-            where = np.argwhere(bad)[0]
-            raise PlissInputError(
-                f"{name}: expected whole-number counts, got {array[tuple(where)]} at index "
-                f"{tuple(int(i) for i in where)}",
-                source=source,
-            )
-    return array
 
 
 def check_choice(value: Any, name: str, choices: Iterable[str]) -> str:
