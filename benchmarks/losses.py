@@ -95,8 +95,9 @@ def one_test(train_h, train_t, test_h, test_t, test_rooms, args, groups=None) ->
     thinned = thin_histograms(test_h, places.max_total, args.seed)
     # The frames' likelihoods as the labeler scores them: by the places' views with --views.
     mixture = ViewMixture.of(places)
-    loglik = np.array([dcm_log_pmf_sparse(row, places.alphas) if mixture is None
-                       else mixture.log_likelihood(row) for row in thinned])
+    frame_loglik = ((lambda row: dcm_log_pmf_sparse(row, places.alphas)) if mixture is None
+                    else mixture.log_likelihood)
+    loglik = np.array([frame_loglik(row) for row in thinned])
     counts = {"trained frames": int(known.sum()), "untrained frames": int((~known).sum())}
 
     def score(name, labels):

@@ -33,6 +33,7 @@ import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
+from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import cv2  # noqa: E402
@@ -75,12 +76,12 @@ def main() -> None:
         histograms = np.stack([extractor.histogram(source.read(i)) for i in range(len(source))])
         features_time = time.perf_counter() - start
         categories = source.labels()[0]
-        places = fit_place_models(histograms[::3], categories[::3], rng=0)
+        # One fit and calibration: the views change no DCM and no threshold.
+        viewed = fit_place_models(histograms[::3], categories[::3], keep_views=True, rng=0)
         start = time.perf_counter()
-        places = calibrate_places(places, replicates=100, rng=0)
+        viewed = calibrate_places(viewed, replicates=100, rng=0)
         calibration_time = time.perf_counter() - start
-        viewed = calibrate_places(fit_place_models(histograms[::3], categories[::3],
-                                                   keep_views=True, rng=0), replicates=100, rng=0)
+        places = replace(viewed, views=None)
         times = {}
         for name, models, options in (
                 ("", places, {}),

@@ -27,6 +27,7 @@ import numpy as np
 from scipy.special import gammaln
 
 from pliss.changepoint.gamma_differences import ASYMPTOTIC_ABOVE, lgamma_difference
+from pliss.changepoint.polya import log_multinomial_coefficient
 from pliss.errors import PlissInputError
 
 
@@ -88,8 +89,7 @@ class TrainingViews:
             raise PlissInputError(f"field 'view_labels': expected {counts.shape[0]} label "
                                   f"indices (one per view), got {labels.dtype} {labels.shape}",
                                   source=str(path))
-        if np.any(counts < 0) or np.any(np.diff(labels) < 0) or set(labels.tolist()) != set(
-                range(n_labels)):
+        if np.any(counts < 0) or not _labels_cover(labels, n_labels):
             raise PlissInputError(f"fields 'view_counts'/'view_labels': expected counts >= 0 "
                                   f"and every label 0..{n_labels - 1} in increasing order",
                                   source=str(path))
@@ -112,8 +112,7 @@ class ViewMixture:
     def __init__(self, views: TrainingViews, alphas: np.ndarray, concentrations: np.ndarray):
         alphas = np.asarray(alphas, dtype=float)
         labels = np.asarray(views.labels)
-        if np.any(np.diff(labels) < 0) or not np.array_equal(np.unique(labels),
-                                                             np.arange(alphas.shape[0])):
+        if not _labels_cover(labels, alphas.shape[0]):
             raise PlissInputError(f"views: expected every label 0..{alphas.shape[0] - 1} to "
                                   f"have a view, in increasing order; got {np.unique(labels)}")
         concentrations = np.asarray(concentrations, dtype=float)
@@ -165,7 +164,14 @@ class ViewMixture:
             words[large] = lgamma_difference(alphas[large], np.broadcast_to(
                 x[:, None], alphas.shape)[large])
         views = words.sum(axis=0) - lgamma_difference(self._sums, n)
-        views += gammaln(n + 1.0) - gammaln(x + 1.0).sum()
+        views += log_multinomial_coefficient(x)
         peak = np.maximum.reduceat(views, self._starts)
         spread = np.exp(views - np.repeat(peak, self._sizes))
         return peak + np.log(np.add.reduceat(spread, self._starts)) - self._log_sizes
+
+
+def _labels_cover(labels: np.ndarray, n_labels: int) -> bool:
+    """Whether view ``labels`` ``(V,)`` are in increasing order and give every label
+    ``0..n_labels-1`` a view."""
+    return bool(np.all(np.diff(labels) >= 0)) and np.array_equal(np.unique(labels),
+                                                                  np.arange(n_labels))
