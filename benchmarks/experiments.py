@@ -193,7 +193,7 @@ def category_changes(categories) -> np.ndarray:
 
 
 def experiment_unsupervised(data, kind, args) -> dict:
-    totals = np.zeros(3, int)
+    totals = np.zeros((2, 3), int)  # one-to-one, and as the paper words it
     correct = correct_by_segments = frames = 0
     for h, categories, rooms in data:
         alpha0, view_ratio = unsupervised_prior(h, rng=args.seed)
@@ -204,17 +204,17 @@ def experiment_unsupervised(data, kind, args) -> dict:
                                               significance=args.significance,
                                               min_segment=args.min_segment,
                                               **segment_options(args))
-        match = match_changepoints(category_changes(categories), segmentation, margin=20)
-        totals += (match.correct, match.false_positive, match.false_negative)
+        for row, one_to_one in enumerate((True, False)):
+            m = match_changepoints(category_changes(categories), segmentation, margin=20,
+                                   one_to_one=one_to_one)
+            totals[row] += (m.correct, m.false_positive, m.false_negative)
         matching = hungarian_matching(rooms, labels)
         correct += matching.accuracy * len(h)
         read = hungarian_matching(rooms, by_segments(labels, segmentation, results))
         correct_by_segments += read.accuracy * len(h)
         frames += len(h)
-    percent = 100 * totals[0] / max(totals[0] + totals[2], 1)
-    return {"correct": int(totals[0]), "false_positive": int(totals[1]),
-            "false_negative": int(totals[2]), "percent": percent,
-            "labeling": 100 * correct / frames,
+    counts = [f"{c}/{fp}/{fn} = {100 * c / max(c + fn, 1):.1f}%" for c, fp, fn in totals]
+    return {"counts": counts, "labeling": 100 * correct / frames,
             "labeling_by_segments": 100 * correct_by_segments / frames}
 
 
@@ -410,9 +410,8 @@ def main() -> None:
                 data = home_data(homes, kind, args.seed)
                 if 1 in chosen:
                     u = experiment_unsupervised(data, kind, args)
-                    print(f"| 1. change points within 20 (C/FP/FN) | {kind} | {u['correct']}/"
-                          f"{u['false_positive']}/{u['false_negative']} = {u['percent']:.1f}% "
-                          f"| {PAPER_CHANGEPOINTS[kind]}% |")
+                    print(f"| 1. change points within 20, C/FP/FN (one-to-one / as the paper) "
+                          f"| {kind} | {' / '.join(u['counts'])} | {PAPER_CHANGEPOINTS[kind]}% |")
                     print(f"| 1. unsupervised labeling (online / read by segments) | {kind} | "
                           f"{u['labeling']:.1f}% / {u['labeling_by_segments']:.1f}% | "
                           f"{PAPER_UNSUPERVISED[kind]}% |")

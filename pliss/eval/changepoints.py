@@ -92,7 +92,11 @@ def covering(annotations, predictions: Iterable[int], n: int) -> float:
 
 @dataclass(frozen=True)
 class ChangepointMatch:
-    """One-to-one matching of predictions to true change points within a tolerance."""
+    """Predictions counted against true change points within a tolerance.
+
+    ``correct + false_negative`` is the number of true change points; with one-to-one
+    matching ``correct + false_positive`` is the number of predictions too.
+    """
 
     correct: int
     false_positive: int
@@ -110,10 +114,28 @@ class ChangepointMatch:
 
 
 def match_changepoints(truth: Iterable[int], predictions: Iterable[int], *,
-                       margin: int = 20) -> ChangepointMatch:
-    """Count correct, false-positive and false-negative change points (index 0 excluded)."""
+                       margin: int = 20, one_to_one: bool = True) -> ChangepointMatch:
+    """Count correct, false-positive and false-negative change points (index 0 excluded).
+
+    Parameters
+    ----------
+    truth, predictions : iterable of int
+        Frames of the true and the detected change points.
+    margin : int
+        Frames a detection may be off by.
+    one_to_one : bool
+        Match each detection to at most one true change point, nearest first (default).
+        ``False`` counts as the PLISS paper words it (Sec. VII.A): a true change point is
+        found when any detection lies within ``margin`` of it, and a detection is a false
+        positive when no true change point does; so one detection between the two changes
+        of a short passage (a doorway) finds both.
+    """
     truth = {int(t) for t in truth if int(t) != 0}
     predictions = {int(p) for p in predictions if int(p) != 0}
+    if not one_to_one:
+        found = sum(any(abs(t - p) <= margin for p in predictions) for t in truth)
+        stray = sum(not any(abs(t - p) <= margin for t in truth) for p in predictions)
+        return ChangepointMatch(found, stray, len(truth) - found)
     correct = len(true_positives(truth, predictions, margin))
     return ChangepointMatch(correct, len(predictions) - correct, len(truth) - correct)
 

@@ -179,6 +179,13 @@ def _changepoint_rows(report: dict) -> list[dict]:
     return rows
 
 
+def _changepoint_counts(row: dict) -> list[tuple[str, dict]]:
+    """A change-point row's one-to-one counts and, when the report has them, the paper's."""
+    paper = row.get("as_the_paper")
+    return [("", row)] + ([(", any detection within the margin (as the paper)", paper)]
+                          if paper is not None else [])
+
+
 def metric_tables(report: dict) -> str:
     """Markdown tables of one :func:`pliss.cli.eval.evaluate` report."""
     cp = report["changepoints"]
@@ -186,8 +193,9 @@ def metric_tables(report: dict) -> str:
         f"Mode: **{report['mode']}**, {report['frames']} frames.", "",
         f"| change points (±{cp['margin']} frames) | correct | false positive | "
         "false negative | % correct |", "|---|---|---|---|---|",
-        *(f"| PLISS, {c['source']} | {c['correct']} | {c['false_positive']} | "
-          f"{c['false_negative']} | {c['percent']:.1f} |" for c in _changepoint_rows(report)),
+        *(f"| PLISS, {c['source']}{how} | {m['correct']} | {m['false_positive']} | "
+          f"{m['false_negative']} | {m['percent']:.1f} |" for c in _changepoint_rows(report)
+          for how, m in _changepoint_counts(c)),
         "",
     ]
     accuracy = f"Frame labeling accuracy: **{_percent(report['labeling_accuracy'])} %**"

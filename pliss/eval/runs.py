@@ -90,7 +90,9 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
     -------
     dict
         ``mode``, ``frames``, ``changepoints`` (correct, false_positive, false_negative,
-        percent, and the ``truth``/``detected`` frames), ``labeling_accuracy``,
+        percent, matched one-to-one; ``as_the_paper``, the same counted as the PLISS paper
+        words it, :func:`pliss.eval.changepoints.match_changepoints`; and the
+        ``truth``/``detected`` frames), ``labeling_accuracy``,
         ``per_category`` (category -> accuracy over its frames), ``mapping`` (discovered
         label -> what it was matched to) and ``untrained_as_transition`` (the Sequence's
         categories the model lacks, scored as ``transition``; categorization only).
@@ -124,7 +126,9 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
 
     def scored_changepoints(detected, source: str) -> dict:
         match = match_changepoints(true_cps, detected, margin=margin)
+        paper = match_changepoints(true_cps, detected, margin=margin, one_to_one=False)
         return {**match.to_dict(), "margin": margin, "source": source,
+                "as_the_paper": paper.to_dict(),
                 "truth": true_cps.tolist(), "detected": [int(d) for d in detected]}
 
     return {

@@ -37,6 +37,25 @@ def test_match_and_delays():
     np.testing.assert_array_equal(detection_delays([10], run_length, margin=0), [3.0])
 
 
+def test_match_as_the_paper_words_it():
+    # A doorway: two changes 4 frames apart, one detection between them, a second detection
+    # 10 frames after the passage and a stray one 50 frames away.
+    truth, detected = [100, 104], [102, 114, 160]
+    strict = match_changepoints(truth, detected, margin=20)
+    assert (strict.correct, strict.false_positive, strict.false_negative) == (2, 1, 0)
+    paper = match_changepoints(truth, detected, margin=20, one_to_one=False)
+    assert (paper.correct, paper.false_positive, paper.false_negative) == (2, 1, 0)
+    # Only the detection between them: one-to-one finds one change, the paper's count both.
+    strict = match_changepoints(truth, [102], margin=20)
+    paper = match_changepoints(truth, [102], margin=20, one_to_one=False)
+    assert (strict.correct, strict.false_negative) == (1, 1)
+    assert (paper.correct, paper.false_positive, paper.false_negative) == (2, 0, 0)
+    # Several detections near one change are not false positives there; far ones are.
+    paper = match_changepoints([100], [90, 95, 100, 121], margin=20, one_to_one=False)
+    assert (paper.correct, paper.false_positive, paper.false_negative) == (1, 1, 0)
+    assert match_changepoints([100], [], one_to_one=False).false_negative == 1
+
+
 @pytest.mark.parametrize("name", ["businv", "brent_spot", "jfk_passengers", "us_population"])
 def test_real_series_scores(shared_data, name):
     series = json.loads((shared_data / "timeseries" / f"{name}.json").read_text())

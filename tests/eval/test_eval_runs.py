@@ -80,7 +80,16 @@ def test_pliss_eval_scores_the_run_read_by_segments_too(sequence, tmp_path):
     assert report["by_segments"]["per_category"] == {"bathroom": 1.0, "kitchen": 1.0,
                                                      "transition": 1.0}
     assert report["per_category"]["kitchen"] == 1.0  # the doorway frame is transition
+    # Two detections for four changes (two doorways of one frame): one-to-one finds two,
+    # counted as the paper words it (any detection within 20 frames) all four.
+    cps = report["changepoints"]
+    assert (cps["correct"], cps["false_positive"], cps["false_negative"]) == (2, 0, 2)
+    assert cps["as_the_paper"] == {"correct": 4, "false_positive": 0, "false_negative": 0,
+                                   "percent": 100.0}
     tables = metric_tables(report)
+    assert "| PLISS, segmentation | 2 | 0 | 2 | 50.0 |" in tables
+    assert "| PLISS, segmentation, any detection within the margin (as the paper) | 4 | 0 | 0 " \
+        "| 100.0 |" in tables
     assert "| category | online (%) | read by segments (%) |" in tables
     assert "| bathroom | 66.7 | 100.0 |" in tables
 
