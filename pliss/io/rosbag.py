@@ -26,7 +26,7 @@ import numpy as np
 from pliss.errors import PlissInputError
 from pliss.io.recording import FrameItem, PoseTrack, ScanSpool, Tracks
 from pliss.io.sequence import LaserInfo
-from pliss.io.tf import TransformTree, quaternion_matrix
+from pliss.io.tf import TransformTree, has_rotation, quaternion_matrix
 
 IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
 SCAN_TYPES = ("sensor_msgs/msg/LaserScan",)
@@ -102,7 +102,7 @@ def _pose_of(msg, msgtype: str) -> np.ndarray | None:
     """``[x, y, yaw]`` of a pose or odometry message; None when its quaternion is zero."""
     pose = msg.pose if msgtype.endswith("PoseStamped") else msg.pose.pose
     q = pose.orientation
-    if np.linalg.norm([q.x, q.y, q.z, q.w]) < 1e-9:
+    if not has_rotation(q):
         return None
     rotation = quaternion_matrix(q.x, q.y, q.z, q.w)
     return np.array([pose.position.x, pose.position.y,
@@ -252,10 +252,17 @@ class BagRecording:
         if times:
             tracks.poses = PoseTrack(np.asarray(times), np.asarray(poses))
         elif base in tf_poses:
-            stamped = tf_poses[base]
-            tracks.poses = PoseTrack(np.array([t for t, _ in stamped]),
-                                     np.array([_tf_pose(tf) for _, tf in stamped]))
-            tracks.notes.append(f"poses from /tf: the transform to {base!r}")
+            stamped = [(t, tf) for t, tf in tf_poses[base] if has_rotation(tf.rotation)]
+            if len(stamped) < len(tf_poses[base]):
+                tracks.skipped["/tf poses with a zero quaternion (no orientation)"] += \
+                    len(tf_poses[base]) - len(stamped)
+            if stamped:
+                tracks.poses = PoseTrack(np.array([t for t, _ in stamped]),
+                                         np.array([_tf_pose(tf) for _, tf in stamped]))
+                tracks.notes.append(f"poses from /tf: the transform to {base!r}")
+        tracks.notes.extend(f"{count} transform(s) {edge} with a zero quaternion ignored"
+                            for edge, count in tree.ignored.items()
+                            if not edge.endswith(f" -> {base}"))  # those are skipped poses
         if camera_frame:
             tracks.camera_mount = tree.mount(base, camera_frame, optical=None, notes=tracks.notes)
         if laser_frame and tracks.laser is not None:

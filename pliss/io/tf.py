@@ -34,14 +34,28 @@ def _matrix(transform) -> np.ndarray:
     return out
 
 
+def has_rotation(rotation) -> bool:
+    """Whether a ``geometry_msgs/Quaternion`` can be normalised (not all zero)."""
+    return bool(np.linalg.norm([rotation.x, rotation.y, rotation.z, rotation.w]) >= 1e-9)
+
+
 class TransformTree:
-    """Edges ``parent -> child`` of ``geometry_msgs/TransformStamped`` messages."""
+    """Edges ``parent -> child`` of ``geometry_msgs/TransformStamped`` messages.
+
+    A transform whose quaternion is zero has no orientation: it is left out, and the edges
+    left out are named in :attr:`ignored` (``parent -> child`` -> count).
+    """
 
     def __init__(self):
         self._edges: dict[str, tuple[str, np.ndarray, bool]] = {}  # child -> (parent, T, static)
+        self.ignored: dict[str, int] = {}
 
     def add(self, stamped, *, static: bool) -> None:
         child = stamped.child_frame_id.lstrip("/")
+        if not has_rotation(stamped.transform.rotation):
+            edge = f"{stamped.header.frame_id.lstrip('/')} -> {child}"
+            self.ignored[edge] = self.ignored.get(edge, 0) + 1
+            return
         known = self._edges.get(child)
         if known is None or (static and not known[2]):
             self._edges[child] = (stamped.header.frame_id.lstrip("/"),

@@ -19,10 +19,14 @@ from pliss.io.text import read_text
 
 
 def read_tum(path: str | os.PathLike) -> PoseTrack:
-    """Read a TUM trajectory; a malformed line raises naming its number."""
+    """Read a TUM trajectory; a malformed line raises naming its number.
+
+    A timestamp given twice is kept once when its poses agree (to 1e-9) and refused, naming
+    both lines, when they do not.
+    """
     path = Path(path)
     lines = read_text(path).splitlines()
-    times, poses = [], []
+    times, poses, first_line = [], [], {}
     for number, line in enumerate(lines, start=1):
         text = line.strip()
         if not text or text.startswith("#"):
@@ -41,8 +45,17 @@ def read_tum(path: str | os.PathLike) -> PoseTrack:
         if norm < 1e-9:
             raise PlissInputError(f"line {number}: the quaternion is zero, no orientation",
                                   source=str(path))
+        pose = (x, y, yaw_from_quaternion(qx / norm, qy / norm, qz / norm, qw / norm))
+        if t in first_line:
+            earlier = poses[first_line[t][1]]
+            turn = abs((pose[2] - earlier[2] + np.pi) % (2.0 * np.pi) - np.pi)
+            if not (np.allclose(pose[:2], earlier[:2], rtol=0.0, atol=1e-9) and turn <= 1e-9):
+                raise PlissInputError(f"line {number}: timestamp {t!r} has another pose on line "
+                                      f"{first_line[t][0]}", source=str(path))
+            continue
+        first_line[t] = (number, len(poses))
         times.append(t)
-        poses.append((x, y, yaw_from_quaternion(qx / norm, qy / norm, qz / norm, qw / norm)))
+        poses.append(pose)
     if not times:
         raise PlissInputError("the trajectory has no poses", source=str(path))
     return PoseTrack(np.asarray(times), np.asarray(poses).reshape(-1, 3))

@@ -58,11 +58,13 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
               extra_image_topic: bool = False, pose_fn=None, bad_image: int | None = None,
               height: int = 48, width: int = 64, tf: bool = True, t0: float = 1000.0,
               fx: float = 40.0, header_times=None, pose_as: str = "odom",
-              version: int = 9) -> dict:
+              version: int = 9, zero_rotations=(), zero_laser_rotation: bool = False) -> dict:
     """Write a bag; return what was written (times, poses, ranges, images).
 
     ``pose_as``: the robot poses as ``odom`` (nav_msgs/Odometry on /odom), ``pose``
     (geometry_msgs/PoseStamped on /robot_pose) or ``tf`` (odom -> base_link on /tf).
+    ``zero_rotations``: indices of the pose samples written with an all-zero quaternion;
+    ``zero_laser_rotation``: the laser's static transform written with one.
     """
     from rosbags.typesys import Stores, get_typestore
 
@@ -111,11 +113,13 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
         events.append((t, "/camera/image_raw", image_type, msg))
         if extra_image_topic:
             events.append((t, "/camera2/image_raw", image_type, msg))
-    for t in odom_times:
+    zero = T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=0.0)
+    for k, t in enumerate(odom_times):
         x, y, yaw = pose_fn(t)
         written["poses"].append((x, y, yaw))
+        rotation = zero if k in zero_rotations else _quat(store, yaw)
         pose = T["geometry_msgs/msg/Pose"](
-            position=T["geometry_msgs/msg/Point"](x=x, y=y, z=0.0), orientation=_quat(store, yaw))
+            position=T["geometry_msgs/msg/Point"](x=x, y=y, z=0.0), orientation=rotation)
         twist = T["geometry_msgs/msg/Twist"](linear=T["geometry_msgs/msg/Vector3"](x=0, y=0, z=0),
                                              angular=T["geometry_msgs/msg/Vector3"](x=0, y=0, z=0))
         if pose_as == "pose":
@@ -128,7 +132,7 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
                 header=_header(store, t, "odom", ros1), child_frame_id="base_link",
                 transform=T["geometry_msgs/msg/Transform"](
                     translation=T["geometry_msgs/msg/Vector3"](x=x, y=y, z=0.0),
-                    rotation=_quat(store, yaw)))
+                    rotation=rotation))
             events.append((t, "/tf", "tf2_msgs/msg/TFMessage",
                            T["tf2_msgs/msg/TFMessage"](transforms=[moving])))
             continue
@@ -162,6 +166,8 @@ def write_bag(path: Path, *, ros1: bool, storage: str = "sqlite3", compressed: b
         static = T["tf2_msgs/msg/TFMessage"](transforms=[
             stamped("base_link", "camera_link", (0.2, 0.0, 1.1), 0.3, 0.1), optical,
             stamped("base_link", "laser", (0.1, 0.05, 0.3), 0.0)])
+        if zero_laser_rotation:
+            static.transforms[-1].transform.rotation = zero
         events.append((t0 - 1.0, "/tf_static", "tf2_msgs/msg/TFMessage", static))
     matrices = {"d": np.zeros(5), "k": np.array([fx, 0, width / 2, 0, fx, height / 2, 0, 0, 1.0]),
                 "r": np.eye(3).ravel(), "p": np.zeros(12)}

@@ -94,12 +94,23 @@ def test_frames_of_another_size_or_one_time_are_refused(tmp_path):
 
 @pytest.mark.parametrize("line, message", [
     ("1.0 0 0 0 0 0 0 0", r"line 2: the quaternion is zero"),
+    ("1.0 0.5 0 0 0 0 0 1", r"line 2: timestamp 1.0 has another pose on line 1"),
+    ("1.0 0 0 0 0 0 1 0", r"line 2: timestamp 1.0 has another pose on line 1"),
 ])
 def test_tum_orientations_are_checked(tmp_path, line, message):
     path = tmp_path / "poses.tum"
     path.write_text("1.0 0 0 0 0 0 0 1\n" + line + "\n")
     with pytest.raises(PlissInputError, match=r"poses.tum: " + message):
         read_tum(path)
+
+
+def test_tum_repeated_timestamps_with_one_pose_are_kept_once(tmp_path):
+    path = tmp_path / "poses.tum"
+    # yaw pi written twice, once as +pi and once as -pi (the same pose)
+    path.write_text("1.0 1 2 0 0 0 1 0\n1.0 1 2 0 0 0 -1 1e-12\n2.0 3 4 0 0 0 0 1\n")
+    track = read_tum(path)
+    np.testing.assert_array_equal(track.times, [1.0, 2.0])
+    np.testing.assert_allclose(track.poses[:, :2], [[1, 2], [3, 4]])
 
 
 def test_tum_quaternions_are_normalised(tmp_path):

@@ -200,6 +200,25 @@ def test_poses_from_posestamped_or_tf(tmp_path, ros1, pose_as):
         assert seq.camera.mount.yaw == pytest.approx(0.3)
 
 
+@pytest.mark.parametrize("pose_as", ["odom", "tf"])
+def test_zero_quaternions_are_skipped_and_counted_not_read_as_yaw_0(tmp_path, pose_as):
+    # Pose samples 3 and 4 (of 16) and the laser's mount carry an all-zero quaternion.
+    bag = tmp_path / "in.bag"
+    written = write_bag(bag, ros1=True, pose_as=pose_as, zero_rotations=(3, 4),
+                        zero_laser_rotation=True)
+    summary = import_recording(BagRecording(bag), tmp_path / "seq")
+    reason = ("/tf poses" if pose_as == "tf" else "poses") + \
+        " with a zero quaternion (no orientation)"
+    assert summary.skipped[reason] == 2
+    seq = Sequence(tmp_path / "seq")
+    expected = np.array([default_pose(t, 1000.0) for t in written["image_times"]])
+    assert _angle_error(seq.poses[:, 2], expected[:, 2]).max() < 1e-9
+    assert any("base_link -> laser with a zero quaternion ignored" in n for n in summary.notes)
+    assert not any("-> base_link with a zero quaternion" in n for n in summary.notes)
+    mount = seq.laser.mount
+    assert (mount.x, mount.y, mount.z, mount.yaw) == (0.0, 0.0, 0.0, 0.0)  # no transform
+
+
 def test_ros2_bag_by_storage_file_and_without_embedded_definitions(tmp_path):
     bag = tmp_path / "v8"
     written = write_bag(bag, ros1=False, storage="mcap", version=8)
