@@ -47,6 +47,7 @@ from pliss.maps.baseline import trajectory_baseline
 from pliss.maps.label_map import grid_accuracy, label_map
 from pliss.places import PlaceLabeler, fit_place_models, unsupervised_prior
 from pliss.places.labeler import DEFAULT_MIN_SEGMENT
+from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 from pliss.places.novelty import calibrate_places
 from pliss.places.segments import segment_rows
 
@@ -64,12 +65,11 @@ def generate(root: Path, seed: int, *, rooms: int, preset: str, size, frame_rate
     """A rendered tour of a procedural home (or a shipped scene)."""
     from simworld.generate import generate_home
     from simworld.render.sequence import sequence_renderer
-    from simworld.scene import load_scene
+    from simworld.scene import load_scene  # simworld is the harness, imported when used
     from simworld.sequence_writer import write_sequence
     from simworld.trajectory import TrajectoryConfig, make_trajectory
 
-    out = root / f"{scene or 'home'}-{preset}-{seed}"
-    if (out / "sequence.json").is_file():
+    if ((out := root / f"{scene or 'home'}-{preset}-{seed}") / "sequence.json").is_file():
         return out
     home = load_scene(scene) if scene else generate_home(rooms, rng=seed)
     trajectory = make_trajectory(home, frames, config=TrajectoryConfig(frame_rate=frame_rate),
@@ -138,11 +138,12 @@ def null_options(args) -> dict:
 
 
 def segment_options(args) -> dict:
-    """The labeler's segment model for the scripts' ``--model-choice`` and
-    ``--likelihood-power``, and its places' learning and fit (``--learn-revisits``,
-    ``--found-place-prior``)."""
+    """The labeler's segment model for the scripts' ``--model-choice``,
+    ``--likelihood-power``, ``--prior-strength`` and ``--test-prior-strength``, and its places'
+    learning and fit (``--learn-revisits``, ``--found-place-prior``)."""
     return {"model_choice": args.model_choice, "likelihood_power": args.likelihood_power,
-            "learn_revisits": args.learn_revisits,
+            "learn_revisits": args.learn_revisits, "prior_strength": args.prior_strength,
+            "test_prior_strength": args.test_prior_strength,
             "new_place_prior_strength": args.found_place_prior}
 
 
@@ -155,9 +156,12 @@ def add_segment_options(parser) -> None:
                         default=1.0, help="power on the frames' place likelihoods (default 1)")
     parser.add_argument("--learn-revisits", action=argparse.BooleanOptionalAction, help="found "
                         "places learn from later segments labeled as them (default: unsupervised)")
-    parser.add_argument("--found-place-prior", type=positive_number, metavar="K",
-                        help="frames' worth of alpha0 a discovered place is fitted with "
-                             "(default 10 unsupervised, 1 with trained places)")
+    parser.add_argument("--prior-strength", type=positive_number, default=DEFAULT_PRIOR_STRENGTH,
+                        metavar="K", help="frames of alpha0 in a segment's model (default 50)")
+    parser.add_argument("--test-prior-strength", type=positive_number, metavar="K", help="frames "
+                        "of alpha0 in the novelty test's segment model (default: the same)")
+    parser.add_argument("--found-place-prior", type=positive_number, metavar="K", help="frames "
+                        "of alpha0 a found place is fitted with (default 10 unsupervised, 1 not)")
 
 
 def add_home_options(parser) -> None:
@@ -370,23 +374,20 @@ def main() -> None:
     parser.add_argument("--particles", type=positive_int, default=100)
     parser.add_argument("--replicates", type=positive_int, default=300)
     parser.add_argument("--seed", type=non_negative_int, default=0)
-    parser.add_argument("--significance", type=probability, default=0.01,
-                        help="level of the novelty test (default 0.01)")
+    parser.add_argument("--significance", type=probability, default=0.01, help="novelty "
+                        "test's level (default 0.01)")
     parser.add_argument("--min-segment", type=positive_int, default=DEFAULT_MIN_SEGMENT,
                         help="frames a segment needs before the novelty test (default "
                              f"{DEFAULT_MIN_SEGMENT})")
-    parser.add_argument("--shared-views", action="store_true",
-                        help="novelty test calibrated for segments whose frames share a view "
-                             "(experiments 2-4; PlaceLabeler(shared_views=True))")
-    parser.add_argument("--heldout-null", action="store_true",
-                        help="novelty test at the level of held-out training visits "
-                             "(experiments 2-4; PlaceLabeler(heldout_null=True))")
+    parser.add_argument("--shared-views", action="store_true", help="novelty test calibrated "
+                        "for segments sharing a view (2-4; PlaceLabeler(shared_views=True))")
+    parser.add_argument("--heldout-null", action="store_true", help="novelty test at the level "
+                        "of held-out training visits (2-4; PlaceLabeler(heldout_null=True))")
     add_segment_options(parser)
     parser.add_argument("--forget-new-places", dest="keep_new_places", action="store_false",
                         help="forget discovered places at their segment's end (default: kept, "
                              "so a revisit gets the same label, as in the paper)")
-    parser.add_argument("--experiments", default="1,2,3,4",
-                        help="which experiments to run (comma-separated numbers)")
+    parser.add_argument("--experiments", default="1,2,3,4", help="which to run (e.g. 1,3)")
     parser.add_argument("--workdir", help="keep the generated homes here (default: temporary)")
     args = parser.parse_args()
     args.size, args.frame_rate, args.frames = (320, 240), 3.0, None

@@ -63,6 +63,11 @@ def add_labeler_options(parser: argparse.ArgumentParser) -> None:
                              "model: lower finds more changes, and more false ones (default "
                              f"{DEFAULT_PRIOR_STRENGTH:g}; another value recalibrates the "
                              "model's novelty thresholds at the start)")
+    parser.add_argument("--test-prior-strength", type=positive_number, metavar="K",
+                        help="frames' worth of alpha0 in the segment estimate the novelty "
+                             "test scores (default: --prior-strength); lets a strong "
+                             "--prior-strength keep a test that sees the segment "
+                             "(benchmarks/RESULTS.md)")
     parser.add_argument("--found-place-prior", type=positive_number, metavar="K",
                         help="frames' worth of the prior alpha0 a place the run finds is "
                              "fitted with (default 10 unsupervised, 1 beside trained places; "

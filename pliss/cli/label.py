@@ -67,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
         learn_revisits=args.learn_revisits,
         calibration_replicates=args.calibration_replicates,
         prior_strength=args.prior_strength,
+        test_prior_strength=args.test_prior_strength,
         new_place_prior_strength=args.found_place_prior,
         shared_views=args.shared_views,
         view_ratio=view_ratio,

@@ -55,7 +55,8 @@ def run(args: argparse.Namespace) -> int:
                  prior_strength=args.prior_strength, shared_views=args.shared_views,
                  heldout_null=args.heldout_null, model_choice=args.model_choice,
                  likelihood_power=likelihood_power(args),
-                 found_place_prior=args.found_place_prior, resume=args.resume,
+                 found_place_prior=args.found_place_prior,
+                 test_prior_strength=args.test_prior_strength, resume=args.resume,
                  overwrite=args.overwrite)
     recorded = read_run(args.out)
     new = [n for n in recorded.label_names if n.startswith("new-")]

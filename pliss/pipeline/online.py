@@ -120,7 +120,8 @@ def _records(path: Path) -> list[dict]:
 
 SETTINGS_BEFORE_RECORDED = {"shared_views": False, "heldout_null": False,
                             "model_choice": False, "likelihood_power": 1.0,
-                            "learn_revisits": False, "new_place_prior_strength": 1.0}
+                            "learn_revisits": False, "new_place_prior_strength": 1.0,
+                            "test_prior_strength": None}
 """Settings a RUN's ``run.json`` may lack (recorded later), with the value such runs used."""
 
 
@@ -169,7 +170,7 @@ def make_labeler(bundle: ModelBundle | None, histograms_for_prior, windows=None,
                  prior_strength: float = DEFAULT_PRIOR_STRENGTH, shared_views: bool = False,
                  heldout_null: bool = False, model_choice: bool = False,
                  likelihood_power: float = 1.0, found_place_prior: float | None = None,
-                 rng=None) -> PlaceLabeler:
+                 test_prior_strength: float | None = None, rng=None) -> PlaceLabeler:
     """The labeler of a run: trained places, or unsupervised from the bundle's or a new prior,
     its null at the view ratio of the stream's ``windows()`` (``(histograms, groups)``, see
     :func:`pliss.places.models.stream_view_ratio`) when given."""
@@ -186,7 +187,8 @@ def make_labeler(bundle: ModelBundle | None, histograms_for_prior, windows=None,
                         prior_strength=prior_strength, shared_views=shared_views,
                         heldout_null=heldout_null, model_choice=model_choice,
                         likelihood_power=likelihood_power,
-                        new_place_prior_strength=found_place_prior, rng=rng)
+                        new_place_prior_strength=found_place_prior,
+                        test_prior_strength=test_prior_strength, rng=rng)
 
 
 def run_sequence(
@@ -210,6 +212,7 @@ def run_sequence(
     model_choice: bool = False,
     likelihood_power: float = 1.0,
     found_place_prior: float | None = None,
+    test_prior_strength: float | None = None,
     seed: int = 0,
     resume: bool = False,
     overwrite: bool = False,
@@ -260,6 +263,9 @@ def run_sequence(
     found_place_prior : float, optional
         Frames' worth of ``alpha0`` a place the run finds is fitted with (the labeler's
         ``new_place_prior_strength``; by default 10 unsupervised, 1 beside trained places).
+    test_prior_strength : float, optional
+        Frames' worth of ``alpha0`` in the segment estimate the novelty test scores; by
+        default ``prior_strength`` (:mod:`pliss.places.segment_test`).
     seed : int
         Seed of the labeler (and the prior's sample).
     resume, overwrite : bool
@@ -292,6 +298,8 @@ def run_sequence(
         "prior_strength": float(prior_strength), "shared_views": bool(shared_views),
         "heldout_null": bool(heldout_null), "model_choice": bool(model_choice),
         "likelihood_power": float(likelihood_power), "seed": int(seed),
+        "test_prior_strength": None if test_prior_strength is None
+        else float(test_prior_strength),
         "n_frames": len(source),
     }
     done = _existing_run(out, settings, resume=resume, overwrite=overwrite)
@@ -324,7 +332,8 @@ def run_sequence(
                            prior_strength=prior_strength, shared_views=shared_views,
                            heldout_null=heldout_null, model_choice=model_choice,
                            likelihood_power=likelihood_power,
-                           found_place_prior=found_place_prior, rng=rng)
+                           found_place_prior=found_place_prior,
+                           test_prior_strength=test_prior_strength, rng=rng)
     labeler.filter.record_threshold = POSTERIOR_THRESHOLD
     times = source.sequence.times if source.sequence.has("poses.csv") else None
     writer = RunWriter(out, label_names=list(labeler.label_names), sequence=str(sequence),

@@ -44,11 +44,11 @@ from pliss.places.novelty import (
     Calibration,
     calibrate,
     null_settings,
-    statistic,
     stored_calibrations,
 )
 from pliss.places.observation import PlaceObservationModel
 from pliss.places.results import FrameResult
+from pliss.places.segment_test import SegmentTest
 from pliss.places.views import view_concentration
 from pliss.validation import as_generator, check_positive, check_probability
 
@@ -102,6 +102,9 @@ class PlaceLabeler:
         ones miss short visits. 50 is measured in ``benchmarks/RESULTS.md``. The novelty
         thresholds stored with ``places`` are used only if they were calibrated for this value
         and ``significance``; otherwise each label is calibrated again when first tested.
+    test_prior_strength : float, optional
+        Frames' worth of ``alpha0`` in the segment estimate the novelty test scores
+        (:mod:`pliss.places.segment_test`); by default the filter's own, ``prior_strength``.
     new_place_prior_strength : float, optional
         Frames' worth of ``alpha0`` that regularise a discovered place's model (fitted when its
         segment ends): 1 with trained places, ``FOUND_PLACE_PRIOR_FRAMES`` (10) without.
@@ -153,6 +156,7 @@ class PlaceLabeler:
         frame_total: int | None = None,
         calibration_replicates: int = DEFAULT_CALIBRATION_REPLICATES,
         prior_strength: float = DEFAULT_PRIOR_STRENGTH,
+        test_prior_strength: float | None = None,
         new_place_prior_strength: float | None = None,
         shared_views: bool = False,
         view_ratio: float | None = None,
@@ -180,6 +184,7 @@ class PlaceLabeler:
         self.rng = as_generator(rng)
         self._thinning = np.random.default_rng(self.rng.integers(2**63))
         self.segments = DCMModel(alpha0=alpha0, prior_strength=prior_strength)
+        self.test = SegmentTest(self.segments, test_prior_strength)
         self.calibration_replicates = check_replicates(  # now, not at the first place found
             calibration_replicates, self.segments.dim, max_total, name="calibration_replicates")
         label_alphas = np.zeros((0, alpha0.shape[0])) if places is None else places.alphas
@@ -208,7 +213,7 @@ class PlaceLabeler:
         if places is not None:
             frames, visits = places.train_counts, places.train_visits
             stored, self._default = stored_calibrations(
-                places, self.segments, self.significance, self.view_ratio,
+                places, self.test.model, self.significance, self.view_ratio,
                 self.level_quantiles is not None, self.frame_total)
             self._nulls = [
                 PlaceNull(calibration,
@@ -235,6 +240,7 @@ class PlaceLabeler:
         if self.frame_total is None and x.sum() > 0:  # calibration draws frames this large
             self.frame_total = int(x.sum())
         self.model.set_frame(x)
+        self.test.append(x)
         if x.any():  # an empty frame says nothing about the place
             self._recent.append(x)
         step = self.filter.update(x)
@@ -304,7 +310,7 @@ class PlaceLabeler:
         """Bootstrap thresholds of place ``alpha`` under this labeler's null, its re-fitted
         models trained as ``null`` says (none for the prior)."""
         return calibrate(
-            alpha, self.segments, total=self.frame_total, significance=self.significance,
+            alpha, self.test.model, total=self.frame_total, significance=self.significance,
             replicates=self.calibration_replicates, training_frames=null.training_frames,
             training_visits=null.training_visits,
             refit_prior=(None if null.prior_strength is None
@@ -327,7 +333,8 @@ class PlaceLabeler:
         return max(earlier) if earlier else -1
 
     def _all_rejected(self, index: int, length: int) -> bool:
-        stats = statistic(self.segments, self.filter.states, index, self.model.label_alphas)
+        stats = self.test.of_segment(self.filter.states, index, length,
+                                     self.model.label_alphas)
         return self._rejected_by_all(stats, length)
 
     def _recent_frames_rejected(self, length: int) -> bool:
@@ -335,10 +342,7 @@ class PlaceLabeler:
         are rejected by every place too (a segment of ``length`` frames that holds them)."""
         if length <= len(self._recent):  # they are the whole segment, tested already
             return True
-        state = self.segments.prior_state()
-        for x in self._recent:
-            state = self.segments.update(state, x)
-        stats = statistic(self.segments, state, 0, self.model.label_alphas)
+        stats = self.test.of_frames(self._recent, self.model.label_alphas)
         return self._rejected_by_all(stats, len(self._recent))
 
     def _rejected_by_all(self, stats: np.ndarray, length: int) -> bool:

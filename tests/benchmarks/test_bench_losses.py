@@ -28,7 +28,8 @@ def test_one_test_partitions_the_errors(losses):
     args = types.SimpleNamespace(particles=20, replicates=30, significance=0.01, seed=0,
                                  shared_views=False, heldout_null=False, model_choice=False,
                                  likelihood_power=1.0, learn_revisits=None,
-                                 found_place_prior=None, views=False)
+                                 found_place_prior=None, views=False, prior_strength=50.0,
+                                 test_prior_strength=None)
     rooms = np.array([f"visit-{v}" for v in losses.visits(stream.labels)])
     counts = losses.one_test(train_h, train_t, stream.histograms, stream.labels, rooms, args)
     trained = np.isin(stream.labels, np.unique(train_t))
@@ -51,7 +52,8 @@ def test_one_room_untrained_leaves_the_largest_room_out(losses):
     args = types.SimpleNamespace(particles=20, replicates=30, significance=0.01, seed=0,
                                  shared_views=True, heldout_null=False, model_choice=False,
                                  likelihood_power=1.0, learn_revisits=None,
-                                 found_place_prior=None, views=False)
+                                 found_place_prior=None, views=False, prior_strength=50.0,
+                                 test_prior_strength=None)
     labels = stream.labels.astype(str)
     counts = losses.recognition_one_untrained([(stream.histograms, labels, labels)], args)
     names, frames = np.unique(labels, return_counts=True)

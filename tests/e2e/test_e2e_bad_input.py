@@ -100,7 +100,7 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
     meta["complete"] = False
     # as recorded before they existed
     for setting in ("shared_views", "heldout_null", "model_choice", "likelihood_power",
-                    "learn_revisits"):
+                    "learn_revisits", "test_prior_strength"):
         del meta["settings"][setting]
     (cut / "run.json").write_text(json.dumps(meta))
     (cut / "frames.jsonl").write_text("\n".join(lines[:30]) + "\n" + lines[30][:17])  # torn
@@ -126,6 +126,9 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
     with pytest.raises(PlissInputError,
                        match=r"other settings \(\['new_place_prior_strength'\]\)"):
         run_sequence(homes["short"], cut, **options, found_place_prior=5.0, resume=True)
+    with pytest.raises(PlissInputError,
+                       match=r"other settings \(\['test_prior_strength'\]\)"):
+        run_sequence(homes["short"], cut, **options, test_prior_strength=20.0, resume=True)
     run_sequence(homes["short"], cut, **options, resume=True)
     assert (cut / "frames.jsonl").read_text().splitlines() == lines
     assert json.loads((cut / "run.json").read_text())["complete"] is True

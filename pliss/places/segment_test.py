@@ -1,0 +1,75 @@
+"""The segment the novelty test scores, estimated for the test.
+
+The change-point filter keeps each hypothesis's segment estimate ``alpha_hat`` regularised
+by ``prior_strength`` frames of ``alpha0`` (:class:`pliss.changepoint.DCMModel`): heavily
+enough that the camera turning to another wall is not a change. The novelty test (eq. 8,
+:mod:`pliss.places.novelty`) compares the same estimate with each place's model, and a
+short segment's estimate so regularised is mostly ``alpha0``, the stream's average, which
+every broad place model explains; so a stronger prior for the change points weakens the
+test. :class:`SegmentTest` gives the test an estimator of its own: the MAP segment's last
+frames (at most the longest calibrated length) are run through it when a test is due, and
+the thresholds are calibrated for it. With the filter's own estimator nothing is
+recomputed.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from pliss.changepoint import DCMModel
+from pliss.places.novelty import DEFAULT_LENGTHS, statistic
+from pliss.validation import check_positive
+
+
+class SegmentTest:
+    """The novelty statistic of the MAP segment, by the filter's estimator or by its own.
+
+    Parameters
+    ----------
+    segments : DCMModel
+        The change-point filter's segment estimator.
+    prior_strength : float, optional
+        Frames' worth of ``alpha0`` in the test's estimator; ``None`` (or the filter's value)
+        tests the filter's own estimate.
+    max_length : int
+        The longest segment tested (frames kept for re-estimation).
+
+    Attributes
+    ----------
+    model : DCMModel
+        The estimator the statistic uses, and so the one to calibrate thresholds for.
+    """
+
+    def __init__(self, segments: DCMModel, prior_strength: float | None = None, *,
+                 max_length: int = max(DEFAULT_LENGTHS)):
+        if prior_strength is not None:
+            prior_strength = float(check_positive(prior_strength, "test_prior_strength"))
+        self.own = prior_strength is None or prior_strength == segments.prior_strength
+        self.model = segments if self.own else DCMModel(
+            alpha0=segments.alpha0, prior_strength=prior_strength, n_iter=segments.n_iter,
+            refit_window=segments.refit_window)
+        self._frames: deque = deque(maxlen=int(max_length))
+
+    def append(self, x: np.ndarray) -> None:
+        """The frame ``(D,)`` the filter has just absorbed (thinned as it was)."""
+        if not self.own:
+            self._frames.append(x)
+
+    def of_segment(self, states: dict, index: int, length: int,
+                   alphas: np.ndarray) -> np.ndarray:
+        """``(L,)`` statistic of hypothesis ``index``'s segment, its last ``length`` frames,
+        against each row of ``alphas``."""
+        if self.own:
+            return statistic(self.model, states, index, alphas)
+        if length > len(self._frames):
+            raise ValueError(f"length: at most {len(self._frames)} frames kept, got {length}")
+        return self.of_frames(list(self._frames)[-length:], alphas)
+
+    def of_frames(self, frames, alphas: np.ndarray) -> np.ndarray:
+        """``(L,)`` statistic of ``frames`` (histograms ``(D,)``) as a segment of their own."""
+        state = self.model.prior_state()
+        for x in frames:
+            state = self.model.update(state, x)
+        return statistic(self.model, state, 0, alphas)

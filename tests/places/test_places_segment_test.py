@@ -1,0 +1,94 @@
+"""The novelty test's own segment estimator (pliss.places.segment_test)."""
+
+import numpy as np
+import pytest
+
+from pliss.changepoint import DCMModel
+from pliss.places import PlaceLabeler
+from pliss.places.novelty import statistic
+from pliss.places.segment_test import SegmentTest
+
+
+def _frames(rng, alpha, n, total=300):
+    return np.array([rng.multinomial(total, rng.dirichlet(alpha)) for _ in range(n)])
+
+
+@pytest.fixture
+def two_places():
+    rng = np.random.default_rng(0)
+    base = rng.dirichlet(np.ones(64)) * 64
+    other = base.copy()
+    other[:16] = other[:16][::-1] * 3.0  # a place whose first words differ
+    return rng, base * 2.0, other * 2.0, (base + other)  # and a broad prior over both
+
+
+def test_the_filters_estimator_is_not_recomputed(two_places):
+    rng, place, _, alpha0 = two_places
+    segments = DCMModel(alpha0=alpha0, prior_strength=50.0)
+    test = SegmentTest(segments, 50.0)
+    assert test.own and test.model is segments
+    state = segments.prior_state()
+    for x in _frames(rng, place, 10):
+        test.append(x)
+        state = segments.update(state, x)
+    np.testing.assert_array_equal(test.of_segment(state, 0, 10, place[None, :]),
+                                  statistic(segments, state, 0, place[None, :]))
+
+
+def test_its_own_estimator_scores_the_last_frames(two_places):
+    rng, place, other, alpha0 = two_places
+    segments = DCMModel(alpha0=alpha0, prior_strength=100.0)
+    test = SegmentTest(segments, 5.0, max_length=12)
+    assert not test.own and test.model.prior_strength == 5.0
+    frames = np.vstack([_frames(rng, place, 20), _frames(rng, other, 8)])
+    for x in frames:
+        test.append(x)
+    alphas = np.vstack([place, other])
+    # The last 8 frames (those of `other`) through a fresh estimator of 5 frames' prior.
+    weak = DCMModel(alpha0=alpha0, prior_strength=5.0)
+    state = weak.prior_state()
+    for x in frames[-8:]:
+        state = weak.update(state, x)
+    expected = statistic(weak, state, 0, alphas)
+    np.testing.assert_allclose(test.of_segment(None, 0, 8, alphas), expected, rtol=1e-12)
+    np.testing.assert_allclose(test.of_frames(frames[-8:], alphas), expected, rtol=1e-12)
+    with pytest.raises(ValueError, match="at most 12 frames kept, got 16"):
+        test.of_segment(None, 0, 16, alphas)
+    # A weaker prior's estimate fits the segment closer than the filter's of 100 frames'
+    # prior: every statistic is higher by the same amount (the places' terms are the same).
+    strong = DCMModel(alpha0=alpha0, prior_strength=100.0)
+    state = strong.prior_state()
+    for x in frames[-8:]:
+        state = strong.update(state, x)
+    filters = statistic(strong, state, 0, alphas)
+    gain = expected - filters
+    assert gain[0] > 50.0 and gain[0] == pytest.approx(gain[1])
+
+
+def test_a_bad_strength_is_refused():
+    with pytest.raises(Exception, match="test_prior_strength"):
+        SegmentTest(DCMModel(alpha0=np.ones(4)), -1.0)
+
+
+def test_the_labeler_calibrates_for_the_tests_estimator(world):
+    stream, places, _ = world
+    histograms = stream.histograms[:200]
+    default = [r.to_record() for r in _run(PlaceLabeler(places=places, n_particles=30, rng=5),
+                                           histograms)]
+    same = [r.to_record() for r in _run(PlaceLabeler(places=places, n_particles=30, rng=5,
+                                                     test_prior_strength=50.0), histograms)]
+    assert same == default  # the filter's own estimator: the same run
+    labeler = PlaceLabeler(places=places, n_particles=30, rng=5, test_prior_strength=10.0,
+                           calibration_replicates=50)
+    # The stored thresholds hold for the filter's estimator (50 frames), not this one.
+    assert all(c is None for c in labeler._calibrations)
+    results = _run(labeler, histograms)
+    assert labeler.test.model.prior_strength == 10.0
+    assert any(c is not None for c in labeler._calibrations)
+    truth = stream.labels[:200]
+    trained = np.isin(truth, places.names)
+    labels = np.array([r.label for r in results])
+    assert trained.sum() > 100 and np.mean(labels[trained] == truth[trained]) >= 0.8
+
+def _run(labeler, histograms):
+    return [labeler.update(h) for h in histograms]
