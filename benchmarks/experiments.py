@@ -47,7 +47,6 @@ from pliss.maps.baseline import trajectory_baseline
 from pliss.maps.label_map import grid_accuracy, label_map
 from pliss.places import PlaceLabeler, fit_place_models, unsupervised_prior
 from pliss.places.labeler import DEFAULT_MIN_SEGMENT
-from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 from pliss.places.novelty import calibrate_places
 from pliss.places.segments import segment_rows
 
@@ -156,10 +155,10 @@ def add_segment_options(parser) -> None:
                         default=1.0, help="power on the frames' place likelihoods (default 1)")
     parser.add_argument("--learn-revisits", action=argparse.BooleanOptionalAction, help="found "
                         "places learn from later segments labeled as them (default: unsupervised)")
-    parser.add_argument("--prior-strength", type=positive_number, default=DEFAULT_PRIOR_STRENGTH,
-                        metavar="K", help="frames of alpha0 in a segment's model (default 50)")
+    parser.add_argument("--prior-strength", type=positive_number, metavar="K", help="frames of "
+                        "alpha0 in a segment's model (default 50 trained, 100 unsupervised)")
     parser.add_argument("--test-prior-strength", type=positive_number, metavar="K", help="frames "
-                        "of alpha0 in the novelty test's segment model (default: the same)")
+                        "of alpha0 in the novelty test's (default: the same trained, 20 not)")
     parser.add_argument("--found-place-prior", type=positive_number, metavar="K", help="frames "
                         "of alpha0 a found place is fitted with (default 10 unsupervised, 1 not)")
 

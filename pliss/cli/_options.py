@@ -13,6 +13,7 @@ from pliss.cli.types import (
 )
 from pliss.errors import PlissInputError
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
+from pliss.places.segment_test import UNSUPERVISED_PRIOR_STRENGTH, UNSUPERVISED_TEST_PRIOR_STRENGTH
 
 
 def add_seed(parser: argparse.ArgumentParser, what: str = "the whole run") -> None:
@@ -57,17 +58,17 @@ def add_labeler_options(parser: argparse.ArgumentParser) -> None:
                         default=None,
                         help="a discovered place learns from every later segment labeled as "
                              "it (default: on when unsupervised, off with trained places)")
-    parser.add_argument("--prior-strength", type=positive_number, default=DEFAULT_PRIOR_STRENGTH,
-                        metavar="K",
+    parser.add_argument("--prior-strength", type=positive_number, metavar="K",
                         help="frames' worth of the prior alpha0 regularising each segment's "
                              "model: lower finds more changes, and more false ones (default "
-                             f"{DEFAULT_PRIOR_STRENGTH:g}; another value recalibrates the "
-                             "model's novelty thresholds at the start)")
+                             f"{DEFAULT_PRIOR_STRENGTH:g} with a model, "
+                             f"{UNSUPERVISED_PRIOR_STRENGTH:g} unsupervised; another value "
+                             "recalibrates the model's novelty thresholds at the start)")
     parser.add_argument("--test-prior-strength", type=positive_number, metavar="K",
                         help="frames' worth of alpha0 in the segment estimate the novelty "
-                             "test scores (default: --prior-strength); lets a strong "
-                             "--prior-strength keep a test that sees the segment "
-                             "(benchmarks/RESULTS.md)")
+                             "test scores (default: --prior-strength with a model, "
+                             f"{UNSUPERVISED_TEST_PRIOR_STRENGTH:g} unsupervised; "
+                             "benchmarks/RESULTS.md)")
     parser.add_argument("--found-place-prior", type=positive_number, metavar="K",
                         help="frames' worth of the prior alpha0 a place the run finds is "
                              "fitted with (default 10 unsupervised, 1 beside trained places; "

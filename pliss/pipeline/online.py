@@ -40,7 +40,7 @@ from pliss.pipeline.bundle import ModelBundle
 from pliss.places import PlaceLabeler, learn_prior, stream_view_ratio
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES
 from pliss.places.learning import FOUND_PLACE_PRIOR_FRAMES
-from pliss.places.models import DEFAULT_PRIOR_STRENGTH
+from pliss.places.segment_test import segment_strengths
 from pliss.places.segments import segment_rows
 from pliss.places.views import DEFAULT_VIEW_WINDOW
 from pliss.validation import as_generator
@@ -120,8 +120,7 @@ def _records(path: Path) -> list[dict]:
 
 SETTINGS_BEFORE_RECORDED = {"shared_views": False, "heldout_null": False,
                             "model_choice": False, "likelihood_power": 1.0,
-                            "learn_revisits": False, "new_place_prior_strength": 1.0,
-                            "test_prior_strength": None}
+                            "learn_revisits": False, "new_place_prior_strength": 1.0}
 """Settings a RUN's ``run.json`` may lack (recorded later), with the value such runs used."""
 
 
@@ -145,8 +144,10 @@ def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool) 
             "start again", source=str(path))
     if meta.get("complete"):
         raise PlissInputError("--resume: the run is complete already", source=str(meta_path))
-    # Runs recorded before a setting existed ran with its default.
+    # Runs recorded before a setting existed ran with its default (the test with the filter's
+    # own estimate).
     recorded = {**SETTINGS_BEFORE_RECORDED, **(meta.get("settings") or {})}
+    recorded.setdefault("test_prior_strength", recorded.get("prior_strength"))
     if recorded != settings:
         differing = sorted(k for k in set(settings) | set(recorded)
                            if settings.get(k) != recorded.get(k))
@@ -167,7 +168,7 @@ def make_labeler(bundle: ModelBundle | None, histograms_for_prior, windows=None,
                  particles: int | None, expected_length: float, significance: float,
                  replicates: int, keep_new_places: bool = True,
                  learn_revisits: bool | None = None,
-                 prior_strength: float = DEFAULT_PRIOR_STRENGTH, shared_views: bool = False,
+                 prior_strength: float | None = None, shared_views: bool = False,
                  heldout_null: bool = False, model_choice: bool = False,
                  likelihood_power: float = 1.0, found_place_prior: float | None = None,
                  test_prior_strength: float | None = None, rng=None) -> PlaceLabeler:
@@ -206,7 +207,7 @@ def run_sequence(
     replicates: int = DEFAULT_CALIBRATION_REPLICATES,
     keep_new_places: bool = True,
     learn_revisits: bool | None = None,
-    prior_strength: float = DEFAULT_PRIOR_STRENGTH,
+    prior_strength: float | None = None,
     shared_views: bool = False,
     heldout_null: bool = False,
     model_choice: bool = False,
@@ -245,9 +246,9 @@ def run_sequence(
     learn_revisits : bool, optional
         Discovered places learn from later segments labeled as them; by default when the run
         is unsupervised (:class:`pliss.places.PlaceLabeler`).
-    prior_strength : float
-        Frames' worth of ``alpha0`` regularising each segment's online DCM parameter
-        (:class:`pliss.places.PlaceLabeler`).
+    prior_strength : float, optional
+        Frames' worth of ``alpha0`` regularising each segment's online DCM parameter; by
+        default 50 with trained places, 100 unsupervised (:class:`pliss.places.PlaceLabeler`).
     shared_views : bool
         Calibrate the novelty test for segments whose frames share a view
         (:class:`pliss.places.PlaceLabeler`).
@@ -265,7 +266,8 @@ def run_sequence(
         ``new_place_prior_strength``; by default 10 unsupervised, 1 beside trained places).
     test_prior_strength : float, optional
         Frames' worth of ``alpha0`` in the segment estimate the novelty test scores; by
-        default ``prior_strength`` (:mod:`pliss.places.segment_test`).
+        default ``prior_strength`` with trained places, 20 unsupervised
+        (:mod:`pliss.places.segment_test`). Both are recorded as used.
     seed : int
         Seed of the labeler (and the prior's sample).
     resume, overwrite : bool
@@ -287,6 +289,8 @@ def run_sequence(
                  else FeatureExtractor(kind, levels=levels))
     unsupervised = bool(unsupervised or bundle is None)
     learn_revisits = unsupervised if learn_revisits is None else bool(learn_revisits)
+    prior_strength, test_prior_strength = segment_strengths(unsupervised, prior_strength,
+                                                            test_prior_strength)
     settings = {
         "model": model_path, "unsupervised": unsupervised,
         "kind": extractor.kind, "levels": extractor.levels, "particles": particles,
@@ -298,8 +302,7 @@ def run_sequence(
         "prior_strength": float(prior_strength), "shared_views": bool(shared_views),
         "heldout_null": bool(heldout_null), "model_choice": bool(model_choice),
         "likelihood_power": float(likelihood_power), "seed": int(seed),
-        "test_prior_strength": None if test_prior_strength is None
-        else float(test_prior_strength),
+        "test_prior_strength": test_prior_strength,
         "n_frames": len(source),
     }
     done = _existing_run(out, settings, resume=resume, overwrite=overwrite)

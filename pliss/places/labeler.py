@@ -38,7 +38,7 @@ from pliss.places.bootstrap import check_replicates
 from pliss.places.frames import thin_histograms
 from pliss.places.learning import FOUND_PLACE_PRIOR_FRAMES, PlaceNull, SegmentTrail, fit_place
 from pliss.places.mixture import ViewMixture
-from pliss.places.models import DEFAULT_MAX_TOTAL, DEFAULT_PRIOR_STRENGTH, PlaceModels
+from pliss.places.models import DEFAULT_MAX_TOTAL, PlaceModels
 from pliss.places.novelty import (
     DEFAULT_LENGTHS,
     Calibration,
@@ -48,7 +48,7 @@ from pliss.places.novelty import (
 )
 from pliss.places.observation import PlaceObservationModel
 from pliss.places.results import FrameResult
-from pliss.places.segment_test import SegmentTest
+from pliss.places.segment_test import SegmentTest, segment_strengths
 from pliss.places.views import view_concentration
 from pliss.validation import as_generator, check_positive, check_probability
 
@@ -95,16 +95,18 @@ class PlaceLabeler:
         Counts per histogram used by calibration; defaults to the models' or the first frame's.
     calibration_replicates : int
         Bootstrap draws per calibration (``DEFAULT_CALIBRATION_REPLICATES``).
-    prior_strength : float
+    prior_strength : float, optional
         Frames' worth of ``alpha0`` that regularise each segment's online ``alpha``
         (:class:`pliss.changepoint.DCMModel`). Small values let a segment fit the first few
         frames of a room so closely that the next view of it looks like a new segment; large
-        ones miss short visits. 50 is measured in ``benchmarks/RESULTS.md``. The novelty
+        ones miss short visits. 50 with trained places, 100 without (``segment_strengths``;
+        measured in ``benchmarks/RESULTS.md``). The novelty
         thresholds stored with ``places`` are used only if they were calibrated for this value
         and ``significance``; otherwise each label is calibrated again when first tested.
     test_prior_strength : float, optional
         Frames' worth of ``alpha0`` in the segment estimate the novelty test scores
-        (:mod:`pliss.places.segment_test`); by default the filter's own, ``prior_strength``.
+        (:mod:`pliss.places.segment_test`): with trained places by default the filter's own
+        (``prior_strength``), without 20.
     new_place_prior_strength : float, optional
         Frames' worth of ``alpha0`` that regularise a discovered place's model (fitted when its
         segment ends): 1 with trained places, ``FOUND_PLACE_PRIOR_FRAMES`` (10) without.
@@ -155,7 +157,7 @@ class PlaceLabeler:
         learn_revisits: bool | None = None,
         frame_total: int | None = None,
         calibration_replicates: int = DEFAULT_CALIBRATION_REPLICATES,
-        prior_strength: float = DEFAULT_PRIOR_STRENGTH,
+        prior_strength: float | None = None,
         test_prior_strength: float | None = None,
         new_place_prior_strength: float | None = None,
         shared_views: bool = False,
@@ -171,20 +173,22 @@ class PlaceLabeler:
         alpha0 = places.alpha0 if alpha0 is None else np.asarray(alpha0, dtype=float)
         if max_total == "models":
             max_total = DEFAULT_MAX_TOTAL if places is None else places.max_total
-        self.max_total = max_total
+        self.max_total = max_total  # of the frames, as the models' were thinned
         self.significance = check_probability(significance, "significance")
         self.new_label_prior = check_probability(new_label_prior, "new_label_prior")
         self.min_segment = int(check_positive(min_segment, "min_segment", integer=True))
         self.keep_new_places = keep_new_places
         self.learn_revisits = places is None if learn_revisits is None else bool(learn_revisits)
-        default_strength = FOUND_PLACE_PRIOR_FRAMES if places is None else 1.0
-        self.new_place_prior_strength = float(check_positive(
-            default_strength if new_place_prior_strength is None else new_place_prior_strength,
-            "new_place_prior_strength"))
+        if new_place_prior_strength is None:
+            new_place_prior_strength = FOUND_PLACE_PRIOR_FRAMES if places is None else 1.0
+        self.new_place_prior_strength = float(check_positive(new_place_prior_strength,
+                                                             "new_place_prior_strength"))
         self.rng = as_generator(rng)
         self._thinning = np.random.default_rng(self.rng.integers(2**63))
-        self.segments = DCMModel(alpha0=alpha0, prior_strength=prior_strength)
-        self.test = SegmentTest(self.segments, test_prior_strength)
+        strength, test_strength = segment_strengths(places is None, prior_strength,
+                                                    test_prior_strength)
+        self.segments = DCMModel(alpha0=alpha0, prior_strength=strength)
+        self.test = SegmentTest(self.segments, test_strength)
         self.calibration_replicates = check_replicates(  # now, not at the first place found
             calibration_replicates, self.segments.dim, max_total, name="calibration_replicates")
         label_alphas = np.zeros((0, alpha0.shape[0])) if places is None else places.alphas
@@ -228,8 +232,7 @@ class PlaceLabeler:
         self._segment = SegmentTrail()  # the MAP segment, for revisits (label names)
         self._learnt_until = -1  # the last frame a place learnt from
         self._recent: deque = deque(maxlen=self.min_segment)  # the last thinned frames
-        self._previous_label = -1
-        self._n_new = 0
+        self._previous_label, self._n_new = -1, 0
         self._forgotten: list[str] = []  # labels dropped while absorbing the current frame
 
     # -- public ------------------------------------------------------------------------------
@@ -302,8 +305,7 @@ class PlaceLabeler:
     def _default_calibration(self) -> Calibration:
         if self.frame_total is None:
             return self._calibration(-1)
-        if self._default is None:
-            self._default = self._calibrate(self.segments.alpha0, PlaceNull())
+        self._default = self._default or self._calibrate(self.segments.alpha0, PlaceNull())
         return self._default
 
     def _calibrate(self, alpha: np.ndarray, null: PlaceNull) -> Calibration:
@@ -319,9 +321,8 @@ class PlaceLabeler:
             level_quantiles=self.level_quantiles, rng=self.rng)
 
     def _view_concentration(self, alpha: np.ndarray) -> float | None:
-        if self.view_ratio is None:
-            return None
-        return float(view_concentration(alpha.sum(), self.view_ratio))
+        return (None if self.view_ratio is None
+                else float(view_concentration(alpha.sum(), self.view_ratio)))
 
     def _is_test_length(self, length: int) -> bool:
         """Segments are tested at the calibrated lengths from ``min_segment`` on: a handful of
@@ -333,8 +334,7 @@ class PlaceLabeler:
         return max(earlier) if earlier else -1
 
     def _all_rejected(self, index: int, length: int) -> bool:
-        stats = self.test.of_segment(self.filter.states, index, length,
-                                     self.model.label_alphas)
+        stats = self.test.of_segment(self.filter.states, index, length, self.model.label_alphas)
         return self._rejected_by_all(stats, length)
 
     def _recent_frames_rejected(self, length: int) -> bool:

@@ -19,8 +19,31 @@ from collections import deque
 import numpy as np
 
 from pliss.changepoint import DCMModel
+from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 from pliss.places.novelty import DEFAULT_LENGTHS, statistic
 from pliss.validation import check_positive
+
+UNSUPERVISED_PRIOR_STRENGTH = 100.0
+"""Frames' worth of ``alpha0`` in a segment's estimate when PLISS runs without trained places:
+fewer changes where the camera turns, as many found (``benchmarks/RESULTS.md``)."""
+
+UNSUPERVISED_TEST_PRIOR_STRENGTH = 20.0
+"""Frames' worth of ``alpha0`` in the estimate the novelty test scores without trained
+places, so that the stronger segment prior does not weaken the test."""
+
+
+def segment_strengths(unsupervised: bool, prior_strength: float | None = None,
+                      test_prior_strength: float | None = None) -> tuple[float, float]:
+    """The filter's and the novelty test's ``prior_strength``: as given, or by default
+    ``DEFAULT_PRIOR_STRENGTH`` (50) and the same with trained places,
+    ``UNSUPERVISED_PRIOR_STRENGTH`` (100) and ``UNSUPERVISED_TEST_PRIOR_STRENGTH`` (20)
+    without."""
+    if prior_strength is None:
+        prior_strength = UNSUPERVISED_PRIOR_STRENGTH if unsupervised else DEFAULT_PRIOR_STRENGTH
+    prior_strength = float(check_positive(prior_strength, "prior_strength"))
+    if test_prior_strength is None:
+        test_prior_strength = UNSUPERVISED_TEST_PRIOR_STRENGTH if unsupervised else prior_strength
+    return prior_strength, float(check_positive(test_prior_strength, "test_prior_strength"))
 
 
 class SegmentTest:

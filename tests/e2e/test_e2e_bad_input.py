@@ -100,7 +100,7 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
     meta["complete"] = False
     # as recorded before they existed
     for setting in ("shared_views", "heldout_null", "model_choice", "likelihood_power",
-                    "learn_revisits", "test_prior_strength"):
+                    "learn_revisits"):
         del meta["settings"][setting]
     (cut / "run.json").write_text(json.dumps(meta))
     (cut / "frames.jsonl").write_text("\n".join(lines[:30]) + "\n" + lines[30][:17])  # torn
@@ -128,7 +128,16 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
         run_sequence(homes["short"], cut, **options, found_place_prior=5.0, resume=True)
     with pytest.raises(PlissInputError,
                        match=r"other settings \(\['test_prior_strength'\]\)"):
-        run_sequence(homes["short"], cut, **options, test_prior_strength=20.0, resume=True)
+        run_sequence(homes["short"], cut, **options, test_prior_strength=30.0, resume=True)
+    # Runs recorded before it tested the filter's own estimate (here 100 frames, not 20).
+    oldest = tmp_path / "oldest"
+    shutil.copytree(cut, oldest)
+    meta_oldest = json.loads((oldest / "run.json").read_text())
+    del meta_oldest["settings"]["test_prior_strength"]
+    (oldest / "run.json").write_text(json.dumps(meta_oldest))
+    with pytest.raises(PlissInputError,
+                       match=r"other settings \(\['test_prior_strength'\]\)"):
+        run_sequence(homes["short"], oldest, **options, resume=True)
     run_sequence(homes["short"], cut, **options, resume=True)
     assert (cut / "frames.jsonl").read_text().splitlines() == lines
     assert json.loads((cut / "run.json").read_text())["complete"] is True

@@ -62,11 +62,14 @@ def test_label_unsupervised(files, capsys):
     assert result["new_places"][0] == {"frame": 0, "label": "new-1"}
 
 
-@pytest.mark.parametrize("argv, strength, tested", [([], 10.0, 50.0),
-                                                   (["--found-place-prior", "4"], 4.0, 50.0),
-                                                   (["--test-prior-strength", "20"], 10.0, 20.0)])
+@pytest.mark.parametrize("argv, strength, segments, tested", [
+    ([], 10.0, 100.0, 20.0),  # the unsupervised defaults
+    (["--found-place-prior", "4"], 4.0, 100.0, 20.0),
+    (["--test-prior-strength", "30"], 10.0, 100.0, 30.0),
+    (["--prior-strength", "50"], 10.0, 50.0, 20.0),
+])
 def test_found_place_prior_reaches_the_labeler(files, capsys, monkeypatch, argv, strength,
-                                               tested):
+                                               segments, tested):
     import pliss.cli.label as label_command
 
     made = []
@@ -81,8 +84,8 @@ def test_found_place_prior_reaches_the_labeler(files, capsys, monkeypatch, argv,
     assert main(["label", str(test), "--particles", "10", "--calibration-replicates", "20",
                  "--json", *argv]) == 0
     assert made[0].new_place_prior_strength == strength  # unsupervised default: 10
-    assert made[0].test.model.prior_strength == tested  # default: the filter's own, 50
-    assert made[0].segments.prior_strength == 50.0
+    assert made[0].segments.prior_strength == segments
+    assert made[0].test.model.prior_strength == tested
 
 
 def test_bad_inputs_exit_2(files, tmp_path, capsys):

@@ -48,11 +48,15 @@ def turning_stream():
                              view_frames=40, rng=1)
 
 
-def labeled(stream, learn):
+def labeled(stream, learn, prior_strength=50.0):
+    # A segment prior of 50 frames, weak enough that the camera's turns split visits (the
+    # unsupervised default of 100 splits fewer of them: then learning matters less).
     h = stream.histograms
     labeler = PlaceLabeler(alpha0=learn_prior(h[::3]),
                            view_ratio=stream_view_ratio(h, max_total=None), n_particles=50,
-                           calibration_replicates=60, learn_revisits=learn, rng=0)
+                           calibration_replicates=60, learn_revisits=learn,
+                           prior_strength=prior_strength, test_prior_strength=prior_strength,
+                           rng=0)
     predicted = np.array([labeler.update(x).label for x in h])
     return labeler, predicted
 

@@ -6,7 +6,7 @@ import pytest
 from pliss.changepoint import DCMModel
 from pliss.places import PlaceLabeler
 from pliss.places.novelty import statistic
-from pliss.places.segment_test import SegmentTest
+from pliss.places.segment_test import SegmentTest, segment_strengths
 
 
 def _frames(rng, alpha, n, total=300):
@@ -63,6 +63,16 @@ def test_its_own_estimator_scores_the_last_frames(two_places):
     filters = statistic(strong, state, 0, alphas)
     gain = expected - filters
     assert gain[0] > 50.0 and gain[0] == pytest.approx(gain[1])
+
+
+def test_the_defaults_with_and_without_trained_places():
+    assert segment_strengths(False) == (50.0, 50.0)
+    assert segment_strengths(False, 80.0) == (80.0, 80.0)  # the filter's own estimate
+    assert segment_strengths(True) == (100.0, 20.0)
+    assert segment_strengths(True, 50.0) == (50.0, 20.0)
+    assert segment_strengths(True, None, 100.0) == (100.0, 100.0)
+    with pytest.raises(Exception, match="prior_strength"):
+        segment_strengths(True, 0.0)
 
 
 def test_a_bad_strength_is_refused():
