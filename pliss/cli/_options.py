@@ -62,13 +62,13 @@ def add_labeler_options(parser: argparse.ArgumentParser) -> None:
                         help="frames' worth of the prior alpha0 regularising each segment's "
                              "model: lower finds more changes, and more false ones (default "
                              f"{DEFAULT_PRIOR_STRENGTH:g} with a model, "
-                             f"{UNSUPERVISED_PRIOR_STRENGTH:g} unsupervised; another value "
-                             "recalibrates the model's novelty thresholds at the start)")
+                             f"{UNSUPERVISED_PRIOR_STRENGTH:g} unsupervised)")
     parser.add_argument("--test-prior-strength", type=positive_number, metavar="K",
                         help="frames' worth of alpha0 in the segment estimate the novelty "
                              "test scores (default: --prior-strength with a model, "
-                             f"{UNSUPERVISED_TEST_PRIOR_STRENGTH:g} unsupervised; "
-                             "benchmarks/RESULTS.md)")
+                             f"{UNSUPERVISED_TEST_PRIOR_STRENGTH:g} unsupervised; a value "
+                             "other than the model's recalibrates its novelty thresholds at the "
+                             "start; benchmarks/RESULTS.md)")
     parser.add_argument("--found-place-prior", type=positive_number, metavar="K",
                         help="frames' worth of the prior alpha0 a place the run finds is "
                              "fitted with (default 10 unsupervised, 1 beside trained places; "

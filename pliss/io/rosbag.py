@@ -262,7 +262,7 @@ class BagRecording:
                 tracks.notes.append(f"poses from /tf: the transform to {base!r}")
         tracks.notes.extend(f"{count} transform(s) {edge} with a zero quaternion ignored"
                             for edge, count in tree.ignored.items()
-                            if not edge.endswith(f" -> {base}"))  # those are skipped poses
+                            if times or not edge.endswith(f" -> {base}"))  # else: skipped poses
         if camera_frame:
             tracks.camera_mount = tree.mount(base, camera_frame, optical=None, notes=tracks.notes)
         if laser_frame and tracks.laser is not None:

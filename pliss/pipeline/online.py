@@ -120,7 +120,8 @@ def _records(path: Path) -> list[dict]:
 
 SETTINGS_BEFORE_RECORDED = {"shared_views": False, "heldout_null": False,
                             "model_choice": False, "likelihood_power": 1.0,
-                            "learn_revisits": False, "new_place_prior_strength": 1.0}
+                            "learn_revisits": False, "new_place_prior_strength": 1.0,
+                            "prior_strength": 50.0}
 """Settings a RUN's ``run.json`` may lack (recorded later), with the value such runs used."""
 
 
@@ -151,8 +152,10 @@ def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool) 
     if recorded != settings:
         differing = sorted(k for k in set(settings) | set(recorded)
                            if settings.get(k) != recorded.get(k))
-        raise PlissInputError(f"--resume: the run was made with other settings ({differing})",
-                              source=str(meta_path))
+        values = "; ".join(f"{k} recorded {recorded.get(k)!r}, now {settings.get(k)!r}"
+                           for k in differing)
+        raise PlissInputError(f"--resume: the run was made with other settings ({differing}): "
+                              f"{values}", source=str(meta_path))
     return _records(path)
 
 

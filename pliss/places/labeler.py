@@ -100,9 +100,9 @@ class PlaceLabeler:
         (:class:`pliss.changepoint.DCMModel`). Small values let a segment fit the first few
         frames of a room so closely that the next view of it looks like a new segment; large
         ones miss short visits. 50 with trained places, 100 without (``segment_strengths``;
-        measured in ``benchmarks/RESULTS.md``). The novelty
-        thresholds stored with ``places`` are used only if they were calibrated for this value
-        and ``significance``; otherwise each label is calibrated again when first tested.
+        measured in ``benchmarks/RESULTS.md``). Thresholds stored with ``places`` are
+        used only if calibrated for the test's value (below) and ``significance``; otherwise
+        each label is calibrated again when first tested.
     test_prior_strength : float, optional
         Frames' worth of ``alpha0`` in the segment estimate the novelty test scores
         (:mod:`pliss.places.segment_test`): with trained places by default the filter's own
@@ -210,7 +210,7 @@ class PlaceLabeler:
         # Every label's null (trained, discovered and the prior's) takes the trained models'
         # view ratio with shared views, and their held-out quantiles with the held-out level.
         self.view_ratio, self.level_quantiles = null_settings(places, shared_views, heldout_null,
-                                                             view_ratio)
+                                                             view_ratio, self.test.model)
         self._unsupervised = places is None  # the places it finds are all the run's places
         self._nulls: list[PlaceNull] = []
         self._default: Calibration | None = None  # the prior's, for discovering places
@@ -338,7 +338,7 @@ class PlaceLabeler:
         return self._rejected_by_all(stats, length)
 
     def _recent_frames_rejected(self, length: int) -> bool:
-        """The last ``min_segment`` frames, run through the segment estimator on their own,
+        """The last ``min_segment`` frames, run through the test's estimator on their own,
         are rejected by every place too (a segment of ``length`` frames that holds them)."""
         if length <= len(self._recent):  # they are the whole segment, tested already
             return True

@@ -4,8 +4,9 @@ For the current segment ``y^c`` and a place model ``alpha_l`` the statistic is::
 
     -2 ln R = 2 [ log p(y^c | alpha_hat) - log p(y^c | alpha_l) ]
 
-with ``alpha_hat`` the segment's own (online, regularised) DCM parameter, the one the
-change-point filter already keeps (:class:`pliss.changepoint.DCMModel`), and both
+with ``alpha_hat`` the segment's own (online, regularised) DCM parameter, by default the one
+the change-point filter already keeps (:class:`pliss.changepoint.DCMModel`; one of the test's
+own with :mod:`pliss.places.segment_test`), and both
 log-likelihoods summed over the segment's histograms from its sufficient statistics.
 
 Calibration
@@ -271,16 +272,19 @@ def stored_calibrations(places, model: DCMModel, significance: float, view_ratio
                                places.significance, np.nan)
 
 
-def null_settings(places, shared_views: bool, heldout_null: bool, stream_view_ratio=None):
+def null_settings(places, shared_views: bool, heldout_null: bool, stream_view_ratio=None,
+                  test_model: DCMModel | None = None):
     """The labeler's null from trained ``places`` (a :class:`pliss.places.PlaceModels` or
     None): ``(view_ratio, level_quantiles)``, each None when not asked for; an unsupervised
-    run's view ratio is the stream's, ``stream_view_ratio``, when given.
+    run's view ratio is the stream's, ``stream_view_ratio``, when given. ``test_model`` is
+    the estimator the novelty test scores (the held-out level holds for the one it was
+    measured with).
 
     Raises
     ------
     PlissInputError
         When the models cannot give what is asked: no view ratio, no held-out quantiles, or
-        quantiles measured against the other null or at other lengths.
+        quantiles measured against the other null, at other lengths or for another estimator.
     """
     view_ratio = _view_ratio(places) if shared_views else None
     if stream_view_ratio is not None:
@@ -288,6 +292,12 @@ def null_settings(places, shared_views: bool, heldout_null: bool, stream_view_ra
             raise PlissInputError("view_ratio: trained places carry their own view ratio (use "
                                   "shared_views); a stream's is for unsupervised runs")
         view_ratio = float(check_positive(stream_view_ratio, "view_ratio"))
+    if heldout_null and test_model is not None and places is not None and not np.isclose(
+            test_model.prior_strength, places.threshold_prior_strength or DEFAULT_PRIOR_STRENGTH):
+        raise PlissInputError(
+            "test_prior_strength: the models' held-out level was measured for a test estimate "
+            f"of {places.threshold_prior_strength or DEFAULT_PRIOR_STRENGTH:g} frames' prior, "
+            f"got {test_model.prior_strength:g}; give that value or calibrate them again")
     return view_ratio, _level_quantiles(places, view_ratio) if heldout_null else None
 
 

@@ -70,9 +70,7 @@ class SegmentTest:
         if prior_strength is not None:
             prior_strength = float(check_positive(prior_strength, "test_prior_strength"))
         self.own = prior_strength is None or prior_strength == segments.prior_strength
-        self.model = segments if self.own else DCMModel(
-            alpha0=segments.alpha0, prior_strength=prior_strength, n_iter=segments.n_iter,
-            refit_window=segments.refit_window)
+        self.model = segments if self.own else segments.with_prior_strength(prior_strength)
         self._frames: deque = deque(maxlen=int(max_length))
 
     def append(self, x: np.ndarray) -> None:

@@ -127,7 +127,8 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
                        match=r"other settings \(\['new_place_prior_strength'\]\)"):
         run_sequence(homes["short"], cut, **options, found_place_prior=5.0, resume=True)
     with pytest.raises(PlissInputError,
-                       match=r"other settings \(\['test_prior_strength'\]\)"):
+                       match=r"other settings \(\['test_prior_strength'\]\): "
+                             r"test_prior_strength recorded 20.0, now 30.0"):
         run_sequence(homes["short"], cut, **options, test_prior_strength=30.0, resume=True)
     # Runs recorded before it tested the filter's own estimate (here 100 frames, not 20).
     oldest = tmp_path / "oldest"

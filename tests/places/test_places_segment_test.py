@@ -80,7 +80,7 @@ def test_a_bad_strength_is_refused():
         SegmentTest(DCMModel(alpha0=np.ones(4)), -1.0)
 
 
-def test_the_labeler_calibrates_for_the_tests_estimator(world):
+def test_the_labeler_calibrates_for_the_tests_estimator(world, monkeypatch):
     stream, places, _ = world
     histograms = stream.histograms[:200]
     default = [r.to_record() for r in _run(PlaceLabeler(places=places, n_particles=30, rng=5),
@@ -88,6 +88,16 @@ def test_the_labeler_calibrates_for_the_tests_estimator(world):
     same = [r.to_record() for r in _run(PlaceLabeler(places=places, n_particles=30, rng=5,
                                                      test_prior_strength=50.0), histograms)]
     assert same == default  # the filter's own estimator: the same run
+    import pliss.places.labeler as labeler_module
+
+    calibrated_for = []
+
+    def recording(alpha, model, **kwargs):
+        calibrated_for.append(model.prior_strength)
+        return labeler_module.calibrate.__wrapped__(alpha, model, **kwargs)
+
+    recording.__wrapped__ = labeler_module.calibrate
+    monkeypatch.setattr(labeler_module, "calibrate", recording)
     labeler = PlaceLabeler(places=places, n_particles=30, rng=5, test_prior_strength=10.0,
                            calibration_replicates=50)
     # The stored thresholds hold for the filter's estimator (50 frames), not this one.
@@ -95,10 +105,46 @@ def test_the_labeler_calibrates_for_the_tests_estimator(world):
     results = _run(labeler, histograms)
     assert labeler.test.model.prior_strength == 10.0
     assert any(c is not None for c in labeler._calibrations)
+    assert calibrated_for and set(calibrated_for) == {10.0}  # for the test's estimator
     truth = stream.labels[:200]
     trained = np.isin(truth, places.names)
     labels = np.array([r.label for r in results])
     assert trained.sum() > 100 and np.mean(labels[trained] == truth[trained]) >= 0.8
+
+def test_blank_frames_are_part_of_the_tested_segment(world):
+    # The filter counts a blank frame in its segment; re-estimated, the test's segment must
+    # hold it too: with the filter's own strength, recomputing gives the filter's statistic.
+    stream, places, _ = world
+    histograms = stream.histograms[:60].copy()
+    histograms[20:24] = 0
+    labeler = PlaceLabeler(places=places, n_particles=30, rng=2)
+    recomputing = SegmentTest(labeler.segments, 25.0)
+    recomputing.model = labeler.segments.with_prior_strength(labeler.segments.prior_strength)
+    compared = []
+    for t, x in enumerate(histograms):
+        labeler.update(x)
+        recomputing.append(x)  # the labeler thins nothing here: 400 counts a frame
+        best = labeler.filter.map_index
+        length = int(labeler.filter.run_lengths[best]) + 1
+        if length <= 32:
+            np.testing.assert_allclose(
+                recomputing.of_segment(labeler.filter.states, best, length, places.alphas),
+                statistic(labeler.segments, labeler.filter.states, best, places.alphas),
+                rtol=1e-9, atol=1e-6)
+            compared.append((t - length + 1, t))
+    assert any(first <= 20 and last >= 23 for first, last in compared)  # over the blanks
+
+
+def test_the_held_out_level_holds_for_its_estimator_only(world):
+    from dataclasses import replace
+
+    places = world[1]
+
+    measured = replace(places, heldout_quantiles=np.zeros(len(places.threshold_lengths)))
+    with pytest.raises(Exception, match="test_prior_strength: the models' held-out level was "
+                                        "measured for a test estimate of 50 frames' prior, got 20"):
+        PlaceLabeler(places=measured, heldout_null=True, test_prior_strength=20.0)
+
 
 def _run(labeler, histograms):
     return [labeler.update(h) for h in histograms]

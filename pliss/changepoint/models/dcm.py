@@ -105,6 +105,11 @@ class DCMModel:
         return DCMModel(alpha0=self.alpha0, prior_strength=self.prior_strength,
                         n_iter=self.n_iter, cap=cap, refit_window=self.refit_window)
 
+    def with_prior_strength(self, prior_strength: float) -> DCMModel:
+        """The same estimator with the prior weighing ``prior_strength`` frames (a fresh one)."""
+        return DCMModel(alpha0=self.alpha0, prior_strength=prior_strength, n_iter=self.n_iter,
+                        cap=self.cap, refit_window=self.refit_window)
+
     def __repr__(self) -> str:
         return (
             f"DCMModel(dim={self.dim}, |alpha0|={self._a0_sum:.4g}, "
