@@ -207,9 +207,9 @@ def experiment_unsupervised(data, kind, args) -> dict:
                                               significance=args.significance,
                                               min_segment=args.min_segment,
                                               **segment_options(args))
+        changes = category_changes(categories)
         for row, one_to_one in enumerate((True, False)):
-            m = match_changepoints(category_changes(categories), segmentation, margin=20,
-                                   one_to_one=one_to_one)
+            m = match_changepoints(changes, segmentation, margin=20, one_to_one=one_to_one)
             totals[row] += (m.correct, m.false_positive, m.false_negative)
         matching = hungarian_matching(rooms, labels)
         correct += matching.accuracy * len(h)

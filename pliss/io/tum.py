@@ -14,7 +14,7 @@ import numpy as np
 from pliss.errors import PlissInputError
 from pliss.io.atomic import write_text
 from pliss.io.recording import PoseTrack
-from pliss.io.sync import yaw_from_quaternion
+from pliss.io.sync import wrap_angle, yaw_from_quaternion
 from pliss.io.text import read_text
 
 
@@ -48,7 +48,7 @@ def read_tum(path: str | os.PathLike) -> PoseTrack:
         pose = (x, y, yaw_from_quaternion(qx / norm, qy / norm, qz / norm, qw / norm))
         if t in first_line:
             earlier = poses[first_line[t][1]]
-            turn = abs((pose[2] - earlier[2] + np.pi) % (2.0 * np.pi) - np.pi)
+            turn = abs(float(wrap_angle(pose[2] - earlier[2])))
             if not (np.allclose(pose[:2], earlier[:2], rtol=0.0, atol=1e-9) and turn <= 1e-9):
                 raise PlissInputError(f"line {number}: timestamp {t!r} has another pose on line "
                                       f"{first_line[t][0]}", source=str(path))

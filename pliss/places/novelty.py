@@ -292,13 +292,7 @@ def null_settings(places, shared_views: bool, heldout_null: bool, stream_view_ra
             raise PlissInputError("view_ratio: trained places carry their own view ratio (use "
                                   "shared_views); a stream's is for unsupervised runs")
         view_ratio = float(check_positive(stream_view_ratio, "view_ratio"))
-    if heldout_null and test_model is not None and places is not None and not np.isclose(
-            test_model.prior_strength, places.threshold_prior_strength or DEFAULT_PRIOR_STRENGTH):
-        raise PlissInputError(
-            "test_prior_strength: the models' held-out level was measured for a test estimate "
-            f"of {places.threshold_prior_strength or DEFAULT_PRIOR_STRENGTH:g} frames' prior, "
-            f"got {test_model.prior_strength:g}; give that value or calibrate them again")
-    return view_ratio, _level_quantiles(places, view_ratio) if heldout_null else None
+    return view_ratio, _level_quantiles(places, view_ratio, test_model) if heldout_null else None
 
 
 def _view_ratio(places) -> float:
@@ -312,7 +306,7 @@ def _view_ratio(places) -> float:
     return places.view_ratio
 
 
-def _level_quantiles(places, view_ratio) -> np.ndarray:
+def _level_quantiles(places, view_ratio, test_model: DCMModel | None) -> np.ndarray:
     if places is None or places.heldout_quantiles is None:
         raise PlissInputError(
             "heldout_null: needs trained place models calibrated on held-out training visits ("
@@ -328,4 +322,10 @@ def _level_quantiles(places, view_ratio) -> np.ndarray:
         raise PlissInputError(
             f"heldout_null: the models' threshold lengths {places.threshold_lengths.tolist()} "
             f"are not the labeler's {list(DEFAULT_LENGTHS)}; calibrate them again")
+    measured = places.threshold_prior_strength or DEFAULT_PRIOR_STRENGTH
+    if test_model is not None and not np.isclose(test_model.prior_strength, measured):
+        raise PlissInputError(
+            "test_prior_strength: the models' held-out level was measured for a test estimate "
+            f"of {measured:g} frames' prior, got {test_model.prior_strength:g}; give that value "
+            "or calibrate them again")
     return places.heldout_quantiles

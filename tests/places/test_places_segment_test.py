@@ -90,13 +90,12 @@ def test_the_labeler_calibrates_for_the_tests_estimator(world, monkeypatch):
     assert same == default  # the filter's own estimator: the same run
     import pliss.places.labeler as labeler_module
 
-    calibrated_for = []
+    calibrated_for, calibrate = [], labeler_module.calibrate
 
     def recording(alpha, model, **kwargs):
         calibrated_for.append(model.prior_strength)
-        return labeler_module.calibrate.__wrapped__(alpha, model, **kwargs)
+        return calibrate(alpha, model, **kwargs)
 
-    recording.__wrapped__ = labeler_module.calibrate
     monkeypatch.setattr(labeler_module, "calibrate", recording)
     labeler = PlaceLabeler(places=places, n_particles=30, rng=5, test_prior_strength=10.0,
                            calibration_replicates=50)
