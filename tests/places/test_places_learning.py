@@ -92,3 +92,50 @@ def test_trained_places_keep_their_models(world):
     for h in stream.histograms[:500]:
         labeler.update(h)
     np.testing.assert_array_equal(labeler.model.label_alphas[:places.n_labels], places.alphas)
+
+
+
+def crossfaded(stream, frames=4, rng=0):
+    """The stream's histograms with each change a crossfade of ``frames`` frames, drawn from
+    mixtures of the frames either side: a doorway whose first frame the filter re-estimates."""
+    h, rng = stream.histograms.copy(), np.random.default_rng(rng)
+    total = int(h[0].sum())
+    for change in stream.changepoints:
+        before, after = h[change - frames // 2 - 1], h[change + frames - frames // 2 + 1]
+        for j in range(frames):
+            w = (j + 1) / (frames + 1)
+            mixture = (1 - w) * before / before.sum() + w * after / after.sum()
+            h[change - frames // 2 + j] = rng.multinomial(total, mixture)
+    return h
+
+
+def test_a_found_place_is_fitted_to_its_own_segment_exactly(turning_stream, monkeypatch):
+    """When a discovery's segment ends, the place is fitted to the frames from its start to
+    its end, no more and no fewer: a start the filter moves by a frame or two re-estimates the
+    same segment rather than ending it (ended there, the statistics would reach past the end
+    and the later frames would be learnt again as a revisit)."""
+    h = crossfaded(turning_stream)
+    fits, moved = [], []
+    original_follow = PlaceLabeler._follow_discovery
+
+    def follow(self, index, start, row):
+        before = self._discovering
+        if before is not None and 0 < abs(start - before[1]) < self.min_segment:
+            moved.append(start - before[1])
+        original_follow(self, index, start, row)
+        if before is not None and self._discovering is None and before[0] < len(self._nulls):
+            null = self._nulls[before[0]]
+            if null.statistics is not None and null.training_visits == 1:
+                fits.append((before[1], start - 1, null.statistics.n_docs))
+
+    monkeypatch.setattr(PlaceLabeler, "_follow_discovery", follow)
+    labeler = PlaceLabeler(alpha0=learn_prior(h[::4]), n_particles=50,
+                           view_ratio=stream_view_ratio(h, max_total=None),
+                           calibration_replicates=50, rng=0)
+    for x in h:
+        labeler.update(x)
+    assert moved and len(fits) >= 2  # the filter did move a discovery's start
+    for start, end, frames in fits:
+        assert frames == end - start + 1
+    # No frame is learnt twice.
+    assert sum(null.statistics.n_docs for null in labeler._nulls) <= len(h)
