@@ -30,6 +30,7 @@ measurement).
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import tempfile
 import time
 from pathlib import Path
@@ -37,14 +38,11 @@ from pathlib import Path
 import numpy as np
 
 from pliss.cli.types import non_negative_int, number_in, positive_int, positive_number, probability
+from pliss.eval import clustering, frame_accuracy, hungarian_matching, per_category_accuracy
 from pliss.eval.changepoints import match_changepoints
-from pliss.eval.labels import frame_accuracy, hungarian_matching, per_category_accuracy
-from pliss.eval.maps import room_mask
 from pliss.eval.runs import as_transition_unless
 from pliss.features import KINDS, FeatureExtractor, extract_histograms, learn_codebook_from_images
 from pliss.io.sequence import Sequence
-from pliss.maps.baseline import trajectory_baseline
-from pliss.maps.label_map import grid_accuracy, label_map
 from pliss.places import PlaceLabeler, fit_place_models, unsupervised_prior
 from pliss.places.labeler import DEFAULT_MIN_SEGMENT
 from pliss.places.novelty import calibrate_places
@@ -57,6 +55,12 @@ PAPER_CATEGORIZATION = {"sift": 44.9, "centrist3": 39.0, "centrist5": 42.2, "tex
 PAPER_CATEGORIES = ("bedroom", "kitchen", "living_room", "bathroom", "dining_room")
 """The VPC data's five categories (PLISS Figure 8); any other frame is ``transition``."""
 PAPER_MAP = {"laser": "95.5 / 92.8", "vslam": "90.3 / 86.1", "vslam-fan": "not in the paper"}
+
+# The maps' scores, a sibling script loaded by path (the scripts are not a package).
+_spec = importlib.util.spec_from_file_location("map_experiments",
+                                               Path(__file__).with_name("map_experiments.py"))
+map_experiments = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(map_experiments)
 
 
 def generate(root: Path, seed: int, *, rooms: int, preset: str, size, frame_rate: float,
@@ -197,7 +201,8 @@ def category_changes(categories) -> np.ndarray:
 
 def experiment_unsupervised(data, kind, args) -> dict:
     totals = np.zeros((2, 3), int)  # one-to-one, and as the paper words it
-    correct = correct_by_segments = frames = 0
+    correct = correct_by_segments = frames = pure = inverse = 0
+    found = []  # labels discovered per home
     for h, categories, rooms in data:
         alpha0, view_ratio = unsupervised_prior(h, rng=args.seed)
         labels, segmentation, results = label_stream(h, alpha0=alpha0, view_ratio=view_ratio,
@@ -215,10 +220,14 @@ def experiment_unsupervised(data, kind, args) -> dict:
         correct += matching.accuracy * len(h)
         read = hungarian_matching(rooms, by_segments(labels, segmentation, results))
         correct_by_segments += read.accuracy * len(h)
+        grouping = clustering(rooms, labels)
+        pure, inverse = pure + grouping.purity * len(h), inverse + grouping.inverse_purity * len(h)
+        found.append(f"{grouping.labels}/{grouping.truths}")
         frames += len(h)
     counts = [f"{c}/{fp}/{fn} = {100 * c / max(c + fn, 1):.1f}%" for c, fp, fn in totals]
     return {"counts": counts, "labeling": 100 * correct / frames,
-            "labeling_by_segments": 100 * correct_by_segments / frames}
+            "labeling_by_segments": 100 * correct_by_segments / frames, "found": found,
+            "purity": 100 * pure / frames, "inverse_purity": 100 * inverse / frames}
 
 
 def experiment_recognition(data, kind, args) -> tuple[float, float]:
@@ -289,79 +298,10 @@ def table_cells(table: dict) -> str:
     return ", ".join(f"{name} {value:.1f}" for name, value in table.items())
 
 
-def counted_wrong_if_unlabeled(labels, names, truth, mask) -> float:
-    """Accuracy over ``mask`` where a cell left unlabeled counts as wrong (the baseline's)."""
-    labels = np.where(mask & (labels < 0), len(names), labels)
-    return 100 * grid_accuracy(labels, (*names, "\0none"), truth, mask=mask)
-
-
-def map_scores(sequence: Sequence, distributions, names, sensor: str) -> dict:
-    totals = distributions.sum(axis=1)
-    rows = totals > 1e-9
-    frames = np.flatnonzero(rows)
-    distributions = distributions[rows] / totals[rows, None]
-    result = label_map(sequence, distributions, names, frames=frames, sensor=sensor)
-    truth = sequence.label_grid
-    viewed = result.view_counts > 0
-    baseline = trajectory_baseline(sequence.poses[frames], distributions,
-                                   result.geometry).labels()
-    return {
-        "crf": 100 * grid_accuracy(result.labels, names, truth, mask=viewed),
-        "no_crf": 100 * grid_accuracy(result.accumulated_labels, names, truth, mask=viewed),
-        "baseline": counted_wrong_if_unlabeled(baseline, names, truth, viewed),
-    }
-
-
-def experiment_maps(homes, outputs) -> dict:
-    """Per sensor, a table cell: the scores over the homes whose run labeled a trained category."""
-    scores = {}
-    for sensor in ("laser", "vslam", "vslam-fan"):
-        rows = [map_scores(Sequence(path), d, names, sensor)
-                for path, (names, d) in zip(homes, outputs, strict=True) if d.sum() > 1e-9]
-        cell = " / ".join(f"{np.mean([r[k] for r in rows]):.1f}" for k in rows[0]) if rows else ""
-        scores[sensor] = ("none: no frame labeled a trained category" if not rows else cell + (
-            "" if len(rows) == len(homes) else f" ({len(rows)} of {len(homes)} homes mapped)"))
-    return scores
-
-
-def viewed_distributions(sequence: Sequence, *, noise: float, seed: int):
-    """Per-frame shares of the pixels showing each room category (every room's category,
-    entered or not), with ``noise`` of the frames replaced by certainty in a wrong one."""
-    rooms = sequence.rooms
-    names = tuple(sorted({room["category"] for room in rooms}))
-    category = {int(room["id"]): names.index(room["category"]) for room in rooms}
-    fractions, room_ids = sequence.viewed
-    distributions = np.zeros((sequence.n_frames, len(names)))
-    for r, room_id in enumerate(room_ids):
-        distributions[:, category[int(room_id)]] += fractions[:, r]
-    frames = np.flatnonzero(distributions.sum(axis=1) > 0)
-    distributions = distributions[frames] / distributions[frames].sum(axis=1, keepdims=True)
-    rng = np.random.default_rng(seed)
-    hit = np.flatnonzero(rng.random(len(frames)) < noise)
-    wrong = (distributions[hit].argmax(axis=1) + rng.integers(1, len(names), hit.size)) \
-        % len(names)
-    distributions[hit] = 0.0
-    distributions[hit, wrong] = 1.0
-    return distributions, frames, names
-
-
 def experiment_glass(root: Path, args, preset: str) -> dict:
     path = generate(root, args.seed, rooms=0, preset=preset, size=args.size,
                     frame_rate=args.frame_rate, scene="glass_office", frames=args.frames)
-    sequence = Sequence(path)
-    distributions, frames, names = viewed_distributions(sequence, noise=0.3, seed=args.seed)
-    result = label_map(sequence, distributions, names, frames=frames, sensor="laser")
-    truth = sequence.label_grid
-    unentered = np.zeros(truth.labels.shape, bool)
-    for room in sequence.rooms:
-        if room.get("enterable", True) is False:
-            unentered |= room_mask(room, result.geometry)
-    mask = unentered & (result.view_counts > 0)
-    baseline = trajectory_baseline(sequence.poses[frames], distributions,
-                                   result.geometry).labels()
-    return {"cells": int(mask.sum()),
-            "crf": 100 * grid_accuracy(result.labels, names, truth, mask=mask),
-            "baseline": counted_wrong_if_unlabeled(baseline, names, truth, mask)}
+    return map_experiments.glass_scores(Sequence(path), noise=0.3, seed=args.seed)
 
 
 def main() -> None:
@@ -415,6 +355,9 @@ def main() -> None:
                     print(f"| 1. unsupervised labeling (online / read by segments) | {kind} | "
                           f"{u['labeling']:.1f}% / {u['labeling_by_segments']:.1f}% | "
                           f"{PAPER_UNSUPERVISED[kind]}% |")
+                    print(f"| 1. labels found / rooms per home; purity / inverse purity | {kind} "
+                          f"| {', '.join(u['found'])}; {u['purity']:.1f}% / "
+                          f"{u['inverse_purity']:.1f}% | |")
                 if 2 in chosen:
                     online, read = experiment_recognition(data, kind, args)
                     print(f"| 2. recognition (online / read by segments) | {kind} | "
@@ -434,7 +377,7 @@ def main() -> None:
                               f"{table_cells(table)} | not in the paper |")
                 if 4 in chosen and kind == kinds[0]:
                     for reading, runs in outputs.items():
-                        for sensor, cell in experiment_maps(homes, runs).items():
+                        for sensor, cell in map_experiments.experiment_maps(homes, runs).items():
                             print(f"| 4. map, {sensor}, labels {reading} (CRF / no CRF / "
                                   f"baseline) | {kind} | {cell} | {PAPER_MAP[sensor]} |")
             if 4 in chosen:

@@ -82,6 +82,12 @@ def format_text(report: dict) -> str:
         f"labeling accuracy {100 * report['labeling_accuracy']:.1f}%",
         "per category: " + _per_category(report["per_category"]),
     ]
+    if "discovered" in report:
+        found = report["discovered"]
+        lines.append(f"discovered labels: {found['labels']} for {found['rooms']} rooms; purity "
+                     f"{100 * found['purity']:.1f}%, inverse purity "
+                     f"{100 * found['inverse_purity']:.1f}%, the largest label "
+                     f"{100 * found['largest_share']:.1f}% of the frames")
     if "by_segments" in report:
         segments = report["by_segments"]
         lines.append(f"read by segments after the run: labeling accuracy "

@@ -9,12 +9,14 @@ from pliss.eval.changepoints import (
     true_positives,
 )
 from pliss.eval.labels import (
+    Clustering,
     Matching,
+    clustering,
     frame_accuracy,
     hungarian_matching,
     per_category_accuracy,
 )
 
-__all__ = ["ChangepointMatch", "Matching", "covering", "detection_delays", "f1_score",
-           "frame_accuracy", "hungarian_matching", "match_changepoints", "per_category_accuracy",
-           "true_positives"]
+__all__ = ["ChangepointMatch", "Clustering", "Matching", "clustering", "covering",
+           "detection_delays", "f1_score", "frame_accuracy", "hungarian_matching",
+           "match_changepoints", "per_category_accuracy", "true_positives"]

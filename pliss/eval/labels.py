@@ -1,4 +1,5 @@
-"""Frame-labeling metrics: plain accuracy, per category, and after Hungarian matching."""
+"""Frame-labeling metrics: plain accuracy, per category, after Hungarian matching, and how
+discovered labels group the frames (purity and inverse purity)."""
 
 from __future__ import annotations
 
@@ -82,3 +83,51 @@ def hungarian_matching(truth, predicted, *, keep: tuple[str, ...] = ()) -> Match
                 mapping[str(free[r])] = str(true_names[c])
     mapped = np.array([mapping.get(p, "\0unmatched") for p in predicted])
     return Matching(float(np.mean(mapped == truth)) if truth.size else float("nan"), mapping)
+
+
+@dataclass(frozen=True)
+class Clustering:
+    """How discovered labels group the frames, beside the one-to-one matching's accuracy.
+
+    A matching scores only one label per true label; these say whether the run found too few
+    labels (one taking several rooms) or too many (a room split among several).
+
+    Attributes
+    ----------
+    labels, truths : int
+        Distinct predicted and true labels.
+    purity : float
+        Share of frames whose predicted label's most common true label is theirs: low when a
+        label takes several rooms.
+    inverse_purity : float
+        Share of frames whose true label's most common predicted label is theirs: low when a
+        room is split among labels.
+    largest_share : float
+        Share of frames given the most common predicted label.
+    """
+
+    labels: int
+    truths: int
+    purity: float
+    inverse_purity: float
+    largest_share: float
+
+    def to_dict(self) -> dict:
+        return {"labels": self.labels, "truths": self.truths, "purity": self.purity,
+                "inverse_purity": self.inverse_purity, "largest_share": self.largest_share}
+
+
+def clustering(truth, predicted) -> Clustering:
+    """Purity and inverse purity of ``predicted`` labels against ``truth``, both ``(T,)``."""
+    truth, predicted = _pair(truth, predicted)
+    if not truth.size:
+        raise PlissInputError("labels: expected at least one frame to score, got none")
+    true_names, true_index = np.unique(truth, return_inverse=True)
+    names, index = np.unique(predicted, return_inverse=True)
+    counts = np.zeros((len(names), len(true_names)), dtype=np.int64)
+    np.add.at(counts, (index, true_index), 1)
+    n = truth.size
+    return Clustering(labels=len(names), truths=len(true_names),
+                      purity=float(counts.max(axis=1).sum() / n),
+                      inverse_purity=float(counts.max(axis=0).sum() / n),
+                      largest_share=float(counts.sum(axis=1).max() / n))

@@ -211,6 +211,12 @@ def metric_tables(report: dict) -> str:
             "| category | online (%) | read by segments (%) |", "|---|---|---|",
             *(f"| {k} | {_percent(v)} | {_percent(segments['per_category'].get(k))} |"
               for k, v in report["per_category"].items())]
+    if "discovered" in report:
+        found = report["discovered"]
+        lines += ["", f"Discovered labels: {found['labels']} for {found['rooms']} rooms; purity "
+                  f"{_percent(found['purity'])} % (low: a label takes several rooms), inverse "
+                  f"purity {_percent(found['inverse_purity'])} % (low: a room is split), the "
+                  f"largest label {_percent(found['largest_share'])} % of the frames."]
     if report.get("untrained_as_transition"):
         lines += ["", "Scored as `transition` (the model has no place for them): "
                   + ", ".join(report["untrained_as_transition"]) + "."]

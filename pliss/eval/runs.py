@@ -25,7 +25,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.eval.changepoints import match_changepoints
-from pliss.eval.labels import frame_accuracy, hungarian_matching
+from pliss.eval.labels import clustering, frame_accuracy, hungarian_matching
 from pliss.io.run import Run
 from pliss.io.sequence import Sequence
 from pliss.places.frames import TRANSITION
@@ -94,8 +94,11 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
         words it, :func:`pliss.eval.changepoints.match_changepoints`; and the
         ``truth``/``detected`` frames), ``labeling_accuracy``,
         ``per_category`` (category -> accuracy over its frames), ``mapping`` (discovered
-        label -> what it was matched to) and ``untrained_as_transition`` (the Sequence's
-        categories the model lacks, scored as ``transition``; categorization only).
+        label -> what it was matched to), ``untrained_as_transition`` (the Sequence's
+        categories the model lacks, scored as ``transition``; categorization only) and, for
+        unsupervised runs, ``discovered``: how the labels group the rooms
+        (:func:`pliss.eval.labels.clustering`: labels, rooms, purity, inverse purity, the
+        largest label's share of the frames).
     """
     sequence.require("labels.csv")
     frames = _check_frames(run, sequence)
@@ -131,7 +134,7 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
                 "as_the_paper": paper.to_dict(),
                 "truth": true_cps.tolist(), "detected": [int(d) for d in detected]}
 
-    return {
+    report = {
         "mode": mode, "frames": n, "complete": run.complete,
         "changepoints": (scored_changepoints(online, "online") if segmentation is None
                          else scored_changepoints(segmentation, "segmentation")),
@@ -141,3 +144,8 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
         "mapping": mapping,
         "untrained_as_transition": untrained,
     }
+    if mode == "unsupervised" and n:
+        grouping = clustering(rooms, predicted).to_dict()
+        grouping["rooms"] = grouping.pop("truths")
+        report["discovered"] = grouping
+    return report

@@ -100,3 +100,39 @@ def test_a_run_without_its_segmentation_cannot_be_read_by_segments(sequence, tmp
     run_of(tmp_path / "run", ["kitchen"] * 12, ["kitchen"])
     with pytest.raises(ValueError, match=r"run: no MAP segmentation .* posterior\.npz"):
         read_run_by_segments(tmp_path / "run")
+
+
+def test_an_unsupervised_run_reports_how_its_labels_group_the_rooms(sequence, tmp_path):
+    """A matching scores one label per room; purity and inverse purity show the rest."""
+    from pliss.cli.eval import format_text
+    from pliss.eval import clustering
+
+    # Too few labels: new-1 takes rooms 0 and 1 (8 frames), new-2 room 2.
+    labels = ["new-1"] * 8 + ["new-2"] * 4
+    report = evaluate_labels(run_of(tmp_path / "few", labels, ["new-1", "new-2"]), sequence)
+    assert report["mode"] == "unsupervised"
+    assert report["labeling_accuracy"] == pytest.approx(9 / 12)  # new-1 matched to room 0
+    assert report["discovered"] == pytest.approx({
+        "labels": 2, "rooms": 3, "purity": 9 / 12, "inverse_purity": 1.0,
+        "largest_share": 8 / 12})
+    assert "discovered labels: 2 for 3 rooms; purity 75.0%, inverse purity 100.0%" in \
+        format_text(report)
+    # Too many: room 0 split between new-1 and new-3; every label is pure.
+    labels = ["new-1"] * 3 + ["new-3"] * 2 + ["new-2"] * 3 + ["new-4"] * 4
+    report = evaluate_labels(run_of(tmp_path / "many", labels,
+                                    ["new-1", "new-3", "new-2", "new-4"]), sequence)
+    assert report["discovered"]["purity"] == 1.0
+    assert report["discovered"]["inverse_purity"] == pytest.approx(10 / 12)
+    assert report["labeling_accuracy"] == pytest.approx(10 / 12)
+    # Trained runs carry no such entry.
+    trained = ["kitchen"] * 4 + ["new-1"] * 4 + ["kitchen"] + ["bathroom"] * 3
+    report = evaluate_labels(run_of(tmp_path / "trained", trained,
+                                    ["bathroom", "kitchen", "new-1"]), sequence)
+    assert "discovered" not in report
+    merged, split = clustering(["a", "a", "b"], ["x"] * 3), clustering(["a", "a", "b"], list("xyz"))
+    assert (merged.labels, merged.truths, merged.purity, merged.inverse_purity) == \
+        (1, 2, 2 / 3, 1.0)
+    assert (split.labels, split.purity, split.inverse_purity, split.largest_share) == \
+        (3, 1.0, 2 / 3, 1 / 3)
+    with pytest.raises(Exception, match="at least one frame"):
+        clustering([], [])
