@@ -39,7 +39,6 @@ def test_a_learnt_null_keeps_its_calibration_until_the_frames_grow():
     assert (grown.training_frames, grown.training_visits) == (30, 3)
 
 
-
 @pytest.fixture(scope="module")
 def turning_stream():
     """Four places whose camera turns to a new view every 40 frames: a place found on its
@@ -119,20 +118,15 @@ def test_a_found_place_is_fitted_to_its_own_segment_exactly(turning_stream, monk
     fits, moved = [], []
     original_follow = PlaceLabeler._follow_discovery
 
-    starts = {}  # frame -> the discovery's start then
-
     def follow(self, index, start, row):
         before = self._discovering
         if before is not None and 0 < abs(start - before[1]) < self.min_segment:
             moved.append(start - before[1])
         original_follow(self, index, start, row)
-        if self._discovering is not None:
-            starts[self.filter.t] = self._discovering[1]
-        elif before is not None and before[0] < len(self._nulls):
+        if before is not None and self._discovering is None and before[0] < len(self._nulls):
             null = self._nulls[before[0]]
             if null.statistics is not None and null.training_visits == 1:
-                end = start - 1  # fitted to the segment as the filter saw it at its end
-                fits.append((starts.get(end, before[1]), end, null.statistics.n_docs))
+                fits.append((before[1], start - 1, null.statistics.n_docs))
 
     monkeypatch.setattr(PlaceLabeler, "_follow_discovery", follow)
     labeler = PlaceLabeler(alpha0=learn_prior(h[::4]), n_particles=50,
@@ -144,5 +138,4 @@ def test_a_found_place_is_fitted_to_its_own_segment_exactly(turning_stream, monk
     for start, end, frames in fits:
         assert frames == end - start + 1
     # No frame is learnt twice.
-    assert sum(null.statistics.n_docs for null in labeler._nulls
-               if null.statistics is not None) <= len(h)
+    assert sum(null.statistics.n_docs for null in labeler._nulls) <= len(h)
