@@ -247,7 +247,8 @@ class PlaceLabeler:
         if x.any():  # an empty frame says nothing about the place
             self._recent.append(x)
         step = self.filter.update(x)
-        t, best = step.t, self.filter.map_index
+        t = step.t
+        best = self.filter.map_index
         start = t - int(self.filter.run_lengths[best])
         # The MAP segment's statistics at this frame, once for the trails that follow it.
         row = (self.segments.take(self.filter.states, [best])
@@ -255,7 +256,8 @@ class PlaceLabeler:
         if self.learn_revisits:
             self._follow_segment(row, start)
         self._follow_discovery(best, start, row)
-        created, length = False, t - start + 1
+        created = False
+        length = t - start + 1
         if self.model.n_labels == 0:
             created = True
         elif self._is_test_length(length) and self._all_rejected(best, length):
@@ -270,7 +272,8 @@ class PlaceLabeler:
             created = False
         labels = self.filter.states["labels"]
         distribution = np.exp(labels[best])
-        marginal = np.exp(self.filter.log_probs) @ np.exp(labels)
+        weights = np.exp(self.filter.log_probs)
+        marginal = weights @ np.exp(labels)
         k = int(np.argmax(distribution))
         self._previous_label = k
         return FrameResult(frame=t, label=self.label_names[k], p_label=float(distribution[k]),
@@ -381,10 +384,7 @@ class PlaceLabeler:
         if self._discovering is None:
             return
         label, discovery_start = self._discovering
-        # A start moved by fewer frames than a place needs is the same segment re-estimated
-        # (ended there, the place would lose its later frames and count its first twice).
-        if abs(start - discovery_start) < self.min_segment:
-            self._discovering = (label, start)
+        if start == discovery_start:
             self.model.set_label_alpha(label, self.filter.states["alpha"][index])
             self._discovery.append(self.filter.t, row, self._previous_label)
             return
