@@ -2,7 +2,8 @@
 
 1. No training data (PLISS VII.A): homes run unsupervised; change points (the filter's MAP
    segmentation) within 20 frames per feature kind (Figure 5a) and place labeling accuracy,
-   discovered labels matched one-to-one to rooms (Figure 5b).
+   discovered labels matched one-to-one to rooms (Figure 5b), and how they group the rooms
+   (labels found per home, purity, inverse purity: :func:`pliss.eval.clustering`).
 2. Place recognition (VII.B, Figure 7): per home, place models of every room trained on every
    3rd frame, tested on the other frames.
 3. Categorization, leave one home out (VII.B, Figure 8): trained on every 3rd frame of the
@@ -16,7 +17,7 @@
    trapezium (and the feature fan, an extension), with and without the CRF, beside the
    trajectory-only baseline; and the glass-walled office, whose meeting rooms are only
    looked into, mapped from the rendered ground-truth view shares with 30 % of frames
-   replaced by a wrong label.
+   replaced by a wrong label (the scoring: ``benchmarks/map_experiments.py``).
 
 Each runs for the ``easy`` and ``hard`` rendering presets and prints the tables beside the
 papers' numbers. Discovered places are kept for revisits in every experiment (the labeler's
@@ -222,7 +223,7 @@ def experiment_unsupervised(data, kind, args) -> dict:
         correct_by_segments += read.accuracy * len(h)
         grouping = clustering(rooms, labels)
         pure, inverse = pure + grouping.purity * len(h), inverse + grouping.inverse_purity * len(h)
-        found.append(f"{grouping.labels}/{grouping.truths}")
+        found.append(f"{grouping.n_labels}/{grouping.n_truths}")
         frames += len(h)
     counts = [f"{c}/{fp}/{fn} = {100 * c / max(c + fn, 1):.1f}%" for c, fp, fn in totals]
     return {"counts": counts, "labeling": 100 * correct / frames,

@@ -20,6 +20,10 @@ def counted_wrong_if_unlabeled(labels, names, truth, mask) -> float:
 
 
 def map_scores(sequence: Sequence, distributions, names, sensor: str) -> dict:
+    """One run's map by ``sensor``: accuracy over the viewed cells with the CRF, with
+    accumulation alone and the trajectory baseline's, %. ``distributions`` ``(T, L)`` are the
+    run's per-frame label distributions over ``names`` (rows summing to 0: frames labeled no
+    trained category, left out)."""
     totals = distributions.sum(axis=1)
     rows = totals > 1e-9
     frames = np.flatnonzero(rows)
@@ -37,7 +41,9 @@ def map_scores(sequence: Sequence, distributions, names, sensor: str) -> dict:
 
 
 def experiment_maps(homes, outputs) -> dict:
-    """Per sensor, a table cell: the scores over the homes whose run labeled a trained category."""
+    """Per sensor, a table cell: :func:`map_scores` averaged over the homes whose run labeled
+    a trained category. ``homes``: the Sequences' paths; ``outputs``: per home, the trained
+    names ``(L,)`` and the run's distributions ``(T, L)`` over them."""
     scores = {}
     for sensor in ("laser", "vslam", "vslam-fan"):
         rows = [map_scores(Sequence(path), d, names, sensor)

@@ -46,7 +46,8 @@ def evaluate(sequence_path, run_path, mapdir=None, *, margin: int = 20) -> dict:
             run_by_segments(recorded, segmentation, source=str(run_path)), sequence,
             margin=margin)
         report["by_segments"] = {key: by_segments[key]
-                                 for key in ("labeling_accuracy", "per_category", "mapping")}
+                                 for key in ("labeling_accuracy", "per_category", "mapping",
+                                             "discovered") if key in by_segments}
     if mapdir is not None:
         from pliss.eval.maps import evaluate_map
 

@@ -94,8 +94,8 @@ class Clustering:
 
     Attributes
     ----------
-    labels, truths : int
-        Distinct predicted and true labels.
+    n_labels, n_truths : int
+        Numbers of distinct predicted and true labels.
     purity : float
         Share of frames whose predicted label's most common true label is theirs: low when a
         label takes several rooms.
@@ -106,19 +106,32 @@ class Clustering:
         Share of frames given the most common predicted label.
     """
 
-    labels: int
-    truths: int
+    n_labels: int
+    n_truths: int
     purity: float
     inverse_purity: float
     largest_share: float
 
-    def to_dict(self) -> dict:
-        return {"labels": self.labels, "truths": self.truths, "purity": self.purity,
-                "inverse_purity": self.inverse_purity, "largest_share": self.largest_share}
 
 
 def clustering(truth, predicted) -> Clustering:
-    """Purity and inverse purity of ``predicted`` labels against ``truth``, both ``(T,)``."""
+    """How ``predicted`` labels group the frames of each ``truth`` label.
+
+    Parameters
+    ----------
+    truth, predicted : (T,) str
+        One label a frame, ``T >= 1``.
+
+    Returns
+    -------
+    Clustering
+        Numbers of labels, purity, inverse purity and the largest label's share.
+
+    Raises
+    ------
+    PlissInputError
+        Arrays of different lengths, or no frame.
+    """
     truth, predicted = _pair(truth, predicted)
     if not truth.size:
         raise PlissInputError("labels: expected at least one frame to score, got none")
@@ -127,7 +140,7 @@ def clustering(truth, predicted) -> Clustering:
     counts = np.zeros((len(names), len(true_names)), dtype=np.int64)
     np.add.at(counts, (index, true_index), 1)
     n = truth.size
-    return Clustering(labels=len(names), truths=len(true_names),
+    return Clustering(n_labels=len(names), n_truths=len(true_names),
                       purity=float(counts.max(axis=1).sum() / n),
                       inverse_purity=float(counts.max(axis=0).sum() / n),
                       largest_share=float(counts.sum(axis=1).max() / n))

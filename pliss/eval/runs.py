@@ -145,7 +145,8 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
         "untrained_as_transition": untrained,
     }
     if mode == "unsupervised" and n:
-        grouping = clustering(rooms, predicted).to_dict()
-        grouping["rooms"] = grouping.pop("truths")
-        report["discovered"] = grouping
+        grouping = clustering(rooms, predicted)
+        report["discovered"] = {
+            "labels": grouping.n_labels, "rooms": grouping.n_truths, "purity": grouping.purity,
+            "inverse_purity": grouping.inverse_purity, "largest_share": grouping.largest_share}
     return report

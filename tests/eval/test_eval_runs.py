@@ -104,8 +104,11 @@ def test_a_run_without_its_segmentation_cannot_be_read_by_segments(sequence, tmp
 
 def test_an_unsupervised_run_reports_how_its_labels_group_the_rooms(sequence, tmp_path):
     """A matching scores one label per room; purity and inverse purity show the rest."""
-    from pliss.cli.eval import format_text
+    from pliss.cli.eval import evaluate, format_text
+    from pliss.errors import PlissInputError
     from pliss.eval import clustering
+    from pliss.eval.report import metric_tables
+    from pliss.io.npz import save_npz
 
     # Too few labels: new-1 takes rooms 0 and 1 (8 frames), new-2 room 2.
     labels = ["new-1"] * 8 + ["new-2"] * 4
@@ -117,6 +120,12 @@ def test_an_unsupervised_run_reports_how_its_labels_group_the_rooms(sequence, tm
         "largest_share": 8 / 12})
     assert "discovered labels: 2 for 3 rooms; purity 75.0%, inverse purity 100.0%" in \
         format_text(report)
+    assert "Discovered labels: 2 for 3 rooms; purity 75.0 %" in metric_tables(report)
+    # Read by segments too (here the segments' ends carry the same labels).
+    save_npz(tmp_path / "few" / "posterior.npz", triplets=np.zeros((0, 3)),
+             changepoints=np.array([5, 8]))
+    by_segments = evaluate(sequence.path, tmp_path / "few")["by_segments"]
+    assert by_segments["discovered"] == report["discovered"]
     # Too many: room 0 split between new-1 and new-3; every label is pure.
     labels = ["new-1"] * 3 + ["new-3"] * 2 + ["new-2"] * 3 + ["new-4"] * 4
     report = evaluate_labels(run_of(tmp_path / "many", labels,
@@ -130,9 +139,9 @@ def test_an_unsupervised_run_reports_how_its_labels_group_the_rooms(sequence, tm
                                     ["bathroom", "kitchen", "new-1"]), sequence)
     assert "discovered" not in report
     merged, split = clustering(["a", "a", "b"], ["x"] * 3), clustering(["a", "a", "b"], list("xyz"))
-    assert (merged.labels, merged.truths, merged.purity, merged.inverse_purity) == \
+    assert (merged.n_labels, merged.n_truths, merged.purity, merged.inverse_purity) == \
         (1, 2, 2 / 3, 1.0)
-    assert (split.labels, split.purity, split.inverse_purity, split.largest_share) == \
+    assert (split.n_labels, split.purity, split.inverse_purity, split.largest_share) == \
         (3, 1.0, 2 / 3, 1 / 3)
-    with pytest.raises(Exception, match="at least one frame"):
+    with pytest.raises(PlissInputError, match="at least one frame"):
         clustering([], [])
