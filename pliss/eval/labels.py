@@ -113,7 +113,6 @@ class Clustering:
     largest_share: float
 
 
-
 def clustering(truth, predicted) -> Clustering:
     """How ``predicted`` labels group the frames of each ``truth`` label.
 

@@ -109,6 +109,7 @@ def test_an_unsupervised_run_reports_how_its_labels_group_the_rooms(sequence, tm
     from pliss.eval import clustering
     from pliss.eval.report import metric_tables
     from pliss.io.npz import save_npz
+    from pliss.pipeline.online import run_by_segments
 
     # Too few labels: new-1 takes rooms 0 and 1 (8 frames), new-2 room 2.
     labels = ["new-1"] * 8 + ["new-2"] * 4
@@ -121,11 +122,16 @@ def test_an_unsupervised_run_reports_how_its_labels_group_the_rooms(sequence, tm
     assert "discovered labels: 2 for 3 rooms; purity 75.0%, inverse purity 100.0%" in \
         format_text(report)
     assert "Discovered labels: 2 for 3 rooms; purity 75.0 %" in metric_tables(report)
-    # Read by segments too (here the segments' ends carry the same labels).
+    # Read by segments too: the labels as the segmentation reads them, not the online ones.
     save_npz(tmp_path / "few" / "posterior.npz", triplets=np.zeros((0, 3)),
-             changepoints=np.array([5, 8]))
+             changepoints=np.array([6]))
+    read = run_by_segments(read_run(tmp_path / "few"), [6]).labels
+    assert list(read) != labels
+    expected = clustering(np.repeat(["room-0", "room-1", "room-2"], [5, 3, 4]), read)
     by_segments = evaluate(sequence.path, tmp_path / "few")["by_segments"]
-    assert by_segments["discovered"] == report["discovered"]
+    assert by_segments["discovered"] == pytest.approx({
+        "labels": expected.n_labels, "rooms": 3, "purity": expected.purity,
+        "inverse_purity": expected.inverse_purity, "largest_share": expected.largest_share})
     # Too many: room 0 split between new-1 and new-3; every label is pure.
     labels = ["new-1"] * 3 + ["new-3"] * 2 + ["new-2"] * 3 + ["new-4"] * 4
     report = evaluate_labels(run_of(tmp_path / "many", labels,
