@@ -25,7 +25,8 @@ def _home(args):
         return load_plan(args.plan, args.plan_format)
     from simworld.generate import generate_home
 
-    return generate_home(args.rooms, rng=args.seed)
+    categories = args.categories.split(",") if args.categories else None
+    return generate_home(args.rooms, rng=args.seed, categories=categories)
 
 
 def _renderer(home, args):
@@ -93,6 +94,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="format of --plan (default: from the file's suffix)")
     gen.add_argument("--rooms", type=positive_int, default=8,
                      help="rooms of a procedural home (3 to 15)")
+    gen.add_argument("--categories", metavar="C,C,...", help="the procedural building's rooms "
+                     "besides the corridor, e.g. lab,lab,printer_room (default: a home's)")
     gen.add_argument("--frames", type=positive_int,
                      help="frames (default: one tour plus revisits)")
     gen.add_argument("--no-render", action="store_true", help="write no images")
@@ -132,6 +135,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.command == "generate" and args.plan_format and not args.plan:
         print("simworld generate: error: --plan-format needs --plan", file=sys.stderr)
+        return 2
+    if args.command == "generate" and args.categories and (args.scene or args.plan):
+        print("simworld generate: error: --categories makes a procedural building; it does not "
+              f"apply to --{'scene' if args.scene else 'plan'}", file=sys.stderr)
         return 2
     try:
         return int(args._run(args) or 0)

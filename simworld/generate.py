@@ -5,6 +5,10 @@ depth, and a large room (the living room) may close one end of the corridor acro
 strips, which makes L- and T-shaped footprints as well as rectangles. Room widths are
 sampled per category (bathrooms narrow, living rooms wide).
 
+The rooms are a home's (:data:`CATEGORY_ORDER`) or any listed categories of
+:data:`ROOM_WIDTHS`, such as a lab floor's (labs and a printer room along the corridor) or an
+office's, the buildings whose images train the map experiments' place models.
+
 Doors follow a room graph with plausible adjacency (networkx): every room starts with a door to
 the corridor; pairs of neighbouring rooms that plausibly connect (kitchen-dining room,
 living room-dining room, bedroom-bathroom, ...) get a door with probability ``p_extra_door``,
@@ -27,8 +31,10 @@ from simworld.walls import DoorSpec, RoomSpec, WindowSpec, build_home
 ROOM_WIDTHS: dict[str, tuple[float, float]] = {
     "living_room": (4.5, 6.0), "kitchen": (3.0, 4.0), "dining_room": (3.0, 4.0),
     "bedroom": (3.0, 4.2), "bathroom": (2.0, 2.6), "office": (2.6, 3.4),
+    "lab": (5.0, 8.0), "printer_room": (2.8, 3.8), "meeting_room": (4.0, 5.5),
+    "lobby": (5.0, 7.0),
 }
-"""Sampled width range (metres along the corridor) per category."""
+"""Sampled width range (metres along the corridor) per category a generated room may have."""
 
 # The order categories are drawn in: a home of n rooms has the corridor plus the first n - 1.
 CATEGORY_ORDER = (
@@ -40,6 +46,7 @@ PLAUSIBLE_DOORS: frozenset[frozenset[str]] = frozenset(
     frozenset(pair) for pair in [
         ("kitchen", "dining_room"), ("living_room", "dining_room"), ("living_room", "kitchen"),
         ("bedroom", "bathroom"), ("living_room", "office"), ("bedroom", "office"),
+        ("lab", "lab"), ("office", "meeting_room"), ("lobby", "office"),
     ]
 )
 """Category pairs that may share a door besides the corridor."""
@@ -76,15 +83,22 @@ def _shared_length(a: RoomSpec, b: RoomSpec) -> tuple[float, np.ndarray]:
 
 def generate_home(n_rooms: int = 8, *, rng=None, furnished: bool = True,
                   wall_thickness: float = 0.1, wall_height: float = 2.5,
-                  p_extra_door: float = 0.5) -> Home:
+                  p_extra_door: float = 0.5, categories=None,
+                  depth: tuple[float, float] = (3.2, 4.6)) -> Home:
     """A random home of ``n_rooms`` rooms (corridor included), reproducible from ``rng``.
 
     Parameters
     ----------
     n_rooms : int
-        Rooms including the corridor, 3 to 15.
+        Rooms including the corridor, 3 to 15 (ignored with ``categories``).
     rng : int or numpy.random.Generator, optional
         Seed; the same seed gives the same home.
+    categories : sequence of str, optional
+        The rooms besides the corridor, each a category of :data:`ROOM_WIDTHS` (default: the
+        first ``n_rooms - 1`` of :data:`CATEGORY_ORDER`, a home's); with five rooms or more
+        the first may close the corridor's end across both strips.
+    depth : (2,) float
+        Range the depth of each strip of rooms is drawn from, m.
     furnished : bool
         Place furniture per category.
     p_extra_door : float
@@ -94,16 +108,20 @@ def generate_home(n_rooms: int = 8, *, rng=None, furnished: bool = True,
     -------
     Home
     """
-    n_rooms = int(check_positive(n_rooms, "n_rooms", integer=True))
-    if not 3 <= n_rooms <= len(CATEGORY_ORDER) + 1:
-        raise PlissInputError(f"n_rooms (--rooms): expected 3 to {len(CATEGORY_ORDER) + 1}, "
-                              f"got {n_rooms}")
+    if categories is None:
+        n_rooms = int(check_positive(n_rooms, "n_rooms", integer=True))
+        if not 3 <= n_rooms <= len(CATEGORY_ORDER) + 1:
+            raise PlissInputError(f"n_rooms (--rooms): expected 3 to "
+                                  f"{len(CATEGORY_ORDER) + 1}, got {n_rooms}")
+        categories = CATEGORY_ORDER[: n_rooms - 1]
+    categories = _check_categories(categories)
+    n_rooms = len(categories) + 1
+    depth = _check_depth(depth)
     rng = as_generator(rng)
-    categories = list(CATEGORY_ORDER[: n_rooms - 1])
     end_room = categories.pop(0) if n_rooms >= 5 and rng.random() < 0.6 else None
     rng.shuffle(categories)
     corridor_width = rng.uniform(1.3, 1.7)
-    depth_low, depth_high = rng.uniform(3.2, 4.6, size=2)
+    depth_low, depth_high = rng.uniform(*depth, size=2)
     half = (len(categories) + 1) // 2
     low = _strip(categories[:half], 0.0, depth_low, 0.0, rng)
     y_corr = depth_low
@@ -132,6 +150,32 @@ def generate_home(n_rooms: int = 8, *, rng=None, furnished: bool = True,
     if furnished:
         home = furnish(home, rng=rng)
     return home
+
+
+def _check_categories(categories) -> list[str]:
+    if isinstance(categories, str):
+        raise PlissInputError(f"categories: expected a sequence of category names, got the "
+                              f"string {categories!r}")
+    categories = [str(c) for c in categories]
+    if not 2 <= len(categories) <= len(CATEGORY_ORDER):
+        raise PlissInputError(f"categories: expected 2 to {len(CATEGORY_ORDER)} rooms besides "
+                              f"the corridor, got {len(categories)}")
+    unknown = sorted(set(categories) - set(ROOM_WIDTHS))
+    if unknown:
+        raise PlissInputError(f"categories: no room width is known for {', '.join(unknown)}; "
+                              f"expected some of {', '.join(sorted(ROOM_WIDTHS))}")
+    return categories
+
+
+def _check_depth(depth) -> tuple[float, float]:
+    try:
+        values = np.asarray(depth, dtype=float).ravel() if np.size(depth) == 2 else None
+    except (TypeError, ValueError):
+        values = None
+    if values is None or not (np.isfinite(values).all() and 2.0 <= values[0] <= values[1] <= 20.0):
+        raise PlissInputError(f"depth: expected (low, high) metres with 2 <= low <= high <= 20, "
+                              f"got {depth!r}")
+    return float(values[0]), float(values[1])
 
 
 def _choose_doors(specs: list[RoomSpec], rng, p_extra: float) -> list[DoorSpec]:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import networkx as nx
 import numpy as np
 import pytest
@@ -97,6 +99,34 @@ def test_procedural_homes_have_the_home_categories():
     assert {"corridor", "living_room", "kitchen", "bathroom", "bedroom", "dining_room",
             "office"} <= {r.category for r in home.rooms}
     assert len(home.rooms) == 10
+
+
+def test_generated_buildings_of_listed_categories():
+    floors = ["lab", "lab", "printer_room", "lab", "lab"]
+    building = generate_home(categories=floors, depth=(5.0, 7.0), rng=3)
+    check_home_invariants(building)
+    assert sorted(r.category for r in building.rooms) == sorted(["corridor", *floors])
+    rooms = [r for r in building.rooms if r.category != "corridor"]
+    depths = [np.ptp(r.polygon[:, 1]) for r in rooms]
+    # Each strip is 5-7 m deep (a room closing the corridor's end spans both strips).
+    assert all(5.0 - 1e-6 <= d <= 7.0 + 1e-6 or d > 10.0 for d in depths), depths
+    assert {f.kind for f in building.furniture} >= {"bench", "printer"}
+    same = generate_home(categories=floors, depth=(5.0, 7.0), rng=3)
+    assert [r.polygon.tolist() for r in same.rooms] == [r.polygon.tolist() for r in building.rooms]
+
+
+@pytest.mark.parametrize("categories, depth, message", [
+    ("lab", (3.2, 4.6), "categories: expected a sequence of category names, got the string"),
+    (["lab"], (3.2, 4.6), "categories: expected 2 to 14 rooms besides the corridor, got 1"),
+    (["lab", "kichen"], (3.2, 4.6), "no room width is known for kichen; expected some of"),
+    (["lab", "lab"], (1.0, 2.0), "depth: expected (low, high) metres with 2 <= low <= high"),
+    (["lab", "lab"], (5.0,), "depth: expected (low, high)"),
+    (["lab", "lab"], (6.0, 5.0), "depth: expected (low, high)"),
+    (["lab", "lab"], ("x", 5.0), "depth: expected (low, high)"),
+])
+def test_bad_categories_and_depths_are_named(categories, depth, message):
+    with pytest.raises(PlissInputError, match=re.escape(message)):
+        generate_home(categories=categories, depth=depth)
 
 
 SQUARE = np.array([[0, 0], [4, 0], [4, 4], [0, 4]], float)
