@@ -55,10 +55,11 @@ DOOR_WIDTH = 0.9
 MIN_SHARED = 1.2  # metres of shared wall a door needs
 
 
-def _strip(categories: list[str], y0: float, depth: float, x0: float, rng) -> list[RoomSpec]:
+def _strip(categories: list[str], y0: float, depth: float, x0: float, rng,
+           widths: dict[str, tuple[float, float]]) -> list[RoomSpec]:
     rooms, x = [], x0
     for category in categories:
-        width = rng.uniform(*ROOM_WIDTHS[category])
+        width = rng.uniform(*widths[category])
         rooms.append(RoomSpec(category, np.array([[x, y0], [x + width, y0], [x + width, y0 + depth],
                                                   [x, y0 + depth]])))
         x += width
@@ -84,7 +85,7 @@ def _shared_length(a: RoomSpec, b: RoomSpec) -> tuple[float, np.ndarray]:
 def generate_home(n_rooms: int = 8, *, rng=None, furnished: bool = True,
                   wall_thickness: float = 0.1, wall_height: float = 2.5,
                   p_extra_door: float = 0.5, categories=None,
-                  depth: tuple[float, float] = (3.2, 4.6)) -> Home:
+                  depth: tuple[float, float] = (3.2, 4.6), widths=None) -> Home:
     """A random home of ``n_rooms`` rooms (corridor included), reproducible from ``rng``.
 
     Parameters
@@ -99,6 +100,9 @@ def generate_home(n_rooms: int = 8, *, rng=None, furnished: bool = True,
         the first may close the corridor's end across both strips.
     depth : (2,) float
         Range the depth of each strip of rooms is drawn from, m.
+    widths : dict of str to (2,) float, optional
+        Width ranges (m along the corridor) replacing :data:`ROOM_WIDTHS`' for the categories
+        named, e.g. ``{"office": (6, 10)}`` for open-plan offices.
     furnished : bool
         Place furniture per category.
     p_extra_door : float
@@ -114,7 +118,8 @@ def generate_home(n_rooms: int = 8, *, rng=None, furnished: bool = True,
             raise PlissInputError(f"n_rooms (--rooms): expected 3 to "
                                   f"{len(CATEGORY_ORDER) + 1}, got {n_rooms}")
         categories = CATEGORY_ORDER[: n_rooms - 1]
-    categories = _check_categories(categories)
+    widths = ROOM_WIDTHS | _check_widths(widths)
+    categories = _check_categories(categories, widths)
     n_rooms = len(categories) + 1
     depth = _check_depth(depth)
     rng = as_generator(rng)
@@ -123,11 +128,11 @@ def generate_home(n_rooms: int = 8, *, rng=None, furnished: bool = True,
     corridor_width = rng.uniform(1.3, 1.7)
     depth_low, depth_high = rng.uniform(*depth, size=2)
     half = (len(categories) + 1) // 2
-    low = _strip(categories[:half], 0.0, depth_low, 0.0, rng)
+    low = _strip(categories[:half], 0.0, depth_low, 0.0, rng, widths)
     y_corr = depth_low
     high = []
     if categories[half:]:
-        high = _strip(categories[half:], y_corr + corridor_width, depth_high, 0.0, rng)
+        high = _strip(categories[half:], y_corr + corridor_width, depth_high, 0.0, rng, widths)
     x_end = max(r.polygon[:, 0].max() for r in low + high)
     low = _align_ends(low, x_end)
     high = _align_ends(high, x_end) if high else []
@@ -137,7 +142,7 @@ def generate_home(n_rooms: int = 8, *, rng=None, furnished: bool = True,
                                               [0.0, y_corr + corridor_width]]))
     specs = [corridor, *low, *high]
     if end_room is not None:
-        width = rng.uniform(*ROOM_WIDTHS[end_room])
+        width = rng.uniform(*widths[end_room])
         specs.append(RoomSpec(end_room, np.array([[x_end, 0.0], [x_end + width, 0.0],
                                                   [x_end + width, top], [x_end, top]])))
     specs = [RoomSpec(s.category, s.polygon.round(3), f"{s.category}_{k}")
@@ -152,7 +157,7 @@ def generate_home(n_rooms: int = 8, *, rng=None, furnished: bool = True,
     return home
 
 
-def _check_categories(categories) -> list[str]:
+def _check_categories(categories, widths: dict) -> list[str]:
     if isinstance(categories, str):
         raise PlissInputError(f"categories: expected a sequence of category names, got the "
                               f"string {categories!r}")
@@ -160,11 +165,25 @@ def _check_categories(categories) -> list[str]:
     if not 2 <= len(categories) <= len(CATEGORY_ORDER):
         raise PlissInputError(f"categories: expected 2 to {len(CATEGORY_ORDER)} rooms besides "
                               f"the corridor, got {len(categories)}")
-    unknown = sorted(set(categories) - set(ROOM_WIDTHS))
+    unknown = sorted(set(categories) - set(widths))
     if unknown:
         raise PlissInputError(f"categories: no room width is known for {', '.join(unknown)}; "
-                              f"expected some of {', '.join(sorted(ROOM_WIDTHS))}")
+                              f"expected some of {', '.join(sorted(widths))} (or pass widths)")
     return categories
+
+
+def _check_widths(widths) -> dict[str, tuple[float, float]]:
+    out = {}
+    for category, extent in (widths or {}).items():
+        try:
+            low, high = (float(v) for v in np.asarray(extent, dtype=float).ravel())
+        except (TypeError, ValueError):
+            low = high = float("nan")
+        if not 0.8 <= low <= high <= 50.0:
+            raise PlissInputError(f"widths[{category!r}]: expected (low, high) metres with "
+                                  f"0.8 <= low <= high <= 50, got {extent!r}")
+        out[str(category)] = (low, high)
+    return out
 
 
 def _check_depth(depth) -> tuple[float, float]:

@@ -113,6 +113,11 @@ def test_generated_buildings_of_listed_categories():
     assert {f.kind for f in building.furniture} >= {"bench", "printer"}
     same = generate_home(categories=floors, depth=(5.0, 7.0), rng=3)
     assert [r.polygon.tolist() for r in same.rooms] == [r.polygon.tolist() for r in building.rooms]
+    # Open-plan offices: widths replaced per category (the last room of a strip may stretch).
+    office = generate_home(categories=["office", "office", "office", "office"],
+                           widths={"office": (6.0, 10.0)}, rng=4)
+    widths = [np.ptp(r.polygon[:, 0]) for r in office.rooms if r.category == "office"]
+    assert sum(w >= 6.0 - 1e-6 for w in widths) == 4, widths
 
 
 @pytest.mark.parametrize("categories, depth, message", [
@@ -127,6 +132,13 @@ def test_generated_buildings_of_listed_categories():
 def test_bad_categories_and_depths_are_named(categories, depth, message):
     with pytest.raises(PlissInputError, match=re.escape(message)):
         generate_home(categories=categories, depth=depth)
+
+
+@pytest.mark.parametrize("widths", [{"office": (1.0,)}, {"office": (5.0, 2.0)},
+                                    {"office": "wide"}, {"office": (0.1, 0.2)}])
+def test_bad_widths_are_named(widths):
+    with pytest.raises(PlissInputError, match=re.escape("widths['office']: expected (low, high)")):
+        generate_home(categories=["office", "lab"], widths=widths)
 
 
 SQUARE = np.array([[0, 0], [4, 0], [4, 4], [0, 4]], float)
