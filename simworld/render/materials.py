@@ -113,7 +113,7 @@ FAMILIES: dict[str, Family] = {
 }
 """The named families; :func:`family` looks one up with a helpful error."""
 
-# Per category: {surface: {family: weight}}. Each home category has a signature family per
+# Per category: {surface: {family: weight}}. Each category has a signature family per
 # surface (weight 8 against 1 or 2 for the rest): tiled kitchens with a checkered floor,
 # mosaic bathrooms, wallpapered carpeted bedrooms, brick living rooms on dark wood, striped
 # dining rooms on parquet, painted corridors on stone. The rarer alternatives overlap other
@@ -146,21 +146,28 @@ _EASY: dict[str, dict[str, dict[str, float]]] = {
         "wall": {"white_paint": 4, "cool_paint": 2, "warm_paint": 1},
         "floor": {"stone_floor": 8, "vinyl_floor": 1, "floor_tiles": 1},
     },
+    # Workplaces (the map paper's buildings) follow the same rule: painted carpeted offices,
+    # brick lobbies on stone, striped meeting rooms on oak, tiled labs on vinyl, green printer
+    # rooms on small tiles; each set a building holds tells its categories apart.
     "office": {
-        "wall": {"white_paint": 3, "cool_paint": 3, "green_paint": 1},
-        "floor": {"grey_carpet": 5, "vinyl_floor": 2, "oak_floor": 1},
+        "wall": {"cool_paint": 8, "white_paint": 1, "green_paint": 1},
+        "floor": {"grey_carpet": 8, "vinyl_floor": 1, "oak_floor": 1},
     },
-    "lab": {
-        "wall": {"white_paint": 4, "cool_paint": 2},
-        "floor": {"vinyl_floor": 5, "floor_tiles": 2, "grey_carpet": 1},
-    },
-    "printer_room": {
-        "wall": {"white_paint": 3, "cool_paint": 2, "green_paint": 1},
-        "floor": {"vinyl_floor": 3, "grey_carpet": 3},
+    "lobby": {
+        "wall": {"brick": 8, "warm_paint": 1, "white_paint": 1},
+        "floor": {"stone_floor": 8, "floor_tiles": 1, "oak_floor": 1},
     },
     "meeting_room": {
-        "wall": {"white_paint": 2, "striped_wallpaper": 1, "cool_paint": 2},
-        "floor": {"grey_carpet": 4, "oak_floor": 2},
+        "wall": {"striped_wallpaper": 8, "cool_paint": 1, "white_paint": 1},
+        "floor": {"oak_floor": 8, "grey_carpet": 1, "parquet": 1},
+    },
+    "lab": {
+        "wall": {"white_wall_tiles": 8, "white_paint": 1, "cool_paint": 1},
+        "floor": {"vinyl_floor": 8, "floor_tiles": 1, "grey_carpet": 1},
+    },
+    "printer_room": {
+        "wall": {"green_paint": 8, "white_paint": 1, "cool_paint": 1},
+        "floor": {"small_floor_tiles": 8, "vinyl_floor": 1, "grey_carpet": 1},
     },
 }
 _DEFAULT = {

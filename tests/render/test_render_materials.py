@@ -88,6 +88,20 @@ def test_easy_home_categories_have_their_own_signature_family(surface):
     assert len(set(signatures.values())) == len(signatures), signatures
 
 
+@pytest.mark.parametrize("surface", ["wall", "floor"])
+@pytest.mark.parametrize("building", [("corridor", "lab", "printer_room"),
+                                      ("office", "lobby", "meeting_room", "kitchen")])
+def test_workplace_categories_have_their_own_signature_within_a_building(surface, building):
+    # The map experiments' buildings (a lab floor, an office) are learnable from other
+    # buildings as homes are: within each, every category mostly draws its own family.
+    signatures = {}
+    for category in building:
+        weights = category_weights(category, surface, "easy")
+        signatures[category] = max(weights, key=weights.get)
+        assert weights[signatures[category]] >= (0.5 if category == "corridor" else 0.75)
+    assert len(set(signatures.values())) == len(signatures), signatures
+
+
 def test_per_home_draws_are_seeded_and_vary_between_homes():
     home = generate_home(10, rng=0)
     first = draw_room_materials(home, np.random.default_rng(1))
