@@ -15,8 +15,12 @@
 4. Map labeling (map-labeling paper VI): the held-out homes' PLISS categorization
    distributions (six categories) mapped with the laser viewed area and the visual-SLAM
    trapezium (and the feature fan, an extension), with and without the CRF, beside the
-   trajectory-only baseline; and the glass-walled office, whose meeting rooms are only
-   looked into, mapped from the rendered ground-truth view shares with 30 % of frames
+   trajectory-only baseline; the paper's two datasets as the paper ran them: the Albert-B
+   lab floor (labs, a corridor, a printer room) on its laser map and the office with glass
+   meeting rooms on its visual-SLAM map, PLISS trained on generated buildings of their
+   categories and never on the test building (the paper trained on web images), scored
+   over the viewed cells and, in the office, over the never-entered meeting rooms; and the
+   glass-walled office mapped from the rendered ground-truth view shares with 30 % of frames
    replaced by a wrong label (the scoring: ``benchmarks/map_experiments.py``).
 
 Each runs for the ``easy`` and ``hard`` rendering presets and prints the tables beside the
@@ -32,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -60,22 +65,25 @@ PAPER_MAP = {"laser": "95.5 / 92.8", "vslam": "90.3 / 86.1", "vslam-fan": "not i
 # The maps' scores, a sibling script loaded by path (the scripts are not a package).
 _spec = importlib.util.spec_from_file_location("map_experiments",
                                                Path(__file__).with_name("map_experiments.py"))
-map_experiments = importlib.util.module_from_spec(_spec)
+map_experiments = sys.modules["map_experiments"] = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(map_experiments)
 
 
 def generate(root: Path, seed: int, *, rooms: int, preset: str, size, frame_rate: float,
-             scene: str | None = None, frames: int | None = None) -> Path:
-    """A rendered tour of a procedural home (or a shipped scene)."""
+             scene: str | None = None, frames: int | None = None, **building) -> Path:
+    """A rendered tour of a procedural home (``building``: ``generate_home``'s options, such
+    as its ``categories``) or of a shipped scene."""
     from simworld.generate import generate_home
     from simworld.render.sequence import sequence_renderer
     from simworld.scene import load_scene  # simworld is the harness, imported when used
     from simworld.sequence_writer import write_sequence
     from simworld.trajectory import TrajectoryConfig, make_trajectory
 
-    if ((out := root / f"{scene or 'home'}-{preset}-{seed}") / "sequence.json").is_file():
+    categories = building.get("categories")
+    stem = scene or ("-".join(sorted(set(categories))) if categories else "home")
+    if ((out := root / f"{stem}-{preset}-{seed}") / "sequence.json").is_file():
         return out
-    home = load_scene(scene) if scene else generate_home(rooms, rng=seed)
+    home = load_scene(scene) if scene else generate_home(rooms, rng=seed, **building)
     trajectory = make_trajectory(home, frames, config=TrajectoryConfig(frame_rate=frame_rate),
                                  rng=seed, skip_unreachable=True)
     render = sequence_renderer(home, rng=seed, width=size[0], height=size[1], preset=preset)
@@ -305,6 +313,30 @@ def experiment_glass(root: Path, args, preset: str) -> dict:
     return map_experiments.glass_scores(Sequence(path), noise=0.3, seed=args.seed)
 
 
+def experiment_paper_maps(root: Path, args, preset: str, kind: str) -> dict:
+    """The map paper's two datasets (``map_experiments.PAPER_DATASETS``), PLISS trained on
+    generated buildings of their categories (every 3rd frame)."""
+    def render(root, seed, *, preset, scene=None, **building):
+        return generate(root, seed, rooms=0, preset=preset, size=args.size,
+                        frame_rate=args.frame_rate, scene=scene,
+                        frames=args.frames if scene else None, **building)
+
+    def train(histograms, categories, groups):
+        return trained(histograms, categories, replicates=args.replicates, seed=args.seed,
+                       significance=args.significance, groups=groups, **null_options(args))
+
+    def run(histograms, places):
+        return label_stream(histograms, places=places, particles=args.particles,
+                            replicates=args.replicates, seed=args.seed,
+                            keep=args.keep_new_places, significance=args.significance,
+                            min_segment=args.min_segment, shared_views=args.shared_views,
+                            heldout_null=args.heldout_null, **segment_options(args))
+
+    return map_experiments.paper_dataset_scores(
+        root, preset, kind, args, generate=render, features=home_data, train=train, run=run,
+        buildings=2 if args.quick else map_experiments.TRAINING_BUILDINGS)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true")
@@ -382,6 +414,16 @@ def main() -> None:
                             print(f"| 4. map, {sensor}, labels {reading} (CRF / no CRF / "
                                   f"baseline) | {kind} | {cell} | {PAPER_MAP[sensor]} |")
             if 4 in chosen:
+                for (title, reading), c in experiment_paper_maps(root, args, preset,
+                                                                 kinds[0]).items():
+                    paper = map_experiments.PAPER_DATASETS[title].paper
+                    unentered = (f"; never entered ({c['unentered_cells']} cells) "
+                                 f"{c['unentered_crf']:.1f} / {c['unentered_baseline']:.1f}"
+                                 if "unentered_cells" in c else "")
+                    print(f"| 4. the paper's {title}, labels {reading} (PLISS frames; map CRF "
+                          f"/ no CRF / baseline) | {kinds[0]} | {c['pliss']:.1f}; "
+                          f"{c['crf']:.1f} / {c['no_crf']:.1f} / {c['baseline']:.1f}"
+                          f"{unentered} | {paper} |")
                 g = experiment_glass(root, args, preset)
                 print(f"| 4. glass office, never-entered rooms ({g['cells']} viewed cells; "
                       f"CRF / baseline) | oracle, 30% noise | {g['crf']:.1f} / "

@@ -1,16 +1,23 @@
 """The maps of experiment 4 (map labeling paper VI), scored: each held-out home's PLISS
 distributions mapped by every viewed-area sensor with and without the CRF beside the
-trajectory-only baseline, and the glass office's frame distributions made from the rendered
-ground truth. Loaded by ``benchmarks/experiments.py``."""
+trajectory-only baseline; the glass office's frame distributions made from the rendered
+ground truth; and the paper's two datasets (:data:`PAPER_DATASETS`): the lab floor mapped by
+laser and the glass office by visual SLAM, PLISS trained on generated buildings of their
+categories, never on the test building (as the paper trained on images from the web). Loaded
+by ``benchmarks/experiments.py``."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from pliss.eval import frame_accuracy
 from pliss.eval.maps import room_mask
 from pliss.io.sequence import Sequence
 from pliss.maps.baseline import trajectory_baseline
 from pliss.maps.label_map import grid_accuracy, label_map
+from pliss.places.segments import segment_rows
 
 
 def counted_wrong_if_unlabeled(labels, names, truth, mask) -> float:
@@ -19,25 +26,47 @@ def counted_wrong_if_unlabeled(labels, names, truth, mask) -> float:
     return 100 * grid_accuracy(labels, (*names, "\0none"), truth, mask=mask)
 
 
-def map_scores(sequence: Sequence, distributions, names, sensor: str) -> dict:
+def map_scores(sequence: Sequence, distributions, names, sensor: str, *,
+               adjacency=None, unentered: bool = False) -> dict:
     """One run's map by ``sensor``: accuracy over the viewed cells with the CRF, with
     accumulation alone and the trajectory baseline's, %. ``distributions`` ``(T, L)`` are the
     run's per-frame label distributions over ``names`` (rows summing to 0: frames labeled no
-    trained category, left out)."""
+    trained category, left out); ``adjacency`` ``(L, L)`` the CRF's label-adjacency costs
+    (Potts when omitted). With ``unentered``, the same over the viewed cells of the rooms the
+    robot never enters (``unentered_*``, and their count ``unentered_cells``)."""
     totals = distributions.sum(axis=1)
     rows = totals > 1e-9
     frames = np.flatnonzero(rows)
     distributions = distributions[rows] / totals[rows, None]
-    result = label_map(sequence, distributions, names, frames=frames, sensor=sensor)
+    result = label_map(sequence, distributions, names, frames=frames, sensor=sensor,
+                       adjacency=adjacency)
     truth = sequence.label_grid
     viewed = result.view_counts > 0
     baseline = trajectory_baseline(sequence.poses[frames], distributions,
                                    result.geometry).labels()
-    return {
-        "crf": 100 * grid_accuracy(result.labels, names, truth, mask=viewed),
-        "no_crf": 100 * grid_accuracy(result.accumulated_labels, names, truth, mask=viewed),
-        "baseline": counted_wrong_if_unlabeled(baseline, names, truth, viewed),
-    }
+    masks = {"": viewed}
+    if unentered:
+        masks["unentered_"] = viewed & unentered_mask(sequence, result.geometry)
+    scores = {}
+    for prefix, mask in masks.items():
+        scores |= {
+            f"{prefix}crf": 100 * grid_accuracy(result.labels, names, truth, mask=mask),
+            f"{prefix}no_crf": 100 * grid_accuracy(result.accumulated_labels, names, truth,
+                                                   mask=mask),
+            f"{prefix}baseline": counted_wrong_if_unlabeled(baseline, names, truth, mask),
+        }
+    if unentered:
+        scores["unentered_cells"] = int(masks["unentered_"].sum())
+    return scores
+
+
+def unentered_mask(sequence: Sequence, geometry) -> np.ndarray:
+    """Cells ``(H, W)`` of the rooms the Sequence marks never entered."""
+    mask = np.zeros(geometry.shape, bool)
+    for room in sequence.rooms:
+        if room.get("enterable", True) is False:
+            mask |= room_mask(room, geometry)
+    return mask
 
 
 def experiment_maps(homes, outputs) -> dict:
@@ -81,13 +110,99 @@ def glass_scores(sequence: Sequence, *, noise: float, seed: int) -> dict:
     distributions, frames, names = viewed_distributions(sequence, noise=noise, seed=seed)
     result = label_map(sequence, distributions, names, frames=frames, sensor="laser")
     truth = sequence.label_grid
-    unentered = np.zeros(truth.labels.shape, bool)
-    for room in sequence.rooms:
-        if room.get("enterable", True) is False:
-            unentered |= room_mask(room, result.geometry)
-    mask = unentered & (result.view_counts > 0)
+    mask = unentered_mask(sequence, result.geometry) & (result.view_counts > 0)
     baseline = trajectory_baseline(sequence.poses[frames], distributions,
                                    result.geometry).labels()
     return {"cells": int(mask.sum()),
             "crf": 100 * grid_accuracy(result.labels, names, truth, mask=mask),
             "baseline": counted_wrong_if_unlabeled(baseline, names, truth, mask)}
+
+
+@dataclass(frozen=True)
+class PaperDataset:
+    """One of the map paper's datasets made in simworld: the shipped ``scene`` toured and
+    mapped by ``sensor``; PLISS trained on ``TRAINING_BUILDINGS`` generated buildings whose
+    rooms are ``floor`` (strips ``depth`` m deep, widths along the corridor ``widths`` where
+    they are not a home's), on the frames of the ``trained`` categories;
+    the CRF's costs between labels ``adjacent_costs`` (Potts 1 elsewhere); ``paper``: PLISS
+    alone / the map with the CRF / without, %."""
+
+    scene: str
+    sensor: str
+    floor: tuple[str, ...]
+    depth: tuple[float, float]
+    widths: dict[str, tuple[float, float]]
+    trained: tuple[str, ...]
+    adjacent_costs: dict[tuple[str, str], float]
+    paper: str
+
+
+PAPER_DATASETS = {
+    # Sec. VI: the Albert-B lab floor (labs, a corridor, a printer room) on its laser map,
+    # "no label adjacency cost since there are only three labels".
+    "lab floor, laser": PaperDataset(
+        "albert_b_lab", "laser", ("lab", "lab", "printer_room", "lab", "lab"), (5.0, 7.0), {},
+        ("corridor", "lab", "printer_room"), {}, "91.3 / 95.5 / 92.8"),
+    # Sec. VI: an office on a visual-SLAM map, meeting rooms only looked into; its office
+    # area is open-plan, so the training offices are too (not a home's study); the CRF
+    # penalises a kitchen next to a meeting room or the lobby (the paper gives no value).
+    "glass office, visual SLAM": PaperDataset(
+        "glass_office", "vslam", ("lobby", "office", "meeting_room", "kitchen", "office",
+                                  "meeting_room"), (5.0, 8.0), {"office": (6.0, 10.0)},
+        ("kitchen", "lobby", "meeting_room", "office"),
+        {("kitchen", "meeting_room"): 2.0, ("kitchen", "lobby"): 2.0}, "79 / 90.3 / 86.1"),
+}
+TRAINING_BUILDINGS = 4
+"""Generated buildings whose frames train each dataset's place models."""
+
+
+def adjacency_matrix(names, costs: dict[tuple[str, str], float]) -> np.ndarray:
+    """Potts ``(L, L)`` over ``names`` with ``costs`` set for the named pairs (both ways)."""
+    matrix = 1.0 - np.eye(len(names))
+    for (a, b), cost in costs.items():
+        i, j = names.index(a), names.index(b)
+        matrix[i, j] = matrix[j, i] = cost
+    return matrix
+
+
+def paper_dataset_scores(root, preset: str, kind: str, args, *, generate, features, train,
+                         run, buildings: int = TRAINING_BUILDINGS) -> dict:
+    """Per dataset of :data:`PAPER_DATASETS` and reading of the run ("online", "by
+    segments"): PLISS's accuracy over the test frames of the trained categories (a found
+    place counts wrong) and :func:`map_scores` of its distributions, %.
+
+    ``generate(root, seed, preset=, scene=, **generate_home_options)`` renders a Sequence (a
+    whole tour of a training building, so every room is seen);
+    ``features(paths, kind, seed)`` gives each one's histograms, categories and rooms (the
+    codebook, unsupervised, learned on them all as in experiments 1-3); ``train(histograms,
+    categories, groups)`` fits and calibrates place models; ``run(histograms, places)``
+    labels a stream (labels, change points, frame results)."""
+    scores = {}
+    for number, (title, dataset) in enumerate(PAPER_DATASETS.items()):
+        paths = [generate(root, 200 + 10 * number + k, preset=preset, categories=dataset.floor,
+                          depth=dataset.depth, widths=dataset.widths) for k in range(buildings)]
+        paths.append(generate(root, args.seed, preset=preset, scene=dataset.scene))
+        data = features(paths, kind, args.seed)
+        histograms = np.concatenate([d[0][::3] for d in data[:-1]])
+        categories = np.concatenate([d[1][::3] for d in data[:-1]])
+        groups = np.concatenate([np.full(len(d[0][::3]), k) for k, d in enumerate(data[:-1])])
+        keep = np.isin(categories, dataset.trained)
+        if missing := sorted(set(dataset.trained) - set(categories[keep])):
+            raise RuntimeError(f"{title}: the training buildings' tours show no "
+                               f"{', '.join(missing)}")
+        places = train(histograms[keep], categories[keep], groups[keep])
+        test, truth, _ = data[-1]
+        labels, segmentation, results = run(test, places)
+        names = list(places.names)
+        distributions = np.array([r.distribution[:len(names)] for r in results])
+        rows = segment_rows([r.map_run_length for r in results], segmentation)
+        adjacency = adjacency_matrix(names, dataset.adjacent_costs)
+        scored = np.isin(truth, dataset.trained)
+        for reading, (read_labels, read) in {
+                "online": (labels, distributions),
+                "by segments": (labels[rows], distributions[rows])}.items():
+            cell = map_scores(Sequence(paths[-1]), read, names, dataset.sensor,
+                              adjacency=adjacency, unentered=dataset.scene == "glass_office")
+            cell["pliss"] = 100 * frame_accuracy(truth[scored], read_labels[scored])
+            scores[title, reading] = cell
+    return scores

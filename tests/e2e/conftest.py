@@ -13,11 +13,14 @@ ROOMS = 4  # corridor, living room, kitchen, bathroom in every home
 SIZE = (160, 120)
 
 
-def _generate(out: Path, seed: int, frames: int) -> Path:
+def generate(out: Path, seed: int, frames: int | None, *source: str) -> Path:
+    """A rendered Sequence of a procedural home of ``ROOMS`` rooms (or of ``source``'s
+    ``simworld generate`` options), ``frames`` long (``None``: a whole tour)."""
     # A separate process: OpenGL binds one platform per process, and other tests may have
     # imported it already.
     command = [sys.executable, "-c", "from simworld.cli import main; raise SystemExit(main())",
-               "generate", "--rooms", str(ROOMS), "--seed", str(seed), "--frames", str(frames),
+               "generate", *(source or ("--rooms", str(ROOMS))), "--seed", str(seed),
+               *(("--frames", str(frames)) if frames else ()),
                "--frame-rate", "3", "--width", str(SIZE[0]), "--height", str(SIZE[1]),
                "--out", str(out)]
     done = subprocess.run(command, capture_output=True, text=True, check=False)
@@ -33,10 +36,10 @@ def homes(tmp_path_factory) -> dict[str, Path]:
     """Two training homes, a test home and a short home for resuming."""
     root = tmp_path_factory.mktemp("homes")
     return {
-        "train-a": _generate(root / "train-a", 21, FRAMES),
-        "train-b": _generate(root / "train-b", 22, FRAMES),
-        "test": _generate(root / "test", 23, FRAMES),
-        "short": _generate(root / "short", 24, 80),
+        "train-a": generate(root / "train-a", 21, FRAMES),
+        "train-b": generate(root / "train-b", 22, FRAMES),
+        "test": generate(root / "test", 23, FRAMES),
+        "short": generate(root / "short", 24, 80),
     }
 
 
@@ -48,3 +51,16 @@ def model(homes, tmp_path_factory) -> Path:
     bundle = train_model([homes["train-a"], homes["train-b"]], kind="centrist3", every=3,
                          replicates=100, rng=0, progress=False)
     return bundle.save(tmp_path_factory.mktemp("model") / "model")
+
+
+@pytest.fixture(scope="session")
+def lab_floor(tmp_path_factory) -> dict[str, Path]:
+    """The map paper's laser experiment in small: two generated lab floors to train on and
+    the shipped Albert-B-like lab floor to label (whole tours)."""
+    root = tmp_path_factory.mktemp("lab-floor")
+    floor = ("--categories", "lab,lab,printer_room,lab,lab")
+    return {
+        "train-a": generate(root / "train-a", 31, None, *floor),
+        "train-b": generate(root / "train-b", 32, None, *floor),
+        "test": generate(root / "test", 33, None, "--scene", "albert_b_lab"),
+    }

@@ -12,7 +12,9 @@ SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "experiments.py"
 ROWS = {"1. change points": 1, "1. unsupervised labeling": 1, "1. labels found": 1,
         "2. recognition": 1,
         "3. categorization, the paper's 5 categories": 2, "3. categorization, 6 categories": 2,
-        "4. map, laser,": 2, "4. map, vslam,": 2, "4. map, vslam-fan,": 2, "4. glass office": 1}
+        "4. map, laser,": 2, "4. map, vslam,": 2, "4. map, vslam-fan,": 2,
+        "4. the paper's lab floor, laser,": 2, "4. the paper's glass office, visual SLAM,": 2,
+        "4. glass office": 1}
 
 
 def test_e2e_experiments_quick():

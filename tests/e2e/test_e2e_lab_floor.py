@@ -1,0 +1,48 @@
+"""The map paper's laser experiment in small: PLISS trained on two generated lab floors labels
+the Albert-B-like floor it never saw, and its laser map must stay accurate."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from pliss.cli import main
+from pliss.io.run import read_run
+
+# Measured (2026-12-24, 160x120, easy preset, 1,400 frames): map 92.3 % with the CRF, 91.5 %
+# without, trajectory baseline 0.4 % over 107,579 viewed cells (lab 98.9 %, corridor 87.9 %,
+# printer room 33.3 %); PLISS's frames 48.7 % (lab 87.0 %, corridor 29.0 %: most of the long
+# corridor's frames are found new and left off the map). The paper: 95.5 / 92.8 %, PLISS 91.3 %.
+MIN_MAP_ACCURACY = 0.88
+MIN_LAB_CELLS = 0.95
+MIN_LAB_FRAMES = 0.80
+
+
+@pytest.fixture(scope="module")
+def lab_run(lab_floor, tmp_path_factory):
+    out = tmp_path_factory.mktemp("lab-run")
+    model, run_dir, map_dir = out / "model", out / "run", out / "map"
+    assert main(["train", str(lab_floor["train-a"]), str(lab_floor["train-b"]), "--features",
+                 "centrist3", "--every", "3", "--replicates", "100", "--seed", "0",
+                 "--out", str(model)]) == 0
+    assert main(["run", str(lab_floor["test"]), "--model", str(model), "--particles", "50",
+                 "--replicates", "100", "--out", str(run_dir)]) == 0
+    drops = [a for n in read_run(run_dir).label_names if n.startswith("new-")
+             for a in ("--drop-label", n)]
+    assert main(["map", str(lab_floor["test"]), str(run_dir), "--sensor", "laser",
+                 "--out", str(map_dir), *drops]) == 0
+    return run_dir, map_dir
+
+
+def test_e2e_lab_floor_map_from_other_buildings(lab_floor, lab_run, capsys):
+    run_dir, map_dir = lab_run
+    capsys.readouterr()
+    assert main(["eval", str(lab_floor["test"]), str(run_dir), str(map_dir), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    scores = report["map"]
+    assert scores["accuracy"] >= MIN_MAP_ACCURACY, scores
+    assert scores["accuracy"] >= scores["accuracy_no_crf"] - 0.005, scores  # the CRF helps
+    assert scores["trajectory_baseline"] < 0.1, scores  # the trajectory alone labels little
+    assert scores["per_class"]["lab"] >= MIN_LAB_CELLS, scores
+    assert report["per_category"]["lab"] >= MIN_LAB_FRAMES, report["per_category"]
