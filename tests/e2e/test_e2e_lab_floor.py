@@ -14,6 +14,9 @@ from pliss.io.run import read_run
 # without, trajectory baseline 0.4 % over 107,579 viewed cells (lab 98.9 %, corridor 87.9 %,
 # printer room 33.3 %); PLISS's frames 48.7 % (lab 87.0 %, corridor 29.0 %: most of the long
 # corridor's frames are found new and left off the map). The paper: 95.5 / 92.8 %, PLISS 91.3 %.
+# The seeds fix the building's rendering: at 320x240 another draw of its materials maps 30
+# points lower (labs painted like the printer room, benchmarks/RESULTS.md), so the thresholds
+# guard this rendering against regressions; they are not a claim about every lab floor.
 MIN_MAP_ACCURACY = 0.88
 MIN_LAB_CELLS = 0.95
 MIN_LAB_FRAMES = 0.80
