@@ -25,7 +25,9 @@ def _home(args):
         return load_plan(args.plan, args.plan_format)
     from simworld.generate import generate_home
 
-    categories = args.categories.split(",") if args.categories else None
+    categories = None
+    if args.categories is not None:
+        categories = [c.strip() for c in args.categories.split(",")]
     return generate_home(args.rooms, rng=args.seed, categories=categories)
 
 
@@ -92,10 +94,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="seed of the procedural home, the tour and the sensor noise")
     gen.add_argument("--plan-format", choices=("r2v", "houseexpo"),
                      help="format of --plan (default: from the file's suffix)")
-    gen.add_argument("--rooms", type=positive_int, default=8,
-                     help="rooms of a procedural home (3 to 15)")
-    gen.add_argument("--categories", metavar="C,C,...", help="the procedural building's rooms "
-                     "besides the corridor, e.g. lab,lab,printer_room (default: a home's)")
+    gen.add_argument("--rooms", type=positive_int,
+                     help="rooms of a procedural home (3 to 15, default 8)")
+    gen.add_argument("--categories", metavar="C,C,...", help="a procedural building of these "
+                     "rooms besides the corridor, e.g. lab,lab,printer_room (default: a home's)")
     gen.add_argument("--frames", type=positive_int,
                      help="frames (default: one tour plus revisits)")
     gen.add_argument("--no-render", action="store_true", help="write no images")
@@ -136,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "generate" and args.plan_format and not args.plan:
         print("simworld generate: error: --plan-format needs --plan", file=sys.stderr)
         return 2
-    if args.command == "generate" and args.categories and (args.scene or args.plan):
+    if args.command == "generate" and args.categories is not None and (args.scene or args.plan):
         print("simworld generate: error: --categories makes a procedural building; it does not "
               f"apply to --{'scene' if args.scene else 'plan'}", file=sys.stderr)
         return 2

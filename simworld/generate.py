@@ -1,13 +1,14 @@
 """Procedural homes from a seed.
 
 Layout. A corridor runs along the home; rooms line both sides of it in two strips of sampled
-depth, and a large room (the living room) may close one end of the corridor across both
-strips, which makes L- and T-shaped footprints as well as rectangles. Room widths are
-sampled per category (bathrooms narrow, living rooms wide).
+depth, and a large room (a home's living room; the first listed category of another
+building) may close one end of the corridor across both strips, which makes L- and T-shaped
+footprints as well as rectangles. Room widths are sampled per category (bathrooms narrow,
+living rooms wide).
 
-The rooms are a home's (:data:`CATEGORY_ORDER`) or any listed categories of
-:data:`ROOM_WIDTHS`, such as a lab floor's (labs and a printer room along the corridor) or an
-office's, the buildings whose images train the map experiments' place models.
+The rooms are a home's (:data:`CATEGORY_ORDER`) or any listed categories with a width range
+(:data:`ROOM_WIDTHS`, or given), such as a lab floor's (labs and a printer room along the
+corridor) or an office's, the buildings whose images train the map experiments' place models.
 
 Doors follow a room graph with plausible adjacency (networkx): every room starts with a door to
 the corridor; pairs of neighbouring rooms that plausibly connect (kitchen-dining room,
@@ -18,6 +19,8 @@ Each room gets a window on an outside wall and furniture per category
 """
 
 from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
 
 import networkx as nx
 import numpy as np
@@ -82,44 +85,64 @@ def _shared_length(a: RoomSpec, b: RoomSpec) -> tuple[float, np.ndarray]:
     return float(line.length), np.array(line.interpolate(0.5, normalized=True).coords[0])
 
 
-def generate_home(n_rooms: int = 8, *, rng=None, furnished: bool = True,
+def generate_home(n_rooms: int | None = None, *, rng=None, furnished: bool = True,
                   wall_thickness: float = 0.1, wall_height: float = 2.5,
-                  p_extra_door: float = 0.5, categories=None,
-                  depth: tuple[float, float] = (3.2, 4.6), widths=None) -> Home:
+                  p_extra_door: float = 0.5, categories: Sequence[str] | None = None,
+                  depth: tuple[float, float] = (3.2, 4.6),
+                  widths: Mapping[str, tuple[float, float]] | None = None) -> Home:
     """A random home of ``n_rooms`` rooms (corridor included), reproducible from ``rng``.
 
     Parameters
     ----------
-    n_rooms : int
-        Rooms including the corridor, 3 to 15 (ignored with ``categories``).
+    n_rooms : int, optional
+        Rooms including the corridor, 3 to 15 (default 8); not with ``categories``.
     rng : int or numpy.random.Generator, optional
         Seed; the same seed gives the same home.
-    categories : sequence of str, optional
-        The rooms besides the corridor, each a category of :data:`ROOM_WIDTHS` (default: the
-        first ``n_rooms - 1`` of :data:`CATEGORY_ORDER`, a home's); with five rooms or more
-        the first may close the corridor's end across both strips.
-    depth : (2,) float
-        Range the depth of each strip of rooms is drawn from, m.
-    widths : dict of str to (2,) float, optional
-        Width ranges (m along the corridor) replacing :data:`ROOM_WIDTHS`' for the categories
-        named, e.g. ``{"office": (6, 10)}`` for open-plan offices.
     furnished : bool
         Place furniture per category.
+    wall_thickness, wall_height : float
+        Of every wall, m.
     p_extra_door : float
         Probability of a door between two plausibly connected neighbours.
+    categories : sequence of str, optional
+        The rooms besides the corridor, 2 to 14, each a category with a width range
+        (:data:`ROOM_WIDTHS` or ``widths``); default: the first ``n_rooms - 1`` of
+        :data:`CATEGORY_ORDER`, a home's. With four categories or more the first may close
+        the corridor's end across both strips.
+    depth : (2,) float
+        Range the depth of each strip of rooms is drawn from, m (2 to 20).
+    widths : mapping of str to (2,) float, optional
+        Width ranges (m along the corridor, 2 to 20) of listed categories, replacing
+        :data:`ROOM_WIDTHS`' or adding a category it lacks, e.g. ``{"office": (6, 10)}``
+        for open-plan offices.
 
     Returns
     -------
     Home
+
+    Raises
+    ------
+    PlissInputError
+        Naming the argument: ``n_rooms`` out of range or given with ``categories``, an
+        unknown category or the corridor among ``categories``, a bad ``depth`` or ``widths``.
     """
     if categories is None:
-        n_rooms = int(check_positive(n_rooms, "n_rooms", integer=True))
+        n_rooms = int(check_positive(8 if n_rooms is None else n_rooms, "n_rooms",
+                                     integer=True))
         if not 3 <= n_rooms <= len(CATEGORY_ORDER) + 1:
             raise PlissInputError(f"n_rooms (--rooms): expected 3 to "
                                   f"{len(CATEGORY_ORDER) + 1}, got {n_rooms}")
         categories = CATEGORY_ORDER[: n_rooms - 1]
-    widths = ROOM_WIDTHS | _check_widths(widths)
-    categories = _check_categories(categories, widths)
+    elif n_rooms is not None:
+        raise PlissInputError(f"n_rooms (--rooms): {n_rooms} does not apply with categories "
+                              "(--categories), whose count sets the rooms")
+    categories = _check_categories(categories)
+    widths = ROOM_WIDTHS | _check_widths(widths, categories)
+    if unknown := sorted(set(categories) - set(widths)):
+        raise PlissInputError(f"categories (--categories): no room width is known for "
+                              f"{', '.join(unknown)}; expected some of "
+                              f"{', '.join(sorted(ROOM_WIDTHS))}, or a width range for it in "
+                              "widths")
     n_rooms = len(categories) + 1
     depth = _check_depth(depth)
     rng = as_generator(rng)
@@ -157,31 +180,38 @@ def generate_home(n_rooms: int = 8, *, rng=None, furnished: bool = True,
     return home
 
 
-def _check_categories(categories, widths: dict) -> list[str]:
-    if isinstance(categories, str):
-        raise PlissInputError(f"categories: expected a sequence of category names, got the "
-                              f"string {categories!r}")
+def _check_categories(categories) -> list[str]:
+    if isinstance(categories, str) or not isinstance(categories, Iterable):
+        raise PlissInputError(f"categories (--categories): expected a sequence of category "
+                              f"names, got {categories!r}")
     categories = [str(c) for c in categories]
     if not 2 <= len(categories) <= len(CATEGORY_ORDER):
-        raise PlissInputError(f"categories: expected 2 to {len(CATEGORY_ORDER)} rooms besides "
-                              f"the corridor, got {len(categories)}")
-    unknown = sorted(set(categories) - set(widths))
-    if unknown:
-        raise PlissInputError(f"categories: no room width is known for {', '.join(unknown)}; "
-                              f"expected some of {', '.join(sorted(widths))} (or pass widths)")
+        raise PlissInputError(f"categories (--categories): expected 2 to {len(CATEGORY_ORDER)} "
+                              f"rooms besides the corridor, got {len(categories)}")
+    if "corridor" in categories or "" in categories:
+        raise PlissInputError(f"categories (--categories): expected the rooms besides the "
+                              f"corridor, each named, got {categories}")
     return categories
 
 
-def _check_widths(widths) -> dict[str, tuple[float, float]]:
+def _check_widths(widths, categories: list[str]) -> dict[str, tuple[float, float]]:
+    if widths is None:
+        return {}
+    if not isinstance(widths, Mapping):
+        raise PlissInputError(f"widths: expected a mapping category -> (low, high) metres, "
+                              f"got {widths!r}")
     out = {}
-    for category, extent in (widths or {}).items():
+    for category, extent in widths.items():
+        if category not in categories:
+            raise PlissInputError(f"widths[{category!r}]: not one of the categories "
+                                  f"({', '.join(sorted(set(categories)))})")
         try:
             low, high = (float(v) for v in np.asarray(extent, dtype=float).ravel())
         except (TypeError, ValueError):
             low = high = float("nan")
-        if not 0.8 <= low <= high <= 50.0:
+        if not 2.0 <= low <= high <= 20.0:  # a door needs 2 m of wall; 14 rooms stay in bounds
             raise PlissInputError(f"widths[{category!r}]: expected (low, high) metres with "
-                                  f"0.8 <= low <= high <= 50, got {extent!r}")
+                                  f"2 <= low <= high <= 20, got {extent!r}")
         out[str(category)] = (low, high)
     return out
 

@@ -32,7 +32,7 @@ def test_generate_and_show(tmp_path, capsys):
     assert Sequence(tmp_path / "apt").meta["home"]["name"] == "apartment"
     assert main(["scenes"]) == 0
     assert "glass_office" in capsys.readouterr().out
-    assert main(["generate", "--categories", "lab,printer_room,lab", "--frames", "30",
+    assert main(["generate", "--categories", "lab, printer_room,lab", "--frames", "30",
                  "--no-render", "--out", str(tmp_path / "lab")]) == 0
     rooms = Sequence(tmp_path / "lab").rooms
     assert sorted(r["category"] for r in rooms) == ["corridor", "lab", "lab", "printer_room"]
@@ -54,6 +54,11 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
     assert "--categories makes a procedural building" in capsys.readouterr().err
     assert main(["generate", "--categories", "lab,attic", "--no-render", "--out", str(out)]) == 2
     assert "no room width is known for attic" in capsys.readouterr().err
+    assert main(["generate", "--categories", "lab,lab,", "--no-render", "--out", str(out)]) == 2
+    assert "each named" in capsys.readouterr().err
+    assert main(["generate", "--rooms", "5", "--categories", "lab,lab", "--no-render",
+                 "--out", str(out)]) == 2
+    assert "--rooms): 5 does not apply with categories (--categories)" in capsys.readouterr().err
     assert not out.exists()
 
 

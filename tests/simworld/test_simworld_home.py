@@ -121,9 +121,13 @@ def test_generated_buildings_of_listed_categories():
 
 
 @pytest.mark.parametrize("categories, depth, message", [
-    ("lab", (3.2, 4.6), "categories: expected a sequence of category names, got the string"),
-    (["lab"], (3.2, 4.6), "categories: expected 2 to 14 rooms besides the corridor, got 1"),
+    ("lab", (3.2, 4.6), "categories (--categories): expected a sequence of category names, "
+                        "got 'lab'"),
+    (5, (3.2, 4.6), "categories (--categories): expected a sequence of category names, got 5"),
+    (["lab"], (3.2, 4.6), "expected 2 to 14 rooms besides the corridor, got 1"),
     (["lab", "kichen"], (3.2, 4.6), "no room width is known for kichen; expected some of"),
+    (["lab", "corridor"], (3.2, 4.6), "expected the rooms besides the corridor, each named"),
+    (["lab", ""], (3.2, 4.6), "expected the rooms besides the corridor, each named"),
     (["lab", "lab"], (1.0, 2.0), "depth: expected (low, high) metres with 2 <= low <= high"),
     (["lab", "lab"], (5.0,), "depth: expected (low, high)"),
     (["lab", "lab"], (6.0, 5.0), "depth: expected (low, high)"),
@@ -134,11 +138,26 @@ def test_bad_categories_and_depths_are_named(categories, depth, message):
         generate_home(categories=categories, depth=depth)
 
 
-@pytest.mark.parametrize("widths", [{"office": (1.0,)}, {"office": (5.0, 2.0)},
-                                    {"office": "wide"}, {"office": (0.1, 0.2)}])
-def test_bad_widths_are_named(widths):
-    with pytest.raises(PlissInputError, match=re.escape("widths['office']: expected (low, high)")):
+@pytest.mark.parametrize("widths, message", [
+    ({"office": (1.0,)}, "widths['office']: expected (low, high) metres with 2 <= low"),
+    ({"office": (5.0, 2.0)}, "widths['office']: expected (low, high)"),
+    ({"office": "wide"}, "widths['office']: expected (low, high)"),
+    ({"office": (1.0, 1.0)}, "widths['office']: expected (low, high)"),  # no door fits
+    ({"office": (50.0, 50.0)}, "widths['office']: expected (low, high)"),
+    ({"ofice": (6.0, 8.0)}, "widths['ofice']: not one of the categories (lab, office)"),
+    ([("office", (6.0, 8.0))], "widths: expected a mapping category -> (low, high)"),
+])
+def test_bad_widths_are_named(widths, message):
+    with pytest.raises(PlissInputError, match=re.escape(message)):
         generate_home(categories=["office", "lab"], widths=widths)
+
+
+def test_a_new_category_needs_its_width_and_rooms_do_not_apply_with_categories():
+    attic = generate_home(categories=["attic", "lab"], widths={"attic": (3.0, 4.0)}, rng=0)
+    assert sorted(r.category for r in attic.rooms) == ["attic", "corridor", "lab"]
+    with pytest.raises(PlissInputError, match=re.escape("n_rooms (--rooms): 12 does not apply")):
+        generate_home(12, categories=["lab", "lab"])
+    assert len(generate_home(rng=0).rooms) == 8  # the default home
 
 
 SQUARE = np.array([[0, 0], [4, 0], [4, 4], [0, 4]], float)
