@@ -147,8 +147,8 @@ _EASY: dict[str, dict[str, dict[str, float]]] = {
         "floor": {"stone_floor": 8, "vinyl_floor": 1, "floor_tiles": 1},
     },
     # Workplaces (the map paper's buildings) follow the same rule: painted carpeted offices,
-    # brick lobbies on stone, striped meeting rooms on oak, tiled labs on vinyl, green printer
-    # rooms on small tiles; each set a building holds tells its categories apart.
+    # brick lobbies on stone, striped meeting rooms on oak, tiled labs on vinyl, wallpapered
+    # printer rooms on carpet; within a building each differs from the others in structure.
     "office": {
         "wall": {"cool_paint": 8, "white_paint": 1, "green_paint": 1},
         "floor": {"grey_carpet": 8, "vinyl_floor": 1, "oak_floor": 1},
@@ -166,8 +166,8 @@ _EASY: dict[str, dict[str, dict[str, float]]] = {
         "floor": {"vinyl_floor": 8, "floor_tiles": 1, "grey_carpet": 1},
     },
     "printer_room": {
-        "wall": {"green_paint": 8, "white_paint": 1, "cool_paint": 1},
-        "floor": {"small_floor_tiles": 8, "vinyl_floor": 1, "grey_carpet": 1},
+        "wall": {"patterned_wallpaper": 8, "green_paint": 1, "white_paint": 1},
+        "floor": {"grey_carpet": 8, "small_floor_tiles": 1, "vinyl_floor": 1},
     },
 }
 _DEFAULT = {

@@ -93,13 +93,19 @@ def test_easy_home_categories_have_their_own_signature_family(surface):
                                       ("office", "lobby", "meeting_room", "kitchen")])
 def test_workplace_categories_have_their_own_signature_within_a_building(surface, building):
     # The map experiments' buildings (a lab floor, an office) are learnable from other
-    # buildings as homes are: within each, every category mostly draws its own family.
-    signatures = {}
+    # buildings as homes are: within each, every category mostly draws its own family, and
+    # the signatures differ in grey-level structure (kind, pattern, grid period), which is
+    # what the features see; hard mixes them down towards the shared pool.
+    structures = {}
     for category in building:
         weights = category_weights(category, surface, "easy")
-        signatures[category] = max(weights, key=weights.get)
-        assert weights[signatures[category]] >= (0.5 if category == "corridor" else 0.75)
-    assert len(set(signatures.values())) == len(signatures), signatures
+        name = max(weights, key=weights.get)
+        assert weights[name] >= (0.5 if category == "corridor" else 0.75)
+        if category != "corridor":
+            assert category_weights(category, surface, "hard")[name] < 0.5
+        family = FAMILIES[name]
+        structures[category] = (family.kind, family.patterns, family.repeats)
+    assert len(set(structures.values())) == len(structures), structures
 
 
 def test_per_home_draws_are_seeded_and_vary_between_homes():
