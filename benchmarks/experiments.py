@@ -36,9 +36,9 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import sys
 import tempfile
 import time
+from hashlib import sha1
 from pathlib import Path
 
 import numpy as np
@@ -65,11 +65,11 @@ PAPER_MAP = {"laser": "95.5 / 92.8", "vslam": "90.3 / 86.1", "vslam-fan": "not i
 # The maps' scores, a sibling script loaded by path (the scripts are not a package).
 _spec = importlib.util.spec_from_file_location("map_experiments",
                                                Path(__file__).with_name("map_experiments.py"))
-map_experiments = sys.modules["map_experiments"] = importlib.util.module_from_spec(_spec)
+map_experiments = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(map_experiments)
 
 
-def generate(root: Path, seed: int, *, rooms: int, preset: str, size, frame_rate: float,
+def generate(root: Path, seed: int, *, rooms: int | None, preset: str, size, frame_rate: float,
              scene: str | None = None, frames: int | None = None, **building) -> Path:
     """A rendered tour of a procedural home (``building``: ``generate_home``'s options, such
     as its ``categories``) or of a shipped scene."""
@@ -79,8 +79,10 @@ def generate(root: Path, seed: int, *, rooms: int, preset: str, size, frame_rate
     from simworld.sequence_writer import write_sequence
     from simworld.trajectory import TrajectoryConfig, make_trajectory
 
-    categories = building.get("categories")
-    stem = scene or ("-".join(sorted(set(categories))) if categories else "home")
+    stem = scene or "home"
+    if building:  # the building's whole recipe in its name, so an edited one is made anew
+        recipe = repr(sorted((k, repr(v)) for k, v in building.items())).encode()
+        stem = "-".join([*sorted(set(building["categories"])), sha1(recipe).hexdigest()[:8]])
     if ((out := root / f"{stem}-{preset}-{seed}") / "sequence.json").is_file():
         return out
     home = load_scene(scene) if scene else generate_home(rooms, rng=seed, **building)
@@ -99,10 +101,11 @@ def extractor_for(kind: str, homes: list[Path], seed: int) -> FeatureExtractor:
     return FeatureExtractor(kind, codebook=codebook, levels=1)
 
 
-def home_data(homes: list[Path], kind: str, seed: int) -> list[tuple]:
+def home_data(homes: list[Path], kind: str, seed: int, codebook_homes=None) -> list[tuple]:
     """Per home: its histograms ``(T, D)``, categories ``(T,)`` and rooms ``(T,)``
-    (``room-<id>``), with the features of ``kind`` (a codebook learned on ``homes``)."""
-    extractor = extractor_for(kind, homes, seed)
+    (``room-<id>``), with the features of ``kind`` (a codebook learned on ``codebook_homes``,
+    default ``homes``)."""
+    extractor = extractor_for(kind, homes if codebook_homes is None else codebook_homes, seed)
     data = []
     for home in homes:
         table = extract_histograms(home, extractor, progress=False)
@@ -308,7 +311,7 @@ def table_cells(table: dict) -> str:
 
 
 def experiment_glass(root: Path, args, preset: str) -> dict:
-    path = generate(root, args.seed, rooms=0, preset=preset, size=args.size,
+    path = generate(root, args.seed, rooms=None, preset=preset, size=args.size,
                     frame_rate=args.frame_rate, scene="glass_office", frames=args.frames)
     return map_experiments.glass_scores(Sequence(path), noise=0.3, seed=args.seed)
 
@@ -317,7 +320,7 @@ def experiment_paper_maps(root: Path, args, preset: str, kind: str) -> dict:
     """The map paper's two datasets (``map_experiments.PAPER_DATASETS``), PLISS trained on
     generated buildings of their categories (every 3rd frame)."""
     def render(root, seed, *, preset, scene=None, **building):
-        return generate(root, seed, rooms=0, preset=preset, size=args.size,
+        return generate(root, seed, rooms=None, preset=preset, size=args.size,
                         frame_rate=args.frame_rate, scene=scene,
                         frames=args.frames if scene else None, **building)
 
@@ -417,13 +420,15 @@ def main() -> None:
                 for (title, reading), c in experiment_paper_maps(root, args, preset,
                                                                  kinds[0]).items():
                     paper = map_experiments.PAPER_DATASETS[title].paper
-                    unentered = (f"; never entered ({c['unentered_cells']} cells) "
-                                 f"{c['unentered_crf']:.1f} / {c['unentered_baseline']:.1f}"
-                                 if "unentered_cells" in c else "")
+                    mapped = ("none: no frame labeled a trained category" if "unmapped" in c
+                              else f"{c['crf']:.1f} / {c['no_crf']:.1f} / {c['baseline']:.1f}")
+                    if "unentered_cells" in c:
+                        mapped += (f"; never entered ({c['unentered_cells']} cells, CRF / "
+                                   f"baseline) {c['unentered_crf']:.1f} / "
+                                   f"{c['unentered_baseline']:.1f}")
                     print(f"| 4. the paper's {title}, labels {reading} (PLISS frames; map CRF "
-                          f"/ no CRF / baseline) | {kinds[0]} | {c['pliss']:.1f}; "
-                          f"{c['crf']:.1f} / {c['no_crf']:.1f} / {c['baseline']:.1f}"
-                          f"{unentered} | {paper} |")
+                          f"/ no CRF / baseline) | {kinds[0]} | {c['pliss']:.1f}; {mapped} "
+                          f"| {paper} |")
                 g = experiment_glass(root, args, preset)
                 print(f"| 4. glass office, never-entered rooms ({g['cells']} viewed cells; "
                       f"CRF / baseline) | oracle, 30% noise | {g['crf']:.1f} / "

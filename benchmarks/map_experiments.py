@@ -8,7 +8,7 @@ by ``benchmarks/experiments.py``."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -118,18 +118,18 @@ def glass_scores(sequence: Sequence, *, noise: float, seed: int) -> dict:
             "baseline": counted_wrong_if_unlabeled(baseline, names, truth, mask)}
 
 
-@dataclass(frozen=True)
-class PaperDataset:
+class PaperDataset(NamedTuple):
     """One of the map paper's datasets made in simworld: the shipped ``scene`` toured and
     mapped by ``sensor``; PLISS trained on ``TRAINING_BUILDINGS`` generated buildings whose
-    rooms are ``floor`` (strips ``depth`` m deep, widths along the corridor ``widths`` where
-    they are not a home's), on the frames of the ``trained`` categories;
+    rooms besides the corridor are ``rooms`` (strips ``depth`` m deep; ``widths``: width
+    ranges replacing ``simworld.generate.ROOM_WIDTHS``'), on the frames of the ``trained``
+    categories;
     the CRF's costs between labels ``adjacent_costs`` (Potts 1 elsewhere); ``paper``: PLISS
     alone / the map with the CRF / without, %."""
 
     scene: str
     sensor: str
-    floor: tuple[str, ...]
+    rooms: tuple[str, ...]
     depth: tuple[float, float]
     widths: dict[str, tuple[float, float]]
     trained: tuple[str, ...]
@@ -173,16 +173,17 @@ def paper_dataset_scores(root, preset: str, kind: str, args, *, generate, featur
 
     ``generate(root, seed, preset=, scene=, **generate_home_options)`` renders a Sequence (a
     whole tour of a training building, so every room is seen);
-    ``features(paths, kind, seed)`` gives each one's histograms, categories and rooms (the
-    codebook, unsupervised, learned on them all as in experiments 1-3); ``train(histograms,
+    ``features(paths, kind, seed, codebook_homes=)`` gives each one's histograms, categories
+    and rooms (a codebook learned on the training buildings only); ``train(histograms,
     categories, groups)`` fits and calibrates place models; ``run(histograms, places)``
-    labels a stream (labels, change points, frame results)."""
+    labels a stream (labels, change points, frame results). A reading that labels no frame a
+    trained category has no map: ``{"pliss": ..., "unmapped": True}``."""
     scores = {}
     for number, (title, dataset) in enumerate(PAPER_DATASETS.items()):
-        paths = [generate(root, 200 + 10 * number + k, preset=preset, categories=dataset.floor,
+        paths = [generate(root, 200 + 10 * number + k, preset=preset, categories=dataset.rooms,
                           depth=dataset.depth, widths=dataset.widths) for k in range(buildings)]
         paths.append(generate(root, args.seed, preset=preset, scene=dataset.scene))
-        data = features(paths, kind, args.seed)
+        data = features(paths, kind, args.seed, codebook_homes=paths[:-1])
         histograms = np.concatenate([d[0][::3] for d in data[:-1]])
         categories = np.concatenate([d[1][::3] for d in data[:-1]])
         groups = np.concatenate([np.full(len(d[0][::3]), k) for k, d in enumerate(data[:-1])])
@@ -198,11 +199,15 @@ def paper_dataset_scores(root, preset: str, kind: str, args, *, generate, featur
         rows = segment_rows([r.map_run_length for r in results], segmentation)
         adjacency = adjacency_matrix(names, dataset.adjacent_costs)
         scored = np.isin(truth, dataset.trained)
+        sequence = Sequence(paths[-1])
+        unentered = any(room.get("enterable", True) is False for room in sequence.rooms)
         for reading, (read_labels, read) in {
                 "online": (labels, distributions),
                 "by segments": (labels[rows], distributions[rows])}.items():
-            cell = map_scores(Sequence(paths[-1]), read, names, dataset.sensor,
-                              adjacency=adjacency, unentered=dataset.scene == "glass_office")
+            cell = {"unmapped": True}
+            if read.sum() > 1e-9:
+                cell = map_scores(sequence, read, names, dataset.sensor, adjacency=adjacency,
+                                  unentered=unentered)
             cell["pliss"] = 100 * frame_accuracy(truth[scored], read_labels[scored])
             scores[title, reading] = cell
     return scores

@@ -1,4 +1,6 @@
-"""Small rendered homes, generated once per test session (160x120, a few hundred frames)."""
+"""Rendered Sequences generated once per test session at 160x120: small homes (a few hundred
+frames) and, for the map paper's laser experiment, whole tours of three lab floors (about a
+minute)."""
 
 from __future__ import annotations
 

@@ -1,0 +1,64 @@
+"""Experiment 4's scoring (benchmarks/map_experiments.py) on a small image-less Sequence, and
+the paper's datasets' definitions against the buildings simworld can make."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import load_script
+
+from pliss.io.sequence import Sequence
+from pliss.maps.crf import check_adjacency
+
+
+@pytest.fixture(scope="module")
+def maps():
+    return load_script("map_experiments")
+
+
+@pytest.fixture(scope="module")
+def office(tmp_path_factory):
+    from simworld.cli import main
+
+    out = tmp_path_factory.mktemp("office") / "seq"
+    assert main(["generate", "--scene", "glass_office", "--no-render", "--frames", "120",
+                 "--frame-rate", "3", "--out", str(out)]) == 0
+    return Sequence(out)
+
+
+def test_adjacency_costs_are_set_both_ways_and_valid(maps):
+    names = ["kitchen", "lobby", "meeting_room", "office"]
+    matrix = maps.adjacency_matrix(names, {("kitchen", "lobby"): 2.0})
+    assert matrix[0, 1] == matrix[1, 0] == 2.0 and matrix[2, 3] == 1.0
+    assert np.all(np.diag(matrix) == 0.0)
+    check_adjacency(matrix, len(names))
+
+
+def test_true_labels_map_the_viewed_cells_and_never_the_unentered_rooms(maps, office):
+    names = ["kitchen", "lobby", "meeting_room", "office"]
+    # Each frame labeled its room's category (doorway frames left out): the map is right
+    # where the robot looked from; the meeting rooms, never a frame's category, are wrong.
+    truth = np.array([[c == n for n in names] for c in office.categories], float)
+    scores = maps.map_scores(office, truth, names, "laser", unentered=True)
+    assert scores["crf"] > 75.0 and scores["crf"] >= scores["no_crf"] - 0.5
+    assert scores["baseline"] < 5.0  # the trajectory alone labels few of the viewed cells
+    assert scores["unentered_cells"] > 100
+    assert scores["unentered_crf"] == scores["unentered_no_crf"] == 0.0
+    plain = maps.map_scores(office, truth, names, "laser")
+    assert "unentered_cells" not in plain and plain["crf"] == scores["crf"]
+
+
+def test_each_dataset_names_buildings_simworld_makes(maps):
+    from simworld.generate import generate_home
+    from simworld.scene import load_scene
+
+    for title, dataset in maps.PAPER_DATASETS.items():
+        building = generate_home(categories=dataset.rooms, depth=dataset.depth,
+                                 widths=dataset.widths, furnished=False, rng=0)
+        made = {r.category for r in building.rooms}
+        scene = {r.category for r in load_scene(dataset.scene).rooms}
+        # Every trained category is made by the training buildings and is in the test one,
+        # and the test building has no category left untrained.
+        assert set(dataset.trained) <= made and set(dataset.trained) == scene, title
+        for a, b in dataset.adjacent_costs:
+            assert {a, b} <= set(dataset.trained), title
