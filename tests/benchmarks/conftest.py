@@ -26,3 +26,8 @@ def losses():
 @pytest.fixture(scope="module")
 def null_level():
     return load_script("null_level")
+
+
+@pytest.fixture(scope="module")
+def map_experiments():
+    return load_script("map_experiments")

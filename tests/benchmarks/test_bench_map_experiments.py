@@ -5,15 +5,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import load_script
 
 from pliss.io.sequence import Sequence
 from pliss.maps.crf import check_adjacency
 
 
 @pytest.fixture(scope="module")
-def maps():
-    return load_script("map_experiments")
+def maps(map_experiments):
+    return map_experiments
 
 
 @pytest.fixture(scope="module")
