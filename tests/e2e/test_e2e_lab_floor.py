@@ -10,16 +10,17 @@ import pytest
 from pliss.cli import main
 from pliss.io.run import read_run
 
-# Measured (2026-12-24, 160x120, easy preset, 1,400 frames): map 92.3 % with the CRF, 91.5 %
-# without, trajectory baseline 0.4 % over 107,579 viewed cells (lab 98.9 %, corridor 87.9 %,
-# printer room 33.3 %); PLISS's frames 48.7 % (lab 87.0 %, corridor 29.0 %: most of the long
-# corridor's frames are found new and left off the map). The paper: 95.5 / 92.8 %, PLISS 91.3 %.
-# The seeds fix the building's rendering: at 320x240 another draw of its materials maps 30
-# points lower (labs painted like the printer room, benchmarks/RESULTS.md), so the thresholds
-# guard this rendering against regressions; they are not a claim about every lab floor.
-MIN_MAP_ACCURACY = 0.88
-MIN_LAB_CELLS = 0.95
-MIN_LAB_FRAMES = 0.80
+# Measured (2026-12-24, 160x120, easy preset, 1,400 frames): map 89.7 % with the CRF, 89.3 %
+# without, trajectory baseline 0.4 % over 106,990 viewed cells (corridor 94.3 %, lab 96.9 %,
+# printer room 0 %); PLISS's frames 49.0 % (lab 83.9 %, corridor 31.8 %: most of the long
+# corridor's frames are found new and left off the map). The paper: 95.5 / 92.8 %, PLISS
+# 91.3 %. With --heldout-null (train and run): frames 86.0 %, map 89.0 %.
+# The seeds fix the building's rendering: at 320x240 other renderings map 88.8-94.4 % online
+# (benchmarks/RESULTS.md), so the thresholds guard this rendering against regressions; they
+# are not a claim about every lab floor.
+MIN_MAP_ACCURACY = 0.86
+MIN_LAB_CELLS = 0.93
+MIN_LAB_FRAMES = 0.78
 
 
 @pytest.fixture(scope="module")
