@@ -106,16 +106,14 @@ def viewed_distributions(sequence: Sequence, *, noise: float, seed: int):
 
 def glass_scores(sequence: Sequence, *, noise: float, seed: int) -> dict:
     """The glass office's never-entered rooms mapped from :func:`viewed_distributions` with
-    the laser viewed area: viewed cells, accuracy with the CRF and the baseline's, %."""
+    the laser viewed area (:func:`map_scores`): viewed cells, accuracy with the CRF and the
+    baseline's, %."""
     distributions, frames, names = viewed_distributions(sequence, noise=noise, seed=seed)
-    result = label_map(sequence, distributions, names, frames=frames, sensor="laser")
-    truth = sequence.label_grid
-    mask = unentered_mask(sequence, result.geometry) & (result.view_counts > 0)
-    baseline = trajectory_baseline(sequence.poses[frames], distributions,
-                                   result.geometry).labels()
-    return {"cells": int(mask.sum()),
-            "crf": 100 * grid_accuracy(result.labels, names, truth, mask=mask),
-            "baseline": counted_wrong_if_unlabeled(baseline, names, truth, mask)}
+    every_frame = np.zeros((sequence.n_frames, len(names)))
+    every_frame[frames] = distributions  # frames showing no room stay empty rows, left out
+    scores = map_scores(sequence, every_frame, names, "laser", unentered=True)
+    return {"cells": scores["unentered_cells"], "crf": scores["unentered_crf"],
+            "baseline": scores["unentered_baseline"]}
 
 
 class PaperDataset(NamedTuple):
