@@ -12,7 +12,9 @@ The rendering seam. ``render`` is any object with a ``camera`` attribute
 taking the :class:`~simworld.home.Home` and one robot pose ``(3,)`` ``[x, y, yaw]`` (the camera
 sits at ``camera.mount`` on the robot). Its ``RenderedFrame`` holds the ``(H, W, 3)`` uint8 RGB
 image and ``viewed``, ``(R,)`` float, the fraction of the image's pixels that show room ``r``
-(indexed by room id; the rest is outside or sky). Without a renderer the Sequence is image-less.
+(indexed by room id; the rest is outside or sky). A renderer with a ``provenance(home)``
+method gives the ``render`` block of ``sequence.json`` (how the frames were drawn). Without a
+renderer the Sequence is image-less.
 The whole folder appears only when complete.
 """
 
@@ -146,6 +148,8 @@ def write_sequence(
         "maps": {"map.yaml": "exact occupancy from the geometry",
                  "map_scans.yaml": "counting occupancy built from the simulated scans"},
     }
+    if render is not None and hasattr(render, "provenance"):
+        extra["render"] = render.provenance(home)
     with SequenceWriter(out, n_frames=len(poses), frame_rate=trajectory.frame_rate,
                         camera=camera, laser=laser.info, label_names=names, extra=extra) as w:
         w.write_poses(trajectory.times, poses)

@@ -295,6 +295,15 @@ def requested_materials(home) -> dict[int, dict[str, str]]:
     return out
 
 
+def signature(category: str, surface: str) -> str | None:
+    """The family a room of ``category`` draws most often for its ``surface`` (``wall`` or
+    ``floor``) on the easy preset: its signature. None for a ceiling and for a category
+    without weights of its own (it draws from the default mix)."""
+    check_choice(surface, "surface", SURFACES)
+    weights = _EASY.get(category, {}).get(surface)
+    return max(weights, key=weights.get) if weights else None
+
+
 def draw_room_materials(
     home, rng: np.random.Generator, preset_name: str | Preset = "easy"
 ) -> list[dict[str, TextureSpec]]:
@@ -311,6 +320,15 @@ def draw_room_materials(
     list of dict
         ``result[room_id][surface]`` is a :class:`TextureSpec`.
     """
+    return [{surface: spec for surface, (_, spec) in room.items()}
+            for room in draw_room_looks(home, rng, preset_name)]
+
+
+def draw_room_looks(
+    home, rng: np.random.Generator, preset_name: str | Preset = "easy"
+) -> list[dict[str, tuple[str, TextureSpec]]]:
+    """:func:`draw_room_materials` with the family each texture was drawn from (the same
+    draws from ``rng``): ``result[room_id][surface]`` is ``(family name, TextureSpec)``."""
     chosen = preset(preset_name)
     requested = requested_materials(home)
     home_choice: dict[tuple[str, str], str] = {}
@@ -326,7 +344,8 @@ def draw_room_materials(
                     home_choice[key] = _draw_family(weights, rng)
                 agree = rng.uniform() < chosen.same_home_agreement
                 name = home_choice[key] if agree else _draw_family(weights, rng)
-            specs[surface] = _spread_family(FAMILIES[name], chosen.colour_spread).draw(rng)
+            spread = _spread_family(FAMILIES[name], chosen.colour_spread)
+            specs[surface] = (name, spread.draw(rng))
         result.append(specs)
     return result
 

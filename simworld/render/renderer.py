@@ -31,7 +31,7 @@ from pliss.io.sequence import CameraInfo
 from pliss.validation import as_generator, check_positive
 from simworld.render import camera as cam
 from simworld.render.lighting import draw_lighting, vertex_colours
-from simworld.render.materials import draw_furniture_materials, draw_room_materials, preset
+from simworld.render.materials import draw_furniture_materials, draw_room_looks, preset
 from simworld.render.meshes import (
     EXTERIOR,
     GLASS,
@@ -173,6 +173,12 @@ class HomeRenderer:
         Skip rooms no chain of doors, glass walls or windows lets the camera see
         (:mod:`simworld.render.visibility`); the pixels are the same either way.
 
+    Attributes
+    ----------
+    room_families : list of dict
+        Per room id, the material family its ``wall``, ``floor`` and ``ceiling`` were drawn
+        from (:data:`simworld.render.materials.FAMILIES`).
+
     Examples
     --------
     >>> renderer = HomeRenderer(home, camera, rng=0)          # doctest: +SKIP
@@ -228,11 +234,22 @@ class HomeRenderer:
         _LIVE[self.backend] += 1
         _OPEN.add(self)
 
+    def provenance(self) -> dict:
+        """How this renderer draws its frames, as the ``render`` block of ``sequence.json``
+        (``docs/dataset-format.md``): ``preset``, ``noise_std``, ``blur_sigma`` and per room
+        its ``room_id`` and the families of its ``wall``, ``floor`` and ``ceiling``."""
+        return {"preset": self.preset.name, "noise_std": self.noise_std,
+                "blur_sigma": self.blur_sigma,
+                "materials": [{"room_id": k, **room} for k, room in enumerate(self.room_families)]}
+
     # -- construction ----------------------------------------------------------------------
     def _textures(self, rng: np.random.Generator) -> dict[str, TextureSpec]:
         specs = dict(_FIXED_TEXTURES)
-        for room_id, surfaces in enumerate(draw_room_materials(self.home, rng, self.preset)):
-            for surface, spec in surfaces.items():
+        looks = draw_room_looks(self.home, rng, self.preset)
+        self.room_families = [{surface: name for surface, (name, _) in room.items()}
+                              for room in looks]
+        for room_id, surfaces in enumerate(looks):
+            for surface, (_, spec) in surfaces.items():
                 specs[f"{surface}:{room_id}"] = spec
         for role, spec in draw_furniture_materials(rng, self.preset).items():
             specs[f"furniture:{role}"] = spec

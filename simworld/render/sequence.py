@@ -66,6 +66,11 @@ class SequenceRenderer:
             self._home, self._frame = home, 0
         return self._renderer
 
+    def provenance(self, home) -> dict:
+        """The ``render`` block ``write_sequence`` stores in ``sequence.json``
+        (:meth:`HomeRenderer.provenance` of ``home``'s renderer)."""
+        return self.renderer_for(home).provenance()
+
     def render(self, home, pose):
         """One frame for ``write_sequence``: a ``RenderedFrame(rgb, viewed)``."""
         from simworld.sequence_writer import RenderedFrame
@@ -133,7 +138,8 @@ def renderer_options(args: argparse.Namespace) -> dict:
 def render_sequence(sequence_dir: str | os.PathLike, home, *, camera: CameraInfo | None = None,
                     backend: str = "auto", preset: str = "easy", rng=None,
                     noise_std: float = 0.0, blur_sigma: float = 0.0) -> Path:
-    """Render the frames of an existing Sequence and add ``frames/`` and ``viewed.npz``.
+    """Render the frames of an existing Sequence and add ``frames/``, ``viewed.npz`` and the
+    ``render`` block of ``sequence.json``.
 
     Parameters
     ----------
@@ -180,9 +186,11 @@ def render_sequence(sequence_dir: str | os.PathLike, home, *, camera: CameraInfo
                 result = renderer.render(pose, frame=k)
                 writer.write_frame(k, result.color)
                 fractions[k] = viewed_fractions(result.room_ids, len(home.rooms))
+            drawn = renderer.provenance()
         writer.write_viewed(fractions, np.arange(len(home.rooms)))
         meta = dict(sequence.meta)
         meta["camera"] = json.loads(json.dumps(_camera_block(camera)))
+        meta["render"] = drawn
         (tmp / "sequence.json").write_text(json.dumps(meta, indent=2), encoding="utf-8")
     return sequence.path
 

@@ -12,7 +12,9 @@ from simworld.render.materials import (
     PRESETS,
     category_weights,
     draw_furniture_materials,
+    draw_room_looks,
     draw_room_materials,
+    signature,
 )
 from simworld.render.textures import PATTERNS, TEXTURE_KINDS, TextureSpec, make_texture
 
@@ -82,7 +84,7 @@ def test_easy_home_categories_have_their_own_signature_family(surface):
     for category in homes:
         weights = category_weights(category, surface, "easy")
         name = max(weights, key=weights.get)
-        assert weights[name] >= 0.75
+        assert weights[name] >= 0.75 and signature(category, surface) == name
         assert category_weights(category, surface, "hard")[name] < 0.5
         signatures[category] = name
     assert len(set(signatures.values())) == len(signatures), signatures
@@ -125,3 +127,20 @@ def test_per_home_draws_are_seeded_and_vary_between_homes():
                 counts[room.category][kind] = counts[room.category].get(kind, 0) + 1
     top = {c: max(v, key=v.get) for c, v in counts.items()}
     assert top["kitchen"] == "tiles" and top["bedroom"] in ("carpet", "wood")
+
+
+def test_signatures_and_the_families_behind_each_texture():
+    assert signature("kitchen", "wall") == "white_wall_tiles"
+    assert signature("corridor", "floor") == "stone_floor"
+    assert signature("kitchen", "ceiling") is None  # ceilings: one mix for all
+    assert signature("attic", "floor") is None  # a category with no weights of its own
+    with pytest.raises(PlissInputError, match="surface"):
+        signature("kitchen", "roof")
+    # draw_room_looks draws what draw_room_materials draws, naming each texture's family.
+    home = generate_home(6, rng=0)
+    looks = draw_room_looks(home, np.random.default_rng(3))
+    assert ([{surface: spec for surface, (_, spec) in room.items()} for room in looks]
+            == draw_room_materials(home, np.random.default_rng(3)))
+    for room in looks:
+        for name, spec in room.values():
+            assert spec.kind == FAMILIES[name].kind

@@ -14,6 +14,7 @@ from pliss.errors import PlissInputError
 from pliss.io import Sequence
 from simworld.cli import main as simworld_main
 from simworld.generate import generate_home
+from simworld.render.materials import SURFACES, category_weights
 from simworld.render.sequence import render_sequence, sequence_renderer
 from simworld.sequence_writer import write_sequence
 from simworld.trajectory import make_trajectory
@@ -39,6 +40,27 @@ def test_write_sequence_with_the_renderer(gl_backend, tmp_path):
     own = fractions[np.arange(12), np.clip(sequence.room_ids, 0, None)]
     assert np.mean(own > 0.2) > 0.7
     assert sequence.read_frame(11).shape == (36, 48, 3)
+    # The render block says how the frames were drawn: each room's families are ones its
+    # category can draw on the preset.
+    drawn = sequence.meta["render"]
+    assert (drawn["preset"], drawn["noise_std"], drawn["blur_sigma"]) == ("easy", 0.0, 0.0)
+    assert [m["room_id"] for m in drawn["materials"]] == list(range(len(home.rooms)))
+    for room, looks in zip(home.rooms, drawn["materials"], strict=True):
+        for surface in SURFACES:
+            assert category_weights(room.category, surface, "easy")[looks[surface]] > 0
+
+
+def test_the_render_block_names_the_families_a_scene_asks_for(gl_backend, tmp_path):
+    home = generate_home(3, rng=4)
+    home.extra["materials"] = {0: {"wall": "brick", "floor": "parquet"}}
+    trajectory = make_trajectory(home, 4, rng=4)
+    render = sequence_renderer(home, rng=4, width=32, height=24, backend=gl_backend,
+                               preset="hard", noise_std=2.0)
+    write_sequence(home, trajectory, tmp_path / "seq", render=render, rng=4)
+    render.close()
+    drawn = Sequence(tmp_path / "seq").meta["render"]
+    assert (drawn["preset"], drawn["noise_std"]) == ("hard", 2.0)
+    assert (drawn["materials"][0]["wall"], drawn["materials"][0]["floor"]) == ("brick", "parquet")
 
 
 def test_render_sequence_adds_frames_to_an_image_less_sequence(gl_backend, tmp_path):
@@ -56,6 +78,8 @@ def test_render_sequence_adds_frames_to_an_image_less_sequence(gl_backend, tmp_p
     assert sequence.has("frames") and sequence.has("viewed.npz") and sequence.has("scans.npz")
     assert sequence.read_frame(5).shape == (30, 40, 3)
     assert sequence.viewed[0].shape == (6, len(home.rooms))
+    assert sequence.meta["render"]["preset"] == "easy"
+    assert len(sequence.meta["render"]["materials"]) == len(home.rooms)
     assert [p.name for p in tmp_path.iterdir()] == ["seq"]  # no temporary left behind
 
 
