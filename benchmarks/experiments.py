@@ -194,9 +194,13 @@ def add_home_options(parser) -> None:
 def studied_homes(root: Path, args) -> list[tuple]:
     """:func:`home_data` of the experiments' homes for :func:`add_home_options`' ``args``
     (generated into ``root`` unless already there)."""
-    homes = [generate(root, 100 + k, rooms=6, preset=args.preset, size=(320, 240),
-                      frame_rate=3.0) for k in range(args.homes)]
-    return home_data(homes, args.kind, args.seed)
+    return home_data(studied_paths(root, args), args.kind, args.seed)
+
+
+def studied_paths(root: Path, args) -> list[Path]:
+    """The Sequences of the experiments' homes (generated into ``root`` unless there)."""
+    return [generate(root, 100 + k, rooms=6, preset=args.preset, size=(320, 240),
+                     frame_rate=3.0) for k in range(args.homes)]
 
 
 def other_homes(data, k: int):

@@ -25,6 +25,11 @@ For PLISS online the errors on trained frames are split into frames labeled a ne
 frames labeled another trained place, and the new places created are counted with the share
 whose segment, when created, spanned more than one room visit.
 
+In categorization the trained frames are also split by how many of their room's two main
+surfaces (wall, floor) were drawn from the category's signature family (``sequence.json``'s
+``render`` block, :func:`simworld.render.materials.signature`): 2, 1 or 0, the rooms another
+home's rooms can teach and those they cannot.
+
 A third block, recognition with one room untrained, measures the other side of the novelty
 test: in each home the room with the most frames gets no model, so its frames are correct only
 when PLISS labels them a new place (matched one-to-one to rooms, as experiment 2 scores).
@@ -50,6 +55,7 @@ from pliss.changepoint.polya import dcm_log_pmf_sparse
 from pliss.cli.types import positive_int
 from pliss.eval.runs import as_transition_unless
 from pliss.features import KINDS
+from pliss.io import Sequence
 from pliss.places import PlaceLabeler
 from pliss.places.frames import thin_histograms
 from pliss.places.mixture import ViewMixture
@@ -83,9 +89,27 @@ def segment_labels(log_likelihoods: np.ndarray, segment_ids: np.ndarray, *, caus
     return out
 
 
-def one_test(train_h, train_t, test_h, test_t, test_rooms, args, groups=None) -> dict:
+def signature_surfaces(path: Path) -> np.ndarray:
+    """Per frame of the Sequence at ``path``, how many of its room's wall and floor were drawn
+    from its category's signature family (0-2; -1 outside every room)."""
+    from simworld.render.materials import signature  # the harness, imported when used
+
+    sequence = Sequence(path)
+    if "render" not in sequence.meta:
+        raise SystemExit(f"{path}: sequence.json has no render block (rendered before it was "
+                         "recorded; generate the homes again into another --workdir)")
+    categories = {room["id"]: room["category"] for room in sequence.rooms}
+    count = {m["room_id"]: sum(m[s] == signature(categories[m["room_id"]], s)
+                               for s in ("wall", "floor"))
+             for m in sequence.meta["render"]["materials"]}
+    return np.array([count.get(int(r), -1) for r in sequence.room_ids])
+
+
+def one_test(train_h, train_t, test_h, test_t, test_rooms, args, groups=None,
+             test_looks=None) -> dict:
     """Counts of correct frames per labeling for one trained model set and one test stream
-    (``groups``: the home of each training frame)."""
+    (``groups``: the home of each training frame; ``test_looks``: each test frame's
+    :func:`signature_surfaces`, which adds counts keyed ``(labeling, surfaces)``)."""
     places = experiments.trained(train_h, train_t, replicates=args.replicates, seed=args.seed,
                                  significance=args.significance, groups=groups,
                                  **experiments.null_options(args))
@@ -101,7 +125,13 @@ def one_test(train_h, train_t, test_h, test_t, test_rooms, args, groups=None) ->
     counts = {"trained frames": int(known.sum()), "untrained frames": int((~known).sum())}
 
     def score(name, labels):
-        counts[name] = int((labels[known] == test_t[known]).sum())
+        right = labels[known] == test_t[known]
+        counts[name] = int(right.sum())
+        for surfaces in () if test_looks is None else range(3):
+            counts[name, surfaces] = int(right[test_looks[known] == surfaces].sum())
+
+    for surfaces in () if test_looks is None else range(3):
+        counts["trained frames", surfaces] = int((test_looks[known] == surfaces).sum())
 
     score("each frame alone", names[loglik.argmax(axis=1)])
     score("each true visit, so far", names[segment_labels(loglik, visits(test_rooms),
@@ -165,14 +195,15 @@ def recognition_one_untrained(data, args) -> dict:
     return total
 
 
-def categorization(data, args) -> dict:
+def categorization(data, args, paths) -> dict:
     total: dict = {}
     paper = experiments.PAPER_CATEGORIES
     for k, (histograms, categories, rooms) in enumerate(data):
         train_h, train_c, homes = experiments.other_homes(data, k)
         train_t = as_transition_unless(train_c, paper)
         add(total, one_test(train_h, train_t, histograms,
-                            as_transition_unless(categories, paper), rooms, args, groups=homes))
+                            as_transition_unless(categories, paper), rooms, args, groups=homes,
+                            test_looks=signature_surfaces(paths[k])))
     return total
 
 
@@ -191,6 +222,8 @@ def print_tables(results: dict) -> None:
         print(f"| {row} | " + " | ".join(cells) + " |")
     print()
     for name, r in results.items():
+        if ("trained frames", 2) in r:
+            print_by_signature(name, r)
         untrained = (f"; untrained frames labeled new {r['untrained frames labeled new']} of "
                      f"{r['untrained frames']} (read by segments "
                      f"{r['untrained frames labeled new, read by segments']})"
@@ -200,6 +233,18 @@ def print_tables(results: dict) -> None:
               f"{r['trained frames labeled another trained place']} another trained place"
               f"{untrained}; {r['new places created']} new places created, "
               f"{r['created spanning two visits']} of them from a segment spanning two visits")
+
+
+def print_by_signature(name: str, r: dict) -> None:
+    """The rows of ``name`` split by :func:`signature_surfaces` of the frames' rooms."""
+    frames = {s: r["trained frames", s] for s in (2, 1, 0)}
+    print(f"| {name}: rooms with ... of wall and floor their category's signature | "
+          + " | ".join(f"{s} of 2 ({n} frames)" for s, n in frames.items()) + " |")
+    print("|---|---|---|---|")
+    for row in ROWS:
+        cells = [f"{100 * r[row, s] / n:.1f} %" if n else "-" for s, n in frames.items()]
+        print(f"| {row} | " + " | ".join(cells) + " |")
+    print()
 
 
 def main() -> None:
@@ -220,9 +265,10 @@ def main() -> None:
         parser.error(f"--blocks: unknown {unknown}; expected some of {list(BLOCK_NAMES)}")
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        data = experiments.studied_homes(Path(args.workdir or tmp), args)
-        blocks = {"recognition": recognition, "categorization": categorization,
-                  "untrained": recognition_one_untrained}
+        paths = experiments.studied_paths(Path(args.workdir or tmp), args)
+        data = experiments.home_data(paths, args.kind, args.seed)
+        blocks = {"recognition": recognition, "untrained": recognition_one_untrained,
+                  "categorization": lambda data, args: categorization(data, args, paths)}
         results = {BLOCK_NAMES[name]: blocks[name](data, args) for name in args.blocks}
     print(f"## preset {args.preset}: {len(data)} homes, {KINDS[args.kind].summary}\n")
     print_tables(results)

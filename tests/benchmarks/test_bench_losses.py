@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+import json
 import types
 
 import numpy as np
+import pytest
 
+from pliss.io import Sequence
 from pliss.places import make_place_stream, training_set
+from simworld.generate import generate_home
+from simworld.render.materials import signature
+from simworld.sequence_writer import write_sequence
+from simworld.trajectory import make_trajectory
 
 
 def test_visits_and_segment_labels(losses):
@@ -31,8 +38,14 @@ def test_one_test_partitions_the_errors(losses):
                                  found_place_prior=None, views=False, prior_strength=50.0,
                                  test_prior_strength=None)
     rooms = np.array([f"visit-{v}" for v in losses.visits(stream.labels)])
-    counts = losses.one_test(train_h, train_t, stream.histograms, stream.labels, rooms, args)
+    looks = np.arange(len(stream.labels)) % 3
+    counts = losses.one_test(train_h, train_t, stream.histograms, stream.labels, rooms, args,
+                             test_looks=looks)
     trained = np.isin(stream.labels, np.unique(train_t))
+    # Split by the rooms' signature surfaces, the counts add up to the whole.
+    for row in ("trained frames", *losses.ROWS):
+        assert sum(counts[row, s] for s in range(3)) == counts[row], row
+    assert counts["trained frames", 1] == (trained & (looks == 1)).sum()
     assert counts["trained frames"] == trained.sum()
     assert counts["untrained frames"] == (~trained).sum() > 0
     assert (counts["PLISS online"] + counts["trained frames labeled new"]
@@ -63,3 +76,24 @@ def test_one_room_untrained_leaves_the_largest_room_out(losses):
     assert counts["untrained frames"] == largest.sum() > 0
     assert counts["trained frames"] == (~largest).sum()
     assert 0 < counts["untrained frames labeled new"] <= counts["untrained frames"]
+
+
+def test_signature_surfaces_counts_each_frames_room(losses, tmp_path):
+    home = generate_home(3, rng=1)
+    write_sequence(home, make_trajectory(home, None, rng=1), tmp_path / "seq", rng=1)
+    with pytest.raises(SystemExit, match="no render block"):
+        losses.signature_surfaces(tmp_path / "seq")
+    meta_path = tmp_path / "seq" / "sequence.json"
+    meta = json.loads(meta_path.read_text())
+    # Room k keeps its signature on k of its two surfaces (families that are no signature
+    # of that surface elsewhere).
+    meta["render"] = {"preset": "easy", "materials": [
+        {"room_id": room.id,
+         "wall": signature(room.category, "wall") if room.id >= 1 else "beige_carpet",
+         "floor": signature(room.category, "floor") if room.id >= 2 else "brick",
+         "ceiling": "white_ceiling"} for room in home.rooms]}
+    meta_path.write_text(json.dumps(meta))
+    room_ids = Sequence(tmp_path / "seq").room_ids
+    assert len(set(room_ids)) == 3
+    np.testing.assert_array_equal(losses.signature_surfaces(tmp_path / "seq"),
+                                  np.minimum(room_ids, 2))
