@@ -99,9 +99,15 @@ def signature_surfaces(path: Path) -> np.ndarray:
         raise SystemExit(f"{path}: sequence.json has no render block (rendered before it was "
                          "recorded; generate the homes again into another --workdir)")
     categories = {room["id"]: room["category"] for room in sequence.rooms}
-    count = {m["room_id"]: sum(m[s] == signature(categories[m["room_id"]], s)
-                               for s in ("wall", "floor"))
-             for m in sequence.meta["render"]["materials"]}
+    drawn = {m["room_id"]: m for m in sequence.meta["render"]["materials"]}
+    if set(drawn) != set(categories):
+        raise SystemExit(f"{path}: the render block's rooms {sorted(drawn)} are not those of "
+                         f"rooms.geojson, {sorted(categories)}")
+    count = {}
+    for room, families in drawn.items():
+        wanted = [signature(categories[room], s) for s in ("wall", "floor")]
+        count[room] = sum(w is not None and families[s] == w
+                          for s, w in zip(("wall", "floor"), wanted, strict=True))
     return np.array([count.get(int(r), -1) for r in sequence.room_ids])
 
 
@@ -195,7 +201,9 @@ def recognition_one_untrained(data, args) -> dict:
     return total
 
 
-def categorization(data, args, paths) -> dict:
+def categorization(data, args, looks) -> dict:
+    """Leave-one-home-out categorization as the paper (``looks``: per home, its frames'
+    :func:`signature_surfaces`)."""
     total: dict = {}
     paper = experiments.PAPER_CATEGORIES
     for k, (histograms, categories, rooms) in enumerate(data):
@@ -203,7 +211,7 @@ def categorization(data, args, paths) -> dict:
         train_t = as_transition_unless(train_c, paper)
         add(total, one_test(train_h, train_t, histograms,
                             as_transition_unless(categories, paper), rooms, args, groups=homes,
-                            test_looks=signature_surfaces(paths[k])))
+                            test_looks=looks[k]))
     return total
 
 
@@ -266,9 +274,12 @@ def main() -> None:
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         paths = experiments.studied_paths(Path(args.workdir or tmp), args)
+        # Read before any block runs, so a Sequence without a render block stops it at once.
+        looks = ([signature_surfaces(p) for p in paths] if "categorization" in args.blocks
+                 else None)
         data = experiments.home_data(paths, args.kind, args.seed)
         blocks = {"recognition": recognition, "untrained": recognition_one_untrained,
-                  "categorization": lambda data, args: categorization(data, args, paths)}
+                  "categorization": lambda data, args: categorization(data, args, looks)}
         results = {BLOCK_NAMES[name]: blocks[name](data, args) for name in args.blocks}
     print(f"## preset {args.preset}: {len(data)} homes, {KINDS[args.kind].summary}\n")
     print_tables(results)

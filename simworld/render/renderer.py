@@ -235,9 +235,16 @@ class HomeRenderer:
         _OPEN.add(self)
 
     def provenance(self) -> dict:
-        """How this renderer draws its frames, as the ``render`` block of ``sequence.json``
-        (``docs/dataset-format.md``): ``preset``, ``noise_std``, ``blur_sigma`` and per room
-        its ``room_id`` and the families of its ``wall``, ``floor`` and ``ceiling``."""
+        """How this renderer draws its frames: the ``render`` block of ``sequence.json``
+        (``docs/dataset-format.md``).
+
+        Returns
+        -------
+        dict
+            ``preset`` (the preset's name), ``noise_std`` (grey levels), ``blur_sigma``
+            (pixels) and ``materials``: per room, its ``room_id`` and the family names of its
+            ``wall``, ``floor`` and ``ceiling`` (JSON-ready: plain str, int and float).
+        """
         return {"preset": self.preset.name, "noise_std": self.noise_std,
                 "blur_sigma": self.blur_sigma,
                 "materials": [{"room_id": k, **room} for k, room in enumerate(self.room_families)]}

@@ -5,8 +5,9 @@
 the share of pixels showing each room). It builds one :class:`HomeRenderer` per home and
 counts frames, so frame ``k``'s sensor noise depends only on the seed and ``k``.
 
-:func:`render_sequence` adds ``frames/`` and ``viewed.npz`` to an existing Sequence (image-less
-or not) of a known home, through a temporary copy renamed into place.
+:func:`render_sequence` adds ``frames/``, ``viewed.npz`` and the ``render`` block of
+``sequence.json`` (how the frames were drawn) to an existing Sequence (image-less or not) of a
+known home, through a temporary copy renamed into place.
 """
 
 from __future__ import annotations
@@ -67,8 +68,13 @@ class SequenceRenderer:
         return self._renderer
 
     def provenance(self, home) -> dict:
-        """The ``render`` block ``write_sequence`` stores in ``sequence.json``
-        (:meth:`HomeRenderer.provenance` of ``home``'s renderer)."""
+        """The ``render`` block ``write_sequence`` stores in ``sequence.json``.
+
+        Returns
+        -------
+        dict
+            :meth:`HomeRenderer.provenance` of ``home``'s renderer (built if not yet).
+        """
         return self.renderer_for(home).provenance()
 
     def render(self, home, pose):

@@ -97,3 +97,7 @@ def test_signature_surfaces_counts_each_frames_room(losses, tmp_path):
     assert len(set(room_ids)) == 3
     np.testing.assert_array_equal(losses.signature_surfaces(tmp_path / "seq"),
                                   np.minimum(room_ids, 2))
+    meta["render"]["materials"].pop()  # a block of another home
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(SystemExit, match=r"rooms \[0, 1\] are not those of rooms.geojson"):
+        losses.signature_surfaces(tmp_path / "seq")

@@ -144,3 +144,21 @@ def test_signatures_and_the_families_behind_each_texture():
     for room in looks:
         for name, spec in room.values():
             assert spec.kind == FAMILIES[name].kind
+
+
+def test_a_homes_draws_are_pinned():
+    # The families and colours a seed draws are part of every recorded figure: a change to
+    # the order of the draws (or to the weights) must be deliberate, and fails here first.
+    home = generate_home(4, rng=0)
+    looks = draw_room_looks(home, np.random.default_rng(0))
+    assert [{s: name for s, (name, _) in room.items()} for room in looks] == [
+        {"wall": "white_paint", "floor": "stone_floor", "ceiling": "office_ceiling"},
+        {"wall": "blue_wall_tiles", "floor": "stone_floor", "ceiling": "office_ceiling"},
+        {"wall": "warm_paint", "floor": "dark_wood_floor", "ceiling": "white_ceiling"},
+        {"wall": "white_wall_tiles", "floor": "checker_tiles", "ceiling": "white_ceiling"}]
+    hard = draw_room_looks(home, np.random.default_rng(0), "hard")
+    assert [room["wall"][0] for room in hard] == [
+        "white_paint", "blue_wall_tiles", "warm_paint", "white_paint"]
+    np.testing.assert_allclose(hard[1]["floor"][1].colour, (0.714327, 0.715405, 0.716532),
+                               atol=1e-6)
+    assert hard[1]["floor"][1].scale == pytest.approx(0.854039, abs=1e-6)
