@@ -430,9 +430,9 @@ def main() -> None:
                         mapped += (f"; never entered ({c['unentered_cells']} cells, CRF / "
                                    f"baseline) {c['unentered_crf']:.1f} / "
                                    f"{c['unentered_baseline']:.1f}")
+                    frames = f"{c['pliss']:.1f}" if "pliss" in c else "-"
                     print(f"| 4. the paper's {title}, labels {reading} (PLISS frames; map CRF "
-                          f"/ no CRF / baseline) | {kinds[0]} | {c['pliss']:.1f}; {mapped} "
-                          f"| {paper} |")
+                          f"/ no CRF / baseline) | {kinds[0]} | {frames}; {mapped} | {paper} |")
                 g = experiment_glass(root, args, preset)
                 print(f"| 4. glass office, never-entered rooms ({g['cells']} viewed cells; "
                       f"CRF / baseline) | oracle, 30% noise | {g['crf']:.1f} / "

@@ -175,7 +175,8 @@ def paper_dataset_scores(root, preset: str, kind: str, args, *, generate, featur
     and rooms (a codebook learned on the training buildings only); ``train(histograms,
     categories, groups)`` fits and calibrates place models; ``run(histograms, places)``
     labels a stream (labels, change points, frame results). A reading that labels no frame a
-    trained category has no map: ``{"pliss": ..., "unmapped": True}``."""
+    trained category has no map: ``{"pliss": ..., "unmapped": True}``. The same scores of
+    :func:`oracle_distributions`' two labelings (no ``"pliss"``): what perfect labels map."""
     scores = {}
     for number, (title, dataset) in enumerate(PAPER_DATASETS.items()):
         paths = [generate(root, 200 + 10 * number + k, preset=preset, categories=dataset.rooms,
@@ -208,4 +209,21 @@ def paper_dataset_scores(root, preset: str, kind: str, args, *, generate, featur
                                   unentered=unentered)
             cell["pliss"] = 100 * frame_accuracy(truth[scored], read_labels[scored])
             scores[title, reading] = cell
+        for reading, oracle in oracle_distributions(sequence, names).items():
+            scores[title, reading] = map_scores(sequence, oracle, names, dataset.sensor,
+                                                adjacency=adjacency, unentered=unentered)
     return scores
+
+
+def oracle_distributions(sequence: Sequence, names) -> dict:
+    """Two labelings of every frame for a dataset's map, one-hot over ``names`` (a frame of
+    another category left out, a zero row): "oracle, where the robot is" (the frame's true
+    category, what PLISS's frame accuracy scores) and "oracle, what the frame shows most"
+    (the category of most of its rendered pixels, :func:`viewed_distributions`)."""
+    names = list(names)
+    position = (sequence.categories.astype(str)[:, None] == np.array(names)).astype(float)
+    shares, frames, shown = viewed_distributions(sequence, noise=0.0, seed=0)
+    most = np.array(shown)[shares.argmax(axis=1)]
+    view = np.zeros_like(position)
+    view[frames] = (most[:, None] == np.array(names)).astype(float)
+    return {"oracle, where the robot is": position, "oracle, what the frame shows most": view}

@@ -3,6 +3,8 @@ the paper's datasets' definitions against the buildings simworld can make."""
 
 from __future__ import annotations
 
+import shutil
+
 import numpy as np
 import pytest
 
@@ -45,6 +47,32 @@ def test_true_labels_map_the_viewed_cells_and_never_the_unentered_rooms(maps, of
     assert scores["unentered_crf"] == scores["unentered_no_crf"] == 0.0
     plain = maps.map_scores(office, truth, names, "laser")
     assert "unentered_cells" not in plain and plain["crf"] == scores["crf"]
+
+
+def test_the_oracles_label_by_position_and_by_what_a_frame_shows(maps, office, tmp_path):
+    shutil.copytree(office.path, tmp_path / "seq")
+    rooms = office.room_ids
+    # Each frame shows its own room most, but the last ten show the room after the next.
+    fractions = np.zeros((office.n_frames, len(office.rooms)))
+    shown = rooms.copy()
+    shown[-10:] = (rooms[-10:] + 2) % len(office.rooms)
+    fractions[np.arange(office.n_frames), shown] = 0.7
+    fractions[np.arange(office.n_frames), (shown + 1) % len(office.rooms)] = 0.2
+    np.savez(tmp_path / "seq" / "viewed.npz", fractions=fractions,
+             room_ids=np.arange(len(office.rooms)))
+    sequence = Sequence(tmp_path / "seq")
+    names = ["kitchen", "lobby", "meeting_room", "office"]
+    oracles = maps.oracle_distributions(sequence, names)
+    position = oracles["oracle, where the robot is"]
+    categories = sequence.categories.astype(str)
+    in_names = np.isin(categories, names)  # doorway frames (`transition`) left out
+    np.testing.assert_array_equal(position.sum(axis=1), in_names.astype(float))
+    assert np.all(np.array(names)[position[in_names].argmax(axis=1)] == categories[in_names])
+    view = oracles["oracle, what the frame shows most"]
+    category = {room["id"]: room["category"] for room in sequence.rooms}
+    expected = np.array([category[int(r)] for r in shown])
+    np.testing.assert_array_equal(view.sum(axis=1), 1.0)  # every category here is trained
+    assert np.all(np.array(names)[view.argmax(axis=1)] == expected)
 
 
 def test_each_dataset_names_buildings_simworld_makes(maps):

@@ -8,12 +8,13 @@ import sys
 from pathlib import Path
 
 SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "experiments.py"
-# Row -> how many times it is printed (categorization and maps: online and read by segments).
+# Row -> how many times it is printed (categorization and maps: online and read by segments;
+# the paper's datasets also mapped from the two oracle labelings).
 ROWS = {"1. change points": 1, "1. unsupervised labeling": 1, "1. labels found": 1,
         "2. recognition": 1,
         "3. categorization, the paper's 5 categories": 2, "3. categorization, 6 categories": 2,
         "4. map, laser,": 2, "4. map, vslam,": 2, "4. map, vslam-fan,": 2,
-        "4. the paper's lab floor, laser,": 2, "4. the paper's glass office, visual SLAM,": 2,
+        "4. the paper's lab floor, laser,": 4, "4. the paper's glass office, visual SLAM,": 4,
         "4. glass office": 1}
 
 
