@@ -317,7 +317,8 @@ def table_cells(table: dict) -> str:
 def experiment_glass(root: Path, args, preset: str) -> dict:
     path = generate(root, args.seed, rooms=None, preset=preset, size=args.size,
                     frame_rate=args.frame_rate, scene="glass_office", frames=args.frames)
-    return map_experiments.glass_scores(Sequence(path), noise=0.3, seed=args.seed)
+    return map_experiments.glass_scores(Sequence(path), noise=0.3, seed=args.seed,
+                                        range_power=args.range_power)
 
 
 def experiment_paper_maps(root: Path, args, preset: str, kind: str) -> dict:
@@ -341,7 +342,8 @@ def experiment_paper_maps(root: Path, args, preset: str, kind: str) -> dict:
 
     return map_experiments.paper_dataset_scores(
         root, preset, kind, args, generate=render, features=home_data, train=train, run=run,
-        buildings=2 if args.quick else map_experiments.TRAINING_BUILDINGS)
+        buildings=2 if args.quick else map_experiments.TRAINING_BUILDINGS,
+        range_power=args.range_power)
 
 
 def main() -> None:
@@ -367,6 +369,7 @@ def main() -> None:
                         help="forget discovered places at their segment's end (default: kept, "
                              "so a revisit gets the same label, as in the paper)")
     parser.add_argument("--experiments", default="1,2,3,4", help="which to run (e.g. 1,3)")
+    map_experiments.add_map_options(parser)
     parser.add_argument("--workdir", help="keep the generated homes here (default: temporary)")
     args = parser.parse_args()
     args.size, args.frame_rate, args.frames = (320, 240), 3.0, None
@@ -417,7 +420,8 @@ def main() -> None:
                               f"{table_cells(table)} | not in the paper |")
                 if 4 in chosen and kind == kinds[0]:
                     for reading, runs in outputs.items():
-                        for sensor, cell in map_experiments.experiment_maps(homes, runs).items():
+                        for sensor, cell in map_experiments.experiment_maps(
+                                homes, runs, range_power=args.range_power).items():
                             print(f"| 4. map, {sensor}, labels {reading} (CRF / no CRF / "
                                   f"baseline) | {kind} | {cell} | {PAPER_MAP[sensor]} |")
             if 4 in chosen:

@@ -12,6 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from pliss.cli.types import non_negative_number
 from pliss.eval import frame_accuracy
 from pliss.eval.maps import room_mask
 from pliss.io.sequence import Sequence
@@ -27,19 +28,20 @@ def counted_wrong_if_unlabeled(labels, names, truth, mask) -> float:
 
 
 def map_scores(sequence: Sequence, distributions, names, sensor: str, *,
-               adjacency=None, unentered: bool = False) -> dict:
+               adjacency=None, unentered: bool = False, range_power: float = 0.0) -> dict:
     """One run's map by ``sensor``: accuracy over the viewed cells with the CRF, with
     accumulation alone and the trajectory baseline's, %. ``distributions`` ``(T, L)`` are the
     run's per-frame label distributions over ``names`` (rows summing to 0: frames labeled no
     trained category, left out); ``adjacency`` ``(L, L)`` the CRF's label-adjacency costs
     (Potts when omitted). With ``unentered``, the same over the viewed cells of the rooms the
-    robot never enters (``unentered_*``, and their count ``unentered_cells``)."""
+    robot never enters (``unentered_*``, and their count ``unentered_cells``);
+    ``range_power``: :func:`pliss.maps.label_map.label_map`'s (0, the paper's accumulation)."""
     totals = distributions.sum(axis=1)
     rows = totals > 1e-9
     frames = np.flatnonzero(rows)
     distributions = distributions[rows] / totals[rows, None]
     result = label_map(sequence, distributions, names, frames=frames, sensor=sensor,
-                       adjacency=adjacency)
+                       adjacency=adjacency, range_power=range_power)
     truth = sequence.label_grid
     viewed = result.view_counts > 0
     baseline = trajectory_baseline(sequence.poses[frames], distributions,
@@ -60,6 +62,13 @@ def map_scores(sequence: Sequence, distributions, names, sensor: str, *,
     return scores
 
 
+def add_map_options(parser) -> None:
+    """Experiment 4's option of ``experiments.py``: ``--range-power``."""
+    parser.add_argument("--range-power", type=non_negative_number, default=0.0, metavar="P",
+                        help="a viewed cell r m from the camera weighs min(1, r^-P) (pliss map "
+                             "--range-power; default 0, the paper's accumulation)")
+
+
 def unentered_mask(sequence: Sequence, geometry) -> np.ndarray:
     """Cells ``(H, W)`` of the rooms the Sequence marks never entered."""
     mask = np.zeros(geometry.shape, bool)
@@ -69,13 +78,13 @@ def unentered_mask(sequence: Sequence, geometry) -> np.ndarray:
     return mask
 
 
-def experiment_maps(homes, outputs) -> dict:
+def experiment_maps(homes, outputs, *, range_power: float = 0.0) -> dict:
     """Per sensor, a table cell: :func:`map_scores` averaged over the homes whose run labeled
     a trained category. ``homes``: the Sequences' paths; ``outputs``: per home, the trained
     names ``(L,)`` and the run's distributions ``(T, L)`` over them."""
     scores = {}
     for sensor in ("laser", "vslam", "vslam-fan"):
-        rows = [map_scores(Sequence(path), d, names, sensor)
+        rows = [map_scores(Sequence(path), d, names, sensor, range_power=range_power)
                 for path, (names, d) in zip(homes, outputs, strict=True) if d.sum() > 1e-9]
         cell = " / ".join(f"{np.mean([r[k] for r in rows]):.1f}" for k in rows[0]) if rows else ""
         scores[sensor] = ("none: no frame labeled a trained category" if not rows else cell + (
@@ -104,14 +113,16 @@ def viewed_distributions(sequence: Sequence, *, noise: float, seed: int):
     return distributions, frames, names
 
 
-def glass_scores(sequence: Sequence, *, noise: float, seed: int) -> dict:
+def glass_scores(sequence: Sequence, *, noise: float, seed: int,
+                 range_power: float = 0.0) -> dict:
     """The glass office's never-entered rooms mapped from :func:`viewed_distributions` with
     the laser viewed area (:func:`map_scores`): viewed cells, accuracy with the CRF and the
     baseline's, %."""
     distributions, frames, names = viewed_distributions(sequence, noise=noise, seed=seed)
     every_frame = np.zeros((sequence.n_frames, len(names)))
     every_frame[frames] = distributions  # frames showing no room stay empty rows, left out
-    scores = map_scores(sequence, every_frame, names, "laser", unentered=True)
+    scores = map_scores(sequence, every_frame, names, "laser", unentered=True,
+                        range_power=range_power)
     return {"cells": scores["unentered_cells"], "crf": scores["unentered_crf"],
             "baseline": scores["unentered_baseline"]}
 
@@ -164,7 +175,8 @@ def adjacency_matrix(names, costs: dict[tuple[str, str], float]) -> np.ndarray:
 
 
 def paper_dataset_scores(root, preset: str, kind: str, args, *, generate, features, train,
-                         run, buildings: int = TRAINING_BUILDINGS) -> dict:
+                         run, buildings: int = TRAINING_BUILDINGS,
+                         range_power: float = 0.0) -> dict:
     """Per dataset of :data:`PAPER_DATASETS` and reading of the run ("online", "by
     segments"): PLISS's accuracy over the test frames of the trained categories (a found
     place counts wrong) and :func:`map_scores` of its distributions, %.
@@ -206,12 +218,13 @@ def paper_dataset_scores(root, preset: str, kind: str, args, *, generate, featur
             cell = {"unmapped": True}
             if read.sum() > 1e-9:
                 cell = map_scores(sequence, read, names, dataset.sensor, adjacency=adjacency,
-                                  unentered=unentered)
+                                  unentered=unentered, range_power=range_power)
             cell["pliss"] = 100 * frame_accuracy(truth[scored], read_labels[scored])
             scores[title, reading] = cell
         for reading, oracle in oracle_distributions(sequence, names).items():
             scores[title, reading] = map_scores(sequence, oracle, names, dataset.sensor,
-                                                adjacency=adjacency, unentered=unentered)
+                                                adjacency=adjacency, unentered=unentered,
+                                                range_power=range_power)
     return scores
 
 

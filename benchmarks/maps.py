@@ -66,10 +66,10 @@ def accumulation_rows(n_frames, rng, *, open_space):
     polygon_time, polygons = best_of(lambda: [viewer.polygon(c) for c in cameras], 3)
     polygons = [p for p in polygons if p is not None]
 
-    def ours():
-        accumulator = GridAccumulator(grid.geometry, n_labels=4)
+    def ours(range_power=0.0):
+        accumulator = GridAccumulator(grid.geometry, n_labels=4, range_power=range_power)
         for polygon, d in zip(polygons, distributions, strict=False):
-            accumulator.add(polygon, d)
+            accumulator.add(polygon, d, polygon[0])  # a laser polygon starts at the camera
         return accumulator.result()
 
     def reference():
@@ -80,6 +80,7 @@ def accumulation_rows(n_frames, rng, *, open_space):
         return totals
 
     ours_time, result = best_of(ours, 3)
+    weighed_time, _ = best_of(lambda: ours(2.0), 3)
     reference_time, totals = best_of(reference, 1)
     assert np.allclose(result.totals, totals, atol=1e-9)
     n = len(polygons)
@@ -89,6 +90,9 @@ def accumulation_rows(n_frames, rng, *, open_space):
         f"| {place}, {mean_cells:.0f} cells per frame | accumulation (exact coverage + sums) | "
         f"{1e3 * ours_time / n:.3f} | {1e3 * reference_time / n:.3f} | "
         f"{ours_time / reference_time:.3f} |",
+        f"| {place} | the same with `range_power` 2 (range weights) | "
+        f"{1e3 * weighed_time / n:.3f} | {1e3 * reference_time / n:.3f} | "
+        f"{weighed_time / reference_time:.3f} |",
         f"| {place} | viewed-area polygon (ray trace + smoothing) | "
         f"{1e3 * polygon_time / n:.3f} | - | - |",
     ]

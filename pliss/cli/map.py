@@ -69,6 +69,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="viewed-area range / trapezium distance threshold (default 6 m)")
     parser.add_argument("--max-height", type=positive_number, default=2.5, metavar="M",
                         help="trapezium height threshold (default 2.5 m)")
+    parser.add_argument("--range-power", type=non_negative_number, default=0.0, metavar="P",
+                        help="weigh a viewed cell r m from the camera by min(1, r^-P): a frame "
+                             "says less about what it sees far off (2: as its image share "
+                             "falls; default 0, the paper's: every viewed cell alike)")
     parser.add_argument("--resolution", type=positive_number, default=None, metavar="M",
                         help="label-grid cell side, a whole multiple of the map's "
                              "(default the map's; the paper uses 0.2 m)")
@@ -183,8 +187,10 @@ def run(args: argparse.Namespace) -> int:
         sequence, distributions, names, frames=frames, sensor=args.sensor, crf=not args.no_crf,
         smoothness=args.smoothness, adjacency=adjacency, unviewed=args.unviewed,
         backend=args.backend, time_offset=args.time_offset, max_range=args.max_range,
+        range_power=args.range_power,
         max_height=args.max_height, resolution=args.resolution, smoothing=args.smoothing,
     )
+    report["range_power"] = args.range_power
     truth = sequence.label_grid if sequence.has("label_grid.npz") else None
     if truth is not None and not set(names) & set(truth.names):
         # Discovered labels (new-1, ...) name no ground-truth category: a direct comparison

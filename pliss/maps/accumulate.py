@@ -3,6 +3,12 @@
 A cell wholly inside the viewed polygon gets the frame's distribution; a boundary cell gets
 it times the exact fraction of the cell inside (Sec. IV, Fig. 5). Per-cell view counts are
 kept beside the sums.
+
+With a ``range_power`` p > 0 (an extension; 0, the paper's, by default) a cell whose centre
+lies r metres from the camera is weighted by ``min(1, (1 m / r)^p)`` besides: the share of
+the image a surface takes falls with its distance (its solid angle as ``1 / r^2``, p = 2), so
+a frame says less about what it sees far off, such as a room seen through its door from the
+corridor, than about the place it is in.
 """
 
 from __future__ import annotations
@@ -14,7 +20,7 @@ import numpy as np
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import GridGeometry
 from pliss.maps.coverage import polygon_coverage
-from pliss.validation import check_array
+from pliss.validation import check_array, check_positive
 
 SUM_TOLERANCE = 1e-6
 
@@ -41,11 +47,13 @@ class Accumulation:
     Attributes
     ----------
     totals : (H, W, L) float
-        Sum over frames of covered fraction times the frame's label distribution.
+        Sum over frames of covered fraction (times the range weight) times the frame's label
+        distribution.
     view_counts : (H, W) int
         Number of frames whose viewed area touched the cell.
     coverage : (H, W) float
-        Sum over frames of the covered fraction (``totals.sum(-1)``).
+        Sum over frames of the covered fraction, times the range weight with a
+        ``range_power`` (``totals.sum(-1)``).
     geometry : GridGeometry
         Where the grid lies (the input map's).
     """
@@ -84,28 +92,45 @@ class GridAccumulator:
         The label grid (usually the occupancy map's).
     n_labels : int
         Number of labels ``L``.
+    range_power : float
+        Weight of a cell r metres from the camera, ``min(1, r^-range_power)`` (0: every
+        viewed cell alike, the paper's); needs the camera's position in :meth:`add`.
     """
 
-    def __init__(self, geometry: GridGeometry, *, n_labels: int):
+    def __init__(self, geometry: GridGeometry, *, n_labels: int, range_power: float = 0.0):
         h, w = geometry.shape
         self.geometry = geometry
         self.n_labels = int(n_labels)
+        self.range_power = check_positive(range_power, "range_power", strict=False)
         self._totals = np.zeros((h * w, self.n_labels))
         self._counts = np.zeros(h * w, dtype=np.int64)
         self._coverage = np.zeros(h * w)
 
-    def add(self, polygon: np.ndarray, distribution: np.ndarray) -> int:
+    def add(self, polygon: np.ndarray, distribution: np.ndarray,
+            camera: np.ndarray | None = None) -> int:
         """Add one frame's distribution ``(L,)`` over the polygon ``(N, 2)`` metres.
 
+        ``camera`` ``(2,)`` metres, the camera's position, is needed with a ``range_power``.
         The distribution is trusted here (check a whole run with
         :func:`check_distributions`). Returns the number of cells touched.
         """
         cover = polygon_coverage(polygon, self.geometry)
         flat = cover.rows * self.geometry.shape[1] + cover.cols  # unique, so += is safe
-        self._totals[flat] += cover.fractions[:, None] * distribution
+        weights = cover.fractions
+        if self.range_power > 0:
+            if camera is None:
+                raise PlissInputError("camera: a range_power needs the camera's position")
+            weights = weights * self._range_weights(cover.rows, cover.cols, camera)
+        self._totals[flat] += weights[:, None] * distribution
         self._counts[flat] += 1
-        self._coverage[flat] += cover.fractions
+        self._coverage[flat] += weights
         return int(flat.size)
+
+    def _range_weights(self, rows, cols, camera) -> np.ndarray:
+        g = self.geometry
+        ranges = np.hypot(g.origin[0] + (cols + 0.5) * g.resolution - camera[0],
+                          g.origin[1] + (rows + 0.5) * g.resolution - camera[1])
+        return np.minimum(1.0, np.maximum(ranges, 1e-9) ** -self.range_power)
 
     def add_cell(self, row: int, col: int, distribution: np.ndarray) -> None:
         """Add a distribution to one whole cell (the trajectory-only baseline)."""

@@ -98,6 +98,7 @@ def label_map(
     smoothing: str = "median",
     max_height: float = 2.5,
     resolution: float | None = None,
+    range_power: float = 0.0,
 ) -> MapLabeling:
     """Label the Sequence's map from per-frame label distributions.
 
@@ -132,6 +133,10 @@ def label_map(
     resolution : float, optional
         Label-grid cell side in metres, a whole multiple of the map's (e.g. 0.2 on a 0.05 m
         map, as the paper); default the map's own. Rays are still cast on the full map.
+    range_power : float
+        Weigh a viewed cell r metres from the camera by ``min(1, r^-range_power)``
+        (:mod:`pliss.maps.accumulate`; 2: as the image share of what it sees falls); 0, the
+        paper's, weighs every viewed cell alike.
 
     Returns
     -------
@@ -177,7 +182,7 @@ def label_map(
         poses = sequence.poses[np.isfinite(sequence.poses).all(axis=1)]
         geometry = feature_geometry(sequence.features.points, poses,
                                     VSLAM_RESOLUTION if resolution is None else resolution)
-    accumulator = GridAccumulator(geometry, n_labels=len(names))
+    accumulator = GridAccumulator(geometry, n_labels=len(names), range_power=range_power)
     if sensor == "laser":
         viewer = LaserViewedArea(grid, hfov=hfov, max_range=max_range, smoothing=smoothing)
         polygons = (viewer.polygon(c) for c in cameras)
@@ -194,8 +199,8 @@ def label_map(
             for c, f in zip(cameras, frames, strict=True)
         )
     without_view = 0
-    for polygon, distribution in zip(polygons, distributions, strict=True):
-        if polygon is None or accumulator.add(polygon, distribution) == 0:
+    for polygon, distribution, camera in zip(polygons, distributions, cameras, strict=True):
+        if polygon is None or accumulator.add(polygon, distribution, camera[:2]) == 0:
             without_view += 1
     accumulation = accumulator.result()
     accumulated = accumulation.labels()

@@ -15,4 +15,4 @@ def test_benchmark_quick_runs_and_prints_its_tables():
                           text=True, timeout=120, check=False)
     assert done.returncode == 0, done.stderr
     assert "## Accumulation" in done.stdout and "## CRF by alpha-expansion" in done.stdout
-    assert done.stdout.count("| open space") == 2
+    assert done.stdout.count("| open space") == 3  # accumulation, with range weights, polygon

@@ -59,6 +59,11 @@ def test_oracle_labels_with_noise_and_no_crf(sequence_path, tmp_path):
     assert report["source"] == "oracle" and report["crf"] is False
     assert report["names"] == ["kitchen", "office"] and report["frames_left_out_by_drop"] > 0
     assert report["energy_before"] is None and 0.5 < report["accuracy"] <= 1.0
+    assert report["range_power"] == 0.0
+    weighed = tmp_path / "weighed"
+    assert main(["map", str(sequence_path), "--oracle-labels", "--range-power", "2",
+                 "--out", str(weighed)]) == 0
+    assert json.loads((weighed / "report.json").read_text())["range_power"] == 2.0
 
 
 def test_oracle_prefers_viewed_room_shares_when_present(tmp_path):
@@ -86,7 +91,10 @@ def test_bad_input_exits_with_status_2_and_writes_nothing(sequence_path, tmp_pat
     with pytest.raises(SystemExit) as exit_:
         main(["map", str(sequence_path), "--oracle-labels", "--noise", "1.5", "--out", str(out)])
     assert exit_.value.code == 2
-    capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_:
+        main(["map", str(sequence_path), "--oracle-labels", "--range-power", "-1",
+              "--out", str(out)])
+    assert exit_.value.code == 2 and "--range-power" in capsys.readouterr().err
     duration = float(Sequence(sequence_path).times[-1] - Sequence(sequence_path).times[0])
     assert main(["map", str(sequence_path), "--oracle-labels", "--time-offset",
                  f"{-1.5 * duration}", "--out", str(out)]) == 2

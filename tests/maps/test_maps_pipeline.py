@@ -150,3 +150,48 @@ def test_baseline_skips_frames_without_a_pose_and_names_frames_by_number():
     poses[3] = [5.0, 5.0, 0.0]
     with pytest.raises(PlissInputError, match=r"frame 3: pose \(5.000, 5.000\) m lies outside"):
         trajectory_baseline(poses, distributions, geometry)
+
+
+def test_a_range_power_lets_the_frames_own_room_outweigh_what_it_sees_far_off(world):
+    # Frames labeled by the room the robot is in, as a frame's truth is: the office's frames
+    # looking through the doors paint the kitchen's cells office. Weighing each viewed cell by
+    # its range (1 / r^2, as its image share falls) leaves them to the frames inside.
+    sequence, _ = world
+    grid = sequence.label_grid
+    cells = grid.geometry.world_to_cell(sequence.poses[:, :2])
+    room = grid.labels[cells[:, 0], cells[:, 1]]
+    inside = room >= 0
+    position = np.eye(len(mw.NAMES))[room[inside]]
+    frames = np.flatnonzero(inside)
+    plain = label_map(sequence, position, mw.NAMES, frames=frames, crf=False)
+    weighed = label_map(sequence, position, mw.NAMES, frames=frames, crf=False,
+                        range_power=2.0)
+    entered = np.isin(grid.labels, np.unique(room[inside]))  # the bathroom is never entered
+
+    def entered_accuracy(result):
+        return grid_accuracy(result.labels, result.names, grid,
+                             mask=entered & (result.view_counts > 0))
+
+    assert entered_accuracy(plain) < 0.995  # cells seen through a door from the next room
+    assert entered_accuracy(weighed) > 0.999
+    np.testing.assert_array_equal(weighed.view_counts, plain.view_counts)
+    np.testing.assert_allclose(weighed.probabilities[weighed.view_counts > 0].sum(axis=-1), 1.0)
+    same = label_map(sequence, position, mw.NAMES, frames=frames, crf=False, range_power=0.0)
+    np.testing.assert_array_equal(same.labels, plain.labels)
+
+
+def test_range_weights_fall_as_the_power_of_the_range():
+    from pliss.maps.accumulate import GridAccumulator
+
+    geometry = GridGeometry(shape=(1, 10), resolution=1.0, origin=(0.0, 0.0))
+    accumulator = GridAccumulator(geometry, n_labels=2, range_power=2.0)
+    strip = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 1.0], [0.0, 1.0]])
+    accumulator.add(strip, np.array([1.0, 0.0]), camera=np.array([0.5, 0.5]))
+    coverage = accumulator.result().coverage[0]
+    # Cell k's centre lies k metres from the camera: weight min(1, k^-2).
+    np.testing.assert_allclose(coverage, [1.0, 1.0, 1 / 4, 1 / 9, 1 / 16, 1 / 25, 1 / 36,
+                                          1 / 49, 1 / 64, 1 / 81])
+    with pytest.raises(PlissInputError, match="camera"):
+        accumulator.add(strip, np.array([1.0, 0.0]))
+    with pytest.raises(PlissInputError, match="range_power"):
+        GridAccumulator(geometry, n_labels=2, range_power=-1.0)
