@@ -387,7 +387,8 @@ def main() -> None:
                               size=args.size, frame_rate=args.frame_rate, frames=args.frames)
                      for k in range(args.homes)]
             print(f"\n## preset {preset}: {len(homes)} homes "
-                  f"({sum(Sequence(h).n_frames for h in homes)} frames)")
+                  f"({sum(Sequence(h).n_frames for h in homes)} frames"
+                  f"{f'; maps --range-power {args.range_power:g}' if args.range_power else ''})")
             print("| experiment | feature | measured | paper |\n|---|---|---|---|")
             for kind in kinds:
                 data = home_data(homes, kind, args.seed)

@@ -72,17 +72,21 @@ def accumulation_rows(n_frames, rng, *, open_space):
             accumulator.add(polygon, d, polygon[0])  # a laser polygon starts at the camera
         return accumulator.result()
 
-    def reference():
+    def reference(range_power=0.0):
         totals = np.zeros((*shape, 4))
         for polygon, d in zip(polygons, distributions, strict=False):
             cover = polygon_coverage_shapely(polygon, grid.geometry)
-            totals[cover.rows, cover.cols] += cover.fractions[:, None] * d
+            ranges = np.hypot((cover.cols + 0.5) * 0.2 - polygon[0, 0],
+                              (cover.rows + 0.5) * 0.2 - polygon[0, 1])
+            weights = cover.fractions * np.maximum(ranges, 1.0) ** -range_power
+            totals[cover.rows, cover.cols] += weights[:, None] * d
         return totals
 
     ours_time, result = best_of(ours, 3)
-    weighed_time, _ = best_of(lambda: ours(2.0), 3)
+    weighed_time, weighed = best_of(lambda: ours(2.0), 3)
     reference_time, totals = best_of(reference, 1)
     assert np.allclose(result.totals, totals, atol=1e-9)
+    assert np.allclose(weighed.totals, reference(2.0), atol=1e-9)
     n = len(polygons)
     mean_cells = result.view_counts.sum() / n
     place = "open space" if open_space else "floor plan"

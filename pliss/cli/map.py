@@ -17,6 +17,7 @@ from pliss.cli.types import (
 from pliss.errors import PlissInputError
 from pliss.io.run import read_run
 from pliss.io.sequence import Sequence
+from pliss.maps.accumulate import MAX_RANGE_POWER
 from pliss.maps.alpha_expansion import BACKENDS
 from pliss.maps.crf import UNVIEWED, read_adjacency
 from pliss.maps.label_map import SENSORS, grid_accuracy, label_map
@@ -69,7 +70,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="viewed-area range / trapezium distance threshold (default 6 m)")
     parser.add_argument("--max-height", type=positive_number, default=2.5, metavar="M",
                         help="trapezium height threshold (default 2.5 m)")
-    parser.add_argument("--range-power", type=non_negative_number, default=0.0, metavar="P",
+    parser.add_argument("--range-power", default=0.0, metavar="P",
+                        type=number_in(0.0, MAX_RANGE_POWER, closed_low=True, closed_high=True),
                         help="weigh a viewed cell r m from the camera by min(1, r^-P): a frame "
                              "says less about what it sees far off (2: as its image share "
                              "falls; default 0, the paper's: every viewed cell alike)")

@@ -8,7 +8,10 @@ With a ``range_power`` p > 0 (an extension; 0, the paper's, by default) a cell w
 lies r metres from the camera is weighted by ``min(1, (1 m / r)^p)`` besides: the share of
 the image a surface takes falls with its distance (its solid angle as ``1 / r^2``, p = 2), so
 a frame says less about what it sees far off, such as a room seen through its door from the
-corridor, than about the place it is in.
+corridor, than about the place it is in. A cell's probabilities are normalised by its summed
+weights, so only the weights' ratios count: a cell only ever seen from afar keeps a confident
+distribution, outweighed wherever nearer frames saw it too. ``range_power`` is at most
+:data:`MAX_RANGE_POWER`, so no weight of a cell within reach underflows.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from pliss.maps.coverage import polygon_coverage
 from pliss.validation import check_array, check_positive
 
 SUM_TOLERANCE = 1e-6
+MAX_RANGE_POWER = 8.0  # 1000 m ** -8 = 1e-24: a weight never underflows to 0
 
 
 def check_distributions(distributions: np.ndarray, *, source: str = "distributions") -> np.ndarray:
@@ -102,6 +106,9 @@ class GridAccumulator:
         self.geometry = geometry
         self.n_labels = int(n_labels)
         self.range_power = check_positive(range_power, "range_power", strict=False)
+        if self.range_power > MAX_RANGE_POWER:
+            raise PlissInputError(f"range_power (--range-power): expected at most "
+                                  f"{MAX_RANGE_POWER:g}, got {self.range_power:g}")
         self._totals = np.zeros((h * w, self.n_labels))
         self._counts = np.zeros(h * w, dtype=np.int64)
         self._coverage = np.zeros(h * w)
@@ -120,6 +127,9 @@ class GridAccumulator:
         if self.range_power > 0:
             if camera is None:
                 raise PlissInputError("camera: a range_power needs the camera's position")
+            camera = check_array(camera, "camera", ndim=1)
+            if camera.shape != (2,):
+                raise PlissInputError(f"camera: expected (x, y) metres, got shape {camera.shape}")
             weights = weights * self._range_weights(cover.rows, cover.cols, camera)
         self._totals[flat] += weights[:, None] * distribution
         self._counts[flat] += 1
@@ -130,7 +140,7 @@ class GridAccumulator:
         g = self.geometry
         ranges = np.hypot(g.origin[0] + (cols + 0.5) * g.resolution - camera[0],
                           g.origin[1] + (rows + 0.5) * g.resolution - camera[1])
-        return np.minimum(1.0, np.maximum(ranges, 1e-9) ** -self.range_power)
+        return np.maximum(ranges, 1.0) ** -self.range_power  # 1 within a metre
 
     def add_cell(self, row: int, col: int, distribution: np.ndarray) -> None:
         """Add a distribution to one whole cell (the trajectory-only baseline)."""

@@ -87,14 +87,16 @@ def corrupt(distributions: np.ndarray, p: float, rng: np.random.Generator) -> np
 
 
 def write_world(path, *, poses: np.ndarray | None = None, features: bool = False,
-                viewed: bool = False) -> np.ndarray:
+                viewed: bool = False, mount=None) -> np.ndarray:
     """Write the world as a Sequence at ``path``; return the poses.
 
-    ``features`` adds a feature map, ``viewed`` the per-frame viewed-room shares.
+    ``features`` adds a feature map, ``viewed`` the per-frame viewed-room shares; ``mount``
+    (a :class:`pliss.io.Mount`) places the camera on the robot (default at its centre).
     """
     grid = world_map()
     poses = tour() if poses is None else poses
-    camera = CameraInfo(width=64, height=48, hfov=float(HFOV))
+    camera = CameraInfo(width=64, height=48, hfov=float(HFOV),
+                        **({} if mount is None else {"mount": mount}))
     rooms_of_frame = np.clip(np.searchsorted([6.05, 10.05], poses[:, 0]), 0, 2)
     with SequenceWriter(path, n_frames=len(poses), frame_rate=10.0, camera=camera,
                         label_names=NAMES) as writer:

@@ -176,8 +176,34 @@ def test_a_range_power_lets_the_frames_own_room_outweigh_what_it_sees_far_off(wo
     assert entered_accuracy(weighed) > 0.999
     np.testing.assert_array_equal(weighed.view_counts, plain.view_counts)
     np.testing.assert_allclose(weighed.probabilities[weighed.view_counts > 0].sum(axis=-1), 1.0)
-    same = label_map(sequence, position, mw.NAMES, frames=frames, crf=False, range_power=0.0)
-    np.testing.assert_array_equal(same.labels, plain.labels)
+
+
+@pytest.mark.parametrize("sensor", ["laser", "vslam", "vslam-fan"])
+def test_range_weights_are_measured_from_the_camera_not_the_robot(sensor, tmp_path,
+                                                                  monkeypatch):
+    import importlib
+
+    from pliss.io.sequence import Mount
+    from pliss.maps.accumulate import GridAccumulator
+    from pliss.maps.poses import camera_poses
+
+    poses = mw.write_world(tmp_path / "seq", features=True, mount=Mount(x=0.5, y=0.0, z=1.2,
+                                                                       yaw=0.0, pitch=0.0))
+    sequence = Sequence(tmp_path / "seq")
+    seen = []
+
+    class Recording(GridAccumulator):
+        def add(self, polygon, distribution, camera=None):
+            seen.append(np.asarray(camera))
+            return super().add(polygon, distribution, camera)
+
+    module = importlib.import_module("pliss.maps.label_map")  # the package names a function so
+    monkeypatch.setattr(module, "GridAccumulator", Recording)
+    true = mw.true_distributions(poses, sequence.occupancy_map)
+    label_map(sequence, true, mw.NAMES, sensor=sensor, crf=False, range_power=2.0)
+    cameras = camera_poses(sequence.times, sequence.poses, sequence.camera.mount)
+    np.testing.assert_allclose(np.array(seen), cameras[:len(seen), :2])
+    assert np.abs(cameras[:, :2] - poses[:, :2]).max() > 0.4  # the mount moved the camera
 
 
 def test_range_weights_fall_as_the_power_of_the_range():
@@ -193,5 +219,8 @@ def test_range_weights_fall_as_the_power_of_the_range():
                                           1 / 49, 1 / 64, 1 / 81])
     with pytest.raises(PlissInputError, match="camera"):
         accumulator.add(strip, np.array([1.0, 0.0]))
-    with pytest.raises(PlissInputError, match="range_power"):
-        GridAccumulator(geometry, n_labels=2, range_power=-1.0)
+    with pytest.raises(PlissInputError, match="camera: expected"):
+        accumulator.add(strip, np.array([1.0, 0.0]), camera=np.zeros(3))
+    for bad in (-1.0, 9.0):
+        with pytest.raises(PlissInputError, match="range_power"):
+            GridAccumulator(geometry, n_labels=2, range_power=bad)
