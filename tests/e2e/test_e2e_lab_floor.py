@@ -21,6 +21,8 @@ from pliss.io.run import read_run
 MIN_MAP_ACCURACY = 0.86
 MIN_LAB_CELLS = 0.93
 MIN_LAB_FRAMES = 0.78
+MIN_WEIGHED_MAP_ACCURACY = 0.89  # with --range-power 2 (below)
+MIN_WEIGHED_LAB_CELLS = 0.95
 
 
 @pytest.fixture(scope="module")
@@ -50,3 +52,27 @@ def test_e2e_lab_floor_map_from_other_buildings(lab_floor, lab_run, capsys):
     assert scores["trajectory_baseline"] < 0.1, scores  # the trajectory alone labels little
     assert scores["per_class"]["lab"] >= MIN_LAB_CELLS, scores
     assert report["per_category"]["lab"] >= MIN_LAB_FRAMES, report["per_category"]
+
+
+def test_e2e_lab_floor_range_weights(lab_floor, lab_run, tmp_path, capsys):
+    # The same run mapped with each viewed cell weighed by its range (pliss map
+    # --range-power 2): the rooms are painted by the frames inside them rather than by the
+    # frames looking in through their doors. Measured (2026-12-24): 91.2 % with the CRF,
+    # 90.8 % without (89.7 / 89.3 % unweighted), corridor cells 98.4 %, lab 97.9 %.
+    run_dir, map_dir = lab_run
+    drops = [a for n in read_run(run_dir).label_names if n.startswith("new-")
+             for a in ("--drop-label", n)]
+    weighed = tmp_path / "map-weighed"
+    assert main(["map", str(lab_floor["test"]), str(run_dir), "--sensor", "laser",
+                 "--range-power", "2", "--out", str(weighed), *drops]) == 0
+    capsys.readouterr()
+    assert main(["eval", str(lab_floor["test"]), str(run_dir), str(weighed), "--json"]) == 0
+    scores = json.loads(capsys.readouterr().out)["map"]
+    assert main(["eval", str(lab_floor["test"]), str(run_dir), str(map_dir), "--json"]) == 0
+    plain = json.loads(capsys.readouterr().out)["map"]
+    assert json.loads((weighed / "report.json").read_text())["range_power"] == 2.0
+    assert scores["cells_viewed"] == plain["cells_viewed"]  # the same cells, weighed
+    assert scores["accuracy"] >= MIN_WEIGHED_MAP_ACCURACY, scores
+    assert scores["accuracy"] > plain["accuracy"], (scores, plain)
+    assert scores["accuracy"] >= scores["accuracy_no_crf"], scores
+    assert scores["per_class"]["lab"] >= MIN_WEIGHED_LAB_CELLS, scores
