@@ -112,6 +112,9 @@ class GridAccumulator:
         self._totals = np.zeros((h * w, self.n_labels))
         self._counts = np.zeros(h * w, dtype=np.int64)
         self._coverage = np.zeros(h * w)
+        if self.range_power > 0:  # the cell centres' x by column and y by row, once
+            xs, ys = geometry.cell_centers()
+            self._centre_x, self._centre_y = xs[0], ys[:, 0]
 
     def add(self, polygon: np.ndarray, distribution: np.ndarray,
             camera: np.ndarray | None = None) -> int:
@@ -137,9 +140,7 @@ class GridAccumulator:
         return int(flat.size)
 
     def _range_weights(self, rows, cols, camera) -> np.ndarray:
-        g = self.geometry
-        ranges = np.hypot(g.origin[0] + (cols + 0.5) * g.resolution - camera[0],
-                          g.origin[1] + (rows + 0.5) * g.resolution - camera[1])
+        ranges = np.hypot(self._centre_x[cols] - camera[0], self._centre_y[rows] - camera[1])
         return np.maximum(ranges, 1.0) ** -self.range_power  # 1 within a metre
 
     def add_cell(self, row: int, col: int, distribution: np.ndarray) -> None:
