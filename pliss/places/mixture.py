@@ -10,9 +10,14 @@ over its training frames ``v``, of ``DCM(c theta_v)``:
 - ``theta_v = (h_v + alpha) / (n_v + |alpha|)``, the posterior mean of frame ``v``'s
   proportions under the place's own DCM ``alpha`` (a frame of few counts leans on the
   place);
-- ``c``, the precision of one view of the place
-  (:meth:`pliss.places.PlaceModels.view_concentrations`: frames of one view are the view
-  ratio more alike than the place's frames at large).
+- ``c``, the precision of one view of the place, ``(s + 1) r - 1`` for a place of precision
+  ``s`` (:func:`pliss.places.views.view_concentration`), where ``r`` is the views' own ratio
+  (:attr:`TrainingViews.ratio`): the one at which each place's mixture, each training frame
+  left out of it in turn, predicts that frame best (:func:`leave_one_out_view_ratio`, a
+  kernel mixture's bandwidth by leave-one-out likelihood). Views kept before the ratio was
+  stored take the models' ``view_ratio`` (frames of one view the ratio more alike than the
+  place's frames at large), which measures a few seconds of a visit and, for dense SIFT,
+  leaves the views about half as precise as the frames they predict bear.
 
 The label distribution (eq. 7) multiplies the frames' likelihoods as before, now under these
 mixtures; the novelty test, its calibration and the places a run discovers keep one DCM.
@@ -24,11 +29,21 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.special import gammaln
+from scipy.optimize import minimize_scalar
+from scipy.special import gammaln, logsumexp
 
 from pliss.changepoint.gamma_differences import ASYMPTOTIC_ABOVE, lgamma_difference
-from pliss.changepoint.polya import log_multinomial_coefficient
+from pliss.changepoint.polya import dcm_log_pmf_sparse, log_multinomial_coefficient
 from pliss.errors import PlissInputError
+from pliss.places.views import view_concentration
+from pliss.validation import as_generator
+
+MAX_VIEW_RATIO = 1000.0
+"""Largest view ratio :func:`leave_one_out_view_ratio` searches (views this precise are
+their frames' own proportions)."""
+LEAVE_ONE_OUT_FRAMES = 200
+"""Training frames of a place :func:`leave_one_out_view_ratio` leaves out in turn, at most
+(drawn at random beyond; the cost grows as their number times the place's views)."""
 
 
 @dataclass(frozen=True)
@@ -41,14 +56,22 @@ class TrainingViews:
         The frames' histograms (thinned as the models' were).
     labels : (V,) int
         Each frame's label index into the models' ``names``, in increasing order.
+    ratio : float, optional
+        The views' ratio ``r`` (module docstring; :func:`leave_one_out_view_ratio`): a view
+        of a place of precision ``s`` has precision ``(s + 1) r - 1``. None: the models'
+        ``view_ratio`` (views kept before it was stored).
     """
 
     counts: np.ndarray
     labels: np.ndarray
+    ratio: float | None = None
 
     def fields(self) -> dict:
         """The arrays :meth:`pliss.places.PlaceModels.save` writes."""
-        return {"view_counts": self.counts, "view_labels": self.labels}
+        fields = {"view_counts": self.counts, "view_labels": self.labels}
+        if self.ratio is not None:
+            fields["view_mixture_ratio"] = np.array(self.ratio)
+        return fields
 
     @classmethod
     def from_fields(cls, fields: dict, path: Path, n_labels: int, dim: int):
@@ -93,7 +116,13 @@ class TrainingViews:
             raise PlissInputError(f"fields 'view_counts'/'view_labels': expected counts >= 0 "
                                   f"and every label 0..{n_labels - 1} in increasing order",
                                   source=str(path))
-        return cls(counts=counts, labels=labels)
+        ratio = None
+        if "view_mixture_ratio" in fields:
+            ratio = float(fields["view_mixture_ratio"])
+            if not 1.0 <= ratio <= MAX_VIEW_RATIO:
+                raise PlissInputError(f"field 'view_mixture_ratio': expected a ratio in [1, "
+                                      f"{MAX_VIEW_RATIO:g}], got {ratio}", source=str(path))
+        return cls(counts=counts, labels=labels, ratio=ratio)
 
 
 class ViewMixture:
@@ -145,7 +174,10 @@ class ViewMixture:
         """The mixtures of trained :class:`pliss.places.PlaceModels` (None without views)."""
         if places is None or places.views is None:
             return None
-        concentrations = places.view_concentrations()
+        if places.views.ratio is not None:
+            concentrations = view_concentration(places.alphas.sum(axis=1), places.views.ratio)
+        else:
+            concentrations = places.view_concentrations()
         if concentrations is None:
             raise PlissInputError("places: views need the models' view_ratio (how alike the "
                                   "frames of one view are), and these models have none")
@@ -168,6 +200,69 @@ class ViewMixture:
         peak = np.maximum.reduceat(views, self._starts)
         spread = np.exp(views - np.repeat(peak, self._sizes))
         return peak + np.log(np.add.reduceat(spread, self._starts)) - self._log_sizes
+
+
+def leave_one_out_view_ratio(views: TrainingViews, alphas: np.ndarray, *,
+                             max_frames: int = LEAVE_ONE_OUT_FRAMES, rng=0) -> float | None:
+    """The view ratio at which each place's mixture of views best predicts its own training
+    frames, each left out of the mixture in turn.
+
+    A place's mixture is a kernel density over its training frames, and the view ratio ``r``
+    (a view of a place of precision ``s`` has precision ``(s + 1) r - 1``) its bandwidth:
+    too small and every view is the place's whole spread, too large and a frame is likely
+    only under a view of itself. As for a kernel density, ``r`` maximises the leave-one-out
+    log likelihood, summed over the places: frame ``v`` of place ``l`` scored by the mean of
+    ``DCM(c_l theta_u)`` over the place's other views ``u``. The frames left out stand for
+    the frames the models will meet: trained on every third frame of a stream and tested on
+    the rest (the PLISS paper's recognition), their neighbours are as near as a test frame's.
+
+    Parameters
+    ----------
+    views : TrainingViews
+        The places' training frames (a place of one frame is skipped: it has no other view).
+    alphas : (L, D) float
+        The places' DCM parameters.
+    max_frames : int
+        A place's frames left out, at most (a random draw of ``rng`` beyond).
+    rng : int or numpy.random.Generator
+        Seed of that draw.
+
+    Returns
+    -------
+    float or None
+        The ratio in ``[1, MAX_VIEW_RATIO]`` (bounded search on its logarithm, to 1 %); None
+        when no place has two views.
+    """
+    rng = as_generator(rng)
+    alphas = np.asarray(alphas, dtype=float)
+    counts = np.asarray(views.counts)
+    places = []  # (place precision, its views' proportions, the rows left out)
+    for label in range(alphas.shape[0]):
+        rows = np.flatnonzero(views.labels == label)
+        if rows.size < 2:
+            continue
+        alpha = alphas[label]
+        theta = (counts[rows] + alpha) / (counts[rows].sum(axis=1) + alpha.sum())[:, None]
+        left_out = np.arange(rows.size)
+        if rows.size > max_frames:
+            left_out = np.sort(rng.choice(rows.size, max_frames, replace=False))
+        places.append((alpha.sum(), theta, counts[rows], left_out))
+    if not places:
+        return None
+
+    def negative_log_likelihood(log_ratio: float) -> float:
+        total = 0.0
+        for precision, theta, frames, left_out in places:
+            view_alphas = view_concentration(precision, np.exp(log_ratio)) * theta
+            for v in left_out:
+                scores = dcm_log_pmf_sparse(frames[v], view_alphas)
+                scores[v] = -np.inf
+                total += logsumexp(scores) - np.log(theta.shape[0] - 1)
+        return -total
+
+    best = minimize_scalar(negative_log_likelihood, bounds=(0.0, np.log(MAX_VIEW_RATIO)),
+                           method="bounded", options={"xatol": 0.01})
+    return float(np.exp(best.x))
 
 
 def _labels_cover(labels: np.ndarray, n_labels: int) -> bool:

@@ -19,7 +19,9 @@ thresholds were set at on held-out training visits, :mod:`pliss.places.heldout`;
 the bootstrap's own level), ``prior_thresholds`` (M,) float (the same test's thresholds
 for the prior ``alpha0``, which a place must fail to be new; absent in older files) and
 ``view_counts`` (V, D) int and ``view_labels`` (V,) int (the training frames a place keeps as
-its views, :mod:`pliss.places.mixture`; absent when it keeps none) and
+its views, :mod:`pliss.places.mixture`; absent when it keeps none), ``view_mixture_ratio``
+float (the views' own ratio, by leave-one-out likelihood; absent in older files, whose
+views take ``view_ratio``) and
 ``meta`` (a JSON string of free-form provenance). Files that instead hold
 ``view_concentration`` (written before the view ratio) load without it, and their
 thresholds, if calibrated for shared views, are dropped: they held for another null.
@@ -38,7 +40,7 @@ from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
 from pliss.io.npz import load_npz, save_npz
 from pliss.places.frames import EXCLUDED_LABELS, check_histograms, run_starts, thin_histograms
-from pliss.places.mixture import TrainingViews
+from pliss.places.mixture import TrainingViews, leave_one_out_view_ratio
 from pliss.places.views import estimate_view_ratio, view_concentration
 from pliss.validation import as_generator, check_array, check_positive
 
@@ -365,8 +367,10 @@ def fit_place_models(
         Labels to keep even though they are excluded by default.
     method : {"newton", "fixed-point"}
     keep_views : bool
-        Keep the labels' (thinned) frames as the places' views (:mod:`pliss.places.mixture`);
-        refused (PlissInputError) when no view ratio can be measured.
+        Keep the labels' (thinned) frames as the places' views (:mod:`pliss.places.mixture`),
+        with the views' ratio by leave-one-out likelihood
+        (:func:`pliss.places.mixture.leave_one_out_view_ratio`); refused (PlissInputError)
+        when no view ratio can be measured.
     rng : int or numpy.random.Generator, optional
         Seed of the prior's sample and of the thinning.
 
@@ -411,9 +415,14 @@ def fit_place_models(
         raise PlissInputError("keep_views (--views): no label but transition or unlabeled "
                               "frames has a run of 8 consecutive frames of more than one "
                               "count, to measure how alike the frames of one view are")
+    alphas = np.array(alphas)
+    views = None
+    if keep_views:
+        views = _training_views(histograms, labels, names)
+        views = replace(views, ratio=leave_one_out_view_ratio(views, alphas, rng=rng))
     return PlaceModels(
         names=tuple(names),
-        alphas=np.array(alphas),
+        alphas=alphas,
         alpha0=alpha0,
         frame_total=float(np.median(histograms.sum(axis=1))),
         train_counts=np.array(counts, dtype=np.int64),
@@ -421,7 +430,7 @@ def fit_place_models(
                               dtype=np.int64),
         view_ratio=view_ratio,
         max_total=max_total,
-        views=_training_views(histograms, labels, names) if keep_views else None,
+        views=views,
     )
 
 

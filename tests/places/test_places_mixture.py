@@ -10,8 +10,14 @@ from scipy.special import logsumexp
 from pliss.changepoint.polya import dcm_log_pmf_sparse
 from pliss.errors import PlissInputError
 from pliss.places import PlaceLabeler, PlaceModels, fit_place_models
-from pliss.places.mixture import TrainingViews, ViewMixture
+from pliss.places.mixture import (
+    MAX_VIEW_RATIO,
+    TrainingViews,
+    ViewMixture,
+    leave_one_out_view_ratio,
+)
 from pliss.places.synthetic import sample_histograms
+from pliss.places.views import view_concentration
 
 DIM = 96
 TOTAL = 400
@@ -39,7 +45,7 @@ def test_mixture_equals_the_views_likelihoods_averaged(world):
     histograms, labels = world
     places = fit_place_models(histograms[::2], labels[::2], keep_views=True, rng=0)
     mixture = ViewMixture.of(places)
-    concentrations = places.view_concentrations()
+    concentrations = view_concentration(places.alphas.sum(axis=1), places.views.ratio)
     views = places.views
     for x in histograms[1:40:7]:
         expected = []
@@ -92,6 +98,7 @@ def test_views_survive_save_and_load(world, tmp_path):
     loaded = PlaceModels.load(path)
     np.testing.assert_array_equal(loaded.views.counts, places.views.counts)
     np.testing.assert_array_equal(loaded.views.labels, places.views.labels)
+    assert loaded.views.ratio == places.views.ratio
     assert places.views.counts.shape == (len(labels), DIM)
     assert np.all(np.bincount(places.views.labels) == [np.sum(labels == n) for n in places.names])
     fit_place_models(histograms, labels, rng=0).save(path)
@@ -113,6 +120,10 @@ def test_views_survive_save_and_load(world, tmp_path):
          "every label 0..1"),
         ({"view_counts": -np.ones((2, DIM), int), "view_labels": np.array([0, 1])},
          "counts >= 0"),
+        ({"view_counts": np.zeros((2, DIM), int), "view_labels": np.array([0, 1]),
+          "view_mixture_ratio": np.array(0.5)}, "'view_mixture_ratio': expected a ratio in"),
+        ({"view_counts": np.zeros((2, DIM), int), "view_labels": np.array([0, 1]),
+          "view_mixture_ratio": np.array(np.nan)}, "'view_mixture_ratio': expected a ratio"),
     ],
 )
 def test_bad_views_in_a_file_are_named(world, tmp_path, fields, message):
@@ -161,8 +172,54 @@ def test_views_of_a_very_precise_place_keep_their_digits():
 def test_views_without_a_view_ratio_are_refused(world):
     histograms, labels = world
     places = fit_place_models(histograms, labels, keep_views=True, rng=0)
+    older = replace(places, views=replace(places.views, ratio=None))  # views kept before
     with pytest.raises(PlissInputError, match="view_ratio"):
-        PlaceLabeler(places=replace(places, view_ratio=None), n_particles=10)
+        PlaceLabeler(places=replace(older, view_ratio=None), n_particles=10)
+    # Their own ratio serves without the models' view_ratio; older views take the models'.
+    PlaceLabeler(places=replace(places, view_ratio=None), n_particles=10)
+    np.testing.assert_allclose(ViewMixture.of(older).alphas.sum(axis=1),
+                               places.view_concentrations()[places.views.labels])
+
+
+def test_the_views_ratio_maximises_the_left_out_frames_likelihood(world):
+    """The ratio :func:`leave_one_out_view_ratio` finds scores the frames it leaves out
+    better than a ratio a quarter or half as large or twice as large, and predicts new frames
+    of the same views (the odd frames) better than the models' view_ratio does."""
+    histograms, labels = world
+    places = fit_place_models(histograms[::2], labels[::2], keep_views=True, rng=0)
+    views, alphas = places.views, places.alphas
+    precision = alphas.sum(axis=1)
+
+    def left_out(ratio):
+        total = 0.0
+        for label in range(places.n_labels):
+            counts = views.counts[views.labels == label]
+            theta = (counts + alphas[label]) / (counts.sum(axis=1) + precision[label])[:, None]
+            view_alphas = view_concentration(precision[label], ratio) * theta
+            for v, x in enumerate(counts):
+                scores = dcm_log_pmf_sparse(x, view_alphas)
+                total += logsumexp(np.delete(scores, v)) - np.log(counts.shape[0] - 1)
+        return total
+
+    def new_frames(ratio):
+        mixture = ViewMixture(views, alphas, view_concentration(precision, ratio))
+        index = {name: k for k, name in enumerate(places.names)}
+        return sum(mixture.log_likelihood(x)[index[label]]
+                   for x, label in zip(histograms[1::2], labels[1::2], strict=True))
+
+    ratio = views.ratio
+    assert 1.0 <= ratio <= MAX_VIEW_RATIO and ratio > places.view_ratio
+    best = left_out(ratio)
+    for factor in (0.25, 0.5, 2.0):
+        if ratio * factor >= 1.0:
+            assert best > left_out(ratio * factor)
+    assert new_frames(ratio) > new_frames(places.view_ratio)
+    assert leave_one_out_view_ratio(views, alphas, rng=0) == ratio  # one seed, one ratio
+
+
+def test_the_views_ratio_needs_a_place_of_two_views():
+    views = TrainingViews(counts=np.ones((2, 4), np.int32), labels=np.array([0, 1]))
+    assert leave_one_out_view_ratio(views, np.ones((2, 4))) is None
 
 
 def test_a_mixture_needs_positive_view_precisions():
