@@ -10,7 +10,9 @@ Three tables:
 2. frames per second of the whole PLISS update (N = 100) for D in {1,024, 4,096} and L in
    {5, 39}, beside the raw primitive it cannot beat: one frame's DCM log-likelihood under the
    N + L parameter vectors;
-3. peak memory as a stream grows (flat).
+3. peak memory as a stream grows (flat);
+4. seconds to train with views (``fit_place_models(keep_views=True)``, which chooses the
+   views' ratio by leave-one-out likelihood) beside training without them (the DCM fits).
 
 Usage: ``python benchmarks/places.py [--quick]``
 """
@@ -157,6 +159,25 @@ def memory_table(lengths) -> None:
         print(f"   {done:>8} {peak:>19.1f}")
 
 
+def views_table(dim: int, per_place: list[int]) -> None:
+    print(f"\n4. Training with views (D={dim}, 5 places of frames in visits of 20 sharing a "
+          "view; seconds)")
+    stream = make_place_stream(dim=dim, n_visits=10, dwell=(60, 200), rng=2026)
+    print(f"   {'frames a place':>15} {'without views':>14} {'with views':>11} {'ratio':>7} "
+          f"{'view ratio (moment / left out)':>31}")
+    for n in per_place:
+        histograms, labels = training_set(stream, per_place=n, view_concentration=2000.0,
+                                          rng=1)
+        tick = time.perf_counter()
+        fit_place_models(histograms, labels, rng=2)
+        plain = time.perf_counter() - tick
+        tick = time.perf_counter()
+        places = fit_place_models(histograms, labels, keep_views=True, rng=2)
+        kept = time.perf_counter() - tick
+        ratios = f"{places.view_ratio:.2f} / {places.views.ratio:.2f}"
+        print(f"   {n:>15} {plain:>14.2f} {kept:>11.2f} {kept / plain:>7.1f} {ratios:>31}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="tiny sizes, for CI smoke runs")
@@ -168,10 +189,12 @@ def main() -> None:
         accuracy_table(dim=32, visits=9, replicates=60, dwell=(30, 60))
         speed_table([64], [5], frames=100)
         memory_table([200, 400])
+        views_table(64, [40])
     else:
         accuracy_table(dim=1024, visits=24, replicates=300)
         speed_table([1024, 4096], [5, 39], frames=1000)
         memory_table([1_000, 10_000, 100_000])
+        views_table(1024, [100, 400, 1000])
 
 
 if __name__ == "__main__":

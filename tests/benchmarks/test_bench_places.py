@@ -12,5 +12,5 @@ def test_places_benchmark_quick():
                           text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     for figure in ("change points F1", "unsupervised accuracy", "false-rejection rate",
-                   "PLISS frames/s", "peak MB"):
+                   "PLISS frames/s", "peak MB", "Training with views"):
         assert figure in proc.stdout
