@@ -13,8 +13,9 @@ over its training frames ``v``, of ``DCM(c theta_v)``:
 - ``c``, the precision of one view of the place, ``(s + 1) r - 1`` for a place of precision
   ``s`` (:func:`pliss.places.views.view_concentration`), where ``r`` is the views' own ratio
   (:attr:`TrainingViews.ratio`): the one at which each place's mixture, each training frame
-  left out of it in turn, predicts that frame best (:func:`leave_one_out_view_ratio`, a
-  kernel mixture's bandwidth by leave-one-out likelihood). Views kept before the ratio was
+  left out of it in turn (with its recording, when the frames come from several), predicts
+  that frame best (:func:`leave_one_out_view_ratio`, a kernel mixture's bandwidth by
+  leave-one-out likelihood). Views kept before the ratio was
   stored take the models' ``view_ratio`` (frames of one view the ratio more alike than the
   place's frames at large), which measures a few seconds of a visit and, for dense SIFT,
   leaves the views about half as precise as the frames they predict bear.
@@ -202,10 +203,10 @@ class ViewMixture:
         return peak + np.log(np.add.reduceat(spread, self._starts)) - self._log_sizes
 
 
-def leave_one_out_view_ratio(views: TrainingViews, alphas: np.ndarray, *,
+def leave_one_out_view_ratio(views: TrainingViews, alphas: np.ndarray, groups=None, *,
                              max_frames: int = LEAVE_ONE_OUT_FRAMES, rng=0) -> float | None:
     """The view ratio at which each place's mixture of views best predicts its own training
-    frames, each left out of the mixture in turn.
+    frames, each left out of the mixture in turn (with its whole group, given ``groups``).
 
     A place's mixture is a kernel density over its training frames, and the view ratio ``r``
     (a view of a place of precision ``s`` has precision ``(s + 1) r - 1``) its bandwidth:
@@ -213,8 +214,12 @@ def leave_one_out_view_ratio(views: TrainingViews, alphas: np.ndarray, *,
     only under a view of itself. As for a kernel density, ``r`` maximises the leave-one-out
     log likelihood, summed over the places: frame ``v`` of place ``l`` scored by the mean of
     ``DCM(c_l theta_u)`` over the place's other views ``u``. The frames left out stand for
-    the frames the models will meet: trained on every third frame of a stream and tested on
-    the rest (the PLISS paper's recognition), their neighbours are as near as a test frame's.
+    the frames the models will meet. Without groups they are left out one by one: trained on
+    every third frame of a stream and tested on the rest (the PLISS paper's recognition), a
+    test frame's neighbours are as near. With ``groups`` (the recordings the frames come
+    from), a frame is scored by the views of the other groups only, as a frame of a new
+    recording is (the paper's categorization of a new home); a place seen in one group
+    then has nothing to score its frames by and is skipped.
 
     Parameters
     ----------
@@ -222,6 +227,9 @@ def leave_one_out_view_ratio(views: TrainingViews, alphas: np.ndarray, *,
         The places' training frames (a place of one frame is skipped: it has no other view).
     alphas : (L, D) float
         The places' DCM parameters.
+    groups : (V,), optional
+        Each view's group, in the views' order. Left out by group when some place's views
+        span two groups; otherwise one by one.
     max_frames : int
         A place's frames left out, at most (a random draw of ``rng`` beyond).
     rng : int or numpy.random.Generator
@@ -231,33 +239,46 @@ def leave_one_out_view_ratio(views: TrainingViews, alphas: np.ndarray, *,
     -------
     float or None
         The ratio in ``[1, MAX_VIEW_RATIO]`` (bounded search on its logarithm, to 1 %); None
-        when no place has two views.
+        when no place has two views (of two groups, given groups spanning two).
     """
     rng = as_generator(rng)
     alphas = np.asarray(alphas, dtype=float)
     counts = np.asarray(views.counts)
-    places = []  # (place precision, its views' proportions, the rows left out)
+    if groups is not None:
+        groups = np.asarray(groups)
+        if groups.shape != views.labels.shape:
+            raise PlissInputError(f"groups: expected one per view ({views.labels.shape[0]}), "
+                                  f"got {groups.shape[0] if groups.ndim else 0}")
+        spans = [np.unique(groups[views.labels == label]).size > 1
+                 for label in range(alphas.shape[0])]
+        if not any(spans):
+            groups = None
+    places = []  # (place precision, its views' proportions and counts, rows left out, mask)
     for label in range(alphas.shape[0]):
         rows = np.flatnonzero(views.labels == label)
-        if rows.size < 2:
+        if groups is None:
+            same = np.eye(rows.size, dtype=bool)
+        else:
+            same = groups[rows][:, None] == groups[rows][None, :]
+        if same.all():
             continue
         alpha = alphas[label]
         theta = (counts[rows] + alpha) / (counts[rows].sum(axis=1) + alpha.sum())[:, None]
         left_out = np.arange(rows.size)
         if rows.size > max_frames:
             left_out = np.sort(rng.choice(rows.size, max_frames, replace=False))
-        places.append((alpha.sum(), theta, counts[rows], left_out))
+        places.append((alpha.sum(), theta, counts[rows], left_out, same))
     if not places:
         return None
 
     def negative_log_likelihood(log_ratio: float) -> float:
         total = 0.0
-        for precision, theta, frames, left_out in places:
+        for precision, theta, frames, left_out, same in places:
             view_alphas = view_concentration(precision, np.exp(log_ratio)) * theta
             for v in left_out:
-                scores = dcm_log_pmf_sparse(frames[v], view_alphas)
-                scores[v] = -np.inf
-                total += logsumexp(scores) - np.log(theta.shape[0] - 1)
+                others = ~same[v]
+                scores = dcm_log_pmf_sparse(frames[v], view_alphas[others])
+                total += logsumexp(scores) - np.log(others.sum())
         return -total
 
     best = minimize_scalar(negative_log_likelihood, bounds=(0.0, np.log(MAX_VIEW_RATIO)),

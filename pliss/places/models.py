@@ -368,8 +368,9 @@ def fit_place_models(
     method : {"newton", "fixed-point"}
     keep_views : bool
         Keep the labels' (thinned) frames as the places' views (:mod:`pliss.places.mixture`),
-        with the views' ratio by leave-one-out likelihood
-        (:func:`pliss.places.mixture.leave_one_out_view_ratio`); refused (PlissInputError)
+        with the views' ratio by leave-one-out likelihood (a frame left out with its whole
+        group when ``groups`` are given and a label spans two;
+        :func:`pliss.places.mixture.leave_one_out_view_ratio`); refused (PlissInputError)
         when no view ratio can be measured.
     rng : int or numpy.random.Generator, optional
         Seed of the prior's sample and of the thinning.
@@ -418,8 +419,9 @@ def fit_place_models(
     alphas = np.array(alphas)
     views = None
     if keep_views:
-        views = _training_views(histograms, labels, names)
-        views = replace(views, ratio=leave_one_out_view_ratio(views, alphas, rng=rng))
+        views, view_groups = _training_views(histograms, labels, names, groups)
+        views = replace(views, ratio=leave_one_out_view_ratio(views, alphas, view_groups,
+                                                              rng=rng))
     return PlaceModels(
         names=tuple(names),
         alphas=alphas,
@@ -434,7 +436,10 @@ def fit_place_models(
     )
 
 
-def _training_views(histograms: np.ndarray, labels: np.ndarray, names) -> TrainingViews:
-    rows = [np.flatnonzero(labels == name) for name in names]
-    return TrainingViews(counts=histograms[np.concatenate(rows)].astype(np.int32),
-                         labels=np.repeat(np.arange(len(names)), [r.size for r in rows]))
+def _training_views(histograms: np.ndarray, labels: np.ndarray, names, groups=None):
+    """The labels' frames as views, and each view's group (None without groups)."""
+    rows = np.concatenate([np.flatnonzero(labels == name) for name in names])
+    views = TrainingViews(counts=histograms[rows].astype(np.int32),
+                          labels=np.repeat(np.arange(len(names)),
+                                           [np.sum(labels == name) for name in names]))
+    return views, None if groups is None else np.asarray(groups)[rows]

@@ -217,6 +217,40 @@ def test_the_views_ratio_maximises_the_left_out_frames_likelihood(world):
     assert leave_one_out_view_ratio(views, alphas, rng=0) == ratio  # one seed, one ratio
 
 
+def test_with_groups_a_frame_is_scored_by_the_other_groups_views(world):
+    """Given the recordings the frames come from, a frame is left out with its recording:
+    the ratio maximises the likelihood of each frame under the other recordings' views;
+    groups that never split a label leave the frames out one by one."""
+    histograms, labels = world
+    halves = (np.arange(len(labels)) // 10) % 2  # every view's frames in both recordings
+    places = fit_place_models(histograms, labels, groups=halves, keep_views=True, rng=0)
+    views, alphas = places.views, places.alphas
+    grouped = halves[np.argsort(labels, kind="stable")]  # the views' order: label by label
+    precision = alphas.sum(axis=1)
+
+    def other_groups(ratio):
+        total = 0.0
+        for label in range(places.n_labels):
+            rows = views.labels == label
+            counts, group = views.counts[rows], grouped[rows]
+            theta = (counts + alphas[label]) / (counts.sum(axis=1) + precision[label])[:, None]
+            view_alphas = view_concentration(precision[label], ratio) * theta
+            for x, g in zip(counts, group, strict=True):
+                total += logsumexp(dcm_log_pmf_sparse(x, view_alphas[group != g]))
+                total -= np.log(np.sum(group != g))
+        return total
+
+    ratio = views.ratio
+    assert other_groups(ratio) > max(other_groups(ratio * 0.8), other_groups(ratio * 1.25))
+    one_by_one = leave_one_out_view_ratio(views, alphas, rng=0)
+    assert not np.isclose(ratio, one_by_one)
+    by_label = np.array([int(name[-1]) for name in labels])  # a recording per place
+    assert leave_one_out_view_ratio(views, alphas, by_label[np.argsort(labels, kind="stable")],
+                                    rng=0) == one_by_one
+    with pytest.raises(PlissInputError, match="groups: expected one per view"):
+        leave_one_out_view_ratio(views, alphas, grouped[:-1])
+
+
 def test_the_views_ratio_needs_a_place_of_two_views():
     views = TrainingViews(counts=np.ones((2, 4), np.int32), labels=np.array([0, 1]))
     assert leave_one_out_view_ratio(views, np.ones((2, 4))) is None
