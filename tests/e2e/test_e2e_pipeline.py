@@ -39,10 +39,11 @@ MIN_MAP_ACCURACY = 0.82
 # frames and map alike (online it was 52.8 % of its frames).
 MIN_CATEGORIZATION_BY_SEGMENTS = 0.65
 MIN_MAP_ACCURACY_BY_SEGMENTS = 0.58
-# The places' views with model choice: 64.6 % (living room 100 %, corridor 67.9 %, bathroom
-# 27.8 %, transition 16.7 %) against 52.1 % with one DCM per place; 60.4 % before the views
-# took their own ratio by leave-one-out likelihood (2026-12-24).
-MIN_CATEGORIZATION_VIEWS = 0.60
+# The places' views with model choice: 60.8 % (living room 100 %, corridor 62.8 %, bathroom
+# 27.8 %, transition 5.6 %) against 52.1 % with one DCM per place; 60.4 % before the views
+# took their own ratio by leave-one-out likelihood, each frame left out with its Sequence
+# (64.6 % left out one by one).
+MIN_CATEGORIZATION_VIEWS = 0.56
 
 
 def discovered_drops(run_dir) -> list[str]:
