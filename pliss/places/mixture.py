@@ -37,7 +37,7 @@ from pliss.changepoint.gamma_differences import ASYMPTOTIC_ABOVE, lgamma_differe
 from pliss.changepoint.polya import dcm_log_pmf_sparse, log_multinomial_coefficient
 from pliss.errors import PlissInputError
 from pliss.places.views import view_concentration
-from pliss.validation import as_generator
+from pliss.validation import as_generator, check_positive
 
 MAX_VIEW_RATIO = 1000.0
 """Largest view ratio :func:`leave_one_out_view_ratio` searches (views this precise are
@@ -119,7 +119,12 @@ class TrainingViews:
                                   source=str(path))
         ratio = None
         if "view_mixture_ratio" in fields:
-            ratio = float(fields["view_mixture_ratio"])
+            stored = np.asarray(fields["view_mixture_ratio"])
+            if stored.ndim or not np.issubdtype(stored.dtype, np.number):
+                raise PlissInputError(f"field 'view_mixture_ratio': expected one number, got "
+                                      f"{stored.dtype} of shape {stored.shape}",
+                                      source=str(path))
+            ratio = float(stored)
             if not 1.0 <= ratio <= MAX_VIEW_RATIO:
                 raise PlissInputError(f"field 'view_mixture_ratio': expected a ratio in [1, "
                                       f"{MAX_VIEW_RATIO:g}], got {ratio}", source=str(path))
@@ -147,7 +152,8 @@ class ViewMixture:
                                   f"have a view, in increasing order; got {np.unique(labels)}")
         concentrations = np.asarray(concentrations, dtype=float)
         if concentrations.shape != (alphas.shape[0],) or not np.all(concentrations > 0):
-            raise PlissInputError(f"concentrations (the models' view_ratio): expected one "
+            raise PlissInputError(f"concentrations (the views' ratio, or the models' "
+                                  f"view_ratio): expected one "
                                   f"precision > 0 per place, got {concentrations}")
         counts = np.asarray(views.counts, dtype=float)
         precision = alphas.sum(axis=1)
@@ -241,6 +247,7 @@ def leave_one_out_view_ratio(views: TrainingViews, alphas: np.ndarray, groups=No
         The ratio in ``[1, MAX_VIEW_RATIO]`` (bounded search on its logarithm, to 1 %); None
         when no place has two views (of two groups, given groups spanning two).
     """
+    max_frames = int(check_positive(max_frames, "max_frames", integer=True))
     rng = as_generator(rng)
     alphas = np.asarray(alphas, dtype=float)
     counts = np.asarray(views.counts)

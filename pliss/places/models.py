@@ -85,10 +85,12 @@ class PlaceModels:
         histogram its own view).
     view_ratio : float, optional
         How much more alike a few consecutive training frames of one label are than the
-        label's frames at large (:func:`pliss.places.views.estimate_view_ratio`): the view
-        of a place of precision ``s`` has precision ``(s + 1) * view_ratio - 1``
+        label's frames at large (:func:`pliss.places.views.estimate_view_ratio`): a segment's
+        view of a place of precision ``s`` has precision ``(s + 1) * view_ratio - 1``
         (:meth:`view_concentrations`), and the novelty test's bootstrap segments share such
-        a view when the labeler is asked to (:mod:`pliss.places.novelty`). None: unknown.
+        a view when the labeler is asked to (:mod:`pliss.places.novelty`). The places' kept
+        views take their own ratio (``views.ratio``) when they carry one, this one when
+        not (views kept before it was stored). None: unknown.
     threshold_view_ratio : float, optional
         The view ratio the stored thresholds were calibrated with (None: segments of
         independent frames, the default null).

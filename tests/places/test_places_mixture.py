@@ -124,6 +124,10 @@ def test_views_survive_save_and_load(world, tmp_path):
           "view_mixture_ratio": np.array(0.5)}, "'view_mixture_ratio': expected a ratio in"),
         ({"view_counts": np.zeros((2, DIM), int), "view_labels": np.array([0, 1]),
           "view_mixture_ratio": np.array(np.nan)}, "'view_mixture_ratio': expected a ratio"),
+        ({"view_counts": np.zeros((2, DIM), int), "view_labels": np.array([0, 1]),
+          "view_mixture_ratio": np.array([2.0, 3.0])}, "'view_mixture_ratio': expected one number"),
+        ({"view_counts": np.zeros((2, DIM), int), "view_labels": np.array([0, 1]),
+          "view_mixture_ratio": np.array("two")}, "'view_mixture_ratio': expected one number"),
     ],
 )
 def test_bad_views_in_a_file_are_named(world, tmp_path, fields, message):
@@ -214,7 +218,37 @@ def test_the_views_ratio_maximises_the_left_out_frames_likelihood(world):
         if ratio * factor >= 1.0:
             assert best > left_out(ratio * factor)
     assert new_frames(ratio) > new_frames(places.view_ratio)
-    assert leave_one_out_view_ratio(views, alphas, rng=0) == ratio  # one seed, one ratio
+    # No place exceeds max_frames, so no frame is drawn and the fit's ratio is found again.
+    assert leave_one_out_view_ratio(views, alphas, rng=0) == ratio
+    with pytest.raises(PlissInputError, match="max_frames"):
+        leave_one_out_view_ratio(views, alphas, max_frames=0)
+
+
+def test_a_drawn_subset_of_left_out_frames_is_scored(world):
+    """Beyond ``max_frames`` a place's left-out frames are a draw of ``rng`` (the same draw
+    for one seed), each still scored by all the place's other views."""
+    histograms, labels = world
+    places = fit_place_models(histograms, labels, keep_views=True, rng=0)
+    views, alphas = places.views, places.alphas
+    precision = alphas.sum(axis=1)
+    draws = np.random.default_rng(5)
+    drawn = [np.sort(draws.choice(40, 5, replace=False)) for _ in range(places.n_labels)]
+
+    def left_out(ratio):
+        total = 0.0
+        for label, rows in enumerate(drawn):
+            counts = views.counts[views.labels == label]
+            theta = (counts + alphas[label]) / (counts.sum(axis=1) + precision[label])[:, None]
+            view_alphas = view_concentration(precision[label], ratio) * theta
+            for v in rows:
+                scores = dcm_log_pmf_sparse(counts[v], view_alphas)
+                total += logsumexp(np.delete(scores, v)) - np.log(counts.shape[0] - 1)
+        return total
+
+    ratio = leave_one_out_view_ratio(views, alphas, max_frames=5, rng=5)
+    assert ratio == leave_one_out_view_ratio(views, alphas, max_frames=5, rng=5)
+    assert ratio != leave_one_out_view_ratio(views, alphas, max_frames=5, rng=6)
+    assert left_out(ratio) > max(left_out(ratio * 0.9), left_out(ratio / 0.9))
 
 
 def test_with_groups_a_frame_is_scored_by_the_other_groups_views(world):
@@ -222,7 +256,11 @@ def test_with_groups_a_frame_is_scored_by_the_other_groups_views(world):
     the ratio maximises the likelihood of each frame under the other recordings' views;
     groups that never split a label leave the frames out one by one."""
     histograms, labels = world
-    halves = (np.arange(len(labels)) // 10) % 2  # every view's frames in both recordings
+    # The places take turns (runs of 20 frames out of label order) and every view's frames
+    # lie in both recordings, so the views' order (label by label) is not the frames'.
+    order = np.arange(len(labels)).reshape(8, 20)[[0, 2, 4, 6, 1, 3, 5, 7]].ravel()
+    histograms, labels = histograms[order], labels[order]
+    halves = (np.arange(len(labels)) // 10) % 2
     places = fit_place_models(histograms, labels, groups=halves, keep_views=True, rng=0)
     views, alphas = places.views, places.alphas
     grouped = halves[np.argsort(labels, kind="stable")]  # the views' order: label by label
