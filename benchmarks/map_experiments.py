@@ -12,11 +12,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pliss.cli.types import number_in
+from pliss.cli.map import add_range_power
 from pliss.eval import frame_accuracy
 from pliss.eval.maps import room_mask
 from pliss.io.sequence import Sequence
-from pliss.maps.accumulate import MAX_RANGE_POWER
 from pliss.maps.baseline import trajectory_baseline
 from pliss.maps.label_map import grid_accuracy, label_map
 from pliss.places.segments import segment_rows
@@ -64,11 +63,8 @@ def map_scores(sequence: Sequence, distributions, names, sensor: str, *,
 
 
 def add_map_options(parser) -> None:
-    """Experiment 4's option of ``experiments.py``: ``--range-power``."""
-    parser.add_argument("--range-power", default=0.0, metavar="P",
-                        type=number_in(0.0, MAX_RANGE_POWER, closed_low=True, closed_high=True),
-                        help="a viewed cell r m from the camera weighs min(1, r^-P) (pliss map "
-                             "--range-power; default 0, the paper's accumulation)")
+    """Experiment 4's option of ``experiments.py``: ``pliss map``'s ``--range-power``."""
+    add_range_power(parser)
 
 
 def unentered_mask(sequence: Sequence, geometry) -> np.ndarray:

@@ -28,6 +28,15 @@ from pliss.validation import as_generator
 HELP = "Label a map (laser or visual SLAM) from what the camera viewed, cleaned by a CRF."
 
 
+def add_range_power(parser: argparse.ArgumentParser) -> None:
+    """``--range-power P`` (``label_map(range_power=)``; also ``benchmarks/experiments.py``'s)."""
+    parser.add_argument("--range-power", default=0.0, metavar="P",
+                        type=number_in(0.0, MAX_RANGE_POWER, closed_low=True, closed_high=True),
+                        help="weigh a viewed cell r m from the camera by min(1, r^-P): a frame "
+                             "says less about what it sees far off (2: as its image share "
+                             "falls; default 0, the paper's: every viewed cell alike)")
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("sequence", metavar="SEQUENCE", help="Sequence folder")
     parser.add_argument("run", metavar="RUN", nargs="?",
@@ -70,11 +79,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="viewed-area range / trapezium distance threshold (default 6 m)")
     parser.add_argument("--max-height", type=positive_number, default=2.5, metavar="M",
                         help="trapezium height threshold (default 2.5 m)")
-    parser.add_argument("--range-power", default=0.0, metavar="P",
-                        type=number_in(0.0, MAX_RANGE_POWER, closed_low=True, closed_high=True),
-                        help="weigh a viewed cell r m from the camera by min(1, r^-P): a frame "
-                             "says less about what it sees far off (2: as its image share "
-                             "falls; default 0, the paper's: every viewed cell alike)")
+    add_range_power(parser)
     parser.add_argument("--resolution", type=positive_number, default=None, metavar="M",
                         help="label-grid cell side, a whole multiple of the map's "
                              "(default the map's; the paper uses 0.2 m)")

@@ -155,9 +155,7 @@ class ViewMixture:
             raise PlissInputError(f"concentrations (the views' ratio, or the models' "
                                   f"view_ratio): expected one "
                                   f"precision > 0 per place, got {concentrations}")
-        counts = np.asarray(views.counts, dtype=float)
-        precision = alphas.sum(axis=1)
-        theta = (counts + alphas[labels]) / (counts.sum(axis=1) + precision[labels])[:, None]
+        theta = view_proportions(views.counts, alphas[labels])
         alphas_of_views = concentrations[labels][:, None] * theta
         self._sums = alphas_of_views.sum(axis=1)
         # Per frame only lgamma(alpha + x) of its words is new: lgamma(alpha) is kept, words
@@ -207,6 +205,13 @@ class ViewMixture:
         peak = np.maximum.reduceat(views, self._starts)
         spread = np.exp(views - np.repeat(peak, self._sizes))
         return peak + np.log(np.add.reduceat(spread, self._starts)) - self._log_sizes
+
+
+def view_proportions(counts: np.ndarray, alphas: np.ndarray) -> np.ndarray:
+    """``theta_v = (h_v + alpha) / (n_v + |alpha|)``: each view's proportions ``(V, D)``
+    under its place's DCM, for counts ``(V, D)`` and ``alphas`` ``(V, D)`` or ``(D,)``."""
+    counts = np.asarray(counts, dtype=float)
+    return (counts + alphas) / (counts.sum(axis=1) + np.sum(alphas, axis=-1))[:, None]
 
 
 def leave_one_out_view_ratio(views: TrainingViews, alphas: np.ndarray, groups=None, *,
@@ -270,7 +275,7 @@ def leave_one_out_view_ratio(views: TrainingViews, alphas: np.ndarray, groups=No
         if same.all():
             continue
         alpha = alphas[label]
-        theta = (counts[rows] + alpha) / (counts[rows].sum(axis=1) + alpha.sum())[:, None]
+        theta = view_proportions(counts[rows], alpha)
         left_out = np.arange(rows.size)
         if rows.size > max_frames:
             left_out = np.sort(rng.choice(rows.size, max_frames, replace=False))

@@ -440,8 +440,8 @@ def fit_place_models(
 
 def _training_views(histograms: np.ndarray, labels: np.ndarray, names, groups=None):
     """The labels' frames as views, and each view's group (None without groups)."""
-    rows = np.concatenate([np.flatnonzero(labels == name) for name in names])
+    by_label = [np.flatnonzero(labels == name) for name in names]
+    rows = np.concatenate(by_label)
     views = TrainingViews(counts=histograms[rows].astype(np.int32),
-                          labels=np.repeat(np.arange(len(names)),
-                                           [np.sum(labels == name) for name in names]))
+                          labels=np.repeat(np.arange(len(names)), [r.size for r in by_label]))
     return views, None if groups is None else np.asarray(groups)[rows]
