@@ -28,7 +28,32 @@ def _home(args):
     categories = None
     if args.categories is not None:
         categories = [c.strip() for c in args.categories.split(",")]
-    return generate_home(args.rooms, rng=args.seed, categories=categories)
+    options = {} if args.strip_depth is None else {"depth": args.strip_depth}
+    if args.room_width:
+        options["widths"] = dict(args.room_width)
+    return generate_home(args.rooms, rng=args.seed, categories=categories, **options)
+
+
+def metre_range(text: str) -> tuple[float, float]:
+    """``LOW,HIGH`` metres as two floats (an argparse type; the range is checked by
+    :func:`~simworld.generate.generate_home`)."""
+    parts = text.split(",")
+    try:
+        low, high = (float(p) for p in parts) if len(parts) == 2 else (None, None)
+    except ValueError:
+        low = high = None
+    if low is None:
+        raise argparse.ArgumentTypeError(f"expected LOW,HIGH metres, e.g. 3.2,4.6; got {text!r}")
+    return low, high
+
+
+def category_range(text: str) -> tuple[str, tuple[float, float]]:
+    """``CATEGORY=LOW,HIGH`` metres (an argparse type)."""
+    category, sep, extent = text.partition("=")
+    if not sep or not category.strip():
+        raise argparse.ArgumentTypeError(f"expected CATEGORY=LOW,HIGH metres, e.g. "
+                                         f"office=6,10; got {text!r}")
+    return category.strip(), metre_range(extent)
 
 
 def _renderer(home, args):
@@ -98,6 +123,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help="rooms of a procedural home (3 to 15, default 8)")
     gen.add_argument("--categories", metavar="C,C,...", help="a procedural building of these "
                      "rooms besides the corridor, e.g. lab,lab,printer_room (default: a home's)")
+    gen.add_argument("--strip-depth", type=metre_range, metavar="LOW,HIGH",
+                     help="range of a procedural building's strip depths, m (default 3.2,4.6)")
+    gen.add_argument("--room-width", type=category_range, action="append", metavar="C=LOW,HIGH",
+                     help="range of a category's room widths along the corridor, m, e.g. "
+                     "office=6,10 (repeatable; default: the category's own)")
     gen.add_argument("--frames", type=positive_int,
                      help="frames (default: one tour plus revisits)")
     gen.add_argument("--no-render", action="store_true", help="write no images")
@@ -138,10 +168,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "generate" and args.plan_format and not args.plan:
         print("simworld generate: error: --plan-format needs --plan", file=sys.stderr)
         return 2
-    if args.command == "generate" and args.categories is not None and (args.scene or args.plan):
-        print("simworld generate: error: --categories makes a procedural building; it does not "
-              f"apply to --{'scene' if args.scene else 'plan'}", file=sys.stderr)
-        return 2
+    if args.command == "generate" and (args.scene or args.plan):
+        shaping = (("--categories", args.categories), ("--strip-depth", args.strip_depth),
+                   ("--room-width", args.room_width))
+        given = [name for name, value in shaping if value is not None]
+        if given:
+            print(f"simworld generate: error: {given[0]} shapes a procedural building; it does "
+                  f"not apply to --{'scene' if args.scene else 'plan'}", file=sys.stderr)
+            return 2
     try:
         return int(args._run(args) or 0)
     except PlissInputError as exc:

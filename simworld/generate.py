@@ -203,15 +203,15 @@ def _check_widths(widths, categories: list[str]) -> dict[str, tuple[float, float
     out = {}
     for category, extent in widths.items():
         if category not in categories:
-            raise PlissInputError(f"widths[{category!r}]: not one of the categories "
+            raise PlissInputError(f"widths[{category!r}] (--room-width): not one of the categories "
                                   f"({', '.join(sorted(set(categories)))})")
         try:
             low, high = (float(v) for v in np.asarray(extent, dtype=float).ravel())
         except (TypeError, ValueError):
             low = high = float("nan")
         if not 2.0 <= low <= high <= 20.0:  # a door needs 2 m of wall; 14 rooms stay in bounds
-            raise PlissInputError(f"widths[{category!r}]: expected (low, high) metres with "
-                                  f"2 <= low <= high <= 20, got {extent!r}")
+            raise PlissInputError(f"widths[{category!r}] (--room-width): expected (low, high) "
+                                  f"metres with 2 <= low <= high <= 20, got {extent!r}")
         out[str(category)] = (low, high)
     return out
 
@@ -222,8 +222,8 @@ def _check_depth(depth) -> tuple[float, float]:
     except (TypeError, ValueError):
         values = None
     if values is None or not (np.isfinite(values).all() and 2.0 <= values[0] <= values[1] <= 20.0):
-        raise PlissInputError(f"depth: expected (low, high) metres with 2 <= low <= high <= 20, "
-                              f"got {depth!r}")
+        raise PlissInputError(f"depth (--strip-depth): expected (low, high) metres with "
+                              f"2 <= low <= high <= 20, got {depth!r}")
     return float(values[0]), float(values[1])
 
 

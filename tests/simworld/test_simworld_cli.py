@@ -8,10 +8,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pliss.io import Sequence
 from simworld.cli import main
+from simworld.generate import generate_home
 
 BENCHMARK = Path(__file__).resolve().parents[2] / "benchmarks" / "simulation.py"
 
@@ -36,6 +38,16 @@ def test_generate_and_show(tmp_path, capsys):
                  "--no-render", "--out", str(tmp_path / "lab")]) == 0
     rooms = Sequence(tmp_path / "lab").rooms
     assert sorted(r["category"] for r in rooms) == ["corridor", "lab", "lab", "printer_room"]
+    # The building's shape from the command line: as generate_home draws it.
+    assert main(["generate", "--categories", "lab,office", "--strip-depth", "6,6",
+                 "--room-width", "office=9,9", "--room-width", "lab=4,4", "--frames", "5",
+                 "--no-render", "--out", str(tmp_path / "wide")]) == 0
+    wide = {r["category"]: r for r in Sequence(tmp_path / "wide").rooms}
+    drawn = generate_home(rng=0, categories=["lab", "office"], depth=(6.0, 6.0),
+                          widths={"office": (9.0, 9.0), "lab": (4.0, 4.0)})
+    for room in drawn.rooms:
+        np.testing.assert_allclose(np.asarray(wide[room.category]["polygon"], dtype=float),
+                                   np.asarray(room.polygon, dtype=float))
 
 
 def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
@@ -51,7 +63,27 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
     assert "sequence.json is missing" in capsys.readouterr().err
     assert main(["generate", "--scene", "apartment", "--categories", "lab,lab", "--no-render",
                  "--out", str(out)]) == 2
-    assert "--categories makes a procedural building" in capsys.readouterr().err
+    assert "--categories shapes a procedural building" in capsys.readouterr().err
+    assert main(["generate", "--plan", "x.txt", "--strip-depth", "4,6", "--no-render",
+                 "--out", str(out)]) == 2
+    assert "--strip-depth shapes a procedural building; it does not apply to --plan" in (
+        capsys.readouterr().err)
+    assert main(["generate", "--categories", "lab,lab", "--strip-depth", "1,2", "--no-render",
+                 "--out", str(out)]) == 2
+    assert "depth (--strip-depth): expected (low, high) metres" in capsys.readouterr().err
+    assert main(["generate", "--categories", "lab,lab", "--room-width", "office=6,10",
+                 "--no-render", "--out", str(out)]) == 2
+    assert "widths['office'] (--room-width): not one of the categories" in capsys.readouterr().err
+    for option, value, expected in (("--strip-depth", "4", "expected LOW,HIGH metres"),
+                                    ("--strip-depth", "a,b", "expected LOW,HIGH metres"),
+                                    ("--room-width", "6,10", "expected CATEGORY=LOW,HIGH metres"),
+                                    ("--room-width", "lab=6", "expected LOW,HIGH metres")):
+        with pytest.raises(SystemExit) as exit_:
+            main(["generate", "--categories", "lab,lab", option, value, "--no-render",
+                  "--out", str(out)])
+        assert exit_.value.code == 2
+        err = capsys.readouterr().err
+        assert option in err and expected in err and repr(value.partition("=")[2] or value) in err
     assert main(["generate", "--categories", "lab,attic", "--no-render", "--out", str(out)]) == 2
     assert "no room width is known for attic" in capsys.readouterr().err
     assert main(["generate", "--categories", "lab,lab,", "--no-render", "--out", str(out)]) == 2

@@ -128,10 +128,10 @@ def test_generated_buildings_of_listed_categories():
     (["lab", "kichen"], (3.2, 4.6), "no room width is known for kichen; expected some of"),
     (["lab", "corridor"], (3.2, 4.6), "expected the rooms besides the corridor, each named"),
     (["lab", ""], (3.2, 4.6), "expected the rooms besides the corridor, each named"),
-    (["lab", "lab"], (1.0, 2.0), "depth: expected (low, high) metres with 2 <= low <= high"),
-    (["lab", "lab"], (5.0,), "depth: expected (low, high)"),
-    (["lab", "lab"], (6.0, 5.0), "depth: expected (low, high)"),
-    (["lab", "lab"], ("x", 5.0), "depth: expected (low, high)"),
+    (["lab", "lab"], (1.0, 2.0), "depth (--strip-depth): expected (low, high) metres with 2"),
+    (["lab", "lab"], (5.0,), "depth (--strip-depth): expected (low, high)"),
+    (["lab", "lab"], (6.0, 5.0), "depth (--strip-depth): expected (low, high)"),
+    (["lab", "lab"], ("x", 5.0), "depth (--strip-depth): expected (low, high)"),
 ])
 def test_bad_categories_and_depths_are_named(categories, depth, message):
     with pytest.raises(PlissInputError, match=re.escape(message)):
@@ -139,12 +139,14 @@ def test_bad_categories_and_depths_are_named(categories, depth, message):
 
 
 @pytest.mark.parametrize("widths, message", [
-    ({"office": (1.0,)}, "widths['office']: expected (low, high) metres with 2 <= low"),
-    ({"office": (5.0, 2.0)}, "widths['office']: expected (low, high)"),
-    ({"office": "wide"}, "widths['office']: expected (low, high)"),
-    ({"office": (1.0, 1.0)}, "widths['office']: expected (low, high)"),  # no door fits
-    ({"office": (50.0, 50.0)}, "widths['office']: expected (low, high)"),
-    ({"ofice": (6.0, 8.0)}, "widths['ofice']: not one of the categories (lab, office)"),
+    ({"office": (1.0,)}, "widths['office'] (--room-width): expected (low, high) metres with 2"),
+    ({"office": (5.0, 2.0)}, "widths['office'] (--room-width): expected (low, high)"),
+    ({"office": "wide"}, "widths['office'] (--room-width): expected (low, high)"),
+    # No door fits:
+    ({"office": (1.0, 1.0)}, "widths['office'] (--room-width): expected (low, high)"),
+    ({"office": (50.0, 50.0)}, "widths['office'] (--room-width): expected (low, high)"),
+    ({"ofice": (6.0, 8.0)}, "widths['ofice'] (--room-width): not one of the categories (lab, "
+                            "office)"),
     ([("office", (6.0, 8.0))], "widths: expected a mapping category -> (low, high)"),
 ])
 def test_bad_widths_are_named(widths, message):
