@@ -8,7 +8,7 @@ import networkx as nx
 import numpy as np
 import pytest
 import shapely
-from shapely.geometry import Point
+from shapely.geometry import Point, Polygon
 from simworld_cases import two_rooms
 
 from pliss.errors import PlissInputError
@@ -92,6 +92,25 @@ def test_same_seed_same_home_and_different_seed_differs():
     assert [r.polygon.tolist() for r in a.rooms] == [r.polygon.tolist() for r in b.rooms]
     assert [f.center.tolist() for f in a.furniture] == [f.center.tolist() for f in b.furniture]
     assert [r.polygon.tolist() for r in a.rooms] != [r.polygon.tolist() for r in c.rooms]
+
+
+def test_a_seeds_home_is_pinned_across_commits():
+    # Recorded figures name homes by their seeds: a change to the generator's draws would
+    # silently give every figure other homes. Values of seed 3 as generated at commit 8eb6ba9.
+    home = generate_home(rng=3)
+    assert [r.category for r in home.rooms] == [
+        "corridor", "dining_room", "kitchen", "bedroom", "bathroom", "office", "bedroom",
+        "living_room"]
+    areas = [Polygon(r.polygon).area for r in home.rooms]
+    np.testing.assert_allclose(areas, [15.1984, 14.4582, 12.0504, 13.4324, 7.9094, 10.0837,
+                                       17.3357, 49.1534], atol=1e-4)
+    assert [d.rooms for d in home.doors] == [(1, 0), (2, 0), (3, 0), (0, 4), (0, 6), (7, 0),
+                                             (6, 5)]
+    np.testing.assert_allclose([d.position for d in home.doors], [
+        [1.641, 3.871], [5.6466, 3.871], [8.6754, 3.871], [1.1695, 5.344], [7.2723, 5.344],
+        [10.318, 4.5669], [5.255, 7.2758]], atol=1e-4)
+    assert len(home.furniture) == 22
+    np.testing.assert_allclose(home.bounds, [-0.05, -0.05, 15.974, 8.818], atol=1e-4)
 
 
 def test_procedural_homes_have_the_home_categories():
