@@ -70,6 +70,12 @@ def _per_category(accuracies: dict) -> str:
     return ", ".join(f"{k} {100 * v:.1f}%" for k, v in accuracies.items())
 
 
+def _discovered(found: dict) -> str:
+    return (f"discovered labels: {found['labels']} for {found['rooms']} rooms; purity "
+            f"{100 * found['purity']:.1f}%, inverse purity {100 * found['inverse_purity']:.1f}%, "
+            f"the largest label {100 * found['largest_share']:.1f}% of the frames")
+
+
 def format_text(report: dict) -> str:
     """The metrics as a few human-readable lines."""
     cp = report["changepoints"]
@@ -84,16 +90,14 @@ def format_text(report: dict) -> str:
         "per category: " + _per_category(report["per_category"]),
     ]
     if "discovered" in report:
-        found = report["discovered"]
-        lines.append(f"discovered labels: {found['labels']} for {found['rooms']} rooms; purity "
-                     f"{100 * found['purity']:.1f}%, inverse purity "
-                     f"{100 * found['inverse_purity']:.1f}%, the largest label "
-                     f"{100 * found['largest_share']:.1f}% of the frames")
+        lines.append(_discovered(report["discovered"]))
     if "by_segments" in report:
         segments = report["by_segments"]
         lines.append(f"read by segments after the run: labeling accuracy "
                      f"{100 * segments['labeling_accuracy']:.1f}%; per category: "
                      + _per_category(segments["per_category"]))
+        if "discovered" in segments:
+            lines.append("read by segments, " + _discovered(segments["discovered"]))
     if report.get("untrained_as_transition"):
         lines.append("scored as transition (the model has no place for them): "
                      + ", ".join(report["untrained_as_transition"]))

@@ -128,10 +128,13 @@ def test_an_unsupervised_run_reports_how_its_labels_group_the_rooms(sequence, tm
     read = run_by_segments(read_run(tmp_path / "few"), [6]).labels
     assert list(read) != labels
     expected = clustering(np.repeat(["room-0", "room-1", "room-2"], [5, 3, 4]), read)
-    by_segments = evaluate(sequence.path, tmp_path / "few")["by_segments"]
+    full = evaluate(sequence.path, tmp_path / "few")
+    by_segments = full["by_segments"]
     assert by_segments["discovered"] == pytest.approx({
         "labels": expected.n_labels, "rooms": 3, "purity": expected.purity,
         "inverse_purity": expected.inverse_purity, "largest_share": expected.largest_share})
+    assert (f"read by segments, discovered labels: {expected.n_labels} for 3 rooms; purity "
+            f"{100 * expected.purity:.1f}%") in format_text(full)
     # Too many: room 0 split between new-1 and new-3; every label is pure.
     labels = ["new-1"] * 3 + ["new-3"] * 2 + ["new-2"] * 3 + ["new-4"] * 4
     report = evaluate_labels(run_of(tmp_path / "many", labels,
