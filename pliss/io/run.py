@@ -24,6 +24,7 @@ from pliss.io.text import read_text
 FORMAT_NAME = "pliss-run"
 FORMAT_VERSION = 1
 FRAME_FIELDS = ("frame", "label", "distribution")
+POSTERIOR_FILE = "posterior.npz"  # written by `pliss run` when the run completes
 SUM_TOLERANCE = 1e-6
 
 
@@ -73,6 +74,9 @@ class RunWriter:
         make_parent(self.path)
         self.path.mkdir(exist_ok=True)
         self._write_meta(False)
+        # The end-of-run posterior of a run replaced (--overwrite) would otherwise sit beside
+        # the new frames if this one is interrupted; it is written again when this completes.
+        (self.path / POSTERIOR_FILE).unlink(missing_ok=True)
         self._handle = (self.path / "frames.jsonl").open("w", encoding="utf-8")
         self._written = 0
         return self
@@ -258,7 +262,23 @@ def read_run(path: str | os.PathLike) -> Run:
             )
 
     def column(key, default, dtype):
+        kind = bool if dtype is bool else (int, float)
+        for row, record in enumerate(records):
+            value = record.get(key)
+            if value is not None and (not isinstance(value, kind)
+                                      or (dtype is not bool and isinstance(value, bool))):
+                raise PlissInputError(f"line {row + 1}: field {key!r}: expected "
+                                      f"{'true or false' if dtype is bool else 'a number'} "
+                                      f"or null, got {value!r}", source=str(frames_path))
         return np.array([_number(r.get(key), default) for r in records], dtype=dtype)
+
+    for row, record in enumerate(records):
+        forgotten = record.get("forgotten")
+        if forgotten is not None and (not isinstance(forgotten, list)
+                                      or not all(isinstance(n, str) for n in forgotten)):
+            raise PlissInputError(f"line {row + 1}: field 'forgotten': expected a list of "
+                                  f"label names or null, got {forgotten!r}",
+                                  source=str(frames_path))
 
     return Run(
         label_names=names,
@@ -269,7 +289,7 @@ def read_run(path: str | os.PathLike) -> Run:
         cp_probability=column("cp_probability", math.nan, float),
         map_run_length=column("map_run_length", -1, np.int64),
         new_place=column("new_place", False, bool),
-        forgotten={str(name): int(r["frame"]) for r in records for name in r.get("forgotten", ())},
+        forgotten={name: int(r["frame"]) for r in records for name in r.get("forgotten") or ()},
         complete=bool(meta.get("complete", False)),
         torn_lines=torn,
     )

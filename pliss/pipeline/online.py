@@ -34,7 +34,7 @@ from pliss.errors import PlissInputError
 from pliss.features import FeatureExtractor, ImageSource
 from pliss.io.atomic import check_replaceable
 from pliss.io.npz import load_npz, save_npz
-from pliss.io.run import Run, RunWriter, read_run
+from pliss.io.run import POSTERIOR_FILE, Run, RunWriter, read_run
 from pliss.io.text import read_text
 from pliss.pipeline.bundle import ModelBundle
 from pliss.places import PlaceLabeler, learn_prior, stream_view_ratio
@@ -52,7 +52,7 @@ POSTERIOR_THRESHOLD = 1e-3  # run lengths at least this probable go to posterior
 def read_posterior(run: str | os.PathLike, field: str = "triplets") -> np.ndarray | None:
     """``posterior.npz``'s ``triplets`` ``(K, 3)`` (t, run_length, probability) or
     ``changepoints`` ``(M,)``; None if the file is absent."""
-    path = Path(run) / "posterior.npz"
+    path = Path(run) / POSTERIOR_FILE
     if not path.is_file():
         return None
     values = load_npz(path, (field,), content="the posterior")[field]
@@ -368,6 +368,6 @@ def run_sequence(
             else:
                 writer.write(record)
             bar.update()
-        save_npz(out / "posterior.npz", triplets=labeler.filter.posterior_triplets(),
+        save_npz(out / POSTERIOR_FILE, triplets=labeler.filter.posterior_triplets(),
                  changepoints=np.asarray(labeler.changepoints(), dtype=np.int64))
     return out

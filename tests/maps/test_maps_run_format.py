@@ -92,3 +92,48 @@ def test_a_gap_or_reordering_of_frames_names_its_line(tmp_path, frames, line, go
     with pytest.raises(PlissInputError, match=rf"frames\.jsonl: line {line}: frame {got}, "
                                               rf"expected {line - 1} \(one line per frame"):
         read_run(path)
+
+
+def test_optional_fields_may_be_null_and_are_checked_when_given(tmp_path):
+    """The format: every field but frame, label and distribution may be missing or null."""
+    path = tmp_path / "run"
+    with RunWriter(path, label_names=["a", "b"]) as run:
+        run.write(frame(0, "a", {"a": 1.0, "b": 0.0}))
+        run.write(frame(1, "b", {"a": 0.0, "b": 1.0}))
+    lines = [json.loads(line) for line in (path / "frames.jsonl").read_text().splitlines()]
+    lines[0].update(forgotten=None, p_label=None, new_place=None, map_run_length=None)
+    lines[1].update(forgotten=["a"])
+    lines[1].pop("p_label", None)
+
+    def rewrite(rows):
+        (path / "frames.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+
+    rewrite(lines)
+    got = read_run(path)
+    assert got.forgotten == {"a": 1}
+    assert np.isnan(got.p_label).all() and got.map_run_length[0] == -1 and not got.new_place[0]
+    for field, value, expected in (("forgotten", "a", "a list of label names or null"),
+                                   ("forgotten", [1], "a list of label names or null"),
+                                   ("p_label", "0.5", "a number or null"),
+                                   ("map_run_length", True, "a number or null"),
+                                   ("new_place", 1, "true or false or null")):
+        bad = [dict(r) for r in lines]
+        bad[1][field] = value
+        rewrite(bad)
+        with pytest.raises(PlissInputError,
+                           match=rf"frames\.jsonl: line 2: field '{field}': expected {expected}"):
+            read_run(path)
+
+
+def test_a_run_written_anew_drops_the_old_posterior_until_it_completes(tmp_path):
+    # An interrupted --overwrite must not leave the replaced run's segmentation beside its
+    # frames (pliss map --by-segments and pliss eval read it).
+    path = tmp_path / "run"
+    with RunWriter(path, label_names=["a"]) as run:
+        run.write(frame(0, "a", {"a": 1.0}))
+    np.savez(path / "posterior.npz", changepoints=np.array([5]))
+    with pytest.raises(KeyboardInterrupt), RunWriter(path, label_names=["a"]) as run:
+        run.write(frame(0, "a", {"a": 1.0}))
+        raise KeyboardInterrupt
+    assert not (path / "posterior.npz").exists()
+    assert not read_run(path).complete
