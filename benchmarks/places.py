@@ -1,6 +1,6 @@
 """PLISS place inference: accuracy at the issue's size, speed of the whole update, memory.
 
-Three tables:
+Four tables:
 
 1. accuracy on a seeded synthetic stream (5 trained places with revisits plus 2 unseen,
    D = 1,024, a few thousand frames, N = 100): change-point F1 within 20 frames, frame label

@@ -129,7 +129,8 @@ def label_map(
     max_range, smoothing
         See :class:`pliss.maps.viewed_laser.LaserViewedArea`.
     max_height : float
-        Height threshold of the trapezium (``max_range`` is its distance threshold).
+        Height threshold, m, of the features the visual-SLAM sensors (trapezium and fan) use
+        (``max_range`` is their distance threshold).
     resolution : float, optional
         Label-grid cell side in metres, a whole multiple of the map's (e.g. 0.2 on a 0.05 m
         map, as the paper); default the map's own. Rays are still cast on the full map.

@@ -30,14 +30,16 @@ def raycast(
     Parameters
     ----------
     grid : OccupancyMap
-        Occupied cells block; unknown cells block too when ``unknown_blocks``; leaving the
-        grid ends a ray.
+        Occupied cells block; leaving the grid ends a ray.
     origin : (2,) float
         Ray start in map-frame metres. Its own cell never blocks.
     angles : (B,) float
         Ray directions in radians, map frame.
     max_range : float
         Rays that hit nothing stop here (metres).
+    unknown_blocks : bool
+        Whether unknown cells block too (default True: a ray does not see through what the
+        map does not know).
 
     Returns
     -------

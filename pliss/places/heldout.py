@@ -85,6 +85,8 @@ def heldout_statistics(
         Segment lengths (frames) at which each window is tested.
     stride : int
         Frames between the starts of consecutive windows of a run.
+    batch : int
+        Windows scored at once (bounds the memory, not the result).
 
     Returns
     -------
@@ -154,6 +156,8 @@ def level_quantiles(draws, heldout: np.ndarray, significance: float,
     heldout : (N, M, L) float
         :func:`heldout_statistics`.
     significance : float
+    min_windows : int
+        Held-out windows a length needs for its quantile.
 
     Returns
     -------

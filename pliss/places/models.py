@@ -367,7 +367,10 @@ def fit_place_models(
         The prior is fitted to this many frames drawn at random (all when fewer).
     include : tuple of str, optional
         Labels to keep even though they are excluded by default.
-    method : {"newton", "fixed-point"}
+    method : {"newton", "fixed-point"}; max_iter : int
+        The DCM fits (:func:`pliss.changepoint.polya.fit_alpha`) and their iterations.
+    max_total : int or None
+        Frames thinned to at most this many counts (2,000, as the labeler thins; None: kept).
     keep_views : bool
         Keep the labels' (thinned) frames as the places' views (:mod:`pliss.places.mixture`),
         with the views' ratio by leave-one-out likelihood (a frame left out with its whole
@@ -375,7 +378,8 @@ def fit_place_models(
         :func:`pliss.places.mixture.leave_one_out_view_ratio`); refused (PlissInputError)
         when no view ratio can be measured.
     rng : int or numpy.random.Generator, optional
-        Seed of the prior's sample and of the thinning.
+        Seed of the prior's sample, of the thinning and (with ``keep_views``) of the frames
+        the views' ratio leaves out.
 
     Returns
     -------

@@ -137,7 +137,8 @@ def default_homes(n_homes: int, seed: int = 0) -> list:
 def add_contact_sheet_command(subparsers) -> None:
     """Register ``simworld contact-sheet`` on the ``simworld`` command's subparsers."""
     sheet = subparsers.add_parser("contact-sheet", help="render frames by room category as a PNG")
-    sheet.add_argument("--out", default="docs/contact-sheet.png", help="PNG path")
+    sheet.add_argument("--out", help="PNG path (default: docs/contact-sheet.png, with "
+                       "--preset hard docs/contact-sheet-hard.png)")
     sheet.add_argument("--homes", type=integer_at_least(1, MAX_HOMES), default=6,
                        help=f"procedural homes to draw from (at most {MAX_HOMES})")
     sheet.add_argument("--per-category", type=positive_int, default=5,
@@ -155,6 +156,8 @@ def add_contact_sheet_command(subparsers) -> None:
 
 def run_contact_sheet(args: argparse.Namespace) -> int:
     """Render and write the sheet (atomically)."""
+    if args.out is None:
+        args.out = f"docs/contact-sheet{'-hard' if args.preset == 'hard' else ''}.png"
     check_output_file(args.out)  # before minutes of rendering
     image = contact_sheet(default_homes(args.homes, args.seed), per_category=args.per_category,
                           width=args.width, height=args.height, fov=args.fov,

@@ -180,3 +180,20 @@ def test_outputs_and_counts_are_named(tmp_path, capsys, argv, message):
         code = exit_.code
     assert code == 2 and message in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("preset, written", [("easy", "contact-sheet.png"),
+                                             ("hard", "contact-sheet-hard.png")])
+def test_the_contact_sheet_of_each_preset_has_its_own_default_file(tmp_path, monkeypatch,
+                                                                   preset, written):
+    import simworld.render.contact_sheet as sheet
+
+    drawn = {}
+    monkeypatch.setattr(sheet, "default_homes", lambda n, seed: [])
+    monkeypatch.setattr(sheet, "contact_sheet",
+                        lambda homes, **kw: drawn.update(kw) or np.zeros((2, 3, 3), np.uint8))
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "docs").mkdir()
+    assert main(["contact-sheet", "--preset", preset]) == 0
+    assert drawn["preset"] == preset
+    assert sorted(p.name for p in (tmp_path / "docs").iterdir()) == [written]
