@@ -44,6 +44,10 @@ MIN_MAP_ACCURACY_BY_SEGMENTS = 0.58
 # took their own ratio by leave-one-out likelihood, each frame left out with its Sequence
 # (64.6 % left out one by one).
 MIN_CATEGORIZATION_VIEWS = 0.56
+# Unsupervised, places forgotten (the short home, 3 rooms): measured in the test below.
+MIN_UNSUPERVISED_FORGETTING = 0.54
+MIN_UNSUPERVISED_PURITY = 0.93
+MIN_UNSUPERVISED_BY_SEGMENTS = 0.80
 
 
 def discovered_drops(run_dir) -> list[str]:
@@ -127,7 +131,13 @@ def test_e2e_unsupervised_hungarian(homes, tmp_path):
     assert json.loads((run_dir / "run.json").read_text())["settings"]["learn_revisits"] is True
     matched = list(report["mapping"].values())
     assert len(matched) == len(set(matched))  # one-to-one
-    assert 0.0 < report["labeling_accuracy"] <= 1.0
+    # Places forgotten at their segment's end: each visit is a label of its own, so online
+    # one label a room scores about what the largest room's share would (measured 58.8 %
+    # against 52.5 %), while read by segments the labels are almost pure (87.5 %, purity
+    # 98.8 %, 11 labels for 3 rooms).
+    assert report["labeling_accuracy"] >= MIN_UNSUPERVISED_FORGETTING
+    assert report["discovered"]["purity"] >= MIN_UNSUPERVISED_PURITY
+    assert report["by_segments"]["labeling_accuracy"] >= MIN_UNSUPERVISED_BY_SEGMENTS
 
 
 def test_e2e_untrained_category_is_found_and_scored_as_transition(homes, tmp_path, capsys):

@@ -58,16 +58,33 @@ def test_match_as_the_paper_words_it():
 
 @pytest.mark.parametrize("name", ["businv", "brent_spot", "jfk_passengers", "us_population"])
 def test_real_series_scores(shared_data, name):
+    """The metrics on real series and their human annotations, by their definitions, and the
+    detector with the benchmark's default BOCPD settings (standardised series, lambda 100)."""
+    from pliss.changepoint.hazard import ConstantHazard
+
     series = json.loads((shared_data / "timeseries" / f"{name}.json").read_text())
     annotations = json.loads((shared_data / "timeseries" / "annotations.json").read_text())[name]
+    annotators = [sorted(set(a) | {0}) for a in annotations.values()]
     raw = np.array(series["series"][0]["raw"], dtype=float)
-    data = (raw - raw.mean()) / raw.std()
-    result = segment(np.diff(data), GaussianModel(kappa0=0.1), method="exact")
     n = len(raw)
-    f1 = f1_score(annotations, result.changepoints + 1, margin=5)
-    cover = covering(annotations, result.changepoints + 1, n)
-    assert 0.0 <= f1 <= 1.0 and 0.0 <= cover <= 1.0
-    # Predicting every annotated point of every annotator gives perfect recall.
-    union = sorted(set().union(*map(set, annotations.values())))
-    assert f1_score(annotations, union) >= f1_score(annotations, []) - 1e-12
-    assert covering(annotations, [], n) <= 1.0
+    # Every annotated point predicted: precision 1, every annotator's recall 1.
+    union = sorted(set().union(*map(set, annotators)))
+    assert f1_score(annotations, union) == pytest.approx(1.0)
+    # Nothing predicted but the start (which every partition has): precision 1, recall the
+    # mean of 1 / |annotator's points|.
+    recall = np.mean([1.0 / len(a) for a in annotators])
+    assert f1_score(annotations, []) == pytest.approx(2 * recall / (1 + recall))
+    # One segment covers each annotated segment A by |A| / n, weighted by |A| / n.
+    lengths = [np.diff([*a, n]) for a in annotators]
+    assert covering(annotations, [], n) == pytest.approx(
+        np.mean([np.sum(k.astype(float) ** 2) / n**2 for k in lengths]))
+    first = {"one": annotators[0]}
+    assert covering(first, annotators[0], n) == pytest.approx(1.0)
+
+    data = (raw - raw.mean()) / raw.std()
+    found = segment(data, GaussianModel(), hazard=ConstantHazard(100.0), method="exact")
+    assert 1 <= len(found.changepoints) <= n // 40
+    if name == "brent_spot":  # oil prices' regimes: the detector beats predicting none
+        assert f1_score(annotations, found.changepoints) >= f1_score(annotations, []) + 0.15
+        assert covering(annotations, found.changepoints, n) >= (
+            covering(annotations, [], n) + 0.2)

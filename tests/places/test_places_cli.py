@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from pliss.cli import main
+from pliss.eval.labels import hungarian_matching
 
 
 @pytest.fixture
@@ -53,13 +54,23 @@ def test_fit_with_views_then_label(files, world, capsys):
     assert np.mean(labels[known] == truth[known]) >= 0.9
 
 
-def test_label_unsupervised(files, capsys):
+def test_label_unsupervised(files, world, capsys):
     _, _, test = files
     assert main(["label", str(test), "--particles", "30", "--calibration-replicates", "60",
                  "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["labels"][0] == "new-1"
     assert result["new_places"][0] == {"frame": 0, "label": "new-1"}
+    # Without training the places are found, and their revisits recognised: one label a
+    # place, matched one-to-one (measured 93 %, 5 labels for the 5 places seen).
+    truth = world[0].labels[:400]
+    assert hungarian_matching(truth, np.array(result["labels"])).accuracy >= 0.85
+    # One new place a place, each found within 10 frames of entering it (measured 7).
+    created = [p["frame"] for p in result["new_places"]]
+    assert len(created) == len(set(truth))
+    entries = np.flatnonzero(truth[1:] != truth[:-1]) + 1
+    for frame in created[1:]:
+        assert 0 <= frame - entries[entries <= frame].max() <= 10
 
 
 @pytest.mark.parametrize("argv, strength, segments, tested", [
