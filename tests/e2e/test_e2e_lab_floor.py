@@ -49,6 +49,7 @@ def test_e2e_lab_floor_map_from_other_buildings(lab_floor, lab_run, capsys):
     scores = report["map"]
     assert scores["accuracy"] >= MIN_MAP_ACCURACY, scores
     assert scores["accuracy"] >= scores["accuracy_no_crf"], scores  # the CRF never worse
+    assert scores["accuracy_no_crf"] >= MIN_MAP_ACCURACY - 0.01, scores  # measured 89.3 %
     assert scores["trajectory_baseline"] < 0.1, scores  # the trajectory alone labels little
     assert scores["per_class"]["lab"] >= MIN_LAB_CELLS, scores
     assert report["per_category"]["lab"] >= MIN_LAB_FRAMES, report["per_category"]

@@ -33,6 +33,7 @@ MIN_TRANSITION_UNTRAINED = 0.60
 MIN_CHANGEPOINT_PERCENT = 25.0
 MAX_FALSE_POSITIVES = 4
 MIN_MAP_ACCURACY = 0.82
+MIN_MAP_ACCURACY_NO_CRF = 0.80
 # Read by segments (the same run): 71.3 % of frames, map 63.7 % with the CRF. The MAP
 # segmentation keeps three changes; its last segment runs 147 frames through the corridor,
 # the bathroom and the corridor again and is read as corridor, so the bathroom is lost from
@@ -101,9 +102,11 @@ def test_e2e_eval_json_accuracy(homes, supervised, capsys):
     assert set(m) >= {"accuracy", "accuracy_no_crf", "trajectory_baseline"}
     assert m["cells_viewed"] > 0
     assert m["accuracy"] >= MIN_MAP_ACCURACY
-    assert m["accuracy"] >= m["accuracy_no_crf"] - 0.005  # the CRF does not make it worse
-    # The viewed area labels more of the map than the robot's own cells can.
-    assert m["accuracy_no_crf"] >= m["trajectory_baseline"]
+    # Accumulation alone is right on most viewed cells, and the CRF mends more of them
+    # (measured 84.1 -> 88.2 %); the robot's own cells label little (0.5 %).
+    assert m["accuracy_no_crf"] >= MIN_MAP_ACCURACY_NO_CRF
+    assert m["accuracy"] >= m["accuracy_no_crf"] + 0.02
+    assert m["trajectory_baseline"] < 0.1
 
 
 def test_e2e_run_read_by_segments(homes, supervised, tmp_path, capsys):

@@ -126,8 +126,12 @@ def test_an_unsupervised_run_reports_how_its_labels_group_the_rooms(sequence, tm
     save_npz(tmp_path / "few" / "posterior.npz", triplets=np.zeros((0, 3)),
              changepoints=np.array([6]))
     read = run_by_segments(read_run(tmp_path / "few"), [6]).labels
-    assert list(read) != labels
+    # Every frame recorded a run length of 0, so each segment is read from its first frame,
+    # frames 0 and 6, both new-1: one label for three rooms.
+    assert list(read) == ["new-1"] * 12
     expected = clustering(np.repeat(["room-0", "room-1", "room-2"], [5, 3, 4]), read)
+    assert (expected.n_labels, expected.purity, expected.inverse_purity,
+            expected.largest_share) == (1, pytest.approx(5 / 12), 1.0, 1.0)
     full = evaluate(sequence.path, tmp_path / "few")
     by_segments = full["by_segments"]
     assert by_segments["discovered"] == pytest.approx({

@@ -58,7 +58,8 @@ def test_oracle_labels_with_noise_and_no_crf(sequence_path, tmp_path):
     report = json.loads((out / "report.json").read_text())
     assert report["source"] == "oracle" and report["crf"] is False
     assert report["names"] == ["kitchen", "office"] and report["frames_left_out_by_drop"] > 0
-    assert report["energy_before"] is None and 0.5 < report["accuracy"] <= 1.0
+    assert report["energy_before"] is None
+    assert report["accuracy"] >= 0.78  # measured 81.0 % (two labels of three: bathroom dropped)
     assert report["range_power"] == 0.0
     weighed = tmp_path / "weighed"
     assert main(["map", str(sequence_path), "--oracle-labels", "--range-power", "2",
@@ -114,20 +115,40 @@ def test_bad_input_exits_with_status_2_and_writes_nothing(sequence_path, tmp_pat
     assert not out.exists()
 
 
+def _touching(labels: np.ndarray, a: int, b: int) -> int:
+    """Pairs of 4-neighbouring cells labeled ``a`` and ``b``."""
+    pairs = 0
+    for first, second in ((labels[:, :-1], labels[:, 1:]), (labels[:-1], labels[1:])):
+        pairs += int((((first == a) & (second == b)) | ((first == b) & (second == a))).sum())
+    return pairs
+
+
 def test_vslam_sensor_and_a_dear_adjacency(tmp_path):
     path = tmp_path / "seq"
     mw.write_world(path, features=True)
+
+    def mapped(name, *extra):
+        out = tmp_path / name
+        assert main(["map", str(path), "--oracle-labels", "--sensor", "vslam", "--smoothness",
+                     "2", "--resolution", "0.2", *extra, "--out", str(out)]) == 0
+        report = json.loads((out / "report.json").read_text())
+        assert report["sensor"] == "vslam" and report["energy_after"] <= report["energy_before"]
+        with np.load(out / "labels.npz") as data:
+            assert data["labels"].shape == (30, 70)
+            assert float(data["resolution"]) == pytest.approx(0.2)
+            return data["labels"], [str(n) for n in data["names"]], report
+
+    potts, names, _ = mapped("potts")
+    # The kitchen and the office meet at their door: a dear pair there must move the map.
     adjacency = tmp_path / "adjacency.csv"
-    adjacency.write_text(",kitchen,office,bathroom\nkitchen,0,1,5\noffice,1,0,1\n"
-                         "bathroom,5,1,0\n", encoding="utf-8")
-    out = tmp_path / "vslam"
-    args = ["map", str(path), "--oracle-labels", "--sensor", "vslam", "--adjacency",
-            str(adjacency), "--smoothness", "2", "--resolution", "0.2", "--out", str(out)]
-    assert main(args) == 0
-    report = json.loads((out / "report.json").read_text())
-    assert report["sensor"] == "vslam" and report["energy_after"] <= report["energy_before"]
-    with np.load(out / "labels.npz") as data:
-        assert data["labels"].shape == (30, 70) and float(data["resolution"]) == pytest.approx(0.2)
+    adjacency.write_text(",kitchen,office,bathroom\nkitchen,0,5,1\noffice,5,0,1\n"
+                         "bathroom,1,1,0\n", encoding="utf-8")
+    dear, dear_names, report = mapped("dear", "--adjacency", str(adjacency))
+    assert dear_names == names
+    kitchen, office = names.index("kitchen"), names.index("office")
+    assert (dear != potts).sum() >= 100
+    assert _touching(dear, kitchen, office) < _touching(potts, kitchen, office)
+    assert report["accuracy"] >= 0.38  # measured 42.2 % (the trapezia cross the walls)
 
 
 def test_discovered_labels_get_no_direct_accuracy(sequence_path, tmp_path, capsys):

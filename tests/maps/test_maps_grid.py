@@ -57,5 +57,5 @@ def test_accuracy_of_a_coarse_grid_is_counted_on_the_fine_grid():
     np.testing.assert_array_equal(refine_labels(coarse, 2, (5, 6))[:, 2:4], [[1, 1]] * 4 + [[0, 0]])
     names = ("a", "b")
     accuracy = grid_accuracy(coarse, names, LabelGrid(fine, names, truth))
-    expected = (refine_labels(coarse, 2, (5, 6)) == fine).mean()
-    assert accuracy == pytest.approx(expected) and accuracy < 1.0
+    # Refined: rows 0-3 wrong at column 2, row 4 at column 3: 5 of the 30 fine cells.
+    assert accuracy == pytest.approx(25 / 30)

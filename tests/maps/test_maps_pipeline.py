@@ -10,6 +10,7 @@ from pliss.io import GridGeometry, Sequence, read_map
 from pliss.io.sequence import LabelGrid
 from pliss.maps.baseline import trajectory_baseline
 from pliss.maps.label_map import grid_accuracy, label_map
+from pliss.maps.poses import interpolate_poses
 
 
 @pytest.fixture(scope="module")
@@ -99,11 +100,18 @@ def test_coarse_label_grid_as_the_paper(world):
     assert accuracy(result, sequence) > 0.9
 
 
-def test_time_offset_shifts_the_views(world):
+def test_time_offset_shifts_the_views(world, tmp_path):
     sequence, true = world
     same = label_map(sequence, true, mw.NAMES, crf=False)
     shifted = label_map(sequence, true, mw.NAMES, crf=False, time_offset=0.05)
     assert not np.array_equal(same.view_counts, shifted.view_counts)
+    # A frame 0.05 s late is seen from the pose 0.05 s on: the same map as a recording whose
+    # poses are those.
+    moved = interpolate_poses(sequence.times, sequence.poses, sequence.times + 0.05)
+    mw.write_world(tmp_path / "moved", poses=moved)
+    expected = label_map(Sequence(tmp_path / "moved"), true, mw.NAMES, crf=False)
+    np.testing.assert_array_equal(shifted.view_counts, expected.view_counts)
+    np.testing.assert_allclose(shifted.probabilities, expected.probabilities)
 
 
 def test_bad_distributions_and_poses_are_rejected(world, tmp_path):

@@ -56,7 +56,7 @@ def test_crf_helps_on_a_simworld_home_and_views_reach_unentered_rooms(home_seque
         result = label_map(sequence, noisy, names, frames=frames, crf=crf, resolution=0.2)
         scores.append(grid_accuracy(result.labels, names, sequence.label_grid,
                                     mask=result.view_counts > 0))
-    assert scores[1] > scores[0] and scores[1] > 0.8
+    assert scores[1] >= scores[0] + 0.005 and scores[1] > 0.8  # measured 82.9 -> 84.1 %
     # The viewed area reaches rooms the robot never entered; the baseline cannot. (Whether
     # such a room gets its own label depends on frames dominated by it, which the tour of a
     # simworld home need not contain; the three-room test covers that.)

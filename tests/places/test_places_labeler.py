@@ -76,6 +76,12 @@ def test_blank_frames_do_not_break_the_filter(world):
     assert all(np.isfinite(r.p_label) and np.isfinite(r.cp_probability) for r in results)
     first = stream.labels[0]
     assert np.mean([r.label == first for r in results[:40]]) > 0.9
+    # After the blank frames the filter still labels and still finds the next change.
+    truth = stream.labels[:120]
+    after = np.array([r.label for r in results[45:]])
+    assert np.mean(after == truth[45:]) >= 0.95  # measured 100 %
+    change = int(np.flatnonzero(truth[45:][1:] != truth[45:][:-1])[0]) + 46
+    assert results[change + 10].map_run_length <= 10
 
 
 def test_same_seed_same_run(world):

@@ -27,9 +27,10 @@ def test_fit_recovers_place_parameters(world):
     stream, places, _ = world
     for name, alpha in zip(places.names, places.alphas, strict=True):
         truth = stream.alphas[name]
-        # mean word proportions within a few percent (L1), precision within 25%
-        assert np.abs(alpha / alpha.sum() - truth / truth.sum()).sum() < 0.15
-        assert alpha.sum() == pytest.approx(truth.sum(), rel=0.25)
+        # Word proportions within 0.12 in L1 (measured 0.086-0.093; two places lie 0.80
+        # apart), precision within 10 % (measured 1.7-6.2 %).
+        assert np.abs(alpha / alpha.sum() - truth / truth.sum()).sum() < 0.12
+        assert alpha.sum() == pytest.approx(truth.sum(), rel=0.10)
     assert "transition" not in places.names
 
 

@@ -23,16 +23,26 @@ def two_places():
 
 
 def test_the_filters_estimator_is_not_recomputed(two_places):
-    rng, place, _, alpha0 = two_places
+    rng, place, other, alpha0 = two_places
     segments = DCMModel(alpha0=alpha0, prior_strength=50.0)
     test = SegmentTest(segments, 50.0)
     assert test.own and test.model is segments
     state = segments.prior_state()
     for x in _frames(rng, place, 10):
-        test.append(x)
         state = segments.update(state, x)
-    np.testing.assert_array_equal(test.of_segment(state, 0, 10, place[None, :]),
-                                  statistic(segments, state, 0, place[None, :]))
+    # The frames it is shown are another place's: scored from the filter's own state, the
+    # statistic is the state's, whatever frames were kept, and nothing is updated again.
+    for x in _frames(rng, other, 10):
+        test.append(x)
+    calls = []
+    update = segments.update
+    segments.update = lambda *args: calls.append(1) or update(*args)
+    got = test.of_segment(state, 0, 10, place[None, :])
+    segments.update = update
+    assert not calls
+    np.testing.assert_array_equal(got, statistic(segments, state, 0, place[None, :]))
+    assert not np.allclose(got, test.of_frames(list(test._frames), place[None, :]))
+    assert np.isfinite(test.of_segment(state, 0, 500, place[None, :])).all()  # no length cap
 
 
 def test_its_own_estimator_scores_the_last_frames(two_places):
