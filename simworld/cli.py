@@ -10,7 +10,14 @@ import argparse
 import sys
 import time
 
-from pliss.cli.types import non_negative_int, non_negative_number, positive_int, positive_number
+from pliss.cli.types import (
+    keyed,
+    non_negative_int,
+    non_negative_number,
+    number_range,
+    positive_int,
+    positive_number,
+)
 from pliss.errors import PlissInputError
 
 
@@ -32,28 +39,6 @@ def _home(args):
     if args.room_width:
         options["widths"] = dict(args.room_width)
     return generate_home(args.rooms, rng=args.seed, categories=categories, **options)
-
-
-def metre_range(text: str) -> tuple[float, float]:
-    """``LOW,HIGH`` metres as two floats (an argparse type; the range is checked by
-    :func:`~simworld.generate.generate_home`)."""
-    parts = text.split(",")
-    try:
-        low, high = (float(p) for p in parts) if len(parts) == 2 else (None, None)
-    except ValueError:
-        low = high = None
-    if low is None:
-        raise argparse.ArgumentTypeError(f"expected LOW,HIGH metres, e.g. 3.2,4.6; got {text!r}")
-    return low, high
-
-
-def category_range(text: str) -> tuple[str, tuple[float, float]]:
-    """``CATEGORY=LOW,HIGH`` metres (an argparse type)."""
-    category, sep, extent = text.partition("=")
-    if not sep or not category.strip():
-        raise argparse.ArgumentTypeError(f"expected CATEGORY=LOW,HIGH metres, e.g. "
-                                         f"office=6,10; got {text!r}")
-    return category.strip(), metre_range(extent)
 
 
 def _renderer(home, args):
@@ -123,11 +108,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help="rooms of a procedural home (3 to 15, default 8)")
     gen.add_argument("--categories", metavar="C,C,...", help="a procedural building of these "
                      "rooms besides the corridor, e.g. lab,lab,printer_room (default: a home's)")
-    gen.add_argument("--strip-depth", type=metre_range, metavar="LOW,HIGH",
+    gen.add_argument("--strip-depth", type=number_range(2.0, 20.0), metavar="LOW,HIGH",
                      help="range of a procedural building's strip depths, m (default 3.2,4.6)")
-    gen.add_argument("--room-width", type=category_range, action="append", metavar="C=LOW,HIGH",
-                     help="range of a category's room widths along the corridor, m, e.g. "
-                     "office=6,10 (repeatable; default: the category's own)")
+    gen.add_argument("--room-width", type=keyed(number_range(2.0, 20.0)), action="append",
+                     metavar="C=LOW,HIGH", help="range of a category's room widths along the "
+                     "corridor, m, e.g. office=6,10 (repeatable; default: the category's own)")
     gen.add_argument("--frames", type=positive_int,
                      help="frames (default: one tour plus revisits)")
     gen.add_argument("--no-render", action="store_true", help="write no images")

@@ -71,3 +71,37 @@ positive_number = number_in(0.0)
 non_negative_number = number_in(0.0, closed_low=True)
 finite_number = number_in()
 segment_length = number_in(1.0)  # a hazard's expected length, in frames or samples
+
+
+def number_range(low: float, high: float):
+    """A ``type=`` for a range ``LOW,HIGH`` (e.g. metres a size is drawn from): two finite
+    numbers with ``low <= LOW <= HIGH <= high``, as a tuple."""
+    wanted = f"LOW,HIGH with {low:g} <= LOW <= HIGH <= {high:g}"
+
+    def parse(text: str) -> tuple[float, float]:
+        parts = text.split(",")
+        try:
+            first, second = (float(p) for p in parts) if len(parts) == 2 else (math.nan,) * 2
+        except ValueError:
+            first = second = math.nan
+        if not (math.isfinite(first) and math.isfinite(second) and low <= first <= second <= high):
+            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}")
+        return first, second
+
+    parse.expects = wanted
+    return parse
+
+
+def keyed(value_type):
+    """A ``type=`` for ``KEY=VALUE`` with ``VALUE`` parsed by ``value_type`` (a parser of
+    this module), as a tuple ``(KEY, value)``."""
+    wanted = f"KEY=VALUE, VALUE {value_type.expects}"
+
+    def parse(text: str):
+        key, sep, value = text.partition("=")
+        if not sep or not key.strip():
+            raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}")
+        return key.strip(), value_type(value)
+
+    parse.expects = wanted
+    return parse

@@ -68,22 +68,25 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
                  "--out", str(out)]) == 2
     assert "--strip-depth shapes a procedural building; it does not apply to --plan" in (
         capsys.readouterr().err)
-    assert main(["generate", "--categories", "lab,lab", "--strip-depth", "1,2", "--no-render",
-                 "--out", str(out)]) == 2
-    assert "depth (--strip-depth): expected (low, high) metres" in capsys.readouterr().err
     assert main(["generate", "--categories", "lab,lab", "--room-width", "office=6,10",
                  "--no-render", "--out", str(out)]) == 2
     assert "widths['office'] (--room-width): not one of the categories" in capsys.readouterr().err
-    for option, value, expected in (("--strip-depth", "4", "expected LOW,HIGH metres"),
-                                    ("--strip-depth", "a,b", "expected LOW,HIGH metres"),
-                                    ("--room-width", "6,10", "expected CATEGORY=LOW,HIGH metres"),
-                                    ("--room-width", "lab=6", "expected LOW,HIGH metres")):
+    ranges = "LOW,HIGH with 2 <= LOW <= HIGH <= 20"
+    for option, value, expected in (
+            ("--strip-depth", "4", f"expected {ranges}, got '4'"),
+            ("--strip-depth", "a,b", f"expected {ranges}, got 'a,b'"),
+            ("--strip-depth", "1,2", f"expected {ranges}, got '1,2'"),
+            ("--strip-depth", "6,5", f"expected {ranges}, got '6,5'"),
+            ("--strip-depth", "nan,5", f"expected {ranges}, got 'nan,5'"),
+            ("--room-width", "6,10", f"expected KEY=VALUE, VALUE {ranges}, got '6,10'"),
+            ("--room-width", "lab=6", f"expected {ranges}, got '6'"),
+            ("--room-width", "lab=1,30", f"expected {ranges}, got '1,30'")):
         with pytest.raises(SystemExit) as exit_:
             main(["generate", "--categories", "lab,lab", option, value, "--no-render",
                   "--out", str(out)])
         assert exit_.value.code == 2
         err = capsys.readouterr().err
-        assert option in err and expected in err and repr(value.partition("=")[2] or value) in err
+        assert option in err and expected in err, err
     assert main(["generate", "--categories", "lab,attic", "--no-render", "--out", str(out)]) == 2
     assert "no room width is known for attic" in capsys.readouterr().err
     assert main(["generate", "--categories", "lab,lab,", "--no-render", "--out", str(out)]) == 2
