@@ -10,6 +10,7 @@ import argparse
 import sys
 import time
 
+from pliss.cli import run_guarded
 from pliss.cli.types import (
     keyed,
     non_negative_int,
@@ -161,14 +162,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"simworld generate: error: {given[0]} shapes a procedural building; it does "
                   f"not apply to --{'scene' if args.scene else 'plan'}", file=sys.stderr)
             return 2
-    try:
-        return int(args._run(args) or 0)
-    except PlissInputError as exc:
-        print(f"simworld {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"simworld {args.command}: interrupted", file=sys.stderr)
-        return 130
+    return run_guarded(f"simworld {args.command}", lambda: args._run(args))
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
+from collections.abc import Callable
 
 from pliss.errors import PlissInputError
 
@@ -47,18 +49,51 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the process is so that temporary outputs are removed as on
+    Ctrl-C."""
+
+
+def _terminate(signum, frame):
+    raise Terminated
+
+
+def run_guarded(name: str, run: Callable[[], int | None]) -> int:
+    """Run a command (``name``: e.g. ``"pliss map"``) and return its exit status.
+
+    Bad input (:class:`~pliss.errors.PlissInputError`) and a file the system refuses to
+    read or write (``OSError``: permissions, a full disk) are one line naming it, exit 2;
+    Ctrl-C exits 130 and SIGTERM 143, each after the temporary outputs are removed.
+    """
+    try:
+        previous = signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:  # not the main thread (embedded): SIGTERM keeps its handler
+        previous = None
+    try:
+        return int(run() or 0)
+    except PlissInputError as exc:
+        print(f"{name}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"{name}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except Terminated:
+        print(f"{name}: terminated", file=sys.stderr)
+        return 143
+    except KeyboardInterrupt:
+        print(f"{name}: interrupted", file=sys.stderr)
+        return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit status (0 ok, 2 bad input)."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    try:
-        return int(args._run(args) or 0)
-    except PlissInputError as exc:
-        print(f"pliss {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"pliss {args.command}: interrupted", file=sys.stderr)
-        return 130
+    return run_guarded(f"pliss {args.command}", lambda: args._run(args))
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import stat
+
 import pytest
 
 from pliss.errors import PlissInputError
@@ -52,3 +55,18 @@ def test_a_file_in_the_way_is_an_error_naming_it(tmp_path):
         with atomic_path(tmp_path):
             pass
     assert blocker.read_text() == "data"
+
+
+def test_outputs_take_the_umask_as_other_files_do(tmp_path):
+    # Temporary files and folders are private (0600 / 0700); renamed into place they would
+    # keep that, so other users could not read a result.
+    previous = os.umask(0o027)
+    try:
+        with atomic_path(tmp_path / "out" / "a.txt") as tmp:
+            tmp.write_text("x")
+        with atomic_directory(tmp_path / "folder") as tmp:
+            (tmp / "b.txt").write_text("y")
+    finally:
+        os.umask(previous)
+    assert stat.S_IMODE((tmp_path / "out" / "a.txt").stat().st_mode) == 0o640
+    assert stat.S_IMODE((tmp_path / "folder").stat().st_mode) == 0o750

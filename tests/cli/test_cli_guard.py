@@ -1,0 +1,60 @@
+"""The commands' last line of defence: refused files and SIGTERM end as one line and a code."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+
+from pliss.cli import run_guarded
+from pliss.errors import PlissInputError
+
+
+def test_a_refused_file_is_one_line_naming_it(capsys):
+    def unwritable():
+        raise PermissionError(13, "Permission denied", "/data/ro/.map.x.tmp")
+
+    assert run_guarded("pliss map", unwritable) == 2
+    assert capsys.readouterr().err == ("pliss map: error: /data/ro/.map.x.tmp: Permission "
+                                       "denied\n")
+
+    def full():
+        raise OSError(28, "No space left on device")
+
+    assert run_guarded("simworld generate", full) == 2
+    assert "simworld generate: error: No space left on device" in capsys.readouterr().err
+
+    def bad():
+        raise PlissInputError("expected a Sequence", source="x")
+
+    assert run_guarded("pliss run", bad) == 2
+    assert capsys.readouterr().err.startswith("pliss run: error: x: expected a Sequence")
+    assert run_guarded("pliss run", lambda: None) == 0
+
+
+SLOW_WRITE = """
+import sys, time
+from pliss.cli import run_guarded
+from pliss.io.atomic import atomic_directory
+
+def write():
+    with atomic_directory(sys.argv[1]) as tmp:
+        (tmp / "part").write_text("half")
+        print("writing", flush=True)
+        time.sleep(60)
+
+sys.exit(run_guarded("pliss test", write))
+"""
+
+
+def test_sigterm_removes_the_temporary_output_and_exits_143(tmp_path):
+    out = tmp_path / "out"
+    child = subprocess.Popen([sys.executable, "-c", SLOW_WRITE, str(out)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert child.stdout.readline() == "writing\n"
+    time.sleep(0.2)
+    child.send_signal(signal.SIGTERM)
+    _, err = child.communicate(timeout=30)
+    assert child.returncode == 143 and "pliss test: terminated" in err
+    assert list(tmp_path.iterdir()) == []  # no .out.*.tmp left, no partial output
