@@ -100,12 +100,12 @@ class RunWriter:
         if missing:
             raise PlissInputError(f"frame result: missing field(s) {missing}")
         _check_frame(result["frame"], self._written, "frame result", "one")
-        unknown = [k for k in result["distribution"] if k not in self.label_names]
+        unknown = [k for k in dict.fromkeys([result["label"], *result["distribution"]])
+                   if k not in self.label_names]
         if unknown:
             raise PlissInputError(
-                f"frame {result['frame']}: distribution names unknown label(s) {unknown}; "
-                "register them with add_label first"
-            )
+                f"frame {result['frame']}: label or distribution names unknown label(s) "
+                f"{unknown}; register them with add_label first")
         if self._handle is None:
             raise RuntimeError("RunWriter.write: use the writer as a context manager")
         values = [float(p) for p in result["distribution"].values()]
@@ -244,6 +244,13 @@ def read_run(path: str | os.PathLike) -> Run:
             raise PlissInputError(f"line {row + 1}: missing field(s) {missing}",
                                   source=str(frames_path))
         _check_frame(record["frame"], row, f"{frames_path}: line {row + 1}", "one line")
+        if not isinstance(record["label"], str) or record["label"] not in index:
+            raise PlissInputError(f"line {row + 1}: label {record['label']!r} is not in "
+                                  f"run.json label_names {list(names)}", source=str(frames_path))
+        if not isinstance(record["distribution"], dict):
+            raise PlissInputError(f"line {row + 1}: field 'distribution': expected an object "
+                                  f"label -> probability, got {record['distribution']!r}",
+                                  source=str(frames_path))
         for name, p in record["distribution"].items():
             if name not in index:
                 raise PlissInputError(

@@ -137,3 +137,18 @@ def test_a_run_written_anew_drops_the_old_posterior_until_it_completes(tmp_path)
         raise KeyboardInterrupt
     assert not (path / "posterior.npz").exists()
     assert not read_run(path).complete
+
+
+def test_a_frame_label_must_be_one_of_the_runs(tmp_path):
+    path = tmp_path / "run"
+    with RunWriter(path, label_names=["a", "b"]) as run:
+        run.write(frame(0, "a", {"a": 1.0, "b": 0.0}))
+    text = (path / "frames.jsonl").read_text()
+    (path / "frames.jsonl").write_text(text.replace('"label": "a"', '"label": "attic"'))
+    with pytest.raises(PlissInputError, match=r"frames\.jsonl: line 1: label 'attic' is not in "
+                                              r"run\.json label_names \['a', 'b'\]"):
+        read_run(path)
+    (path / "frames.jsonl").write_text(text.replace('"distribution": {"a": 1.0, "b": 0.0}',
+                                                    '"distribution": [1.0, 0.0]'))
+    with pytest.raises(PlissInputError, match="field 'distribution': expected an object"):
+        read_run(path)
