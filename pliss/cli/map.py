@@ -139,6 +139,9 @@ def drop_labels(distributions, frames, names, dropped):
     kept = distributions[:, keep]
     totals = kept.sum(axis=1)
     rows = totals > 1e-12
+    if not rows.any():
+        raise PlissInputError(f"--drop-label: every frame's distribution lies on the dropped "
+                              f"label(s) {list(dropped)}; no frame would be left to map")
     return (kept[rows] / totals[rows, None], frames[rows], tuple(names[k] for k in keep),
             int((~rows).sum()))
 

@@ -184,6 +184,13 @@ class CarmenRecording:
                     spool.append(t, ranges, source=f"{self.name}, line {number}")
                 else:
                     tracks.skipped[f"{kind} messages"] += 1
+        wanted = laser_times if self.pose_source == "laser" else odom_times
+        if not wanted:
+            lines = "/".join(self.laser_names) if self.pose_source == "laser" else "ODOM"
+            skipped = ", ".join(f"{n} {k}" for k, n in tracks.skipped.items()) or "none"
+            raise PlissInputError(f"no {lines} line to take the poses from (--pose "
+                                  f"{self.pose_source}, --laser {self.side}); other lines read: "
+                                  f"{skipped}", source=self.name)
         if configs:
             tracks.laser = self._laser_info(configs[0], spool.n_beams)
         if self.pose_source == "laser" and laser_times:

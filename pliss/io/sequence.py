@@ -276,6 +276,11 @@ class Sequence:
             line = int(np.flatnonzero(~np.isfinite(times))[0]) + 2
             raise PlissInputError(f"line {line}, column 't': expected a finite time in "
                                   f"seconds, got {times[line - 2]}", source=str(path))
+        if (back := np.flatnonzero(np.diff(times) < 0)).size:
+            row = int(back[0]) + 1
+            raise PlissInputError(f"line {row + 2}, column 't': {times[row]:g} s goes back from "
+                                  f"the row before's {times[row - 1]:g} s; expected "
+                                  "non-decreasing times", source=str(path))
         poses = np.array(
             [[_number(r, c, path, k + 2) for c in ("x", "y", "yaw")] for k, r in enumerate(rows)]
         ).reshape(-1, 3)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import cv2
 import numpy as np
 import pytest
@@ -193,3 +195,17 @@ def test_image_timestamps_from_a_csv_beside_the_log(tmp_path):
     assert summary.frames == 3 and summary.scans == 3
     np.testing.assert_allclose(seq.times, times[:3] + 0.01, atol=1e-12)
     assert seq.read_frame(1).shape == (48, 64, 3)
+
+
+def test_a_log_with_no_line_to_take_poses_from_is_refused(tmp_path):
+    # An empty or foreign log gave a Sequence of images without one pose or scan, exit 0.
+    for name, lines, pose, message in (
+            ("empty.log", [], "laser", "no FLASER/ROBOTLASER1 line to take the poses from "
+                                       "(--pose laser, --laser front); other lines read: none"),
+            ("garbage.log", ["hello world"], "laser", "other lines read: 1 hello messages"),
+            ("laser.log", [flaser(0, 1.0)], "odom", "no ODOM line to take the poses from")):
+        log = write_log(tmp_path / name, lines)
+        with pytest.raises(PlissInputError, match=re.escape(message)) as raised:
+            import_recording(CarmenRecording(log, pose=pose), tmp_path / "seq")
+        assert str(raised.value).startswith(f"{log}: no ")
+        assert not (tmp_path / "seq").exists()

@@ -236,3 +236,17 @@ def test_an_infinite_pose_is_refused_where_nan_means_no_pose(tmp_path):
     with pytest.raises(PlissInputError, match=r"poses\.csv: line 3, column 'y': expected a "
                                               r"finite pose or nan \(no pose\), got inf"):
         Sequence(tmp_path).poses  # noqa: B018
+
+
+def test_times_that_go_back_are_refused_naming_the_row(tmp_path):
+    (tmp_path / "sequence.json").write_text(json.dumps(
+        {"format": "pliss-sequence", "version": 1, "n_frames": 3}))
+    (tmp_path / "poses.csv").write_text("frame,t,x,y,yaw\n0,0.0,0,0,0\n1,0.5,0,0,0\n"
+                                        "2,0.2,0,0,0\n")
+    with pytest.raises(PlissInputError, match=r"poses\.csv: line 4, column 't': 0\.2 s goes back "
+                                              r"from the row before's 0\.5 s"):
+        Sequence(tmp_path).times  # noqa: B018
+    # Equal times (two frames of one instant) are kept.
+    (tmp_path / "poses.csv").write_text("frame,t,x,y,yaw\n0,0.0,0,0,0\n1,0.5,0,0,0\n"
+                                        "2,0.5,0,0,0\n")
+    assert Sequence(tmp_path).times.tolist() == [0.0, 0.5, 0.5]

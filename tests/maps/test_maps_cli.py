@@ -112,6 +112,14 @@ def test_bad_input_exits_with_status_2_and_writes_nothing(sequence_path, tmp_pat
     assert main(["map", str(sequence_path), str(tmp_path / "run"), "--by-segments",
                  "--out", str(out)]) == 2  # a RUN without posterior.npz has no segmentation
     assert "posterior.npz is written when a run completes" in capsys.readouterr().err
+    # Every frame's mass on the dropped label: nothing is left to map, said, not an empty map.
+    only = np.zeros((sequence.n_frames, len(mw.NAMES)))
+    only[:, 0] = 1.0
+    write_run(tmp_path / "one-label", only)
+    assert main(["map", str(sequence_path), str(tmp_path / "one-label"), "--drop-label",
+                 mw.NAMES[0], "--out", str(out)]) == 2
+    assert (f"every frame's distribution lies on the dropped label(s) ['{mw.NAMES[0]}']; no "
+            "frame would be left to map") in capsys.readouterr().err
     assert not out.exists()
 
 
