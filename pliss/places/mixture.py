@@ -67,6 +67,18 @@ class TrainingViews:
     labels: np.ndarray
     ratio: float | None = None
 
+    @classmethod
+    def of_labels(cls, histograms: np.ndarray, labels: np.ndarray, names, groups=None):
+        """The frames of the labels ``names`` as views ``(TrainingViews, (V,) groups or None)``.
+
+        ``histograms`` is ``(N, D)``, ``labels`` and ``groups`` (optional) ``(N,)``.
+        """
+        by_label = [np.flatnonzero(labels == name) for name in names]
+        rows = np.concatenate(by_label)
+        views = cls(counts=histograms[rows].astype(np.int32),
+                    labels=np.repeat(np.arange(len(names)), [r.size for r in by_label]))
+        return views, None if groups is None else np.asarray(groups)[rows]
+
     def fields(self) -> dict:
         """The arrays :meth:`pliss.places.PlaceModels.save` writes."""
         fields = {"view_counts": self.counts, "view_labels": self.labels}

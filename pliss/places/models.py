@@ -256,19 +256,19 @@ class PlaceModels:
         prior = fields.get("prior_thresholds")
         if "threshold_view_concentration" in fields:  # a shared-view null of an older kind
             thresholds = lengths = quantiles = prior = None
-        for key, values in (("heldout_quantiles", quantiles), ("prior_thresholds", prior)):
-            if values is not None and (lengths is None or values.shape != lengths.shape):
-                raise PlissInputError(
-                    f"field {key!r}: expected one value per threshold length "
-                    f"({'none' if lengths is None else lengths.shape[0]}), got {values.shape}",
-                    source=str(path))
+        _check_thresholds(path, len(names), thresholds, lengths, heldout_quantiles=quantiles,
+                          prior_thresholds=prior)
+        significance = float(fields.get("significance", 0.01))
+        if not 0.0 < significance < 1.0:
+            raise PlissInputError(f"field 'significance': expected a level in (0, 1), got "
+                                  f"{significance}", source=str(path))
         return cls(
             names=names,
             alphas=alphas,
             alpha0=alpha0,
             thresholds=thresholds,
             threshold_lengths=lengths,
-            significance=float(fields.get("significance", 0.01)),
+            significance=significance,
             threshold_prior_strength=(float(fields["threshold_prior_strength"])
                                       if "threshold_prior_strength" in fields else None),
             frame_total=float(fields.get("frame_total", 0.0)),
@@ -337,6 +337,20 @@ def unsupervised_prior(histograms, *, sample: int = 500, rng=None
     rng = as_generator(rng)
     rows = rng.choice(histograms.shape[0], min(sample, histograms.shape[0]), replace=False)
     return learn_prior(histograms[np.sort(rows)]), stream_view_ratio(histograms)
+
+
+def _check_thresholds(path, n_labels: int, thresholds, lengths, **per_length) -> None:
+    """Stored thresholds ``(L, M)`` at ``lengths`` ``(M,)``, and ``(M,)`` values per length."""
+    m = -1 if lengths is None else lengths.size
+    for key, values in {"thresholds": thresholds, **per_length}.items():
+        shape = (n_labels, m) if key == "thresholds" else (m,)
+        if values is not None and (lengths is None or values.shape != shape):
+            raise PlissInputError(f"field {key!r}: expected shape {shape} (threshold_lengths "
+                                  f"{'missing' if lengths is None else lengths.tolist()}), got "
+                                  f"{values.shape}", source=str(path))
+        if values is not None and np.isnan(values).any():
+            raise PlissInputError(f"field {key!r}: expected numbers, got NaN at "
+                                  f"{np.argwhere(np.isnan(values))[0].tolist()}", source=str(path))
 
 
 def fit_place_models(
@@ -425,7 +439,7 @@ def fit_place_models(
     alphas = np.array(alphas)
     views = None
     if keep_views:
-        views, view_groups = _training_views(histograms, labels, names, groups)
+        views, view_groups = TrainingViews.of_labels(histograms, labels, names, groups)
         views = replace(views, ratio=leave_one_out_view_ratio(views, alphas, view_groups,
                                                               rng=rng))
     return PlaceModels(
@@ -441,11 +455,3 @@ def fit_place_models(
         views=views,
     )
 
-
-def _training_views(histograms: np.ndarray, labels: np.ndarray, names, groups=None):
-    """The labels' frames as views, and each view's group (None without groups)."""
-    by_label = [np.flatnonzero(labels == name) for name in names]
-    rows = np.concatenate(by_label)
-    views = TrainingViews(counts=histograms[rows].astype(np.int32),
-                          labels=np.repeat(np.arange(len(names)), [r.size for r in by_label]))
-    return views, None if groups is None else np.asarray(groups)[rows]

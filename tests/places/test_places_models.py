@@ -61,13 +61,37 @@ def test_save_load_round_trip(tmp_path, world):
     arrays = dict(np.load(path))
     arrays["prior_thresholds"] = arrays["prior_thresholds"][:2]
     np.savez(tmp_path / "bad.npz", **arrays)
-    with pytest.raises(PlissInputError, match=r"'prior_thresholds': expected one value per "
-                                              r"threshold length \(10\), got \(2,\)"):
+    with pytest.raises(PlissInputError, match=r"'prior_thresholds': expected shape \(10,\) "
+                                              r"\(threshold_lengths \[.*\]\), got \(2,\)"):
         PlaceModels.load(tmp_path / "bad.npz")
     # Files written before the prior's thresholds were stored load without them.
     del arrays["prior_thresholds"]
     np.savez(tmp_path / "older.npz", **arrays)
     assert PlaceModels.load(tmp_path / "older.npz").prior_thresholds is None
+
+
+@pytest.mark.parametrize("field, change, message", [
+    ("thresholds", lambda a: a[:, :5], r"'thresholds': expected shape \(5, 10\)"),
+    ("thresholds", lambda a: np.where(a == a[1, 2], np.nan, a), r"'thresholds': expected "
+                                                                 r"numbers, got NaN at \[1, 2\]"),
+    ("threshold_lengths", lambda a: a[:4], r"'thresholds': expected shape \(5, 4\)"),
+    ("heldout_quantiles", lambda a: np.full(3, np.nan), r"'heldout_quantiles': expected shape"),
+    ("significance", lambda a: np.array(2.0), r"'significance': expected a level in \(0, 1\), "
+                                              r"got 2.0"),
+])
+def test_stored_thresholds_are_checked_when_read(tmp_path, world, field, change, message):
+    # Such files failed at the first novelty test, inside numpy (thresholds of 5 lengths at
+    # 10 gave "fp and xp are not of the same length"), or tested at a level of 200 %.
+    _, places, _ = world
+    path = tmp_path / "places.npz"
+    replace(places, heldout_quantiles=np.zeros(places.threshold_lengths.size)).save(path)
+    assert PlaceModels.load(path).thresholds.shape == (5, 10)
+    arrays = dict(np.load(path))
+    arrays[field] = change(arrays[field])
+    np.savez(tmp_path / "bad.npz", **arrays)
+    with pytest.raises(PlissInputError, match=message) as raised:
+        PlaceModels.load(tmp_path / "bad.npz")
+    assert "bad.npz" in str(raised.value)
 
 
 def test_corrupt_or_foreign_files_raise(tmp_path):
