@@ -133,15 +133,17 @@ def read_map(yaml_path: str | os.PathLike) -> OccupancyMap:
     for field in ("image", "resolution", "origin"):
         if field not in meta:
             raise PlissInputError(f"missing field {field!r}", source=str(yaml_path))
-    resolution = meta["resolution"]
-    if not isinstance(resolution, (int, float)) or not resolution > 0:
+    resolution = _number(meta, "resolution", yaml_path)
+    if not resolution > 0:
         raise PlissInputError(
             f"field 'resolution': expected a number > 0, got {resolution!r}", source=str(yaml_path)
         )
     origin = meta["origin"]
-    if not (isinstance(origin, list) and len(origin) == 3):
+    if not (isinstance(origin, list) and len(origin) == 3
+            and all(_is_number(value) for value in origin)):
         raise PlissInputError(
-            f"field 'origin': expected [x, y, yaw], got {origin!r}", source=str(yaml_path)
+            f"field 'origin': expected [x, y, yaw] in metres and radians, got {origin!r}",
+            source=str(yaml_path),
         )
     if abs(float(origin[2])) > 1e-9:
         raise PlissInputError(
@@ -158,9 +160,12 @@ def read_map(yaml_path: str | os.PathLike) -> OccupancyMap:
         image = image[..., :3].mean(axis=2)
     pixels = image.astype(float)
     mode = meta.get("mode", "trinary")
-    negate = int(meta.get("negate", 0))
-    occ_t = float(meta.get("occupied_thresh", 0.65))
-    free_t = float(meta.get("free_thresh", 0.196))
+    negate = meta.get("negate", 0)
+    if negate not in (0, 1) or isinstance(negate, float):
+        raise PlissInputError(f"field 'negate': expected 0 or 1, got {negate!r}",
+                              source=str(yaml_path))
+    occ_t = _number(meta, "occupied_thresh", yaml_path, default=0.65)
+    free_t = _number(meta, "free_thresh", yaml_path, default=0.196)
     if mode == "raw":
         occupancy = np.where(pixels > 100, UNKNOWN, pixels / 100.0)
     elif mode in ("trinary", "scale"):
@@ -182,6 +187,20 @@ def read_map(yaml_path: str | os.PathLike) -> OccupancyMap:
         occupied_thresh=occ_t,
         free_thresh=free_t,
     )
+
+
+def _is_number(value) -> bool:
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and bool(np.isfinite(value)))
+
+
+def _number(meta: dict, key: str, yaml_path: Path, default: float | None = None) -> float:
+    """The finite number ``meta[key]`` (``default`` when absent), or a named error."""
+    value = meta.get(key, default)
+    if not _is_number(value):
+        raise PlissInputError(f"field {key!r}: expected a number, got {value!r}",
+                              source=str(yaml_path))
+    return float(value)
 
 
 def write_map(yaml_path: str | os.PathLike, grid: OccupancyMap) -> None:

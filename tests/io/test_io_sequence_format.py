@@ -140,6 +140,15 @@ def test_map_round_trip_keeps_the_partition(tmp_path):
     ({"origin": [0.0, 0.0, 0.5]}, "rotated map"),
     ({"resolution": -1}, "field 'resolution'"),
     ({"mode": "fancy"}, "field 'mode'"),
+    # These raised a bare ValueError / TypeError from float() or int().
+    ({"origin": ["left", 0.0, 0.0]}, r"field 'origin': expected \[x, y, yaw\] in metres and "
+                                     r"radians, got \['left', 0.0, 0.0\]"),
+    ({"origin": [0.0, None, 0.0]}, r"field 'origin'"),
+    ({"resolution": "fine"}, r"field 'resolution': expected a number, got 'fine'"),
+    ({"resolution": True}, r"field 'resolution': expected a number, got True"),
+    ({"negate": "maybe"}, r"field 'negate': expected 0 or 1, got 'maybe'"),
+    ({"occupied_thresh": "high"}, r"field 'occupied_thresh': expected a number, got 'high'"),
+    ({"free_thresh": ".nan"}, r"field 'free_thresh': expected a number, got nan"),
 ])
 def test_yaml_that_does_not_match_its_image_or_format(tmp_path, fields, match):
     with pytest.raises(PlissInputError, match=match):
