@@ -21,6 +21,7 @@ from pliss.errors import PlissInputError
 from pliss.io.image_file import read_image_file
 from pliss.io.mapserver import GridGeometry, OccupancyMap, read_map
 from pliss.io.npz import load_npz
+from pliss.io.sequence_arrays import check_features, check_label_grid, check_viewed
 from pliss.io.text import csv_text, read_text
 
 FORMAT_NAME = "pliss-sequence"
@@ -389,24 +390,22 @@ class Sequence:
 
     @cached_property
     def label_grid(self) -> LabelGrid:
-        labels, names, resolution, origin = self._arrays(
-            "label_grid.npz", "labels", "names", "resolution", "origin")
-        return LabelGrid(
-            labels=labels,
-            names=tuple(str(n) for n in names),
-            geometry=GridGeometry(tuple(labels.shape), float(resolution),
-                                  tuple(map(float, origin[:2]))),
-        )
+        path = self.path / "label_grid.npz"
+        labels, names, resolution, origin = check_label_grid(*self._arrays(
+            "label_grid.npz", "labels", "names", "resolution", "origin"), path)
+        return LabelGrid(labels=labels, names=names,
+                         geometry=GridGeometry(tuple(labels.shape), resolution, origin))
 
     @cached_property
     def features(self) -> FeatureMap:
-        return FeatureMap(*self._arrays("features.npz", "points", "visible_indptr",
-                                        "visible_indices"))
+        arrays = self._arrays("features.npz", "points", "visible_indptr", "visible_indices")
+        return FeatureMap(*check_features(*arrays, self.n_frames, self.path / "features.npz"))
 
     @cached_property
     def viewed(self) -> tuple[np.ndarray, np.ndarray]:
         """``(fractions (T, R), room_ids (R,))``: share of each frame's pixels showing each room."""
-        return self._arrays("viewed.npz", "fractions", "room_ids")
+        arrays = self._arrays("viewed.npz", "fractions", "room_ids")
+        return check_viewed(*arrays, self.n_frames, self.path / "viewed.npz")
 
     def _arrays(self, name: str, *keys: str) -> tuple[np.ndarray, ...]:
         """Arrays ``keys`` of the Sequence's file ``name``; a damaged file or a missing array

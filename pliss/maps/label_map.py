@@ -188,12 +188,7 @@ def label_map(
         viewer = LaserViewedArea(grid, hfov=hfov, max_range=max_range, smoothing=smoothing)
         polygons = (viewer.polygon(c) for c in cameras)
     else:
-        features = sequence.features
-        if len(features.visible_indptr) != sequence.n_frames + 1:
-            raise PlissInputError(
-                f"visible_indptr: expected {sequence.n_frames + 1} entries, got "
-                f"{len(features.visible_indptr)}", source=str(sequence.path / "features.npz"),
-            )
+        features = sequence.features  # checked against the Sequence's frames when read
         viewer = FEATURE_VIEWS[sensor](hfov=hfov, max_distance=max_range, max_height=max_height)
         polygons = (
             viewer.polygon(c, features.points[features.visible(int(f))])

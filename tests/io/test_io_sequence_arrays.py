@@ -1,0 +1,96 @@
+"""A Sequence's array files checked when read: features.npz, label_grid.npz, viewed.npz."""
+
+import json
+
+import numpy as np
+import pytest
+
+from pliss.errors import PlissInputError
+from pliss.io import Sequence
+
+N_FRAMES = 3
+
+
+def _sequence(tmp_path, name, **arrays):
+    (tmp_path / "sequence.json").write_text(json.dumps(
+        {"format": "pliss-sequence", "version": 1, "n_frames": N_FRAMES}))
+    np.savez(tmp_path / name, **arrays)
+    return Sequence(tmp_path)
+
+
+FEATURES = {"points": np.zeros((4, 3)), "visible_indptr": np.array([0, 2, 3, 4]),
+            "visible_indices": np.array([0, 1, 2, 3])}
+
+
+def test_well_formed_arrays_are_read_as_written(tmp_path):
+    features = _sequence(tmp_path, "features.npz", **FEATURES).features
+    assert [features.visible(t).tolist() for t in range(N_FRAMES)] == [[0, 1], [2], [3]]
+    grid = _sequence(tmp_path, "label_grid.npz", labels=np.array([[0, -1], [1, 1]]),
+                     names=np.array(["kitchen", "hall"]), resolution=np.array(0.5),
+                     origin=np.array([-1.0, 2.0, 0.0])).label_grid
+    assert grid.names == ("kitchen", "hall") and grid.labels.tolist() == [[0, -1], [1, 1]]
+    assert grid.geometry.resolution == 0.5 and grid.geometry.origin == (-1.0, 2.0)
+    fractions, rooms = _sequence(tmp_path, "viewed.npz", fractions=np.full((3, 2), 0.5),
+                                 room_ids=np.array([4, 7])).viewed
+    assert fractions.shape == (3, 2) and rooms.tolist() == [4, 7]
+
+
+@pytest.mark.parametrize(("change", "match"), [
+    # An index past the points raised IndexError in the map's projection; a decreasing
+    # pointer gave a frame no points, silently.
+    ({"visible_indices": np.array([0, 1, 9, 3])},
+     r"visible_indices: expected point indices in \[0, 4\), got 9 at entry 2"),
+    ({"visible_indices": np.array([0, -1, 2, 3])}, r"got -1 at entry 1"),
+    ({"visible_indptr": np.array([0, 3, 2, 4])}, r"never decreasing.*decreasing after frame 1"),
+    ({"visible_indptr": np.array([0, 2, 3, 3])}, r"4 \(the number of visible_indices\) last"),
+    ({"visible_indptr": np.array([0, 2, 4])}, r"expected 4 entries \(n_frames \+ 1\), got 3"),
+    ({"visible_indptr": np.array([0.0, 2.0, 3.0, 4.0])}, r"visible_indptr: expected 1-D int"),
+    ({"points": np.zeros((4, 2))}, r"points: expected shape \(P, 3\), got \(4, 2\)"),
+    ({"points": np.full((4, 3), np.nan)}, r"points"),
+])
+def test_features_that_do_not_index_their_points_are_named(tmp_path, change, match):
+    sequence = _sequence(tmp_path, "features.npz", **{**FEATURES, **change})
+    with pytest.raises(PlissInputError, match=match) as raised:
+        sequence.features  # noqa: B018
+    assert "features.npz" in str(raised.value)
+
+
+GRID = {"labels": np.array([[0, -1], [1, 1]]), "names": np.array(["kitchen", "hall"]),
+        "resolution": np.array(0.5), "origin": np.array([0.0, 0.0, 0.0])}
+
+
+@pytest.mark.parametrize(("change", "match"), [
+    # A label past the names was scored as a class no map holds; a float grid was accepted.
+    ({"labels": np.array([[0, 2], [1, 1]])},
+     r"labels: expected -1 or an index into the 2 names, got 2 at cell \(0, 1\)"),
+    ({"labels": np.array([[0, -3], [1, 1]])}, r"got -3 at cell \(0, 1\)"),
+    ({"labels": np.array([[0.0, 1.0], [1.0, 1.0]])}, r"labels: expected 2-D integers"),
+    ({"labels": np.array([0, 1])}, r"labels: expected 2-D integers, got 1-D"),
+    ({"resolution": np.array(-0.5)}, r"resolution: expected metres > 0, got -0.5"),
+    ({"resolution": np.array(np.nan)}, r"resolution"),
+    ({"origin": np.array([1.0])}, r"origin: expected \[x, y\] metres, got \[1.0\]"),
+])
+def test_label_grids_that_do_not_index_their_names_are_named(tmp_path, change, match):
+    sequence = _sequence(tmp_path, "label_grid.npz", **{**GRID, **change})
+    with pytest.raises(PlissInputError, match=match) as raised:
+        sequence.label_grid  # noqa: B018
+    assert "label_grid.npz" in str(raised.value)
+
+
+@pytest.mark.parametrize(("fractions", "room_ids", "match"), [
+    # Rows that disagree with the frames raised a broadcast ValueError; NaN was accepted.
+    (np.full((5, 2), 0.5), [0, 1], r"fractions: expected shape \(3, 2\) \(n_frames, room_ids\), "
+                                   r"got \(5, 2\)"),
+    (np.full((3, 3), 0.2), [0, 1], r"expected shape \(3, 2\)"),
+    (np.full((3, 2), np.nan), [0, 1], r"fractions"),
+    (np.full((3, 2), -0.1), [0, 1], r"fractions"),
+    (np.array([[0.5, 0.5], [0.9, 0.3], [0.0, 1.0]]), [0, 1],
+     r"sum to at most 1, got 1.2 at frame 1"),
+    (np.full((3, 2), 0.5), [0.0, 1.0], r"room_ids: expected 1-D integers"),
+])
+def test_viewed_shares_that_disagree_with_the_frames_are_named(tmp_path, fractions, room_ids,
+                                                               match):
+    sequence = _sequence(tmp_path, "viewed.npz", fractions=fractions, room_ids=np.array(room_ids))
+    with pytest.raises(PlissInputError, match=match) as raised:
+        sequence.viewed  # noqa: B018
+    assert "viewed.npz" in str(raised.value)
