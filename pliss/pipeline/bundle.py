@@ -93,22 +93,41 @@ class ModelBundle:
         if not isinstance(description, dict) or description.get("format") != FORMAT_NAME:
             raise PlissInputError(f"field 'format': expected {FORMAT_NAME!r}",
                                   source=str(description_path))
-        if int(description.get("version", -1)) > FORMAT_VERSION:
-            raise PlissInputError(
-                f"field 'version': this reader knows versions <= {FORMAT_VERSION}, got "
-                f"{description.get('version')}", source=str(description_path))
+        source = str(description_path)
+        version = description.get("version", -1)
+        if not isinstance(version, int) or version > FORMAT_VERSION:
+            raise PlissInputError(f"field 'version': this reader knows integer versions <= "
+                                  f"{FORMAT_VERSION}, got {version!r}", source=source)
         for key in ("kind", "levels", "places"):
             if key not in description:
-                raise PlissInputError(f"missing field {key!r}", source=str(description_path))
-        kind = get_kind(str(description["kind"])).name
+                raise PlissInputError(f"missing field {key!r}", source=source)
+        try:  # the extractor's own checks (kind, levels, max_side), named by this file
+            kind = get_kind(str(description["kind"])).name
+            levels, max_side = description["levels"], description.get("max_side")
+            for key, value in (("levels", levels), ("max_side", max_side)):
+                if not (isinstance(value, int) or (value is None and key == "max_side")):
+                    raise PlissInputError(f"{key}: expected an integer, got {value!r}")
+        except PlissInputError as exc:
+            raise PlissInputError(f"field {exc}", source=source) from None
+        if not isinstance(description.get("meta") or {}, dict):
+            raise PlissInputError(f"field 'meta': expected an object, got "
+                                  f"{description['meta']!r}", source=source)
         codebook = None
         if description.get("codebook"):
             codebook = load_codebook(path / str(description["codebook"]))
         places = PlaceModels.load(path / str(description["places"]))
-        bundle = cls(kind=kind, levels=int(description["levels"]),
-                     max_side=description.get("max_side"), codebook=codebook, places=places,
-                     meta=dict(description.get("meta") or {}))
-        extractor = bundle.extractor()  # checks kind, codebook and levels agree
+        labels = description.get("labels")
+        if labels is not None and labels != list(places.names):
+            raise PlissInputError(
+                f"field 'labels': {labels!r} disagree with the place models' names "
+                f"{list(places.names)} ({description['places']}); the folder mixes two models",
+                source=source)
+        bundle = cls(kind=kind, levels=levels, max_side=max_side, codebook=codebook,
+                     places=places, meta=dict(description.get("meta") or {}))
+        try:
+            extractor = bundle.extractor()  # checks kind, codebook and levels agree
+        except PlissInputError as exc:
+            raise PlissInputError(str(exc), source=str(path)) from None
         if extractor.dimension != places.dim:
             raise PlissInputError(
                 f"places.npz: expected {extractor.dimension} bins ({kind}, levels "

@@ -60,6 +60,25 @@ def test_e2e_model_folder_checked(tmp_path, capsys):
         ModelBundle.load(tmp_path / "m")
 
 
+@pytest.mark.parametrize("change, message", [
+    # Each raised a bare ValueError / TypeError, named no file, or (labels) was ignored.
+    ({"kind": "surf"}, r"model\.json: field kind: expected one of 'sift'.*got 'surf'"),
+    ({"levels": "two"}, r"model\.json: field levels: expected an integer, got 'two'"),
+    ({"max_side": 1.5}, r"model\.json: field max_side: expected an integer, got 1.5"),
+    ({"version": "one"}, r"model\.json: field 'version': this reader knows integer versions"),
+    ({"meta": [1, 2]}, r"model\.json: field 'meta': expected an object, got \[1, 2\]"),
+    ({"labels": ["attic", "cellar"]}, r"model\.json: field 'labels': \['attic', 'cellar'\] "
+                                      r"disagree with the place models' names \["),
+    ({"levels": 7}, r"m2: .*levels"),
+])
+def test_e2e_model_fields_are_checked_naming_the_file(model, tmp_path, change, message):
+    shutil.copytree(model, tmp_path / "m2")
+    description = json.loads((tmp_path / "m2" / "model.json").read_text())
+    (tmp_path / "m2" / "model.json").write_text(json.dumps({**description, **change}))
+    with pytest.raises(PlissInputError, match=message):
+        ModelBundle.load(tmp_path / "m2")
+
+
 def test_e2e_model_that_does_not_match(homes, model, tmp_path, capsys):
     bundle = ModelBundle.load(model)
     other = bundle.places.__class__(names=("attic", "cellar"), alphas=bundle.places.alphas[:2],
