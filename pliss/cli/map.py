@@ -180,7 +180,7 @@ def run(args: argparse.Namespace) -> int:
             recorded = read_run_by_segments(args.run)
         else:
             recorded = read_run(args.run)
-        recorded.check_length(sequence.n_frames, str(sequence.path))
+        recorded.check_sequence(sequence)
         distributions, frames = recorded.probabilities, recorded.frames
         names = recorded.label_names
         report.update({"source": str(args.run), "by_segments": args.by_segments,

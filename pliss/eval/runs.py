@@ -69,7 +69,7 @@ def online_changepoints(map_run_length: np.ndarray) -> np.ndarray:
 
 
 def _check_frames(run: Run, sequence: Sequence) -> np.ndarray:
-    run.check_length(sequence.n_frames, str(sequence.path))
+    run.check_sequence(sequence)
     frames = run.frames  # 0, 1, 2, ... in order (read_run checks)
     if len(frames) > sequence.n_frames:
         raise PlissInputError(

@@ -39,6 +39,8 @@ class RunWriter:
         Labels known at the start.
     sequence : str, optional
         The Sequence the run read.
+    sequence_digest : str, optional
+        Its :attr:`pliss.io.Sequence.digest`, checked when the RUN is read with a Sequence.
     settings : dict, optional
         JSON-serialisable settings, recorded as given.
 
@@ -54,18 +56,21 @@ class RunWriter:
     >>> shutil.rmtree(os.path.dirname(path))
     """
 
-    def __init__(self, path: str | os.PathLike, *, label_names, sequence=None, settings=None):
+    def __init__(self, path: str | os.PathLike, *, label_names, sequence=None,
+                 sequence_digest=None, settings=None):
         self.path = Path(path)
         self.label_names: list[str] = [str(n) for n in label_names]
         if len(set(self.label_names)) != len(self.label_names):
             raise PlissInputError(f"label_names: expected unique names, got {self.label_names}")
         self.sequence = None if sequence is None else str(sequence)
+        self.sequence_digest = sequence_digest
         self.settings = dict(settings or {})
         self._handle = None
 
     def _write_meta(self, complete: bool) -> None:
         meta = {
             "format": FORMAT_NAME, "version": FORMAT_VERSION, "sequence": self.sequence,
+            "sequence_digest": self.sequence_digest,
             "label_names": self.label_names, "complete": complete, "settings": self.settings,
         }
         write_text(self.path / "run.json", json.dumps(meta, indent=2))
@@ -156,6 +161,9 @@ class Run:
         Whether the run finished.
     torn_lines : int
         Torn last lines ignored (0 or 1).
+    sequence, sequence_digest : str or None
+        The Sequence the run read and its :attr:`pliss.io.Sequence.digest` (None in RUNs
+        written before it was recorded, or by other writers).
     """
 
     label_names: tuple[str, ...]
@@ -169,6 +177,18 @@ class Run:
     forgotten: dict[str, int]
     complete: bool
     torn_lines: int
+    sequence: str | None = None
+    sequence_digest: str | None = None
+
+    def check_sequence(self, sequence) -> None:
+        """Refuse to be read with a :class:`pliss.io.Sequence` the run was not made from:
+        another digest (when the run recorded one), or other frames (:meth:`check_length`)."""
+        if self.sequence_digest is not None and self.sequence_digest != sequence.digest:
+            raise PlissInputError(
+                f"the run was made from another Sequence ({self.sequence}, digest "
+                f"{self.sequence_digest}; this one's sequence.json gives "
+                f"{sequence.digest})", source=str(sequence.path))
+        self.check_length(sequence.n_frames, str(sequence.path))
 
     def check_length(self, n_frames: int, source: str) -> None:
         """Refuse a run without frames, and a complete run whose frames are not the
@@ -287,6 +307,10 @@ def read_run(path: str | os.PathLike) -> Run:
                                   f"label names or null, got {forgotten!r}",
                                   source=str(frames_path))
 
+    digest = meta.get("sequence_digest")
+    if digest is not None and not isinstance(digest, str):
+        raise PlissInputError(f"field 'sequence_digest': expected a string or null, got "
+                              f"{digest!r}", source=str(meta_path))
     return Run(
         label_names=names,
         frames=column("frame", -1, np.int64),
@@ -298,5 +322,7 @@ def read_run(path: str | os.PathLike) -> Run:
         new_place=column("new_place", False, bool),
         forgotten={name: int(r["frame"]) for r in records for name in r.get("forgotten") or ()},
         complete=bool(meta.get("complete", False)),
+        sequence=None if meta.get("sequence") is None else str(meta["sequence"]),
+        sequence_digest=digest,
         torn_lines=torn,
     )

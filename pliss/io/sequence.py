@@ -9,6 +9,7 @@ but ``sequence.json`` is optional: a step that needs a missing file says which o
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import os
 from dataclasses import dataclass, field
@@ -238,6 +239,14 @@ class Sequence:
     def has(self, name: str) -> bool:
         """Whether the optional file ``name`` (e.g. ``"scans.npz"``, ``"frames"``) exists."""
         return (self.path / name).exists()
+
+    @cached_property
+    def digest(self) -> str:
+        """A fingerprint of the recording, 16 hex digits of SHA-256 over ``sequence.json`` (its
+        frame count, camera, source and, for a simworld home, the home). A RUN records it, so
+        it is read with this Sequence only; poses may be mended after a run (labels come from
+        the frames), so they are not part of it."""
+        return hashlib.sha256(self.require("sequence.json").read_bytes()).hexdigest()[:16]
 
     def require(self, name: str) -> Path:
         """Return the path of ``name`` or raise naming what is missing."""

@@ -125,7 +125,8 @@ SETTINGS_BEFORE_RECORDED = {"shared_views": False, "heldout_null": False,
 """Settings a RUN's ``run.json`` may lack (recorded later), with the value such runs used."""
 
 
-def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool) -> list[dict]:
+def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool,
+                  digest: str) -> list[dict]:
     meta_path = path / "run.json"
     if not meta_path.exists():
         if resume:
@@ -145,6 +146,10 @@ def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool) 
             "start again", source=str(path))
     if meta.get("complete"):
         raise PlissInputError("--resume: the run is complete already", source=str(meta_path))
+    if meta.get("sequence_digest") not in (None, digest):  # refused before anything is written
+        raise PlissInputError(
+            f"--resume: the run was made from another Sequence ({meta.get('sequence')}, digest "
+            f"{meta['sequence_digest']}; this one's is {digest})", source=str(meta_path))
     # Runs recorded before a setting existed ran with its default (the test with the filter's
     # own estimate).
     recorded = {**SETTINGS_BEFORE_RECORDED, **(meta.get("settings") or {})}
@@ -308,7 +313,8 @@ def run_sequence(
         "test_prior_strength": test_prior_strength,
         "n_frames": len(source),
     }
-    done = _existing_run(out, settings, resume=resume, overwrite=overwrite)
+    done = _existing_run(out, settings, resume=resume, overwrite=overwrite,
+                         digest=source.sequence.digest)
     rng = as_generator(seed)
     cache: dict[int, np.ndarray] = {}
 
@@ -343,7 +349,7 @@ def run_sequence(
     labeler.filter.record_threshold = POSTERIOR_THRESHOLD
     times = source.sequence.times if source.sequence.has("poses.csv") else None
     writer = RunWriter(out, label_names=list(labeler.label_names), sequence=str(sequence),
-                       settings=settings)
+                       sequence_digest=source.sequence.digest, settings=settings)
     with writer, tqdm(total=len(source), desc="PLISS", unit="frame", disable=not progress,
                       leave=False) as bar:
         for record in done:  # written back first: nothing recorded is lost while replaying
@@ -361,10 +367,12 @@ def run_sequence(
                     writer.add_label(name)
             if index < len(done):
                 if not _same(done[index], record):
+                    was = {k: done[index].get(k) for k in ("label", "p_label")}
                     raise PlissInputError(
-                        f"--resume: frame {index} replays as {record['label']!r} but was "
-                        f"recorded as {done[index].get('label')!r}; the run was not made from "
-                        "this Sequence and model", source=str(out / "frames.jsonl"))
+                        f"--resume: frame {index} replays as {record['label']!r} (p_label "
+                        f"{record['p_label']:.6g}) but was recorded as {was['label']!r} "
+                        f"(p_label {was['p_label']}); the run was not made from this Sequence "
+                        "and model", source=str(out / "frames.jsonl"))
             else:
                 writer.write(record)
             bar.update()

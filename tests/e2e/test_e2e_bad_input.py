@@ -158,6 +158,17 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
     with pytest.raises(PlissInputError,
                        match=r"other settings \(\['test_prior_strength'\]\)"):
         run_sequence(homes["short"], oldest, **options, resume=True)
+    # Another Sequence is refused before anything is written (run.json kept as it was).
+    twin = tmp_path / "twin"
+    shutil.copytree(homes["short"], twin)
+    (twin / "sequence.json").write_text((twin / "sequence.json").read_text().replace(
+        '"n_frames": 80', '"n_frames":  80'))
+    before = (cut / "run.json").read_bytes(), (cut / "frames.jsonl").read_bytes()
+    with pytest.raises(PlissInputError, match=r"--resume: the run was made from another "
+                                              r"Sequence \(.*short, digest [0-9a-f]{16}; this "
+                                              r"one's is [0-9a-f]{16}\)"):
+        run_sequence(twin, cut, **options, resume=True)
+    assert ((cut / "run.json").read_bytes(), (cut / "frames.jsonl").read_bytes()) == before
     run_sequence(homes["short"], cut, **options, resume=True)
     assert (cut / "frames.jsonl").read_text().splitlines() == lines
     assert json.loads((cut / "run.json").read_text())["complete"] is True
@@ -226,12 +237,36 @@ def test_e2e_run_of_another_sequence_and_damaged_files_are_named(homes, model, t
     assert main(["run", str(homes["short"]), "--model", str(model), "--particles", "10",
                  "--replicates", "20", "--out", str(run_dir)]) == 0
     capsys.readouterr()
-    for argv in (["eval", str(homes["test"]), str(run_dir)],
-                 ["map", str(homes["test"]), str(run_dir), "--out", str(tmp_path / "m")]):
-        assert main(argv) == 2
-        err = capsys.readouterr().err
-        assert "complete with 80 frames, the Sequence has 240" in err and "test" in err
+    # Another home of as many frames: the same length, so only the digest tells them apart.
+    twin = tmp_path / "twin"
+    shutil.copytree(homes["short"], twin)
+    meta = json.loads((twin / "sequence.json").read_text())
+    (twin / "sequence.json").write_text(json.dumps({**meta, "home": {**meta["home"],
+                                                                     "name": "another"}}))
+    for sequence in (homes["test"], twin):
+        for argv in (["eval", str(sequence), str(run_dir)],
+                     ["map", str(sequence), str(run_dir), "--out", str(tmp_path / "m")]):
+            assert main(argv) == 2
+            err = capsys.readouterr().err
+            assert "the run was made from another Sequence" in err and str(sequence) in err
+            assert str(homes["short"]) in err  # the one it was made from
     assert not (tmp_path / "m").exists()
+    # A RUN written before digests were recorded is checked by its frame count.
+    older = tmp_path / "older-run"
+    shutil.copytree(run_dir, older)
+    meta = json.loads((older / "run.json").read_text())
+    (older / "run.json").write_text(json.dumps({**meta, "sequence_digest": None}))
+    assert main(["eval", str(twin), str(older)]) == 0
+    assert main(["eval", str(homes["test"]), str(older)]) == 2
+    assert "complete with 80 frames, the Sequence has 240" in capsys.readouterr().err
+    # Poses mended after a run keep it readable: they are not part of the digest.
+    mended = tmp_path / "mended"
+    shutil.copytree(homes["short"], mended)
+    poses = (mended / "poses.csv").read_text()
+    assert "\n0,0.0," in poses
+    (mended / "poses.csv").write_text(poses.replace("\n0,0.0,", "\n0,0.001,", 1))
+    assert main(["eval", str(mended), str(run_dir)]) == 0
+    capsys.readouterr()
     empty = tmp_path / "empty-run"
     shutil.copytree(run_dir, empty)
     (empty / "frames.jsonl").write_text("")
