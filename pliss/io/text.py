@@ -15,11 +15,11 @@ from pliss.errors import PlissInputError
 
 
 def read_text(path: str | os.PathLike) -> str:
-    """The UTF-8 text of ``path``; raises naming the file when it is missing, unreadable or
-    not UTF-8."""
+    """The UTF-8 text of ``path`` (without a byte-order mark, which spreadsheets write); raises
+    naming the file when it is missing, unreadable or not UTF-8."""
     path = Path(path)
     try:
-        return path.read_text(encoding="utf-8")
+        return path.read_text(encoding="utf-8-sig")  # a leading byte-order mark is dropped
     except UnicodeDecodeError as exc:
         raise PlissInputError(f"not UTF-8 text: byte 0x{exc.object[exc.start]:02x} at offset "
                               f"{exc.start} (a binary file?)", source=str(path)) from None

@@ -222,6 +222,22 @@ def test_a_category_outside_label_names_is_named(tmp_path):
         Sequence(tmp_path).categories  # noqa: B018
 
 
+def test_an_empty_category_is_named_and_a_byte_order_mark_is_read(tmp_path):
+    # An empty category was read as a category of no name (pliss eval listed '' among the
+    # untrained categories); a spreadsheet's byte-order mark made 'frame' a missing column.
+    (tmp_path / "sequence.json").write_text(json.dumps(
+        {"format": "pliss-sequence", "version": 1, "n_frames": 3}))
+    (tmp_path / "labels.csv").write_text("frame,room_id,category\n0,0,kitchen\n1,0,\n2,0, \n")
+    with pytest.raises(PlissInputError, match=r"labels\.csv: line 3, column 'category': "
+                                              r"expected a category \(transition in doorways\), "
+                                              r"got '' \(2 such row\(s\)\)"):
+        Sequence(tmp_path).categories  # noqa: B018
+    (tmp_path / "labels.csv").write_text("\ufeffframe,room_id,category\n0,0,a\n1,0,a\n2,0,b\n",
+                                         encoding="utf-8")
+    assert (tmp_path / "labels.csv").read_bytes()[:3] == b"\xef\xbb\xbf"
+    assert Sequence(tmp_path).categories.tolist() == ["a", "a", "b"]
+
+
 @pytest.mark.parametrize("name, header, rows, match", [
     ("labels.csv", "frame,room_id,category", ["0,0,kitchen", "2,0,kitchen", "1,0,kitchen"],
      r"line 3, column 'frame': expected frame 1 \(one row per frame, in order\), got '2'"),
