@@ -203,6 +203,7 @@ class Sequence:
 
     def __init__(self, path: str | os.PathLike):
         self.path = Path(path)
+        self._first_frame: tuple[int, tuple[int, int]] | None = None  # (frame, (H, W)) read first
         self.meta_path = meta_path = self.path / "sequence.json"
         if not meta_path.is_file():
             raise PlissInputError("not a Sequence: sequence.json is missing", source=str(self.path))
@@ -442,6 +443,14 @@ class Sequence:
             raise PlissInputError(
                 f"expected a {camera.width}x{camera.height} frame (sequence.json's camera "
                 f"block), got {image.shape[1]}x{image.shape[0]}", source=str(path))
+        # Without a camera block the first frame read sets the size: one camera took them all.
+        if self._first_frame is None:
+            self._first_frame = (frame, image.shape[:2])
+        first, (height, width) = self._first_frame
+        if image.shape[:2] != (height, width):
+            raise PlissInputError(
+                f"expected a {width}x{height} frame (as frame {first}: a Sequence's frames come "
+                f"from one camera), got {image.shape[1]}x{image.shape[0]}", source=str(path))
         return image
 
     @property

@@ -275,3 +275,18 @@ def test_times_that_go_back_are_refused_naming_the_row(tmp_path):
     (tmp_path / "poses.csv").write_text("frame,t,x,y,yaw\n0,0.0,0,0,0\n1,0.5,0,0,0\n"
                                         "2,0.5,0,0,0\n")
     assert Sequence(tmp_path).times.tolist() == [0.0, 0.5, 0.5]
+
+
+def test_frames_of_another_size_are_named_without_a_camera_block(tmp_path):
+    # A Sequence's frames come from one camera; without a camera block frames of two sizes
+    # were read as they came (histograms of unequal totals, one hfov for both).
+    with SequenceWriter(tmp_path / "s", n_frames=3, frame_rate=1.0) as writer:
+        for k, shape in enumerate([(6, 8, 3), (6, 8, 3), (4, 8, 3)]):
+            writer.write_frame(k, np.full(shape, 40 * k, np.uint8))
+    sequence = Sequence(tmp_path / "s")
+    assert sequence.camera is None
+    assert sequence.read_frame(1).shape == (6, 8, 3) and sequence.read_frame(0).shape == (6, 8, 3)
+    with pytest.raises(PlissInputError, match=r"000002\.png: expected a 8x6 frame \(as frame 1: "
+                                              r"a Sequence's frames come from one camera\), "
+                                              r"got 8x4"):
+        sequence.read_frame(2)
