@@ -347,6 +347,8 @@ def run_sequence(
                            found_place_prior=found_place_prior,
                            test_prior_strength=test_prior_strength, rng=rng)
     labeler.filter.record_threshold = POSTERIOR_THRESHOLD
+    if len(source):  # a Sequence whose first frame cannot be read leaves no RUN behind
+        histogram(0)
     times = source.sequence.times if source.sequence.has("poses.csv") else None
     writer = RunWriter(out, label_names=list(labeler.label_names), sequence=str(sequence),
                        sequence_digest=source.sequence.digest, settings=settings)

@@ -38,7 +38,7 @@ def test_e2e_words_without_a_codebook_are_refused(homes, tmp_path, capsys):
     assert not (tmp_path / "m").exists()
 
 
-def test_e2e_unreadable_frame_names_file(homes, tmp_path, capsys):
+def test_e2e_unreadable_frame_names_file(homes, model, tmp_path, capsys):
     broken = tmp_path / "broken"
     shutil.copytree(homes["short"], broken)
     (broken / "frames" / "000005.png").write_bytes(b"not a png")
@@ -51,6 +51,12 @@ def test_e2e_unreadable_frame_names_file(homes, tmp_path, capsys):
                  "20", "--out", str(tmp_path / "run"), "--overwrite"]) == 2
     err = capsys.readouterr().err
     assert "000005.png" in err and "expected a 160x120 frame" in err and "got 80x60" in err
+    # A first frame that cannot be read leaves no RUN to --overwrite or --resume.
+    shutil.copy(broken / "frames" / "000005.png", broken / "frames" / "000000.png")
+    fresh = tmp_path / "fresh"
+    assert main(["run", str(broken), "--model", str(model), "--particles", "10",
+                 "--out", str(fresh)]) == 2
+    assert "000000.png" in capsys.readouterr().err and not fresh.exists()
 
 
 def test_e2e_model_folder_checked(tmp_path, capsys):
