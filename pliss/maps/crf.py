@@ -85,14 +85,17 @@ def read_adjacency(path: str | os.PathLike, label_names: tuple[str, ...]) -> np.
             raise PlissInputError(
                 f"expected one {kind} per label {list(label_names)}, got {names}", source=str(path)
             )
-    try:
-        values = np.array([[float(x) for x in r[1:]] for r in rows[1:]])
-    except ValueError as exc:
-        raise PlissInputError(f"expected numbers ({exc})", source=str(path)) from None
-    if values.shape != (len(row_names), len(header)):
-        raise PlissInputError(
-            f"expected {len(header)} values per row, got shape {values.shape}", source=str(path)
-        )
+    for row in rows[1:]:
+        if len(row) != len(header) + 1:
+            raise PlissInputError(f"row {row[0].strip()!r}: expected {len(header)} values (one "
+                                  f"per column), got {len(row) - 1}", source=str(path))
+        for name, value in zip(header, row[1:], strict=True):
+            try:
+                float(value)
+            except ValueError:
+                raise PlissInputError(f"row {row[0].strip()!r}, column {name!r}: expected a "
+                                      f"number, got {value!r}", source=str(path)) from None
+    values = np.array([[float(x) for x in r[1:]] for r in rows[1:]])
     rows_order = [row_names.index(n) for n in label_names]
     cols_order = [header.index(n) for n in label_names]
     ordered = values[np.ix_(rows_order, cols_order)]

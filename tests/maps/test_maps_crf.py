@@ -146,6 +146,15 @@ def test_read_adjacency_reorders_by_name(tmp_path):
     np.testing.assert_array_equal(read_adjacency(path, ("kitchen", "office")), [[0, 2], [2, 0]])
     with pytest.raises(PlissInputError, match="one column per label"):
         read_adjacency(path, ("kitchen", "office", "bathroom"))
+    # A short row raised numpy's "inhomogeneous shape" message; a word named no cell.
+    path.write_text(",office,kitchen\nkitchen,2\noffice,0,2\n", encoding="utf-8")
+    with pytest.raises(PlissInputError, match=r"adjacency\.csv: row 'kitchen': expected 2 "
+                                              r"values \(one per column\), got 1"):
+        read_adjacency(path, ("kitchen", "office"))
+    path.write_text(",office,kitchen\nkitchen,2,0\noffice,far,2\n", encoding="utf-8")
+    with pytest.raises(PlissInputError, match=r"row 'office', column 'office': expected a "
+                                              r"number, got 'far'"):
+        read_adjacency(path, ("kitchen", "office"))
 
 
 def test_auto_backend_falls_back_to_scipy_without_pymaxflow(monkeypatch):
