@@ -12,6 +12,7 @@ import time
 
 from pliss.cli import run_guarded
 from pliss.cli.types import (
+    integer_at_least,
     keyed,
     non_negative_int,
     non_negative_number,
@@ -20,6 +21,10 @@ from pliss.cli.types import (
     positive_number,
 )
 from pliss.errors import PlissInputError
+
+MAX_ROOMS = 15
+"""Rooms of the largest procedural home: ``simworld.generate``'s categories and the corridor
+(imported lazily, so the constant is repeated here; a test holds the two equal)."""
 
 
 def _home(args):
@@ -105,8 +110,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="seed of the procedural home, the tour and the sensor noise")
     gen.add_argument("--plan-format", choices=("r2v", "houseexpo"),
                      help="format of --plan (default: from the file's suffix)")
-    gen.add_argument("--rooms", type=positive_int,
-                     help="rooms of a procedural home (3 to 15, default 8)")
+    gen.add_argument("--rooms", type=integer_at_least(3, MAX_ROOMS),
+                     help=f"rooms of a procedural home, the corridor one of them (3 to "
+                     f"{MAX_ROOMS}, default 8)")
     gen.add_argument("--categories", metavar="C,C,...", help="a procedural building of these "
                      "rooms besides the corridor, e.g. lab,lab,printer_room (default: a home's)")
     gen.add_argument("--strip-depth", type=number_range(2.0, 20.0), metavar="LOW,HIGH",

@@ -191,6 +191,9 @@ def load_scene(path: str | os.PathLike) -> Home:
     path = Path(path)
     if not path.exists() and (SCENES_DIR / f"{path.name}.yaml").exists():
         path = SCENES_DIR / f"{path.name}.yaml"
+    if not path.exists():
+        raise PlissInputError(f"no such scene file, nor a shipped scene of that name (shipped: "
+                              f"{', '.join(list_scenes())})", source=str(path))
     text = read_text(path)
     try:
         data = yaml.safe_load(text)

@@ -100,7 +100,8 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
 @pytest.mark.parametrize("option, value, message", [
     ("--frames", "0", "--frames: expected an integer >= 1, got 0"),
     ("--seed", "-1", "--seed: expected an integer >= 0, got -1"),
-    ("--rooms", "0", "--rooms: expected an integer >= 1, got 0"),
+    ("--rooms", "0", "--rooms: expected an integer in [3, 15], got 0"),
+    ("--rooms", "2", "--rooms: expected an integer in [3, 15], got 2"),
     ("--speed", "-0.5", "--speed: expected a number > 0, got -0.5"),
     ("--frame-rate", "0", "--frame-rate: expected a number > 0, got 0"),
     ("--laser-noise", "-0.01", "--laser-noise: expected a number >= 0, got -0.01"),
@@ -167,7 +168,9 @@ def test_show_names_a_damaged_home_block(tmp_path, capsys, change, message):
 @pytest.mark.parametrize("argv, message", [
     (["generate", "--no-render", "--out", ""], "simworld generate: error: --out: expected a path"),
     (["generate", "--rooms", "100", "--no-render", "--out", "OUT"],
-     "n_rooms (--rooms): expected 3 to 15, got 100"),
+     "--rooms: expected an integer in [3, 15], got 100"),
+    (["generate", "--scene", "nosuchscene", "--no-render", "--out", "OUT"],
+     "nosuchscene: no such scene file, nor a shipped scene of that name (shipped: albert_b_lab, "),
     (["contact-sheet", "--homes", "51", "--out", "OUT"],
      "--homes: expected an integer in [1, 50], got 51"),
     (["contact-sheet", "--out", "FILE/sheet.png"],
@@ -200,3 +203,10 @@ def test_the_contact_sheet_of_each_preset_has_its_own_default_file(tmp_path, mon
     assert main(["contact-sheet", "--preset", preset]) == 0
     assert drawn["preset"] == preset
     assert sorted(p.name for p in (tmp_path / "docs").iterdir()) == [written]
+
+
+def test_the_largest_home_the_parser_allows_is_the_generators():
+    from simworld.cli import MAX_ROOMS
+    from simworld.generate import CATEGORY_ORDER
+
+    assert MAX_ROOMS == len(CATEGORY_ORDER) + 1
