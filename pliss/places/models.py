@@ -340,7 +340,13 @@ def unsupervised_prior(histograms, *, sample: int = 500, rng=None
 
 
 def _check_thresholds(path, n_labels: int, thresholds, lengths, **per_length) -> None:
-    """Stored thresholds ``(L, M)`` at ``lengths`` ``(M,)``, and ``(M,)`` values per length."""
+    """Stored thresholds ``(L, M)`` at ``lengths`` ``(M,)`` (increasing whole frames), and
+    ``(M,)`` values per length (``heldout_quantiles`` may be NaN: too few held-out windows)."""
+    if lengths is not None and not (lengths.ndim == 1 and lengths.size and np.isfinite(
+            lengths).all() and (lengths >= 1).all() and (lengths == np.round(lengths)).all()
+            and (np.diff(lengths) > 0).all()):
+        raise PlissInputError(f"field 'threshold_lengths': expected increasing whole frame "
+                              f"counts >= 1 (M,), got {lengths.tolist()}", source=str(path))
     m = -1 if lengths is None else lengths.size
     for key, values in {"thresholds": thresholds, **per_length}.items():
         shape = (n_labels, m) if key == "thresholds" else (m,)
@@ -348,7 +354,7 @@ def _check_thresholds(path, n_labels: int, thresholds, lengths, **per_length) ->
             raise PlissInputError(f"field {key!r}: expected shape {shape} (threshold_lengths "
                                   f"{'missing' if lengths is None else lengths.tolist()}), got "
                                   f"{values.shape}", source=str(path))
-        if values is not None and np.isnan(values).any():
+        if values is not None and key != "heldout_quantiles" and np.isnan(values).any():
             raise PlissInputError(f"field {key!r}: expected numbers, got NaN at "
                                   f"{np.argwhere(np.isnan(values))[0].tolist()}", source=str(path))
 

@@ -8,7 +8,7 @@ import pytest
 import pliss.places.labeler as labeler_module
 from pliss.changepoint import DCMModel
 from pliss.errors import PlissInputError
-from pliss.places import PlaceModels, fit_place_models
+from pliss.places import PlaceModels, fit_place_models, make_place_stream
 from pliss.places.bootstrap import null_statistics
 from pliss.places.frames import thin_histograms
 from pliss.places.labeler import PlaceLabeler
@@ -18,8 +18,8 @@ from pliss.places.models import (
     stream_view_ratio,
     unsupervised_prior,
 )
-from pliss.places.novelty import calibrate
-from pliss.places.synthetic import sample_histograms
+from pliss.places.novelty import calibrate, calibrate_places
+from pliss.places.synthetic import sample_histograms, training_set
 from pliss.places.views import estimate_view_ratio
 
 
@@ -75,7 +75,14 @@ def test_save_load_round_trip(tmp_path, world):
     ("thresholds", lambda a: np.where(a == a[1, 2], np.nan, a), r"'thresholds': expected "
                                                                  r"numbers, got NaN at \[1, 2\]"),
     ("threshold_lengths", lambda a: a[:4], r"'thresholds': expected shape \(5, 4\)"),
+    ("threshold_lengths", lambda a: a[::-1], r"'threshold_lengths': expected increasing whole "
+                                             r"frame counts >= 1 \(M,\), got \[32, "),
+    ("threshold_lengths", lambda a: np.where(a == a[3], np.nan, a), r"'threshold_lengths'"),
+    ("threshold_lengths", lambda a: a[None], r"'threshold_lengths'"),
+    ("threshold_lengths", lambda a: a - a[0], r"'threshold_lengths'"),
     ("heldout_quantiles", lambda a: np.full(3, np.nan), r"'heldout_quantiles': expected shape"),
+    ("prior_thresholds", lambda a: np.where(a == a[2], np.nan, a), r"'prior_thresholds': "
+                                                                   r"expected numbers, got NaN"),
     ("significance", lambda a: np.array(2.0), r"'significance': expected a level in \(0, 1\), "
                                               r"got 2.0"),
 ])
@@ -92,6 +99,21 @@ def test_stored_thresholds_are_checked_when_read(tmp_path, world, field, change,
     with pytest.raises(PlissInputError, match=message) as raised:
         PlaceModels.load(tmp_path / "bad.npz")
     assert "bad.npz" in str(raised.value)
+
+
+def test_a_heldout_level_short_of_windows_round_trips_as_nan(tmp_path):
+    # With too few held-out windows the level is NaN at some lengths (the novelty test then
+    # keeps the bootstrap's threshold there): such files are written by training, and read.
+    stream = make_place_stream(n_known=3, n_unseen=0, dim=64, frame_total=300, n_visits=6,
+                               dwell=(40, 60), precision=150.0, rng=5)
+    histograms, labels = training_set(stream, per_place=6, rng=6)
+    groups = np.arange(len(histograms)) // 3
+    places = fit_place_models(histograms, labels, groups=groups, rng=0)
+    places = calibrate_places(places, replicates=50, heldout=(histograms, labels, groups), rng=0)
+    assert np.isnan(places.heldout_quantiles).all()
+    places.save(tmp_path / "places.npz")
+    np.testing.assert_array_equal(PlaceModels.load(tmp_path / "places.npz").heldout_quantiles,
+                                  places.heldout_quantiles)
 
 
 def test_corrupt_or_foreign_files_raise(tmp_path):
