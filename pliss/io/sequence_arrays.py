@@ -69,7 +69,7 @@ def check_label_grid(labels, names, resolution, origin, path: Path):
     origin : (float, float)
     """
     labels = _integers(labels, "labels", path, 2)
-    names = tuple(str(n) for n in np.atleast_1d(names))
+    names = tuple(n.decode() if isinstance(n, bytes) else str(n) for n in np.atleast_1d(names))
     bad = (labels < -1) | (labels >= len(names))
     if bad.any():
         i, j = np.argwhere(bad)[0].tolist()
@@ -96,6 +96,11 @@ def check_viewed(fractions, room_ids, n_frames: int, path: Path):
     room_ids : (R,) int64
     """
     room_ids = _integers(room_ids, "room_ids", path, 1)
+    rooms, counts = np.unique(room_ids, return_counts=True)
+    if (counts > 1).any():
+        raise PlissInputError(f"room_ids: expected each room once, got {rooms[counts > 1][0]} "
+                              f"{'twice' if counts.max() == 2 else 'more than once'}",
+                              source=str(path))
     fractions = check_array(fractions, "fractions", ndim=2, nonnegative=True, source=str(path))
     if fractions.shape != (n_frames, room_ids.size):
         raise PlissInputError(f"fractions: expected shape ({n_frames}, {room_ids.size}) "

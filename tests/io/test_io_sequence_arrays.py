@@ -22,6 +22,27 @@ FEATURES = {"points": np.zeros((4, 3)), "visible_indptr": np.array([0, 2, 3, 4])
             "visible_indices": np.array([0, 1, 2, 3])}
 
 
+def test_arrays_a_writer_writes_are_read_back(tmp_path):
+    # Empty features (a Sequence whose frames see no point), float32 shares, bytes names.
+    from pliss.io import SequenceWriter
+    from pliss.io.mapserver import GridGeometry
+    from pliss.io.sequence import FeatureMap
+
+    with SequenceWriter(tmp_path / "s", n_frames=N_FRAMES, frame_rate=1.0) as writer:
+        writer.write_features(FeatureMap(np.zeros((0, 3)), np.zeros(N_FRAMES + 1, np.int64),
+                                         np.zeros(0, np.int64)))
+        writer.write_viewed(np.full((N_FRAMES, 3), 1 / 3, np.float32), np.array([0, 1, 2]))
+        writer.write_label_grid(np.array([[0, 1]], np.int32), ["a", "b"],
+                                GridGeometry((1, 2), 0.25, (0.0, 0.0)))
+    sequence = Sequence(tmp_path / "s")
+    assert [sequence.features.visible(t).size for t in range(N_FRAMES)] == [0, 0, 0]
+    assert sequence.viewed[0].sum(axis=1).max() > 1.0  # float32 thirds: within the tolerance
+    assert sequence.label_grid.names == ("a", "b")
+    np.savez(tmp_path / "s" / "label_grid.npz", labels=np.array([[0, 1]]),
+             names=np.array([b"a", b"b"]), resolution=0.25, origin=np.zeros(3))
+    assert Sequence(tmp_path / "s").label_grid.names == ("a", "b")
+
+
 def test_well_formed_arrays_are_read_as_written(tmp_path):
     features = _sequence(tmp_path, "features.npz", **FEATURES).features
     assert [features.visible(t).tolist() for t in range(N_FRAMES)] == [[0, 1], [2], [3]]
@@ -46,7 +67,7 @@ def test_well_formed_arrays_are_read_as_written(tmp_path):
     ({"visible_indptr": np.array([0, 2, 4])}, r"expected 4 entries \(n_frames \+ 1\), got 3"),
     ({"visible_indptr": np.array([0.0, 2.0, 3.0, 4.0])}, r"visible_indptr: expected 1-D int"),
     ({"points": np.zeros((4, 2))}, r"points: expected shape \(P, 3\), got \(4, 2\)"),
-    ({"points": np.full((4, 3), np.nan)}, r"points"),
+    ({"points": np.full((4, 3), np.nan)}, r"points: expected finite values, got nan"),
 ])
 def test_features_that_do_not_index_their_points_are_named(tmp_path, change, match):
     sequence = _sequence(tmp_path, "features.npz", **{**FEATURES, **change})
@@ -67,7 +88,7 @@ GRID = {"labels": np.array([[0, -1], [1, 1]]), "names": np.array(["kitchen", "ha
     ({"labels": np.array([[0.0, 1.0], [1.0, 1.0]])}, r"labels: expected 2-D integers"),
     ({"labels": np.array([0, 1])}, r"labels: expected 2-D integers, got 1-D"),
     ({"resolution": np.array(-0.5)}, r"resolution: expected metres > 0, got -0.5"),
-    ({"resolution": np.array(np.nan)}, r"resolution"),
+    ({"resolution": np.array(np.nan)}, r"resolution: expected finite values, got nan"),
     ({"origin": np.array([1.0])}, r"origin: expected \[x, y\] metres, got \[1.0\]"),
 ])
 def test_label_grids_that_do_not_index_their_names_are_named(tmp_path, change, match):
@@ -82,11 +103,12 @@ def test_label_grids_that_do_not_index_their_names_are_named(tmp_path, change, m
     (np.full((5, 2), 0.5), [0, 1], r"fractions: expected shape \(3, 2\) \(n_frames, room_ids\), "
                                    r"got \(5, 2\)"),
     (np.full((3, 3), 0.2), [0, 1], r"expected shape \(3, 2\)"),
-    (np.full((3, 2), np.nan), [0, 1], r"fractions"),
-    (np.full((3, 2), -0.1), [0, 1], r"fractions"),
+    (np.full((3, 2), np.nan), [0, 1], r"fractions: expected finite values, got nan"),
+    (np.full((3, 2), -0.1), [0, 1], r"fractions: expected non-negative values, got -0.1"),
     (np.array([[0.5, 0.5], [0.9, 0.3], [0.0, 1.0]]), [0, 1],
      r"sum to at most 1, got 1.2 at frame 1"),
     (np.full((3, 2), 0.5), [0.0, 1.0], r"room_ids: expected 1-D integers"),
+    (np.full((3, 2), 0.5), [4, 4], r"room_ids: expected each room once, got 4 twice"),
 ])
 def test_viewed_shares_that_disagree_with_the_frames_are_named(tmp_path, fractions, room_ids,
                                                                match):
