@@ -95,7 +95,7 @@ class ModelBundle:
                                   source=str(description_path))
         source = str(description_path)
         version = description.get("version", -1)
-        if not isinstance(version, int) or version > FORMAT_VERSION:
+        if not _is_integer(version) or version > FORMAT_VERSION:
             raise PlissInputError(f"field 'version': this reader knows integer versions <= "
                                   f"{FORMAT_VERSION}, got {version!r}", source=source)
         for key in ("kind", "levels", "places"):
@@ -105,11 +105,11 @@ class ModelBundle:
             kind = get_kind(str(description["kind"])).name
             levels, max_side = description["levels"], description.get("max_side")
             for key, value in (("levels", levels), ("max_side", max_side)):
-                if not (isinstance(value, int) or (value is None and key == "max_side")):
+                if not (_is_integer(value) or (value is None and key == "max_side")):
                     raise PlissInputError(f"{key}: expected an integer, got {value!r}")
         except PlissInputError as exc:
             raise PlissInputError(f"field {exc}", source=source) from None
-        if not isinstance(description.get("meta") or {}, dict):
+        if not isinstance(description.get("meta", {}), (dict, type(None))):
             raise PlissInputError(f"field 'meta': expected an object, got "
                                   f"{description['meta']!r}", source=source)
         codebook = None
@@ -127,9 +127,14 @@ class ModelBundle:
         try:
             extractor = bundle.extractor()  # checks kind, codebook and levels agree
         except PlissInputError as exc:
-            raise PlissInputError(str(exc), source=str(path)) from None
+            raise PlissInputError(f"fields 'kind', 'levels', 'max_side' and 'codebook' make no "
+                                  f"feature extractor: {exc}", source=source) from None
         if extractor.dimension != places.dim:
             raise PlissInputError(
                 f"places.npz: expected {extractor.dimension} bins ({kind}, levels "
                 f"{bundle.levels}), got {places.dim}", source=str(path))
         return bundle
+
+
+def _is_integer(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)

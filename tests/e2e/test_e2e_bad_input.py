@@ -75,7 +75,11 @@ def test_e2e_model_folder_checked(tmp_path, capsys):
     ({"meta": [1, 2]}, r"model\.json: field 'meta': expected an object, got \[1, 2\]"),
     ({"labels": ["attic", "cellar"]}, r"model\.json: field 'labels': \['attic', 'cellar'\] "
                                       r"disagree with the place models' names \["),
-    ({"levels": 7}, r"m2: .*levels"),
+    ({"levels": 7}, r"model\.json: fields 'kind', 'levels', 'max_side' and 'codebook' make no "
+                    r"feature extractor: levels"),
+    ({"levels": True}, r"model\.json: field levels: expected an integer, got True"),
+    ({"max_side": True}, r"model\.json: field max_side: expected an integer, got True"),
+    ({"meta": ""}, r"model\.json: field 'meta': expected an object, got ''"),
 ])
 def test_e2e_model_fields_are_checked_naming_the_file(model, tmp_path, change, message):
     shutil.copytree(model, tmp_path / "m2")
@@ -167,8 +171,8 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
     # Another Sequence is refused before anything is written (run.json kept as it was).
     twin = tmp_path / "twin"
     shutil.copytree(homes["short"], twin)
-    (twin / "sequence.json").write_text((twin / "sequence.json").read_text().replace(
-        '"n_frames": 80', '"n_frames":  80'))
+    meta = json.loads((twin / "sequence.json").read_text())
+    (twin / "sequence.json").write_text(json.dumps({**meta, "source": "another recording"}))
     before = (cut / "run.json").read_bytes(), (cut / "frames.jsonl").read_bytes()
     with pytest.raises(PlissInputError, match=r"--resume: the run was made from another "
                                               r"Sequence \(.*short, digest [0-9a-f]{16}; this "
