@@ -28,6 +28,9 @@ from pliss.io.text import csv_text, read_text
 FORMAT_NAME = "pliss-sequence"
 FORMAT_VERSION = 1
 FRAME_DIGITS = 6
+NOT_IN_DIGEST = ("camera", "laser", "label_names")
+"""``sequence.json`` fields a Sequence's :attr:`~Sequence.digest` leaves out (they may be mended
+after a run)."""
 
 
 @dataclass(frozen=True)
@@ -119,6 +122,18 @@ class LabelGrid:
     geometry: GridGeometry
 
 
+def _png_size(path: Path) -> tuple[int, tuple[int, int]] | None:
+    """``(0, (H, W))`` from the PNG header of frame 0 at ``path``; None when it is not one."""
+    try:
+        with path.open("rb") as handle:
+            head = handle.read(24)
+    except OSError:
+        return None
+    if len(head) < 24 or head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
+        return None
+    return 0, (int.from_bytes(head[20:24], "big"), int.from_bytes(head[16:20], "big"))
+
+
 def _read_csv(path: Path, columns: tuple[str, ...]) -> list[dict[str, str]]:
     """Rows of a per-frame CSV with ``columns`` (the first is ``frame``, 0, 1, ... in order)."""
     try:
@@ -203,7 +218,7 @@ class Sequence:
 
     def __init__(self, path: str | os.PathLike):
         self.path = Path(path)
-        self._first_frame: tuple[int, tuple[int, int]] | None = None  # (frame, (H, W)) read first
+        self._first_frame: tuple[int, tuple[int, int]] | None = None  # (frame, (H, W)): frame 0's
         self.meta_path = meta_path = self.path / "sequence.json"
         if not meta_path.is_file():
             raise PlissInputError("not a Sequence: sequence.json is missing", source=str(self.path))
@@ -243,11 +258,17 @@ class Sequence:
 
     @cached_property
     def digest(self) -> str:
-        """A fingerprint of the recording, 16 hex digits of SHA-256 over ``sequence.json`` (its
-        frame count, camera, source and, for a simworld home, the home). A RUN records it, so
-        it is read with this Sequence only; poses may be mended after a run (labels come from
-        the frames), so they are not part of it."""
-        return hashlib.sha256(self.require("sequence.json").read_bytes()).hexdigest()[:16]
+        """A fingerprint of the recording, 16 hex digits of SHA-256 over ``sequence.json``'s
+        fields but ``camera``, ``laser`` and ``label_names`` (its frame count and rate, source
+        and, for a simworld home, the home, tour and rendering), however the file is laid out.
+
+        A RUN records it, so it is read with this Sequence only. The sensor blocks and the
+        label names may be added or mended after a run (its labels come from the frames), and
+        so may ``poses.csv``; none of them is part of it.
+        """
+        identity = {k: v for k, v in self.meta.items() if k not in NOT_IN_DIGEST}
+        text = json.dumps(identity, sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def require(self, name: str) -> Path:
         """Return the path of ``name`` or raise naming what is missing."""
@@ -445,7 +466,7 @@ class Sequence:
                 f"block), got {image.shape[1]}x{image.shape[0]}", source=str(path))
         # Without a camera block the first frame read sets the size: one camera took them all.
         if self._first_frame is None:
-            self._first_frame = (frame, image.shape[:2])
+            self._first_frame = _png_size(self.frame_path(0)) or (frame, image.shape[:2])
         first, (height, width) = self._first_frame
         if image.shape[:2] != (height, width):
             raise PlissInputError(

@@ -286,7 +286,32 @@ def test_frames_of_another_size_are_named_without_a_camera_block(tmp_path):
     sequence = Sequence(tmp_path / "s")
     assert sequence.camera is None
     assert sequence.read_frame(1).shape == (6, 8, 3) and sequence.read_frame(0).shape == (6, 8, 3)
-    with pytest.raises(PlissInputError, match=r"000002\.png: expected a 8x6 frame \(as frame 1: "
+    with pytest.raises(PlissInputError, match=r"000002\.png: expected a 8x6 frame \(as frame 0: "
                                               r"a Sequence's frames come from one camera\), "
                                               r"got 8x4"):
         sequence.read_frame(2)
+    # Frame 0 sets the size whatever is read first (an unsupervised run samples its prior).
+    sequence = Sequence(tmp_path / "s")
+    with pytest.raises(PlissInputError, match=r"000002\.png: expected a 8x6 frame \(as frame 0"):
+        sequence.read_frame(2)
+    assert sequence.read_frame(1).shape == (6, 8, 3)
+
+
+def test_the_digest_is_the_recordings_not_its_layout_or_its_mended_blocks(tmp_path):
+    # A RUN records the digest: re-indenting sequence.json, adding the camera block a map
+    # needs or mending label names keeps it; another source, frame count or home does not.
+    meta = {"format": "pliss-sequence", "version": 1, "n_frames": 3, "frame_rate": 10.0,
+            "source": {"path": "hall.bag"}}
+
+    def digest(**fields):
+        (tmp_path / "sequence.json").write_text(json.dumps({**meta, **fields}, indent=4))
+        return Sequence(tmp_path).digest
+
+    first = digest()
+    assert len(first) == 16 and int(first, 16) >= 0
+    (tmp_path / "sequence.json").write_text(json.dumps(dict(reversed(meta.items()))) + "\r\n")
+    assert Sequence(tmp_path).digest == first
+    assert digest(camera={"width": 8, "height": 6, "hfov": 1.0}, label_names=["hall"]) == first
+    assert digest(n_frames=4) != first
+    assert digest(source={"path": "kitchen.bag"}) != first
+    assert digest(home={"name": "another"}) != first
