@@ -43,7 +43,7 @@ from pliss.places.learning import FOUND_PLACE_PRIOR_FRAMES
 from pliss.places.segment_test import segment_strengths
 from pliss.places.segments import segment_rows
 from pliss.places.views import DEFAULT_VIEW_WINDOW
-from pliss.validation import as_generator
+from pliss.validation import as_generator, check_array
 
 PRIOR_SAMPLE = 500  # frames the unsupervised prior is fitted to (the paper's 500 images)
 POSTERIOR_THRESHOLD = 1e-3  # run lengths at least this probable go to posterior.npz
@@ -56,10 +56,18 @@ def read_posterior(run: str | os.PathLike, field: str = "triplets") -> np.ndarra
     if not path.is_file():
         return None
     values = load_npz(path, (field,), content="the posterior")[field]
-    if values.dtype.kind not in "biuf":
-        raise PlissInputError(f"field {field!r}: expected numbers, got dtype {values.dtype}",
-                              source=str(path))
-    return values.astype(float if field == "triplets" else np.int64)
+    if field == "triplets":
+        if values.dtype.kind not in "iuf" or values.ndim != 2 or values.shape[1:] != (3,):
+            raise PlissInputError(f"field 'triplets': expected (K, 3) numbers, got "
+                                  f"{values.dtype} {values.shape}", source=str(path))
+        return check_array(values, "field 'triplets'", source=str(path))
+    if values.dtype.kind not in "iu" or values.ndim != 1:  # a float or bool was cast silently
+        raise PlissInputError(f"field {field!r}: expected (M,) whole frame numbers, got "
+                              f"{values.dtype} {values.shape}", source=str(path))
+    if len(values) and (values[0] <= 0 or (np.diff(values) <= 0).any()):
+        raise PlissInputError(f"field {field!r}: expected strictly increasing frames > 0, got "
+                              f"{values.tolist()[:10]}", source=str(path))
+    return values.astype(np.int64)
 
 
 def run_by_segments(recorded: Run, changepoints, *, source: str | None = None) -> Run:

@@ -158,3 +158,31 @@ def test_an_unsupervised_run_reports_how_its_labels_group_the_rooms(sequence, tm
         (3, 1.0, 2 / 3, 1 / 3)
     with pytest.raises(PlissInputError, match="at least one frame"):
         clustering([], [])
+
+
+@pytest.mark.parametrize("changepoints, message", [
+    # A float was cast (5.7 scored as 5), a bool scored as frame 1, NaN became INT64_MIN, and a
+    # 2-D array raised TypeError inside the change-point matching.
+    (np.array([5.7]), r"'changepoints': expected \(M,\) whole frame numbers, got float64 \(1,\)"),
+    (np.array([True]), r"got bool \(1,\)"),
+    (np.array([np.nan]), r"got float64"),
+    (np.array([[5]]), r"got int64 \(1, 1\)"),
+    (np.array([6, 4]), r"'changepoints': expected strictly increasing frames > 0, got \[6, 4\]"),
+    (np.array([0, 4]), r"strictly increasing frames > 0, got \[0, 4\]"),
+])
+def test_a_damaged_segmentation_is_named_by_its_file(sequence, tmp_path, changepoints, message):
+    from pliss.cli.eval import evaluate
+    from pliss.errors import PlissInputError
+    from pliss.io.npz import save_npz
+
+    run_of(tmp_path / "run", ["kitchen"] * 12, ["kitchen"])
+    save_npz(tmp_path / "run" / "posterior.npz", triplets=np.zeros((0, 3)),
+             changepoints=changepoints)
+    with pytest.raises(PlissInputError, match=message) as raised:
+        evaluate(sequence.path, tmp_path / "run")
+    assert "posterior.npz" in str(raised.value)
+    save_npz(tmp_path / "run" / "posterior.npz", triplets=np.zeros(3), changepoints=[4])
+    from pliss.pipeline.online import read_posterior
+
+    with pytest.raises(PlissInputError, match=r"'triplets': expected \(K, 3\) numbers"):
+        read_posterior(tmp_path / "run")
