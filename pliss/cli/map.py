@@ -10,7 +10,6 @@ import numpy as np
 from pliss.cli.types import (
     finite_number,
     non_negative_int,
-    non_negative_number,
     number_in,
     positive_number,
 )
@@ -19,7 +18,7 @@ from pliss.io.run import read_run
 from pliss.io.sequence import Sequence
 from pliss.maps.accumulate import MAX_RANGE_POWER
 from pliss.maps.alpha_expansion import BACKENDS
-from pliss.maps.crf import UNVIEWED, read_adjacency
+from pliss.maps.crf import MAX_PAIRWISE_COST, UNVIEWED, read_adjacency
 from pliss.maps.label_map import SENSORS, grid_accuracy, label_map
 from pliss.maps.outputs import write_outputs
 from pliss.maps.viewed_laser import SMOOTHING
@@ -64,7 +63,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "distribution is renormalised over the rest, frames with nothing "
                              "left are left out and counted (repeatable)")
     parser.add_argument("--no-crf", action="store_true", help="accumulate only, no CRF")
-    parser.add_argument("--smoothness", type=non_negative_number, default=1.0, metavar="W",
+    parser.add_argument("--smoothness", default=1.0, metavar="W",
+                        type=number_in(0.0, MAX_PAIRWISE_COST, closed_low=True, closed_high=True),
                         help="weight of the CRF's pairwise term (default 1)")
     parser.add_argument("--adjacency", metavar="FILE",
                         help="CSV label-adjacency cost matrix with label names as header and "
@@ -159,7 +159,7 @@ def _check_time_offset(offset: float, sequence: Sequence) -> None:
 
 def run(args: argparse.Namespace) -> int:
     sequence = Sequence(args.sequence)
-    report: dict = {"sequence": str(sequence.path)}
+    report: dict = {"sequence": str(sequence.path), "sequence_digest": sequence.digest}
     if args.oracle_labels == (args.run is not None):
         raise PlissInputError("give either RUN or --oracle-labels (exactly one)")
     if args.oracle_labels and args.by_segments:

@@ -13,6 +13,7 @@ to the label grid count as wrong.
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
@@ -24,32 +25,49 @@ from pliss.io.mapserver import GridGeometry
 from pliss.io.npz import load_npz
 from pliss.io.run import Run
 from pliss.io.sequence import Sequence
+from pliss.io.sequence_arrays import check_label_grid
+from pliss.io.text import read_text
 from pliss.maps.baseline import trajectory_baseline
 
 
 def read_map_labels(mapdir: str | os.PathLike) -> dict:
-    """``labels``, ``accumulated_labels``, ``view_counts`` (H, W), ``names``, ``geometry``."""
+    """``labels``, ``accumulated_labels``, ``view_counts`` (H, W), ``names``, ``geometry`` and
+    ``sequence_digest`` (from ``report.json``; None when it records none), checked.
+
+    Raises
+    ------
+    PlissInputError
+        A file missing or damaged, a label that is not -1 or an index into ``names``, a grid
+        of no positive resolution, or view counts of another shape.
+    """
     mapdir = Path(mapdir)
     if not mapdir.is_dir():
         raise PlissInputError("expected a map folder of `pliss map`, found no folder",
                               source=str(mapdir))
     content = "a map of `pliss map`"
-    data = load_npz(mapdir / "labels.npz",
-                    ("labels", "accumulated_labels", "names", "resolution", "origin"),
+    path = mapdir / "labels.npz"
+    data = load_npz(path, ("labels", "accumulated_labels", "names", "resolution", "origin"),
                     content=content)
+    labels, names, resolution, origin = check_label_grid(
+        data["labels"], data["names"], data["resolution"], data["origin"], path)
+    accumulated = check_label_grid(data["accumulated_labels"], names, resolution, origin,
+                                   path, name="accumulated_labels")[0]
     counts = load_npz(mapdir / "probabilities.npz", ("view_counts",),
                       content=content)["view_counts"]
-    labels, accumulated = data["labels"], data["accumulated_labels"]
-    try:
-        names = tuple(str(n) for n in data["names"])
-        resolution = float(data["resolution"])
-        origin = tuple(float(v) for v in data["origin"][:2])
-    except (TypeError, ValueError, IndexError) as exc:
-        raise PlissInputError(f"cannot read {content}'s geometry ({exc})",
-                              source=str(mapdir / "labels.npz")) from None
+    if counts.shape != labels.shape or accumulated.shape != labels.shape:
+        raise PlissInputError(f"expected one grid shape, got labels {labels.shape}, "
+                              f"accumulated_labels {accumulated.shape} and probabilities.npz's "
+                              f"view_counts {counts.shape}", source=str(mapdir))
+    digest = None
+    if (mapdir / "report.json").is_file():
+        try:
+            digest = json.loads(read_text(mapdir / "report.json")).get("sequence_digest")
+        except (json.JSONDecodeError, AttributeError):
+            raise PlissInputError("expected a JSON object (the report of `pliss map`)",
+                                  source=str(mapdir / "report.json")) from None
     geometry = GridGeometry(shape=tuple(labels.shape), resolution=resolution, origin=origin)
     return {"labels": labels, "accumulated_labels": accumulated, "view_counts": counts,
-            "names": names, "geometry": geometry}
+            "names": names, "geometry": geometry, "sequence_digest": digest}
 
 
 def _truth_indices(labels: np.ndarray, names, truth_names, rename: dict) -> np.ndarray:
@@ -85,12 +103,19 @@ def evaluate_map(sequence: Sequence, run: Run, mapdir: str | os.PathLike, *,
     rename = dict(rename or {})
     result = read_map_labels(mapdir)
     geometry = result["geometry"]
-    truth = sequence.label_grid
-    if truth.labels.shape != geometry.shape:
+    if result["sequence_digest"] not in (None, sequence.digest):
         raise PlissInputError(
-            f"labels.npz: the map's grid {geometry.shape} is not the label grid's "
-            f"{truth.labels.shape}; score maps made at the map's own resolution",
-            source=str(Path(mapdir) / "labels.npz"))
+            f"the map was made from another Sequence (digest {result['sequence_digest']}; "
+            f"{sequence.path}'s is {sequence.digest})", source=str(Path(mapdir) / "report.json"))
+    truth = sequence.label_grid
+    if (truth.geometry.shape != geometry.shape
+            or not np.isclose(truth.geometry.resolution, geometry.resolution)
+            or not np.allclose(truth.geometry.origin, geometry.origin)):
+        raise PlissInputError(
+            f"the map's grid ({geometry.shape} cells of {geometry.resolution} m from "
+            f"{geometry.origin}) is not the Sequence's label grid ({truth.geometry.shape} of "
+            f"{truth.geometry.resolution} m from {truth.geometry.origin}); score maps made of "
+            "this Sequence on its label grid", source=str(Path(mapdir) / "labels.npz"))
     truth_names = list(truth.names)
     counted = (truth.labels >= 0) & (result["view_counts"] > 0)
     names = result["names"]

@@ -57,9 +57,10 @@ def check_features(points, indptr, indices, n_frames: int, path: Path):
     return points, indptr, indices
 
 
-def check_label_grid(labels, names, resolution, origin, path: Path):
-    """``label_grid.npz``: ``labels (H, W)`` int into ``names`` (-1 outside rooms), the grid's
-    ``resolution`` (m) and ``origin`` (its lower-left corner, m).
+def check_label_grid(labels, names, resolution, origin, path: Path, *, name: str = "labels"):
+    """``label_grid.npz`` (and a map's ``labels.npz``): ``labels (H, W)`` int into ``names`` (-1
+    outside rooms, or unlabeled), the grid's ``resolution`` (m) and ``origin`` (its lower-left
+    corner, m); ``name`` is the labels' array, for messages.
 
     Returns
     -------
@@ -68,12 +69,12 @@ def check_label_grid(labels, names, resolution, origin, path: Path):
     resolution : float
     origin : (float, float)
     """
-    labels = _integers(labels, "labels", path, 2)
+    labels = _integers(labels, name, path, 2)
     names = tuple(n.decode() if isinstance(n, bytes) else str(n) for n in np.atleast_1d(names))
     bad = (labels < -1) | (labels >= len(names))
     if bad.any():
         i, j = np.argwhere(bad)[0].tolist()
-        raise PlissInputError(f"labels: expected -1 or an index into the {len(names)} names, got "
+        raise PlissInputError(f"{name}: expected -1 or an index into the {len(names)} names, got "
                               f"{labels[i, j]} at cell ({i}, {j})", source=str(path))
     resolution = check_array(resolution, "resolution", ndim=0, source=str(path))
     if not resolution > 0:

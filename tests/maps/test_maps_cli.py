@@ -214,3 +214,45 @@ def test_frames_without_a_pose_are_left_out_and_counted(sequence_path, tmp_path,
     (unposed / "poses.csv").write_text("\n".join(lines) + "\n")
     assert main(["map", str(unposed), "--oracle-labels", "--out", str(tmp_path / "none")]) == 2
     assert "poses.csv: no frame has a pose" in capsys.readouterr().err
+
+
+def test_eval_refuses_a_map_it_cannot_score_naming_the_file(sequence_path, tmp_path, capsys):
+    # Each of these raised IndexError, was scored as it came (names cut short, another
+    # resolution, another Sequence's map) or blamed the poses.
+    import shutil
+
+    sequence = Sequence(sequence_path)
+    write_run(tmp_path / "run", mw.true_distributions(sequence.poses, sequence.occupancy_map))
+    good = tmp_path / "mapdir"
+    assert main(["map", str(sequence_path), str(tmp_path / "run"), "--out", str(good)]) == 0
+    capsys.readouterr()
+    assert main(["eval", str(sequence_path), str(tmp_path / "run"), str(good), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["map"]["accuracy"] > 0.85
+    with np.load(good / "labels.npz") as data:
+        arrays = dict(data)
+
+    def damaged(name, message, report=None, **change):
+        folder = tmp_path / name
+        shutil.copytree(good, folder)
+        np.savez(folder / "labels.npz", **{**arrays, **change})
+        if report is not None:
+            (folder / "report.json").write_text(json.dumps(report))
+        assert main(["eval", str(sequence_path), str(tmp_path / "run"), str(folder)]) == 2
+        err = capsys.readouterr().err
+        assert message in err, err
+
+    labels = arrays["labels"].copy()
+    labels[3, 4] = 99
+    damaged("id", "labels.npz: labels: expected -1 or an index into the 3 names, got 99 at "
+            "cell (3, 4)", labels=labels)
+    damaged("float", "labels.npz: accumulated_labels: expected 2-D integers",
+            accumulated_labels=arrays["accumulated_labels"].astype(float))
+    damaged("names", "labels: expected -1 or an index into the 2 names",
+            names=arrays["names"][:2])
+    damaged("negative", "labels.npz: resolution: expected metres > 0, got -0.1",
+            resolution=np.array(-0.1))
+    damaged("resolution", "the map's grid ((60, 140) cells of 0.2 m from (0.0, 0.0)) is not the "
+            "Sequence's label grid ((60, 140) of 0.1 m", resolution=np.array(0.2))
+    report = json.loads((good / "report.json").read_text())
+    damaged("another", "report.json: the map was made from another Sequence (digest "
+            "0123456789abcdef;", report={**report, "sequence_digest": "0123456789abcdef"})
