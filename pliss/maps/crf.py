@@ -24,6 +24,9 @@ from pliss.validation import check_array, check_choice, check_positive
 
 UNVIEWED = ("exclude", "uniform")
 PROBABILITY_FLOOR = 1e-6  # caps the data term at -log(1e-6) ≈ 13.8
+MAX_PAIRWISE_COST = 1e6
+"""Largest smoothness times adjacency cost: far past every data term, short of the costs that
+overflow to inf in the cut (``--smoothness 1e308`` kept PyMaxflow's native loop running)."""
 
 
 def check_adjacency(matrix, n_labels: int, *, source: str | None = None) -> np.ndarray:
@@ -180,6 +183,11 @@ def build_energy(
     smoothness = check_positive(smoothness, "smoothness", strict=False)
     n_labels = accumulation.totals.shape[-1]
     adjacency = potts(n_labels) if adjacency is None else check_adjacency(adjacency, n_labels)
+    if smoothness * adjacency.max(initial=0.0) > MAX_PAIRWISE_COST:
+        raise PlissInputError(
+            f"smoothness (--smoothness) {smoothness:g} times the largest adjacency cost "
+            f"{adjacency.max():g}: expected at most {MAX_PAIRWISE_COST:g} (a cell's data term "
+            f"is at most {-np.log(PROBABILITY_FLOOR):.1f}; larger costs only overflow the cut)")
     shape = accumulation.geometry.shape
     viewed = accumulation.viewed
     if grid is None:

@@ -50,7 +50,10 @@ def test_number_in_takes_finite_numbers_of_its_interval():
     (["map", "S", "R", "--max-range", "0"], "--max-range: expected a number > 0, got 0"),
     (["map", "S", "R", "--max-height", "-2"], "--max-height: expected a number > 0, got -2"),
     (["map", "S", "R", "--resolution", "0"], "--resolution: expected a number > 0, got 0"),
-    (["map", "S", "R", "--smoothness", "-1"], "--smoothness: expected a number >= 0, got -1"),
+    (["map", "S", "R", "--smoothness", "-1"], "--smoothness: expected a number in [0, 1e+06], "
+                                               "got -1"),
+    (["map", "S", "R", "--smoothness", "1e308"], "--smoothness: expected a number in [0, 1e+06], "
+                                                 "got 1e308"),
     (["map", "S", "--oracle-labels", "--noise", "2"],
      "--noise: expected a number in [0, 1], got 2"),
     (["features", "D", "--kind", "centrist3", "--levels", "-1"],

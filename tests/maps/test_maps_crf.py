@@ -135,6 +135,14 @@ def test_adjacency_validation_names_the_problem():
         check_adjacency(skew, 3)
     with pytest.raises(PlissInputError, match="smoothness"):
         build_energy(two_sided_accumulation(), None, smoothness=-1.0)
+    # 1e308 overflowed the cut's costs to inf (PyMaxflow's loop never ended).
+    with pytest.raises(PlissInputError, match=r"smoothness \(--smoothness\) 1e\+308 times the "
+                                              r"largest adjacency cost 1: expected at most 1e\+06"):
+        build_energy(two_sided_accumulation(), None, smoothness=1e308)
+    with pytest.raises(PlissInputError, match=r"1000 times the largest adjacency cost 2000"):
+        build_energy(two_sided_accumulation(), None, smoothness=1e3,
+                     adjacency=np.array([[0.0, 2e3], [2e3, 0.0]]))
+    assert build_energy(two_sided_accumulation(), None, smoothness=1e6).label_cost.max() == 1e6
 
 
 def test_read_adjacency_reorders_by_name(tmp_path):

@@ -82,7 +82,8 @@ def test_good_scene_and_missing_file(tmp_path):
     assert [r.name for r in home.rooms] == ["a", "b"] and len(home.doors) == 1
     assert home.doors[0].position.tolist() == pytest.approx([4.0, 2.0])
     assert np.isclose(home.footprint.area, 32.0)
-    with pytest.raises(PlissInputError, match=r"nope.yaml: cannot read \(No such file"):
+    with pytest.raises(PlissInputError, match=r"nope.yaml: no such scene file, nor a shipped "
+                                              r"scene of that name \(shipped: albert_b_lab,"):
         load_scene(tmp_path / "nope.yaml")
 
 
