@@ -82,3 +82,36 @@ def thin_histograms(histograms: np.ndarray, max_total: int | None, rng=0) -> np.
     for row in np.flatnonzero(over.reshape(-1)):
         flat_out[row] = rng.multivariate_hypergeometric(flat_in[row].astype(np.int64), max_total)
     return out
+
+
+def training_names(histograms: np.ndarray, labels: np.ndarray, include=None) -> list[str]:
+    """The labels a place model is fitted to, sorted: every label of ``labels`` ``(T,)`` but
+    :data:`EXCLUDED_LABELS`, unless ``include`` names it; refuses what cannot be fitted.
+
+    Raises
+    ------
+    PlissInputError
+        Labels not one per row of ``histograms`` ``(T, D)``, ``include`` naming a label no
+        frame carries, no label to train on, a row of no counts, or a label (or the prior)
+        of fewer than 2 frames.
+    """
+    if labels.shape != (histograms.shape[0],):
+        raise PlissInputError(f"labels: expected {histograms.shape[0]} labels (one per "
+                              f"histogram), got {labels.shape[0] if labels.ndim else 0}")
+    keep_always = set(include or ())
+    known = sorted(set(labels.tolist()))
+    if keep_always - set(known):
+        raise PlissInputError(f"include (--include): no frame is labeled "
+                              f"{sorted(keep_always - set(known))}; the labels are {known}")
+    names = [lab for lab in known if lab not in EXCLUDED_LABELS or lab in keep_always]
+    if not names:
+        raise PlissInputError("labels: no frame carries a label to train on")
+    empty = np.flatnonzero(histograms.sum(axis=1) == 0)
+    if empty.size:  # every image gives its grid cells some code: a damaged or foreign file
+        raise PlissInputError(f"histograms: expected counts in every row, got none in "
+                              f"{empty.size} row(s), first {empty[0]}")
+    few = {name: n for name in names if (n := int(np.sum(labels == name))) < 2}
+    if few or histograms.shape[0] < 2:
+        raise PlissInputError(f"labels: a place model (and the prior) is fitted to 2 frames or "
+                              f"more, got {few or histograms.shape[0]}")
+    return names

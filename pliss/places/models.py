@@ -39,7 +39,7 @@ import numpy as np
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
 from pliss.io.npz import load_npz, save_npz
-from pliss.places.frames import EXCLUDED_LABELS, check_histograms, run_starts, thin_histograms
+from pliss.places.frames import check_histograms, run_starts, thin_histograms, training_names
 from pliss.places.mixture import TrainingViews, leave_one_out_view_ratio
 from pliss.places.views import estimate_view_ratio, view_concentration
 from pliss.validation import as_generator, check_array, check_positive
@@ -408,18 +408,7 @@ def fit_place_models(
     rng = as_generator(rng)
     histograms = thin_histograms(check_histograms(histograms), max_total, rng)
     labels = np.asarray(labels).astype(str)
-    if labels.shape != (histograms.shape[0],):
-        raise PlissInputError(
-            f"labels: expected {histograms.shape[0]} labels (one per histogram), got "
-            f"{labels.shape[0] if labels.ndim else 0}"
-        )
-    keep_always = set(include or ())
-    if keep_always - set(labels):
-        raise PlissInputError(f"include (--include): {sorted(keep_always - set(labels))} label no "
-                              f"frame; the labels are {sorted(set(labels))}")
-    names = sorted({lab for lab in labels if lab not in EXCLUDED_LABELS or lab in keep_always})
-    if not names:
-        raise PlissInputError("labels: no frame carries a label to train on")
+    names = training_names(histograms, labels, include)
     sample = rng.choice(histograms.shape[0], min(prior_sample, histograms.shape[0]), replace=False)
     alpha0 = learn_prior(
         histograms[np.sort(sample)], method=method, max_iter=max_iter, max_total=None

@@ -41,9 +41,26 @@ def test_transition_frames_are_left_out_unless_asked(world):
     assert "transition" not in fit_place_models(histograms, labels, rng=0).names
     assert "transition" in fit_place_models(histograms, labels, include=("transition",),
                                             rng=0).names
-    with pytest.raises(PlissInputError, match=r"include \(--include\): \['doorway'\] label no "
-                                              r"frame; the labels are \["):
+    with pytest.raises(PlissInputError, match=r"include \(--include\): no frame is labeled "
+                                              r"\['doorway'\]; the labels are \['place-0', "):
         fit_place_models(histograms, labels, include=("doorway",), rng=0)
+
+
+def test_what_cannot_be_fitted_is_refused(world):
+    # All-zero rows fitted every alpha to the floor, one frame gave a prior of 1e8.
+    _, _, (histograms, labels) = world
+    empty = histograms.copy()
+    empty[[3, 7]] = 0
+    with pytest.raises(PlissInputError, match=r"histograms: expected counts in every row, got "
+                                              r"none in 2 row\(s\), first 3"):
+        fit_place_models(empty, labels, rng=0)
+    lone = labels.astype("<U16")
+    lone[5] = "attic"
+    with pytest.raises(PlissInputError, match=r"labels: a place model \(and the prior\) is "
+                                              r"fitted to 2 frames or more, got \{'attic': 1\}"):
+        fit_place_models(histograms, lone, rng=0)
+    with pytest.raises(PlissInputError, match=r"fitted to 2 frames or more, got \{'place-0': 1\}"):
+        fit_place_models(histograms[:1], labels[:1], rng=0)
 
 
 def test_save_load_round_trip(tmp_path, world):
