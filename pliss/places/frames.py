@@ -92,8 +92,8 @@ def training_names(histograms: np.ndarray, labels: np.ndarray, include=None) -> 
     ------
     PlissInputError
         Labels not one per row of ``histograms`` ``(T, D)``, ``include`` naming a label no
-        frame carries, no label to train on, a row of no counts, or a label (or the prior)
-        of fewer than 2 frames.
+        frame carries, no label to train on, a row of no counts, or fewer than 2 frames for
+        the prior.
     """
     if labels.shape != (histograms.shape[0],):
         raise PlissInputError(f"labels: expected {histograms.shape[0]} labels (one per "
@@ -110,8 +110,7 @@ def training_names(histograms: np.ndarray, labels: np.ndarray, include=None) -> 
     if empty.size:  # every image gives its grid cells some code: a damaged or foreign file
         raise PlissInputError(f"histograms: expected counts in every row, got none in "
                               f"{empty.size} row(s), first {empty[0]}")
-    few = {name: n for name in names if (n := int(np.sum(labels == name))) < 2}
-    if few or histograms.shape[0] < 2:
-        raise PlissInputError(f"labels: a place model (and the prior) is fitted to 2 frames or "
-                              f"more, got {few or histograms.shape[0]}")
+    if histograms.shape[0] < 2:  # a label of one frame is fitted (sharply) as the paper's are
+        raise PlissInputError(f"histograms: the prior is fitted to 2 frames or more, got "
+                              f"{histograms.shape[0]}")
     return names

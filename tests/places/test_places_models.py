@@ -54,12 +54,8 @@ def test_what_cannot_be_fitted_is_refused(world):
     with pytest.raises(PlissInputError, match=r"histograms: expected counts in every row, got "
                                               r"none in 2 row\(s\), first 3"):
         fit_place_models(empty, labels, rng=0)
-    lone = labels.astype("<U16")
-    lone[5] = "attic"
-    with pytest.raises(PlissInputError, match=r"labels: a place model \(and the prior\) is "
-                                              r"fitted to 2 frames or more, got \{'attic': 1\}"):
-        fit_place_models(histograms, lone, rng=0)
-    with pytest.raises(PlissInputError, match=r"fitted to 2 frames or more, got \{'place-0': 1\}"):
+    with pytest.raises(PlissInputError, match=r"histograms: the prior is fitted to 2 frames or "
+                                              r"more, got 1"):
         fit_place_models(histograms[:1], labels[:1], rng=0)
 
 
