@@ -70,7 +70,8 @@ def load_npz(path: str | os.PathLike, required: Iterable[str] = (), *,
             f"cannot read {content}: not a .npz archive (it begins {head!r}, a .npz begins "
             f"b'PK\\x03\\x04')", source=source)
     try:
-        with np.load(path, allow_pickle=False) as data:
+        # The stream is ours to close: np.load left a truncated archive's file open.
+        with path.open("rb") as stream, np.load(stream, allow_pickle=False) as data:
             arrays = {key: data[key] for key in data.files}
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise PlissInputError(f"cannot read {content} ({exc})", source=source) from None

@@ -64,3 +64,18 @@ def test_pickled_objects_are_refused_not_run(tmp_path):
     np.savez(path, things=np.array([{"a": 1}, None], dtype=object))
     with pytest.raises(PlissInputError, match=r"objects\.npz: cannot read .npz \(.*pickle"):
         load_npz(path)
+
+
+def test_a_truncated_archive_is_closed_when_refused(tmp_path):
+    # np.load left the file open when the archive was cut short (a ResourceWarning).
+    import gc
+    import warnings
+
+    np.savez(tmp_path / "whole.npz", x=np.arange(1000))
+    (tmp_path / "cut.npz").write_bytes((tmp_path / "whole.npz").read_bytes()[:300])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with pytest.raises(PlissInputError, match=r"cut\.npz: cannot read \.npz"):
+            load_npz(tmp_path / "cut.npz")
+        gc.collect()
+    assert not [w for w in caught if issubclass(w.category, ResourceWarning)]
