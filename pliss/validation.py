@@ -69,8 +69,9 @@ def check_array(
         allowed = (ndim,) if isinstance(ndim, int) else tuple(ndim)
         if array.ndim not in allowed:
             want = " or ".join(str(d) for d in allowed)
+            unit = "dimension" if allowed == (1,) else "dimensions"
             raise PlissInputError(
-                f"{name}: expected {want} dimensions, got shape {array.shape}", source=source
+                f"{name}: expected {want} {unit}, got shape {array.shape}", source=source
             )
     if array.ndim and array.shape[0] < min_rows:
         raise PlissInputError(

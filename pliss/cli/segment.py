@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
     if args.model != "gaussian":
         for k, row in enumerate(data):
             try:
-                check_counts(row, dim, name=f"row {k}")
+                check_counts(row, dim, name=f"sample {k} (counted from 0)")
             except PlissInputError as exc:
                 raise PlissInputError(f"{exc} (model {args.model!r} needs counts)",
                                       source=args.file) from None

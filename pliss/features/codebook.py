@@ -218,6 +218,8 @@ def load_codebook(path: str | os.PathLike) -> Codebook:
                 f"{vectors[key].shape}", source=source,
             )
     if (vectors["scale"] <= 0).any():
-        raise PlissInputError("field 'scale': expected positive values", source=source)
+        k = int(np.argmax(vectors["scale"] <= 0))
+        raise PlissInputError(f"field 'scale': expected positive values, got "
+                              f"{vectors['scale'][k]} at {k}", source=source)
     return Codebook(kind=str(fields["kind"]), centres=centres, mean=vectors["mean"],
                     scale=vectors["scale"], source=source)

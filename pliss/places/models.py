@@ -245,8 +245,12 @@ class PlaceModels:
                 f"{len(names)} names, got {alphas.shape}",
                 source=str(path),
             )
-        if np.any(alphas <= 0) or np.any(alpha0 <= 0):
-            raise PlissInputError("fields 'alphas'/'alpha0': expected values > 0", source=str(path))
+        for key, values in (("alphas", alphas), ("alpha0", alpha0)):
+            if (values <= 0).any():
+                where = np.argwhere(values <= 0)[0]
+                raise PlissInputError(f"field {key!r}: expected values > 0, got "
+                                      f"{values[tuple(where)]} at {where.tolist()}",
+                                      source=str(path))
         try:
             meta = json.loads(str(fields.get("meta", "{}")))
         except json.JSONDecodeError:

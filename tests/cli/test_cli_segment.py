@@ -60,7 +60,9 @@ def test_counts_with_dcm_and_output_file(tmp_path, capsys):
         ("", [], "empty"),
         ("a,b\n1,2\n3\n", [], "line 3: expected 2 columns, got 1"),
         ("1\nx\n", [], "line 2: expected a number, got 'x'"),
-        ("1,2\n-1,3\n", ["--model", "dcm"], "needs counts"),
+        ("1,2\n-1,3\n", ["--model", "dcm"], "sample 1 (counted from 0): expected non-negative "
+                                            "values, got -1.0 at index (0,) (model 'dcm' needs "
+                                            "counts)"),
         ("1.5,2\n", ["--model", "dirichlet-multinomial"], "whole-number"),
         ("1\n2\n", ["--prior", "gamma=1"], "--prior"),
         ("1,2\n3,4\n", ["--model", "dirichlet-multinomial", "--prior", "alpha0=nope.npy"],

@@ -83,6 +83,13 @@ def test_bad_codebooks_are_refused(tmp_path):
              centres=np.zeros((4, 128), np.float32), mean=np.zeros(12), scale=np.ones(128))
     with pytest.raises(PlissInputError, match=r"'mean': expected shape \(128,\)"):
         load_codebook(short)
+    flat = tmp_path / "flat.npz"
+    np.savez(flat, format="pliss-codebook", version=1, kind="sift",
+             centres=np.zeros((4, 128), np.float32), mean=np.zeros(128),
+             scale=np.r_[np.ones(5), 0.0, np.ones(122)])
+    with pytest.raises(PlissInputError, match=r"flat\.npz: field 'scale': expected positive "
+                                              r"values, got 0.0 at 5"):
+        load_codebook(flat)
     other = tmp_path / "other.npz"
     np.savez(other, histograms=np.zeros((3, 4)))
     with pytest.raises(PlissInputError, match=r"expected arrays \['format', 'version'"):

@@ -98,6 +98,10 @@ def test_save_load_round_trip(tmp_path, world):
                                                                    r"expected numbers, got NaN"),
     ("significance", lambda a: np.array(2.0), r"'significance': expected a level in \(0, 1\), "
                                               r"got 2.0"),
+    ("alphas", lambda a: np.where(a == a[2, 7], -1.0, a), r"'alphas': expected values > 0, got "
+                                                          r"-1.0 at \[2, 7\]"),
+    ("alpha0", lambda a: np.where(a == a[3], 0.0, a), r"'alpha0': expected values > 0, got 0.0 "
+                                                      r"at \[3\]"),
 ])
 def test_stored_thresholds_are_checked_when_read(tmp_path, world, field, change, message):
     # Such files failed at the first novelty test, inside numpy (thresholds of 5 lengths at
