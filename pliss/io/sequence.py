@@ -8,7 +8,6 @@ but ``sequence.json`` is optional: a step that needs a missing file says which o
 
 from __future__ import annotations
 
-import csv
 import hashlib
 import json
 import os
@@ -23,7 +22,8 @@ from pliss.io.image_file import read_image_file
 from pliss.io.mapserver import GridGeometry, OccupancyMap, read_map
 from pliss.io.npz import load_npz
 from pliss.io.sequence_arrays import check_features, check_label_grid, check_viewed
-from pliss.io.text import csv_text, read_text
+from pliss.io.sequence_fields import json_field, png_size, read_frame_rows, row_number
+from pliss.io.text import read_text
 
 FORMAT_NAME = "pliss-sequence"
 FORMAT_VERSION = 1
@@ -122,70 +122,6 @@ class LabelGrid:
     geometry: GridGeometry
 
 
-def _png_size(path: Path) -> tuple[int, tuple[int, int]] | None:
-    """``(0, (H, W))`` from the PNG header of frame 0 at ``path``; None when it is not one."""
-    try:
-        with path.open("rb") as handle:
-            head = handle.read(24)
-    except OSError:
-        return None
-    if len(head) < 24 or head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
-        return None
-    return 0, (int.from_bytes(head[20:24], "big"), int.from_bytes(head[16:20], "big"))
-
-
-def _read_csv(path: Path, columns: tuple[str, ...]) -> list[dict[str, str]]:
-    """Rows of a per-frame CSV with ``columns`` (the first is ``frame``, 0, 1, ... in order)."""
-    try:
-        with csv_text(path) as handle:
-            reader = csv.DictReader(handle)
-            missing = [c for c in columns if c not in (reader.fieldnames or [])]
-            if missing:
-                raise PlissInputError(
-                    f"missing column(s) {missing}; expected header {','.join(columns)}, got "
-                    f"{reader.fieldnames}",
-                    source=str(path),
-                )
-            rows = list(reader)
-    except csv.Error as exc:  # a NUL byte, a field past the csv module's limit
-        raise PlissInputError(f"not a CSV file ({exc})", source=str(path)) from None
-    for k, row in enumerate(rows):  # row k is frame k: a reordered or gapped file is refused
-        if _number(row, "frame", path, k + 2, int) != k:
-            raise PlissInputError(f"line {k + 2}, column 'frame': expected frame {k} (one row "
-                                  f"per frame, in order), got {row['frame']!r}", source=str(path))
-    return rows
-
-
-def _number(row: dict[str, str], key: str, path: Path, line: int, kind=float):
-    try:
-        return kind(row[key])
-    except (TypeError, ValueError):
-        raise PlissInputError(
-            f"line {line}, column {key!r}: expected {'an integer' if kind is int else 'a number'}"
-            f", got {row[key]!r}",
-            source=str(path),
-        ) from None
-
-
-def _field(meta: dict, key: str, kind, path: Path, default=None, block: str = ""):
-    """``meta[key]`` as ``kind`` (``int`` or ``float``); a missing required field or a value
-    that is not a finite number of that kind is an error naming the field (inside ``block``,
-    e.g. ``laser.n_beams``)."""
-    name = f"{block}.{key}" if block else key
-    if key not in meta:
-        if default is None:
-            raise PlissInputError(f"missing field {name!r}", source=str(path))
-        return default
-    value = meta[key]
-    number = (not isinstance(value, bool) and isinstance(value, (int, float))
-              and np.isfinite(value))
-    if not number or (kind is int and value != int(value)):
-        expected = "an integer" if kind is int else "a finite number"
-        raise PlissInputError(f"field {name!r}: expected {expected}, got {value!r}",
-                              source=str(path))
-    return kind(value)
-
-
 def _block(meta: dict, name: str, fields: tuple[tuple[str, type], ...], path: Path) -> dict:
     """The fields of object ``name`` of ``sequence.json``, checked, with its sensor mount."""
     info = meta[name]
@@ -196,8 +132,8 @@ def _block(meta: dict, name: str, fields: tuple[tuple[str, type], ...], path: Pa
     if not isinstance(mount, dict) or set(mount) - set(Mount.__dataclass_fields__):
         raise PlissInputError(f"field '{name}.mount': expected an object of x, y, z, yaw, "
                               f"pitch, got {mount!r}", source=str(path))
-    values = {key: _field(info, key, kind, path, block=name) for key, kind in fields}
-    values["mount"] = Mount(**{key: _field(mount, key, float, path, block=f"{name}.mount")
+    values = {key: json_field(info, key, kind, path, block=name) for key, kind in fields}
+    values["mount"] = Mount(**{key: json_field(mount, key, float, path, block=f"{name}.mount")
                                for key in mount})
     return values
 
@@ -232,17 +168,17 @@ class Sequence:
                 f"field 'format': expected {FORMAT_NAME!r}, got {got!r}",
                 source=str(meta_path),
             )
-        if _field(self.meta, "version", int, meta_path, -1) > FORMAT_VERSION:
+        if json_field(self.meta, "version", int, meta_path, -1) > FORMAT_VERSION:
             raise PlissInputError(
                 f"field 'version': this reader knows versions <= {FORMAT_VERSION}, got "
                 f"{self.meta.get('version')}",
                 source=str(meta_path),
             )
-        self.n_frames = _field(self.meta, "n_frames", int, meta_path)
+        self.n_frames = json_field(self.meta, "n_frames", int, meta_path)
         if self.n_frames < 0:
             raise PlissInputError(f"field 'n_frames': expected an integer >= 0, got "
                                   f"{self.n_frames}", source=str(meta_path))
-        self.frame_rate = _field(self.meta, "frame_rate", float, meta_path, 0.0)
+        self.frame_rate = json_field(self.meta, "frame_rate", float, meta_path, 0.0)
         names = self.meta.get("label_names", [])
         if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
             raise PlissInputError(f"field 'label_names': expected a list of names, got "
@@ -302,8 +238,8 @@ class Sequence:
     @cached_property
     def _poses(self) -> tuple[np.ndarray, np.ndarray]:
         path = self.require("poses.csv")
-        rows = _read_csv(path, ("frame", "t", "x", "y", "yaw"))
-        times = np.array([_number(r, "t", path, k + 2) for k, r in enumerate(rows)])
+        rows = read_frame_rows(path, ("frame", "t", "x", "y", "yaw"))
+        times = np.array([row_number(r, "t", path, k + 2) for k, r in enumerate(rows)])
         if len(times) and not np.all(np.isfinite(times)):  # poses may be unknown, times not
             line = int(np.flatnonzero(~np.isfinite(times))[0]) + 2
             raise PlissInputError(f"line {line}, column 't': expected a finite time in "
@@ -314,7 +250,7 @@ class Sequence:
                                   f"the row before's {times[row - 1]:g} s; expected "
                                   "non-decreasing times", source=str(path))
         poses = np.array(
-            [[_number(r, c, path, k + 2) for c in ("x", "y", "yaw")] for k, r in enumerate(rows)]
+            [[row_number(r, c, path, k + 2) for c in ("x", "y", "yaw")] for k, r in enumerate(rows)]
         ).reshape(-1, 3)
         if np.isinf(poses).any():  # nan is "no pose"; an infinite one is corrupt
             line, column = np.argwhere(np.isinf(poses))[0]
@@ -340,12 +276,13 @@ class Sequence:
     @cached_property
     def _labels(self) -> tuple[np.ndarray, np.ndarray]:
         path = self.require("labels.csv")
-        rows = _read_csv(path, ("frame", "room_id", "category"))
+        rows = read_frame_rows(path, ("frame", "room_id", "category"))
         if len(rows) != self.n_frames:
             raise PlissInputError(
                 f"expected {self.n_frames} rows, got {len(rows)}", source=str(path)
             )
-        room_ids = np.array([_number(r, "room_id", path, k + 2, int) for k, r in enumerate(rows)])
+        room_ids = np.array([row_number(r, "room_id", path, k + 2, int)
+                             for k, r in enumerate(rows)])
         categories = np.array([r["category"] for r in rows], dtype=object)
         empty = [k for k, c in enumerate(categories) if not c or not c.strip()]
         if empty:  # as pliss import refuses: a frame's category is what every score is against
@@ -466,7 +403,7 @@ class Sequence:
                 f"block), got {image.shape[1]}x{image.shape[0]}", source=str(path))
         # Without a camera block the first frame read sets the size: one camera took them all.
         if self._first_frame is None:
-            self._first_frame = _png_size(self.frame_path(0)) or (frame, image.shape[:2])
+            self._first_frame = png_size(self.frame_path(0)) or (frame, image.shape[:2])
         first, (height, width) = self._first_frame
         if image.shape[:2] != (height, width):
             raise PlissInputError(

@@ -1,0 +1,80 @@
+"""The text parts of a Sequence, checked: per-frame CSV rows and ``sequence.json`` fields.
+
+Each reader names the file, the line or field, what was expected and what it found; a frame's
+PNG header gives its size without decoding it.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from pliss.errors import PlissInputError
+from pliss.io.text import csv_text
+
+
+def png_size(path: Path) -> tuple[int, tuple[int, int]] | None:
+    """``(0, (H, W))`` from the PNG header of frame 0 at ``path``; None when it is not one."""
+    try:
+        with path.open("rb") as handle:
+            head = handle.read(24)
+    except OSError:
+        return None
+    if len(head) < 24 or head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
+        return None
+    return 0, (int.from_bytes(head[20:24], "big"), int.from_bytes(head[16:20], "big"))
+
+
+def read_frame_rows(path: Path, columns: tuple[str, ...]) -> list[dict[str, str]]:
+    """Rows of a per-frame CSV with ``columns`` (the first is ``frame``, 0, 1, ... in order)."""
+    try:
+        with csv_text(path) as handle:
+            reader = csv.DictReader(handle)
+            missing = [c for c in columns if c not in (reader.fieldnames or [])]
+            if missing:
+                raise PlissInputError(
+                    f"missing column(s) {missing}; expected header {','.join(columns)}, got "
+                    f"{reader.fieldnames}",
+                    source=str(path),
+                )
+            rows = list(reader)
+    except csv.Error as exc:  # a NUL byte, a field past the csv module's limit
+        raise PlissInputError(f"not a CSV file ({exc})", source=str(path)) from None
+    for k, row in enumerate(rows):  # row k is frame k: a reordered or gapped file is refused
+        if row_number(row, "frame", path, k + 2, int) != k:
+            raise PlissInputError(f"line {k + 2}, column 'frame': expected frame {k} (one row "
+                                  f"per frame, in order), got {row['frame']!r}", source=str(path))
+    return rows
+
+
+def row_number(row: dict[str, str], key: str, path: Path, line: int, kind=float):
+    """``row[key]`` as ``kind``; an error naming ``path``, ``line`` and the column otherwise."""
+    try:
+        return kind(row[key])
+    except (TypeError, ValueError):
+        raise PlissInputError(
+            f"line {line}, column {key!r}: expected {'an integer' if kind is int else 'a number'}"
+            f", got {row[key]!r}",
+            source=str(path),
+        ) from None
+
+
+def json_field(meta: dict, key: str, kind, path: Path, default=None, block: str = ""):
+    """``meta[key]`` as ``kind`` (``int`` or ``float``); a missing required field or a value
+    that is not a finite number of that kind is an error naming the field (inside ``block``,
+    e.g. ``laser.n_beams``)."""
+    name = f"{block}.{key}" if block else key
+    if key not in meta:
+        if default is None:
+            raise PlissInputError(f"missing field {name!r}", source=str(path))
+        return default
+    value = meta[key]
+    number = (not isinstance(value, bool) and isinstance(value, (int, float))
+              and np.isfinite(value))
+    if not number or (kind is int and value != int(value)):
+        expected = "an integer" if kind is int else "a finite number"
+        raise PlissInputError(f"field {name!r}: expected {expected}, got {value!r}",
+                              source=str(path))
+    return kind(value)
