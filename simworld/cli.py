@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 
 from pliss.cli import run_guarded
 from pliss.cli.types import (
@@ -21,6 +22,7 @@ from pliss.cli.types import (
     positive_number,
 )
 from pliss.errors import PlissInputError
+from pliss.io.atomic import check_replaceable
 
 MAX_ROOMS = 15
 """Rooms of the largest procedural home: ``simworld.generate``'s categories and the corridor
@@ -66,6 +68,7 @@ def generate(args) -> int:
     from simworld.trajectory import TrajectoryConfig, make_trajectory
 
     start = time.perf_counter()
+    check_replaceable(Path(args.out), "sequence.json")  # before the home's work, not after
     home = _home(args)
     config = TrajectoryConfig(speed=args.speed, frame_rate=args.frame_rate,
                               yaw_policy=args.yaw_policy)

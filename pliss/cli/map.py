@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 
 import numpy as np
 
@@ -14,6 +15,7 @@ from pliss.cli.types import (
     positive_number,
 )
 from pliss.errors import PlissInputError
+from pliss.io.atomic import check_replaceable
 from pliss.io.run import read_run
 from pliss.io.sequence import Sequence
 from pliss.maps.accumulate import MAX_RANGE_POWER
@@ -158,6 +160,7 @@ def _check_time_offset(offset: float, sequence: Sequence) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_replaceable(Path(args.out), "report.json")  # before the map's work, not after
     sequence = Sequence(args.sequence)
     report: dict = {"sequence": str(sequence.path), "sequence_digest": sequence.digest}
     if args.oracle_labels == (args.run is not None):

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from pliss.cli._options import add_null_options, add_seed, add_significance, add_views
 from pliss.cli.types import integer_at_least, non_negative_int, positive_int
 from pliss.errors import PlissInputError
 from pliss.features import KINDS
 from pliss.features.registry import get_kind
+from pliss.io.atomic import check_replaceable
 from pliss.pipeline.training import DEFAULT_WORDS, LABEL_BY, train_model
 
 HELP = "Train place models (and the codebook and prior) from labeled Sequences or image folders."
@@ -47,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
     if args.words is not None and not get_kind(args.features).needs_codebook:
         raise PlissInputError(f"--words: {args.features} learns no codebook (its words are "
                               f"fixed); drop --words or choose another --features")
+    check_replaceable(Path(args.out), "model.json")  # before minutes of training, not after
     bundle = train_model(args.sources, kind=args.features, every=args.every, levels=args.levels,
                          n_words=args.words or DEFAULT_WORDS, label_by=args.by,
                          replicates=args.replicates,

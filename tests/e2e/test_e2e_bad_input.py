@@ -234,6 +234,20 @@ def test_e2e_outputs_never_replace_other_data(homes, model, tmp_path, capsys):
     assert "holds no report.json" in capsys.readouterr().err
     assert main(["train", str(homes["short"]), "--replicates", "20", "--out", str(victim)]) == 2
     assert "holds no model.json" in capsys.readouterr().err
+    # Before any work: the output is refused ahead of inputs that would fail later (train and
+    # map had computed everything, and simworld generate a whole home, before they refused).
+    missing = str(tmp_path / "no-such-sequence")
+    for argv, marker in ((["train", missing, "--out", str(victim)], "model.json"),
+                         (["map", missing, str(run_dir), "--out", str(victim)], "report.json")):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert f"holds no {marker}" in err and "no-such-sequence" not in err
+    from simworld.cli import main as simworld_main
+
+    assert simworld_main(["generate", "--scene", missing, "--no-render", "--out",
+                          str(run_dir)]) == 2  # a RUN: not a Sequence to replace
+    err = capsys.readouterr().err
+    assert "holds no sequence.json" in err and "no-such-sequence" not in err
     assert sorted(p.relative_to(victim) for p in victim.rglob("*")) == before
     assert main(["map", str(homes["short"]), str(run_dir), "--out", str(tmp_path / "m")]) == 0
     assert main(["map", str(homes["short"]), str(run_dir), "--out", str(tmp_path / "m")]) == 0
