@@ -2,7 +2,9 @@
 
 Three kinds of run, told apart by their label names:
 
-* **categorization** (trained on room categories): a discovered label (``new-*``) counts as
+* **categorization** (trained on room categories, some of which the Sequence's
+  ``label_names`` name; a trained category the recording never shows is simply never right):
+  a discovered label (``new-*``) counts as
   ``transition``, as the paper labels "any frame not belonging to one of the known labels";
   so does the truth of a frame whose category the model was not trained on (the paper trains
   five categories and scores everything else as ``transition``; ``pliss train --untrained``);
@@ -40,10 +42,11 @@ def run_mode(run: Run, sequence: Sequence) -> str:
         return "unsupervised"
     if all(n.startswith("room-") for n in trained):
         return "recognition"
-    unknown = sorted(set(trained) - set(sequence.label_names))
-    if unknown:
+    # A model may know categories this recording never shows (its frames labeled so count
+    # wrong); one that shares none with it is of another vocabulary.
+    if not set(trained) & set(sequence.label_names):
         raise PlissInputError(
-            f"labels {unknown} of the run are not categories of the Sequence "
+            f"none of the run's labels {sorted(trained)} is a category of the Sequence "
             f"{list(sequence.label_names)}; the model does not match this Sequence",
             source=str(sequence.path / "sequence.json"))
     return "categorization"

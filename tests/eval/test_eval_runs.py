@@ -47,6 +47,25 @@ def test_a_category_the_model_lacks_is_scored_as_transition(sequence, tmp_path):
     assert report["changepoints"]["truth"] == [4, 5, 8, 9]
 
 
+def test_a_model_of_more_categories_than_the_recording_shows_is_scored(sequence, tmp_path):
+    # An imported recording's label_names are the categories it shows; a model trained on
+    # more (here an office too) was refused. Frames read as the office are simply wrong.
+    from pliss.errors import PlissInputError
+
+    labels = ["kitchen"] * 4 + ["new-1"] + ["office"] * 3 + ["new-1"] + ["bathroom"] * 3
+    names = ["bathroom", "kitchen", "new-1", "office"]
+    report = evaluate_labels(run_of(tmp_path / "run", labels, names), sequence)
+    assert report["mode"] == "categorization"
+    assert report["untrained_as_transition"] == ["corridor"]
+    # The corridor's 3 frames are transition to a model without it: read as office, wrong.
+    assert report["labeling_accuracy"] == pytest.approx(9 / 12)
+    assert report["per_category"]["transition"] == pytest.approx(2 / 5)
+    with pytest.raises(PlissInputError, match=r"none of the run's labels \['attic', 'cellar'\] "
+                                              r"is a category of the Sequence"):
+        evaluate_labels(run_of(tmp_path / "other", ["attic"] * 12, ["attic", "cellar"]),
+                        sequence)
+
+
 def test_a_trained_category_keeps_its_own_truth(sequence, tmp_path):
     labels = ["kitchen"] * 4 + ["new-1"] + ["corridor"] * 3 + ["new-1"] + ["bathroom"] * 3
     run = run_of(tmp_path / "run", labels, ["bathroom", "corridor", "kitchen", "new-1"])
