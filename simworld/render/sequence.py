@@ -120,8 +120,10 @@ def sequence_renderer(home=None, *, rng=None, width: int = 320, height: int = 24
 def add_render_arguments(parser: argparse.ArgumentParser) -> None:
     """The camera and rendering options of ``simworld generate``."""
     group = parser.add_argument_group("camera and rendering")
-    group.add_argument("--width", type=positive_int, default=320, help="image width, pixels")
-    group.add_argument("--height", type=positive_int, default=240, help="image height, pixels")
+    group.add_argument("--width", type=positive_int, default=320,
+                       help="image width, pixels (default 320; the height is its own option)")
+    group.add_argument("--height", type=positive_int, default=240,
+                       help="image height, pixels (default 240)")
     group.add_argument("--fov", type=number_in(0.0, 180.0), default=65.0,
                        help="horizontal field of view, degrees, in (0, 180)")
     group.add_argument("--backend", default="auto", choices=BACKENDS,
