@@ -124,7 +124,7 @@ def read_label_csv(path: str | os.PathLike) -> tuple[str, dict[str, tuple[int | 
         with csv_text(path) as handle:
             reader = csv.DictReader(handle)
             rows = [(reader.line_num, row) for row in reader]  # the file's own line numbers
-            header = rows[0][1].keys() if rows else []
+            header = list(reader.fieldnames or [])
     except csv.Error as exc:
         raise PlissInputError(f"not a label CSV ({exc})", source=str(path)) from None
     keys = [k for k in LABEL_KEYS if k in header]

@@ -46,6 +46,8 @@ def test_timestamp_rows_are_checked(tmp_path, text, message):
 
 @pytest.mark.parametrize("text, message", [
     ("file,category\nimg_0.png\n", r"line 2: expected 2 fields"),
+    # A field too many raised TypeError while the message was built.
+    ("file,category\nimg_0.png,kitchen,extra\n", r"line 2: expected 2 fields \(file,category\)"),
     ("file,category\nimg_0.png,kitchen\n\nimg_0.png,hall\n",
      r"line 4: file 'img_0.png' is labeled otherwise on line 2"),
     ("t,category\n2.5,kitchen\n2.50,hall\n", r"line 3: t '2.5' is labeled otherwise on line 2"),
