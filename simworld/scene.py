@@ -110,6 +110,12 @@ class _Fields:
         return value
 
 
+MIN_WALL_HEIGHT, MAX_WALL_HEIGHT = 1.0, 10.0
+"""Walls a scene may give, m (lower ones left no room for the features drawn on them)."""
+RESERVED_CATEGORIES = ("transition", "outside")
+RESERVED_PREFIXES = ("new-", "room-")
+
+
 def parse_scene(data, source: str) -> Home:
     """Build a Home from a parsed scene mapping; ``source`` names the file in errors."""
     f = _Fields(source)
@@ -117,6 +123,8 @@ def parse_scene(data, source: str) -> Home:
     name = f.text(data.get("name", Path(source).stem), "name")
     thickness = f.number(data.get("wall_thickness", 0.1), "wall_thickness", positive=True)
     height = f.number(data.get("wall_height", 2.5), "wall_height", positive=True)
+    if not MIN_WALL_HEIGHT <= height <= MAX_WALL_HEIGHT:
+        raise f.fail("wall_height", f"metres in [{MIN_WALL_HEIGHT}, {MAX_WALL_HEIGHT}]", height)
     rooms, index = [], {}
     for k, item in enumerate(f.sequence(data["rooms"], "rooms")):
         field = f"rooms[{k}]"
@@ -126,8 +134,13 @@ def parse_scene(data, source: str) -> Home:
         if room_name in index:
             raise f.fail(f"{field}.name", "a name no other room has", room_name)
         index[room_name] = k
+        category = f.text(item["category"], f"{field}.category")
+        if category in RESERVED_CATEGORIES or category.startswith(RESERVED_PREFIXES):
+            raise f.fail(f"{field}.category", "a room category (transition and outside name "
+                         "the frames between and outside rooms, new-N and room-N the labels "
+                         "runs give)", category)
         rooms.append(RoomSpec(
-            f.text(item["category"], f"{field}.category"),
+            category,
             f.points(item["polygon"], f"{field}.polygon"), room_name,
             f.boolean(item.get("enterable", True), f"{field}.enterable"),
             f.boolean(item.get("glass", False), f"{field}.glass")))
@@ -145,20 +158,26 @@ def parse_scene(data, source: str) -> Home:
                     raise f.fail(f"{field}.between", f"names of rooms among {sorted(index)}",
                                  room_name)
             pair = (index[between[0]], index[between[1]])
+        door_height = f.number(item.get("height", min(2.0, height)), f"{field}.height",
+                               positive=True)
+        if door_height > height:
+            raise f.fail(f"{field}.height", f"at most the wall_height {height}", door_height)
         doors.append(DoorSpec(
             f.points(item["at"], f"{field}.at", 1),
             f.number(item.get("width", 0.9), f"{field}.width", positive=True), pair,
-            f.number(item.get("height", 2.0), f"{field}.height", positive=True),
-            label=" - ".join(item.get("between", []))))
+            door_height, label=" - ".join(item.get("between", []))))
     windows = []
     for k, item in enumerate(f.sequence(data.get("windows"), "windows")):
         field = f"windows[{k}]"
         item = f.mapping(item, field, {"at", "width", "sill", "top"}, ("at",))
+        sill = f.number(item.get("sill", 0.9), f"{field}.sill")
+        top = f.number(item.get("top", min(2.1, height)), f"{field}.top", positive=True)
+        if not 0.0 <= sill < top <= height:
+            raise f.fail(f"{field}.sill/top", f"0 <= sill < top <= the wall_height {height}",
+                         [sill, top])
         windows.append(WindowSpec(
             f.points(item["at"], f"{field}.at", 1),
-            f.number(item.get("width", 1.2), f"{field}.width", positive=True),
-            f.number(item.get("sill", 0.9), f"{field}.sill"),
-            f.number(item.get("top", 2.1), f"{field}.top", positive=True)))
+            f.number(item.get("width", 1.2), f"{field}.width", positive=True), sill, top))
     furniture = []
     for k, item in enumerate(f.sequence(data.get("furniture"), "furniture")):
         field = f"furniture[{k}]"
