@@ -160,9 +160,17 @@ def train_model(
     """
     if not paths:
         raise PlissInputError("SEQUENCE: expected at least one training source")
+    resolved = [Path(p).resolve() for p in paths]
+    twice = sorted({str(p) for p in paths if resolved.count(Path(p).resolve()) > 1})
+    if twice:  # its frames would count twice (and hold themselves out with --heldout-null)
+        raise PlissInputError(f"SEQUENCE: {twice[0]} is given twice; give each source once")
     rng = as_generator(rng)
     spec = get_kind(kind)
     parts = [part for p in paths for part in labeled_images(p, every=every, label_by=label_by)]
+    reserved = sorted({str(n) for part in parts for n in part.labels if str(n).startswith("new-")})
+    if reserved:  # a run names the places it finds so
+        raise PlissInputError(f"labels: {reserved} name the places a run finds (new-N); rename "
+                              f"the category")
     codebook = None
     if spec.needs_codebook:
         folders = [part.source.path for part in parts]

@@ -23,6 +23,24 @@ def test_e2e_train_needs_labels(homes, tmp_path, capsys):
     assert not (tmp_path / "m").exists()
 
 
+def test_e2e_train_refuses_a_source_twice_and_the_names_runs_give(homes, tmp_path, capsys):
+    # Twice, its frames counted double (and held themselves out with --heldout-null); a
+    # category called new-1 met the place a run found of that name (a RUN that could not sum).
+    short = str(homes["short"])
+    assert main(["train", short, short + "/", "--out", str(tmp_path / "m")]) == 2
+    assert f"SEQUENCE: {short}" in capsys.readouterr().err
+    renamed = tmp_path / "renamed"
+    shutil.copytree(homes["short"], renamed)
+    labels = (renamed / "labels.csv").read_text().replace(",kitchen", ",new-1")
+    (renamed / "labels.csv").write_text(labels)
+    meta = json.loads((renamed / "sequence.json").read_text())
+    meta["label_names"] = ["new-1" if n == "kitchen" else n for n in meta["label_names"]]
+    (renamed / "sequence.json").write_text(json.dumps(meta))
+    assert main(["train", str(renamed), "--out", str(tmp_path / "m")]) == 2
+    assert "labels: ['new-1'] name the places a run finds (new-N)" in capsys.readouterr().err
+    assert not (tmp_path / "m").exists()
+
+
 def test_e2e_untrained_category_must_label_some_frame(homes, tmp_path, capsys):
     assert main(["train", str(homes["short"]), "--untrained", "office", "--replicates", "20",
                  "--out", str(tmp_path / "m")]) == 2
