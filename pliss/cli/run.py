@@ -36,7 +36,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"{DEFAULT_CALIBRATION_REPLICATES})")
     add_seed(parser)
     parser.add_argument("--resume", action="store_true", help="continue an interrupted RUN")
-    parser.add_argument("--overwrite", action="store_true", help="replace an existing RUN")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace an existing RUN (kept until the new one completes)")
     parser.add_argument("--out", required=True, metavar="RUN", help="RUN folder")
 
 

@@ -17,10 +17,14 @@ written back at once, then replayed through a fresh labeler (features recomputed
 written) and each replayed result is checked against its record, so a RUN made with other
 settings, another model or another Sequence is refused naming the file and the first frame
 that differs. The run then continues where it stopped.
+
+Overwriting (``overwrite=True``) an earlier RUN writes the new one beside it and puts it in
+place when it completes: a run that fails or is interrupted leaves the earlier one as it was.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
@@ -32,7 +36,7 @@ from tqdm import tqdm
 
 from pliss.errors import PlissInputError
 from pliss.features import FeatureExtractor, ImageSource
-from pliss.io.atomic import check_replaceable
+from pliss.io.atomic import atomic_directory, check_replaceable
 from pliss.io.npz import load_npz, save_npz
 from pliss.io.run import POSTERIOR_FILE, Run, RunWriter, read_run
 from pliss.io.text import read_text
@@ -135,6 +139,9 @@ SETTINGS_BEFORE_RECORDED = {"shared_views": False, "heldout_null": False,
 
 def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool,
                   digest: str) -> list[dict]:
+    if resume and overwrite:
+        raise PlissInputError("--resume and --overwrite: give one (continue the run, or "
+                              "replace it)", source=str(path))
     meta_path = path / "run.json"
     if not meta_path.exists():
         if resume:
@@ -358,34 +365,45 @@ def run_sequence(
     if len(source):  # a Sequence whose first frame cannot be read leaves no RUN behind
         histogram(0)
     times = source.sequence.times if source.sequence.has("poses.csv") else None
-    writer = RunWriter(out, label_names=list(labeler.label_names), sequence=str(sequence),
-                       sequence_digest=source.sequence.digest, settings=settings)
-    with writer, tqdm(total=len(source), desc="PLISS", unit="frame", disable=not progress,
-                      leave=False) as bar:
-        for record in done:  # written back first: nothing recorded is lost while replaying
-            for name in record.get("distribution", {}):
-                if name not in writer.label_names:
-                    writer.add_label(name)
-            writer.write(record)
-        for index in range(len(source)):
-            result = labeler.update(histogram(index))
-            cache.pop(index, None)
-            t = None if times is None else float(times[index])
-            record = result.to_record(t)
-            for name in result.label_names:
-                if name not in writer.label_names:
-                    writer.add_label(name)
-            if index < len(done):
-                if not _same(done[index], record):
-                    was = {k: done[index].get(k) for k in ("label", "p_label")}
-                    raise PlissInputError(
-                        f"--resume: frame {index} replays as {record['label']!r} (p_label "
-                        f"{record['p_label']:.6g}) but was recorded as {was['label']!r} "
-                        f"(p_label {was['p_label']}); the run was not made from this Sequence "
-                        "and model", source=str(out / "frames.jsonl"))
-            else:
-                writer.write(record)
-            bar.update()
-        save_npz(out / POSTERIOR_FILE, triplets=labeler.filter.posterior_triplets(),
-                 changepoints=np.asarray(labeler.changepoints(), dtype=np.int64))
+    # --overwrite: the earlier run stays until this one completes (a failure keeps it).
+    replacing = overwrite and (out / "run.json").exists()
+    with (atomic_directory(out, marker="run.json") if replacing
+          else contextlib.nullcontext(out)) as target:
+        writer = RunWriter(target, label_names=list(labeler.label_names), sequence=str(sequence),
+                           sequence_digest=source.sequence.digest, settings=settings)
+        with writer, tqdm(total=len(source), desc="PLISS", unit="frame", disable=not progress,
+                          leave=False) as bar:
+            _label_frames(labeler, histogram, cache, writer, done, times, bar,
+                          n_frames=len(source), frames_path=out / "frames.jsonl")
+            save_npz(target / POSTERIOR_FILE, triplets=labeler.filter.posterior_triplets(),
+                     changepoints=np.asarray(labeler.changepoints(), dtype=np.int64))
     return out
+
+
+def _label_frames(labeler, histogram, cache: dict, writer: RunWriter, done: list[dict], times,
+                  bar, *, n_frames: int, frames_path: Path) -> None:
+    """Label every frame, writing each record; the first ``len(done)`` are written back as
+    recorded and replayed, each replay checked against its record (a resume)."""
+    for record in done:  # written back first: nothing recorded is lost while replaying
+        for name in record.get("distribution", {}):
+            if name not in writer.label_names:
+                writer.add_label(name)
+        writer.write(record)
+    for index in range(n_frames):
+        result = labeler.update(histogram(index))
+        cache.pop(index, None)
+        record = result.to_record(None if times is None else float(times[index]))
+        for name in result.label_names:
+            if name not in writer.label_names:
+                writer.add_label(name)
+        if index < len(done):
+            if not _same(done[index], record):
+                was = {k: done[index].get(k) for k in ("label", "p_label")}
+                raise PlissInputError(
+                    f"--resume: frame {index} replays as {record['label']!r} (p_label "
+                    f"{record['p_label']:.6g}) but was recorded as {was['label']!r} "
+                    f"(p_label {was['p_label']}); the run was not made from this Sequence "
+                    "and model", source=str(frames_path))
+        else:
+            writer.write(record)
+        bar.update()

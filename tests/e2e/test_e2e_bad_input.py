@@ -69,6 +69,21 @@ def test_e2e_unreadable_frame_names_file(homes, model, tmp_path, capsys):
                  "20", "--out", str(tmp_path / "run"), "--overwrite"]) == 2
     err = capsys.readouterr().err
     assert "000005.png" in err and "expected a 160x120 frame" in err and "got 80x60" in err
+    # A complete run replaced with --overwrite stays whole when the new one fails (its
+    # frames.jsonl was cut to the 5 new frames before the bad one, its posterior deleted).
+    kept = tmp_path / "kept"
+    assert main(["run", str(homes["short"]), "--model", str(model), "--particles", "10",
+                 "--out", str(kept)]) == 0
+    before = {p.name: p.read_bytes() for p in kept.iterdir()}
+    assert "posterior.npz" in before
+    assert main(["run", str(broken), "--model", str(model), "--particles", "10",
+                 "--out", str(kept), "--overwrite"]) == 2
+    assert "000005.png" in capsys.readouterr().err
+    assert {p.name: p.read_bytes() for p in kept.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".kept")) == []
+    assert main(["run", str(homes["short"]), "--model", str(model), "--out", str(kept),
+                 "--overwrite", "--resume"]) == 2
+    assert "--resume and --overwrite: give one" in capsys.readouterr().err
     # A first frame that cannot be read leaves no RUN to --overwrite or --resume.
     shutil.copy(broken / "frames" / "000005.png", broken / "frames" / "000000.png")
     fresh = tmp_path / "fresh"
