@@ -164,8 +164,8 @@ def main(argv: list[str] | None = None) -> int:
         print("simworld generate: error: --plan-format needs --plan", file=sys.stderr)
         return 2
     if args.command == "generate" and (args.scene or args.plan):
-        shaping = (("--categories", args.categories), ("--strip-depth", args.strip_depth),
-                   ("--room-width", args.room_width))
+        shaping = (("--rooms", args.rooms), ("--categories", args.categories),
+                   ("--strip-depth", args.strip_depth), ("--room-width", args.room_width))
         given = [name for name, value in shaping if value is not None]
         if given:
             print(f"simworld generate: error: {given[0]} shapes a procedural building; it does "

@@ -7,13 +7,16 @@ import argparse
 from pliss.cli.types import (
     non_negative_int,
     number_in,
-    positive_number,
     probability,
     segment_length,
 )
 from pliss.errors import PlissInputError
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 from pliss.places.segment_test import UNSUPERVISED_PRIOR_STRENGTH, UNSUPERVISED_TEST_PRIOR_STRENGTH
+
+prior_frames = number_in(1e-3, 1e6, closed_low=True, closed_high=True)
+"""Frames' worth of a prior (``--prior-strength`` and its kin): 1e-300 underflowed the
+change-point probabilities to NaN, silently."""
 
 
 def add_seed(parser: argparse.ArgumentParser, what: str = "the whole run") -> None:
@@ -58,18 +61,18 @@ def add_labeler_options(parser: argparse.ArgumentParser) -> None:
                         default=None,
                         help="a discovered place learns from every later segment labeled as "
                              "it (default: on when unsupervised, off with trained places)")
-    parser.add_argument("--prior-strength", type=positive_number, metavar="K",
+    parser.add_argument("--prior-strength", type=prior_frames, metavar="K",
                         help="frames' worth of the prior alpha0 regularising each segment's "
                              "model: lower finds more changes, and more false ones (default "
                              f"{DEFAULT_PRIOR_STRENGTH:g} with a model, "
                              f"{UNSUPERVISED_PRIOR_STRENGTH:g} unsupervised)")
-    parser.add_argument("--test-prior-strength", type=positive_number, metavar="K",
+    parser.add_argument("--test-prior-strength", type=prior_frames, metavar="K",
                         help="frames' worth of alpha0 in the segment estimate the novelty "
                              "test scores (default: --prior-strength with a model, "
                              f"{UNSUPERVISED_TEST_PRIOR_STRENGTH:g} unsupervised; a value "
                              "other than the model's recalibrates its novelty thresholds at the "
                              "start; benchmarks/RESULTS.md)")
-    parser.add_argument("--found-place-prior", type=positive_number, metavar="K",
+    parser.add_argument("--found-place-prior", type=prior_frames, metavar="K",
                         help="frames' worth of the prior alpha0 a place the run finds is "
                              "fitted with (default 10 unsupervised, 1 beside trained places; "
                              "benchmarks/RESULTS.md)")

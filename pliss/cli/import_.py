@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pliss.cli.types import non_negative_number, number_in, positive_int, positive_number
+from pliss.cli.types import non_negative_number, number_in, positive_int
 from pliss.errors import PlissInputError
 from pliss.io.atomic import check_replaceable, make_parent
 
@@ -45,8 +45,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--stride", type=positive_int, default=1, help="keep every K-th image")
     parser.add_argument("--timestamps", help="images, carmen: file,t CSV of image times (in "
                         "an images tree: a file name looked up in each folder)")
-    parser.add_argument("--frame-rate", type=positive_number,
-                        help="images: frames at this rate (Hz)")
+    parser.add_argument("--frame-rate", type=number_in(1e-3, 1e4, closed_low=True,
+                                                        closed_high=True),
+                        help="images: frames at this rate (Hz, 0.001 to 10,000)")
     parser.add_argument("--time-unit", default=DEFAULTS["time_unit"],
                         choices=("s", "ms", "us", "ns"),
                         help="images, carmen: unit of timestamps in image file names")

@@ -32,7 +32,14 @@ def test_number_in_takes_finite_numbers_of_its_interval():
     (["run", "S", "--unsupervised", "--hazard", "0.5"],
      "--hazard: expected a number > 1, got 0.5"),
     (["run", "S", "--unsupervised", "--prior-strength", "0"],
-     "--prior-strength: expected a number > 0, got 0"),
+     "--prior-strength: expected a number in [0.001, 1e+06], got 0"),
+    # 1e-300 ran, its change-point probabilities all NaN.
+    (["run", "S", "--unsupervised", "--prior-strength", "1e-300"],
+     "--prior-strength: expected a number in [0.001, 1e+06], got 1e-300"),
+    (["run", "S", "--unsupervised", "--test-prior-strength", "1e-300"],
+     "--test-prior-strength: expected a number in [0.001, 1e+06], got 1e-300"),
+    (["import", "S", "--format", "images", "--frame-rate", "1e-300", "--out", "O"],
+     "--frame-rate: expected a number in [0.001, 10000], got 1e-300"),
     (["run", "S", "--unsupervised", "--levels", "-1"],
      "--levels: expected an integer >= 0, got -1"),
     (["run", "S", "--unsupervised", "--seed", "-1"], "--seed: expected an integer >= 0, got -1"),
@@ -65,9 +72,9 @@ def test_number_in_takes_finite_numbers_of_its_interval():
     (["codebook", "D", "--kind", "sift", "--descriptors", "0"],
      "--descriptors: expected an integer >= 1, got 0"),
     (["import", "D", "--format", "images", "--frame-rate", "0"],
-     "--frame-rate: expected a number > 0, got 0"),
+     "--frame-rate: expected a number in [0.001, 10000], got 0"),
     (["import", "D", "--format", "images", "--frame-rate", "-10"],
-     "--frame-rate: expected a number > 0, got -10"),
+     "--frame-rate: expected a number in [0.001, 10000], got -10"),
     (["import", "D", "--format", "images", "--hfov-deg", "200"],
      "--hfov-deg: expected a number in (0, 180), got 200"),
     (["import", "D", "--format", "images", "--stride", "0"],
@@ -84,3 +91,12 @@ def test_bad_numbers_are_refused_when_parsed(tmp_path, capsys, argv, message):
     assert exit_.value.code == 2
     assert message in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_an_unsupervised_run_that_would_forget_its_places_is_refused(tmp_path, capsys):
+    # It was accepted: every place it has is one it found, so no revisit could be recognised.
+    assert main(["run", str(tmp_path), "--unsupervised", "--forget-new-places",
+                 "--out", str(tmp_path / "run")]) == 2
+    assert "--forget-new-places: an --unsupervised run keeps the places it finds" in (
+        capsys.readouterr().err)
+    assert not (tmp_path / "run").exists()

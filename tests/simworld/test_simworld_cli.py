@@ -64,6 +64,10 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
     assert main(["generate", "--scene", "apartment", "--categories", "lab,lab", "--no-render",
                  "--out", str(out)]) == 2
     assert "--categories shapes a procedural building" in capsys.readouterr().err
+    assert main(["generate", "--scene", "apartment", "--rooms", "5", "--no-render",
+                 "--out", str(out)]) == 2  # it was ignored
+    assert "--rooms shapes a procedural building; it does not apply to --scene" in (
+        capsys.readouterr().err)
     assert main(["generate", "--plan", "x.txt", "--strip-depth", "4,6", "--no-render",
                  "--out", str(out)]) == 2
     assert "--strip-depth shapes a procedural building; it does not apply to --plan" in (
