@@ -76,7 +76,13 @@ def generate(args) -> int:
                                  skip_unreachable=args.skip_unreachable)
     laser = LaserModel(glass=args.laser_glass, sigma=args.laser_noise)
     render = None if args.no_render else _renderer(home, args)
-    write_sequence(home, trajectory, args.out, laser=laser, render=render, rng=args.seed)
+    camera = None
+    if render is None:  # the camera block still records the camera the options give
+        from simworld.render.camera import camera_from_degrees
+
+        camera = camera_from_degrees(args.width, args.height, args.fov)
+    write_sequence(home, trajectory, args.out, laser=laser, render=render, camera=camera,
+                   rng=args.seed)
     print(f"wrote {args.out}: {len(home.rooms)} rooms, {len(home.doors)} doors, "
           f"{len(trajectory.poses)} frames, {'no ' if render is None else ''}images "
           f"({time.perf_counter() - start:.1f} s)")

@@ -24,6 +24,14 @@ def test_generate_and_show(tmp_path, capsys):
                  "--out", str(out)]) == 0
     seq = Sequence(out)
     assert seq.n_frames == 60 and seq.scans.shape == (60, 360) and not seq.has_frames
+    assert (seq.camera.width, seq.camera.height) == (320, 240)
+    # Image-less, the camera block is still the camera asked for (it was always 320x240).
+    assert main(["generate", "--seed", "2", "--rooms", "5", "--frames", "20", "--no-render",
+                 "--width", "160", "--height", "100", "--fov", "90", "--out",
+                 str(tmp_path / "narrow")]) == 0
+    camera = Sequence(tmp_path / "narrow").camera
+    assert (camera.width, camera.height) == (160, 100)
+    assert camera.hfov == pytest.approx(np.pi / 2)
     assert main(["show", str(out), "--out", str(tmp_path / "plan.png")]) == 0
     assert (tmp_path / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # More scans than frames draws each frame's once (a billion of them hung before).
