@@ -22,7 +22,7 @@ from pliss.cli.types import (
     positive_number,
 )
 from pliss.errors import PlissInputError
-from pliss.io.atomic import check_replaceable
+from pliss.io.atomic import check_output_file, check_replaceable
 
 MAX_ROOMS = 15
 """Rooms of the largest procedural home: ``simworld.generate``'s categories and the corridor
@@ -94,6 +94,8 @@ def generate(args) -> int:
 def show(args) -> int:
     from simworld.show import show_sequence
 
+    if args.out is not None:
+        check_output_file(args.out, suffix=".png")
     out = show_sequence(args.sequence, args.out, n_scans=args.scans)
     print(f"wrote {out}")
     return 0
@@ -149,8 +151,9 @@ def build_parser() -> argparse.ArgumentParser:
     sh = sub.add_parser("show", help="draw a Sequence's plan, trajectory and scans as a PNG")
     sh.add_argument("sequence", help="Sequence folder")
     sh.add_argument("--out", help="PNG path (default: SEQUENCE/plan.png)")
-    sh.add_argument("--scans", type=non_negative_int, default=4,
-                    help="scans to draw, spread over the run (at most one a frame)")
+    sh.add_argument("--scans", type=non_negative_int,
+                    help="scans to draw, spread over the run (at most one a frame; default 4 "
+                    "when the Sequence has scans)")
     sh.set_defaults(_run=show)
     sc = sub.add_parser("scenes", help="list the shipped scenes")
     sc.set_defaults(_run=scenes)

@@ -16,9 +16,10 @@ from pliss.io.sequence import Sequence
 
 
 def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None, *,
-                  n_scans: int = 4, dpi: int = 110) -> Path:
+                  n_scans: int | None = None, dpi: int = 110) -> Path:
     """Draw the Sequence at ``path`` into ``out`` (default ``<path>/plan.png``) with ``n_scans``
-    laser scans spread over the run (at most one a frame); return ``out``."""
+    laser scans spread over the run (at most one a frame; default 4 when it has scans, and
+    asked for, a Sequence without them is refused); return ``out``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -26,6 +27,11 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
     from matplotlib.patches import Polygon as PatchPolygon
 
     seq = Sequence(path)
+    has_scans = seq.has("scans.npz") and seq.laser is not None and seq.has("poses.csv")
+    if n_scans and not has_scans:  # asked for: drawing none would say nothing
+        raise PlissInputError(f"--scans {n_scans}: the Sequence has no scans.npz, laser block "
+                              "and poses.csv to draw scans from", source=str(seq.path))
+    n_scans = (4 if has_scans else 0) if n_scans is None else n_scans
     out = Path(out) if out is not None else seq.path / "plan.png"
     rooms = seq.rooms
     home = _home_block(seq)

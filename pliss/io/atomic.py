@@ -59,10 +59,15 @@ def make_parent(path: Path) -> None:
                               source=str(path)) from None
 
 
-def check_output_file(path: str | os.PathLike) -> Path:
-    """Refuse, before any work, an output file path that cannot be written: a folder, or one
-    whose folder cannot be made because a file is in the way."""
+def check_output_file(path: str | os.PathLike, *, suffix: str | None = None) -> Path:
+    """Refuse, before any work, an output file path that cannot be written: a folder, one
+    whose folder cannot be made because a file is in the way, or (given ``suffix``, e.g.
+    ``".png"``) one whose name says another format than the one written."""
     path = Path(path)
+    if suffix is not None and path.suffix.lower() != suffix:
+        raise PlissInputError(f"expected a file name ending {suffix} (a {suffix[1:].upper()} "
+                              f"image is written), got {path.suffix or 'none'!r}",
+                              source=str(path))
     if path.is_dir():
         raise PlissInputError("is a folder; expected the path of a file to write",
                               source=str(path))

@@ -158,7 +158,7 @@ def run_contact_sheet(args: argparse.Namespace) -> int:
     """Render and write the sheet (atomically)."""
     if args.out is None:
         args.out = f"docs/contact-sheet{'-hard' if args.preset == 'hard' else ''}.png"
-    check_output_file(args.out)  # before minutes of rendering
+    check_output_file(args.out, suffix=".png")  # before minutes of rendering
     image = contact_sheet(default_homes(args.homes, args.seed), per_category=args.per_category,
                           width=args.width, height=args.height, fov=args.fov,
                           backend=args.backend, preset=args.preset, rng=args.seed)

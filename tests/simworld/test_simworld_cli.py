@@ -34,6 +34,21 @@ def test_generate_and_show(tmp_path, capsys):
     assert camera.hfov == pytest.approx(np.pi / 2)
     assert main(["show", str(out), "--out", str(tmp_path / "plan.png")]) == 0
     assert (tmp_path / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # Another image format's name, or scans asked of a Sequence without them, were written
+    # or drawn without a word.
+    assert main(["show", str(out), "--out", str(tmp_path / "plan.jpg")]) == 2
+    assert "plan.jpg: expected a file name ending .png" in capsys.readouterr().err
+    assert main(["contact-sheet", "--out", str(tmp_path / "sheet.gif")]) == 2
+    assert "sheet.gif: expected a file name ending .png" in capsys.readouterr().err
+    bare = tmp_path / "bare"
+    import shutil
+
+    shutil.copytree(out, bare)
+    (bare / "scans.npz").unlink()
+    assert main(["show", str(bare), "--scans", "3", "--out", str(tmp_path / "b.png")]) == 2
+    assert "--scans 3: the Sequence has no scans.npz" in capsys.readouterr().err
+    assert main(["show", str(bare), "--out", str(tmp_path / "b.png")]) == 0
+    assert not (tmp_path / "plan.jpg").exists() and not (tmp_path / "sheet.gif").exists()
     # More scans than frames draws each frame's once (a billion of them hung before).
     assert main(["show", str(out), "--scans", "1000000000",
                  "--out", str(tmp_path / "all.png")]) == 0
