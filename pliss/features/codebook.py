@@ -155,8 +155,8 @@ def learn_codebook(
     n_words = int(check_positive(n_words, "n_words", integer=True))
     if len(descriptors) < n_words:
         raise PlissInputError(
-            f"descriptors: k-means into {n_words} words needs at least {n_words} descriptors, got "
-            f"{len(descriptors)}"
+            f"descriptors: k-means into {n_words} words (n_words, --words) needs at least "
+            f"{n_words} descriptors, got {len(descriptors)}: ask for fewer words or more images"
         )
     distinct = len(np.unique(descriptors, axis=0))
     if distinct < n_words:  # flat images: k-means would repeat one word

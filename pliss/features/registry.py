@@ -147,8 +147,8 @@ class FeatureExtractor:
         if self.spec.needs_codebook:
             if codebook is None:
                 raise PlissInputError(
-                    f"codebook: kind {kind!r} needs a codebook (learn one with `pliss codebook "
-                    f"--kind {kind}`)"
+                    f"codebook: kind {kind!r} needs a codebook (a model trained with `pliss train "
+                    f"--features {kind}` holds one; `pliss codebook --kind {kind}` learns one)"
                 )
             check_codebook(codebook, kind=self.kind, width=self.spec.descriptor_width)
         elif codebook is not None:

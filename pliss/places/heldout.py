@@ -170,8 +170,8 @@ def level_quantiles(draws, heldout: np.ndarray, significance: float,
         When no window was held out (every label seen in one visit).
     """
     if not len(heldout):
-        raise PlissInputError("heldout: no label has two visits (or groups) of training "
-                              "frames, one to hold out and one to fit")
+        raise PlissInputError("heldout (--heldout-null): no label has two visits (or groups) of "
+                              "training frames, one to hold out and one to fit")
     mean = np.stack([d.mean(axis=0) for d in draws], axis=-1)  # (M, L)
     spread = np.stack([np.maximum(d.std(axis=0), 1e-12) for d in draws], axis=-1)
     scores = (heldout - mean) / spread

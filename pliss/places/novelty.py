@@ -298,7 +298,7 @@ def null_settings(places, shared_views: bool, heldout_null: bool, stream_view_ra
 def _view_ratio(places) -> float:
     if places is None or places.view_ratio is None:
         raise PlissInputError(
-            "shared_views: needs trained place models with a view_ratio (none "
+            "shared_views (--shared-views): needs trained place models with a view_ratio (none "
             + ("for an unsupervised run, whose null takes its stream's view_ratio)"
                if places is None else
                "in these models: trained before it was recorded, or no label had "
@@ -309,7 +309,8 @@ def _view_ratio(places) -> float:
 def _level_quantiles(places, view_ratio, test_model: DCMModel | None) -> np.ndarray:
     if places is None or places.heldout_quantiles is None:
         raise PlissInputError(
-            "heldout_null: needs trained place models calibrated on held-out training visits ("
+            "heldout_null (--heldout-null): needs trained place models calibrated on held-out "
+            "training visits ("
             + ("none for an unsupervised run)" if places is None else
                "these were not; train them with --heldout-null)"))
     if (places.threshold_view_ratio is None) != (view_ratio is None):

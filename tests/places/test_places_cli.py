@@ -121,10 +121,11 @@ def test_bad_inputs_exit_2(files, tmp_path, capsys):
     assert "cannot read place models" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["label", str(test), "--places", str(places), "--prior-strength", "-1"])
-    assert "--prior-strength: expected a number > 0, got -1" in capsys.readouterr().err
+    assert "--prior-strength: expected a number in [0.001, 1e+06], got -1" in (
+        capsys.readouterr().err)
     # Shared views need the trained models' view concentration.
     assert main(["label", str(test), "--shared-views", "--json"]) == 2
-    assert "shared_views: needs trained place models" in capsys.readouterr().err
+    assert "shared_views (--shared-views): needs trained place models" in capsys.readouterr().err
     np.savez(tmp_path / "none.npz", histograms=np.zeros((0, 4), dtype=int))
     assert main(["label", str(tmp_path / "none.npz")]) == 2
     assert "expected at least one histogram, got none" in capsys.readouterr().err

@@ -84,7 +84,8 @@ def test_level_quantiles_take_the_smallest_standardised_statistic():
     heldout[:, 0, 1] = -5.0  # now the second model fits every window at its mean
     assert level_quantiles(draws, heldout, 0.01)[0] == pytest.approx(0.0, abs=0.05)
     assert np.isnan(level_quantiles(draws, heldout[:19], 0.01)).all()
-    with pytest.raises(PlissInputError, match="heldout: no label has two visits"):
+    with pytest.raises(PlissInputError,
+                       match=r"heldout \(--heldout-null\): no label has two visits"):
         level_quantiles(draws, np.empty((0, 3, 2)), 0.01)
 
 
@@ -132,9 +133,10 @@ def test_models_keep_the_quantiles_and_the_labeler_asks_for_them(visits, tmp_pat
     assert all(c is not None for c in PlaceLabeler(places=loaded, heldout_null=True,
                                                    rng=0)._calibrations)
     assert all(c is None for c in PlaceLabeler(places=loaded, rng=0)._calibrations)
-    with pytest.raises(PlissInputError, match=r"heldout_null: .*unsupervised"):
+    with pytest.raises(PlissInputError, match=r"heldout_null \(--heldout-null\): .*unsupervised"):
         PlaceLabeler(alpha0=places.alpha0, heldout_null=True, rng=0)
-    with pytest.raises(PlissInputError, match=r"heldout_null: .*--heldout-null"):
+    with pytest.raises(PlissInputError,
+                       match=r"heldout_null \(--heldout-null\): .*train them with --heldout-null"):
         PlaceLabeler(places=places, heldout_null=True, rng=0)
     with pytest.raises(PlissInputError, match=r"heldout_null: .*null of independent frames"):
         PlaceLabeler(places=loaded, heldout_null=True, shared_views=True, rng=0)
