@@ -31,9 +31,11 @@ def natural_key(name: str) -> list:
 
 
 def list_images(folder: str | os.PathLike) -> list[Path]:
-    """Image files directly in ``folder``, in natural name order."""
+    """Image files directly in ``folder``, in natural name order; hidden files (a leading dot,
+    as macOS's ``._`` companions of copied images) are not images."""
     folder = Path(folder)
-    named = [p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES]
+    named = [p for p in folder.iterdir()
+             if p.suffix.lower() in IMAGE_SUFFIXES and not p.name.startswith(".")]
     broken = [p for p in named if p.is_symlink() and not p.exists()]
     if broken:
         raise PlissInputError("a link to nothing (a broken symlink)", source=str(broken[0]))

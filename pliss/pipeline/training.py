@@ -21,6 +21,7 @@ from pliss.errors import PlissInputError
 from pliss.features import FeatureExtractor, ImageSource, learn_codebook_from_images
 from pliss.features.images import list_images
 from pliss.features.registry import DEFAULT_MAX_SIDE, get_kind
+from pliss.io import images as image_folders
 from pliss.pipeline.bundle import ModelBundle
 from pliss.places import fit_place_models
 from pliss.places.frames import TRANSITION
@@ -86,8 +87,17 @@ def labeled_images(path: str | os.PathLike, *, every: int = 1,
     if not folders:
         raise PlissInputError("expected one sub-folder of images per category, found none",
                               source=str(path))
+    loose = image_folders.list_images(path)
+    if loose:  # they would belong to no category
+        raise PlissInputError(f"expected only category folders at the top, got {len(loose)} "
+                              f"image(s), first {loose[0].name!r}", source=str(path))
     parts = []
     for folder in folders:
+        nested = sorted(p.name for p in folder.iterdir() if p.is_dir()
+                        and not p.name.startswith(".") and image_folders.list_images(p))
+        if nested:  # their images would be left out
+            raise PlissInputError(f"expected the category's images directly in its folder, got "
+                                  f"sub-folder(s) of images {nested}", source=str(folder))
         list_images(folder)  # raises naming the folder when it holds no image
         source = ImageSource(folder)
         indices = np.arange(0, len(source), every)

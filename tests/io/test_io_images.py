@@ -148,3 +148,12 @@ def test_tum_malformed_line_names_its_number(tmp_path):
     path.write_text("# comment\n1.0 0 0 0 0 0 0 1\n2.0 0 0 0 0 0 1\n")
     with pytest.raises(PlissInputError, match="line 3"):
         read_tum(path)
+
+
+def test_hidden_files_are_not_images(tmp_path):
+    # macOS's ._ companions of copied images were imported as frames.
+    from pliss.io.images import list_images
+
+    for name in ("img_2.png", "img_10.png", "._img_2.png", ".thumb.png"):
+        (tmp_path / name).write_bytes(b"")
+    assert [p.name for p in list_images(tmp_path)] == ["img_2.png", "img_10.png"]
