@@ -41,7 +41,7 @@ import numpy as np
 import yaml
 
 from pliss.errors import PlissInputError
-from pliss.io.text import read_text
+from pliss.io.text import read_text, yaml_problem
 from simworld.furnish import furnish
 from simworld.home import FURNITURE_KINDS, Furniture, Home
 from simworld.walls import DoorSpec, RoomSpec, WindowSpec, build_home
@@ -217,10 +217,7 @@ def load_scene(path: str | os.PathLike) -> Home:
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise PlissInputError(f"malformed YAML{where}: {getattr(exc, 'problem', exc)}",
-                              source=str(path)) from None
+        raise PlissInputError(f"malformed YAML {yaml_problem(exc)}", source=str(path)) from None
     return parse_scene(data, str(path))
 
 

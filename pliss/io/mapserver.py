@@ -17,7 +17,7 @@ import yaml
 
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path, write_text
-from pliss.io.text import read_text
+from pliss.io.text import read_text, yaml_problem
 
 UNKNOWN = -1.0
 
@@ -127,7 +127,8 @@ def read_map(yaml_path: str | os.PathLike) -> OccupancyMap:
     try:
         meta = yaml.safe_load(read_text(yaml_path))
     except yaml.YAMLError as exc:
-        raise PlissInputError(f"cannot read map YAML ({exc})", source=str(yaml_path)) from None
+        raise PlissInputError(f"cannot read map YAML {yaml_problem(exc)}",
+                              source=str(yaml_path)) from None
     if not isinstance(meta, dict):
         raise PlissInputError("expected a mapping of map fields", source=str(yaml_path))
     for field in ("image", "resolution", "origin"):

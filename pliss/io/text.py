@@ -30,3 +30,16 @@ def read_text(path: str | os.PathLike) -> str:
 def csv_text(path: str | os.PathLike) -> io.StringIO:
     """:func:`read_text` as a stream for :mod:`csv` (newlines kept as the file has them)."""
     return io.StringIO(read_text(path), newline="")
+
+
+def yaml_problem(exc: Exception) -> str:
+    """One line saying where and why PyYAML refused a file (its own messages run to several
+    lines, quoting the text)."""
+    mark = getattr(exc, "problem_mark", None)
+    where = f"at line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+    problem = getattr(exc, "problem", None)
+    if problem is None and hasattr(exc, "character"):  # a ReaderError: a byte YAML refuses
+        character = exc.character
+        code = character if isinstance(character, int) else ord(character[:1] or "\0")
+        problem = f"character #x{code:04x} at offset {exc.position} is not allowed"
+    return where + " ".join(str(problem if problem is not None else exc).split())

@@ -140,6 +140,8 @@ def test_map_round_trip_keeps_the_partition(tmp_path):
     ({"origin": [0.0, 0.0, 0.5]}, "rotated map"),
     ({"resolution": -1}, "field 'resolution'"),
     ({"mode": "fancy"}, "field 'mode'"),
+    ({"mode": "[trinary"}, r"cannot read map YAML at line \d+, column \d+: expected ',' or ']', "
+                           r"but got '<stream end>'$"),
     # These raised a bare ValueError / TypeError from float() or int().
     ({"origin": ["left", 0.0, 0.0]}, r"field 'origin': expected \[x, y, yaw\] in metres and "
                                      r"radians, got \['left', 0.0, 0.0\]"),

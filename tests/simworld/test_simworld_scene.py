@@ -48,7 +48,9 @@ doors:
 
 
 @pytest.mark.parametrize("text,message", [
-    ("rooms: [ {name: a", r"malformed YAML"),
+    ("rooms: [ {name: a", r"malformed YAML at line 1, column 18: expected ',' or '}', but got "
+                          r"'<stream end>'$"),
+    ("rooms: \x01\n", r"malformed YAML character #x0001 at offset 7 is not allowed$"),
     ("rooms: 3", r"rooms: expected a list, got 3"),
     ("doors: []", r"scene: missing required key 'rooms'"),
     (GOOD.replace("[4, 4], [0, 4]]}", "[0, 4], [4, 4]]}"),
