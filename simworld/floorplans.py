@@ -306,9 +306,15 @@ def load_houseexpo(path: str | os.PathLike, *, furnished: bool = True, rng=0,
 
 
 def load_plan(path: str | os.PathLike, plan_format: str | None = None) -> Home:
-    """Import ``path`` as ``"r2v"`` or ``"houseexpo"`` (default: ``.json`` is HouseExpo)."""
+    """Import ``path`` as ``"r2v"`` or ``"houseexpo"`` (default: by suffix, ``.txt`` R2V and
+    ``.json`` HouseExpo; another suffix needs the format named)."""
     path = Path(path)
-    plan_format = plan_format or ("houseexpo" if path.suffix.lower() == ".json" else "r2v")
+    by_suffix = {".txt": "r2v", ".json": "houseexpo"}
+    if plan_format is None and path.suffix.lower() not in by_suffix:
+        raise PlissInputError(f"plan format: a {path.suffix or 'suffix-less'!r} file is neither "
+                              "R2V (.txt) nor HouseExpo (.json) by name; give --plan-format",
+                              source=str(path))
+    plan_format = plan_format or by_suffix[path.suffix.lower()]
     if plan_format not in ("r2v", "houseexpo"):
         raise PlissInputError(f"plan format: expected 'r2v' or 'houseexpo', got {plan_format!r}")
     if not path.is_file():

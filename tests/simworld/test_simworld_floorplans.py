@@ -68,6 +68,14 @@ def test_malformed_plans(tmp_path):
         load_plan(bad_r2v)
     with pytest.raises(PlissInputError, match="plan format"):
         load_plan(bad_r2v, "dxf")
+    # Any other suffix was read as R2V without a word.
+    other = tmp_path / "plan.dat"
+    other.write_text(bad_r2v.read_text())
+    with pytest.raises(PlissInputError, match=r"plan.dat: plan format: a '.dat' file is neither "
+                                              r"R2V \(.txt\) nor HouseExpo \(.json\) by name"):
+        load_plan(other)
+    with pytest.raises(PlissInputError, match=r"plan.dat: line 2: expected four finite pixel"):
+        load_plan(other, "r2v")
 
 
 def _r2v_sample(shared_data, tmp_path, edit) -> object:
