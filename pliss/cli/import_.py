@@ -133,6 +133,10 @@ def run(args: argparse.Namespace) -> int:
     source, out = Path(args.source), Path(args.out)
     if not source.exists():
         raise PlissInputError("no such file or folder", source=str(source))
+    if source.is_dir() and out.resolve().is_relative_to(source.resolve()):
+        # its frames would be found as images of the recording by the next import or training
+        raise PlissInputError(f"--out: {out} lies inside the recording's folder; write the "
+                              "Sequence beside it", source=str(source))
     if args.format != "images" or not source.is_dir():
         _import_one(args, source, out, labels=args.labels, timestamps=args.timestamps)
         return 0

@@ -60,6 +60,11 @@ def test_vpc_like_tree_gives_one_sequence_per_floor(tmp_path, capsys):
         assert seq.n_frames == 3 and seq.categories.tolist() == ["kitchen", "kitchen", "hall"]
         np.testing.assert_allclose(seq.times, [0.0, 0.2, 0.4])
     assert capsys.readouterr().out.count("imported") == 2
+    # Inside the recording, the Sequence's frames would be the next import's images.
+    inside = root / "home1" / "floor1" / "seq"
+    assert main(["import", str(root / "home1" / "floor1"), "--format", "images",
+                 "--frame-rate", "5", "--out", str(inside)]) == 2
+    assert "--out: " in capsys.readouterr().err and not inside.exists()
 
 
 def test_io_benchmark_quick_runs():
