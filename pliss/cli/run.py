@@ -45,9 +45,6 @@ def run(args: argparse.Namespace) -> int:
     particles = particle_count(args)
     if args.model is None and not args.unsupervised:
         raise PlissInputError("give --model MODEL or --unsupervised")
-    if args.unsupervised and args.forget_new_places:  # every place it has is one it found
-        raise PlissInputError("--forget-new-places: an --unsupervised run keeps the places it "
-                              "finds (forgetting them, it could recognise no revisit)")
     bundle = ModelBundle.load(args.model) if args.model else None
     kind, levels = _features(args, bundle)
     run_sequence(args.sequence, args.out, bundle=bundle, model_path=args.model,

@@ -92,11 +92,3 @@ def test_bad_numbers_are_refused_when_parsed(tmp_path, capsys, argv, message):
     assert message in capsys.readouterr().err
     assert not out.exists()
 
-
-def test_an_unsupervised_run_that_would_forget_its_places_is_refused(tmp_path, capsys):
-    # It was accepted: every place it has is one it found, so no revisit could be recognised.
-    assert main(["run", str(tmp_path), "--unsupervised", "--forget-new-places",
-                 "--out", str(tmp_path / "run")]) == 2
-    assert "--forget-new-places: an --unsupervised run keeps the places it finds" in (
-        capsys.readouterr().err)
-    assert not (tmp_path / "run").exists()

@@ -171,9 +171,9 @@ def test_shared_views_calibrate_with_the_models_view_ratio(world):
     assert shared._view_concentration(alpha) == pytest.approx((alpha.sum() + 1.0) * 5.0 - 1.0)
     for make in (lambda lab: lab._calibration(0), lambda lab: lab._default_calibration()):
         assert np.all(make(shared).thresholds[1:] > make(independent).thresholds[1:])
-    with pytest.raises(PlissInputError, match=r"shared_views: .*unsupervised"):
+    with pytest.raises(PlissInputError, match=r"shared_views \(--shared-views\): .*unsupervised"):
         PlaceLabeler(alpha0=places.alpha0, shared_views=True, rng=0)
-    with pytest.raises(PlissInputError, match=r"shared_views: .*train again"):
+    with pytest.raises(PlissInputError, match=r"shared_views \(--shared-views\): .*train again"):
         PlaceLabeler(places=replace(places, view_ratio=None), shared_views=True, rng=0)
     # Thresholds stored for one null are not used for the other.
     assert places.threshold_view_ratio is None
