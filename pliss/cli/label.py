@@ -13,7 +13,8 @@ from pliss.cli.types import positive_int, probability
 from pliss.io.atomic import atomic_path
 from pliss.places.histfile import read_histograms
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES, PlaceLabeler
-from pliss.places.models import PlaceModels, unsupervised_prior
+from pliss.places.models import PlaceModels
+from pliss.places.prior import unsupervised_prior
 
 HELP = "Label places online in a histogram stream (unsupervised without --places)."
 

@@ -197,7 +197,7 @@ def make_labeler(bundle: ModelBundle | None, histograms_for_prior, windows=None,
                  test_prior_strength: float | None = None, rng=None) -> PlaceLabeler:
     """The labeler of a run: trained places, or unsupervised from the bundle's or a new prior,
     its null at the view ratio of the stream's ``windows()`` (``(histograms, groups)``, see
-    :func:`pliss.places.models.stream_view_ratio`) when given."""
+    :func:`pliss.places.prior.stream_view_ratio`) when given."""
     places = None if unsupervised or bundle is None else bundle.places
     alpha0 = view_ratio = None
     if places is None:

@@ -9,13 +9,8 @@
 """
 
 from pliss.places.labeler import PlaceLabeler
-from pliss.places.models import (
-    PlaceModels,
-    fit_place_models,
-    learn_prior,
-    stream_view_ratio,
-    unsupervised_prior,
-)
+from pliss.places.models import PlaceModels, fit_place_models
+from pliss.places.prior import learn_prior, stream_view_ratio, unsupervised_prior
 from pliss.places.results import FrameResult
 from pliss.places.synthetic import PlaceStream, make_place_stream, training_set
 

@@ -13,6 +13,7 @@ from pliss.validation import as_generator, check_array
 
 TRANSITION = "transition"  # frames between places (doorways); no model is trained for it
 EXCLUDED_LABELS = (TRANSITION, "")
+DEFAULT_MAX_TOTAL = 2000  # counts a histogram is thinned to (multinomial subsampling)
 
 
 def check_histograms(

@@ -35,10 +35,10 @@ from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCP
 from pliss.changepoint.polya import PolyaStatistics
 from pliss.errors import PlissInputError
 from pliss.places.bootstrap import check_replicates
-from pliss.places.frames import thin_histograms
+from pliss.places.frames import DEFAULT_MAX_TOTAL, thin_histograms
 from pliss.places.learning import FOUND_PLACE_PRIOR_FRAMES, PlaceNull, SegmentTrail, fit_place
 from pliss.places.mixture import ViewMixture
-from pliss.places.models import DEFAULT_MAX_TOTAL, PlaceModels
+from pliss.places.models import PlaceModels
 from pliss.places.novelty import (
     DEFAULT_LENGTHS,
     Calibration,
@@ -118,7 +118,7 @@ class PlaceLabeler:
         by default the frames are independent.
     view_ratio : float, optional
         Unsupervised runs: how much more alike the stream's consecutive frames are than its
-        frames at large (:func:`pliss.places.models.stream_view_ratio`); the prior's and the
+        frames at large (:func:`pliss.places.prior.stream_view_ratio`); the prior's and the
         discovered places' nulls then have segments sharing a view, and re-fit the places
         as they were fitted. Trained places carry their own (``shared_views``): refused.
     heldout_null : bool

@@ -12,13 +12,9 @@ from pliss.places import PlaceModels, fit_place_models, make_place_stream
 from pliss.places.bootstrap import null_statistics
 from pliss.places.frames import thin_histograms
 from pliss.places.labeler import PlaceLabeler
-from pliss.places.models import (
-    DEFAULT_PRIOR_STRENGTH,
-    learn_prior,
-    stream_view_ratio,
-    unsupervised_prior,
-)
+from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 from pliss.places.novelty import calibrate, calibrate_places
+from pliss.places.prior import learn_prior, stream_view_ratio, unsupervised_prior
 from pliss.places.synthetic import sample_histograms, training_set
 from pliss.places.views import estimate_view_ratio
 

@@ -1,0 +1,61 @@
+"""The prior ``alpha0`` every new segment starts from, and an unlabeled stream's view ratio.
+
+The prior is a DCM fitted to unlabeled histograms (the PLISS paper: 500 random images); an
+unsupervised run takes it, and the view ratio its null uses, from its own stream.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pliss.changepoint.polya import PolyaStatistics, fit_alpha
+from pliss.places.frames import DEFAULT_MAX_TOTAL, check_histograms, thin_histograms
+from pliss.places.views import estimate_view_ratio
+from pliss.validation import as_generator, check_positive
+
+ALPHA_FLOOR = 1e-3  # words a label (or the prior's sample) never showed keep a little mass
+
+
+def learn_prior(
+    histograms,
+    *,
+    method: str = "newton",
+    max_iter: int = 500,
+    max_total: int | None = DEFAULT_MAX_TOTAL,
+    rng=0,
+) -> np.ndarray:
+    """The prior ``alpha0``: a DCM fitted to a sample of (unlabeled) histograms (thinned to
+    ``max_total`` counts with seed ``rng``, see :func:`thin_histograms`)."""
+    histograms = thin_histograms(check_histograms(histograms), max_total, rng)
+    fit = fit_alpha(
+        PolyaStatistics.from_histograms(histograms), method=method, max_iter=max_iter, tol=1e-8
+    )
+    return np.maximum(fit.alpha, ALPHA_FLOOR)
+
+
+def stream_view_ratio(histograms, groups=None, *, max_total: int | None = DEFAULT_MAX_TOTAL,
+                      rng=0) -> float | None:
+    """How much more alike an unlabeled stream's consecutive frames are than its frames at
+    large: :func:`pliss.places.views.estimate_view_ratio` with the stream as one label, on
+    frames thinned to ``max_total`` counts (seed ``rng``) as the labeler thins them.
+
+    ``histograms`` ``(T, D)`` are in time order; with ``groups`` ``(T,)``, consecutive only
+    within a group (windows of consecutive frames drawn from a longer stream). An unsupervised
+    run's null takes it (``PlaceLabeler(view_ratio=...)``): a place it discovers has seen
+    one view of its room. None when no group holds a window of frames.
+    """
+    histograms = thin_histograms(check_histograms(histograms), max_total, rng)
+    return estimate_view_ratio(histograms, np.full(histograms.shape[0], "stream"), groups=groups)
+
+
+def unsupervised_prior(histograms, *, sample: int = 500, rng=None
+                       ) -> tuple[np.ndarray, float | None]:
+    """An unsupervised run's prior and view ratio from its own stream, as the paper: ``alpha0``
+    fitted to ``sample`` frames drawn at random from ``histograms`` ``(T, D)`` (all when
+    fewer; one draw of ``rng``), and :func:`stream_view_ratio` of the whole stream, in time
+    order. Give both to ``PlaceLabeler(alpha0=..., view_ratio=...)``."""
+    histograms = check_histograms(histograms)
+    sample = int(check_positive(sample, "sample", integer=True))
+    rng = as_generator(rng)
+    rows = rng.choice(histograms.shape[0], min(sample, histograms.shape[0]), replace=False)
+    return learn_prior(histograms[np.sort(rows)]), stream_view_ratio(histograms)
