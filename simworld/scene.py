@@ -42,6 +42,7 @@ import yaml
 
 from pliss.errors import PlissInputError
 from pliss.io.text import read_text, yaml_problem
+from pliss.places.frames import NEW_PLACE_PREFIX, ROOM_LABEL_PREFIX, TRANSITION
 from simworld.furnish import furnish
 from simworld.home import FURNITURE_KINDS, Furniture, Home
 from simworld.walls import DoorSpec, RoomSpec, WindowSpec, build_home
@@ -112,8 +113,8 @@ class _Fields:
 
 MIN_WALL_HEIGHT, MAX_WALL_HEIGHT = 1.0, 10.0
 """Walls a scene may give, m (lower ones left no room for the features drawn on them)."""
-RESERVED_CATEGORIES = ("transition", "outside")
-RESERVED_PREFIXES = ("new-", "room-")
+RESERVED_CATEGORIES = (TRANSITION, "outside")  # "outside": Home.category_grid's beyond rooms
+RESERVED_PREFIXES = (NEW_PLACE_PREFIX, ROOM_LABEL_PREFIX)
 
 
 def parse_scene(data, source: str) -> Home:

@@ -10,6 +10,7 @@ from collections import Counter
 from pliss.cli.types import non_negative_int
 from pliss.io.run import read_run
 from pliss.io.sequence import Sequence
+from pliss.places.frames import ROOM_LABEL_PREFIX, TRANSITION
 
 HELP = "Score a RUN (change points, frame labels) and a MAPDIR (map accuracy) vs ground truth."
 
@@ -27,8 +28,8 @@ def room_categories(sequence: Sequence) -> dict[str, str]:
     """``room-<id>`` -> the category most of the room's non-transition frames carry."""
     votes: dict[str, Counter] = {}
     for room, category in zip(sequence.room_ids, sequence.categories, strict=True):
-        if category != "transition" and room >= 0:
-            votes.setdefault(f"room-{int(room)}", Counter())[str(category)] += 1
+        if category != TRANSITION and room >= 0:
+            votes.setdefault(f"{ROOM_LABEL_PREFIX}{int(room)}", Counter())[str(category)] += 1
     return {room: counter.most_common(1)[0][0] for room, counter in votes.items()}
 
 

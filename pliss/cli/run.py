@@ -11,6 +11,7 @@ from pliss.features import KINDS
 from pliss.io.run import read_run
 from pliss.pipeline.bundle import ModelBundle
 from pliss.pipeline.online import run_sequence
+from pliss.places.frames import NEW_PLACE_PREFIX
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES
 
 HELP = "Label a Sequence's frames online (change points, places, new places) into a RUN folder."
@@ -60,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
                  test_prior_strength=args.test_prior_strength, resume=args.resume,
                  overwrite=args.overwrite)
     recorded = read_run(args.out)
-    new = [n for n in recorded.label_names if n.startswith("new-")]
+    new = [n for n in recorded.label_names if n.startswith(NEW_PLACE_PREFIX)]
     print(f"{args.out}: {len(recorded.frames)} frames, {len(recorded.label_names)} labels "
           f"({len(new)} discovered)")
     return 0

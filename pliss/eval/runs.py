@@ -30,17 +30,17 @@ from pliss.eval.changepoints import match_changepoints
 from pliss.eval.labels import clustering, frame_accuracy, hungarian_matching
 from pliss.io.run import Run
 from pliss.io.sequence import Sequence
-from pliss.places.frames import TRANSITION
+from pliss.places.frames import NEW_PLACE_PREFIX, ROOM_LABEL_PREFIX, TRANSITION
 
 MODES = ("categorization", "recognition", "unsupervised")
 
 
 def run_mode(run: Run, sequence: Sequence) -> str:
     """Which kind of run ``run`` is (module docstring)."""
-    trained = [n for n in run.label_names if not n.startswith("new-")]
+    trained = [n for n in run.label_names if not n.startswith(NEW_PLACE_PREFIX)]
     if not trained:
         return "unsupervised"
-    if all(n.startswith("room-") for n in trained):
+    if all(n.startswith(ROOM_LABEL_PREFIX) for n in trained):
         return "recognition"
     # A model may know categories this recording never shows (its frames labeled so count
     # wrong); one that shares none with it is of another vocabulary.
@@ -108,19 +108,19 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
     n = len(frames)
     mode = run_mode(run, sequence)
     categories = sequence.categories[:n].astype(str)
-    rooms = np.array([f"room-{int(r)}" for r in sequence.room_ids[:n]])
+    rooms = np.array([f"{ROOM_LABEL_PREFIX}{int(r)}" for r in sequence.room_ids[:n]])
     predicted = run.labels.astype(str)
     mapping: dict = {}
     untrained: list[str] = []
     scored_categories = categories  # the categories the per-category table is over
     if mode == "categorization":
-        scored = np.array([TRANSITION if p.startswith("new-") else p for p in predicted])
+        scored = np.array([TRANSITION if p.startswith(NEW_PLACE_PREFIX) else p for p in predicted])
         untrained = sorted(set(categories) - set(run.label_names) - {TRANSITION})
         scored_categories = as_transition_unless(categories, run.label_names)
         truth = scored_categories
     else:
         truth = rooms
-        keep = tuple(n for n in run.label_names if not n.startswith("new-"))
+        keep = tuple(n for n in run.label_names if not n.startswith(NEW_PLACE_PREFIX))
         matching = hungarian_matching(rooms, predicted, keep=keep)
         mapping = {k: v for k, v in matching.mapping.items() if k not in keep}
         scored = np.array([matching.mapping.get(p, "\0unmatched") for p in predicted])

@@ -17,6 +17,7 @@ import yaml
 
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path, write_text
+from pliss.io.sequence_fields import is_number
 from pliss.io.text import read_text, yaml_problem
 
 UNKNOWN = -1.0
@@ -141,7 +142,7 @@ def read_map(yaml_path: str | os.PathLike) -> OccupancyMap:
         )
     origin = meta["origin"]
     if not (isinstance(origin, list) and len(origin) == 3
-            and all(_is_number(value) for value in origin)):
+            and all(is_number(value) for value in origin)):
         raise PlissInputError(
             f"field 'origin': expected [x, y, yaw] in metres and radians, got {origin!r}",
             source=str(yaml_path),
@@ -190,15 +191,10 @@ def read_map(yaml_path: str | os.PathLike) -> OccupancyMap:
     )
 
 
-def _is_number(value) -> bool:
-    return (isinstance(value, (int, float)) and not isinstance(value, bool)
-            and bool(np.isfinite(value)))
-
-
 def _number(meta: dict, key: str, yaml_path: Path, default: float | None = None) -> float:
     """The finite number ``meta[key]`` (``default`` when absent), or a named error."""
     value = meta.get(key, default)
-    if not _is_number(value):
+    if not is_number(value):
         raise PlissInputError(f"field {key!r}: expected a number, got {value!r}",
                               source=str(yaml_path))
     return float(value)

@@ -79,8 +79,8 @@ class RunWriter:
         make_parent(self.path)
         self.path.mkdir(exist_ok=True)
         self._write_meta(False)
-        # The end-of-run posterior of a run replaced (--overwrite) would otherwise sit beside
-        # the new frames if this one is interrupted; it is written again when this completes.
+        # A posterior an earlier run left in this folder would otherwise sit beside the new
+        # frames if this one is interrupted; `pliss run` writes it again when this completes.
         (self.path / POSTERIOR_FILE).unlink(missing_ok=True)
         self._handle = (self.path / "frames.jsonl").open("w", encoding="utf-8")
         self._written = 0
@@ -267,6 +267,12 @@ def read_run(path: str | os.PathLike) -> Run:
         if not isinstance(record["label"], str) or record["label"] not in index:
             raise PlissInputError(f"line {row + 1}: label {record['label']!r} is not in "
                                   f"run.json label_names {list(names)}", source=str(frames_path))
+        forgotten = record.get("forgotten")
+        if forgotten is not None and (not isinstance(forgotten, list)
+                                      or not all(isinstance(n, str) for n in forgotten)):
+            raise PlissInputError(f"line {row + 1}: field 'forgotten': expected a list of "
+                                  f"label names or null, got {forgotten!r}",
+                                  source=str(frames_path))
         if not isinstance(record["distribution"], dict):
             raise PlissInputError(f"line {row + 1}: field 'distribution': expected an object "
                                   f"label -> probability, got {record['distribution']!r}",
@@ -298,14 +304,6 @@ def read_run(path: str | os.PathLike) -> Run:
                                       f"{'true or false' if dtype is bool else 'a number'} "
                                       f"or null, got {value!r}", source=str(frames_path))
         return np.array([_number(r.get(key), default) for r in records], dtype=dtype)
-
-    for row, record in enumerate(records):
-        forgotten = record.get("forgotten")
-        if forgotten is not None and (not isinstance(forgotten, list)
-                                      or not all(isinstance(n, str) for n in forgotten)):
-            raise PlissInputError(f"line {row + 1}: field 'forgotten': expected a list of "
-                                  f"label names or null, got {forgotten!r}",
-                                  source=str(frames_path))
 
     digest = meta.get("sequence_digest")
     if digest is not None and not isinstance(digest, str):

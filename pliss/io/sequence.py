@@ -403,7 +403,8 @@ class Sequence:
                 f"block), got {image.shape[1]}x{image.shape[0]}", source=str(path))
         # Without a camera block the first frame read sets the size: one camera took them all.
         if self._first_frame is None:
-            self._first_frame = png_size(self.frame_path(0)) or (frame, image.shape[:2])
+            size = png_size(self.frame_path(0))
+            self._first_frame = (frame, image.shape[:2]) if size is None else (0, size)
         first, (height, width) = self._first_frame
         if image.shape[:2] != (height, width):
             raise PlissInputError(

@@ -15,8 +15,8 @@ from pliss.errors import PlissInputError
 from pliss.io.text import csv_text
 
 
-def png_size(path: Path) -> tuple[int, tuple[int, int]] | None:
-    """``(0, (H, W))`` from the PNG header of frame 0 at ``path``; None when it is not one."""
+def png_size(path: Path) -> tuple[int, int] | None:
+    """``(H, W)`` from the PNG header of the image at ``path``; None when it is not one."""
     try:
         with path.open("rb") as handle:
             head = handle.read(24)
@@ -24,7 +24,7 @@ def png_size(path: Path) -> tuple[int, tuple[int, int]] | None:
         return None
     if len(head) < 24 or head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
         return None
-    return 0, (int.from_bytes(head[20:24], "big"), int.from_bytes(head[16:20], "big"))
+    return int.from_bytes(head[20:24], "big"), int.from_bytes(head[16:20], "big")
 
 
 def read_frame_rows(path: Path, columns: tuple[str, ...]) -> list[dict[str, str]]:
@@ -61,6 +61,12 @@ def row_number(row: dict[str, str], key: str, path: Path, line: int, kind=float)
         ) from None
 
 
+def is_number(value) -> bool:
+    """Whether a parsed JSON or YAML ``value`` is a finite number (``true`` is not one)."""
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and bool(np.isfinite(value)))
+
+
 def json_field(meta: dict, key: str, kind, path: Path, default=None, block: str = ""):
     """``meta[key]`` as ``kind`` (``int`` or ``float``); a missing required field or a value
     that is not a finite number of that kind is an error naming the field (inside ``block``,
@@ -71,9 +77,7 @@ def json_field(meta: dict, key: str, kind, path: Path, default=None, block: str 
             raise PlissInputError(f"missing field {name!r}", source=str(path))
         return default
     value = meta[key]
-    number = (not isinstance(value, bool) and isinstance(value, (int, float))
-              and np.isfinite(value))
-    if not number or (kind is int and value != int(value)):
+    if not is_number(value) or (kind is int and value != int(value)):
         expected = "an integer" if kind is int else "a finite number"
         raise PlissInputError(f"field {name!r}: expected {expected}, got {value!r}",
                               source=str(path))

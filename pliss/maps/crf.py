@@ -88,17 +88,17 @@ def read_adjacency(path: str | os.PathLike, label_names: tuple[str, ...]) -> np.
             raise PlissInputError(
                 f"expected one {kind} per label {list(label_names)}, got {names}", source=str(path)
             )
-    for row in rows[1:]:
+    values = np.empty((len(row_names), len(header)))
+    for i, row in enumerate(rows[1:]):
         if len(row) != len(header) + 1:
             raise PlissInputError(f"row {row[0].strip()!r}: expected {len(header)} values (one "
                                   f"per column), got {len(row) - 1}", source=str(path))
-        for name, value in zip(header, row[1:], strict=True):
+        for j, (name, value) in enumerate(zip(header, row[1:], strict=True)):
             try:
-                float(value)
+                values[i, j] = float(value)
             except ValueError:
                 raise PlissInputError(f"row {row[0].strip()!r}, column {name!r}: expected a "
                                       f"number, got {value!r}", source=str(path)) from None
-    values = np.array([[float(x) for x in r[1:]] for r in rows[1:]])
     rows_order = [row_names.index(n) for n in label_names]
     cols_order = [header.index(n) for n in label_names]
     ordered = values[np.ix_(rows_order, cols_order)]

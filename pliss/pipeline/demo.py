@@ -20,6 +20,7 @@ from pathlib import Path
 
 from pliss.errors import PlissInputError
 from pliss.io.run import read_run
+from pliss.places.frames import NEW_PLACE_PREFIX, TRANSITION
 
 DEMO_HOMES = (5, 6, 7)  # seeds of the training homes, then the test home
 DEMO_ROOMS = 4  # corridor, living room, kitchen, bathroom: every home has every category
@@ -85,7 +86,7 @@ def demo(out: str | os.PathLike, *, frames: int | None = None, width: int = 160,
         map_dir = out / f"map-{name}"
         # Categorization maps the trained categories only (discovered labels are "transition").
         recorded = read_run(run_dir)
-        dropped = [n for n in recorded.label_names if n.startswith("new-")] \
+        dropped = [n for n in recorded.label_names if n.startswith(NEW_PLACE_PREFIX)] \
             if name == "supervised" else []
         _label_map(test, run_dir, map_dir, dropped)
         report = evaluate(test, run_dir, map_dir)
@@ -124,7 +125,7 @@ def _renaming(mapping: dict, rooms: dict) -> dict:
 
 def _as_categories(labels, rename: dict) -> list[str]:
     """Labels as the strip draws them: renamed, an unmatched discovered label ``transition``."""
-    return [rename.get(label, "transition" if label.startswith("new-") else label)
+    return [rename.get(label, TRANSITION if label.startswith(NEW_PLACE_PREFIX) else label)
             for label in labels]
 
 

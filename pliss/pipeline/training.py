@@ -24,7 +24,7 @@ from pliss.features.registry import DEFAULT_MAX_SIDE, get_kind
 from pliss.io import images as image_folders
 from pliss.pipeline.bundle import ModelBundle
 from pliss.places import fit_place_models
-from pliss.places.frames import TRANSITION
+from pliss.places.frames import NEW_PLACE_PREFIX, ROOM_LABEL_PREFIX, TRANSITION
 from pliss.places.novelty import calibrate_places
 from pliss.validation import as_generator, check_choice, check_positive
 
@@ -34,7 +34,7 @@ DEFAULT_WORDS = 256  # the paper's codebook size
 
 def room_label(room_id: int) -> str:
     """The place-recognition label of a room id (``room-3``)."""
-    return f"room-{int(room_id)}"
+    return f"{ROOM_LABEL_PREFIX}{int(room_id)}"
 
 
 @dataclass(frozen=True)
@@ -171,13 +171,14 @@ def train_model(
     if not paths:
         raise PlissInputError("SEQUENCE: expected at least one training source")
     resolved = [Path(p).resolve() for p in paths]
-    twice = sorted({str(p) for p in paths if resolved.count(Path(p).resolve()) > 1})
+    twice = sorted({str(p) for p, r in zip(paths, resolved, strict=True) if resolved.count(r) > 1})
     if twice:  # its frames would count twice (and hold themselves out with --heldout-null)
         raise PlissInputError(f"SEQUENCE: {twice[0]} is given twice; give each source once")
     rng = as_generator(rng)
     spec = get_kind(kind)
     parts = [part for p in paths for part in labeled_images(p, every=every, label_by=label_by)]
-    reserved = sorted({str(n) for part in parts for n in part.labels if str(n).startswith("new-")})
+    reserved = sorted({str(n) for part in parts for n in part.labels
+                       if str(n).startswith(NEW_PLACE_PREFIX)})
     if reserved:  # a run names the places it finds so
         raise PlissInputError(f"labels: {reserved} name the places a run finds (new-N); rename "
                               f"the category")

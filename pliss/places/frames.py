@@ -12,6 +12,8 @@ from pliss.errors import PlissInputError
 from pliss.validation import as_generator, check_array
 
 TRANSITION = "transition"  # frames between places (doorways); no model is trained for it
+NEW_PLACE_PREFIX = "new-"  # the labels a run gives the places it finds: new-1, new-2, ...
+ROOM_LABEL_PREFIX = "room-"  # place recognition's labels, one a room: room-0, room-1, ...
 EXCLUDED_LABELS = (TRANSITION, "")
 DEFAULT_MAX_TOTAL = 2000  # counts a histogram is thinned to (multinomial subsampling)
 

@@ -35,7 +35,7 @@ from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCP
 from pliss.changepoint.polya import PolyaStatistics
 from pliss.errors import PlissInputError
 from pliss.places.bootstrap import check_replicates
-from pliss.places.frames import DEFAULT_MAX_TOTAL, thin_histograms
+from pliss.places.frames import DEFAULT_MAX_TOTAL, NEW_PLACE_PREFIX, thin_histograms
 from pliss.places.learning import FOUND_PLACE_PRIOR_FRAMES, PlaceNull, SegmentTrail, fit_place
 from pliss.places.mixture import ViewMixture
 from pliss.places.models import PlaceModels
@@ -357,7 +357,7 @@ class PlaceLabeler:
     def _create_label(self, index: int, start: int, t: int) -> None:
         states = self.filter.states
         self._n_new += 1
-        self.label_names.append(f"new-{self._n_new}")
+        self.label_names.append(f"{NEW_PLACE_PREFIX}{self._n_new}")
         self.model.add_label(states["alpha"][index].copy())
         self._nulls.append(PlaceNull())
         old = states["labels"]
