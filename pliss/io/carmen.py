@@ -115,7 +115,8 @@ class CarmenRecording:
     image_timestamps : path-like, optional
         A ``file,t`` CSV giving the images' timestamps instead of their names.
     time_unit : str
-        Unit of the timestamps in image file names (``s``, ``ms``, ``us``, ``ns``).
+        Unit of the timestamps in image file names (``s``, ``ms``, ``us``, ``ns``, or
+        ``clock`` for a date and time of day; :func:`pliss.io.images.time_from_name`).
     laser : {"front", "rear"}
         FLASER/ROBOTLASER1 or RLASER/ROBOTLASER2; lines of the other laser are counted as skipped.
     pose : {"laser", "odom"}

@@ -11,6 +11,7 @@ import csv
 import os
 import re
 from collections.abc import Iterator
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,17 @@ from pliss.io.text import csv_text
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm", ".ppm", ".webp")
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+_UNIT_NAMES = {"s": "seconds", "ms": "milliseconds", "us": "microseconds", "ns": "nanoseconds"}
+NAME_TIME_UNITS = (*TIME_UNITS, "clock")
+"""How a file name gives its time (:func:`time_from_name`)."""
 _NUMBER = re.compile(r"\d+(?:\.\d+)?")
+# A time of day: one separator throughout, or none; a fraction of a second after "." or ",".
+_CLOCK = re.compile(r"(?<!\d)(?P<h>\d{1,2})(?P<sep>[-_:.])(?P<m>\d{2})(?P=sep)(?P<s>\d{2})"
+                    r"(?:[.,](?P<f>\d+))?(?!\d)")
+_COMPACT_CLOCK = re.compile(r"(?<!\d)(?P<h>\d{2})(?P<m>\d{2})(?P<s>\d{2})(?:[.,](?P<f>\d+))?"
+                            r"(?!\d)")
+_DATE = re.compile(r"(?<!\d)(?P<y>\d{4})(?P<sep>-?)(?P<mo>\d{2})(?P=sep)(?P<d>\d{2})"
+                   r"[T_ -]?$")
 
 
 def natural_key(name: str) -> list:
@@ -53,13 +64,70 @@ def find_image_folders(root: str | os.PathLike) -> list[Path]:
 
 
 def time_from_name(path: Path, *, unit: str = "s") -> float:
-    """The last number in the file's stem, read in ``unit`` (s, ms, us, ns), as seconds."""
+    """The time in the file's stem, as seconds.
+
+    Parameters
+    ----------
+    path : Path
+    unit : {"s", "ms", "us", "ns", "clock"}
+        ``s`` .. ``ns``: the stem's last number in that unit (``img_1700000000.250``).
+        ``clock``: its last time of day, ``HH-MM-SS[.fff]`` (the separators ``-``, ``_``,
+        ``:`` or ``.`` alike, or none: ``HHMMSS``), as seconds since midnight, or since
+        1970-01-01 UTC when a date ``YYYY-MM-DD`` or ``YYYYMMDD`` comes before it
+        (``2026-12-24_12-00-58.125``, ``20261224T120058``).
+
+    Raises
+    ------
+    PlissInputError
+        No time in the name; or, with a unit, a name that ends in a time of day, whose last
+        number (its seconds) would put the frames out of order.
+    """
+    if unit == "clock":
+        return _clock_from_name(path)
     numbers = _NUMBER.findall(path.stem)
     if not numbers:
         raise PlissInputError(
             "expected a timestamp in the file name (or give a timestamps CSV or a frame rate)",
             source=str(path))
+    clock = _last_match(_CLOCK, path.stem)
+    if clock is not None and not re.search(r"\d", path.stem[clock.end():]):
+        raise PlissInputError(
+            f"the file name ends in a time of day ({clock.group(0)!r}), not one number of "
+            f"{_UNIT_NAMES[unit]}: give --time-unit clock (time_unit='clock'), a timestamps "
+            "CSV or a frame rate", source=str(path))
     return float(numbers[-1]) * TIME_UNITS[unit]
+
+
+def _last_match(pattern: re.Pattern, text: str) -> re.Match | None:
+    """The match of ``pattern`` that starts last in ``text`` (matches may overlap: in
+    ``2026-12-24-12-00-58`` the time is ``12-00-58``, not ``12-24-12``)."""
+    for start in range(len(text) - 1, -1, -1):
+        if found := pattern.match(text, start):
+            return found
+    return None
+
+
+def _clock_from_name(path: Path) -> float:
+    """``time_from_name(path, unit="clock")``."""
+    clock = _last_match(_CLOCK, path.stem) or _last_match(_COMPACT_CLOCK, path.stem)
+    if clock is None:
+        raise PlissInputError(
+            "expected a time of day HH-MM-SS (or HHMMSS) in the file name for --time-unit "
+            "clock", source=str(path))
+    hours, minutes, seconds = (int(clock.group(k)) for k in ("h", "m", "s"))
+    if hours > 23 or minutes > 59 or seconds > 59:
+        raise PlissInputError(f"the time of day {clock.group(0)!r} in the file name: expected "
+                              "hours 0-23, minutes and seconds 0-59", source=str(path))
+    t = 3600.0 * hours + 60.0 * minutes + seconds + float(f"0.{clock.group('f') or 0}")
+    date = _DATE.search(path.stem[:clock.start()])
+    if date is None:
+        return t
+    try:
+        day = datetime(*(int(date.group(k)) for k in ("y", "mo", "d")), tzinfo=UTC)
+    except ValueError as exc:
+        raise PlissInputError(f"the date {date.group(0)!r} in the file name: {exc}",
+                              source=str(path)) from None
+    return day.timestamp() + t
 
 
 def read_timestamps_csv(path: str | os.PathLike) -> dict[str, float]:
@@ -105,8 +173,9 @@ class ImageFolderRecording:
         ``file,t`` CSV; every image must be listed.
     frame_rate : float, optional
         Hz: frame ``k`` (natural name order) is at ``k / frame_rate`` s.
-    time_unit : str
-        Unit of the timestamps in file names when neither of the above is given.
+    time_unit : {"s", "ms", "us", "ns", "clock"}
+        How the file names give the times when neither of the above is given: their last
+        number in that unit, or their time of day (:func:`time_from_name`).
     """
 
     def __init__(self, folder: str | os.PathLike, *, timestamps: str | os.PathLike | None = None,
@@ -115,8 +184,8 @@ class ImageFolderRecording:
         self.name = str(self.folder)
         if not self.folder.is_dir():
             raise PlissInputError("expected a folder of images", source=self.name)
-        if time_unit not in TIME_UNITS:
-            raise PlissInputError(f"time_unit: expected one of {list(TIME_UNITS)}, got "
+        if time_unit not in NAME_TIME_UNITS:
+            raise PlissInputError(f"time_unit: expected one of {list(NAME_TIME_UNITS)}, got "
                                   f"{time_unit!r}")
         self.files = list_images(self.folder)
         if not self.files:

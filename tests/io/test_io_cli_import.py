@@ -44,6 +44,20 @@ def test_missing_topic_exits_2_listing_topics(tmp_path, capsys):
     assert not (tmp_path / "seq").exists()
 
 
+def test_clock_file_names_need_their_unit(tmp_path, capsys):
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    for k, name in enumerate(["23-59-58", "23-59-59"]):
+        cv2.imwrite(str(folder / f"{name}.png"), sample_image(k))
+    out = tmp_path / "seq"
+    assert main(["import", str(folder), "--format", "images", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "23-59-58.png" in err and "--time-unit clock" in err and not out.exists()
+    assert main(["import", str(folder), "--format", "images", "--out", str(out),
+                 "--time-unit", "clock"]) == 0
+    assert Sequence(out).times.tolist() == [86398.0, 86399.0]
+
+
 def test_vpc_like_tree_gives_one_sequence_per_floor(tmp_path, capsys):
     root = tmp_path / "vpc"
     for home in ("home1/floor1", "home2/floor1"):

@@ -157,3 +157,55 @@ def test_hidden_files_are_not_images(tmp_path):
     for name in ("img_2.png", "img_10.png", "._img_2.png", ".thumb.png"):
         (tmp_path / name).write_bytes(b"")
     assert [p.name for p in list_images(tmp_path)] == ["img_2.png", "img_10.png"]
+
+
+def _clock_folder(tmp_path, names):
+    folder = tmp_path / "clock"
+    folder.mkdir()
+    for k, name in enumerate(names):
+        cv2.imwrite(str(folder / name), sample_image(k)[..., ::-1])
+    return folder
+
+
+def test_names_that_end_in_a_time_of_day_are_read_as_clocks(tmp_path):
+    names = ["12-00-58.png", "12-00-59.png", "12-01-00.png", "12-01-01.5.png"]
+    folder = _clock_folder(tmp_path, names)
+    # their last number is the seconds: 58, 59, 0, 1.5 would put the minute's turn first
+    with pytest.raises(PlissInputError, match=r"12-00-58\.png.*time of day.*--time-unit clock"):
+        ImageFolderRecording(folder)
+    recording = ImageFolderRecording(folder, time_unit="clock")
+    assert np.allclose(recording.times, [43258, 43259, 43260, 43261.5])
+    summary = import_recording(recording, tmp_path / "seq")
+    assert summary.frames == 4
+    seq = Sequence(tmp_path / "seq")
+    assert np.allclose(seq.times, [43258, 43259, 43260, 43261.5])
+    for k in range(4):  # the frames keep the names' order
+        assert np.array_equal(seq.read_frame(k), sample_image(k))
+
+
+@pytest.mark.parametrize(("name", "expected"), [
+    ("2026-12-24_12-00-58.125.jpg", 1_798_113_658.125),
+    ("cam0_2026-12-24-12-00-58.jpg", 1_798_113_658.0),  # not 12-24-12, which overlaps it
+    ("20261224T120058.png", 1_798_113_658.0),
+    ("frame_12:00:58,25.png", 43258.25),
+    ("shot_120058.png", 43258.0),
+])
+def test_clock_names_with_and_without_a_date(tmp_path, name, expected):
+    assert time_from_name(tmp_path / name, unit="clock") == pytest.approx(expected, abs=1e-6)
+
+
+@pytest.mark.parametrize(("name", "match"), [
+    ("25-00-00.png", "hours 0-23"),
+    ("2026-13-24_12-00-00.png", "month must be in 1..12"),
+    ("frame_0001.png", "time of day HH-MM-SS"),
+])
+def test_bad_clock_names_are_refused_naming_the_file(tmp_path, name, match):
+    with pytest.raises(PlissInputError, match=match) as info:
+        time_from_name(tmp_path / name, unit="clock")
+    assert name in str(info.value)
+
+
+def test_numbers_that_are_no_clock_keep_their_unit(tmp_path):
+    assert time_from_name(tmp_path / "frame_0001_2.png") == 2.0
+    assert time_from_name(tmp_path / "img_1700000000.250.jpg", unit="ms") == 1700000.00025
+    assert time_from_name(tmp_path / "12-00-58_frame7.png") == 7.0  # a number after the clock
