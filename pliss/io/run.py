@@ -90,6 +90,12 @@ class RunWriter:
         self._handle.close()
         self._write_meta(exc_type is None)
 
+    def identify(self, sequence: str | None, sequence_digest: str | None) -> None:
+        """Name the Sequence the run reads (a resumed run, once its replay agrees)."""
+        self.sequence = None if sequence is None else str(sequence)
+        self.sequence_digest = sequence_digest
+        self._write_meta(False)
+
     def add_label(self, name: str) -> None:
         """Register a label created during the run (e.g. ``"new-1"``)."""
         name = str(name)

@@ -138,7 +138,8 @@ SETTINGS_BEFORE_RECORDED = {"shared_views": False, "heldout_null": False,
 
 
 def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool,
-                  digest: str) -> list[dict]:
+                  digest: str) -> tuple[list[dict], dict]:
+    """The records of the run to resume and its ``run.json`` (none and ``{}`` otherwise)."""
     if resume and overwrite:
         raise PlissInputError("--resume and --overwrite: give one (continue the run, or "
                               "replace it)", source=str(path))
@@ -147,14 +148,14 @@ def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool,
         if resume:
             raise PlissInputError("--resume: there is no run to resume", source=str(meta_path))
         check_replaceable(path, "run.json")  # never write a RUN into a Sequence or the like
-        return []
+        return [], {}
     try:
         meta = json.loads(read_text(meta_path))
     except json.JSONDecodeError as exc:
         raise PlissInputError(f"not a RUN folder ({exc})", source=str(meta_path)) from None
     if not resume:
         if overwrite:
-            return []
+            return [], {}
         state = "a complete" if meta.get("complete") else "an interrupted"
         raise PlissInputError(
             f"{state} run is already there; pass --resume to continue it or --overwrite to "
@@ -176,7 +177,7 @@ def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool,
                            for k in differing)
         raise PlissInputError(f"--resume: the run was made with other settings ({differing}): "
                               f"{values}", source=str(meta_path))
-    return _records(path)
+    return _records(path), meta
 
 
 def _same(record: dict, replayed: dict) -> bool:
@@ -328,8 +329,8 @@ def run_sequence(
         "test_prior_strength": test_prior_strength,
         "n_frames": len(source),
     }
-    done = _existing_run(out, settings, resume=resume, overwrite=overwrite,
-                         digest=source.sequence.digest)
+    done, recorded = _existing_run(out, settings, resume=resume, overwrite=overwrite,
+                                   digest=source.sequence.digest)
     rng = as_generator(seed)
     cache: dict[int, np.ndarray] = {}
 
@@ -369,21 +370,28 @@ def run_sequence(
     replacing = overwrite and (out / "run.json").exists()
     with (atomic_directory(out, marker="run.json") if replacing
           else contextlib.nullcontext(out)) as target:
-        writer = RunWriter(target, label_names=list(labeler.label_names), sequence=str(sequence),
-                           sequence_digest=source.sequence.digest, settings=settings)
+        identity = (str(sequence), source.sequence.digest)
+        # A resume keeps the recorded Sequence until its replay agrees (a refused one leaves
+        # run.json naming what it named).
+        writer = RunWriter(target, label_names=list(labeler.label_names),
+                           sequence=recorded.get("sequence") if done else identity[0],
+                           sequence_digest=recorded.get("sequence_digest") if done
+                           else identity[1], settings=settings)
         with writer, tqdm(total=len(source), desc="PLISS", unit="frame", disable=not progress,
                           leave=False) as bar:
             _label_frames(labeler, histogram, cache, writer, done, times, bar,
-                          n_frames=len(source), frames_path=out / "frames.jsonl")
+                          n_frames=len(source), frames_path=out / "frames.jsonl",
+                          identity=identity)
             save_npz(target / POSTERIOR_FILE, triplets=labeler.filter.posterior_triplets(),
                      changepoints=np.asarray(labeler.changepoints(), dtype=np.int64))
     return out
 
 
 def _label_frames(labeler, histogram, cache: dict, writer: RunWriter, done: list[dict], times,
-                  bar, *, n_frames: int, frames_path: Path) -> None:
+                  bar, *, n_frames: int, frames_path: Path, identity: tuple[str, str]) -> None:
     """Label every frame, writing each record; the first ``len(done)`` are written back as
-    recorded and replayed, each replay checked against its record (a resume)."""
+    recorded and replayed, each replay checked against its record (a resume), and once
+    they agree the RUN names the Sequence ``identity`` (its path and digest)."""
     for record in done:  # written back first: nothing recorded is lost while replaying
         for name in record.get("distribution", {}):
             if name not in writer.label_names:
@@ -404,6 +412,8 @@ def _label_frames(labeler, histogram, cache: dict, writer: RunWriter, done: list
                     f"{record['p_label']:.6g}) but was recorded as {was['label']!r} "
                     f"(p_label {was['p_label']}); the run was not made from this Sequence "
                     "and model", source=str(frames_path))
+            if index == len(done) - 1:
+                writer.identify(*identity)
         else:
             writer.write(record)
         bar.update()

@@ -212,6 +212,25 @@ def test_e2e_resume_reproduces_the_run(homes, tmp_path, capsys):
                                               r"one's is [0-9a-f]{16}\)"):
         run_sequence(twin, cut, **options, resume=True)
     assert ((cut / "run.json").read_bytes(), (cut / "frames.jsonl").read_bytes()) == before
+    # A copy of the Sequence whose frames differ has its digest (which covers sequence.json
+    # only): refused in its replay, and run.json still names the Sequence it named.
+    altered = tmp_path / "altered"
+    shutil.copytree(homes["short"], altered)
+    frames = sorted((altered / "frames").iterdir())
+    for path, other in zip(frames, frames[::-1], strict=True):
+        shutil.copyfile(homes["short"] / "frames" / other.name, path)
+    for run_dir, digest in ((cut, meta_digest := json.loads(before[0])["sequence_digest"]),
+                            (tmp_path / "undigested", None)):
+        if digest is None:  # a RUN written before RUNs recorded their Sequence's digest
+            shutil.copytree(cut, run_dir)
+            meta_undigested = json.loads((run_dir / "run.json").read_text())
+            del meta_undigested["sequence_digest"]
+            (run_dir / "run.json").write_text(json.dumps(meta_undigested))
+        with pytest.raises(PlissInputError, match=r"--resume: frame \d+ replays as"):
+            run_sequence(altered, run_dir, **options, resume=True)
+        kept = json.loads((run_dir / "run.json").read_text())
+        assert (kept["sequence"], kept.get("sequence_digest")) == (str(homes["short"]), digest)
+    assert meta_digest is not None
     run_sequence(homes["short"], cut, **options, resume=True)
     assert (cut / "frames.jsonl").read_text().splitlines() == lines
     assert json.loads((cut / "run.json").read_text())["complete"] is True
