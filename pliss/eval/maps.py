@@ -88,9 +88,32 @@ def room_mask(room: dict, geometry: GridGeometry) -> np.ndarray:
     return inside.reshape(geometry.shape)
 
 
+def _reader_onto(source: GridGeometry, target: GridGeometry):
+    """``read(values, fill)``: a grid ``(H, W)`` of ``source`` read at the centre of every
+    cell of ``target`` (``fill`` where a centre lies outside ``source``); the identity when
+    the two grids are one."""
+    if (source.shape == target.shape and np.isclose(source.resolution, target.resolution)
+            and np.allclose(source.origin, target.origin)):
+        return lambda values, fill: values
+    xs, ys = target.cell_centers()
+    centres = np.stack([xs, ys], axis=-1)
+    inside = source.contains(centres)
+    i, j = np.moveaxis(source.world_to_cell(centres), -1, 0)
+
+    def read(values: np.ndarray, fill) -> np.ndarray:
+        out = np.full(target.shape, fill, dtype=np.asarray(values).dtype)
+        out[inside] = values[i[inside], j[inside]]
+        return out
+
+    return read
+
+
 def evaluate_map(sequence: Sequence, run: Run, mapdir: str | os.PathLike, *,
                  rename: dict | None = None) -> dict:
     """Map accuracy with and without the CRF, per class, the baseline and unentered rooms.
+
+    Scored on the Sequence's label grid: a map of another grid (``pliss map --resolution``
+    coarser than it) gives each label-grid cell the label of the map cell its centre lies in.
 
     Returns
     -------
@@ -108,16 +131,15 @@ def evaluate_map(sequence: Sequence, run: Run, mapdir: str | os.PathLike, *,
             f"the map was made from another Sequence (digest {result['sequence_digest']}; "
             f"{sequence.path}'s is {sequence.digest})", source=str(Path(mapdir) / "report.json"))
     truth = sequence.label_grid
-    if (truth.geometry.shape != geometry.shape
-            or not np.isclose(truth.geometry.resolution, geometry.resolution)
-            or not np.allclose(truth.geometry.origin, geometry.origin)):
+    on_truth = _reader_onto(geometry, truth.geometry)
+    if not on_truth(np.ones(geometry.shape, bool), False)[truth.labels >= 0].any():
         raise PlissInputError(
             f"the map's grid ({geometry.shape} cells of {geometry.resolution} m from "
-            f"{geometry.origin}) is not the Sequence's label grid ({truth.geometry.shape} of "
-            f"{truth.geometry.resolution} m from {truth.geometry.origin}); score maps made of "
-            "this Sequence on its label grid", source=str(Path(mapdir) / "labels.npz"))
+            f"{geometry.origin}) covers no room of the Sequence's label grid "
+            f"({truth.geometry.shape} of {truth.geometry.resolution} m from "
+            f"{truth.geometry.origin})", source=str(Path(mapdir) / "labels.npz"))
     truth_names = list(truth.names)
-    counted = (truth.labels >= 0) & (result["view_counts"] > 0)
+    counted = (truth.labels >= 0) & (on_truth(result["view_counts"], 0) > 0)
     names = result["names"]
     run_index = {n: k for k, n in enumerate(run.label_names)}
     missing = [n for n in names if n not in run_index]
@@ -130,10 +152,10 @@ def evaluate_map(sequence: Sequence, run: Run, mapdir: str | os.PathLike, *,
     baseline = trajectory_baseline(sequence.poses[run.frames[rows]],
                                    distributions[rows] / totals[rows, None], geometry).labels()
     predicted = {
-        "accuracy": _truth_indices(result["labels"], names, truth_names, rename),
-        "accuracy_no_crf": _truth_indices(result["accumulated_labels"], names, truth_names,
-                                          rename),
-        "trajectory_baseline": _truth_indices(baseline, names, truth_names, rename),
+        key: _truth_indices(on_truth(value, -1), names, truth_names, rename)
+        for key, value in (("accuracy", result["labels"]),
+                           ("accuracy_no_crf", result["accumulated_labels"]),
+                           ("trajectory_baseline", baseline))
     }
 
     def scores(mask: np.ndarray) -> dict:
@@ -149,10 +171,10 @@ def evaluate_map(sequence: Sequence, run: Run, mapdir: str | os.PathLike, *,
         if (cells := counted & (truth.labels == k)).any()
     }
     if sequence.has("rooms.geojson"):
-        unentered = np.zeros(geometry.shape, bool)
+        unentered = np.zeros(truth.geometry.shape, bool)
         for room in sequence.rooms:
             if room.get("enterable", True) is False:
-                unentered |= room_mask(room, geometry)
+                unentered |= room_mask(room, truth.geometry)
         if unentered.any():
             mask = counted & unentered
             report["unentered"] = {**scores(mask), "cells_viewed": int(mask.sum())}

@@ -216,6 +216,31 @@ def test_frames_without_a_pose_are_left_out_and_counted(sequence_path, tmp_path,
     assert "poses.csv: no frame has a pose" in capsys.readouterr().err
 
 
+def test_eval_scores_a_coarser_map_on_the_label_grid(sequence_path, tmp_path, capsys):
+    # A map of 0.3 m cells over the Sequence's 0.1 m label grid: each label-grid cell takes
+    # its map cell's label (refused before as another grid).
+    sequence = Sequence(sequence_path)
+    write_run(tmp_path / "run", mw.true_distributions(sequence.poses, sequence.occupancy_map))
+    scores = {}
+    for resolution in (None, "0.3"):
+        mapdir = tmp_path / f"map-{resolution}"
+        extra = [] if resolution is None else ["--resolution", resolution]
+        assert main(["map", str(sequence_path), str(tmp_path / "run"), "--out", str(mapdir),
+                     *extra]) == 0
+        capsys.readouterr()
+        assert main(["eval", str(sequence_path), str(tmp_path / "run"), str(mapdir),
+                     "--json"]) == 0
+        scores[resolution] = json.loads(capsys.readouterr().out)["map"]
+    with np.load(tmp_path / "map-0.3" / "labels.npz") as data:
+        assert data["labels"].shape == (20, 47)
+        assert float(data["resolution"]) == pytest.approx(0.3)
+    fine, coarse = scores[None], scores["0.3"]
+    assert coarse["accuracy"] > 0.8 and abs(coarse["accuracy"] - fine["accuracy"]) < 0.1
+    # counted on the label grid: a coarse cell viewed at all makes its nine cells viewed
+    assert fine["cells_viewed"] <= coarse["cells_viewed"] <= 1.3 * fine["cells_viewed"]
+    assert coarse["trajectory_baseline"] < 0.2
+
+
 def test_eval_refuses_a_map_it_cannot_score_naming_the_file(sequence_path, tmp_path, capsys):
     # Each of these raised IndexError, was scored as it came (names cut short, another
     # resolution, another Sequence's map) or blamed the poses.
@@ -251,8 +276,9 @@ def test_eval_refuses_a_map_it_cannot_score_naming_the_file(sequence_path, tmp_p
             names=arrays["names"][:2])
     damaged("negative", "labels.npz: resolution: expected metres > 0, got -0.1",
             resolution=np.array(-0.1))
-    damaged("resolution", "the map's grid ((60, 140) cells of 0.2 m from (0.0, 0.0)) is not the "
-            "Sequence's label grid ((60, 140) of 0.1 m", resolution=np.array(0.2))
+    damaged("elsewhere", "labels.npz: the map's grid ((60, 140) cells of 0.1 m from (50.0, "
+            "0.0)) covers no room of the Sequence's label grid ((60, 140) of 0.1 m",
+            origin=np.array([50.0, 0.0]))
     report = json.loads((good / "report.json").read_text())
     damaged("another", "report.json: the map was made from another Sequence (digest "
             "0123456789abcdef;", report={**report, "sequence_digest": "0123456789abcdef"})
