@@ -180,6 +180,13 @@ def main(argv: list[str] | None = None) -> int:
             print(f"simworld generate: error: {given[0]} shapes a procedural building; it does "
                   f"not apply to --{'scene' if args.scene else 'plan'}", file=sys.stderr)
             return 2
+    if args.command == "generate" and args.no_render:
+        from simworld.render.sequence import image_only_options
+
+        if given := image_only_options(args):
+            print(f"simworld generate: error: {given[0]} shapes the images; --no-render writes "
+                  "none", file=sys.stderr)
+            return 2
     return run_guarded(f"simworld {args.command}", lambda: args._run(args))
 
 

@@ -95,6 +95,13 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
                  "--out", str(out)]) == 2
     assert "--strip-depth shapes a procedural building; it does not apply to --plan" in (
         capsys.readouterr().err)
+    for option, value in (("--preset", "hard"), ("--blur", "1"), ("--image-noise", "2"),
+                          ("--backend", "osmesa")):  # accepted and unused before
+        assert main(["generate", "--rooms", "4", "--frames", "5", "--no-render", option, value,
+                     "--out", str(out)]) == 2
+        assert f"{option} shapes the images; --no-render writes none" in (
+            capsys.readouterr().err)
+    assert not out.exists()
     assert main(["generate", "--categories", "lab,lab", "--room-width", "office=6,10",
                  "--no-render", "--out", str(out)]) == 2
     assert "widths['office'] (--room-width): not one of the categories" in capsys.readouterr().err
