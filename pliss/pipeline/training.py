@@ -106,6 +106,20 @@ def labeled_images(path: str | os.PathLike, *, every: int = 1,
     return parts
 
 
+def _check_spellings(parts) -> None:
+    """Refuse categories whose names differ only in case (``Kitchen`` of one source,
+    ``kitchen`` of another would train two places of one room kind)."""
+    spellings: dict[str, dict[str, str]] = {}
+    for part in parts:
+        for name in dict.fromkeys(str(n) for n in part.labels):
+            spellings.setdefault(name.casefold(), {}).setdefault(name, str(part.source.path))
+    for found in spellings.values():
+        if len(found) > 1:
+            (a, where_a), (b, where_b) = list(found.items())[:2]
+            raise PlissInputError(f"labels: {a!r} ({where_a}) and {b!r} ({where_b}) differ only "
+                                  "in case, and would train two categories; give one spelling")
+
+
 def train_model(
     paths: list[str | os.PathLike],
     *,
@@ -182,6 +196,7 @@ def train_model(
     if reserved:  # a run names the places it finds so
         raise PlissInputError(f"labels: {reserved} name the places a run finds (new-N); rename "
                               f"the category")
+    _check_spellings(parts)
     codebook = None
     if spec.needs_codebook:
         folders = [part.source.path for part in parts]

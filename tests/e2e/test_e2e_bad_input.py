@@ -39,6 +39,18 @@ def test_e2e_train_refuses_a_source_twice_and_the_names_runs_give(homes, tmp_pat
     assert main(["train", str(renamed), "--out", str(tmp_path / "m")]) == 2
     assert "labels: ['new-1'] name the places a run finds (new-N)" in capsys.readouterr().err
     assert not (tmp_path / "m").exists()
+    # Kitchen of one source and kitchen of another trained two places of one room kind.
+    capital = tmp_path / "capital"
+    shutil.copytree(homes["short"], capital)
+    (capital / "labels.csv").write_text(
+        (capital / "labels.csv").read_text().replace(",kitchen", ",Kitchen"))
+    meta = json.loads((capital / "sequence.json").read_text())
+    meta["label_names"] = ["Kitchen" if n == "kitchen" else n for n in meta["label_names"]]
+    (capital / "sequence.json").write_text(json.dumps(meta))
+    assert main(["train", short, str(capital), "--out", str(tmp_path / "m")]) == 2
+    assert (f"labels: 'kitchen' ({short}) and 'Kitchen' ({capital}) differ only in case"
+            in capsys.readouterr().err)
+    assert not (tmp_path / "m").exists()
 
 
 def test_e2e_untrained_category_must_label_some_frame(homes, tmp_path, capsys):
