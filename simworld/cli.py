@@ -63,6 +63,7 @@ def _renderer(home, args):
 
 
 def generate(args) -> int:
+    from simworld.home import CATEGORIES
     from simworld.laser import LaserModel
     from simworld.sequence_writer import write_sequence
     from simworld.trajectory import TrajectoryConfig, make_trajectory
@@ -88,6 +89,10 @@ def generate(args) -> int:
           f"({time.perf_counter() - start:.1f} s)")
     if trajectory.skipped:
         print(f"skipped unreachable rooms {list(trajectory.skipped)}")
+    unknown = [c for c in home.category_names if c not in CATEGORIES]
+    if unknown:  # a scene's own category, or a typo of a known one
+        print(f"note: categories {unknown} are not simworld's ({', '.join(CATEGORIES)}): "
+              "their rooms draw the default mix of materials and get no furniture")
     return 0
 
 

@@ -244,3 +244,19 @@ def test_the_largest_home_the_parser_allows_is_the_generators():
     from simworld.generate import CATEGORY_ORDER
 
     assert MAX_ROOMS == len(CATEGORY_ORDER) + 1
+
+
+def test_a_category_simworld_does_not_know_is_noted(tmp_path, capsys):
+    # A scene's own category (or a typo: kitchne) is built, and said to draw no look of its own.
+    scene = tmp_path / "typo.yaml"
+    text = (Path(__file__).resolve().parents[2] / "scenes" / "apartment.yaml").read_text()
+    scene.write_text(text.replace("category: kitchen", "category: kitchne"))
+    assert main(["generate", "--scene", str(scene), "--frames", "5", "--no-render",
+                 "--out", str(tmp_path / "seq")]) == 0
+    out = capsys.readouterr().out
+    assert "note: categories ['kitchne'] are not simworld's (bedroom, kitchen," in out
+    assert "default mix of materials and get no furniture" in out
+    assert "kitchne" in Sequence(tmp_path / "seq").label_names
+    assert main(["generate", "--scene", "apartment", "--frames", "5", "--no-render",
+                 "--out", str(tmp_path / "known")]) == 0
+    assert "note:" not in capsys.readouterr().out
