@@ -195,9 +195,8 @@ def _frame_labels(path, label_table, keys: list[str], indices: list[int],
     missing = [k if key_column != "t" else f"t={t:.6f}"
                for k, t, v in zip(keys, times, lookup, strict=True) if v is None]
     if missing:
-        raise PlissInputError(
-            f"no label for {len(missing)} frame(s), first {missing[:3]} (column {key_column!r})",
-            source=str(path))
+        raise PlissInputError(f"no label for {len(missing)} frame(s), first {missing[:3]} "
+                              f"(column {key_column!r})", source=str(path))
     names = sorted({category for _, category in lookup})
     room_ids = np.array([names.index(c) if r is None else r for r, c in lookup], dtype=int)
     return room_ids, [c for _, c in lookup], names, note
@@ -345,7 +344,8 @@ def _write(recording, writer, spool: ScanSpool, scratch: Path, *, trajectory, la
         writer.meta["label_names"] = names
     if grid is not None:
         writer.write_map(grid)
-    writer.meta["source"] = {"path": recording.name, "skipped": dict(skipped), "notes": notes}
+    writer.meta["source"] = {"path": recording.name, "frames_digest": writer.frames_digest(),
+                             "skipped": dict(skipped), "notes": notes}
     return ImportSummary(
         source=recording.name, out=str(out), frames=len(times),
         scans=int(np.count_nonzero(scan_index >= 0)),

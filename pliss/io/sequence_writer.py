@@ -8,6 +8,7 @@ keeps working).
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import os
 from dataclasses import asdict
@@ -79,6 +80,7 @@ class SequenceWriter:
             self.meta.update(extra)
         self._context = None
         self.tmp: Path | None = None
+        self._pixel_digests: dict[int, bytes] = {}  # frame -> SHA-256 of its pixels
 
     def __enter__(self) -> SequenceWriter:
         self._context = atomic_directory(self.path, marker="sequence.json")
@@ -126,6 +128,19 @@ class SequenceWriter:
         for new, old in enumerate(order):
             name = f"{int(old):0{FRAME_DIGITS}d}.png"
             os.replace(folder / f"old-{name}", folder / f"{new:0{FRAME_DIGITS}d}.png")
+        self._pixel_digests = {new: self._pixel_digests[int(old)]
+                               for new, old in enumerate(order) if int(old) in
+                               self._pixel_digests}
+
+    def frames_digest(self) -> str | None:
+        """16 hex digits of SHA-256 over the written frames' pixels in frame order (None
+        without frames): what tells two recordings apart, whatever their PNG settings."""
+        if not self._pixel_digests:
+            return None
+        combined = hashlib.sha256()
+        for frame in sorted(self._pixel_digests):
+            combined.update(self._pixel_digests[frame])
+        return combined.hexdigest()[:16]
 
     def _check_length(self, name: str, n: int) -> None:
         if self.meta["n_frames"] is None:
@@ -213,6 +228,8 @@ class SequenceWriter:
     def write_frame(self, frame: int, image: np.ndarray) -> None:
         """Write frame ``frame`` from an ``(H, W, 3)`` uint8 RGB image as PNG."""
         path = self.tmp / "frames" / f"{frame:0{FRAME_DIGITS}d}.png"
-        bgr = cv2.cvtColor(np.ascontiguousarray(image), cv2.COLOR_RGB2BGR)
-        if not cv2.imwrite(str(path), bgr, self._png_params):
+        image = np.ascontiguousarray(image)
+        if not cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR), self._png_params):
             raise OSError(f"{path}: could not write the frame")
+        self._pixel_digests[frame] = hashlib.sha256(
+            f"{image.shape}{image.dtype}".encode() + image.tobytes()).digest()

@@ -112,3 +112,21 @@ def test_an_imported_bag_feeds_pliss_map(tmp_path):
     assert main(["map", str(tmp_path / "seq"), "--oracle-labels",
                  "--out", str(tmp_path / "mapdir")]) == 0
     assert (tmp_path / "mapdir" / "report.json").exists()
+
+
+def test_recordings_of_one_name_and_length_get_their_own_digest(tmp_path, monkeypatch):
+    # The Sequence digest covers sequence.json: two recordings named "frames" of as many
+    # frames at one rate shared it, so a RUN of one was taken for a RUN of the other.
+    digests = {}
+    for which, offset, png in (("a", 0, "fast"), ("a", 0, "small"), ("b", 3, "fast")):
+        folder = tmp_path / which / "frames"
+        folder.mkdir(parents=True, exist_ok=True)
+        for k in range(3):
+            cv2.imwrite(str(folder / f"img_{k}.png"), sample_image(k + offset))
+        monkeypatch.chdir(tmp_path / which)
+        out = tmp_path / f"seq-{which}-{png}"
+        assert main(["import", "frames", "--format", "images", "--frame-rate", "5",
+                     "--png", png, "--out", str(out)]) == 0
+        digests[which, png] = Sequence(out).digest
+    assert digests["a", "fast"] != digests["b", "fast"]
+    assert digests["a", "fast"] == digests["a", "small"]  # the pixels, not the PNG bytes
