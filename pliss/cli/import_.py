@@ -50,8 +50,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="images: frames at this rate (Hz, 0.001 to 10,000)")
     parser.add_argument("--time-unit", default=DEFAULTS["time_unit"],
                         choices=("s", "ms", "us", "ns", "clock"),  # NAME_TIME_UNITS
-                        help="images, carmen: unit of the number that ends an image's file "
-                             "name; clock: a time of day HH-MM-SS[.fff] (or HHMMSS), after "
+                        help="images, carmen: unit of the last number in an image's file "
+                             "name; clock: its time of day HH-MM-SS[.fff] (or HHMMSS), after "
                              "an optional date YYYY-MM-DD (seconds since 1970, UTC)")
     parser.add_argument("--images", help="carmen: folder of images named by timestamp")
     parser.add_argument("--laser", default=DEFAULTS["laser"], choices=("front", "rear"),
