@@ -91,8 +91,9 @@ def generate(args) -> int:
         print(f"skipped unreachable rooms {list(trajectory.skipped)}")
     unknown = [c for c in home.category_names if c not in CATEGORIES]
     if unknown:  # a scene's own category, or a typo of a known one
+        looks = "" if render is None else "draw the default mix of materials and "
         print(f"note: categories {unknown} are not simworld's ({', '.join(CATEGORIES)}): "
-              "their rooms draw the default mix of materials and get no furniture")
+              f"their rooms {looks}get no furniture of their own (only what the scene places)")
     return 0
 
 

@@ -27,13 +27,15 @@ _UNIT_NAMES = {"s": "seconds", "ms": "milliseconds", "us": "microseconds", "ns":
 NAME_TIME_UNITS = (*TIME_UNITS, "clock")
 """How a file name gives its time (:func:`time_from_name`)."""
 _NUMBER = re.compile(r"\d+(?:\.\d+)?")
-# A time of day: one separator throughout, or none; a fraction of a second after "." or ",".
+# A time of day: one separator throughout (or none); a fraction of a second after "." or ","
+# (or after the separator, as 3, 6 or 9 digits); a zone, Z or +HH:MM.
+_ZONE = r"(?P<z>Z|(?P<zs>[+-])(?P<zh>\d{2}):?(?P<zm>\d{2}))?(?!\d)"
 _CLOCK = re.compile(r"(?<!\d)(?P<h>\d{1,2})(?P<sep>[-_:.])(?P<m>\d{2})(?P=sep)(?P<s>\d{2})"
-                    r"(?:[.,](?P<f>\d+))?(?!\d)")
+                    r"(?:[.,](?P<f>\d+)|(?P=sep)(?P<f2>\d{9}|\d{6}|\d{3}))?" + _ZONE)
 _COMPACT_CLOCK = re.compile(r"(?<!\d)(?P<h>\d{2})(?P<m>\d{2})(?P<s>\d{2})(?:[.,](?P<f>\d+))?"
-                            r"(?!\d)")
-_DATE = re.compile(r"(?<!\d)(?P<y>\d{4})(?P<sep>-?)(?P<mo>\d{2})(?P=sep)(?P<d>\d{2})"
-                   r"[T_ -]?$")
+                            + _ZONE)
+_DATE = re.compile(r"(?<!\d)(?P<y>\d{4})(?P<sep>[-_.]?)(?P<mo>\d{2})(?P=sep)(?P<d>\d{2})"
+                   r"[T_ .-]?$")
 
 
 def natural_key(name: str) -> list:
@@ -72,15 +74,17 @@ def time_from_name(path: Path, *, unit: str = "s") -> float:
     unit : {"s", "ms", "us", "ns", "clock"}
         ``s`` .. ``ns``: the stem's last number in that unit (``img_1700000000.250``).
         ``clock``: its last time of day, ``HH-MM-SS[.fff]`` (the separators ``-``, ``_``,
-        ``:`` or ``.`` alike, or none: ``HHMMSS``), as seconds since midnight, or since
-        1970-01-01 UTC when a date ``YYYY-MM-DD`` or ``YYYYMMDD`` comes before it
-        (``2026-12-24_12-00-58.125``, ``20261224T120058``).
+        ``:`` or ``.`` alike, or none: ``HHMMSS``; a zone ``Z`` or ``+HH:MM`` after it), as
+        seconds since midnight, or since 1970-01-01 UTC when a date ``YYYY-MM-DD`` (or
+        ``YYYYMMDD``, ``YYYY_MM_DD``) comes before it (``2026-12-24_12-00-58.125``,
+        ``IMG_20261224_120058``). Without a date a recording that crosses midnight cannot be
+        ordered by its names; a CARMEN log's images need one (the log's times are since 1970).
 
     Raises
     ------
     PlissInputError
-        No time in the name; or, with a unit, a name that ends in a time of day, whose last
-        number (its seconds) would put the frames out of order.
+        No time in the name; or, with a unit, a name that ends in what looks like a time of
+        day, whose last number (its seconds) would put the frames out of order.
     """
     if unit == "clock":
         return _clock_from_name(path)
@@ -89,12 +93,11 @@ def time_from_name(path: Path, *, unit: str = "s") -> float:
         raise PlissInputError(
             "expected a timestamp in the file name (or give a timestamps CSV or a frame rate)",
             source=str(path))
-    clock = _last_match(_CLOCK, path.stem)
-    if clock is not None and not re.search(r"\d", path.stem[clock.end():]):
+    if (clock := _final_clock(path.stem)) is not None:
         raise PlissInputError(
-            f"the file name ends in a time of day ({clock.group(0)!r}), not one number of "
-            f"{_UNIT_NAMES[unit]}: give --time-unit clock (time_unit='clock'), a timestamps "
-            "CSV or a frame rate", source=str(path))
+            f"the file name ends in what looks like a time of day ({clock.group(0)!r}), not "
+            f"one number of {_UNIT_NAMES[unit]}: give --time-unit clock (time_unit='clock'), "
+            "a timestamps CSV or a frame rate", source=str(path))
     return float(numbers[-1]) * TIME_UNITS[unit]
 
 
@@ -103,6 +106,17 @@ def _last_match(pattern: re.Pattern, text: str) -> re.Match | None:
     ``2026-12-24-12-00-58`` the time is ``12-00-58``, not ``12-24-12``)."""
     for start in range(len(text) - 1, -1, -1):
         if found := pattern.match(text, start):
+            return found
+    return None
+
+
+def _final_clock(stem: str) -> re.Match | None:
+    """The time of day a stem ends in (no digit after it): separated, or compact after a
+    date (``IMG_20261224_120058``; a bare six-digit number is a frame number)."""
+    for pattern, dated in ((_CLOCK, False), (_COMPACT_CLOCK, True)):
+        found = _last_match(pattern, stem)
+        if (found is not None and not re.search(r"\d", stem[found.end():])
+                and (not dated or _DATE.search(stem[:found.start()]))):
             return found
     return None
 
@@ -118,7 +132,11 @@ def _clock_from_name(path: Path) -> float:
     if hours > 23 or minutes > 59 or seconds > 59:
         raise PlissInputError(f"the time of day {clock.group(0)!r} in the file name: expected "
                               "hours 0-23, minutes and seconds 0-59", source=str(path))
-    t = 3600.0 * hours + 60.0 * minutes + seconds + float(f"0.{clock.group('f') or 0}")
+    fraction = clock.group("f") or clock.groupdict().get("f2") or "0"
+    t = 3600.0 * hours + 60.0 * minutes + seconds + float(f"0.{fraction}")
+    if clock.group("zs"):  # local time at that offset from UTC
+        offset = 3600 * int(clock.group("zh")) + 60 * int(clock.group("zm"))
+        t -= offset if clock.group("zs") == "+" else -offset
     date = _DATE.search(path.stem[:clock.start()])
     if date is None:
         return t

@@ -189,6 +189,12 @@ def test_names_that_end_in_a_time_of_day_are_read_as_clocks(tmp_path):
     ("20261224T120058.png", 1_798_113_658.0),
     ("frame_12:00:58,25.png", 43258.25),
     ("shot_120058.png", 43258.0),
+    ("IMG_20261224_120058.jpg", 1_798_113_658.0),
+    ("2026-12-24-12-00-58-900.png", 1_798_113_658.9),  # milliseconds after the separator
+    ("2026_12_24_12_00_58.png", 1_798_113_658.0),
+    ("2026.12.24_12-00-58.png", 1_798_113_658.0),
+    ("2026-12-24T12:00:58+01:00.png", 1_798_110_058.0),  # an hour east of UTC
+    ("2026-12-24T12:00:58.5Z.png", 1_798_113_658.5),
 ])
 def test_clock_names_with_and_without_a_date(tmp_path, name, expected):
     assert time_from_name(tmp_path / name, unit="clock") == pytest.approx(expected, abs=1e-6)
@@ -205,7 +211,18 @@ def test_bad_clock_names_are_refused_naming_the_file(tmp_path, name, match):
     assert name in str(info.value)
 
 
+@pytest.mark.parametrize("name", ["12-00-58.png", "IMG_20261224_120058.jpg",
+                                  "2026-12-24-12-00-58-900.png", "2026-12-24T12:00:58Z.png"])
+def test_a_time_of_day_is_not_read_as_a_number(tmp_path, name):
+    # Their last number is the seconds (or milliseconds, or the date and time run together):
+    # frames a second apart came out a minute's turn or an hour apart, or out of order.
+    with pytest.raises(PlissInputError, match=r"looks like a time of day.*--time-unit clock"):
+        time_from_name(tmp_path / name)
+
+
 def test_numbers_that_are_no_clock_keep_their_unit(tmp_path):
     assert time_from_name(tmp_path / "frame_0001_2.png") == 2.0
     assert time_from_name(tmp_path / "img_1700000000.250.jpg", unit="ms") == 1700000.00025
     assert time_from_name(tmp_path / "12-00-58_frame7.png") == 7.0  # a number after the clock
+    assert time_from_name(tmp_path / "frame_000123.png") == 123.0  # six digits, no date
+    assert time_from_name(tmp_path / "cam0_00012_3.png") == 3.0

@@ -255,7 +255,7 @@ def test_a_category_simworld_does_not_know_is_noted(tmp_path, capsys):
                  "--out", str(tmp_path / "seq")]) == 0
     out = capsys.readouterr().out
     assert "note: categories ['kitchne'] are not simworld's (bedroom, kitchen," in out
-    assert "default mix of materials and get no furniture" in out
+    assert "their rooms get no furniture of their own (only what the scene places)" in out
     assert "kitchne" in Sequence(tmp_path / "seq").label_names
     assert main(["generate", "--scene", "apartment", "--frames", "5", "--no-render",
                  "--out", str(tmp_path / "known")]) == 0
