@@ -116,8 +116,12 @@ def _check_spellings(parts) -> None:
     for found in spellings.values():
         if len(found) > 1:
             (a, where_a), (b, where_b) = list(found.items())[:2]
-            raise PlissInputError(f"labels: {a!r} ({where_a}) and {b!r} ({where_b}) differ only "
-                                  "in case, and would train two categories; give one spelling")
+            if where_a != where_b:
+                where = f"{a!r} ({where_a}) and {b!r} ({where_b})"
+            else:
+                where = f"{a!r} and {b!r} (both in {where_a})"
+            raise PlissInputError(f"labels: {where} differ only in case, and would train two "
+                                  "categories; give one spelling")
 
 
 def train_model(

@@ -50,6 +50,15 @@ def test_e2e_train_refuses_a_source_twice_and_the_names_runs_give(homes, tmp_pat
     assert main(["train", short, str(capital), "--out", str(tmp_path / "m")]) == 2
     assert (f"labels: 'kitchen' ({short}) and 'Kitchen' ({capital}) differ only in case"
             in capsys.readouterr().err)
+    mixed = tmp_path / "mixed"  # both spellings in one Sequence
+    shutil.copytree(homes["short"], mixed)
+    (mixed / "labels.csv").write_text(
+        (mixed / "labels.csv").read_text().replace(",kitchen", ",Kitchen", 1))
+    meta = json.loads((mixed / "sequence.json").read_text())
+    (mixed / "sequence.json").write_text(json.dumps(
+        {**meta, "label_names": [*meta["label_names"], "Kitchen"]}))
+    assert main(["train", str(mixed), "--out", str(tmp_path / "m")]) == 2
+    assert f"(both in {mixed}) differ only in case" in capsys.readouterr().err
     assert not (tmp_path / "m").exists()
 
 
