@@ -13,7 +13,7 @@ from pliss.changepoint import MODELS, ConstantHazard, segment
 from pliss.changepoint.models.dirichlet_multinomial import check_counts
 from pliss.cli.types import non_negative_int, positive_int, segment_length
 from pliss.errors import PlissInputError
-from pliss.io.atomic import atomic_path, write_text
+from pliss.io.atomic import atomic_path, check_output_file, write_text
 from pliss.io.series import read_series
 
 HELP = "Online Bayesian change-point detection on a CSV or .npy/.npz series."
@@ -25,6 +25,13 @@ PRIOR_KEYS = {
 }
 
 
+DEFAULT_PARTICLES = 100
+MAX_MAGNITUDE = 1e100
+"""Largest magnitude of a Gaussian series' values and of a prior parameter (their squares and
+products stay finite)."""
+OUTPUT_SUFFIXES = (".json", ".csv", ".txt", "")
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", help="CSV (one column per dimension) or .npy/.npz (array 'data')")
     parser.add_argument("--model", choices=list(MODELS), default="gaussian")
@@ -32,9 +39,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="expected segment length in samples, > 1 (constant hazard "
                              "1/LAMBDA)")
     parser.add_argument("--method", choices=["exact", "particles"], default="exact")
-    parser.add_argument("--particles", type=positive_int, default=100, metavar="N")
-    parser.add_argument("--seed", type=non_negative_int, default=0,
-                        help="seed of the particle resampling")
+    parser.add_argument("--particles", type=positive_int, metavar="N",
+                        help=f"particles of --method particles (default {DEFAULT_PARTICLES})")
+    parser.add_argument("--seed", type=non_negative_int,
+                        help="seed of the particle resampling (--method particles; default 0)")
     parser.add_argument("--prior", action="append", default=[], metavar="KEY=VALUE",
                         help="prior parameter, e.g. kappa0=0.1 (gaussian: mu0 kappa0 alpha0 "
                              "beta0; dirichlet-multinomial: alpha0; dcm: alpha0 prior_strength); "
@@ -55,6 +63,8 @@ def _parse_prior(items: list[str], model: str, dim: int) -> dict:
             raise PlissInputError(
                 f"--prior: expected KEY=VALUE with KEY in {', '.join(allowed)} for model "
                 f"{model!r}, got {item!r}")
+        if key in prior:
+            raise PlissInputError(f"--prior {key}: given twice; give each parameter once")
         if key == "alpha0" and model != "gaussian" and value.endswith(".npy"):
             try:
                 prior[key] = np.load(value, allow_pickle=False).astype(float)
@@ -66,17 +76,49 @@ def _parse_prior(items: list[str], model: str, dim: int) -> dict:
             prior[key] = float(value)
         except ValueError:
             raise PlissInputError(f"--prior {key}: expected a number, got {value!r}") from None
+        if not abs(prior[key]) <= MAX_MAGNITUDE:  # NaN too
+            raise PlissInputError(f"--prior {key}: expected a finite number of magnitude at "
+                                  f"most {MAX_MAGNITUDE:g}, got {value!r}")
     if model != "gaussian":
-        alpha0 = np.broadcast_to(np.asarray(prior.get("alpha0", 1.0), dtype=float), (dim,))
-        if alpha0.shape != (dim,):
-            raise PlissInputError(f"--prior alpha0: expected {dim} values, got {alpha0.shape}")
-        prior["alpha0"] = alpha0.copy()
+        alpha0 = np.asarray(prior.get("alpha0", 1.0), dtype=float)
+        if alpha0.ndim and alpha0.shape != (dim,):  # a .npy of another length
+            raise PlissInputError(f"--prior alpha0: expected {dim} values (one per column of "
+                                  f"the series), got shape {alpha0.shape}")
+        prior["alpha0"] = np.broadcast_to(alpha0, (dim,)).copy()
     return prior
 
 
+def _check_options(args: argparse.Namespace) -> None:
+    """Options the chosen method or model would ignore are refused, and the output checked
+    before any work."""
+    if args.method == "exact":
+        ignored = [o for o, v in (("--particles", args.particles), ("--seed", args.seed))
+                   if v is not None]
+        if ignored:
+            raise PlissInputError(f"{ignored[0]}: read by --method particles only (the exact "
+                                  "filter keeps every run length and draws nothing)")
+    if args.standardize and args.model != "gaussian":
+        raise PlissInputError(f"--standardize: rescales a gaussian series; model "
+                              f"{args.model!r} reads counts")
+    if args.output is not None:
+        if args.output == "":
+            raise PlissInputError("--output: expected a path, got ''")
+        if Path(args.output).suffix.lower() not in OUTPUT_SUFFIXES:
+            raise PlissInputError(f"--output: expected a file name ending .json (JSON) or "
+                                  f".csv, .txt or none (CSV), got {Path(args.output).suffix!r}",
+                                  source=args.output)
+        check_output_file(args.output)
+
+
 def run(args: argparse.Namespace) -> int:
+    _check_options(args)
     data = read_series(args.file)
     dim = data.shape[1]
+    if args.model == "gaussian" and np.abs(data).max() > MAX_MAGNITUDE:
+        row, col = np.unravel_index(np.argmax(np.abs(data)), data.shape)
+        raise PlissInputError(f"sample {row}, column {col}: expected a magnitude of at most "
+                              f"{MAX_MAGNITUDE:g} (the Gaussian model's squares would "
+                              f"overflow), got {data[row, col]:g}", source=args.file)
     if args.model != "gaussian":
         for k, row in enumerate(data):
             try:
@@ -88,14 +130,12 @@ def run(args: argparse.Namespace) -> int:
     elif args.standardize:
         spread = data.std(axis=0)
         data = (data - data.mean(axis=0)) / np.where(spread > 0, spread, 1.0)
-    if args.particles < 1:
-        raise PlissInputError(f"--particles: expected an integer >= 1, got {args.particles}")
     model = MODELS[args.model](**({"dim": dim} if args.model == "gaussian" else {}),
                                **_parse_prior(args.prior, args.model, dim))
     result = segment(data, model, hazard=ConstantHazard(args.hazard), method=args.method,
-                     n_particles=args.particles, rng=args.seed)
+                     n_particles=args.particles or DEFAULT_PARTICLES, rng=args.seed or 0)
     payload = result.to_dict()
-    if args.output:
+    if args.output is not None:
         out = Path(args.output)
         if out.suffix.lower() == ".json":
             write_text(out, json.dumps(payload))

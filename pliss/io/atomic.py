@@ -31,7 +31,12 @@ def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterat
     path = check_output_file(path)
     make_parent(path)
     suffix = path.suffix if suffix is None else suffix
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{suffix}", dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{suffix}",
+                                   dir=path.parent)
+    except OSError as exc:  # named by the file asked for, not the temporary one
+        raise PlissInputError(f"cannot write a file in its folder ({exc.strerror})",
+                              source=str(path)) from None
     os.close(fd)
     tmp_path = Path(tmp)
     os.chmod(tmp_path, 0o666 & ~_umask())  # as open() would make it, not mkstemp's 0600
@@ -61,8 +66,8 @@ def make_parent(path: Path) -> None:
 
 def check_output_file(path: str | os.PathLike, *, suffix: str | None = None) -> Path:
     """Refuse, before any work, an output file path that cannot be written: a folder, one
-    whose folder cannot be made because a file is in the way, or (given ``suffix``, e.g.
-    ``".png"``) one whose name says another format than the one written."""
+    whose folder cannot be made because a file is in the way or takes no new file, or (given
+    ``suffix``, e.g. ``".png"``) one whose name says another format than the one written."""
     path = Path(path)
     if suffix is not None and path.suffix.lower() != suffix:
         raise PlissInputError(f"expected a file name ending {suffix} (a {suffix[1:].upper()} "
@@ -77,6 +82,15 @@ def check_output_file(path: str | os.PathLike, *, suffix: str | None = None) -> 
                 raise PlissInputError("cannot create its folder: a file is in the way",
                                       source=str(path))
             break
+    if path.parent.is_dir():  # a file can be made there (permissions, a read-only system)
+        try:
+            fd, probe = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp",
+                                         dir=path.parent)
+        except OSError as exc:
+            raise PlissInputError(f"cannot write a file in its folder ({exc.strerror})",
+                                  source=str(path)) from None
+        os.close(fd)
+        os.unlink(probe)
     return path
 
 

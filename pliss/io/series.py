@@ -28,6 +28,9 @@ def read_series(path: str | os.PathLike) -> np.ndarray:
         Empty file, ragged rows, a non-numeric cell, NaN or infinity, wrong dimensionality.
     """
     path = Path(path)
+    if path.is_dir():
+        raise PlissInputError("is a folder; expected a series file (.csv, .npy or .npz)",
+                              source=str(path))
     if not path.is_file():
         raise PlissInputError("no such file", source=str(path))
     suffix = path.suffix.lower()

@@ -18,13 +18,25 @@ EXCLUDED_LABELS = (TRANSITION, "")
 DEFAULT_MAX_TOTAL = 2000  # counts a histogram is thinned to (multinomial subsampling)
 
 
+MAX_FRAME_TOTAL = 10**9
+"""Most counts one histogram may hold (NumPy's hypergeometric thinning draws from so many)."""
+
+
 def check_histograms(
     histograms, name: str = "histograms", dim: int | None = None, source: str | None = None
 ) -> np.ndarray:
-    """Validate ``(T, D)`` non-negative whole-number histograms; returns int64."""
+    """Validate ``(T, D)`` non-negative whole-number histograms, each totalling at most
+    :data:`MAX_FRAME_TOTAL`; returns int64."""
     histograms = check_array(
         histograms, name, ndim=2, nonnegative=True, integral=True, source=source
     )
+    totals = histograms.sum(axis=1, dtype=float)  # in floats: int64 sums can wrap
+    if len(totals) and totals.max() > MAX_FRAME_TOTAL:
+        row = int(np.argmax(totals))
+        raise PlissInputError(
+            f"{name}: histogram {row} totals {totals[row]:.4g} counts, expected at most "
+            f"{MAX_FRAME_TOTAL:,} (an image's features; thinning draws from at most so many)",
+            source=source)
     if dim is not None and histograms.shape[1] != dim:
         raise PlissInputError(
             f"{name}: expected histograms of {dim} bins (the place models' width), got "

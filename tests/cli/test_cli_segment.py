@@ -67,16 +67,47 @@ def test_counts_with_dcm_and_output_file(tmp_path, capsys):
         ("1\n2\n", ["--prior", "gamma=1"], "--prior"),
         ("1,2\n3,4\n", ["--model", "dirichlet-multinomial", "--prior", "alpha0=nope.npy"],
          "--prior alpha0: cannot read nope.npy as .npy"),
+        # These ran to NaN probabilities, wrapped counts, a traceback or ignored an option.
+        ("1e300\n-1e300\n", [], "sample 0, column 0: expected a magnitude of at most 1e+100 "
+                                "(the Gaussian model's squares would overflow), got 1e+300"),
+        ("1e300,1\n", ["--model", "dcm"], "sample 0 (counted from 0): expected counts of at "
+                                          "most 2^53, got 1e+300"),
+        ("1\n2\n", ["--prior", "mu0=1e300"], "--prior mu0: expected a finite number of "
+                                              "magnitude at most 1e+100, got '1e300'"),
+        ("1\n2\n", ["--prior", "mu0=nan"], "--prior mu0: expected a finite number"),
+        ("1\n2\n", ["--prior", "kappa0=1", "--prior", "kappa0=2"],
+         "--prior kappa0: given twice"),
+        ("1,2\n3,4\n", ["--model", "dcm", "--prior", "alpha0=A.npy"],
+         "--prior alpha0: expected 2 values (one per column of the series), got shape (10,)"),
+        ("1\n2\n", ["--particles", "5"], "--particles: read by --method particles only"),
+        ("1\n2\n", ["--seed", "3"], "--seed: read by --method particles only"),
+        ("1,2\n3,4\n", ["--model", "dcm", "--standardize"], "--standardize: rescales a "
+                                                          "gaussian series"),
+        ("1\n2\n", ["--output", ""], "--output: expected a path, got ''"),
+        ("1\n2\n", ["--output", "OUT.png"], "--output: expected a file name ending .json"),
     ],
 )
 def test_bad_input_exits_2_with_a_clear_message(tmp_path, capsys, content, args, message):
     path = tmp_path / "bad.csv"
     path.write_text(content)
+    np.save(tmp_path / "A.npy", np.ones(10))
+    args = [a.replace("A.npy", str(tmp_path / "A.npy")).replace("OUT", str(tmp_path / "o"))
+            for a in args]
     assert main(["segment", str(path), *args]) == 2
     err = capsys.readouterr().err
     assert message in err
-    if "--prior" not in args:
+    if not {"--prior", "--particles", "--seed", "--standardize", "--output"} & set(args):
         assert str(path) in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["A.npy", "bad.csv"]
+
+
+def test_an_output_that_cannot_be_written_is_named_before_the_work(tmp_path, capsys):
+    path = tmp_path / "s.csv"
+    path.write_text("1\n2\n")
+    assert main(["segment", str(path), "--output", "/proc/pliss-x.csv"]) == 2
+    assert ("/proc/pliss-x.csv: cannot write a file in its folder" in capsys.readouterr().err)
+    assert main(["segment", str(tmp_path)]) == 2
+    assert "is a folder; expected a series file" in capsys.readouterr().err
 
 
 def test_missing_file_and_unknown_option(tmp_path, capsys):

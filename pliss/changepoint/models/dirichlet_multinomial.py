@@ -62,9 +62,15 @@ class DirichletMultinomialModel:
         return take_fields(state, indices)
 
 
+MAX_COUNT = 2**53
+"""Largest count of a histogram bin (the largest whole number a float holds exactly)."""
+
+
 def check_counts(x: Any, dim: int, name: str = "sample") -> np.ndarray:
     """Validate one histogram: ``(dim,)`` non-negative whole numbers; returns int64."""
     x = check_array(x, name, ndim=1, nonnegative=True, integral=True)
+    if x.size and float(x.max()) > MAX_COUNT:  # past it, floats hold no whole numbers
+        raise PlissInputError(f"{name}: expected counts of at most 2^53, got {float(x.max()):g}")
     if x.shape[0] != dim:
         raise PlissInputError(f"{name}: expected a histogram of {dim} bins, got {x.shape[0]}")
     return x.astype(np.int64)
