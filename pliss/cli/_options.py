@@ -40,6 +40,14 @@ def particle_count(args: argparse.Namespace) -> int | None:
     return args.particles or None
 
 
+def check_learning(args: argparse.Namespace) -> None:
+    """``--learn-revisits`` teaches the discovered places a run keeps: refused with
+    ``--forget-new-places``, which keeps none."""
+    if args.learn_revisits and args.forget_new_places:
+        raise PlissInputError("--learn-revisits: teaches the discovered places a run keeps, "
+                              "and --forget-new-places keeps none; give one")
+
+
 def likelihood_power(args: argparse.Namespace) -> float:
     """``--likelihood-power``, checked: it tempers ``--model-choice`` only."""
     if args.likelihood_power != 1.0 and not args.model_choice:

@@ -5,18 +5,27 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+from pathlib import Path
 
 import numpy as np
 
-from pliss.cli._options import add_labeler_options, add_seed, likelihood_power, particle_count
+from pliss.cli._options import (
+    add_labeler_options,
+    add_seed,
+    check_learning,
+    likelihood_power,
+    particle_count,
+)
 from pliss.cli.types import positive_int, probability
-from pliss.io.atomic import atomic_path
+from pliss.errors import PlissInputError
+from pliss.io.atomic import atomic_path, check_output_file
 from pliss.places.histfile import read_histograms
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES, PlaceLabeler
 from pliss.places.models import PlaceModels
 from pliss.places.prior import unsupervised_prior
 
 HELP = "Label places online in a histogram stream (unsupervised without --places)."
+DEFAULT_PRIOR_SAMPLE = 500
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -29,8 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--prior-sample",
         type=positive_int,
-        default=500,
-        help="unsupervised: frames of the stream the prior alpha0 is fitted to",
+        help=f"unsupervised: frames of the stream the prior alpha0 is fitted to (default "
+             f"{DEFAULT_PRIOR_SAMPLE})",
     )
     parser.add_argument(
         "--calibration-replicates",
@@ -46,17 +55,38 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help='print {"labels", "changepoints", "new_places", "forgotten"}',
     )
-    parser.add_argument("--output", metavar="OUT", help="per-frame CSV")
+    parser.add_argument("--output", metavar="OUT", help="per-frame CSV (.csv, .txt or none)")
+
+
+def _check_options(args: argparse.Namespace) -> None:
+    check_learning(args)
+    if args.places is not None and args.prior_sample is not None:
+        raise PlissInputError("--prior-sample: fits the prior of an unsupervised run; the "
+                              "trained --places carry their own")
+    if args.places is not None and Path(args.places).is_dir():
+        hint = " (pliss train's model folder holds places.npz)" if (
+            Path(args.places) / "places.npz").is_file() else ""
+        raise PlissInputError(f"--places: expected a file of place models, found a "
+                              f"folder{hint}", source=args.places)
+    if args.output is not None:
+        if args.output == "":
+            raise PlissInputError("--output: expected a path, got ''")
+        if Path(args.output).suffix.lower() not in (".csv", ".txt", ""):
+            raise PlissInputError(f"--output: expected a CSV file name (.csv, .txt or none), "
+                                  f"got {Path(args.output).suffix!r}", source=args.output)
+        check_output_file(args.output)
 
 
 def run(args: argparse.Namespace) -> int:
+    _check_options(args)
     n_particles = particle_count(args)
     places = PlaceModels.load(args.places) if args.places else None
     histograms, _ = read_histograms(args.hist, dim=None if places is None else places.dim)
     rng = np.random.default_rng(args.seed)
     alpha0 = view_ratio = None
     if places is None:  # as the paper: the prior from a random sample of the stream's frames
-        alpha0, view_ratio = unsupervised_prior(histograms, sample=args.prior_sample, rng=rng)
+        alpha0, view_ratio = unsupervised_prior(
+            histograms, sample=args.prior_sample or DEFAULT_PRIOR_SAMPLE, rng=rng)
     labeler = PlaceLabeler(
         places=places,
         alpha0=alpha0,
@@ -79,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     )
     results = [labeler.update(h) for h in histograms]
     changepoints = labeler.changepoints().tolist()
-    if args.output:
+    if args.output is not None:
         with atomic_path(args.output) as tmp, tmp.open("w", newline="") as handle:
             writer = csv.writer(handle)
             writer.writerow(

@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import argparse
 
-from pliss.cli._options import add_labeler_options, add_seed, likelihood_power, particle_count
+from pliss.cli._options import (
+    add_labeler_options,
+    add_seed,
+    check_learning,
+    likelihood_power,
+    particle_count,
+)
 from pliss.cli.types import non_negative_int, positive_int
 from pliss.errors import PlissInputError
 from pliss.features import KINDS
@@ -43,6 +49,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_learning(args)
     particles = particle_count(args)
     if args.model is None and not args.unsupervised:
         raise PlissInputError("give --model MODEL or --unsupervised")

@@ -154,6 +154,12 @@ def test_e2e_model_that_does_not_match(homes, model, tmp_path, capsys):
                  "10", "--replicates", "20", "--forget-new-places", "--out", str(run_dir)]) == 0
     assert main(["eval", str(homes["short"]), str(run_dir)]) == 2
     assert "attic" in capsys.readouterr().err
+    # Learning teaches the discovered places a run keeps; forgetting them left it nothing.
+    assert main(["run", str(homes["short"]), "--unsupervised", "--forget-new-places",
+                 "--learn-revisits", "--out", str(tmp_path / "r2")]) == 2
+    assert "--learn-revisits: teaches the discovered places a run keeps" in (
+        capsys.readouterr().err)
+    assert not (tmp_path / "r2").exists()
 
 
 @pytest.mark.parametrize("option, value, trained", [

@@ -139,6 +139,42 @@ def test_bad_inputs_exit_2(files, tmp_path, capsys):
 
 
 @pytest.mark.parametrize(("argv", "message"), [
+    # An option the run would ignore, or an output it would write in another format.
+    (["--places", "PLACES", "--prior-sample", "5"], "--prior-sample: fits the prior of an "
+                                                    "unsupervised run"),
+    (["--forget-new-places", "--learn-revisits"], "--learn-revisits: teaches the discovered "
+                                                  "places a run keeps"),
+    (["--output", ""], "--output: expected a path, got ''"),
+    (["--output", "OUT.json"], "--output: expected a CSV file name (.csv, .txt or none), got "
+                               "'.json'"),
+    (["--places", "FOLDER"], "--places: expected a file of place models, found a folder "
+                             "(pliss train's model folder holds places.npz)"),
+    # These raised ValueError in thinning (numpy's draw from at most 10^9, or an int64 sum
+    # that wrapped).
+    (["HUGE"], "histograms: histogram 0 totals 1e+12 counts, expected at most 1,000,000,000"),
+    (["WRAPPING"], "histograms: histogram 0 totals 1.845e+19 counts"),
+])
+def test_label_refuses_what_it_would_ignore_or_could_not_draw(files, tmp_path, capsys, argv,
+                                                              message):
+    _, train, test = files
+    places = tmp_path / "p.npz"
+    assert main(["fit-places", str(train), "--out", str(places), "--replicates", "20"]) == 0
+    (tmp_path / "model").mkdir()
+    (tmp_path / "model" / "places.npz").write_bytes(places.read_bytes())
+    np.savez(tmp_path / "huge.npz", histograms=np.full((2, 4), 250_000_000_000))
+    np.savez(tmp_path / "wrapping.npz", histograms=np.full((2, 4), 2**62))
+    names = {"PLACES": str(places), "FOLDER": str(tmp_path / "model"),
+             "HUGE": str(tmp_path / "huge.npz"), "WRAPPING": str(tmp_path / "wrapping.npz")}
+    argv = [names.get(a, a).replace("OUT", str(tmp_path / "o")) for a in argv]
+    if not argv[0].endswith(".npz"):
+        argv = [str(test), *argv]
+    capsys.readouterr()
+    assert main(["label", *argv]) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "o.json").exists()
+
+
+@pytest.mark.parametrize(("argv", "message"), [
     (["fit-places", "TRAIN", "--replicates", "0"], "--replicates: expected an integer >= 1, got 0"),
     (["fit-places", "TRAIN", "--significance", "2"],
      "--significance: expected a number in (0, 1), got 2"),
