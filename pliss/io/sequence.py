@@ -22,7 +22,13 @@ from pliss.io.image_file import read_image_file
 from pliss.io.mapserver import GridGeometry, OccupancyMap, read_map
 from pliss.io.npz import load_npz
 from pliss.io.sequence_arrays import check_features, check_label_grid, check_viewed
-from pliss.io.sequence_fields import json_field, png_size, read_frame_rows, row_number
+from pliss.io.sequence_fields import (
+    json_field,
+    png_size,
+    read_frame_rows,
+    room_of_feature,
+    row_number,
+)
 from pliss.io.text import read_text
 
 FORMAT_NAME = "pliss-sequence"
@@ -345,21 +351,11 @@ class Sequence:
             data = json.loads(read_text(path))
         except json.JSONDecodeError as exc:
             raise PlissInputError(f"cannot read as GeoJSON ({exc})", source=str(path)) from None
-        rooms = []
-        for k, feature in enumerate(data.get("features", [])):
-            props = feature.get("properties", {})
-            if "id" not in props or "category" not in props:
-                raise PlissInputError(
-                    f"feature {k}: expected properties id and category", source=str(path)
-                )
-            rings = feature["geometry"]["coordinates"]
-            rooms.append(
-                {
-                    **props,
-                    "polygon": np.asarray(rings[0], dtype=float)[:-1],
-                    "holes": [np.asarray(r, dtype=float)[:-1] for r in rings[1:]],
-                }
-            )
+        features = data.get("features") if isinstance(data, dict) else None
+        if not isinstance(features, list):
+            raise PlissInputError("expected a GeoJSON FeatureCollection (an object with a "
+                                  "'features' list)", source=str(path))
+        rooms = [room_of_feature(feature, k, path) for k, feature in enumerate(features)]
         return rooms
 
     @cached_property

@@ -82,3 +82,41 @@ def json_field(meta: dict, key: str, kind, path: Path, default=None, block: str 
         raise PlissInputError(f"field {name!r}: expected {expected}, got {value!r}",
                               source=str(path))
     return kind(value)
+
+
+def room_of_feature(feature, k: int, path: Path) -> dict:
+    """One GeoJSON feature of ``rooms.geojson`` as a room: its properties (``id`` an integer,
+    ``category`` a name, ``enterable`` a boolean when given), ``polygon`` ``(N, 2)`` and
+    ``holes``, each ring of at least three finite vertices (the closing one dropped)."""
+    where = f"feature {k}"
+    props = feature.get("properties") if isinstance(feature, dict) else None
+    if not isinstance(props, dict) or "id" not in props or "category" not in props:
+        raise PlissInputError(f"{where}: expected properties id and category", source=str(path))
+    if isinstance(props["id"], bool) or not isinstance(props["id"], int):
+        raise PlissInputError(f"{where}: property 'id': expected an integer, got "
+                              f"{props['id']!r}", source=str(path))
+    if not isinstance(props["category"], str) or not props["category"]:
+        raise PlissInputError(f"{where}: property 'category': expected a name, got "
+                              f"{props['category']!r}", source=str(path))
+    if not isinstance(props.get("enterable", True), bool):
+        raise PlissInputError(f"{where}: property 'enterable': expected true or false, got "
+                              f"{props['enterable']!r}", source=str(path))
+    geometry = feature.get("geometry")
+    rings = geometry.get("coordinates") if isinstance(geometry, dict) else None
+    if not isinstance(rings, list) or not rings:
+        raise PlissInputError(f"{where}: expected a Polygon geometry's coordinates (a list of "
+                              "rings)", source=str(path))
+    parsed = []
+    for r, ring in enumerate(rings):
+        try:
+            vertices = np.asarray(ring, dtype=float)
+        except (TypeError, ValueError):
+            vertices = np.zeros((0,))
+        if vertices.ndim != 2 or vertices.shape[1] != 2 or len(vertices) < 4:
+            raise PlissInputError(f"{where}, ring {r}: expected at least 4 [x, y] vertices (a "
+                                  "closed ring of three or more)", source=str(path))
+        if not np.isfinite(vertices).all():
+            raise PlissInputError(f"{where}, ring {r}: expected finite coordinates (metres)",
+                                  source=str(path))
+        parsed.append(vertices[:-1])
+    return {**props, "polygon": parsed[0], "holes": parsed[1:]}

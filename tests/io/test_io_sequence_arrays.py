@@ -116,3 +116,49 @@ def test_viewed_shares_that_disagree_with_the_frames_are_named(tmp_path, fractio
     with pytest.raises(PlissInputError, match=match) as raised:
         sequence.viewed  # noqa: B018
     assert "viewed.npz" in str(raised.value)
+
+
+SQUARE = [[0, 0], [2, 0], [2, 2], [0, 2], [0, 0]]
+
+
+def _rooms(tmp_path, features):
+    (tmp_path / "sequence.json").write_text(json.dumps(
+        {"format": "pliss-sequence", "version": 1, "n_frames": N_FRAMES}))
+    (tmp_path / "rooms.geojson").write_text(json.dumps(
+        features if not isinstance(features, list) else
+        {"type": "FeatureCollection", "features": features}))
+    return Sequence(tmp_path)
+
+
+def _room(**props):
+    coordinates = props.pop("coordinates", [SQUARE])
+    return {"type": "Feature", "properties": {"id": 0, "category": "kitchen", **props},
+            "geometry": {"type": "Polygon", "coordinates": coordinates}}
+
+
+def test_rooms_a_writer_writes_are_read_back(tmp_path):
+    rooms = _rooms(tmp_path, [_room(enterable=False, name="k"),
+                              _room(id=1, coordinates=[SQUARE, SQUARE])]).rooms
+    assert [r["category"] for r in rooms] == ["kitchen", "kitchen"]
+    assert rooms[0]["polygon"].shape == (4, 2) and rooms[0]["enterable"] is False
+    assert len(rooms[1]["holes"]) == 1
+
+
+@pytest.mark.parametrize(("features", "match"), [
+    # A null or numeric category raised TypeError drawing the plan; a NaN vertex was drawn.
+    ([_room(category=None)], r"feature 0: property 'category': expected a name, got None"),
+    ([_room(category=5)], r"property 'category': expected a name, got 5"),
+    ([_room(id="a")], r"property 'id': expected an integer, got 'a'"),
+    ([_room(enterable="no")], r"property 'enterable': expected true or false"),
+    ([_room(coordinates=[[[0, 0], [1, float("nan")], [1, 1], [0, 0]]])],
+     r"feature 0, ring 0: expected finite coordinates"),
+    ([_room(coordinates=[[[0, 0], [1, 1]]])], r"ring 0: expected at least 4 \[x, y\] vertices"),
+    ([_room(coordinates=[])], r"expected a Polygon geometry's coordinates"),
+    ([{"properties": {"id": 0}}], r"feature 0: expected properties id and category"),
+    ({"type": "FeatureCollection"}, r"expected a GeoJSON FeatureCollection"),
+])
+def test_rooms_that_cannot_be_drawn_or_scored_are_named(tmp_path, features, match):
+    sequence = _rooms(tmp_path, features)
+    with pytest.raises(PlissInputError, match=match) as info:
+        _ = sequence.rooms
+    assert "rooms.geojson" in str(info.value)
