@@ -19,7 +19,10 @@ import time
 from pathlib import Path
 
 from pliss.errors import PlissInputError
+from pliss.io.atomic import make_parent, write_text
 from pliss.io.run import read_run
+from pliss.io.sequence import Sequence
+from pliss.io.text import read_text
 from pliss.places.frames import NEW_PLACE_PREFIX, TRANSITION
 
 DEMO_HOMES = (5, 6, 7)  # seeds of the training homes, then the test home
@@ -29,9 +32,10 @@ DEMO_FRAME_RATE = 3.0  # Hz: one whole tour of a 4-room home in about 250-300 fr
 
 def generate_home(out: Path, *, seed: int, rooms: int, frames: int | None, width: int,
                   height: int, preset: str = "easy", scene: str | None = None,
-                  frame_rate: float = DEMO_FRAME_RATE) -> Path:
-    """Write a rendered Sequence with ``simworld generate`` (a subprocess)."""
-    if (out / "sequence.json").is_file():
+                  frame_rate: float = DEMO_FRAME_RATE, remake: bool = False) -> Path:
+    """Write a rendered Sequence with ``simworld generate`` (a subprocess); one written before
+    of this image size (and frame count, given) is kept unless ``remake``."""
+    if not remake and _made_so(out, frames=frames, width=width, height=height):
         return out
     executable = shutil.which("simworld", path=str(Path(sys.executable).parent)) or "simworld"
     command = [executable, "generate", "--seed", str(seed), "--width", str(width),
@@ -49,22 +53,82 @@ def generate_home(out: Path, *, seed: int, rooms: int, frames: int | None, width
     return out
 
 
+def _made_so(path: Path, *, frames: int | None, width: int, height: int) -> bool:
+    """Whether ``path`` holds a rendered Sequence of this image size and, given, frame count
+    (the seed is in the folder's name; the demo's own ``demo.json`` tells the rest)."""
+    if not (path / "sequence.json").is_file():
+        return False
+    try:
+        sequence = Sequence(path)
+        camera = sequence.camera
+    except PlissInputError:  # damaged: made again
+        return False
+    return (camera is not None and (camera.width, camera.height) == (width, height)
+            and (frames is None or sequence.n_frames == frames))
+
+
+def home_seeds(seed: int) -> tuple[int, ...]:
+    """The seeds of the demo's homes (the training homes, then the test home) for ``seed``:
+    5, 6, 7 for the default 0, the next three for 1, and so on."""
+    return tuple(home + len(DEMO_HOMES) * seed for home in DEMO_HOMES)
+
+
+def _demo_folder(out: Path) -> bool:
+    """Refuse an output folder that is not a demo's (it is written into, not replaced);
+    return whether it had to be made."""
+    if out.exists() and not out.is_dir():
+        raise PlissInputError("exists and is not a folder; expected the demo's output folder",
+                              source=str(out))
+    if out.is_dir() and any(out.iterdir()) and not any(
+            (out / marker).exists() for marker in ("demo.json", "report.md")):
+        raise PlissInputError("a folder that holds no demo.json is already there, so it is not "
+                              "an earlier demo's; refusing to write into it (choose another "
+                              "--out or remove it)", source=str(out))
+    made = not out.exists()
+    make_parent(out / "demo.json")
+    return made
+
+
 def demo(out: str | os.PathLike, *, frames: int | None = None, width: int = 160, height: int = 120,
          particles: int = 50, seed: int = 0, log=print) -> Path:
-    """Run the demo into ``out``; returns the report's path."""
+    """Run the demo into ``out`` (its homes kept for the next run of the same options);
+    returns the report's path."""
+    if os.fspath(out) == "":  # Path("") is the working folder
+        raise PlissInputError("--out: expected a folder, got ''")
+    out = Path(out)
+    made = _demo_folder(out)
+    try:
+        return _demo(out, frames=frames, width=width, height=height, particles=particles,
+                     seed=seed, log=log)
+    except BaseException:
+        if made:  # a folder this call made holds nothing complete: no half-written demo
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+
+
+def _demo(out: Path, *, frames, width, height, particles, seed, log) -> Path:
     from pliss.cli.eval import evaluate, room_categories
     from pliss.eval.maps import read_map_labels
     from pliss.eval.report import map_figure, metric_tables, strip_figure, write_report
     from pliss.pipeline.online import read_posterior, run_by_segments, run_sequence
     from pliss.pipeline.training import train_model
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    homes_made = {"frames": frames, "width": width, "height": height}
+    remake = False  # homes an earlier demo made with another frame count are made again
+    if (out / "demo.json").is_file():
+        try:
+            earlier = json.loads(read_text(out / "demo.json"))
+        except json.JSONDecodeError:
+            earlier = None
+        remake = not isinstance(earlier, dict) or earlier.get("homes") != homes_made
+    write_text(out / "demo.json", json.dumps({"homes": homes_made, "particles": particles,
+                                              "seed": seed}, indent=2))
     start = time.perf_counter()
     homes = []
-    for home_seed in DEMO_HOMES:
+    for home_seed in home_seeds(seed):
         path = generate_home(out / "homes" / f"home-{home_seed}", seed=home_seed,
-                             rooms=DEMO_ROOMS, frames=frames, width=width, height=height)
+                             rooms=DEMO_ROOMS, frames=frames, width=width, height=height,
+                             remake=remake)
         homes.append(path)
         log(f"home {path} ({time.perf_counter() - start:.0f} s)")
     train, test = homes[:-1], homes[-1]
@@ -90,17 +154,16 @@ def demo(out: str | os.PathLike, *, frames: int | None = None, width: int = 160,
             if name == "supervised" else []
         _label_map(test, run_dir, map_dir, dropped)
         report = evaluate(test, run_dir, map_dir)
-        (out / f"metrics-{name}.json").write_text(json.dumps(report, indent=2, default=str),
-                                                  encoding="utf-8")
-        rooms = room_categories(_sequence(test))
+        write_text(out / f"metrics-{name}.json", json.dumps(report, indent=2, default=str))
+        rooms = room_categories(Sequence(test))
         rename = _renaming(report["mapping"], rooms)
         by_segments = run_by_segments(recorded, read_posterior(run_dir, "changepoints"))
-        strip_figure(_sequence(test), recorded, out / f"strip-{name}.png",
+        strip_figure(Sequence(test), recorded, out / f"strip-{name}.png",
                      scored_labels=_as_categories(recorded.labels, rename),
                      segment_labels=_as_categories(
                          by_segments.labels, _renaming(report["by_segments"]["mapping"], rooms)),
                      posterior=read_posterior(run_dir))
-        map_figure(_sequence(test), read_map_labels(map_dir), out / f"map-{name}.png",
+        map_figure(Sequence(test), read_map_labels(map_dir), out / f"map-{name}.png",
                    rename={**rename, **rooms})
         body = (f"![strip](strip-{name}.png)\n\n![map](map-{name}.png)\n\n"
                 + metric_tables(report))
@@ -109,12 +172,6 @@ def demo(out: str | os.PathLike, *, frames: int | None = None, width: int = 160,
     path = write_report(out, sections, title="PLISS demo: synthetic homes")
     log(f"wrote {path} ({time.perf_counter() - start:.0f} s)")
     return path
-
-
-def _sequence(path):
-    from pliss.io.sequence import Sequence
-
-    return Sequence(path)
 
 
 def _renaming(mapping: dict, rooms: dict) -> dict:
@@ -140,10 +197,11 @@ def _label_map(sequence_path: Path, run_dir: Path, map_dir: Path, dropped) -> No
 
 def _commands(out: Path, train, test, particles: int, seed: int) -> str:
     names = " ".join(str(p) for p in train)
+    seeds = home_seeds(seed)
     return "\n".join([
         "```",
         f"simworld generate --rooms {DEMO_ROOMS} --seed S --frame-rate {DEMO_FRAME_RATE} "
-        "--width W --height H --out HOME        # S in " + ", ".join(map(str, DEMO_HOMES)),
+        "--width W --height H --out HOME        # S in " + ", ".join(map(str, seeds)),
         f"pliss train {names} --features centrist3 --every 3 --replicates 100 --seed {seed} "
         f"--out {out / 'model'}",
         f"pliss run {test} --model {out / 'model'} --particles {particles} "

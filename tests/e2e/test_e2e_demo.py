@@ -1,0 +1,65 @@
+"""``pliss demo`` end to end on tiny homes: the report, its homes kept or made again, and the
+output folders it refuses."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from pliss.cli import main
+from pliss.io.sequence import Sequence
+from pliss.pipeline.demo import demo, home_seeds
+
+TINY = {"frames": 60, "width": 48, "height": 36, "particles": 10}
+
+
+def test_demo_writes_its_report_and_keeps_its_homes(tmp_path):
+    out = tmp_path / "demo"
+    lines: list[str] = []
+    report = demo(out, **TINY, seed=0, log=lines.append)
+    text = report.read_text()
+    assert "## PLISS supervised on the test home" in text
+    assert "## PLISS unsupervised on the test home" in text and "# S in 5, 6, 7" in text
+    for name in ("strip-supervised", "map-supervised", "strip-unsupervised", "map-unsupervised"):
+        assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    metrics = json.loads((out / "metrics-supervised.json").read_text())
+    assert 0.0 <= metrics["labeling_accuracy"] <= 1.0 and "map" in metrics
+    assert json.loads((out / "demo.json").read_text())["homes"] == {
+        "frames": 60, "width": 48, "height": 36}
+    home = out / "homes" / "home-7"
+    assert Sequence(home).n_frames == 60 and Sequence(home).camera.width == 48
+    made = home.stat().st_mtime_ns
+    demo(out, **TINY, seed=0, log=lines.append)  # the same homes: kept
+    assert home.stat().st_mtime_ns == made
+    demo(out, **{**TINY, "frames": 45}, seed=0, log=lines.append)  # made again, not reused
+    assert Sequence(home).n_frames == 45
+    assert home_seeds(1) == (8, 9, 10)  # --seed draws other homes
+
+
+@pytest.mark.parametrize(("make", "message"), [
+    (lambda p: (p.mkdir(), (p / "notes.txt").write_text("mine")),
+     "a folder that holds no demo.json is already there"),
+    (lambda p: p.write_text("a file"), "exists and is not a folder"),
+])
+def test_demo_refuses_a_folder_that_is_not_a_demos(tmp_path, capsys, make, message):
+    out = tmp_path / "out"
+    make(out)
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    assert main(["demo", "--out", str(out), "--frames", "10"]) == 2
+    assert message in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before
+
+
+def test_an_interrupted_demo_leaves_no_folder_it_made(tmp_path, capsys):
+    out = tmp_path / "new" / "demo"
+
+    def interrupt(line):
+        if line.startswith("trained"):  # Ctrl-C once its homes are written
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        demo(out, **TINY, log=interrupt)
+    assert not out.exists()
+    assert main(["demo", "--out", ""]) == 2
+    assert "--out: expected a folder, got ''" in capsys.readouterr().err
