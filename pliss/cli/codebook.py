@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from pliss.cli._options import add_seed
 from pliss.cli.types import integer_at_least, non_negative_int, positive_int
+from pliss.errors import PlissInputError
 from pliss.features.codebook import save_codebook
 from pliss.features.extract import learn_codebook_from_images
 from pliss.features.registry import DEFAULT_MAX_SIDE, KINDS
+from pliss.io.atomic import check_output_file
 
 HELP = "Learn a k-means codebook (visual words) from images, image folders or Sequences."
 
@@ -26,8 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--images-used", type=positive_int, default=500, metavar="N",
                         help="images drawn at random from all given (default 500, the paper's)")
     parser.add_argument("--descriptors", type=positive_int, default=100_000, metavar="M",
-                        help="descriptors sampled in all, an equal share per image "
-                             "(default 100000)")
+                        help="descriptors sampled in all, an equal share per image, at "
+                             "least one (default 100000)")
     parser.add_argument("--max-side", type=non_negative_int, default=DEFAULT_MAX_SIDE, metavar="PX",
                         help=f"shrink images whose longer side exceeds PX (default "
                              f"{DEFAULT_MAX_SIDE}); 0 keeps every size")
@@ -36,6 +39,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.out == "":
+        raise PlissInputError("--out: expected a path, got ''")
+    check_output_file(args.out, suffix=".npz")
+    if args.descriptors < args.words:
+        raise PlissInputError(f"--descriptors: expected at least --words ({args.words}) "
+                              f"descriptors to cluster into as many words, got "
+                              f"{args.descriptors}")
+    resolved = [Path(p).resolve() for p in args.images]
+    twice = [p for p, r in zip(args.images, resolved, strict=True) if resolved.count(r) > 1]
+    if twice:  # its images would be drawn twice as often
+        raise PlissInputError(f"IMAGES: {twice[0]} is given twice; give each source once")
     codebook = learn_codebook_from_images(
         args.images, args.kind, n_words=args.words, n_images=args.images_used,
         n_descriptors=args.descriptors, max_side=args.max_side or None, rng=args.seed,

@@ -184,13 +184,14 @@ def sample_descriptors(
                      disable=not progress, leave=False):
         source, index = catalogue[pick]
         name = str(source.files[index])
-        image = limit_size(source.read(index), max_side)
+        original = source.read(index)
+        image = limit_size(original, max_side)
         if min(image.shape[:2]) < spec.min_size:
+            shrunk = (f" (shrunk from {original.shape[1]}x{original.shape[0]} to max_side="
+                      f"{max_side})" if image.shape != original.shape else "")
             raise PlissInputError(
-                f"expected at least {spec.min_size}x{spec.min_size} pixels (one {kind} patch) "
-                f"after resizing to max_side={max_side}, got {image.shape[1]}x{image.shape[0]}",
-                source=name,
-            )
+                f"expected at least {spec.min_size}x{spec.min_size} pixels (one {kind} patch), "
+                f"got {image.shape[1]}x{image.shape[0]}{shrunk}", source=name)
         descriptors = spec.descriptors(image)
         if len(descriptors) > share:
             descriptors = descriptors[rng.choice(len(descriptors), share, replace=False)]

@@ -46,6 +46,26 @@ def test_codebook_and_features_commands(sequence, tmp_path, capsys):
     assert "6 histograms of 64 bins" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(("argv", "message"), [
+    # Each wrote a file of another format, took a source twice, or drew more descriptors
+    # than asked without a word.
+    (["--out", "OUT/cb.png"], "cb.png: expected a file name ending .npz"),
+    (["--out", ""], "--out: expected a path, got ''"),
+    (["--descriptors", "3", "--words", "4"], "--descriptors: expected at least --words (4) "
+                                             "descriptors"),
+    (["SEQ", "--out", "OUT/cb.npz"], "is given twice; give each source once"),
+    (["--out", "/proc/pliss-cb.npz"], "/proc/pliss-cb.npz: cannot write a file in its folder"),
+])
+def test_codebook_refuses_what_it_would_misdo(sequence, tmp_path, capsys, argv, message):
+    sources = [str(sequence)] * (2 if "SEQ" in argv else 1)
+    argv = [a.replace("OUT", str(tmp_path)) for a in argv if a != "SEQ"]
+    if "--out" not in argv:
+        argv += ["--out", str(tmp_path / "cb.npz")]
+    assert main(["codebook", *sources, "--kind", "sift", "--quiet", *argv]) == 2
+    assert message in capsys.readouterr().err
+    assert not list(tmp_path.glob("cb*"))
+
+
 def test_codebook_learning_is_reproducible(sequence):
     kwargs = dict(n_words=8, n_images=4, n_descriptors=2000, rng=5, progress=False)
     a = learn_codebook_from_images([sequence], "texton", **kwargs)
