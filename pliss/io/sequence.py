@@ -163,7 +163,12 @@ class Sequence:
         self._first_frame: tuple[int, tuple[int, int]] | None = None  # (frame, (H, W)): frame 0's
         self.meta_path = meta_path = self.path / "sequence.json"
         if not meta_path.is_file():
-            raise PlissInputError("not a Sequence: sequence.json is missing", source=str(self.path))
+            what = ("no such folder" if not self.path.exists() else
+                    "a file, not a Sequence folder" if not self.path.is_dir() else
+                    "not a Sequence: sequence.json is missing")
+            if self.path.name == "sequence.json" and self.path.is_file():
+                what += " (give the folder that holds it)"
+            raise PlissInputError(what, source=str(self.path))
         try:
             self.meta = json.loads(read_text(meta_path))
         except json.JSONDecodeError as exc:

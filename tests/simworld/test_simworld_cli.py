@@ -83,7 +83,17 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
     assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]
     assert main(["generate", "--plan-format", "r2v", "--no-render", "--out", str(out)]) == 2
     assert main(["show", str(tmp_path / "missing")]) == 2
-    assert "sequence.json is missing" in capsys.readouterr().err
+    assert "missing: no such folder" in capsys.readouterr().err
+    (tmp_path / "empty").mkdir()
+    assert main(["show", str(tmp_path / "empty")]) == 2
+    assert "not a Sequence: sequence.json is missing" in capsys.readouterr().err
+    assert main(["show", str(scene)]) == 2
+    assert "bad.yaml: a file, not a Sequence folder" in capsys.readouterr().err
+    (tmp_path / "empty" / "sequence.json").write_text("{}")
+    assert main(["show", str(tmp_path / "empty" / "sequence.json")]) == 2
+    assert "a file, not a Sequence folder (give the folder that holds it)" in (
+        capsys.readouterr().err)
+    (tmp_path / "empty" / "sequence.json").unlink()
     assert main(["generate", "--scene", "apartment", "--categories", "lab,lab", "--no-render",
                  "--out", str(out)]) == 2
     assert "--categories shapes a procedural building" in capsys.readouterr().err
