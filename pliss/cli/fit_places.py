@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 import numpy as np
 from tqdm import tqdm
 
 from pliss.cli._options import add_null_options, add_seed, add_significance, add_views
 from pliss.cli.types import positive_int
-from pliss.places.histfile import read_histograms
+from pliss.places.histfile import histogram_features, read_histograms
 from pliss.places.models import fit_place_models
 from pliss.places.novelty import calibrate_places
 
@@ -62,6 +63,9 @@ def run(args: argparse.Namespace) -> int:
             rng=rng,
             progress=bar.update,
         )
+    features = histogram_features(args.hist)
+    if features is not None:  # so that `pliss label` can refuse histograms of other features
+        places = dataclasses.replace(places, meta={**places.meta, "features": features})
     places.save(args.out)
     counts = ", ".join(f"{n} ({c})" for n, c in zip(places.names, places.train_counts, strict=True))
     print(f"{places.n_labels} place models of {places.dim} bins: {counts} -> {args.out}")

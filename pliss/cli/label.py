@@ -19,7 +19,7 @@ from pliss.cli._options import (
 from pliss.cli.types import positive_int, probability
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path, check_output_file
-from pliss.places.histfile import read_histograms
+from pliss.places.histfile import check_same_features, read_histograms
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES, PlaceLabeler
 from pliss.places.models import PlaceModels
 from pliss.places.prior import unsupervised_prior
@@ -82,6 +82,8 @@ def run(args: argparse.Namespace) -> int:
     n_particles = particle_count(args)
     places = PlaceModels.load(args.places) if args.places else None
     histograms, _ = read_histograms(args.hist, dim=None if places is None else places.dim)
+    if places is not None:
+        check_same_features(args.hist, places.meta.get("features"), args.places)
     rng = np.random.default_rng(args.seed)
     alpha0 = view_ratio = None
     if places is None:  # as the paper: the prior from a random sample of the stream's frames

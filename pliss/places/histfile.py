@@ -41,3 +41,28 @@ def read_histograms(
     elif need_labels:
         raise PlissInputError("expected an array named 'labels' to train on", source=str(path))
     return histograms, labels
+
+
+def histogram_features(path: str | os.PathLike) -> dict | None:
+    """The features a HIST.npz of ``pliss features`` was computed with: ``{"kind", "levels",
+    "n_words"}``, or None for histograms made otherwise (without those fields)."""
+    arrays = load_npz(Path(path), ("histograms",), content="histograms")
+    if not {"kind", "levels", "n_words"} <= set(arrays):
+        return None
+    try:
+        return {"kind": str(arrays["kind"]), "levels": int(arrays["levels"]),
+                "n_words": int(arrays["n_words"])}
+    except (TypeError, ValueError):
+        raise PlissInputError("fields 'kind', 'levels', 'n_words': expected a name and two "
+                              "integers", source=str(path)) from None
+
+
+def check_same_features(hist: str | os.PathLike, made: dict | None, models: str) -> None:
+    """Refuse histograms of other features than the place models' ``made`` (as recorded by
+    ``pliss fit-places``): their widths can agree (256 SIFT words and CENTRIST 3x3's 256
+    codes, each on a two-level pyramid, are 1,024 bins)."""
+    features = histogram_features(hist)
+    if made and features and features != made:
+        raise PlissInputError(f"the histograms are {features}, the place models {models} were "
+                              f"fitted to {made}; compute them with the same features",
+                              source=str(hist))

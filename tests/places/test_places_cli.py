@@ -213,3 +213,28 @@ def test_negative_particles_exit_2(files, tmp_path, capsys, command):
     assert exit_.value.code == 2
     assert "--particles: expected an integer >= 0, got -1" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_label_refuses_histograms_of_other_features_than_the_models(files, tmp_path, capsys):
+    # 256 SIFT words and CENTRIST 3x3's 256 codes on a two-level pyramid are both 1,024
+    # bins wide: only the features fit-places records tell them apart.
+    _, train, test = files
+    with np.load(train) as data:
+        histograms, labels = data["histograms"], data["labels"]
+    width = histograms.shape[1]
+    made = {"kind": np.array("centrist3"), "levels": np.array(1), "n_words": np.array(width // 4)}
+    np.savez(tmp_path / "made.npz", histograms=histograms, labels=labels, **made)
+    places = tmp_path / "p.npz"
+    assert main(["fit-places", str(tmp_path / "made.npz"), "--replicates", "20", "--out",
+                 str(places)]) == 0
+    with np.load(test) as data:
+        stream = data["histograms"][:50]
+    np.savez(tmp_path / "same.npz", histograms=stream, **made)
+    np.savez(tmp_path / "sift.npz", histograms=stream, **{**made, "kind": np.array("sift")})
+    capsys.readouterr()
+    assert main(["label", str(tmp_path / "sift.npz"), "--places", str(places)]) == 2
+    words = width // 4
+    assert (f"the histograms are {{'kind': 'sift', 'levels': 1, 'n_words': {words}}}, the place "
+            "models") in capsys.readouterr().err
+    assert main(["label", str(tmp_path / "same.npz"), "--places", str(places)]) == 0
+    assert main(["label", str(test), "--places", str(places)]) == 0  # none recorded: width only
