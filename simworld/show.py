@@ -120,6 +120,13 @@ def _home_block(seq: Sequence) -> dict[str, list]:
                                   f"{item.get(key, 'nothing')!r}", source=str(seq.meta_path))
         return value
 
+    def width(door: dict, k: int) -> float:
+        value = float(numbers(door, "width", k, "doors", (), "a width in metres"))
+        if value <= 0:
+            raise PlissInputError(f"field 'home.doors[{k}].width': expected metres > 0, got "
+                                  f"{value:g}", source=str(seq.meta_path))
+        return value
+
     pair = ((2,), "[x, y] in metres")
     walls = items("glass_walls")
     return {
@@ -129,6 +136,6 @@ def _home_block(seq: Sequence) -> dict[str, list]:
                          numbers(w, "end", k, "glass_walls", *pair)) for k, w in enumerate(walls)],
         "doors": [(numbers(d, "position", k, "doors", *pair),
                    numbers(d, "normal", k, "doors", *pair),
-                   float(numbers(d, "width", k, "doors", (), "a width in metres")))
+                   width(d, k))
                   for k, d in enumerate(items("doors"))],
     }

@@ -191,6 +191,8 @@ def test_benchmark_quick():
      r"field 'home.doors\[0\].normal': expected \[x, y\] in metres, got 'nothing'"),
     (lambda home: {**home, "doors": [{**home["doors"][0], "width": "wide"}]},
      r"field 'home.doors\[0\].width': expected a width in metres, got 'wide'"),
+    (lambda home: {**home, "doors": [{**home["doors"][0], "width": -5}]},  # drawn before
+     r"field 'home.doors\[0\].width': expected metres > 0, got -5"),
     (lambda home: {**home, "furniture": [{"footprint": [[0, 0], [1]]}]},
      r"field 'home.furniture\[0\].footprint': expected a list of \[x, y\]"),
     (lambda home: {**home, "glass_walls": "none"},
