@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import os
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -156,8 +157,12 @@ def add_contact_sheet_command(subparsers) -> None:
 
 def run_contact_sheet(args: argparse.Namespace) -> int:
     """Render and write the sheet (atomically)."""
-    if args.out is None:
+    if args.out is None:  # the repository's figure, from its root
         args.out = f"docs/contact-sheet{'-hard' if args.preset == 'hard' else ''}.png"
+        if not Path("docs").is_dir():
+            raise PlissInputError(f"--out: the default {args.out} is the repository's figure, "
+                                  "and this folder has no docs/; run from the repository's "
+                                  "root or give --out")
     check_output_file(args.out, suffix=".png")  # before minutes of rendering
     image = contact_sheet(default_homes(args.homes, args.seed), per_category=args.per_category,
                           width=args.width, height=args.height, fov=args.fov,

@@ -237,7 +237,7 @@ def test_outputs_and_counts_are_named(tmp_path, capsys, argv, message):
 @pytest.mark.parametrize("preset, written", [("easy", "contact-sheet.png"),
                                              ("hard", "contact-sheet-hard.png")])
 def test_the_contact_sheet_of_each_preset_has_its_own_default_file(tmp_path, monkeypatch,
-                                                                   preset, written):
+                                                                   capsys, preset, written):
     import simworld.render.contact_sheet as sheet
 
     drawn = {}
@@ -245,6 +245,10 @@ def test_the_contact_sheet_of_each_preset_has_its_own_default_file(tmp_path, mon
     monkeypatch.setattr(sheet, "contact_sheet",
                         lambda homes, **kw: drawn.update(kw) or np.zeros((2, 3, 3), np.uint8))
     monkeypatch.chdir(tmp_path)
+    # Outside a checkout (no docs/) the default is refused rather than making docs/ there.
+    assert main(["contact-sheet", "--preset", preset]) == 2
+    assert "this folder has no docs/" in capsys.readouterr().err and not drawn
+    assert not (tmp_path / "docs").exists()
     (tmp_path / "docs").mkdir()
     assert main(["contact-sheet", "--preset", preset]) == 0
     assert drawn["preset"] == preset
