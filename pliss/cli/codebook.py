@@ -41,11 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.out == "":
         raise PlissInputError("--out: expected a path, got ''")
-    check_output_file(args.out, suffix=".npz")
-    if args.descriptors < args.words:
-        raise PlissInputError(f"--descriptors: expected at least --words ({args.words}) "
-                              f"descriptors to cluster into as many words, got "
-                              f"{args.descriptors}")
+    check_output_file(args.out, suffix=".npz" if Path(args.out).suffix else None)
     resolved = [Path(p).resolve() for p in args.images]
     twice = [p for p, r in zip(args.images, resolved, strict=True) if resolved.count(r) > 1]
     if twice:  # its images would be drawn twice as often

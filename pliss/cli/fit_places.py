@@ -47,6 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     histograms, labels = read_histograms(args.hist, need_labels=True)
+    features = histogram_features(args.hist)
     rng = np.random.default_rng(args.seed)
     places = fit_place_models(
         histograms, labels, prior_sample=args.prior_sample, include=tuple(args.include),
@@ -63,7 +64,6 @@ def run(args: argparse.Namespace) -> int:
             rng=rng,
             progress=bar.update,
         )
-    features = histogram_features(args.hist)
     if features is not None:  # so that `pliss label` can refuse histograms of other features
         places = dataclasses.replace(places, meta={**places.meta, "features": features})
     places.save(args.out)

@@ -16,10 +16,11 @@ from pliss.cli._options import (
     likelihood_power,
     particle_count,
 )
+from pliss.cli.segment import OTHER_FORMATS
 from pliss.cli.types import positive_int, probability
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path, check_output_file
-from pliss.places.histfile import check_same_features, read_histograms
+from pliss.places.histfile import check_same_features, model_features, read_histograms
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES, PlaceLabeler
 from pliss.places.models import PlaceModels
 from pliss.places.prior import unsupervised_prior
@@ -71,9 +72,9 @@ def _check_options(args: argparse.Namespace) -> None:
     if args.output is not None:
         if args.output == "":
             raise PlissInputError("--output: expected a path, got ''")
-        if Path(args.output).suffix.lower() not in (".csv", ".txt", ""):
-            raise PlissInputError(f"--output: expected a CSV file name (.csv, .txt or none), "
-                                  f"got {Path(args.output).suffix!r}", source=args.output)
+        if Path(args.output).suffix.lower() in (".json", *OTHER_FORMATS):
+            raise PlissInputError(f"--output: writes CSV, not {Path(args.output).suffix!r} "
+                                  "(--json prints JSON)", source=args.output)
         check_output_file(args.output)
 
 
@@ -83,7 +84,8 @@ def run(args: argparse.Namespace) -> int:
     places = PlaceModels.load(args.places) if args.places else None
     histograms, _ = read_histograms(args.hist, dim=None if places is None else places.dim)
     if places is not None:
-        check_same_features(args.hist, places.meta.get("features"), args.places)
+        check_same_features(args.hist, places.meta.get("features")
+                            or model_features(args.places), args.places)
     rng = np.random.default_rng(args.seed)
     alpha0 = view_ratio = None
     if places is None:  # as the paper: the prior from a random sample of the stream's frames

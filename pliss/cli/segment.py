@@ -26,10 +26,12 @@ PRIOR_KEYS = {
 
 
 DEFAULT_PARTICLES = 100
-MAX_MAGNITUDE = 1e100
-"""Largest magnitude of a Gaussian series' values and of a prior parameter (their squares and
-products stay finite)."""
-OUTPUT_SUFFIXES = (".json", ".csv", ".txt", "")
+MAX_MAGNITUDE = 1e150
+"""Largest magnitude of a Gaussian series' values and of a prior parameter (the model, and
+``--standardize``, square them)."""
+OTHER_FORMATS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".gif", ".pdf",
+                 ".npz", ".npy", ".h5", ".bag", ".mcap")
+"""Output suffixes of formats that are not text: refused (anything else but .json is CSV)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -103,10 +105,9 @@ def _check_options(args: argparse.Namespace) -> None:
     if args.output is not None:
         if args.output == "":
             raise PlissInputError("--output: expected a path, got ''")
-        if Path(args.output).suffix.lower() not in OUTPUT_SUFFIXES:
-            raise PlissInputError(f"--output: expected a file name ending .json (JSON) or "
-                                  f".csv, .txt or none (CSV), got {Path(args.output).suffix!r}",
-                                  source=args.output)
+        if Path(args.output).suffix.lower() in OTHER_FORMATS:
+            raise PlissInputError(f"--output: writes JSON (a name ending .json) or else CSV, "
+                                  f"not {Path(args.output).suffix!r}", source=args.output)
         check_output_file(args.output)
 
 
@@ -117,8 +118,8 @@ def run(args: argparse.Namespace) -> int:
     if args.model == "gaussian" and np.abs(data).max() > MAX_MAGNITUDE:
         row, col = np.unravel_index(np.argmax(np.abs(data)), data.shape)
         raise PlissInputError(f"sample {row}, column {col}: expected a magnitude of at most "
-                              f"{MAX_MAGNITUDE:g} (the Gaussian model's squares would "
-                              f"overflow), got {data[row, col]:g}", source=args.file)
+                              f"{MAX_MAGNITUDE:g} (the Gaussian model and --standardize square "
+                              f"the values), got {data[row, col]:g}", source=args.file)
     if args.model != "gaussian":
         for k, row in enumerate(data):
             try:

@@ -71,7 +71,7 @@ def check_output_file(path: str | os.PathLike, *, suffix: str | None = None) -> 
     path = Path(path)
     if suffix is not None and path.suffix.lower() != suffix:
         raise PlissInputError(f"expected a file name ending {suffix} (a {suffix[1:].upper()} "
-                              f"image is written), got {path.suffix or 'none'!r}",
+                              f"file is written), got {path.suffix or 'none'!r}",
                               source=str(path))
     if path.is_dir():
         raise PlissInputError("is a folder; expected the path of a file to write",
@@ -82,15 +82,16 @@ def check_output_file(path: str | os.PathLike, *, suffix: str | None = None) -> 
                 raise PlissInputError("cannot create its folder: a file is in the way",
                                       source=str(path))
             break
-    if path.parent.is_dir():  # a file can be made there (permissions, a read-only system)
-        try:
-            fd, probe = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp",
-                                         dir=path.parent)
-        except OSError as exc:
-            raise PlissInputError(f"cannot write a file in its folder ({exc.strerror})",
-                                  source=str(path)) from None
-        os.close(fd)
-        os.unlink(probe)
+    # A file can be made in its folder, or in the nearest folder that exists, where its own
+    # would be made (permissions, a read-only system).
+    existing = next(p for p in (path.parent, *path.parent.parents) if p.exists() or p == p.parent)
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".pliss-probe.", suffix=".tmp", dir=existing)
+    except OSError as exc:
+        raise PlissInputError(f"cannot write a file in its folder ({exc.strerror})",
+                              source=str(path)) from None
+    os.close(fd)
+    os.unlink(probe)
     return path
 
 

@@ -118,5 +118,9 @@ def room_of_feature(feature, k: int, path: Path) -> dict:
         if not np.isfinite(vertices).all():
             raise PlissInputError(f"{where}, ring {r}: expected finite coordinates (metres)",
                                   source=str(path))
+        if not np.array_equal(vertices[0], vertices[-1]):  # GeoJSON's rings close
+            raise PlissInputError(f"{where}, ring {r}: expected a closed ring (its last vertex "
+                                  f"its first), got {vertices[0].tolist()} .. "
+                                  f"{vertices[-1].tolist()}", source=str(path))
         parsed.append(vertices[:-1])
     return {**props, "polygon": parsed[0], "holes": parsed[1:]}

@@ -28,6 +28,7 @@ from pliss.io.sequence import (
     FeatureMap,
     LaserInfo,
 )
+from pliss.io.sequence_fields import room_of_feature
 
 ROW_STRIDE = 8
 """Rows of a frame's pixels that :meth:`SequenceWriter.frames_digest` hashes: one in so many."""
@@ -203,6 +204,8 @@ class SequenceWriter:
                     "geometry": {"type": "Polygon", "coordinates": rings},
                 }
             )
+        for k, feature in enumerate(features):  # what the reader would refuse, refused here
+            room_of_feature(json.loads(json.dumps(feature)), k, self.path / "rooms.geojson")
         collection = {"type": "FeatureCollection", "features": features}
         (self.tmp / "rooms.geojson").write_text(json.dumps(collection), encoding="utf-8")
 

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from pliss.errors import PlissInputError
-from pliss.io.atomic import make_parent, write_text
+from pliss.io.atomic import write_text
 from pliss.io.run import read_run
 from pliss.io.sequence import Sequence
 from pliss.io.text import read_text
@@ -85,7 +85,11 @@ def _demo_folder(out: Path) -> bool:
                               "an earlier demo's; refusing to write into it (choose another "
                               "--out or remove it)", source=str(out))
     made = not out.exists()
-    make_parent(out / "demo.json")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise PlissInputError("cannot create the folder: a file is in the way",
+                              source=str(out)) from None
     return made
 
 
@@ -114,15 +118,19 @@ def _demo(out: Path, *, frames, width, height, particles, seed, log) -> Path:
     from pliss.pipeline.training import train_model
 
     homes_made = {"frames": frames, "width": width, "height": height}
-    remake = False  # homes an earlier demo made with another frame count are made again
+    # Homes are kept only when demo.json says they were made so; without it (an earlier
+    # version's folder) a given frame count and the image size are checked, a whole tour not.
+    earlier = None
     if (out / "demo.json").is_file():
         try:
             earlier = json.loads(read_text(out / "demo.json"))
         except json.JSONDecodeError:
-            earlier = None
+            pass
         remake = not isinstance(earlier, dict) or earlier.get("homes") != homes_made
-    write_text(out / "demo.json", json.dumps({"homes": homes_made, "particles": particles,
-                                              "seed": seed}, indent=2))
+    else:
+        remake = frames is None and (out / "homes").is_dir()
+    # Until the homes are made, demo.json says they are unknown (an interrupted run remakes).
+    write_text(out / "demo.json", json.dumps({"homes": None}, indent=2))
     start = time.perf_counter()
     homes = []
     for home_seed in home_seeds(seed):
@@ -131,6 +139,8 @@ def _demo(out: Path, *, frames, width, height, particles, seed, log) -> Path:
                              remake=remake)
         homes.append(path)
         log(f"home {path} ({time.perf_counter() - start:.0f} s)")
+    write_text(out / "demo.json", json.dumps({"homes": homes_made, "particles": particles,
+                                              "seed": seed}, indent=2))
     train, test = homes[:-1], homes[-1]
     bundle = train_model(train, kind="centrist3", every=3, replicates=100, rng=seed)
     bundle.save(out / "model")

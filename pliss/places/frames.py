@@ -90,6 +90,10 @@ def thin_histograms(histograms: np.ndarray, max_total: int | None, rng=0) -> np.
     over = totals > max_total
     if not over.any():
         return histograms
+    if histograms.max() > MAX_FRAME_TOTAL or totals.max() > MAX_FRAME_TOTAL:
+        raise PlissInputError(f"histograms: a histogram totals {float(totals.max()):.4g} counts, "
+                              f"expected at most {MAX_FRAME_TOTAL:,} (thinning draws from at "
+                              "most so many)")
     rng = as_generator(rng)
     out = histograms.copy()
     flat_in = histograms.reshape(-1, histograms.shape[-1])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
@@ -9,6 +10,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io.npz import load_npz
+from pliss.io.text import read_text
 from pliss.places.frames import check_histograms
 
 
@@ -59,10 +61,25 @@ def histogram_features(path: str | os.PathLike) -> dict | None:
 
 def check_same_features(hist: str | os.PathLike, made: dict | None, models: str) -> None:
     """Refuse histograms of other features than the place models' ``made`` (as recorded by
-    ``pliss fit-places``): their widths can agree (256 SIFT words and CENTRIST 3x3's 256
-    codes, each on a two-level pyramid, are 1,024 bins)."""
+    ``pliss fit-places``, or the ``kind`` and ``levels`` of a ``pliss train`` model whose
+    ``places.npz`` they are; the keys ``made`` has are compared): their widths can agree
+    (256 SIFT words and CENTRIST 3x3's 256 codes, each on a two-level pyramid, are 1,024
+    bins)."""
     features = histogram_features(hist)
-    if made and features and features != made:
+    if made and features and {key: features.get(key) for key in made} != made:
         raise PlissInputError(f"the histograms are {features}, the place models {models} were "
                               f"fitted to {made}; compute them with the same features",
                               source=str(hist))
+
+
+def model_features(places: str | os.PathLike) -> dict | None:
+    """``{"kind", "levels"}`` of the ``pliss train`` model whose ``places.npz`` is ``places``
+    (its ``model.json`` beside it), or None."""
+    meta_path = Path(places).parent / "model.json"
+    if Path(places).name != "places.npz" or not meta_path.is_file():
+        return None
+    try:
+        meta = json.loads(read_text(meta_path))
+        return {"kind": str(meta["kind"]), "levels": int(meta["levels"])}
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError):
+        return None  # a damaged model.json is for `pliss run` to name

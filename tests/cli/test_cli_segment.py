@@ -68,12 +68,13 @@ def test_counts_with_dcm_and_output_file(tmp_path, capsys):
         ("1,2\n3,4\n", ["--model", "dirichlet-multinomial", "--prior", "alpha0=nope.npy"],
          "--prior alpha0: cannot read nope.npy as .npy"),
         # These ran to NaN probabilities, wrapped counts, a traceback or ignored an option.
-        ("1e300\n-1e300\n", [], "sample 0, column 0: expected a magnitude of at most 1e+100 "
-                                "(the Gaussian model's squares would overflow), got 1e+300"),
+        ("1e300\n-1e300\n", [], "sample 0, column 0: expected a magnitude of at most 1e+150 "
+                                "(the Gaussian model and --standardize square the values), "
+                                "got 1e+300"),
         ("1e300,1\n", ["--model", "dcm"], "sample 0 (counted from 0): expected counts of at "
                                           "most 2^53, got 1e+300"),
         ("1\n2\n", ["--prior", "mu0=1e300"], "--prior mu0: expected a finite number of "
-                                              "magnitude at most 1e+100, got '1e300'"),
+                                              "magnitude at most 1e+150, got '1e300'"),
         ("1\n2\n", ["--prior", "mu0=nan"], "--prior mu0: expected a finite number"),
         ("1\n2\n", ["--prior", "kappa0=1", "--prior", "kappa0=2"],
          "--prior kappa0: given twice"),
@@ -84,7 +85,8 @@ def test_counts_with_dcm_and_output_file(tmp_path, capsys):
         ("1,2\n3,4\n", ["--model", "dcm", "--standardize"], "--standardize: rescales a "
                                                           "gaussian series"),
         ("1\n2\n", ["--output", ""], "--output: expected a path, got ''"),
-        ("1\n2\n", ["--output", "OUT.png"], "--output: expected a file name ending .json"),
+        ("1\n2\n", ["--output", "OUT.png"], "--output: writes JSON (a name ending .json) or "
+                                        "else CSV, not '.png'"),
     ],
 )
 def test_bad_input_exits_2_with_a_clear_message(tmp_path, capsys, content, args, message):
@@ -101,11 +103,21 @@ def test_bad_input_exits_2_with_a_clear_message(tmp_path, capsys, content, args,
     assert sorted(p.name for p in tmp_path.iterdir()) == ["A.npy", "bad.csv"]
 
 
-def test_an_output_that_cannot_be_written_is_named_before_the_work(tmp_path, capsys):
+def test_an_output_that_cannot_be_written_is_named_before_the_work(tmp_path, capsys,
+                                                                   monkeypatch):
+    import pliss.cli.segment as command
+
     path = tmp_path / "s.csv"
     path.write_text("1\n2\n")
-    assert main(["segment", str(path), "--output", "/proc/pliss-x.csv"]) == 2
-    assert ("/proc/pliss-x.csv: cannot write a file in its folder" in capsys.readouterr().err)
+
+    def never(*args, **kwargs):
+        raise AssertionError("segmented before its output was checked")
+
+    monkeypatch.setattr(command, "segment", never)
+    for out in ("/proc/pliss-x.csv", "/proc/pliss-new/x.csv"):
+        assert main(["segment", str(path), "--output", out]) == 2
+        assert f"{out}: cannot write a file in its folder" in capsys.readouterr().err
+    monkeypatch.undo()
     assert main(["segment", str(tmp_path)]) == 2
     assert "is a folder; expected a series file" in capsys.readouterr().err
 
@@ -130,3 +142,17 @@ def test_a_non_finite_array_value_names_its_sample(tmp_path, capsys):
     assert main(["segment", str(tmp_path / "series.npy")]) == 2
     assert "series.npy: sample 1, column 1: expected a finite number, got nan" in (
         capsys.readouterr().err)
+
+
+def test_dotted_names_and_large_standardized_values_still_run(tmp_path, steps, capsys):
+    # A name whose last dot is no format writes CSV; values of 1e140 standardize (their
+    # squares are finite).
+    path, data = steps
+    assert main(["segment", str(path), "--hazard", "100", "--output",
+                 str(tmp_path / "seg_h2.5")]) == 0
+    assert (tmp_path / "seg_h2.5").read_text().startswith("t,cp_probability")
+    big = tmp_path / "big.csv"
+    big.write_text("\n".join(f"{v * 1e140:.9e}" for v in data) + "\n")
+    capsys.readouterr()
+    assert main(["segment", str(big), "--standardize", "--hazard", "100", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["changepoints"] == [80]

@@ -47,16 +47,20 @@ def test_codebook_and_features_commands(sequence, tmp_path, capsys):
 
 
 @pytest.mark.parametrize(("argv", "message"), [
-    # Each wrote a file of another format, took a source twice, or drew more descriptors
-    # than asked without a word.
+    # Each wrote a file of another format or took a source twice.
     (["--out", "OUT/cb.png"], "cb.png: expected a file name ending .npz"),
     (["--out", ""], "--out: expected a path, got ''"),
-    (["--descriptors", "3", "--words", "4"], "--descriptors: expected at least --words (4) "
-                                             "descriptors"),
     (["SEQ", "--out", "OUT/cb.npz"], "is given twice; give each source once"),
     (["--out", "/proc/pliss-cb.npz"], "/proc/pliss-cb.npz: cannot write a file in its folder"),
 ])
-def test_codebook_refuses_what_it_would_misdo(sequence, tmp_path, capsys, argv, message):
+def test_codebook_refuses_what_it_would_misdo(sequence, tmp_path, capsys, monkeypatch, argv,
+                                              message):
+    import pliss.cli.codebook as command
+
+    def never(*args, **kwargs):
+        raise AssertionError("learned before its output was checked")
+
+    monkeypatch.setattr(command, "learn_codebook_from_images", never)
     sources = [str(sequence)] * (2 if "SEQ" in argv else 1)
     argv = [a.replace("OUT", str(tmp_path)) for a in argv if a != "SEQ"]
     if "--out" not in argv:

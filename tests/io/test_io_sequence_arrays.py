@@ -154,6 +154,9 @@ def test_rooms_a_writer_writes_are_read_back(tmp_path):
      r"feature 0, ring 0: expected finite coordinates"),
     ([_room(coordinates=[[[0, 0], [1, 1]]])], r"ring 0: expected at least 4 \[x, y\] vertices"),
     ([_room(coordinates=[])], r"expected a Polygon geometry's coordinates"),
+    # An open square was read as the triangle of its first three vertices.
+    ([_room(coordinates=[SQUARE[:-1]])], r"ring 0: expected a closed ring \(its last vertex "
+                                         r"its first\), got \[0.0, 0.0\] .. \[0.0, 2.0\]"),
     ([{"properties": {"id": 0}}], r"feature 0: expected properties id and category"),
     ({"type": "FeatureCollection"}, r"expected a GeoJSON FeatureCollection"),
 ])
@@ -162,3 +165,13 @@ def test_rooms_that_cannot_be_drawn_or_scored_are_named(tmp_path, features, matc
     with pytest.raises(PlissInputError, match=match) as info:
         _ = sequence.rooms
     assert "rooms.geojson" in str(info.value)
+
+
+def test_rooms_the_reader_would_refuse_are_not_written(tmp_path):
+    from pliss.io import SequenceWriter
+
+    with pytest.raises(PlissInputError, match=r"rooms.geojson: feature 0: property "
+                                              r"'category': expected a name, got None"):
+        with SequenceWriter(tmp_path / "s", n_frames=N_FRAMES, frame_rate=1.0) as writer:
+            writer.write_rooms([{"id": 0, "category": None, "polygon": SQUARE[:-1]}])
+    assert not (tmp_path / "s").exists()

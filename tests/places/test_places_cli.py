@@ -145,8 +145,7 @@ def test_bad_inputs_exit_2(files, tmp_path, capsys):
     (["--forget-new-places", "--learn-revisits"], "--learn-revisits: teaches the discovered "
                                                   "places a run keeps"),
     (["--output", ""], "--output: expected a path, got ''"),
-    (["--output", "OUT.json"], "--output: expected a CSV file name (.csv, .txt or none), got "
-                               "'.json'"),
+    (["--output", "OUT.json"], "--output: writes CSV, not '.json' (--json prints JSON)"),
     (["--places", "FOLDER"], "--places: expected a file of place models, found a folder "
                              "(pliss train's model folder holds places.npz)"),
     # These raised ValueError in thinning (numpy's draw from at most 10^9, or an int64 sum
