@@ -56,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help='print {"labels", "changepoints", "new_places", "forgotten"}',
     )
-    parser.add_argument("--output", metavar="OUT", help="per-frame CSV (.csv, .txt or none)")
+    parser.add_argument("--output", metavar="OUT", help="per-frame CSV")
 
 
 def _check_options(args: argparse.Namespace) -> None:
