@@ -34,11 +34,39 @@ def test_demo_writes_its_report_and_keeps_its_homes(tmp_path):
     assert home.stat().st_mtime_ns == made
     demo(out, **{**TINY, "frames": 45}, seed=0, log=lines.append)  # made again, not reused
     assert Sequence(home).n_frames == 45
-    # A folder of an earlier version (no demo.json) and a whole tour asked: made again too.
-    (out / "demo.json").unlink()
-    demo(out, **{**TINY, "frames": None}, seed=0, log=lines.append)
-    assert Sequence(home).n_frames > 45
+
+    # Interrupted while its homes are made again, the folder stays and says they are unknown,
+    # so the next run makes them again rather than keep short ones.
+    def interrupt_homes(line):
+        if line.startswith("home"):
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        demo(out, **{**TINY, "frames": 30}, log=interrupt_homes)
+    assert json.loads((out / "demo.json").read_text()) == {"homes": None}
+    demo(out, **TINY, log=lines.append)
+    assert Sequence(home).n_frames == 60
     assert home_seeds(1) == (8, 9, 10)  # --seed draws other homes
+
+
+def test_an_earlier_versions_folder_has_its_whole_tours_made_again(tmp_path, monkeypatch):
+    import pliss.pipeline.demo as module
+
+    out = tmp_path / "demo"
+    (out / "homes").mkdir(parents=True)
+    (out / "report.md").write_text("an earlier version's demo, no demo.json")
+    asked = []
+
+    def generate(path, **options):  # records, then stops the demo
+        asked.append(options["remake"])
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(module, "generate_home", generate)
+    for frames, remake in ((None, True), (60, False)):  # a tour cannot be checked; 60 can
+        (out / "demo.json").unlink(missing_ok=True)
+        with pytest.raises(KeyboardInterrupt):
+            demo(out, **{**TINY, "frames": frames}, log=lambda line: None)
+        assert asked.pop() is remake
 
 
 @pytest.mark.parametrize(("make", "message"), [
@@ -65,19 +93,5 @@ def test_an_interrupted_demo_leaves_no_folder_it_made(tmp_path, capsys):
     with pytest.raises(KeyboardInterrupt):
         demo(out, **TINY, log=interrupt)
     assert not out.exists()
-    # Interrupted while its homes are made again, a demo's folder stays and says the homes are
-    # unknown, so the next run makes them again rather than keep short ones.
-    kept = tmp_path / "kept"
-    demo(kept, **TINY, log=lambda line: None)
-
-    def interrupt_homes(line):
-        if line.startswith("home"):
-            raise KeyboardInterrupt
-
-    with pytest.raises(KeyboardInterrupt):
-        demo(kept, **{**TINY, "frames": 30}, log=interrupt_homes)
-    assert json.loads((kept / "demo.json").read_text()) == {"homes": None}
-    demo(kept, **TINY, log=lambda line: None)
-    assert Sequence(kept / "homes" / "home-7").n_frames == 60
     assert main(["demo", "--out", ""]) == 2
     assert "--out: expected a folder, got ''" in capsys.readouterr().err
