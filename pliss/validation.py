@@ -6,6 +6,7 @@ Every message names the argument, what was expected and what arrived.
 from __future__ import annotations
 
 from collections.abc import Iterable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -96,6 +97,15 @@ def _refuse_first(array: np.ndarray, bad: np.ndarray, expected: str, name: str,
             f"{tuple(int(i) for i in where)}",
             source=source,
         )
+
+
+def check_distinct(paths: Iterable, name: str) -> None:
+    """Refuse a path given twice (the same file or folder under two spellings)."""
+    paths = list(paths)
+    resolved = [Path(p).resolve() for p in paths]
+    twice = sorted({str(p) for p, r in zip(paths, resolved, strict=True) if resolved.count(r) > 1})
+    if twice:
+        raise PlissInputError(f"{name}: {twice[0]} is given twice; give each source once")
 
 
 def check_choice(value: Any, name: str, choices: Iterable[str]) -> str:

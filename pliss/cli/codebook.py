@@ -8,11 +8,11 @@ from pathlib import Path
 
 from pliss.cli._options import add_seed
 from pliss.cli.types import integer_at_least, non_negative_int, positive_int
-from pliss.errors import PlissInputError
 from pliss.features.codebook import save_codebook
 from pliss.features.extract import learn_codebook_from_images
 from pliss.features.registry import DEFAULT_MAX_SIDE, KINDS
-from pliss.io.atomic import check_output_file
+from pliss.io.atomic import check_output_file, check_output_option
+from pliss.validation import check_distinct
 
 HELP = "Learn a k-means codebook (visual words) from images, image folders or Sequences."
 
@@ -39,13 +39,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.out == "":
-        raise PlissInputError("--out: expected a path, got ''")
+    check_output_option(args.out, "--out")
     check_output_file(args.out, suffix=".npz" if Path(args.out).suffix else None)
-    resolved = [Path(p).resolve() for p in args.images]
-    twice = [p for p, r in zip(args.images, resolved, strict=True) if resolved.count(r) > 1]
-    if twice:  # its images would be drawn twice as often
-        raise PlissInputError(f"IMAGES: {twice[0]} is given twice; give each source once")
+    check_distinct(args.images, "IMAGES")  # a source twice would be drawn twice as often
     codebook = learn_codebook_from_images(
         args.images, args.kind, n_words=args.words, n_images=args.images_used,
         n_descriptors=args.descriptors, max_side=args.max_side or None, rng=args.seed,

@@ -16,10 +16,9 @@ from pliss.cli._options import (
     likelihood_power,
     particle_count,
 )
-from pliss.cli.segment import OTHER_FORMATS
 from pliss.cli.types import positive_int, probability
 from pliss.errors import PlissInputError
-from pliss.io.atomic import atomic_path, check_output_file
+from pliss.io.atomic import BINARY_SUFFIXES, atomic_path, check_output_option
 from pliss.places.histfile import check_same_features, model_features, read_histograms
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES, PlaceLabeler
 from pliss.places.models import PlaceModels
@@ -69,13 +68,8 @@ def _check_options(args: argparse.Namespace) -> None:
             Path(args.places) / "places.npz").is_file() else ""
         raise PlissInputError(f"--places: expected a file of place models, found a "
                               f"folder{hint}", source=args.places)
-    if args.output is not None:
-        if args.output == "":
-            raise PlissInputError("--output: expected a path, got ''")
-        if Path(args.output).suffix.lower() in (".json", *OTHER_FORMATS):
-            raise PlissInputError(f"--output: writes CSV, not {Path(args.output).suffix!r} "
-                                  "(--json prints JSON)", source=args.output)
-        check_output_file(args.output)
+    check_output_option(args.output, "--output", refused=(".json", *BINARY_SUFFIXES),
+                        writes="CSV", hint="--json prints JSON")
 
 
 def run(args: argparse.Namespace) -> int:

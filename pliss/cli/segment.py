@@ -13,7 +13,7 @@ from pliss.changepoint import MODELS, ConstantHazard, segment
 from pliss.changepoint.models.dirichlet_multinomial import check_counts
 from pliss.cli.types import non_negative_int, positive_int, segment_length
 from pliss.errors import PlissInputError
-from pliss.io.atomic import atomic_path, check_output_file, write_text
+from pliss.io.atomic import BINARY_SUFFIXES, atomic_path, check_output_option, write_text
 from pliss.io.series import read_series
 
 HELP = "Online Bayesian change-point detection on a CSV or .npy/.npz series."
@@ -29,9 +29,6 @@ DEFAULT_PARTICLES = 100
 MAX_MAGNITUDE = 1e150
 """Largest magnitude of a Gaussian series' values and of a prior parameter (the model, and
 ``--standardize``, square them)."""
-OTHER_FORMATS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".gif", ".pdf",
-                 ".npz", ".npy", ".h5", ".bag", ".mcap")
-"""Output suffixes of formats that are not text: refused (anything else but .json is CSV)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -102,13 +99,8 @@ def _check_options(args: argparse.Namespace) -> None:
     if args.standardize and args.model != "gaussian":
         raise PlissInputError(f"--standardize: rescales a gaussian series; model "
                               f"{args.model!r} reads counts")
-    if args.output is not None:
-        if args.output == "":
-            raise PlissInputError("--output: expected a path, got ''")
-        if Path(args.output).suffix.lower() in OTHER_FORMATS:
-            raise PlissInputError(f"--output: writes JSON (a name ending .json) or else CSV, "
-                                  f"not {Path(args.output).suffix!r}", source=args.output)
-        check_output_file(args.output)
+    check_output_option(args.output, "--output", refused=BINARY_SUFFIXES,
+                        writes="JSON (a name ending .json) or else CSV")
 
 
 def run(args: argparse.Namespace) -> int:

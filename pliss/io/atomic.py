@@ -95,6 +95,26 @@ def check_output_file(path: str | os.PathLike, *, suffix: str | None = None) -> 
     return path
 
 
+BINARY_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp", ".gif", ".pdf",
+                   ".npz", ".npy", ".h5", ".bag", ".mcap")
+"""Suffixes of formats that are not text, refused for a text output (a CSV or JSON file)."""
+
+
+def check_output_option(value: str | None, option: str, *, refused: tuple[str, ...] = (),
+                        writes: str = "text", hint: str = "") -> None:
+    """Refuse, before any work, an output option (``--output``) given as ``''``, or naming a
+    file whose suffix is one of ``refused`` (the command ``writes`` another format), or one
+    :func:`check_output_file` refuses; ``None`` (not given) passes."""
+    if value is None:
+        return
+    if value == "":
+        raise PlissInputError(f"{option}: expected a path, got ''")
+    if Path(value).suffix.lower() in refused:
+        raise PlissInputError(f"{option}: writes {writes}, not {Path(value).suffix!r}"
+                              + (f" ({hint})" if hint else ""), source=value)
+    check_output_file(value)
+
+
 def check_replaceable(path: Path, marker: str | None) -> None:
     """Refuse an output folder ``path`` that exists and is neither empty nor holds ``marker``
     (the file every output of its kind has), so a mistyped output never deletes other data."""

@@ -26,7 +26,7 @@ from pliss.pipeline.bundle import ModelBundle
 from pliss.places import fit_place_models
 from pliss.places.frames import NEW_PLACE_PREFIX, ROOM_LABEL_PREFIX, TRANSITION
 from pliss.places.novelty import calibrate_places
-from pliss.validation import as_generator, check_choice, check_positive
+from pliss.validation import as_generator, check_choice, check_distinct, check_positive
 
 LABEL_BY = ("category", "room")
 DEFAULT_WORDS = 256  # the paper's codebook size
@@ -188,10 +188,8 @@ def train_model(
     """
     if not paths:
         raise PlissInputError("SEQUENCE: expected at least one training source")
-    resolved = [Path(p).resolve() for p in paths]
-    twice = sorted({str(p) for p, r in zip(paths, resolved, strict=True) if resolved.count(r) > 1})
-    if twice:  # its frames would count twice (and hold themselves out with --heldout-null)
-        raise PlissInputError(f"SEQUENCE: {twice[0]} is given twice; give each source once")
+    # A source twice: its frames would count twice (and hold themselves out with --heldout-null).
+    check_distinct(paths, "SEQUENCE")
     rng = as_generator(rng)
     spec = get_kind(kind)
     parts = [part for p in paths for part in labeled_images(p, every=every, label_by=label_by)]
