@@ -31,6 +31,7 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
     if n_scans and not has_scans:  # asked for: drawing none would say nothing
         raise PlissInputError(f"--scans {n_scans}: the Sequence has no scans.npz, laser block "
                               "and poses.csv to draw scans from", source=str(seq.path))
+    asked = n_scans is not None
     n_scans = (4 if has_scans else 0) if n_scans is None else n_scans
     out = Path(out) if out is not None else seq.path / "plan.png"
     rooms = seq.rooms
@@ -61,16 +62,26 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
     for p, n, width in home["doors"]:
         along = np.array([n[1], -n[0]]) * width / 2
         ax.plot(*np.stack([p - along, p + along]).T, color="darkorange", linewidth=3, zorder=4)
+    unposed = 0
     if seq.has("poses.csv"):
         poses = seq.poses
+        # An import without poses has NaN rows: the line breaks there, and the start marker
+        # and the scans are drawn at frames that have a pose; the title counts the rest.
+        posed = np.flatnonzero(np.isfinite(poses).all(axis=1))
+        unposed = len(poses) - len(posed)
         ax.plot(poses[:, 0], poses[:, 1], color="crimson", linewidth=0.8, zorder=6,
                 label="trajectory")
-        ax.plot(*poses[0, :2], "o", color="crimson", zorder=7)
+        if len(posed):
+            ax.plot(*poses[posed[0], :2], "o", color="crimson", zorder=7)
+        if asked and n_scans > 0 and not len(posed):
+            raise PlissInputError(f"--scans {n_scans}: no frame of poses.csv has a pose to draw "
+                                  "a scan from", source=str(seq.path))
         if seq.has("scans.npz") and seq.laser is not None and n_scans > 0:
             angles = seq.laser.angles + seq.laser.mount.yaw
             ranges = seq.scans
             # At most one scan a frame: more would draw the same scans again.
-            for k in np.linspace(0, len(poses) - 1, min(n_scans, len(poses))).round().astype(int):
+            picks = np.linspace(0, len(posed) - 1, min(n_scans, len(posed))).round().astype(int)
+            for k in posed[picks]:
                 x, y, yaw = poses[k]
                 ok = np.isfinite(ranges[k])
                 ex = x + ranges[k][ok] * np.cos(yaw + angles[ok])
@@ -84,7 +95,8 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
     ax.autoscale_view()
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"{home.get('name', seq.path.name)}: {seq.n_frames} frames")
+    without = f", {unposed} without a pose" if unposed else ""
+    ax.set_title(f"{home.get('name', seq.path.name)}: {seq.n_frames} frames{without}")
     fig.tight_layout()
     with atomic_path(out, suffix=".png") as tmp:
         fig.savefig(tmp, dpi=dpi)

@@ -276,3 +276,38 @@ def test_a_category_simworld_does_not_know_is_noted(tmp_path, capsys):
     assert main(["generate", "--scene", "apartment", "--frames", "5", "--no-render",
                  "--out", str(tmp_path / "known")]) == 0
     assert "note:" not in capsys.readouterr().out
+
+
+def test_show_counts_frames_without_a_pose(tmp_path, capsys, monkeypatch):
+    """An import without poses writes NaN rows: the title counts them, the start marker and
+    scans are drawn at frames that have one, and scans asked of a Sequence with none are
+    refused (they were drawn at NaN, that is nowhere, without a word)."""
+    import matplotlib.figure
+
+    out = tmp_path / "seq"
+    assert main(["generate", "--seed", "2", "--rooms", "4", "--frames", "10", "--no-render",
+                 "--out", str(out)]) == 0
+    rows = (out / "poses.csv").read_text().splitlines()
+    nan_rows = [",".join(r.split(",")[:2] + ["nan"] * 3) for r in rows[1:4]]
+    (out / "poses.csv").write_text("\n".join([rows[0], *nan_rows, *rows[4:]]) + "\n")
+    titles, starts = [], []
+    real_savefig = matplotlib.figure.Figure.savefig
+
+    def savefig(fig, *args, **kwargs):
+        ax = fig.axes[0]
+        titles.append(ax.get_title())
+        starts.extend(line.get_xydata()[0] for line in ax.get_lines()
+                      if line.get_marker() == "o")
+        return real_savefig(fig, *args, **kwargs)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", savefig)
+    assert main(["show", str(out), "--scans", "2", "--out", str(tmp_path / "plan.png")]) == 0
+    assert titles[-1].endswith("10 frames, 3 without a pose")
+    assert np.isfinite(starts[-1]).all()
+    all_nan = [",".join(r.split(",")[:2] + ["nan"] * 3) for r in rows[1:]]
+    (out / "poses.csv").write_text("\n".join([rows[0], *all_nan]) + "\n")
+    assert main(["show", str(out), "--scans", "2", "--out", str(tmp_path / "none.png")]) == 2
+    assert "--scans 2: no frame of poses.csv has a pose" in capsys.readouterr().err
+    assert not (tmp_path / "none.png").exists()
+    assert main(["show", str(out), "--out", str(tmp_path / "none.png")]) == 0
+    assert titles[-1].endswith("10 frames, 10 without a pose")
