@@ -13,6 +13,10 @@ significant, so the 3x3 code is ``sum_k b_k 2^(7-k)``.
 Borders: only pixels whose whole patch lies inside the image get a code, so an H x W image gives
 ``(H - p + 1) x (W - p + 1)`` codes, the code ``[i, j]`` belonging to pixel ``(i + r, j + r)``
 with ``r = p // 2``. Grey values are compared exactly: uint8 images stay integer.
+
+As PLISS describes it (and unlike Wu and Rehg's CENTRIST), every code is kept (the codes 0 and
+255 are not removed, no PCA): the model needs the counts of all codes. A flat patch, all ties,
+is code 255, so bare-wall frames are mostly that code.
 """
 
 from __future__ import annotations

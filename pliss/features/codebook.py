@@ -1,8 +1,10 @@
 """Visual-word codebooks: k-means centres, nearest-centre assignment, a safe file format.
 
-Learning uses scikit-learn's ``MiniBatchKMeans`` (k-means++ seeding, mini-batch Lloyd steps,
-best of 3 starts): 100k x 128 descriptors into 256 words take a few seconds on one core, where
-SciPy's ``kmeans2`` takes minutes. One seed reproduces the codebook.
+Learning uses scikit-learn's ``MiniBatchKMeans`` (mini-batch Lloyd steps from the best of 3
+k-means++ seedings by inertia, one run from it): 100k x 128 descriptors into 256 words take a
+few seconds on one core, where SciPy's ``kmeans2`` takes minutes. Its centres sit a little
+above full k-means' in inertia (about 3 % on 6,800 SIFT descriptors into 256 words). One seed
+reproduces the codebook.
 
 Some descriptors mix units (the texton filter bank puts colour, blur and derivative responses
 side by side), so a codebook may standardise each dimension by the learning set's mean and

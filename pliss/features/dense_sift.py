@@ -10,9 +10,15 @@ Keypoint size. OpenCV's SIFT builds its 4x4 grid of histogram cells from cells
 ``3 * size / 2`` pixels wide, so a descriptor spans ``6 * size`` pixels (size 16 covers 96 px).
 Measured with a one-pixel line swept across a keypoint: at size 16 the line moves from one
 column of cells to the next at offsets -24, 0 and +24 px; at size 16/6 at -4, 0 and +4 px. A
-16-pixel patch therefore needs ``size = 16 / 6 ≈ 2.67``. (Trilinear interpolation and the
-Gaussian window let pixels up to half a cell beyond the patch contribute a little, as in every
-SIFT.)
+16-pixel patch therefore needs ``size = 16 / 6 ≈ 2.67``. (Trilinear interpolation, the
+Gaussian window and the first layer's blur below let pixels beyond the patch contribute: a
+column flipped 2 px outside moves the descriptor 75 % as much as the patch's edge column, 4 px
+outside 29 %, 6 px 3 %, 10 px not at all.)
+
+Every descriptor with a gradient is normalised (clipped at 0.2, normalised again), so a nearly
+flat patch (a bare wall's sensor noise) reaches a descriptor of full length, as a textured one
+does; Lazebnik's reference code normalises only descriptors above a minimum length and leaves
+flat patches near zero, one word between them.
 
 Orientation is fixed at 0 (upright dense SIFT: keypoints have no dominant orientation). OpenCV
 computes descriptors on its first pyramid layer, the image blurred to sigma 1.6, which at this

@@ -5,6 +5,10 @@
 ``4^V K`` bins: cells in row-major order (top row first, left to right), each cell's K bins
 contiguous. Coarser levels are sums of 2x2 blocks of finer cells (:func:`pyramid_levels`).
 
+The paper's "two-level pyramid" is read as levels 0 and 1, V = 1 (the default everywhere):
+1,024 bins at 256 words. Read as V = 2 it would be 4,096; its text counts levels from V = 0,
+so two levels end at V = 1.
+
 A feature belongs to the cell holding its centre. Positions are continuous pixel coordinates: the
 pixel with integer index ``(r, c)`` covers ``[r, r + 1) x [c, c + 1)``, so its centre is
 ``(r + 0.5, c + 0.5)``; along an axis of length L, a centre ``y`` falls in cell
