@@ -22,7 +22,11 @@ class ExactBOCPD(RunLengthFilter):
         Drop hypotheses whose posterior probability falls below this (the MAP one is always
         kept). ``None`` (default) keeps every hypothesis: the posterior is exact.
     max_run_length : int, optional
-        Keep at most this many of the most recent run lengths (truncation, as some peers do).
+        Keep the run lengths below this (truncation, as some peers do): the posterior mass of
+        longer runs moves to the longest run kept, whose statistics are those of its last
+        ``max_run_length - 1`` samples, so a segment longer than the cap is not taken for a
+        change (dropping that mass would). The MAP segmentation cuts such a segment into
+        pieces of at most ``max_run_length`` samples.
     record_threshold : float, optional
         See :class:`RunLengthFilter`.
     map_segmentation : bool
@@ -64,13 +68,21 @@ class ExactBOCPD(RunLengthFilter):
             else int(check_positive(max_run_length, "max_run_length", integer=True))
         )
 
-    def _reduce(self, log_probs: np.ndarray):
+    def _reduce(self, log_probs: np.ndarray, run_lengths: np.ndarray):
+        log_probs = log_probs.copy()
         keep = np.ones(log_probs.shape[0], dtype=bool)
+        if self.max_run_length is not None:
+            # By value, not by position (pruning leaves gaps); run lengths ascend.
+            longer = run_lengths >= self.max_run_length
+            if longer.any():
+                last = int(np.flatnonzero(~longer)[-1])
+                log_probs[last] = np.logaddexp.reduce(
+                    np.r_[log_probs[last], log_probs[longer]])
+                keep &= ~longer
         if self.prune_threshold is not None:
+            best = int(np.argmax(np.where(keep, log_probs, -np.inf)))
             keep &= log_probs >= np.log(self.prune_threshold)
-            keep[np.argmax(log_probs)] = True
-        if self.max_run_length is not None and keep.shape[0] > self.max_run_length:
-            keep[self.max_run_length :] = False
+            keep[best] = True
         if keep.all():
             return None
         indices = np.flatnonzero(keep)

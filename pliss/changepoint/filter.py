@@ -63,7 +63,9 @@ def logsumexp(values: np.ndarray) -> float:
 def log1mexp(log_p: np.ndarray) -> np.ndarray:
     """``log(1 - exp(log_p))`` for ``log_p <= 0``, accurate near both ends."""
     log_p = np.asarray(log_p, dtype=float)
-    return np.where(log_p > -0.693, np.log(-np.expm1(log_p)), np.log1p(-np.exp(log_p)))
+    # Both branches are evaluated: log_p = 0 (a certain change) is -inf, not a warning.
+    with np.errstate(divide="ignore"):
+        return np.where(log_p > -0.693, np.log(-np.expm1(log_p)), np.log1p(-np.exp(log_p)))
 
 
 class RunLengthFilter:
@@ -105,8 +107,11 @@ class RunLengthFilter:
         self._backpointers = array("q")  # 8 bytes a step: the MAP segmentation's memory
         self._records: list[np.ndarray] = []
 
-    def _reduce(self, log_probs: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """Indices of the hypotheses to keep and their new log probabilities, or None for all."""
+    def _reduce(
+        self, log_probs: np.ndarray, run_lengths: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Indices of the hypotheses to keep and their new log probabilities, or None for all
+        (``run_lengths`` ascending, one a hypothesis)."""
         return None
 
     def update(self, x: Any) -> StepResult:
@@ -154,7 +159,7 @@ class RunLengthFilter:
                     [np.full(keep.sum(), self.t), run_lengths[keep], np.exp(log_probs[keep])]
                 )
             )
-        reduced = self._reduce(log_probs)
+        reduced = self._reduce(log_probs, run_lengths)
         if reduced is not None:
             indices, log_probs = reduced
             run_lengths, log_max = run_lengths[indices], log_max[indices]

@@ -53,7 +53,7 @@ class ParticleBOCPD(RunLengthFilter):
         self.n_particles = int(check_positive(n_particles, "n_particles", integer=True))
         self.rng = as_generator(rng)
 
-    def _reduce(self, log_probs: np.ndarray):
+    def _reduce(self, log_probs: np.ndarray, run_lengths: np.ndarray):
         if log_probs.shape[0] <= self.n_particles:
             return None
         weights = np.exp(log_probs - log_probs.max())

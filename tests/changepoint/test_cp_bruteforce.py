@@ -151,3 +151,53 @@ def test_particles_with_enough_particles_equal_exact(seed):
     particles = run_filter(
         ParticleBOCPD(GaussianModel(), ConstantHazard(10), n_particles=len(data), rng=seed), data)
     assert_posteriors_equal(particles, exact, atol=1e-12)
+
+
+def test_truncation_keeps_a_long_segment_whole():
+    """``max_run_length`` caps the run lengths kept and moves the longer runs' mass to the
+    longest kept: inside a segment longer than the cap the most probable run stays at the
+    cap (dropping that mass renormalised it onto short runs, as after a change)."""
+    rng = np.random.default_rng(0)
+    data = rng.normal(size=300)
+    capped = ExactBOCPD(GaussianModel(), ConstantHazard(250), max_run_length=50)
+    whole = ExactBOCPD(GaussianModel(), ConstantHazard(250))
+    for t, x in enumerate(data):
+        step = capped.update(x)
+        whole.update(x)
+        assert capped.run_lengths.max() < 50
+        assert np.isclose(logsumexp(capped.log_probs), 0.0)
+        # The MAP run stays at the cap, not a few samples after a false change (it fell to
+        # 22 samples here).
+        assert step.map_run_length == min(t, 50)
+    assert whole.changepoints().size == 0
+    # Its MAP segmentation cuts the segment into pieces of at most the cap, as documented.
+    assert np.diff(np.r_[0, capped.changepoints(), 300]).max() <= 50
+
+
+def test_truncation_with_pruning_never_empties_the_posterior():
+    """Pruning kept the most probable run and truncation then dropped it: every hypothesis
+    gone, a crash at the next sample (short segments, a cap of 3)."""
+    rng = np.random.default_rng(63)
+    data = np.concatenate([rng.normal(rng.uniform(-5, 5), 1, rng.integers(3, 10))
+                           for _ in range(6)])
+    bocpd = ExactBOCPD(GaussianModel(), ConstantHazard(10), prune_threshold=0.2,
+                       max_run_length=3)
+    for x in data:
+        bocpd.update(np.array([x]))
+        assert 1 <= bocpd.run_lengths.size <= 3 and bocpd.run_lengths.max() < 3
+        assert np.isclose(logsumexp(bocpd.log_probs), 0.0)
+
+
+def test_log1mexp_is_accurate_and_quiet_at_a_certain_change():
+    import warnings
+
+    from pliss.changepoint.filter import log1mexp
+
+    log_p = np.array([0.0, -1e-20, np.log(0.5), -30.0, -800.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # log(0) warned at log_p = 0
+        got = log1mexp(log_p)
+    assert got[0] == -np.inf
+    # log(1 - e^x) ~ log(-x) near 0 and ~ -e^x far below it; log(1 - 1/2) = log(1/2).
+    np.testing.assert_allclose(got[1:], [np.log(1e-20), np.log(0.5), -np.exp(-30.0), 0.0],
+                               rtol=1e-12)
