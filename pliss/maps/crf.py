@@ -2,9 +2,11 @@
 
 ``E(L) = sum_s D_s(l_s) + sum_(s,t) w_st * V(l_s, l_t)`` with the data term
 ``D_s(l) = -log p_s(l)`` of the cell's normalised accumulated distribution and ``V`` the
-smoothness weight times a label-adjacency cost matrix. ``w_st`` is 0 across a wall (an edge
-touching an occupied cell of the occupancy grid) and 1 elsewhere, so labels never smooth
-through walls.
+smoothness weight times a label-adjacency cost matrix. ``w_st`` is 0 across a wall (an
+occupied cell of the occupancy map between the two cells' centres) and 1 elsewhere, so labels
+never smooth through walls. On a label grid coarser than the map the walls are read on the
+map's own cells: a label cell a wall passes through still smooths with the cells on its side
+(it had no edges at all, 15-24 % of the viewed cells of the homes at 20 cm).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from pliss.errors import PlissInputError
 from pliss.io.mapserver import OccupancyMap
 from pliss.io.text import csv_text
 from pliss.maps.accumulate import Accumulation
+from pliss.maps.grid import coarsen_geometry, coarsen_map
 from pliss.validation import check_array, check_choice, check_positive
 
 UNVIEWED = ("exclude", "uniform")
@@ -143,10 +146,39 @@ class GridEnergy:
         return float(data + right + down)
 
 
-def wall_weights(grid: OccupancyMap) -> tuple[np.ndarray, np.ndarray]:
-    """Edge weights ``(H, W-1)`` and ``(H-1, W)``: 0 where an edge touches an occupied cell."""
-    open_cell = (~grid.occupied).astype(float)
-    return open_cell[:, :-1] * open_cell[:, 1:], open_cell[:-1, :] * open_cell[1:, :]
+def wall_weights(grid: OccupancyMap, factor: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Edge weights ``(H, W-1)`` and ``(H-1, W)`` of the label grid of ``factor x factor``
+    blocks of ``grid``'s cells: 0 where an occupied map cell lies between two label cells'
+    centres, 1 elsewhere.
+
+    Between horizontal neighbours the map cells looked at are the one or two rows through
+    the cells' centres, from the left centre's column to the right one's (and so for
+    vertical ones); at ``factor`` 1 those are the two cells themselves, so an edge touching
+    an occupied cell is cut.
+    """
+    h, w = coarsen_geometry(grid.geometry, factor).shape
+    occupied = np.zeros((h * factor, w * factor), bool)  # padded as coarsen_map pads
+    occupied[: grid.occupied.shape[0], : grid.occupied.shape[1]] = grid.occupied
+    lo, hi = (factor - 1) // 2, factor // 2  # the map cells holding a label cell's centre
+    # Along an axis: does label cell k's centre band, through k + 1's, cross a wall?
+    band = occupied.reshape(h, factor, w * factor)[:, lo : hi + 1].any(axis=1)  # (h, W)
+    blocked = _crossed(band, factor, lo, hi)  # (h, w - 1)
+    band = occupied.reshape(h * factor, w, factor)[:, :, lo : hi + 1].any(axis=2)  # (H, w)
+    blocked_down = _crossed(band.T, factor, lo, hi).T  # (h - 1, w)
+    return (~blocked).astype(float), (~blocked_down).astype(float)
+
+
+def _crossed(band: np.ndarray, factor: int, lo: int, hi: int) -> np.ndarray:
+    """``(n, m - 1)``: any of ``band``'s ``(n, m * factor)`` cells from label cell ``k``'s
+    centre column (``k * factor + lo``) to ``k + 1``'s (``(k + 1) * factor + hi``)."""
+    n, width = band.shape
+    m = width // factor
+    if m < 2:
+        return np.zeros((n, 0), bool)
+    counts = np.concatenate([np.zeros((n, 1), int), np.cumsum(band, axis=1)], axis=1)
+    start = np.arange(m - 1) * factor + lo
+    stop = np.arange(1, m) * factor + hi + 1
+    return (counts[:, stop] - counts[:, start]) > 0
 
 
 def build_energy(
@@ -164,8 +196,9 @@ def build_energy(
     accumulation : Accumulation
         Per-cell label sums and view counts.
     grid : OccupancyMap or None
-        Walls cut edges; must share the accumulation's grid. None: no walls (visual-SLAM
-        maps have none).
+        Walls cut edges: the accumulation's grid, or the map it was coarsened from (whole
+        multiples of its cells, same origin), whose own cells then place the walls
+        (:func:`wall_weights`). None: no walls (visual-SLAM maps have none).
     smoothness : float
         Weight of the pairwise term, >= 0.
     adjacency : (L, L) float, optional
@@ -194,15 +227,22 @@ def build_energy(
         right, down = np.ones((shape[0], shape[1] - 1)), np.ones((shape[0] - 1, shape[1]))
         active = viewed.copy() if unviewed == "exclude" else np.ones(shape, bool)
     else:
-        if grid.geometry != accumulation.geometry:
-            raise PlissInputError(
-                f"grid: expected the accumulation's grid {accumulation.geometry}, got "
-                f"{grid.geometry}"
-            )
-        right, down = wall_weights(grid)
-        active = viewed if unviewed == "exclude" else viewed | grid.free
+        factor = _coarsening(grid, accumulation)
+        right, down = wall_weights(grid, factor)
+        active = viewed if unviewed == "exclude" else viewed | coarsen_map(grid, factor).free
     log_probabilities = np.log(np.maximum(accumulation.probabilities(), PROBABILITY_FLOOR))
     unary = np.where(active[..., None], -log_probabilities, 0.0)
     right = right * active[:, :-1] * active[:, 1:]
     down = down * active[:-1, :] * active[1:, :]
     return GridEnergy(unary, smoothness * adjacency, right, down, active.copy())
+
+
+def _coarsening(grid: OccupancyMap, accumulation: Accumulation) -> int:
+    """The factor that coarsens ``grid`` to the accumulation's grid, or an error."""
+    target = accumulation.geometry
+    factor = max(1, round(target.resolution / grid.resolution))
+    if coarsen_geometry(grid.geometry, factor) != target:
+        raise PlissInputError(
+            f"grid: expected the accumulation's grid {target} or a map it coarsens (whole "
+            f"multiples of its cells, same origin), got {grid.geometry}")
+    return factor

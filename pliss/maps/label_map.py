@@ -202,7 +202,7 @@ def label_map(
     accumulated = accumulation.labels()
     labels, before, after, used = accumulated, None, None, None
     if crf:
-        walls = label_grid if sensor == "laser" else None
+        walls = grid if sensor == "laser" else None  # walls on the map's own cells
         energy = build_energy(
             accumulation, walls, smoothness=smoothness, adjacency=adjacency, unviewed=unviewed
         )

@@ -178,3 +178,58 @@ def test_auto_backend_falls_back_to_scipy_without_pymaxflow(monkeypatch):
         module.resolve_backend("pymaxflow")
     with pytest.raises(PlissInputError, match="expected one of"):
         module.resolve_backend("gco")
+
+
+@pytest.mark.parametrize("factor, shape", [(1, (7, 9)), (3, (10, 14)), (4, (16, 20)),
+                                           (4, (17, 23)), (5, (12, 13))])
+def test_wall_weights_cut_the_edges_a_wall_lies_across(factor, shape):
+    """On a label grid of ``factor x factor`` map cells, an edge is cut exactly when an
+    occupied map cell touches the segment between the two label cells' centres (shapely
+    as the oracle); the map is padded as the label grid pads it."""
+    from shapely.geometry import LineString, box
+
+    from pliss.maps.crf import wall_weights
+
+    rng = np.random.default_rng(factor * 100 + shape[1])
+    occupancy = (rng.random(shape) < 0.04).astype(float)
+    grid = OccupancyMap(occupancy, 0.05, (0.0, 0.0, 0.0))
+    right, down = wall_weights(grid, factor)
+    h, w = -(-shape[0] // factor), -(-shape[1] // factor)
+    assert right.shape == (h, w - 1) and down.shape == (h - 1, w)
+    walls = [box(c, r, c + 1, r + 1) for r, c in zip(*np.nonzero(occupancy), strict=True)]
+
+    def cut(a, b):  # label cells (i, j): centres in map-cell units, (column, row)
+        segment = LineString([((a[1] + 0.5) * factor, (a[0] + 0.5) * factor),
+                              ((b[1] + 0.5) * factor, (b[0] + 0.5) * factor)])
+        return any(segment.intersects(wall) for wall in walls)
+
+    expected_right = [[0.0 if cut((i, j), (i, j + 1)) else 1.0 for j in range(w - 1)]
+                      for i in range(h)]
+    expected_down = [[0.0 if cut((i, j), (i + 1, j)) else 1.0 for j in range(w)]
+                     for i in range(h - 1)]
+    np.testing.assert_array_equal(right, expected_right)
+    np.testing.assert_array_equal(down, expected_down)
+    assert 0 < right.sum() < right.size  # the draw has both kinds of edge
+
+
+def test_a_label_cell_a_wall_passes_through_smooths_with_its_side():
+    """A wall one map cell thick inside a 4x4 block made that label cell a wall cell with
+    no edges, so its noisy label stayed; read on the map's cells, it smooths with the cells
+    on its side of the wall, and the wall still parts the two sides."""
+    factor = 4
+    occupancy = np.zeros((6 * factor, 10 * factor))
+    occupancy[:, 5 * factor + 3] = 1.0  # in label column 5, near its right edge
+    grid = OccupancyMap(occupancy, 0.05, (0.0, 0.0, 0.0))
+    totals = np.zeros((6, 10, 2))
+    totals[:, :6] = [0.9, 0.1]
+    totals[:, 6:] = [0.1, 0.9]
+    totals[2, 5] = [0.3, 0.7]  # a noisy reading in the label cell the wall passes through
+    geometry = GridGeometry((6, 10), 0.2, (0.0, 0.0))
+    accumulation = Accumulation(totals, np.ones((6, 10), int), totals.sum(-1), geometry)
+    energy = build_energy(accumulation, grid, smoothness=2.0)
+    assert energy.right_weights[2, 4] == 1.0 and energy.right_weights[2, 5] == 0.0
+    labels = alpha_expansion(energy, backend="scipy").labels
+    assert labels[2, 5] == 0  # it kept label 1, edgeless
+    assert (labels[:, :6] == 0).all() and (labels[:, 6:] == 1).all()
+    with pytest.raises(PlissInputError, match="a map it coarsens"):
+        build_energy(accumulation, OccupancyMap(occupancy[:, :30], 0.05, (0.0, 0.0, 0.0)))
