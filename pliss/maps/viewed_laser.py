@@ -72,7 +72,8 @@ def _raycast(blocked, geometry, origin, angles, max_range) -> np.ndarray:
     ):
         moving = along != 0
         step = np.where(along > 0, 1.0, -1.0)
-        first = np.where(along > 0, np.floor(start) + 1, np.ceil(start) - 1)
+        # Moving down from a grid line, that line is the first crossed (at t = 0).
+        first = np.where(along > 0, np.floor(start) + 1, np.floor(start))
         lines = first[:, None] + step[:, None] * k  # (B, K) grid lines crossed
         safe = np.where(moving, along, 1.0)
         t = np.where(moving[:, None], (lines - start) / safe[:, None], limit + 1.0)

@@ -6,7 +6,9 @@ the camera (inside the field of view) through the left-most and right-most visib
 features; its base passes through the nearest feature and its far side through the
 farthest, both perpendicular to the heading, the far side no farther than a distance
 threshold. Only features below a height threshold count, so ceiling points seen from afar do
-not stretch the view.
+not stretch the view, and features beyond the distance threshold only say that the view
+reaches it: they are ignored for the sides and the base (as the paper's Fig. 7 shows them;
+one feature 15 m off at a wide bearing had widened the far side from 2.5 to 6 m).
 
 :class:`FeatureFanViewedArea` is an extension beyond the paper: the same features, but the
 view is a fan of narrow wedges, each reaching as far as the features seen in its bearing
@@ -75,15 +77,19 @@ class TrapeziumViewedArea(_FeatureViewedArea):
         -------
         (4, 2) float or None
             None when fewer than ``min_features`` features are usable (below the height
-            threshold, in front of the camera and inside the field of view) or they span no
-            area.
+            threshold, in front of the camera, inside the field of view and within the
+            distance threshold) or they span no area.
         """
         usable = self._usable(camera_pose, points)
         if usable is None:
             return None
         forward, _, bearing = usable
+        within = forward <= self.max_distance
+        if within.sum() < self.min_features:
+            return None
+        far = self.max_distance if not within.all() else forward.max()
+        forward, bearing = forward[within], bearing[within]
         near = forward.min()
-        far = min(forward.max(), self.max_distance)
         right, leftmost = bearing.min(), bearing.max()
         if not (far > near and leftmost > right):
             return None

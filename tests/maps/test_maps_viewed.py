@@ -57,6 +57,22 @@ def test_raycast_matches_a_slow_march_on_random_maps():
         np.testing.assert_allclose(ranges, expected, atol=1.5e-3)
 
 
+def test_a_ray_from_a_grid_line_stops_at_the_wall_beside_it():
+    """A camera exactly on a grid line casting towards lower indices skipped the cell it
+    enters at once: a wall in the next column was passed through (3.0 m, not 0)."""
+    occupancy = np.zeros((50, 50))
+    occupancy[:, 29] = 1.0  # the column [2.9, 3.0) m
+    grid = OccupancyMap(occupancy, 0.1, (0.0, 0.0, 0.0))
+    west, south = raycast(grid, np.array([3.0, 2.5]), np.array([np.pi, -np.pi / 2]), 6.0)
+    assert west == pytest.approx(0.0, abs=1e-9)
+    assert south == pytest.approx(2.5)
+    occupancy = np.zeros((50, 50))
+    occupancy[19, :] = 1.0  # the row [1.9, 2.0) m
+    grid = OccupancyMap(occupancy, 0.1, (0.0, 0.0, 0.0))
+    ranges = raycast(grid, np.array([2.5, 3.0]), np.array([-np.pi / 2, -np.pi / 2 + 0.2]), 6.0)
+    np.testing.assert_allclose(ranges, [1.0, 1.0 / np.cos(0.2)], atol=1e-9)
+
+
 def test_a_range_longer_than_the_map_costs_no_more_than_the_map():
     # --max-range 1e12 asked for 146 TiB of grid-line crossings; the map bounds every ray.
     grid = wall_map()
@@ -137,6 +153,23 @@ def test_interpolation_never_bridges_a_time_without_a_pose():
     assert np.isnan(interpolate_poses(times, leading, np.array([-0.5, 0.05]))).all()
     cams = camera_poses(times, poses, Mount(), time_offset=0.05)
     assert np.isnan(cams[:3]).all() and np.isfinite(cams[3:]).all()
+
+
+def test_trapezium_sides_ignore_features_beyond_the_distance_threshold():
+    """A feature past the threshold sets the far side at the threshold and no more: at a
+    wide bearing it had widened the far side from 2.5 to 6 m across."""
+    viewer = TrapeziumViewedArea(hfov=np.deg2rad(90), max_distance=6.0, max_height=2.5)
+    camera = np.array([0.0, 0.0, 0.0])  # looking along +x
+    near_points = np.array([[1.0, 0.2, 1.0], [4.0, -0.8, 1.0], [5.0, 1.25, 1.0]])
+    far_point = np.array([[15.0 * np.cos(0.65), 15.0 * np.sin(0.65), 1.0]])
+    got = viewer.polygon(camera, np.vstack([near_points, far_point]))
+    t_right, t_left = -0.8 / 4.0, 1.25 / 5.0
+    expected = np.array([[1.0, t_right], [6.0, 6.0 * t_right], [6.0, 6.0 * t_left],
+                         [1.0, t_left]])
+    np.testing.assert_allclose(got, expected, atol=1e-12)
+    assert got[2, 1] - got[1, 1] == pytest.approx(2.7)
+    # Fewer usable features than needed within the threshold: no view.
+    assert viewer.polygon(camera, np.vstack([near_points[:1], far_point])) is None
 
 
 def test_trapezium_matches_a_hand_built_case():
