@@ -4,6 +4,15 @@ The scan the camera's view would give is simulated by casting rays through the o
 grid (Sec. IV-A of the map-labeling paper), smoothed over a window of about 5 degrees whose
 weights fall off from the centre so that narrow "peninsulas" through gaps do not reach into
 the next place, and closed into a polygon with the camera position.
+
+The paper gives the window and its falling weights, not how they combine the ranges. The
+default here is their weighted median, a reading of ours: a spike narrower than half the
+window's weight is removed outright and a wall's edge stays where it is; the weighted mean
+(``smoothing="mean"``, the usual smoothing filter) spreads a spike over the window and
+rounds the edges. On the rendered homes the two map within about two points of each other,
+either way. The view is cut at 6 m by default, the visual-SLAM paper's distance threshold:
+the paper gives the laser none, and the laser's own ``range_max`` is what it measures, not
+what the camera's frame is about.
 """
 
 from __future__ import annotations
