@@ -241,7 +241,10 @@ def grid_accuracy(
             )
     big, small = truth.labels.shape, labels.shape
     if labels.ndim == 2 and small != big:  # a coarser label grid: find its cell factor
-        for factor in range(2, big[0] + 1):
+        # The grids' ratio when known; by shape alone two factors can fit a small grid.
+        factors = (range(2, big[0] + 1) if geometry is None
+                   else [round(geometry.resolution / truth.geometry.resolution)])
+        for factor in factors:
             if small == (-(-big[0] // factor), -(-big[1] // factor)):
                 labels = refine_labels(labels, factor, big)
                 mask = None if mask is None else refine_labels(mask, factor, big)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from pliss.errors import PlissInputError
-from pliss.io.mapserver import OccupancyMap
+from pliss.io.mapserver import GridGeometry, OccupancyMap
 from pliss.io.sequence import LabelGrid
 from pliss.maps.grid import cell_factor, coarsen_map, feature_geometry, refine_labels
 from pliss.maps.label_map import grid_accuracy
@@ -59,3 +59,21 @@ def test_accuracy_of_a_coarse_grid_is_counted_on_the_fine_grid():
     accuracy = grid_accuracy(coarse, names, LabelGrid(fine, names, truth))
     # Refined: rows 0-3 wrong at column 2, row 4 at column 3: 5 of the 30 fine cells.
     assert accuracy == pytest.approx(25 / 30)
+
+
+def test_accuracy_of_a_coarse_grid_takes_its_factor_from_the_geometry():
+    """10 x 10 truth cells of 5 cm under labels of 30 cm (factor 6, 2 x 2 cells): factor 5
+    fits the shape too, and was taken, scoring 0.9 for labels all right."""
+    truth_geometry = OccupancyMap(np.zeros((10, 10)), 0.05, (0.0, 0.0, 0.0)).geometry
+    fine = np.zeros((10, 10), int)
+    fine[:, 6:] = 1
+    coarse = np.array([[0, 1], [0, 1]])
+    names = ("a", "b")
+    geometry = GridGeometry((2, 2), 0.3, (0.0, 0.0))
+    accuracy = grid_accuracy(coarse, names, LabelGrid(fine, names, truth_geometry),
+                             geometry=geometry)
+    assert accuracy == pytest.approx(1.0)  # factor 6: columns 0-5 "a", 6-9 "b", all right
+    fine[:, 5] = 1  # one column the 30 cm cells cannot tell
+    accuracy = grid_accuracy(coarse, names, LabelGrid(fine, names, truth_geometry),
+                             geometry=geometry)
+    assert accuracy == pytest.approx(0.9)
