@@ -18,7 +18,7 @@ when unknown), ``threshold_view_ratio`` float (the one the thresholds were calib
 absent for a null of independent frames), ``heldout_quantiles`` (M,) float (the level the
 thresholds were set at on held-out training visits, :mod:`pliss.places.heldout`; absent for
 the bootstrap's own level), ``prior_thresholds`` (M,) float (the same test's thresholds
-for the prior ``alpha0``, which a place must fail to be new; absent in older files) and
+for the prior ``alpha0``, which stand in for a place being discovered; absent in older files) and
 ``view_counts`` (V, D) int and ``view_labels`` (V,) int (the training frames a place keeps as
 its views, :mod:`pliss.places.mixture`; absent when it keeps none), ``view_mixture_ratio``
 float (the views' own ratio, by leave-one-out likelihood; absent in older files, whose
@@ -106,9 +106,11 @@ class PlaceModels:
         the bootstrap's own level, the default.
     prior_thresholds : (M,) float, optional
         The novelty test's thresholds for the prior ``alpha0``, calibrated with the labels'
-        (same lengths, level, estimator and null, ``frame_total`` counts per histogram): a
-        segment is a new place only if the prior's model rejects it too. Stored so that a
-        labeler does not stop to calibrate it at its first test. None: calibrated by the
+        (same lengths, level, estimator and null, ``frame_total`` counts per histogram). A
+        labeler tests a place it is still discovering (its model the segment's own fit) by
+        them; such a test is of the discovery's own segment, which cannot make a place
+        again, so they decide no new place (``alpha0`` itself is not tested). Stored so that
+        a labeler does not stop to calibrate them at that test. None: calibrated by the
         labeler (files written before they were stored).
     views : TrainingViews, optional
         Training frames kept as the places' views: a labeler then scores a frame by each
