@@ -28,8 +28,12 @@ tested against a model re-fitted to a fresh training set of that
 size (``refits`` of them, shared among the replicates). Between lengths the threshold is
 interpolated linearly. Segments are tested only while their length lies within the calibrated
 range (``lengths[-1]`` frames): novelty is decided early in a segment, as a robot decides on
-entering a room. The false-rejection rate on fresh draws then matches the significance
-(tested).
+entering a room. On fresh draws from the model calibrated the false-rejection rate then
+matches the significance (tested). The model is itself an estimate, and the bootstrap is
+centred on it: on segments of the room it was fitted to, the rate runs above the level, the
+more so the fewer its training frames and the longer the segment (measured on 64 words and
+100 training frames: 1.2, 2.0, 2.6 and 3.4 % at 1 %, segments of 1, 6, 12 and 32 frames;
+5.7-7.6 % at 5 % with 400 training frames). A double bootstrap would correct it; not built.
 
 Frames of one segment share a view
 ----------------------------------
