@@ -79,7 +79,8 @@ class PlaceLabeler:
     significance : float
         Level of the novelty test.
     new_label_prior : float
-        ``p(x = new | new label)``; the other labels share the rest equally.
+        ``p(x = new | new label)``; the other labels share the rest equally. Default 0.75,
+        the paper's experiments' (Sec. VII); its method section gives 0.5.
     min_segment : int
         Frames a segment needs before it is tested for novelty; a new place also needs the
         segment's last ``min_segment`` frames rejected as a segment of their own.

@@ -165,6 +165,8 @@ def calibrate(
         lengths=np.array(sorted(int(m) for m in lengths)),
         thresholds=thresholds_from(draws, significance, level_quantiles),
         significance=float(significance),
+        # The paper's k - 1 degrees of freedom (a DCM's alpha has k free components, so
+        # Wilks would give k); a reference only, the bootstrap's thresholds decide.
         chi_square_threshold=float(chi2.ppf(1.0 - significance, alpha.shape[0] - 1)),
     )
 
@@ -259,12 +261,15 @@ def stored_calibrations(places, model: DCMModel, significance: float, view_ratio
     labels : list of (Calibration or None)
         One per label; all None when the stored thresholds hold for another test (the
         statistic's null distribution depends on the estimator and on the counts per frame:
-        thresholds calibrated for another would make the test far too lax or too strict).
+        thresholds calibrated for another would make the test far too lax or too strict) or
+        were calibrated at other lengths than the labeler tests (``DEFAULT_LENGTHS``; past
+        the last one stored, the threshold would be held at it).
     prior : Calibration or None
         The prior's, for discovering places; None when absent, when the labels' do not hold,
         or when ``model`` starts segments from another ``alpha0``.
     """
     if (frame_total != (int(places.frame_total) or 1)  # as calibrate_places drew them
+            or not np.array_equal(places.threshold_lengths, sorted(DEFAULT_LENGTHS))
             or not places.thresholds_hold_for(significance, model.prior_strength, view_ratio,
                                               heldout)):
         return [None] * places.n_labels, None  # calibrated lazily, once the frame total is known

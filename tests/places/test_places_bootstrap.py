@@ -124,3 +124,15 @@ def test_calibration_reports_progress_per_place_and_the_prior(world):
     counted = calibrate_places(places, replicates=20, rng=3, progress=steps.append)
     assert steps == [1] * (places.n_labels + 1)
     assert np.array_equal(quiet.thresholds, counted.thresholds)  # the same draws
+
+
+def test_thresholds_stored_at_other_lengths_are_calibrated_again(world):
+    """A labeler tests at ``DEFAULT_LENGTHS``; thresholds stored only up to 16 frames were
+    taken and, past 16, held at the 16-frame threshold (lower than the 24 and 32 ones)."""
+    from pliss.places import PlaceLabeler
+    from pliss.places.novelty import calibrate_places
+
+    _, places, _ = world
+    short = calibrate_places(places, replicates=20, lengths=(1, 2, 4, 8, 16), rng=3)
+    assert all(c is None for c in PlaceLabeler(places=short, rng=0)._calibrations)
+    assert all(c is not None for c in PlaceLabeler(places=places, rng=0)._calibrations)
