@@ -1,11 +1,12 @@
 """Rao-Blackwellized particle change-point detection (PLISS section IV.D).
 
 At most ``N`` run-length hypotheses (particles) survive each step. The segment parameters are
-integrated out, so a particle is just a run length with its segment statistic, and particles
-never duplicate: Fearnhead and Clifford's optimal resampling
-(:func:`pliss.changepoint.resampling.fearnhead_clifford`) keeps the heavy ones as they are and
-resamples the light ones without replacement. Time and memory per step are O(N), whatever
-the length of the stream.
+integrated out (for :class:`~pliss.changepoint.DCMModel`, a frame's multinomial is; the
+segment's ``alpha`` is a point estimate, as in the paper), so a particle is just a run length
+with its segment statistic, and particles never duplicate: Fearnhead and Clifford's optimal
+resampling (:func:`pliss.changepoint.resampling.fearnhead_clifford`) keeps the heavy ones as
+they are and resamples the light ones without replacement. Time and memory per step are
+O(N), whatever the length of the stream.
 """
 
 from __future__ import annotations

@@ -6,6 +6,14 @@ paper (here with its full normaliser, the multinomial coefficient)::
     log P(y | alpha) = log n! - sum_w log n_w! + lgamma(A) - lgamma(n + A)
                        + sum_w [lgamma(n_w + alpha_w) - lgamma(alpha_w)],   A = sum_w alpha_w
 
+Two misprints of the paper are mended: eq. 12 prints ``prod_w n_w`` where the coefficient
+has ``prod_w n_w!`` (not a constant a proportionality absorbs: 2.5 nats on ``(3,0,2,1,0,4)``),
+and eq. 13's denominator is ``psi(n_d + A)``, not ``psi(n_dw + alpha_w)``. A *set* of
+histograms is scored as the product of their masses, one ``theta`` a frame as the paper's
+Fig. 4 and eq. 13 have it (its text after eq. 12 pools a set's counts into one histogram,
+one ``theta`` for all); the filter's predictive (eq. 5) and the novelty statistic (eq. 8)
+both rest on it.
+
 Sufficient statistics
 ---------------------
 Everything the likelihood of a *set* of histograms and its fixed-point and Newton fits need

@@ -19,6 +19,17 @@ with ``S_w = sum_d [psi(n_dw + alpha_w) - psi(alpha_w)]`` and ``S = sum_d [psi(n
 ``tau = prior_strength * mean_d [psi(n_d + A0) - psi(A0)]``: the prior weighs as much as
 ``prior_strength`` histograms, so a one-frame segment sits between ``alpha0`` and its data and
 a long one is dominated by its data.
+
+One fixed-point step a histogram (``n_iter``, and fewer refits past ``refit_window``) leaves
+a young segment's ``alpha`` short of its MAP: measured on 64 words of precision 146 and 500
+counts a frame, the held-out log-likelihood a frame is 2.9, 3.7 and 1.3 nats below the MAP's
+after 1, 5 and 20 frames (0.2-0.4 with five steps), and 0.3 after 100 (0.05 refitting every
+frame). The novelty test's thresholds are calibrated for the same estimator, so the test's
+level holds; the predictive of a young segment is what it costs.
+
+The filter scores a frame under the segment's ``alpha`` before the frame (the paper's eq. 5)
+with the hazard (eq. 6); the paper's Algorithm 1, as worded, learns ``alpha_t`` from ``y_t``
+before weighing ``y_t`` and leaves the hazard out of the weights.
 """
 
 from __future__ import annotations
@@ -49,15 +60,17 @@ class DCMModel:
     prior_strength : float
         Weight of the prior in histograms (see the module docstring). Default 1.
     n_iter : int
-        Fixed-point steps per histogram. Default 1, as in the paper's online rule.
+        Fixed-point steps per histogram. Default 1 (the paper updates ``alpha`` "after each
+        measurement using the iterative rule (13)"; the module docstring measures the cost).
     cap : int
         Counts below ``cap`` are kept as dense exceedance counts, larger ones in an exact
         sparse tail; only speed depends on it.
     refit_window : int or None
         Segments of up to this many histograms refit ``alpha`` after every histogram; a longer
-        segment of ``m`` histograms refits every ``m // refit_window`` histograms (its
-        estimate then moves little per histogram), so the cost of a step is dominated by the
-        young hypotheses. ``None`` refits every hypothesis at every step.
+        segment of ``m`` histograms refits every ``m // refit_window`` histograms (one step
+        from a warm start each time, so its estimate lags the MAP a little more than with a
+        step every histogram), so the cost of a step is dominated by the young hypotheses.
+        ``None`` refits every hypothesis at every step.
 
     Examples
     --------
