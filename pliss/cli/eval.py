@@ -106,12 +106,14 @@ def format_text(report: dict) -> str:
         m = report["map"]
         lines.append(f"map ({m['cells_viewed']} viewed cells): CRF {100 * m['accuracy']:.1f}%, "
                      f"no CRF {100 * m['accuracy_no_crf']:.1f}%, trajectory baseline "
-                     f"{100 * m['trajectory_baseline']:.1f}%")
+                     f"{100 * m['trajectory_baseline']:.1f}% (spread to the nearest viewed "
+                     f"cells {100 * m['trajectory_nearest']:.1f}%)")
         if "unentered" in m:
             u = m["unentered"]
             lines.append(f"never-entered rooms ({u['cells_viewed']} cells): CRF "
                          f"{100 * u['accuracy']:.1f}%, baseline "
-                         f"{100 * u['trajectory_baseline']:.1f}%")
+                         f"{100 * u['trajectory_baseline']:.1f}% (spread "
+                         f"{100 * u['trajectory_nearest']:.1f}%)")
     return "\n".join(lines)
 
 

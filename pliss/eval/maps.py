@@ -27,7 +27,7 @@ from pliss.io.run import Run
 from pliss.io.sequence import Sequence
 from pliss.io.sequence_arrays import check_label_grid
 from pliss.io.text import read_text
-from pliss.maps.baseline import trajectory_baseline
+from pliss.maps.baseline import spread_to_nearest, trajectory_baseline
 
 
 def read_map_labels(mapdir: str | os.PathLike) -> dict:
@@ -118,10 +118,11 @@ def evaluate_map(sequence: Sequence, run: Run, mapdir: str | os.PathLike, *,
     Returns
     -------
     dict
-        ``accuracy``, ``accuracy_no_crf``, ``trajectory_baseline`` (shares of the viewed room
-        cells labeled right), ``per_class`` (category -> accuracy with the CRF),
-        ``cells_viewed`` and, when the home has never-entered rooms, ``unentered``
-        (``cells_viewed``, ``accuracy``, ``accuracy_no_crf``, ``trajectory_baseline``).
+        ``accuracy``, ``accuracy_no_crf``, ``trajectory_baseline`` (the robot's own cells
+        labeled, :mod:`pliss.maps.baseline`), ``trajectory_nearest`` (the trajectory's labels
+        spread to the nearest viewed cells): shares of the viewed room cells labeled right;
+        ``per_class`` (category -> accuracy with the CRF), ``cells_viewed`` and, when the
+        home has never-entered rooms, ``unentered`` (``cells_viewed`` and the four shares).
     """
     rename = dict(rename or {})
     result = read_map_labels(mapdir)
@@ -151,11 +152,13 @@ def evaluate_map(sequence: Sequence, run: Run, mapdir: str | os.PathLike, *,
     rows = totals > 1e-12
     baseline = trajectory_baseline(sequence.poses[run.frames[rows]],
                                    distributions[rows] / totals[rows, None], geometry).labels()
+    nearest = spread_to_nearest(baseline, result["view_counts"] > 0)
     predicted = {
         key: _truth_indices(on_truth(value, -1), names, truth_names, rename)
         for key, value in (("accuracy", result["labels"]),
                            ("accuracy_no_crf", result["accumulated_labels"]),
-                           ("trajectory_baseline", baseline))
+                           ("trajectory_baseline", baseline),
+                           ("trajectory_nearest", nearest))
     }
 
     def scores(mask: np.ndarray) -> dict:

@@ -225,12 +225,17 @@ def metric_tables(report: dict) -> str:
         lines += ["", f"| map ({m['cells_viewed']} viewed cells) | accuracy (%) |", "|---|---|",
                   f"| with CRF | {_percent(m['accuracy'])} |",
                   f"| accumulation alone | {_percent(m['accuracy_no_crf'])} |",
-                  f"| trajectory baseline | {_percent(m['trajectory_baseline'])} |"]
+                  f"| trajectory baseline (the robot's own cells) | "
+                  f"{_percent(m['trajectory_baseline'])} |",
+                  f"| trajectory baseline spread to the nearest viewed cells | "
+                  f"{_percent(m['trajectory_nearest'])} |"]
         if "unentered" in m:
             u = m["unentered"]
             lines += [f"| never-entered rooms, CRF ({u['cells_viewed']} cells) | "
                       f"{_percent(u['accuracy'])} |",
-                      f"| never-entered rooms, baseline | {_percent(u['trajectory_baseline'])} |"]
+                      f"| never-entered rooms, baseline | {_percent(u['trajectory_baseline'])} |",
+                      f"| never-entered rooms, baseline spread | "
+                      f"{_percent(u['trajectory_nearest'])} |"]
         lines += ["", "| class | map accuracy with CRF (%) |", "|---|---|",
                   *(f"| {k} | {_percent(v)} |" for k, v in m["per_class"].items())]
     return "\n".join(lines)

@@ -1,7 +1,10 @@
 """The trajectory-only baseline: label the robot's own cell, as earlier methods do.
 
 It is what map labeling looks like without the viewed area: places the robot only looked
-into stay unlabeled (Sec. II and Fig. 11 of the map-labeling paper).
+into stay unlabeled (Sec. II and Fig. 11 of the map-labeling paper). Scored over the viewed
+cells it labels almost none; :func:`spread_to_nearest` draws the map a trajectory-only
+method would, each viewed cell taking the label of the nearest cell the trajectory labeled,
+so a room looked into takes the label of where the robot stood (Fig. 11's meeting rooms).
 """
 
 from __future__ import annotations
@@ -49,3 +52,18 @@ def trajectory_baseline(
     for (row, col), distribution in zip(cells, distributions, strict=True):
         accumulator.add_cell(int(row), int(col), distribution)
     return accumulator.result()
+
+
+def spread_to_nearest(labels: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Labels ``(H, W)`` int (``-1`` unlabeled) spread over ``cells`` ``(H, W)`` bool: each
+    of them takes the label of the nearest labeled cell (Euclidean, in cells; ties by
+    SciPy's distance transform). Cells outside ``cells`` keep their labels; all ``-1``
+    when nothing is labeled."""
+    from scipy.ndimage import distance_transform_edt
+
+    labels = np.asarray(labels)
+    labeled = labels >= 0
+    if not labeled.any():
+        return np.full(labels.shape, -1, dtype=labels.dtype)
+    _, (rows, cols) = distance_transform_edt(~labeled, return_indices=True)
+    return np.where(np.asarray(cells, bool), labels[rows, cols], labels)

@@ -239,6 +239,9 @@ def test_eval_scores_a_coarser_map_on_the_label_grid(sequence_path, tmp_path, ca
     # counted on the label grid: a coarse cell viewed at all makes its nine cells viewed
     assert fine["cells_viewed"] <= coarse["cells_viewed"] <= 1.3 * fine["cells_viewed"]
     assert coarse["trajectory_baseline"] < 0.2
+    # Spread to the viewed cells, the trajectory's labels are right where the robot's room
+    # is the one it views (true labels here), so far above the robot's cells alone.
+    assert fine["trajectory_nearest"] > 0.5 > fine["trajectory_baseline"]
 
 
 def test_eval_refuses_a_map_it_cannot_score_naming_the_file(sequence_path, tmp_path, capsys):

@@ -232,3 +232,17 @@ def test_range_weights_fall_as_the_power_of_the_range():
     for bad in (-1.0, 9.0):
         with pytest.raises(PlissInputError, match="range_power"):
             GridAccumulator(geometry, n_labels=2, range_power=bad)
+
+
+def test_spread_to_nearest_gives_each_cell_the_nearest_trajectory_label():
+    from pliss.maps.baseline import spread_to_nearest
+
+    labels = np.full((5, 7), -1)
+    labels[2, 1], labels[2, 5] = 0, 1  # two trajectory cells
+    cells = np.zeros((5, 7), bool)
+    cells[:, 0], cells[:, 6], cells[0, 2] = True, True, True
+    spread = spread_to_nearest(labels, cells)
+    assert (spread[:, 0] == 0).all() and (spread[:, 6] == 1).all() and spread[0, 2] == 0
+    assert spread[2, 1] == 0 and spread[2, 5] == 1  # labeled cells keep theirs
+    assert (spread[~cells & (labels < 0)] == -1).all()  # cells not asked for stay unlabeled
+    assert (spread_to_nearest(np.full((3, 3), -1), np.ones((3, 3), bool)) == -1).all()
