@@ -424,24 +424,28 @@ def main() -> None:
                         for sensor, cell in map_experiments.experiment_maps(
                                 homes, runs, range_power=args.range_power).items():
                             print(f"| 4. map, {sensor}, labels {reading} (CRF / no CRF / "
-                                  f"baseline) | {kind} | {cell} | {PAPER_MAP[sensor]} |")
+                                  f"baseline / spread) | {kind} | {cell} | "
+                                  f"{PAPER_MAP[sensor]} |")
             if 4 in chosen:
                 for (title, reading), c in experiment_paper_maps(root, args, preset,
                                                                  kinds[0]).items():
                     paper = map_experiments.PAPER_DATASETS[title].paper
                     mapped = ("none: no frame labeled a trained category" if "unmapped" in c
-                              else f"{c['crf']:.1f} / {c['no_crf']:.1f} / {c['baseline']:.1f}")
+                              else f"{c['crf']:.1f} / {c['no_crf']:.1f} / {c['baseline']:.1f} "
+                              f"/ {c['spread']:.1f}")
                     if "unentered_cells" in c:
                         mapped += (f"; never entered ({c['unentered_cells']} cells, CRF / "
-                                   f"baseline) {c['unentered_crf']:.1f} / "
-                                   f"{c['unentered_baseline']:.1f}")
+                                   f"baseline / spread) {c['unentered_crf']:.1f} / "
+                                   f"{c['unentered_baseline']:.1f} / "
+                                   f"{c['unentered_spread']:.1f}")
                     frames = f"{c['pliss']:.1f}" if "pliss" in c else "-"
                     print(f"| 4. the paper's {title}, labels {reading} (PLISS frames; map CRF "
-                          f"/ no CRF / baseline) | {kinds[0]} | {frames}; {mapped} | {paper} |")
+                          f"/ no CRF / baseline / spread) | {kinds[0]} | {frames}; {mapped} | "
+                          f"{paper} |")
                 g = experiment_glass(root, args, preset)
                 print(f"| 4. glass office, never-entered rooms ({g['cells']} viewed cells; "
-                      f"CRF / baseline) | oracle, 30% noise | {g['crf']:.1f} / "
-                      f"{g['baseline']:.1f} | correct vs wrong |")
+                      f"CRF / baseline / spread) | oracle, 30% noise | {g['crf']:.1f} / "
+                      f"{g['baseline']:.1f} / {g['spread']:.1f} | correct vs wrong |")
             print(f"\n({time.perf_counter() - start:.0f} s)")
 
 

@@ -16,7 +16,7 @@ from pliss.cli.map import add_range_power
 from pliss.eval import frame_accuracy
 from pliss.eval.maps import room_mask
 from pliss.io.sequence import Sequence
-from pliss.maps.baseline import trajectory_baseline
+from pliss.maps.baseline import spread_to_nearest, trajectory_baseline
 from pliss.maps.label_map import grid_accuracy, label_map
 from pliss.places.segments import segment_rows
 
@@ -30,7 +30,8 @@ def counted_wrong_if_unlabeled(labels, names, truth, mask) -> float:
 def map_scores(sequence: Sequence, distributions, names, sensor: str, *,
                adjacency=None, unentered: bool = False, range_power: float = 0.0) -> dict:
     """One run's map by ``sensor``: accuracy over the viewed cells with the CRF, with
-    accumulation alone and the trajectory baseline's, %. ``distributions`` ``(T, L)`` are the
+    accumulation alone, the trajectory baseline's and the same spread to the nearest viewed
+    cells (``spread``), %. ``distributions`` ``(T, L)`` are the
     run's per-frame label distributions over ``names`` (rows summing to 0: frames labeled no
     trained category, left out); ``adjacency`` ``(L, L)`` the CRF's label-adjacency costs
     (Potts when omitted). With ``unentered``, the same over the viewed cells of the rooms the
@@ -46,6 +47,7 @@ def map_scores(sequence: Sequence, distributions, names, sensor: str, *,
     viewed = result.view_counts > 0
     baseline = trajectory_baseline(sequence.poses[frames], distributions,
                                    result.geometry).labels()
+    spread = spread_to_nearest(baseline, viewed)  # the map a trajectory-only method draws
     masks = {"": viewed}
     if unentered:
         masks["unentered_"] = viewed & unentered_mask(sequence, result.geometry)
@@ -56,6 +58,7 @@ def map_scores(sequence: Sequence, distributions, names, sensor: str, *,
             f"{prefix}no_crf": 100 * grid_accuracy(result.accumulated_labels, names, truth,
                                                    mask=mask),
             f"{prefix}baseline": counted_wrong_if_unlabeled(baseline, names, truth, mask),
+            f"{prefix}spread": counted_wrong_if_unlabeled(spread, names, truth, mask),
         }
     if unentered:
         scores["unentered_cells"] = int(masks["unentered_"].sum())
@@ -114,15 +117,15 @@ def viewed_distributions(sequence: Sequence, *, noise: float, seed: int):
 def glass_scores(sequence: Sequence, *, noise: float, seed: int,
                  range_power: float = 0.0) -> dict:
     """The glass office's never-entered rooms mapped from :func:`viewed_distributions` with
-    the laser viewed area (:func:`map_scores`): viewed cells, accuracy with the CRF and the
-    baseline's, %."""
+    the laser viewed area (:func:`map_scores`): viewed cells, accuracy with the CRF, the
+    baseline's and the baseline spread's, %."""
     distributions, frames, names = viewed_distributions(sequence, noise=noise, seed=seed)
     every_frame = np.zeros((sequence.n_frames, len(names)))
     every_frame[frames] = distributions  # frames showing no room stay empty rows, left out
     scores = map_scores(sequence, every_frame, names, "laser", unentered=True,
                         range_power=range_power)
     return {"cells": scores["unentered_cells"], "crf": scores["unentered_crf"],
-            "baseline": scores["unentered_baseline"]}
+            "baseline": scores["unentered_baseline"], "spread": scores["unentered_spread"]}
 
 
 class PaperDataset(NamedTuple):

@@ -43,6 +43,9 @@ def test_true_labels_map_the_viewed_cells_and_never_the_unentered_rooms(maps, of
     scores = maps.map_scores(office, truth, names, "laser", unentered=True)
     assert scores["crf"] > 75.0 and scores["crf"] >= scores["no_crf"] - 0.5
     assert scores["baseline"] < 5.0  # the trajectory alone labels few of the viewed cells
+    # Spread to the viewed cells it labels many right, and never a meeting room: it takes
+    # the label of where the robot stood.
+    assert scores["spread"] > 50.0 and scores["unentered_spread"] == 0.0
     assert scores["unentered_cells"] > 100
     assert scores["unentered_crf"] == scores["unentered_no_crf"] == 0.0
     plain = maps.map_scores(office, truth, names, "laser")
