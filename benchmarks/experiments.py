@@ -318,7 +318,7 @@ def experiment_glass(root: Path, args, preset: str) -> dict:
     path = generate(root, args.seed, rooms=None, preset=preset, size=args.size,
                     frame_rate=args.frame_rate, scene="glass_office", frames=args.frames)
     return map_experiments.glass_scores(Sequence(path), noise=0.3, seed=args.seed,
-                                        range_power=args.range_power)
+                                        **map_experiments.map_options(args))
 
 
 def experiment_paper_maps(root: Path, args, preset: str, kind: str) -> dict:
@@ -343,7 +343,7 @@ def experiment_paper_maps(root: Path, args, preset: str, kind: str) -> dict:
     return map_experiments.paper_dataset_scores(
         root, preset, kind, args, generate=render, features=home_data, train=train, run=run,
         buildings=2 if args.quick else map_experiments.TRAINING_BUILDINGS,
-        range_power=args.range_power)
+        **map_experiments.map_options(args))
 
 
 def main() -> None:
@@ -388,7 +388,8 @@ def main() -> None:
                      for k in range(args.homes)]
             print(f"\n## preset {preset}: {len(homes)} homes "
                   f"({sum(Sequence(h).n_frames for h in homes)} frames"
-                  f"{f'; maps --range-power {args.range_power:g}' if args.range_power else ''})")
+                  f"{f'; maps --range-power {args.range_power:g}' if args.range_power else ''}"
+                  f"{f'; maps at {args.map_resolution:g} m' if args.map_resolution else ''})")
             print("| experiment | feature | measured | paper |\n|---|---|---|---|")
             for kind in kinds:
                 data = home_data(homes, kind, args.seed)
@@ -422,7 +423,7 @@ def main() -> None:
                 if 4 in chosen and kind == kinds[0]:
                     for reading, runs in outputs.items():
                         for sensor, cell in map_experiments.experiment_maps(
-                                homes, runs, range_power=args.range_power).items():
+                                homes, runs, **map_experiments.map_options(args)).items():
                             print(f"| 4. map, {sensor}, labels {reading} (CRF / no CRF / "
                                   f"baseline / spread) | {kind} | {cell} | "
                                   f"{PAPER_MAP[sensor]} |")

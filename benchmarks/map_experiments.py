@@ -13,6 +13,7 @@ from typing import NamedTuple
 import numpy as np
 
 from pliss.cli.map import add_range_power
+from pliss.cli.types import positive_number
 from pliss.eval import frame_accuracy
 from pliss.eval.maps import room_mask
 from pliss.io.sequence import Sequence
@@ -21,14 +22,14 @@ from pliss.maps.label_map import grid_accuracy, label_map
 from pliss.places.segments import segment_rows
 
 
-def counted_wrong_if_unlabeled(labels, names, truth, mask) -> float:
+def counted_wrong_if_unlabeled(labels, names, truth, mask, geometry=None) -> float:
     """Accuracy over ``mask`` where a cell left unlabeled counts as wrong (the baseline's)."""
     labels = np.where(mask & (labels < 0), len(names), labels)
-    return 100 * grid_accuracy(labels, (*names, "\0none"), truth, mask=mask)
+    return 100 * grid_accuracy(labels, (*names, "\0none"), truth, mask=mask, geometry=geometry)
 
 
 def map_scores(sequence: Sequence, distributions, names, sensor: str, *,
-               adjacency=None, unentered: bool = False, range_power: float = 0.0) -> dict:
+               adjacency=None, unentered: bool = False, **map_options) -> dict:
     """One run's map by ``sensor``: accuracy over the viewed cells with the CRF, with
     accumulation alone, the trajectory baseline's and the same spread to the nearest viewed
     cells (``spread``), %. ``distributions`` ``(T, L)`` are the
@@ -36,13 +37,14 @@ def map_scores(sequence: Sequence, distributions, names, sensor: str, *,
     trained category, left out); ``adjacency`` ``(L, L)`` the CRF's label-adjacency costs
     (Potts when omitted). With ``unentered``, the same over the viewed cells of the rooms the
     robot never enters (``unentered_*``, and their count ``unentered_cells``);
-    ``range_power``: :func:`pliss.maps.label_map.label_map`'s (0, the paper's accumulation)."""
+    ``map_options``: :func:`pliss.maps.label_map.label_map`'s ``range_power`` and
+    ``resolution`` (:func:`map_options`)."""
     totals = distributions.sum(axis=1)
     rows = totals > 1e-9
     frames = np.flatnonzero(rows)
     distributions = distributions[rows] / totals[rows, None]
     result = label_map(sequence, distributions, names, frames=frames, sensor=sensor,
-                       adjacency=adjacency, range_power=range_power)
+                       adjacency=adjacency, **map_options)
     truth = sequence.label_grid
     viewed = result.view_counts > 0
     baseline = trajectory_baseline(sequence.poses[frames], distributions,
@@ -52,13 +54,15 @@ def map_scores(sequence: Sequence, distributions, names, sensor: str, *,
     if unentered:
         masks["unentered_"] = viewed & unentered_mask(sequence, result.geometry)
     scores = {}
+    grid = {"geometry": result.geometry}  # a coarser map scored on the label grid's cells
     for prefix, mask in masks.items():
         scores |= {
-            f"{prefix}crf": 100 * grid_accuracy(result.labels, names, truth, mask=mask),
+            f"{prefix}crf": 100 * grid_accuracy(result.labels, names, truth, mask=mask, **grid),
             f"{prefix}no_crf": 100 * grid_accuracy(result.accumulated_labels, names, truth,
-                                                   mask=mask),
-            f"{prefix}baseline": counted_wrong_if_unlabeled(baseline, names, truth, mask),
-            f"{prefix}spread": counted_wrong_if_unlabeled(spread, names, truth, mask),
+                                                   mask=mask, **grid),
+            f"{prefix}baseline": counted_wrong_if_unlabeled(baseline, names, truth, mask,
+                                                            **grid),
+            f"{prefix}spread": counted_wrong_if_unlabeled(spread, names, truth, mask, **grid),
         }
     if unentered:
         scores["unentered_cells"] = int(masks["unentered_"].sum())
@@ -66,8 +70,17 @@ def map_scores(sequence: Sequence, distributions, names, sensor: str, *,
 
 
 def add_map_options(parser) -> None:
-    """Experiment 4's option of ``experiments.py``: ``pliss map``'s ``--range-power``."""
+    """Experiment 4's options of ``experiments.py``: ``pliss map``'s ``--range-power`` and
+    ``--resolution`` (as ``--map-resolution``)."""
     add_range_power(parser)
+    parser.add_argument("--map-resolution", type=positive_number, default=None, metavar="M",
+                        help="label-grid cell side of the maps, m, a whole multiple of the "
+                             "homes' 5 cm maps (the paper's 0.2; default the map's own)")
+
+
+def map_options(args) -> dict:
+    """:func:`map_scores`' ``map_options`` from :func:`add_map_options`' arguments."""
+    return {"range_power": args.range_power, "resolution": args.map_resolution}
 
 
 def unentered_mask(sequence: Sequence, geometry) -> np.ndarray:
@@ -79,13 +92,13 @@ def unentered_mask(sequence: Sequence, geometry) -> np.ndarray:
     return mask
 
 
-def experiment_maps(homes, outputs, *, range_power: float = 0.0) -> dict:
+def experiment_maps(homes, outputs, **map_options) -> dict:
     """Per sensor, a table cell: :func:`map_scores` averaged over the homes whose run labeled
     a trained category. ``homes``: the Sequences' paths; ``outputs``: per home, the trained
     names ``(L,)`` and the run's distributions ``(T, L)`` over them."""
     scores = {}
     for sensor in ("laser", "vslam", "vslam-fan"):
-        rows = [map_scores(Sequence(path), d, names, sensor, range_power=range_power)
+        rows = [map_scores(Sequence(path), d, names, sensor, **map_options)
                 for path, (names, d) in zip(homes, outputs, strict=True) if d.sum() > 1e-9]
         cell = " / ".join(f"{np.mean([r[k] for r in rows]):.1f}" for k in rows[0]) if rows else ""
         scores[sensor] = ("none: no frame labeled a trained category" if not rows else cell + (
@@ -114,16 +127,14 @@ def viewed_distributions(sequence: Sequence, *, noise: float, seed: int):
     return distributions, frames, names
 
 
-def glass_scores(sequence: Sequence, *, noise: float, seed: int,
-                 range_power: float = 0.0) -> dict:
+def glass_scores(sequence: Sequence, *, noise: float, seed: int, **map_options) -> dict:
     """The glass office's never-entered rooms mapped from :func:`viewed_distributions` with
     the laser viewed area (:func:`map_scores`): viewed cells, accuracy with the CRF, the
     baseline's and the baseline spread's, %."""
     distributions, frames, names = viewed_distributions(sequence, noise=noise, seed=seed)
     every_frame = np.zeros((sequence.n_frames, len(names)))
     every_frame[frames] = distributions  # frames showing no room stay empty rows, left out
-    scores = map_scores(sequence, every_frame, names, "laser", unentered=True,
-                        range_power=range_power)
+    scores = map_scores(sequence, every_frame, names, "laser", unentered=True, **map_options)
     return {"cells": scores["unentered_cells"], "crf": scores["unentered_crf"],
             "baseline": scores["unentered_baseline"], "spread": scores["unentered_spread"]}
 
@@ -176,8 +187,7 @@ def adjacency_matrix(names, costs: dict[tuple[str, str], float]) -> np.ndarray:
 
 
 def paper_dataset_scores(root, preset: str, kind: str, args, *, generate, features, train,
-                         run, buildings: int = TRAINING_BUILDINGS,
-                         range_power: float = 0.0) -> dict:
+                         run, buildings: int = TRAINING_BUILDINGS, **map_options) -> dict:
     """Per dataset of :data:`PAPER_DATASETS` and reading of the run ("online", "by
     segments"): PLISS's accuracy over the test frames of the trained categories (a found
     place counts wrong) and :func:`map_scores` of its distributions, %.
@@ -219,13 +229,13 @@ def paper_dataset_scores(root, preset: str, kind: str, args, *, generate, featur
             cell = {"unmapped": True}
             if read.sum() > 1e-9:
                 cell = map_scores(sequence, read, names, dataset.sensor, adjacency=adjacency,
-                                  unentered=unentered, range_power=range_power)
+                                  unentered=unentered, **map_options)
             cell["pliss"] = 100 * frame_accuracy(truth[scored], read_labels[scored])
             scores[title, reading] = cell
         for reading, oracle in oracle_distributions(sequence, names).items():
             scores[title, reading] = map_scores(sequence, oracle, names, dataset.sensor,
                                                 adjacency=adjacency, unentered=unentered,
-                                                range_power=range_power)
+                                                **map_options)
     return scores
 
 
