@@ -92,3 +92,17 @@ def test_each_dataset_names_buildings_simworld_makes(maps):
         assert set(dataset.trained) <= made and set(dataset.trained) == scene, title
         for a, b in dataset.adjacent_costs:
             assert {a, b} <= set(dataset.trained), title
+
+
+def test_a_coarser_label_grid_is_scored_on_the_truth_cells(maps, office):
+    """``--map-resolution 0.2`` (the paper's grid) on the 5 cm map: the true labels map as
+    well as at 5 cm (each 20 cm cell scored on its 16 label-grid cells), and the CRF, its
+    walls read on the map's cells, is not worse than accumulation."""
+    names = ["kitchen", "lobby", "meeting_room", "office"]
+    truth = np.array([[c == n for n in names] for c in office.categories], float)
+    fine = maps.map_scores(office, truth, names, "laser")
+    coarse = maps.map_scores(office, truth, names, "laser", resolution=0.2)
+    assert coarse["crf"] > 75.0 and abs(coarse["crf"] - fine["crf"]) < 10.0
+    assert coarse["crf"] >= coarse["no_crf"] - 0.5
+    assert maps.map_options(type("Args", (), {"range_power": 2.0, "map_resolution": 0.2})) \
+        == {"range_power": 2.0, "resolution": 0.2}
