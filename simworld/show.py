@@ -34,6 +34,14 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
     asked = n_scans is not None
     n_scans = (4 if has_scans else 0) if n_scans is None else n_scans
     out = Path(out) if out is not None else seq.path / "plan.png"
+    # An import without poses has NaN rows: the line breaks there, and the start marker and
+    # the scans are drawn at frames that have a pose; the title counts the rest.
+    posed = (np.flatnonzero(np.isfinite(seq.poses).all(axis=1)) if seq.has("poses.csv")
+             else np.zeros(0, int))
+    unposed = seq.n_frames - len(posed) if seq.has("poses.csv") else 0
+    if asked and n_scans > 0 and not len(posed):
+        raise PlissInputError(f"--scans {n_scans}: no frame of poses.csv has a pose to draw a "
+                              "scan from", source=str(seq.path))
     rooms = seq.rooms
     home = _home_block(seq)
     categories = sorted({r["category"] for r in rooms})
@@ -62,20 +70,12 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
     for p, n, width in home["doors"]:
         along = np.array([n[1], -n[0]]) * width / 2
         ax.plot(*np.stack([p - along, p + along]).T, color="darkorange", linewidth=3, zorder=4)
-    unposed = 0
     if seq.has("poses.csv"):
         poses = seq.poses
-        # An import without poses has NaN rows: the line breaks there, and the start marker
-        # and the scans are drawn at frames that have a pose; the title counts the rest.
-        posed = np.flatnonzero(np.isfinite(poses).all(axis=1))
-        unposed = len(poses) - len(posed)
         ax.plot(poses[:, 0], poses[:, 1], color="crimson", linewidth=0.8, zorder=6,
                 label="trajectory")
         if len(posed):
             ax.plot(*poses[posed[0], :2], "o", color="crimson", zorder=7)
-        if asked and n_scans > 0 and not len(posed):
-            raise PlissInputError(f"--scans {n_scans}: no frame of poses.csv has a pose to draw "
-                                  "a scan from", source=str(seq.path))
         if seq.has("scans.npz") and seq.laser is not None and n_scans > 0:
             angles = seq.laser.angles + seq.laser.mount.yaw
             ranges = seq.scans

@@ -7,7 +7,7 @@ accumulation -> 4-neighbour CRF solved by alpha-expansion graph cuts. The whole 
 
 from pliss.maps.accumulate import Accumulation, GridAccumulator, check_distributions
 from pliss.maps.alpha_expansion import ExpansionResult, alpha_expansion
-from pliss.maps.baseline import trajectory_baseline
+from pliss.maps.baseline import spread_to_nearest, trajectory_baseline
 from pliss.maps.coverage import Coverage, polygon_coverage
 from pliss.maps.crf import GridEnergy, build_energy, check_adjacency, potts, read_adjacency
 from pliss.maps.label_map import MapLabeling, grid_accuracy, label_map
@@ -20,6 +20,7 @@ __all__ = [
     "GridEnergy", "LaserViewedArea", "MapLabeling", "TrapeziumViewedArea", "alpha_expansion",
     "build_energy",
     "check_adjacency", "check_distributions", "grid_accuracy", "label_map", "polygon_coverage",
-    "potts", "raycast", "read_adjacency", "smooth_ranges", "trajectory_baseline",
+    "potts", "raycast", "read_adjacency", "smooth_ranges", "spread_to_nearest",
+    "trajectory_baseline",
     "write_outputs",
 ]

@@ -3,10 +3,11 @@
 ``E(L) = sum_s D_s(l_s) + sum_(s,t) w_st * V(l_s, l_t)`` with the data term
 ``D_s(l) = -log p_s(l)`` of the cell's normalised accumulated distribution and ``V`` the
 smoothness weight times a label-adjacency cost matrix. ``w_st`` is 0 across a wall (an
-occupied cell of the occupancy map between the two cells' centres) and 1 elsewhere, so labels
-never smooth through walls. On a label grid coarser than the map the walls are read on the
-map's own cells: a label cell a wall passes through still smooths with the cells on its side
-(it had no edges at all, 15-24 % of the viewed cells of the homes at 20 cm).
+occupied cell of the occupancy map on the segment between the two cells' centres) and 1
+elsewhere, so labels never smooth through walls. On a label grid coarser than the map the
+walls are read on the map's own cells: a label cell a wall passes through still smooths with
+the cells on its side (it had no edges at all, 15-24 % of the viewed cells of the homes at
+20 cm).
 """
 
 from __future__ import annotations
@@ -148,19 +149,22 @@ class GridEnergy:
 
 def wall_weights(grid: OccupancyMap, factor: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Edge weights ``(H, W-1)`` and ``(H-1, W)`` of the label grid of ``factor x factor``
-    blocks of ``grid``'s cells: 0 where an occupied map cell lies between two label cells'
-    centres, 1 elsewhere.
+    blocks of ``grid``'s cells: 0 where an occupied map cell lies on the segment between two
+    label cells' centres (along a stretch of it, not at an end), 1 elsewhere.
 
-    Between horizontal neighbours the map cells looked at are the one or two rows through
-    the cells' centres, from the left centre's column to the right one's (and so for
-    vertical ones); at ``factor`` 1 those are the two cells themselves, so an edge touching
-    an occupied cell is cut.
+    Between horizontal neighbours the map cells looked at are the one or two rows the
+    segment runs through (or along, for an even ``factor``), from the column the left centre
+    lies in (or right of it, on a column line) to the column the right centre lies in (or
+    left of it); and so for vertical ones. At ``factor`` 1 those are the two cells
+    themselves, so an edge touching an occupied cell is cut. A map whose size is not a
+    multiple of ``factor`` is padded with its last row and column, so the last label row's
+    segments, in the padding, still meet the walls beside them.
     """
     h, w = coarsen_geometry(grid.geometry, factor).shape
-    occupied = np.zeros((h * factor, w * factor), bool)  # padded as coarsen_map pads
-    occupied[: grid.occupied.shape[0], : grid.occupied.shape[1]] = grid.occupied
+    rows, cols = grid.occupied.shape
+    occupied = np.pad(grid.occupied, ((0, h * factor - rows), (0, w * factor - cols)),
+                      mode="edge")
     lo, hi = (factor - 1) // 2, factor // 2  # the map cells holding a label cell's centre
-    # Along an axis: does label cell k's centre band, through k + 1's, cross a wall?
     band = occupied.reshape(h, factor, w * factor)[:, lo : hi + 1].any(axis=1)  # (h, W)
     blocked = _crossed(band, factor, lo, hi)  # (h, w - 1)
     band = occupied.reshape(h * factor, w, factor)[:, :, lo : hi + 1].any(axis=2)  # (H, w)
@@ -170,14 +174,15 @@ def wall_weights(grid: OccupancyMap, factor: int = 1) -> tuple[np.ndarray, np.nd
 
 def _crossed(band: np.ndarray, factor: int, lo: int, hi: int) -> np.ndarray:
     """``(n, m - 1)``: any of ``band``'s ``(n, m * factor)`` cells from label cell ``k``'s
-    centre column (``k * factor + lo``) to ``k + 1``'s (``(k + 1) * factor + hi``)."""
+    centre (column ``k * factor + hi``: on an even factor's column line, the cell right of
+    it) to ``k + 1``'s (column ``(k + 1) * factor + lo``, the cell left of it)."""
     n, width = band.shape
     m = width // factor
     if m < 2:
         return np.zeros((n, 0), bool)
     counts = np.concatenate([np.zeros((n, 1), int), np.cumsum(band, axis=1)], axis=1)
-    start = np.arange(m - 1) * factor + lo
-    stop = np.arange(1, m) * factor + hi + 1
+    start = np.arange(m - 1) * factor + hi
+    stop = np.arange(1, m) * factor + lo + 1
     return (counts[:, stop] - counts[:, start]) > 0
 
 
@@ -241,7 +246,10 @@ def _coarsening(grid: OccupancyMap, accumulation: Accumulation) -> int:
     """The factor that coarsens ``grid`` to the accumulation's grid, or an error."""
     target = accumulation.geometry
     factor = max(1, round(target.resolution / grid.resolution))
-    if coarsen_geometry(grid.geometry, factor) != target:
+    coarse = coarsen_geometry(grid.geometry, factor)
+    if (coarse.shape != target.shape  # 0.05 * 3 is 0.15000000000000002: compared to 1e-9
+            or not np.isclose(coarse.resolution, target.resolution, rtol=1e-9, atol=0.0)
+            or not np.allclose(coarse.origin, target.origin, rtol=0.0, atol=1e-9)):
         raise PlissInputError(
             f"grid: expected the accumulation's grid {target} or a map it coarsens (whole "
             f"multiples of its cells, same origin), got {grid.geometry}")

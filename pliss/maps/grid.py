@@ -40,10 +40,9 @@ def coarsen_geometry(geometry: GridGeometry, factor: int) -> GridGeometry:
 
 
 def coarsen_map(grid: OccupancyMap, factor: int) -> OccupancyMap:
-    """Pool blocks of ``factor x factor`` cells: occupied if any is, else free if any is.
-
-    A wall thinner than a label cell thus makes its cell a wall, so the CRF still cannot
-    smooth across it; a block that is all unknown stays unknown.
+    """Pool blocks of ``factor x factor`` cells: occupied if any is, else free if any is (a
+    block that is all unknown stays unknown). The CRF takes from it which unviewed cells are
+    free; its walls it reads on the map's own cells (:func:`pliss.maps.crf.wall_weights`).
     """
     if factor == 1:
         return grid

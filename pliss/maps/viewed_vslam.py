@@ -8,7 +8,7 @@ farthest, both perpendicular to the heading, the far side no farther than a dist
 threshold. Only features below a height threshold count, so ceiling points seen from afar do
 not stretch the view, and features beyond the distance threshold only say that the view
 reaches it: they are ignored for the sides and the base (as the paper's Fig. 7 shows them;
-one feature 15 m off at a wide bearing had widened the far side from 2.5 to 6 m).
+one feature 15 m off at a wide bearing had widened the far side from 2.7 to 5.8 m).
 
 :class:`FeatureFanViewedArea` is an extension beyond the paper: the same features, but the
 view is a fan of narrow wedges, each reaching as far as the features seen in its bearing

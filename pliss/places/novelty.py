@@ -262,8 +262,8 @@ def stored_calibrations(places, model: DCMModel, significance: float, view_ratio
         One per label; all None when the stored thresholds hold for another test (the
         statistic's null distribution depends on the estimator and on the counts per frame:
         thresholds calibrated for another would make the test far too lax or too strict) or
-        were calibrated at other lengths than the labeler tests (``DEFAULT_LENGTHS``; past
-        the last one stored, the threshold would be held at it).
+        were calibrated at lengths other than exactly those the labeler tests
+        (``DEFAULT_LENGTHS``; past the last one stored, the threshold would be held at it).
     prior : Calibration or None
         The prior's, for discovering places; None when absent, when the labels' do not hold,
         or when ``model`` starts segments from another ``alpha0``.

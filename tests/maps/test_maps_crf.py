@@ -180,12 +180,14 @@ def test_auto_backend_falls_back_to_scipy_without_pymaxflow(monkeypatch):
         module.resolve_backend("gco")
 
 
-@pytest.mark.parametrize("factor, shape", [(1, (7, 9)), (3, (10, 14)), (4, (16, 20)),
-                                           (4, (17, 23)), (5, (12, 13))])
+@pytest.mark.parametrize("factor, shape", [(1, (7, 9)), (2, (9, 12)), (3, (10, 14)),
+                                           (4, (16, 20)), (4, (17, 23)), (5, (12, 13)),
+                                           (6, (19, 24))])
 def test_wall_weights_cut_the_edges_a_wall_lies_across(factor, shape):
     """On a label grid of ``factor x factor`` map cells, an edge is cut exactly when an
-    occupied map cell touches the segment between the two label cells' centres (shapely
-    as the oracle); the map is padded as the label grid pads it."""
+    occupied map cell meets the segment between the two label cells' centres along a
+    stretch of it, not only at an end (shapely as the oracle); the map is padded with its
+    last row and column, as the label grid pads it."""
     from shapely.geometry import LineString, box
 
     from pliss.maps.crf import wall_weights
@@ -196,12 +198,14 @@ def test_wall_weights_cut_the_edges_a_wall_lies_across(factor, shape):
     right, down = wall_weights(grid, factor)
     h, w = -(-shape[0] // factor), -(-shape[1] // factor)
     assert right.shape == (h, w - 1) and down.shape == (h - 1, w)
-    walls = [box(c, r, c + 1, r + 1) for r, c in zip(*np.nonzero(occupancy), strict=True)]
+    padded = np.pad(occupancy > 0.5, ((0, h * factor - shape[0]), (0, w * factor - shape[1])),
+                    mode="edge")
+    walls = [box(c, r, c + 1, r + 1) for r, c in zip(*np.nonzero(padded), strict=True)]
 
     def cut(a, b):  # label cells (i, j): centres in map-cell units, (column, row)
         segment = LineString([((a[1] + 0.5) * factor, (a[0] + 0.5) * factor),
                               ((b[1] + 0.5) * factor, (b[0] + 0.5) * factor)])
-        return any(segment.intersects(wall) for wall in walls)
+        return any(segment.intersection(wall).length > 0 for wall in walls)
 
     expected_right = [[0.0 if cut((i, j), (i, j + 1)) else 1.0 for j in range(w - 1)]
                       for i in range(h)]
@@ -210,6 +214,47 @@ def test_wall_weights_cut_the_edges_a_wall_lies_across(factor, shape):
     np.testing.assert_array_equal(right, expected_right)
     np.testing.assert_array_equal(down, expected_down)
     assert 0 < right.sum() < right.size  # the draw has both kinds of edge
+
+
+@pytest.mark.parametrize("factor", [2, 3, 4, 5, 6])
+def test_a_one_cell_wall_parts_only_the_edge_it_lies_across(factor):
+    """A one-cell wall at every column offset inside label column 1: one of the two edges
+    of that column is cut, the other kept, except where the wall holds the column's centre
+    (an odd factor's middle cell), which parts both. A wall touching a centre's column line
+    (an even factor's) cut both before."""
+    from pliss.maps.crf import wall_weights
+
+    for offset in range(factor):
+        occupancy = np.zeros((3 * factor, 3 * factor))
+        occupancy[:, factor + offset] = 1.0
+        right, _ = wall_weights(OccupancyMap(occupancy, 0.05, (0.0, 0.0, 0.0)), factor)
+        centre = factor % 2 == 1 and offset == factor // 2
+        left_cut, right_cut = right[1, 0] == 0.0, right[1, 1] == 0.0
+        assert (left_cut and right_cut) if centre else (left_cut != right_cut), offset
+        assert left_cut == (offset <= (factor - 1) // 2), offset
+
+
+def test_a_wall_in_the_padding_rows_still_parts_the_last_label_row():
+    """A 17 x 16 map at factor 4: the last label row's centres lie in the padding (rows
+    17-19), where a wall of every row was unseen and its labels smoothed across it."""
+    from pliss.maps.crf import wall_weights
+
+    occupancy = np.zeros((17, 16))
+    occupancy[:, 9] = 1.0
+    right, _ = wall_weights(OccupancyMap(occupancy, 0.05, (0.0, 0.0, 0.0)), 4)
+    np.testing.assert_array_equal(right[:, 1], 0.0)  # every label row, the last too
+    np.testing.assert_array_equal(right[:, [0, 2]], 1.0)
+
+
+def test_a_grid_a_float_product_away_is_the_same_grid():
+    """0.05 m x 3 is 0.15000000000000002 m: an accumulation at 0.15 m over a 0.05 m map was
+    refused as another grid."""
+    occupancy = np.zeros((9, 12))
+    geometry = GridGeometry((3, 4), 0.15, (0.0, 0.0))
+    totals = np.ones((3, 4, 2)) / 2
+    accumulation = Accumulation(totals, np.ones((3, 4), int), totals.sum(-1), geometry)
+    energy = build_energy(accumulation, OccupancyMap(occupancy, 0.05, (0.0, 0.0, 0.0)))
+    assert energy.right_weights.shape == (3, 3)
 
 
 def test_a_label_cell_a_wall_passes_through_smooths_with_its_side():

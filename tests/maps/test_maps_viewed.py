@@ -157,7 +157,7 @@ def test_interpolation_never_bridges_a_time_without_a_pose():
 
 def test_trapezium_sides_ignore_features_beyond_the_distance_threshold():
     """A feature past the threshold sets the far side at the threshold and no more: at a
-    wide bearing it had widened the far side from 2.5 to 6 m across."""
+    wide bearing it had widened the far side from 2.7 to 5.8 m across."""
     viewer = TrapeziumViewedArea(hfov=np.deg2rad(90), max_distance=6.0, max_height=2.5)
     camera = np.array([0.0, 0.0, 0.0])  # looking along +x
     near_points = np.array([[1.0, 0.2, 1.0], [4.0, -0.8, 1.0], [5.0, 1.25, 1.0]])
