@@ -25,8 +25,11 @@ class ExactBOCPD(RunLengthFilter):
         Keep the run lengths below this (truncation, as some peers do): the posterior mass of
         longer runs moves to the longest run kept, whose statistics are those of its last
         ``max_run_length - 1`` samples, so a segment longer than the cap is not taken for a
-        change (dropping that mass would). The MAP segmentation cuts such a segment into
-        pieces of at most ``max_run_length`` samples.
+        change (dropping that mass would). With pruning, the runs that began at a multiple
+        of ``max_run_length // 2`` samples are kept whatever their probability (three at
+        most), so the run taking that mass holds at least that many. The MAP
+        segmentation cuts such a segment into pieces of at most ``max_run_length``
+        samples.
     record_threshold : float, optional
         See :class:`RunLengthFilter`.
     map_segmentation : bool
@@ -71,18 +74,23 @@ class ExactBOCPD(RunLengthFilter):
     def _reduce(self, log_probs: np.ndarray, run_lengths: np.ndarray):
         log_probs = log_probs.copy()
         keep = np.ones(log_probs.shape[0], dtype=bool)
+        longer = np.zeros_like(keep)
         if self.max_run_length is not None:
-            # By value, not by position (pruning leaves gaps); run lengths ascend.
-            longer = run_lengths >= self.max_run_length
-            if longer.any():
-                last = int(np.flatnonzero(~longer)[-1])
-                log_probs[last] = np.logaddexp.reduce(
-                    np.r_[log_probs[last], log_probs[longer]])
-                keep &= ~longer
+            longer = run_lengths >= self.max_run_length  # by value: pruning leaves gaps
+            keep &= ~longer
         if self.prune_threshold is not None:
             best = int(np.argmax(np.where(keep, log_probs, -np.inf)))
-            keep &= log_probs >= np.log(self.prune_threshold)
+            kept = log_probs >= np.log(self.prune_threshold)
+            if self.max_run_length is not None:
+                # Runs that began at a multiple of half the cap survive pruning, so one of
+                # at least half the cap is there to take the longer runs' mass.
+                every = max(1, self.max_run_length // 2)
+                kept |= (self.t - run_lengths) % every == 0
+            keep &= kept
             keep[best] = True
+        if longer.any():
+            last = int(np.flatnonzero(keep)[-1])  # the longest run kept; run lengths ascend
+            log_probs[last] = np.logaddexp.reduce(np.r_[log_probs[last], log_probs[longer]])
         if keep.all():
             return None
         indices = np.flatnonzero(keep)

@@ -201,3 +201,18 @@ def test_log1mexp_is_accurate_and_quiet_at_a_certain_change():
     # log(1 - e^x) ~ log(-x) near 0 and ~ -e^x far below it; log(1 - 1/2) = log(1/2).
     np.testing.assert_allclose(got[1:], [np.log(1e-20), np.log(0.5), -np.exp(-30.0), 0.0],
                                rtol=1e-12)
+
+
+@pytest.mark.parametrize("threshold", [1e-3, 0.05])
+def test_truncation_with_pruning_keeps_a_long_run_to_take_the_mass(threshold):
+    """With pruning the run at the cap is rarely there: the longer runs' mass went to the
+    longest run that survived, as short as run 0, and the long segment's statistics were
+    reset as after a change (the MAP run fell from 50 to 1)."""
+    data = np.random.default_rng(0).normal(size=300)
+    bocpd = ExactBOCPD(GaussianModel(), ConstantHazard(250), max_run_length=50,
+                       prune_threshold=threshold)
+    for t, x in enumerate(data):
+        step = bocpd.update(x)
+        assert bocpd.run_lengths.max() < 50 and bocpd.run_lengths.size <= 3 + 1 / threshold
+        if t >= 50:
+            assert step.map_run_length >= 25, (t, step.map_run_length)
