@@ -86,7 +86,7 @@ def format_text(report: dict) -> str:
         f"change points ({cp['source']}, ±{cp['margin']} frames): correct {cp['correct']}, "
         "false positive "
         f"{cp['false_positive']}, false negative {cp['false_negative']}, "
-        f"{cp['percent']:.1f}%",
+        + ("no true change point" if math.isnan(cp["percent"]) else f"{cp['percent']:.1f}%"),
         f"labeling accuracy {100 * report['labeling_accuracy']:.1f}%",
         "per category: " + _per_category(report["per_category"]),
     ]

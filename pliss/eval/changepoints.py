@@ -104,9 +104,9 @@ class ChangepointMatch:
 
     @property
     def percent(self) -> float:
-        """Correct as a percentage of the true change points."""
+        """Correct as a percentage of the true change points (NaN when there is none)."""
         total = self.correct + self.false_negative
-        return 100.0 * self.correct / total if total else 100.0
+        return 100.0 * self.correct / total if total else float("nan")
 
     def to_dict(self) -> dict:
         return {"correct": self.correct, "false_positive": self.false_positive,
@@ -124,7 +124,8 @@ def match_changepoints(truth: Iterable[int], predictions: Iterable[int], *,
     margin : int
         Frames a detection may be off by.
     one_to_one : bool
-        Match each detection to at most one true change point, nearest first (default).
+        Match each detection to at most one true change point, as many as can be
+        (:func:`maximum_matching`; default).
         ``False`` counts as the PLISS paper words it (Sec. VII.A): a true change point is
         found when any detection lies within ``margin`` of it, and a detection is a false
         positive when no true change point does; so one detection between the two changes
@@ -136,8 +137,27 @@ def match_changepoints(truth: Iterable[int], predictions: Iterable[int], *,
         found = sum(any(abs(t - p) <= margin for p in predictions) for t in truth)
         stray = sum(not any(abs(t - p) <= margin for t in truth) for p in predictions)
         return ChangepointMatch(found, stray, len(truth) - found)
-    correct = len(true_positives(truth, predictions, margin))
+    correct = maximum_matching(truth, predictions, margin)
     return ChangepointMatch(correct, len(predictions) - correct, len(truth) - correct)
+
+
+def maximum_matching(truth: Iterable[int], predictions: Iterable[int], margin: int) -> int:
+    """The most true change points that detections within ``margin`` find one to one.
+
+    Each true change accepts the detections of an interval ``[t - margin, t + margin]``, all
+    as wide, so taking the true changes in order, each the earliest detection still free in
+    its interval, is optimal. (TCPD's nearest-first rule, :func:`true_positives`, can be
+    beaten: truth 30 and 50, detections 10 and 45, margin 20 match once, not twice.)
+    """
+    detections = sorted(set(int(p) for p in predictions))
+    matched, k = 0, 0
+    for tau in sorted(set(int(t) for t in truth)):
+        while k < len(detections) and detections[k] < tau - margin:
+            k += 1
+        if k < len(detections) and detections[k] <= tau + margin:
+            matched += 1
+            k += 1
+    return matched
 
 
 def detection_delays(truth: Iterable[int], map_run_length: np.ndarray, *,

@@ -194,7 +194,8 @@ def metric_tables(report: dict) -> str:
         f"| change points (±{cp['margin']} frames) | correct | false positive | "
         "false negative | % correct |", "|---|---|---|---|---|",
         *(f"| PLISS, {c['source']}{how} | {m['correct']} | {m['false_positive']} | "
-          f"{m['false_negative']} | {m['percent']:.1f} |" for c in _changepoint_rows(report)
+          f"{m['false_negative']} | {_percent(m['percent'] / 100)} |"
+          for c in _changepoint_rows(report)
           for how, m in _changepoint_counts(c)),
         "",
     ]

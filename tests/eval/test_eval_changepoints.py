@@ -37,6 +37,29 @@ def test_match_and_delays():
     np.testing.assert_array_equal(detection_delays([10], run_length, margin=0), [3.0])
 
 
+def test_one_to_one_matching_is_maximal():
+    """Nearest first, truth 30 took detection 45 and left 50 nothing within 20: 1 / 1 / 1
+    where 2 / 0 / 0 is possible. Every draw matches as many as brute force finds."""
+    import itertools
+
+    match = match_changepoints([30, 50], [10, 45], margin=20)
+    assert (match.correct, match.false_positive, match.false_negative) == (2, 0, 0)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        truth = sorted(set(rng.integers(1, 120, rng.integers(1, 6)).tolist()))
+        found = sorted(set(rng.integers(1, 120, rng.integers(0, 6)).tolist()))
+        best = 0
+        for k in range(min(len(truth), len(found)), 0, -1):
+            if any(all(abs(t - d) <= 15 for t, d in zip(ts, ds, strict=True))
+                   for ts in itertools.combinations(truth, k)
+                   for ds in itertools.permutations(found, k)):
+                best = k
+                break
+        assert match_changepoints(truth, found, margin=15).correct == best, (truth, found)
+    # No true change point: the share found is undefined, not 100 %.
+    assert np.isnan(match_changepoints([], [10, 20]).percent)
+
+
 def test_match_as_the_paper_words_it():
     # A doorway: two changes 4 frames apart, one detection between them, a second detection
     # 10 frames after the passage and a stray one 50 frames away.
