@@ -6,8 +6,12 @@ import argparse
 import json
 import math
 from collections import Counter
+from pathlib import Path
+
+import numpy as np
 
 from pliss.cli.types import non_negative_int
+from pliss.errors import PlissInputError
 from pliss.io.run import read_run
 from pliss.io.sequence import Sequence
 from pliss.places.frames import ROOM_LABEL_PREFIX, TRANSITION
@@ -33,6 +37,31 @@ def room_categories(sequence: Sequence) -> dict[str, str]:
     return {room: counter.most_common(1)[0][0] for room, counter in votes.items()}
 
 
+def untrained_frames(run_path, sequence: Sequence, n: int):
+    """``(scored, left_out)``: the frames ``(n,)`` bool to score and how many were left out
+    because the RUN's model was trained on them (its ``model.json`` lists this Sequence
+    among its sources: every ``every``-th frame from 0, as ``pliss train`` takes them); all
+    frames and None when it was not (or the run is unsupervised), all frames and a note
+    when its model is not found from the working folder."""
+    from pliss.io.text import read_text
+
+    scored = np.ones(n, bool)
+    settings = json.loads(read_text(Path(run_path) / "run.json")).get("settings") or {}
+    model = settings.get("model")
+    if not isinstance(model, str):
+        return scored, None
+    if not (Path(model) / "model.json").is_file():
+        return scored, f"unknown: the run's model {model} is not found from here"
+    meta = json.loads(read_text(Path(model) / "model.json")).get("meta") or {}
+    sources, every = meta.get("sources") or [], meta.get("every")
+    here = sequence.path.resolve()
+    if not isinstance(every, int) or every < 1 or not any(
+            isinstance(s, str) and Path(s).resolve() == here for s in sources):
+        return scored, None
+    scored[::every] = False
+    return scored, int((~scored).sum())
+
+
 def evaluate(sequence_path, run_path, mapdir=None, *, margin: int = 20) -> dict:
     """Every metric of ``pliss eval`` as one dict (the ``--json`` output)."""
     from pliss.eval.runs import evaluate_labels
@@ -40,15 +69,25 @@ def evaluate(sequence_path, run_path, mapdir=None, *, margin: int = 20) -> dict:
 
     sequence = Sequence(sequence_path)
     recorded = read_run(run_path)
+    missing = int((recorded.map_run_length < 0).sum())
+    if missing:
+        raise PlissInputError(
+            f"{missing} of {len(recorded.frames)} lines carry no map_run_length: the run's "
+            "change points cannot be scored", source=str(Path(run_path) / "frames.jsonl"))
     segmentation = read_posterior(run_path, "changepoints")
-    report = evaluate_labels(recorded, sequence, margin=margin, segmentation=segmentation)
+    scored, trained_on = untrained_frames(run_path, sequence, len(recorded.frames))
+    report = evaluate_labels(recorded, sequence, margin=margin, segmentation=segmentation,
+                             scored_frames=scored)
+    if trained_on is not None:
+        report["training_frames_left_out"] = trained_on
     if segmentation is not None:
         by_segments = evaluate_labels(
             run_by_segments(recorded, segmentation, source=str(run_path)), sequence,
-            margin=margin)
+            margin=margin, scored_frames=scored)
         report["by_segments"] = {key: by_segments[key]
-                                 for key in ("labeling_accuracy", "per_category", "mapping",
-                                             "discovered") if key in by_segments}
+                                 for key in ("labeling_accuracy", "per_category",
+                                             "category_average", "mapping", "discovered")
+                                 if key in by_segments}
     if mapdir is not None:
         from pliss.eval.maps import evaluate_map
 
@@ -87,8 +126,10 @@ def format_text(report: dict) -> str:
         "false positive "
         f"{cp['false_positive']}, false negative {cp['false_negative']}, "
         + ("no true change point" if math.isnan(cp["percent"]) else f"{cp['percent']:.1f}%"),
-        f"labeling accuracy {100 * report['labeling_accuracy']:.1f}%",
-        "per category: " + _per_category(report["per_category"]),
+        f"labeling accuracy {100 * report['labeling_accuracy']:.1f}%"
+        + _left_out(report.get("training_frames_left_out")),
+        "per category: " + _per_category(report["per_category"])
+        + f"; average {_share(report['category_average'])}",
     ]
     if "discovered" in report:
         lines.append(_discovered(report["discovered"]))
@@ -115,6 +156,18 @@ def format_text(report: dict) -> str:
                          f"{100 * u['trajectory_baseline']:.1f}% (spread "
                          f"{100 * u['trajectory_nearest']:.1f}%)")
     return "\n".join(lines)
+
+
+def _share(value: float) -> str:
+    return "n/a" if math.isnan(value) else f"{100 * value:.1f}%"
+
+
+def _left_out(left_out) -> str:
+    if left_out is None:
+        return ""
+    if isinstance(left_out, str):
+        return f" (frames the model was trained on, if any: {left_out})"
+    return f" over the frames the model was not trained on ({left_out} left out)"
 
 
 def run(args: argparse.Namespace) -> int:

@@ -203,7 +203,8 @@ def metric_tables(report: dict) -> str:
     segments = report.get("by_segments")
     if segments is None:
         lines += [accuracy, "", "| category | accuracy (%) |", "|---|---|",
-                  *(f"| {k} | {_percent(v)} |" for k, v in report["per_category"].items())]
+                  *(f"| {k} | {_percent(v)} |" for k, v in report["per_category"].items()),
+                  f"| average over the categories | {_percent(report['category_average'])} |"]
     else:
         lines += [
             f"{accuracy} online, **{_percent(segments['labeling_accuracy'])} %** read by "
@@ -211,7 +212,9 @@ def metric_tables(report: dict) -> str:
             "segmentation).", "",
             "| category | online (%) | read by segments (%) |", "|---|---|---|",
             *(f"| {k} | {_percent(v)} | {_percent(segments['per_category'].get(k))} |"
-              for k, v in report["per_category"].items())]
+              for k, v in report["per_category"].items()),
+            f"| average over the categories | {_percent(report['category_average'])} | "
+            f"{_percent(segments.get('category_average'))} |"]
     if "discovered" in report:
         found = report["discovered"]
         lines += ["", f"Discovered labels: {found['labels']} for {found['rooms']} rooms; purity "

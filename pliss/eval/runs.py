@@ -44,10 +44,12 @@ def run_mode(run: Run, sequence: Sequence) -> str:
         return "recognition"
     # A model may know categories this recording never shows (its frames labeled so count
     # wrong); one that shares none with it is of another vocabulary.
-    if not set(trained) & set(sequence.label_names):
+    # label_names is optional in sequence.json: then the categories labels.csv gives.
+    known = set(sequence.label_names) or set(sequence.categories.astype(str).tolist())
+    if not set(trained) & known:
         raise PlissInputError(
             f"none of the run's labels {sorted(trained)} is a category of the Sequence "
-            f"{list(sequence.label_names)}; the model does not match this Sequence",
+            f"{sorted(known)}; the model does not match this Sequence",
             source=str(sequence.path / "sequence.json"))
     return "categorization"
 
@@ -82,12 +84,14 @@ def _check_frames(run: Run, sequence: Sequence) -> np.ndarray:
 
 
 def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
-                    segmentation=None) -> dict:
+                    segmentation=None, scored_frames: np.ndarray | None = None) -> dict:
     """Change-point counts, labeling accuracy and per-category accuracy of a run.
 
     ``segmentation`` (the filter's MAP change points of the whole run, ``posterior.npz``),
     when given, is what ``changepoints`` scores; the online detections are always scored
-    too, as ``changepoints_online``.
+    too, as ``changepoints_online``. ``scored_frames`` ``(T,)`` bool, when given, restricts
+    the frame labels' scores (accuracy, per category, discovered groups) to those frames
+    (the frames a model was not trained on); change points are the whole stream's.
 
     Returns
     -------
@@ -96,7 +100,9 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
         percent, matched one-to-one; ``as_the_paper``, the same counted as the PLISS paper
         words it, :func:`pliss.eval.changepoints.match_changepoints`; and the
         ``truth``/``detected`` frames), ``labeling_accuracy``,
-        ``per_category`` (category -> accuracy over its frames), ``mapping`` (discovered
+        ``per_category`` (category -> accuracy over its frames), ``category_average`` (their
+        mean, the paper's categorization figure: ``transition`` counts as one), ``mapping``
+        (discovered
         label -> what it was matched to), ``untrained_as_transition`` (the Sequence's
         categories the model lacks, scored as ``transition``; categorization only) and, for
         unsupervised runs, ``discovered``: how the labels group the rooms
@@ -106,6 +112,12 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
     sequence.require("labels.csv")
     frames = _check_frames(run, sequence)
     n = len(frames)
+    missing = int((run.map_run_length[:n] < 0).sum())
+    if missing:
+        raise PlissInputError(
+            f"{missing} of the run's {n} lines carry no map_run_length: its change points "
+            "cannot be scored (frames.jsonl)")
+    chosen = np.ones(n, bool) if scored_frames is None else np.asarray(scored_frames, bool)[:n]
     mode = run_mode(run, sequence)
     categories = sequence.categories[:n].astype(str)
     rooms = np.array([f"{ROOM_LABEL_PREFIX}{int(r)}" for r in sequence.room_ids[:n]])
@@ -125,8 +137,11 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
         mapping = {k: v for k, v in matching.mapping.items() if k not in keep}
         scored = np.array([matching.mapping.get(p, "\0unmatched") for p in predicted])
     correct = scored == truth
-    per_category = {name: float(correct[scored_categories == name].mean())
-                    for name in sequence.label_names if (scored_categories == name).any()}
+    # Over the categories the frames carry (label_names is optional in sequence.json).
+    names = list(sequence.label_names) or sorted(set(scored_categories.tolist()))
+    names += sorted(set(scored_categories.tolist()) - set(names))
+    per_category = {name: float(correct[chosen & (scored_categories == name)].mean())
+                    for name in names if (chosen & (scored_categories == name)).any()}
     true_cps = np.flatnonzero(categories[1:] != categories[:-1]) + 1
     online = online_changepoints(run.map_run_length)
 
@@ -142,13 +157,16 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
         "changepoints": (scored_changepoints(online, "online") if segmentation is None
                          else scored_changepoints(segmentation, "segmentation")),
         "changepoints_online": scored_changepoints(online, "online"),
-        "labeling_accuracy": frame_accuracy(truth, scored),
+        "labeling_accuracy": frame_accuracy(truth[chosen], scored[chosen]),
         "per_category": per_category,
+        "category_average": (float(np.mean(list(per_category.values()))) if per_category
+                             else float("nan")),
+        "frames_scored": int(chosen.sum()),
         "mapping": mapping,
         "untrained_as_transition": untrained,
     }
-    if mode == "unsupervised" and n:
-        grouping = clustering(rooms, predicted)
+    if mode == "unsupervised" and chosen.any():
+        grouping = clustering(rooms[chosen], predicted[chosen])
         report["discovered"] = {
             "labels": grouping.n_labels, "rooms": grouping.n_truths, "purity": grouping.purity,
             "inverse_purity": grouping.inverse_purity, "largest_share": grouping.largest_share}

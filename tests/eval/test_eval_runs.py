@@ -111,6 +111,8 @@ def test_pliss_eval_scores_the_run_read_by_segments_too(sequence, tmp_path):
         "| 100.0 |" in tables
     assert "| category | online (%) | read by segments (%) |" in tables
     assert "| bathroom | 66.7 | 100.0 |" in tables
+    average = 100 * np.mean(list(report["per_category"].values()))
+    assert f"| average over the categories | {average:.1f} |" in tables
 
 
 def test_a_run_without_its_segmentation_cannot_be_read_by_segments(sequence, tmp_path):
@@ -205,3 +207,71 @@ def test_a_damaged_segmentation_is_named_by_its_file(sequence, tmp_path, changep
 
     with pytest.raises(PlissInputError, match=r"'triplets': expected \(K, 3\) numbers"):
         read_posterior(tmp_path / "run")
+
+
+def test_the_paper_s_category_average_and_categories_without_label_names(sequence, tmp_path):
+    """``category_average`` is the mean over the categories (the paper's figure), not the
+    frames' share; a Sequence whose sequence.json has no label_names still gets its table
+    (it was empty)."""
+    import json
+
+    labels = ["kitchen"] * 4 + ["new-1"] * 4 + ["kitchen"] + ["bathroom"] * 3
+    run = run_of(tmp_path / "run", labels, ["bathroom", "kitchen", "new-1"])
+    report = evaluate_labels(run, sequence)
+    per = report["per_category"]
+    assert report["category_average"] == pytest.approx(np.mean(list(per.values())))
+    assert report["category_average"] == pytest.approx((1 + 4 / 5 + 1) / 3)
+    assert report["frames_scored"] == 12
+    meta = json.loads((sequence.path / "sequence.json").read_text())
+    meta.pop("label_names")
+    (sequence.path / "sequence.json").write_text(json.dumps(meta))
+    bare = evaluate_labels(run, Sequence(sequence.path))
+    assert bare["per_category"] == pytest.approx(per)
+
+
+def test_frames_without_a_run_length_are_refused(sequence, tmp_path):
+    """A RUN line without ``map_run_length`` read as -1, a change at every frame."""
+    from pliss.cli.eval import evaluate
+    from pliss.errors import PlissInputError
+
+    with RunWriter(tmp_path / "run", label_names=["kitchen"]) as run:
+        for frame in range(12):
+            run.write({"frame": frame, "label": "kitchen", "distribution": {"kitchen": 1.0}})
+    with pytest.raises(PlissInputError, match=r"12 of 12 lines carry no map_run_length"):
+        evaluate(sequence.path, tmp_path / "run")
+    with pytest.raises(PlissInputError, match="no map_run_length"):
+        evaluate_labels(read_run(tmp_path / "run"), sequence)
+
+
+def test_frames_the_model_was_trained_on_are_left_out(sequence, tmp_path, monkeypatch):
+    """`pliss train SEQ --every 3` then `pliss run SEQ`: a third of the frames scored had
+    been trained on (the paper tests on the rest). The RUN's model names the Sequence among
+    its sources: frames 0, 3, 6, 9 are left out and said so."""
+    import json
+
+    from pliss.cli.eval import evaluate, format_text
+
+    monkeypatch.chdir(tmp_path)
+    model = tmp_path / "model"
+    model.mkdir()
+    (model / "model.json").write_text(json.dumps(
+        {"meta": {"sources": [str(sequence.path)], "every": 3}}))
+    labels = ["kitchen"] * 4 + ["new-1"] * 4 + ["kitchen"] + ["bathroom"] * 3
+    run_of(tmp_path / "run", labels, ["bathroom", "kitchen", "new-1"])
+    meta = json.loads((tmp_path / "run" / "run.json").read_text())
+    meta["settings"] = {"model": "model"}
+    (tmp_path / "run" / "run.json").write_text(json.dumps(meta))
+    report = evaluate(sequence.path, tmp_path / "run")
+    assert report["training_frames_left_out"] == 4 and report["frames_scored"] == 8
+    # Frame 8 (the doorway read as kitchen) is the one error left among the other 8.
+    assert report["labeling_accuracy"] == pytest.approx(7 / 8)
+    assert "over the frames the model was not trained on (4 left out)" in format_text(report)
+    (model / "model.json").write_text(json.dumps({"meta": {"sources": ["elsewhere"],
+                                                           "every": 3}}))
+    report = evaluate(sequence.path, tmp_path / "run")
+    assert "training_frames_left_out" not in report and report["frames_scored"] == 12
+    meta["settings"] = {"model": "gone"}
+    (tmp_path / "run" / "run.json").write_text(json.dumps(meta))
+    report = evaluate(sequence.path, tmp_path / "run")
+    assert "is not found from here" in report["training_frames_left_out"]
+    assert "trained on, if any: unknown" in format_text(report)
