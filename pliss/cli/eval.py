@@ -11,7 +11,6 @@ from pathlib import Path
 import numpy as np
 
 from pliss.cli.types import non_negative_int
-from pliss.errors import PlissInputError
 from pliss.io.run import read_run
 from pliss.io.sequence import Sequence
 from pliss.places.frames import ROOM_LABEL_PREFIX, TRANSITION
@@ -69,11 +68,6 @@ def evaluate(sequence_path, run_path, mapdir=None, *, margin: int = 20) -> dict:
 
     sequence = Sequence(sequence_path)
     recorded = read_run(run_path)
-    missing = int((recorded.map_run_length < 0).sum())
-    if missing:
-        raise PlissInputError(
-            f"{missing} of {len(recorded.frames)} lines carry no map_run_length: the run's "
-            "change points cannot be scored", source=str(Path(run_path) / "frames.jsonl"))
     segmentation = read_posterior(run_path, "changepoints")
     scored, trained_on = untrained_frames(run_path, sequence, len(recorded.frames))
     report = evaluate_labels(recorded, sequence, margin=margin, segmentation=segmentation,
@@ -122,6 +116,7 @@ def format_text(report: dict) -> str:
     lines = [
         f"mode {report['mode']}, {report['frames']} frames"
         + ("" if report["complete"] else " (run incomplete)"),
+        f"change points ({cp['source']})" if cp["correct"] is None else
         f"change points ({cp['source']}, ±{cp['margin']} frames): correct {cp['correct']}, "
         "false positive "
         f"{cp['false_positive']}, false negative {cp['false_negative']}, "

@@ -194,7 +194,7 @@ def metric_tables(report: dict) -> str:
         f"| change points (±{cp['margin']} frames) | correct | false positive | "
         "false negative | % correct |", "|---|---|---|---|---|",
         *(f"| PLISS, {c['source']}{how} | {m['correct']} | {m['false_positive']} | "
-          f"{m['false_negative']} | {_percent(m['percent'] / 100)} |"
+          f"{m['false_negative']} | {_percent(m['percent'] / 100)} |".replace("None", "-")
           for c in _changepoint_rows(report)
           for how, m in _changepoint_counts(c)),
         "",

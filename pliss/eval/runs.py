@@ -97,8 +97,9 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
     -------
     dict
         ``mode``, ``frames``, ``changepoints`` (correct, false_positive, false_negative,
-        percent, matched one-to-one; ``as_the_paper``, the same counted as the PLISS paper
-        words it, :func:`pliss.eval.changepoints.match_changepoints`; and the
+        percent, matched one-to-one, or None each with the reason in ``source`` when the
+        run's lines carry no ``map_run_length``; ``as_the_paper``, the same counted as the
+        PLISS paper words it, :func:`pliss.eval.changepoints.match_changepoints`; and the
         ``truth``/``detected`` frames), ``labeling_accuracy``,
         ``per_category`` (category -> accuracy over its frames), ``category_average`` (their
         mean, the paper's categorization figure: ``transition`` counts as one), ``mapping``
@@ -112,11 +113,7 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
     sequence.require("labels.csv")
     frames = _check_frames(run, sequence)
     n = len(frames)
-    missing = int((run.map_run_length[:n] < 0).sum())
-    if missing:
-        raise PlissInputError(
-            f"{missing} of the run's {n} lines carry no map_run_length: its change points "
-            "cannot be scored (frames.jsonl)")
+    missing = int((run.map_run_length[:n] < 0).sum())  # read as -1: a change every frame
     chosen = np.ones(n, bool) if scored_frames is None else np.asarray(scored_frames, bool)[:n]
     mode = run_mode(run, sequence)
     categories = sequence.categories[:n].astype(str)
@@ -146,6 +143,11 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
     online = online_changepoints(run.map_run_length)
 
     def scored_changepoints(detected, source: str) -> dict:
+        if source == "online" and missing:
+            return {"correct": None, "false_positive": None, "false_negative": None,
+                    "percent": float("nan"), "margin": margin,
+                    "source": f"online, not scored: {missing} of the run's {n} lines carry no "
+                              "map_run_length", "truth": true_cps.tolist(), "detected": []}
         match = match_changepoints(true_cps, detected, margin=margin)
         paper = match_changepoints(true_cps, detected, margin=margin, one_to_one=False)
         return {**match.to_dict(), "margin": margin, "source": source,

@@ -229,18 +229,22 @@ def test_the_paper_s_category_average_and_categories_without_label_names(sequenc
     assert bare["per_category"] == pytest.approx(per)
 
 
-def test_frames_without_a_run_length_are_refused(sequence, tmp_path):
-    """A RUN line without ``map_run_length`` read as -1, a change at every frame."""
-    from pliss.cli.eval import evaluate
-    from pliss.errors import PlissInputError
+def test_a_run_without_run_lengths_has_its_change_points_unscored(sequence, tmp_path):
+    """A RUN line without ``map_run_length`` reads as -1, which scored a change at every
+    frame; its change points are now said unscored, its labels scored."""
+    from pliss.cli.eval import evaluate, format_text
+    from pliss.eval.report import metric_tables
 
     with RunWriter(tmp_path / "run", label_names=["kitchen"]) as run:
         for frame in range(12):
             run.write({"frame": frame, "label": "kitchen", "distribution": {"kitchen": 1.0}})
-    with pytest.raises(PlissInputError, match=r"12 of 12 lines carry no map_run_length"):
-        evaluate(sequence.path, tmp_path / "run")
-    with pytest.raises(PlissInputError, match="no map_run_length"):
-        evaluate_labels(read_run(tmp_path / "run"), sequence)
+    report = evaluate(sequence.path, tmp_path / "run")
+    cp = report["changepoints"]
+    assert cp["correct"] is None and cp["detected"] == [] and cp["truth"] == [4, 5, 8, 9]
+    assert "12 of the run's 12 lines carry no map_run_length" in cp["source"]
+    assert report["labeling_accuracy"] == pytest.approx(4 / 12)
+    assert "not scored: 12 of the run's 12 lines" in format_text(report)
+    assert "| - | - | - | n/a |" in metric_tables(report)
 
 
 def test_frames_the_model_was_trained_on_are_left_out(sequence, tmp_path, monkeypatch):
