@@ -39,6 +39,7 @@ def make_points(home: Home, *, rng=None, texture_density: float = 1.5,
     """Sample the feature points of ``home`` (reproducible from ``rng``)."""
     rng = as_generator(rng)
     points, normals = [], []
+    corner_inset = max((w.thickness for w in home.walls), default=0.0) / 2 + OFFSET
 
     def add(xy, z, normal):
         xy = np.atleast_2d(xy)
@@ -61,7 +62,11 @@ def make_points(home: Home, *, rng=None, texture_density: float = 1.5,
                 keep &= ~((s >= o.start) & (s <= o.end) & (z >= o.bottom) & (z < o.top))
             add(wall.start + s[keep, None] * wall.direction + half * n, z[keep], n)
             # Edges of solid pieces at two representative heights (floor and top corners too).
-            ends = {0.0, wall.length}
+            # A wall's ends are moved in by the half thickness of the walls meeting there: the
+            # room's corner is at the meeting wall's face, not its centre line (a point there
+            # sat inside that wall and was seen through it from the next room).
+            inset = min(corner_inset, 0.5 * wall.length)
+            ends = {inset, wall.length - inset}
             for o in wall.openings:
                 ends |= {o.start, o.end}
             for e in sorted(ends):
@@ -90,26 +95,37 @@ def _camera_frames(poses: np.ndarray, camera: CameraInfo) -> tuple[np.ndarray, n
 
 
 def _wall_occluded(cam, pts, home: Home) -> np.ndarray:
-    """``(K,)`` bool: segment ``cam[k] -> pts[k]`` (3D) hits a solid opaque wall."""
+    """``(K,)`` bool: segment ``cam[k] -> pts[k]`` (3D) hits a solid opaque wall.
+
+    A wall is solid between its two faces (``thickness / 2`` either side of its centre line,
+    its ends extended as far, as :meth:`simworld.home.Home.wall_pieces` closes corners): the
+    segment is blocked where it crosses either face at a solid part (not an opening at that
+    height). Its centre line alone let a view through a jamb's thickness, and a point inside
+    a wall be seen from both sides.
+    """
     walls = [w for w in home.walls if not w.glass]
     blocked = np.zeros(len(cam), dtype=bool)
     d = pts[:, :2] - cam[:, :2]
     for wall in walls:
-        e = wall.end - wall.start
-        denom = d[:, 0] * e[1] - d[:, 1] * e[0]
-        rel = wall.start - cam[:, :2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (rel[:, 0] * e[1] - rel[:, 1] * e[0]) / denom
-            u = (rel[:, 0] * d[:, 1] - rel[:, 1] * d[:, 0]) / denom
-        hit = (denom != 0) & (t > 0) & (t < 1 - 1e-9) & (u >= 0) & (u <= 1)
-        if not hit.any():
-            continue
-        z = cam[:, 2] + t * (pts[:, 2] - cam[:, 2])
-        solid = hit & (z >= 0) & (z < wall.height)
-        s = u * wall.length
-        for o in wall.openings:
-            solid &= ~((s >= o.start) & (s <= o.end) & (z >= o.bottom) & (z < o.top))
-        blocked |= solid
+        half = 0.5 * wall.thickness
+        along = half * wall.direction
+        for side in ((-1.0, 1.0) if half > 0 else (0.0,)):
+            start = wall.start + side * half * wall.normal - along
+            e = (wall.end + side * half * wall.normal + along) - start
+            denom = d[:, 0] * e[1] - d[:, 1] * e[0]
+            rel = start - cam[:, :2]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (rel[:, 0] * e[1] - rel[:, 1] * e[0]) / denom
+                u = (rel[:, 0] * d[:, 1] - rel[:, 1] * d[:, 0]) / denom
+            hit = (denom != 0) & (t > 0) & (t < 1 - 1e-9) & (u >= 0) & (u <= 1)
+            if not hit.any():
+                continue
+            z = cam[:, 2] + t * (pts[:, 2] - cam[:, 2])
+            solid = hit & (z >= 0) & (z < wall.height)
+            s = u * (wall.length + 2 * half) - half  # along the centre line, from its start
+            for o in wall.openings:
+                solid &= ~((s >= o.start) & (s <= o.end) & (z >= o.bottom) & (z < o.top))
+            blocked |= solid
     return blocked
 
 

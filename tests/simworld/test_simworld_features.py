@@ -89,3 +89,38 @@ def test_sampled_points_lie_on_surfaces_and_csr_is_consistent():
     assert make_points(home, rng=0).points.tolist() == features.points.tolist()
     with pytest.raises(AssertionError):
         np.testing.assert_array_equal(make_points(home, rng=1).points[:5], features.points[:5])
+
+
+def test_no_feature_is_seen_through_a_wall_s_thickness():
+    """A generated home's visible features, each sight line marched in 1 cm steps: none
+    passes through a solid wall piece (its thickness included, openings at their heights).
+    Wall-end points sat on the meeting wall's centre line and were seen through it from the
+    next room (6-10 % of the visibility entries), and jambs were crossed off their centre
+    line."""
+    from matplotlib.path import Path as PolygonPath
+
+    from simworld.generate import generate_home
+    from simworld.trajectory import make_trajectory
+
+    home = generate_home(6, rng=2)
+    poses = make_trajectory(home, 600, rng=3).poses
+    features = make_points(home, rng=4)
+    seen = visibility(home, features, poses, CAMERA)
+    frames = np.repeat(np.arange(len(poses)), np.diff(seen.visible_indptr))
+    rng = np.random.default_rng(5)
+    pick = rng.choice(len(frames), size=min(400, len(frames)), replace=False)
+    levels = np.arange(0.05, 2.5, 0.1)
+    pieces = {round(z, 2): [PolygonPath(c) for c, glass in home.wall_pieces(z) if not glass]
+              for z in levels}
+    through = 0
+    for k in pick:  # the camera's mount has no offset here: it is at the robot's x, y
+        point = seen.points[seen.visible_indices[k]]
+        start = np.r_[poses[frames[k], :2], CAMERA.mount.z]
+        length = np.linalg.norm(point - start)
+        steps = start + np.outer(np.arange(0.0, length - 0.02, 0.01) / length, point - start)
+        for z in levels:
+            at = steps[np.abs(steps[:, 2] - z) <= 0.05, :2]
+            if len(at) and any(p.contains_points(at).any() for p in pieces[round(z, 2)]):
+                through += 1
+                break
+    assert len(pick) > 100 and through == 0, through
