@@ -154,8 +154,14 @@ class SequenceWriter:
             raise PlissInputError(f"{name}: expected {self.meta['n_frames']} frames, got {n}")
 
     def write_poses(self, times: np.ndarray, poses: np.ndarray) -> None:
-        """Write ``times`` ``(T,)`` s and ``poses`` ``(T, 3)`` ``[x m, y m, yaw rad]``."""
+        """Write ``times`` ``(T,)`` s and ``poses`` ``(T, 3)`` ``[x m, y m, yaw rad]``, the yaw
+        wrapped into ``[-pi, pi)`` (a trajectory's wrapping can round to ``+pi``)."""
+        from pliss.io.sync import wrap_angle
+
         self._check_length("poses", len(poses))
+        poses = np.array(poses, dtype=float)
+        if poses.ndim == 2 and poses.shape[1:] == (3,):
+            poses[:, 2] = wrap_angle(poses[:, 2])
         with (self.tmp / "poses.csv").open("w", newline="", encoding="utf-8") as handle:
             out = csv.writer(handle)
             out.writerow(("frame", "t", "x", "y", "yaw"))

@@ -14,7 +14,9 @@ def wrap_angle(angle: np.ndarray) -> np.ndarray:
     """Wrap radians into ``[-pi, pi)``; values already inside are returned unchanged."""
     angle = np.asarray(angle, dtype=float)
     inside = (angle >= -np.pi) & (angle < np.pi)
-    return np.where(inside, angle, (angle + np.pi) % (2.0 * np.pi) - np.pi)
+    wrapped = np.where(inside, angle, (angle + np.pi) % (2.0 * np.pi) - np.pi)
+    # The modulo rounds a value just below -pi (or an odd multiple of pi) up to +pi.
+    return np.where(wrapped >= np.pi, wrapped - 2.0 * np.pi, wrapped)
 
 
 def yaw_from_quaternion(x: float, y: float, z: float, w: float) -> float:

@@ -66,5 +66,22 @@ def test_quaternion_yaw_and_wrap():
         assert yaw_from_quaternion(0, 0, np.sin(yaw / 2), np.cos(yaw / 2)) == pytest.approx(yaw)
     assert wrap_angle(np.pi) == pytest.approx(-np.pi)
     assert wrap_angle(0.25) == 0.25
+    # Just below -pi the modulo rounds up to +pi, outside [-pi, pi).
+    below = np.nextafter(-np.pi, -np.inf)
+    assert (np.pi + below) % (2 * np.pi) - np.pi == np.pi
+    assert -np.pi <= float(wrap_angle(below)) < np.pi
+    assert float(wrap_angle(3 * np.pi)) == -np.pi
+
+
+def test_written_yaw_lies_in_minus_pi_to_pi(tmp_path):
+    from pliss.io.sequence import Sequence
+    from pliss.io.sequence_writer import SequenceWriter
+
+    with SequenceWriter(tmp_path / "seq", n_frames=3, frame_rate=1.0) as writer:
+        writer.write_poses(np.arange(3.0), np.array([[0, 0, np.pi], [0, 0, 1.5 * np.pi],
+                                                     [0, 0, 0.5]]))
+    yaw = Sequence(tmp_path / "seq").poses[:, 2]
+    np.testing.assert_allclose(yaw, [-np.pi, -0.5 * np.pi, 0.5])
+    assert ((yaw >= -np.pi) & (yaw < np.pi)).all()
     assert median_rate([0.0, 0.1, 0.2, 0.3]) == pytest.approx(10.0)
     assert median_rate([1.0]) == 0.0
