@@ -132,7 +132,8 @@ def format_text(report: dict) -> str:
         segments = report["by_segments"]
         lines.append(f"read by segments after the run: labeling accuracy "
                      f"{100 * segments['labeling_accuracy']:.1f}%; per category: "
-                     + _per_category(segments["per_category"]))
+                     + _per_category(segments["per_category"])
+                     + f"; average {_share(segments['category_average'])}")
         if "discovered" in segments:
             lines.append("read by segments, " + _discovered(segments["discovered"]))
     if report.get("untrained_as_transition"):

@@ -113,6 +113,11 @@ def test_pliss_eval_scores_the_run_read_by_segments_too(sequence, tmp_path):
     assert "| bathroom | 66.7 | 100.0 |" in tables
     average = 100 * np.mean(list(report["per_category"].values()))
     assert f"| average over the categories | {average:.1f} |" in tables
+    from pliss.cli.eval import format_text
+
+    by_segments = 100 * report["by_segments"]["category_average"]
+    assert format_text(report).count("; average ") == 2
+    assert f"; average {by_segments:.1f}%" in format_text(report)
 
 
 def test_a_run_without_its_segmentation_cannot_be_read_by_segments(sequence, tmp_path):
