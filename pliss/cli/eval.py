@@ -39,9 +39,10 @@ def room_categories(sequence: Sequence) -> dict[str, str]:
 def untrained_frames(run_path, sequence: Sequence, n: int):
     """``(scored, left_out)``: the frames ``(n,)`` bool to score and how many were left out
     because the RUN's model was trained on them (its ``model.json`` lists this Sequence
-    among its sources: every ``every``-th frame from 0, as ``pliss train`` takes them); all
-    frames and None when it was not (or the run is unsupervised), all frames and a note
-    when its model is not found from the working folder."""
+    among its sources: every ``every``-th frame from 0, as ``pliss train`` takes them, those
+    of a room only when it trained rooms); all frames and None when it was not (or the run
+    is unsupervised), all frames and a note when that cannot be told from here (the model
+    not found, a source named relative to another working folder, no ``every``)."""
     from pliss.io.text import read_text
 
     scored = np.ones(n, bool)
@@ -52,13 +53,33 @@ def untrained_frames(run_path, sequence: Sequence, n: int):
     if not (Path(model) / "model.json").is_file():
         return scored, f"unknown: the run's model {model} is not found from here"
     meta = json.loads(read_text(Path(model) / "model.json")).get("meta") or {}
-    sources, every = meta.get("sources") or [], meta.get("every")
+    sources = [s for s in meta.get("sources") or [] if isinstance(s, str)]
     here = sequence.path.resolve()
-    if not isinstance(every, int) or every < 1 or not any(
-            isinstance(s, str) and Path(s).resolve() == here for s in sources):
+    if not any(Path(s).resolve() == here for s in sources):
+        unsure = [s for s in sources if not Path(s).is_absolute() and not Path(s).exists()]
+        if unsure:
+            return scored, (f"unknown: the model names sources relative to the folder it was "
+                            f"trained in ({', '.join(unsure[:3])}), not found from here")
         return scored, None
-    scored[::every] = False
+    every = meta.get("every")
+    if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+        return scored, f"unknown: the model's meta.every is {every!r}, not a frame step"
+    taken = np.arange(0, n, every)
+    if meta.get("label_by") == "room":  # rooms train on their frames only
+        taken = taken[sequence.room_ids[taken] >= 0]
+    scored[taken] = False
     return scored, int((~scored).sum())
+
+
+def clean_json(value):
+    """``value`` with NaN floats as None (JSON has no NaN), through dicts and lists."""
+    if isinstance(value, dict):
+        return {k: clean_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [clean_json(v) for v in value]
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    return value
 
 
 def evaluate(sequence_path, run_path, mapdir=None, *, margin: int = 20) -> dict:
@@ -92,14 +113,6 @@ def evaluate(sequence_path, run_path, mapdir=None, *, margin: int = 20) -> dict:
     return report
 
 
-def _clean(value):
-    if isinstance(value, dict):
-        return {k: _clean(v) for k, v in value.items()}
-    if isinstance(value, float) and math.isnan(value):
-        return None
-    return value
-
-
 def _per_category(accuracies: dict) -> str:
     return ", ".join(f"{k} {100 * v:.1f}%" for k, v in accuracies.items())
 
@@ -121,9 +134,9 @@ def format_text(report: dict) -> str:
         "false positive "
         f"{cp['false_positive']}, false negative {cp['false_negative']}, "
         + ("no true change point" if math.isnan(cp["percent"]) else f"{cp['percent']:.1f}%"),
-        f"labeling accuracy {100 * report['labeling_accuracy']:.1f}%"
+        f"labeling accuracy {_share(report['labeling_accuracy'])}"
         + _left_out(report.get("training_frames_left_out")),
-        "per category: " + _per_category(report["per_category"])
+        "per category: " + (_per_category(report["per_category"]) or "no frame scored")
         + f"; average {_share(report['category_average'])}",
     ]
     if "discovered" in report:
@@ -168,5 +181,5 @@ def _left_out(left_out) -> str:
 
 def run(args: argparse.Namespace) -> int:
     report = evaluate(args.sequence, args.run, args.mapdir, margin=args.margin)
-    print(json.dumps(_clean(report), indent=2) if args.json else format_text(report))
+    print(json.dumps(clean_json(report), indent=2) if args.json else format_text(report))
     return 0

@@ -171,6 +171,10 @@ def _percent(value) -> str:
         else f"{100 * value:.1f}"
 
 
+def _count(value) -> str:
+    return "-" if value is None else str(value)
+
+
 def _changepoint_rows(report: dict) -> list[dict]:
     rows = [report["changepoints"]]
     online = report.get("changepoints_online")
@@ -193,8 +197,9 @@ def metric_tables(report: dict) -> str:
         f"Mode: **{report['mode']}**, {report['frames']} frames.", "",
         f"| change points (±{cp['margin']} frames) | correct | false positive | "
         "false negative | % correct |", "|---|---|---|---|---|",
-        *(f"| PLISS, {c['source']}{how} | {m['correct']} | {m['false_positive']} | "
-          f"{m['false_negative']} | {_percent(m['percent'] / 100)} |".replace("None", "-")
+        *(f"| PLISS, {c['source']}{how} | {_count(m['correct'])} | "
+          f"{_count(m['false_positive'])} | {_count(m['false_negative'])} | "
+          f"{_percent(None if m['percent'] is None else m['percent'] / 100)} |"
           for c in _changepoint_rows(report)
           for how, m in _changepoint_counts(c)),
         "",

@@ -159,9 +159,15 @@ class SequenceWriter:
         from pliss.io.sync import wrap_angle
 
         self._check_length("poses", len(poses))
-        poses = np.array(poses, dtype=float)
-        if poses.ndim == 2 and poses.shape[1:] == (3,):
-            poses[:, 2] = wrap_angle(poses[:, 2])
+        try:
+            poses = np.array(poses, dtype=float)
+        except (TypeError, ValueError):
+            poses = None
+        if poses is None or poses.ndim != 2 or poses.shape[1:] != (3,):
+            got = "no array" if poses is None else poses.shape
+            raise PlissInputError(f"poses: expected shape ({self.meta['n_frames']}, 3) "
+                                  f"[x, y, yaw], got {got}")
+        poses[:, 2] = wrap_angle(poses[:, 2])
         with (self.tmp / "poses.csv").open("w", newline="", encoding="utf-8") as handle:
             out = csv.writer(handle)
             out.writerow(("frame", "t", "x", "y", "yaw"))

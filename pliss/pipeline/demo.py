@@ -111,7 +111,7 @@ def demo(out: str | os.PathLike, *, frames: int | None = None, width: int = 160,
 
 
 def _demo(out: Path, *, frames, width, height, particles, seed, log) -> Path:
-    from pliss.cli.eval import evaluate, room_categories
+    from pliss.cli.eval import clean_json, evaluate, room_categories
     from pliss.eval.maps import read_map_labels
     from pliss.eval.report import map_figure, metric_tables, strip_figure, write_report
     from pliss.pipeline.online import read_posterior, run_by_segments, run_sequence
@@ -164,7 +164,8 @@ def _demo(out: Path, *, frames, width, height, particles, seed, log) -> Path:
             if name == "supervised" else []
         _label_map(test, run_dir, map_dir, dropped)
         report = evaluate(test, run_dir, map_dir)
-        write_text(out / f"metrics-{name}.json", json.dumps(report, indent=2, default=str))
+        write_text(out / f"metrics-{name}.json",
+                   json.dumps(clean_json(report), indent=2, default=str))
         rooms = room_categories(Sequence(test))
         rename = _renaming(report["mapping"], rooms)
         by_segments = run_by_segments(recorded, read_posterior(run_dir, "changepoints"))

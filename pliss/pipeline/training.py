@@ -232,7 +232,9 @@ def train_model(
                                   heldout=(histograms, labels, sources) if heldout_null else None,
                                   rng=rng, progress=bar.update)
     meta = {
-        "sources": [str(Path(p)) for p in paths], "every": int(every), "label_by": label_by,
+        # Resolved: pliss eval tells a training Sequence from any working folder.
+        "sources": [str(Path(p).resolve()) for p in paths], "every": int(every),
+        "label_by": label_by,
         "frames": int(total), "n_words": extractor.n_words, "untrained": sorted(untrained),
         "frames_per_label": {name: int((labels == name).sum()) for name in places.names},
         "shared_views": bool(shared_views), "heldout_null": bool(heldout_null),

@@ -250,6 +250,14 @@ def test_a_run_without_run_lengths_has_its_change_points_unscored(sequence, tmp_
     assert report["labeling_accuracy"] == pytest.approx(4 / 12)
     assert "not scored: 12 of the run's 12 lines" in format_text(report)
     assert "| - | - | - | n/a |" in metric_tables(report)
+    # The same report read back from --json (NaN made null) formats too.
+    import json
+
+    from pliss.cli.eval import clean_json
+
+    again = json.loads(json.dumps(clean_json(report)))
+    assert again["changepoints"]["percent"] is None
+    assert "| - | - | - | n/a |" in metric_tables(again)
 
 
 def test_frames_the_model_was_trained_on_are_left_out(sequence, tmp_path, monkeypatch):
@@ -275,10 +283,23 @@ def test_frames_the_model_was_trained_on_are_left_out(sequence, tmp_path, monkey
     # Frame 8 (the doorway read as kitchen) is the one error left among the other 8.
     assert report["labeling_accuracy"] == pytest.approx(7 / 8)
     assert "over the frames the model was not trained on (4 left out)" in format_text(report)
+    # Trained on rooms, only the room frames among every third were taken (all here).
+    (model / "model.json").write_text(json.dumps(
+        {"meta": {"sources": [str(sequence.path)], "every": 3, "label_by": "room"}}))
+    assert evaluate(sequence.path, tmp_path / "run")["training_frames_left_out"] == 4
+    (model / "model.json").write_text(json.dumps(
+        {"meta": {"sources": [str(tmp_path / "other")], "every": 3}}))
+    report = evaluate(sequence.path, tmp_path / "run")
+    assert "training_frames_left_out" not in report and report["frames_scored"] == 12
+    # A source named relative to another working folder, or no step: said, not guessed.
     (model / "model.json").write_text(json.dumps({"meta": {"sources": ["elsewhere"],
                                                            "every": 3}}))
     report = evaluate(sequence.path, tmp_path / "run")
-    assert "training_frames_left_out" not in report and report["frames_scored"] == 12
+    assert "relative to the folder it was trained in (elsewhere)" in \
+        report["training_frames_left_out"] and report["frames_scored"] == 12
+    (model / "model.json").write_text(json.dumps({"meta": {"sources": [str(sequence.path)]}}))
+    assert "meta.every is None" in evaluate(sequence.path, tmp_path / "run")[
+        "training_frames_left_out"]
     meta["settings"] = {"model": "gone"}
     (tmp_path / "run" / "run.json").write_text(json.dumps(meta))
     report = evaluate(sequence.path, tmp_path / "run")

@@ -85,3 +85,14 @@ def test_written_yaw_lies_in_minus_pi_to_pi(tmp_path):
     assert ((yaw >= -np.pi) & (yaw < np.pi)).all()
     assert median_rate([0.0, 0.1, 0.2, 0.3]) == pytest.approx(10.0)
     assert median_rate([1.0]) == 0.0
+
+
+def test_poses_of_another_shape_are_named(tmp_path):
+    from pliss.errors import PlissInputError
+    from pliss.io.sequence_writer import SequenceWriter
+
+    with pytest.raises(PlissInputError, match=r"poses: expected shape \(3, 3\) \[x, y, yaw\], "
+                                              r"got \(3, 2\)"):
+        with SequenceWriter(tmp_path / "seq", n_frames=3, frame_rate=1.0) as writer:
+            writer.write_poses(np.arange(3.0), np.zeros((3, 2)))
+    assert not (tmp_path / "seq").exists()
