@@ -430,19 +430,10 @@ def main() -> None:
             if 4 in chosen:
                 for (title, reading), c in experiment_paper_maps(root, args, preset,
                                                                  kinds[0]).items():
-                    paper = map_experiments.PAPER_DATASETS[title].paper
-                    mapped = ("none: no frame labeled a trained category" if "unmapped" in c
-                              else f"{c['crf']:.1f} / {c['no_crf']:.1f} / {c['baseline']:.1f} "
-                              f"/ {c['spread']:.1f}")
-                    if "unentered_cells" in c:
-                        mapped += (f"; never entered ({c['unentered_cells']} cells, CRF / "
-                                   f"baseline / spread) {c['unentered_crf']:.1f} / "
-                                   f"{c['unentered_baseline']:.1f} / "
-                                   f"{c['unentered_spread']:.1f}")
-                    frames = f"{c['pliss']:.1f}" if "pliss" in c else "-"
                     print(f"| 4. the paper's {title}, labels {reading} (PLISS frames; map CRF "
-                          f"/ no CRF / baseline / spread) | {kinds[0]} | {frames}; {mapped} | "
-                          f"{paper} |")
+                          f"/ no CRF / baseline / spread) | {kinds[0]} | "
+                          f"{map_experiments.paper_dataset_cell(c)} | "
+                          f"{map_experiments.PAPER_DATASETS[title].paper} |")
                 g = experiment_glass(root, args, preset)
                 print(f"| 4. glass office, never-entered rooms ({g['cells']} viewed cells; "
                       f"CRF / baseline / spread) | oracle, 30% noise | {g['crf']:.1f} / "

@@ -239,6 +239,20 @@ def paper_dataset_scores(root, preset: str, kind: str, args, *, generate, featur
     return scores
 
 
+def paper_dataset_cell(cell: dict) -> str:
+    """One of :func:`paper_dataset_scores`' cells as the table prints it: PLISS's frames, then
+    the map with the CRF / accumulated / the trajectory baseline / spread (and the same over
+    never-entered rooms), %."""
+    mapped = ("none: no frame labeled a trained category" if "unmapped" in cell
+              else " / ".join(f"{cell[k]:.1f}" for k in ("crf", "no_crf", "baseline", "spread")))
+    if "unentered_cells" in cell:
+        mapped += (f"; never entered ({cell['unentered_cells']} cells, CRF / baseline / spread) "
+                   + " / ".join(f"{cell['unentered_' + k]:.1f}"
+                                for k in ("crf", "baseline", "spread")))
+    frames = f"{cell['pliss']:.1f}" if "pliss" in cell else "-"
+    return f"{frames}; {mapped}"
+
+
 def oracle_distributions(sequence: Sequence, names) -> dict:
     """Two labelings of every frame for a dataset's map, one-hot over ``names`` (a frame of
     another category left out, a zero row): "oracle, where the robot is" (the frame's true

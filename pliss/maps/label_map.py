@@ -12,7 +12,7 @@ from pliss.io.sequence import LabelGrid, Mount, Sequence
 from pliss.maps.accumulate import GridAccumulator, check_distributions
 from pliss.maps.alpha_expansion import alpha_expansion
 from pliss.maps.crf import build_energy
-from pliss.maps.grid import cell_factor, coarsen_map, feature_geometry, refine_labels
+from pliss.maps.grid import cell_factor, coarsen_geometry, feature_geometry, refine_labels
 from pliss.maps.poses import camera_poses, check_inside
 from pliss.maps.viewed_laser import LaserViewedArea
 from pliss.maps.viewed_vslam import FeatureFanViewedArea, TrapeziumViewedArea
@@ -176,10 +176,9 @@ def label_map(
         base = sequence.poses[frames]
         known = np.isfinite(base).all(axis=1)  # a frame moved onto a pose by time_offset
         check_inside(base[known], grid.geometry, source=poses_source, frames=frames[known])
-        label_grid = coarsen_map(grid, cell_factor(grid, resolution))
-        geometry = label_grid.geometry
+        # The label grid; the CRF reads the walls on the map's own cells.
+        geometry = coarsen_geometry(grid.geometry, cell_factor(grid, resolution))
     else:  # a visual-SLAM map alone: a grid around the features and the trajectory
-        label_grid = None
         poses = sequence.poses[np.isfinite(sequence.poses).all(axis=1)]
         geometry = feature_geometry(sequence.features.points, poses,
                                     VSLAM_RESOLUTION if resolution is None else resolution)

@@ -226,7 +226,6 @@ class PlaceLabeler:
                           None if visits is None else int(visits[label]))
                 for label, calibration in enumerate(stored)
             ]
-        self._test_lengths = set(DEFAULT_LENGTHS)
         self._last_rejection: tuple[int, int] | None = None
         self._discovering: tuple[int, int] | None = None  # (label index, segment start)
         self._discovery = SegmentTrail()  # the discovered place's segment
@@ -328,10 +327,10 @@ class PlaceLabeler:
     def _is_test_length(self, length: int) -> bool:
         """Segments are tested at the calibrated lengths from ``min_segment`` on: a handful of
         tests per segment, so false alarms do not add up over its frames."""
-        return length >= self.min_segment and length in self._test_lengths
+        return length >= self.min_segment and length in DEFAULT_LENGTHS
 
     def _previous_test_length(self, length: int) -> int:
-        earlier = [m for m in self._test_lengths if self.min_segment <= m < length]
+        earlier = [m for m in DEFAULT_LENGTHS if self.min_segment <= m < length]
         return max(earlier) if earlier else -1
 
     def _all_rejected(self, index: int, length: int) -> bool:

@@ -106,3 +106,16 @@ def test_a_coarser_label_grid_is_scored_on_the_truth_cells(maps, office):
     assert coarse["crf"] >= coarse["no_crf"] - 0.5
     assert maps.map_options(type("Args", (), {"range_power": 2.0, "map_resolution": 0.2})) \
         == {"range_power": 2.0, "resolution": 0.2}
+
+
+def test_a_paper_dataset_cell_prints_frames_map_and_never_entered_rooms(maps):
+    cell = {"pliss": 35.2, "crf": 90.3, "no_crf": 90.4, "baseline": 0.4, "spread": 81.8}
+    assert maps.paper_dataset_cell(cell) == "35.2; 90.3 / 90.4 / 0.4 / 81.8"
+    oracle = {"crf": 79.8, "no_crf": 79.3, "baseline": 0.2, "spread": 74.2,
+              "unentered_cells": 19940, "unentered_crf": 74.1, "unentered_baseline": 0.0,
+              "unentered_spread": 46.1}
+    assert maps.paper_dataset_cell(oracle) == (
+        "-; 79.8 / 79.3 / 0.2 / 74.2; never entered (19940 cells, CRF / baseline / spread) "
+        "74.1 / 0.0 / 46.1")
+    assert maps.paper_dataset_cell({"pliss": 1.0, "unmapped": True}) == \
+        "1.0; none: no frame labeled a trained category"
