@@ -283,9 +283,17 @@ def test_frames_the_model_was_trained_on_are_left_out(sequence, tmp_path, monkey
     # Frame 8 (the doorway read as kitchen) is the one error left among the other 8.
     assert report["labeling_accuracy"] == pytest.approx(7 / 8)
     assert "over the frames the model was not trained on (4 left out)" in format_text(report)
-    # Trained on rooms, only the room frames among every third were taken (all here).
+    # Trained on rooms, only the room frames among every third were taken: frame 3 lies
+    # in no room here, so 0, 6 and 9 are left out.
+    labels_csv = sequence.path / "labels.csv"
+    rows = labels_csv.read_text().splitlines()
+    rows[4] = "3,-1,kitchen"
+    labels_csv.write_text("\n".join(rows) + "\n")
     (model / "model.json").write_text(json.dumps(
         {"meta": {"sources": [str(sequence.path)], "every": 3, "label_by": "room"}}))
+    assert evaluate(sequence.path, tmp_path / "run")["training_frames_left_out"] == 3
+    (model / "model.json").write_text(json.dumps(
+        {"meta": {"sources": [str(sequence.path)], "every": 3}}))
     assert evaluate(sequence.path, tmp_path / "run")["training_frames_left_out"] == 4
     (model / "model.json").write_text(json.dumps(
         {"meta": {"sources": [str(tmp_path / "other")], "every": 3}}))
