@@ -170,6 +170,9 @@ def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool,
     # own estimate).
     recorded = {**SETTINGS_BEFORE_RECORDED, **(meta.get("settings") or {})}
     recorded.setdefault("test_prior_strength", recorded.get("prior_strength"))
+    if isinstance(recorded.get("model"), str) and isinstance(settings.get("model"), str) \
+            and Path(recorded["model"]).resolve() == Path(settings["model"]):
+        recorded["model"] = settings["model"]  # runs before paths were resolved named it so
     if recorded != settings:
         differing = sorted(k for k in set(settings) | set(recorded)
                            if settings.get(k) != recorded.get(k))
@@ -255,7 +258,7 @@ def run_sequence(
         Trained model. Without it the run is unsupervised with ``kind``/``levels`` features
         and a prior fitted to up to 500 frames of the Sequence drawn at random.
     model_path : str, optional
-        Recorded in the settings.
+        Recorded in the settings, resolved to an absolute path.
     unsupervised : bool
         Ignore the bundle's place models (its features and prior are still used).
     particles : int or None
@@ -316,7 +319,10 @@ def run_sequence(
     prior_strength, test_prior_strength = segment_strengths(unsupervised, prior_strength,
                                                             test_prior_strength)
     settings = {
-        "model": model_path, "unsupervised": unsupervised,
+        # Resolved, so that pliss eval finds the model (and its training frames) from any
+        # working folder.
+        "model": str(Path(model_path).resolve()) if model_path is not None else None,
+        "unsupervised": unsupervised,
         "kind": extractor.kind, "levels": extractor.levels, "particles": particles,
         "expected_length": float(expected_length), "significance": float(significance),
         "replicates": int(replicates), "keep_new_places": bool(keep_new_places),

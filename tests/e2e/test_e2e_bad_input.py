@@ -390,3 +390,34 @@ def test_e2e_run_of_another_sequence_and_damaged_files_are_named(homes, model, t
                  "--out", str(tmp_path / "m")]) == 2
     err = capsys.readouterr().err
     assert "features.npz" in err and "cannot read a Sequence's features.npz" in err
+
+
+def test_e2e_a_run_names_its_model_from_any_working_folder(homes, model, tmp_path,
+                                                          monkeypatch):
+    """``pliss run --model m`` records the model's absolute path, so ``pliss eval`` from
+    another folder still finds it (and tells the frames it was trained on); a RUN recorded
+    before, naming it relative to where it ran, resumes from there."""
+    from pliss.cli.eval import evaluate
+
+    work, elsewhere = tmp_path / "work", tmp_path / "elsewhere"
+    work.mkdir()
+    elsewhere.mkdir()
+    shutil.copytree(model, work / "m")
+    monkeypatch.chdir(work)
+    assert main(["run", str(homes["short"]), "--model", "m", "--particles", "10",
+                 "--out", "run"]) == 0
+    meta = json.loads((work / "run" / "run.json").read_text())
+    assert meta["settings"]["model"] == str((work / "m").resolve())
+    monkeypatch.chdir(elsewhere)
+    report = evaluate(homes["short"], work / "run")
+    assert "training_frames_left_out" not in report  # found: the short home is no source
+    assert report["frames_scored"] == 80
+    monkeypatch.chdir(work)
+    lines = (work / "run" / "frames.jsonl").read_text().splitlines()
+    meta["complete"] = False
+    meta["settings"]["model"] = "m"
+    (work / "run" / "run.json").write_text(json.dumps(meta))
+    (work / "run" / "frames.jsonl").write_text("\n".join(lines[:10]) + "\n")
+    assert main(["run", str(homes["short"]), "--model", "m", "--particles", "10",
+                 "--resume", "--out", "run"]) == 0
+    assert (work / "run" / "frames.jsonl").read_text().splitlines() == lines
