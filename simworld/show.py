@@ -24,6 +24,7 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.patches import PathPatch
     from matplotlib.patches import Polygon as PatchPolygon
 
     seq = Sequence(path)
@@ -53,10 +54,10 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
         ax.imshow(np.where(grid.occupied, 0.0, np.where(grid.free, 1.0, 0.8)), cmap="gray",
                   origin="lower", extent=grid.geometry.extent, vmin=0, vmax=1, zorder=0)
     for room in rooms:
-        patch = PatchPolygon(room["polygon"], closed=True, alpha=0.35 if room.get("enterable", True)
-                             else 0.15, facecolor=colour[room["category"]], edgecolor="k",
-                             linewidth=0.6, hatch=None if room.get("enterable", True) else "//",
-                             zorder=1)
+        patch = PathPatch(_room_path(room), alpha=0.35 if room.get("enterable", True)
+                          else 0.15, facecolor=colour[room["category"]], edgecolor="k",
+                          linewidth=0.6, hatch=None if room.get("enterable", True) else "//",
+                          zorder=1)
         ax.add_patch(patch)
         cx, cy = np.mean(room["polygon"], axis=0)
         ax.text(cx, cy, f"{room.get('name', room['id'])}\n{room['category']}", ha="center",
@@ -151,3 +152,18 @@ def _home_block(seq: Sequence) -> dict[str, list]:
                    width(d, k))
                   for k, d in enumerate(items("doors"))],
     }
+
+
+def _room_path(room: dict):
+    """The room's outline with its holes as one matplotlib path (holes wound against the
+    outline, so they are left unfilled)."""
+    from matplotlib.path import Path as DrawnPath
+    from shapely.geometry import Polygon
+    from shapely.geometry.polygon import orient
+
+    polygon = orient(Polygon(room["polygon"], room.get("holes") or ()), sign=1.0)
+    rings = [np.asarray(polygon.exterior.coords)] + [np.asarray(r.coords)
+                                                      for r in polygon.interiors]
+    codes = [np.r_[DrawnPath.MOVETO, np.full(len(r) - 2, DrawnPath.LINETO),
+                   DrawnPath.CLOSEPOLY] for r in rings]
+    return DrawnPath(np.concatenate(rings), np.concatenate(codes))

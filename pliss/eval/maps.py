@@ -81,10 +81,12 @@ def _truth_indices(labels: np.ndarray, names, truth_names, rename: dict) -> np.n
 
 
 def room_mask(room: dict, geometry: GridGeometry) -> np.ndarray:
-    """Cells ``(H, W)`` whose centre lies in the room polygon."""
+    """Cells ``(H, W)`` whose centre lies in the room polygon and in none of its holes."""
     xs, ys = geometry.cell_centers()
-    inside = PolygonPath(room["polygon"]).contains_points(np.column_stack([xs.ravel(),
-                                                                           ys.ravel()]))
+    centres = np.column_stack([xs.ravel(), ys.ravel()])
+    inside = PolygonPath(room["polygon"]).contains_points(centres)
+    for hole in room.get("holes") or ():
+        inside &= ~PolygonPath(hole).contains_points(centres)
     return inside.reshape(geometry.shape)
 
 
