@@ -217,7 +217,12 @@ def run(args: argparse.Namespace) -> int:
         report["accuracy"] = grid_accuracy(result.labels, names, truth, mask=viewed,
                                            geometry=result.geometry)
     report = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in report.items()}
-    write_outputs(result, args.out, report=report)
+    occupied = None
+    if sequence.has("map.yaml"):
+        occupancy = sequence.occupancy_map
+        if occupancy.geometry.shape == result.geometry.shape:
+            occupied = occupancy.occupied
+    write_outputs(result, args.out, report=report, occupied=occupied)
     line = f"{args.out}: {int((result.view_counts > 0).sum())} cells viewed"
     if result.energy_after is not None:
         line += f", CRF energy {result.energy_before:.1f} -> {result.energy_after:.1f}"

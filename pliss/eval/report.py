@@ -18,26 +18,25 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
+from matplotlib.patheffects import Normal, Stroke
 
 from pliss.io.atomic import atomic_path, write_text
 from pliss.io.run import Run
 from pliss.io.sequence import Sequence
+from pliss.maps.outputs import OCCUPIED, UNMATCHED, label_colours
+from pliss.maps.outputs import UNVIEWED as UNLABELED
 
-UNLABELED = (0.92, 0.92, 0.92)
-UNMATCHED = "unmatched label"
+_OUTLINED = [Stroke(linewidth=2.0, foreground="black"), Normal()]
 
 
-def label_colours(names) -> dict[str, tuple]:
-    """A fixed colour per label name (tab20 order; ``transition`` grey)."""
-    palette = plt.get_cmap("tab20").colors
-    colours = {}
-    for k, name in enumerate(sorted(set(names) - {"transition"})):
-        colours[name] = palette[(2 * k) % 20 if k < 10 else (2 * k + 1) % 20]
-    colours["transition"] = (0.45, 0.45, 0.45)
-    if UNMATCHED in colours:
-        colours[UNMATCHED] = (0.75, 0.6, 0.85)
-    return colours
+def _categories(sequence: Sequence) -> list[str]:
+    """The categories fixing a report's colours: the label grid's, else ``label_names``,
+    else those of the frames."""
+    if sequence.has("label_grid.npz"):
+        return list(sequence.label_grid.names)
+    return list(sequence.label_names or np.unique(sequence.categories))
 
 
 def _bar(ax, labels, colours, title: str) -> None:
@@ -75,7 +74,8 @@ def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
     bars = [("ground truth", truth), ("PLISS (ML)", predicted)]
     if segment_labels is not None:
         bars.append(("read by segments", np.asarray(segment_labels).astype(str)))
-    colours = label_colours(np.concatenate([labels for _, labels in bars]))
+    colours = label_colours(np.concatenate([labels for _, labels in bars]),
+                            categories=_categories(sequence))
     fig = plt.figure(figsize=(12, 5.2 + 0.3 * (len(bars) - 2)))
     grid = fig.add_gridspec(2 + len(bars), n_thumbnails,
                             height_ratios=[1.2, *[0.25] * len(bars), 1.6], hspace=0.15)
@@ -95,9 +95,11 @@ def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
         t, r = posterior[:, 0].astype(int), posterior[:, 1].astype(int)
         inside = t < n
         image[r[inside], t[inside]] = posterior[inside, 2]
-        ax.imshow(np.log10(image + 1e-4), aspect="auto", origin="lower", cmap="magma",
-                  interpolation="nearest", extent=(-0.5, n - 0.5, -0.5, top - 0.5))
-        ax.set_ylabel("run length\n(log10 posterior)")
+        heat = ax.imshow(np.log10(image + 1e-4), aspect="auto", origin="lower", cmap="magma",
+                         interpolation="nearest", extent=(-0.5, n - 0.5, -0.5, top - 0.5))
+        ax.set_ylabel("run length")
+        fig.colorbar(heat, cax=ax.inset_axes([1.01, 0.0, 0.012, 1.0]),
+                     label="log10 posterior")
     else:
         ax.plot(np.arange(n), run.map_run_length, lw=1)
         ax.set_ylabel("MAP run length")
@@ -105,9 +107,12 @@ def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
         ax.axvline(change, color="cyan", lw=0.5, alpha=0.6)
     ax.set_xlim(-0.5, n - 0.5)
     ax.set_xlabel("frame")
-    fig.legend(handles=[Patch(color=c, label=name) for name, c in colours.items()],
-               loc="lower center", ncol=min(len(colours), 8), fontsize=8, frameon=False)
-    fig.subplots_adjust(left=0.12, right=0.98, top=0.95, bottom=0.17)
+    shown = set(np.concatenate([labels for _, labels in bars]))
+    handles = [Patch(color=c, label=name) for name, c in colours.items() if name in shown]
+    handles.append(Line2D([], [], color="cyan", lw=1.0, label="true change"))
+    fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 8), fontsize=8,
+               frameon=False)
+    fig.subplots_adjust(left=0.12, right=0.93, top=0.95, bottom=0.17)
     return _save(fig, out)
 
 
@@ -128,7 +133,7 @@ def map_figure(sequence: Sequence, map_labels: dict, out: str | os.PathLike, *,
     # Labels that are no category (discovered, unmatched) share one colour and legend entry.
     names = [rename.get(n, n) if rename.get(n, n) in truth.names else UNMATCHED
              for n in map_labels["names"]]
-    colours = label_colours([*truth.names, *names])
+    colours = label_colours(names, categories=_categories(sequence))
     geometry = map_labels["geometry"]
     extent = (geometry.origin[0], geometry.origin[0] + geometry.shape[1] * geometry.resolution,
               geometry.origin[1], geometry.origin[1] + geometry.shape[0] * geometry.resolution)
@@ -145,15 +150,26 @@ def map_figure(sequence: Sequence, map_labels: dict, out: str | os.PathLike, *,
     for ax, (title, rgb) in zip(axes, panels, strict=True):
         if occupied is not None:
             rgb = rgb.copy()
-            rgb[occupied] = (0.0, 0.0, 0.0)
+            rgb[occupied] = OCCUPIED
         ax.imshow(rgb, origin="lower", extent=extent, interpolation="nearest")
-        ax.plot(sequence.poses[:, 0], sequence.poses[:, 1], color="white", lw=0.5, alpha=0.8)
+        ax.plot(sequence.poses[:, 0], sequence.poses[:, 1], color="white", lw=0.6,
+                path_effects=_OUTLINED)
         ax.set_title(title)
         ax.set_xlabel("x (m)")
     axes[0].set_ylabel("y (m)")
-    used = sorted(set(truth.names) | set(names))
-    fig.legend(handles=[Patch(color=colours[n], label=n) for n in used if n in colours],
-               loc="lower center", ncol=min(len(used), 8), fontsize=8, frameon=False)
+    # The legend names what is drawn: labels of some panel's cells, then the rest.
+    shown = {truth.names[k] for k in np.unique(truth.labels[truth.labels >= 0])}
+    for key in ("accumulated_labels", "labels"):
+        cells = map_labels[key]
+        shown |= {names[k] for k in np.unique(cells[cells >= 0])}
+    handles = [Patch(color=colours[n], label=n) for n in colours if n in shown]
+    handles.append(Patch(color=UNLABELED, label="unviewed / no room"))
+    if occupied is not None:
+        handles.append(Patch(color=OCCUPIED, label="occupied"))
+    handles.append(Line2D([], [], color="white", lw=1.2, path_effects=_OUTLINED,
+                          label="trajectory"))
+    fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 8), fontsize=8,
+               frameon=False)
     fig.subplots_adjust(left=0.05, right=0.99, top=0.93, bottom=0.2, wspace=0.15)
     return _save(fig, out)
 
@@ -223,8 +239,9 @@ def metric_tables(report: dict) -> str:
     if "discovered" in report:
         found = report["discovered"]
         lines += ["", f"Discovered labels: {found['labels']} for {found['rooms']} rooms; purity "
-                  f"{_percent(found['purity'])} % (low: a label takes several rooms), inverse "
-                  f"purity {_percent(found['inverse_purity'])} % (low: a room is split), the "
+                  f"{_percent(found['purity'])} % (below 100 when a label takes several rooms), "
+                  f"inverse purity {_percent(found['inverse_purity'])} % (below 100 when a room "
+                  f"is split), the "
                   f"largest label {_percent(found['largest_share'])} % of the frames."]
     if report.get("untrained_as_transition"):
         lines += ["", "Scored as `transition` (the model has no place for them): "

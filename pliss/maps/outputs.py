@@ -7,7 +7,8 @@ Everything goes into one folder written atomically (it appears complete or not a
   ``(x, y, yaw)`` as in the input map's YAML, map order (row 0 = lowest y);
 * ``probabilities.npz``: ``probabilities`` (H, W, L), ``view_counts`` (H, W), ``names``,
   ``resolution``, ``origin``;
-* ``labels.png``: the labels in colour with a legend, north up;
+* ``labels.png``: the labels in colour (:func:`label_colours`) with a legend of those
+  shown, occupied cells black when given, north up;
 * ``regions.geojson``: one MultiPolygon feature per label (map metres), cell-exact;
 * ``report.json``: CRF energy before and after, frame counts, settings, accuracy if known.
 """
@@ -65,33 +66,79 @@ def _geojson(result: MapLabeling) -> dict:
     return {"type": "FeatureCollection", "features": features}
 
 
-def _png(result: MapLabeling, path: Path) -> None:
+UNVIEWED = (0.92, 0.92, 0.92)
+"""Colour of the cells no frame viewed (and of the area outside the map)."""
+OCCUPIED = (0.0, 0.0, 0.0)
+"""Colour of the occupied cells (walls, furniture) where the figure has an occupancy map."""
+UNMATCHED = "unmatched label"
+"""A discovered label that was matched to no category (one colour for every such label)."""
+
+
+def label_colours(names, *, categories=()) -> dict[str, tuple]:
+    """A colour per label name, the same in every figure drawn with the same ``categories``.
+
+    The categories (sorted; e.g. a Sequence's) take tab20's colours in order, then the other
+    names (sorted, discovered ``new-N`` labels last); ``transition`` is grey, ``unmatched
+    label`` lilac. So a kitchen keeps its colour across a report's strips and maps whatever
+    labels each of them shows.
+
+    Parameters
+    ----------
+    names : iterable of str
+        The labels to colour.
+    categories : iterable of str
+        The categories that fix the order (names among them need not be given).
+
+    Returns
+    -------
+    dict
+        ``{name: (r, g, b)}`` for every name and category, floats in [0, 1].
+    """
+    import matplotlib.pyplot as plt
+
+    palette = plt.get_cmap("tab20").colors
+    known = sorted(set(map(str, categories)) - {"transition", UNMATCHED})
+    rest = set(map(str, names)) - set(known) - {"transition", UNMATCHED}
+    rest_order = sorted(rest, key=lambda n: (n.startswith("new-"), n))
+    colours = {}
+    for k, name in enumerate([*known, *rest_order]):
+        colours[name] = palette[(2 * k) % 20 if k < 10 else (2 * k + 1) % 20]
+    colours["transition"] = (0.45, 0.45, 0.45)
+    colours[UNMATCHED] = (0.75, 0.6, 0.85)
+    return colours
+
+
+def _png(result: MapLabeling, path: Path, occupied: np.ndarray | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
 
-    n = len(result.names)
-    colours = plt.get_cmap("tab10" if n <= 10 else "tab20")(np.arange(n) % (10 if n <= 10 else 20))
-    cmap = ListedColormap([(0.15, 0.15, 0.2, 1.0), *colours])
+    colours = label_colours(result.names)
+    table = np.array([*(colours[n] for n in result.names), UNVIEWED])
+    rgb = table[np.where(result.labels >= 0, result.labels, len(result.names))]
+    if occupied is not None:
+        rgb[occupied] = OCCUPIED
     h, w = result.labels.shape
     side = 8.0 / max(h, w)
     fig, ax = plt.subplots(figsize=(max(4.0, side * w) + 2.5, max(3.0, side * h)))
-    ax.imshow(result.labels + 1, origin="lower", extent=result.geometry.extent, cmap=cmap,
-              vmin=0, vmax=n, interpolation="nearest")
+    ax.imshow(rgb, origin="lower", extent=result.geometry.extent, interpolation="nearest")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    handles = [Patch(color=cmap(k + 1), label=name) for k, name in enumerate(result.names)]
-    handles.append(Patch(color=cmap(0), label="unviewed"))
+    shown = np.unique(result.labels[result.labels >= 0])
+    handles = [Patch(color=colours[result.names[k]], label=result.names[k]) for k in shown]
+    handles.append(Patch(color=UNVIEWED, label="unviewed"))
+    if occupied is not None:
+        handles.append(Patch(color=OCCUPIED, label="occupied"))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     fig.savefig(path, dpi=100, bbox_inches="tight")
     plt.close(fig)
 
 
 def write_outputs(
-    result: MapLabeling, out: str | os.PathLike, *, report: dict | None = None
+    result: MapLabeling, out: str | os.PathLike, *, report: dict | None = None,
+    occupied: np.ndarray | None = None,
 ) -> Path:
     """Write ``result`` into the folder ``out`` (replacing it only once complete).
 
@@ -103,6 +150,8 @@ def write_outputs(
         The MAPDIR.
     report : dict, optional
         Extra JSON-serialisable entries for ``report.json`` (settings, accuracy).
+    occupied : (H, W) bool, optional
+        Occupied cells on the map's grid, drawn black in ``labels.png``.
 
     Returns
     -------
@@ -124,7 +173,7 @@ def write_outputs(
             view_counts=result.view_counts.astype(np.int32), names=names,
             resolution=geometry.resolution, origin=origin,
         )
-        _png(result, tmp / "labels.png")
+        _png(result, tmp / "labels.png", occupied)
         (tmp / "regions.geojson").write_text(json.dumps(_geojson(result)), encoding="utf-8")
         summary = {
             "sensor": result.sensor, "names": list(result.names),
