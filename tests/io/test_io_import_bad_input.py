@@ -13,7 +13,8 @@ from pliss.cli import main
 from pliss.errors import PlissInputError
 from pliss.io.carmen import CarmenRecording
 from pliss.io.images import ImageFolderRecording, read_timestamps_csv
-from pliss.io.importer import import_recording, read_label_csv
+from pliss.io.importer import import_recording
+from pliss.io.label_csv import read_label_csv
 from pliss.io.sequence import Sequence
 from pliss.io.tum import read_tum
 
@@ -53,7 +54,10 @@ def test_timestamp_rows_are_checked(tmp_path, text, message):
     ("t,category\n2.5,kitchen\n2.50,hall\n", r"line 3: t '2.5' is labeled otherwise on line 2"),
     ("file,category\nimg_0.png,\n", r"line 2, column 'category': expected a category"),
     ("file,room_id,category\nimg_0.png,-7,kitchen\n",
-     r"line 2, column 'room_id': expected an integer >= 0, got '-7'"),
+     r"line 2, column 'room_id': expected an integer >= 0 \(-1 outside every room\), "
+     r"got '-7'"),
+    ("file,room_id,category\nimg_0.png,one,kitchen\n",
+     r"line 2, column 'room_id': expected an integer >= 0 .*got 'one'"),
     ("file,room_id,category\nimg_0.png,1,kitchen\nimg_1.png,1,hall\n",
      r"line 3: room 1 is 'hall' here and 'kitchen' before"),
     ("t,category\nnan,kitchen\n", r"line 2, column 't': expected finite seconds"),
@@ -62,6 +66,21 @@ def test_label_rows_are_checked(tmp_path, text, message):
     path = tmp_path / "labels.csv"
     path.write_text(text)
     with pytest.raises(PlissInputError, match=r"labels.csv: " + message):
+        read_label_csv(path)
+
+
+def test_a_sequence_s_own_labels_read_back(tmp_path):
+    """A Sequence's labels.csv imports as it is: doorway frames are `transition` in the room
+    they are in, and -1 is outside every room."""
+    path = tmp_path / "labels.csv"
+    path.write_text("frame,room_id,category\n0,3,kitchen\n1,3,transition\n2,1,transition\n"
+                    "3,1,hall\n4,-1,transition\n5,3,kitchen\n")
+    key, labels = read_label_csv(path)
+    assert key == "frame"
+    assert labels == {"0": (3, "kitchen"), "1": (3, "transition"), "2": (1, "transition"),
+                      "3": (1, "hall"), "4": (-1, "transition"), "5": (3, "kitchen")}
+    path.write_text("frame,room_id,category\n0,3,kitchen\n1,3,transition\n2,3,hall\n")
+    with pytest.raises(PlissInputError, match="line 4: room 3 is 'hall' here and 'kitchen'"):
         read_label_csv(path)
 
 

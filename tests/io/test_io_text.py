@@ -10,7 +10,7 @@ import pytest
 from pliss.errors import PlissInputError
 from pliss.io import Sequence
 from pliss.io.images import read_timestamps_csv
-from pliss.io.importer import read_label_csv
+from pliss.io.label_csv import read_label_csv
 from pliss.io.mapserver import read_map
 from pliss.io.run import read_run
 from pliss.io.series import read_series
