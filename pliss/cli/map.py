@@ -187,7 +187,7 @@ def run(args: argparse.Namespace) -> int:
         distributions, frames = recorded.probabilities, recorded.frames
         names = recorded.label_names
         report.update({"source": str(args.run), "by_segments": args.by_segments,
-                       "run_complete": recorded.complete,
+                       "run_digest": recorded.digest, "run_complete": recorded.complete,
                        "torn_lines": recorded.torn_lines})
     if args.drop_label:
         distributions, frames, names, emptied = drop_labels(

@@ -31,8 +31,9 @@ from pliss.maps.baseline import spread_to_nearest, trajectory_baseline
 
 
 def read_map_labels(mapdir: str | os.PathLike) -> dict:
-    """``labels``, ``accumulated_labels``, ``view_counts`` (H, W), ``names``, ``geometry`` and
-    ``sequence_digest`` (from ``report.json``; None when it records none), checked.
+    """``labels``, ``accumulated_labels``, ``view_counts`` (H, W), ``names``, ``geometry``,
+    and from ``report.json`` ``sequence_digest``, ``source`` (the RUN, or ``oracle``) and
+    ``run_digest`` (:attr:`pliss.io.run.Run.digest`; each None when it records none), checked.
 
     Raises
     ------
@@ -58,16 +59,18 @@ def read_map_labels(mapdir: str | os.PathLike) -> dict:
         raise PlissInputError(f"expected one grid shape, got labels {labels.shape}, "
                               f"accumulated_labels {accumulated.shape} and probabilities.npz's "
                               f"view_counts {counts.shape}", source=str(mapdir))
-    digest = None
+    made = {}
     if (mapdir / "report.json").is_file():
         try:
-            digest = json.loads(read_text(mapdir / "report.json")).get("sequence_digest")
+            made = json.loads(read_text(mapdir / "report.json"))
+            made.get("sequence_digest")
         except (json.JSONDecodeError, AttributeError):
             raise PlissInputError("expected a JSON object (the report of `pliss map`)",
                                   source=str(mapdir / "report.json")) from None
     geometry = GridGeometry(shape=tuple(labels.shape), resolution=resolution, origin=origin)
     return {"labels": labels, "accumulated_labels": accumulated, "view_counts": counts,
-            "names": names, "geometry": geometry, "sequence_digest": digest}
+            "names": names, "geometry": geometry,
+            **{key: made.get(key) for key in ("sequence_digest", "source", "run_digest")}}
 
 
 def _truth_indices(labels: np.ndarray, names, truth_names, rename: dict) -> np.ndarray:
@@ -133,6 +136,15 @@ def evaluate_map(sequence: Sequence, run: Run, mapdir: str | os.PathLike, *,
         raise PlissInputError(
             f"the map was made from another Sequence (digest {result['sequence_digest']}; "
             f"{sequence.path}'s is {sequence.digest})", source=str(Path(mapdir) / "report.json"))
+    if result["source"] == "oracle":
+        raise PlissInputError(
+            "the map was made from the Sequence's true labels (--oracle-labels), not from a "
+            "RUN; its accuracy is in its report.json", source=str(Path(mapdir) / "report.json"))
+    if result["run_digest"] not in (None, run.digest):
+        raise PlissInputError(
+            f"the map was made from another RUN ({result['source']}, digest "
+            f"{result['run_digest']}) or from this one before it changed (now {run.digest}); "
+            "make the map again with pliss map", source=str(Path(mapdir) / "report.json"))
     truth = sequence.label_grid
     on_truth = _reader_onto(geometry, truth.geometry)
     if not on_truth(np.ones(geometry.shape, bool), False)[truth.labels >= 0].any():

@@ -8,6 +8,7 @@ format is described in ``docs/dataset-format.md``.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -170,6 +171,9 @@ class Run:
     sequence, sequence_digest : str or None
         The Sequence the run read and its :attr:`pliss.io.Sequence.digest` (None in RUNs
         written before it was recorded, or by other writers).
+    digest : str or None
+        16 hex digits of SHA-256 over the lines of ``frames.jsonl`` read (a torn last line
+        aside): what a map made from the run records, so that it is scored with that run.
     """
 
     label_names: tuple[str, ...]
@@ -185,6 +189,7 @@ class Run:
     torn_lines: int
     sequence: str | None = None
     sequence_digest: str | None = None
+    digest: str | None = None
 
     def check_sequence(self, sequence) -> None:
         """Refuse to be read with a :class:`pliss.io.Sequence` the run was not made from:
@@ -252,7 +257,7 @@ def read_run(path: str | os.PathLike) -> Run:
     lines = read_text(frames_path).split("\n")
     if lines and lines[-1] == "":
         lines.pop()
-    records, torn = [], 0
+    records, torn, kept = [], 0, hashlib.sha256()
     for number, line in enumerate(lines, start=1):
         try:
             records.append(json.loads(line))
@@ -263,6 +268,7 @@ def read_run(path: str | os.PathLike) -> Run:
                 continue
             raise PlissInputError(f"line {number}: not valid JSON ({exc})",
                                   source=str(frames_path)) from None
+        kept.update(line.encode("utf-8") + b"\n")
     probabilities = np.zeros((len(records), len(names)))
     for row, record in enumerate(records):
         missing = [k for k in FRAME_FIELDS if k not in record]
@@ -329,4 +335,5 @@ def read_run(path: str | os.PathLike) -> Run:
         sequence=None if meta.get("sequence") is None else str(meta["sequence"]),
         sequence_digest=digest,
         torn_lines=torn,
+        digest=kept.hexdigest()[:16],
     )

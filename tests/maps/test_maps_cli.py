@@ -9,7 +9,7 @@ import pytest
 from pliss.cli import main
 from pliss.errors import PlissInputError
 from pliss.io import Sequence
-from pliss.io.run import RunWriter
+from pliss.io.run import RunWriter, read_run
 
 
 @pytest.fixture(scope="module")
@@ -285,3 +285,11 @@ def test_eval_refuses_a_map_it_cannot_score_naming_the_file(sequence_path, tmp_p
     report = json.loads((good / "report.json").read_text())
     damaged("another", "report.json: the map was made from another Sequence (digest "
             "0123456789abcdef;", report={**report, "sequence_digest": "0123456789abcdef"})
+    # A map of another RUN (or of this one before it changed), and a map of true labels.
+    assert report["run_digest"] == read_run(tmp_path / "run").digest
+    damaged("another run", "report.json: the map was made from another RUN ("
+            f"{tmp_path / 'run'}, digest 0123456789abcdef) or from this one before it "
+            f"changed (now {report['run_digest']})",
+            report={**report, "run_digest": "0123456789abcdef"})
+    damaged("oracle", "report.json: the map was made from the Sequence's true labels",
+            report={**report, "source": "oracle"})

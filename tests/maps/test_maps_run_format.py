@@ -45,6 +45,12 @@ def test_interrupted_run_keeps_its_frames_and_ignores_a_torn_line(tmp_path):
     with pytest.warns(UserWarning, match="torn last line"):
         got = read_run(path)
     assert not got.complete and got.torn_lines == 1 and len(got.frames) == 1
+    # The digest covers the lines read: the torn one aside, any other change shows.
+    lines = (path / "frames.jsonl").read_text().split("\n")
+    (path / "frames.jsonl").write_text(lines[0] + "\n")
+    assert read_run(path).digest == got.digest and len(got.digest) == 16
+    (path / "frames.jsonl").write_text(lines[0].replace("1.0", "1.00") + "\n")
+    assert read_run(path).digest != got.digest
 
 
 def test_the_writer_takes_frames_in_order_only(tmp_path):
