@@ -11,6 +11,7 @@ import argparse
 import importlib
 import signal
 import sys
+import warnings
 from collections.abc import Callable
 
 from pliss.errors import PlissInputError
@@ -63,14 +64,19 @@ def run_guarded(name: str, run: Callable[[], int | None]) -> int:
 
     Bad input (:class:`~pliss.errors.PlissInputError`) and a file the system refuses to
     read or write (``OSError``: permissions, a full disk) are one line naming it, exit 2;
-    Ctrl-C exits 130 and SIGTERM 143, each after the temporary outputs are removed.
+    Ctrl-C exits 130 and SIGTERM 143, each after the temporary outputs are removed. Warnings
+    are one line too (``name: warning: ...``).
     """
     try:
         previous = signal.signal(signal.SIGTERM, _terminate)
     except ValueError:  # not the main thread (embedded): SIGTERM keeps its handler
         previous = None
     try:
-        return int(run() or 0)
+        with warnings.catch_warnings():
+            # A warning is one line for the user, as an error is (not a source line).
+            warnings.showwarning = lambda message, *_, **__: print(
+                f"{name}: warning: {message}", file=sys.stderr)
+            return int(run() or 0)
     except PlissInputError as exc:
         print(f"{name}: error: {exc}", file=sys.stderr)
         return 2

@@ -33,6 +33,17 @@ def test_a_refused_file_is_one_line_naming_it(capsys):
     assert run_guarded("pliss run", lambda: None) == 0
 
 
+def test_a_warning_is_one_line(capsys):
+    import warnings
+
+    def torn():
+        warnings.warn("run/frames.jsonl: ignoring torn last line 7", stacklevel=2)
+
+    assert run_guarded("pliss eval", torn) == 0
+    assert capsys.readouterr().err == ("pliss eval: warning: run/frames.jsonl: ignoring torn "
+                                       "last line 7\n")
+
+
 SLOW_WRITE = """
 import sys, time
 from pliss.cli import run_guarded
