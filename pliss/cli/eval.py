@@ -125,15 +125,18 @@ def _discovered(found: dict) -> str:
 
 def format_text(report: dict) -> str:
     """The metrics as a few human-readable lines."""
-    cp = report["changepoints"]
+    scored = [report["changepoints"]]
+    online = report.get("changepoints_online")
+    if online is not None and online["source"] != scored[0]["source"]:
+        scored.append(online)  # the segmentation is scored first, the online detections next
     lines = [
         f"mode {report['mode']}, {report['frames']} frames"
         + ("" if report["complete"] else " (run incomplete)"),
-        f"change points ({cp['source']})" if cp["correct"] is None else
-        f"change points ({cp['source']}, ±{cp['margin']} frames): correct {cp['correct']}, "
-        "false positive "
-        f"{cp['false_positive']}, false negative {cp['false_negative']}, "
-        + ("no true change point" if math.isnan(cp["percent"]) else f"{cp['percent']:.1f}%"),
+        *(f"change points ({cp['source']})" if cp["correct"] is None else
+          f"change points ({cp['source']}, ±{cp['margin']} frames): correct {cp['correct']}, "
+          f"false positive {cp['false_positive']}, false negative {cp['false_negative']}, "
+          + ("no true change point" if math.isnan(cp["percent"]) else f"{cp['percent']:.1f}%")
+          for cp in scored),
         f"labeling accuracy {_share(report['labeling_accuracy'])}"
         + _left_out(report.get("training_frames_left_out")),
         "per category: " + (_per_category(report["per_category"]) or "no frame scored")

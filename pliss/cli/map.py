@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from fnmatch import fnmatchcase
 from pathlib import Path
 
 import numpy as np
@@ -61,9 +62,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "its whole segment of the MAP segmentation was given, not its "
                              "online ones")
     parser.add_argument("--drop-label", action="append", default=[], metavar="NAME",
-                        help="leave a label out of the map (e.g. transition); each frame's "
-                             "distribution is renormalised over the rest, frames with nothing "
-                             "left are left out and counted (repeatable)")
+                        help="leave a label out of the map (e.g. transition; a shell pattern "
+                             "such as 'new-*' drops the places a run found, if any); each "
+                             "frame's distribution is renormalised over the rest, frames with "
+                             "nothing left are left out and counted (repeatable)")
     parser.add_argument("--no-crf", action="store_true", help="accumulate only, no CRF")
     parser.add_argument("--smoothness", default=1.0, metavar="W",
                         type=number_in(0.0, MAX_PAIRWISE_COST, closed_low=True, closed_high=True),
@@ -131,11 +133,14 @@ def oracle_distributions(
 
 
 def drop_labels(distributions, frames, names, dropped):
-    """Remove the ``dropped`` labels, renormalise, leave out frames with no mass left."""
-    unknown = [n for n in dropped if n not in names]
+    """Remove the ``dropped`` labels (names, or shell patterns such as ``new-*``),
+    renormalise, leave out frames with no mass left; also return the names dropped."""
+    patterns = [d for d in dropped if any(c in d for c in "*?[")]
+    unknown = [n for n in dropped if n not in patterns and n not in names]
     if unknown:
         raise PlissInputError(f"--drop-label: unknown label(s) {unknown}; labels are {list(names)}")
-    keep = [k for k, n in enumerate(names) if n not in dropped]
+    gone = [n for n in names if n in dropped or any(fnmatchcase(n, p) for p in patterns)]
+    keep = [k for k, n in enumerate(names) if n not in gone]
     if not keep:
         raise PlissInputError("--drop-label: no label would be left")
     kept = distributions[:, keep]
@@ -143,9 +148,9 @@ def drop_labels(distributions, frames, names, dropped):
     rows = totals > 1e-12
     if not rows.any():
         raise PlissInputError(f"--drop-label: every frame's distribution lies on the dropped "
-                              f"label(s) {list(dropped)}; no frame would be left to map")
+                              f"label(s) {gone}; no frame would be left to map")
     return (kept[rows] / totals[rows, None], frames[rows], tuple(names[k] for k in keep),
-            int((~rows).sum()))
+            int((~rows).sum()), gone)
 
 
 def _check_time_offset(offset: float, sequence: Sequence) -> None:
@@ -190,9 +195,9 @@ def run(args: argparse.Namespace) -> int:
                        "run_digest": recorded.digest, "run_complete": recorded.complete,
                        "torn_lines": recorded.torn_lines})
     if args.drop_label:
-        distributions, frames, names, emptied = drop_labels(
+        distributions, frames, names, emptied, gone = drop_labels(
             distributions, frames, names, args.drop_label)
-        report.update({"dropped_labels": list(args.drop_label),
+        report.update({"dropped_labels": gone,
                        "frames_left_out_by_drop": emptied})
     adjacency = read_adjacency(args.adjacency, names) if args.adjacency else None
     _check_time_offset(args.time_offset, sequence)

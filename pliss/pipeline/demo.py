@@ -134,11 +134,13 @@ def _demo(out: Path, *, frames, width, height, particles, seed, log) -> Path:
     start = time.perf_counter()
     homes = []
     for home_seed in home_seeds(seed):
-        path = generate_home(out / "homes" / f"home-{home_seed}", seed=home_seed,
-                             rooms=DEMO_ROOMS, frames=frames, width=width, height=height,
-                             remake=remake)
+        path = out / "homes" / f"home-{home_seed}"
+        kept = not remake and _made_so(path, frames=frames, width=width, height=height)
+        generate_home(path, seed=home_seed, rooms=DEMO_ROOMS, frames=frames, width=width,
+                      height=height, remake=remake)
         homes.append(path)
-        log(f"home {path} ({time.perf_counter() - start:.0f} s)")
+        log(f"home {path} ({'kept from an earlier demo' if kept else 'made'}, "
+            f"{time.perf_counter() - start:.0f} s)")
     write_text(out / "demo.json", json.dumps({"homes": homes_made, "particles": particles,
                                               "seed": seed}, indent=2))
     train, test = homes[:-1], homes[-1]
@@ -146,7 +148,8 @@ def _demo(out: Path, *, frames, width, height, particles, seed, log) -> Path:
     bundle.save(out / "model")
     log(f"trained {bundle.places.n_labels} places on {len(train)} homes "
         f"({time.perf_counter() - start:.0f} s)")
-    sections = [("What was run", _commands(out, train, test, particles, seed))]
+    sections = [("What was run", _commands(out, train, test, particles, seed,
+                                           homes_made))]
     runs = [("supervised", {"bundle": bundle, "model_path": str(out / "model"),
                             "replicates": 100, "keep_new_places": False}),
             # Unsupervised, the places found are kept and learn their revisits (the
@@ -160,9 +163,8 @@ def _demo(out: Path, *, frames, width, height, particles, seed, log) -> Path:
         map_dir = out / f"map-{name}"
         # Categorization maps the trained categories only (discovered labels are "transition").
         recorded = read_run(run_dir)
-        dropped = [n for n in recorded.label_names if n.startswith(NEW_PLACE_PREFIX)] \
-            if name == "supervised" else []
-        _label_map(test, run_dir, map_dir, dropped)
+        _label_map(test, run_dir, map_dir,
+                   [f"{NEW_PLACE_PREFIX}*"] if name == "supervised" else [])
         report = evaluate(test, run_dir, map_dir)
         write_text(out / f"metrics-{name}.json",
                    json.dumps(clean_json(report), indent=2, default=str))
@@ -206,13 +208,16 @@ def _label_map(sequence_path: Path, run_dir: Path, map_dir: Path, dropped) -> No
         raise PlissInputError("pliss map failed", source=str(map_dir))
 
 
-def _commands(out: Path, train, test, particles: int, seed: int) -> str:
+def _commands(out: Path, train, test, particles: int, seed: int, homes_made: dict) -> str:
     names = " ".join(str(p) for p in train)
     seeds = home_seeds(seed)
+    frames = homes_made["frames"]
     return "\n".join([
         "```",
         f"simworld generate --rooms {DEMO_ROOMS} --seed S --frame-rate {DEMO_FRAME_RATE} "
-        "--width W --height H --out HOME        # S in " + ", ".join(map(str, seeds)),
+        f"--width {homes_made['width']} --height {homes_made['height']} "
+        + (f"--frames {frames} " if frames else "")
+        + f"--out {out / 'homes'}/home-S        # S in " + ", ".join(map(str, seeds)),
         f"pliss train {names} --features centrist3 --every 3 --replicates 100 --seed {seed} "
         f"--out {out / 'model'}",
         f"pliss run {test} --model {out / 'model'} --particles {particles} "
@@ -220,8 +225,10 @@ def _commands(out: Path, train, test, particles: int, seed: int) -> str:
         f"--out {out / 'run-supervised'}",
         f"pliss run {test} --unsupervised --particles {particles} --replicates 50 "
         f"--out {out / 'run-unsupervised'}",
-        f"pliss map {test} RUN --out MAPDIR   # supervised: --drop-label new-K for each K",
-        f"pliss eval {test} RUN MAPDIR --json",
+        f"pliss map {test} {out / 'run-supervised'} --drop-label 'new-*' "
+        f"--out {out / 'map-supervised'}",
+        f"pliss map {test} {out / 'run-unsupervised'} --out {out / 'map-unsupervised'}",
+        f"pliss eval {test} RUN MAPDIR --json   # each run with its map",
         "```",
         "",
         f"Training homes: {', '.join(p.name for p in train)}; test home: {test.name}. "

@@ -293,3 +293,22 @@ def test_eval_refuses_a_map_it_cannot_score_naming_the_file(sequence_path, tmp_p
             report={**report, "run_digest": "0123456789abcdef"})
     damaged("oracle", "report.json: the map was made from the Sequence's true labels",
             report={**report, "source": "oracle"})
+
+
+def test_labels_dropped_by_name_or_pattern():
+    """``--drop-label 'new-*'`` leaves out the places a run found, whatever their number (and
+    none when it found none); a name must be a label."""
+    from pliss.cli.map import drop_labels
+
+    names = ("kitchen", "hall", "new-1", "new-12")
+    distributions = np.array([[0.5, 0.2, 0.3, 0.0], [0.0, 0.0, 0.4, 0.6], [0.1, 0.1, 0.0, 0.8]])
+    kept, frames, left, emptied, gone = drop_labels(distributions, np.arange(3), names,
+                                                    ["new-*"])
+    assert left == ("kitchen", "hall") and gone == ["new-1", "new-12"] and emptied == 1
+    assert frames.tolist() == [0, 2]
+    np.testing.assert_allclose(kept, [[5 / 7, 2 / 7], [0.5, 0.5]])
+    assert drop_labels(np.full((2, 2), 0.5), np.arange(2), names[:2], ["new-*"])[4] == []
+    assert drop_labels(distributions, np.arange(3), names, ["hall", "new-1?"])[4] == [
+        "hall", "new-12"]
+    with pytest.raises(PlissInputError, match=r"unknown label\(s\) \['new-3'\]"):
+        drop_labels(distributions, np.arange(3), names, ["new-3"])
