@@ -89,6 +89,16 @@ def generate(args) -> int:
           f"({time.perf_counter() - start:.1f} s)")
     if trajectory.skipped:
         print(f"skipped unreachable rooms {list(trajectory.skipped)}")
+    if args.frames is not None:  # a given length may end the tour early: said, not hidden
+        from pliss.io.sequence import Sequence
+
+        entered = set(Sequence(args.out).room_ids.tolist())
+        missed = [f"{room.id} ({room.category})" for room in home.rooms
+                  if room.enterable and room.id not in entered
+                  and room.id not in trajectory.skipped]
+        if missed:
+            print(f"note: the {args.frames} frames never enter rooms {', '.join(missed)} "
+                  "(the tour is cut there; leave --frames out for a whole tour)")
     unknown = [c for c in home.category_names if c not in CATEGORIES]
     if unknown:  # a scene's own category, or a typo of a known one
         looks = "" if render is None else "draw the default mix of materials and "

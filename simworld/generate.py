@@ -142,7 +142,7 @@ def generate_home(n_rooms: int | None = None, *, rng=None, furnished: bool = Tru
         raise PlissInputError(f"categories (--categories): no room width is known for "
                               f"{', '.join(unknown)}; expected some of "
                               f"{', '.join(sorted(ROOM_WIDTHS))}, or a width range for it in "
-                              "widths")
+                              "widths (--room-width)")
     n_rooms = len(categories) + 1
     depth = _check_depth(depth)
     rng = as_generator(rng)
@@ -203,8 +203,9 @@ def _check_widths(widths, categories: list[str]) -> dict[str, tuple[float, float
     out = {}
     for category, extent in widths.items():
         if category not in categories:
-            raise PlissInputError(f"widths[{category!r}] (--room-width): not one of the categories "
-                                  f"({', '.join(sorted(set(categories)))})")
+            raise PlissInputError(f"widths[{category!r}] (--room-width): not one of the home's "
+                                  f"categories ({', '.join(sorted(set(categories)))}; "
+                                  "--categories sets them)")
         try:
             low, high = (float(v) for v in np.asarray(extent, dtype=float).ravel())
         except (TypeError, ValueError):

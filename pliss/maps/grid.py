@@ -20,13 +20,13 @@ def cell_factor(grid: OccupancyMap, resolution: float | None) -> int:
     factor = round(ratio)
     if factor < 1 or abs(ratio - factor) > 1e-6 * max(ratio, 1.0):
         raise PlissInputError(
-            f"resolution: expected a whole multiple of the map's {grid.resolution} m cells, "
-            f"got {resolution!r} m"
+            f"resolution (--resolution): expected a whole multiple of the map's "
+            f"{grid.resolution} m cells, got {resolution!r} m"
         )
     h, w = grid.occupancy.shape
     if factor > max(h, w):
         raise PlissInputError(
-            f"resolution: expected a label cell no larger than the map "
+            f"resolution (--resolution): expected a label cell no larger than the map "
             f"({max(h, w) * grid.resolution:g} m across), got {resolution:g} m")
     return factor
 

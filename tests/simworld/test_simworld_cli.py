@@ -32,6 +32,13 @@ def test_generate_and_show(tmp_path, capsys):
     camera = Sequence(tmp_path / "narrow").camera
     assert (camera.width, camera.height) == (160, 100)
     assert camera.hfov == pytest.approx(np.pi / 2)
+    # A frame count that ends the tour early says which rooms it never enters.
+    entered = set(Sequence(out).room_ids.tolist()) - {-1}
+    printed = capsys.readouterr().out
+    missed = re.search(r"note: the 60 frames never enter rooms (.*) \(the tour is cut", printed)
+    assert missed is not None and len(entered) < 5
+    assert sorted(int(k) for k in re.findall(r"(\d+) \(", missed.group(1))) == sorted(
+        set(range(5)) - entered)
     assert main(["show", str(out), "--out", str(tmp_path / "plan.png")]) == 0
     assert (tmp_path / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # Another image format's name, or scans asked of a Sequence without them, were written
@@ -114,7 +121,8 @@ def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys):
     assert not out.exists()
     assert main(["generate", "--categories", "lab,lab", "--room-width", "office=6,10",
                  "--no-render", "--out", str(out)]) == 2
-    assert "widths['office'] (--room-width): not one of the categories" in capsys.readouterr().err
+    assert ("widths['office'] (--room-width): not one of the home's categories"
+            in capsys.readouterr().err)
     ranges = "LOW,HIGH with 2 <= LOW <= HIGH <= 20"
     for option, value, expected in (
             ("--strip-depth", "4", f"expected {ranges}, got '4'"),
@@ -275,7 +283,7 @@ def test_a_category_simworld_does_not_know_is_noted(tmp_path, capsys):
     assert "kitchne" in Sequence(tmp_path / "seq").label_names
     assert main(["generate", "--scene", "apartment", "--frames", "5", "--no-render",
                  "--out", str(tmp_path / "known")]) == 0
-    assert "note:" not in capsys.readouterr().out
+    assert "are not simworld's" not in capsys.readouterr().out
 
 
 def test_show_counts_frames_without_a_pose(tmp_path, capsys, monkeypatch):

@@ -164,8 +164,8 @@ def test_bad_categories_and_depths_are_named(categories, depth, message):
     # No door fits:
     ({"office": (1.0, 1.0)}, "widths['office'] (--room-width): expected (low, high)"),
     ({"office": (50.0, 50.0)}, "widths['office'] (--room-width): expected (low, high)"),
-    ({"ofice": (6.0, 8.0)}, "widths['ofice'] (--room-width): not one of the categories (lab, "
-                            "office)"),
+    ({"ofice": (6.0, 8.0)}, "widths['ofice'] (--room-width): not one of the home's "
+                            "categories (lab, office; --categories sets them)"),
     ([("office", (6.0, 8.0))], "widths: expected a mapping category -> (low, high)"),
 ])
 def test_bad_widths_are_named(widths, message):
