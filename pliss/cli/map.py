@@ -167,7 +167,7 @@ def _check_time_offset(offset: float, sequence: Sequence) -> None:
 def run(args: argparse.Namespace) -> int:
     check_replaceable(Path(args.out), "report.json")  # before the map's work, not after
     sequence = Sequence(args.sequence)
-    report: dict = {"sequence": str(sequence.path), "sequence_digest": sequence.digest}
+    report: dict = {"sequence": str(sequence.path.resolve()), "sequence_digest": sequence.digest}
     if args.oracle_labels == (args.run is not None):
         raise PlissInputError("give either RUN or --oracle-labels (exactly one)")
     if args.oracle_labels and args.by_segments:
@@ -191,7 +191,7 @@ def run(args: argparse.Namespace) -> int:
         recorded.check_sequence(sequence)
         distributions, frames = recorded.probabilities, recorded.frames
         names = recorded.label_names
-        report.update({"source": str(args.run), "by_segments": args.by_segments,
+        report.update({"source": str(Path(args.run).resolve()), "by_segments": args.by_segments,
                        "run_digest": recorded.digest, "run_complete": recorded.complete,
                        "torn_lines": recorded.torn_lines})
     if args.drop_label:

@@ -308,6 +308,9 @@ def run_sequence(
         ``out``.
     """
     out = Path(out)
+    if not Path(sequence).exists():  # a run reads Sequences only (not image folders)
+        raise PlissInputError("expected a Sequence folder (with sequence.json); nothing is "
+                              "there", source=str(sequence))
     source = ImageSource(sequence)
     if source.sequence is None:
         raise PlissInputError("expected a Sequence folder (with sequence.json)",
@@ -376,7 +379,7 @@ def run_sequence(
     replacing = overwrite and (out / "run.json").exists()
     with (atomic_directory(out, marker="run.json") if replacing
           else contextlib.nullcontext(out)) as target:
-        identity = (str(sequence), source.sequence.digest)
+        identity = (str(Path(sequence).resolve()), source.sequence.digest)
         # A resume keeps the recorded Sequence until its replay agrees (a refused one leaves
         # run.json naming what it named).
         writer = RunWriter(target, label_names=list(labeler.label_names),
