@@ -30,7 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"codebook size of the kinds that learn one (default "
                              f"{DEFAULT_WORDS}; CENTRIST 3x3 has none)")
     parser.add_argument("--by", choices=LABEL_BY, default="category",
-                        help="labels: room categories (default) or rooms (place recognition)")
+                        help="labels: room categories (default) or rooms (place recognition; "
+                             "the Sequences must be recordings of one home)")
     parser.add_argument("--replicates", type=positive_int, default=300,
                         help="bootstrap draws of the novelty thresholds (default 300)")
     add_significance(parser)

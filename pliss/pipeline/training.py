@@ -124,6 +124,34 @@ def _check_spellings(parts) -> None:
                                   "categories; give one spelling")
 
 
+def _check_rooms_agree(parts) -> None:
+    """``--by room`` over several Sequences: a room id must name one room in all of them
+    (the ids are each recording's own; two homes' ``room-1`` are two rooms)."""
+    seen: dict[int, tuple[str, str]] = {}
+    plans: dict[str, list] = {}
+    for part in parts:
+        sequence = part.source.sequence
+        where = str(sequence.path)
+        if sequence.has("rooms.geojson"):
+            plans[where] = sorted((r["id"], r["category"], np.round(r["polygon"], 6).tolist())
+                                  for r in sequence.rooms)
+        categories, room_ids = sequence.categories, sequence.room_ids
+        for room in np.unique(room_ids[room_ids >= 0]).tolist():
+            kinds = set(categories[room_ids == room].tolist()) - {TRANSITION}
+            for kind in kinds:
+                first = seen.setdefault(room, (kind, where))
+                if first[0] != kind:
+                    raise PlissInputError(
+                        f"--by room: room {room} is {first[0]!r} in {first[1]} and {kind!r} in "
+                        f"{where}; room ids name the rooms of one home (train rooms on "
+                        "recordings of the same home)")
+    if len(plans) > 1 and len({repr(plan) for plan in plans.values()}) > 1:
+        names = list(plans)
+        raise PlissInputError(f"--by room: {names[0]} and {names[1]} are of different homes "
+                              "(their rooms.geojson differ); room ids name the rooms of one "
+                              "home")
+
+
 def train_model(
     paths: list[str | os.PathLike],
     *,
@@ -199,6 +227,8 @@ def train_model(
         raise PlissInputError(f"labels: {reserved} name the places a run finds (new-N); rename "
                               f"the category")
     _check_spellings(parts)
+    if label_by == "room" and len(parts) > 1:
+        _check_rooms_agree(parts)
     codebook = None
     if spec.needs_codebook:
         folders = [part.source.path for part in parts]

@@ -421,3 +421,36 @@ def test_e2e_a_run_names_its_model_from_any_working_folder(homes, model, tmp_pat
     assert main(["run", str(homes["short"]), "--model", "m", "--particles", "10",
                  "--resume", "--out", "run"]) == 0
     assert (work / "run" / "frames.jsonl").read_text().splitlines() == lines
+
+
+def test_e2e_rooms_are_trained_on_recordings_of_one_home(homes, tmp_path, capsys):
+    """``pliss train --by room`` over two homes would merge their ``room-1``s (one a living
+    room, the other a bathroom): refused; two recordings of one home are rooms alike."""
+    from pliss.pipeline.training import _check_rooms_agree, labeled_images
+
+    def parts(*paths):
+        return [part for p in paths for part in labeled_images(p, every=3, label_by="room")]
+
+    a, b = homes["train-a"], homes["train-b"]
+    assert main(["train", str(a), str(b), "--by", "room", "--out", str(tmp_path / "m")]) == 2
+    err = capsys.readouterr().err
+    assert "--by room: room" in err and "room ids name the rooms of one home" in err
+    assert not (tmp_path / "m").exists()
+    again = tmp_path / "again"
+    shutil.copytree(a, again)
+    _check_rooms_agree(parts(a, again))  # one home twice
+    # Without plans, the rooms' categories tell: a's rooms under other categories.
+    relabeled = tmp_path / "relabeled"
+    shutil.copytree(a, relabeled)
+    for folder in (again, relabeled):
+        (folder / "rooms.geojson").unlink()
+    rows = [r.split(",") for r in (a / "labels.csv").read_text().splitlines()]
+    other = {c: f"other-{c}" for _, _, c in rows[1:] if c != "transition"}
+    (relabeled / "labels.csv").write_text("\n".join(
+        [",".join(rows[0])] + [f"{f},{r},{other.get(c, c)}" for f, r, c in rows[1:]]) + "\n")
+    meta = json.loads((relabeled / "sequence.json").read_text())
+    (relabeled / "sequence.json").write_text(json.dumps(
+        {**meta, "label_names": sorted({*other.values(), "transition"})}))
+    _check_rooms_agree(parts(a, again))
+    with pytest.raises(PlissInputError, match=r"--by room: room \d+ is '\w+' in .* and "):
+        _check_rooms_agree(parts(again, relabeled))
