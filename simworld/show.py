@@ -13,6 +13,7 @@ import numpy as np
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path
 from pliss.io.sequence import Sequence
+from pliss.maps.outputs import label_colours
 
 
 def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None, *,
@@ -24,6 +25,7 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
     from matplotlib.patches import PathPatch
     from matplotlib.patches import Polygon as PatchPolygon
 
@@ -46,8 +48,7 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
     rooms = seq.rooms
     home = _home_block(seq)
     categories = sorted({r["category"] for r in rooms})
-    cmap = plt.get_cmap("tab20", max(len(categories), 1))
-    colour = {c: cmap(k) for k, c in enumerate(categories)}
+    colour = label_colours(categories, categories=categories)  # as pliss's figures
     fig, ax = plt.subplots(figsize=(10, 7))
     if seq.has("map.yaml"):
         grid = seq.occupancy_map
@@ -91,6 +92,19 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
                 ax.plot(x, y, "^", color="navy", markersize=4, zorder=7)
     handles = [PatchPolygon(np.zeros((3, 2)), facecolor=colour[c], alpha=0.5, label=c)
                for c in categories]
+    if any(room.get("enterable", True) is False for room in rooms):
+        handles.append(PatchPolygon(np.zeros((3, 2)), facecolor="white", edgecolor="k",
+                                    hatch="//", label="never entered"))
+    marks = [("furniture", dict(marker="s", color="0.55", linestyle="none"),
+              bool(home["furniture"])),
+             ("glass wall", dict(color="deepskyblue", linewidth=3), bool(home["glass_walls"])),
+             ("door", dict(color="darkorange", linewidth=3), bool(home["doors"])),
+             ("trajectory", dict(color="crimson", linewidth=0.8), seq.has("poses.csv")),
+             ("start", dict(marker="o", color="crimson", linestyle="none"), bool(len(posed))),
+             ("laser scan, from the marked pose",
+              dict(marker="^", color="navy", markersize=4, linestyle="none"),
+              has_scans and n_scans > 0 and bool(len(posed)))]
+    handles += [Line2D([], [], label=label, **style) for label, style, drawn in marks if drawn]
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
     ax.set_aspect("equal")
     ax.autoscale_view()
