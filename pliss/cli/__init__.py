@@ -28,6 +28,7 @@ COMMANDS: dict[str, str] = {
     "train": "pliss.cli.train",
     "run": "pliss.cli.run",
     "eval": "pliss.cli.eval",
+    "report": "pliss.cli.report",
     "demo": "pliss.cli.demo",
 }
 

@@ -20,10 +20,9 @@ from pathlib import Path
 
 from pliss.errors import PlissInputError
 from pliss.io.atomic import write_text
-from pliss.io.run import read_run
 from pliss.io.sequence import Sequence
 from pliss.io.text import read_text
-from pliss.places.frames import NEW_PLACE_PREFIX, TRANSITION
+from pliss.places.frames import NEW_PLACE_PREFIX
 
 DEMO_HOMES = (5, 6, 7)  # seeds of the training homes, then the test home
 DEMO_ROOMS = 4  # corridor, living room, kitchen, bathroom: every home has every category
@@ -111,10 +110,9 @@ def demo(out: str | os.PathLike, *, frames: int | None = None, width: int = 160,
 
 
 def _demo(out: Path, *, frames, width, height, particles, seed, log) -> Path:
-    from pliss.cli.eval import clean_json, evaluate, room_categories
-    from pliss.eval.maps import read_map_labels
-    from pliss.eval.report import map_figure, metric_tables, strip_figure, write_report
-    from pliss.pipeline.online import read_posterior, run_by_segments, run_sequence
+    from pliss.eval.report import write_report
+    from pliss.pipeline.online import run_sequence
+    from pliss.pipeline.run_report import run_section
     from pliss.pipeline.training import train_model
 
     homes_made = {"frames": frames, "width": width, "height": height}
@@ -162,41 +160,14 @@ def _demo(out: Path, *, frames, width, height, particles, seed, log) -> Path:
         log(f"ran PLISS {name} ({time.perf_counter() - start:.0f} s)")
         map_dir = out / f"map-{name}"
         # Categorization maps the trained categories only (discovered labels are "transition").
-        recorded = read_run(run_dir)
         _label_map(test, run_dir, map_dir,
                    [f"{NEW_PLACE_PREFIX}*"] if name == "supervised" else [])
-        report = evaluate(test, run_dir, map_dir)
-        write_text(out / f"metrics-{name}.json",
-                   json.dumps(clean_json(report), indent=2, default=str))
-        rooms = room_categories(Sequence(test))
-        rename = _renaming(report["mapping"], rooms)
-        by_segments = run_by_segments(recorded, read_posterior(run_dir, "changepoints"))
-        strip_figure(Sequence(test), recorded, out / f"strip-{name}.png",
-                     scored_labels=_as_categories(recorded.labels, rename),
-                     segment_labels=_as_categories(
-                         by_segments.labels, _renaming(report["by_segments"]["mapping"], rooms)),
-                     posterior=read_posterior(run_dir))
-        map_figure(Sequence(test), read_map_labels(map_dir), out / f"map-{name}.png",
-                   rename={**rename, **rooms})
-        body = (f"![strip](strip-{name}.png)\n\n![map](map-{name}.png)\n\n"
-                + metric_tables(report))
+        body, _ = run_section(test, run_dir, out, map_dir=map_dir, name=name)
         sections.append((f"PLISS {name} on the test home", body))
         log(f"evaluated {name} ({time.perf_counter() - start:.0f} s)")
     path = write_report(out, sections, title="PLISS demo: synthetic homes")
     log(f"wrote {path} ({time.perf_counter() - start:.0f} s)")
     return path
-
-
-def _renaming(mapping: dict, rooms: dict) -> dict:
-    """Discovered label -> the category of the room it was matched to (``mapping``: label ->
-    ``room-<id>``; ``rooms``: ``room-<id>`` -> category)."""
-    return {label: rooms.get(room, room) for label, room in mapping.items()}
-
-
-def _as_categories(labels, rename: dict) -> list[str]:
-    """Labels as the strip draws them: renamed, an unmatched discovered label ``transition``."""
-    return [rename.get(label, TRANSITION if label.startswith(NEW_PLACE_PREFIX) else label)
-            for label in labels]
 
 
 def _label_map(sequence_path: Path, run_dir: Path, map_dir: Path, dropped) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import cv2
 import numpy as np
 import pytest
 
@@ -51,11 +52,7 @@ MIN_UNSUPERVISED_PURITY = 0.93
 MIN_UNSUPERVISED_BY_SEGMENTS = 0.80
 
 
-def discovered_drops(run_dir) -> list[str]:
-    """``--drop-label`` arguments for every discovered label of a RUN (the map shows the
-    trained categories)."""
-    return [a for n in read_run(run_dir).label_names if n.startswith("new-")
-            for a in ("--drop-label", n)]
+DROP_DISCOVERED = ["--drop-label", "new-*"]  # the map shows the trained categories
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +62,7 @@ def supervised(homes, model, tmp_path_factory):
     assert main(["run", str(homes["test"]), "--model", str(model), "--particles", "50",
                  "--replicates", "100", "--forget-new-places", "--out", str(run_dir)]) == 0
     assert main(["map", str(homes["test"]), str(run_dir), "--out", str(map_dir),
-                 *discovered_drops(run_dir)]) == 0
+                 *DROP_DISCOVERED]) == 0
     return run_dir, map_dir
 
 
@@ -109,12 +106,37 @@ def test_e2e_eval_json_accuracy(homes, supervised, capsys):
     assert m["trajectory_baseline"] < 0.1
 
 
+def test_e2e_report_of_a_run_and_its_map(homes, supervised, tmp_path, capsys):
+    """``pliss report``: the demo's section for any RUN: the strip, the map before and after
+    the CRF, and the tables of pliss eval, whose --json it writes as metrics.json."""
+    run_dir, map_dir = supervised
+    out = tmp_path / "report"
+    assert main(["report", str(homes["test"]), str(run_dir), str(map_dir), "--out",
+                 str(out)]) == 0
+    assert {p.name for p in out.iterdir()} == {"report.md", "strip.png", "map.png",
+                                               "metrics.json"}
+    text = (out / "report.md").read_text()
+    assert "![strip](strip.png)" in text and "![map](map.png)" in text
+    assert "| with CRF |" in text and "categorization" in text
+    capsys.readouterr()
+    assert main(["eval", str(homes["test"]), str(run_dir), str(map_dir), "--json"]) == 0
+    assert json.loads((out / "metrics.json").read_text()) == json.loads(
+        capsys.readouterr().out)
+    for png in ("strip.png", "map.png"):
+        assert cv2.imread(str(out / png)).shape[0] > 300
+    # Without a map: the strip and the tables; a folder of something else is refused.
+    assert main(["report", str(homes["test"]), str(run_dir), "--out", str(out)]) == 0
+    assert not (out / "map.png").exists() and (out / "strip.png").exists()
+    assert main(["report", str(homes["test"]), str(run_dir), "--out", str(homes["test"])]) == 2
+    assert "report.md" in capsys.readouterr().err
+
+
 def test_e2e_run_read_by_segments(homes, supervised, tmp_path, capsys):
     # The finished run read by its MAP segmentation: every frame labeled from its whole
     # segment, for the evaluation and for the map.
     run_dir, map_dir = supervised[0], tmp_path / "map"
     assert main(["map", str(homes["test"]), str(run_dir), "--by-segments", "--out",
-                 str(map_dir), *discovered_drops(run_dir)]) == 0
+                 str(map_dir), *DROP_DISCOVERED]) == 0
     assert json.loads((map_dir / "report.json").read_text())["by_segments"] is True
     capsys.readouterr()
     assert main(["eval", str(homes["test"]), str(run_dir), str(map_dir), "--json"]) == 0

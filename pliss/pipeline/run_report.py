@@ -1,0 +1,84 @@
+"""A RUN's section of a report: its metrics, its Figure-1-like strip and its labeled map.
+
+:func:`run_section` evaluates a RUN against its Sequence's ground truth (as ``pliss eval``),
+writes ``metrics[-NAME].json``, ``strip[-NAME].png`` and, given the RUN's map,
+``map[-NAME].png``, and returns the Markdown that shows them. ``pliss demo`` writes one
+section for each of its runs; ``pliss report`` one for the RUN it is given.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from pliss.io.atomic import write_text
+from pliss.io.run import read_run
+from pliss.io.sequence import Sequence
+from pliss.places.frames import NEW_PLACE_PREFIX, TRANSITION
+
+
+def run_section(sequence_path: str | os.PathLike, run_dir: str | os.PathLike,
+                out: str | os.PathLike, *, map_dir: str | os.PathLike | None = None,
+                name: str | None = None) -> tuple[str, dict]:
+    """Evaluate a RUN and draw its figures into the folder ``out``.
+
+    Parameters
+    ----------
+    sequence_path, run_dir : path-like
+        The Sequence (with its ground truth) and the RUN made from it.
+    out : path-like
+        An existing folder the files are written to.
+    map_dir : path-like, optional
+        The RUN's map (``pliss map``), scored and drawn before and after the CRF.
+    name : str, optional
+        Suffix of the file names (``strip-NAME.png``); none without it.
+
+    Returns
+    -------
+    body : str
+        Markdown: the figures (by file name) and the metric tables.
+    report : dict
+        What ``pliss eval --json`` prints.
+    """
+    from pliss.cli.eval import clean_json, evaluate, room_categories
+    from pliss.eval.maps import read_map_labels
+    from pliss.eval.report import map_figure, metric_tables, strip_figure
+    from pliss.pipeline.online import read_posterior, run_by_segments
+
+    out = Path(out)
+    suffix = f"-{name}" if name else ""
+    sequence = Sequence(sequence_path)
+    report = evaluate(sequence_path, run_dir, map_dir)
+    write_text(out / f"metrics{suffix}.json",
+               json.dumps(clean_json(report), indent=2, default=str))
+    recorded = read_run(run_dir)
+    rooms = room_categories(sequence)
+    rename = _renaming(report["mapping"], rooms)
+    segmentation = read_posterior(run_dir, "changepoints")
+    segment_labels = None
+    if segmentation is not None and "by_segments" in report:
+        by_segments = run_by_segments(recorded, segmentation, source=str(run_dir))
+        segment_labels = _as_categories(by_segments.labels,
+                                        _renaming(report["by_segments"]["mapping"], rooms))
+    strip_figure(sequence, recorded, out / f"strip{suffix}.png",
+                 scored_labels=_as_categories(recorded.labels, rename),
+                 segment_labels=segment_labels, posterior=read_posterior(run_dir))
+    figures = f"![strip](strip{suffix}.png)\n\n"
+    if map_dir is not None:
+        map_figure(sequence, read_map_labels(map_dir), out / f"map{suffix}.png",
+                   rename={**rename, **rooms})
+        figures += f"![map](map{suffix}.png)\n\n"
+    return figures + metric_tables(report), report
+
+
+def _renaming(mapping: dict, rooms: dict) -> dict:
+    """Discovered label -> the category of the room it was matched to (``mapping``: label ->
+    ``room-<id>``; ``rooms``: ``room-<id>`` -> category)."""
+    return {label: rooms.get(room, room) for label, room in mapping.items()}
+
+
+def _as_categories(labels, rename: dict) -> list[str]:
+    """Labels as the strip draws them: renamed, an unmatched discovered label ``transition``."""
+    return [rename.get(label, TRANSITION if label.startswith(NEW_PLACE_PREFIX) else label)
+            for label in labels]
