@@ -42,7 +42,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
              f"{DEFAULT_PRIOR_SAMPLE})",
     )
     parser.add_argument(
-        "--calibration-replicates",
+        "--replicates", "--calibration-replicates",  # the name of pliss run's and train's
+        dest="calibration_replicates",
         type=positive_int,
         default=DEFAULT_CALIBRATION_REPLICATES,
         metavar="R",
