@@ -114,7 +114,7 @@ def show_sequence(path: str | os.PathLike, out: str | os.PathLike | None = None,
     ax.set_title(f"{home.get('name', seq.path.name)}: {seq.n_frames} frames{without}")
     fig.tight_layout()
     with atomic_path(out, suffix=".png") as tmp:
-        fig.savefig(tmp, dpi=dpi)
+        fig.savefig(tmp, dpi=dpi, bbox_inches="tight")  # the legend whole
     plt.close(fig)
     return out
 

@@ -23,7 +23,7 @@ from pliss.maps.accumulate import MAX_RANGE_POWER
 from pliss.maps.alpha_expansion import BACKENDS
 from pliss.maps.crf import MAX_PAIRWISE_COST, UNVIEWED, read_adjacency
 from pliss.maps.label_map import SENSORS, grid_accuracy, label_map
-from pliss.maps.outputs import write_outputs
+from pliss.maps.outputs import report_categories, write_outputs
 from pliss.maps.viewed_laser import SMOOTHING
 from pliss.validation import as_generator
 
@@ -227,7 +227,8 @@ def run(args: argparse.Namespace) -> int:
         occupancy = sequence.occupancy_map
         if occupancy.geometry.shape == result.geometry.shape:
             occupied = occupancy.occupied
-    write_outputs(result, args.out, report=report, occupied=occupied)
+    write_outputs(result, args.out, report=report, occupied=occupied,
+                  categories=report_categories(sequence))
     line = f"{args.out}: {int((result.view_counts > 0).sum())} cells viewed"
     if result.energy_after is not None:
         line += f", CRF energy {result.energy_before:.1f} -> {result.energy_after:.1f}"

@@ -5,8 +5,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_directory, check_replaceable
 
+REPORT_FILES = ("report.md", "strip.png", "map.png", "metrics.json")
+"""What a report folder holds."""
 HELP = ("Write a report of a RUN (and its MAPDIR): the Figure-1-like strip, the map before "
         "and after the CRF, and pliss eval's tables, as report.md with PNG figures.")
 
@@ -28,6 +31,14 @@ def run(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     check_replaceable(out, "report.md")  # before the work, not after
+    # Replaced whole, so only an earlier report's own files may be there (a demo's folder
+    # holds a report.md beside its homes, model and runs).
+    others = sorted(p.name for p in out.iterdir() if p.name not in REPORT_FILES) \
+        if out.is_dir() else []
+    if others:
+        raise PlissInputError(f"--out: the folder holds more than a report ({', '.join(others[:5])}"
+                              f"{', ...' if len(others) > 5 else ''}), and a report replaces its "
+                              "folder whole; give a new folder", source=str(out))
     title = args.title or f"PLISS on {Path(args.sequence).resolve().name}"
     with atomic_directory(out, marker="report.md") as tmp:
         body, _ = run_section(args.sequence, args.run, tmp, map_dir=args.mapdir)

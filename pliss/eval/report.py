@@ -25,18 +25,10 @@ from matplotlib.patheffects import Normal, Stroke
 from pliss.io.atomic import atomic_path, write_text
 from pliss.io.run import Run
 from pliss.io.sequence import Sequence
-from pliss.maps.outputs import OCCUPIED, UNMATCHED, label_colours
+from pliss.maps.outputs import OCCUPIED, UNMATCHED, label_colours, report_categories
 from pliss.maps.outputs import UNVIEWED as UNLABELED
 
 _OUTLINED = [Stroke(linewidth=2.0, foreground="black"), Normal()]
-
-
-def _categories(sequence: Sequence) -> list[str]:
-    """The categories fixing a report's colours: the label grid's, else ``label_names``,
-    else those of the frames."""
-    if sequence.has("label_grid.npz"):
-        return list(sequence.label_grid.names)
-    return list(sequence.label_names or np.unique(sequence.categories))
 
 
 def _bar(ax, labels, colours, title: str) -> None:
@@ -75,7 +67,7 @@ def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
     if segment_labels is not None:
         bars.append(("read by segments", np.asarray(segment_labels).astype(str)))
     colours = label_colours(np.concatenate([labels for _, labels in bars]),
-                            categories=_categories(sequence))
+                            categories=report_categories(sequence))
     fig = plt.figure(figsize=(12, 5.2 + 0.3 * (len(bars) - 2)))
     grid = fig.add_gridspec(2 + len(bars), n_thumbnails,
                             height_ratios=[1.2, *[0.25] * len(bars), 1.6], hspace=0.15)
@@ -133,7 +125,7 @@ def map_figure(sequence: Sequence, map_labels: dict, out: str | os.PathLike, *,
     # Labels that are no category (discovered, unmatched) share one colour and legend entry.
     names = [rename.get(n, n) if rename.get(n, n) in truth.names else UNMATCHED
              for n in map_labels["names"]]
-    colours = label_colours(names, categories=_categories(sequence))
+    colours = label_colours(names, categories=report_categories(sequence))
     geometry = map_labels["geometry"]
     extent = (geometry.origin[0], geometry.origin[0] + geometry.shape[1] * geometry.resolution,
               geometry.origin[1], geometry.origin[1] + geometry.shape[0] * geometry.resolution)
@@ -210,7 +202,9 @@ def metric_tables(report: dict) -> str:
     """Markdown tables of one :func:`pliss.cli.eval.evaluate` report."""
     cp = report["changepoints"]
     lines = [
-        f"Mode: **{report['mode']}**, {report['frames']} frames.", "",
+        f"Mode: **{report['mode']}**, {report['frames']} frames"
+        + ("." if report.get("complete", True) else " (the run is incomplete: it stopped "
+           "there)."), "",
         f"| change points (±{cp['margin']} frames) | correct | false positive | "
         "false negative | % correct |", "|---|---|---|---|---|",
         *(f"| PLISS, {c['source']}{how} | {_count(m['correct'])} | "

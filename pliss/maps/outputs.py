@@ -77,10 +77,10 @@ UNMATCHED = "unmatched label"
 def label_colours(names, *, categories=()) -> dict[str, tuple]:
     """A colour per label name, the same in every figure drawn with the same ``categories``.
 
-    The categories (sorted; e.g. a Sequence's) take tab20's colours in order, then the other
-    names (sorted, discovered ``new-N`` labels last); ``transition`` is grey, ``unmatched
-    label`` lilac. So a kitchen keeps its colour across a report's strips and maps whatever
-    labels each of them shows.
+    The categories (sorted; e.g. a Sequence's) take tab20's colours in order (its greys
+    aside; past 18 names they repeat), then the other names (sorted, discovered ``new-N``
+    labels last); ``transition`` is grey, ``unmatched label`` lilac. So a kitchen keeps its
+    colour across a report's strips and maps whatever labels each of them shows.
 
     Parameters
     ----------
@@ -96,26 +96,40 @@ def label_colours(names, *, categories=()) -> dict[str, tuple]:
     """
     import matplotlib.pyplot as plt
 
-    palette = plt.get_cmap("tab20").colors
+    tab20 = plt.get_cmap("tab20").colors
+    # Strong colours first, then their light pairs; tab20's greys (14, 15) left to
+    # transition.
+    palette = [tab20[k] for k in [*range(0, 20, 2), *range(1, 20, 2)] if k not in (14, 15)]
     known = sorted(set(map(str, categories)) - {"transition", UNMATCHED})
     rest = set(map(str, names)) - set(known) - {"transition", UNMATCHED}
     rest_order = sorted(rest, key=lambda n: (n.startswith("new-"), n))
     colours = {}
     for k, name in enumerate([*known, *rest_order]):
-        colours[name] = palette[(2 * k) % 20 if k < 10 else (2 * k + 1) % 20]
+        colours[name] = palette[k % len(palette)]
     colours["transition"] = (0.45, 0.45, 0.45)
     colours[UNMATCHED] = (0.75, 0.6, 0.85)
     return colours
 
 
-def _png(result: MapLabeling, path: Path, occupied: np.ndarray | None = None) -> None:
+def report_categories(sequence) -> list[str]:
+    """The categories fixing a Sequence's figures' colours: its label grid's, else its
+    ``label_names``, else those of its frames."""
+    if sequence.has("label_grid.npz"):
+        return list(sequence.label_grid.names)
+    if sequence.label_names:
+        return list(sequence.label_names)
+    return sorted(set(sequence.categories.tolist())) if sequence.has("labels.csv") else []
+
+
+def _png(result: MapLabeling, path: Path, occupied: np.ndarray | None = None,
+         categories=()) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Patch
 
-    colours = label_colours(result.names)
+    colours = label_colours(result.names, categories=categories)
     table = np.array([*(colours[n] for n in result.names), UNVIEWED])
     rgb = table[np.where(result.labels >= 0, result.labels, len(result.names))]
     if occupied is not None:
@@ -138,7 +152,7 @@ def _png(result: MapLabeling, path: Path, occupied: np.ndarray | None = None) ->
 
 def write_outputs(
     result: MapLabeling, out: str | os.PathLike, *, report: dict | None = None,
-    occupied: np.ndarray | None = None,
+    occupied: np.ndarray | None = None, categories=(),
 ) -> Path:
     """Write ``result`` into the folder ``out`` (replacing it only once complete).
 
@@ -152,6 +166,9 @@ def write_outputs(
         Extra JSON-serialisable entries for ``report.json`` (settings, accuracy).
     occupied : (H, W) bool, optional
         Occupied cells on the map's grid, drawn black in ``labels.png``.
+    categories : iterable of str
+        The Sequence's categories, which fix ``labels.png``'s colours as in the report's
+        figures (:func:`label_colours`).
 
     Returns
     -------
@@ -173,7 +190,7 @@ def write_outputs(
             view_counts=result.view_counts.astype(np.int32), names=names,
             resolution=geometry.resolution, origin=origin,
         )
-        _png(result, tmp / "labels.png", occupied)
+        _png(result, tmp / "labels.png", occupied, categories)
         (tmp / "regions.geojson").write_text(json.dumps(_geojson(result)), encoding="utf-8")
         summary = {
             "sensor": result.sensor, "names": list(result.names),

@@ -192,9 +192,10 @@ def _commands(out: Path, train, test, particles: int, seed: int, homes_made: dic
         f"pliss train {names} --features centrist3 --every 3 --replicates 100 --seed {seed} "
         f"--out {out / 'model'}",
         f"pliss run {test} --model {out / 'model'} --particles {particles} "
-        "--replicates 100 --forget-new-places "
+        f"--replicates 100 --seed {seed} --forget-new-places "
         f"--out {out / 'run-supervised'}",
         f"pliss run {test} --unsupervised --particles {particles} --replicates 50 "
+        f"--seed {seed} "
         f"--out {out / 'run-unsupervised'}",
         f"pliss map {test} {out / 'run-supervised'} --drop-label 'new-*' "
         f"--out {out / 'map-supervised'}",

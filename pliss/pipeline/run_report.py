@@ -54,20 +54,21 @@ def run_section(sequence_path: str | os.PathLike, run_dir: str | os.PathLike,
                json.dumps(clean_json(report), indent=2, default=str))
     recorded = read_run(run_dir)
     rooms = room_categories(sequence)
-    rename = _renaming(report["mapping"], rooms)
+    # A recognition run's rooms are drawn as their categories, as found places are.
+    rename = {**rooms, **_renaming(report["mapping"], rooms)}
     segmentation = read_posterior(run_dir, "changepoints")
     segment_labels = None
     if segmentation is not None and "by_segments" in report:
         by_segments = run_by_segments(recorded, segmentation, source=str(run_dir))
-        segment_labels = _as_categories(by_segments.labels,
-                                        _renaming(report["by_segments"]["mapping"], rooms))
+        segment_labels = _as_categories(
+            by_segments.labels, {**rooms, **_renaming(report["by_segments"]["mapping"], rooms)})
     strip_figure(sequence, recorded, out / f"strip{suffix}.png",
                  scored_labels=_as_categories(recorded.labels, rename),
                  segment_labels=segment_labels, posterior=read_posterior(run_dir))
     figures = f"![strip](strip{suffix}.png)\n\n"
     if map_dir is not None:
         map_figure(sequence, read_map_labels(map_dir), out / f"map{suffix}.png",
-                   rename={**rename, **rooms})
+                   rename=rename)
         figures += f"![map](map{suffix}.png)\n\n"
     return figures + metric_tables(report), report
 

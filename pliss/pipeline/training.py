@@ -128,13 +128,19 @@ def _check_rooms_agree(parts) -> None:
     """``--by room`` over several Sequences: a room id must name one room in all of them
     (the ids are each recording's own; two homes' ``room-1`` are two rooms)."""
     seen: dict[int, tuple[str, str]] = {}
-    plans: dict[str, list] = {}
+    first_plan = None
     for part in parts:
         sequence = part.source.sequence
         where = str(sequence.path)
         if sequence.has("rooms.geojson"):
-            plans[where] = sorted((r["id"], r["category"], np.round(r["polygon"], 6).tolist())
-                                  for r in sequence.rooms)
+            plan = {r["id"]: (r["category"], np.asarray(r["polygon"], float))
+                    for r in sequence.rooms}
+            if first_plan is None:
+                first_plan = (where, plan)
+            elif not _same_plan(first_plan[1], plan):
+                raise PlissInputError(
+                    f"--by room: {first_plan[0]} and {where} are of different homes (their "
+                    "rooms.geojson differ); room ids name the rooms of one home")
         categories, room_ids = sequence.categories, sequence.room_ids
         for room in np.unique(room_ids[room_ids >= 0]).tolist():
             kinds = set(categories[room_ids == room].tolist()) - {TRANSITION}
@@ -145,11 +151,13 @@ def _check_rooms_agree(parts) -> None:
                         f"--by room: room {room} is {first[0]!r} in {first[1]} and {kind!r} in "
                         f"{where}; room ids name the rooms of one home (train rooms on "
                         "recordings of the same home)")
-    if len(plans) > 1 and len({repr(plan) for plan in plans.values()}) > 1:
-        names = list(plans)
-        raise PlissInputError(f"--by room: {names[0]} and {names[1]} are of different homes "
-                              "(their rooms.geojson differ); room ids name the rooms of one "
-                              "home")
+
+
+def _same_plan(a: dict, b: dict) -> bool:
+    """Whether two ``{room id: (category, polygon)}`` plans are one (to a micrometre)."""
+    return a.keys() == b.keys() and all(
+        a[k][0] == b[k][0] and a[k][1].shape == b[k][1].shape
+        and np.allclose(a[k][1], b[k][1], rtol=0.0, atol=1e-6) for k in a)
 
 
 def train_model(

@@ -434,11 +434,28 @@ def test_e2e_rooms_are_trained_on_recordings_of_one_home(homes, tmp_path, capsys
     a, b = homes["train-a"], homes["train-b"]
     assert main(["train", str(a), str(b), "--by", "room", "--out", str(tmp_path / "m")]) == 2
     err = capsys.readouterr().err
-    assert "--by room: room" in err and "room ids name the rooms of one home" in err
+    assert f"--by room: {a} and {b} are of different homes" in err
     assert not (tmp_path / "m").exists()
     again = tmp_path / "again"
     shutil.copytree(a, again)
     _check_rooms_agree(parts(a, again))  # one home twice
+    # Its plan written again with rounding (a -0.0 among them) is the same home; a vertex
+    # moved is another, named against the first plan.
+    plan = json.loads((a / "rooms.geojson").read_text())
+    for feature in plan["features"]:
+        feature["geometry"]["coordinates"] = [[[x - 1e-9, y + 1e-9] for x, y in ring]
+                                              for ring in feature["geometry"]["coordinates"]]
+    rounded = tmp_path / "rounded"
+    shutil.copytree(a, rounded)
+    (rounded / "rooms.geojson").write_text(json.dumps(plan))
+    moved = tmp_path / "moved"
+    shutil.copytree(a, moved)
+    plan["features"][0]["geometry"]["coordinates"][0][1][0] += 0.5
+    (moved / "rooms.geojson").write_text(json.dumps(plan))
+    _check_rooms_agree(parts(a, again, rounded))
+    with pytest.raises(PlissInputError, match=rf"--by room: {a} and {moved} are of different "
+                                              r"homes \(their rooms.geojson differ\)"):
+        _check_rooms_agree(parts(a, again, moved))
     # Without plans, the rooms' categories tell: a's rooms under other categories.
     relabeled = tmp_path / "relabeled"
     shutil.copytree(a, relabeled)

@@ -129,6 +129,14 @@ def test_e2e_report_of_a_run_and_its_map(homes, supervised, tmp_path, capsys):
     assert not (out / "map.png").exists() and (out / "strip.png").exists()
     assert main(["report", str(homes["test"]), str(run_dir), "--out", str(homes["test"])]) == 2
     assert "report.md" in capsys.readouterr().err
+    # A folder holding a report.md beside other work (a demo's) is not replaced.
+    demo_like = tmp_path / "demo-like"
+    demo_like.mkdir()
+    (demo_like / "report.md").write_text("# PLISS demo\n")
+    (demo_like / "homes").mkdir()
+    assert main(["report", str(homes["test"]), str(run_dir), "--out", str(demo_like)]) == 2
+    assert "--out: the folder holds more than a report (homes)" in capsys.readouterr().err
+    assert (demo_like / "homes").is_dir()
 
 
 def test_e2e_run_read_by_segments(homes, supervised, tmp_path, capsys):

@@ -110,6 +110,9 @@ def test_pliss_eval_scores_the_run_read_by_segments_too(sequence, tmp_path):
     assert "| PLISS, segmentation, any detection within the margin (as the paper) | 4 | 0 | 0 " \
         "| 100.0 |" in tables
     assert "| category | online (%) | read by segments (%) |" in tables
+    assert "frames." in tables and "incomplete" not in tables
+    assert "frames (the run is incomplete: it stopped there)." in metric_tables(
+        {**report, "complete": False})
     assert "| bathroom | 66.7 | 100.0 |" in tables
     average = 100 * np.mean(list(report["per_category"].values()))
     assert f"| average over the categories | {average:.1f} |" in tables
@@ -313,3 +316,23 @@ def test_frames_the_model_was_trained_on_are_left_out(sequence, tmp_path, monkey
     report = evaluate(sequence.path, tmp_path / "run")
     assert "is not found from here" in report["training_frames_left_out"]
     assert "trained on, if any: unknown" in format_text(report)
+
+
+def test_a_report_draws_a_recognition_run_s_rooms_as_their_categories(sequence, tmp_path,
+                                                                      monkeypatch):
+    """``pliss report`` of a run trained ``--by room``: the strip's PLISS row shows each
+    room's category beside the ground truth's categories, not ``room-<id>``."""
+    import pliss.eval.report as figures
+    from pliss.pipeline.run_report import run_section
+
+    drawn = {}
+    monkeypatch.setattr(figures, "strip_figure",
+                        lambda *a, scored_labels=None, **k: drawn.update(labels=scored_labels))
+    labels = ["room-0"] * 5 + ["room-1"] * 3 + ["room-2"] * 2 + ["new-1"] * 2
+    run_of(tmp_path / "run", labels, ["room-0", "room-1", "room-2", "new-1"])
+    body, report = run_section(sequence.path, tmp_path / "run", tmp_path)
+    assert report["mode"] == "recognition" and "![strip](strip.png)" in body
+    # new-1, a place found in a recognition run, is matched to no room: drawn as transition.
+    assert report["mapping"] == {}
+    assert drawn["labels"] == ["kitchen"] * 5 + ["corridor"] * 3 + ["bathroom"] * 2 + \
+        ["transition"] * 2

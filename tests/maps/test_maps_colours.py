@@ -19,3 +19,10 @@ def test_a_category_keeps_its_colour_whatever_else_a_figure_shows():
     assert strip["transition"] == (0.45, 0.45, 0.45)
     ordered = list(label_colours(["new-1", "attic", "new-10"]))
     assert ordered.index("attic") < ordered.index("new-1") < ordered.index("new-10")
+
+
+def test_no_category_is_drawn_in_transition_s_grey():
+    names = [f"room-{k}" for k in range(18)]
+    colours = label_colours(names)
+    assert len({colours[n] for n in names}) == 18
+    assert all(len(set(colours[n])) > 1 for n in names)  # no grey (r = g = b)
