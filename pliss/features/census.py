@@ -12,7 +12,10 @@ significant, so the 3x3 code is ``sum_k b_k 2^(7-k)``.
 
 Borders: only pixels whose whole patch lies inside the image get a code, so an H x W image gives
 ``(H - p + 1) x (W - p + 1)`` codes, the code ``[i, j]`` belonging to pixel ``(i + r, j + r)``
-with ``r = p // 2``. Grey values are compared exactly: uint8 images stay integer.
+with ``r = p // 2``. Grey values are 8-bit whatever the image's type (ITU-R 601 luma of the
+image rounded to 0-255, as CENTRIST's grey images are) and compared exactly, so a frame as
+uint8, uint16 or float in [0, 1] gives one histogram: ties (flat walls) would otherwise be
+broken by rounding noise.
 
 As PLISS describes it (and unlike Wu and Rehg's CENTRIST), every code is kept (the codes 0 and
 255 are not removed, no PCA): the model needs the counts of all codes. A flat patch, all ties,
@@ -25,7 +28,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.features.codebook import Codebook, check_codebook
-from pliss.features.images import check_image, to_grey
+from pliss.features.images import check_image, to_grey_u8
 from pliss.features.pyramid import check_levels, grid_histogram
 
 CENSUS_PATCHES = (3, 5)
@@ -102,7 +105,7 @@ def centrist3_histogram(image: np.ndarray, *, levels: int = 1) -> np.ndarray:
     """
     levels = check_levels(levels)
     image = check_image(image, min_size=3)
-    codes = census_transform(to_grey(image), patch=3)
+    codes = census_transform(to_grey_u8(image), patch=3)
     return grid_histogram(codes, offset=1, shape=image.shape[:2], levels=levels,
                           n_words=NATURAL_WORDS)
 
@@ -110,7 +113,7 @@ def centrist3_histogram(image: np.ndarray, *, levels: int = 1) -> np.ndarray:
 def centrist5_descriptors(image: np.ndarray) -> np.ndarray:
     """5x5 census codes of ``image`` as ``(N, 24)`` float32 bit vectors (for codebook learning)."""
     image = check_image(image, min_size=5)
-    return census_bits(census_transform(to_grey(image), patch=5), patch=5)
+    return census_bits(census_transform(to_grey_u8(image), patch=5), patch=5)
 
 
 def centrist5_histogram(image: np.ndarray, codebook: Codebook, *, levels: int = 1) -> np.ndarray:
@@ -133,7 +136,7 @@ def centrist5_histogram(image: np.ndarray, codebook: Codebook, *, levels: int = 
     levels = check_levels(levels)
     codebook = check_codebook(codebook, kind="centrist5", width=24)
     image = check_image(image, min_size=5)
-    codes = census_transform(to_grey(image), patch=5)
+    codes = census_transform(to_grey_u8(image), patch=5)
     # Images repeat codes heavily (flat walls give one code): quantise each distinct code once.
     unique, inverse = np.unique(codes.ravel(), return_inverse=True)
     words = codebook.assign(census_bits(unique, patch=5))[inverse]

@@ -96,20 +96,6 @@ def to_grey_u8(image: np.ndarray) -> np.ndarray:
     return image
 
 
-def to_grey(image: np.ndarray) -> np.ndarray:
-    """``(H, W)`` grey of a checked image: uint8 stays uint8, the rest becomes float32 in [0, 1].
-
-    Keeping uint8 exact lets integer comparisons (the census transform) stay exact.
-    """
-    if image.dtype == np.uint8:
-        return to_grey_u8(image)
-    scale = 1.0 / 65535.0 if image.dtype == np.uint16 else 1.0
-    grey = image.astype(np.float32) * np.float32(scale)
-    if grey.ndim == 3:
-        grey = cv2.cvtColor(grey, cv2.COLOR_RGB2GRAY)
-    return grey
-
-
 def to_rgb_float(image: np.ndarray) -> np.ndarray:
     """``(H, W, 3)`` float32 RGB in [0, 1] of a checked image (grey is replicated)."""
     scales = {np.dtype(np.uint8): 1.0 / 255.0, np.dtype(np.uint16): 1.0 / 65535.0}

@@ -6,7 +6,7 @@ from pliss.errors import PlissInputError
 from pliss.features import census_transform, centrist3_histogram, centrist5_histogram
 from pliss.features.census import census_bits
 from pliss.features.codebook import learn_codebook
-from pliss.features.images import to_grey, to_grey_u8
+from pliss.features.images import to_grey_u8
 from pliss.features.pyramid import pyramid_levels
 
 
@@ -88,7 +88,7 @@ def test_centrist5_words_are_nearest_in_hamming_distance():
     histogram = centrist5_histogram(images[0], codebook, levels=1)
     assert histogram.shape == (4 * 16,) and histogram.sum() == 36 * 44
     # oracle: brute-force nearest centre of every pixel's bit vector, same cells
-    codes = census_transform(to_grey(images[0]), patch=5)
+    codes = census_transform(to_grey_u8(images[0]), patch=5)
     vectors = census_bits(codes, patch=5).astype(np.float64)
     distances = ((vectors[:, None, :] - codebook.centres[None].astype(np.float64)) ** 2).sum(-1)
     words = distances.argmin(axis=1).reshape(codes.shape)
@@ -115,3 +115,18 @@ def test_coarser_levels_of_a_deep_pyramid_equal_shallower_extractions():
     for level in range(3):
         np.testing.assert_array_equal(pyramid[level].ravel(),
                                       centrist3_histogram(image, levels=level))
+
+
+def test_one_frame_of_any_dtype_gives_one_histogram():
+    """CENTRIST on 8-bit grey whatever the frame's type: a model trained on PNGs reads a
+    camera's 16-bit or float frames alike (ties of flat walls are not broken by rounding)."""
+    rng = np.random.default_rng(4)
+    frame = rng.integers(0, 256, (40, 52, 3), dtype=np.uint8)
+    frame[:, :20] = 128  # a flat wall: all ties
+    as_float = frame / 255.0
+    as_uint16 = frame.astype(np.uint16) * 257
+    reference = centrist3_histogram(frame)
+    for other in (as_float, as_uint16, as_float.astype(np.float32)):
+        np.testing.assert_array_equal(centrist3_histogram(other), reference)
+    grey = frame[..., 0]
+    np.testing.assert_array_equal(centrist3_histogram(grey / 255.0), centrist3_histogram(grey))
