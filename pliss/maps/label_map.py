@@ -16,7 +16,7 @@ from pliss.maps.grid import cell_factor, coarsen_geometry, feature_geometry, ref
 from pliss.maps.poses import camera_poses, check_inside
 from pliss.maps.viewed_laser import LaserViewedArea
 from pliss.maps.viewed_vslam import FeatureFanViewedArea, TrapeziumViewedArea
-from pliss.validation import check_array, check_choice
+from pliss.validation import check_array, check_choice, check_positive
 
 FEATURE_VIEWS = {"vslam": TrapeziumViewedArea, "vslam-fan": FeatureFanViewedArea}
 """Viewed-area model of each visual-SLAM sensor name."""
@@ -144,7 +144,13 @@ def label_map(
     MapLabeling
     """
     check_choice(sensor, "sensor", SENSORS)
+    if not isinstance(sequence, Sequence):
+        raise PlissInputError(f"sequence: expected a pliss.io.Sequence (Sequence(path)), got "
+                              f"{type(sequence).__name__}")
     names = tuple(str(n) for n in names)
+    if len(set(names)) != len(names):
+        twice = sorted({n for n in names if names.count(n) > 1})
+        raise PlissInputError(f"names: expected distinct label names, got {twice} twice")
     distributions = check_distributions(distributions)
     if distributions.shape[1] != len(names):
         raise PlissInputError(
@@ -153,8 +159,14 @@ def label_map(
         )
     n = len(distributions)
     if frames is None:
+        if n > sequence.n_frames:
+            raise PlissInputError(f"distributions: expected at most one row per frame of the "
+                                  f"Sequence ({sequence.n_frames}), got {n} (give frames to "
+                                  "say which)")
         frames = np.arange(n)
-    frames = check_array(frames, "frames", ndim=1, dtype=np.int64)
+    frames = check_array(frames, "frames", ndim=1, dtype=None, integral=True).astype(np.int64)
+    check_positive(max_height, "max_height")
+    time_offset = float(check_array(time_offset, "time_offset (seconds)", ndim=0))
     if len(frames) != n:
         raise PlissInputError(f"frames: expected {n} entries, got {len(frames)}")
     if n and (frames.min() < 0 or frames.max() >= sequence.n_frames):

@@ -124,6 +124,21 @@ def test_bad_distributions_and_poses_are_rejected(world, tmp_path):
         label_map(sequence, true, mw.NAMES, frames=np.arange(len(true)) + 1)
     with pytest.raises(PlissInputError, match="3 columns"):
         label_map(sequence, true[:, :2] / true[:, :2].sum(1, keepdims=True), mw.NAMES)
+    # Arguments that made a map of nonsense, or failed naming another.
+    for arguments, message in (
+            (dict(frames=np.arange(len(true)) + 0.5), "frames: expected whole-number"),
+            (dict(max_height=-1.0), "max_height: expected a finite number > 0, got -1"),
+            (dict(time_offset=np.nan), r"time_offset \(seconds\): expected finite values"),
+            (dict(names=[mw.NAMES[0]] * 3), r"names: expected distinct label names, got "
+                                            rf"\['{mw.NAMES[0]}'\] twice")):
+        call = {"distributions": true, "names": mw.NAMES, **arguments}
+        with pytest.raises(PlissInputError, match=message):
+            label_map(sequence, call.pop("distributions"), call.pop("names"), **call)
+    with pytest.raises(PlissInputError, match=r"distributions: expected at most one row per "
+                                              r"frame of the Sequence \(204\), got 408"):
+        label_map(sequence, np.vstack([true, true]), mw.NAMES)
+    with pytest.raises(PlissInputError, match=r"sequence: expected a pliss\.io\.Sequence"):
+        label_map(str(sequence.path), true, mw.NAMES)
     poses = mw.tour()
     poses[4, 0] = 20.0
     mw.write_world(tmp_path / "outside", poses=poses)
