@@ -20,6 +20,7 @@ from pliss.changepoint import DCMModel
 from pliss.changepoint.gamma_differences import digamma_difference, lgamma_difference
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
+from pliss.places.frames import check_max_total
 from pliss.validation import as_generator, check_positive
 
 DEFAULT_LENGTHS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)
@@ -143,6 +144,7 @@ def check_replicates(replicates, dim: int, total: int | None,
     calibration's bootstrap over that many segments of ``length`` frames of ``dim`` words of
     ``total`` counts (4 bytes a count when None) fits in ``MAX_BOOTSTRAP_BYTES``."""
     replicates = int(check_positive(replicates, name, integer=True))
+    total = check_max_total(total)  # the frames' thinning: checked with the draws' size
     itemsize = 4 if total is None else np.min_scalar_type(total).itemsize
     # The draws twice (stacked from a list) and the log tables of their counts (measured:
     # about 300 bytes a word at 2,000 counts a frame).

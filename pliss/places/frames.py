@@ -59,6 +59,17 @@ def run_starts(labels: np.ndarray, groups=None) -> np.ndarray:
     return np.flatnonzero(np.r_[True, change, True])
 
 
+def check_max_total(max_total, name: str = "max_total") -> int | None:
+    """``max_total`` as a whole number of counts >= 1, or None (no thinning)."""
+    if max_total is None:
+        return None
+    if isinstance(max_total, bool) or not isinstance(max_total, int | np.integer) \
+            or max_total < 1:
+        raise PlissInputError(f"{name}: expected a whole number of counts >= 1 a frame, or "
+                              f"None (no thinning), got {max_total!r}")
+    return int(max_total)
+
+
 def thin_histograms(histograms: np.ndarray, max_total: int | None, rng=0) -> np.ndarray:
     """Subsample histograms ``(..., D)`` whose total exceeds ``max_total`` to that many counts.
 
@@ -84,7 +95,7 @@ def thin_histograms(histograms: np.ndarray, max_total: int | None, rng=0) -> np.
     (..., D) int
     """
     histograms = np.asarray(histograms)
-    if max_total is None:
+    if check_max_total(max_total) is None:
         return histograms
     totals = histograms.sum(axis=-1)
     over = totals > max_total
@@ -116,7 +127,11 @@ def training_names(histograms: np.ndarray, labels: np.ndarray, include=None) -> 
     """
     if labels.shape != (histograms.shape[0],):
         raise PlissInputError(f"labels: expected {histograms.shape[0]} labels (one per "
-                              f"histogram), got {labels.shape[0] if labels.ndim else 0}")
+                              f"histogram, shape ({histograms.shape[0]},)), got shape "
+                              f"{labels.shape}")
+    if isinstance(include, str):  # a name, not its letters
+        raise PlissInputError(f"include: expected a tuple of label names, got the string "
+                              f"{include!r} (give ({include!r},))")
     keep_always = set(include or ())
     known = sorted(set(labels.tolist()))
     if keep_always - set(known):

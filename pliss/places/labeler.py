@@ -205,7 +205,8 @@ class PlaceLabeler:
             else ParticleBOCPD(self.model, hazard, n_particles=n_particles, rng=self.rng)
         )
         # The models' counts per frame hold only for frames thinned as theirs were.
-        self.frame_total = frame_total or (
+        self.frame_total = (frame_total and int(check_positive(frame_total, "frame_total",
+                                                              integer=True))) or (
             int(places.frame_total) if places is not None and places.frame_total
             and max_total == places.max_total else None)
         # Every label's null (trained, discovered and the prior's) takes the trained models'

@@ -50,7 +50,7 @@ from pliss.places.frames import (
 from pliss.places.mixture import TrainingViews, leave_one_out_view_ratio
 from pliss.places.prior import ALPHA_FLOOR, learn_prior
 from pliss.places.views import estimate_view_ratio, view_concentration
-from pliss.validation import as_generator, check_array
+from pliss.validation import as_generator, check_array, check_positive
 
 FORMAT_NAME = "pliss-places"
 FORMAT_VERSION = 1
@@ -376,6 +376,10 @@ def fit_place_models(
     histograms = thin_histograms(check_histograms(histograms), max_total, rng)
     labels = np.asarray(labels).astype(str)
     names = training_names(histograms, labels, include)
+    prior_sample = int(check_positive(prior_sample, "prior_sample", integer=True))
+    if prior_sample < 2:
+        raise PlissInputError(f"prior_sample: the prior is fitted to 2 frames or more, got "
+                              f"{prior_sample}")
     sample = rng.choice(histograms.shape[0], min(prior_sample, histograms.shape[0]), replace=False)
     alpha0 = learn_prior(
         histograms[np.sort(sample)], method=method, max_iter=max_iter, max_total=None

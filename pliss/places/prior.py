@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
+from pliss.errors import PlissInputError
 from pliss.places.frames import DEFAULT_MAX_TOTAL, check_histograms, thin_histograms
 from pliss.places.views import estimate_view_ratio
 from pliss.validation import as_generator, check_positive
@@ -27,6 +28,9 @@ def learn_prior(
     """The prior ``alpha0``: a DCM fitted to a sample of (unlabeled) histograms (thinned to
     ``max_total`` counts with seed ``rng``, see :func:`thin_histograms`)."""
     histograms = thin_histograms(check_histograms(histograms), max_total, rng)
+    if histograms.shape[0] < 2:  # one frame fits a point mass (entries of 1e8 beside 1e-3)
+        raise PlissInputError(f"histograms: the prior is fitted to 2 frames or more, got "
+                              f"{histograms.shape[0]}")
     fit = fit_alpha(
         PolyaStatistics.from_histograms(histograms), method=method, max_iter=max_iter, tol=1e-8
     )
