@@ -10,6 +10,7 @@ import numpy as np
 from pliss.changepoint.exact import ExactBOCPD
 from pliss.changepoint.hazard import ConstantHazard, Hazard
 from pliss.changepoint.particles import ParticleBOCPD
+from pliss.errors import PlissInputError
 from pliss.validation import check_array, check_choice
 
 METHODS = {"exact": ExactBOCPD, "particles": ParticleBOCPD}
@@ -74,9 +75,9 @@ def segment(
     n_particles : int
         With ``method="particles"``.
     prune_threshold : float, optional
-        With ``method="exact"``.
+        With ``method="exact"`` only (refused with particles).
     rng : int or numpy.random.Generator, optional
-        With ``method="particles"``.
+        With ``method="particles"`` only (refused with the exact filter).
 
     Returns
     -------
@@ -87,11 +88,25 @@ def segment(
     if data.ndim == 1:
         data = data[:, None]
     hazard = ConstantHazard(250.0) if hazard is None else hazard
+    if not callable(getattr(hazard, "log_hazard", None)):  # any object with log_hazard serves
+        raise PlissInputError(f"hazard: expected a Hazard (e.g. ConstantHazard(250), an "
+                              f"expected segment length of 250 samples), got {hazard!r}")
     if method == "exact":
+        if rng is not None:
+            raise PlissInputError("rng: only with method='particles' (the exact filter draws "
+                                  "nothing)")
         detector = ExactBOCPD(model, hazard, prune_threshold=prune_threshold)
     else:
+        if prune_threshold is not None:
+            raise PlissInputError("prune_threshold: only with method='exact' (the particle "
+                                  "filter keeps n_particles)")
         detector = ParticleBOCPD(model, hazard, n_particles=n_particles, rng=rng)
-    steps = [detector.update(row) for row in data]
+    steps = []
+    for t, row in enumerate(data):
+        try:
+            steps.append(detector.update(row))
+        except PlissInputError as exc:  # the model names the sample; say which row it is
+            raise PlissInputError(f"data row {t}: {exc}") from None
     return Segmentation(
         changepoints=detector.changepoints(),
         cp_probability=np.array([s.cp_probability for s in steps]),

@@ -126,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
     model = MODELS[args.model](**({"dim": dim} if args.model == "gaussian" else {}),
                                **_parse_prior(args.prior, args.model, dim))
     result = segment(data, model, hazard=ConstantHazard(args.hazard), method=args.method,
-                     n_particles=args.particles or DEFAULT_PARTICLES, rng=args.seed or 0)
+                     n_particles=args.particles or DEFAULT_PARTICLES,
+                     rng=(args.seed or 0) if args.method == "particles" else None)
     payload = result.to_dict()
     if args.output is not None:
         out = Path(args.output)

@@ -44,14 +44,15 @@ class GaussianModel:
 
     def __init__(self, *, dim: int = 1, mu0=0.0, kappa0: float = 1.0, alpha0=1.0, beta0=1.0):
         self.dim = int(check_positive(dim, "dim", integer=True))
-        self.mu0 = np.broadcast_to(np.asarray(mu0, dtype=float), (self.dim,)).copy()
         self.kappa0 = check_positive(kappa0, "kappa0")
-        self.alpha0 = np.broadcast_to(np.asarray(alpha0, dtype=float), (self.dim,)).copy()
-        self.beta0 = np.broadcast_to(np.asarray(beta0, dtype=float), (self.dim,)).copy()
-        for name in ("alpha0", "beta0"):
-            value = getattr(self, name)
-            if not (np.all(np.isfinite(value)) and np.all(value > 0)):
+        for name, value in (("mu0", mu0), ("alpha0", alpha0), ("beta0", beta0)):
+            value = check_array(value, name, ndim=(0, 1))
+            if value.ndim and value.shape[0] not in (1, self.dim):
+                raise PlissInputError(f"{name}: expected one value or dim = {self.dim} values, "
+                                      f"got {value.shape[0]}")
+            if name != "mu0" and not np.all(value > 0):
                 raise PlissInputError(f"{name}: expected values > 0, got {value}")
+            setattr(self, name, np.broadcast_to(value, (self.dim,)).copy())
 
     def __repr__(self) -> str:
         return (
