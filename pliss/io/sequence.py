@@ -389,7 +389,12 @@ class Sequence:
         return tuple(arrays[key] for key in keys)
 
     def frame_path(self, frame: int) -> Path:
-        return self.path / "frames" / f"{frame:0{FRAME_DIGITS}d}.png"
+        """The PNG of frame ``frame`` (an index in ``[0, n_frames)``)."""
+        if isinstance(frame, bool) or not isinstance(frame, int | np.integer) \
+                or not 0 <= frame < self.n_frames:
+            raise PlissInputError(f"frame: expected an index in [0, {self.n_frames}), got "
+                                  f"{frame!r}", source=str(self.path))
+        return self.path / "frames" / f"{int(frame):0{FRAME_DIGITS}d}.png"
 
     def read_frame(self, frame: int) -> np.ndarray:
         """Frame ``frame`` as ``(H, W, 3)`` uint8 RGB."""

@@ -65,6 +65,12 @@ def test_sequence_round_trip_of_every_file(tmp_path):
     assert seq.viewed[0].shape == (3, 2)
     for k in range(3):
         assert np.array_equal(seq.read_frame(k), images[k])
+    assert np.array_equal(seq.read_frame(np.int64(2)), images[2])
+    # An index outside the frames said so (it read as a missing file, or a format error).
+    for frame in (3, -1, 1.5, True):
+        with pytest.raises(PlissInputError, match=rf"frame: expected an index in \[0, 3\), "
+                                                  rf"got {frame!r}"):
+            seq.read_frame(frame)
 
 
 def test_streaming_writer_sets_the_count_last_and_reorders(tmp_path):
