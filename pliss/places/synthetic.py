@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pliss.errors import PlissInputError
-from pliss.validation import as_generator, check_positive
+from pliss.validation import as_generator, check_positive, check_probability
 
 
 @dataclass(frozen=True)
@@ -90,6 +90,18 @@ def make_place_stream(
     from one wall to the next).
     """
     rng = as_generator(rng)
+    n_unseen = int(check_positive(n_unseen, "n_unseen", strict=False, integer=True))
+    for name, value in (("n_known", n_known), ("dim", dim), ("frame_total", frame_total),
+                        ("n_visits", n_visits)):
+        check_positive(value, name, integer=True)
+    check_positive(precision, "precision")
+    check_probability(sharing, "sharing", open_interval=False)
+    if view_concentration is not None:
+        check_positive(view_concentration, "view_concentration")
+    low, high = (int(check_positive(v, "dwell", integer=True)) for v in dwell)
+    if low > high:
+        raise PlissInputError(f"dwell: expected (shortest, longest) frames of a visit, got "
+                              f"{tuple(dwell)}")
     if n_known < 2 or n_visits < n_known + n_unseen:
         raise PlissInputError(
             f"n_visits: expected at least n_known + n_unseen = {n_known + n_unseen} visits and "
@@ -113,7 +125,7 @@ def make_place_stream(
             order[k] = next(
                 n for n in known if n not in (order[k - 1], order[min(k + 1, len(order) - 1)])
             )
-    lengths = rng.integers(dwell[0], dwell[1] + 1, len(order))
+    lengths = rng.integers(low, high + 1, len(order))
     step = None
     if view_frames is not None:
         if view_concentration is None:
@@ -144,6 +156,10 @@ def training_set(
     """Fresh labeled histograms of the trained places (``place-k``) of ``stream``, in time
     order; with ``view_concentration``, in visits of ``visit_frames`` frames sharing a view."""
     rng = as_generator(rng)
+    per_place = int(check_positive(per_place, "per_place", integer=True))
+    visit_frames = int(check_positive(visit_frames, "visit_frames", integer=True))
+    if frame_total is not None:
+        check_positive(frame_total, "frame_total", integer=True)
     total = frame_total or int(np.median(stream.histograms.sum(axis=1)))
     names = [n for n in stream.alphas if n.startswith("place-")]
     visit = per_place if view_concentration is None else visit_frames

@@ -41,3 +41,33 @@ def test_other_arguments_are_named():
         unsupervised_prior(HISTOGRAMS[:1])
     assert PlaceLabeler(alpha0=np.ones(8), max_total=None, frame_total=40).frame_total == 40
     assert fit_place_models(HISTOGRAMS, LABELS, max_total=None).names == ("hall", "kitchen")
+
+
+@pytest.mark.parametrize("options, message", [
+    (dict(dim=0), "dim: expected a finite number > 0"),
+    (dict(dwell=(50, 10)), r"dwell: expected \(shortest, longest\) frames of a visit"),
+    (dict(dwell=(0, 0)), "dwell: expected a finite number > 0"),
+    (dict(precision=-1), "precision: expected a finite number > 0"),
+    (dict(sharing=2), r"sharing: expected a probability in \[0, 1\]"),
+    (dict(frame_total=-5), "frame_total: expected a finite number > 0"),
+    (dict(view_concentration=0), "view_concentration: expected a finite number > 0"),
+    (dict(n_unseen=-1), "n_unseen: expected a finite number >= 0"),  # it made none
+])
+def test_a_synthetic_stream_s_arguments_are_named(options, message):
+    from pliss.places import make_place_stream
+
+    with pytest.raises(PlissInputError, match=message):
+        make_place_stream(**options)
+
+
+def test_a_training_set_s_arguments_are_named():
+    from pliss.places import make_place_stream, training_set
+
+    stream = make_place_stream(dim=16, frame_total=50, rng=0)
+    with pytest.raises(PlissInputError, match="per_place: expected a finite number > 0"):
+        training_set(stream, per_place=0)
+    with pytest.raises(PlissInputError, match="visit_frames: expected a finite number > 0"):
+        training_set(stream, visit_frames=0, view_concentration=10.0)
+    histograms, labels = training_set(stream, per_place=4, rng=0)
+    assert histograms.shape == (20, 16) and (histograms.sum(axis=1) == 50).all()
+    assert labels.tolist() == [f"place-{k}" for k in range(5) for _ in range(4)]
