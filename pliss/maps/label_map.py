@@ -236,7 +236,8 @@ def grid_accuracy(
 
     Counted over cells that have a ground-truth room (``truth.labels >= 0``) and a label
     (``labels >= 0``), further restricted by ``mask`` ``(H, W)`` bool when given (the paper
-    counts only viewed cells). NaN when no cell counts. A coarser label grid (whole multiples
+    counts only viewed cells). NaN when no cell counts; names none of which is a category of
+    ``truth`` are refused (their map would score 0). A coarser label grid (whole multiples
     of the truth's cells, same origin) is compared cell by cell on the truth's grid. With
     ``geometry`` (the labels' grid) the truth's origin and resolution are checked against it.
     """
@@ -265,6 +266,11 @@ def grid_accuracy(
             f"label_grid.npz: expected the map's shape {labels.shape} (or a whole multiple of "
             f"it), got {truth.labels.shape}"
         )
+    names = [str(n) for n in names]
+    if names and not set(names) & set(truth.names):  # every cell would read wrong: 0 %
+        raise PlissInputError(f"names: none of {names[:5]} is a category of the label grid "
+                              f"({list(truth.names)}); discovered labels need matching to the "
+                              "rooms first (pliss eval)")
     lookup = np.array([truth.names.index(n) if n in truth.names else -2 for n in names] + [-3])
     predicted = lookup[np.where(labels >= 0, labels, len(names))]
     counted = (truth.labels >= 0) & (labels >= 0)

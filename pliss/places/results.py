@@ -58,3 +58,30 @@ class FrameResult:
             "forgotten": list(self.forgotten),
             "distribution": dict(zip(self.label_names, map(float, self.distribution), strict=True)),
         }
+
+
+def distribution_matrix(results) -> tuple[np.ndarray, tuple[str, ...]]:
+    """A run's per-frame label distributions as one array, as a RUN's ``probabilities``.
+
+    Parameters
+    ----------
+    results : sequence of FrameResult
+        A run's frames in order (their ``label_names`` grow as places are found and lose the
+        places forgotten).
+
+    Returns
+    -------
+    distributions : (T, L) float
+        Each frame's ``distribution`` over ``names``; 0 for a label not known at that frame.
+        Rows sum to 1: what :func:`pliss.maps.label_map` takes.
+    names : tuple of str
+        Every label of the run, in order of creation.
+    """
+    names: dict[str, int] = {}
+    for result in results:
+        for name in result.label_names:
+            names.setdefault(name, len(names))
+    out = np.zeros((len(results), len(names)))
+    for row, result in enumerate(results):
+        out[row, [names[n] for n in result.label_names]] = result.distribution
+    return out, tuple(names)

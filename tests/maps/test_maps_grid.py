@@ -59,6 +59,11 @@ def test_accuracy_of_a_coarse_grid_is_counted_on_the_fine_grid():
     accuracy = grid_accuracy(coarse, names, LabelGrid(fine, names, truth))
     # Refined: rows 0-3 wrong at column 2, row 4 at column 3: 5 of the 30 fine cells.
     assert accuracy == pytest.approx(25 / 30)
+    # Labels none of which is a category (a run's discovered places) scored 0 % silently.
+    with pytest.raises(PlissInputError, match=r"names: none of \['new-1', 'new-2'\] is a "
+                                              r"category of the label grid"):
+        grid_accuracy(coarse, ("new-1", "new-2"), LabelGrid(fine, names, truth))
+    assert grid_accuracy(coarse, ("a", "new-1"), LabelGrid(fine, names, truth)) < accuracy
 
 
 def test_accuracy_of_a_coarse_grid_takes_its_factor_from_the_geometry():

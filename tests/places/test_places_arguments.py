@@ -71,3 +71,25 @@ def test_a_training_set_s_arguments_are_named():
     histograms, labels = training_set(stream, per_place=4, rng=0)
     assert histograms.shape == (20, 16) and (histograms.sum(axis=1) == 50).all()
     assert labels.tolist() == [f"place-{k}" for k in range(5) for _ in range(4)]
+
+
+def test_a_run_s_results_as_one_array():
+    """distribution_matrix: every label of the run a column in order of creation, 0 where a
+    frame did not know it (before it was found, after it was forgotten); rows sum to 1."""
+    from pliss.places.results import FrameResult, distribution_matrix
+
+    def result(frame, names, distribution):
+        return FrameResult(frame, names[int(np.argmax(distribution))], max(distribution),
+                           tuple(names), np.array(distribution), np.array(distribution), 0.0,
+                           frame, False)
+
+    results = [result(0, ["kitchen"], [1.0]),
+               result(1, ["kitchen", "new-1"], [0.25, 0.75]),
+               result(2, ["kitchen", "new-1", "new-2"], [0.5, 0.25, 0.25]),
+               result(3, ["kitchen", "new-2"], [0.4, 0.6])]  # new-1 forgotten
+    distributions, names = distribution_matrix(results)
+    assert names == ("kitchen", "new-1", "new-2")
+    np.testing.assert_allclose(distributions, [[1.0, 0.0, 0.0], [0.25, 0.75, 0.0],
+                                               [0.5, 0.25, 0.25], [0.4, 0.0, 0.6]])
+    empty, none = distribution_matrix([])
+    assert empty.shape == (0, 0) and none == ()
