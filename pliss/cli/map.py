@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
-from fnmatch import fnmatchcase
 from pathlib import Path
-
-import numpy as np
 
 from pliss.cli.types import (
     finite_number,
@@ -22,6 +19,7 @@ from pliss.io.sequence import Sequence
 from pliss.maps.accumulate import MAX_RANGE_POWER
 from pliss.maps.alpha_expansion import BACKENDS
 from pliss.maps.crf import MAX_PAIRWISE_COST, UNVIEWED, read_adjacency
+from pliss.maps.distributions import drop_labels, oracle_distributions
 from pliss.maps.label_map import SENSORS, grid_accuracy, label_map
 from pliss.maps.outputs import report_categories, write_outputs
 from pliss.maps.viewed_laser import SMOOTHING
@@ -88,69 +86,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="label-grid cell side, a whole multiple of the map's "
                              "(default the map's; the paper uses 0.2 m)")
     parser.add_argument("--out", required=True, metavar="MAPDIR", help="output folder")
-
-
-def oracle_distributions(
-    sequence: Sequence, *, noise: float, rng
-) -> tuple[np.ndarray, np.ndarray, tuple[str, ...], int]:
-    """Ground-truth distributions ``(T, L)``, their frames, names and the frames left out.
-
-    From ``viewed.npz`` and ``rooms.geojson`` (share of each frame's pixels per room
-    category) when both exist, else from ``labels.csv`` (certainty in the robot's room
-    category). Frames with no known category in view are left out and counted.
-    """
-    use_viewed = sequence.has("viewed.npz") and sequence.has("rooms.geojson")
-    categories = (
-        [room["category"] for room in sequence.rooms] if use_viewed else list(sequence.categories)
-    )
-    names = tuple(sequence.label_names) or tuple(sorted(set(categories) - {"transition"}))
-    index = {name: k for k, name in enumerate(names)}
-    distributions = np.zeros((sequence.n_frames, len(names)))
-    if use_viewed:
-        fractions, room_ids = sequence.viewed
-        category_of = {int(room["id"]): room["category"] for room in sequence.rooms}
-        for r, room_id in enumerate(room_ids):
-            name = category_of.get(int(room_id))
-            if name is None:
-                raise PlissInputError(f"room id {room_id} of viewed.npz is not in rooms.geojson",
-                                      source=str(sequence.path))
-            if name in index:
-                distributions[:, index[name]] += fractions[:, r]
-    else:
-        for t, name in enumerate(categories):
-            if name in index:
-                distributions[t, index[name]] = 1.0
-    totals = distributions.sum(axis=1)
-    frames = np.flatnonzero(totals > 0)
-    distributions = distributions[frames] / totals[frames, None]
-    if noise > 0:
-        hit = np.flatnonzero(rng.random(len(frames)) < noise)
-        truth = np.argmax(distributions[hit], axis=1)
-        wrong = (truth + rng.integers(1, len(names), size=hit.size)) % len(names)
-        distributions[hit] = 0.0
-        distributions[hit, wrong] = 1.0
-    return distributions, frames, names, sequence.n_frames - len(frames)
-
-
-def drop_labels(distributions, frames, names, dropped):
-    """Remove the ``dropped`` labels (names, or shell patterns such as ``new-*``),
-    renormalise, leave out frames with no mass left; also return the names dropped."""
-    patterns = [d for d in dropped if any(c in d for c in "*?[")]
-    unknown = [n for n in dropped if n not in patterns and n not in names]
-    if unknown:
-        raise PlissInputError(f"--drop-label: unknown label(s) {unknown}; labels are {list(names)}")
-    gone = [n for n in names if n in dropped or any(fnmatchcase(n, p) for p in patterns)]
-    keep = [k for k, n in enumerate(names) if n not in gone]
-    if not keep:
-        raise PlissInputError("--drop-label: no label would be left")
-    kept = distributions[:, keep]
-    totals = kept.sum(axis=1)
-    rows = totals > 1e-12
-    if not rows.any():
-        raise PlissInputError(f"--drop-label: every frame's distribution lies on the dropped "
-                              f"label(s) {gone}; no frame would be left to map")
-    return (kept[rows] / totals[rows, None], frames[rows], tuple(names[k] for k in keep),
-            int((~rows).sum()), gone)
 
 
 def _check_time_offset(offset: float, sequence: Sequence) -> None:

@@ -298,7 +298,7 @@ def test_eval_refuses_a_map_it_cannot_score_naming_the_file(sequence_path, tmp_p
 def test_labels_dropped_by_name_or_pattern():
     """``--drop-label 'new-*'`` leaves out the places a run found, whatever their number (and
     none when it found none); a name must be a label."""
-    from pliss.cli.map import drop_labels
+    from pliss.maps.distributions import drop_labels
 
     names = ("kitchen", "hall", "new-1", "new-12")
     distributions = np.array([[0.5, 0.2, 0.3, 0.0], [0.0, 0.0, 0.4, 0.6], [0.1, 0.1, 0.0, 0.8]])
@@ -312,3 +312,20 @@ def test_labels_dropped_by_name_or_pattern():
         "hall", "new-12"]
     with pytest.raises(PlissInputError, match=r"unknown label\(s\) \['new-3'\]"):
         drop_labels(distributions, np.arange(3), names, ["new-3"])
+
+
+def test_oracle_distributions_from_python(sequence_path):
+    """pliss.maps.oracle_distributions: the ground truth as a map's input, one seed one
+    corruption; a noise outside [0, 1] refused."""
+    from pliss.maps import oracle_distributions
+
+    sequence = Sequence(sequence_path)
+    clean, frames, names, left_out = oracle_distributions(sequence)
+    np.testing.assert_allclose(clean.sum(axis=1), 1.0)
+    assert len(frames) + left_out == sequence.n_frames and len(names) == clean.shape[1]
+    noisy = oracle_distributions(sequence, noise=0.3, rng=5)[0]
+    np.testing.assert_array_equal(noisy, oracle_distributions(sequence, noise=0.3, rng=5)[0])
+    changed = (noisy.argmax(axis=1) != clean.argmax(axis=1)).mean()
+    assert 0.2 < changed < 0.4
+    with pytest.raises(PlissInputError, match=r"noise: expected a probability in \[0, 1\]"):
+        oracle_distributions(sequence, noise=1.5)
