@@ -98,6 +98,7 @@ def worker(backend: str, width: int, height: int, n_frames: int, n_rooms: int) -
         renderer.render(pose, frame=k)
     full = n_frames / (time.perf_counter() - start)
     full_cpu = n_frames / (time.process_time() - cpu)  # all threads: independent of load
+    renderer.render_color(poses[0])  # its own first call builds the colour-only pass
     start = time.perf_counter()
     for pose in poses:
         renderer.render_color(pose)
