@@ -199,11 +199,8 @@ class PlaceLabeler:
             places), model_choice=model_choice, likelihood_power=likelihood_power)
         self.label_names: list[str] = [] if places is None else list(places.names)
         hazard = ConstantHazard(expected_length)
-        self.filter = (
-            ExactBOCPD(self.model, hazard)
-            if n_particles is None
-            else ParticleBOCPD(self.model, hazard, n_particles=n_particles, rng=self.rng)
-        )
+        self.filter = (ExactBOCPD(self.model, hazard) if n_particles is None else
+                       ParticleBOCPD(self.model, hazard, n_particles=n_particles, rng=self.rng))
         # The models' counts per frame hold only for frames thinned as theirs were.
         self.frame_total = (frame_total and int(check_positive(frame_total, "frame_total",
                                                               integer=True))) or (
