@@ -67,6 +67,9 @@ def oracle_distributions(
 def drop_labels(distributions, frames, names, dropped):
     """Remove the ``dropped`` labels (names, or shell patterns such as ``new-*``),
     renormalise, leave out frames with no mass left; also return the names dropped."""
+    if isinstance(dropped, str):  # a name, not its letters
+        raise PlissInputError(f"dropped (--drop-label): expected a list of label names or "
+                              f"patterns, got the string {dropped!r} (give [{dropped!r}])")
     patterns = [d for d in dropped if any(c in d for c in "*?[")]
     unknown = [n for n in dropped if n not in patterns and n not in names]
     if unknown:

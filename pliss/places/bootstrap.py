@@ -139,12 +139,14 @@ def null_statistics(
 
 
 def check_replicates(replicates, dim: int, total: int | None,
-                     length: int = DEFAULT_LENGTHS[-1], name: str = "replicates") -> int:
+                     length: int = DEFAULT_LENGTHS[-1], name: str = "replicates",
+                     total_name: str = "total") -> int:
     """``replicates`` (argument ``name``) as an int, refused unless positive and unless one
     calibration's bootstrap over that many segments of ``length`` frames of ``dim`` words of
-    ``total`` counts (4 bytes a count when None) fits in ``MAX_BOOTSTRAP_BYTES``."""
+    ``total`` counts (4 bytes a count when None; argument ``total_name``, a whole number)
+    fits in ``MAX_BOOTSTRAP_BYTES``."""
     replicates = int(check_positive(replicates, name, integer=True))
-    total = check_max_total(total)  # the frames' thinning: checked with the draws' size
+    total = check_max_total(total, total_name)  # counts a frame, whole
     itemsize = 4 if total is None else np.min_scalar_type(total).itemsize
     # The draws twice (stacked from a list) and the log tables of their counts (measured:
     # about 300 bytes a word at 2,000 counts a frame).

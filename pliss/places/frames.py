@@ -60,14 +60,19 @@ def run_starts(labels: np.ndarray, groups=None) -> np.ndarray:
 
 
 def check_max_total(max_total, name: str = "max_total") -> int | None:
-    """``max_total`` as a whole number of counts >= 1, or None (no thinning)."""
+    """``max_total`` (argument ``name``) as a whole number of counts >= 1 a frame, or None
+    (no thinning, or totals not fixed)."""
     if max_total is None:
         return None
-    if isinstance(max_total, bool) or not isinstance(max_total, int | np.integer) \
-            or max_total < 1:
+    try:
+        whole = int(max_total)
+        ok = not isinstance(max_total, bool | str) and whole == max_total and whole >= 1
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
         raise PlissInputError(f"{name}: expected a whole number of counts >= 1 a frame, or "
-                              f"None (no thinning), got {max_total!r}")
-    return int(max_total)
+                              f"None, got {max_total!r}")
+    return whole
 
 
 def thin_histograms(histograms: np.ndarray, max_total: int | None, rng=0) -> np.ndarray:

@@ -191,7 +191,8 @@ class PlaceLabeler:
         self.segments = DCMModel(alpha0=alpha0, prior_strength=strength)
         self.test = SegmentTest(self.segments, test_strength)
         self.calibration_replicates = check_replicates(  # now, not at the first place found
-            calibration_replicates, self.segments.dim, max_total, name="calibration_replicates")
+            calibration_replicates, self.segments.dim, max_total, name="calibration_replicates",
+            total_name="max_total")
         label_alphas = np.zeros((0, alpha0.shape[0])) if places is None else places.alphas
         if places is not None and places.dim != alpha0.shape[0]:
             raise PlissInputError(f"alpha0: expected {places.dim} values, got {alpha0.shape[0]}")

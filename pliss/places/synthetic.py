@@ -91,9 +91,10 @@ def make_place_stream(
     """
     rng = as_generator(rng)
     n_unseen = int(check_positive(n_unseen, "n_unseen", strict=False, integer=True))
-    for name, value in (("n_known", n_known), ("dim", dim), ("frame_total", frame_total),
-                        ("n_visits", n_visits)):
-        check_positive(value, name, integer=True)
+    n_known, dim, frame_total, n_visits = (
+        int(check_positive(value, name, integer=True)) for name, value in
+        (("n_known", n_known), ("dim", dim), ("frame_total", frame_total),
+         ("n_visits", n_visits)))
     check_positive(precision, "precision")
     check_probability(sharing, "sharing", open_interval=False)
     if view_concentration is not None:
@@ -159,7 +160,7 @@ def training_set(
     per_place = int(check_positive(per_place, "per_place", integer=True))
     visit_frames = int(check_positive(visit_frames, "visit_frames", integer=True))
     if frame_total is not None:
-        check_positive(frame_total, "frame_total", integer=True)
+        frame_total = int(check_positive(frame_total, "frame_total", integer=True))
     total = frame_total or int(np.median(stream.histograms.sum(axis=1)))
     names = [n for n in stream.alphas if n.startswith("place-")]
     visit = per_place if view_concentration is None else visit_frames

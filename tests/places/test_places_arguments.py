@@ -93,3 +93,20 @@ def test_a_run_s_results_as_one_array():
                                                [0.5, 0.25, 0.25], [0.4, 0.0, 0.6]])
     empty, none = distribution_matrix([])
     assert empty.shape == (0, 0) and none == ()
+
+
+def test_whole_numbers_of_any_type_are_counts():
+    from pliss.places import make_place_stream
+    from pliss.places.frames import check_max_total
+
+    assert check_max_total(100.0) == 100 and check_max_total(np.int64(7)) == 7
+    stream = make_place_stream(n_known=3.0, dim=32.0, frame_total=40.0, n_visits=6.0, rng=0)
+    assert stream.histograms.shape[1] == 32 and (stream.histograms.sum(axis=1) == 40).all()
+
+
+def test_labels_dropped_from_python_are_a_list():
+    from pliss.maps import drop_labels
+
+    with pytest.raises(PlissInputError, match=r"expected a list of label names or patterns, "
+                                              r"got the string 'new-\*'"):
+        drop_labels(np.full((2, 2), 0.5), np.arange(2), ("a", "new-1"), "new-*")
