@@ -21,7 +21,7 @@ from pliss.maps.alpha_expansion import BACKENDS
 from pliss.maps.crf import MAX_PAIRWISE_COST, UNVIEWED, read_adjacency
 from pliss.maps.distributions import drop_labels, oracle_distributions
 from pliss.maps.label_map import SENSORS, grid_accuracy, label_map
-from pliss.maps.outputs import report_categories, write_outputs
+from pliss.maps.outputs import occupied_cells, report_categories, write_outputs
 from pliss.maps.viewed_laser import SMOOTHING
 from pliss.validation import as_generator
 
@@ -157,12 +157,8 @@ def run(args: argparse.Namespace) -> int:
         report["accuracy"] = grid_accuracy(result.labels, names, truth, mask=viewed,
                                            geometry=result.geometry)
     report = {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in report.items()}
-    occupied = None
-    if sequence.has("map.yaml"):
-        occupancy = sequence.occupancy_map
-        if occupancy.geometry.shape == result.geometry.shape:
-            occupied = occupancy.occupied
-    write_outputs(result, args.out, report=report, occupied=occupied,
+    write_outputs(result, args.out, report=report,
+                  occupied=occupied_cells(sequence, result.geometry),
                   categories=report_categories(sequence))
     line = f"{args.out}: {int((result.view_counts > 0).sum())} cells viewed"
     if result.energy_after is not None:

@@ -63,10 +63,11 @@ def read_map_labels(mapdir: str | os.PathLike) -> dict:
     if (mapdir / "report.json").is_file():
         try:
             made = json.loads(read_text(mapdir / "report.json"))
-            made.get("sequence_digest")
-        except (json.JSONDecodeError, AttributeError):
+        except json.JSONDecodeError:
+            made = None
+        if not isinstance(made, dict):
             raise PlissInputError("expected a JSON object (the report of `pliss map`)",
-                                  source=str(mapdir / "report.json")) from None
+                                  source=str(mapdir / "report.json"))
     geometry = GridGeometry(shape=tuple(labels.shape), resolution=resolution, origin=origin)
     return {"labels": labels, "accumulated_labels": accumulated, "view_counts": counts,
             "names": names, "geometry": geometry,

@@ -25,7 +25,13 @@ from matplotlib.patheffects import Normal, Stroke
 from pliss.io.atomic import atomic_path, write_text
 from pliss.io.run import Run
 from pliss.io.sequence import Sequence
-from pliss.maps.outputs import OCCUPIED, UNMATCHED, label_colours, report_categories
+from pliss.maps.outputs import (
+    OCCUPIED,
+    UNMATCHED,
+    label_colours,
+    occupied_cells,
+    report_categories,
+)
 from pliss.maps.outputs import UNVIEWED as UNLABELED
 
 _OUTLINED = [Stroke(linewidth=2.0, foreground="black"), Normal()]
@@ -66,8 +72,8 @@ def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
     bars = [("ground truth", truth), ("PLISS (ML)", predicted)]
     if segment_labels is not None:
         bars.append(("read by segments", np.asarray(segment_labels).astype(str)))
-    colours = label_colours(np.concatenate([labels for _, labels in bars]),
-                            categories=report_categories(sequence))
+    drawn = np.concatenate([labels for _, labels in bars])
+    colours = label_colours(drawn, categories=report_categories(sequence))
     fig = plt.figure(figsize=(12, 5.2 + 0.3 * (len(bars) - 2)))
     grid = fig.add_gridspec(2 + len(bars), n_thumbnails,
                             height_ratios=[1.2, *[0.25] * len(bars), 1.6], hspace=0.15)
@@ -99,7 +105,7 @@ def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
         ax.axvline(change, color="cyan", lw=0.5, alpha=0.6)
     ax.set_xlim(-0.5, n - 0.5)
     ax.set_xlabel("frame")
-    shown = set(np.concatenate([labels for _, labels in bars]))
+    shown = set(drawn.tolist())
     handles = [Patch(color=c, label=name) for name, c in colours.items() if name in shown]
     handles.append(Line2D([], [], color="cyan", lw=1.0, label="true change"))
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 8), fontsize=8,
@@ -134,11 +140,7 @@ def map_figure(sequence: Sequence, map_labels: dict, out: str | os.PathLike, *,
                                                  colours)),
               ("with CRF", _grid_rgb(map_labels["labels"], names, colours))]
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.6))
-    occupied = None
-    if sequence.has("map.yaml"):
-        occupancy = sequence.occupancy_map
-        if occupancy.geometry.shape == geometry.shape:
-            occupied = occupancy.occupied
+    occupied = occupied_cells(sequence, geometry)
     for ax, (title, rgb) in zip(axes, panels, strict=True):
         if occupied is not None:
             rgb = rgb.copy()

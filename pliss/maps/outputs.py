@@ -121,6 +121,15 @@ def report_categories(sequence) -> list[str]:
     return sorted(set(sequence.categories.tolist())) if sequence.has("labels.csv") else []
 
 
+def occupied_cells(sequence, geometry) -> np.ndarray | None:
+    """The Sequence's occupied cells ``(H, W)`` bool when its ``map.yaml`` is on a grid of
+    ``geometry``'s shape (the map's own cells), else None: what figures draw black."""
+    if not sequence.has("map.yaml"):
+        return None
+    occupancy = sequence.occupancy_map
+    return occupancy.occupied if occupancy.geometry.shape == tuple(geometry.shape) else None
+
+
 def _png(result: MapLabeling, path: Path, occupied: np.ndarray | None = None,
          categories=()) -> None:
     import matplotlib
