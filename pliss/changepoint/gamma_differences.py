@@ -43,12 +43,16 @@ def _difference(a, d, exact, asymptotic) -> np.ndarray:
     """``f(a + d) - f(a)``: ``exact(a + d) - exact(a)`` up to ``ASYMPTOTIC_ABOVE``, above it
     ``asymptotic(a, d)`` (the difference of ``f``'s Stirling series, taken term by term)."""
     a, d = np.broadcast_arrays(np.asarray(a, dtype=float), np.asarray(d, dtype=float))
-    out = np.empty(a.shape)
     big = a > ASYMPTOTIC_ABOVE
+    # One branch for every element is the common case: no masked copies then.
+    if not big.any():
+        return np.asarray(exact(a + d) - exact(a), order="C")  # C order, as the mixed case
+    if big.all():  # the series takes flat arrays (its terms run along a new first axis)
+        return asymptotic(a.ravel(), d.ravel()).reshape(a.shape)
+    out = np.empty(a.shape)
     small = ~big
     out[small] = exact(a[small] + d[small]) - exact(a[small])
-    if big.any():
-        out[big] = asymptotic(a[big], d[big])
+    out[big] = asymptotic(a[big], d[big])
     return out
 
 
