@@ -118,13 +118,11 @@ class RunLengthFilter:
         """Absorb one sample and return what the posterior says about it."""
         x = self.model.check_sample(x)
         self.t += 1
-        prior_updated = self.model.update(self._prior, x)
         log_pred_new = float(self.model.log_predictive(self._prior, x)[0])
         if self.t == 0:
             log_joint = np.array([log_pred_new])
             log_max = log_joint.copy()
             run_lengths = np.zeros(1, dtype=np.int64)
-            states = prior_updated
             if self.map_segmentation:
                 self._backpointers.append(-1)
         else:
@@ -147,7 +145,6 @@ class RunLengthFilter:
                 [[ended[best] + log_pred_new], self._log_max + log_stay + log_pred]
             )
             run_lengths = np.concatenate([[0], self.run_lengths + 1])
-            states = self.model.concat(prior_updated, self.model.update(self._states, x))
         log_evidence = float(logsumexp(log_joint))
         log_probs = log_joint - log_evidence
         cp_probability = float(np.exp(log_probs[0]))
@@ -159,16 +156,33 @@ class RunLengthFilter:
                     [np.full(keep.sum(), self.t), run_lengths[keep], np.exp(log_probs[keep])]
                 )
             )
+        # Which hypotheses survive depends on their weights alone, so only the survivors'
+        # statistics are gathered and updated.
+        indices = None
         reduced = self._reduce(log_probs, run_lengths)
         if reduced is not None:
             indices, log_probs = reduced
             run_lengths, log_max = run_lengths[indices], log_max[indices]
-            states = self.model.take(states, indices)
+        states = self._updated_states(x, indices)
         self.run_lengths, self.log_probs, self._states = run_lengths, log_probs, states
         self._log_max = log_max - log_max.max()
         return StepResult(
             self.t, cp_probability, map_run_length, log_evidence, int(run_lengths.shape[0])
         )
+
+    def _updated_states(self, x: np.ndarray, indices: np.ndarray | None) -> Any:
+        """The statistics after ``x`` of the hypotheses kept, ``indices`` of the fresh segment
+        followed by the previous step's (all for None)."""
+        if self.t == 0:
+            states = self.model.update(self._prior, x)
+            return states if indices is None else self.model.take(states, indices)
+        concat_take = getattr(self.model, "concat_take", None)
+        update_in_place = getattr(self.model, "update_in_place", None)
+        if concat_take is None or update_in_place is None:
+            states = self.model.concat(self.model.update(self._prior, x),
+                                       self.model.update(self._states, x))
+            return states if indices is None else self.model.take(states, indices)
+        return update_in_place(concat_take(self._prior, self._states, indices), x)
 
     @property
     def states(self) -> Any:

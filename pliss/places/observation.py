@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from pliss.changepoint import DCMModel
+from pliss.changepoint.models.base import concat_take_fields
 from pliss.changepoint.polya import dcm_log_pmf_sparse
 from pliss.errors import PlissInputError
 from pliss.places.mixture import ViewMixture
@@ -117,12 +118,20 @@ class PlaceObservationModel:
         return _logsumexp_rows(weights + self.likelihood_power * self._frame_log_likelihood)
 
     def update(self, state: dict, x: np.ndarray) -> dict:
+        return self._update(state, x, self.segments.update)
+
+    def update_in_place(self, state: dict, x: np.ndarray) -> dict:
+        """:meth:`update` free to overwrite ``state``'s segment statistics
+        (:mod:`pliss.changepoint.models.base`)."""
+        return self._update(state, x, self.segments.update_in_place)
+
+    def _update(self, state: dict, x: np.ndarray, update_segments) -> dict:
         labels, odds = state["labels"], state["own"]
         segment_state = _segment_part(state)
         if self.model_choice and self.n_labels:
             own = self.likelihood_power * self.segments.log_predictive(segment_state, x)
             odds = odds + own - self._places_predictive(labels)
-        new = self.segments.update(segment_state, x)
+        new = update_segments(segment_state, x)
         if self.n_labels:
             labels = labels + self._frame_log_likelihood[None, :]
             labels = labels - _logsumexp_rows(labels)[:, None]
@@ -138,6 +147,13 @@ class PlaceObservationModel:
 
     def take(self, state: dict, indices: np.ndarray) -> dict:
         return {key: value[indices] for key, value in state.items()}
+
+    def concat_take(self, first: dict, second: dict, indices: np.ndarray | None) -> dict:
+        """``take(concat(first, second), indices)`` in one copy."""
+        out = self.segments.concat_take(_segment_part(first), _segment_part(second), indices)
+        out.update(concat_take_fields({key: first[key] for key in _PLACE_KEYS},
+                                      {key: second[key] for key in _PLACE_KEYS}, indices))
+        return out
 
     def add_label(self, alpha: np.ndarray) -> None:
         """Append a label's DCM parameter (the caller extends the states' label columns)."""

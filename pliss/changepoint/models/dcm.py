@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from pliss.changepoint.gamma_differences import digamma_difference, lgamma_difference
+from pliss.changepoint.models.base import concat_take_fields, stack_fields_padded
 from pliss.changepoint.models.dirichlet_multinomial import check_counts
 from pliss.changepoint.polya import (
     DEFAULT_CAP,
@@ -110,6 +111,7 @@ class DCMModel:
         self._tail_words: list[int] = []
         self._tail_values: list[int] = []
         self._tail_index: dict[tuple[int, int], int] = {}
+        self._prior_rate_values = np.zeros(0)
 
     def with_cap(self, cap: int) -> DCMModel:
         """The same estimator with a dense part ``cap`` counts wide (a fresh one: registries
@@ -146,6 +148,15 @@ class DCMModel:
 
     def update(self, state: dict, x: np.ndarray) -> dict:
         """Absorb ``x``: one ``(W,)`` histogram for every hypothesis, or ``(N, W)``, one each."""
+        return self._update(state, x, in_place=False)
+
+    def update_in_place(self, state: dict, x: np.ndarray) -> dict:
+        """:meth:`update` that may overwrite ``state``'s arrays (the caller gives ``state``
+        up): the filters call it on the states they have just gathered, which saves a copy of
+        the ``(N, W, cap)`` exceedance counts a step. The result is the same."""
+        return self._update(state, x, in_place=True)
+
+    def _update(self, state: dict, x: np.ndarray, in_place: bool) -> dict:
         rows = x if x.ndim == 2 else x[None, :]
         total_cols = [self._register_total(int(n)) for n in rows.sum(axis=1)]
         big = np.argwhere(rows >= self.cap)
@@ -161,16 +172,20 @@ class DCMModel:
             if tail_cols:
                 tail[:, tail_cols] += 1.0
         # Exceedance counts are whole numbers: float32 holds them exactly and halves the traffic.
-        exceed = state["exceed"] + (rows[:, :, None] > np.arange(self.cap)[None, None, :])
+        hits = rows[:, :, None] > np.arange(self.cap)[None, None, :]
+        if in_place:
+            exceed = state["exceed"]
+            exceed += hits
+        else:
+            exceed = state["exceed"] + hits
         new = {"exceed": exceed, "n_docs": state["n_docs"] + 1.0, "totals": totals, "tail": tail}
-        refit = self.refit_rows(new["n_docs"])
-        alpha = state["alpha"].copy()
-        if refit.size:
-            subset = new if refit.size == alpha.shape[0] else self.take(new, refit)
-            current = alpha[refit]
+        alpha = state["alpha"] if in_place else state["alpha"].copy()
+        for part in _row_blocks(self.refit_rows(new["n_docs"])):
+            subset = {key: new[key][part] for key in ("exceed", "n_docs", "totals", "tail")}
+            current = alpha[part]
             for _ in range(self.n_iter):
                 current = self._fixed_point(subset, current)
-            alpha[refit] = current
+            alpha[part] = current
         new["alpha"] = alpha
         return new
 
@@ -234,17 +249,14 @@ class DCMModel:
         return stats
 
     def concat(self, first: dict, second: dict) -> dict:
-        out = {}
-        for key in first:
-            a, b = first[key], second[key]
-            if key in ("totals", "tail"):
-                width = max(a.shape[1], b.shape[1])
-                a, b = _pad_columns(a, width), _pad_columns(b, width)
-            out[key] = np.concatenate([a, b])
-        return out
+        return stack_fields_padded(first, second, _REGISTERED)
 
     def take(self, state: dict, indices: np.ndarray) -> dict:
         return {key: value[indices] for key, value in state.items()}
+
+    def concat_take(self, first: dict, second: dict, indices: np.ndarray | None) -> dict:
+        """``take(concat(first, second), indices)`` (all rows for None) in one copy."""
+        return concat_take_fields(first, second, indices, padded=_REGISTERED)
 
     # -- internals ---------------------------------------------------------------------------
     def _tail_sum(self, tail: np.ndarray, alpha: np.ndarray, order: int) -> np.ndarray:
@@ -279,11 +291,23 @@ class DCMModel:
             self._tail_values.append(count)
         return self._tail_index[key]
 
+    def _prior_rates(self) -> np.ndarray:
+        """``psi(n + A0) - psi(A0)`` for every registered total ``n`` (the registry only
+        grows, so the values are kept and extended)."""
+        if self._prior_rate_values.shape[0] < len(self._total_values):
+            self._prior_rate_values = digamma_difference(
+                self._a0_sum, np.asarray(self._total_values, dtype=float))
+        return self._prior_rate_values
+
     def _fixed_point(self, state: dict, alpha: np.ndarray) -> np.ndarray:
         """One regularised fixed-point step for every hypothesis; ``alpha`` is ``(N, W)``."""
         j = np.arange(self.cap, dtype=np.float32)
-        shifted = alpha.astype(np.float32)[:, :, None] + j
-        numerator = (state["exceed"] / shifted).sum(axis=2, dtype=np.float64)
+        ratios = alpha.astype(np.float32)[:, :, None] + j
+        np.divide(state["exceed"], ratios, out=ratios)  # one (N, W, cap) temporary, not two
+        # Summed in float64 as a product with ones: four times faster than a casting sum, and
+        # the same to the bit unless the terms' scales differ by more than about 2**25 (float64
+        # then holds a sum of 16 float32 terms exactly, whatever the order).
+        numerator = ratios.astype(np.float64) @ np.ones(self.cap)
         numerator += self._tail_sum(state["tail"], alpha, 0)
         totals_values = np.asarray(self._total_values, dtype=float)
         mult = state["totals"]
@@ -291,9 +315,7 @@ class DCMModel:
         denominator = (
             mult * digamma_difference(a_sum[:, None], totals_values[None, :])
         ).sum(axis=1)
-        per_doc_prior = (
-            mult * digamma_difference(self._a0_sum, totals_values)[None, :]
-        ).sum(axis=1)
+        per_doc_prior = (mult * self._prior_rates()[None, :]).sum(axis=1)
         tau = self.prior_strength * per_doc_prior / np.maximum(state["n_docs"], 1.0)
         scale = denominator + tau
         empty = scale <= 0  # only all-zero histograms so far: nothing to learn from
@@ -301,6 +323,20 @@ class DCMModel:
             empty, 1.0, scale
         )[:, None]
         return np.where(empty[:, None], alpha, new)
+
+
+_REGISTERED = ("totals", "tail")  # columns of the registries, which grow as values arrive
+
+
+def _row_blocks(rows: np.ndarray) -> list:
+    """``rows`` (ascending indices) as a slice of the leading ``0, 1, ..., k - 1`` and an
+    index array of the rest: a filter's young hypotheses come first, so most of the rows a
+    step refits are read in place rather than copied."""
+    lead = int(np.searchsorted(rows - np.arange(rows.size), 1))
+    blocks = [slice(0, lead)] if lead else []
+    if lead < rows.size:
+        blocks.append(rows[lead:])
+    return blocks
 
 
 def _pad_columns(array: np.ndarray, width: int) -> np.ndarray:
