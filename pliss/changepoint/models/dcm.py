@@ -112,6 +112,7 @@ class DCMModel:
         self._tail_values: list[int] = []
         self._tail_index: dict[tuple[int, int], int] = {}
         self._prior_rate_values = np.zeros(0)
+        self._tail_cache = (np.zeros(0, dtype=int), np.zeros(0))
 
     def with_cap(self, cap: int) -> DCMModel:
         """The same estimator with a dense part ``cap`` counts wide (a fresh one: registries
@@ -269,8 +270,8 @@ class DCMModel:
         rows, cols = np.nonzero(tail)
         if rows.size == 0:
             return out
-        words = np.asarray(self._tail_words)[cols]
-        values = np.asarray(self._tail_values, dtype=float)[cols]
+        words, values = self._tail_arrays()
+        words, values = words[cols], values[cols]
         a = alpha[rows, words]
         f = lgamma_difference if order == -1 else digamma_difference
         weights = tail[rows, cols] * f(self.cap + a, values - self.cap)
@@ -290,6 +291,13 @@ class DCMModel:
             self._tail_words.append(word)
             self._tail_values.append(count)
         return self._tail_index[key]
+
+    def _tail_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """The tail registry's words (int) and counts (float) as arrays, kept as it grows."""
+        if self._tail_cache[0].shape[0] < len(self._tail_words):
+            self._tail_cache = (np.asarray(self._tail_words),
+                                np.asarray(self._tail_values, dtype=float))
+        return self._tail_cache
 
     def _prior_rates(self) -> np.ndarray:
         """``psi(n + A0) - psi(A0)`` for every registered total ``n`` (the registry only
