@@ -77,8 +77,9 @@ def time_from_name(path: Path, *, unit: str = "s") -> float:
         ``:`` or ``.`` alike, or none: ``HHMMSS``; a zone ``Z`` or ``+HH:MM`` after it), as
         seconds since midnight, or since 1970-01-01 UTC when a date ``YYYY-MM-DD`` (or
         ``YYYYMMDD``, ``YYYY_MM_DD``) comes before it (``2026-12-24_12-00-58.125``,
-        ``IMG_20261224_120058``). Without a date a recording that crosses midnight cannot be
-        ordered by its names; a CARMEN log's images need one (the log's times are since 1970).
+        ``IMG_20261224_120058``). Without a date, an image folder whose names run through
+        midnight is ordered across it (:func:`through_midnight`, said in the import's
+        notes); a CARMEN log's images need a date (the log's times are since 1970).
 
     Raises
     ------
@@ -123,6 +124,11 @@ def _final_clock(stem: str) -> re.Match | None:
 
 def _clock_from_name(path: Path) -> float:
     """``time_from_name(path, unit="clock")``."""
+    return _clock_time(path)[0]
+
+
+def _clock_time(path: Path) -> tuple[float, bool]:
+    """The time in a clock name, as seconds, and whether the name gives its date."""
     clock = _last_match(_CLOCK, path.stem) or _last_match(_COMPACT_CLOCK, path.stem)
     if clock is None:
         raise PlissInputError(
@@ -139,13 +145,39 @@ def _clock_from_name(path: Path) -> float:
         t -= offset if clock.group("zs") == "+" else -offset
     date = _DATE.search(path.stem[:clock.start()])
     if date is None:
-        return t
+        return t, False
     try:
         day = datetime(*(int(date.group(k)) for k in ("y", "mo", "d")), tzinfo=UTC)
     except ValueError as exc:
         raise PlissInputError(f"the date {date.group(0)!r} in the file name: {exc}",
                               source=str(path)) from None
-    return day.timestamp() + t
+    return day.timestamp() + t, True
+
+
+_DAY = 86_400.0
+
+
+def through_midnight(times: np.ndarray) -> int:
+    """Where a recording named by times of day without a date runs through midnight.
+
+    ``times`` (seconds since midnight, in the names' order, which is then the times'
+    order) of a recording through midnight start with the frames after it, then a gap of
+    most of a day, then the frames before it, whose last lies within a few frame steps of
+    midnight's first. Returns the index of the first frame before midnight (the recording's
+    first), or 0 when the times do not read so (a gap under half a day, or the wrap across
+    midnight more than ten median steps and a minute).
+    """
+    times = np.asarray(times, dtype=float)
+    if times.size < 3 or np.any(np.diff(times) < 0):
+        return 0
+    gaps = np.diff(times)
+    cut = int(np.argmax(gaps))
+    wrap = times[0] + _DAY - times[-1]
+    others = np.delete(gaps, cut)
+    step = float(np.median(others)) if others.size else 0.0
+    if gaps[cut] <= _DAY / 2 or not 0.0 <= wrap <= max(10.0 * step, 60.0):
+        return 0
+    return cut + 1
 
 
 def read_timestamps_csv(path: str | os.PathLike) -> dict[str, float]:
@@ -223,14 +255,35 @@ class ImageFolderRecording:
                                   f"folder, first {unused[:3]} ({timestamps})")
         elif frame_rate is not None:
             self.times = np.arange(len(self.files)) / float(frame_rate)
+        elif time_unit == "clock":
+            clocks = [_clock_time(p) for p in self.files]
+            self.times = np.array([t for t, _ in clocks])
+            if not any(dated for _, dated in clocks):
+                self._order_through_midnight()
         else:
             self.times = np.array([time_from_name(p, unit=time_unit) for p in self.files])
         self.has_images = True
         self.expected_frames = len(self.files)
         self.tracks = Tracks(notes=list(self.notes))
 
+    def _order_through_midnight(self) -> None:
+        """Names of times of day without a date, of a recording through midnight: the
+        frames after midnight sort first by name, so they go last, a day later (said in
+        the import's notes)."""
+        first = through_midnight(self.times)
+        if not first:
+            return
+        after_midnight = self.files[:first]
+        self.files = self.files[first:] + after_midnight
+        self.times = np.concatenate([self.times[first:], self.times[:first] + _DAY])
+        self.notes.append(
+            f"the file names' times of day run through midnight: the {first} frame(s) from "
+            f"{after_midnight[0].name} on, which sort first by name, are taken as the next "
+            "day's and come last (names with a date say which day)")
+
     def read(self, spool: ScanSpool, stride: int) -> Iterator[FrameItem]:
-        """Decode every ``stride``-th image in name order (an image folder has no scans)."""
+        """Decode every ``stride``-th image in time order, which is the names' order but
+        across midnight (an image folder has no scans)."""
         self.tracks = Tracks(notes=list(self.notes))
         for index in range(0, len(self.files), stride):
             path = self.files[index]

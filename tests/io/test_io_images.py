@@ -8,7 +8,12 @@ import pytest
 from io_recording_makers import sample_image
 
 from pliss.errors import PlissInputError
-from pliss.io.images import ImageFolderRecording, find_image_folders, time_from_name
+from pliss.io.images import (
+    ImageFolderRecording,
+    find_image_folders,
+    through_midnight,
+    time_from_name,
+)
 from pliss.io.importer import import_recording
 from pliss.io.recording import PoseTrack
 from pliss.io.sequence import Sequence
@@ -226,3 +231,38 @@ def test_numbers_that_are_no_clock_keep_their_unit(tmp_path):
     assert time_from_name(tmp_path / "12-00-58_frame7.png") == 7.0  # a number after the clock
     assert time_from_name(tmp_path / "frame_000123.png") == 123.0  # six digits, no date
     assert time_from_name(tmp_path / "cam0_00012_3.png") == 3.0
+
+
+def test_undated_clock_names_through_midnight_are_ordered_across_it(tmp_path):
+    # Names sort the frames after midnight first; the recording began before it.
+    names = ["cam_00-00-00.png", "cam_00-00-01.png", "cam_00-00-02.png",
+             "cam_23-59-58.png", "cam_23-59-59.png"]
+    folder = _clock_folder(tmp_path, names)
+    recording = ImageFolderRecording(folder, time_unit="clock")
+    assert [p.name for p in recording.files] == names[3:] + names[:3]
+    assert np.allclose(recording.times, [86398, 86399, 86400, 86401, 86402])
+    assert any("midnight" in note and "cam_00-00-00.png" in note for note in recording.notes)
+    import_recording(recording, tmp_path / "seq")
+    seq = Sequence(tmp_path / "seq")
+    assert np.allclose(seq.times, [86398, 86399, 86400, 86401, 86402])
+    for k, source in enumerate([3, 4, 0, 1, 2]):  # the images follow their times
+        assert np.array_equal(seq.read_frame(k), sample_image(source))
+
+
+@pytest.mark.parametrize(("times", "first"), [
+    ([0.0, 1.0, 2.0, 86_398.0, 86_399.0], 3),                  # through midnight
+    ([0.0, 1.0, 2.0, 50_000.0, 50_001.0], 0),                  # the wrap is no frame step
+    ([28_800.0, 28_801.0, 28_802.0, 75_600.0, 75_601.0], 0),   # two sessions of one day
+    ([100.0, 101.0, 102.0, 103.0], 0),                         # no gap
+    ([86_398.0, 0.0, 1.0], 0),                                 # not in order: left alone
+    ([0.0, 86_399.0], 0),                                      # too few to tell
+])
+def test_through_midnight_reads_only_a_recording_through_it(times, first):
+    assert through_midnight(np.array(times)) == first
+
+
+def test_dated_clock_names_are_ordered_by_their_dates(tmp_path):
+    names = ["2026-12-24_23-59-59.png", "2026-12-25_00-00-00.png"]
+    recording = ImageFolderRecording(_clock_folder(tmp_path, names), time_unit="clock")
+    assert [p.name for p in recording.files] == names and not recording.notes
+    assert np.diff(recording.times)[0] == pytest.approx(1.0)
