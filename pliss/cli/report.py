@@ -1,4 +1,5 @@
-"""``pliss report``: a RUN (and its map) against ground truth, as ``report.md`` with figures."""
+"""``pliss report``: a RUN (and its map) against ground truth, as ``report.md`` with figures;
+a Sequence without ground truth (a real recording) gets the figures and what the run found."""
 
 from __future__ import annotations
 
@@ -11,11 +12,13 @@ from pliss.io.atomic import atomic_directory, check_replaceable
 REPORT_FILES = ("report.md", "strip.png", "map.png", "metrics.json")
 """What a report folder holds."""
 HELP = ("Write a report of a RUN (and its MAPDIR): the Figure-1-like strip, the map before "
-        "and after the CRF, and pliss eval's tables, as report.md with PNG figures.")
+        "and after the CRF, and pliss eval's tables (without ground truth: what the run "
+        "found), as report.md with PNG figures.")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("sequence", metavar="SEQUENCE", help="Sequence with ground truth")
+    parser.add_argument("sequence", metavar="SEQUENCE",
+                        help="Sequence (scored when it has labels.csv)")
     parser.add_argument("run", metavar="RUN", help="RUN folder (pliss run)")
     parser.add_argument("mapdir", metavar="MAPDIR", nargs="?", help="map folder (pliss map)")
     parser.add_argument("--title", default=None,
@@ -44,6 +47,8 @@ def run(args: argparse.Namespace) -> int:
         body, _ = run_section(args.sequence, args.run, tmp, map_dir=args.mapdir)
         what = (f"Sequence `{Path(args.sequence).resolve()}`, RUN `{Path(args.run).resolve()}`"
                 + (f", map `{Path(args.mapdir).resolve()}`" if args.mapdir else "") + ".")
-        write_report(tmp, [("What was scored", what), ("Results", body)], title=title)
+        scored = (Path(args.sequence) / "labels.csv").is_file()
+        write_report(tmp, [("What was scored" if scored else "What was run (no ground truth)",
+                            what), ("Results", body)], title=title)
     print(f"report: {out / 'report.md'}")
     return 0

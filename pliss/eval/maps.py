@@ -114,6 +114,27 @@ def _reader_onto(source: GridGeometry, target: GridGeometry):
     return read
 
 
+def read_run_map(sequence: Sequence, run: Run, mapdir: str | os.PathLike) -> dict:
+    """:func:`read_map_labels` of a map of ``run`` over ``sequence``, refused when its
+    ``report.json`` says it was made from another Sequence, from true labels
+    (``--oracle-labels``), or from another RUN or this one before it changed."""
+    result = read_map_labels(mapdir)
+    if result["sequence_digest"] not in (None, sequence.digest):
+        raise PlissInputError(
+            f"the map was made from another Sequence (digest {result['sequence_digest']}; "
+            f"{sequence.path}'s is {sequence.digest})", source=str(Path(mapdir) / "report.json"))
+    if result["source"] == "oracle":
+        raise PlissInputError(
+            "the map was made from the Sequence's true labels (--oracle-labels), not from a "
+            "RUN; its accuracy is in its report.json", source=str(Path(mapdir) / "report.json"))
+    if result["run_digest"] not in (None, run.digest):
+        raise PlissInputError(
+            f"the map was made from another RUN ({result['source']}, digest "
+            f"{result['run_digest']}) or from this one before it changed (now {run.digest}); "
+            "make the map again with pliss map", source=str(Path(mapdir) / "report.json"))
+    return result
+
+
 def evaluate_map(sequence: Sequence, run: Run, mapdir: str | os.PathLike, *,
                  rename: dict | None = None) -> dict:
     """Map accuracy with and without the CRF, per class, the baseline and unentered rooms.
@@ -131,21 +152,8 @@ def evaluate_map(sequence: Sequence, run: Run, mapdir: str | os.PathLike, *,
         home has never-entered rooms, ``unentered`` (``cells_viewed`` and the four shares).
     """
     rename = dict(rename or {})
-    result = read_map_labels(mapdir)
+    result = read_run_map(sequence, run, mapdir)
     geometry = result["geometry"]
-    if result["sequence_digest"] not in (None, sequence.digest):
-        raise PlissInputError(
-            f"the map was made from another Sequence (digest {result['sequence_digest']}; "
-            f"{sequence.path}'s is {sequence.digest})", source=str(Path(mapdir) / "report.json"))
-    if result["source"] == "oracle":
-        raise PlissInputError(
-            "the map was made from the Sequence's true labels (--oracle-labels), not from a "
-            "RUN; its accuracy is in its report.json", source=str(Path(mapdir) / "report.json"))
-    if result["run_digest"] not in (None, run.digest):
-        raise PlissInputError(
-            f"the map was made from another RUN ({result['source']}, digest "
-            f"{result['run_digest']}) or from this one before it changed (now {run.digest}); "
-            "make the map again with pliss map", source=str(Path(mapdir) / "report.json"))
     truth = sequence.label_grid
     on_truth = _reader_onto(geometry, truth.geometry)
     if not on_truth(np.ones(geometry.shape, bool), False)[truth.labels >= 0].any():

@@ -1,10 +1,12 @@
 """Figures and a Markdown report of a run: the Figure-1-like strip, labeled maps, tables.
 
-* :func:`strip_figure`: thumbnails along the sequence, the ground-truth labeling, PLISS's
+* :func:`strip_figure`: thumbnails along the sequence, the ground-truth labeling (when the
+  Sequence has one), PLISS's
   maximum-likelihood labeling and the run-length posterior as a heat map (from the run's
   ``posterior.npz`` triplets; without them the MAP run length is drawn) - the layout of
   Figure 1 / Figure 6 of the PLISS paper;
-* :func:`map_figure`: ground truth, the accumulated labels (no CRF) and the CRF's, one legend;
+* :func:`map_figure`: ground truth (when the Sequence has a label grid), the accumulated
+  labels (no CRF) and the CRF's, one legend;
 * :func:`write_report`: ``report.md`` with the metric tables and the figures beside it.
 """
 
@@ -53,7 +55,7 @@ def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
     Parameters
     ----------
     sequence, run
-        The Sequence (frames, ground truth) and its RUN.
+        The Sequence (frames, and its ground truth when it has ``labels.csv``) and its RUN.
     out : path-like
         PNG path.
     scored_labels : (T,) str, optional
@@ -67,9 +69,10 @@ def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
     n_thumbnails : int
     """
     n = len(run.frames)
-    truth = sequence.categories[:n].astype(str)
+    # A recording without labels (a real one) has no ground-truth row and no true changes.
+    truth = sequence.categories[:n].astype(str) if sequence.has("labels.csv") else None
     predicted = np.asarray(run.labels if scored_labels is None else scored_labels).astype(str)
-    bars = [("ground truth", truth), ("PLISS (ML)", predicted)]
+    bars = ([] if truth is None else [("ground truth", truth)]) + [("PLISS (ML)", predicted)]
     if segment_labels is not None:
         bars.append(("read by segments", np.asarray(segment_labels).astype(str)))
     drawn = np.concatenate([labels for _, labels in bars])
@@ -101,13 +104,15 @@ def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
     else:
         ax.plot(np.arange(n), run.map_run_length, lw=1)
         ax.set_ylabel("MAP run length")
-    for change in np.flatnonzero(truth[1:] != truth[:-1]) + 1:
+    changes = [] if truth is None else np.flatnonzero(truth[1:] != truth[:-1]) + 1
+    for change in changes:
         ax.axvline(change, color="cyan", lw=0.5, alpha=0.6)
     ax.set_xlim(-0.5, n - 0.5)
     ax.set_xlabel("frame")
     shown = set(drawn.tolist())
     handles = [Patch(color=c, label=name) for name, c in colours.items() if name in shown]
-    handles.append(Line2D([], [], color="cyan", lw=1.0, label="true change"))
+    if truth is not None:
+        handles.append(Line2D([], [], color="cyan", lw=1.0, label="true change"))
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 8), fontsize=8,
                frameon=False)
     fig.subplots_adjust(left=0.12, right=0.93, top=0.95, bottom=0.17)
@@ -127,19 +132,21 @@ def map_figure(sequence: Sequence, map_labels: dict, out: str | os.PathLike, *,
     discovered labels to the categories they were matched to.
     """
     rename = dict(rename or {})
-    truth = sequence.label_grid
-    # Labels that are no category (discovered, unmatched) share one colour and legend entry.
-    names = [rename.get(n, n) if rename.get(n, n) in truth.names else UNMATCHED
+    truth = sequence.label_grid if sequence.has("label_grid.npz") else None
+    # Labels that are no category (discovered, unmatched) share one colour and legend entry;
+    # without a label grid (a real recording) every label is drawn as itself.
+    names = [n if truth is None else
+             rename.get(n, n) if rename.get(n, n) in truth.names else UNMATCHED
              for n in map_labels["names"]]
     colours = label_colours(names, categories=report_categories(sequence))
     geometry = map_labels["geometry"]
     extent = (geometry.origin[0], geometry.origin[0] + geometry.shape[1] * geometry.resolution,
               geometry.origin[1], geometry.origin[1] + geometry.shape[0] * geometry.resolution)
-    panels = [("ground truth", _grid_rgb(truth.labels, truth.names, colours)),
-              ("accumulated (no CRF)", _grid_rgb(map_labels["accumulated_labels"], names,
-                                                 colours)),
-              ("with CRF", _grid_rgb(map_labels["labels"], names, colours))]
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4.6))
+    panels = ([] if truth is None else
+              [("ground truth", _grid_rgb(truth.labels, truth.names, colours))]) + [
+        ("accumulated (no CRF)", _grid_rgb(map_labels["accumulated_labels"], names, colours)),
+        ("with CRF", _grid_rgb(map_labels["labels"], names, colours))]
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.4 * len(panels) - 0.2, 4.6))
     occupied = occupied_cells(sequence, geometry)
     for ax, (title, rgb) in zip(axes, panels, strict=True):
         if occupied is not None:
@@ -152,12 +159,14 @@ def map_figure(sequence: Sequence, map_labels: dict, out: str | os.PathLike, *,
         ax.set_xlabel("x (m)")
     axes[0].set_ylabel("y (m)")
     # The legend names what is drawn: labels of some panel's cells, then the rest.
-    shown = {truth.names[k] for k in np.unique(truth.labels[truth.labels >= 0])}
+    shown = set() if truth is None else {
+        truth.names[k] for k in np.unique(truth.labels[truth.labels >= 0])}
     for key in ("accumulated_labels", "labels"):
         cells = map_labels[key]
         shown |= {names[k] for k in np.unique(cells[cells >= 0])}
     handles = [Patch(color=colours[n], label=n) for n in colours if n in shown]
-    handles.append(Patch(color=UNLABELED, label="unviewed / no room"))
+    handles.append(Patch(color=UNLABELED,
+                         label="unviewed" if truth is None else "unviewed / no room"))
     if occupied is not None:
         handles.append(Patch(color=OCCUPIED, label="occupied"))
     handles.append(Line2D([], [], color="white", lw=1.2, path_effects=_OUTLINED,

@@ -73,7 +73,9 @@ def online_changepoints(map_run_length: np.ndarray) -> np.ndarray:
     return np.array(detected, dtype=np.int64)
 
 
-def _check_frames(run: Run, sequence: Sequence) -> np.ndarray:
+def check_run_frames(run: Run, sequence: Sequence) -> np.ndarray:
+    """``run``'s frames, refused unless the RUN was made from ``sequence`` (its digest) and
+    holds no more frames than it."""
     run.check_sequence(sequence)
     frames = run.frames  # 0, 1, 2, ... in order (read_run checks)
     if len(frames) > sequence.n_frames:
@@ -111,7 +113,7 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
         largest label's share of the frames).
     """
     sequence.require("labels.csv")
-    frames = _check_frames(run, sequence)
+    frames = check_run_frames(run, sequence)
     n = len(frames)
     missing = int((run.map_run_length[:n] < 0).sum())  # read as -1: a change every frame
     chosen = np.ones(n, bool) if scored_frames is None else np.asarray(scored_frames, bool)[:n]

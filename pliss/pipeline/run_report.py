@@ -2,8 +2,10 @@
 
 :func:`run_section` evaluates a RUN against its Sequence's ground truth (as ``pliss eval``),
 writes ``metrics[-NAME].json``, ``strip[-NAME].png`` and, given the RUN's map,
-``map[-NAME].png``, and returns the Markdown that shows them. ``pliss demo`` writes one
-section for each of its runs; ``pliss report`` one for the RUN it is given.
+``map[-NAME].png``, and returns the Markdown that shows them. A Sequence without labels (a
+real recording) gets the same figures without ground truth and what the run found in place of
+scores (:mod:`pliss.eval.found`). ``pliss demo`` writes one section for each of its runs;
+``pliss report`` one for the RUN it is given.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ def run_section(sequence_path: str | os.PathLike, run_dir: str | os.PathLike,
     Parameters
     ----------
     sequence_path, run_dir : path-like
-        The Sequence (with its ground truth) and the RUN made from it.
+        The Sequence and the RUN made from it. Without ``labels.csv`` nothing is scored.
     out : path-like
         An existing folder the files are written to.
     map_dir : path-like, optional
@@ -39,7 +41,8 @@ def run_section(sequence_path: str | os.PathLike, run_dir: str | os.PathLike,
     body : str
         Markdown: the figures (by file name) and the metric tables.
     report : dict
-        What ``pliss eval --json`` prints.
+        What ``pliss eval --json`` prints; without ground truth,
+        :func:`pliss.eval.found.summarise_run`'s counts.
     """
     from pliss.cli.eval import clean_json, evaluate, room_categories
     from pliss.eval.maps import read_map_labels
@@ -49,6 +52,8 @@ def run_section(sequence_path: str | os.PathLike, run_dir: str | os.PathLike,
     out = Path(out)
     suffix = f"-{name}" if name else ""
     sequence = Sequence(sequence_path)
+    if not sequence.has("labels.csv"):
+        return _found_section(sequence, run_dir, out, map_dir, suffix)
     report = evaluate(sequence_path, run_dir, map_dir)
     write_text(out / f"metrics{suffix}.json",
                json.dumps(clean_json(report), indent=2, default=str))
@@ -71,6 +76,31 @@ def run_section(sequence_path: str | os.PathLike, run_dir: str | os.PathLike,
                    rename=rename)
         figures += f"![map](map{suffix}.png)\n\n"
     return figures + metric_tables(report), report
+
+
+def _found_section(sequence: Sequence, run_dir, out: Path, map_dir, suffix: str):
+    """:func:`run_section` of a Sequence without labels: the figures, and what was found."""
+    from pliss.eval.found import found_tables, summarise_run
+    from pliss.eval.maps import read_run_map
+    from pliss.eval.report import map_figure, strip_figure
+    from pliss.eval.runs import check_run_frames
+    from pliss.pipeline.online import read_posterior, run_by_segments
+
+    recorded = read_run(run_dir)
+    check_run_frames(recorded, sequence)
+    map_labels = None if map_dir is None else read_run_map(sequence, recorded, map_dir)
+    segmentation = read_posterior(run_dir, "changepoints")
+    report = summarise_run(recorded, segmentation, map_labels)
+    write_text(out / f"metrics{suffix}.json", json.dumps(report, indent=2))
+    segment_labels = None if segmentation is None else \
+        run_by_segments(recorded, segmentation, source=str(run_dir)).labels
+    strip_figure(sequence, recorded, out / f"strip{suffix}.png", segment_labels=segment_labels,
+                 posterior=read_posterior(run_dir))
+    figures = f"![strip](strip{suffix}.png)\n\n"
+    if map_labels is not None:
+        map_figure(sequence, map_labels, out / f"map{suffix}.png")
+        figures += f"![map](map{suffix}.png)\n\n"
+    return figures + found_tables(report), report
 
 
 def _renaming(mapping: dict, rooms: dict) -> dict:

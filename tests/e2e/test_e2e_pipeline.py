@@ -139,6 +139,48 @@ def test_e2e_report_of_a_run_and_its_map(homes, supervised, tmp_path, capsys):
     assert (demo_like / "homes").is_dir()
 
 
+def test_e2e_report_without_ground_truth(homes, supervised, tmp_path, capsys):
+    """A recording without labels (a real one): the report draws the strip and the map
+    without ground truth and counts what the run found; nothing is scored."""
+    import shutil
+
+    from pliss.eval.runs import online_changepoints
+
+    run_dir, map_dir = supervised
+    unlabeled = tmp_path / "unlabeled"
+    shutil.copytree(homes["test"], unlabeled,
+                    ignore=shutil.ignore_patterns("labels.csv", "label_grid.npz"))
+    out = tmp_path / "report"
+    assert main(["report", str(unlabeled), str(run_dir), str(map_dir), "--out",
+                 str(out)]) == 0
+    assert {p.name for p in out.iterdir()} == {"report.md", "strip.png", "map.png",
+                                               "metrics.json"}
+    found = json.loads((out / "metrics.json").read_text())
+    run = read_run(run_dir)
+    names, counts = np.unique(run.labels, return_counts=True)
+    assert found["mode"] == "no ground truth" and found["frames"] == len(run.frames)
+    assert found["labels"] == dict(zip(names.tolist(), counts.tolist(), strict=True))
+    assert found["changepoints"]["online"] == online_changepoints(run.map_run_length).tolist()
+    assert len(found["changepoints"]["segmentation"]) > 0
+    m = found["map"]
+    assert 0 < sum(m["labels"].values()) <= m["cells_viewed"]
+    assert sum(m["labels"].values()) == sum(m["labels_no_crf"].values())
+    text = (out / "report.md").read_text()
+    assert "No ground truth: nothing is scored" in text and "| with CRF |" not in text
+    for png in ("strip.png", "map.png"):
+        assert cv2.imread(str(out / png)).shape[0] > 300
+    capsys.readouterr()
+    assert main(["eval", str(unlabeled), str(run_dir)]) == 2  # scoring needs labels
+    assert "labels.csv" in capsys.readouterr().err
+    # The map must still be the RUN's: a map of true labels is refused here too.
+    oracle = tmp_path / "oracle-map"
+    assert main(["map", str(homes["test"]), "--oracle-labels", "--out",
+                 str(oracle)]) == 0
+    assert main(["report", str(unlabeled), str(run_dir), str(oracle), "--out",
+                 str(tmp_path / "r2")]) == 2
+    assert "--oracle-labels" in capsys.readouterr().err
+
+
 def test_e2e_run_read_by_segments(homes, supervised, tmp_path, capsys):
     # The finished run read by its MAP segmentation: every frame labeled from its whole
     # segment, for the evaluation and for the map.

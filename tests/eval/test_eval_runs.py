@@ -336,3 +336,28 @@ def test_a_report_draws_a_recognition_run_s_rooms_as_their_categories(sequence, 
     assert report["mapping"] == {}
     assert drawn["labels"] == ["kitchen"] * 5 + ["corridor"] * 3 + ["bathroom"] * 2 + \
         ["transition"] * 2
+
+
+def test_what_a_run_found_is_counted_without_ground_truth(tmp_path):
+    from pliss.eval.found import found_tables, summarise_run
+
+    labels = ["new-1"] * 5 + ["new-2"] * 4 + ["new-1"] * 3
+    with RunWriter(tmp_path / "run", label_names=["new-1", "new-2"]) as run:
+        for frame, label in enumerate(labels):
+            run.write({"frame": frame, "label": label, "new_place": frame in (0, 5),
+                       "map_run_length": frame if frame < 5 else frame - 5 if frame < 9
+                       else frame - 9, "distribution": {label: 1.0}})
+    recorded = read_run(tmp_path / "run")
+    grid = np.array([[0, 0, 1], [-1, 1, 1]])
+    summary = summarise_run(recorded, np.array([5, 9]), {
+        "labels": grid, "accumulated_labels": np.array([[0, 1, 1], [-1, 1, 1]]),
+        "view_counts": np.array([[1, 2, 1], [0, 3, 1]]), "names": np.array(["new-1", "new-2"])})
+    assert summary["labels"] == {"new-1": 8, "new-2": 4}  # most frames first
+    assert summary["changepoints"] == {"online": [5, 9], "segmentation": [5, 9]}
+    assert summary["new_places"] == {"new-1": 0, "new-2": 5}
+    assert summary["map"] == {"cells_viewed": 5, "labels": {"new-2": 3, "new-1": 2},
+                              "labels_no_crf": {"new-2": 4, "new-1": 1}}
+    text = found_tables(summary)
+    assert "| new-1 | 8 | 66.7 |" in text and "| new-2 | 3 | 4 |" in text
+    assert "online: 2; in the MAP segmentation after the run: 2" in text
+    assert "new-2 at frame 5" in text
