@@ -156,8 +156,8 @@ class RunLengthFilter:
                     [np.full(keep.sum(), self.t), run_lengths[keep], np.exp(log_probs[keep])]
                 )
             )
-        # Which hypotheses survive depends on their weights alone, so only the survivors'
-        # statistics are gathered and updated.
+        # Which hypotheses survive never depends on their statistics (only on weights and
+        # run lengths), so only the survivors' statistics are gathered and updated.
         indices = None
         reduced = self._reduce(log_probs, run_lengths)
         if reduced is not None:

@@ -160,3 +160,78 @@ def test_dcm_update_refits_the_rows_it_would_refit_one_by_one():
             assert np.array_equal(batch[key][i], one[key][0]), (key, i)
     moved = np.flatnonzero(np.any(batch["alpha"] != state["alpha"], axis=1))
     assert np.array_equal(moved, refit)
+
+
+def reference_fixed_point(model: DCMModel, state: dict, alpha: np.ndarray) -> np.ndarray:
+    """The regularised fixed-point step written out as before the copies were cut: a
+    casting sum over the cap, and the prior's rates computed afresh."""
+    j = np.arange(model.cap, dtype=np.float32)
+    numerator = (state["exceed"] / (alpha.astype(np.float32)[:, :, None] + j)).sum(
+        axis=2, dtype=np.float64)
+    numerator += model._tail_sum(state["tail"], alpha, 0)
+    values = np.asarray(model._total_values, dtype=float)
+    mult = state["totals"]
+    denominator = (mult * digamma_difference(alpha.sum(axis=1)[:, None], values[None, :])).sum(1)
+    per_doc = (mult * digamma_difference(float(model.alpha0.sum()), values)[None, :]).sum(1)
+    tau = model.prior_strength * per_doc / np.maximum(state["n_docs"], 1.0)
+    scale = denominator + tau
+    empty = scale <= 0
+    new = (alpha * numerator + tau[:, None] * model.alpha0[None, :]) / np.where(
+        empty, 1.0, scale)[:, None]
+    return np.where(empty[:, None], alpha, new)
+
+
+def test_fixed_point_equals_the_casting_sum_and_fresh_prior_rates_to_the_bit():
+    # Frames of many totals (the registry of totals grows, so a stale cache of the prior's
+    # rates would show) and counts past the cap (the tail), as a filter stacks them.
+    rng = np.random.default_rng(7)
+    model = DCMModel(alpha0=rng.gamma(0.5, size=48) + 0.01, cap=8, prior_strength=5.0)
+    filt = ParticleBOCPD(model, ConstantHazard(15.0), n_particles=25, rng=1)
+    for k in range(60):
+        total = int(rng.integers(50, 900))
+        filt.update(rng.multinomial(total, rng.dirichlet(np.full(48, 0.3 + k % 3))))
+        state = filt.states
+        assert np.array_equal(model._fixed_point(state, state["alpha"]),
+                              reference_fixed_point(model, state, state["alpha"]))
+    assert len(model._total_values) > 40 and len(model._tail_values) > 0
+
+
+def test_the_gathered_states_inputs_are_left_as_they_were():
+    rng = np.random.default_rng(8)
+    model = DCMModel(alpha0=np.full(16, 0.5), cap=4)
+    state = model.prior_state()
+    for x in rng.integers(0, 9, (5, 16)):
+        state = model.concat(model.prior_state(), model.update(state, x))
+    prior = model.prior_state()
+    before = [{key: value.copy() for key, value in part.items()} for part in (prior, state)]
+    model.update_in_place(model.concat_take(prior, state, np.array([0, 2, 4])),
+                          rng.integers(0, 9, 16))
+    for part, kept in zip((prior, state), before, strict=True):
+        assert_states_equal(part, kept)
+
+
+def test_an_unsupervised_labeler_is_the_same_with_the_pure_methods():
+    # Places found, calibrated and learnt between steps (labels added and forgotten, the
+    # prior refreshed): the copy-saving paths change none of it.
+    data = dcm_stream(np.random.default_rng(9), segments=4, length=35)
+    runs = []
+    for pure in (False, True):
+        labeler = PlaceLabeler(alpha0=np.full(64, 0.4), n_particles=20, rng=3,
+                               calibration_replicates=40)
+        if pure:
+            labeler.filter.model = PureOnly(labeler.filter.model)
+        runs.append([labeler.update(x) for x in data])
+    assert len({r.label for r in runs[0]}) >= 2  # places were found
+    for a, b in zip(*runs, strict=True):
+        assert a.label == b.label and a.new_place == b.new_place
+        assert np.array_equal(a.distribution, b.distribution)
+        assert np.array_equal(a.marginal, b.marginal)
+
+
+@pytest.mark.parametrize("low", [0.01, 150.0])
+def test_gamma_differences_of_one_branch_equal_the_mixed_path_to_the_bit(low):
+    rng = np.random.default_rng(10)
+    a, d = rng.uniform(low, low + 90.0, 500), rng.uniform(0.0, 30.0, 500)
+    other = 300.0 if low < 100 else 5.0  # one element of the other branch makes it mixed
+    for f in (lgamma_difference, digamma_difference):
+        assert np.array_equal(f(a, d), f(np.r_[a, other], np.r_[d, 1.0])[:-1])

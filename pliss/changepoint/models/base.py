@@ -19,7 +19,7 @@ methods, all pure (inputs are never modified):
 ``check_sample(x)`` validates one sample and returns it as an array.
 
 Two optional methods let a model with large statistics skip copies; a filter uses them when
-present, and their results equal the five's:
+both are present, and their results equal the five's:
 
 ``concat_take(first, second, indices)``
     ``take(concat(first, second), indices)`` (every row for None), in one copy.
@@ -73,7 +73,14 @@ def concat_take_fields(first: dict, second: dict, indices: np.ndarray | None,
     else:
         indices = np.asarray(indices)
         split = int(np.searchsorted(indices, n_first))
-        if not (np.all(indices[:split] < n_first) and np.all(indices[split:] >= n_first)):
+        # The one-copy path takes whole-number indices in range, those of ``first`` before
+        # those of ``second``, and fields of one dtype; anything else is the two-copy way
+        # (which also raises on an index out of range, as ``take`` does).
+        if not (indices.ndim == 1 and indices.dtype.kind in "iu"
+                and (indices.size == 0 or (indices.min() >= 0
+                                           and indices.max() < n_first + n_second))
+                and np.all(indices[:split] < n_first) and np.all(indices[split:] >= n_first)
+                and all(first[key].dtype == second[key].dtype for key in first)):
             return take_fields(stack_fields_padded(first, second, padded), indices)
         from_first, from_second = indices[:split], indices[split:] - n_first
     count = from_first.size

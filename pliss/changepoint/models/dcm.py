@@ -192,7 +192,8 @@ class DCMModel:
 
     def refit_rows(self, n_docs: np.ndarray) -> np.ndarray:
         """Indices of the hypotheses, with ``n_docs`` ``(N,)`` histograms each after an
-        update, whose ``alpha`` that update refits (``refit_window``)."""
+        update, whose ``alpha`` that update refits (``refit_window``), ascending (an
+        update reads their leading run in place, :func:`_row_blocks`)."""
         if self.refit_window is None:
             return np.arange(n_docs.shape[0])
         period = np.maximum(n_docs // self.refit_window, 1)
@@ -311,10 +312,11 @@ class DCMModel:
         """One regularised fixed-point step for every hypothesis; ``alpha`` is ``(N, W)``."""
         j = np.arange(self.cap, dtype=np.float32)
         ratios = alpha.astype(np.float32)[:, :, None] + j
-        np.divide(state["exceed"], ratios, out=ratios)  # one (N, W, cap) temporary, not two
-        # Summed in float64 as a product with ones: four times faster than a casting sum, and
-        # the same to the bit unless the terms' scales differ by more than about 2**25 (float64
-        # then holds a sum of 16 float32 terms exactly, whatever the order).
+        np.divide(state["exceed"], ratios, out=ratios)  # in place: one float32 temporary fewer
+        # Summed in float64 as a product with ones (a float64 copy, four times faster than a
+        # casting sum) and the same to the bit while float64 holds the sum exactly, whatever
+        # the order: while (e_max - e_min) + 24 + log2(cap) <= 53 for the terms' binary
+        # exponents, terms within about 2**25 of each other at cap 16 (2**23 at cap 64).
         numerator = ratios.astype(np.float64) @ np.ones(self.cap)
         numerator += self._tail_sum(state["tail"], alpha, 0)
         totals_values = np.asarray(self._total_values, dtype=float)
@@ -337,7 +339,7 @@ _REGISTERED = ("totals", "tail")  # columns of the registries, which grow as val
 
 
 def _row_blocks(rows: np.ndarray) -> list:
-    """``rows`` (ascending indices) as a slice of the leading ``0, 1, ..., k - 1`` and an
+    """``rows`` (strictly ascending indices) as a slice of the leading ``0, 1, ..., k - 1`` and an
     index array of the rest: a filter's young hypotheses come first, so most of the rows a
     step refits are read in place rather than copied."""
     lead = int(np.searchsorted(rows - np.arange(rows.size), 1))
