@@ -52,7 +52,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         choices=("s", "ms", "us", "ns", "clock"),  # NAME_TIME_UNITS
                         help="images, carmen: unit of the last number in an image's file "
                              "name; clock: its time of day HH-MM-SS[.fff] (or HHMMSS), after "
-                             "an optional date YYYY-MM-DD (seconds since 1970, UTC)")
+                             "an optional date YYYY-MM-DD (seconds since 1970, UTC); undated "
+                             "names of a recording through midnight are ordered across it")
     parser.add_argument("--images", help="carmen: folder of images named by timestamp")
     parser.add_argument("--laser", default=DEFAULTS["laser"], choices=("front", "rear"),
                         help="carmen: FLASER/ROBOTLASER1 (front) or RLASER/ROBOTLASER2 (rear)")

@@ -157,27 +157,41 @@ def _clock_time(path: Path) -> tuple[float, bool]:
 _DAY = 86_400.0
 
 
-def through_midnight(times: np.ndarray) -> int:
-    """Where a recording named by times of day without a date runs through midnight.
+def through_midnight(times: np.ndarray) -> np.ndarray:
+    """Which frames of a recording named by times of day without a date follow midnight.
 
-    ``times`` (seconds since midnight, in the names' order, which is then the times'
-    order) of a recording through midnight start with the frames after it, then a gap of
-    most of a day, then the frames before it, whose last lies within a few frame steps of
-    midnight's first. Returns the index of the first frame before midnight (the recording's
-    first), or 0 when the times do not read so (a gap under half a day, or the wrap across
-    midnight more than ten median steps and a minute).
+    Parameters
+    ----------
+    times : (T,) float
+        Seconds since midnight, in any order.
+
+    Returns
+    -------
+    (T,) bool
+        The frames after midnight when the times read as one recording through it: sorted,
+        they show a gap of more than half a day (the day between the recording's end and
+        its start), and across midnight the last frame before it and the first after lie
+        within ten median frame steps, and at least a minute, of each other. All False
+        otherwise (a recording of under three frames too).
     """
     times = np.asarray(times, dtype=float)
-    if times.size < 3 or np.any(np.diff(times) < 0):
-        return 0
-    gaps = np.diff(times)
+    after = np.zeros(times.shape, dtype=bool)
+    if times.size < 3:
+        return after
+    ordered = np.sort(times)
+    gaps = np.diff(ordered)
     cut = int(np.argmax(gaps))
-    wrap = times[0] + _DAY - times[-1]
-    others = np.delete(gaps, cut)
-    step = float(np.median(others)) if others.size else 0.0
+    wrap = ordered[0] + _DAY - ordered[-1]
+    step = float(np.median(np.delete(gaps, cut)))
     if gaps[cut] <= _DAY / 2 or not 0.0 <= wrap <= max(10.0 * step, 60.0):
-        return 0
-    return cut + 1
+        return after
+    return times <= ordered[cut]
+
+
+def _largest_gap(times: np.ndarray) -> tuple[float, float]:
+    """The largest gap between consecutive times of day (sorted) and the median step."""
+    gaps = np.diff(np.sort(times))
+    return (float(gaps.max()), float(np.median(gaps))) if gaps.size else (0.0, 0.0)
 
 
 def read_timestamps_csv(path: str | os.PathLike) -> dict[str, float]:
@@ -258,7 +272,15 @@ class ImageFolderRecording:
         elif time_unit == "clock":
             clocks = [_clock_time(p) for p in self.files]
             self.times = np.array([t for t, _ in clocks])
-            if not any(dated for _, dated in clocks):
+            dated = [p.name for p, (_, d) in zip(self.files, clocks, strict=True) if d]
+            if dated and len(dated) < len(self.files):
+                undated = next(p.name for p, (_, d) in zip(self.files, clocks, strict=True)
+                               if not d)
+                raise PlissInputError(
+                    f"the file names mix a date and time of day ({dated[0]!r}) with a time of "
+                    f"day alone ({undated!r}): name every file with its date, or give "
+                    "--timestamps", source=self.name)
+            if not dated:
                 self._order_through_midnight()
         else:
             self.times = np.array([time_from_name(p, unit=time_unit) for p in self.files])
@@ -267,19 +289,28 @@ class ImageFolderRecording:
         self.tracks = Tracks(notes=list(self.notes))
 
     def _order_through_midnight(self) -> None:
-        """Names of times of day without a date, of a recording through midnight: the
-        frames after midnight sort first by name, so they go last, a day later (said in
-        the import's notes)."""
-        first = through_midnight(self.times)
-        if not first:
+        """Undated times of day of a recording through midnight: the frames after it go
+        last, a day later (:func:`through_midnight`); said in the import's notes, as is a
+        long gap the times leave otherwise."""
+        after = through_midnight(self.times)
+        if not after.any():
+            gap, step = _largest_gap(self.times)
+            if gap > max(10.0 * step, 60.0):
+                self.notes.append(
+                    f"the file names' times of day leave a gap of {gap / 3600:.2f} h; without "
+                    "a date they are ordered within one day: if the recording ran through "
+                    "midnight, name the files with a date or give --timestamps")
             return
-        after_midnight = self.files[:first]
-        self.files = self.files[first:] + after_midnight
-        self.times = np.concatenate([self.times[first:], self.times[:first] + _DAY])
+        first = self.files[int(np.flatnonzero(after)[np.argmin(self.times[after])])]
+        times = np.where(after, self.times + _DAY, self.times)
+        order = np.argsort(times, kind="stable")
+        self.files = [self.files[i] for i in order]
+        self.times = times[order]
         self.notes.append(
-            f"the file names' times of day run through midnight: the {first} frame(s) from "
-            f"{after_midnight[0].name} on, which sort first by name, are taken as the next "
-            "day's and come last (names with a date say which day)")
+            f"the file names' times of day run through midnight: the {int(after.sum())} "
+            f"frame(s) from {first.name} on come last, a day later (a guess from the names: "
+            "name the files with a date, or give --timestamps, if it is wrong); frames are "
+            "numbered in this order, as a labels CSV by frame number must be")
 
     def read(self, spool: ScanSpool, stride: int) -> Iterator[FrameItem]:
         """Decode every ``stride``-th image in time order, which is the names' order but

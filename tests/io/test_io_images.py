@@ -249,20 +249,46 @@ def test_undated_clock_names_through_midnight_are_ordered_across_it(tmp_path):
         assert np.array_equal(seq.read_frame(k), sample_image(source))
 
 
-@pytest.mark.parametrize(("times", "first"), [
-    ([0.0, 1.0, 2.0, 86_398.0, 86_399.0], 3),                  # through midnight
-    ([0.0, 1.0, 2.0, 50_000.0, 50_001.0], 0),                  # the wrap is no frame step
-    ([28_800.0, 28_801.0, 28_802.0, 75_600.0, 75_601.0], 0),   # two sessions of one day
-    ([100.0, 101.0, 102.0, 103.0], 0),                         # no gap
-    ([86_398.0, 0.0, 1.0], 0),                                 # not in order: left alone
-    ([0.0, 86_399.0], 0),                                      # too few to tell
+@pytest.mark.parametrize(("times", "after"), [
+    ([0.0, 1.0, 2.0, 86_398.0, 86_399.0], [1, 1, 1, 0, 0]),     # through midnight
+    ([86_398.0, 0.5, 0.25, 86_399.5, 0.0], [0, 1, 1, 0, 1]),    # the same in any order
+    ([0.0, 1.0, 2.0, 50_000.0, 50_001.0], [0] * 5),             # the wrap is no frame step
+    ([28_800.0, 28_801.0, 28_802.0, 75_600.0, 75_601.0], [0] * 5),  # two sessions a day
+    ([100.0, 101.0, 102.0, 103.0], [0] * 4),                    # no gap
+    ([0.0, 86_399.0], [0, 0]),                                  # too few to tell
 ])
-def test_through_midnight_reads_only_a_recording_through_it(times, first):
-    assert through_midnight(np.array(times)) == first
+def test_through_midnight_reads_only_a_recording_through_it(times, after):
+    assert through_midnight(np.array(times)).tolist() == [bool(a) for a in after]
+
+
+def test_names_through_midnight_out_of_name_order_are_ordered_by_time(tmp_path):
+    # Fractions of another width sort out of time order by name; two cameras interleave.
+    names = ["a_00-00-00.5.png", "a_00-00-00.25.png", "b_00-00-00.png", "a_23-59-59.png",
+             "b_23-59-59.5.png"]
+    recording = ImageFolderRecording(_clock_folder(tmp_path, names), time_unit="clock")
+    assert [p.name for p in recording.files] == [
+        "a_23-59-59.png", "b_23-59-59.5.png", "b_00-00-00.png", "a_00-00-00.25.png",
+        "a_00-00-00.5.png"]
+    assert np.all(np.diff(recording.times) > 0) and recording.times[0] == 86_399.0
+    assert any("b_00-00-00.png on come last" in note for note in recording.notes)
+
+
+def test_a_long_gap_in_undated_names_is_said(tmp_path):
+    # 20:00 to 08:00 cannot be told from a recording of one day: ordered so, and said.
+    names = ["08-00-00.png", "08-00-01.png", "20-00-00.png", "20-00-01.png"]
+    recording = ImageFolderRecording(_clock_folder(tmp_path, names), time_unit="clock")
+    assert [p.name for p in recording.files] == names
+    assert any("gap of 12.00 h" in note and "--timestamps" in note for note in recording.notes)
+
+
+def test_names_mixing_dated_and_undated_times_are_refused(tmp_path):
+    names = ["2026-12-24_23-59-58.png", "2026-12-24_23-59-59.png", "00-00-00.png"]
+    with pytest.raises(PlissInputError, match=r"mix a date.*'00-00-00\.png'.*--timestamps"):
+        ImageFolderRecording(_clock_folder(tmp_path, names), time_unit="clock")
 
 
 def test_dated_clock_names_are_ordered_by_their_dates(tmp_path):
-    names = ["2026-12-24_23-59-59.png", "2026-12-25_00-00-00.png"]
+    names = ["2026-12-24_23-59-58.png", "2026-12-24_23-59-59.png", "2026-12-25_00-00-00.png"]
     recording = ImageFolderRecording(_clock_folder(tmp_path, names), time_unit="clock")
     assert [p.name for p in recording.files] == names and not recording.notes
-    assert np.diff(recording.times)[0] == pytest.approx(1.0)
+    assert np.allclose(np.diff(recording.times), 1.0)
