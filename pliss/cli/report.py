@@ -18,7 +18,8 @@ HELP = ("Write a report of a RUN (and its MAPDIR): the Figure-1-like strip, the 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("sequence", metavar="SEQUENCE",
-                        help="Sequence (scored when it has labels.csv)")
+                        help="Sequence (scored when it has labels.csv, its map when it "
+                             "has label_grid.npz too)")
     parser.add_argument("run", metavar="RUN", help="RUN folder (pliss run)")
     parser.add_argument("mapdir", metavar="MAPDIR", nargs="?", help="map folder (pliss map)")
     parser.add_argument("--title", default=None,

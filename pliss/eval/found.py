@@ -14,7 +14,7 @@ from pliss.io.run import Run
 
 
 def summarise_run(run: Run, segmentation: np.ndarray | None = None,
-                  map_labels: dict | None = None) -> dict:
+                  map_labels: dict | None = None, *, sequence_frames: int | None = None) -> dict:
     """The counts of ``pliss report``'s ``metrics.json`` for a Sequence without labels.
 
     Parameters
@@ -24,28 +24,34 @@ def summarise_run(run: Run, segmentation: np.ndarray | None = None,
         The MAP segmentation's change points (``posterior.npz``'s ``changepoints``).
     map_labels : dict, optional
         :func:`pliss.eval.maps.read_run_map` of the RUN's map.
+    sequence_frames : int, optional
+        The Sequence's frame count (an interrupted run holds fewer).
 
     Returns
     -------
     dict
-        ``mode`` ("no ground truth"), ``frames``, ``complete``, ``labels`` (label -> frames
-        labeled so, most first), ``changepoints`` (``online`` and ``segmentation`` frame
-        lists, the latter None without a segmentation), ``new_places`` (label -> the frame
-        it was found at), ``forgotten`` and, with a map, ``map`` (``cells_viewed`` and, with
+        ``mode`` ("no ground truth"), ``frames`` (and ``sequence_frames`` when given),
+        ``complete``, ``labels`` (label -> frames labeled so, most first), ``changepoints``
+        (``segmentation`` and ``online`` frame lists; the first None without a
+        segmentation, the second None when the RUN records no run lengths), ``new_places``
+        (label -> the frame it was found at, forgotten ones too), ``forgotten`` (label ->
+        the frame it was forgotten at) and, with a map, ``map`` (``cells_viewed`` and, with
         the CRF and without, label -> cells).
     """
     labels, counts = np.unique(np.asarray(run.labels).astype(str), return_counts=True)
     order = np.argsort(-counts, kind="stable")
     found = {str(run.labels[t]): int(run.frames[t]) for t in np.flatnonzero(run.new_place)}
+    recorded = not np.any(np.asarray(run.map_run_length) < 0)  # -1: no run length written
     summary = {
         "mode": "no ground truth",
         "frames": len(run.frames),
+        **({} if sequence_frames is None else {"sequence_frames": int(sequence_frames)}),
         "complete": bool(run.complete),
         "labels": {str(labels[k]): int(counts[k]) for k in order},
         "changepoints": {
-            "online": online_changepoints(run.map_run_length).tolist(),
             "segmentation": None if segmentation is None
             else np.asarray(segmentation, dtype=int).tolist(),
+            "online": online_changepoints(run.map_run_length).tolist() if recorded else None,
         },
         "new_places": found,
         "forgotten": dict(run.forgotten),
@@ -66,32 +72,57 @@ def _cells(grid: np.ndarray, names) -> dict[str, int]:
 
 
 def found_tables(summary: dict) -> str:
-    """Markdown of :func:`summarise_run`'s counts."""
+    """Markdown of :func:`summarise_run`'s counts.
+
+    Parameters
+    ----------
+    summary : dict
+        :func:`summarise_run`'s result.
+
+    Returns
+    -------
+    str
+        A line of the frames, a table of the labels, the change points and places found,
+        and a table of the map's cells when there is one.
+    """
     n = summary["frames"]
     changes = summary["changepoints"]
+    of = f" of the Sequence's {summary['sequence_frames']}" if "sequence_frames" in summary \
+        else ""
+    counted = []
+    if changes["segmentation"] is not None:
+        counted.append(f"{len(changes['segmentation'])} in the MAP segmentation after the run")
+    if changes["online"] is not None:
+        counted.append(f"{len(changes['online'])} detected online (a detection revised a few "
+                       "frames later counts again)")
     lines = [
-        f"No ground truth: nothing is scored. {n} frames"
+        f"No ground truth: nothing is scored. {n}{of} frames"
         + ("." if summary["complete"] else " (the run is incomplete: it stopped there)."), "",
         "| label | frames | share (%) |", "|---|---|---|",
         *(f"| {name} | {count} | {100 * count / max(n, 1):.1f} |"
           for name, count in summary["labels"].items()),
-        "",
-        f"Change points detected online: {len(changes['online'])}"
-        + ("" if changes["segmentation"] is None
-           else f"; in the MAP segmentation after the run: {len(changes['segmentation'])}")
-        + ".",
+        "", "Change points: " + ("; ".join(counted) or "none recorded") + ".",
     ]
+    forgotten = summary["forgotten"]
     if summary["new_places"]:
         lines.append("New places found: " + ", ".join(
-            f"{name} at frame {frame}" for name, frame in summary["new_places"].items()) + ".")
-    if summary["forgotten"]:
-        lines.append("Forgotten (false alarms, or with `--forget-new-places`): "
-                     + ", ".join(summary["forgotten"]) + ".")
+            f"{name} at frame {frame}"
+            + (f" (forgotten at frame {forgotten[name]})" if name in forgotten else "")
+            for name, frame in summary["new_places"].items()) + ".")
+    if forgotten:
+        lines.append(f"{len(forgotten)} place(s) forgotten at their segment's end: false "
+                     "alarms of the novelty test, or every place found under "
+                     "`--forget-new-places` (the RUN's settings say which).")
     if "map" in summary:
-        m = summary["map"]
-        names = list(dict.fromkeys([*m["labels"], *m["labels_no_crf"]]))
-        lines += ["", f"| map ({m['cells_viewed']} viewed cells) | cells with CRF | "
-                  "cells, accumulation alone |", "|---|---|---|",
-                  *(f"| {name} | {m['labels'].get(name, 0)} | {m['labels_no_crf'].get(name, 0)} |"
-                    for name in names)]
+        lines += ["", map_cell_table(summary["map"])]
     return "\n".join(lines)
+
+
+def map_cell_table(cells: dict) -> str:
+    """Markdown of a map's cells per label (``summarise_run``'s ``map``)."""
+    names = list(dict.fromkeys([*cells["labels"], *cells["labels_no_crf"]]))
+    return "\n".join([
+        f"| map ({cells['cells_viewed']} viewed cells) | cells with CRF | "
+        "cells, accumulation alone |", "|---|---|---|",
+        *(f"| {name} | {cells['labels'].get(name, 0)} | {cells['labels_no_crf'].get(name, 0)} |"
+          for name in names)])

@@ -113,9 +113,7 @@ def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
     handles = [Patch(color=c, label=name) for name, c in colours.items() if name in shown]
     if truth is not None:
         handles.append(Line2D([], [], color="cyan", lw=1.0, label="true change"))
-    fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 8), fontsize=8,
-               frameon=False)
-    fig.subplots_adjust(left=0.12, right=0.93, top=0.95, bottom=0.17)
+    fig.subplots_adjust(left=0.12, right=0.93, top=0.95, bottom=_legend(fig, handles, 0.17))
     return _save(fig, out)
 
 
@@ -125,14 +123,15 @@ def _grid_rgb(labels: np.ndarray, names, colours) -> np.ndarray:
 
 
 def map_figure(sequence: Sequence, map_labels: dict, out: str | os.PathLike, *,
-               rename: dict | None = None) -> Path:
+               rename: dict | None = None, truth: bool = True) -> Path:
     """Ground truth, accumulation alone and the CRF's labels side by side, as a PNG.
 
     ``map_labels`` is :func:`pliss.eval.maps.read_map_labels`'s dict; ``rename`` translates
-    discovered labels to the categories they were matched to.
+    discovered labels to the categories they were matched to. The ground truth is drawn
+    when ``truth`` and the Sequence has a label grid; otherwise every label as itself.
     """
     rename = dict(rename or {})
-    truth = sequence.label_grid if sequence.has("label_grid.npz") else None
+    truth = sequence.label_grid if truth and sequence.has("label_grid.npz") else None
     # Labels that are no category (discovered, unmatched) share one colour and legend entry;
     # without a label grid (a real recording) every label is drawn as itself.
     names = [n if truth is None else
@@ -171,10 +170,22 @@ def map_figure(sequence: Sequence, map_labels: dict, out: str | os.PathLike, *,
         handles.append(Patch(color=OCCUPIED, label="occupied"))
     handles.append(Line2D([], [], color="white", lw=1.2, path_effects=_OUTLINED,
                           label="trajectory"))
+    fig.subplots_adjust(left=0.05, right=0.99, top=0.93, bottom=_legend(fig, handles, 0.2),
+                        wspace=0.15)
+    return _save(fig, out)
+
+
+def _legend(fig, handles, bottom: float) -> float:
+    """One legend below the axes, in rows of at most 8 entries; returns the axes' bottom
+    margin with room for its rows (a run of many found labels has many)."""
+    rows = -(-len(handles) // 8)
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 8), fontsize=8,
                frameon=False)
-    fig.subplots_adjust(left=0.05, right=0.99, top=0.93, bottom=0.2, wspace=0.15)
-    return _save(fig, out)
+    extra = 0.035 * (rows - 1)
+    if extra:  # grow the figure so the axes keep their height
+        width, height = fig.get_size_inches()
+        fig.set_size_inches(width, height * (1.0 + extra))
+    return min(bottom + extra, 0.6)
 
 
 def _save(fig, out) -> Path:

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from pliss.io.atomic import atomic_directory
+from pliss.io.images import natural_key
 from pliss.maps.label_map import MapLabeling
 
 
@@ -79,8 +80,9 @@ def label_colours(names, *, categories=()) -> dict[str, tuple]:
 
     The categories (sorted; e.g. a Sequence's) take tab20's colours in order (its greys
     aside; past 18 names they repeat), then the other names (sorted, discovered ``new-N``
-    labels last); ``transition`` is grey, ``unmatched label`` lilac. So a kitchen keeps its
-    colour across a report's strips and maps whatever labels each of them shows.
+    labels last, ``new-2`` before ``new-10``); ``transition`` is grey, ``unmatched label``
+    lilac. So a kitchen keeps its colour across a report's strips and maps whatever labels
+    each of them shows.
 
     Parameters
     ----------
@@ -102,7 +104,7 @@ def label_colours(names, *, categories=()) -> dict[str, tuple]:
     palette = [tab20[k] for k in [*range(0, 20, 2), *range(1, 20, 2)] if k not in (14, 15)]
     known = sorted(set(map(str, categories)) - {"transition", UNMATCHED})
     rest = set(map(str, names)) - set(known) - {"transition", UNMATCHED}
-    rest_order = sorted(rest, key=lambda n: (n.startswith("new-"), n))
+    rest_order = sorted(rest, key=lambda n: (n.startswith("new-"), natural_key(n)))
     colours = {}
     for k, name in enumerate([*known, *rest_order]):
         colours[name] = palette[k % len(palette)]

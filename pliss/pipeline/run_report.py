@@ -45,7 +45,8 @@ def run_section(sequence_path: str | os.PathLike, run_dir: str | os.PathLike,
         :func:`pliss.eval.found.summarise_run`'s counts.
     """
     from pliss.cli.eval import clean_json, evaluate, room_categories
-    from pliss.eval.maps import read_map_labels
+    from pliss.eval.found import map_cell_table, summarise_run
+    from pliss.eval.maps import read_run_map
     from pliss.eval.report import map_figure, metric_tables, strip_figure
     from pliss.pipeline.online import read_posterior, run_by_segments
 
@@ -54,9 +55,10 @@ def run_section(sequence_path: str | os.PathLike, run_dir: str | os.PathLike,
     sequence = Sequence(sequence_path)
     if not sequence.has("labels.csv"):
         return _found_section(sequence, run_dir, out, map_dir, suffix)
-    report = evaluate(sequence_path, run_dir, map_dir)
-    write_text(out / f"metrics{suffix}.json",
-               json.dumps(clean_json(report), indent=2, default=str))
+    # Frame labels without a label grid (an import with --labels): the frames are scored,
+    # the map drawn and its cells counted.
+    scored_map = map_dir if sequence.has("label_grid.npz") else None
+    report = evaluate(sequence_path, run_dir, scored_map)
     recorded = read_run(run_dir)
     rooms = room_categories(sequence)
     # A recognition run's rooms are drawn as their categories, as found places are.
@@ -71,11 +73,19 @@ def run_section(sequence_path: str | os.PathLike, run_dir: str | os.PathLike,
                  scored_labels=_as_categories(recorded.labels, rename),
                  segment_labels=segment_labels, posterior=read_posterior(run_dir))
     figures = f"![strip](strip{suffix}.png)\n\n"
+    tables = metric_tables(report)
     if map_dir is not None:
-        map_figure(sequence, read_map_labels(map_dir), out / f"map{suffix}.png",
-                   rename=rename)
+        map_labels = read_run_map(sequence, recorded, map_dir)
+        map_figure(sequence, map_labels, out / f"map{suffix}.png", rename=rename)
         figures += f"![map](map{suffix}.png)\n\n"
-    return figures + metric_tables(report), report
+        if scored_map is None:
+            counts = summarise_run(recorded, map_labels=map_labels)["map"]
+            report["map_cells"] = counts
+            tables += "\n\nThe map is not scored (the Sequence has no label_grid.npz).\n\n" + \
+                map_cell_table(counts)
+    write_text(out / f"metrics{suffix}.json",
+               json.dumps(clean_json(report), indent=2, default=str))
+    return figures + tables, report
 
 
 def _found_section(sequence: Sequence, run_dir, out: Path, map_dir, suffix: str):
@@ -90,7 +100,8 @@ def _found_section(sequence: Sequence, run_dir, out: Path, map_dir, suffix: str)
     check_run_frames(recorded, sequence)
     map_labels = None if map_dir is None else read_run_map(sequence, recorded, map_dir)
     segmentation = read_posterior(run_dir, "changepoints")
-    report = summarise_run(recorded, segmentation, map_labels)
+    report = summarise_run(recorded, segmentation, map_labels,
+                           sequence_frames=sequence.n_frames)
     write_text(out / f"metrics{suffix}.json", json.dumps(report, indent=2))
     segment_labels = None if segmentation is None else \
         run_by_segments(recorded, segmentation, source=str(run_dir)).labels
@@ -98,7 +109,7 @@ def _found_section(sequence: Sequence, run_dir, out: Path, map_dir, suffix: str)
                  posterior=read_posterior(run_dir))
     figures = f"![strip](strip{suffix}.png)\n\n"
     if map_labels is not None:
-        map_figure(sequence, map_labels, out / f"map{suffix}.png")
+        map_figure(sequence, map_labels, out / f"map{suffix}.png", truth=False)
         figures += f"![map](map{suffix}.png)\n\n"
     return figures + found_tables(report), report
 

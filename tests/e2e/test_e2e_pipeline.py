@@ -167,11 +167,29 @@ def test_e2e_report_without_ground_truth(homes, supervised, tmp_path, capsys):
     assert sum(m["labels"].values()) == sum(m["labels_no_crf"].values())
     text = (out / "report.md").read_text()
     assert "No ground truth: nothing is scored" in text and "| with CRF |" not in text
+    assert list(found["labels"].values()) == sorted(found["labels"].values(), reverse=True)
+    # two panels (accumulated, CRF), not the labeled report's three
+    labeled = tmp_path / "labeled"
+    assert main(["report", str(homes["test"]), str(run_dir), str(map_dir), "--out",
+                 str(labeled)]) == 0
+    width = cv2.imread(str(labeled / "map.png")).shape[1]
+    assert cv2.imread(str(out / "map.png")).shape[1] < 0.8 * width
     for png in ("strip.png", "map.png"):
         assert cv2.imread(str(out / png)).shape[0] > 300
     capsys.readouterr()
     assert main(["eval", str(unlabeled), str(run_dir)]) == 2  # scoring needs labels
     assert "labels.csv" in capsys.readouterr().err
+    # Frame labels without a label grid (an import with --labels): the frames are scored,
+    # the map drawn without ground truth and its cells counted.
+    no_grid = tmp_path / "no-grid"
+    shutil.copytree(homes["test"], no_grid, ignore=shutil.ignore_patterns("label_grid.npz"))
+    assert main(["report", str(no_grid), str(run_dir), str(map_dir), "--out",
+                 str(tmp_path / "r-no-grid")]) == 0
+    scored = json.loads((tmp_path / "r-no-grid" / "metrics.json").read_text())
+    assert "map" not in scored and scored["map_cells"] == m
+    assert scored["labeling_accuracy"] == evaluate(homes["test"], run_dir)["labeling_accuracy"]
+    assert "The map is not scored" in (tmp_path / "r-no-grid" / "report.md").read_text()
+    assert cv2.imread(str(tmp_path / "r-no-grid" / "map.png")).shape[1] < 0.8 * width
     # The map must still be the RUN's: a map of true labels is refused here too.
     oracle = tmp_path / "oracle-map"
     assert main(["map", str(homes["test"]), "--oracle-labels", "--out",
