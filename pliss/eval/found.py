@@ -35,8 +35,8 @@ def summarise_run(run: Run, segmentation: np.ndarray | None = None,
         (``segmentation`` and ``online`` frame lists; the first None without a
         segmentation, the second None when the RUN records no run lengths), ``new_places``
         (label -> the frame it was found at, forgotten ones too), ``forgotten`` (label ->
-        the frame it was forgotten at) and, with a map, ``map`` (``cells_viewed`` and, with
-        the CRF and without, label -> cells).
+        the frame it was forgotten at) and, with a map, ``map`` (``cells_viewed``, with the
+        CRF and without label -> cells, and the map's ``dropped_labels``).
     """
     labels, counts = np.unique(np.asarray(run.labels).astype(str), return_counts=True)
     order = np.argsort(-counts, kind="stable")
@@ -61,7 +61,8 @@ def summarise_run(run: Run, segmentation: np.ndarray | None = None,
         summary["map"] = {"cells_viewed": int(viewed.sum()),
                           "labels": _cells(map_labels["labels"], map_labels["names"]),
                           "labels_no_crf": _cells(map_labels["accumulated_labels"],
-                                                  map_labels["names"])}
+                                                  map_labels["names"]),
+                          "dropped_labels": list(map_labels.get("dropped_labels") or [])}
     return summary
 
 
@@ -121,8 +122,11 @@ def found_tables(summary: dict) -> str:
 def map_cell_table(cells: dict) -> str:
     """Markdown of a map's cells per label (``summarise_run``'s ``map``)."""
     names = list(dict.fromkeys([*cells["labels"], *cells["labels_no_crf"]]))
+    dropped = cells.get("dropped_labels")
     return "\n".join([
         f"| map ({cells['cells_viewed']} viewed cells) | cells with CRF | "
         "cells, accumulation alone |", "|---|---|---|",
         *(f"| {name} | {cells['labels'].get(name, 0)} | {cells['labels_no_crf'].get(name, 0)} |"
-          for name in names)])
+          for name in names),
+        *([f"\nThe map leaves out the labels {', '.join(dropped)} (`pliss map --drop-label`)."]
+          if dropped else [])])

@@ -32,8 +32,9 @@ from pliss.maps.baseline import spread_to_nearest, trajectory_baseline
 
 def read_map_labels(mapdir: str | os.PathLike) -> dict:
     """``labels``, ``accumulated_labels``, ``view_counts`` (H, W), ``names``, ``geometry``,
-    and from ``report.json`` ``sequence_digest``, ``source`` (the RUN, or ``oracle``) and
-    ``run_digest`` (:attr:`pliss.io.run.Run.digest`; each None when it records none), checked.
+    and from ``report.json`` ``sequence_digest``, ``source`` (the RUN, or ``oracle``),
+    ``run_digest`` (:attr:`pliss.io.run.Run.digest`) and ``dropped_labels`` (``--drop-label``;
+    each None when it records none), checked.
 
     Raises
     ------
@@ -71,7 +72,8 @@ def read_map_labels(mapdir: str | os.PathLike) -> dict:
     geometry = GridGeometry(shape=tuple(labels.shape), resolution=resolution, origin=origin)
     return {"labels": labels, "accumulated_labels": accumulated, "view_counts": counts,
             "names": names, "geometry": geometry,
-            **{key: made.get(key) for key in ("sequence_digest", "source", "run_digest")}}
+            **{key: made.get(key) for key in ("sequence_digest", "source", "run_digest",
+                                              "dropped_labels")}}
 
 
 def _truth_indices(labels: np.ndarray, names, truth_names, rename: dict) -> np.ndarray:

@@ -1,8 +1,8 @@
 """Figures and a Markdown report of a run: the Figure-1-like strip, labeled maps, tables.
 
-* :func:`strip_figure`: thumbnails along the sequence, the ground-truth labeling (when the
-  Sequence has one), PLISS's
-  maximum-likelihood labeling and the run-length posterior as a heat map (from the run's
+* :func:`strip_figure`: thumbnails along the sequence (when it has images), the ground-truth
+  labeling (when the Sequence has one), PLISS's maximum-likelihood labeling and the
+  run-length posterior as a heat map (from the run's
   ``posterior.npz`` triplets; without them the MAP run length is drawn) - the layout of
   Figure 1 / Figure 6 of the PLISS paper;
 * :func:`map_figure`: ground truth (when the Sequence has a label grid), the accumulated
@@ -77,19 +77,20 @@ def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
         bars.append(("read by segments", np.asarray(segment_labels).astype(str)))
     drawn = np.concatenate([labels for _, labels in bars])
     colours = label_colours(drawn, categories=report_categories(sequence))
-    fig = plt.figure(figsize=(12, 5.2 + 0.3 * (len(bars) - 2)))
-    grid = fig.add_gridspec(2 + len(bars), n_thumbnails,
-                            height_ratios=[1.2, *[0.25] * len(bars), 1.6], hspace=0.15)
-    picks = np.linspace(0, n - 1, n_thumbnails).round().astype(int)
-    for k, frame in enumerate(picks):
-        ax = fig.add_subplot(grid[0, k])
-        if sequence.has_frames:
+    thumbnails = int(sequence.has_frames)  # a Sequence of features alone has no images
+    fig = plt.figure(figsize=(12, 5.2 + 0.3 * (len(bars) - 2) - 1.3 * (1 - thumbnails)))
+    grid = fig.add_gridspec(thumbnails + len(bars) + 1, n_thumbnails,
+                            height_ratios=[*[1.2] * thumbnails, *[0.25] * len(bars), 1.6],
+                            hspace=0.15)
+    if thumbnails:
+        for k, frame in enumerate(np.linspace(0, n - 1, n_thumbnails).round().astype(int)):
+            ax = fig.add_subplot(grid[0, k])
             ax.imshow(sequence.read_frame(int(frame)))
-        ax.set_title(f"{frame}", fontsize=7)
-        ax.axis("off")
-    for row, (title, labels) in enumerate(bars, start=1):
+            ax.set_title(f"{frame}", fontsize=7)
+            ax.axis("off")
+    for row, (title, labels) in enumerate(bars, start=thumbnails):
         _bar(fig.add_subplot(grid[row, :]), labels, colours, title)
-    ax = fig.add_subplot(grid[1 + len(bars), :])
+    ax = fig.add_subplot(grid[thumbnails + len(bars), :])
     if posterior is not None and len(posterior):
         top = int(max(posterior[:, 1].max(), 1)) + 1
         image = np.zeros((top, n))
@@ -113,7 +114,8 @@ def strip_figure(sequence: Sequence, run: Run, out: str | os.PathLike, *,
     handles = [Patch(color=c, label=name) for name, c in colours.items() if name in shown]
     if truth is not None:
         handles.append(Line2D([], [], color="cyan", lw=1.0, label="true change"))
-    fig.subplots_adjust(left=0.12, right=0.93, top=0.95, bottom=_legend(fig, handles, 0.17))
+    bottom = 0.88 / fig.get_size_inches()[1]  # inches for the axis label and the legend
+    fig.subplots_adjust(left=0.12, right=0.93, top=0.95, bottom=_legend(fig, handles, bottom))
     return _save(fig, out)
 
 

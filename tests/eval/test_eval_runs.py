@@ -356,12 +356,14 @@ def test_what_a_run_found_is_counted_without_ground_truth(tmp_path):
     assert summary["changepoints"] == {"online": [5, 9], "segmentation": [5, 9]}
     assert summary["new_places"] == {"new-1": 0, "new-2": 5}
     assert summary["map"] == {"cells_viewed": 5, "labels": {"new-2": 3, "new-1": 2},
-                              "labels_no_crf": {"new-2": 4, "new-1": 1}}
+                              "labels_no_crf": {"new-2": 4, "new-1": 1}, "dropped_labels": []}
     assert list(summary["map"]["labels"]) == ["new-2", "new-1"]
     text = found_tables(summary)
     assert "| new-1 | 8 | 66.7 |" in text and "| new-2 | 3 | 4 |" in text
     assert "Change points: 2 in the MAP segmentation after the run; 2 detected online" in text
-    assert "new-2 at frame 5." in text
+    assert "new-2 at frame 5." in text and "leaves out" not in text
+    summary["map"]["dropped_labels"] = ["new-3"]
+    assert "leaves out the labels new-3 (`pliss map --drop-label`)" in found_tables(summary)
     # A RUN without run lengths (-1) has no online change points to count.
     recorded.map_run_length[:] = -1
     assert summarise_run(recorded)["changepoints"]["online"] is None
