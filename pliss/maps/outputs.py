@@ -79,10 +79,10 @@ def label_colours(names, *, categories=()) -> dict[str, tuple]:
     """A colour per label name, the same in every figure drawn with the same ``categories``.
 
     The categories (sorted; e.g. a Sequence's) take tab20's colours in order (its greys
-    aside; past 18 names they repeat), then the other names (sorted, discovered ``new-N``
-    labels last, ``new-2`` before ``new-10``); ``transition`` is grey, ``unmatched label``
-    lilac. So a kitchen keeps its colour across a report's strips and maps whatever labels
-    each of them shows.
+    aside), then tab20b's and tab20c's (past 54 names they repeat), then the other names
+    (sorted, discovered ``new-N`` labels last, ``new-2`` before ``new-10``); ``transition``
+    is grey, ``unmatched label`` lilac. So a kitchen keeps its colour across a report's
+    strips and maps whatever labels each of them shows.
 
     Parameters
     ----------
@@ -100,8 +100,9 @@ def label_colours(names, *, categories=()) -> dict[str, tuple]:
 
     tab20 = plt.get_cmap("tab20").colors
     # Strong colours first, then their light pairs; tab20's greys (14, 15) left to
-    # transition.
+    # transition; then tab20b's and tab20c's but for its greys: 54 before one repeats.
     palette = [tab20[k] for k in [*range(0, 20, 2), *range(1, 20, 2)] if k not in (14, 15)]
+    palette += [*plt.get_cmap("tab20b").colors, *plt.get_cmap("tab20c").colors[:16]]
     known = sorted(set(map(str, categories)) - {"transition", UNMATCHED})
     rest = set(map(str, names)) - set(known) - {"transition", UNMATCHED}
     rest_order = sorted(rest, key=lambda n: (n.startswith("new-"), natural_key(n)))

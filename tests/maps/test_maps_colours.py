@@ -26,3 +26,12 @@ def test_no_category_is_drawn_in_transition_s_grey():
     colours = label_colours(names)
     assert len({colours[n] for n in names}) == 18
     assert all(len(set(colours[n])) > 1 for n in names)  # no grey (r = g = b)
+
+
+def test_fifty_four_labels_have_colours_of_their_own_in_natural_order():
+    names = [f"new-{k}" for k in range(1, 55)]
+    colours = label_colours(names)
+    assert len({colours[n] for n in names}) == 54
+    assert all(len(set(colours[n])) > 1 for n in names)  # no grey
+    assert [n for n in colours if n.startswith("new-")] == names  # new-2 before new-10
+    assert label_colours([*names, "new-55"])["new-55"] == colours["new-1"]  # then repeats
