@@ -33,6 +33,14 @@ def dcm_stream(rng, dim=64, segments=4, length=30, total=300):
     return np.vstack(parts)
 
 
+def stacked_state(model: DCMModel, frames: np.ndarray) -> dict:
+    """The statistics of every suffix of ``frames`` stacked, as an exact filter holds them."""
+    state = model.prior_state()
+    for x in frames:
+        state = model.concat(model.prior_state(), model.update(state, x))
+    return state
+
+
 def assert_states_equal(first: dict, second: dict):
     assert first.keys() == second.keys()
     for key in first:
@@ -82,9 +90,7 @@ def test_labeler_is_the_same_with_the_pure_methods():
 def test_dcm_update_in_place_equals_update_and_overwrites_only_its_input():
     rng = np.random.default_rng(2)
     model = DCMModel(alpha0=np.full(32, 0.5), cap=3)
-    state = model.prior_state()
-    for x in rng.integers(0, 8, (6, 32)):
-        state = model.concat(model.prior_state(), model.update(state, x))
+    state = stacked_state(model, rng.integers(0, 8, (6, 32)))
     x = rng.integers(0, 8, 32)
     expected = model.update(state, x)
     kept = {key: value.copy() for key, value in state.items()}
@@ -199,9 +205,7 @@ def test_fixed_point_equals_the_casting_sum_and_fresh_prior_rates_to_the_bit():
 def test_the_gathered_states_inputs_are_left_as_they_were():
     rng = np.random.default_rng(8)
     model = DCMModel(alpha0=np.full(16, 0.5), cap=4)
-    state = model.prior_state()
-    for x in rng.integers(0, 9, (5, 16)):
-        state = model.concat(model.prior_state(), model.update(state, x))
+    state = stacked_state(model, rng.integers(0, 9, (5, 16)))
     prior = model.prior_state()
     before = [{key: value.copy() for key, value in part.items()} for part in (prior, state)]
     model.update_in_place(model.concat_take(prior, state, np.array([0, 2, 4])),
