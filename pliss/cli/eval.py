@@ -43,10 +43,11 @@ def untrained_frames(run_path, sequence: Sequence, n: int):
     of a room only when it trained rooms); all frames and None when it was not (or the run
     is unsupervised), all frames and a note when that cannot be told from here (the model
     not found, a source named relative to another working folder, no ``every``)."""
+    from pliss.io.run import read_run_settings
     from pliss.io.text import read_text
 
     scored = np.ones(n, bool)
-    settings = json.loads(read_text(Path(run_path) / "run.json")).get("settings") or {}
+    settings = read_run_settings(run_path)
     model = settings.get("model")
     if not isinstance(model, str):
         return scored, None

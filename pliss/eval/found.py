@@ -14,7 +14,8 @@ from pliss.io.run import Run
 
 
 def summarise_run(run: Run, segmentation: np.ndarray | None = None,
-                  map_labels: dict | None = None, *, sequence_frames: int | None = None) -> dict:
+                  map_labels: dict | None = None, *, sequence_frames: int | None = None,
+                  keep_new_places: bool | None = None) -> dict:
     """The counts of ``pliss report``'s ``metrics.json`` for a Sequence without labels.
 
     Parameters
@@ -26,6 +27,9 @@ def summarise_run(run: Run, segmentation: np.ndarray | None = None,
         :func:`pliss.eval.maps.read_run_map` of the RUN's map.
     sequence_frames : int, optional
         The Sequence's frame count (an interrupted run holds fewer).
+    keep_new_places : bool, optional
+        The RUN's setting (False under ``--forget-new-places``), which says why places were
+        forgotten.
 
     Returns
     -------
@@ -35,8 +39,9 @@ def summarise_run(run: Run, segmentation: np.ndarray | None = None,
         (``segmentation`` and ``online`` frame lists; the first None without a
         segmentation, the second None when the RUN records no run lengths), ``new_places``
         (label -> the frame it was found at, forgotten ones too), ``forgotten`` (label ->
-        the frame it was forgotten at) and, with a map, ``map`` (``cells_viewed``, with the
-        CRF and without label -> cells, and the map's ``dropped_labels``).
+        the frame it was forgotten at), ``keep_new_places`` (as given) and, with a map,
+        ``map`` (``cells_viewed``, with the CRF and without label -> cells, and the map's
+        ``dropped_labels``).
     """
     labels, counts = np.unique(np.asarray(run.labels).astype(str), return_counts=True)
     order = np.argsort(-counts, kind="stable")
@@ -55,6 +60,7 @@ def summarise_run(run: Run, segmentation: np.ndarray | None = None,
         },
         "new_places": found,
         "forgotten": dict(run.forgotten),
+        "keep_new_places": keep_new_places,
     }
     if map_labels is not None:
         viewed = map_labels["view_counts"] > 0
@@ -111,9 +117,13 @@ def found_tables(summary: dict) -> str:
             + (f" (forgotten at frame {forgotten[name]})" if name in forgotten else "")
             for name, frame in summary["new_places"].items()) + ".")
     if forgotten:
-        lines.append(f"{len(forgotten)} place(s) forgotten at their segment's end: false "
-                     "alarms of the novelty test, or every place found under "
-                     "`--forget-new-places` (the RUN's settings say which).")
+        why = {True: "false alarms of the novelty test (the segment each was found on ended "
+                     "labeled as another place)",
+               False: "every place found, under `--forget-new-places`"}.get(
+            summary.get("keep_new_places"),
+            "false alarms of the novelty test, or every place found under "
+            "`--forget-new-places`")
+        lines.append(f"{len(forgotten)} place(s) forgotten at their segment's end: {why}.")
     if "map" in summary:
         lines += ["", map_cell_table(summary["map"])]
     return "\n".join(lines)

@@ -224,6 +224,14 @@ def _number(value, default):
     return default if value is None else value
 
 
+def read_run_settings(path: str | os.PathLike) -> dict:
+    """The settings a RUN's ``run.json`` records (``pliss run``'s options; empty when it
+    records none). For a RUN :func:`read_run` has read: the format is checked there."""
+    meta = json.loads(read_text(Path(path) / "run.json"))
+    settings = meta.get("settings") if isinstance(meta, dict) else None
+    return settings if isinstance(settings, dict) else {}
+
+
 def read_run(path: str | os.PathLike) -> Run:
     """Read a RUN folder; a torn last line (an interrupted run) is ignored with a warning.
 

@@ -15,7 +15,7 @@ import os
 from pathlib import Path
 
 from pliss.io.atomic import write_text
-from pliss.io.run import read_run
+from pliss.io.run import read_run, read_run_settings
 from pliss.io.sequence import Sequence
 from pliss.places.frames import NEW_PLACE_PREFIX, TRANSITION
 
@@ -100,8 +100,9 @@ def _found_section(sequence: Sequence, run_dir, out: Path, map_dir, suffix: str)
     check_run_frames(recorded, sequence)
     map_labels = None if map_dir is None else read_run_map(sequence, recorded, map_dir)
     segmentation = read_posterior(run_dir, "changepoints")
-    report = summarise_run(recorded, segmentation, map_labels,
-                           sequence_frames=sequence.n_frames)
+    keep = read_run_settings(run_dir).get("keep_new_places")
+    report = summarise_run(recorded, segmentation, map_labels, sequence_frames=sequence.n_frames,
+                           keep_new_places=keep if isinstance(keep, bool) else None)
     write_text(out / f"metrics{suffix}.json", json.dumps(report, indent=2))
     segment_labels = None if segmentation is None else \
         run_by_segments(recorded, segmentation, source=str(run_dir)).labels

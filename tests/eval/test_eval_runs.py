@@ -362,6 +362,12 @@ def test_what_a_run_found_is_counted_without_ground_truth(tmp_path):
     assert "| new-1 | 8 | 66.7 |" in text and "| new-2 | 3 | 4 |" in text
     assert "Change points: 2 in the MAP segmentation after the run; 2 detected online" in text
     assert "new-2 at frame 5." in text and "leaves out" not in text
+    summary["forgotten"] = {"new-2": 9}
+    assert "new-2 at frame 5 (forgotten at frame 9)" in found_tables(summary)
+    assert "false alarms of the novelty test, or every place" in found_tables(summary)
+    summary["keep_new_places"] = False
+    assert "1 place(s) forgotten at their segment's end: every place found, under " \
+        "`--forget-new-places`." in found_tables(summary)
     summary["map"]["dropped_labels"] = ["new-3"]
     assert "leaves out the labels new-3 (`pliss map --drop-label`)" in found_tables(summary)
     # A RUN without run lengths (-1) has no online change points to count.
