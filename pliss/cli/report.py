@@ -45,10 +45,10 @@ def run(args: argparse.Namespace) -> int:
                               "folder whole; give a new folder", source=str(out))
     title = args.title or f"PLISS on {Path(args.sequence).resolve().name}"
     with atomic_directory(out, marker="report.md") as tmp:
-        body, _ = run_section(args.sequence, args.run, tmp, map_dir=args.mapdir)
+        body, report = run_section(args.sequence, args.run, tmp, map_dir=args.mapdir)
         what = (f"Sequence `{Path(args.sequence).resolve()}`, RUN `{Path(args.run).resolve()}`"
                 + (f", map `{Path(args.mapdir).resolve()}`" if args.mapdir else "") + ".")
-        scored = (Path(args.sequence) / "labels.csv").is_file()
+        scored = report["mode"] != "no ground truth"
         write_report(tmp, [("What was scored" if scored else "What was run (no ground truth)",
                             what), ("Results", body)], title=title)
     print(f"report: {out / 'report.md'}")

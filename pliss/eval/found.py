@@ -40,8 +40,7 @@ def summarise_run(run: Run, segmentation: np.ndarray | None = None,
         segmentation, the second None when the RUN records no run lengths), ``new_places``
         (label -> the frame it was found at, forgotten ones too), ``forgotten`` (label ->
         the frame it was forgotten at), ``keep_new_places`` (as given) and, with a map,
-        ``map`` (``cells_viewed``, with the CRF and without label -> cells, and the map's
-        ``dropped_labels``).
+        ``map`` (:func:`map_cells`).
     """
     labels, counts = np.unique(np.asarray(run.labels).astype(str), return_counts=True)
     order = np.argsort(-counts, kind="stable")
@@ -63,13 +62,18 @@ def summarise_run(run: Run, segmentation: np.ndarray | None = None,
         "keep_new_places": keep_new_places,
     }
     if map_labels is not None:
-        viewed = map_labels["view_counts"] > 0
-        summary["map"] = {"cells_viewed": int(viewed.sum()),
-                          "labels": _cells(map_labels["labels"], map_labels["names"]),
-                          "labels_no_crf": _cells(map_labels["accumulated_labels"],
-                                                  map_labels["names"]),
-                          "dropped_labels": list(map_labels.get("dropped_labels") or [])}
+        summary["map"] = map_cells(map_labels)
     return summary
+
+
+def map_cells(map_labels: dict) -> dict:
+    """A map's ``cells_viewed``, its cells per label with the CRF (``labels``) and without
+    (``labels_no_crf``), most first, and its ``dropped_labels``; ``map_labels`` is
+    :func:`pliss.eval.maps.read_run_map`'s dict."""
+    return {"cells_viewed": int((map_labels["view_counts"] > 0).sum()),
+            "labels": _cells(map_labels["labels"], map_labels["names"]),
+            "labels_no_crf": _cells(map_labels["accumulated_labels"], map_labels["names"]),
+            "dropped_labels": list(map_labels.get("dropped_labels") or [])}
 
 
 def _cells(grid: np.ndarray, names) -> dict[str, int]:
@@ -130,7 +134,7 @@ def found_tables(summary: dict) -> str:
 
 
 def map_cell_table(cells: dict) -> str:
-    """Markdown of a map's cells per label (``summarise_run``'s ``map``)."""
+    """Markdown of a map's cells per label (:func:`map_cells`)."""
     names = list(dict.fromkeys([*cells["labels"], *cells["labels_no_crf"]]))
     dropped = cells.get("dropped_labels")
     return "\n".join([

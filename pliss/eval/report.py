@@ -125,15 +125,15 @@ def _grid_rgb(labels: np.ndarray, names, colours) -> np.ndarray:
 
 
 def map_figure(sequence: Sequence, map_labels: dict, out: str | os.PathLike, *,
-               rename: dict | None = None, truth: bool = True) -> Path:
+               rename: dict | None = None, draw_truth: bool = True) -> Path:
     """Ground truth, accumulation alone and the CRF's labels side by side, as a PNG.
 
     ``map_labels`` is :func:`pliss.eval.maps.read_map_labels`'s dict; ``rename`` translates
     discovered labels to the categories they were matched to. The ground truth is drawn
-    when ``truth`` and the Sequence has a label grid; otherwise every label as itself.
+    when ``draw_truth`` and the Sequence has a label grid; otherwise every label as itself.
     """
     rename = dict(rename or {})
-    truth = sequence.label_grid if truth and sequence.has("label_grid.npz") else None
+    truth = sequence.label_grid if draw_truth and sequence.has("label_grid.npz") else None
     # Labels that are no category (discovered, unmatched) share one colour and legend entry;
     # without a label grid (a real recording) every label is drawn as itself.
     names = [n if truth is None else

@@ -45,7 +45,7 @@ def run_section(sequence_path: str | os.PathLike, run_dir: str | os.PathLike,
         :func:`pliss.eval.found.summarise_run`'s counts.
     """
     from pliss.cli.eval import clean_json, evaluate, room_categories
-    from pliss.eval.found import map_cell_table, summarise_run
+    from pliss.eval.found import map_cell_table, map_cells
     from pliss.eval.maps import read_run_map
     from pliss.eval.report import map_figure, metric_tables, strip_figure
     from pliss.pipeline.online import read_posterior, run_by_segments
@@ -79,7 +79,7 @@ def run_section(sequence_path: str | os.PathLike, run_dir: str | os.PathLike,
         map_figure(sequence, map_labels, out / f"map{suffix}.png", rename=rename)
         figures += f"![map](map{suffix}.png)\n\n"
         if scored_map is None:
-            counts = summarise_run(recorded, map_labels=map_labels)["map"]
+            counts = map_cells(map_labels)
             report["map_cells"] = counts
             tables += "\n\nThe map is not scored (the Sequence has no label_grid.npz).\n\n" + \
                 map_cell_table(counts)
@@ -110,7 +110,7 @@ def _found_section(sequence: Sequence, run_dir, out: Path, map_dir, suffix: str)
                  posterior=read_posterior(run_dir))
     figures = f"![strip](strip{suffix}.png)\n\n"
     if map_labels is not None:
-        map_figure(sequence, map_labels, out / f"map{suffix}.png", truth=False)
+        map_figure(sequence, map_labels, out / f"map{suffix}.png", draw_truth=False)
         figures += f"![map](map{suffix}.png)\n\n"
     return figures + found_tables(report), report
 

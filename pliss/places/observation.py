@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from pliss.changepoint import DCMModel
-from pliss.changepoint.models.base import concat_take_fields
+from pliss.changepoint.models.base import concat_take_fields, take_fields
 from pliss.changepoint.polya import dcm_log_pmf_sparse
 from pliss.errors import PlissInputError
 from pliss.places.mixture import ViewMixture
@@ -146,7 +146,7 @@ class PlaceObservationModel:
         return out
 
     def take(self, state: dict, indices: np.ndarray) -> dict:
-        return {key: value[indices] for key, value in state.items()}
+        return take_fields(state, indices)
 
     def concat_take(self, first: dict, second: dict, indices: np.ndarray | None) -> dict:
         """``take(concat(first, second), indices)`` in one copy."""

@@ -87,7 +87,7 @@ def test_labeler_is_the_same_with_the_pure_methods():
     assert np.mean([r.label for r in runs[0]] == labels) > 0.9
 
 
-def test_dcm_update_in_place_equals_update_and_overwrites_only_its_input():
+def test_dcm_update_is_pure_and_update_in_place_equals_it():
     rng = np.random.default_rng(2)
     model = DCMModel(alpha0=np.full(32, 0.5), cap=3)
     state = stacked_state(model, rng.integers(0, 8, (6, 32)))

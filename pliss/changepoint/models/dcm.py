@@ -39,7 +39,11 @@ from typing import Any
 import numpy as np
 
 from pliss.changepoint.gamma_differences import digamma_difference, lgamma_difference
-from pliss.changepoint.models.base import concat_take_fields, stack_fields_padded
+from pliss.changepoint.models.base import (
+    concat_take_fields,
+    stack_fields_padded,
+    take_fields,
+)
 from pliss.changepoint.models.dirichlet_multinomial import check_counts
 from pliss.changepoint.polya import (
     DEFAULT_CAP,
@@ -254,7 +258,7 @@ class DCMModel:
         return stack_fields_padded(first, second, _REGISTERED)
 
     def take(self, state: dict, indices: np.ndarray) -> dict:
-        return {key: value[indices] for key, value in state.items()}
+        return take_fields(state, indices)
 
     def concat_take(self, first: dict, second: dict, indices: np.ndarray | None) -> dict:
         """``take(concat(first, second), indices)`` (all rows for None) in one copy."""
