@@ -18,7 +18,8 @@ from pliss.cli import build_parser as pliss_parser
 from simworld.cli import build_parser as simworld_parser
 
 ROOT = Path(__file__).resolve().parents[1]
-DOCUMENTS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+DOCUMENTS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")),
+             ROOT / "benchmarks" / "RESULTS.md"]
 _SPAN = re.compile(r"`([^`\n]+)`")
 _PROGRAM = re.compile(r"(?:^|[\s(])(?:\.venv/bin/)?(pliss|simworld) ([a-z][a-z-]*)")
 
@@ -129,3 +130,29 @@ def test_the_readme_shows_every_pliss_subcommand_it_needs():
     shown = {name for text in code_texts((ROOT / "README.md").read_text())
              for program, name, _ in invocations(text) if program == "pliss"}
     assert {"train", "run", "map", "eval", "report", "import"} <= shown
+
+
+_SCRIPT = re.compile(r"(?:^|\s)python (benchmarks/[a-z_]+\.py)")
+
+
+def script_options(script: str) -> set[str]:
+    """The options ``script`` takes, read from its ``--help``."""
+    import subprocess
+    import sys
+
+    shown = subprocess.run([sys.executable, str(ROOT / script), "--help"], capture_output=True,
+                           text=True, check=True, cwd=ROOT).stdout
+    return set(re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", shown))
+
+
+def test_documented_benchmark_commands_exist():
+    # RESULTS.md gives the command beside each table: each option it names must exist.
+    texts = code_texts((ROOT / "benchmarks" / "RESULTS.md").read_text())
+    commands = [(match.group(1), re.split(r"[#;|&]", text[match.end():])[0].split())
+                for text in texts for match in _SCRIPT.finditer(text)]
+    assert len({script for script, _ in commands}) >= 8
+    known = {script: script_options(script) for script in {s for s, _ in commands}}
+    found = [f"{script}: no option {word.partition('=')[0]}"
+             for script, words in commands for word in words
+             if word.startswith("--") and word.partition("=")[0] not in known[script]]
+    assert not found, "\n".join(sorted(set(found)))
