@@ -106,6 +106,7 @@ class RunLengthFilter:
         self.map_segmentation = map_segmentation
         self._backpointers = array("q")  # 8 bytes a step: the MAP segmentation's memory
         self._records: list[np.ndarray] = []
+        self._rng_mark = None  # (generator, its state) before the step drew from it
 
     def _reduce(
         self, log_probs: np.ndarray, run_lengths: np.ndarray
@@ -115,8 +116,32 @@ class RunLengthFilter:
         return None
 
     def update(self, x: Any) -> StepResult:
-        """Absorb one sample and return what the posterior says about it."""
+        """Absorb one sample and return what the posterior says about it.
+
+        A step that raises (the model refusing the sample, an interrupt) leaves the filter as
+        it was before it: the same time, pointers, records and random stream, so the caller
+        may go on with the next sample.
+        """
         x = self.model.check_sample(x)
+        marks = (self.t, len(self._backpointers), len(self._records))
+        self._rng_mark = None
+        try:
+            return self._step(x)
+        except BaseException:
+            self.t = marks[0]
+            del self._backpointers[marks[1]:]
+            del self._records[marks[2]:]
+            if self._rng_mark is not None:
+                self._rng_mark[0].bit_generator.state = self._rng_mark[1]
+            raise
+
+    def _mark_rng(self, rng: np.random.Generator) -> None:
+        """Note ``rng``'s state before a step draws from it, so a failed step gives it back."""
+        self._rng_mark = (rng, rng.bit_generator.state)
+
+    def _step(self, x: Any) -> StepResult:
+        # Every attribute the step changes is assigned at its end, but for the time, the
+        # pointers, the records and the random stream (update() restores those on failure).
         self.t += 1
         log_pred_new = float(self.model.log_predictive(self._prior, x)[0])
         if self.t == 0:

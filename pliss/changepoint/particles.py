@@ -58,6 +58,7 @@ class ParticleBOCPD(RunLengthFilter):
         if log_probs.shape[0] <= self.n_particles:
             return None
         weights = np.exp(log_probs - log_probs.max())
+        self._mark_rng(self.rng)
         indices, new_weights = fearnhead_clifford(
             weights / weights.sum(), self.n_particles, self.rng
         )
