@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pliss.cli.map import add_range_power
+from pliss.cli.map import add_by_region, add_range_power
 from pliss.cli.types import positive_number
 from pliss.eval import frame_accuracy
 from pliss.eval.maps import room_mask
@@ -37,8 +37,9 @@ def map_scores(sequence: Sequence, distributions, names, sensor: str, *,
     trained category, left out); ``adjacency`` ``(L, L)`` the CRF's label-adjacency costs
     (Potts when omitted). With ``unentered``, the same over the viewed cells of the rooms the
     robot never enters (``unentered_*``, and their count ``unentered_cells``);
-    ``map_options``: :func:`pliss.maps.label_map.label_map`'s ``range_power`` and
-    ``resolution`` (:func:`map_options`)."""
+    ``map_options``: :func:`pliss.maps.label_map.label_map`'s ``range_power``,
+    ``resolution``, ``by_region`` and ``door_width`` (:func:`map_options`; with
+    ``by_region`` the CRF's column is the map read by regions)."""
     totals = distributions.sum(axis=1)
     rows = totals > 1e-9
     frames = np.flatnonzero(rows)
@@ -70,17 +71,19 @@ def map_scores(sequence: Sequence, distributions, names, sensor: str, *,
 
 
 def add_map_options(parser) -> None:
-    """Experiment 4's options of ``experiments.py``: ``pliss map``'s ``--range-power`` and
-    ``--resolution`` (as ``--map-resolution``)."""
+    """Experiment 4's options of ``experiments.py``: ``pliss map``'s ``--range-power``,
+    ``--resolution`` (as ``--map-resolution``), ``--by-region`` and ``--door-width``."""
     add_range_power(parser)
     parser.add_argument("--map-resolution", type=positive_number, default=None, metavar="M",
                         help="label-grid cell side of the maps, m, a whole multiple of the "
                              "homes' 5 cm maps (the paper's 0.2; default the map's own)")
+    add_by_region(parser)
 
 
 def map_options(args) -> dict:
     """:func:`map_scores`' ``map_options`` from :func:`add_map_options`' arguments."""
-    return {"range_power": args.range_power, "resolution": args.map_resolution}
+    return {"range_power": args.range_power, "resolution": args.map_resolution,
+            "by_region": args.by_region, "door_width": args.door_width}
 
 
 def unentered_mask(sequence: Sequence, geometry) -> np.ndarray:

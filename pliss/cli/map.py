@@ -22,6 +22,7 @@ from pliss.maps.crf import MAX_PAIRWISE_COST, UNVIEWED, read_adjacency
 from pliss.maps.distributions import drop_labels, oracle_distributions
 from pliss.maps.label_map import SENSORS, grid_accuracy, label_map
 from pliss.maps.outputs import occupied_cells, report_categories, write_outputs
+from pliss.maps.regions import DEFAULT_DOOR_WIDTH
 from pliss.maps.viewed_laser import SMOOTHING
 from pliss.validation import as_generator
 
@@ -35,6 +36,19 @@ def add_range_power(parser: argparse.ArgumentParser) -> None:
                         help="weigh a viewed cell r m from the camera by min(1, r^-P): a frame "
                              "says less about what it sees far off (2: as its image share "
                              "falls; default 0, the paper's: every viewed cell alike)")
+
+
+def add_by_region(parser: argparse.ArgumentParser) -> None:
+    """``--by-region`` and ``--door-width M`` (``label_map(by_region=, door_width=)``; also
+    ``benchmarks/experiments.py``'s)."""
+    parser.add_argument("--by-region", action="store_true",
+                        help="read the labeled map by the map's regions (its free space split "
+                             "at door-wide openings): the viewed cells of each take the label "
+                             "most of them have (an extension; needs map.yaml)")
+    parser.add_argument("--door-width", type=positive_number, default=DEFAULT_DOOR_WIDTH,
+                        metavar="M",
+                        help="with --by-region, an opening at most M m wide separates two "
+                             f"regions (default {DEFAULT_DOOR_WIDTH:g})")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -65,6 +79,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "frame's distribution is renormalised over the rest, frames with "
                              "nothing left are left out and counted (repeatable)")
     parser.add_argument("--no-crf", action="store_true", help="accumulate only, no CRF")
+    add_by_region(parser)
     parser.add_argument("--smoothness", default=1.0, metavar="W",
                         type=number_in(0.0, MAX_PAIRWISE_COST, closed_low=True, closed_high=True),
                         help="weight of the CRF's pairwise term (default 1)")
@@ -105,6 +120,8 @@ def run(args: argparse.Namespace) -> int:
     report: dict = {"sequence": str(sequence.path.resolve()), "sequence_digest": sequence.digest}
     if args.oracle_labels == (args.run is not None):
         raise PlissInputError("give either RUN or --oracle-labels (exactly one)")
+    if args.door_width != DEFAULT_DOOR_WIDTH and not args.by_region:
+        raise PlissInputError("--door-width: only with --by-region")
     if args.oracle_labels and args.by_segments:
         raise PlissInputError("--by-segments: only with a RUN, not with --oracle-labels")
     if args.oracle_labels:
@@ -140,10 +157,13 @@ def run(args: argparse.Namespace) -> int:
         sequence, distributions, names, frames=frames, sensor=args.sensor, crf=not args.no_crf,
         smoothness=args.smoothness, adjacency=adjacency, unviewed=args.unviewed,
         backend=args.backend, time_offset=args.time_offset, max_range=args.max_range,
-        range_power=args.range_power,
+        range_power=args.range_power, by_region=args.by_region, door_width=args.door_width,
         max_height=args.max_height, resolution=args.resolution, smoothing=args.smoothing,
     )
     report["range_power"] = args.range_power
+    report["by_region"] = args.by_region
+    if args.by_region:
+        report["door_width"] = args.door_width
     truth = sequence.label_grid if sequence.has("label_grid.npz") else None
     if truth is not None and not set(names) & set(truth.names):
         # Discovered labels (new-1, ...) name no ground-truth category: a direct comparison

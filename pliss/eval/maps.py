@@ -34,7 +34,8 @@ def read_map_labels(mapdir: str | os.PathLike) -> dict:
     """``labels``, ``accumulated_labels``, ``view_counts`` (H, W), ``names``, ``geometry``,
     and from ``report.json`` ``sequence_digest``, ``source`` (the RUN, or ``oracle``),
     ``run_digest`` (:attr:`pliss.io.run.Run.digest`) and ``dropped_labels`` (``--drop-label``;
-    each None when it records none), checked.
+    each None when it records none), and ``by_region`` (``--by-region``: the labels were read
+    by the map's regions; False when it records none), checked.
 
     Raises
     ------
@@ -72,6 +73,7 @@ def read_map_labels(mapdir: str | os.PathLike) -> dict:
     geometry = GridGeometry(shape=tuple(labels.shape), resolution=resolution, origin=origin)
     return {"labels": labels, "accumulated_labels": accumulated, "view_counts": counts,
             "names": names, "geometry": geometry,
+            "by_region": bool(made.get("by_region", False)),
             **{key: made.get(key) for key in ("sequence_digest", "source", "run_digest",
                                               "dropped_labels")}}
 
@@ -150,7 +152,8 @@ def evaluate_map(sequence: Sequence, run: Run, mapdir: str | os.PathLike, *,
         ``accuracy``, ``accuracy_no_crf``, ``trajectory_baseline`` (the robot's own cells
         labeled, :mod:`pliss.maps.baseline`), ``trajectory_nearest`` (the trajectory's labels
         spread to the nearest viewed cells): shares of the viewed room cells labeled right;
-        ``per_class`` (category -> accuracy with the CRF), ``cells_viewed`` and, when the
+        ``per_class`` (category -> accuracy with the CRF), ``cells_viewed``, ``by_region``
+        (the map's labels were read by its regions: ``accuracy`` is theirs) and, when the
         home has never-entered rooms, ``unentered`` (``cells_viewed`` and the four shares).
     """
     rename = dict(rename or {})
@@ -192,7 +195,8 @@ def evaluate_map(sequence: Sequence, run: Run, mapdir: str | os.PathLike, *,
         return {key: float((value[mask] == truth.labels[mask]).mean())
                 for key, value in predicted.items()}
 
-    report = {**scores(counted), "cells_viewed": int(counted.sum())}
+    report = {**scores(counted), "cells_viewed": int(counted.sum()),
+              "by_region": result["by_region"]}
     report["per_class"] = {
         name: float((predicted["accuracy"][cells] == k).mean())
         for k, name in enumerate(truth_names)

@@ -124,6 +124,11 @@ def _grid_rgb(labels: np.ndarray, names, colours) -> np.ndarray:
     return table[np.where(labels >= 0, labels, len(names))]
 
 
+def _crf_title(by_region) -> str:
+    """What a map's final labels are: the CRF's, or those read by the map's regions."""
+    return "with CRF, read by region" if by_region else "with CRF"
+
+
 def map_figure(sequence: Sequence, map_labels: dict, out: str | os.PathLike, *,
                rename: dict | None = None, draw_truth: bool = True) -> Path:
     """Ground truth, accumulation alone and the CRF's labels side by side, as a PNG.
@@ -146,7 +151,8 @@ def map_figure(sequence: Sequence, map_labels: dict, out: str | os.PathLike, *,
     panels = ([] if truth is None else
               [("ground truth", _grid_rgb(truth.labels, truth.names, colours))]) + [
         ("accumulated (no CRF)", _grid_rgb(map_labels["accumulated_labels"], names, colours)),
-        ("with CRF", _grid_rgb(map_labels["labels"], names, colours))]
+        (_crf_title(map_labels.get("by_region")), _grid_rgb(map_labels["labels"], names,
+                                                            colours))]
     fig, axes = plt.subplots(1, len(panels), figsize=(4.4 * len(panels) - 0.2, 4.6))
     occupied = occupied_cells(sequence, geometry)
     for ax, (title, rgb) in zip(axes, panels, strict=True):
@@ -267,7 +273,7 @@ def metric_tables(report: dict) -> str:
     if "map" in report:
         m = report["map"]
         lines += ["", f"| map ({m['cells_viewed']} viewed cells) | accuracy (%) |", "|---|---|",
-                  f"| with CRF | {_percent(m['accuracy'])} |",
+                  f"| {_crf_title(m.get('by_region'))} | {_percent(m['accuracy'])} |",
                   f"| accumulation alone | {_percent(m['accuracy_no_crf'])} |",
                   f"| trajectory baseline (the robot's own cells) | "
                   f"{_percent(m['trajectory_baseline'])} |",
@@ -280,7 +286,8 @@ def metric_tables(report: dict) -> str:
                       f"| never-entered rooms, baseline | {_percent(u['trajectory_baseline'])} |",
                       f"| never-entered rooms, baseline spread | "
                       f"{_percent(u['trajectory_nearest'])} |"]
-        lines += ["", "| class | map accuracy with CRF (%) |", "|---|---|",
+        lines += ["", f"| class | map accuracy, {_crf_title(m.get('by_region'))} (%) |",
+                  "|---|---|",
                   *(f"| {k} | {_percent(v)} |" for k, v in m["per_class"].items())]
     return "\n".join(lines)
 

@@ -14,6 +14,7 @@ from pliss.maps.alpha_expansion import alpha_expansion
 from pliss.maps.crf import build_energy
 from pliss.maps.grid import cell_factor, coarsen_geometry, feature_geometry, refine_labels
 from pliss.maps.poses import camera_poses, check_inside
+from pliss.maps.regions import DEFAULT_DOOR_WIDTH, label_by_region, map_regions
 from pliss.maps.viewed_laser import LaserViewedArea
 from pliss.maps.viewed_vslam import FeatureFanViewedArea, TrapeziumViewedArea
 from pliss.validation import check_array, check_choice, check_positive
@@ -31,7 +32,8 @@ class MapLabeling:
     Attributes
     ----------
     labels : (H, W) int
-        Final label per cell indexing ``names`` (after the CRF when it ran), -1 unviewed.
+        Final label per cell indexing ``names`` (after the CRF when it ran, read by region
+        with ``by_region``), -1 unviewed.
     accumulated_labels : (H, W) int
         Most probable accumulated label per cell, before the CRF, -1 unviewed.
     probabilities : (H, W, L) float
@@ -56,6 +58,9 @@ class MapLabeling:
         ``"laser"``, ``"vslam"`` or ``"vslam-fan"``.
     backend : str or None
         Max-flow backend the CRF used.
+    regions : (H, W) int or None
+        The map's regions the labels were read by (:func:`pliss.maps.regions.map_regions`);
+        None without ``by_region``.
     """
 
     labels: np.ndarray
@@ -71,6 +76,7 @@ class MapLabeling:
     n_frames_without_pose: int
     sensor: str
     backend: str | None
+    regions: np.ndarray | None = None
 
 
 def _camera_mount(sequence: Sequence) -> tuple[float, Mount]:
@@ -99,6 +105,8 @@ def label_map(
     max_height: float = 2.5,
     resolution: float | None = None,
     range_power: float = 0.0,
+    by_region: bool = False,
+    door_width: float = DEFAULT_DOOR_WIDTH,
 ) -> MapLabeling:
     """Label the Sequence's map from per-frame label distributions.
 
@@ -138,12 +146,24 @@ def label_map(
         Weigh a viewed cell r metres from the camera by ``min(1, r^-range_power)``
         (:mod:`pliss.maps.accumulate`; 2: as the image share of what it sees falls); 0, the
         paper's, weighs every viewed cell alike.
+    by_region : bool
+        Read the labeled map by the map's regions (rooms split at door-wide openings): the
+        viewed cells of each take the label most of them have (:mod:`pliss.maps.regions`,
+        an extension; needs ``map.yaml``).
+    door_width : float
+        With ``by_region``, metres: an opening at most this wide separates two regions.
 
     Returns
     -------
     MapLabeling
     """
     check_choice(sensor, "sensor", SENSORS)
+    if by_region:
+        door_width = float(check_positive(door_width, "door_width"))
+        if not sequence.has("map.yaml"):
+            raise PlissInputError("by_region (--by-region): the map's regions come from its "
+                                  "occupancy map, and the Sequence has no map.yaml",
+                                  source=str(sequence.path))
     if not isinstance(sequence, Sequence):
         raise PlissInputError(f"sequence: expected a pliss.io.Sequence (Sequence(path)), got "
                               f"{type(sequence).__name__}")
@@ -221,12 +241,30 @@ def label_map(
         result = alpha_expansion(energy, labels=start, backend=backend)
         labels, used = result.labels, result.backend
         before, after = result.initial_energy, result.energy
+    regions = None
+    if by_region:
+        regions = _regions_on(grid, geometry, door_width)
+        labels = label_by_region(labels, regions, accumulation.view_counts > 0)
     return MapLabeling(
         labels=labels, accumulated_labels=accumulated, probabilities=accumulation.probabilities(),
         view_counts=accumulation.view_counts, names=names, geometry=geometry,
         energy_before=before, energy_after=after, n_frames=n, n_frames_without_view=without_view,
         n_frames_without_pose=int(n - posed.sum()), sensor=sensor, backend=used,
+        regions=regions,
     )
+
+
+def _regions_on(grid, geometry: GridGeometry, door_width: float) -> np.ndarray:
+    """The map's regions found on its own cells, read on the label grid ``geometry`` (each
+    label cell the region of its block's centre cell)."""
+    regions = map_regions(grid, door_width=door_width)
+    factor = round(geometry.resolution / grid.resolution)
+    if factor == 1:
+        return regions
+    h, w = regions.shape
+    rows = np.minimum(np.arange(geometry.shape[0]) * factor + factor // 2, h - 1)
+    cols = np.minimum(np.arange(geometry.shape[1]) * factor + factor // 2, w - 1)
+    return regions[np.ix_(rows, cols)]
 
 
 def grid_accuracy(

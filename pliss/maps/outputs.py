@@ -196,6 +196,8 @@ def write_outputs(
             tmp / "labels.npz", labels=result.labels.astype(np.int32),
             accumulated_labels=result.accumulated_labels.astype(np.int32), names=names,
             resolution=geometry.resolution, origin=origin,
+            **({} if result.regions is None
+               else {"map_regions": result.regions.astype(np.int32)}),
         )
         np.savez_compressed(
             tmp / "probabilities.npz", probabilities=result.probabilities,
