@@ -23,6 +23,7 @@ MIN_LAB_CELLS = 0.93
 MIN_LAB_FRAMES = 0.78
 MIN_WEIGHED_MAP_ACCURACY = 0.89  # with --range-power 2 (below)
 MIN_WEIGHED_LAB_CELLS = 0.95
+MIN_REGION_MAP_ACCURACY = 0.92  # with --by-region (below)
 
 
 @pytest.fixture(scope="module")
@@ -77,3 +78,27 @@ def test_e2e_lab_floor_range_weights(lab_floor, lab_run, tmp_path, capsys):
     assert scores["accuracy"] > plain["accuracy"], (scores, plain)
     assert scores["accuracy"] >= scores["accuracy_no_crf"], scores
     assert scores["per_class"]["lab"] >= MIN_WEIGHED_LAB_CELLS, scores
+
+
+def test_e2e_lab_floor_read_by_region(lab_floor, lab_run, tmp_path, capsys):
+    # The same run's map read by the map's regions (pliss map --by-region): each room split
+    # off at its doors takes the label most of its viewed cells have after the CRF.
+    # Measured (2026-12-25): 93.1 % against 89.7 % cell by cell; corridor and lab cells 100 %,
+    # the printer room 0 % either way (PLISS labels none of its frames so).
+    run_dir, map_dir = lab_run
+    drops = [a for n in read_run(run_dir).label_names if n.startswith("new-")
+             for a in ("--drop-label", n)]
+    regions = tmp_path / "map-regions"
+    assert main(["map", str(lab_floor["test"]), str(run_dir), "--sensor", "laser",
+                 "--by-region", "--out", str(regions), *drops]) == 0
+    capsys.readouterr()
+    assert main(["eval", str(lab_floor["test"]), str(run_dir), str(regions), "--json"]) == 0
+    scores = json.loads(capsys.readouterr().out)["map"]
+    assert main(["eval", str(lab_floor["test"]), str(run_dir), str(map_dir), "--json"]) == 0
+    plain = json.loads(capsys.readouterr().out)["map"]
+    assert scores["by_region"] and not plain["by_region"]
+    assert scores["cells_viewed"] == plain["cells_viewed"]
+    assert scores["accuracy_no_crf"] == plain["accuracy_no_crf"]  # the same accumulation
+    assert scores["accuracy"] >= MIN_REGION_MAP_ACCURACY, scores
+    assert scores["accuracy"] > plain["accuracy"] + 0.02, (scores, plain)
+    assert min(scores["per_class"]["lab"], scores["per_class"]["corridor"]) >= 0.99, scores
