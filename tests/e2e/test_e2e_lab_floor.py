@@ -56,22 +56,29 @@ def test_e2e_lab_floor_map_from_other_buildings(lab_floor, lab_run, capsys):
     assert report["per_category"]["lab"] >= MIN_LAB_FRAMES, report["per_category"]
 
 
+def map_again(lab_floor, lab_run, out, options, capsys):
+    """The lab run mapped again with ``options`` into ``out``: its ``pliss eval`` map scores
+    and the first map's (``map``, as ``--json`` prints it)."""
+    run_dir, map_dir = lab_run
+    drops = [a for n in read_run(run_dir).label_names if n.startswith("new-")
+             for a in ("--drop-label", n)]
+    assert main(["map", str(lab_floor["test"]), str(run_dir), "--sensor", "laser", *options,
+                 "--out", str(out), *drops]) == 0
+    scores = []
+    for mapdir in (out, map_dir):
+        capsys.readouterr()
+        assert main(["eval", str(lab_floor["test"]), str(run_dir), str(mapdir), "--json"]) == 0
+        scores.append(json.loads(capsys.readouterr().out)["map"])
+    return scores
+
+
 def test_e2e_lab_floor_range_weights(lab_floor, lab_run, tmp_path, capsys):
     # The same run mapped with each viewed cell weighed by its range (pliss map
     # --range-power 2): the rooms are painted by the frames inside them rather than by the
     # frames looking in through their doors. Measured (2026-12-24): 91.2 % with the CRF,
     # 90.8 % without (89.7 / 89.3 % unweighted), corridor cells 98.4 %, lab 97.9 %.
-    run_dir, map_dir = lab_run
-    drops = [a for n in read_run(run_dir).label_names if n.startswith("new-")
-             for a in ("--drop-label", n)]
     weighed = tmp_path / "map-weighed"
-    assert main(["map", str(lab_floor["test"]), str(run_dir), "--sensor", "laser",
-                 "--range-power", "2", "--out", str(weighed), *drops]) == 0
-    capsys.readouterr()
-    assert main(["eval", str(lab_floor["test"]), str(run_dir), str(weighed), "--json"]) == 0
-    scores = json.loads(capsys.readouterr().out)["map"]
-    assert main(["eval", str(lab_floor["test"]), str(run_dir), str(map_dir), "--json"]) == 0
-    plain = json.loads(capsys.readouterr().out)["map"]
+    scores, plain = map_again(lab_floor, lab_run, weighed, ["--range-power", "2"], capsys)
     assert json.loads((weighed / "report.json").read_text())["range_power"] == 2.0
     assert scores["cells_viewed"] == plain["cells_viewed"]  # the same cells, weighed
     assert scores["accuracy"] >= MIN_WEIGHED_MAP_ACCURACY, scores
@@ -85,17 +92,8 @@ def test_e2e_lab_floor_read_by_region(lab_floor, lab_run, tmp_path, capsys):
     # off at its doors takes the label most of its viewed cells have after the CRF.
     # Measured (2026-12-25): 93.1 % against 89.7 % cell by cell; corridor and lab cells 100 %,
     # the printer room 0 % either way (PLISS labels none of its frames so).
-    run_dir, map_dir = lab_run
-    drops = [a for n in read_run(run_dir).label_names if n.startswith("new-")
-             for a in ("--drop-label", n)]
-    regions = tmp_path / "map-regions"
-    assert main(["map", str(lab_floor["test"]), str(run_dir), "--sensor", "laser",
-                 "--by-region", "--out", str(regions), *drops]) == 0
-    capsys.readouterr()
-    assert main(["eval", str(lab_floor["test"]), str(run_dir), str(regions), "--json"]) == 0
-    scores = json.loads(capsys.readouterr().out)["map"]
-    assert main(["eval", str(lab_floor["test"]), str(run_dir), str(map_dir), "--json"]) == 0
-    plain = json.loads(capsys.readouterr().out)["map"]
+    scores, plain = map_again(lab_floor, lab_run, tmp_path / "map-regions", ["--by-region"],
+                              capsys)
     assert scores["by_region"] and not plain["by_region"]
     assert scores["cells_viewed"] == plain["cells_viewed"]
     assert scores["accuracy_no_crf"] == plain["accuracy_no_crf"]  # the same accumulation
