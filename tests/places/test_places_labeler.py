@@ -38,6 +38,12 @@ def test_supervised_changepoints_labels_and_new_places(world):
         assert any(p.startswith("new-") for p in window), (name, start, window)
         created = [r.frame for r in results[start: start + 11] if r.new_place]
         assert created and created[0] - start <= 10
+    # On the frame a place is found its segment starts over from the labels' prior: the new
+    # label new_label_prior (0.75), the rest shared evenly.
+    for result in (r for r in results if r.new_place):
+        n_old = len(result.label_names) - 1
+        np.testing.assert_allclose(result.distribution, [0.25 / n_old] * n_old + [0.75])
+    assert any(r.new_place for r in results)
     # Each unseen place maps onto one discovered label.
     unseen = ~known
     matching = hungarian_matching(stream.labels[unseen], predicted[unseen])
