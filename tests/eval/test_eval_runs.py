@@ -114,6 +114,12 @@ def test_pliss_eval_scores_the_run_read_by_segments_too(sequence, tmp_path):
     assert "frames (the run is incomplete: it stopped there)." in metric_tables(
         {**report, "complete": False})
     assert "| bathroom | 66.7 | 100.0 |" in tables
+    # A row for every category, the last one too, online and read by segments.
+    for name, value in report["per_category"].items():
+        assert f"| {name} | {100 * value:.1f} |" in tables
+    plain = metric_tables({k: v for k, v in report.items() if k != "by_segments"})
+    for name, value in report["per_category"].items():
+        assert f"| {name} | {100 * value:.1f} |" in plain
     average = 100 * np.mean(list(report["per_category"].values()))
     assert f"| average over the categories | {average:.1f} |" in tables
     from pliss.cli.eval import format_text
