@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from pliss.eval.maps import room_mask
 from pliss.io.mapserver import GridGeometry
 
@@ -19,3 +21,55 @@ def test_a_room_s_cells_leave_out_its_holes():
     assert mask[(xs > 0) & (xs < 4) & (ys > 0) & (ys < 1)].all()
     assert room_mask({"polygon": square}, geometry).sum() == 64
     assert room_mask({"polygon": square, "holes": []}, geometry).sum() == 64
+
+
+def test_a_map_is_scored_on_its_viewed_cells_with_found_labels_renamed(tmp_path, monkeypatch):
+    """The three-room world's map (tests/maps/maps_world.py) with the kitchen found as new-1:
+    scored as the kitchen once renamed, each class over its viewed cells only, and the
+    never-entered bathroom (marked so) scored apart."""
+    import sys
+    from pathlib import Path
+
+    import numpy as np
+
+    sys.path.insert(0, str(Path(__file__).parents[1] / "maps"))
+    import maps_world as mw
+
+    from pliss.eval.maps import evaluate_map
+    from pliss.io import Sequence
+    from pliss.io.run import RunWriter, read_run
+    from pliss.maps.label_map import label_map
+    from pliss.maps.outputs import write_outputs
+
+    rooms = [dict(room) for room in mw.ROOMS]
+    rooms[2]["enterable"] = False  # the robot only looks into the bathroom
+    monkeypatch.setattr(mw, "ROOMS", rooms)
+    path = tmp_path / "seq"
+    poses = mw.write_world(path)
+    sequence = Sequence(path)
+    distributions = mw.true_distributions(poses, sequence.occupancy_map)
+    names = ("new-1", "office", "bathroom")
+    with RunWriter(tmp_path / "run", label_names=names) as run:
+        for k, row in enumerate(distributions):
+            run.write({"frame": k, "t": k / 10, "label": names[int(np.argmax(row))],
+                       "distribution": dict(zip(names, row.tolist(), strict=True))})
+    recorded = read_run(tmp_path / "run")
+    result = label_map(sequence, distributions, names)
+    write_outputs(result, tmp_path / "map", report={
+        "sequence": str(path), "sequence_digest": sequence.digest,
+        "source": str(tmp_path / "run"), "run_digest": recorded.digest})
+    renamed = evaluate_map(sequence, recorded, tmp_path / "map", rename={"new-1": "kitchen"})
+    plain = evaluate_map(sequence, recorded, tmp_path / "map")
+    assert renamed["per_class"]["kitchen"] > 0.95 and plain["per_class"]["kitchen"] == 0.0
+    assert renamed["accuracy"] > plain["accuracy"] + 0.3
+    truth = sequence.label_grid
+    viewed = result.view_counts > 0
+    for k, name in enumerate(truth.names):
+        cells = viewed & (truth.labels == k)
+        if cells.any():
+            expected = np.mean(result.labels[cells] == names.index(
+                {"kitchen": "new-1"}.get(name, name)))
+            assert renamed["per_class"][name] == pytest.approx(expected)
+    bathroom = viewed & (truth.labels == truth.names.index("bathroom"))
+    assert renamed["unentered"]["cells_viewed"] == bathroom.sum() > 0
+    assert renamed["unentered"]["accuracy"] == pytest.approx(renamed["per_class"]["bathroom"])
