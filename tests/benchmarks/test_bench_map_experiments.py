@@ -104,8 +104,14 @@ def test_a_coarser_label_grid_is_scored_on_the_truth_cells(maps, office):
     coarse = maps.map_scores(office, truth, names, "laser", resolution=0.2)
     assert coarse["crf"] > 75.0 and abs(coarse["crf"] - fine["crf"]) < 10.0
     assert coarse["crf"] >= coarse["no_crf"] - 0.5
-    assert maps.map_options(type("Args", (), {"range_power": 2.0, "map_resolution": 0.2})) \
-        == {"range_power": 2.0, "resolution": 0.2}
+    import argparse
+
+    parser = argparse.ArgumentParser()
+    maps.add_map_options(parser)
+    assert maps.map_options(parser.parse_args(["--range-power", "2", "--map-resolution", "0.2"])) \
+        == {"range_power": 2.0, "resolution": 0.2, "by_region": False, "door_width": 1.0}
+    assert maps.map_options(parser.parse_args(["--by-region", "--door-width", "1.5"])) \
+        == {"range_power": 0.0, "resolution": None, "by_region": True, "door_width": 1.5}
 
 
 def test_a_paper_dataset_cell_prints_frames_map_and_never_entered_rooms(maps):
