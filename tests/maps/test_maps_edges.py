@@ -80,3 +80,16 @@ def test_the_trapezium_thresholds_are_closed_at_their_values():
     # Too few within range: a feature beyond it does not make up the count.
     assert trapezium([[2.0, 1.0, 1.0], [4.0, -1.0, 1.0], [9.0, 0.0, 1.0]],
                      min_features=3) is None
+
+
+def test_a_ray_from_a_grid_line_starts_in_the_camera_s_own_cell():
+    from pliss.maps.viewed_laser import raycast
+
+    # Quarter-metre cells, so the camera's x lies exactly on a grid line.
+    occupancy = np.zeros((10, 10))
+    occupancy[5, 3] = 1.0  # the camera's own cell (its x on the cell's left edge) ...
+    occupancy[5, 8] = 1.0  # ... and a wall 1.25 m ahead
+    grid = OccupancyMap(occupancy, 0.25)
+    ranges = raycast(grid, np.array([0.75, 1.375]), np.array([0.0, np.pi]), 4.0)
+    # Its own cell never blocks: ahead the wall, behind the grid's edge.
+    assert ranges == pytest.approx([1.25, 0.75])
