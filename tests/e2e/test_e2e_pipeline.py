@@ -35,6 +35,7 @@ MIN_CHANGEPOINT_PERCENT = 25.0
 MAX_FALSE_POSITIVES = 4
 MIN_MAP_ACCURACY = 0.82
 MIN_MAP_ACCURACY_NO_CRF = 0.80
+MIN_MAP_ACCURACY_BY_REGION = 0.95  # pliss map --by-region (measured 99.4 %)
 # Read by segments (the same run): 71.3 % of frames, map 63.7 % with the CRF. The MAP
 # segmentation keeps three changes; its last segment runs 147 frames through the corridor,
 # the bathroom and the corridor again and is read as corridor, so the bathroom is lost from
@@ -212,6 +213,29 @@ def test_e2e_run_read_by_segments(homes, supervised, tmp_path, capsys):
     assert report["by_segments"]["labeling_accuracy"] >= MIN_CATEGORIZATION_BY_SEGMENTS
     assert set(report["by_segments"]["per_category"]) == set(report["per_category"])
     assert report["map"]["accuracy"] >= MIN_MAP_ACCURACY_BY_SEGMENTS
+
+
+def test_e2e_map_read_by_region(homes, supervised, tmp_path, capsys):
+    # The run's map read by the map's regions: each room split off at its doors takes one
+    # label, the one most of its viewed cells have after the CRF. Measured (2026-12-25):
+    # 99.4 % against 88.2 % cell by cell over 13,018 viewed cells, every class 98-100 %.
+    run_dir, map_dir = supervised
+    regions = tmp_path / "map"
+    assert main(["map", str(homes["test"]), str(run_dir), "--by-region", "--out",
+                 str(regions), *DROP_DISCOVERED]) == 0
+    scores = {}
+    for name, mapdir in (("region", regions), ("plain", map_dir)):
+        capsys.readouterr()
+        assert main(["eval", str(homes["test"]), str(run_dir), str(mapdir), "--json"]) == 0
+        scores[name] = json.loads(capsys.readouterr().out)["map"]
+    assert scores["region"]["by_region"] and not scores["plain"]["by_region"]
+    assert scores["region"]["accuracy_no_crf"] == scores["plain"]["accuracy_no_crf"]
+    assert scores["region"]["accuracy"] >= MIN_MAP_ACCURACY_BY_REGION
+    assert scores["region"]["accuracy"] > scores["plain"]["accuracy"] + 0.05
+    with np.load(regions / "labels.npz") as data:
+        labels, found = data["labels"], data["map_regions"]
+    for region in np.unique(found[labels >= 0]):
+        assert len(np.unique(labels[(found == region) & (labels >= 0)])) == 1
 
 
 def test_e2e_unsupervised_hungarian(homes, tmp_path):
