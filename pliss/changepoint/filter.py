@@ -119,11 +119,13 @@ class RunLengthFilter:
         """Absorb one sample and return what the posterior says about it.
 
         A step that raises (the model refusing the sample, an interrupt) leaves the filter as
-        it was before it: the same time, pointers, records and random stream, so the caller
-        may go on with the next sample.
+        it was before it: the same time, hypotheses, pointers, records and random stream, so
+        the caller may go on with the next sample.
         """
         x = self.model.check_sample(x)
         marks = (self.t, len(self._backpointers), len(self._records))
+        # The step replaces these (never changes them in place): kept to put back.
+        kept = (self.run_lengths, self.log_probs, self._states, self._log_max)
         self._rng_mark = None
         try:
             return self._step(x)
@@ -131,6 +133,7 @@ class RunLengthFilter:
             self.t = marks[0]
             del self._backpointers[marks[1]:]
             del self._records[marks[2]:]
+            self.run_lengths, self.log_probs, self._states, self._log_max = kept
             if self._rng_mark is not None:
                 self._rng_mark[0].bit_generator.state = self._rng_mark[1]
             raise
@@ -140,8 +143,8 @@ class RunLengthFilter:
         self._rng_mark = (rng, rng.bit_generator.state)
 
     def _step(self, x: Any) -> StepResult:
-        # Every attribute the step changes is assigned at its end, but for the time, the
-        # pointers, the records and the random stream (update() restores those on failure).
+        # The step changes the time, the pointers, the records and the random stream as it
+        # goes and assigns its new hypotheses at the end; update() restores all on failure.
         self.t += 1
         log_pred_new = float(self.model.log_predictive(self._prior, x)[0])
         if self.t == 0:

@@ -96,3 +96,26 @@ def test_the_particles_resample_in_the_failed_step():
     state = detector.rng.bit_generator.state
     detector.update(data[70])
     assert detector.rng.bit_generator.state != state
+
+
+@pytest.mark.parametrize("kind", ["exact", "particles"])
+def test_a_step_interrupted_after_its_new_hypotheses_are_assigned_changes_nothing(
+        kind, monkeypatch):
+    import pliss.changepoint.filter as filter_module
+
+    rng = np.random.default_rng(3)
+    data = gaussian_series(rng)
+    expected = run(make_filter(kind, GaussianModel()), data)
+    detector = make_filter(kind, GaussianModel())
+    results = [detector.update(x) for x in data[:70]]
+    real = filter_module.StepResult
+
+    def interrupted(*args, **kwargs):  # the step's very last statement
+        monkeypatch.setattr(filter_module, "StepResult", real)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(filter_module, "StepResult", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        detector.update(data[70])
+    results += [detector.update(x) for x in data[70:]]
+    assert results == expected
