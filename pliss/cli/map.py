@@ -45,8 +45,7 @@ def add_by_region(parser: argparse.ArgumentParser) -> None:
                         help="read the labeled map by the map's regions (its free space split "
                              "at door-wide openings): the viewed cells of each take the label "
                              "most of them have (an extension; needs map.yaml)")
-    parser.add_argument("--door-width", type=positive_number, default=DEFAULT_DOOR_WIDTH,
-                        metavar="M",
+    parser.add_argument("--door-width", type=positive_number, default=None, metavar="M",
                         help="with --by-region, an opening at most M m wide separates two "
                              f"regions (default {DEFAULT_DOOR_WIDTH:g})")
 
@@ -120,8 +119,12 @@ def run(args: argparse.Namespace) -> int:
     report: dict = {"sequence": str(sequence.path.resolve()), "sequence_digest": sequence.digest}
     if args.oracle_labels == (args.run is not None):
         raise PlissInputError("give either RUN or --oracle-labels (exactly one)")
-    if args.door_width != DEFAULT_DOOR_WIDTH and not args.by_region:
+    if args.door_width is not None and not args.by_region:
         raise PlissInputError("--door-width: only with --by-region")
+    door_width = DEFAULT_DOOR_WIDTH if args.door_width is None else args.door_width
+    if args.by_region and not sequence.has("map.yaml"):
+        raise PlissInputError("--by-region: the map's regions come from its occupancy map, "
+                              "and the Sequence has no map.yaml", source=str(sequence.path))
     if args.oracle_labels and args.by_segments:
         raise PlissInputError("--by-segments: only with a RUN, not with --oracle-labels")
     if args.oracle_labels:
@@ -157,13 +160,13 @@ def run(args: argparse.Namespace) -> int:
         sequence, distributions, names, frames=frames, sensor=args.sensor, crf=not args.no_crf,
         smoothness=args.smoothness, adjacency=adjacency, unviewed=args.unviewed,
         backend=args.backend, time_offset=args.time_offset, max_range=args.max_range,
-        range_power=args.range_power, by_region=args.by_region, door_width=args.door_width,
+        range_power=args.range_power, by_region=args.by_region, door_width=door_width,
         max_height=args.max_height, resolution=args.resolution, smoothing=args.smoothing,
     )
     report["range_power"] = args.range_power
     report["by_region"] = args.by_region
     if args.by_region:
-        report["door_width"] = args.door_width
+        report["door_width"] = door_width
     truth = sequence.label_grid if sequence.has("label_grid.npz") else None
     if truth is not None and not set(names) & set(truth.names):
         # Discovered labels (new-1, ...) name no ground-truth category: a direct comparison

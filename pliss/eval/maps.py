@@ -73,7 +73,7 @@ def read_map_labels(mapdir: str | os.PathLike) -> dict:
     geometry = GridGeometry(shape=tuple(labels.shape), resolution=resolution, origin=origin)
     return {"labels": labels, "accumulated_labels": accumulated, "view_counts": counts,
             "names": names, "geometry": geometry,
-            "by_region": bool(made.get("by_region", False)),
+            "by_region": made.get("by_region") is True,
             **{key: made.get(key) for key in ("sequence_digest", "source", "run_digest",
                                               "dropped_labels")}}
 

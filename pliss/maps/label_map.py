@@ -158,15 +158,15 @@ def label_map(
     MapLabeling
     """
     check_choice(sensor, "sensor", SENSORS)
+    if not isinstance(sequence, Sequence):
+        raise PlissInputError(f"sequence: expected a pliss.io.Sequence (Sequence(path)), got "
+                              f"{type(sequence).__name__}")
     if by_region:
         door_width = float(check_positive(door_width, "door_width"))
         if not sequence.has("map.yaml"):
             raise PlissInputError("by_region (--by-region): the map's regions come from its "
                                   "occupancy map, and the Sequence has no map.yaml",
                                   source=str(sequence.path))
-    if not isinstance(sequence, Sequence):
-        raise PlissInputError(f"sequence: expected a pliss.io.Sequence (Sequence(path)), got "
-                              f"{type(sequence).__name__}")
     names = tuple(str(n) for n in names)
     if len(set(names)) != len(names):
         twice = sorted({n for n in names if names.count(n) > 1})

@@ -4,7 +4,8 @@ Everything goes into one folder written atomically (it appears complete or not a
 
 * ``labels.npz``: ``labels`` (H, W) int32 indexing ``names``, -1 unviewed (after the CRF
   when it ran), ``accumulated_labels`` (before it), ``names``, ``resolution``, ``origin``
-  ``(x, y, yaw)`` as in the input map's YAML, map order (row 0 = lowest y);
+  ``(x, y, yaw)`` as in the input map's YAML, map order (row 0 = lowest y); read by region,
+  ``map_regions`` (H, W) int32, each cell's region (:mod:`pliss.maps.regions`);
 * ``probabilities.npz``: ``probabilities`` (H, W, L), ``view_counts`` (H, W), ``names``,
   ``resolution``, ``origin``;
 * ``labels.png``: the labels in colour (:func:`label_colours`) with a legend of those

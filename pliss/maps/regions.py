@@ -50,7 +50,8 @@ def map_regions(grid: OccupancyMap, *, door_width: float = DEFAULT_DOOR_WIDTH,
     door_width = float(check_positive(door_width, "door_width"))
     min_area = float(check_positive(min_area, "min_area", strict=False))
     free = grid.free
-    clearance = ndimage.distance_transform_edt(free) * grid.resolution  # m to the nearest non-free
+    # The map's edge is a wall too: an opening against it measures as wide as it is.
+    clearance = ndimage.distance_transform_edt(np.pad(free, 1))[1:-1, 1:-1] * grid.resolution
     cores, n = ndimage.label(clearance > door_width / 2, structure=np.ones((3, 3), bool))
     areas = np.bincount(cores.ravel(), minlength=n + 1) * grid.resolution**2
     keep = areas >= min_area
@@ -60,24 +61,42 @@ def map_regions(grid: OccupancyMap, *, door_width: float = DEFAULT_DOOR_WIDTH,
     regions = renumber[cores]
     if not keep.any():
         return regions
-    # Grow the cores through free space a cell at a time (a geodesic nearest core): a cell
-    # joins the core its free path reaches first, never one behind a wall.
-    step = ndimage.generate_binary_structure(2, 1)
-    frontier = free & (regions == 0)
-    while frontier.any():
-        grown = ndimage.grey_dilation(regions, footprint=step)
-        joined = frontier & (grown > 0)
-        if not joined.any():
-            break  # free cells no core reaches (an enclosed pocket): left to the next rule
-        regions[joined] = grown[joined]
-        frontier &= ~joined
+    regions = _grow(regions, free)
     # Every other cell (walls, furniture, unknown, unreached pockets): the nearest region.
     _, (rows, cols) = ndimage.distance_transform_edt(regions == 0, return_indices=True)
     return regions[rows, cols]
 
 
+def _grow(regions: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """``regions`` grown through the ``free`` cells a 4-neighbour layer at a time (a geodesic
+    nearest core: a cell joins the core its free path reaches first, never one behind a
+    wall; the higher region where two arrive at once). Only the newest layer's neighbours
+    are visited, so a long corridor costs its cells, not its length times the map's."""
+    h, w = regions.shape
+    flat = regions.ravel().copy()
+    open_cells = (free & (regions == 0)).ravel()
+    best = np.zeros_like(flat)  # scratch: the highest region arriving at each cell
+    layer = np.flatnonzero(flat > 0)
+    while layer.size:
+        row, col = np.divmod(layer, w)
+        reached, labels = [], []
+        for inside, offset in ((row > 0, -w), (row < h - 1, w), (col > 0, -1), (col < w - 1, 1)):
+            source = layer[inside]
+            target = source + offset
+            ok = open_cells[target]
+            reached.append(target[ok])
+            labels.append(flat[source[ok]])
+        reached, labels = np.concatenate(reached), np.concatenate(labels)
+        np.maximum.at(best, reached, labels)
+        layer = np.unique(reached)
+        flat[layer] = best[layer]
+        best[layer] = 0
+        open_cells[layer] = False
+    return flat.reshape(h, w)
+
+
 def label_by_region(labels: np.ndarray, regions: np.ndarray, viewed: np.ndarray) -> np.ndarray:
-    """``labels`` with the viewed cells of each region given the label most of them have.
+    """``labels`` with each region's cells given the label most of its viewed cells have.
 
     Parameters
     ----------
@@ -86,12 +105,13 @@ def label_by_region(labels: np.ndarray, regions: np.ndarray, viewed: np.ndarray)
     regions : (H, W) int
         :func:`map_regions` on the same cells; region 0 is left as it is.
     viewed : (H, W) bool
-        The cells that count (the viewed ones); unviewed cells keep their labels.
+        The cells that vote (the viewed ones). Every labelled cell of a region takes its
+        winner, unviewed ones too (``unviewed="uniform"`` labels them); ``-1`` stays.
 
     Returns
     -------
     (H, W) int
-        A new array. A region none of whose viewed cells has a label keeps its ``-1``; ties
+        A new array. A region none of whose viewed cells has a label is left as it is; ties
         go to the lower label index.
     """
     labels = np.asarray(labels)
@@ -109,6 +129,6 @@ def label_by_region(labels: np.ndarray, regions: np.ndarray, viewed: np.ndarray)
     votes = np.bincount(regions[counted] * n_labels + labels[counted],
                         minlength=n_regions * n_labels).reshape(n_regions, n_labels)
     winner = np.where(votes.any(axis=1), votes.argmax(axis=1), -1)
-    relabel = viewed & (regions > 0) & (winner[regions] >= 0)
+    relabel = (labels >= 0) & (regions > 0) & (winner[regions] >= 0)
     out[relabel] = winner[regions[relabel]]
     return out

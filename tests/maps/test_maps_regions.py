@@ -62,10 +62,11 @@ def test_label_by_region_gives_each_region_its_majority():
     labels = np.array([[0, 0, 1, 2, 1, 0],
                        [1, 1, -1, -1, -1, 2]])
     viewed = np.ones_like(labels, bool)
-    viewed[1, :2] = False  # unviewed cells neither vote (their two 1s would win) nor change
+    viewed[1, :2] = False  # unviewed cells do not vote (their two 1s would win) ...
     out = label_by_region(labels, regions, viewed)
+    # ... but take their region's label, as every labelled cell does; -1 stays.
     np.testing.assert_array_equal(out, [[0, 0, 0, 1, 1, 0],
-                                        [1, 1, 0, 1, 1, 2]])
+                                        [0, 0, -1, -1, -1, 2]])
     assert labels[0, 2] == 1  # the input is left as it was
     # Region 2's votes tie (labels 1 and 2): the lower index wins. Region 0 is not read.
     assert out[0, 3] == 1 and out[1, 5] == 2
@@ -173,3 +174,42 @@ def test_eval_and_report_say_a_map_was_read_by_region(world, tmp_path, capsys):
     text = (tmp_path / "report" / "report.md").read_text()
     assert "| with CRF, read by region |" in text
     assert "| with CRF |" not in text
+
+
+def test_the_map_s_edge_is_a_wall():
+    # A 0.8 m gap between a wall's end and the map's edge is a door, as against an outer wall.
+    occupancy = np.zeros((40, 80))
+    occupancy[8:, 40] = 1.0  # the wall stops 0.8 m short of the map's edge (row 0)
+    at_edge = map_regions(OccupancyMap(occupancy, 0.1))
+    walled = np.ones((42, 82))
+    walled[1:-1, 1:-1] = occupancy
+    at_wall = map_regions(OccupancyMap(walled, 0.1))
+    assert len(np.unique(at_edge)) == len(np.unique(at_wall)) == 2
+
+
+def test_coarse_regions_are_the_map_s_at_each_block_centre(world):
+    from pliss.maps.grid import coarsen_geometry
+    from pliss.maps.label_map import _regions_on
+
+    path, _ = world
+    grid = Sequence(path).occupancy_map
+    geometry = coarsen_geometry(grid.geometry, 2)
+    fine = map_regions(grid)
+    np.testing.assert_array_equal(_regions_on(grid, geometry, 1.0), fine[1::2, 1::2])
+
+
+def test_pliss_map_refuses_by_region_without_a_map_before_reading_the_run(tmp_path, capsys):
+    path = tmp_path / "vslam"
+    mw.write_world(path, features=True)
+    (path / "map.yaml").unlink()
+    (path / "map.pgm").unlink()
+    # No RUN at that path: the refusal comes first.
+    assert main(["map", str(path), str(tmp_path / "no-run"), "--sensor", "vslam", "--by-region",
+                 "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "--by-region" in err and "no map.yaml" in err
+    assert main(["map", str(path), "--oracle-labels", "--sensor", "vslam", "--by-region",
+                 "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "--by-region" in err and "no map.yaml" in err
+    assert not (tmp_path / "out").exists()
