@@ -6,6 +6,8 @@ import argparse
 import math
 from pathlib import Path
 
+import numpy as np
+
 from pliss.cli.types import (
     finite_number,
     non_negative_int,
@@ -166,7 +168,11 @@ def run(args: argparse.Namespace) -> int:
     report["range_power"] = args.range_power
     report["by_region"] = args.by_region
     if args.by_region:
+        # How many rooms the map was read by: 0 (nothing read) when no space is wider than
+        # the door width, 1 when no opening is narrower.
+        viewed_regions = result.regions[(result.view_counts > 0) & (result.regions > 0)]
         report["door_width"] = door_width
+        report["n_regions"] = int(np.unique(viewed_regions).size)
     truth = sequence.label_grid if sequence.has("label_grid.npz") else None
     if truth is not None and not set(names) & set(truth.names):
         # Discovered labels (new-1, ...) name no ground-truth category: a direct comparison
@@ -190,6 +196,8 @@ def run(args: argparse.Namespace) -> int:
         line += f", accuracy {report['accuracy_accumulated']:.3f} -> {report['accuracy']:.3f}"
     if "accuracy_note" in report:
         line += f" ({report['accuracy_note']})"
+    if args.by_region:
+        line += f", read by {report['n_regions']} regions"
     if report.get("run_complete") is False:
         line += f" (run incomplete: {len(frames)} of {sequence.n_frames} frames mapped)"
     if result.n_frames_without_pose:

@@ -132,6 +132,8 @@ def test_pliss_map_by_region_records_it(world, tmp_path, capsys):
                  "--out", str(out)]) == 0
     report = json.loads((out / "report.json").read_text())
     assert report["by_region"] is True and report["door_width"] == 1.2
+    assert report["n_regions"] == 3  # the three rooms, each viewed
+    assert "read by 3 regions" in capsys.readouterr().out
     with np.load(out / "labels.npz") as data:
         assert data["map_regions"].shape == data["labels"].shape
         assert len(np.unique(data["map_regions"])) == 3
