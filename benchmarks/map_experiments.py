@@ -12,15 +12,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pliss.cli.map import add_by_region, add_range_power
+from pliss.cli.map import add_by_region, add_range_power, door_width_of
 from pliss.cli.types import positive_number
-from pliss.errors import PlissInputError
 from pliss.eval import frame_accuracy
 from pliss.eval.maps import room_mask
 from pliss.io.sequence import Sequence
 from pliss.maps.baseline import spread_to_nearest, trajectory_baseline
 from pliss.maps.label_map import grid_accuracy, label_map
-from pliss.maps.regions import DEFAULT_DOOR_WIDTH
 from pliss.places.segments import segment_rows
 
 
@@ -84,11 +82,8 @@ def add_map_options(parser) -> None:
 
 def map_options(args) -> dict:
     """:func:`map_scores`' ``map_options`` from :func:`add_map_options`' arguments."""
-    if args.door_width is not None and not args.by_region:
-        raise PlissInputError("--door-width: only with --by-region")
     return {"range_power": args.range_power, "resolution": args.map_resolution,
-            "by_region": args.by_region,
-            "door_width": DEFAULT_DOOR_WIDTH if args.door_width is None else args.door_width}
+            "by_region": args.by_region, "door_width": door_width_of(args)}
 
 
 def unentered_mask(sequence: Sequence, geometry) -> np.ndarray:

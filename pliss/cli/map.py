@@ -45,11 +45,19 @@ def add_by_region(parser: argparse.ArgumentParser) -> None:
     ``benchmarks/experiments.py``'s)."""
     parser.add_argument("--by-region", action="store_true",
                         help="read the labeled map by the map's regions (its free space split "
-                             "at door-wide openings): the viewed cells of each take the label "
-                             "most of them have (an extension; needs map.yaml)")
+                             "at door-wide openings): the cells of each take the label most of "
+                             "its viewed cells have (an extension; needs map.yaml)")
     parser.add_argument("--door-width", type=positive_number, default=None, metavar="M",
                         help="with --by-region, an opening at most M m wide separates two "
                              f"regions (default {DEFAULT_DOOR_WIDTH:g})")
+
+
+def door_width_of(args: argparse.Namespace) -> float:
+    """The door width :func:`add_by_region`'s options ask for, refused without
+    ``--by-region``."""
+    if args.door_width is not None and not args.by_region:
+        raise PlissInputError("--door-width: only with --by-region")
+    return DEFAULT_DOOR_WIDTH if args.door_width is None else args.door_width
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -121,9 +129,7 @@ def run(args: argparse.Namespace) -> int:
     report: dict = {"sequence": str(sequence.path.resolve()), "sequence_digest": sequence.digest}
     if args.oracle_labels == (args.run is not None):
         raise PlissInputError("give either RUN or --oracle-labels (exactly one)")
-    if args.door_width is not None and not args.by_region:
-        raise PlissInputError("--door-width: only with --by-region")
-    door_width = DEFAULT_DOOR_WIDTH if args.door_width is None else args.door_width
+    door_width = door_width_of(args)
     if args.by_region and not sequence.has("map.yaml"):
         raise PlissInputError("--by-region: the map's regions come from its occupancy map, "
                               "and the Sequence has no map.yaml", source=str(sequence.path))

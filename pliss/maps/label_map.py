@@ -148,7 +148,7 @@ def label_map(
         paper's, weighs every viewed cell alike.
     by_region : bool
         Read the labeled map by the map's regions (rooms split at door-wide openings): the
-        viewed cells of each take the label most of them have (:mod:`pliss.maps.regions`,
+        cells of each take the label most of its viewed cells have (:mod:`pliss.maps.regions`,
         an extension; needs ``map.yaml``).
     door_width : float
         With ``by_region``, metres: an opening at most this wide separates two regions.
@@ -209,7 +209,8 @@ def label_map(
         known = np.isfinite(base).all(axis=1)  # a frame moved onto a pose by time_offset
         check_inside(base[known], grid.geometry, source=poses_source, frames=frames[known])
         # The label grid; the CRF reads the walls on the map's own cells.
-        geometry = coarsen_geometry(grid.geometry, cell_factor(grid, resolution))
+        factor = cell_factor(grid, resolution)
+        geometry = coarsen_geometry(grid.geometry, factor)
     else:  # a visual-SLAM map alone: a grid around the features and the trajectory
         poses = sequence.poses[np.isfinite(sequence.poses).all(axis=1)]
         geometry = feature_geometry(sequence.features.points, poses,
@@ -243,7 +244,7 @@ def label_map(
         before, after = result.initial_energy, result.energy
     regions = None
     if by_region:
-        regions = _regions_on(grid, geometry, door_width)
+        regions = _regions_on(grid, factor, door_width)
         labels = label_by_region(labels, regions, accumulation.view_counts > 0)
     return MapLabeling(
         labels=labels, accumulated_labels=accumulated, probabilities=accumulation.probabilities(),
@@ -254,16 +255,16 @@ def label_map(
     )
 
 
-def _regions_on(grid, geometry: GridGeometry, door_width: float) -> np.ndarray:
-    """The map's regions found on its own cells, read on the label grid ``geometry`` (each
-    label cell the region of its block's centre cell)."""
+def _regions_on(grid, factor: int, door_width: float) -> np.ndarray:
+    """The map's regions found on its own cells, read on the label grid of ``factor`` times
+    larger cells (:func:`pliss.maps.grid.coarsen_geometry`): each label cell the region of
+    its block's centre cell."""
     regions = map_regions(grid, door_width=door_width)
-    factor = round(geometry.resolution / grid.resolution)
     if factor == 1:
         return regions
     h, w = regions.shape
-    rows = np.minimum(np.arange(geometry.shape[0]) * factor + factor // 2, h - 1)
-    cols = np.minimum(np.arange(geometry.shape[1]) * factor + factor // 2, w - 1)
+    rows = np.minimum(np.arange(-(-h // factor)) * factor + factor // 2, h - 1)
+    cols = np.minimum(np.arange(-(-w // factor)) * factor + factor // 2, w - 1)
     return regions[np.ix_(rows, cols)]
 
 

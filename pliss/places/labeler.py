@@ -236,13 +236,8 @@ class PlaceLabeler:
 
     # -- public ------------------------------------------------------------------------------
     def update(self, histogram) -> FrameResult:
-        """Absorb one histogram ``(D,)`` and return the frame's labeling.
-
-        A frame the labeler refuses (``check_sample``) changes nothing. A step that fails
-        later (an interrupt during a calibration, say) may leave the labeler part-way
-        through the frame: start a new one and replay the frames, as ``pliss run --resume``
-        does (the same seed gives the same labels).
-        """
+        """Absorb one histogram ``(D,)``, return its labeling. A refused frame changes nothing; a
+        later failure may leave it half absorbed (replay, as ``pliss run --resume`` does)."""
         x = thin_histograms(self.model.check_sample(histogram), self.max_total, self._thinning)
         self._forgotten = []
         if self.frame_total is None and x.sum() > 0:  # calibration draws frames this large

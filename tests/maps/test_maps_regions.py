@@ -195,9 +195,9 @@ def test_coarse_regions_are_the_map_s_at_each_block_centre(world):
 
     path, _ = world
     grid = Sequence(path).occupancy_map
-    geometry = coarsen_geometry(grid.geometry, 2)
-    fine = map_regions(grid)
-    np.testing.assert_array_equal(_regions_on(grid, geometry, 1.0), fine[1::2, 1::2])
+    coarse = _regions_on(grid, 2, 1.0)
+    assert coarse.shape == coarsen_geometry(grid.geometry, 2).shape
+    np.testing.assert_array_equal(coarse, map_regions(grid)[1::2, 1::2])
 
 
 def test_pliss_map_refuses_by_region_without_a_map_before_reading_the_run(tmp_path, capsys):
