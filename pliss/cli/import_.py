@@ -13,7 +13,7 @@ import numpy as np
 
 from pliss.cli.types import non_negative_number, number_in, positive_int
 from pliss.errors import PlissInputError
-from pliss.io.atomic import check_replaceable, make_parent
+from pliss.io.atomic import check_replaceable, make_parent, warn_leftovers
 
 HELP = "Import an image folder, video, CARMEN log or ROS1/ROS2 bag into a Sequence folder."
 FORMATS = ("images", "video", "carmen", "rosbag")
@@ -163,7 +163,8 @@ def run(args: argparse.Namespace) -> int:
     created = not out.exists()
     make_parent(out)
     out.mkdir(exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=".import-tree.", dir=out))
+    warn_leftovers(out / "import-tree", prefix="import-tree")
+    staging = Path(tempfile.mkdtemp(prefix=".import-tree.", suffix=".tmp", dir=out))
     try:
         for folder, target in zip(folders, targets, strict=True):
             def beside(name, folder=folder):

@@ -1,19 +1,32 @@
 """Writes that never leave a half-written file or folder behind.
 
 Everything is written to a temporary sibling and renamed into place, so a crash or an
-error leaves either the old content or the new, never a mixture.
+error leaves either the old content or the new, never a mixture. A folder replacing an
+earlier one is swapped with it in one step where the system can (Linux's ``renameat2``), so
+even a hard kill leaves the output path holding one of the two. What a hard kill leaves of
+a temporary sibling (``.NAME.XXXXXXXX.tmp``) is reported when that output is next written.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import errno
 import os
+import re
 import shutil
 import tempfile
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 
 from pliss.errors import PlissInputError
+
+WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS)
+"""Errors that can only come from writing: named by the output being written."""
+
+_LEFTOVER = re.compile(r"\..+\.[a-z0-9_]{8}\.tmp(?:\.\w+)?")
+"""A temporary file of this module's writers (``tempfile``'s eight random characters)."""
 
 
 @contextlib.contextmanager
@@ -31,6 +44,7 @@ def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterat
     path = check_output_file(path)
     make_parent(path)
     suffix = path.suffix if suffix is None else suffix
+    warn_leftovers(path, prefix=path.stem, suffix=suffix)
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{suffix}",
                                    dir=path.parent)
@@ -41,11 +55,74 @@ def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterat
     tmp_path = Path(tmp)
     os.chmod(tmp_path, 0o666 & ~_umask())  # as open() would make it, not mkstemp's 0600
     try:
-        yield tmp_path
-        os.replace(tmp_path, path)
+        with naming_write_errors(path):
+            yield tmp_path
+            os.replace(tmp_path, path)
     finally:
         if tmp_path.exists():
             tmp_path.unlink()
+
+
+@contextlib.contextmanager
+def naming_write_errors(path: str | os.PathLike) -> Iterator[None]:
+    """Turn an error only a write can give (a full disk, a quota, a read-only system) into
+    one naming ``path``, the output being written, rather than a temporary file or none."""
+    try:
+        yield
+    except OSError as exc:
+        if exc.errno not in WRITE_ERRNOS:
+            raise
+        raise PlissInputError(f"could not be written: {exc.strerror or exc}",
+                              source=str(path)) from None
+
+
+def warn_leftovers(path: Path, *, prefix: str, suffix: str = "") -> list[Path]:
+    """Warn of what interrupted writes of ``path`` left beside it (a hard kill runs no
+    clean-up): its temporary siblings ``.PREFIX.XXXXXXXX.tmpSUFFIX``, and ``.PREFIX.old-*``
+    of a folder being replaced.
+
+    Returns
+    -------
+    list of Path
+        The leftovers found (not removed: another process may be writing ``path`` now).
+    """
+    if not path.parent.is_dir():
+        return []
+    pattern = re.compile(re.escape(f".{prefix}.") + r"(?:[a-z0-9_]{8}" + re.escape(
+        f".tmp{suffix}") + r"|old-\w+)")
+    found = sorted(p for p in path.parent.iterdir() if pattern.fullmatch(p.name))
+    if found:
+        size = sum(_size(p) for p in found)
+        warnings.warn(f"{path}: an interrupted write left {len(found)} temporary "
+                      f"{'copy' if len(found) == 1 else 'copies'} beside it "
+                      f"({size / 1e6:.1f} MB; remove them): "
+                      + ", ".join(str(p) for p in found), stacklevel=4)
+    return found
+
+
+def _size(path: Path) -> int:
+    if path.is_file():
+        return path.stat().st_size
+    return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
+
+
+def remove_leftovers(folder: str | os.PathLike) -> None:
+    """Remove the temporary files interrupted writes left inside ``folder``, an output
+    folder this toolkit owns whole (a RUN's ``.frames.XXXXXXXX.tmp.jsonl``)."""
+    for entry in Path(folder).iterdir():
+        if _LEFTOVER.fullmatch(entry.name) and entry.is_file():
+            entry.unlink(missing_ok=True)
+
+
+def open_temporary(path: Path, *, suffix: str | None = None):
+    """A text file ``.STEM.XXXXXXXX.tmp[.suffix]`` beside ``path``, open for writing (UTF-8),
+    with the permissions ``open()`` would give ``path``; returns ``(handle, temporary path)``."""
+    suffix = path.suffix if suffix is None else suffix
+    with naming_write_errors(path):
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{suffix}",
+                                   dir=path.parent)
+    os.chmod(tmp, 0o666 & ~_umask())
+    return os.fdopen(fd, "w", encoding="utf-8"), Path(tmp)
 
 
 def _umask() -> int:
@@ -145,20 +222,55 @@ def atomic_directory(path: str | os.PathLike, *, marker: str | None = None,
         raise FileExistsError(f"{path}: exists and overwrite=False")
     check_replaceable(path, marker)
     make_parent(path)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    warn_leftovers(path, prefix=path.name)
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    except OSError as exc:  # named by the folder asked for, not the temporary one
+        raise PlissInputError(f"cannot write a folder beside it ({exc.strerror})",
+                              source=str(path)) from None
     os.chmod(tmp, 0o777 & ~_umask())  # as mkdir would make it, not mkdtemp's 0700
     try:
-        yield tmp
-        if path.exists():
-            old = path.with_name(f".{path.name}.old-{os.getpid()}")
-            os.replace(path, old)
-            os.replace(tmp, path)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, path)
+        with naming_write_errors(path):
+            yield tmp
+            if path.exists():
+                replace_folder(tmp, path)  # the old folder is now at tmp, removed below
+            else:
+                os.replace(tmp, path)
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def replace_folder(new: Path, path: Path) -> None:
+    """Put folder ``new`` at ``path`` and the folder that was there at ``new``: in one step
+    where the system swaps names (Linux ``renameat2(RENAME_EXCHANGE)``), else in two renames
+    through a uniquely named ``.NAME.old-XXXXXXXX``."""
+    if _exchange(new, path):
+        return
+    old = Path(tempfile.mkdtemp(prefix=f".{path.name}.old-", dir=path.parent))
+    os.replace(path, old)  # onto the empty folder just made: the name is this process's
+    os.replace(new, path)
+    os.replace(old, new)
+
+
+_RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap ``a`` and ``b`` atomically; False where the system or file system cannot."""
+    try:
+        renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
+    except (AttributeError, OSError):  # not glibc 2.28+ (or not Linux)
+        return False
+    renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p,
+                          ctypes.c_uint]
+    if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    code = ctypes.get_errno()
+    if code in (errno.EINVAL, errno.ENOSYS, errno.EOPNOTSUPP, errno.ENOTSUP):
+        return False
+    raise OSError(code, os.strerror(code), str(b))
 
 
 def write_text(path: str | os.PathLike, text: str) -> None:

@@ -1,4 +1,4 @@
-"""The one reader of image files: bytes first, then OpenCV's decoder.
+"""The one reader (and writer) of image files: bytes first, then OpenCV's decoder.
 
 Reading the bytes with NumPy (not ``cv2.imread``) opens any file name the file system holds,
 undecodable ones included, and lets a failure say what arrived: an empty file, bytes no
@@ -48,3 +48,24 @@ def read_image_file(path: str | os.PathLike) -> np.ndarray:
     if image is None:
         raise PlissInputError(f"cannot read as an image: {why}", source=str(path))
     return image
+
+
+def write_image_file(path: str | os.PathLike, pixels: np.ndarray, params=()) -> None:
+    """Encode ``pixels`` (OpenCV's channel order) in the format ``path``'s suffix names and
+    write the bytes with Python, so a failed write is an ``OSError`` that says why (a full
+    disk) rather than ``cv2.imwrite``'s bare False.
+
+    Parameters
+    ----------
+    path : path-like
+        The file (``.png``, ``.pgm``, ...).
+    pixels : (H, W) or (H, W, 3) uint8
+    params : sequence of int
+        OpenCV's encoder flags (``cv2.IMWRITE_PNG_COMPRESSION``, level, ...).
+    """
+    path = Path(path)
+    ok, data = cv2.imencode(path.suffix, pixels, list(params))
+    if not ok:
+        raise PlissInputError(f"OpenCV cannot encode a {pixels.shape} {pixels.dtype} image as "
+                              f"{path.suffix}", source=str(path))
+    path.write_bytes(data.tobytes())

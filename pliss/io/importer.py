@@ -24,7 +24,7 @@ import cv2
 import numpy as np
 
 from pliss.errors import PlissInputError
-from pliss.io.atomic import make_parent
+from pliss.io.atomic import make_parent, warn_leftovers
 from pliss.io.label_csv import frame_labels, read_label_csv
 from pliss.io.mapserver import read_map
 from pliss.io.recording import PoseTrack, Recording, ScanSpool, Tracks
@@ -163,7 +163,10 @@ def import_recording(
     made = [p for p in out.parents if not p.exists()]  # deepest first: removed on error
     make_parent(out)  # a file in the way is named, before the scratch folder is made
     try:
-        with tempfile.TemporaryDirectory(prefix=f".{out.name}.tmp.", dir=out.parent) as scratch:
+        scratch_name = f"{out.name}-scratch"  # the scans spooled while the frames are read
+        warn_leftovers(out.parent / scratch_name, prefix=scratch_name)
+        with tempfile.TemporaryDirectory(prefix=f".{scratch_name}.", suffix=".tmp",
+                                         dir=out.parent) as scratch:
             spool = ScanSpool(scratch)
             try:
                 with SequenceWriter(out, n_frames=None, frame_rate=0.0,

@@ -17,6 +17,7 @@ import yaml
 
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path, write_text
+from pliss.io.image_file import write_image_file
 from pliss.io.sequence_fields import is_number
 from pliss.io.text import read_text, yaml_problem
 
@@ -213,8 +214,7 @@ def write_map(yaml_path: str | os.PathLike, grid: OccupancyMap) -> None:
     pixels[grid.free] = 254
     pixels[grid.occupied] = 0
     with atomic_path(image_path, suffix=".pgm") as tmp:
-        if not cv2.imwrite(str(tmp), pixels[::-1]):
-            raise OSError(f"{image_path}: could not write the map image")
+        write_image_file(tmp, np.ascontiguousarray(pixels[::-1]))
     meta = {
         "image": image_path.name,
         "mode": "trinary",

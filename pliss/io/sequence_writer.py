@@ -19,6 +19,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_directory
+from pliss.io.image_file import write_image_file
 from pliss.io.mapserver import GridGeometry, OccupancyMap, write_map
 from pliss.io.sequence import (
     FORMAT_NAME,
@@ -248,8 +249,7 @@ class SequenceWriter:
         """Write frame ``frame`` from an ``(H, W, 3)`` uint8 RGB image as PNG."""
         path = self.tmp / "frames" / f"{frame:0{FRAME_DIGITS}d}.png"
         image = np.ascontiguousarray(image)
-        if not cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR), self._png_params):
-            raise OSError(f"{path}: could not write the frame")
+        write_image_file(path, cv2.cvtColor(image, cv2.COLOR_RGB2BGR), self._png_params)
         # Every eighth row tells recordings apart at an eighth of the hashing (0.1 ms a frame
         # of 640x480 against 0.7, beside about 2 ms of importing it).
         self._pixel_digests[frame] = hashlib.sha256(

@@ -18,6 +18,7 @@ import numpy as np
 from pliss.cli.types import integer_at_least, non_negative_int, number_in, positive_int
 from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path, check_output_file
+from pliss.io.image_file import write_image_file
 from pliss.io.sequence import Mount
 from pliss.validation import as_generator, check_positive
 from simworld.render.camera import camera_from_degrees
@@ -175,5 +176,4 @@ def run_contact_sheet(args: argparse.Namespace) -> int:
 def write_png(path: str | os.PathLike, image: np.ndarray) -> None:
     """Write an RGB image as PNG through a temporary file."""
     with atomic_path(path, suffix=".png") as tmp:
-        if not cv2.imwrite(str(tmp), cv2.cvtColor(image, cv2.COLOR_RGB2BGR)):
-            raise OSError(f"{path}: could not write the PNG")
+        write_image_file(tmp, cv2.cvtColor(image, cv2.COLOR_RGB2BGR))

@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
+import warnings
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pliss.errors import PlissInputError
-from pliss.io.atomic import atomic_directory, atomic_path, write_text
+from pliss.io.atomic import _exchange, atomic_directory, atomic_path, write_text
+from pliss.io.image_file import write_image_file
 
 
 def test_a_folder_of_another_kind_is_refused_and_kept(tmp_path):
@@ -70,3 +75,67 @@ def test_outputs_take_the_umask_as_other_files_do(tmp_path):
         os.umask(previous)
     assert stat.S_IMODE((tmp_path / "out" / "a.txt").stat().st_mode) == 0o640
     assert stat.S_IMODE((tmp_path / "folder").stat().st_mode) == 0o750
+
+
+def _no_space(*_args, **_kwargs):
+    raise OSError(errno.ENOSPC, "No space left on device")
+
+
+def test_a_full_disk_is_named_by_the_output_not_its_temporary(tmp_path, monkeypatch):
+    for output, context in ((tmp_path / "map", atomic_directory),
+                            (tmp_path / "labels.npz", atomic_path)):
+        with pytest.raises(PlissInputError, match="could not be written: No space left") as err:
+            with context(output):
+                _no_space()
+        assert str(err.value).startswith(f"{output}:") and ".tmp" not in str(err.value)
+    # A frame the encoder made but the disk refused: named by the Sequence being written.
+    monkeypatch.setattr(Path, "write_bytes", _no_space)
+    with pytest.raises(PlissInputError, match=r"seq: could not be written: No space"):
+        with atomic_directory(tmp_path / "seq") as tmp:
+            write_image_file(tmp / "000000.png", np.zeros((4, 4, 3), np.uint8))
+    # Other errors are not a write's: they pass as they were.
+    with pytest.raises(FileNotFoundError), atomic_path(tmp_path / "a.txt"):
+        open(tmp_path / "missing.txt")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("swaps", [True, False], ids=["exchange", "two-renames"])
+def test_a_folder_is_replaced_leaving_nothing_beside_it(tmp_path, monkeypatch, swaps):
+    if not swaps:
+        monkeypatch.setattr("pliss.io.atomic._exchange", lambda a, b: False)
+    out = tmp_path / "model"
+    for content in ("old", "new"):
+        with atomic_directory(out, marker="model.json") as tmp:
+            (tmp / "model.json").write_text(content)
+    assert (out / "model.json").read_text() == "new"
+    assert [p.name for p in tmp_path.iterdir()] == ["model"]
+
+
+def test_an_exchange_swaps_the_two_folders(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir()
+    b.mkdir()
+    (a / "x").write_text("a")
+    (b / "x").write_text("b")
+    if not _exchange(a, b):
+        pytest.skip("this file system does not swap names")
+    assert ((a / "x").read_text(), (b / "x").read_text()) == ("b", "a")
+
+
+def test_what_a_hard_kill_left_beside_an_output_is_reported(tmp_path):
+    out = tmp_path / "home"
+    (tmp_path / ".home.ab12cd34.tmp" / "frames").mkdir(parents=True)
+    (tmp_path / ".home.ab12cd34.tmp" / "frames" / "000000.png").write_bytes(b"x" * 1000)
+    (tmp_path / ".home.old-1234").mkdir()
+    (tmp_path / ".home2.ab12cd34.tmp").mkdir()  # another output's
+    (tmp_path / ".labels.ab12cd34.tmp.png").write_text("")  # labels.png's, not labels.npz's
+    with pytest.warns(UserWarning, match=r"left 2 temporary copies beside it \(0\.0 MB; "
+                      r"remove them\): .*\.home\.ab12cd34\.tmp, .*\.home\.old-1234$"):
+        with atomic_directory(out) as tmp:
+            (tmp / "sequence.json").write_text("{}")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        write_text(tmp_path / "labels.npz", "")
+        with atomic_directory(tmp_path / "home3") as tmp:
+            pass
+    assert (tmp_path / ".home.ab12cd34.tmp").is_dir()  # reported, not removed
