@@ -19,7 +19,13 @@ from pathlib import Path
 import numpy as np
 
 from pliss.errors import PlissInputError
-from pliss.io.atomic import make_parent, write_text
+from pliss.io.atomic import (
+    make_parent,
+    naming_write_errors,
+    open_temporary,
+    remove_leftovers,
+    write_text,
+)
 from pliss.io.text import read_text
 
 FORMAT_NAME = "pliss-run"
@@ -44,6 +50,10 @@ class RunWriter:
         Its :attr:`pliss.io.Sequence.digest`, checked when the RUN is read with a Sequence.
     settings : dict, optional
         JSON-serialisable settings, recorded as given.
+    kept : sequence of dict, optional
+        Records of an interrupted run to keep (a resume): written first, as by
+        :meth:`write`, into a new ``frames.jsonl`` that replaces the old one only once they
+        are all in, so a resume interrupted at any point keeps every recorded frame.
 
     Examples
     --------
@@ -58,7 +68,7 @@ class RunWriter:
     """
 
     def __init__(self, path: str | os.PathLike, *, label_names, sequence=None,
-                 sequence_digest=None, settings=None):
+                 sequence_digest=None, settings=None, kept=()):
         self.path = Path(path)
         self.label_names: list[str] = [str(n) for n in label_names]
         if len(set(self.label_names)) != len(self.label_names):
@@ -66,6 +76,11 @@ class RunWriter:
         self.sequence = None if sequence is None else str(sequence)
         self.sequence_digest = sequence_digest
         self.settings = dict(settings or {})
+        self._kept = list(kept)
+        for record in self._kept:  # the labels the kept frames name, in order of appearance
+            for name in record.get("distribution", {}):
+                if str(name) not in self.label_names:
+                    self.label_names.append(str(name))
         self._handle = None
 
     def _write_meta(self, complete: bool) -> None:
@@ -79,12 +94,23 @@ class RunWriter:
     def __enter__(self) -> RunWriter:
         make_parent(self.path)
         self.path.mkdir(exist_ok=True)
+        remove_leftovers(self.path)
         self._write_meta(False)
         # A posterior an earlier run left in this folder would otherwise sit beside the new
         # frames if this one is interrupted; `pliss run` writes it again when this completes.
         (self.path / POSTERIOR_FILE).unlink(missing_ok=True)
-        self._handle = (self.path / "frames.jsonl").open("w", encoding="utf-8")
+        frames = self.path / "frames.jsonl"
+        self._handle, tmp = open_temporary(frames)
         self._written = 0
+        try:
+            for record in self._kept:
+                self.write(record)
+            # The handle follows the file through the rename: later frames are appended to it.
+            os.replace(tmp, frames)
+        except BaseException:
+            self._handle.close()
+            tmp.unlink(missing_ok=True)
+            raise
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:
@@ -128,8 +154,9 @@ class RunWriter:
                 f"non-negative values summing to 1 (tolerance {SUM_TOLERANCE})"
             )
         record = {key: _plain(value) for key, value in result.items()}
-        self._handle.write(json.dumps(record) + "\n")
-        self._handle.flush()
+        with naming_write_errors(self.path / "frames.jsonl"):
+            self._handle.write(json.dumps(record) + "\n")
+            self._handle.flush()
         self._written += 1
 
 
@@ -174,6 +201,8 @@ class Run:
     digest : str or None
         16 hex digits of SHA-256 over the lines of ``frames.jsonl`` read (a torn last line
         aside): what a map made from the run records, so that it is scored with that run.
+    path : str or None
+        The RUN folder read (None for a RUN made in memory).
     """
 
     label_names: tuple[str, ...]
@@ -190,6 +219,7 @@ class Run:
     sequence: str | None = None
     sequence_digest: str | None = None
     digest: str | None = None
+    path: str | None = None
 
     def check_sequence(self, sequence) -> None:
         """Refuse to be read with a :class:`pliss.io.Sequence` the run was not made from:
@@ -206,7 +236,8 @@ class Run:
         ``n_frames`` of the Sequence ``source`` it is read with (a run of another Sequence);
         an interrupted run may hold fewer."""
         if len(self.frames) == 0:
-            raise PlissInputError("the run holds no frames", source=source)
+            raise PlissInputError("the run holds no frames (it stopped before its first)",
+                                  source=self.path or source)
         if self.complete and len(self.frames) != n_frames:
             raise PlissInputError(
                 f"the run is complete with {len(self.frames)} frames, the Sequence has "
@@ -344,4 +375,5 @@ def read_run(path: str | os.PathLike) -> Run:
         sequence_digest=digest,
         torn_lines=torn,
         digest=kept.hexdigest()[:16],
+        path=str(path),
     )

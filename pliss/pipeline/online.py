@@ -385,7 +385,7 @@ def run_sequence(
         writer = RunWriter(target, label_names=list(labeler.label_names),
                            sequence=recorded.get("sequence") if done else identity[0],
                            sequence_digest=recorded.get("sequence_digest") if done
-                           else identity[1], settings=settings)
+                           else identity[1], settings=settings, kept=done)
         with writer, tqdm(total=len(source), desc="PLISS", unit="frame", disable=not progress,
                           leave=False) as bar:
             _label_frames(labeler, histogram, cache, writer, done, times, bar,
@@ -398,14 +398,9 @@ def run_sequence(
 
 def _label_frames(labeler, histogram, cache: dict, writer: RunWriter, done: list[dict], times,
                   bar, *, n_frames: int, frames_path: Path, identity: tuple[str, str]) -> None:
-    """Label every frame, writing each record; the first ``len(done)`` are written back as
-    recorded and replayed, each replay checked against its record (a resume), and once
-    they agree the RUN names the Sequence ``identity`` (its path and digest)."""
-    for record in done:  # written back first: nothing recorded is lost while replaying
-        for name in record.get("distribution", {}):
-            if name not in writer.label_names:
-                writer.add_label(name)
-        writer.write(record)
+    """Label every frame, writing each record; the first ``len(done)``, which ``writer`` kept,
+    are replayed, each replay checked against its record (a resume), and once they agree the
+    RUN names the Sequence ``identity`` (its path and digest)."""
     for index in range(n_frames):
         result = labeler.update(histogram(index))
         cache.pop(index, None)

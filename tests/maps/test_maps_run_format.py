@@ -158,3 +158,32 @@ def test_a_frame_label_must_be_one_of_the_runs(tmp_path):
                                                     '"distribution": [1.0, 0.0]'))
     with pytest.raises(PlissInputError, match="field 'distribution': expected an object"):
         read_run(path)
+
+
+def test_a_resume_keeps_every_recorded_frame_until_they_are_all_written_back(tmp_path):
+    path = tmp_path / "run"
+    records = [frame(0, "a", {"a": 1.0}), frame(1, "new-1", {"a": 0.2, "new-1": 0.8}),
+               frame(2, "new-1", {"a": 0.1, "new-1": 0.9})]
+    with pytest.raises(KeyboardInterrupt), RunWriter(path, label_names=["a"]) as run:
+        run.write(records[0])
+        run.add_label("new-1")
+        for record in records[1:]:
+            run.write(record)
+        raise KeyboardInterrupt
+    recorded = (path / "frames.jsonl").read_text()
+    (path / ".posterior.ab12cd34.tmp.npz").write_bytes(b"")  # what a hard kill left
+    # A resume interrupted while writing the records back (the third is refused here, as a
+    # kill would stop it) leaves the recorded frames as they were, and nothing beside them.
+    broken = [*records[:2], {**records[2], "frame": 5}]
+    with pytest.raises(PlissInputError, match="frame 5, expected 2"):
+        with RunWriter(path, label_names=["a"], kept=broken):
+            raise AssertionError("not reached")
+    assert (path / "frames.jsonl").read_text() == recorded
+    assert sorted(p.name for p in path.iterdir()) == ["frames.jsonl", "run.json"]
+    with RunWriter(path, label_names=["a"], kept=records) as run:
+        assert (path / "frames.jsonl").read_text() == recorded
+        assert run.label_names == ["a", "new-1"]  # the kept frames' labels, registered
+        run.write(frame(3, "a", {"a": 0.6, "new-1": 0.4}))
+    got = read_run(path)
+    assert got.complete and got.frames.tolist() == [0, 1, 2, 3]
+    assert got.label_names == ("a", "new-1")
