@@ -129,6 +129,9 @@ def _demo(out: Path, *, frames, width, height, particles, seed, log) -> Path:
         remake = frames is None and (out / "homes").is_dir()
     # Until the homes are made, demo.json says they are unknown (an interrupted run remakes).
     write_text(out / "demo.json", json.dumps({"homes": None}, indent=2))
+    # The report is written last: an earlier one goes now, so that a demo stopped half-way
+    # (even by a hard kill) leaves no report describing outputs it has replaced.
+    (out / "report.md").unlink(missing_ok=True)
     start = time.perf_counter()
     homes = []
     for home_seed in home_seeds(seed):

@@ -64,9 +64,12 @@ def test_an_earlier_versions_folder_has_its_whole_tours_made_again(tmp_path, mon
     monkeypatch.setattr(module, "generate_home", generate)
     for frames, remake in ((None, True), (60, False)):  # a tour cannot be checked; 60 can
         (out / "demo.json").unlink(missing_ok=True)
+        (out / "report.md").write_text("an earlier version's demo, no demo.json")
         with pytest.raises(KeyboardInterrupt):
             demo(out, **{**TINY, "frames": frames}, log=lambda line: None)
         assert asked.pop() is remake
+        # Stopped before its report, the demo leaves none describing outputs it replaces.
+        assert not (out / "report.md").exists()
 
 
 @pytest.mark.parametrize(("make", "message"), [
