@@ -132,7 +132,8 @@ def format_text(report: dict) -> str:
         scored.append(online)  # the segmentation is scored first, the online detections next
     lines = [
         f"mode {report['mode']}, {report['frames']} frames"
-        + ("" if report["complete"] else " (run incomplete)"),
+        + ("" if report["complete"] else
+           f" (run incomplete: {report['frames']} of {report['sequence_frames']} frames)"),
         *(f"change points ({cp['source']})" if cp["correct"] is None else
           f"change points ({cp['source']}, ±{cp['margin']} frames): correct {cp['correct']}, "
           f"false positive {cp['false_positive']}, false negative {cp['false_negative']}, "

@@ -98,7 +98,8 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
     Returns
     -------
     dict
-        ``mode``, ``frames``, ``changepoints`` (correct, false_positive, false_negative,
+        ``mode``, ``frames`` (scored; ``sequence_frames`` the Sequence's), ``complete``,
+        ``changepoints`` (correct, false_positive, false_negative,
         percent, matched one-to-one, or None each with the reason in ``source`` when the
         run's lines carry no ``map_run_length``; ``as_the_paper``, the same counted as the
         PLISS paper words it, :func:`pliss.eval.changepoints.match_changepoints`; and the
@@ -157,7 +158,8 @@ def evaluate_labels(run: Run, sequence: Sequence, *, margin: int = 20,
                 "truth": true_cps.tolist(), "detected": [int(d) for d in detected]}
 
     report = {
-        "mode": mode, "frames": n, "complete": run.complete,
+        "mode": mode, "frames": n, "sequence_frames": sequence.n_frames,
+        "complete": run.complete,
         "changepoints": (scored_changepoints(online, "online") if segmentation is None
                          else scored_changepoints(segmentation, "segmentation")),
         "changepoints_online": scored_changepoints(online, "online"),

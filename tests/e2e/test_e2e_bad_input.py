@@ -374,7 +374,7 @@ def test_e2e_run_of_another_sequence_and_damaged_files_are_named(homes, model, t
     shutil.copytree(run_dir, empty)
     (empty / "frames.jsonl").write_text("")
     assert main(["map", str(homes["short"]), str(empty), "--out", str(tmp_path / "m")]) == 2
-    assert "the run holds no frames" in capsys.readouterr().err
+    assert f"{empty}: the run holds no frames" in capsys.readouterr().err  # named: the RUN
     damaged = tmp_path / "damaged"
     shutil.copytree(homes["short"], damaged)
     poses = (damaged / "poses.csv").read_text().splitlines()

@@ -127,6 +127,9 @@ def test_pliss_eval_scores_the_run_read_by_segments_too(sequence, tmp_path):
     by_segments = 100 * report["by_segments"]["category_average"]
     assert format_text(report).count("; average ") == 2
     assert f"; average {by_segments:.1f}%" in format_text(report)
+    assert report["sequence_frames"] == 12 and "incomplete" not in format_text(report)
+    assert "mode categorization, 12 frames (run incomplete: 12 of 40 frames)" in format_text(
+        {**report, "complete": False, "sequence_frames": 40})
 
 
 def test_a_run_without_its_segmentation_cannot_be_read_by_segments(sequence, tmp_path):
