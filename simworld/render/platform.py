@@ -26,6 +26,8 @@ import subprocess
 import sys
 from collections.abc import Callable
 
+import numpy as np
+
 from pliss.errors import PlissInputError
 from pliss.validation import check_choice
 
@@ -200,3 +202,23 @@ def load_pyrender(backend: str = "auto", *, probe: Callable[[str], str | None] |
 def _library_check(name: str) -> str | None:
     # An explicit backend is not probed in a child: its own import error is as clear.
     return _library_missing(name)
+
+
+def largest_framebuffer(renderer) -> int:
+    """The widest or tallest framebuffer the backend of ``renderer`` allocates, pixels."""
+    from OpenGL import GL
+
+    renderer._platform.make_current()
+    return min(int(GL.glGetIntegerv(GL.GL_MAX_RENDERBUFFER_SIZE)),
+               *np.ravel(GL.glGetIntegerv(GL.GL_MAX_VIEWPORT_DIMS)).astype(int).tolist())
+
+
+def gl_strings(renderer) -> dict:
+    """The OpenGL implementation drawing for ``renderer``: EGL and OSMesa rasterise edges a
+    little differently, so frames of one seed differ between them (a few hundred pixels of
+    a 320x240 frame)."""
+    from OpenGL import GL
+
+    renderer._platform.make_current()
+    return {key: GL.glGetString(name).decode("ascii", "replace")
+            for key, name in (("gl_renderer", GL.GL_RENDERER), ("gl_version", GL.GL_VERSION))}

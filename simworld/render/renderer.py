@@ -40,7 +40,13 @@ from simworld.render.meshes import (
     build_surfaces,
     ceiling_heights,
 )
-from simworld.render.platform import INSTALL_HINT, BackendUnavailableError, load_pyrender
+from simworld.render.platform import (
+    INSTALL_HINT,
+    BackendUnavailableError,
+    gl_strings,
+    largest_framebuffer,
+    load_pyrender,
+)
 from simworld.render.pyrender_fixes import (
     cache_programs_per_renderer,
     fix_draw_order,
@@ -130,19 +136,10 @@ MAX_IMAGE_SIDE = 16384
 """Widest and tallest image rendered (OSMesa's largest framebuffer; 1 GiB of RGBA)."""
 
 
-def _largest_framebuffer(renderer) -> int:
-    """The widest or tallest framebuffer the backend of ``renderer`` allocates, pixels."""
-    from OpenGL import GL
-
-    renderer._platform.make_current()
-    return min(int(GL.glGetIntegerv(GL.GL_MAX_RENDERBUFFER_SIZE)),
-               *np.ravel(GL.glGetIntegerv(GL.GL_MAX_VIEWPORT_DIMS)).astype(int).tolist())
-
-
 def _check_framebuffer(renderer, camera: CameraInfo) -> None:
     """Refuse an image larger than the backend's largest framebuffer (pyrender allocates it at
     the first frame, where OpenGL's error names neither the width nor the height)."""
-    largest = _largest_framebuffer(renderer)
+    largest = largest_framebuffer(renderer)
     if max(camera.width, camera.height) > largest:
         raise PlissInputError(
             f"camera: {camera.width}x{camera.height} px is larger than the OpenGL backend's "
@@ -223,6 +220,7 @@ class HomeRenderer:
             ) from None
         try:
             _check_framebuffer(renderer, self.camera)
+            self._gl = gl_strings(renderer)
         except BaseException:
             if self.backend == "egl" and _LIVE["egl"] > 0:  # as close() does
                 keep_egl_display(renderer)
@@ -242,11 +240,14 @@ class HomeRenderer:
         -------
         dict
             ``preset`` (the preset's name), ``noise_std`` (grey levels), ``blur_sigma``
-            (pixels) and ``materials``: per room, its ``room_id`` and the family names of its
-            ``wall``, ``floor`` and ``ceiling`` (JSON-ready: plain str, int and float).
+            (pixels), ``materials``: per room, its ``room_id`` and the family names of its
+            ``wall``, ``floor`` and ``ceiling``, and what drew the frames: ``backend``
+            (``"egl"`` or ``"osmesa"``), ``gl_renderer`` and ``gl_version`` (OpenGL's
+            strings; the backends' pixels differ slightly for one seed). JSON-ready: plain
+            str, int and float.
         """
         return {"preset": self.preset.name, "noise_std": self.noise_std,
-                "blur_sigma": self.blur_sigma,
+                "blur_sigma": self.blur_sigma, "backend": self.backend, **self._gl,
                 "materials": [{"room_id": k, **room} for k, room in enumerate(self.room_families)]}
 
     # -- construction ----------------------------------------------------------------------

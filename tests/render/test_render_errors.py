@@ -132,6 +132,7 @@ def test_a_blur_wider_than_the_image_is_refused(gl_backend):
 
 def test_an_image_larger_than_the_framebuffer_is_refused_and_a_renderer_still_opens(gl_backend):
     from simworld.render import renderer as module
+    from simworld.render.platform import largest_framebuffer
     from simworld.render.renderer import HomeRenderer
 
     # A renderer open meanwhile (a shared EGL display) still renders after the refusals.
@@ -143,7 +144,7 @@ def test_an_image_larger_than_the_framebuffer_is_refused_and_a_renderer_still_op
         limit = module.MAX_IMAGE_SIDE
         try:
             module.MAX_IMAGE_SIDE = 10**6
-            largest = module._largest_framebuffer(fine._renderer)
+            largest = largest_framebuffer(fine._renderer)
             with pytest.raises(PlissInputError, match=r"larger than the OpenGL backend's largest "
                                                       r"framebuffer, \d+ px a side"):
                 HomeRenderer(box_home(), camera_from_degrees(largest + 1, 12, 65),

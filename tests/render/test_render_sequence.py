@@ -44,6 +44,9 @@ def test_write_sequence_with_the_renderer(gl_backend, tmp_path):
     # category can draw on the preset.
     drawn = sequence.meta["render"]
     assert (drawn["preset"], drawn["noise_std"], drawn["blur_sigma"]) == ("easy", 0.0, 0.0)
+    # and what drew them: the backends' pixels differ slightly for one seed.
+    assert drawn["backend"] == gl_backend
+    assert "Mesa" in drawn["gl_version"] and drawn["gl_renderer"]
     assert [m["room_id"] for m in drawn["materials"]] == list(range(len(home.rooms)))
     for room, looks in zip(home.rooms, drawn["materials"], strict=True):
         for surface in SURFACES:
