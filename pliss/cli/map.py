@@ -70,8 +70,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         default=0.0, metavar="P",
                         help="with --oracle-labels: replace each frame's distribution, with "
                              "probability P, by certainty in a random wrong label")
-    parser.add_argument("--seed", type=non_negative_int, default=0,
-                        help="seed of the corruption (default 0)")
+    parser.add_argument("--seed", type=non_negative_int, default=None,
+                        help="with --oracle-labels: seed of the corruption (default 0)")
     parser.add_argument("--sensor", choices=SENSORS, default="laser",
                         help="viewed-area model: laser ray tracing (default), vslam (the paper's "
                              "trapezium from the visible features) or vslam-fan (wedges "
@@ -136,15 +136,16 @@ def run(args: argparse.Namespace) -> int:
     if args.oracle_labels and args.by_segments:
         raise PlissInputError("--by-segments: only with a RUN, not with --oracle-labels")
     if args.oracle_labels:
-        noise = args.noise
+        noise, seed = args.noise, 0 if args.seed is None else args.seed
         distributions, frames, names, left_out = oracle_distributions(
-            sequence, noise=noise, rng=as_generator(args.seed)
+            sequence, noise=noise, rng=as_generator(seed)
         )
-        report.update({"source": "oracle", "noise": noise, "seed": args.seed,
+        report.update({"source": "oracle", "noise": noise, "seed": seed,
                        "frames_left_out": left_out})
     else:
-        if args.noise:
-            raise PlissInputError("--noise: only with --oracle-labels")
+        for option, given in (("--noise", args.noise), ("--seed", args.seed is not None)):
+            if given:  # a RUN's map draws nothing at random
+                raise PlissInputError(f"{option}: only with --oracle-labels")
         if args.by_segments:
             from pliss.pipeline.online import read_run_by_segments
 

@@ -107,6 +107,10 @@ def test_bad_input_exits_with_status_2_and_writes_nothing(sequence_path, tmp_pat
     assert main(["map", str(sequence_path), "--oracle-labels", "--by-segments",
                  "--out", str(out)]) == 2
     assert "--by-segments: only with a RUN" in capsys.readouterr().err
+    for option in (["--noise", "0.1"], ["--seed", "3"]):  # a RUN's map draws nothing at random
+        assert main(["map", str(sequence_path), str(tmp_path / "run"), *option,
+                     "--out", str(out)]) == 2
+        assert f"{option[0]}: only with --oracle-labels" in capsys.readouterr().err
     sequence = Sequence(sequence_path)
     write_run(tmp_path / "run", mw.true_distributions(sequence.poses, sequence.occupancy_map))
     assert main(["map", str(sequence_path), str(tmp_path / "run"), "--by-segments",
