@@ -59,6 +59,7 @@ def segment(
     method: str = "exact",
     n_particles: int = 100,
     prune_threshold: float | None = None,
+    max_run_length: int | None = None,
     rng=None,
 ) -> Segmentation:
     """Detect change points in ``data`` online, one sample at a time.
@@ -76,6 +77,10 @@ def segment(
         With ``method="particles"``.
     prune_threshold : float, optional
         With ``method="exact"`` only (refused with particles).
+    max_run_length : int, optional
+        With ``method="exact"`` only: keep at most this many run lengths (the longest take
+        the mass of those dropped, :class:`ExactBOCPD`). Without it or pruning, the exact
+        filter's step costs O(t): fine for a few thousand samples, slow for long series.
     rng : int or numpy.random.Generator, optional
         With ``method="particles"`` only (refused with the exact filter).
 
@@ -95,11 +100,14 @@ def segment(
         if rng is not None:
             raise PlissInputError("rng: only with method='particles' (the exact filter draws "
                                   "nothing)")
-        detector = ExactBOCPD(model, hazard, prune_threshold=prune_threshold)
+        detector = ExactBOCPD(model, hazard, prune_threshold=prune_threshold,
+                              max_run_length=max_run_length)
     else:
-        if prune_threshold is not None:
-            raise PlissInputError("prune_threshold: only with method='exact' (the particle "
-                                  "filter keeps n_particles)")
+        for name, value in (("prune_threshold", prune_threshold),
+                            ("max_run_length", max_run_length)):
+            if value is not None:
+                raise PlissInputError(f"{name}: only with method='exact' (the particle "
+                                      "filter keeps n_particles)")
         detector = ParticleBOCPD(model, hazard, n_particles=n_particles, rng=rng)
     steps = []
     for t, row in enumerate(data):

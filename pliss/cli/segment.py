@@ -38,6 +38,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="expected segment length in samples, > 1 (constant hazard "
                              "1/LAMBDA)")
     parser.add_argument("--method", choices=["exact", "particles"], default="exact")
+    parser.add_argument("--max-run-length", type=positive_int, metavar="N",
+                        help="--method exact: keep run lengths up to N, so a step "
+                             "costs O(N), not O(t) (default all: slow past a few thousand "
+                             "samples); a segment longer than N is cut into pieces of at most "
+                             "N samples")
     parser.add_argument("--particles", type=positive_int, metavar="N",
                         help=f"particles of --method particles (default {DEFAULT_PARTICLES})")
     parser.add_argument("--seed", type=non_negative_int,
@@ -96,6 +101,9 @@ def _check_options(args: argparse.Namespace) -> None:
         if ignored:
             raise PlissInputError(f"{ignored[0]}: read by --method particles only (the exact "
                                   "filter keeps every run length and draws nothing)")
+    elif args.max_run_length is not None:
+        raise PlissInputError("--max-run-length: read by --method exact only (the particle "
+                              "filter keeps --particles hypotheses)")
     if args.standardize and args.model != "gaussian":
         raise PlissInputError(f"--standardize: rescales a gaussian series; model "
                               f"{args.model!r} reads counts")
@@ -127,6 +135,7 @@ def run(args: argparse.Namespace) -> int:
                                **_parse_prior(args.prior, args.model, dim))
     result = segment(data, model, hazard=ConstantHazard(args.hazard), method=args.method,
                      n_particles=args.particles or DEFAULT_PARTICLES,
+                     max_run_length=args.max_run_length,
                      rng=(args.seed or 0) if args.method == "particles" else None)
     payload = result.to_dict()
     if args.output is not None:

@@ -36,6 +36,8 @@ def test_segment_names_what_it_cannot_use():
         segment(SERIES, GaussianModel(), rng=3)
     with pytest.raises(PlissInputError, match="prune_threshold: only with method='exact'"):
         segment(SERIES, GaussianModel(), method="particles", prune_threshold=1e-6)
+    with pytest.raises(PlissInputError, match="max_run_length: only with method='exact'"):
+        segment(SERIES, GaussianModel(), method="particles", max_run_length=10)
     counts = np.ones((10, 3))
     counts[4, 0] = -1
     with pytest.raises(PlissInputError, match=r"data row 4: sample: expected non-negative"):

@@ -25,6 +25,13 @@ def test_csv_json_output(steps, capsys):
     assert out["changepoints"] == [80]
     assert len(out["cp_probability"]) == len(out["map_run_length"]) == 160
     assert all(0.0 <= p <= 1.0 for p in out["cp_probability"])
+    # A capped exact filter (long series): run lengths stop at the cap; segments longer
+    # than it are cut into pieces of at most the cap, the true change kept.
+    for cap, found in ((100, [80]), (40, [40, 80, 120])):
+        assert main(["segment", str(path), "--json", "--hazard", "100",
+                     "--max-run-length", str(cap)]) == 0
+        capped = json.loads(capsys.readouterr().out)
+        assert capped["changepoints"] == found and max(capped["map_run_length"]) <= cap
 
 
 def test_npy_npz_and_particles(tmp_path, steps, capsys):
@@ -82,6 +89,8 @@ def test_counts_with_dcm_and_output_file(tmp_path, capsys):
          "--prior alpha0: expected 2 values (one per column of the series), got shape (10,)"),
         ("1\n2\n", ["--particles", "5"], "--particles: read by --method particles only"),
         ("1\n2\n", ["--seed", "3"], "--seed: read by --method particles only"),
+        ("1\n2\n", ["--method", "particles", "--max-run-length", "9"],
+         "--max-run-length: read by --method exact only"),
         ("1,2\n3,4\n", ["--model", "dcm", "--standardize"], "--standardize: rescales a "
                                                           "gaussian series"),
         ("1\n2\n", ["--output", ""], "--output: expected a path, got ''"),
@@ -98,7 +107,8 @@ def test_bad_input_exits_2_with_a_clear_message(tmp_path, capsys, content, args,
     assert main(["segment", str(path), *args]) == 2
     err = capsys.readouterr().err
     assert message in err
-    if not {"--prior", "--particles", "--seed", "--standardize", "--output"} & set(args):
+    if not {"--prior", "--particles", "--seed", "--standardize", "--output",
+            "--max-run-length"} & set(args):
         assert str(path) in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["A.npy", "bad.csv"]
 
