@@ -36,7 +36,13 @@ from pliss.changepoint.polya import PolyaStatistics
 from pliss.errors import PlissInputError
 from pliss.places.bootstrap import check_replicates
 from pliss.places.frames import DEFAULT_MAX_TOTAL, NEW_PLACE_PREFIX, thin_histograms
-from pliss.places.learning import FOUND_PLACE_PRIOR_FRAMES, PlaceNull, SegmentTrail, fit_place
+from pliss.places.learning import (
+    FOUND_PLACE_PRIOR_FRAMES,
+    PlaceNull,
+    SegmentTrail,
+    compact_segments,
+    fit_place,
+)
 from pliss.places.mixture import ViewMixture
 from pliss.places.models import PlaceModels
 from pliss.places.novelty import (
@@ -85,8 +91,7 @@ class PlaceLabeler:
         Frames a segment needs before it is tested for novelty; a new place also needs the
         segment's last ``min_segment`` frames rejected as a segment of their own.
     keep_new_places : bool
-        Keep discovered places for later revisits (default) or forget them when their segment
-        ends.
+        Keep discovered places for later revisits (default), or forget them as segments end.
     learn_revisits : bool, optional
         A kept discovered place learns from every later segment labeled as it (of at least
         ``min_segment`` frames): its model is fitted again to all its frames, and calibrated
@@ -97,42 +102,35 @@ class PlaceLabeler:
     calibration_replicates : int
         Bootstrap draws per calibration (``DEFAULT_CALIBRATION_REPLICATES``).
     prior_strength : float, optional
-        Frames' worth of ``alpha0`` that regularise each segment's online ``alpha``
-        (:class:`pliss.changepoint.DCMModel`). Small values let a segment fit the first few
-        frames of a room so closely that the next view of it looks like a new segment; large
-        ones miss short visits. 50 with trained places, 100 without (``segment_strengths``;
-        measured in ``benchmarks/RESULTS.md``). Thresholds stored with ``places`` are
-        used only if calibrated for the test's value (below) and ``significance``; otherwise
-        each label is calibrated again when first tested.
+        Frames' worth of ``alpha0`` regularising each segment's online ``alpha``
+        (:class:`pliss.changepoint.DCMModel`): small values take the next view of a room for a
+        new segment, large ones miss short visits. 50 with trained places, 100 without
+        (``segment_strengths``). Stored thresholds are used only if calibrated for the test's
+        value (below) and ``significance``; else each label is calibrated when first tested.
     test_prior_strength : float, optional
         Frames' worth of ``alpha0`` in the segment estimate the novelty test scores
-        (:mod:`pliss.places.segment_test`): with trained places by default the filter's own
-        (``prior_strength``), without 20.
+        (:mod:`pliss.places.segment_test`): by default ``prior_strength``, unsupervised 20.
     new_place_prior_strength : float, optional
         Frames' worth of ``alpha0`` that regularise a discovered place's model (fitted when its
         segment ends): 1 with trained places, ``FOUND_PLACE_PRIOR_FRAMES`` (10) without.
     shared_views : bool
         Calibrate the novelty test on bootstrap segments whose frames share a view, with the
-        trained models' ``view_ratio`` (:mod:`pliss.places.novelty`): fewer false new
-        places on real streams of known rooms, and fewer true ones (measured in
-        ``benchmarks/RESULTS.md``). Needs trained models that carry a view ratio;
-        by default the frames are independent.
+        trained models' ``view_ratio`` (:mod:`pliss.places.novelty`): fewer false new places
+        in known rooms, and fewer true ones. By default the frames are independent.
     view_ratio : float, optional
-        Unsupervised runs: how much more alike the stream's consecutive frames are than its
-        frames at large (:func:`pliss.places.prior.stream_view_ratio`); the prior's and the
-        discovered places' nulls then have segments sharing a view, and re-fit the places
-        as they were fitted. Trained places carry their own (``shared_views``): refused.
+        Unsupervised: how much more alike consecutive frames are than frames at large
+        (:func:`pliss.places.prior.stream_view_ratio`); the nulls then have segments sharing
+        a view and re-fit places as they were fitted. Refused with trained places.
     heldout_null : bool
         Use the novelty test at the level measured on held-out training visits
         (:mod:`pliss.places.heldout`): the trained models' ``heldout_quantiles`` set every
         label's thresholds, the places discovered on the way too. Needs models calibrated
         with it (``calibrate_places(..., heldout=...)``, ``pliss train --heldout-null``).
     model_choice : bool
-        Predict each segment's frames by the mixture of the places' models (trained and
-        discovered) and the segment's own DCM, weighted by their posterior given the
-        segment (:class:`pliss.places.observation.PlaceObservationModel`), rather than by
-        its own DCM alone: a camera turning to another wall of a known room no longer
-        looks like a new segment, and entering another known room is noticed sooner.
+        Predict each segment's frames by the mixture of the places' models and the segment's
+        own DCM, weighted by their posterior given the segment
+        (:class:`pliss.places.observation.PlaceObservationModel`): another wall of a known
+        room is no new segment, and entering another known room is noticed sooner.
     likelihood_power : float
         With ``model_choice``, the power in (0, 1] on the frames' likelihoods in the mixture
         (the places weigh by the label distribution raised to it; the distribution reported
@@ -242,6 +240,8 @@ class PlaceLabeler:
         self._forgotten = []
         if self.frame_total is None and x.sum() > 0:  # calibration draws frames this large
             self.frame_total = int(x.sum())
+        if self.segments.compaction_due() and self.filter.states is not None:
+            compact_segments(self.segments, self.filter, [self._segment, self._discovery])
         self.model.set_frame(x)
         self.test.append(x)
         if x.any():  # an empty frame says nothing about the place

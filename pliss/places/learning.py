@@ -99,6 +99,16 @@ class SegmentTrail:
         """The segment's statistics ``row`` at ``frame`` and the label output at ``frame - 1``."""
         self._entries.append((frame, row, label))
 
+    def rows(self) -> list[dict]:
+        """The statistics the trail holds, oldest first."""
+        return [entry[1] for entry in self._entries]
+
+    def replace_rows(self, rows: list[dict]) -> None:
+        """Put ``rows`` (as :meth:`rows` gave them, renumbered) in place of the trail's."""
+        self._entries = deque(((frame, row, label) for (frame, _, label), row in
+                               zip(self._entries, rows, strict=True)),
+                              maxlen=self._entries.maxlen)
+
     def at_end(self, end: int) -> tuple[dict, object]:
         """The segment's statistics at frame ``end`` (its last) and the label output at it.
 
@@ -137,3 +147,15 @@ def fit_place(segments: DCMModel, stats: PolyaStatistics, alpha_init: np.ndarray
     fit = fit_alpha(stats, method="newton", alpha_init=alpha_init, prior_alpha=segments.alpha0,
                     prior_strength=strength, tol=1e-6, max_iter=200, floor=ALPHA_FLOOR)
     return fit.alpha, strength
+
+
+def compact_segments(segments: DCMModel, filter_, trails: list[SegmentTrail]) -> None:
+    """Forget the segment model's registered large counts that neither a hypothesis of
+    ``filter_`` nor a row of ``trails`` still holds (:meth:`DCMModel.compact`): over a long
+    stream the registry would otherwise grow without end and slow every step."""
+    held = [trail.rows() for trail in trails]
+    states, *rows = segments.compact([filter_.states, *(r for part in held for r in part)])
+    filter_.states = states
+    filter_.refresh_prior()  # its tail is as wide as the registry was
+    for trail, part in zip(trails, held, strict=True):
+        trail.replace_rows([rows.pop(0) for _ in part])

@@ -117,6 +117,7 @@ class DCMModel:
         self._tail_index: dict[tuple[int, int], int] = {}
         self._prior_rate_values = np.zeros(0)
         self._tail_cache = (np.zeros(0, dtype=int), np.zeros(0))
+        self._compacted_width = 0
 
     def with_cap(self, cap: int) -> DCMModel:
         """The same estimator with a dense part ``cap`` counts wide (a fresh one: registries
@@ -283,6 +284,36 @@ class DCMModel:
         flat = np.bincount(rows * alpha.shape[1] + words, weights=weights, minlength=out.size)
         return flat.reshape(out.shape)
 
+    def compaction_due(self) -> bool:
+        """Whether the tail registry has grown past twice its width after the last
+        :meth:`compact` (and past ``COMPACT_WIDTH``): every state carries a column per
+        registered pair, so a long stream would otherwise slow every step."""
+        return len(self._tail_values) > max(COMPACT_WIDTH, 2 * self._compacted_width)
+
+    def compact(self, states: list[dict]) -> list[dict]:
+        """Forget the tail registry's pairs no state of ``states`` holds; return the states
+        with their ``tail`` columns renumbered so (the other fields shared).
+
+        ``states`` must be every state of this model still in use (a filter's hypotheses,
+        rows a caller keeps, and none of the prior's, which holds nothing): a state left out
+        would read other pairs in its columns. The kept pairs keep their order, so every
+        sum over a state's tail runs in the same order as before.
+        """
+        width = len(self._tail_values)
+        live = np.zeros(width, dtype=bool)
+        for state in states:
+            tail = state["tail"]
+            live[: tail.shape[1]] |= (tail != 0).any(axis=0)
+        keep = np.flatnonzero(live)
+        self._tail_words = [self._tail_words[k] for k in keep]
+        self._tail_values = [self._tail_values[k] for k in keep]
+        self._tail_index = {(w, v): k for k, (w, v) in
+                            enumerate(zip(self._tail_words, self._tail_values, strict=True))}
+        self._tail_cache = (np.zeros(0, dtype=int), np.zeros(0))
+        self._compacted_width = keep.size
+        return [{**state, "tail": state["tail"][:, keep[keep < state["tail"].shape[1]]]}
+                for state in states]
+
     def _register_total(self, total: int) -> int:
         if total not in self._total_index:
             self._total_index[total] = len(self._total_values)
@@ -340,6 +371,10 @@ class DCMModel:
 
 
 _REGISTERED = ("totals", "tail")  # columns of the registries, which grow as values arrive
+
+COMPACT_WIDTH = 4096
+"""Registered tail pairs below which :meth:`DCMModel.compaction_due` never asks to compact
+(a few hundred frames of 2,000 counts over 1,024 words register as many)."""
 
 
 def _row_blocks(rows: np.ndarray) -> list:
