@@ -63,9 +63,9 @@ DEFAULT_MIN_SEGMENT = 6
 
 DEFAULT_CALIBRATION_REPLICATES = 200
 """Bootstrap draws calibrating a place a run discovers (or the prior, when its models store
-no thresholds for it), inside the run: each calibration stalls the labeler for about 2 s
-at 1,024 words, and 200 to 500 draws label the rendered homes equally well
-(``benchmarks/RESULTS.md``)."""
+no thresholds for it), inside the run; 200 to 500 label the rendered homes equally well. At
+1,024 words a calibration stalls the labeler 2-4 s, more as a place learns its revisits (its
+null re-fits as many frames as it has learnt; ``benchmarks/calibration.py``)."""
 
 
 class PlaceLabeler:
