@@ -110,7 +110,11 @@ def segment(
                                       "filter keeps n_particles)")
         detector = ParticleBOCPD(model, hazard, n_particles=n_particles, rng=rng)
     steps = []
+    compaction_due = getattr(model, "compaction_due", lambda: False)
     for t, row in enumerate(data):
+        if compaction_due() and detector.states is not None:  # a DCM's registry, long series
+            detector.states = model.compact([detector.states])[0]
+            detector.refresh_prior()
         try:
             steps.append(detector.update(row))
         except PlissInputError as exc:  # the model names the sample; say which row it is

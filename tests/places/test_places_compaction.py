@@ -94,3 +94,21 @@ def test_compacting_keeps_the_statistics_of_every_hypothesis_and_trail_row():
     compact_segments(segments, labeler.filter, trails)
     assert everything() == before and len(segments._tail_values) < width
     assert labeler.filter._prior["tail"].shape[1] == len(segments._tail_values)
+
+
+def test_segment_compacts_a_dcm_series_and_finds_the_same_changes(monkeypatch):
+    from pliss.changepoint import segment
+
+    stream = stream_of_large_counts()
+    data = stream.histograms[:200]
+    runs = []
+    for width in (10**9, 64):
+        monkeypatch.setattr(dcm, "COMPACT_WIDTH", width)
+        model = DCMModel(alpha0=learn_prior(data[::4]), prior_strength=50.0)
+        runs.append((segment(data, model, method="particles", n_particles=30, rng=1),
+                     len(model._tail_values)))
+    (plain, plain_width), (compact, compact_width) = runs
+    np.testing.assert_array_equal(compact.changepoints, plain.changepoints)
+    np.testing.assert_allclose(compact.cp_probability, plain.cp_probability, rtol=1e-9,
+                               atol=1e-12)
+    assert compact_width < plain_width
