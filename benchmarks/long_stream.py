@@ -1,9 +1,9 @@
 """PLISS over a long stream: how the cost of a frame grows with the frames seen.
 
 A robot recording for an hour at 3-10 Hz gives 10,000-36,000 frames. The particle filter
-keeps 100 hypotheses whatever the length, but the DCM keeps a registry of every (word,
-count >= cap) pair any frame has held, and every hypothesis carries a column for each, so a
-step's cost grows with the registry (``pliss.changepoint.models.dcm``). One table: CPU
+keeps 100 hypotheses whatever the length; the DCM keeps a registry of the (word, count >=
+cap) pairs frames have held, a column of every hypothesis each, and compacts it to the pairs
+still held (``pliss.changepoint.models.dcm``), so a step's cost stays flat. One table: CPU
 milliseconds a frame over consecutive blocks of a seeded synthetic stream (6 trained places
 revisited, D = 1,024, 2,000 counts a frame, visits of 50-300 frames), the registry's size at
 each block's end, and the last block's cost beside the first's (the reference) with their

@@ -69,7 +69,9 @@ def segment(
     data : (T,) or (T, D) array
         The series; each row is one sample for ``model``.
     model : ObservationModel
-        E.g. :class:`~pliss.changepoint.GaussianModel` (``dim`` must match ``D``).
+        E.g. :class:`~pliss.changepoint.GaussianModel` (``dim`` must match ``D``). A
+        :class:`~pliss.changepoint.DCMModel`'s registry of large counts is compacted to the
+        filter's states on the way, so states of it made elsewhere are not to be used after.
     hazard : Hazard, optional
         Defaults to :class:`ConstantHazard` with ``lambda = 250``.
     method : {"exact", "particles"}

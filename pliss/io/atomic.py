@@ -72,8 +72,12 @@ def naming_write_errors(path: str | os.PathLike) -> Iterator[None]:
     except OSError as exc:
         if exc.errno not in WRITE_ERRNOS:
             raise
-        raise PlissInputError(f"could not be written: {exc.strerror or exc}",
-                              source=str(path)) from None
+        # A file elsewhere (not the output, nor inside its temporary copy) is named too.
+        other = exc.filename is not None and not str(exc.filename).startswith(
+            str(Path(path).parent / f".{Path(path).name}.")) and str(exc.filename) != str(path)
+        where = f" (writing {exc.filename})" if other else ""
+        raise PlissInputError(f"could not be written: {exc.strerror or exc}{where}",
+                              source=str(path)) from exc
 
 
 def warn_leftovers(path: Path, *, prefix: str, suffix: str = "") -> list[Path]:
@@ -101,9 +105,12 @@ def warn_leftovers(path: Path, *, prefix: str, suffix: str = "") -> list[Path]:
 
 
 def _size(path: Path) -> int:
-    if path.is_file():
-        return path.stat().st_size
-    return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
+    try:  # another process may be renaming or removing it now
+        if path.is_file():
+            return path.stat().st_size
+        return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
+    except FileNotFoundError:
+        return 0
 
 
 def remove_leftovers(folder: str | os.PathLike) -> None:
@@ -261,7 +268,7 @@ def _exchange(a: Path, b: Path) -> bool:
     """Swap ``a`` and ``b`` atomically; False where the system or file system cannot."""
     try:
         renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
-    except (AttributeError, OSError):  # not glibc 2.28+ (or not Linux)
+    except (AttributeError, OSError, TypeError):  # not glibc 2.28+, not Linux (Windows)
         return False
     renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p,
                           ctypes.c_uint]

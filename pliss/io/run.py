@@ -101,6 +101,8 @@ class RunWriter:
         (self.path / POSTERIOR_FILE).unlink(missing_ok=True)
         frames = self.path / "frames.jsonl"
         self._handle, tmp = open_temporary(frames)
+        if frames.exists():  # a resume's file keeps the mode it had
+            os.chmod(tmp, frames.stat().st_mode)
         self._written = 0
         try:
             for record in self._kept:
@@ -114,8 +116,11 @@ class RunWriter:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:
-        self._handle.close()
-        self._write_meta(exc_type is None)
+        try:
+            with naming_write_errors(self.path / "frames.jsonl"):
+                self._handle.close()  # a line a full disk refused is still buffered
+        finally:
+            self._write_meta(exc_type is None)
 
     def identify(self, sequence: str | None, sequence_digest: str | None) -> None:
         """Name the Sequence the run reads (a resumed run, once its replay agrees)."""

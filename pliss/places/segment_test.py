@@ -90,6 +90,8 @@ class SegmentTest:
 
     def of_frames(self, frames, alphas: np.ndarray) -> np.ndarray:
         """``(L,)`` statistic of ``frames`` (histograms ``(D,)``) as a segment of their own."""
+        if not self.own and self.model.compaction_due():  # its states are all gone by now
+            self.model.compact([])
         state = self.model.prior_state()
         for x in frames:
             state = self.model.update(state, x)

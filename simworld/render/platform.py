@@ -220,5 +220,5 @@ def gl_strings(renderer) -> dict:
     from OpenGL import GL
 
     renderer._platform.make_current()
-    return {key: GL.glGetString(name).decode("ascii", "replace")
+    return {key: (GL.glGetString(name) or b"unknown").decode("ascii", "replace")
             for key, name in (("gl_renderer", GL.GL_RENDERER), ("gl_version", GL.GL_VERSION))}

@@ -93,6 +93,11 @@ def test_a_full_disk_is_named_by_the_output_not_its_temporary(tmp_path, monkeypa
     with pytest.raises(PlissInputError, match=r"seq: could not be written: No space"):
         with atomic_directory(tmp_path / "seq") as tmp:
             write_image_file(tmp / "000000.png", np.zeros((4, 4, 3), np.uint8))
+    # A file elsewhere the write needed is named beside the output.
+    with pytest.raises(PlissInputError, match=r"out: could not be written: No space left on "
+                       r"device \(writing /dev/shm/scratch\)"):
+        with atomic_directory(tmp_path / "out"):
+            raise OSError(errno.ENOSPC, "No space left on device", "/dev/shm/scratch")
     # Other errors are not a write's: they pass as they were.
     with pytest.raises(FileNotFoundError), atomic_path(tmp_path / "a.txt"):
         open(tmp_path / "missing.txt")
@@ -101,14 +106,20 @@ def test_a_full_disk_is_named_by_the_output_not_its_temporary(tmp_path, monkeypa
 
 @pytest.mark.parametrize("swaps", [True, False], ids=["exchange", "two-renames"])
 def test_a_folder_is_replaced_leaving_nothing_beside_it(tmp_path, monkeypatch, swaps):
-    if not swaps:
-        monkeypatch.setattr("pliss.io.atomic._exchange", lambda a, b: False)
+    import pliss.io.atomic as atomic
+
+    swapped, exchange = [], atomic._exchange
+    monkeypatch.setattr(atomic, "_exchange", lambda a, b: swapped.append(
+        exchange(a, b) if swaps else False) or swapped[-1])
     out = tmp_path / "model"
     for content in ("old", "new"):
         with atomic_directory(out, marker="model.json") as tmp:
             (tmp / "model.json").write_text(content)
     assert (out / "model.json").read_text() == "new"
     assert [p.name for p in tmp_path.iterdir()] == ["model"]
+    if swaps and not swapped[0]:
+        pytest.skip("this file system does not swap names")
+    assert swapped == [swaps]  # one replacement: swapped in one step, or in two renames
 
 
 def test_an_exchange_swaps_the_two_folders(tmp_path):

@@ -187,3 +187,31 @@ def test_a_resume_keeps_every_recorded_frame_until_they_are_all_written_back(tmp
     got = read_run(path)
     assert got.complete and got.frames.tolist() == [0, 1, 2, 3]
     assert got.label_names == ("a", "new-1")
+
+
+def test_a_full_disk_names_the_frames_file_and_a_resume_keeps_its_mode(tmp_path):
+    import errno
+    import os
+    import stat
+
+    path = tmp_path / "run"
+
+    class Full:  # a handle whose disk is full: the line stays buffered for close()
+        def write(self, _):
+            pass
+
+        def flush(self):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+        close = flush
+
+    with pytest.raises(PlissInputError, match=r"frames\.jsonl: could not be written: No space"):
+        with RunWriter(path, label_names=["a"]) as run:
+            run._handle.close()
+            run._handle = Full()
+            run.write(frame(0, "a", {"a": 1.0}))
+    assert json.loads((path / "run.json").read_text())["complete"] is False
+    os.chmod(path / "frames.jsonl", 0o640)
+    with RunWriter(path, label_names=["a"], kept=[]):
+        pass
+    assert stat.S_IMODE((path / "frames.jsonl").stat().st_mode) == 0o640

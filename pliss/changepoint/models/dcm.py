@@ -296,8 +296,9 @@ class DCMModel:
 
         ``states`` must be every state of this model still in use (a filter's hypotheses,
         rows a caller keeps, and none of the prior's, which holds nothing): a state left out
-        would read other pairs in its columns. The kept pairs keep their order, so every
-        sum over a state's tail runs in the same order as before.
+        would read other pairs in its columns. The kept pairs keep their order, so the
+        results are those without compaction to rounding (a pair registered again after it
+        was forgotten takes a later column: about 1e-12 relative).
         """
         width = len(self._tail_values)
         live = np.zeros(width, dtype=bool)
