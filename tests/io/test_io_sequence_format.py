@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import cv2
@@ -138,6 +139,18 @@ def test_map_round_trip_keeps_the_partition(tmp_path):
     back = read_map(tmp_path / "map.yaml")
     assert np.array_equal(back.occupied, grid.occupied) and np.array_equal(back.free, grid.free)
     assert back.geometry == grid.geometry
+    # Thresholds that leave map_server's 205 outside them: unknown cells stay unknown, and a
+    # known cell between the thresholds (a trinary map has no such cell) is written unknown.
+    cells = np.array([[1.0, 0.0, -1.0, 0.5]])
+    for free, occupied in ((0.25, 0.65), (0.05, 0.15), (0.196, 0.65)):
+        wide = dataclasses.replace(grid, occupancy=cells, free_thresh=free,
+                                   occupied_thresh=occupied)
+        write_map(tmp_path / "wide.yaml", wide)
+        back = read_map(tmp_path / "wide.yaml")
+        assert np.array_equal(back.occupied, wide.occupied)
+        assert np.array_equal(back.free, wide.free)
+        assert np.array_equal(back.unknown, ~(wide.occupied | wide.free))
+        assert back.unknown[0, 2] and back.free[0, 1]
 
 
 @pytest.mark.parametrize(("fields", "match"), [
