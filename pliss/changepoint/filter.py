@@ -231,7 +231,13 @@ class RunLengthFilter:
         return int(np.argmax(self.log_probs))
 
     def changepoints(self) -> np.ndarray:
-        """MAP segmentation of the samples so far: the first index of each segment but 0."""
+        """MAP segmentation of the samples so far: the first index of each segment but 0.
+
+        Raises
+        ------
+        RuntimeError
+            When the filter was made with ``map_segmentation=False`` (no pointers kept).
+        """
         if not self.map_segmentation:
             raise RuntimeError("changepoints() needs map_segmentation=True")
         if self.t < 0:

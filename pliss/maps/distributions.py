@@ -66,7 +66,31 @@ def oracle_distributions(
 
 def drop_labels(distributions, frames, names, dropped):
     """Remove the ``dropped`` labels (names, or shell patterns such as ``new-*``),
-    renormalise, leave out frames with no mass left; also return the names dropped."""
+    renormalise, leave out frames with no mass left.
+
+    Parameters
+    ----------
+    distributions : (T, L) float
+        Each frame's label distribution over ``names``.
+    frames : (T,) int
+        Their Sequence frames.
+    names : sequence of str
+        The ``L`` label names.
+    dropped : list of str
+        Names or shell patterns to remove (each name must be one of ``names``).
+
+    Returns
+    -------
+    distributions : (T', L') float
+        Renormalised over the labels kept, for the frames with mass left.
+    frames : (T',) int
+    names : tuple of str
+        The ``L'`` labels kept.
+    n_left_out : int
+        Frames whose whole distribution lay on dropped labels.
+    dropped : list of str
+        The names removed (patterns expanded).
+    """
     if isinstance(dropped, str):  # a name, not its letters
         raise PlissInputError(f"dropped (--drop-label): expected a list of label names or "
                               f"patterns, got the string {dropped!r} (give [{dropped!r}])")

@@ -43,7 +43,8 @@ class MapLabeling:
     names : tuple of str
         Label names.
     geometry : GridGeometry
-        The grid (the input map's resolution and origin).
+        The label grid: the map's, coarsened to ``resolution`` when given; without
+        ``map.yaml``, a grid of 0.2 m cells fitted around the features and poses.
     energy_before, energy_after : float or None
         CRF energy of the accumulated labeling and of the CRF's; None without the CRF.
     n_frames : int

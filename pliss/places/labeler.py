@@ -136,10 +136,11 @@ class PlaceLabeler:
         (the places weigh by the label distribution raised to it; the distribution reported
         stays eq. 7's): consecutive frames share a view, so one is far less evidence than an
         independent draw. 0.05 is measured in ``benchmarks/RESULTS.md``; 1 by default.
-    max_total : int or None, optional
-        Thin each histogram to at most this many counts (:func:`pliss.places.frames.
-        thin_histograms`); defaults to the models' setting (2,000 without models).
+    max_total : int, None or "models"
+        Thin each histogram to at most this many counts (None: never; "models", the default:
+        the models', 2,000 without them; :func:`pliss.places.frames.thin_histograms`).
     rng : int or numpy.random.Generator
+        Seeds the thinning, the particles and the calibrations.
     """
 
     def __init__(
@@ -205,8 +206,7 @@ class PlaceLabeler:
                                                               integer=True))) or (
             int(places.frame_total) if places is not None and places.frame_total
             and max_total == places.max_total else None)
-        # Every label's null (trained, discovered and the prior's) takes the trained models'
-        # view ratio with shared views, and their held-out quantiles with the held-out level.
+        # Every label's null takes the models' view ratio and held-out quantiles when asked.
         self.view_ratio, self.level_quantiles = null_settings(places, shared_views, heldout_null,
                                                              view_ratio, self.test.model)
         self._unsupervised = places is None  # the places it finds are all the run's places

@@ -57,7 +57,8 @@ def unsupervised_prior(histograms, *, sample: int = 500, rng=None
     """An unsupervised run's prior and view ratio from its own stream, as the paper: ``alpha0``
     fitted to ``sample`` frames drawn at random from ``histograms`` ``(T, D)`` (all when
     fewer; one draw of ``rng``), and :func:`stream_view_ratio` of the whole stream, in time
-    order. Give both to ``PlaceLabeler(alpha0=..., view_ratio=...)``."""
+    order (both thin the frames with seed 0, as :func:`learn_prior` does by default). Give
+    both to ``PlaceLabeler(alpha0=..., view_ratio=...)``."""
     histograms = check_histograms(histograms)
     sample = int(check_positive(sample, "sample", integer=True))
     rng = as_generator(rng)
