@@ -38,17 +38,25 @@ import numpy as np
 class ObservationModel(Protocol):
     """Protocol of an observation model (see the module docstring)."""
 
-    def check_sample(self, x: Any) -> np.ndarray: ...
+    def check_sample(self, x: Any) -> np.ndarray:
+        """One sample ``x`` checked for this model (shape, values), as an array; a bad one is
+        a :class:`~pliss.errors.PlissInputError` naming what was expected."""
 
-    def prior_state(self) -> Any: ...
+    def prior_state(self) -> Any:
+        """The statistic of an empty segment, stacked with one hypothesis."""
 
-    def log_predictive(self, state: Any, x: np.ndarray) -> np.ndarray: ...
+    def log_predictive(self, state: Any, x: np.ndarray) -> np.ndarray:
+        """``(N,)`` natural-log predictive density (mass, for counts) of the next sample ``x``
+        under each of the state's ``N`` stacked hypotheses."""
 
-    def update(self, state: Any, x: np.ndarray) -> Any: ...
+    def update(self, state: Any, x: np.ndarray) -> Any:
+        """Each hypothesis's statistic after absorbing ``x`` (the input is not modified)."""
 
-    def concat(self, first: Any, second: Any) -> Any: ...
+    def concat(self, first: Any, second: Any) -> Any:
+        """The two states stacked along the hypothesis axis, ``first``'s rows first."""
 
-    def take(self, state: Any, indices: np.ndarray) -> Any: ...
+    def take(self, state: Any, indices: np.ndarray) -> Any:
+        """The hypotheses at ``indices`` ``(K,)`` int, in that order."""
 
 
 def stack_fields(first: dict, second: dict) -> dict:

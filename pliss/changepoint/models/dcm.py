@@ -138,9 +138,12 @@ class DCMModel:
         )
 
     def check_sample(self, x: Any) -> np.ndarray:
+        """One sample ``x`` checked for this model (shape, values), as an array; a bad one is
+        a :class:`~pliss.errors.PlissInputError` naming what was expected."""
         return check_counts(x, self.dim)
 
     def prior_state(self) -> dict:
+        """The statistic of an empty segment, stacked with one hypothesis."""
         return {
             "alpha": self.alpha0[None, :].copy(),
             "exceed": np.zeros((1, self.dim, self.cap), dtype=np.float32),
@@ -150,6 +153,8 @@ class DCMModel:
         }
 
     def log_predictive(self, state: dict, x: np.ndarray) -> np.ndarray:
+        """``(N,)`` natural-log predictive density (mass, for counts) of the next sample ``x``
+        under each of the state's ``N`` stacked hypotheses."""
         return dcm_log_pmf_sparse(x, state["alpha"])
 
     def update(self, state: dict, x: np.ndarray) -> dict:
@@ -256,9 +261,11 @@ class DCMModel:
         return stats
 
     def concat(self, first: dict, second: dict) -> dict:
+        """The two states stacked along the hypothesis axis, ``first``'s rows first."""
         return stack_fields_padded(first, second, _REGISTERED)
 
     def take(self, state: dict, indices: np.ndarray) -> dict:
+        """The hypotheses at ``indices`` ``(K,)`` int, in that order."""
         return take_fields(state, indices)
 
     def concat_take(self, first: dict, second: dict, indices: np.ndarray | None) -> dict:

@@ -44,21 +44,29 @@ class DirichletMultinomialModel:
         return f"DirichletMultinomialModel(dim={self.dim}, |alpha0|={self.alpha0.sum():.4g})"
 
     def check_sample(self, x: Any) -> np.ndarray:
+        """One sample ``x`` checked for this model (shape, values), as an array; a bad one is
+        a :class:`~pliss.errors.PlissInputError` naming what was expected."""
         return check_counts(x, self.dim)
 
     def prior_state(self) -> dict:
+        """The statistic of an empty segment, stacked with one hypothesis."""
         return {"alpha": self.alpha0[None, :].copy()}
 
     def log_predictive(self, state: dict, x: np.ndarray) -> np.ndarray:
+        """``(N,)`` natural-log predictive density (mass, for counts) of the next sample ``x``
+        under each of the state's ``N`` stacked hypotheses."""
         return dcm_log_pmf_sparse(x, state["alpha"])
 
     def update(self, state: dict, x: np.ndarray) -> dict:
+        """Each hypothesis's statistic after absorbing ``x`` (the input is not modified)."""
         return {"alpha": state["alpha"] + x[None, :]}
 
     def concat(self, first: dict, second: dict) -> dict:
+        """The two states stacked along the hypothesis axis, ``first``'s rows first."""
         return stack_fields(first, second)
 
     def take(self, state: dict, indices: np.ndarray) -> dict:
+        """The hypotheses at ``indices`` ``(K,)`` int, in that order."""
         return take_fields(state, indices)
 
 

@@ -61,12 +61,15 @@ class GaussianModel:
         )
 
     def check_sample(self, x: Any) -> np.ndarray:
+        """One sample ``x`` checked for this model (shape, values), as an array; a bad one is
+        a :class:`~pliss.errors.PlissInputError` naming what was expected."""
         x = check_array(x, "sample", ndim=(0, 1)).reshape(-1)
         if x.shape[0] != self.dim:
             raise PlissInputError(f"sample: expected {self.dim} values, got {x.shape[0]}")
         return x
 
     def prior_state(self) -> dict:
+        """The statistic of an empty segment, stacked with one hypothesis."""
         # kappa = kappa0 + n and alpha = alpha0 + n / 2 follow from the count n, so the state
         # keeps n and the terms that depend on it alone come from a cached table.
         return {
@@ -88,6 +91,8 @@ class GaussianModel:
         return table[0][n], table[1][n]
 
     def log_predictive(self, state: dict, x: np.ndarray) -> np.ndarray:
+        """``(N,)`` natural-log predictive density (mass, for counts) of the next sample ``x``
+        under each of the state's ``N`` stacked hypotheses."""
         n, mu, beta = state["n"], state["mu"], state["beta"]
         log_norm, alpha = self._count_terms(n)
         kappa = (self.kappa0 + n)[:, None]
@@ -97,6 +102,7 @@ class GaussianModel:
         return log_pdf.sum(axis=1)
 
     def update(self, state: dict, x: np.ndarray) -> dict:
+        """Each hypothesis's statistic after absorbing ``x`` (the input is not modified)."""
         n, mu, beta = state["n"], state["mu"], state["beta"]
         k = (self.kappa0 + n)[:, None]
         return {
@@ -106,7 +112,9 @@ class GaussianModel:
         }
 
     def concat(self, first: dict, second: dict) -> dict:
+        """The two states stacked along the hypothesis axis, ``first``'s rows first."""
         return stack_fields(first, second)
 
     def take(self, state: dict, indices: np.ndarray) -> dict:
+        """The hypotheses at ``indices`` ``(K,)`` int, in that order."""
         return take_fields(state, indices)
