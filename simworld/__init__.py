@@ -21,3 +21,19 @@ Examples
 (50, 360)
 >>> shutil.rmtree(os.path.dirname(out))
 """
+
+from importlib import import_module
+
+__all__ = ["Home", "generate_home", "load_plan", "load_scene", "make_trajectory",
+           "write_sequence"]
+
+_HOMES = {"Home": "simworld.home", "generate_home": "simworld.generate",
+          "load_plan": "simworld.floorplans", "load_scene": "simworld.scene",
+          "make_trajectory": "simworld.trajectory", "write_sequence": "simworld.sequence_writer"}
+
+
+def __getattr__(name: str):
+    # Imported on first use: `import simworld` stays light (no geometry or GL libraries).
+    if name in _HOMES:
+        return getattr(import_module(_HOMES[name]), name)
+    raise AttributeError(f"module 'simworld' has no attribute {name!r}")

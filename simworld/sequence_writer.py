@@ -124,6 +124,8 @@ def write_sequence(
         Metres per cell of the maps and the label grid.
     feature_range : float
         Metres within which a feature can be seen.
+    texture_density : float
+        Mean feature points per square metre of textured wall face (a Poisson draw).
     """
     laser = laser or LaserModel()
     camera = render.camera if render is not None else (camera or DEFAULT_CAMERA)

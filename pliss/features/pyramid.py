@@ -124,6 +124,10 @@ def pyramid_levels(histogram: np.ndarray, *, levels: int, n_words: int) -> tuple
     ----------
     histogram : (4^V K,) int
         Finest-level histogram as the extractors return it.
+    levels : int
+        ``V``, the finest level (level ``V`` has ``4^V`` cells).
+    n_words : int
+        ``K``, the words of a cell's histogram.
 
     Returns
     -------

@@ -129,14 +129,22 @@ def label_map(
         paper).
     crf : bool
         Run the CRF (alpha-expansion) after accumulation.
-    smoothness, adjacency, unviewed
-        See :func:`pliss.maps.crf.build_energy`.
+    smoothness : float
+        Weight of the CRF's pairwise term.
+    adjacency : (L, L) float, optional
+        Label-adjacency costs (default Potts).
+    unviewed : {"exclude", "uniform"}
+        Unviewed cells left out, or joined with a uniform data term
+        (:func:`pliss.maps.crf.build_energy`).
     backend : {"auto", "pymaxflow", "scipy"}
         Max-flow backend (see :mod:`pliss.maps.alpha_expansion`).
     time_offset : float
         Laser-camera time offset in seconds (see :func:`pliss.maps.poses.camera_poses`).
-    max_range, smoothing
-        See :class:`pliss.maps.viewed_laser.LaserViewedArea`.
+    max_range : float
+        Viewed-area range, m (the visual-SLAM sensors' distance threshold too).
+    smoothing : {"median", "mean", "none"}
+        Laser scan smoothing over the 5° window
+        (:class:`pliss.maps.viewed_laser.LaserViewedArea`).
     max_height : float
         Height threshold, m, of the features the visual-SLAM sensors (trapezium and fan) use
         (``max_range`` is their distance threshold).

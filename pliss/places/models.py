@@ -354,8 +354,10 @@ def fit_place_models(
         The prior is fitted to this many frames drawn at random (all when fewer).
     include : tuple of str, optional
         Labels to keep even though they are excluded by default.
-    method : {"newton", "fixed-point"}; max_iter : int
-        The DCM fits (:func:`pliss.changepoint.polya.fit_alpha`) and their iterations.
+    method : {"newton", "fixed-point"}
+        The DCM fits' method (:func:`pliss.changepoint.polya.fit_alpha`).
+    max_iter : int
+        Their iterations at most.
     max_total : int or None
         Frames thinned to at most this many counts (2,000, as the labeler thins; None: kept).
     keep_views : bool
