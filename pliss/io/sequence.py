@@ -281,7 +281,8 @@ class Sequence:
 
     @property
     def poses(self) -> np.ndarray:
-        """``(T, 3)`` robot poses ``[x m, y m, yaw rad]`` in the map frame."""
+        """``(T, 3)`` robot poses ``[x m, y m, yaw rad]`` in the map frame (REP-103: yaw
+        counter-clockwise about z from +x)."""
         return self._poses[1]
 
     @cached_property

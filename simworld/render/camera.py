@@ -112,7 +112,8 @@ def project(points, pose, camera: CameraInfo) -> tuple[np.ndarray, np.ndarray]:
     points : (P, 3) float
         Map frame, metres.
     pose : (3,) float
-        Robot pose ``[x m, y m, yaw rad]``.
+        Robot pose ``[x m, y m, yaw rad]`` in the map frame (REP-103: yaw counter-clockwise
+        about z from +x).
     camera : CameraInfo
 
     Returns
@@ -149,6 +150,7 @@ def visible_by_depth(points, depth_image: np.ndarray, pose, camera: CameraInfo, 
     depth_image : (H, W) float
         The depth pass of this pose (metres along the optical axis, 0 = nothing drawn).
     pose : (3,) float
+        Robot pose ``[x m, y m, yaw rad]`` in the map frame (yaw counter-clockwise from +x).
     camera : CameraInfo
     tolerance, relative : float
         Metres, and a fraction of the depth.

@@ -320,7 +320,8 @@ class HomeRenderer:
 
     # -- rendering -------------------------------------------------------------------------
     def render(self, pose, *, frame: int = 0) -> RenderResult:
-        """Render the three passes for robot ``pose`` ``[x m, y m, yaw rad]``.
+        """Render the three passes for robot ``pose`` ``[x m, y m, yaw rad]`` in the map frame
+        (REP-103: yaw counter-clockwise about z from +x).
 
         ``frame`` seeds this frame's sensor noise, so any frame can be re-rendered alone.
         """
