@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
     alpha0 = view_ratio = None
     if places is None:  # as the paper: the prior from a random sample of the stream's frames
         alpha0, view_ratio = unsupervised_prior(
-            histograms, sample=args.prior_sample or DEFAULT_PRIOR_SAMPLE, rng=rng)
+            histograms, sample=args.prior_sample or DEFAULT_PRIOR_SAMPLE, tiles=True, rng=rng)
     labeler = PlaceLabeler(
         places=places,
         alpha0=alpha0,

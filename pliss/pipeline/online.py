@@ -44,9 +44,9 @@ from pliss.pipeline.bundle import ModelBundle
 from pliss.places import PlaceLabeler, learn_prior, stream_view_ratio
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES
 from pliss.places.learning import FOUND_PLACE_PRIOR_FRAMES
+from pliss.places.prior import view_tiles
 from pliss.places.segment_test import segment_strengths
 from pliss.places.segments import segment_rows
-from pliss.places.views import DEFAULT_VIEW_WINDOW
 from pliss.validation import as_generator, check_array
 
 PRIOR_SAMPLE = 500  # frames the unsupervised prior is fitted to (the paper's 500 images)
@@ -354,13 +354,8 @@ def run_sequence(
 
     def view_windows() -> tuple[np.ndarray, np.ndarray]:
         # As many frames as the prior's sample, in tiles of consecutive frames.
-        tiles = max(len(source) // DEFAULT_VIEW_WINDOW, 1)
-        chosen = rng.choice(tiles, min(max(PRIOR_SAMPLE // DEFAULT_VIEW_WINDOW, 1), tiles),
-                            replace=False)
-        rows = [np.arange(DEFAULT_VIEW_WINDOW * k, min(DEFAULT_VIEW_WINDOW * (k + 1),
-                                                       len(source))) for k in np.sort(chosen)]
-        return (np.stack([histogram(int(i)) for i in np.concatenate(rows)]),
-                np.repeat(np.arange(len(rows)), [len(r) for r in rows]))
+        rows, groups = view_tiles(len(source), PRIOR_SAMPLE, rng)
+        return np.stack([histogram(int(i)) for i in rows]), groups
 
     labeler = make_labeler(bundle, prior_histograms, view_windows, unsupervised=unsupervised,
                            particles=particles, expected_length=expected_length,

@@ -11,7 +11,7 @@ import numpy as np
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
 from pliss.places.frames import DEFAULT_MAX_TOTAL, check_histograms, thin_histograms
-from pliss.places.views import estimate_view_ratio
+from pliss.places.views import DEFAULT_VIEW_WINDOW, estimate_view_ratio
 from pliss.validation import as_generator, check_positive
 
 ALPHA_FLOOR = 1e-3  # words a label (or the prior's sample) never showed keep a little mass
@@ -52,15 +52,39 @@ def stream_view_ratio(histograms, groups=None, *, max_total: int | None = DEFAUL
     return estimate_view_ratio(histograms, np.full(histograms.shape[0], "stream"), groups=groups)
 
 
-def unsupervised_prior(histograms, *, sample: int = 500, rng=None
+def view_tiles(n_frames: int, sample: int, rng) -> tuple[np.ndarray, np.ndarray]:
+    """Tiles of ``DEFAULT_VIEW_WINDOW`` consecutive frames drawn at random from a stream of
+    ``n_frames``, about ``sample`` frames in all (one draw of ``rng``), in time order.
+
+    Returns
+    -------
+    rows : (S,) int
+        The frames, tile by tile.
+    groups : (S,) int
+        Each frame's tile (consecutive only within one).
+    """
+    tiles = max(n_frames // DEFAULT_VIEW_WINDOW, 1)
+    chosen = rng.choice(tiles, min(max(sample // DEFAULT_VIEW_WINDOW, 1), tiles), replace=False)
+    parts = [np.arange(DEFAULT_VIEW_WINDOW * k, min(DEFAULT_VIEW_WINDOW * (k + 1), n_frames))
+             for k in np.sort(chosen)]
+    return np.concatenate(parts), np.repeat(np.arange(len(parts)), [len(p) for p in parts])
+
+
+def unsupervised_prior(histograms, *, sample: int = 500, tiles: bool = False, rng=None
                        ) -> tuple[np.ndarray, float | None]:
     """An unsupervised run's prior and view ratio from its own stream, as the paper: ``alpha0``
     fitted to ``sample`` frames drawn at random from ``histograms`` ``(T, D)`` (all when
-    fewer; one draw of ``rng``), and :func:`stream_view_ratio` of the whole stream, in time
-    order (both thin the frames with seed 0, as :func:`learn_prior` does by default). Give
-    both to ``PlaceLabeler(alpha0=..., view_ratio=...)``."""
+    fewer; one draw of ``rng``), and :func:`stream_view_ratio` of the whole stream in time
+    order, or with ``tiles`` of about as many frames in tiles of consecutive ones
+    (:func:`view_tiles`, a second draw; as ``pliss run`` takes it, its memory bounded on long
+    streams). The frames are thinned with seed 0, as :func:`learn_prior` does by default.
+    Give both to ``PlaceLabeler(alpha0=..., view_ratio=...)``."""
     histograms = check_histograms(histograms)
     sample = int(check_positive(sample, "sample", integer=True))
     rng = as_generator(rng)
     rows = rng.choice(histograms.shape[0], min(sample, histograms.shape[0]), replace=False)
-    return learn_prior(histograms[np.sort(rows)]), stream_view_ratio(histograms)
+    alpha0 = learn_prior(histograms[np.sort(rows)])
+    if not tiles:
+        return alpha0, stream_view_ratio(histograms)
+    chosen, groups = view_tiles(histograms.shape[0], sample, rng)
+    return alpha0, stream_view_ratio(histograms[chosen], groups)

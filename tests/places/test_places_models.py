@@ -14,7 +14,12 @@ from pliss.places.frames import thin_histograms
 from pliss.places.labeler import PlaceLabeler
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH
 from pliss.places.novelty import calibrate, calibrate_places
-from pliss.places.prior import learn_prior, stream_view_ratio, unsupervised_prior
+from pliss.places.prior import (
+    learn_prior,
+    stream_view_ratio,
+    unsupervised_prior,
+    view_tiles,
+)
 from pliss.places.synthetic import sample_histograms, training_set
 from pliss.places.views import estimate_view_ratio
 
@@ -365,9 +370,17 @@ def test_the_unsupervised_prior_is_fitted_to_a_sample_of_the_stream(world):
     stream, _, _ = world
     h = stream.histograms
     alpha0, view_ratio = unsupervised_prior(h, sample=40, rng=np.random.default_rng(3))
-    rows = np.sort(np.random.default_rng(3).choice(len(h), 40, replace=False))
+    rng = np.random.default_rng(3)
+    rows = np.sort(rng.choice(len(h), 40, replace=False))
     assert np.array_equal(alpha0, learn_prior(h[rows]))
     assert view_ratio == stream_view_ratio(h)
+    # With tiles: the view ratio of five tiles of 8 consecutive frames (as pliss run and
+    # pliss label measure it), near the whole stream's.
+    same, tiled = unsupervised_prior(h, sample=40, tiles=True, rng=np.random.default_rng(3))
+    tiles, groups = view_tiles(len(h), 40, rng)
+    assert len(tiles) == 40 and np.all(np.diff(tiles)[np.diff(groups) == 0] == 1)
+    assert np.array_equal(same, alpha0) and tiled == stream_view_ratio(h[tiles], groups)
+    assert tiled == pytest.approx(view_ratio, rel=0.5)
     everything, _ = unsupervised_prior(h, sample=10 * len(h), rng=0)  # fewer frames: all
     assert np.array_equal(everything, learn_prior(h))
     with pytest.raises(PlissInputError, match="histograms"):
