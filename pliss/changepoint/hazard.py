@@ -61,4 +61,5 @@ class ConstantHazard:
         return f"ConstantHazard(expected_length={self.expected_length:g})"
 
     def log_hazard(self, run_lengths: np.ndarray) -> np.ndarray:
+        """``log H(r + 1) = -log(expected_length)`` for every run length ``(n,)``."""
         return np.full(np.shape(run_lengths), self.constant_log_hazard)

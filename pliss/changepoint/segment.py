@@ -39,6 +39,7 @@ class Segmentation:
 
     @property
     def n(self) -> int:
+        """Samples segmented."""
         return int(self.cp_probability.shape[0])
 
     def to_dict(self) -> dict:

@@ -142,10 +142,12 @@ class PlaceModels:
 
     @property
     def dim(self) -> int:
+        """Words ``D`` of the histograms the models are of."""
         return int(self.alpha0.shape[0])
 
     @property
     def n_labels(self) -> int:
+        """Places ``L``."""
         return len(self.names)
 
     def view_concentrations(self) -> np.ndarray | None:

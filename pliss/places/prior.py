@@ -26,7 +26,26 @@ def learn_prior(
     rng=0,
 ) -> np.ndarray:
     """The prior ``alpha0``: a DCM fitted to a sample of (unlabeled) histograms (thinned to
-    ``max_total`` counts with seed ``rng``, see :func:`thin_histograms`)."""
+    ``max_total`` counts with seed ``rng``, see :func:`thin_histograms`).
+
+    Parameters
+    ----------
+    histograms : (N, D) int
+        Two frames or more.
+    method : {"newton", "fixed-point"}
+        The fit (:func:`pliss.changepoint.polya.fit_alpha`).
+    max_iter : int
+        Its iterations at most.
+    max_total : int or None
+        Counts a frame is thinned to (None: kept).
+    rng : int or numpy.random.Generator
+        Seed of the thinning.
+
+    Returns
+    -------
+    alpha0 : (D,) float
+        At least ``ALPHA_FLOOR`` (1e-3) each.
+    """
     histograms = thin_histograms(check_histograms(histograms), max_total, rng)
     if histograms.shape[0] < 2:  # one frame fits a point mass (entries of 1e8 beside 1e-3)
         raise PlissInputError(f"histograms: the prior is fitted to 2 frames or more, got "
@@ -46,7 +65,13 @@ def stream_view_ratio(histograms, groups=None, *, max_total: int | None = DEFAUL
     ``histograms`` ``(T, D)`` are in time order; with ``groups`` ``(T,)``, consecutive only
     within a group (windows of consecutive frames drawn from a longer stream). An unsupervised
     run's null takes it (``PlaceLabeler(view_ratio=...)``): a place it discovers has seen
-    one view of its room. None when no group holds a window of frames.
+    one view of its room.
+
+    Returns
+    -------
+    float or None
+        The ratio (above 1 when consecutive frames are more alike); None when no group holds
+        a window of frames.
     """
     histograms = thin_histograms(check_histograms(histograms), max_total, rng)
     return estimate_view_ratio(histograms, np.full(histograms.shape[0], "stream"), groups=groups)

@@ -88,6 +88,32 @@ def make_place_stream(
     ``view_concentration``, each visit's frames share a view (module docstring), or, with
     ``view_frames`` too, each run of ``view_frames`` frames of a visit does (a camera turning
     from one wall to the next).
+
+    Parameters
+    ----------
+    n_known, n_unseen : int
+        Places the stream revisits (``place-k``) and visits once at its end (``unseen-k``).
+    dim : int
+        Words ``D`` of a histogram.
+    frame_total : int
+        Counts of every histogram.
+    n_visits : int
+        Visits of the trained places (the unseen ones come after).
+    dwell : (int, int)
+        Frames of a visit, drawn uniformly in this closed range.
+    precision : float
+        ``sum(alpha)`` of every place's DCM.
+    sharing : float
+        Share in [0, 1] of each place's word mass taken from the world's distribution.
+    view_concentration : float, optional
+        Precision of a view (a visit's, or ``view_frames``' frames') around its place.
+    view_frames : int, optional
+        Frames sharing one view within a visit (with ``view_concentration``).
+    rng : int or numpy.random.Generator, optional
+
+    Returns
+    -------
+    PlaceStream
     """
     rng = as_generator(rng)
     n_unseen = int(check_positive(n_unseen, "n_unseen", strict=False, integer=True))
@@ -155,7 +181,26 @@ def training_set(
     rng=None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Fresh labeled histograms of the trained places (``place-k``) of ``stream``, in time
-    order; with ``view_concentration``, in visits of ``visit_frames`` frames sharing a view."""
+    order; with ``view_concentration``, in visits of ``visit_frames`` frames sharing a view.
+
+    Parameters
+    ----------
+    stream : PlaceStream
+    per_place : int
+        Histograms drawn for each trained place.
+    frame_total : int, optional
+        Counts of each (default: the stream's).
+    view_concentration : float, optional
+        Precision of a visit's view around its place (default: independent frames).
+    visit_frames : int
+        Frames of a training visit (with ``view_concentration``).
+    rng : int or numpy.random.Generator, optional
+
+    Returns
+    -------
+    histograms : (n_known * per_place, D) int64
+    labels : (n_known * per_place,) str
+    """
     rng = as_generator(rng)
     per_place = int(check_positive(per_place, "per_place", integer=True))
     visit_frames = int(check_positive(visit_frames, "visit_frames", integer=True))
