@@ -96,6 +96,15 @@ class ChangepointMatch:
 
     ``correct + false_negative`` is the number of true change points; with one-to-one
     matching ``correct + false_positive`` is the number of predictions too.
+
+    Attributes
+    ----------
+    correct : int
+        True change points with a prediction within the tolerance.
+    false_positive : int
+        Predictions matched to none.
+    false_negative : int
+        True change points matched by none.
     """
 
     correct: int

@@ -22,7 +22,8 @@ def _pair(truth, predicted) -> tuple[np.ndarray, np.ndarray]:
 
 
 def frame_accuracy(truth, predicted) -> float:
-    """Share of frames whose predicted label equals the true one."""
+    """Share of frames whose predicted label equals the true one: ``(T,)`` labels each,
+    a float in [0, 1] (NaN without frames)."""
     truth, predicted = _pair(truth, predicted)
     return float(np.mean(truth == predicted)) if truth.size else float("nan")
 

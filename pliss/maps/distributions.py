@@ -28,6 +28,17 @@ def oracle_distributions(
     category). Frames with no known category in view are left out and counted. With
     ``noise`` P, each frame's distribution is replaced, with probability P (draws of
     ``rng``), by certainty in a random wrong label.
+
+    Returns
+    -------
+    distributions : (T', L) float
+        Rows summing to 1.
+    frames : (T',) int
+        Their Sequence frames.
+    names : tuple of str
+        The ``L`` categories.
+    n_left_out : int
+        Frames with no known category in view.
     """
     check_probability(noise, "noise", open_interval=False)
     rng = as_generator(rng)

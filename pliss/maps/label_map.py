@@ -288,6 +288,24 @@ def grid_accuracy(
     ``truth`` are refused (their map would score 0). A coarser label grid (whole multiples
     of the truth's cells, same origin) is compared cell by cell on the truth's grid. With
     ``geometry`` (the labels' grid) the truth's origin and resolution are checked against it.
+
+    Parameters
+    ----------
+    labels : (H, W) int
+        Label index per cell into ``names``, -1 where none.
+    names : sequence of str
+        The labels' names, compared with ``truth.names``.
+    truth : LabelGrid
+        The Sequence's label grid.
+    mask : (H, W) bool, optional
+        Cells to count (e.g. the viewed ones).
+    geometry : GridGeometry, optional
+        The labels' grid, checked against the truth's.
+
+    Returns
+    -------
+    float
+        The share in [0, 1], or NaN.
     """
     labels = np.asarray(labels)
     if geometry is not None:
