@@ -63,12 +63,24 @@ def _bag_errors() -> tuple[type[BaseException], ...]:
             OSError, IndexError, KeyError, ValueError)
 
 
-def stamp_seconds(header, record_time_ns: int) -> float:
-    """``header.stamp`` in seconds, or the record time when the stamp is unset (zero)."""
+SIM_CLOCK_GAP = 86400.0
+"""Seconds between header stamps and record times beyond which the stamps run on a clock of
+their own (a simulation's, from 0, recorded on the wall clock)."""
+
+
+def stamp_seconds(header, record_time_ns: int, *, sim_clock: bool = False) -> float:
+    """``header.stamp`` in seconds, or the record time when the stamp is unset (zero); on a
+    ``sim_clock`` (the stamps on a clock of their own) a zero stamp is the clock's start."""
     stamp = header.stamp
-    if stamp.sec == 0 and stamp.nanosec == 0:
+    if stamp.sec == 0 and stamp.nanosec == 0 and not sim_clock:
         return record_time_ns * 1e-9
     return stamp.sec + stamp.nanosec * 1e-9
+
+
+def _first_header(msg, kind: str):
+    if kind == TF_TYPE:
+        return msg.transforms[0].header if len(msg.transforms) else None
+    return getattr(msg, "header", None)
 
 
 def image_to_rgb(msg, msgtype: str) -> tuple[np.ndarray | None, str]:
@@ -89,9 +101,9 @@ def image_to_rgb(msg, msgtype: str) -> tuple[np.ndarray | None, str]:
     if height * width == 0 or step < width * channels * depth or len(data) < height * step:
         return None, "raw image data shorter than height * step"
     rows = data[: height * step].reshape(height, step)[:, : width * channels * depth]
-    if depth == 2:
-        big = bool(msg.is_bigendian)
-        rows = (rows.view(">u2" if big else "<u2") >> 8).astype(np.uint8)
+    if depth == 2:  # scaled by its own largest value, as a 16-bit image file is
+        values = rows.view(">u2" if bool(msg.is_bigendian) else "<u2").astype(np.float64)
+        rows = np.round(values * (255.0 / max(values.max(), 1.0))).astype(np.uint8)
     image = rows.reshape(height, width, channels)
     if conversion is None:
         return np.ascontiguousarray(image), ""
@@ -196,8 +208,12 @@ class BagRecording:
         laser_frame = camera_frame = None
         errors = _bag_errors()
         with self._open() as reader:
-            stream = reader.messages(
-                connections=[c for c in reader.connections if c.topic in wanted])
+            connections = [c for c in reader.connections if c.topic in wanted]
+            sim_clock = _stamps_on_own_clock(reader, connections, _bag_errors())
+            if sim_clock:
+                tracks.notes.append("header stamps run on a clock of their own (a simulation's): "
+                                    "a zero stamp is its start, not unset")
+            stream = reader.messages(connections=connections)
             count, image_index = 0, -1
             while True:
                 try:
@@ -218,20 +234,21 @@ class BagRecording:
                 if topic == self.image_topic:
                     camera_frame = camera_frame or msg.header.frame_id.lstrip("/")
                     image, reason = image_to_rgb(msg, kind)
-                    t = stamp_seconds(msg.header, record_ns)
+                    t = stamp_seconds(msg.header, record_ns, sim_clock=sim_clock)
                     yield FrameItem(t, image, str(image_index), reason, image_index)
                 elif kind == TF_TYPE:
                     for transform in msg.transforms:
                         tree.add(transform, static=topic.endswith("tf_static"))
                         child = transform.child_frame_id.lstrip("/")
                         tf_poses.setdefault(child, []).append(
-                            (stamp_seconds(transform.header, record_ns), transform.transform))
+                            (stamp_seconds(transform.header, record_ns,
+                                           sim_clock=sim_clock), transform.transform))
                 elif topic == self.odom_topic:
                     pose = _pose_of(msg, kind)
                     if pose is None:
                         tracks.skipped["poses with a zero quaternion (no orientation)"] += 1
                         continue
-                    times.append(stamp_seconds(msg.header, record_ns))
+                    times.append(stamp_seconds(msg.header, record_ns, sim_clock=sim_clock))
                     poses.append(pose)
                     if self.base_frame is None and kind.endswith("Odometry"):
                         self.base_frame = msg.child_frame_id.lstrip("/") or None
@@ -242,8 +259,8 @@ class BagRecording:
                             angle_min=float(msg.angle_min), n_beams=len(msg.ranges),
                             angle_increment=float(msg.angle_increment),
                             range_min=float(msg.range_min), range_max=float(msg.range_max))
-                    spool.append(stamp_seconds(msg.header, record_ns), msg.ranges,
-                                 source=f"{self.name} topic {topic}")
+                    spool.append(stamp_seconds(msg.header, record_ns, sim_clock=sim_clock),
+                                 msg.ranges, source=f"{self.name} topic {topic}")
                 elif topic == info_topic and tracks.hfov is None:
                     fx = (msg.K if hasattr(msg, "K") else msg.k)[0]  # ROS1 spells it K
                     if fx > 0:
@@ -278,6 +295,22 @@ class BagRecording:
             if len(near) == 1:
                 return near[0]
         return candidates[0] if len(candidates) == 1 else None
+
+
+def _stamps_on_own_clock(reader, connections, errors) -> bool:
+    """Whether the bag's first set header stamp lies more than ``SIM_CLOCK_GAP`` from its
+    record time: a simulation's clock recorded on the wall clock (a cheap first look; a
+    damaged bag is left to the full pass to report)."""
+    try:
+        for connection, record_ns, raw in reader.messages(connections=connections):
+            header = _first_header(reader.deserialize(raw, connection.msgtype),
+                                   connection.msgtype)
+            if header is not None and (header.stamp.sec or header.stamp.nanosec):
+                stamp = header.stamp.sec + header.stamp.nanosec * 1e-9
+                return abs(stamp - record_ns * 1e-9) > SIM_CLOCK_GAP
+    except errors:
+        pass
+    return False
 
 
 def _tf_pose(transform) -> np.ndarray:

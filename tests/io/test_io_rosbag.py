@@ -176,7 +176,8 @@ def test_raw_image_encodings_padding_and_failures():
     grey = image_to_rgb(_raw("mono8", [0, 1, 2, 3, 4, 5]), kind)[0]
     assert grey.shape == (2, 3, 3) and grey[1, 2].tolist() == [5, 5, 5]
     deep = np.array([0x1234, 0xFF00, 0, 1, 2, 0xABCD], ">u2").view(np.uint8)
-    assert image_to_rgb(_raw("mono16", deep, big=1), kind)[0][0, :, 0].tolist() == [0x12, 0xFF, 0]
+    # Big-endian read as such, scaled by the largest value (0xFF00).
+    assert image_to_rgb(_raw("mono16", deep, big=1), kind)[0][0, :, 0].tolist() == [18, 255, 0]
     assert image_to_rgb(_raw("rgb8", rgb.ravel()[:10]), kind) == (
         None, "raw image data shorter than height * step")
     assert image_to_rgb(_raw("32FC1", np.zeros(24)), kind) == (
@@ -258,3 +259,42 @@ def test_import_streams_instead_of_loading_the_bag(tmp_path):
         tracemalloc.stop()
     assert peak < 0.25 * size, f"peak {peak / 2**20:.1f} MiB for a {size / 2**20:.1f} MiB bag"
     assert Sequence(tmp_path / "seq").n_frames == 80
+
+
+def test_a_zero_stamp_on_a_simulation_clock_is_its_start_not_unset():
+    from types import SimpleNamespace as N
+
+    from pliss.io.rosbag import _stamps_on_own_clock, stamp_seconds
+
+    def header(t):
+        return N(stamp=N(sec=int(t), nanosec=round((t - int(t)) * 1e9)))
+
+    zero, record = header(0.0), int(1.7e18)  # a record time of 1.7e9 s
+    assert stamp_seconds(zero, record) == pytest.approx(1.7e9)  # unset: the record time
+    assert stamp_seconds(zero, record, sim_clock=True) == 0.0
+    assert stamp_seconds(header(2.5), record, sim_clock=True) == 2.5
+
+    class Reader:  # messages as (connection, record time ns, payload)
+        def __init__(self, stamps):
+            self.stamps = stamps
+
+        def messages(self, connections):
+            kind = "sensor_msgs/msg/Image"
+            return ((N(msgtype=kind), record + int(1e8 * k), t)
+                    for k, t in enumerate(self.stamps))
+
+        def deserialize(self, t, kind):
+            return N(header=header(t))
+
+    # The first set stamp decides: 0.1 s beside a record time of 1.7e9 s is another clock.
+    assert _stamps_on_own_clock(Reader([0.0, 0.1, 0.2]), [], ()) is True
+    assert _stamps_on_own_clock(Reader([0.0, 1.7e9 + 0.1]), [], ()) is False
+    assert _stamps_on_own_clock(Reader([0.0, 0.0]), [], ()) is False  # nothing set
+
+
+def test_16_bit_images_are_scaled_by_their_own_largest_value():
+    from pliss.io.rosbag import image_to_rgb
+
+    depth = np.array([500, 1000, 4500, 0, 2250, 4500], "<u2").view(np.uint8)
+    grey = image_to_rgb(_raw("mono16", depth), "sensor_msgs/msg/Image")[0][..., 0]
+    assert grey.ravel().tolist() == [28, 57, 255, 0, 128, 255]  # as a 16-bit PNG reads
