@@ -284,9 +284,22 @@ class ImageFolderRecording:
                 self._order_through_midnight()
         else:
             self.times = np.array([time_from_name(p, unit=time_unit) for p in self.files])
+            self._note_frame_numbers(time_unit)
         self.has_images = True
         self.expected_frames = len(self.files)
         self.tracks = Tracks(notes=list(self.notes))
+
+    def _note_frame_numbers(self, time_unit: str) -> None:
+        """Names that count the frames (``frame_000100``, ``frame_000101``, ...) are read as
+        times in ``time_unit`` as asked; say so, since a frame counter is the likelier."""
+        numbers = self.times / TIME_UNITS[time_unit]
+        steps = np.diff(numbers)
+        if len(steps) >= 2 and np.all(numbers == np.round(numbers)) and np.all(steps == 1):
+            self.notes.append(
+                f"the file names count the frames one by one ({numbers[0]:.0f} .. "
+                f"{numbers[-1]:.0f}), read as {_UNIT_NAMES[time_unit]} as asked: one frame a "
+                f"{_UNIT_NAMES[time_unit].rstrip('s')}; if they number the frames, give "
+                "--frame-rate HZ")
 
     def _order_through_midnight(self) -> None:
         """Undated times of day of a recording through midnight: the frames after it go

@@ -112,6 +112,22 @@ def test_names_without_numbers_need_a_csv_or_rate(tmp_path):
     assert time_from_name(folder / "img_1700000000.250.jpg") == 1700000000.25
 
 
+def test_names_that_count_the_frames_are_read_as_asked_and_said_to(tmp_path):
+    folder = tmp_path / "counted"
+    folder.mkdir()
+    for k in range(100, 104):
+        cv2.imwrite(str(folder / f"frame_{k:06d}.jpg"), sample_image(k)[..., ::-1])
+    counted = ImageFolderRecording(folder)
+    assert counted.times.tolist() == [100.0, 101.0, 102.0, 103.0]  # seconds, as asked
+    assert any("count the frames one by one (100 .. 103), read as seconds" in note
+               and "--frame-rate HZ" in note for note in counted.notes)
+    # Times that only happen to be whole numbers are not taken for a counter.
+    assert not any("count the frames" in n for n in ImageFolderRecording(_folder(tmp_path),
+                                                                         time_unit="ms").notes)
+    assert not any("count the frames" in n
+                   for n in ImageFolderRecording(folder, frame_rate=10.0).notes)
+
+
 def test_vpc_like_tree_is_found(tmp_path):
     for home in ("home1/floor1", "home1/floor2", "home2/floor1"):
         _folder(tmp_path / "vpc", n=2, name=home)
