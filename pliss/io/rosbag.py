@@ -26,7 +26,7 @@ import numpy as np
 from pliss.errors import PlissInputError
 from pliss.io.recording import FrameItem, PoseTrack, ScanSpool, Tracks
 from pliss.io.sequence import LaserInfo
-from pliss.io.tf import TransformTree, has_rotation, quaternion_matrix
+from pliss.io.tf import TransformTree, has_rotation, quaternion_matrix, tf_pose_track
 
 IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
 SCAN_TYPES = ("sensor_msgs/msg/LaserScan",)
@@ -240,9 +240,11 @@ class BagRecording:
                     for transform in msg.transforms:
                         tree.add(transform, static=topic.endswith("tf_static"))
                         child = transform.child_frame_id.lstrip("/")
-                        tf_poses.setdefault(child, []).append(
-                            (stamp_seconds(transform.header, record_ns,
-                                           sim_clock=sim_clock), transform.transform))
+                        if not topic.endswith("tf_static"):
+                            tf_poses.setdefault(child, []).append(
+                                (transform.header.frame_id.lstrip("/"),
+                                 stamp_seconds(transform.header, record_ns,
+                                               sim_clock=sim_clock), transform.transform))
                 elif topic == self.odom_topic:
                     pose = _pose_of(msg, kind)
                     if pose is None:
@@ -268,15 +270,14 @@ class BagRecording:
         base = self.base_frame or "base_link"
         if times:
             tracks.poses = PoseTrack(np.asarray(times), np.asarray(poses))
-        elif base in tf_poses:
-            stamped = [(t, tf) for t, tf in tf_poses[base] if has_rotation(tf.rotation)]
-            if len(stamped) < len(tf_poses[base]):
-                tracks.skipped["/tf poses with a zero quaternion (no orientation)"] += \
-                    len(tf_poses[base]) - len(stamped)
-            if stamped:
-                tracks.poses = PoseTrack(np.array([t for t, _ in stamped]),
-                                         np.array([_tf_pose(tf) for _, tf in stamped]))
-                tracks.notes.append(f"poses from /tf: the transform to {base!r}")
+        else:  # the base frame's path composed along /tf (odom -> base, map -> odom, ...)
+            tf_times, tf_path, chain, unoriented = tf_pose_track(tf_poses, tree, base)
+            if unoriented:
+                tracks.skipped["/tf poses with a zero quaternion (no orientation)"] += unoriented
+            if tf_times is not None and len(tf_times):
+                tracks.poses = PoseTrack(tf_times, tf_path)
+                tracks.notes.append(f"poses from /tf: {base!r} in {chain[-1]!r} through "
+                                    + " -> ".join(reversed(chain)))
         tracks.notes.extend(f"{count} transform(s) {edge} with a zero quaternion ignored"
                             for edge, count in tree.ignored.items()
                             if times or not edge.endswith(f" -> {base}"))  # else: skipped poses
@@ -311,11 +312,3 @@ def _stamps_on_own_clock(reader, connections, errors) -> bool:
     except errors:
         pass
     return False
-
-
-def _tf_pose(transform) -> np.ndarray:
-    q = transform.rotation
-    rotation = quaternion_matrix(q.x, q.y, q.z, q.w)
-    return np.array([transform.translation.x, transform.translation.y,
-                     np.arctan2(rotation[1, 0], rotation[0, 0])])
-

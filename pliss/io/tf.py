@@ -1,7 +1,9 @@
-"""A small transform tree from ``tf``/``tf_static`` messages, for sensor mounts on the robot.
+"""A small transform tree from ``tf``/``tf_static`` messages: sensor mounts and the robot's path.
 
 Only what an import needs: the fixed pose of a camera or laser frame relative to the base
-frame (the first transform seen per edge; ``tf_static`` wins over ``tf``).
+frame (the first transform seen per edge; ``tf_static`` wins over ``tf``), and the base
+frame's poses in the tree's root frame (``map``, else ``odom``) composed along the chain of
+transforms above it (:func:`tf_pose_track`).
 """
 
 from __future__ import annotations
@@ -61,6 +63,11 @@ class TransformTree:
             self._edges[child] = (stamped.header.frame_id.lstrip("/"),
                                   _matrix(stamped.transform), static)
 
+    def edge(self, child: str) -> tuple[str, np.ndarray] | None:
+        """``(parent, (4, 4) pose of child in parent)`` of the edge above ``child``, if any."""
+        known = self._edges.get(child)
+        return None if known is None else (known[0], known[1])
+
     def _to_root(self, frame: str) -> tuple[str, np.ndarray]:
         matrix, seen = np.eye(4), {frame}
         while frame in self._edges:
@@ -97,3 +104,67 @@ class TransformTree:
         pitch = float(np.arctan2(-view[2], np.hypot(view[0], view[1])))
         x, y, z = (float(v) for v in matrix[:3, 3])
         return Mount(x=x, y=y, z=z, yaw=yaw, pitch=pitch)
+
+
+def tf_pose_track(samples: dict, tree: TransformTree, base: str):
+    """The poses of ``base`` in the root of the transforms above it, from ``/tf``.
+
+    Parameters
+    ----------
+    samples : dict
+        Child frame -> list of ``(parent, t seconds, transform)`` of the moving edges
+        (``/tf``), in arrival order.
+    tree : TransformTree
+        Every edge seen (the fixed ones, ``/tf_static``, among them).
+    base : str
+        The robot's base frame.
+
+    Returns
+    -------
+    times : (N,) float or None
+        The samples of the chain's busiest moving edge (None when no moving edge is above
+        ``base``).
+    poses : (N, 3) float
+        ``[x m, y m, yaw rad]`` of ``base`` in the root frame (REP-103), each moving edge
+        taken at its latest sample at or before the time (its first before that).
+    chain : list of str
+        The frames from ``base`` up to the root.
+    n_unoriented : int
+        Moving samples left out for an all-zero quaternion (no orientation).
+    """
+    chain, edges, frame, n_unoriented = [base], [], base, 0
+    while True:
+        moving = samples.get(frame)
+        if moving:
+            parent = moving[-1][0]
+            stamped = [(t, tf) for p, t, tf in moving if p == parent]
+            kept = sorted(((t, tf) for t, tf in stamped if has_rotation(tf.rotation)),
+                          key=lambda item: item[0])
+            n_unoriented += len(stamped) - len(kept)
+            if not kept:
+                break
+            edges.append((np.array([t for t, _ in kept]), [_matrix(tf) for _, tf in kept]))
+        elif (fixed := tree.edge(frame)) is not None:
+            parent = fixed[0]
+            edges.append(fixed[1])
+        else:
+            break
+        if parent in chain:  # a loop: stop rather than spin
+            break
+        chain.append(parent)
+        frame = parent
+    busiest = max((e for e in edges if isinstance(e, tuple)), key=lambda e: len(e[0]),
+                  default=None)
+    if busiest is None:
+        return None, np.zeros((0, 3)), chain, n_unoriented
+    times = busiest[0]
+    poses = np.empty((len(times), 3))
+    for k, t in enumerate(times):
+        matrix = np.eye(4)
+        for edge in edges:  # from the base up: the parent's pose of what is below
+            if isinstance(edge, tuple):
+                at = max(int(np.searchsorted(edge[0], t, side="right")) - 1, 0)
+                edge = edge[1][at]
+            matrix = edge @ matrix
+        poses[k] = (matrix[0, 3], matrix[1, 3], np.arctan2(matrix[1, 0], matrix[0, 0]))
+    return times, poses, chain, n_unoriented

@@ -298,3 +298,36 @@ def test_16_bit_images_are_scaled_by_their_own_largest_value():
     depth = np.array([500, 1000, 4500, 0, 2250, 4500], "<u2").view(np.uint8)
     grey = image_to_rgb(_raw("mono16", depth), "sensor_msgs/msg/Image")[0][..., 0]
     assert grey.ravel().tolist() == [28, 57, 255, 0, 128, 255]  # as a 16-bit PNG reads
+
+
+def test_poses_from_tf_are_composed_along_the_chain_to_its_root():
+    from types import SimpleNamespace as N
+
+    from pliss.io.tf import TransformTree, tf_pose_track
+
+    def transform(x, y, yaw):
+        return N(translation=N(x=x, y=y, z=0.0),
+                 rotation=N(x=0.0, y=0.0, z=np.sin(yaw / 2), w=np.cos(yaw / 2)))
+
+    def stamped(parent, child, x, y, yaw):
+        return N(header=N(frame_id=parent), child_frame_id=child, transform=transform(x, y, yaw))
+
+    tree = TransformTree()
+    tree.add(stamped("base_footprint", "base_link", 0.0, 0.0, 0.0), static=True)
+    # odom -> base_footprint moves at 2 Hz; map -> odom, turned a quarter, at 1 Hz.
+    samples = {"base_footprint": [("odom", 0.5 * k, transform(0.5 * k, 0.0, 0.0))
+                                  for k in range(5)],
+               "odom": [("map", 1.0 * k, transform(2.0, 0.0, np.pi / 2)) for k in range(3)]}
+    for child, rows in samples.items():
+        for parent, _, tf in rows[:1]:
+            tree.add(N(header=N(frame_id=parent), child_frame_id=child, transform=tf),
+                     static=False)
+    times, poses, chain, unoriented = tf_pose_track(samples, tree, "base_link")
+    assert chain == ["base_link", "base_footprint", "odom", "map"] and unoriented == 0
+    np.testing.assert_allclose(times, [0.0, 0.5, 1.0, 1.5, 2.0])
+    # x forward in odom is y in map (turned counter-clockwise), 2 m along map's x first.
+    np.testing.assert_allclose(poses[:, 0], 2.0, atol=1e-12)
+    np.testing.assert_allclose(poses[:, 1], [0.0, 0.5, 1.0, 1.5, 2.0], atol=1e-12)
+    np.testing.assert_allclose(poses[:, 2], np.pi / 2)
+    # Without a moving edge above the base there is no path.
+    assert tf_pose_track({}, tree, "base_link")[0] is None
