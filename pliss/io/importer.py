@@ -190,11 +190,14 @@ def _write(recording, writer, spool: ScanSpool, scratch: Path, *, trajectory, la
            stride, scan_tolerance, max_pose_gap, drop_unsynced, hfov, workers, progress,
            out) -> ImportSummary:
     skipped: Counter = Counter()
+    first_skipped: dict[str, str] = {}
     times, keys, indices, shape = _write_frames(recording.read(spool, stride), writer, workers,
-                                                progress, skipped, recording.name)
+                                                progress, skipped, recording.name, first_skipped)
     tracks = recording.tracks
     skipped.update(tracks.skipped)
     notes = list(tracks.notes)
+    notes += [f"images skipped ({reason}): {skipped[reason]}, the first {key!r}"
+              for reason, key in first_skipped.items()]
     if recording.has_images and shape is not None:
         _set_camera(writer, shape, tracks, hfov, notes)
     declared = recording.expected_frames if recording.has_images else None
@@ -262,8 +265,10 @@ def _write(recording, writer, spool: ScanSpool, scratch: Path, *, trajectory, la
         unsynced=int(np.count_nonzero(lacks["no pose"] | lacks["no scan"])))
 
 
-def _write_frames(items, writer, workers, progress, skipped, source: str):
-    """Stream images into numbered frames on a few threads.
+def _write_frames(items, writer, workers, progress, skipped, source: str,
+                  first_skipped: dict):
+    """Stream images into numbered frames on a few threads; each reason an image is skipped
+    for is counted in ``skipped`` and its first image's key kept in ``first_skipped``.
 
     Returns ``times (N,)``, ``keys``, ``indices`` and the first image's shape (or None).
     """
@@ -274,7 +279,9 @@ def _write_frames(items, writer, workers, progress, skipped, source: str):
             if progress is not None:
                 progress(1)
             if item.image is None:
-                skipped[item.skip_reason or "image failed to decode"] += 1
+                reason = item.skip_reason or "image failed to decode"
+                skipped[reason] += 1
+                first_skipped.setdefault(reason, item.key)
                 continue
             shape = shape or item.image.shape
             if item.image.shape != shape:
@@ -308,6 +315,13 @@ def _check_frame_times(times: np.ndarray, keys: list[str], source: str,
         a, b = keys[order[same[0]]], keys[order[same[0] + 1]]
         notes.append(f"{same.size} frame(s) share their time with another, first {a!r} and "
                      f"{b!r} at {times[order[same[0]]]} s")
+    steps = np.diff(times[order])
+    if steps.size >= 2:
+        widest, typical = int(np.argmax(steps)), float(np.median(steps))
+        said = any("leave a gap" in note for note in notes)  # the names' clock said it
+        if steps[widest] > max(10.0 * typical, 2.0) and not said:  # stopped, or frames lost
+            notes.append(f"the frames leave a gap of {steps[widest]:.3g} s (the median step "
+                         f"{typical:.3g} s) after {keys[order[widest]]!r}")
 
 
 def _check_track(track: PoseTrack | None, what: str, source: str) -> None:

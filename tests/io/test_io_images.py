@@ -80,6 +80,18 @@ def test_image_that_fails_to_decode_is_skipped_and_counted(tmp_path):
     summary = import_recording(ImageFolderRecording(folder, time_unit="ms"), tmp_path / "seq")
     assert summary.frames == 6
     assert summary.skipped == {"image failed to decode: not an image OpenCV decodes": 1}
+    # The summary names the image, so it can be found; no gap among 250 ms steps.
+    assert ("images skipped (image failed to decode: not an image OpenCV decodes): 1, the "
+            "first 'frame_1125.png'") in summary.notes
+    assert not any("gap" in note for note in summary.notes)
+
+
+def test_a_gap_in_the_frames_is_said(tmp_path):
+    folder = _folder(tmp_path, n=6)
+    (folder / "frame_2250.png").rename(folder / "frame_9250.png")  # 7.25 s after frame_2000
+    summary = import_recording(ImageFolderRecording(folder, time_unit="ms"), tmp_path / "seq")
+    assert "the frames leave a gap of 7.25 s (the median step 0.25 s) after 'frame_2000.png'" \
+        in summary.notes
 
 
 def test_missing_label_is_an_error_and_nothing_is_written(tmp_path):
