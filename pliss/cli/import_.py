@@ -22,7 +22,8 @@ FORMATS = ("images", "video", "carmen", "rosbag")
 # Options each format reads; another format given one would ignore it (refused instead).
 FORMAT_OPTIONS = {
     "image_topic": ("rosbag",), "scan_topic": ("rosbag",), "odom_topic": ("rosbag",),
-    "base_frame": ("rosbag",), "timestamps": ("images", "carmen"), "frame_rate": ("images",),
+    "base_frame": ("rosbag",), "timestamps": ("images", "carmen", "video"),
+    "frame_rate": ("images",),
     "images": ("carmen",), "laser": ("carmen",), "pose": ("carmen",),
 }
 DEFAULTS = {"laser": "front", "pose": "laser", "time_unit": "s"}  # the parser's too
@@ -44,7 +45,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trajectory", help="TUM trajectory file giving the poses")
     parser.add_argument("--stride", type=positive_int, default=1, help="keep every K-th image")
     parser.add_argument("--timestamps", help="images, carmen: file,t CSV of image times (in "
-                        "an images tree: a file name looked up in each folder)")
+                        "an images tree: a file name looked up in each folder); video: "
+                        "frame,t CSV (frames from 0)")
     parser.add_argument("--frame-rate", type=number_in(1e-3, 1e4, closed_low=True,
                                                         closed_high=True),
                         help="images: frames at this rate (Hz, 0.001 to 10,000)")
@@ -82,7 +84,7 @@ def _recording(args: argparse.Namespace, source: Path, *, timestamps=None):
     if args.format == "video":
         from pliss.io.video import VideoRecording
 
-        return VideoRecording(source)
+        return VideoRecording(source, timestamps=timestamps)
     if args.format == "carmen":
         from pliss.io.carmen import CarmenRecording
 

@@ -194,14 +194,15 @@ def _largest_gap(times: np.ndarray) -> tuple[float, float]:
     return (float(gaps.max()), float(np.median(gaps))) if gaps.size else (0.0, 0.0)
 
 
-def read_timestamps_csv(path: str | os.PathLike) -> dict[str, float]:
-    """``file,t`` CSV (seconds) -> ``{file name: t}``."""
+def read_timestamps_csv(path: str | os.PathLike, key: str = "file") -> dict[str, float]:
+    """``file,t`` CSV (seconds) -> ``{file name: t}`` (``key``: the first column's name,
+    ``frame`` for a video's frame numbers)."""
     path = Path(path)
     try:
         with csv_text(path) as handle:
             reader = csv.DictReader(handle)
-            if not {"file", "t"} <= set(reader.fieldnames or []):
-                raise PlissInputError(f"expected header file,t; got {reader.fieldnames}",
+            if not {key, "t"} <= set(reader.fieldnames or []):
+                raise PlissInputError(f"expected header {key},t; got {reader.fieldnames}",
                                       source=str(path))
             table, lines = {}, {}
             for row in reader:
@@ -217,7 +218,7 @@ def read_timestamps_csv(path: str | os.PathLike) -> dict[str, float]:
                 if not np.isfinite(t):
                     raise PlissInputError(f"line {line}, column 't': expected finite seconds, "
                                           f"got {row['t']!r}", source=str(path))
-                name = row["file"].strip()
+                name = row[key].strip()
                 if name in table and table[name] != t:
                     raise PlissInputError(f"line {line}: {name!r} has another time on line "
                                           f"{lines[name]}", source=str(path))

@@ -1,9 +1,10 @@
-"""Video files through OpenCV: frames with a stride, timestamps from the container.
+"""Video files through OpenCV: frames with a stride, timestamps from the container or a CSV.
 
 Frames are grabbed one at a time; skipped ones (the stride) are grabbed but not decoded.
 A frame's time is the container's presentation time (``CAP_PROP_POS_MSEC``), in seconds;
 where a container gives none (a time that does not increase), frame index / frame rate is used
-and counted in the import notes.
+and counted in the import notes. A ``frame,t`` CSV (frame numbers from 0, the camera's own
+times) replaces them.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import cv2
 import numpy as np
 
 from pliss.errors import PlissInputError
+from pliss.io.images import read_timestamps_csv
 from pliss.io.recording import FrameItem, ScanSpool, Tracks
 
 
@@ -26,13 +28,19 @@ class VideoRecording:
     ----------
     path : path-like
         Any container and codec the OpenCV build reads (FFmpeg backend).
+    timestamps : path-like, optional
+        ``frame,t`` CSV: each frame's time in seconds (frames counted from 0), as a camera's
+        log gives them; every frame imported needs one.
     """
 
-    def __init__(self, path: str | os.PathLike):
+    def __init__(self, path: str | os.PathLike, timestamps: str | os.PathLike | None = None):
         self.path = Path(path)
         self.name = str(self.path)
         if not self.path.is_file():
             raise PlissInputError("no such video file", source=self.name)
+        self._timestamps = None if timestamps is None else str(timestamps)
+        self._times = (None if timestamps is None
+                       else read_timestamps_csv(timestamps, key="frame"))
         capture = self._open()
         count = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
         self.fps = float(capture.get(cv2.CAP_PROP_FPS))
@@ -58,7 +66,12 @@ class VideoRecording:
             while capture.grab():
                 if index % stride == 0:
                     t = capture.get(cv2.CAP_PROP_POS_MSEC) / 1000.0
-                    if t <= previous and self.fps > 0:  # the container gave no usable time
+                    if self._times is not None:
+                        if str(index) not in self._times:
+                            raise PlissInputError(f"no row for frame {index} of the video",
+                                                  source=self._timestamps)
+                        t = self._times[str(index)]
+                    elif t <= previous and self.fps > 0:  # the container gave no usable time
                         t, guessed = index / self.fps, guessed + 1
                     previous = t
                     ok, bgr = capture.retrieve()

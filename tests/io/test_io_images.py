@@ -167,6 +167,17 @@ def test_video_round_trip_with_stride(tmp_path):
     assert strided.frames == 4
     np.testing.assert_allclose(seq.times, [0.0, 0.3, 0.6, 0.9], atol=1e-9)
     assert np.array_equal(seq.read_frame(2), sample_image(6))
+    # The camera's own times from a frame,t CSV replace the container's.
+    stamps = tmp_path / "stamps.csv"
+    stamps.write_text("frame,t\n" + "".join(f"{k},{1700000000 + 0.1 * k:.3f}\n"
+                                              for k in range(10)))
+    import_recording(VideoRecording(path, timestamps=stamps), tmp_path / "stamped", stride=3)
+    np.testing.assert_allclose(Sequence(tmp_path / "stamped").times,
+                               1700000000 + np.array([0.0, 0.3, 0.6, 0.9]), atol=1e-6)
+    stamps.write_text("frame,t\n0,1.0\n1,1.1\n")
+    with pytest.raises(PlissInputError, match=r"stamps\.csv: no row for frame 3 of the video"):
+        import_recording(VideoRecording(path, timestamps=stamps), tmp_path / "short", stride=3)
+    assert not (tmp_path / "short").exists()
 
 
 def test_unreadable_video_is_a_clear_error(tmp_path):
