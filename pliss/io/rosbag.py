@@ -89,7 +89,16 @@ def image_to_rgb(msg, msgtype: str) -> tuple[np.ndarray | None, str]:
     Returns ``(None, reason)`` for an image that cannot be decoded, so it can be counted.
     """
     if msgtype.endswith("CompressedImage"):
-        bgr = cv2.imdecode(np.frombuffer(msg.data, dtype=np.uint8), cv2.IMREAD_COLOR)
+        data = np.frombuffer(msg.data, dtype=np.uint8)
+        if "compressedDepth" in str(getattr(msg, "format", "")):
+            # image_transport's compressedDepth: a 12-byte header (format, depth quantisation)
+            # before a 16-bit PNG, scaled here as every 16-bit image is.
+            depth = cv2.imdecode(data[12:], cv2.IMREAD_UNCHANGED)
+            if depth is None or depth.ndim != 2:
+                return None, "compressedDepth image failed to decode"
+            grey = np.round(depth * (255.0 / max(float(depth.max()), 1.0))).astype(np.uint8)
+            return cv2.cvtColor(grey, cv2.COLOR_GRAY2RGB), ""
+        bgr = cv2.imdecode(data, cv2.IMREAD_COLOR)
         if bgr is None:
             return None, "compressed image failed to decode"
         return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB), ""

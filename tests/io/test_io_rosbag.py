@@ -331,3 +331,21 @@ def test_poses_from_tf_are_composed_along_the_chain_to_its_root():
     np.testing.assert_allclose(poses[:, 2], np.pi / 2)
     # Without a moving edge above the base there is no path.
     assert tf_pose_track({}, tree, "base_link")[0] is None
+
+
+def test_compressed_depth_images_skip_their_header_and_are_scaled():
+    from types import SimpleNamespace as N
+
+    import cv2
+
+    from pliss.io.rosbag import image_to_rgb
+
+    depth = np.array([[500, 1000, 4500], [0, 2250, 4500]], np.uint16)
+    png = cv2.imencode(".png", depth)[1].tobytes()
+    msg = N(format="16UC1; compressedDepth png", data=b"\0" * 12 + png)
+    image, reason = image_to_rgb(msg, "sensor_msgs/msg/CompressedImage")
+    assert reason == "" and image.shape == (2, 3, 3)
+    assert image[..., 0].ravel().tolist() == [28, 57, 255, 0, 128, 255]
+    broken = N(format="16UC1; compressedDepth png", data=b"\0" * 12 + b"garbage")
+    assert image_to_rgb(broken, "sensor_msgs/msg/CompressedImage") == (
+        None, "compressedDepth image failed to decode")
