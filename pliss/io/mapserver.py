@@ -94,6 +94,7 @@ class OccupancyMap:
 
     @property
     def geometry(self) -> GridGeometry:
+        """The grid's shape, cell side (m) and origin."""
         return GridGeometry(
             tuple(self.occupancy.shape), float(self.resolution), (self.origin[0], self.origin[1])
         )
@@ -110,6 +111,7 @@ class OccupancyMap:
 
     @property
     def unknown(self) -> np.ndarray:
+        """``(H, W)`` bool: cells of unknown occupancy."""
         return self.occupancy < 0
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
@@ -21,6 +21,7 @@ from pliss.errors import PlissInputError
 from pliss.io.image_file import read_image_file
 from pliss.io.mapserver import GridGeometry, OccupancyMap, read_map
 from pliss.io.npz import load_npz
+from pliss.io.sensors import CameraInfo, LaserInfo, Mount
 from pliss.io.sequence_arrays import check_features, check_label_grid, check_viewed
 from pliss.io.sequence_fields import (
     json_field,
@@ -37,62 +38,6 @@ FRAME_DIGITS = 6
 NOT_IN_DIGEST = ("camera", "laser", "label_names")
 """``sequence.json`` fields a Sequence's :attr:`~Sequence.digest` leaves out (they may be mended
 after a run)."""
-
-
-@dataclass(frozen=True)
-class Mount:
-    """A sensor's pose on the robot (REP-103 base frame: x forward, y left, z up).
-
-    Attributes
-    ----------
-    x, y, z : float
-        Metres.
-    yaw, pitch : float
-        Radians; yaw CCW about z, pitch positive looking down.
-    """
-
-    x: float = 0.0
-    y: float = 0.0
-    z: float = 0.0
-    yaw: float = 0.0
-    pitch: float = 0.0
-
-
-@dataclass(frozen=True)
-class CameraInfo:
-    """A pinhole camera: image size, horizontal field of view and mount."""
-
-    width: int
-    height: int
-    hfov: float  # radians
-    mount: Mount = field(default_factory=Mount)
-
-    @property
-    def focal(self) -> float:
-        """Focal length in pixels (square pixels)."""
-        return 0.5 * self.width / np.tan(0.5 * self.hfov)
-
-    @property
-    def vfov(self) -> float:
-        """Vertical field of view in radians."""
-        return 2.0 * np.arctan(0.5 * self.height / self.focal)
-
-
-@dataclass(frozen=True)
-class LaserInfo:
-    """A planar laser in the ``sensor_msgs/LaserScan`` convention."""
-
-    angle_min: float
-    angle_increment: float
-    n_beams: int
-    range_min: float
-    range_max: float
-    mount: Mount = field(default_factory=Mount)
-
-    @property
-    def angles(self) -> np.ndarray:
-        """``(B,)`` beam angles in radians in the laser frame."""
-        return self.angle_min + self.angle_increment * np.arange(self.n_beams)
 
 
 @dataclass(frozen=True)
@@ -121,7 +66,17 @@ class FeatureMap:
 
 @dataclass(frozen=True)
 class LabelGrid:
-    """Ground-truth category per map cell, map order, aligned with ``map.yaml``."""
+    """Ground-truth category per map cell, map order, aligned with ``map.yaml``.
+
+    Attributes
+    ----------
+    labels : (H, W) int
+        Index into ``names`` per cell, -1 outside rooms.
+    names : tuple of str
+        The categories.
+    geometry : GridGeometry
+        The grid's shape, cell side (m) and origin.
+    """
 
     labels: np.ndarray  # (H, W) int indexing names, -1 outside rooms
     names: tuple[str, ...]
@@ -229,6 +184,7 @@ class Sequence:
     # -- sensors ---------------------------------------------------------------------------
     @cached_property
     def camera(self) -> CameraInfo | None:
+        """The ``camera`` block (checked), or None when the Sequence has none."""
         if self.meta.get("camera") is None:
             return None
         return CameraInfo(**_block(self.meta, "camera", (("width", int), ("height", int),
@@ -236,6 +192,7 @@ class Sequence:
 
     @cached_property
     def laser(self) -> LaserInfo | None:
+        """The ``laser`` block (checked), or None when the Sequence has none."""
         if self.meta.get("laser") is None:
             return None
         fields = (("angle_min", float), ("angle_increment", float), ("n_beams", int),
@@ -347,6 +304,7 @@ class Sequence:
 
     @cached_property
     def occupancy_map(self) -> OccupancyMap:
+        """``map.yaml`` and its image (map_server convention); required."""
         return read_map(self.require("map.yaml"))
 
     @cached_property
@@ -366,6 +324,7 @@ class Sequence:
 
     @cached_property
     def label_grid(self) -> LabelGrid:
+        """``label_grid.npz``, checked: the true category of every map cell; required."""
         path = self.path / "label_grid.npz"
         labels, names, resolution, origin = check_label_grid(*self._arrays(
             "label_grid.npz", "labels", "names", "resolution", "origin"), path)
@@ -374,6 +333,7 @@ class Sequence:
 
     @cached_property
     def features(self) -> FeatureMap:
+        """``features.npz``, checked: the sparse 3D points and which frames see them."""
         arrays = self._arrays("features.npz", "points", "visible_indptr", "visible_indices")
         return FeatureMap(*check_features(*arrays, self.n_frames, self.path / "features.npz"))
 
@@ -421,6 +381,7 @@ class Sequence:
 
     @property
     def has_frames(self) -> bool:
+        """Whether the Sequence holds camera frames (``frames/``)."""
         return self.has("frames")
 
 
