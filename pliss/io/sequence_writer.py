@@ -198,6 +198,7 @@ class SequenceWriter:
         self.meta["laser"] = asdict(laser)
 
     def write_map(self, grid: OccupancyMap) -> None:
+        """Write the occupancy map as ``map.yaml`` and ``map.pgm`` (map_server, trinary)."""
         write_map(self.tmp / "map.yaml", grid)
 
     def write_rooms(self, rooms: list[dict]) -> None:
@@ -223,6 +224,8 @@ class SequenceWriter:
         (self.tmp / "rooms.geojson").write_text(json.dumps(collection), encoding="utf-8")
 
     def write_label_grid(self, labels: np.ndarray, names, geometry: GridGeometry) -> None:
+        """Write ``label_grid.npz``: ``labels`` ``(H, W)`` int indexing ``names``, -1 outside
+        rooms, on ``geometry`` (the map's grid)."""
         np.savez_compressed(
             self.tmp / "label_grid.npz",
             labels=np.asarray(labels, dtype=np.int32),
@@ -232,6 +235,7 @@ class SequenceWriter:
         )
 
     def write_features(self, features: FeatureMap) -> None:
+        """Write ``features.npz``: the sparse 3D points and, per frame, those it sees."""
         self._check_length("feature visibility", len(features.visible_indptr) - 1)
         np.savez_compressed(
             self.tmp / "features.npz",
