@@ -293,9 +293,13 @@ class ImageFolderRecording:
     def _note_frame_numbers(self, time_unit: str) -> None:
         """Names that count the frames (``frame_000100``, ``frame_000101``, ...) are read as
         times in ``time_unit`` as asked; say so, since a frame counter is the likelier."""
-        numbers = self.times / TIME_UNITS[time_unit]
+        names = [_NUMBER.findall(p.stem)[-1] for p in self.files]
+        if not all(name.isdigit() for name in names):
+            return
+        numbers = np.array([int(name) for name in names])
         steps = np.diff(numbers)
-        if len(steps) >= 2 and np.all(numbers == np.round(numbers)) and np.all(steps == 1):
+        # A small counter, not seconds since 1970 a second apart (cam_1700000000, ...).
+        if len(steps) >= 2 and numbers[0] < 1e6 and np.all(steps == 1):
             self.notes.append(
                 f"the file names count the frames one by one ({numbers[0]:.0f} .. "
                 f"{numbers[-1]:.0f}), read as {_UNIT_NAMES[time_unit]} as asked: one frame a "

@@ -317,7 +317,8 @@ def _check_frame_times(times: np.ndarray, keys: list[str], source: str,
                      f"{b!r} at {times[order[same[0]]]} s")
     steps = np.diff(times[order])
     if steps.size >= 2:
-        widest, typical = int(np.argmax(steps)), float(np.median(steps))
+        moving = steps[steps > 0]  # frames sharing a time are no step
+        widest, typical = int(np.argmax(steps)), float(np.median(moving)) if moving.size else 0.0
         said = any("leave a gap" in note for note in notes)  # the names' clock said it
         if steps[widest] > max(10.0 * typical, 2.0) and not said:  # stopped, or frames lost
             notes.append(f"the frames leave a gap of {steps[widest]:.3g} s (the median step "

@@ -206,19 +206,25 @@ def _number(meta: dict, key: str, yaml_path: Path, default: float | None = None)
 def write_map(yaml_path: str | os.PathLike, grid: OccupancyMap) -> None:
     """Write ``grid`` as ``<name>.pgm`` plus ``<name>.yaml`` (trinary, map_server convention).
 
-    Occupied cells are written 0, free 254, and every other cell (unknown, or known but
-    between the thresholds, which a trinary map cannot hold) 205, map_server's unknown; where
-    the thresholds leave 205 outside them (``free_thresh`` above 50/255), a grey between
-    them. So the file reads back to the same occupied/free/unknown partition.
+    Occupied cells are written 0, free 254 (255 if the free threshold is below 1/255), and
+    every other cell (unknown, or known but between the thresholds, which a trinary map
+    cannot hold) 205, map_server's unknown, or where the thresholds leave 205 outside them
+    the grey nearest it between them. So the file reads back to the same
+    occupied/free/unknown partition; thresholds with no grey between them are refused.
     """
     yaml_path = Path(yaml_path)
     image_path = yaml_path.with_suffix(".pgm")
     occ = grid.occupancy
-    middle = 205
-    if not grid.free_thresh <= 1.0 - middle / 255.0 <= grid.occupied_thresh:
-        middle = round(255.0 * (1.0 - 0.5 * (grid.free_thresh + grid.occupied_thresh)))
+    between = [p for p in range(1, 254)
+               if grid.free_thresh <= 1.0 - p / 255.0 <= grid.occupied_thresh]
+    if not between:
+        raise PlissInputError(
+            f"free_thresh {grid.free_thresh:g} and occupied_thresh {grid.occupied_thresh:g}: "
+            "expected thresholds with a grey level between them (free below occupied)",
+            source=str(yaml_path))
+    middle = min(between, key=lambda p: abs(p - 205))
     pixels = np.full(occ.shape, middle, dtype=np.uint8)
-    pixels[grid.free] = 254
+    pixels[grid.free] = 254 if 1.0 - 254 / 255.0 < grid.free_thresh else 255
     pixels[grid.occupied] = 0
     with atomic_path(image_path, suffix=".pgm") as tmp:
         write_image_file(tmp, np.ascontiguousarray(pixels[::-1]))

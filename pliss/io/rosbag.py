@@ -277,19 +277,21 @@ class BagRecording:
                     if fx > 0:
                         tracks.hfov = float(2.0 * np.arctan(0.5 * msg.width / fx))
         base = self.base_frame or "base_link"
+        counted: set[str] = set()  # edges whose unoriented samples the skipped poses count
         if times:
             tracks.poses = PoseTrack(np.asarray(times), np.asarray(poses))
         else:  # the base frame's path composed along /tf (odom -> base, map -> odom, ...)
             tf_times, tf_path, chain, unoriented = tf_pose_track(tf_poses, tree, base)
             if unoriented:
                 tracks.skipped["/tf poses with a zero quaternion (no orientation)"] += unoriented
+            counted = {f"{parent} -> {child}" for child in chain
+                       for parent, _, _ in tf_poses.get(child, ())}
             if tf_times is not None and len(tf_times):
                 tracks.poses = PoseTrack(tf_times, tf_path)
                 tracks.notes.append(f"poses from /tf: {base!r} in {chain[-1]!r} through "
                                     + " -> ".join(reversed(chain)))
         tracks.notes.extend(f"{count} transform(s) {edge} with a zero quaternion ignored"
-                            for edge, count in tree.ignored.items()
-                            if times or not edge.endswith(f" -> {base}"))  # else: skipped poses
+                            for edge, count in tree.ignored.items() if edge not in counted)
         if camera_frame:
             tracks.camera_mount = tree.mount(base, camera_frame, optical=None, notes=tracks.notes)
         if laser_frame and tracks.laser is not None:
@@ -307,17 +309,26 @@ class BagRecording:
         return candidates[0] if len(candidates) == 1 else None
 
 
+CLOCK_LOOK = 200
+"""Messages the first look at a bag's clock reads at most."""
+
+
 def _stamps_on_own_clock(reader, connections, errors) -> bool:
-    """Whether the bag's first set header stamp lies more than ``SIM_CLOCK_GAP`` from its
-    record time: a simulation's clock recorded on the wall clock (a cheap first look; a
-    damaged bag is left to the full pass to report)."""
+    """Whether the bag's first set header stamp (``tf_static`` aside: latched, it may be days
+    old) is a simulation's clock recorded on the wall clock: under ``SIM_CLOCK_GAP`` seconds
+    while its record time is more than that later. A cheap first look, ``CLOCK_LOOK``
+    messages at most; a damaged bag is left to the full pass to report."""
+    moving = [c for c in connections if not c.topic.endswith("tf_static")]
     try:
-        for connection, record_ns, raw in reader.messages(connections=connections):
+        for count, (connection, record_ns, raw) in enumerate(
+                reader.messages(connections=moving)):
+            if count >= CLOCK_LOOK:
+                break
             header = _first_header(reader.deserialize(raw, connection.msgtype),
                                    connection.msgtype)
             if header is not None and (header.stamp.sec or header.stamp.nanosec):
                 stamp = header.stamp.sec + header.stamp.nanosec * 1e-9
-                return abs(stamp - record_ns * 1e-9) > SIM_CLOCK_GAP
+                return stamp < SIM_CLOCK_GAP < record_ns * 1e-9 - stamp
     except errors:
         pass
     return False

@@ -136,7 +136,10 @@ def tf_pose_track(samples: dict, tree: TransformTree, base: str):
     while True:
         moving = samples.get(frame)
         if moving:
-            parent = moving[-1][0]
+            parents = [p for p, _, _ in moving]
+            parent = max(dict.fromkeys(parents), key=parents.count)  # the usual parent
+            if parent in chain:  # a loop: stop rather than spin
+                break
             stamped = [(t, tf) for p, t, tf in moving if p == parent]
             kept = sorted(((t, tf) for t, tf in stamped if has_rotation(tf.rotation)),
                           key=lambda item: item[0])
@@ -144,12 +147,10 @@ def tf_pose_track(samples: dict, tree: TransformTree, base: str):
             if not kept:
                 break
             edges.append((np.array([t for t, _ in kept]), [_matrix(tf) for _, tf in kept]))
-        elif (fixed := tree.edge(frame)) is not None:
+        elif (fixed := tree.edge(frame)) is not None and fixed[0] not in chain:
             parent = fixed[0]
             edges.append(fixed[1])
         else:
-            break
-        if parent in chain:  # a loop: stop rather than spin
             break
         chain.append(parent)
         frame = parent

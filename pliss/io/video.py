@@ -39,8 +39,7 @@ class VideoRecording:
         if not self.path.is_file():
             raise PlissInputError("no such video file", source=self.name)
         self._timestamps = None if timestamps is None else str(timestamps)
-        self._times = (None if timestamps is None
-                       else read_timestamps_csv(timestamps, key="frame"))
+        self._times = None if timestamps is None else _frame_times(timestamps)
         capture = self._open()
         count = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
         self.fps = float(capture.get(cv2.CAP_PROP_FPS))
@@ -67,10 +66,10 @@ class VideoRecording:
                 if index % stride == 0:
                     t = capture.get(cv2.CAP_PROP_POS_MSEC) / 1000.0
                     if self._times is not None:
-                        if str(index) not in self._times:
+                        if index not in self._times:
                             raise PlissInputError(f"no row for frame {index} of the video",
                                                   source=self._timestamps)
-                        t = self._times[str(index)]
+                        t = self._times[index]
                     elif t <= previous and self.fps > 0:  # the container gave no usable time
                         t, guessed = index / self.fps, guessed + 1
                     previous = t
@@ -87,3 +86,17 @@ class VideoRecording:
             if guessed:
                 self.tracks.notes.append(f"{guessed} frame(s) without a container timestamp: "
                                          f"frame index / {self.fps:g} fps used")
+            unused = [k for k in (self._times or {}) if k >= index]
+            if unused:
+                self.tracks.notes.append(f"{len(unused)} row(s) of {self._timestamps} name "
+                                         f"frames the video does not have (it has {index})")
+
+
+def _frame_times(path) -> dict[int, float]:
+    """A ``frame,t`` CSV as frame number -> seconds (``0001`` is frame 1)."""
+    table = read_timestamps_csv(path, key="frame")
+    bad = next((key for key in table if not key.isdigit()), None)
+    if bad is not None:
+        raise PlissInputError(f"column 'frame': expected frame numbers from 0, got {bad!r}",
+                              source=str(path))
+    return {int(key): t for key, t in table.items()}

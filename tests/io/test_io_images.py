@@ -138,6 +138,11 @@ def test_names_that_count_the_frames_are_read_as_asked_and_said_to(tmp_path):
                                                                          time_unit="ms").notes)
     assert not any("count the frames" in n
                    for n in ImageFolderRecording(folder, frame_rate=10.0).notes)
+    epoch = tmp_path / "epoch"  # a 1 Hz camera named by its seconds since 1970
+    epoch.mkdir()
+    for k in range(4):
+        cv2.imwrite(str(epoch / f"cam_{1700000000 + k}.png"), sample_image(k)[..., ::-1])
+    assert not any("count the frames" in n for n in ImageFolderRecording(epoch).notes)
 
 
 def test_vpc_like_tree_is_found(tmp_path):
@@ -174,6 +179,12 @@ def test_video_round_trip_with_stride(tmp_path):
     import_recording(VideoRecording(path, timestamps=stamps), tmp_path / "stamped", stride=3)
     np.testing.assert_allclose(Sequence(tmp_path / "stamped").times,
                                1700000000 + np.array([0.0, 0.3, 0.6, 0.9]), atol=1e-6)
+    padded = tmp_path / "padded.csv"  # zero-padded frame numbers, and rows past the video
+    padded.write_text("frame,t\n" + "".join(f"{k:04d},{0.5 * k}\n" for k in range(12)))
+    recording = VideoRecording(path, timestamps=padded)
+    import_recording(recording, tmp_path / "padded")
+    np.testing.assert_allclose(Sequence(tmp_path / "padded").times, 0.5 * np.arange(10))
+    assert any("2 row(s) of" in note and "(it has 10)" in note for note in recording.tracks.notes)
     stamps.write_text("frame,t\n0,1.0\n1,1.1\n")
     with pytest.raises(PlissInputError, match=r"stamps\.csv: no row for frame 3 of the video"):
         import_recording(VideoRecording(path, timestamps=stamps), tmp_path / "short", stride=3)

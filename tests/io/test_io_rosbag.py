@@ -286,10 +286,16 @@ def test_a_zero_stamp_on_a_simulation_clock_is_its_start_not_unset():
         def deserialize(self, t, kind):
             return N(header=header(t))
 
-    # The first set stamp decides: 0.1 s beside a record time of 1.7e9 s is another clock.
+    # The first set stamp decides: 0.1 s beside a record time of 1.7e9 s is another clock;
+    # a stamp days before its record time (a latched transform) is the wall clock still.
     assert _stamps_on_own_clock(Reader([0.0, 0.1, 0.2]), [], ()) is True
     assert _stamps_on_own_clock(Reader([0.0, 1.7e9 + 0.1]), [], ()) is False
+    assert _stamps_on_own_clock(Reader([1.7e9 - 3 * 86400.0, 0.1]), [], ()) is False
     assert _stamps_on_own_clock(Reader([0.0, 0.0]), [], ()) is False  # nothing set
+    looked = []
+    unset = Reader([0.0] * 10_000)
+    unset.deserialize = lambda t, kind: looked.append(t) or N(header=header(t))
+    assert _stamps_on_own_clock(unset, [], ()) is False and len(looked) == 200  # a look
 
 
 def test_16_bit_images_are_scaled_by_their_own_largest_value():
@@ -331,6 +337,11 @@ def test_poses_from_tf_are_composed_along_the_chain_to_its_root():
     np.testing.assert_allclose(poses[:, 2], np.pi / 2)
     # Without a moving edge above the base there is no path.
     assert tf_pose_track({}, tree, "base_link")[0] is None
+    # A loop (a bogus odom <- base_footprint) stops the chain before the edge that closes it.
+    looped = {**samples, "odom": [("base_footprint", 0.0, transform(5.0, 0.0, 0.0))]}
+    times, poses, chain, _ = tf_pose_track(looped, tree, "base_link")
+    assert chain == ["base_link", "base_footprint", "odom"]
+    np.testing.assert_allclose(poses[:, 0], [0.0, 0.5, 1.0, 1.5, 2.0], atol=1e-12)
 
 
 def test_compressed_depth_images_skip_their_header_and_are_scaled():

@@ -142,7 +142,8 @@ def test_map_round_trip_keeps_the_partition(tmp_path):
     # Thresholds that leave map_server's 205 outside them: unknown cells stay unknown, and a
     # known cell between the thresholds (a trinary map has no such cell) is written unknown.
     cells = np.array([[1.0, 0.0, -1.0, 0.5]])
-    for free, occupied in ((0.25, 0.65), (0.05, 0.15), (0.196, 0.65)):
+    for free, occupied in ((0.25, 0.65), (0.05, 0.15), (0.196, 0.65), (0.003, 0.65),
+                           (0.197, 0.2)):
         wide = dataclasses.replace(grid, occupancy=cells, free_thresh=free,
                                    occupied_thresh=occupied)
         write_map(tmp_path / "wide.yaml", wide)
@@ -151,6 +152,10 @@ def test_map_round_trip_keeps_the_partition(tmp_path):
         assert np.array_equal(back.free, wide.free)
         assert np.array_equal(back.unknown, ~(wide.occupied | wide.free))
         assert back.unknown[0, 2] and back.free[0, 1]
+    for free, occupied in ((0.7, 0.3), (0.5, 0.5), (0.197, 0.198)):  # no grey between them
+        bad = dataclasses.replace(grid, free_thresh=free, occupied_thresh=occupied)
+        with pytest.raises(PlissInputError, match="expected thresholds with a grey level"):
+            write_map(tmp_path / "bad.yaml", bad)
 
 
 @pytest.mark.parametrize(("fields", "match"), [
