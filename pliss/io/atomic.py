@@ -45,15 +45,8 @@ def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterat
     make_parent(path)
     suffix = path.suffix if suffix is None else suffix
     warn_leftovers(path, prefix=path.stem, suffix=suffix)
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{suffix}",
-                                   dir=path.parent)
-    except OSError as exc:  # named by the file asked for, not the temporary one
-        raise PlissInputError(f"cannot write a file in its folder ({exc.strerror})",
-                              source=str(path)) from None
+    fd, tmp_path = _temporary_file(path, suffix)
     os.close(fd)
-    tmp_path = Path(tmp)
-    os.chmod(tmp_path, 0o666 & ~_umask())  # as open() would make it, not mkstemp's 0600
     try:
         with naming_write_errors(path):
             yield tmp_path
@@ -72,9 +65,10 @@ def naming_write_errors(path: str | os.PathLike) -> Iterator[None]:
     except OSError as exc:
         if exc.errno not in WRITE_ERRNOS:
             raise
-        # A file elsewhere (not the output, nor inside its temporary copy) is named too.
-        other = exc.filename is not None and not str(exc.filename).startswith(
-            str(Path(path).parent / f".{Path(path).name}.")) and str(exc.filename) != str(path)
+        # A file elsewhere (not the output, nor its temporary copy or what is in it) is
+        # named too.
+        ours = (str(path), str(Path(path).parent / f".{Path(path).name}."))
+        other = exc.filename is not None and not str(exc.filename).startswith(ours)
         where = f" (writing {exc.filename})" if other else ""
         raise PlissInputError(f"could not be written: {exc.strerror or exc}{where}",
                               source=str(path)) from exc
@@ -124,12 +118,21 @@ def remove_leftovers(folder: str | os.PathLike) -> None:
 def open_temporary(path: Path, *, suffix: str | None = None):
     """A text file ``.STEM.XXXXXXXX.tmp[.suffix]`` beside ``path``, open for writing (UTF-8),
     with the permissions ``open()`` would give ``path``; returns ``(handle, temporary path)``."""
-    suffix = path.suffix if suffix is None else suffix
-    with naming_write_errors(path):
+    fd, tmp = _temporary_file(path, path.suffix if suffix is None else suffix)
+    return os.fdopen(fd, "w", encoding="utf-8"), tmp
+
+
+def _temporary_file(path: Path, suffix: str) -> tuple[int, Path]:
+    """``(descriptor, path)`` of a new ``.STEM.XXXXXXXX.tmpSUFFIX`` beside ``path``, with the
+    permissions ``open()`` would give it (not ``mkstemp``'s 0600)."""
+    try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".tmp{suffix}",
                                    dir=path.parent)
+    except OSError as exc:  # named by the file asked for, not the temporary one
+        raise PlissInputError(f"cannot write a file in its folder ({exc.strerror})",
+                              source=str(path)) from None
     os.chmod(tmp, 0o666 & ~_umask())
-    return os.fdopen(fd, "w", encoding="utf-8"), Path(tmp)
+    return fd, Path(tmp)
 
 
 def _umask() -> int:

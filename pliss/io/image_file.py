@@ -36,10 +36,16 @@ def decode_image(path: str | os.PathLike) -> tuple[np.ndarray | None, str]:
     if image is None or image.size == 0:
         return None, f"not an image OpenCV decodes (the file begins {head!r})"
     if image.dtype == np.uint16:
-        image = np.round(image * (255.0 / max(int(image.max()), 1))).astype(np.uint8)
+        image = eight_bit(image)
     if image.dtype != np.uint8:
         return None, f"{image.dtype} pixels; expected 8- or 16-bit integers"
     return cv2.cvtColor(image, cv2.COLOR_BGR2RGB), ""
+
+
+def eight_bit(values: np.ndarray) -> np.ndarray:
+    """16-bit ``values`` as uint8, scaled by their own largest value (a dark frame keeps its
+    detail): the one rule for every 16-bit image, file or message."""
+    return np.round(values * (255.0 / max(float(values.max()), 1.0))).astype(np.uint8)
 
 
 def read_image_file(path: str | os.PathLike) -> np.ndarray:

@@ -24,6 +24,7 @@ import cv2
 import numpy as np
 
 from pliss.errors import PlissInputError
+from pliss.io.image_file import eight_bit
 from pliss.io.recording import FrameItem, PoseTrack, ScanSpool, Tracks
 from pliss.io.sequence import LaserInfo
 from pliss.io.tf import TransformTree, has_rotation, quaternion_matrix, tf_pose_track
@@ -96,8 +97,7 @@ def image_to_rgb(msg, msgtype: str) -> tuple[np.ndarray | None, str]:
             depth = cv2.imdecode(data[12:], cv2.IMREAD_UNCHANGED)
             if depth is None or depth.ndim != 2:
                 return None, "compressedDepth image failed to decode"
-            grey = np.round(depth * (255.0 / max(float(depth.max()), 1.0))).astype(np.uint8)
-            return cv2.cvtColor(grey, cv2.COLOR_GRAY2RGB), ""
+            return cv2.cvtColor(eight_bit(depth), cv2.COLOR_GRAY2RGB), ""
         bgr = cv2.imdecode(data, cv2.IMREAD_COLOR)
         if bgr is None:
             return None, "compressed image failed to decode"
@@ -111,8 +111,7 @@ def image_to_rgb(msg, msgtype: str) -> tuple[np.ndarray | None, str]:
         return None, "raw image data shorter than height * step"
     rows = data[: height * step].reshape(height, step)[:, : width * channels * depth]
     if depth == 2:  # scaled by its own largest value, as a 16-bit image file is
-        values = rows.view(">u2" if bool(msg.is_bigendian) else "<u2").astype(np.float64)
-        rows = np.round(values * (255.0 / max(values.max(), 1.0))).astype(np.uint8)
+        rows = eight_bit(rows.view(">u2" if bool(msg.is_bigendian) else "<u2"))
     image = rows.reshape(height, width, channels)
     if conversion is None:
         return np.ascontiguousarray(image), ""
