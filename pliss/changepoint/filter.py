@@ -225,6 +225,16 @@ class RunLengthFilter:
         """Ask the model for its prior again (after the model itself changed)."""
         self._prior = self.model.prior_state()
 
+    def compact(self, segments, held: list = ()) -> list:
+        """Compact the registry of ``segments`` (the :class:`DCMModel` of these hypotheses'
+        statistics, :meth:`DCMModel.compact`) to what the hypotheses and the rows ``held``
+        elsewhere hold; returns ``held`` renumbered (a no-op before the first sample)."""
+        if self._states is None:
+            return list(held)
+        self._states, *held = segments.compact([self._states, *held])
+        self.refresh_prior()  # its registered columns were as many as before
+        return held
+
     @property
     def map_index(self) -> int:
         """Index of the most probable current hypothesis."""

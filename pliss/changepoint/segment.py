@@ -115,9 +115,8 @@ def segment(
     steps = []
     compaction_due = getattr(model, "compaction_due", lambda: False)
     for t, row in enumerate(data):
-        if compaction_due() and detector.states is not None:  # a DCM's registry, long series
-            detector.states = model.compact([detector.states])[0]
-            detector.refresh_prior()
+        if compaction_due():  # a DCM's registry, on long series
+            detector.compact(model)
         try:
             steps.append(detector.update(row))
         except PlissInputError as exc:  # the model names the sample; say which row it is

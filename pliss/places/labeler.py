@@ -240,7 +240,7 @@ class PlaceLabeler:
         self._forgotten = []
         if self.frame_total is None and x.sum() > 0:  # calibration draws frames this large
             self.frame_total = int(x.sum())
-        if self.segments.compaction_due() and self.filter.states is not None:
+        if self.segments.compaction_due():
             compact_segments(self.segments, self.filter, [self._segment, self._discovery])
         self.model.set_frame(x)
         self.test.append(x)

@@ -153,9 +153,6 @@ def compact_segments(segments: DCMModel, filter_, trails: list[SegmentTrail]) ->
     """Forget the segment model's registered large counts that neither a hypothesis of
     ``filter_`` nor a row of ``trails`` still holds (:meth:`DCMModel.compact`): over a long
     stream the registry would otherwise grow without end and slow every step."""
-    held = [trail.rows() for trail in trails]
-    states, *rows = segments.compact([filter_.states, *(r for part in held for r in part)])
-    filter_.states = states
-    filter_.refresh_prior()  # its tail is as wide as the registry was
-    for trail, part in zip(trails, held, strict=True):
-        trail.replace_rows([rows.pop(0) for _ in part])
+    rows = iter(filter_.compact(segments, [row for trail in trails for row in trail.rows()]))
+    for trail in trails:
+        trail.replace_rows([next(rows) for _ in trail.rows()])
