@@ -12,8 +12,12 @@ reference, measured in the same run, is the raw primitive: drawing the same hist
 and multinomial draws and nothing else. Best of three; one core (``OMP_NUM_THREADS=1`` etc.
 are set before NumPy is imported).
 
+A second table: a place that has learnt many frames, calibrated as the labeler does (its
+re-fits within ``REFIT_BUDGET`` frames in all: fewer of a larger place), against 40 re-fits
+of it, with the thresholds' largest difference beside the 40 re-fits' own between two seeds.
+
 Usage: ``python benchmarks/calibration.py [--quick]`` (``--quick``: a small home, 50 draws,
-one repeat).
+one repeat, one seed).
 """
 
 from __future__ import annotations
@@ -44,7 +48,7 @@ def main() -> None:
     from pliss.features import FeatureExtractor
     from pliss.features.extract import ImageSource
     from pliss.places import PlaceLabeler, learn_prior, stream_view_ratio
-    from pliss.places.bootstrap import DEFAULT_LENGTHS, simulate_dcm
+    from pliss.places.bootstrap import DEFAULT_LENGTHS, REFIT_BUDGET, simulate_dcm
     from pliss.places.frames import thin_histograms
     from pliss.places.learning import fit_place
     from pliss.places.novelty import calibrate
@@ -89,6 +93,34 @@ def main() -> None:
             draws.append(time.perf_counter() - start)
         print(f"| {n_frames}, {visits} | {min(calibration):.2f} | {min(draws):.2f} | "
               f"{min(calibration) / min(draws):.2f} |")
+    print()
+    print(f"| place learnt from (frames, visits), {replicates} draws | labeler's calibration "
+          f"(re-fits within {REFIT_BUDGET:,} frames), s | reference: {REFITS} re-fits, s | ratio "
+          "| thresholds, largest difference (nats) / the reference's own spread over seeds |")
+    print("|---|---|---|---|---|")
+    sizes = ((300, 3),) if args.quick else ((256, 3), (1000, 10), (3000, 30))
+    for n_frames, visits in sizes:
+        stats = PolyaStatistics.from_histograms(np.resize(room_frames, (n_frames, room_frames
+                                                                       .shape[1])))
+        alpha, strength = fit_place(segments, stats, segments.alpha0,
+                                    labeler.new_place_prior_strength)
+        options = {"total": total, "replicates": replicates, "training_frames": n_frames,
+                   "training_visits": visits, "refit_prior": (segments.alpha0, strength),
+                   "view_concentration": float(view_concentration(alpha.sum(),
+                                                                  labeler.view_ratio))}
+        seconds, thresholds = {}, {}
+        for budget in (REFIT_BUDGET, None):
+            for seed in range(1 if args.quick else 2):
+                start = time.perf_counter()
+                cal = calibrate(alpha, segments, refit_budget=budget, rng=seed, **options)
+                seconds.setdefault(budget, []).append(time.perf_counter() - start)
+                thresholds.setdefault(budget, []).append(cal.thresholds)
+        gap = np.abs(thresholds[REFIT_BUDGET][0] - thresholds[None][0]).max()
+        spread = ("-" if args.quick  # one seed
+                  else f"{np.abs(thresholds[None][1] - thresholds[None][0]).max():.0f}")
+        print(f"| {n_frames}, {visits} | {min(seconds[REFIT_BUDGET]):.2f} | "
+              f"{min(seconds[None]):.2f} | {min(seconds[REFIT_BUDGET]) / min(seconds[None]):.2f}"
+              f" | {gap:.0f} / {spread} |")
 
 
 if __name__ == "__main__":

@@ -29,6 +29,16 @@ MAX_BOOTSTRAP_BYTES = 4 * 2**30
 """Memory one calibration's bootstrap may take: at 1,024 words and 2,000 counts a frame, about
 9,800 replicates (``check_replicates``)."""
 
+REFIT_BUDGET = 10_240
+"""Training frames the re-fits of one calibration inside a run draw in all (``refit_budget``):
+the 40 re-fits of a place learnt from up to 256 frames, fewer for a larger place (whose re-fits
+lie nearer each other), never fewer than ``MIN_REFITS``. A calibration's stall grows with a
+place's frames a tenth as fast as with 40 re-fits (3.4 s at 3,000 frames, where it took 21 s);
+the thresholds equal the 40 re-fits' within their bootstrap noise
+(``benchmarks/calibration.py``)."""
+
+MIN_REFITS = 4
+
 _WIDTH_RATIO = 1.25  # between the exceedance widths pairs are grouped by
 
 
@@ -88,6 +98,7 @@ def null_statistics(
     view_concentration: float | None = None,
     training_visits: int | None = None,
     refit_prior: tuple[np.ndarray, float] | None = None,
+    refit_budget: int | None = None,
     rng=None,
 ) -> np.ndarray:
     """Draws of the statistic under the null: the segment's frames come from place ``alpha``.
@@ -99,7 +110,8 @@ def null_statistics(
     ``view_concentration``, a segment's frames share one view (:mod:`pliss.places.novelty`);
     without, they are independent draws from ``DCM(alpha)``. With both and
     ``training_visits``, a re-fit's training histograms show that many views, as the model's
-    own did.
+    own did. With ``refit_budget``, fewer re-fits of a large place, as many as
+    fit in that many training frames in all (:func:`refit_plan`).
 
     Returns
     -------
@@ -110,6 +122,7 @@ def null_statistics(
     lengths = sorted(int(m) for m in lengths)
     replicates = check_replicates(replicates, alpha.shape[0], total, lengths[-1])
     if training_frames:
+        refits = refit_plan(training_frames, refits, refit_budget)
         fits = np.array(
             [
                 fit_alpha(
@@ -136,6 +149,16 @@ def null_statistics(
                        for _ in range(lengths[-1])], axis=1)
     own, against = ReplicateSegments(frames, model).log_likelihoods(lengths, tested)
     return 2.0 * (own - against)
+
+
+def refit_plan(training_frames: int, refits: int, budget: int | None) -> int:
+    """The re-fits of ``training_frames`` frames each that fit in ``budget`` frames in all
+    (``REFIT_BUDGET``): ``refits`` while they fit, fewer for a larger place, at least
+    ``MIN_REFITS``; ``refits`` without a budget."""
+    if budget is None:
+        return refits
+    budget = int(check_positive(budget, "refit_budget", integer=True))
+    return min(refits, max(MIN_REFITS, budget // training_frames))
 
 
 def check_replicates(replicates, dim: int, total: int | None,

@@ -34,7 +34,7 @@ import numpy as np
 from pliss.changepoint import ConstantHazard, DCMModel, ExactBOCPD, ParticleBOCPD
 from pliss.changepoint.polya import PolyaStatistics
 from pliss.errors import PlissInputError
-from pliss.places.bootstrap import check_replicates
+from pliss.places.bootstrap import REFIT_BUDGET, check_replicates
 from pliss.places.frames import DEFAULT_MAX_TOTAL, NEW_PLACE_PREFIX, thin_histograms
 from pliss.places.learning import (
     FOUND_PLACE_PRIOR_FRAMES,
@@ -64,8 +64,8 @@ DEFAULT_MIN_SEGMENT = 6
 DEFAULT_CALIBRATION_REPLICATES = 200
 """Bootstrap draws calibrating a place a run discovers (or the prior, when its models store
 no thresholds for it), inside the run; 200 to 500 label the rendered homes equally well. At
-1,024 words a calibration stalls the labeler 2-4 s, more as a place learns its revisits (its
-null re-fits as many frames as it has learnt; ``benchmarks/calibration.py``)."""
+1,024 words a calibration stalls the labeler 2-4 s, a little more as a place learns its
+revisits (fewer re-fits of more frames, ``REFIT_BUDGET``; ``benchmarks/calibration.py``)."""
 
 
 class PlaceLabeler:
@@ -317,12 +317,9 @@ class PlaceLabeler:
             training_visits=null.training_visits,
             refit_prior=(None if null.prior_strength is None
                          else (self.segments.alpha0, null.prior_strength)),
-            view_concentration=self._view_concentration(alpha),
-            level_quantiles=self.level_quantiles, rng=self.rng)
-
-    def _view_concentration(self, alpha: np.ndarray) -> float | None:
-        return (None if self.view_ratio is None
-                else float(view_concentration(alpha.sum(), self.view_ratio)))
+            view_concentration=(None if self.view_ratio is None
+                                else float(view_concentration(alpha.sum(), self.view_ratio))),
+            level_quantiles=self.level_quantiles, refit_budget=REFIT_BUDGET, rng=self.rng)
 
     def _is_test_length(self, length: int) -> bool:
         """Segments are tested at the calibrated lengths from ``min_segment`` on: a handful of

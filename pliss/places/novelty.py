@@ -142,11 +142,14 @@ def calibrate(
     training_visits: int | None = None,
     refit_prior: tuple[np.ndarray, float] | None = None,
     level_quantiles: np.ndarray | None = None,
+    refit_budget: int | None = None,
     rng=None,
 ) -> Calibration:
     """Bootstrap thresholds of the novelty test for place model ``alpha`` (module docstring);
     with ``level_quantiles`` (:func:`pliss.places.heldout.level_quantiles`), set at the
-    empirical level of held-out training visits."""
+    empirical level of held-out training visits; with ``refit_budget``, a large place's re-fits
+    are fewer, as many as fit in that many training frames in all
+    (:func:`pliss.places.bootstrap.refit_plan`)."""
     check_probability(significance, "significance")
     replicates = int(check_positive(replicates, "replicates", integer=True))
     draws = null_statistics(
@@ -159,6 +162,7 @@ def calibrate(
         view_concentration=view_concentration,
         training_visits=training_visits,
         refit_prior=refit_prior,
+        refit_budget=refit_budget,
         rng=rng,
     )
     return Calibration(

@@ -5,11 +5,15 @@ import pytest
 
 from pliss.changepoint import DCMModel
 from pliss.errors import PlissInputError
+from pliss.places import bootstrap
 from pliss.places.bootstrap import (
     MAX_BOOTSTRAP_BYTES,
+    MIN_REFITS,
+    REFIT_BUDGET,
     ReplicateSegments,
     check_replicates,
     null_statistics,
+    refit_plan,
     simulate_dcm,
 )
 
@@ -61,6 +65,45 @@ def test_null_statistics_are_reproducible_and_count_the_refits_error():
     # Against models re-fitted to 10 frames the statistic gains their error as it grows.
     gap = first.mean(axis=0) - exact.mean(axis=0)
     assert gap[-1] > 5 * exact.std(axis=0)[-1] / np.sqrt(50) and gap[-1] > gap[0]
+
+
+def test_a_budget_takes_fewer_refits_of_a_large_place_only():
+    assert refit_plan(3000, 40, None) == 40
+    assert refit_plan(256, 40, REFIT_BUDGET) == 40  # 40 re-fits of 256 frames fit the budget
+    assert refit_plan(257, 40, REFIT_BUDGET) == 39
+    assert refit_plan(1000, 40, REFIT_BUDGET) == 10
+    assert refit_plan(3000, 40, REFIT_BUDGET) == refit_plan(10**6, 40, REFIT_BUDGET) == MIN_REFITS
+    assert refit_plan(10, 5, REFIT_BUDGET) == 5
+    with pytest.raises(PlissInputError, match="refit_budget: expected"):
+        refit_plan(10, 5, 0)
+
+
+def test_a_budget_leaves_a_small_place_and_keeps_a_large_ones_thresholds(monkeypatch):
+    alpha = np.random.default_rng(3).gamma(0.5, 2.0, 60) + 0.01
+    model = DCMModel(alpha0=np.full(60, alpha.mean()), prior_strength=5.0)
+    options = {"total": 200, "replicates": 400, "rng": 4}
+    small = null_statistics(alpha, model, training_frames=10, refits=5, **options)
+    np.testing.assert_array_equal(
+        null_statistics(alpha, model, training_frames=10, refits=5, refit_budget=100, **options),
+        small)
+    drawn = []
+    draws = bootstrap.training_draws
+    monkeypatch.setattr(bootstrap, "training_draws",
+                        lambda alpha, frames, *rest: drawn.append(frames) or draws(alpha, frames,
+                                                                                   *rest))
+    full = null_statistics(alpha, model, training_frames=400, refits=40, **options)
+    assert drawn == [400] * 40
+    drawn.clear()
+    budget = null_statistics(alpha, model, training_frames=400, refits=40, refit_budget=1200,
+                             **options)
+    assert drawn == [400] * MIN_REFITS
+    # The re-fits of 400 frames lie near each other: their thresholds agree within the
+    # bootstrap's noise, where a place fitted to 40 frames (or re-fits of fewer frames) lies
+    # 60 nats and more above them in the longest segments.
+    forty = null_statistics(alpha, model, training_frames=40, refits=40, **options)
+    thresholds = [np.quantile(d, 0.99, axis=0) for d in (full, budget, forty)]
+    np.testing.assert_allclose(thresholds[1], thresholds[0], atol=10.0)
+    assert np.all(thresholds[2][-2:] > thresholds[0][-2:] + 50.0)
 
 
 def test_frames_of_unequal_totals_are_refused():

@@ -173,8 +173,6 @@ def test_shared_views_calibrate_with_the_models_view_ratio(world):
     shared = PlaceLabeler(places=bare, shared_views=True, calibration_replicates=300, rng=0)
     independent = PlaceLabeler(places=bare, calibration_replicates=300, rng=0)
     assert shared.view_ratio == 5.0 and independent.view_ratio is None
-    alpha = places.alphas[0]
-    assert shared._view_concentration(alpha) == pytest.approx((alpha.sum() + 1.0) * 5.0 - 1.0)
     for make in (lambda lab: lab._calibration(0), lambda lab: lab._default_calibration()):
         assert np.all(make(shared).thresholds[1:] > make(independent).thresholds[1:])
     with pytest.raises(PlissInputError, match=r"shared_views \(--shared-views\): .*unsupervised"):

@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 
 from pliss.eval import hungarian_matching
-from pliss.places import PlaceLabeler, learn_prior, make_place_stream, stream_view_ratio
+from pliss.places import PlaceLabeler, bootstrap, learn_prior, make_place_stream, stream_view_ratio
+from pliss.places import labeler as labeler_module
+from pliss.places.bootstrap import REFIT_BUDGET, refit_plan
 from pliss.places.learning import RECALIBRATION_GROWTH, PlaceNull, SegmentTrail, fit_place
 from pliss.places.novelty import Calibration
 
@@ -61,10 +63,22 @@ def labeled(stream, learn, prior_strength=50.0):
     return labeler, predicted
 
 
-def test_places_learning_their_revisits_recognise_their_other_views(turning_stream):
+def test_places_learning_their_revisits_recognise_their_other_views(turning_stream,
+                                                                     monkeypatch):
     stream = turning_stream
     frozen, without = labeled(stream, learn=False)
+    calibrations, draws = [], []  # (training frames, re-fits drawn) of each calibration
+    fresh, calibrate = bootstrap.training_draws, labeler_module.calibrate
+    monkeypatch.setattr(bootstrap, "training_draws", lambda *a: draws.append(1) or fresh(*a))
+    monkeypatch.setattr(labeler_module, "calibrate", lambda *a, **k: (
+        draws.clear(), calibrate(*a, **k), calibrations.append((k["training_frames"],
+                                                                len(draws))))[1])
     learning, with_learning = labeled(stream, learn=True)
+    # A place's calibrations re-fit it 40 times, fewer once it has learnt 256 frames: a
+    # calibration's stall grows a tenth as fast with its frames.
+    learnt = [(frames, n) for frames, n in calibrations if frames]
+    assert all(n == refit_plan(frames, 40, REFIT_BUDGET) for frames, n in learnt)
+    assert max(frames for frames, _ in learnt) > 256 and min(n for _, n in learnt) < 40
     assert learning.learn_revisits and not frozen.learn_revisits
     accuracy = hungarian_matching(stream.labels, with_learning).accuracy
     assert accuracy >= hungarian_matching(stream.labels, without).accuracy + 0.1
