@@ -233,7 +233,25 @@ class Furniture:
 
 @dataclass(frozen=True, eq=False)
 class Home:
-    """A home: rooms, walls, doors and furniture (see the module docstring)."""
+    """A home: rooms, walls, doors and furniture (see the module docstring).
+
+    Attributes
+    ----------
+    rooms : tuple of Room
+        Tiling the footprint; ``rooms[k].id == k``.
+    walls : tuple of Wall
+        Centre lines on the rooms' shared and outer edges, with their openings.
+    doors : tuple of Door
+        Each joins two rooms through an opening of one wall.
+    furniture : tuple of Furniture
+        Boxes standing on the floor.
+    name : str
+        What the home is called in outputs.
+    source : str
+        Where it came from (a scene file, a floor plan, a generator's seed).
+    extra : dict
+        Whatever its source adds (the generator's parameters, a floor plan's own fields).
+    """
 
     rooms: tuple[Room, ...]
     walls: tuple[Wall, ...]

@@ -17,7 +17,21 @@ __all__ = ["ASYMPTOTIC_ABOVE", "digamma_difference", "lgamma_difference", "polyg
 
 
 def polygamma_difference(x: np.ndarray, y: np.ndarray, order: int) -> np.ndarray:
-    """``f(x) - f(y)`` with ``f`` = lgamma (order -1), digamma (0) or trigamma (1)."""
+    """``f(x) - f(y)`` with ``f`` = lgamma (order -1), digamma (0) or trigamma (1).
+
+    Parameters
+    ----------
+    x, y : array_like
+        Positive arguments (broadcast together).
+    order : {-1, 0, 1}
+        Which function.
+
+    Returns
+    -------
+    ndarray
+        The differences, without the cancellation of subtracting the two values where ``x``
+        and ``y`` are large and close.
+    """
     if order == -1:
         return lgamma_difference(y, x - y)
     if order == 0:

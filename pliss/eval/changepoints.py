@@ -29,7 +29,21 @@ def _as_annotators(annotations) -> list[list[int]]:
 
 
 def true_positives(truth: Iterable[int], predictions: Iterable[int], margin: int = 5) -> set[int]:
-    """Annotated points matched one-to-one by a prediction within ``margin`` (nearest first)."""
+    """Annotated points matched one-to-one by a prediction within ``margin`` (nearest first).
+
+    Parameters
+    ----------
+    truth, predictions : iterable of int
+        Annotated and predicted change points (sample indices).
+    margin : int
+        Samples a prediction may be off by.
+
+    Returns
+    -------
+    set of int
+        The annotated points found, each by its own prediction: a prediction, taken nearest
+        first in the order of the annotated points, matches one at most.
+    """
     available = set(int(p) for p in predictions)
     matched = set()
     for tau in sorted(set(int(t) for t in truth)):
@@ -76,6 +90,20 @@ def covering(annotations, predictions: Iterable[int], n: int) -> float:
 
     ``C(S, S') = 1/n sum_{A in S} |A| max_{A' in S'} |A & A'| / |A | A'|`` with ``S`` an
     annotated partition and ``S'`` the predicted one, both of ``range(n)``.
+
+    Parameters
+    ----------
+    annotations : list of int, list of lists, or {annotator: list}
+        Change points of one or several annotators (each a segment's first sample).
+    predictions : iterable of int
+        Predicted change points.
+    n : int
+        Samples of the series.
+
+    Returns
+    -------
+    float
+        Covering in ``[0, 1]`` (1: the partitions agree), the mean over annotators.
     """
     predicted = _segments(predictions, n)
     scores = []
@@ -118,6 +146,8 @@ class ChangepointMatch:
         return 100.0 * self.correct / total if total else float("nan")
 
     def to_dict(self) -> dict:
+        """``{"correct", "false_positive", "false_negative", "percent"}`` as ``pliss eval
+        --json`` prints them."""
         return {"correct": self.correct, "false_positive": self.false_positive,
                 "false_negative": self.false_negative, "percent": self.percent}
 
@@ -175,6 +205,15 @@ def detection_delays(truth: Iterable[int], map_run_length: np.ndarray, *,
 
     The change at ``tau`` is found at the first ``t >= tau`` whose MAP segment starts within
     ``margin`` of ``tau`` (``|t - map_run_length[t] - tau| <= margin``), before the next change.
+
+    Parameters
+    ----------
+    truth : iterable of int
+        True change points (samples; those outside ``(0, T)`` are left out).
+    map_run_length : (T,) int
+        The online MAP run length after each sample (``0`` at a change point found at once).
+    margin : int
+        Samples the MAP segment's start may be off by.
 
     Returns
     -------

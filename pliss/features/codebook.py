@@ -58,6 +58,7 @@ class Codebook:
 
     @property
     def n_words(self) -> int:
+        """Words K (cluster centres)."""
         return int(self.centres.shape[0])
 
     @property

@@ -208,8 +208,29 @@ def learn_codebook_from_images(
 ) -> Codebook:
     """Learn a ``kind`` codebook of ``n_words`` words from images, folders or Sequences.
 
-    One ``rng`` seed chooses the images, the descriptors and the k-means start, so it reproduces
-    the codebook.
+    Parameters
+    ----------
+    paths : list of path
+        Image files, folders of them, or Sequence folders.
+    kind : str
+        A feature kind with learnt words (``sift``, ``centrist5``, ``texton``).
+    n_words : int
+        Words K of the codebook (k-means centres).
+    n_images : int
+        Images sampled from all of ``paths`` (all when fewer).
+    n_descriptors : int
+        Descriptors sampled from those images for k-means.
+    max_side : int or None
+        Images are shrunk to this longest side first, as the features are extracted.
+    rng : int or Generator, optional
+        One seed chooses the images, the descriptors and the k-means start, so it reproduces
+        the codebook.
+    progress : bool
+        Show a progress bar while images are read.
+
+    Returns
+    -------
+    Codebook
     """
     rng = as_generator(rng)
     sources = [ImageSource(p) for p in paths]

@@ -62,6 +62,8 @@ class FeatureKind:
 
     @property
     def needs_codebook(self) -> bool:
+        """Whether its words are learnt (a k-means codebook) rather than fixed (CENTRIST's
+        256 census values)."""
         return self.natural_words == 0
 
 

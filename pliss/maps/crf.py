@@ -38,6 +38,24 @@ def check_adjacency(matrix, n_labels: int, *, source: str | None = None) -> np.n
 
     It must be square of size ``n_labels``, finite, non-negative and symmetric, and a
     different-label cost may never be below either same-label cost (``V[a, b] >= V[a, a]``).
+
+    Parameters
+    ----------
+    matrix : (L, L) array_like
+        ``V[a, b]``, the cost of neighbouring cells labeled ``a`` and ``b``.
+    n_labels : int
+        The map's labels L.
+    source : str, optional
+        The file the matrix came from, named in errors.
+
+    Returns
+    -------
+    (L, L) float
+
+    Raises
+    ------
+    PlissInputError
+        Naming the first entry (or the shape) that breaks a rule.
     """
     matrix = check_array(matrix, "adjacency", ndim=2, nonnegative=True, source=source)
     if matrix.shape != (n_labels, n_labels):
@@ -135,6 +153,7 @@ class GridEnergy:
 
     @property
     def n_labels(self) -> int:
+        """Labels L of the unary costs ``(H, W, L)``."""
         return self.unary.shape[-1]
 
     def energy(self, labels: np.ndarray) -> float:

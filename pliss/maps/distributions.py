@@ -29,6 +29,15 @@ def oracle_distributions(
     ``noise`` P, each frame's distribution is replaced, with probability P (draws of
     ``rng``), by certainty in a random wrong label.
 
+    Parameters
+    ----------
+    sequence : Sequence
+        With ground truth.
+    noise : float
+        Probability in ``[0, 1]`` of a frame's wrong label.
+    rng : int or Generator, optional
+        Chooses the noisy frames and their labels.
+
     Returns
     -------
     distributions : (T', L) float

@@ -67,6 +67,17 @@ def stream_view_ratio(histograms, groups=None, *, max_total: int | None = DEFAUL
     run's null takes it (``PlaceLabeler(view_ratio=...)``): a place it discovers has seen
     one view of its room.
 
+    Parameters
+    ----------
+    histograms : (T, D) int
+        The stream's frames, in time order.
+    groups : (T,), optional
+        Where each frame comes from; windows do not cross a group's end.
+    max_total : int or None
+        Counts a frame is thinned to (None: kept as they are).
+    rng : int or Generator
+        Seeds the thinning.
+
     Returns
     -------
     float or None
@@ -97,13 +108,31 @@ def view_tiles(n_frames: int, sample: int, rng) -> tuple[np.ndarray, np.ndarray]
 
 def unsupervised_prior(histograms, *, sample: int = 500, tiles: bool = False, rng=None
                        ) -> tuple[np.ndarray, float | None]:
-    """An unsupervised run's prior and view ratio from its own stream, as the paper: ``alpha0``
-    fitted to ``sample`` frames drawn at random from ``histograms`` ``(T, D)`` (all when
-    fewer; one draw of ``rng``), and :func:`stream_view_ratio` of the whole stream in time
-    order, or with ``tiles`` of about as many frames in tiles of consecutive ones
-    (:func:`view_tiles`, a second draw; as ``pliss run`` takes it, its memory bounded on long
-    streams). The frames are thinned with seed 0, as :func:`learn_prior` does by default.
-    Give both to ``PlaceLabeler(alpha0=..., view_ratio=...)``."""
+    """An unsupervised run's prior and view ratio from its own stream, as the paper.
+
+    Parameters
+    ----------
+    histograms : (T, D) int
+        The stream's frames, in time order.
+    sample : int
+        Frames ``alpha0`` is fitted to, drawn at random (all when fewer; one draw of ``rng``).
+    tiles : bool
+        Measure the view ratio on about ``sample`` frames in tiles of consecutive ones
+        (:func:`view_tiles`, a second draw; as ``pliss run`` takes it, its memory bounded on
+        long streams) rather than on the whole stream in time order.
+    rng : int or Generator, optional
+        Seeds the draws. The frames are thinned with seed 0, as :func:`learn_prior` does by
+        default.
+
+    Returns
+    -------
+    alpha0 : (D,) float
+        The prior DCM parameter (:func:`learn_prior`).
+    view_ratio : float or None
+        :func:`stream_view_ratio` of the stream (None: no window of frames).
+
+    Give both to ``PlaceLabeler(alpha0=..., view_ratio=...)``.
+    """
     histograms = check_histograms(histograms)
     sample = int(check_positive(sample, "sample", integer=True))
     rng = as_generator(rng)

@@ -64,7 +64,25 @@ def camera_from_degrees(width: int, height: int, fov_degrees: float, *, mount: M
                         ) -> CameraInfo:
     """A checked :class:`CameraInfo` from a horizontal field of view in degrees.
 
-    The default mount is 1.2 m above the robot's origin, looking level (as on Albert-B).
+    Parameters
+    ----------
+    width, height : int
+        Image size in pixels.
+    fov_degrees : float
+        Horizontal field of view, in ``(0, 180)`` degrees.
+    mount : Mount, optional
+        The camera's pose on the robot; by default 1.2 m above the robot's origin, looking
+        level (as on Albert-B).
+
+    Returns
+    -------
+    CameraInfo
+        With ``hfov`` in radians.
+
+    Raises
+    ------
+    PlissInputError
+        Naming the field of view or the size that is not one.
     """
     try:
         hfov = float(np.deg2rad(float(fov_degrees)))
