@@ -48,8 +48,8 @@ def _require_rosbags() -> None:
     try:
         import rosbags  # noqa: F401
     except ModuleNotFoundError:
-        raise ModuleNotFoundError(
-            "reading ROS bags needs rosbags: pip install 'pliss[ros]'") from None
+        raise PlissInputError("reading ROS bags needs rosbags, not installed; "
+                              "pip install 'pliss[ros]'") from None
 
 
 def _bag_errors() -> tuple[type[BaseException], ...]:

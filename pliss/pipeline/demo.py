@@ -36,19 +36,18 @@ def generate_home(out: Path, *, seed: int, rooms: int, frames: int | None, width
     of this image size (and frame count, given) is kept unless ``remake``."""
     if not remake and _made_so(out, frames=frames, width=width, height=height):
         return out
-    executable = shutil.which("simworld", path=str(Path(sys.executable).parent)) or "simworld"
-    command = [executable, "generate", "--seed", str(seed), "--width", str(width),
-               "--height", str(height), "--preset", preset, "--frame-rate", str(frame_rate),
-               "--out", str(out)]
+    # The simworld of this interpreter, wherever it is installed (no script on PATH needed).
+    command = [sys.executable, "-m", "simworld", "generate", "--seed", str(seed),
+               "--width", str(width), "--height", str(height), "--preset", preset,
+               "--frame-rate", str(frame_rate), "--out", str(out)]
     command += ["--frames", str(frames)] if frames else []
     command += ["--scene", scene] if scene else ["--rooms", str(rooms)]
-    try:
-        done = subprocess.run(command, capture_output=True, text=True, check=False)
-    except FileNotFoundError:
-        raise PlissInputError("the demo needs the `simworld` program (pip install -e .)") from None
+    done = subprocess.run(command, capture_output=True, text=True, check=False)
     if done.returncode != 0:
-        raise PlissInputError(f"simworld generate failed: {done.stderr.strip()[-400:]}",
-                              source=str(out))
+        # Its own one-line error (the last line: a traceback ends with its exception).
+        lines = done.stderr.strip().splitlines() or [f"exit status {done.returncode}"]
+        reason = lines[-1].removeprefix("simworld generate: error: ")
+        raise PlissInputError(f"simworld generate failed: {reason}", source=str(out))
     return out
 
 

@@ -39,8 +39,9 @@ AUTO_ORDER: tuple[str, ...] = ("egl", "osmesa")
 
 INSTALL_HINT = (
     "install Mesa's software GL (Debian/Ubuntu, as root: apt-get install libegl1 libegl-mesa0 "
-    "libosmesa6) and the Python bindings (pip install 'pliss[render]', which pins pyrender2==0.2.2 "
-    "and PyOpenGL>=3.1.9); or generate image-less sequences (simworld generate --no-render)"
+    "libosmesa6 libgl1 libxrender1) and the Python bindings (pip install 'pliss[render]', which "
+    "pins pyrender2==0.2.2 and PyOpenGL>=3.1.9); or generate image-less sequences "
+    "(simworld generate --no-render)"
 )
 
 # Shared libraries each backend loads (the soname first, then the linker's name).

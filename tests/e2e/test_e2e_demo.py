@@ -8,8 +8,9 @@ import json
 import pytest
 
 from pliss.cli import main
+from pliss.errors import PlissInputError
 from pliss.io.sequence import Sequence
-from pliss.pipeline.demo import demo, home_seeds
+from pliss.pipeline.demo import demo, generate_home, home_seeds
 
 TINY = {"frames": 60, "width": 48, "height": 36, "particles": 10}
 
@@ -98,3 +99,12 @@ def test_an_interrupted_demo_leaves_no_folder_it_made(tmp_path, capsys):
     assert not out.exists()
     assert main(["demo", "--out", ""]) == 2
     assert "--out: expected a folder, got ''" in capsys.readouterr().err
+
+
+def test_a_failed_simworld_is_named_by_its_own_last_line(tmp_path):
+    """The demo runs this interpreter's simworld (``python -m simworld``: no script on PATH
+    needed) and says its error, not a tail of its output."""
+    with pytest.raises(PlissInputError) as failed:
+        generate_home(tmp_path / "home", seed=1, rooms=3, frames=5, width=0, height=10)
+    assert str(failed.value) == (f"{tmp_path / 'home'}: simworld generate failed: argument "
+                                 "--width: expected an integer >= 1, got 0")

@@ -269,3 +269,17 @@ def test_a_binary_file_is_not_a_carmen_log(tmp_path):
     with pytest.raises(PlissInputError, match=r"run.log: a binary file \(NUL bytes\), not a "
                                               r"CARMEN log"):
         CarmenRecording(path)
+
+
+def test_a_bag_without_rosbags_installed_names_the_extra(tmp_path, monkeypatch, capsys):
+    import sys
+
+    bag = tmp_path / "drive.bag"
+    bag.write_bytes(b"#ROSBAG V2.0\n")
+    monkeypatch.setitem(sys.modules, "rosbags", None)  # as if not installed
+    status = main(["import", str(bag), "--format", "rosbag", "--image-topic", "/camera/image",
+                   "--out", str(tmp_path / "seq")])
+    err = capsys.readouterr().err
+    assert status == 2 and "Traceback" not in err
+    assert "reading ROS bags needs rosbags, not installed; pip install 'pliss[ros]'" in err
+    assert not (tmp_path / "seq").exists()
