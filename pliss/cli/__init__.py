@@ -1,8 +1,9 @@
 """The ``pliss`` command line: one entry point, one module per subcommand.
 
-Each subcommand module defines ``HELP`` (a one-line summary), ``add_arguments(parser)`` and
-``run(args) -> int``. The registry below is an explicit dict so the list of commands is
-visible at a glance; modules are imported only when their command runs.
+Each subcommand module defines ``add_arguments(parser)`` and ``run(args) -> int``; the
+registry below names its module and its one-line summary, so the list of commands is visible
+at a glance and ``pliss --help`` imports none of them. A command's module is imported only
+when it runs (or its ``--help`` is asked for).
 """
 
 from __future__ import annotations
@@ -16,25 +17,47 @@ from collections.abc import Callable
 
 from pliss.errors import PlissInputError
 
-# name -> module; the order is the order of ``pliss --help``.
-COMMANDS: dict[str, str] = {
-    "segment": "pliss.cli.segment",
-    "fit-places": "pliss.cli.fit_places",
-    "label": "pliss.cli.label",
-    "features": "pliss.cli.features",
-    "codebook": "pliss.cli.codebook",
-    "map": "pliss.cli.map",
-    "import": "pliss.cli.import_",
-    "train": "pliss.cli.train",
-    "run": "pliss.cli.run",
-    "eval": "pliss.cli.eval",
-    "report": "pliss.cli.report",
-    "demo": "pliss.cli.demo",
+# name -> (module, one-line summary); the order is the order of ``pliss --help``.
+COMMANDS: dict[str, tuple[str, str]] = {
+    "segment": ("pliss.cli.segment",
+                "Online Bayesian change-point detection on a CSV or .npy/.npz series."),
+    "fit-places": ("pliss.cli.fit_places",
+                   "Fit one DCM place model per label, the prior alpha0, and the novelty "
+                   "thresholds."),
+    "label": ("pliss.cli.label",
+              "Label places online in a histogram stream (unsupervised without --places)."),
+    "features": ("pliss.cli.features",
+                 "Turn every frame of a Sequence or image folder into a spatial-pyramid word "
+                 "histogram."),
+    "codebook": ("pliss.cli.codebook",
+                 "Learn a k-means codebook (visual words) from images, image folders or "
+                 "Sequences."),
+    "map": ("pliss.cli.map",
+            "Label a map (laser or visual SLAM) from what the camera viewed, cleaned by a CRF."),
+    "import": ("pliss.cli.import_",
+               "Import an image folder, video, CARMEN log or ROS1/ROS2 bag into a Sequence "
+               "folder."),
+    "train": ("pliss.cli.train",
+              "Train place models (and the codebook and prior) from labeled Sequences or image "
+              "folders."),
+    "run": ("pliss.cli.run",
+            "Label a Sequence's frames online (change points, places, new places) into a RUN "
+            "folder."),
+    "eval": ("pliss.cli.eval",
+             "Score a RUN (change points, frame labels) and a MAPDIR (map accuracy) vs ground "
+             "truth."),
+    "report": ("pliss.cli.report",
+               "Write a report of a RUN (and its MAPDIR): the Figure-1-like strip, the map "
+               "before and after the CRF, and pliss eval's tables (without ground truth: what "
+               "the run found), as report.md with PNG figures."),
+    "demo": ("pliss.cli.demo",
+             "The whole pipeline on small generated homes, ending in a report with figures."),
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Build the top-level parser with every registered subcommand."""
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The top-level parser with every registered subcommand; with ``only``, the arguments of
+    that command alone (the others' modules are not imported)."""
     parser = argparse.ArgumentParser(
         prog="pliss",
         description="Place labeling through image sequence segmentation.",
@@ -43,11 +66,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser.add_argument("--version", action="version", version=f"pliss {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for name, module_name in COMMANDS.items():
-        module = importlib.import_module(module_name)
-        command = sub.add_parser(name, help=module.HELP, description=module.HELP)
-        module.add_arguments(command)
-        command.set_defaults(_run=module.run)
+    for name, (module_name, summary) in COMMANDS.items():
+        command = sub.add_parser(name, help=summary, description=summary)
+        if only is None or name == only:
+            module = importlib.import_module(module_name)
+            module.add_arguments(command)
+            command.set_defaults(_run=module.run)
     return parser
 
 
@@ -98,7 +122,10 @@ def run_guarded(name: str, run: Callable[[], int | None]) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit status (0 ok, 2 bad input)."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    # The command is the first word that is not an option (the top level has no valued ones).
+    named = next((word for word in argv if not word.startswith("-")), None)
+    parser = build_parser(only=named if named in COMMANDS else "")
     args = parser.parse_args(argv)
     return run_guarded(f"pliss {args.command}", lambda: args._run(args))
 

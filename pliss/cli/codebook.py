@@ -14,8 +14,6 @@ from pliss.features.registry import DEFAULT_MAX_SIDE, KINDS
 from pliss.io.atomic import check_output_file, check_output_option
 from pliss.validation import check_distinct
 
-HELP = "Learn a k-means codebook (visual words) from images, image folders or Sequences."
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     kinds = [name for name, kind in KINDS.items() if kind.needs_codebook]

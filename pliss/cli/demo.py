@@ -7,8 +7,6 @@ import argparse
 from pliss.cli._options import add_particles, add_seed, particle_count
 from pliss.cli.types import positive_int
 
-HELP = "The whole pipeline on small generated homes, ending in a report with figures."
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="demo-out", metavar="DIR",

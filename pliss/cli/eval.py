@@ -15,8 +15,6 @@ from pliss.io.run import read_run
 from pliss.io.sequence import Sequence
 from pliss.places.frames import ROOM_LABEL_PREFIX, TRANSITION
 
-HELP = "Score a RUN (change points, frame labels) and a MAPDIR (map accuracy) vs ground truth."
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("sequence", metavar="SEQUENCE", help="Sequence with ground truth")

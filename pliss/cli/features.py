@@ -10,8 +10,6 @@ from pliss.features.codebook import load_codebook
 from pliss.features.extract import ImageSource, extract_histograms, save_histograms
 from pliss.features.registry import DEFAULT_MAX_SIDE, KINDS, FeatureExtractor
 
-HELP = "Turn every frame of a Sequence or image folder into a spatial-pyramid word histogram."
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("source", metavar="SEQUENCE_OR_IMAGE_DIR",

@@ -14,8 +14,6 @@ from pliss.places.histfile import histogram_features, read_histograms
 from pliss.places.models import fit_place_models
 from pliss.places.novelty import calibrate_places
 
-HELP = "Fit one DCM place model per label, the prior alpha0, and the novelty thresholds."
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("hist", metavar="HIST.npz", help="histograms (T, D) and labels (T,)")

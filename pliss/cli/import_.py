@@ -15,7 +15,6 @@ from pliss.cli.types import non_negative_number, number_in, positive_int
 from pliss.errors import PlissInputError
 from pliss.io.atomic import check_replaceable, make_parent, warn_leftovers
 
-HELP = "Import an image folder, video, CARMEN log or ROS1/ROS2 bag into a Sequence folder."
 FORMATS = ("images", "video", "carmen", "rosbag")
 
 

@@ -24,7 +24,6 @@ from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES, PlaceLabeler
 from pliss.places.models import PlaceModels
 from pliss.places.prior import unsupervised_prior
 
-HELP = "Label places online in a histogram stream (unsupervised without --places)."
 DEFAULT_PRIOR_SAMPLE = 500
 
 

@@ -28,8 +28,6 @@ from pliss.maps.regions import DEFAULT_DOOR_WIDTH
 from pliss.maps.viewed_laser import SMOOTHING
 from pliss.validation import as_generator
 
-HELP = "Label a map (laser or visual SLAM) from what the camera viewed, cleaned by a CRF."
-
 
 def add_range_power(parser: argparse.ArgumentParser) -> None:
     """``--range-power P`` (``label_map(range_power=)``; also ``benchmarks/experiments.py``'s)."""

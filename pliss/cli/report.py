@@ -11,9 +11,6 @@ from pliss.io.atomic import atomic_directory, check_replaceable
 
 REPORT_FILES = ("report.md", "strip.png", "map.png", "metrics.json")
 """What a report folder holds."""
-HELP = ("Write a report of a RUN (and its MAPDIR): the Figure-1-like strip, the map before "
-        "and after the CRF, and pliss eval's tables (without ground truth: what the run "
-        "found), as report.md with PNG figures.")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

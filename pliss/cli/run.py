@@ -20,8 +20,6 @@ from pliss.pipeline.online import run_sequence
 from pliss.places.frames import NEW_PLACE_PREFIX
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES
 
-HELP = "Label a Sequence's frames online (change points, places, new places) into a RUN folder."
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("sequence", metavar="SEQUENCE", help="Sequence folder with frames/")

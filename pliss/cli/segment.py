@@ -16,8 +16,6 @@ from pliss.errors import PlissInputError
 from pliss.io.atomic import BINARY_SUFFIXES, atomic_path, check_output_option, write_text
 from pliss.io.series import read_series
 
-HELP = "Online Bayesian change-point detection on a CSV or .npy/.npz series."
-
 PRIOR_KEYS = {
     "gaussian": ("mu0", "kappa0", "alpha0", "beta0"),
     "dirichlet-multinomial": ("alpha0",),

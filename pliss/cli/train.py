@@ -13,8 +13,6 @@ from pliss.features.registry import get_kind
 from pliss.io.atomic import check_replaceable
 from pliss.pipeline.training import DEFAULT_WORDS, LABEL_BY, train_model
 
-HELP = "Train place models (and the codebook and prior) from labeled Sequences or image folders."
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("sources", metavar="SEQUENCE", nargs="+",
