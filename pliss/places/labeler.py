@@ -52,7 +52,7 @@ from pliss.places.novelty import (
     null_settings,
     stored_calibrations,
 )
-from pliss.places.observation import PlaceObservationModel
+from pliss.places.observation import PlaceObservationModel, with_new_label, without_label
 from pliss.places.results import FrameResult
 from pliss.places.segment_test import SegmentTest, segment_strengths
 from pliss.places.views import view_concentration
@@ -229,6 +229,7 @@ class PlaceLabeler:
         self._segment = SegmentTrail()  # the MAP segment, for revisits (label names)
         self._learnt_until = -1  # the last frame a place learnt from
         self._recent: deque = deque(maxlen=self.min_segment)  # the last thinned frames
+        self._filled: deque = deque(maxlen=max(DEFAULT_LENGTHS) + 1)  # non-empty frames
         self._previous_label, self._n_new = -1, 0
         self._forgotten: list[str] = []  # labels dropped while absorbing the current frame
 
@@ -243,11 +244,12 @@ class PlaceLabeler:
         if self.segments.compaction_due():
             compact_segments(self.segments, self.filter, [self._segment, self._discovery])
         self.model.set_frame(x)
-        self.test.append(x)
-        if x.any():  # an empty frame says nothing about the place
-            self._recent.append(x)
         step = self.filter.update(x)
         t = step.t
+        if x.any():  # an empty frame says nothing about the place: the test skips it
+            self.test.append(x)
+            self._recent.append(x)
+            self._filled.append(t)
         best = self.filter.map_index
         start = t - int(self.filter.run_lengths[best])
         # The MAP segment's statistics at this frame, once for the trails that follow it.
@@ -257,10 +259,10 @@ class PlaceLabeler:
             self._follow_segment(row, start)
         self._follow_discovery(best, start, row)
         created = False
-        length = t - start + 1
+        length = sum(frame >= start for frame in self._filled)  # the segment's non-empty frames
         if self.model.n_labels == 0:
             created = True
-        elif self._is_test_length(length) and self._all_rejected(best, length):
+        elif x.any() and self._is_test_length(length) and self._all_rejected(best, length):
             # Two rejections in a row of the same segment (at consecutive test lengths) make a
             # new place: a single test at 1% per length would fire on every few known visits.
             created = self._last_rejection == (start, self._previous_test_length(length))
@@ -357,20 +359,8 @@ class PlaceLabeler:
         self.label_names.append(f"{NEW_PLACE_PREFIX}{self._n_new}")
         self.model.add_label(states["alpha"][index].copy())
         self._nulls.append(PlaceNull())
-        old = states["labels"]
-        n_old = old.shape[1]
-        starts = t - self.filter.run_lengths
-        inside = starts >= start
-        column = old.min(axis=1, keepdims=True) if n_old else np.zeros((old.shape[0], 1))
-        labels = np.hstack([old, column])
-        if n_old:
-            prior = np.full(n_old + 1, np.log((1.0 - self.new_label_prior) / n_old))
-            prior[-1] = np.log(self.new_label_prior)
-        else:
-            prior = np.zeros(1)
-        labels[inside] = prior
-        labels -= np.logaddexp.reduce(labels, axis=1, keepdims=True)
-        states["labels"] = labels
+        inside = t - self.filter.run_lengths >= start
+        states["labels"] = with_new_label(states["labels"], inside, self.new_label_prior)
         self.filter.refresh_prior()
         self._discovering = (len(self.label_names) - 1, start)
         self._discovery.restart(start, t, self.segments.take(states, [index]),
@@ -437,10 +427,7 @@ class PlaceLabeler:
 
     def _forget(self, label: int) -> None:
         states = self.filter.states
-        labels = np.delete(states["labels"], label, axis=1)
-        if labels.shape[1]:
-            labels -= np.logaddexp.reduce(labels, axis=1, keepdims=True)
-        states["labels"] = labels
+        states["labels"] = without_label(states["labels"], label)
         self.model.label_alphas = np.delete(self.model.label_alphas, label, axis=0)
         del self._nulls[label]
         self._forgotten.append(self.label_names.pop(label))

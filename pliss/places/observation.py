@@ -166,6 +166,33 @@ class PlaceObservationModel:
         self.label_alphas[index] = alpha
 
 
+def with_new_label(labels: np.ndarray, inside: np.ndarray, new_label_prior: float) -> np.ndarray:
+    """Hypotheses' log label distributions ``(N, L)`` with a column for a label just made.
+
+    Hypotheses whose segment lies inside the novel one (``inside`` ``(N,)`` bool) take the
+    label prior: ``new_label_prior`` for the new label, the rest shared by the old ones;
+    older, longer ones give it the probability of their least likely label. Rows sum to one.
+    """
+    n_old = labels.shape[1]
+    column = labels.min(axis=1, keepdims=True) if n_old else np.zeros((labels.shape[0], 1))
+    out = np.hstack([labels, column])
+    if n_old:
+        prior = np.full(n_old + 1, np.log((1.0 - new_label_prior) / n_old))
+        prior[-1] = np.log(new_label_prior)
+    else:
+        prior = np.zeros(1)
+    out[inside] = prior
+    return out - np.logaddexp.reduce(out, axis=1, keepdims=True)
+
+
+def without_label(labels: np.ndarray, label: int) -> np.ndarray:
+    """Log label distributions ``(N, L)`` with column ``label`` dropped, rows renormalised."""
+    out = np.delete(labels, label, axis=1)
+    if out.shape[1]:
+        out -= np.logaddexp.reduce(out, axis=1, keepdims=True)
+    return out
+
+
 def _segment_part(state: dict) -> dict:
     """The segment's DCM statistics of a state, without the places' entries."""
     return {key: value for key, value in state.items() if key not in _PLACE_KEYS}

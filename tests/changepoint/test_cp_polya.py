@@ -173,6 +173,27 @@ def test_online_dcm_alpha_converges_to_the_batch_map_fit():
     np.testing.assert_allclose(state["alpha"][0], batch.alpha, rtol=1e-6)
 
 
+def test_empty_histograms_weigh_nothing_in_the_online_fit():
+    """A segment's prior weighs ``prior_strength`` frames of what its frames carry: empty
+    histograms among them (frames without features) change neither the per-frame rate nor
+    the fit the online estimate converges to."""
+    rng = np.random.default_rng(5)
+    alpha0 = np.full(15, 0.5)
+    docs = sample_dcm(rng, rng.gamma(1.0, 1.0, 15) + 0.1, 8, 80)
+    gaps = np.zeros((3 * len(docs), 15), dtype=docs.dtype)
+    gaps[::3] = docs
+    model = DCMModel(alpha0=alpha0, prior_strength=2.0, n_iter=3000)
+    states = []
+    for stream in (docs, gaps):
+        state = model.prior_state()
+        for doc in stream:
+            state = model.update(state, doc)
+        states.append(state)
+    rates = [model.prior_rate_per_frame(PolyaStatistics.from_histograms(h)) for h in (docs, gaps)]
+    assert rates[1] == pytest.approx(rates[0], rel=1e-12) and rates[0] > 0
+    np.testing.assert_allclose(states[1]["alpha"][0], states[0]["alpha"][0], rtol=1e-6)
+
+
 def test_one_frame_segment_is_not_degenerate():
     model = DCMModel(alpha0=np.full(6, 0.5))
     state = model.update(model.prior_state(), np.array([10, 0, 0, 0, 0, 0]))

@@ -90,6 +90,32 @@ def test_blank_frames_do_not_break_the_filter(world):
     assert results[change + 10].map_run_length <= 10
 
 
+def test_empty_frames_between_the_frames_change_no_novelty_decision(world):
+    """A frame without features (a dark or blurred frame of keypoint words) says nothing about
+    the place: the novelty test counts a segment's frames without them, so a stream with an
+    empty frame after each of its frames finds the places the stream without them finds.
+    (Counted in the filter's run length, the empty frames had trained places rejected at twice
+    their segment's length, and discovered places' tests weakened.)"""
+    stream, places, _ = world
+    known = np.flatnonzero(np.char.startswith(stream.labels, "place-"))[:400]
+    frames = stream.histograms[known]
+    gaps = np.zeros((2 * len(frames), frames.shape[1]), dtype=frames.dtype)
+    gaps[::2] = frames
+    for made in (lambda: PlaceLabeler(places=places, n_particles=50,
+                                      calibration_replicates=100, rng=2),
+                 lambda: PlaceLabeler(alpha0=learn_prior(frames), n_particles=50,
+                                      calibration_replicates=100, rng=2)):
+        plain = run(made(), frames)
+        gapped = run(made(), gaps)[::2]
+        found = [[r.frame // step for r in results if r.new_place]
+                 for results, step in ((plain, 1), (gapped, 2))]
+        assert found[0] == found[1]
+        labels = [np.array([r.label for r in results]) for results in (plain, gapped)]
+        assert np.mean(labels[0] == labels[1]) >= 0.95
+    assert not any(r.new_place for r in run(PlaceLabeler(places=places, rng=0),
+                                            np.zeros((40, frames.shape[1]), dtype=int)))
+
+
 def test_same_seed_same_run(world):
     stream, places, _ = world
     a = [r.to_record() for r in run(PlaceLabeler(places=places, n_particles=30, rng=5),

@@ -237,12 +237,15 @@ class DCMModel:
         return per_word - total
 
     def prior_rate_per_frame(self, stats: PolyaStatistics) -> float:
-        """``mean_d [psi(n_d + A0) - psi(A0)]`` over the histograms of ``stats``: the Gamma
-        prior's rate that one frame's worth of ``alpha0`` contributes (0 without frames)."""
-        if not stats.totals:
+        """``mean_d [psi(n_d + A0) - psi(A0)]`` over the non-empty histograms of ``stats``: the
+        Gamma prior's rate that one frame's worth of ``alpha0`` contributes (0 without
+        frames)."""
+        totals, mult = stats._total_arrays() if stats.totals else (np.zeros(0), np.zeros(0))
+        filled = totals > 0  # an empty histogram holds none of it
+        if not filled.any():
             return 0.0
-        totals, mult = stats._total_arrays()
-        return float((mult * digamma_difference(self._a0_sum, totals)).sum() / mult.sum())
+        return float((mult[filled] * digamma_difference(self._a0_sum, totals[filled])).sum()
+                     / mult[filled].sum())
 
     def statistics(self, state: dict, index: int) -> PolyaStatistics:
         """Hypothesis ``index``'s sufficient statistics as a :class:`PolyaStatistics` (for a
@@ -369,7 +372,10 @@ class DCMModel:
             mult * digamma_difference(a_sum[:, None], totals_values[None, :])
         ).sum(axis=1)
         per_doc_prior = (mult * self._prior_rates()[None, :]).sum(axis=1)
-        tau = self.prior_strength * per_doc_prior / np.maximum(state["n_docs"], 1.0)
+        docs = state["n_docs"]
+        if 0 in self._total_index:  # an empty histogram is no frame's worth of the prior
+            docs = docs - state["totals"][:, self._total_index[0]]
+        tau = self.prior_strength * per_doc_prior / np.maximum(docs, 1.0)
         scale = denominator + tau
         empty = scale <= 0  # only all-zero histograms so far: nothing to learn from
         new = (alpha * numerator + tau[:, None] * self.alpha0[None, :]) / np.where(
