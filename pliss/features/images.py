@@ -22,7 +22,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io import images as image_folders
-from pliss.io.image_file import read_image_file
+from pliss.io.image_file import eight_bit, read_image_file
 from pliss.io.images import IMAGE_SUFFIXES
 
 _FLOAT_SLACK = 1e-6  # rounding slack accepted around [0, 1]
@@ -35,7 +35,8 @@ def check_image(
 
     Parameters
     ----------
-    image : (H, W) or (H, W, 1) or (H, W, 3) array, uint8, uint16 or float in [0, 1]
+    image : (H, W), (H, W, 1), (H, W, 3) or (H, W, 4) array, uint8, uint16 or float in [0, 1]
+        RGB (RGBA: the alpha channel is dropped, as an RGBA file is read).
     min_size : int
         Smallest allowed height and width in pixels (the extractor's patch size).
     name, source : str
@@ -52,9 +53,12 @@ def check_image(
         )
     if image.ndim == 3 and image.shape[2] == 1:
         image = image[:, :, 0]
+    if image.ndim == 3 and image.shape[2] == 4:
+        image = image[:, :, :3]
     if image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] != 3):
         raise PlissInputError(
-            f"{name}: expected shape (H, W) or (H, W, 3), got {image.shape}", source=source
+            f"{name}: expected shape (H, W), (H, W, 3) or (H, W, 4), got {image.shape}",
+            source=source,
         )
     if image.size == 0:
         raise PlissInputError(f"{name}: the image is empty (shape {image.shape})", source=source)
@@ -86,9 +90,11 @@ def check_image(
 
 
 def to_grey_u8(image: np.ndarray) -> np.ndarray:
-    """``(H, W)`` uint8 grey (ITU-R 601 luma) of a checked image."""
+    """``(H, W)`` uint8 grey (ITU-R 601 luma) of a checked image; a 16-bit one scaled by its
+    own largest value first, as a 16-bit file is read (``eight_bit``), so a frame gives one
+    histogram whether it comes as a file or as an array."""
     if image.dtype == np.uint16:
-        image = ((image.astype(np.float32) + 128.5) / 257.0).astype(np.uint8)
+        image = eight_bit(image)
     elif image.dtype.kind == "f":
         image = np.clip(image * 255.0 + 0.5, 0, 255).astype(np.uint8)
     if image.ndim == 3:
@@ -97,9 +103,11 @@ def to_grey_u8(image: np.ndarray) -> np.ndarray:
 
 
 def to_rgb_float(image: np.ndarray) -> np.ndarray:
-    """``(H, W, 3)`` float32 RGB in [0, 1] of a checked image (grey is replicated)."""
-    scales = {np.dtype(np.uint8): 1.0 / 255.0, np.dtype(np.uint16): 1.0 / 65535.0}
-    scale = scales.get(image.dtype, 1.0)
+    """``(H, W, 3)`` float32 RGB in [0, 1] of a checked image (grey is replicated; 16-bit as
+    :func:`to_grey_u8` reads it)."""
+    if image.dtype == np.uint16:
+        image = eight_bit(image)
+    scale = 1.0 / 255.0 if image.dtype == np.uint8 else 1.0
     rgb = image.astype(np.float32) * np.float32(scale)
     if rgb.ndim == 2:
         rgb = cv2.cvtColor(rgb, cv2.COLOR_GRAY2RGB)

@@ -130,3 +130,19 @@ def test_one_frame_of_any_dtype_gives_one_histogram():
         np.testing.assert_array_equal(centrist3_histogram(other), reference)
     grey = frame[..., 0]
     np.testing.assert_array_equal(centrist3_histogram(grey / 255.0), centrist3_histogram(grey))
+
+
+def test_a_12_bit_frame_gives_one_histogram_as_an_array_or_a_file(tmp_path):
+    """A camera's 12-bit frame in 16-bit words is read as a 16-bit file is, by its own
+    largest value (dividing by 257 had left it 16 grey levels), in grey and in colour."""
+    from pliss.features.images import to_rgb_float
+    from pliss.io.image_file import read_image_file, write_image_file
+
+    rng = np.random.default_rng(5)
+    frame = (rng.integers(0, 256, (40, 52, 3)) * 16).astype(np.uint16)  # 12 bits
+    write_image_file(tmp_path / "frame.png", frame[..., ::-1])  # OpenCV's BGR
+    read = read_image_file(tmp_path / "frame.png")
+    assert read.dtype == np.uint8 and len(np.unique(read)) > 200
+    np.testing.assert_array_equal(centrist3_histogram(frame, levels=1),
+                                  centrist3_histogram(read, levels=1))
+    np.testing.assert_array_equal(to_rgb_float(frame), to_rgb_float(read))

@@ -21,7 +21,7 @@ def codebook(kind, width, k=4, source=None):
     [
         (np.zeros((0, 5), np.uint8), "empty"),
         (np.zeros((10, 2), np.uint8), r"at least 3x3 pixels \(one patch\), got 2x10"),
-        (np.zeros((8, 8, 4), np.uint8), r"expected shape \(H, W\) or \(H, W, 3\)"),
+        (np.zeros((8, 8, 2), np.uint8), r"expected shape \(H, W\), \(H, W, 3\) or \(H, W, 4\)"),
         (np.zeros((8, 8), np.int32), "dtype uint8, uint16 or float"),
         (np.full((8, 8), 200.0), r"float images must lie in \[0, 1\]"),
         ([[1, 2, 3]], "expected a numpy array"),
@@ -30,6 +30,11 @@ def codebook(kind, width, k=4, source=None):
 def test_bad_images(image, match):
     with pytest.raises(PlissInputError, match=match):
         centrist3_histogram(image)
+
+
+def test_an_rgba_frame_is_read_as_its_rgb():
+    rgba = np.random.default_rng(1).integers(0, 256, (12, 14, 4), dtype=np.uint8)
+    np.testing.assert_array_equal(centrist3_histogram(rgba), centrist3_histogram(rgba[..., :3]))
 
 
 def test_nan_is_located():
