@@ -113,13 +113,13 @@ def evaluate(sequence_path, run_path, mapdir=None, *, margin: int = 20) -> dict:
 
 
 def _per_category(accuracies: dict) -> str:
-    return ", ".join(f"{k} {100 * v:.1f}%" for k, v in accuracies.items())
+    return ", ".join(f"{k} {_share(v)}" for k, v in accuracies.items())
 
 
 def _discovered(found: dict) -> str:
     return (f"discovered labels: {found['labels']} for {found['rooms']} rooms; purity "
-            f"{100 * found['purity']:.1f}%, inverse purity {100 * found['inverse_purity']:.1f}%, "
-            f"the largest label {100 * found['largest_share']:.1f}% of the frames")
+            f"{_share(found['purity'])}, inverse purity {_share(found['inverse_purity'])}, "
+            f"the largest label {_share(found['largest_share'])} of the frames")
 
 
 def format_text(report: dict) -> str:
@@ -147,7 +147,7 @@ def format_text(report: dict) -> str:
     if "by_segments" in report:
         segments = report["by_segments"]
         lines.append(f"read by segments after the run: labeling accuracy "
-                     f"{100 * segments['labeling_accuracy']:.1f}%; per category: "
+                     f"{_share(segments['labeling_accuracy'])}; per category: "
                      + _per_category(segments["per_category"])
                      + f"; average {_share(segments['category_average'])}")
         if "discovered" in segments:
@@ -157,21 +157,22 @@ def format_text(report: dict) -> str:
                      + ", ".join(report["untrained_as_transition"]))
     if "map" in report:
         m = report["map"]
-        lines.append(f"map ({m['cells_viewed']} viewed cells): CRF {100 * m['accuracy']:.1f}%, "
-                     f"no CRF {100 * m['accuracy_no_crf']:.1f}%, trajectory baseline "
-                     f"{100 * m['trajectory_baseline']:.1f}% (spread to the nearest viewed "
-                     f"cells {100 * m['trajectory_nearest']:.1f}%)")
+        lines.append(f"map ({m['cells_viewed']} viewed cells): CRF {_share(m['accuracy'])}, "
+                     f"no CRF {_share(m['accuracy_no_crf'])}, trajectory baseline "
+                     f"{_share(m['trajectory_baseline'])} (spread to the nearest viewed "
+                     f"cells {_share(m['trajectory_nearest'])})")
         if "unentered" in m:
             u = m["unentered"]
             lines.append(f"never-entered rooms ({u['cells_viewed']} cells): CRF "
-                         f"{100 * u['accuracy']:.1f}%, baseline "
-                         f"{100 * u['trajectory_baseline']:.1f}% (spread "
-                         f"{100 * u['trajectory_nearest']:.1f}%)")
+                         f"{_share(u['accuracy'])}, baseline "
+                         f"{_share(u['trajectory_baseline'])} (spread "
+                         f"{_share(u['trajectory_nearest'])})")
     return "\n".join(lines)
 
 
-def _share(value: float) -> str:
-    return "n/a" if math.isnan(value) else f"{100 * value:.1f}%"
+def _share(value: float | None) -> str:
+    """A share as a percentage; ``n/a`` where nothing was scored."""
+    return "n/a" if value is None or math.isnan(value) else f"{100 * value:.1f}%"
 
 
 def _left_out(left_out) -> str:

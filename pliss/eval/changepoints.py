@@ -14,14 +14,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from pliss.errors import PlissInputError
+from pliss.validation import check_positive
 
 
 def _as_annotators(annotations) -> list[list[int]]:
+    """A flat sequence (empty too) is one annotator's change points; a sequence of them or a
+    mapping, several annotators'."""
     if isinstance(annotations, Mapping):
         sets = list(annotations.values())
     else:
         sets = list(annotations)
-        if sets and np.isscalar(sets[0]):
+        if not sets or np.isscalar(sets[0]):
             sets = [sets]
     if not sets:
         raise PlissInputError("annotations: expected at least one annotator's change points")
@@ -44,6 +47,7 @@ def true_positives(truth: Iterable[int], predictions: Iterable[int], margin: int
         The annotated points found, each by its own prediction: a prediction, taken nearest
         first in the order of the annotated points, matches one at most.
     """
+    check_positive(margin, "margin", strict=False, integer=True)
     available = set(int(p) for p in predictions)
     matched = set()
     for tau in sorted(set(int(t) for t in truth)):
@@ -105,6 +109,7 @@ def covering(annotations, predictions: Iterable[int], n: int) -> float:
     float
         Covering in ``[0, 1]`` (1: the partitions agree), the mean over annotators.
     """
+    n = int(check_positive(n, "n", integer=True))
     predicted = _segments(predictions, n)
     scores = []
     for truth in _as_annotators(annotations):
@@ -170,6 +175,7 @@ def match_changepoints(truth: Iterable[int], predictions: Iterable[int], *,
         positive when no true change point does; so one detection between the two changes
         of a short passage (a doorway) finds both.
     """
+    check_positive(margin, "margin", strict=False, integer=True)
     truth = {int(t) for t in truth if int(t) != 0}
     predictions = {int(p) for p in predictions if int(p) != 0}
     if not one_to_one:
@@ -220,6 +226,7 @@ def detection_delays(truth: Iterable[int], map_run_length: np.ndarray, *,
     (K,) float
         Delay per true change point; ``nan`` where it was never found.
     """
+    check_positive(margin, "margin", strict=False, integer=True)
     map_run_length = np.asarray(map_run_length)
     n = map_run_length.shape[0]
     starts = np.arange(n) - map_run_length

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from pliss.changepoint import GaussianModel, segment
+from pliss.errors import PlissInputError
 from pliss.eval import covering, detection_delays, f1_score, match_changepoints
 
 
@@ -111,3 +112,23 @@ def test_real_series_scores(shared_data, name):
         assert f1_score(annotations, found.changepoints) >= f1_score(annotations, []) + 0.15
         assert covering(annotations, found.changepoints, n) >= (
             covering(annotations, [], n) + 0.2)
+
+
+def test_an_empty_annotation_is_one_annotator_without_change_points():
+    # Index 0 counts in every set: the prediction at 3 is one false positive of two.
+    assert f1_score([], [3]) == f1_score([[]], [3]) == f1_score(np.array([], int), [3])
+    assert f1_score([], [3]) == pytest.approx(2 * 0.5 * 1.0 / 1.5)
+    with pytest.raises(PlissInputError, match="annotations: expected at least one annotator"):
+        f1_score({}, [3])
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda: covering([[]], [], 0), "n: expected"),
+    (lambda: covering([[]], [], -1), "n: expected"),
+    (lambda: f1_score([10, 20], [10, 20], margin=-1), "margin: expected"),
+    (lambda: match_changepoints([10], [10], margin=-1), "margin: expected"),
+    (lambda: detection_delays([10], np.zeros(20, int), margin=1.5), "margin: expected an integer"),
+])
+def test_a_series_length_or_margin_that_is_none_is_refused(call, message):
+    with pytest.raises(PlissInputError, match=message):
+        call()

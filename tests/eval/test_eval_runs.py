@@ -130,6 +130,11 @@ def test_pliss_eval_scores_the_run_read_by_segments_too(sequence, tmp_path):
     assert report["sequence_frames"] == 12 and "incomplete" not in format_text(report)
     assert "mode categorization, 12 frames (run incomplete: 12 of 40 frames)" in format_text(
         {**report, "complete": False, "sequence_frames": 40})
+    # Nothing scored (every frame a training frame) reads n/a, not nan%.
+    unscored = {**report["by_segments"], "labeling_accuracy": float("nan")}
+    text = format_text({**report, "by_segments": unscored})
+    assert "read by segments after the run: labeling accuracy n/a;" in text
+    assert "nan" not in text
 
 
 def test_a_run_without_its_segmentation_cannot_be_read_by_segments(sequence, tmp_path):
