@@ -11,6 +11,7 @@ import numpy as np
 
 from pliss.changepoint import MODELS, ConstantHazard, segment
 from pliss.changepoint.models.dirichlet_multinomial import check_counts
+from pliss.changepoint.models.gaussian import MAX_MAGNITUDE
 from pliss.cli.types import non_negative_int, positive_int, segment_length
 from pliss.errors import PlissInputError
 from pliss.io.atomic import BINARY_SUFFIXES, atomic_path, check_output_option, write_text
@@ -24,9 +25,6 @@ PRIOR_KEYS = {
 
 
 DEFAULT_PARTICLES = 100
-MAX_MAGNITUDE = 1e150
-"""Largest magnitude of a Gaussian series' values and of a prior parameter (the model, and
-``--standardize``, square them)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -46,3 +46,12 @@ def test_segment_names_what_it_cannot_use():
         segment(counts, DirichletMultinomialModel(alpha0=np.ones(1)))
     found = segment(SERIES, GaussianModel(dim=1, mu0=[0.0]), hazard=ConstantHazard(50))
     assert found.cp_probability.shape == (40,)
+
+
+def test_a_gaussian_sample_too_large_to_square_is_refused():
+    """As ``pliss segment`` refuses it: squared, 1e160 overflows and the run would be NaN."""
+    from pliss.changepoint import GaussianModel, segment
+
+    with pytest.raises(PlissInputError, match=r"sample: expected magnitudes of at most 1e\+150"):
+        segment(np.array([0.0, 1e160, 0.0]), GaussianModel())
+    assert np.isfinite(segment(np.array([0.0, 1e140, 0.0]), GaussianModel()).log_evidence)

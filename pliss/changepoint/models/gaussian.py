@@ -17,6 +17,10 @@ from pliss.changepoint.models.base import stack_fields, take_fields
 from pliss.errors import PlissInputError
 from pliss.validation import check_array, check_positive
 
+MAX_MAGNITUDE = 1e150
+"""Largest magnitude of a sample's values and of a prior parameter (the model squares
+them)."""
+
 
 class GaussianModel:
     """Normal-Gamma observation model for ``(D,)`` real vectors (``D = 1`` for a series).
@@ -66,6 +70,9 @@ class GaussianModel:
         x = check_array(x, "sample", ndim=(0, 1)).reshape(-1)
         if x.shape[0] != self.dim:
             raise PlissInputError(f"sample: expected {self.dim} values, got {x.shape[0]}")
+        if np.abs(x).max(initial=0.0) > MAX_MAGNITUDE:  # squared, it would overflow
+            raise PlissInputError(f"sample: expected magnitudes of at most {MAX_MAGNITUDE:g} "
+                                  f"(the model squares them), got {x.tolist()}")
         return x
 
     def prior_state(self) -> dict:
