@@ -47,3 +47,15 @@ def test_e2e_train_on_category_folders(homes, tmp_path, capsys):
     err = capsys.readouterr().err
     assert f"{categories[1]}: expected the category's images directly in its folder" in err
     assert "['more']" in err and not (tmp_path / "m2").exists()
+
+
+def test_e2e_too_few_frames_kept_names_every(homes, tmp_path, capsys):
+    root = tmp_path / "photos"
+    category = _category_folders(homes["short"], root)[0]
+    for extra in sorted((root / category).glob("img_*.png"))[2:]:
+        extra.unlink()
+    for other in [p for p in root.iterdir() if p.name != category]:
+        shutil.rmtree(other)
+    assert main(["train", str(root), "--every", "3", "--out", str(tmp_path / "m")]) == 2
+    assert ("--every 3: keeps 1 of the sources' 2 labeled frames; training needs 2 or more (a "
+            "smaller --every keeps more)") in capsys.readouterr().err
