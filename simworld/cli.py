@@ -57,7 +57,7 @@ def _renderer(home, args):
         raise PlissInputError(
             f"rendering is not available ({exc}); pass --no-render for an image-less Sequence"
         ) from None
-    from simworld.render.sequence import renderer_options
+    from simworld.render.options import renderer_options
 
     return sequence_renderer(home, rng=args.seed, **renderer_options(args))
 
@@ -150,7 +150,7 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--frames", type=positive_int,
                      help="frames (default: one tour plus revisits)")
     gen.add_argument("--no-render", action="store_true", help="write no images")
-    from simworld.render.sequence import add_render_arguments  # no OpenGL import
+    from simworld.render.options import add_render_arguments  # no meshes, no GL
 
     add_render_arguments(gen)
     gen.add_argument("--skip-unreachable", action="store_true",
@@ -197,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"not apply to --{'scene' if args.scene else 'plan'}", file=sys.stderr)
             return 2
     if args.command == "generate" and args.no_render:
-        from simworld.render.sequence import image_only_options
+        from simworld.render.options import image_only_options
 
         if given := image_only_options(args):
             print(f"simworld generate: error: {given[0]} shapes the images; --no-render writes "

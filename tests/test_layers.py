@@ -95,3 +95,18 @@ def test_the_command_line_imports_a_command_only_to_run_it():
         assert commands == expected, loaded
         if not expected:
             assert not any(m.startswith(("pliss.places", "scipy")) for m in loaded), loaded
+
+
+def test_simworld_help_imports_no_renderer():
+    probe = ("import sys\nfrom simworld.cli import main\n"
+             "try:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
+             "print(sorted(m for m in sys.modules if m.startswith(('simworld.render', "
+             "'trimesh', 'pyrender', 'OpenGL'))), file=sys.stderr)")
+    for argv in (["--help"], ["generate", "--help"], ["contact-sheet", "--help"]):
+        done = subprocess.run([sys.executable, "-c", probe, *argv], capture_output=True,
+                              text=True, timeout=120, check=True)
+        loaded = eval(done.stderr.strip().splitlines()[-1])
+        assert set(loaded) <= {"simworld.render", "simworld.render.options",
+                               "simworld.render.platform", "simworld.render.materials",
+                               "simworld.render.textures", "simworld.render.contact_sheet"}, (
+            argv, loaded)

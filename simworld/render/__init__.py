@@ -1,6 +1,7 @@
 """Offscreen rendering of simworld homes: colour, depth and semantic passes.
 
-Importing this package does not import OpenGL; the GL backend (``"egl"``, ``"osmesa"`` or
+Importing this package imports none of its modules (each export on first use) and never
+OpenGL; the GL backend (``"egl"``, ``"osmesa"`` or
 ``"auto"``) is bound when the first :class:`HomeRenderer` is created
 (:mod:`simworld.render.platform`).
 
@@ -11,17 +12,24 @@ triangle batches), ``lighting`` (baked light), ``camera`` (intrinsics, frames, d
 ``contact_sheet`` (frames by category).
 """
 
-from simworld.render.camera import camera_from_degrees, check_camera, project, visible_by_depth
-from simworld.render.platform import BACKENDS, BackendUnavailableError, select_backend
-from simworld.render.renderer import (
-    HomeRenderer,
-    RenderResult,
-    surface_fractions,
-    viewed_fractions,
-)
+from importlib import import_module
 
 __all__ = [
     "BACKENDS", "BackendUnavailableError", "HomeRenderer", "RenderResult", "camera_from_degrees",
     "check_camera", "project", "select_backend", "surface_fractions", "viewed_fractions",
     "visible_by_depth",
 ]
+
+_MODULES = {
+    "camera_from_degrees": "camera", "check_camera": "camera", "project": "camera",
+    "visible_by_depth": "camera", "BACKENDS": "platform", "BackendUnavailableError": "platform",
+    "select_backend": "platform", "HomeRenderer": "renderer", "RenderResult": "renderer",
+    "surface_fractions": "renderer", "viewed_fractions": "renderer",
+}
+
+
+def __getattr__(name: str):
+    # Imported on first use: a command's options (simworld generate --help) need no meshes.
+    if name in _MODULES:
+        return getattr(import_module(f"simworld.render.{_MODULES[name]}"), name)
+    raise AttributeError(f"module 'simworld.render' has no attribute {name!r}")

@@ -21,8 +21,6 @@ from pliss.io.atomic import atomic_path, check_output_file
 from pliss.io.image_file import write_image_file
 from pliss.io.sequence import Mount
 from pliss.validation import as_generator, check_positive
-from simworld.render.camera import camera_from_degrees
-from simworld.render.renderer import HomeRenderer
 
 
 def room_viewpoint(home, room_id: int, rng: np.random.Generator) -> np.ndarray:
@@ -85,7 +83,7 @@ def contact_sheet(homes, *, per_category: int = 5, width: int = 200, height: int
     fov : float
         Horizontal field of view, degrees.
     backend, preset
-        As for :class:`HomeRenderer`.
+        As for :class:`simworld.render.renderer.HomeRenderer`.
     rng : int or numpy.random.Generator, optional
 
     Returns
@@ -93,6 +91,10 @@ def contact_sheet(homes, *, per_category: int = 5, width: int = 200, height: int
     (rows * (height + 22), per_category * width, 3) uint8
         RGB; each row starts with a caption band naming its category.
     """
+    # The renderer on first use: the command's parser (simworld --help) needs none of it.
+    from simworld.render.camera import camera_from_degrees
+    from simworld.render.renderer import HomeRenderer
+
     per_category = int(check_positive(per_category, "per_category", integer=True))
     rng = as_generator(rng)
     camera = camera_from_degrees(width, height, fov, mount=Mount(z=1.3, pitch=0.12))
