@@ -155,3 +155,16 @@ def as_generator(rng: Any) -> np.random.Generator:
     raise PlissInputError(
         f"rng: expected an int seed or numpy.random.Generator, got {_describe(rng)}"
     )
+
+
+def check_format_version(value: Any, current: int, *, source: str) -> int:
+    """A file's ``version`` field, read by a reader of versions 1 to ``current``: an integer
+    in that range (a JSON number or an ``.npz`` scalar), else an error naming ``source``."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value.item()
+    if (isinstance(value, bool) or not isinstance(value, int | np.integer)
+            or not 1 <= value <= current):
+        raise PlissInputError(f"field 'version': this reader knows versions 1 to {current}, "
+                              f"got {value!r}", source=source)
+    return int(value)
+

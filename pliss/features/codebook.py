@@ -27,7 +27,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io.npz import load_npz, save_npz
-from pliss.validation import as_generator, check_array, check_positive
+from pliss.validation import as_generator, check_array, check_format_version, check_positive
 
 FORMAT_NAME = "pliss-codebook"
 FORMAT_VERSION = 1
@@ -204,11 +204,7 @@ def load_codebook(path: str | os.PathLike) -> Codebook:
             f"field 'format': expected {FORMAT_NAME!r}, got {str(fields['format'])!r}",
             source=source,
         )
-    if int(fields["version"]) > FORMAT_VERSION:
-        raise PlissInputError(
-            f"field 'version': this reader knows versions <= {FORMAT_VERSION}, got "
-            f"{int(fields['version'])}", source=source,
-        )
+    check_format_version(fields["version"], FORMAT_VERSION, source=source)
     centres = check_array(fields["centres"], "centres", ndim=2, dtype=np.float32, min_rows=1,
                           source=source)
     width = centres.shape[1]

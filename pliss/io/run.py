@@ -27,6 +27,7 @@ from pliss.io.atomic import (
     write_text,
 )
 from pliss.io.text import read_text
+from pliss.validation import check_format_version
 
 FORMAT_NAME = "pliss-run"
 FORMAT_VERSION = 1
@@ -290,11 +291,7 @@ def read_run(path: str | os.PathLike) -> Run:
         got = meta.get("format") if isinstance(meta, dict) else meta
         raise PlissInputError(f"field 'format': expected {FORMAT_NAME!r}, got {got!r}",
                               source=str(meta_path))
-    if int(meta.get("version", -1)) > FORMAT_VERSION:
-        raise PlissInputError(
-            f"field 'version': this reader knows versions <= {FORMAT_VERSION}, got "
-            f"{meta.get('version')}", source=str(meta_path),
-        )
+    check_format_version(meta.get("version"), FORMAT_VERSION, source=str(meta_path))
     names = tuple(str(n) for n in meta.get("label_names", []))
     index = {name: k for k, name in enumerate(names)}
     frames_path = path / "frames.jsonl"

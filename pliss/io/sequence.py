@@ -31,6 +31,7 @@ from pliss.io.sequence_fields import (
     row_number,
 )
 from pliss.io.text import read_text
+from pliss.validation import check_format_version
 
 FORMAT_NAME = "pliss-sequence"
 FORMAT_VERSION = 1
@@ -134,12 +135,7 @@ class Sequence:
                 f"field 'format': expected {FORMAT_NAME!r}, got {got!r}",
                 source=str(meta_path),
             )
-        if json_field(self.meta, "version", int, meta_path, -1) > FORMAT_VERSION:
-            raise PlissInputError(
-                f"field 'version': this reader knows versions <= {FORMAT_VERSION}, got "
-                f"{self.meta.get('version')}",
-                source=str(meta_path),
-            )
+        check_format_version(self.meta.get("version"), FORMAT_VERSION, source=str(meta_path))
         self.n_frames = json_field(self.meta, "n_frames", int, meta_path)
         if self.n_frames < 0:
             raise PlissInputError(f"field 'n_frames': expected an integer >= 0, got "

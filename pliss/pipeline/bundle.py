@@ -24,6 +24,7 @@ from pliss.features.registry import get_kind
 from pliss.io.atomic import atomic_directory
 from pliss.io.text import read_text
 from pliss.places import PlaceModels
+from pliss.validation import check_format_version
 
 FORMAT_NAME = "pliss-model"
 FORMAT_VERSION = 1
@@ -94,10 +95,7 @@ class ModelBundle:
             raise PlissInputError(f"field 'format': expected {FORMAT_NAME!r}",
                                   source=str(description_path))
         source = str(description_path)
-        version = description.get("version", -1)
-        if not _is_integer(version) or version > FORMAT_VERSION:
-            raise PlissInputError(f"field 'version': this reader knows integer versions <= "
-                                  f"{FORMAT_VERSION}, got {version!r}", source=source)
+        check_format_version(description.get("version"), FORMAT_VERSION, source=source)
         for key in ("kind", "levels", "places"):
             if key not in description:
                 raise PlissInputError(f"missing field {key!r}", source=source)

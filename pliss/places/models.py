@@ -50,7 +50,7 @@ from pliss.places.frames import (
 from pliss.places.mixture import TrainingViews, leave_one_out_view_ratio
 from pliss.places.prior import ALPHA_FLOOR, learn_prior
 from pliss.places.views import estimate_view_ratio, view_concentration
-from pliss.validation import as_generator, check_array, check_positive
+from pliss.validation import as_generator, check_array, check_format_version, check_positive
 
 FORMAT_NAME = "pliss-places"
 FORMAT_VERSION = 1
@@ -239,10 +239,7 @@ class PlaceModels:
                 f"field 'format': expected {FORMAT_NAME!r}, got {fields.get('format')!r}",
                 source=str(path),
             )
-        if int(fields.get("version", -1)) > FORMAT_VERSION:
-            raise PlissInputError(f"field 'version': this reader knows versions <= "
-                                  f"{FORMAT_VERSION}, got {int(fields['version'])}",
-                                  source=str(path))
+        check_format_version(fields.get("version"), FORMAT_VERSION, source=str(path))
         for key in ("names", "alphas", "alpha0"):
             if key not in fields:
                 raise PlissInputError(f"missing field {key!r}", source=str(path))
@@ -285,17 +282,43 @@ class PlaceModels:
             significance=significance,
             threshold_prior_strength=(float(fields["threshold_prior_strength"])
                                       if "threshold_prior_strength" in fields else None),
-            frame_total=float(fields.get("frame_total", 0.0)),
-            train_counts=fields.get("train_counts"),
-            train_visits=fields.get("train_visits"),
+            frame_total=_count(fields, "frame_total", path, default=0.0, integer=False),
+            train_counts=_counts(fields, "train_counts", path, len(names)),
+            train_visits=_counts(fields, "train_visits", path, len(names)),
             view_ratio=_positive_or_none(fields, "view_ratio", path),
             threshold_view_ratio=_positive_or_none(fields, "threshold_view_ratio", path),
             heldout_quantiles=None if quantiles is None else quantiles.astype(float),
             prior_thresholds=None if prior is None else prior.astype(float),
-            max_total=(None if int(fields.get("max_total", -1)) < 0 else int(fields["max_total"])),
+            max_total=_count(fields, "max_total", path, default=None, minimum=1, absent=-1),
             views=TrainingViews.from_fields(fields, path, len(names), alpha0.shape[0]),
             meta=meta,
         )
+
+
+def _counts(fields: dict, key: str, path: Path, n_labels: int) -> np.ndarray | None:
+    """Per-label frame or visit counts ``(L,)``, whole and non-negative, or None."""
+    if key not in fields:
+        return None
+    values = check_array(fields[key], key, ndim=1, nonnegative=True, integral=True,
+                         source=str(path))
+    if values.shape[0] != n_labels:
+        raise PlissInputError(f"field {key!r}: expected one count per label ({n_labels}), got "
+                              f"{values.shape[0]}", source=str(path))
+    return values.astype(np.int64)
+
+
+def _count(fields: dict, key: str, path: Path, *, default, minimum: float = 0,
+           integer: bool = True, absent=None):
+    """A scalar count (``absent``: the writer's value for none), else an error naming it."""
+    if key not in fields or (absent is not None and fields[key] == absent):
+        return default
+    value = np.asarray(fields[key])
+    if (value.ndim or not np.issubdtype(value.dtype, np.number) or not np.isfinite(value)
+            or value < minimum or (integer and value != np.round(value))):
+        kind = "an integer" if integer else "a number"
+        raise PlissInputError(f"field {key!r}: expected {kind} >= {minimum:g}, got "
+                              f"{value.tolist()!r}", source=str(path))
+    return int(value) if integer else float(value)
 
 
 def _positive_or_none(fields: dict, key: str, path: Path) -> float | None:

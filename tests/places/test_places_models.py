@@ -103,6 +103,15 @@ def test_save_load_round_trip(tmp_path, world):
                                                           r"-1.0 at \[2, 7\]"),
     ("alpha0", lambda a: np.where(a == a[3], 0.0, a), r"'alpha0': expected values > 0, got 0.0 "
                                                       r"at \[3\]"),
+    # The counts a labeler's calibrations and thinning read (loaded unchecked, they failed in
+    # the labeler as an IndexError or set a frame total of -5).
+    ("train_counts", lambda a: a[:1], r"'train_counts': expected one count per label \(5\), "
+                                      r"got 1"),
+    ("train_visits", lambda a: a - 100, r"train_visits: expected non-negative values"),
+    ("train_visits", lambda a: a + 0.5, r"train_visits: expected whole"),
+    ("frame_total", lambda a: np.array(-5.0), r"'frame_total': expected a number >= 0, got -5.0"),
+    ("max_total", lambda a: np.array(3.7), r"'max_total': expected an integer >= 1, got 3.7"),
+    ("max_total", lambda a: np.array("many"), r"'max_total': expected an integer >= 1"),
 ])
 def test_stored_thresholds_are_checked_when_read(tmp_path, world, field, change, message):
     # Such files failed at the first novelty test, inside numpy (thresholds of 5 lengths at
