@@ -20,6 +20,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io.atomic import (
+    check_replaceable,
     make_parent,
     naming_write_errors,
     open_temporary,
@@ -42,7 +43,8 @@ class RunWriter:
     Parameters
     ----------
     path : path-like
-        The RUN folder (created; an existing ``frames.jsonl`` is replaced).
+        The RUN folder: created, empty, or an earlier RUN (its ``frames.jsonl`` is replaced);
+        a folder holding other files is refused.
     label_names : sequence of str
         Labels known at the start.
     sequence : str, optional
@@ -94,6 +96,7 @@ class RunWriter:
 
     def __enter__(self) -> RunWriter:
         make_parent(self.path)
+        check_replaceable(self.path, "run.json")  # a folder of other data is not a RUN's
         self.path.mkdir(exist_ok=True)
         remove_leftovers(self.path)
         self._write_meta(False)

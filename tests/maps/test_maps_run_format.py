@@ -215,3 +215,20 @@ def test_a_full_disk_names_the_frames_file_and_a_resume_keeps_its_mode(tmp_path)
     with RunWriter(path, label_names=["a"], kept=[]):
         pass
     assert stat.S_IMODE((path / "frames.jsonl").stat().st_mode) == 0o640
+
+
+def test_a_run_is_not_written_into_a_folder_of_other_data(tmp_path):
+    folder = tmp_path / "results"
+    folder.mkdir()
+    (folder / "mydata.txt").write_text("x")
+    (folder / ".notes.12345678.tmp").write_text("y")  # named as a hard kill's leftover
+    with pytest.raises(PlissInputError, match=r"holds no run\.json is already there"):
+        with RunWriter(folder, label_names=["a"]):
+            pass
+    assert sorted(p.name for p in folder.iterdir()) == [".notes.12345678.tmp", "mydata.txt"]
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with RunWriter(empty, label_names=["a"]) as writer:  # an empty folder, or a RUN, is fine
+        writer.write({"frame": 0, "label": "a", "distribution": {"a": 1.0}})
+    with RunWriter(empty, label_names=["a"]):
+        pass
