@@ -141,6 +141,13 @@ class PlaceLabeler:
         the models', 2,000 without them; :func:`pliss.places.frames.thin_histograms`).
     rng : int or numpy.random.Generator
         Seeds the thinning, the particles and the calibrations.
+
+    Notes
+    -----
+    A labeler pickles (``pickle``, ``copy.deepcopy``) between frames and resumes from the
+    copy exactly as it would have gone on (same pliss and NumPy versions): a checkpoint of a
+    long run. It copies the models' arrays it is given, so changing them later changes
+    nothing here. ``pliss run --resume`` replays a RUN's frames instead.
     """
 
     def __init__(
@@ -170,7 +177,8 @@ class PlaceLabeler:
     ):
         if places is None and alpha0 is None:
             raise PlissInputError("alpha0: unsupervised PLISS needs a prior (or trained places)")
-        alpha0 = places.alpha0 if alpha0 is None else np.asarray(alpha0, dtype=float)
+        # Copies: the caller's arrays (a notebook's models) may change under a running labeler.
+        alpha0 = np.array(places.alpha0 if alpha0 is None else alpha0, dtype=float)
         if max_total == "models":
             max_total = DEFAULT_MAX_TOTAL if places is None else places.max_total
         self.max_total = max_total  # of the frames, as the models' were thinned
@@ -192,7 +200,7 @@ class PlaceLabeler:
         self.calibration_replicates = check_replicates(  # now, not at the first place found
             calibration_replicates, self.segments.dim, max_total, name="calibration_replicates",
             total_name="max_total")
-        label_alphas = np.zeros((0, alpha0.shape[0])) if places is None else places.alphas
+        label_alphas = np.zeros((0, alpha0.shape[0])) if places is None else places.alphas.copy()
         if places is not None and places.dim != alpha0.shape[0]:
             raise PlissInputError(f"alpha0: expected {places.dim} values, got {alpha0.shape[0]}")
         self.model = PlaceObservationModel(self.segments, label_alphas, views=ViewMixture.of(
@@ -202,8 +210,8 @@ class PlaceLabeler:
         self.filter = (ExactBOCPD(self.model, hazard) if n_particles is None else
                        ParticleBOCPD(self.model, hazard, n_particles=n_particles, rng=self.rng))
         # The models' counts per frame hold only for frames thinned as theirs were.
-        self.frame_total = (frame_total and int(check_positive(frame_total, "frame_total",
-                                                              integer=True))) or (
+        self.frame_total = (int(check_positive(frame_total, "frame_total", integer=True))
+                            if frame_total is not None else None) or (
             int(places.frame_total) if places is not None and places.frame_total
             and max_total == places.max_total else None)
         # Every label's null takes the models' view ratio and held-out quantiles when asked.

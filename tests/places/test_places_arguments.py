@@ -25,6 +25,8 @@ def test_a_thinning_is_a_count_or_none(value):
 def test_other_arguments_are_named():
     with pytest.raises(PlissInputError, match="frame_total: expected a finite number > 0"):
         PlaceLabeler(alpha0=np.ones(8), frame_total=-3)
+    with pytest.raises(PlissInputError, match="frame_total: expected a finite number > 0"):
+        PlaceLabeler(alpha0=np.ones(8), frame_total=0)  # was taken for "not given"
     with pytest.raises(PlissInputError, match=r"labels: expected 30 labels \(one per "
                                               r"histogram, shape \(30,\)\), got shape \(30, 1\)"):
         fit_place_models(HISTOGRAMS, LABELS[:, None])

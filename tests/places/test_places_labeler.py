@@ -259,3 +259,35 @@ def test_a_discovered_place_is_calibrated_as_it_was_fitted(world, monkeypatch):
         PlaceLabeler(places=places, view_ratio=2.0, rng=0)
     with pytest.raises(PlissInputError, match="view_ratio"):
         PlaceLabeler(alpha0=alpha0, view_ratio=-1.0, rng=0)
+
+
+def test_a_pickled_labeler_resumes_as_the_one_that_went_on(world):
+    """A checkpoint between frames (pickle or deepcopy) goes on exactly as the original, and
+    the models' arrays the caller keeps can change without changing a running labeler."""
+    import copy
+    import pickle
+
+    stream, places, _ = world
+    frames = stream.histograms[:160]
+    for made in (lambda: PlaceLabeler(places=places, n_particles=40, rng=6),
+                 lambda: PlaceLabeler(alpha0=learn_prior(frames), n_particles=None,
+                                      calibration_replicates=60, rng=6)):
+        labeler = made()
+        run(labeler, frames[:90])
+        checkpoints = [pickle.loads(pickle.dumps(labeler)), copy.deepcopy(labeler)]
+        rest = run(labeler, frames[90:])
+        for resumed in checkpoints:
+            again = run(resumed, frames[90:])
+            assert [r.label for r in again] == [r.label for r in rest]
+            for a, b in zip(again, rest, strict=True):
+                np.testing.assert_array_equal(a.distribution, b.distribution)
+                assert a.cp_probability == b.cp_probability
+            np.testing.assert_array_equal(resumed.changepoints(), labeler.changepoints())
+    mine = replace(places, alphas=places.alphas.copy(), alpha0=places.alpha0.copy())
+    first, untouched = PlaceLabeler(places=mine, rng=7), PlaceLabeler(places=places, rng=7)
+    run(first, frames[:40])
+    run(untouched, frames[:40])
+    mine.alphas[:] *= 3.0  # the caller reuses its models for something else
+    mine.alpha0[:] *= 3.0
+    for a, b in zip(run(first, frames[40:]), run(untouched, frames[40:]), strict=True):
+        np.testing.assert_array_equal(a.distribution, b.distribution)
