@@ -10,8 +10,8 @@ from tqdm import tqdm
 
 from pliss.cli._options import add_null_options, add_seed, add_significance, add_views
 from pliss.cli.types import positive_int
+from pliss.places.fitting import fit_place_models
 from pliss.places.histfile import histogram_features, read_histograms
-from pliss.places.models import fit_place_models
 from pliss.places.novelty import calibrate_places
 
 

@@ -5,12 +5,15 @@
   its prior and view ratio, for unsupervised runs.
 - :class:`PlaceLabeler`: PLISS online; one :class:`FrameResult` per frame, and
   :func:`distribution_matrix`: a run's results as one ``(T, L)`` array (a map's input).
-- :mod:`pliss.places.novelty`: the likelihood-ratio test and its calibration.
+- :mod:`pliss.places.novelty`: the likelihood-ratio test and :func:`calibrate_places`, the
+  thresholds trained models store.
 - :func:`make_place_stream`: synthetic streams with ground truth.
 """
 
+from pliss.places.fitting import fit_place_models
 from pliss.places.labeler import PlaceLabeler
-from pliss.places.models import PlaceModels, fit_place_models
+from pliss.places.models import PlaceModels
+from pliss.places.novelty import calibrate_places
 from pliss.places.prior import learn_prior, stream_view_ratio, unsupervised_prior
 from pliss.places.results import FrameResult, distribution_matrix
 from pliss.places.synthetic import PlaceStream, make_place_stream, training_set
@@ -20,6 +23,7 @@ __all__ = [
     "PlaceLabeler",
     "PlaceModels",
     "PlaceStream",
+    "calibrate_places",
     "distribution_matrix",
     "fit_place_models",
     "learn_prior",

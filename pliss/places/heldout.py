@@ -31,7 +31,7 @@ from pliss.changepoint import DCMModel
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
 from pliss.places.frames import check_histograms, run_starts, thin_histograms
-from pliss.places.models import ALPHA_FLOOR
+from pliss.places.prior import ALPHA_FLOOR
 
 MIN_WINDOWS = 20
 """Held-out windows a segment length needs for its quantile; shorter-lived lengths take the

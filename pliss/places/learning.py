@@ -21,8 +21,8 @@ import numpy as np
 
 from pliss.changepoint import DCMModel
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
-from pliss.places.models import ALPHA_FLOOR
 from pliss.places.novelty import Calibration
+from pliss.places.prior import ALPHA_FLOOR
 
 TRAIL_LENGTH = 32
 """Frames of statistics a trail keeps: the filter confirms a change within a few frames."""

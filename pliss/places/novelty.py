@@ -78,7 +78,7 @@ from pliss.errors import PlissInputError
 from pliss.places import heldout as held_out
 from pliss.places import views as place_views
 from pliss.places.bootstrap import DEFAULT_LENGTHS, null_statistics
-from pliss.places.models import DEFAULT_PRIOR_STRENGTH
+from pliss.places.models import DEFAULT_PRIOR_STRENGTH, PlaceModels
 from pliss.places.views import DEFAULT_VIEW_WINDOW
 from pliss.validation import as_generator, check_positive, check_probability
 
@@ -176,7 +176,7 @@ def calibrate(
 
 
 def calibrate_places(
-    places,
+    places: PlaceModels,
     model: DCMModel | None = None,
     *,
     significance: float = 0.01,
@@ -186,7 +186,7 @@ def calibrate_places(
     heldout=None,
     rng=None,
     progress=None,
-):
+) -> PlaceModels:
     """Calibrate every label of ``places`` (a :class:`pliss.places.PlaceModels`) and return a
     copy that stores the thresholds; ``progress``, if given, is called with 1 after each label
     and after the prior (``n_labels + 1`` calls).

@@ -125,7 +125,7 @@ def test_e2e_model_folder_checked(tmp_path, capsys):
     ({"kind": "surf"}, r"model\.json: field kind: expected one of 'sift'.*got 'surf'"),
     ({"levels": "two"}, r"model\.json: field levels: expected an integer, got 'two'"),
     ({"max_side": 1.5}, r"model\.json: field max_side: expected an integer, got 1.5"),
-    ({"version": "one"}, r"model\.json: field 'version': this reader knows integer versions"),
+    ({"version": "one"}, r"model\.json: field 'version': this reader knows versions 1 to 1"),
     ({"meta": [1, 2]}, r"model\.json: field 'meta': expected an object, got \[1, 2\]"),
     ({"labels": ["attic", "cellar"]}, r"model\.json: field 'labels': \['attic', 'cellar'\] "
                                       r"disagree with the place models' names \["),

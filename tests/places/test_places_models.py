@@ -151,13 +151,13 @@ def test_corrupt_or_foreign_files_raise(tmp_path):
     np.savez(tmp_path / "other.npz", format=np.array("something-else"))
     with pytest.raises(PlissInputError, match="format"):
         PlaceModels.load(tmp_path / "other.npz")
-    np.savez(tmp_path / "shape.npz", format=np.array("pliss-places"), names=np.array(["a", "b"]),
-             alphas=np.ones((3, 4)), alpha0=np.ones(4))
+    np.savez(tmp_path / "shape.npz", format=np.array("pliss-places"), version=np.array(1),
+             names=np.array(["a", "b"]), alphas=np.ones((3, 4)), alpha0=np.ones(4))
     with pytest.raises(PlissInputError, match="expected shape"):
         PlaceModels.load(tmp_path / "shape.npz")
     np.savez(tmp_path / "newer.npz", format=np.array("pliss-places"), version=np.array(2),
              names=np.array(["a"]), alphas=np.ones((1, 4)), alpha0=np.ones(4))
-    with pytest.raises(PlissInputError, match=r"'version': this reader knows versions <= 1, "
+    with pytest.raises(PlissInputError, match=r"'version': this reader knows versions 1 to 1, "
                                               r"got 2"):
         PlaceModels.load(tmp_path / "newer.npz")
 
