@@ -71,6 +71,9 @@ class ExactBOCPD(RunLengthFilter):
             else int(check_positive(max_run_length, "max_run_length", integer=True))
         )
 
+    def _repr_settings(self) -> dict:
+        return {"max_run_length": self.max_run_length, "prune_threshold": self.prune_threshold}
+
     def _reduce(self, log_probs: np.ndarray, run_lengths: np.ndarray):
         log_probs = log_probs.copy()
         keep = np.ones(log_probs.shape[0], dtype=bool)

@@ -108,6 +108,15 @@ class RunLengthFilter:
         self._records: list[np.ndarray] = []
         self._rng_mark = None  # (generator, its state) before the step drew from it
 
+    def __repr__(self) -> str:
+        settings = ", ".join(f"{k}={v}" for k, v in self._repr_settings().items())
+        return (f"{type(self).__name__}({self.model!r}, {self.hazard!r}"
+                + (f", {settings}" if settings else "")
+                + f", frames={self.t + 1}, hypotheses={self.run_lengths.shape[0]})")
+
+    def _repr_settings(self) -> dict:
+        return {}
+
     def _reduce(
         self, log_probs: np.ndarray, run_lengths: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray] | None:

@@ -54,6 +54,9 @@ class ParticleBOCPD(RunLengthFilter):
         self.n_particles = int(check_positive(n_particles, "n_particles", integer=True))
         self.rng = as_generator(rng)
 
+    def _repr_settings(self) -> dict:
+        return {"n_particles": self.n_particles}
+
     def _reduce(self, log_probs: np.ndarray, run_lengths: np.ndarray):
         if log_probs.shape[0] <= self.n_particles:
             return None

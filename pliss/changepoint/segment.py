@@ -11,12 +11,13 @@ from pliss.changepoint.exact import ExactBOCPD
 from pliss.changepoint.hazard import ConstantHazard, Hazard
 from pliss.changepoint.particles import ParticleBOCPD
 from pliss.errors import PlissInputError
+from pliss.records import same_fields
 from pliss.validation import check_array, check_choice
 
 METHODS = {"exact": ExactBOCPD, "particles": ParticleBOCPD}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False, repr=False)
 class Segmentation:
     """Change points of a series and the online posterior summaries per sample.
 
@@ -36,6 +37,12 @@ class Segmentation:
     cp_probability: np.ndarray
     map_run_length: np.ndarray
     log_evidence: float
+
+    __eq__ = same_fields  # arrays by value (pliss.records)
+
+    def __repr__(self) -> str:
+        return (f"Segmentation(n={self.n}, changepoints={self.changepoints.tolist()}, "
+                f"log_evidence={self.log_evidence:.6g})")
 
     @property
     def n(self) -> int:

@@ -27,6 +27,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io.npz import load_npz, save_npz
+from pliss.records import same_fields
 from pliss.validation import as_generator, check_array, check_format_version, check_positive
 
 FORMAT_NAME = "pliss-codebook"
@@ -55,6 +56,8 @@ class Codebook:
     mean: np.ndarray
     scale: np.ndarray
     source: str | None = field(default=None, compare=False)
+
+    __eq__ = same_fields  # arrays by value (pliss.records)
 
     @property
     def n_words(self) -> int:

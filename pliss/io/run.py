@@ -28,6 +28,7 @@ from pliss.io.atomic import (
     write_text,
 )
 from pliss.io.text import read_text
+from pliss.records import same_fields
 from pliss.validation import check_format_version
 
 FORMAT_NAME = "pliss-run"
@@ -177,7 +178,7 @@ def _plain(value):
     return value
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False, repr=False)
 class Run:
     """A RUN read back.
 
@@ -229,6 +230,12 @@ class Run:
     sequence_digest: str | None = None
     digest: str | None = None
     path: str | None = None
+
+    __eq__ = same_fields  # arrays by value (pliss.records)
+
+    def __repr__(self) -> str:
+        return (f"Run({self.path!r}, frames={len(self.frames)}, labels={self.label_names}, "
+                f"complete={self.complete})")
 
     def check_sequence(self, sequence) -> None:
         """Refuse to be read with a :class:`pliss.io.Sequence` the run was not made from:

@@ -30,7 +30,7 @@ FORMAT_NAME = "pliss-model"
 FORMAT_VERSION = 1
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class ModelBundle:
     """Feature extraction settings and place models, saved and loaded together.
 
@@ -56,6 +56,11 @@ class ModelBundle:
     codebook: Codebook | None
     places: PlaceModels
     meta: dict = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        words = None if self.codebook is None else self.codebook.n_words
+        return (f"ModelBundle(kind={self.kind!r}, levels={self.levels}, "
+                f"max_side={self.max_side}, codebook_words={words}, places={self.places!r})")
 
     def extractor(self) -> FeatureExtractor:
         """The :class:`FeatureExtractor` the models were trained with."""

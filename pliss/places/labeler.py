@@ -241,6 +241,11 @@ class PlaceLabeler:
         self._previous_label, self._n_new = -1, 0
         self._forgotten: list[str] = []  # labels dropped while absorbing the current frame
 
+    def __repr__(self) -> str:
+        kind = "unsupervised" if self._unsupervised else "supervised"
+        return (f"PlaceLabeler({kind}, labels={tuple(self.label_names)}, "
+                f"frames={self.filter.t + 1}, filter={type(self.filter).__name__})")
+
     # -- public ------------------------------------------------------------------------------
     def update(self, histogram) -> FrameResult:
         """Absorb one histogram ``(D,)``, return its labeling. A refused frame changes nothing; a

@@ -42,6 +42,7 @@ from pliss.places.frames import (
 )
 from pliss.places.mixture import TrainingViews
 from pliss.places.views import view_concentration
+from pliss.records import same_fields
 from pliss.validation import check_array, check_format_version
 
 FORMAT_NAME = "pliss-places"
@@ -51,7 +52,7 @@ DEFAULT_PRIOR_STRENGTH = 50.0
 default, and the estimator the stored novelty thresholds are calibrated for)."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False, repr=False)
 class PlaceModels:
     """Trained place models.
 
@@ -131,6 +132,15 @@ class PlaceModels:
     max_total: int | None = DEFAULT_MAX_TOTAL
     views: TrainingViews | None = None
     meta: dict = field(default_factory=dict)
+
+    __eq__ = same_fields  # arrays by value (pliss.records)
+
+    def __repr__(self) -> str:
+        stored = ("none" if self.thresholds is None else
+                  f"{len(self.threshold_lengths)} lengths at {self.significance:g}")
+        return (f"PlaceModels(names={self.names}, dim={self.dim}, thresholds: {stored}, "
+                f"view_ratio={self.view_ratio}, views={self.views is not None}, "
+                f"max_total={self.max_total})")
 
     @property
     def dim(self) -> int:

@@ -71,8 +71,13 @@ class PlaceObservationModel:
         self.likelihood_power = power
         self._frame_log_likelihood = np.zeros(self.n_labels)
 
+    def __repr__(self) -> str:
+        return (f"PlaceObservationModel({self.segments!r}, labels={self.n_labels}, "
+                f"views={self.views is not None}, model_choice={self.model_choice})")
+
     @property
     def n_labels(self) -> int:
+        """Place labels L (trained and found)."""
         return self.label_alphas.shape[0]
 
     @property

@@ -6,8 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pliss.records import same_fields
 
-@dataclass(frozen=True)
+
+@dataclass(frozen=True, eq=False)
 class FrameResult:
     """PLISS's output for one frame.
 
@@ -44,6 +46,8 @@ class FrameResult:
     map_run_length: int
     new_place: bool
     forgotten: tuple[str, ...] = ()
+
+    __eq__ = same_fields  # arrays by value (pliss.records)
 
     def to_record(self, t: float | None = None) -> dict:
         """The RUN format's per-frame record (:mod:`pliss.io.run`)."""

@@ -15,10 +15,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from pliss.errors import PlissInputError
+from pliss.records import same_fields
 from pliss.validation import as_generator, check_positive, check_probability
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False, repr=False)
 class PlaceStream:
     """A synthetic stream and its truth.
 
@@ -40,6 +41,13 @@ class PlaceStream:
     changepoints: np.ndarray
     alphas: dict
     world: np.ndarray
+
+    __eq__ = same_fields  # arrays by value (pliss.records)
+
+    def __repr__(self) -> str:
+        n, dim = self.histograms.shape
+        return (f"PlaceStream(frames={n}, dim={dim}, places={sorted(self.alphas)}, "
+                f"changepoints={len(self.changepoints)})")
 
 
 def place_alphas(

@@ -134,7 +134,8 @@ class DCMModel:
     def __repr__(self) -> str:
         return (
             f"DCMModel(dim={self.dim}, |alpha0|={self._a0_sum:.4g}, "
-            f"prior_strength={self.prior_strength:g}, n_iter={self.n_iter})"
+            f"prior_strength={self.prior_strength:g}, n_iter={self.n_iter}, cap={self.cap}, "
+            f"refit_window={self.refit_window})"
         )
 
     def check_sample(self, x: Any) -> np.ndarray:
