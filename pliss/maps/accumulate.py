@@ -72,12 +72,14 @@ class Accumulation:
         """``(H, W)`` bool: cells some frame viewed."""
         return self.view_counts > 0
 
-    def probabilities(self) -> np.ndarray:
-        """``(H, W, L)`` normalised distributions; uniform where no frame viewed the cell."""
-        n_labels = self.totals.shape[-1]
-        out = np.full(self.totals.shape, 1.0 / n_labels)
-        seen = self.coverage > 0
-        out[seen] = self.totals[seen] / self.coverage[seen][:, None]
+    def probabilities(self, window: tuple[slice, slice] = (slice(None), slice(None))
+                      ) -> np.ndarray:
+        """``(H, W, L)`` normalised distributions (of the cells in ``window``, rows and
+        columns); uniform where no frame viewed the cell."""
+        totals, coverage = self.totals[window], self.coverage[window]
+        out = np.full(totals.shape, 1.0 / totals.shape[-1])
+        seen = coverage > 0
+        out[seen] = totals[seen] / coverage[seen][:, None]
         return out
 
     def labels(self) -> np.ndarray:

@@ -143,6 +143,10 @@ class GridEnergy:
         Weight of the edge from cell ``(i, j)`` to ``(i + 1, j)``.
     active : (H, W) bool
         Cells that take part; inactive ones have no data term and no edges.
+    window : (slice, slice) or None
+        Where these ``H x W`` cells lie in the map's grid (rows, columns) when the energy
+        was built on the active cells' bounding box alone (``build_energy(crop=True)``);
+        None: the whole grid.
     """
 
     unary: np.ndarray
@@ -150,6 +154,7 @@ class GridEnergy:
     right_weights: np.ndarray
     down_weights: np.ndarray
     active: np.ndarray
+    window: tuple[slice, slice] | None = None
 
     @property
     def n_labels(self) -> int:
@@ -212,6 +217,7 @@ def build_energy(
     smoothness: float = 1.0,
     adjacency: np.ndarray | None = None,
     unviewed: str = "exclude",
+    crop: bool = False,
 ) -> GridEnergy:
     """The map CRF's energy from accumulated evidence and the occupancy grid.
 
@@ -231,6 +237,11 @@ def build_energy(
         ``"exclude"``: cells no frame viewed stay out of the CRF (label -1). ``"uniform"``:
         unviewed free cells join with a uniform data term and take their labels from their
         neighbours (unviewed occupied and unknown cells stay out).
+    crop : bool
+        Build it on the bounding box of the active cells alone (its ``window``): inactive
+        cells have no data term and no edges, so the minimum is the same, and a large map
+        the robot explored a corner of costs that corner (a map padded to 4,000 x 4,000
+        cells had cost 2.5 minutes and 6.6 GB where its home costs seconds).
 
     Returns
     -------
@@ -254,11 +265,25 @@ def build_energy(
         factor = _coarsening(grid, accumulation)
         right, down = wall_weights(grid, factor)
         active = viewed if unviewed == "exclude" else viewed | coarsen_map(grid, factor).free
-    log_probabilities = np.log(np.maximum(accumulation.probabilities(), PROBABILITY_FLOOR))
+    window = _bounding_window(active) if crop else None
+    if window is not None:
+        rows, cols = window
+        active, right = active[window], right[rows, cols.start:cols.stop - 1]
+        down = down[rows.start:rows.stop - 1, cols]
+    log_probabilities = np.log(np.maximum(
+        accumulation.probabilities(*(() if window is None else (window,))), PROBABILITY_FLOOR))
     unary = np.where(active[..., None], -log_probabilities, 0.0)
     right = right * active[:, :-1] * active[:, 1:]
     down = down * active[:-1, :] * active[1:, :]
-    return GridEnergy(unary, smoothness * adjacency, right, down, active.copy())
+    return GridEnergy(unary, smoothness * adjacency, right, down, active.copy(), window)
+
+
+def _bounding_window(active: np.ndarray) -> tuple[slice, slice]:
+    """Rows and columns of the smallest box holding every active cell (one cell if none)."""
+    rows, cols = np.flatnonzero(active.any(axis=1)), np.flatnonzero(active.any(axis=0))
+    if not rows.size:
+        return slice(0, 1), slice(0, 1)
+    return slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
 
 
 def _coarsening(grid: OccupancyMap, accumulation: Accumulation) -> int:

@@ -244,13 +244,15 @@ def label_map(
     labels, before, after, used = accumulated, None, None, None
     if crf:
         walls = grid if sensor == "laser" else None  # walls on the map's own cells
-        energy = build_energy(
-            accumulation, walls, smoothness=smoothness, adjacency=adjacency, unviewed=unviewed
-        )
-        start = np.where(accumulated >= 0, accumulated, np.argmin(energy.unary, axis=-1))
+        energy = build_energy(accumulation, walls, smoothness=smoothness, adjacency=adjacency,
+                              unviewed=unviewed, crop=True)
+        window = energy.window
+        start = np.where(accumulated[window] >= 0, accumulated[window],
+                         np.argmin(energy.unary, axis=-1))
         result = alpha_expansion(energy, labels=start, backend=backend)
-        labels, used = result.labels, result.backend
-        before, after = result.initial_energy, result.energy
+        labels = np.full(accumulated.shape, -1)  # cells outside the window are inactive
+        labels[window] = result.labels
+        used, before, after = result.backend, result.initial_energy, result.energy
     regions = None
     if by_region:
         regions = _regions_on(grid, factor, door_width)

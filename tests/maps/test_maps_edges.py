@@ -93,3 +93,32 @@ def test_a_ray_from_a_grid_line_starts_in_the_camera_s_own_cell():
     ranges = raycast(grid, np.array([0.75, 1.375]), np.array([0.0, np.pi]), 4.0)
     # Its own cell never blocks: ahead the wall, behind the grid's edge.
     assert ranges == pytest.approx([1.25, 0.75])
+
+
+@pytest.mark.parametrize("walls", [False, True])
+def test_the_crf_on_the_active_cells_box_is_the_crf_on_the_whole_map(walls):
+    """A map the robot explored a corner of: the energy built on the active cells' bounding
+    box has the same minimum, found by the same moves, as on the whole grid."""
+    rng = np.random.default_rng(3)
+    shape, box = (60, 70), (slice(12, 31), slice(8, 40))
+    totals = np.zeros((*shape, 3))
+    totals[box] = rng.gamma(0.5, 1.0, (19, 32, 3))
+    counts = np.zeros(shape, int)
+    counts[box] = 1
+    counts[box][rng.random((19, 32)) < 0.2] = 0  # holes: unviewed inside the box too
+    totals[counts == 0] = 0.0
+    acc = Accumulation(totals, counts, totals.sum(-1), GridGeometry(shape, 0.1, (0, 0)))
+    occupancy = np.zeros(shape)
+    occupancy[20, 8:25] = 1.0  # a wall across the explored part
+    grid = OccupancyMap(occupancy, 0.1) if walls else None
+    whole = build_energy(acc, grid, smoothness=1.5)
+    cropped = build_energy(acc, grid, smoothness=1.5, crop=True)
+    assert whole.window is None and cropped.window == (slice(12, 31), slice(8, 40))
+    assert cropped.unary.shape == (19, 32, 3)
+    full, part = alpha_expansion(whole), alpha_expansion(cropped)
+    assert part.energy == pytest.approx(full.energy, rel=1e-12)
+    assert part.initial_energy == pytest.approx(full.initial_energy, rel=1e-12)
+    pasted = np.full(shape, -1)
+    pasted[cropped.window] = part.labels
+    np.testing.assert_array_equal(pasted, full.labels)
+    assert (full.labels[counts > 0] >= 0).all() and part.n_cycles == full.n_cycles
