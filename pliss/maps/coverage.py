@@ -41,6 +41,12 @@ class Coverage:
         return float(self.fractions.sum())
 
 
+MIN_COVER = 1e-9
+"""Smallest fraction of a cell that counts as covered: below it lies the round-off of the
+exact area's sums (cells behind a viewed wall's surface had been counted as viewed at 1e-12,
+and their number had moved with the map's origin)."""
+
+
 def _split_points(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Edge ids and parameters ``t`` where edges ``a -> b`` (1-D coords) cross integers."""
     lo = np.minimum(a, b)
@@ -86,6 +92,10 @@ def polygon_coverage(vertices: np.ndarray, geometry: GridGeometry) -> Coverage:
     res = geometry.resolution
     u = (vertices[:, 0] - geometry.origin[0]) / res  # grid units: cell (i, j) is [j, j+1]x[i, i+1]
     v = (vertices[:, 1] - geometry.origin[1]) / res
+    # Local window: the rows and columns of the bounding box. Its corner is taken out first,
+    # so the sums' round-off is the polygon's size's, not its distance from the map's origin.
+    r0, c0 = int(np.floor(v.min())), int(np.floor(u.min()))
+    u, v = u - c0, v - r0
     signed = 0.5 * float(np.dot(u, np.roll(v, -1)) - np.dot(np.roll(u, -1), v))
     if signed == 0.0:
         return _empty()
@@ -110,11 +120,8 @@ def polygon_coverage(vertices: np.ndarray, geometry: GridGeometry) -> Coverage:
     ua, ub, va, vb, du = ua[keep], ub[keep], va[keep], vb[keep], du[keep]
     col = np.floor(0.5 * (ua + ub)).astype(np.int64)
     row = np.floor(0.5 * (va + vb)).astype(np.int64)
-    # Local window: the rows and columns of the bounding box.
-    r0, c0 = int(np.floor(v.min())), int(np.floor(u.min()))
-    nr, nc = int(row.max()) - r0 + 1, int(col.max()) - c0 + 1
-    lr, lc = row - r0, col - c0
-    flat = lr * nc + lc
+    nr, nc = int(row.max()) + 1, int(col.max()) + 1
+    flat = row * nc + col
     partial = np.bincount(flat, weights=-(0.5 * (va + vb) - row) * du, minlength=nr * nc)
     strip = np.bincount(flat, weights=-du, minlength=nr * nc).reshape(nr, nc)
     # A piece in row r covers the whole column below r: sum strips of the rows above.
@@ -122,7 +129,7 @@ def polygon_coverage(vertices: np.ndarray, geometry: GridGeometry) -> Coverage:
     full = np.zeros((nr, nc))
     full[:-1] = below[1:]
     cover = partial.reshape(nr, nc) + full
-    rows_local, cols_local = np.nonzero(cover > 1e-15)
+    rows_local, cols_local = np.nonzero(cover > MIN_COVER)
     rows, cols = rows_local + r0, cols_local + c0
     h, w = geometry.shape
     inside = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)

@@ -74,3 +74,21 @@ def test_bad_vertices_are_rejected():
         polygon_coverage(np.zeros((2, 2)), GRID)
     with pytest.raises(PlissInputError, match="finite"):
         polygon_coverage(np.array([[0.0, 0.0], [1.0, np.nan], [1.0, 1.0]]), GRID)
+
+
+def test_a_polygon_covers_the_same_cells_wherever_the_map_s_origin_lies():
+    """The exact area's sums in grid units far from the origin left cells covered at 1e-12
+    (walls behind a viewed surface counted as viewed), more of them the farther the origin."""
+    rng = np.random.default_rng(2)
+    near = GridGeometry((200, 200), 0.05, (0.0, 0.0))
+    far = GridGeometry((4200, 4200), 0.05, (-200.0, -150.0))  # the same cells, 3,000+ away
+    for _ in range(20):
+        centre = rng.uniform(2.0, 8.0, 2)
+        angles = np.sort(rng.uniform(0, 2 * np.pi, 6))
+        ring = centre + rng.uniform(0.5, 1.5, (6, 1)) * np.c_[np.cos(angles), np.sin(angles)]
+        ring[::2] = np.round(ring[::2] / 0.05) * 0.05  # on cell boundaries, as ray hits lie
+        a, b = polygon_coverage(ring, near), polygon_coverage(ring, far)
+        np.testing.assert_array_equal(b.rows - 3000, a.rows)
+        np.testing.assert_array_equal(b.cols - 4000, a.cols)
+        np.testing.assert_allclose(b.fractions, a.fractions, rtol=0, atol=1e-9)
+        assert a.fractions.min() > 1e-9
