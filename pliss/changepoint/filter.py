@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from pliss.changepoint.hazard import Hazard, constant_log_hazard
+from pliss.errors import PlissInputError
 
 
 @dataclass(frozen=True)
@@ -107,6 +108,7 @@ class RunLengthFilter:
         self._backpointers = array("q")  # 8 bytes a step: the MAP segmentation's memory
         self._records: list[np.ndarray] = []
         self._rng_mark = None  # (generator, its state) before the step drew from it
+        self._generation = getattr(model, "generation", None)  # of the registry its states use
 
     def __repr__(self) -> str:
         settings = ", ".join(f"{k}={v}" for k, v in self._repr_settings().items())
@@ -132,6 +134,15 @@ class RunLengthFilter:
         the caller may go on with the next sample.
         """
         x = self.model.check_sample(x)
+        if getattr(self.model, "generation", None) != self._generation:
+            if self._states is None:  # nothing absorbed yet: take the compacted registry
+                self._generation = self.model.generation
+                self.refresh_prior()
+        if getattr(self.model, "generation", None) != self._generation:
+            raise PlissInputError(
+                f"model: {self.model!r} was compacted by another filter since this one's last "
+                "sample, so its states' columns mean other counts now; give each filter its "
+                "own model")
         marks = (self.t, len(self._backpointers), len(self._records))
         # The step replaces these (never changes them in place): kept to put back.
         kept = (self.run_lengths, self.log_probs, self._states, self._log_max)
@@ -241,6 +252,7 @@ class RunLengthFilter:
         if self._states is None:
             return list(held)
         self._states, *held = segments.compact([self._states, *held])
+        self._generation = getattr(self.model, "generation", None)
         self.refresh_prior()  # its registered columns were as many as before
         return held
 

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 import pliss.changepoint.models.dcm as dcm
-from pliss.changepoint import DCMModel
+from pliss.changepoint import ConstantHazard, DCMModel, ParticleBOCPD, segment
+from pliss.errors import PlissInputError
 from pliss.places import (
     PlaceLabeler,
     fit_place_models,
@@ -12,6 +13,7 @@ from pliss.places import (
     make_place_stream,
     training_set,
 )
+from pliss.places.bootstrap import simulate_dcm
 from pliss.places.learning import compact_segments
 from pliss.places.novelty import calibrate_places
 
@@ -112,3 +114,22 @@ def test_segment_compacts_a_dcm_series_and_finds_the_same_changes(monkeypatch):
     np.testing.assert_allclose(compact.cp_probability, plain.cp_probability, rtol=1e-9,
                                atol=1e-12)
     assert compact_width < plain_width
+
+
+def test_a_filter_whose_model_another_filter_compacted_refuses_its_next_sample():
+    """Sharing one DCMModel is exact until one filter compacts it: the other's states then
+    read other pairs in their columns (a broadcast error, or silently wrong numbers)."""
+    rng = np.random.default_rng(0)
+    frames = np.vstack([simulate_dcm(rng.gamma(0.3, 1.0, 64) + 0.01, 500, 2000, rng)
+                        for _ in range(6)])
+    model = DCMModel(alpha0=np.ones(64))
+    first = ParticleBOCPD(model, ConstantHazard(100.0), n_particles=30, rng=2)
+    waiting = ParticleBOCPD(model, ConstantHazard(100.0), n_particles=30, rng=2)
+    for x in frames[:100]:
+        first.update(x)
+    segment(frames[100:], model, method="particles", rng=1)  # compacts the shared model
+    assert model.generation > 0
+    with pytest.raises(PlissInputError, match="was compacted by another filter"):
+        first.update(frames[100])
+    assert first.t == 99  # refused before anything changed
+    assert np.isfinite(waiting.update(frames[0]).cp_probability)  # nothing absorbed yet: fine

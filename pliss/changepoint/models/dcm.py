@@ -77,6 +77,12 @@ class DCMModel:
         step every histogram), so the cost of a step is dominated by the young hypotheses.
         ``None`` refits every hypothesis at every step.
 
+    Notes
+    -----
+    Its states' columns of large counts are numbered by the model's own registry, which
+    :meth:`compact` renumbers (:attr:`generation` counts the compactions): a filter whose
+    model another filter compacted refuses its next sample; give each filter its own model.
+
     Examples
     --------
     >>> model = DCMModel(alpha0=np.full(4, 0.5))
@@ -97,6 +103,7 @@ class DCMModel:
         cap: int = DEFAULT_CAP,
         refit_window: int | None = 16,
     ):
+        self.generation = 0  # compactions so far: states of earlier ones read other pairs
         self.alpha0 = check_alpha(alpha0, "alpha0")
         self.dim = self.alpha0.shape[0]
         self.prior_strength = check_positive(prior_strength, "prior_strength")
@@ -323,6 +330,7 @@ class DCMModel:
                             enumerate(zip(self._tail_words, self._tail_values, strict=True))}
         self._tail_cache = (np.zeros(0, dtype=int), np.zeros(0))
         self._compacted_width = keep.size
+        self.generation += 1
         return [{**state, "tail": state["tail"][:, keep[keep < state["tail"].shape[1]]]}
                 for state in states]
 
