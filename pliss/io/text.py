@@ -1,4 +1,5 @@
-"""The one reader of the text files PLISS and simworld take (JSON, YAML, CSV, logs).
+"""The one reader of the text files PLISS and simworld take (JSON, YAML, CSV, logs), and the
+writer of the free-form provenance (``meta``) they carry.
 
 A file that cannot be read, or whose bytes are not UTF-8 (an image or an archive given where
 a CSV belongs, a truncated download), is a :class:`pliss.errors.PlissInputError` naming the
@@ -8,8 +9,11 @@ file and where its first bad byte lies, not a ``UnicodeDecodeError`` traceback.
 from __future__ import annotations
 
 import io
+import json
 import os
 from pathlib import Path
+
+import numpy as np
 
 from pliss.errors import PlissInputError
 
@@ -43,3 +47,18 @@ def yaml_problem(exc: Exception) -> str:
         code = character if isinstance(character, int) else ord(character[:1] or "\0")
         problem = f"character #x{code:04x} at offset {exc.position} is not allowed"
     return where + " ".join(str(problem if problem is not None else exc).split())
+
+
+def meta_json(meta: dict, **options) -> str:
+    """``meta`` (free-form provenance) as JSON, NumPy scalars and arrays as their values and
+    paths as text; anything else JSON cannot hold is an error naming it."""
+
+    def plain(value):
+        if isinstance(value, np.generic | np.ndarray):
+            return value.tolist()
+        if isinstance(value, os.PathLike):
+            return os.fspath(value)
+        raise PlissInputError(f"meta: expected JSON values (numbers, text, lists, objects), "
+                              f"got {type(value).__name__} {value!r}")
+
+    return json.dumps(meta, default=plain, **options)

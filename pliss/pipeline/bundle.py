@@ -22,7 +22,7 @@ from pliss.errors import PlissInputError
 from pliss.features import Codebook, FeatureExtractor, load_codebook, save_codebook
 from pliss.features.registry import get_kind
 from pliss.io.atomic import atomic_directory
-from pliss.io.text import read_text
+from pliss.io.text import meta_json, read_text
 from pliss.places import PlaceModels
 from pliss.validation import check_format_version
 
@@ -80,7 +80,7 @@ class ModelBundle:
                 "codebook": None if self.codebook is None else "codebook.npz",
                 "places": "places.npz", "labels": list(self.places.names), "meta": self.meta,
             }
-            (tmp / "model.json").write_text(json.dumps(description, indent=2), encoding="utf-8")
+            (tmp / "model.json").write_text(meta_json(description, indent=2), encoding="utf-8")
         return path
 
     @classmethod

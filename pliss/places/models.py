@@ -37,6 +37,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io.npz import load_npz, save_npz
+from pliss.io.text import meta_json
 from pliss.places.frames import (
     DEFAULT_MAX_TOTAL,
 )
@@ -208,7 +209,7 @@ class PlaceModels:
             "alpha0": self.alpha0,
             "significance": np.array(self.significance),
             "frame_total": np.array(self.frame_total),
-            "meta": np.array(json.dumps(self.meta)),
+            "meta": np.array(meta_json(self.meta)),
         }
         arrays["max_total"] = np.array(-1 if self.max_total is None else self.max_total)
         if self.train_counts is not None:

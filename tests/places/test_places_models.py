@@ -394,3 +394,16 @@ def test_the_unsupervised_prior_is_fitted_to_a_sample_of_the_stream(world):
     assert np.array_equal(everything, learn_prior(h))
     with pytest.raises(PlissInputError, match="histograms"):
         unsupervised_prior(np.zeros((3,)), rng=0)
+
+
+def test_meta_holding_numpy_values_is_saved_as_their_values(tmp_path, world):
+    """A numpy scalar in meta had raised json's bare 'int64 is not JSON serializable'."""
+    _, places, _ = world
+    tagged = replace(places, meta={"seed": np.int64(3), "levels": np.arange(2),
+                                   "source": tmp_path / "homes"})
+    tagged.save(tmp_path / "places.npz")
+    assert PlaceModels.load(tmp_path / "places.npz").meta == {
+        "seed": 3, "levels": [0, 1], "source": str(tmp_path / "homes")}
+    with pytest.raises(PlissInputError, match="meta: expected JSON values .* got object"):
+        replace(places, meta={"x": object()}).save(tmp_path / "other.npz")
+    assert not (tmp_path / "other.npz").exists()
