@@ -8,8 +8,9 @@ Everything goes into one folder written atomically (it appears complete or not a
   ``map_regions`` (H, W) int32, each cell's region (:mod:`pliss.maps.regions`);
 * ``probabilities.npz``: ``probabilities`` (H, W, L), ``view_counts`` (H, W), ``names``,
   ``resolution``, ``origin``;
-* ``labels.png``: the labels in colour (:func:`label_colours`) with a legend of those
-  shown, occupied cells black when given, north up;
+* ``labels.png``: the part of the map frames viewed (with a margin), the labels in colour
+  (:func:`label_colours`) with a legend of those shown, occupied cells black when given, north
+  up;
 * ``regions.geojson``: one MultiPolygon feature per label (map metres), cell-exact;
 * ``report.json``: CRF energy before and after, frame counts, settings, accuracy if known.
 """
@@ -147,10 +148,17 @@ def _png(result: MapLabeling, path: Path, occupied: np.ndarray | None = None,
     rgb = table[np.where(result.labels >= 0, result.labels, len(result.names))]
     if occupied is not None:
         rgb[occupied] = OCCUPIED
-    h, w = result.labels.shape
-    side = 8.0 / max(h, w)
+    # The part a frame viewed, with a margin: a robot's map is often mostly unknown around it.
+    rows, cols = _drawn_window(result.view_counts > 0)
+    rgb = rgb[rows, cols]
+    h, w = rgb.shape[:2]
+    side = min(max(8.0, max(h, w) / 150.0), 24.0) / max(h, w)  # inches a cell; 150 cells an inch
     fig, ax = plt.subplots(figsize=(max(4.0, side * w) + 2.5, max(3.0, side * h)))
-    ax.imshow(rgb, origin="lower", extent=result.geometry.extent, interpolation="nearest")
+    x0, y0 = result.geometry.origin
+    res = result.geometry.resolution
+    extent = (x0 + cols.start * res, x0 + cols.stop * res, y0 + rows.start * res,
+              y0 + rows.stop * res)
+    ax.imshow(rgb, origin="lower", extent=extent, interpolation="nearest")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     shown = np.unique(result.labels[result.labels >= 0])
@@ -161,6 +169,18 @@ def _png(result: MapLabeling, path: Path, occupied: np.ndarray | None = None,
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     fig.savefig(path, dpi=100, bbox_inches="tight")
     plt.close(fig)
+
+
+def _drawn_window(viewed: np.ndarray, margin: float = 0.05) -> tuple[slice, slice]:
+    """Rows and columns of the viewed cells' bounding box, widened on each side by ``margin``
+    of its larger side (the whole map when no cell was viewed)."""
+    h, w = viewed.shape
+    rows, cols = np.flatnonzero(viewed.any(axis=1)), np.flatnonzero(viewed.any(axis=0))
+    if not rows.size:
+        return slice(0, h), slice(0, w)
+    (r0, r1), (c0, c1) = (int(rows[0]), int(rows[-1]) + 1), (int(cols[0]), int(cols[-1]) + 1)
+    pad = max(1, int(margin * max(r1 - r0, c1 - c0)))
+    return slice(max(r0 - pad, 0), min(r1 + pad, h)), slice(max(c0 - pad, 0), min(c1 + pad, w))
 
 
 def write_outputs(

@@ -122,3 +122,16 @@ def test_the_crf_on_the_active_cells_box_is_the_crf_on_the_whole_map(walls):
     pasted[cropped.window] = part.labels
     np.testing.assert_array_equal(pasted, full.labels)
     assert (full.labels[counts > 0] >= 0).all() and part.n_cycles == full.n_cycles
+
+
+def test_the_map_figure_draws_the_viewed_part_of_a_large_map():
+    from pliss.maps.outputs import _drawn_window
+
+    viewed = np.zeros((4000, 4000), bool)
+    viewed[1000:1200, 2000:2400] = True  # a home in a gmapping-sized grid
+    rows, cols = _drawn_window(viewed)
+    assert (rows, cols) == (slice(980, 1220), slice(1980, 2420))  # 5 % of 400 cells around
+    assert _drawn_window(np.zeros((30, 40), bool)) == (slice(0, 30), slice(0, 40))
+    edge = np.zeros((50, 50), bool)
+    edge[0:10, 45:50] = True
+    assert _drawn_window(edge) == (slice(0, 11), slice(44, 50))  # clipped to the map
