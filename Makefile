@@ -3,31 +3,38 @@ SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-STAMP := $(VENV)/.installed-stamp
 # Debian packages: OSMesa / EGL for offscreen rendering (libgl1 brings Mesa's DRI drivers,
-# libxrender1 is loaded by pyglet when pyrender is imported), a C compiler and Python headers
-# (fast-bocpd, in the bench extra, ships no wheel), venv.
-APT_PACKAGES := libosmesa6 libegl1 libegl-mesa0 libgl1 libxrender1 libglib2.0-0 \
-    gcc libc6-dev python3-dev python3-venv
+# libxrender1 is loaded by pyglet when pyrender is imported) and venv; for the tests and
+# benchmarks also a C compiler and Python headers (fast-bocpd, in the bench extra, ships no
+# wheel).
+APT_RUN := libosmesa6 libegl1 libegl-mesa0 libgl1 libxrender1 libglib2.0-0 python3-venv
+APT_BUILD := gcc libc6-dev python3-dev
+# The demo needs the package with its extras; the tests and benchmarks their tools and peers.
 EXTRAS := all,dev,bench
+APT_PACKAGES := $(APT_RUN) $(APT_BUILD)
+demo: EXTRAS := all
+demo: APT_PACKAGES := $(APT_RUN)
+STAMP = $(VENV)/.installed-$(EXTRAS)
 
-.PHONY: setup test demo bench lint clean
+.PHONY: setup install test demo bench lint clean
 
-setup: $(STAMP)
+setup: install
 
-$(STAMP): pyproject.toml Makefile
-	@missing=""; for p in $(APT_PACKAGES); do \
+# One stamp per set of extras: `make demo` installs fewer, `make test` adds the rest.
+install: pyproject.toml Makefile
+	@[ -f $(STAMP) ] && [ $(STAMP) -nt pyproject.toml ] && [ $(STAMP) -nt Makefile ] && exit 0; \
+	missing=""; for p in $(APT_PACKAGES); do \
 	    dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
 	if [ -n "$$missing" ]; then \
 	    if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
 	        echo "installing Debian packages:$$missing"; \
 	        apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
 	    else echo "missing Debian packages:$$missing (run as root: apt-get install$$missing)"; fi; \
-	fi
-	@[ -x $(BIN)/python ] || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e ".[$(EXTRAS)]"
-	@touch $(STAMP)
+	fi; \
+	set -e; [ -x $(BIN)/python ] || $(PYTHON) -m venv $(VENV); \
+	$(BIN)/python -m pip install -q --upgrade pip; \
+	$(BIN)/python -m pip install -q -e ".[$(EXTRAS)]"; \
+	touch $(STAMP)
 
 test: setup
 	$(BIN)/ruff check .
