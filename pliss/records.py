@@ -29,6 +29,8 @@ def _equal(a: Any, b: Any) -> bool:
             return False
         numeric = a.dtype.kind in "fc" and b.dtype.kind in "fc"
         return bool(np.array_equal(a, b, equal_nan=numeric))
+    if dataclasses.is_dataclass(a) and not isinstance(a, type) and type(a) is type(b):
+        return same_fields(a, b)  # a record inside a record (a place's training views)
     if isinstance(a, dict) and isinstance(b, dict):
         return a.keys() == b.keys() and all(_equal(a[k], b[k]) for k in a)
     if isinstance(a, list | tuple) and isinstance(b, list | tuple):

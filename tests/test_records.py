@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -38,6 +39,11 @@ def test_records_compare_by_value(tmp_path, places):
     assert models == PlaceModels.load(tmp_path / "places.npz") == copy.deepcopy(models)
     assert models != fit_place_models(*training_set(stream, per_place=20, rng=1), rng=0)
     assert models != "places"
+    viewed = fit_place_models(*training_set(stream, per_place=20, rng=0), rng=0, keep_views=True)
+    viewed.save(tmp_path / "views.npz")  # a record (the training views) inside a record
+    assert viewed == PlaceModels.load(tmp_path / "views.npz") and viewed != models
+    nan = replace(models, heldout_quantiles=np.full(10, np.nan))
+    assert nan == copy.deepcopy(nan)  # NaN where nothing was measured equals NaN
     first = [PlaceLabeler(places=models, rng=5).update(x) for x in stream.histograms[:3]]
     again = [PlaceLabeler(places=models, rng=5).update(x) for x in stream.histograms[:3]]
     assert first == again and first[0] != first[1]

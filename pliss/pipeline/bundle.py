@@ -24,13 +24,14 @@ from pliss.features.registry import get_kind
 from pliss.io.atomic import atomic_directory
 from pliss.io.text import meta_json, read_text
 from pliss.places import PlaceModels
+from pliss.records import same_fields
 from pliss.validation import check_format_version
 
 FORMAT_NAME = "pliss-model"
 FORMAT_VERSION = 1
 
 
-@dataclass(frozen=True, repr=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class ModelBundle:
     """Feature extraction settings and place models, saved and loaded together.
 
@@ -56,6 +57,8 @@ class ModelBundle:
     codebook: Codebook | None
     places: PlaceModels
     meta: dict = field(default_factory=dict)
+
+    __eq__ = same_fields  # arrays by value (pliss.records)
 
     def __repr__(self) -> str:
         words = None if self.codebook is None else self.codebook.n_words
