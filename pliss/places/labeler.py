@@ -237,7 +237,7 @@ class PlaceLabeler:
         self._segment = SegmentTrail()  # the MAP segment, for revisits (label names)
         self._learnt_until = -1  # the last frame a place learnt from
         self._recent: deque = deque(maxlen=self.min_segment)  # the last thinned frames
-        self._filled: deque = deque(maxlen=max(DEFAULT_LENGTHS) + 1)  # non-empty frames
+        self._nonempty_frames: deque = deque(maxlen=max(DEFAULT_LENGTHS) + 1)  # their times
         self._previous_label, self._n_new = -1, 0
         self._forgotten: list[str] = []  # labels dropped while absorbing the current frame
 
@@ -262,7 +262,7 @@ class PlaceLabeler:
         if x.any():  # an empty frame says nothing about the place: the test skips it
             self.test.append(x)
             self._recent.append(x)
-            self._filled.append(t)
+            self._nonempty_frames.append(t)
         best = self.filter.map_index
         start = t - int(self.filter.run_lengths[best])
         # The MAP segment's statistics at this frame, once for the trails that follow it.
@@ -272,10 +272,11 @@ class PlaceLabeler:
             self._follow_segment(row, start)
         self._follow_discovery(best, start, row)
         created = False
-        length = sum(frame >= start for frame in self._filled)  # the segment's non-empty frames
+        length = sum(frame >= start for frame in self._nonempty_frames)  # the segment's own
         if self.model.n_labels == 0:
             created = True
         elif x.any() and self._is_test_length(length) and self._all_rejected(best, length):
+            # (An empty frame leaves the length, so its test would repeat the last one.)
             # Two rejections in a row of the same segment (at consecutive test lengths) make a
             # new place: a single test at 1% per length would fire on every few known visits.
             created = self._last_rejection == (start, self._previous_test_length(length))

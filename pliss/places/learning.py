@@ -67,10 +67,11 @@ class PlaceNull:
     def learnt(self, stats: PolyaStatistics, prior_strength: float | None) -> PlaceNull:
         """The null of the place fitted to ``stats``, one visit more: its calibration is
         kept until the frames grow by ``RECALIBRATION_GROWTH``."""
+        frames = stats.n_docs - stats.totals.get(0, 0)  # an empty frame teaches nothing
         keep = (self.calibration is not None
-                and stats.n_docs < RECALIBRATION_GROWTH * self.calibrated_frames)
+                and frames < RECALIBRATION_GROWTH * self.calibrated_frames)
         return replace(self, calibration=self.calibration if keep else None,
-                       training_frames=stats.n_docs, training_visits=self.training_visits + 1,
+                       training_frames=frames, training_visits=self.training_visits + 1,
                        prior_strength=prior_strength, statistics=stats,
                        calibrated_frames=self.calibrated_frames if keep else None)
 

@@ -109,6 +109,10 @@ class Calibration:
     significance: float
     chi_square_threshold: float
 
+    def __post_init__(self):  # its own arrays: a model's stored rows may change later
+        object.__setattr__(self, "lengths", np.array(self.lengths))
+        object.__setattr__(self, "thresholds", np.array(self.thresholds, dtype=float))
+
     @property
     def max_length(self) -> int:
         """Longest calibrated segment: longer segments are not tested."""
@@ -342,4 +346,4 @@ def _level_quantiles(places, view_ratio, test_model: DCMModel | None) -> np.ndar
             "test_prior_strength: the models' held-out level was measured for a test estimate "
             f"of {measured:g} frames' prior, got {test_model.prior_strength:g}; give that value "
             "or calibrate them again")
-    return places.heldout_quantiles
+    return places.heldout_quantiles.copy()

@@ -283,11 +283,15 @@ def test_a_pickled_labeler_resumes_as_the_one_that_went_on(world):
                 np.testing.assert_array_equal(a.distribution, b.distribution)
                 assert a.cp_probability == b.cp_probability
             np.testing.assert_array_equal(resumed.changepoints(), labeler.changepoints())
-    mine = replace(places, alphas=places.alphas.copy(), alpha0=places.alpha0.copy())
+    mine = replace(places, alphas=places.alphas.copy(), alpha0=places.alpha0.copy(),
+                   thresholds=places.thresholds.copy())
     first, untouched = PlaceLabeler(places=mine, rng=7), PlaceLabeler(places=places, rng=7)
     run(first, frames[:40])
     run(untouched, frames[:40])
+    stored = first._calibration(0).thresholds.copy()
     mine.alphas[:] *= 3.0  # the caller reuses its models for something else
     mine.alpha0[:] *= 3.0
+    mine.thresholds[:] = -1e9
+    np.testing.assert_array_equal(first._calibration(0).thresholds, stored)
     for a, b in zip(run(first, frames[40:]), run(untouched, frames[40:]), strict=True):
         np.testing.assert_array_equal(a.distribution, b.distribution)

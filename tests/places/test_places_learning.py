@@ -29,8 +29,8 @@ def test_a_learnt_null_keeps_its_calibration_until_the_frames_grow():
     calibration = Calibration(np.array([6, 8]), np.array([10.0, 12.0]), 0.01, 100.0)
 
     class Frames:
-        def __init__(self, n_docs):
-            self.n_docs = n_docs
+        def __init__(self, n_docs, empty=0):
+            self.n_docs, self.totals = n_docs + empty, {0: empty} if empty else {}
 
     null = PlaceNull(calibration, training_frames=20, training_visits=1, calibrated_frames=20)
     kept = null.learnt(Frames(int(20 * RECALIBRATION_GROWTH) - 1), prior_strength=2.0)
@@ -39,6 +39,10 @@ def test_a_learnt_null_keeps_its_calibration_until_the_frames_grow():
     grown = kept.learnt(Frames(30), prior_strength=None)
     assert grown.calibration is None and grown.calibrated_frames is None
     assert (grown.training_frames, grown.training_visits) == (30, 3)
+    # Empty frames (no features) are no training frames: 29 frames and 20 empty ones keep
+    # the calibration as 29 frames do, and the null re-fits 29.
+    gapped = null.learnt(Frames(29, empty=20), prior_strength=2.0)
+    assert gapped.calibration is calibration and gapped.training_frames == 29
 
 
 @pytest.fixture(scope="module")
