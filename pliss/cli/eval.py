@@ -148,7 +148,7 @@ def format_text(report: dict) -> str:
         segments = report["by_segments"]
         lines.append(f"read by segments after the run: labeling accuracy "
                      f"{_share(segments['labeling_accuracy'])}; per category: "
-                     + _per_category(segments["per_category"])
+                     + (_per_category(segments["per_category"]) or "no frame scored")
                      + f"; average {_share(segments['category_average'])}")
         if "discovered" in segments:
             lines.append("read by segments, " + _discovered(segments["discovered"]))

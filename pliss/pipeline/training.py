@@ -235,11 +235,11 @@ def train_model(
         raise PlissInputError(f"labels: {reserved} name the places a run finds (new-N); rename "
                               f"the category")
     _check_spellings(parts)
-    if sum(len(part.indices) for part in parts) < 2:  # the prior is fitted to two or more
-        frames = sum(len(part.source) for part in parts)
-        raise PlissInputError(f"--every {every}: keeps {sum(len(p.indices) for p in parts)} of "
-                              f"the sources' {frames} labeled frames; training needs 2 or more"
-                              + (" (a smaller --every keeps more)" if every > 1 else ""))
+    kept = sum(len(part.indices) for part in parts)
+    if kept < 2:  # the prior is fitted to two or more
+        raise PlissInputError(f"training needs 2 labeled frames or more, got {kept}"
+                              + (f" (--every {every} keeps one frame in {every}; a smaller "
+                                 "one keeps more)" if every > 1 else ""))
     if label_by == "room" and len(parts) > 1:
         _check_rooms_agree(parts)
     codebook = None

@@ -313,9 +313,11 @@ def _counts(fields: dict, key: str, path: Path, n_labels: int) -> np.ndarray | N
 def _count(fields: dict, key: str, path: Path, *, default, minimum: float = 0,
            integer: bool = True, absent=None):
     """A scalar count (``absent``: the writer's value for none), else an error naming it."""
-    if key not in fields or (absent is not None and fields[key] == absent):
+    if key not in fields:
         return default
     value = np.asarray(fields[key])
+    if not value.ndim and np.issubdtype(value.dtype, np.number) and value == absent:
+        return default
     if (value.ndim or not np.issubdtype(value.dtype, np.number) or not np.isfinite(value)
             or value < minimum or (integer and value != np.round(value))):
         kind = "an integer" if integer else "a number"

@@ -55,3 +55,5 @@ def test_a_gaussian_sample_too_large_to_square_is_refused():
     with pytest.raises(PlissInputError, match=r"sample: expected magnitudes of at most 1e\+150"):
         segment(np.array([0.0, 1e160, 0.0]), GaussianModel())
     assert np.isfinite(segment(np.array([0.0, 1e140, 0.0]), GaussianModel()).log_evidence)
+    with pytest.raises(PlissInputError, match=r"mu0: expected magnitudes .* got 1e\+200 at 1"):
+        GaussianModel(dim=2, mu0=[0.0, 1e200])  # a prior as pliss segment --prior refuses it

@@ -57,5 +57,5 @@ def test_e2e_too_few_frames_kept_names_every(homes, tmp_path, capsys):
     for other in [p for p in root.iterdir() if p.name != category]:
         shutil.rmtree(other)
     assert main(["train", str(root), "--every", "3", "--out", str(tmp_path / "m")]) == 2
-    assert ("--every 3: keeps 1 of the sources' 2 labeled frames; training needs 2 or more (a "
-            "smaller --every keeps more)") in capsys.readouterr().err
+    assert ("training needs 2 labeled frames or more, got 1 (--every 3 keeps one frame in 3; a "
+            "smaller one keeps more)") in capsys.readouterr().err

@@ -54,6 +54,7 @@ class GaussianModel:
             if value.ndim and value.shape[0] not in (1, self.dim):
                 raise PlissInputError(f"{name}: expected one value or dim = {self.dim} values, "
                                       f"got {value.shape[0]}")
+            _check_magnitude(value, name)
             if name != "mu0" and not np.all(value > 0):
                 raise PlissInputError(f"{name}: expected values > 0, got {value}")
             setattr(self, name, np.broadcast_to(value, (self.dim,)).copy())
@@ -70,9 +71,7 @@ class GaussianModel:
         x = check_array(x, "sample", ndim=(0, 1)).reshape(-1)
         if x.shape[0] != self.dim:
             raise PlissInputError(f"sample: expected {self.dim} values, got {x.shape[0]}")
-        if np.abs(x).max(initial=0.0) > MAX_MAGNITUDE:  # squared, it would overflow
-            raise PlissInputError(f"sample: expected magnitudes of at most {MAX_MAGNITUDE:g} "
-                                  f"(the model squares them), got {x.tolist()}")
+        _check_magnitude(x, "sample")
         return x
 
     def prior_state(self) -> dict:
@@ -125,3 +124,13 @@ class GaussianModel:
     def take(self, state: dict, indices: np.ndarray) -> dict:
         """The hypotheses at ``indices`` ``(K,)`` int, in that order."""
         return take_fields(state, indices)
+
+
+def _check_magnitude(values: np.ndarray, name: str) -> None:
+    """Refuse values the model would overflow squaring, naming the largest."""
+    values = np.atleast_1d(values)
+    largest = int(np.argmax(np.abs(values))) if values.size else 0
+    if values.size and abs(values[largest]) > MAX_MAGNITUDE:
+        raise PlissInputError(f"{name}: expected magnitudes of at most {MAX_MAGNITUDE:g} (the "
+                              f"model squares them), got {values[largest]:g} at {largest}")
+
