@@ -1,7 +1,8 @@
 """Image input for the feature extractors: checks, grey and colour conversion, resizing, files.
 
 Every extractor accepts the same images: ``(H, W)`` grey or ``(H, W, 3)`` RGB (``(H, W, 1)`` is
-read as grey), of dtype ``uint8`` (0-255), ``uint16`` (0-65535) or float in ``[0, 1]``. Floats
+read as grey, ``(H, W, 4)`` RGBA as its RGB), of dtype ``uint8`` (0-255), ``uint16`` (scaled
+by the frame's own largest value, as a 16-bit file is read) or float in ``[0, 1]``. Floats
 outside ``[0, 1]`` are refused rather than guessed at (divide 0-255 floats by 255). Inputs are
 never modified.
 

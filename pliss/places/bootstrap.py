@@ -33,11 +33,12 @@ REFIT_BUDGET = 10_240
 """Training frames the re-fits of one calibration inside a run draw in all (``refit_budget``):
 the 40 re-fits of a place learnt from up to 256 frames, fewer for a larger place (whose re-fits
 lie nearer each other), never fewer than ``MIN_REFITS``. A calibration's stall grows with a
-place's frames a tenth as fast as with 40 re-fits (3.4 s at 3,000 frames, where it took 21 s);
-the thresholds equal the 40 re-fits' within their bootstrap noise
-(``benchmarks/calibration.py``)."""
+place's frames a tenth as fast as with 40 re-fits (5.3 against 26.1 s at 3,000 frames, side
+by side); the thresholds lie about as far from the 40 re-fits' as those of two seeds apart
+(72 against 59 nats at 3,000 frames; ``benchmarks/calibration.py``)."""
 
 MIN_REFITS = 4
+"""Fewest re-fits of a calibration's null within ``REFIT_BUDGET``."""
 
 _WIDTH_RATIO = 1.25  # between the exceedance widths pairs are grouped by
 

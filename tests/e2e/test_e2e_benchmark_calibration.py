@@ -23,4 +23,6 @@ def test_e2e_benchmark_calibration_quick():
         calibration, draws, ratio = (float(cell) for cell in row.strip("|").split("|")[1:4])
         assert calibration > 0 and draws > 0 and ratio > 0  # figures, not timings to judge
     gap, spread = rows[-1].strip("|").split("|")[-1].split("/")
-    assert float(gap) >= 0 and spread.strip() == "-"  # one seed: no spread to show
+    assert spread.strip() == "-"  # one seed: no spread to show
+    # The thresholds' largest difference: the two calibrations hold for one place.
+    assert 0 <= float(gap) < 1000

@@ -134,7 +134,7 @@ def test_one_frame_of_any_dtype_gives_one_histogram():
 
 def test_a_12_bit_frame_gives_one_histogram_as_an_array_or_a_file(tmp_path):
     """A camera's 12-bit frame in 16-bit words is read as a 16-bit file is, by its own
-    largest value (dividing by 257 had left it 16 grey levels), in grey and in colour."""
+    largest value (dividing by 257 had left it 14 grey levels), in grey and in colour."""
     from pliss.features.images import to_rgb_float
     from pliss.io.image_file import read_image_file, write_image_file
 

@@ -13,6 +13,7 @@ from pliss.errors import PlissInputError
 from pliss.features.codebook import Codebook, load_codebook, save_codebook
 from pliss.io.run import RunWriter, read_run
 from pliss.io.sequence import Sequence
+from pliss.pipeline import ModelBundle
 from pliss.places import fit_place_models, make_place_stream, training_set
 from pliss.places.models import PlaceModels
 
@@ -67,7 +68,17 @@ def _places(tmp_path):
     return path, _npz_version, lambda: PlaceModels.load(path)
 
 
-@pytest.mark.parametrize("make", [_run, _sequence, _codebook, _places])
+def _bundle(tmp_path):
+    stream = make_place_stream(n_known=2, n_unseen=0, dim=256, frame_total=100, n_visits=3,
+                               dwell=(10, 20), rng=1)
+    places = fit_place_models(*training_set(stream, per_place=10, rng=0), rng=0)
+    ModelBundle(kind="centrist3", levels=0, max_side=None, codebook=None,
+                places=places).save(tmp_path / "model")
+    return (tmp_path / "model" / "model.json", _json_version,
+            lambda: ModelBundle.load(tmp_path / "model"))
+
+
+@pytest.mark.parametrize("make", [_run, _sequence, _codebook, _places, _bundle])
 @pytest.mark.parametrize("version", [1.7, "1", "abc", None, 0, -3, 2, True, _MISSING],
                          ids=["1.7", "'1'", "abc", "None", "0", "-3", "2", "True", "missing"])
 def test_a_version_other_than_a_known_integer_is_refused_naming_the_file(tmp_path, make,
