@@ -9,12 +9,17 @@ BIN := $(VENV)/bin
 # wheel).
 APT_RUN := libosmesa6 libegl1 libegl-mesa0 libgl1 libxrender1 libglib2.0-0 python3-venv
 APT_BUILD := gcc libc6-dev python3-dev
-# The demo needs the package with its extras; the tests and benchmarks their tools and peers.
+# `make demo` alone needs the package with its extras; any other goal the tests' and
+# benchmarks' tools and peers too (an install with them serves the demo as well).
+ifeq ($(strip $(MAKECMDGOALS)),demo)
+EXTRAS := all
+APT_PACKAGES := $(APT_RUN)
+else
 EXTRAS := all,dev,bench
 APT_PACKAGES := $(APT_RUN) $(APT_BUILD)
-demo: EXTRAS := all
-demo: APT_PACKAGES := $(APT_RUN)
-STAMP = $(VENV)/.installed-$(EXTRAS)
+endif
+STAMP := $(VENV)/.installed-$(EXTRAS)
+FULL_STAMP := $(VENV)/.installed-all,dev,bench
 
 .PHONY: setup install test demo bench lint clean
 
@@ -22,13 +27,15 @@ setup: install
 
 # One stamp per set of extras: `make demo` installs fewer, `make test` adds the rest.
 install: pyproject.toml Makefile
-	@[ -f $(STAMP) ] && [ $(STAMP) -nt pyproject.toml ] && [ $(STAMP) -nt Makefile ] && exit 0; \
+	@for s in $(STAMP) $(FULL_STAMP); do \
+	    [ -f $$s ] && [ $$s -nt pyproject.toml ] && [ $$s -nt Makefile ] && exit 0; done; \
 	missing=""; for p in $(APT_PACKAGES); do \
 	    dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
 	if [ -n "$$missing" ]; then \
 	    if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
 	        echo "installing Debian packages:$$missing"; \
-	        apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
+	        apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+	            $$missing || exit 1; \
 	    else echo "missing Debian packages:$$missing (run as root: apt-get install$$missing)"; fi; \
 	fi; \
 	set -e; [ -x $(BIN)/python ] || $(PYTHON) -m venv $(VENV); \
