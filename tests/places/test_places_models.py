@@ -404,6 +404,6 @@ def test_meta_holding_numpy_values_is_saved_as_their_values(tmp_path, world):
     tagged.save(tmp_path / "places.npz")
     assert PlaceModels.load(tmp_path / "places.npz").meta == {
         "seed": 3, "levels": [0, 1], "source": str(tmp_path / "homes")}
-    with pytest.raises(PlissInputError, match="meta: expected JSON values .* got object"):
+    with pytest.raises(PlissInputError, match=r"meta: expected JSON values .* got object"):
         replace(places, meta={"x": object()}).save(tmp_path / "other.npz")
     assert not (tmp_path / "other.npz").exists()
