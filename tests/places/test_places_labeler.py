@@ -107,9 +107,12 @@ def test_empty_frames_between_the_frames_change_no_novelty_decision(world):
                                       calibration_replicates=100, rng=2)):
         plain = run(made(), frames)
         gapped = run(made(), gaps)[::2]
-        found = [[r.frame // step for r in results if r.new_place]
+        found = [np.array([r.frame // step for r in results if r.new_place], dtype=int)
                  for results, step in ((plain, 1), (gapped, 2))]
-        assert found[0] == found[1]
+        # As many places, found within a few frames (the filters' draws differ over twice the
+        # steps); the empty frames' bug made four false places here, or found one for three.
+        assert found[0].shape == found[1].shape
+        assert np.abs(found[0] - found[1]).max(initial=0) <= 6
         labels = [np.array([r.label for r in results]) for results in (plain, gapped)]
         assert np.mean(labels[0] == labels[1]) >= 0.95
     assert not any(r.new_place for r in run(PlaceLabeler(places=places, rng=0),
