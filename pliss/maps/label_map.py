@@ -62,6 +62,8 @@ class MapLabeling:
     regions : (H, W) int or None
         The map's regions the labels were read by (:func:`pliss.maps.regions.map_regions`);
         None without ``by_region``.
+    crf_cycles : int or None
+        Passes of alpha-expansion over the labels until no move helped; None without the CRF.
     """
 
     labels: np.ndarray
@@ -78,6 +80,7 @@ class MapLabeling:
     sensor: str
     backend: str | None
     regions: np.ndarray | None = None
+    crf_cycles: int | None = None
 
 
 def _camera_mount(sequence: Sequence) -> tuple[float, Mount]:
@@ -241,7 +244,7 @@ def label_map(
             without_view += 1
     accumulation = accumulator.result()
     accumulated = accumulation.labels()
-    labels, before, after, used = accumulated, None, None, None
+    labels, before, after, used, cycles = accumulated, None, None, None, None
     if crf:
         walls = grid if sensor == "laser" else None  # walls on the map's own cells
         energy = build_energy(accumulation, walls, smoothness=smoothness, adjacency=adjacency,
@@ -253,6 +256,7 @@ def label_map(
         labels = np.full(accumulated.shape, -1)  # cells outside the window are inactive
         labels[window] = result.labels
         used, before, after = result.backend, result.initial_energy, result.energy
+        cycles = result.n_cycles
     regions = None
     if by_region:
         regions = _regions_on(grid, factor, door_width)
@@ -262,7 +266,7 @@ def label_map(
         view_counts=accumulation.view_counts, names=names, geometry=geometry,
         energy_before=before, energy_after=after, n_frames=n, n_frames_without_view=without_view,
         n_frames_without_pose=int(n - posed.sum()), sensor=sensor, backend=used,
-        regions=regions,
+        regions=regions, crf_cycles=cycles,
     )
 
 

@@ -234,6 +234,7 @@ def write_outputs(
             "n_cells_viewed": int((result.view_counts > 0).sum()),
             "crf": result.energy_after is not None, "backend": result.backend,
             "energy_before": result.energy_before, "energy_after": result.energy_after,
+            "crf_cycles": result.crf_cycles,
             **(report or {}),
         }
         (tmp / "report.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")

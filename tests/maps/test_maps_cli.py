@@ -43,6 +43,7 @@ def test_map_from_a_run_writes_every_output(sequence_path, tmp_path):
     with np.load(out / "probabilities.npz") as data:
         np.testing.assert_allclose(data["probabilities"].sum(-1), 1.0)
     report = json.loads((out / "report.json").read_text())
+    assert isinstance(report["crf_cycles"], int) and report["crf_cycles"] >= 1
     assert report["energy_after"] <= report["energy_before"]
     assert report["accuracy"] > 0.85 and report["run_complete"] is True
     regions = json.loads((out / "regions.geojson").read_text())
