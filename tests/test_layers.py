@@ -81,15 +81,21 @@ def test_a_plain_install_declares_what_its_modules_import():
     assert set(anywhere) - core - extras == set()
 
 
-def test_the_command_line_imports_a_command_only_to_run_it():
-    probe = ("import sys\nfrom pliss.cli import main\n"
+def _modules_loaded(entry: str, argv: list[str], prefixes: tuple[str, ...]) -> list[str]:
+    """The modules of ``prefixes`` a fresh interpreter holds after ``entry``'s ``main(argv)``
+    (a help exits), sorted."""
+    probe = (f"import sys\nfrom {entry} import main\n"
              "try:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
-             "print(sorted(m for m in sys.modules if m.startswith(('pliss.cli.', "
-             "'pliss.places', 'scipy'))), file=sys.stderr)")
+             f"print(sorted(m for m in sys.modules if m.startswith({prefixes!r})), "
+             "file=sys.stderr)")
+    done = subprocess.run([sys.executable, "-c", probe, *argv], capture_output=True, text=True,
+                          timeout=120, check=True)
+    return eval(done.stderr.strip().splitlines()[-1])
+
+
+def test_the_command_line_imports_a_command_only_to_run_it():
     for argv, expected in ((["--help"], []), (["run", "--help"], ["pliss.cli.run"])):
-        done = subprocess.run([sys.executable, "-c", probe, *argv], capture_output=True,
-                              text=True, timeout=120, check=True)
-        loaded = eval(done.stderr.strip().splitlines()[-1])
+        loaded = _modules_loaded("pliss.cli", argv, ("pliss.cli.", "pliss.places", "scipy"))
         commands = [m for m in loaded if m.startswith("pliss.cli.") and m.count(".") == 2
                     and not m.split(".")[-1].startswith("_") and m != "pliss.cli.types"]
         assert commands == expected, loaded
@@ -98,14 +104,9 @@ def test_the_command_line_imports_a_command_only_to_run_it():
 
 
 def test_simworld_help_imports_no_renderer():
-    probe = ("import sys\nfrom simworld.cli import main\n"
-             "try:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
-             "print(sorted(m for m in sys.modules if m.startswith(('simworld.render', "
-             "'trimesh', 'pyrender', 'OpenGL'))), file=sys.stderr)")
     for argv in (["--help"], ["generate", "--help"], ["contact-sheet", "--help"]):
-        done = subprocess.run([sys.executable, "-c", probe, *argv], capture_output=True,
-                              text=True, timeout=120, check=True)
-        loaded = eval(done.stderr.strip().splitlines()[-1])
+        loaded = _modules_loaded("simworld.cli", argv,
+                                 ("simworld.render", "trimesh", "pyrender", "OpenGL"))
         assert set(loaded) <= {"simworld.render", "simworld.render.options",
                                "simworld.render.platform", "simworld.render.materials",
                                "simworld.render.textures", "simworld.render.contact_sheet"}, (

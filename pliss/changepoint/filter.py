@@ -134,15 +134,15 @@ class RunLengthFilter:
         the caller may go on with the next sample.
         """
         x = self.model.check_sample(x)
-        if getattr(self.model, "generation", None) != self._generation:
-            if self._states is None:  # nothing absorbed yet: take the compacted registry
-                self._generation = self.model.generation
-                self.refresh_prior()
-        if getattr(self.model, "generation", None) != self._generation:
-            raise PlissInputError(
-                f"model: {self.model!r} was compacted by another filter since this one's last "
-                "sample, so its states' columns mean other counts now; give each filter its "
-                "own model")
+        generation = getattr(self.model, "generation", None)
+        if generation != self._generation:
+            if self._states is not None:
+                raise PlissInputError(
+                    f"model: {self.model!r} was compacted by another filter since this one's "
+                    "last sample, so its states' columns mean other counts now; give each "
+                    "filter its own model")
+            self._generation = generation  # nothing absorbed yet: take the compacted registry
+            self.refresh_prior()
         marks = (self.t, len(self._backpointers), len(self._records))
         # The step replaces these (never changes them in place): kept to put back.
         kept = (self.run_lengths, self.log_probs, self._states, self._log_max)

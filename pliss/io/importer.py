@@ -37,12 +37,13 @@ IN_FLIGHT = 8  # frames queued for encoding at most: bounds memory
 # 640x480 frame); "compact" halves that with Huffman coding of row differences at about a
 # quarter of the speed; "small" is zlib level 6 with adaptive filters, the slowest. OpenCV
 # before 4.12 cannot choose the filter: there "fast" and "compact" take libpng's own.
-_FILTER = ((lambda name: (cv2.IMWRITE_PNG_FILTER, getattr(cv2, name)))
-           if hasattr(cv2, "IMWRITE_PNG_FILTER") else (lambda name: ()))
+_FILTER = hasattr(cv2, "IMWRITE_PNG_FILTER")
 PNG_PRESETS = {
-    "fast": (cv2.IMWRITE_PNG_COMPRESSION, 0, *_FILTER("IMWRITE_PNG_FILTER_NONE")),
+    "fast": (cv2.IMWRITE_PNG_COMPRESSION, 0,
+             *((cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_NONE) if _FILTER else ())),
     "compact": (cv2.IMWRITE_PNG_COMPRESSION, 1, cv2.IMWRITE_PNG_STRATEGY,
-                cv2.IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY, *_FILTER("IMWRITE_PNG_FILTER_UP")),
+                cv2.IMWRITE_PNG_STRATEGY_HUFFMAN_ONLY,
+                *((cv2.IMWRITE_PNG_FILTER, cv2.IMWRITE_PNG_FILTER_UP) if _FILTER else ())),
     "small": (cv2.IMWRITE_PNG_COMPRESSION, 6),
 }
 

@@ -265,25 +265,26 @@ def build_energy(
         factor = _coarsening(grid, accumulation)
         right, down = wall_weights(grid, factor)
         active = viewed if unviewed == "exclude" else viewed | coarsen_map(grid, factor).free
-    window = _bounding_window(active) if crop else None
+    window = bounding_window(active) if crop else None
     if window is not None:
         rows, cols = window
         active, right = active[window], right[rows, cols.start:cols.stop - 1]
         down = down[rows.start:rows.stop - 1, cols]
     log_probabilities = np.log(np.maximum(
-        accumulation.probabilities(*(() if window is None else (window,))), PROBABILITY_FLOOR))
+        accumulation.probabilities(window or (slice(None), slice(None))), PROBABILITY_FLOOR))
     unary = np.where(active[..., None], -log_probabilities, 0.0)
     right = right * active[:, :-1] * active[:, 1:]
     down = down * active[:-1, :] * active[1:, :]
     return GridEnergy(unary, smoothness * adjacency, right, down, active.copy(), window)
 
 
-def _bounding_window(active: np.ndarray) -> tuple[slice, slice]:
-    """Rows and columns of the smallest box holding every active cell (one cell if none)."""
-    rows, cols = np.flatnonzero(active.any(axis=1)), np.flatnonzero(active.any(axis=0))
+def bounding_window(cells: np.ndarray) -> tuple[slice, slice]:
+    """Rows and columns of the smallest box holding every true cell of ``cells`` ``(H, W)``
+    bool (the first cell alone when none is)."""
+    rows, cols = np.flatnonzero(cells.any(axis=1)), np.flatnonzero(cells.any(axis=0))
     if not rows.size:
         return slice(0, 1), slice(0, 1)
-    return slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1)
+    return slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1)
 
 
 def _coarsening(grid: OccupancyMap, accumulation: Accumulation) -> int:

@@ -25,6 +25,7 @@ import numpy as np
 
 from pliss.io.atomic import atomic_directory
 from pliss.io.images import natural_key
+from pliss.maps.crf import bounding_window
 from pliss.maps.label_map import MapLabeling
 
 
@@ -175,10 +176,9 @@ def _drawn_window(viewed: np.ndarray, margin: float = 0.05) -> tuple[slice, slic
     """Rows and columns of the viewed cells' bounding box, widened on each side by ``margin``
     of its larger side (the whole map when no cell was viewed)."""
     h, w = viewed.shape
-    rows, cols = np.flatnonzero(viewed.any(axis=1)), np.flatnonzero(viewed.any(axis=0))
-    if not rows.size:
+    if not viewed.any():
         return slice(0, h), slice(0, w)
-    (r0, r1), (c0, c1) = (int(rows[0]), int(rows[-1]) + 1), (int(cols[0]), int(cols[-1]) + 1)
+    (r0, r1), (c0, c1) = ((s.start, s.stop) for s in bounding_window(viewed))
     pad = max(1, int(margin * max(r1 - r0, c1 - c0)))
     return slice(max(r0 - pad, 0), min(r1 + pad, h)), slice(max(c0 - pad, 0), min(c1 + pad, w))
 
