@@ -13,7 +13,7 @@ import numpy as np
 
 from pliss.cli.types import non_negative_number, number_in, positive_int
 from pliss.errors import PlissInputError
-from pliss.io.atomic import check_replaceable, make_parent, warn_leftovers
+from pliss.io.atomic import check_replaceable, make_parent, sync_folder, warn_leftovers
 
 FORMATS = ("images", "video", "carmen", "rosbag")
 
@@ -197,7 +197,8 @@ def _move_in(targets: list[Path], out: Path, staging: Path) -> None:
                 os.replace(target, old)
             target.parent.mkdir(parents=True, exist_ok=True)
             moved.append((target, old))
-            os.replace(staging / "new" / relative, target)
+            os.replace(staging / "new" / relative, target)  # each written whole and synced
+            sync_folder(target.parent)
     except OSError as exc:
         for target, old in reversed(moved):
             if target.exists():

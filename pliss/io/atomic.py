@@ -1,7 +1,8 @@
 """Writes that never leave a half-written file or folder behind.
 
-Everything is written to a temporary sibling and renamed into place, so a crash or an
-error leaves either the old content or the new, never a mixture. A folder replacing an
+Everything is written to a temporary sibling, flushed to the disk (``fsync``) and renamed
+into place, and the rename flushed too, so a crash, an error or a power cut leaves either
+the old content or the new, never a mixture nor an empty file. A folder replacing an
 earlier one is swapped with it in one step where the system can (Linux's ``renameat2``), so
 even a hard kill leaves the output path holding one of the two. What a hard kill leaves of
 a temporary sibling (``.NAME.XXXXXXXX.tmp``) is reported when that output is next written.
@@ -50,7 +51,9 @@ def atomic_path(path: str | os.PathLike, *, suffix: str | None = None) -> Iterat
     try:
         with naming_write_errors(path):
             yield tmp_path
+            sync_file(tmp_path)
             os.replace(tmp_path, path)
+            sync_folder(path.parent)
     finally:
         if tmp_path.exists():
             tmp_path.unlink()
@@ -242,13 +245,45 @@ def atomic_directory(path: str | os.PathLike, *, marker: str | None = None,
     try:
         with naming_write_errors(path):
             yield tmp
+            sync_tree(tmp)
             if path.exists():
                 replace_folder(tmp, path)  # the old folder is now at tmp, removed below
             else:
                 os.replace(tmp, path)
+            sync_folder(path.parent)
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def sync_file(path: str | os.PathLike) -> None:
+    """Flush a written file's content to the disk (``fsync``), so a rename of it that
+    survives a power cut never names an empty or partial file."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def sync_folder(path: str | os.PathLike) -> None:
+    """Flush a folder's entries (the renames into it) to the disk; a no-op where folders
+    cannot be opened (Windows, whose renames are written through)."""
+    if os.name != "posix":
+        return
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def sync_tree(root: str | os.PathLike) -> None:
+    """Flush every file and folder under ``root`` (a folder about to be renamed into place)."""
+    for folder, _, files in os.walk(root):
+        for name in files:
+            sync_file(os.path.join(folder, name))
+        sync_folder(folder)
 
 
 def replace_folder(new: Path, path: Path) -> None:

@@ -25,6 +25,7 @@ from pliss.io.atomic import (
     naming_write_errors,
     open_temporary,
     remove_leftovers,
+    sync_folder,
     write_text,
 )
 from pliss.io.text import read_text
@@ -112,8 +113,11 @@ class RunWriter:
         try:
             for record in self._kept:
                 self.write(record)
-            # The handle follows the file through the rename: later frames are appended to it.
+            # The kept frames reach the disk before their file replaces the old one; the
+            # handle follows the file through the rename: later frames are appended to it.
+            os.fsync(self._handle.fileno())
             os.replace(tmp, frames)
+            sync_folder(self.path)
         except BaseException:
             self._handle.close()
             tmp.unlink(missing_ok=True)
@@ -123,7 +127,11 @@ class RunWriter:
     def __exit__(self, exc_type, exc, tb) -> None:
         try:
             with naming_write_errors(self.path / "frames.jsonl"):
-                self._handle.close()  # a line a full disk refused is still buffered
+                try:  # a line a full disk refused is still buffered
+                    self._handle.flush()
+                    os.fsync(self._handle.fileno())  # all frames on disk before "complete"
+                finally:
+                    self._handle.close()
         finally:
             self._write_meta(exc_type is None)
 

@@ -150,3 +150,47 @@ def test_what_a_hard_kill_left_beside_an_output_is_reported(tmp_path):
         with atomic_directory(tmp_path / "home3") as tmp:
             pass
     assert (tmp_path / ".home.ab12cd34.tmp").is_dir()  # reported, not removed
+
+
+def _record_syncs(monkeypatch):
+    """Log ``("sync", path)`` for each fsync and ``("rename", src, dst)`` for each rename."""
+    import pliss.io.atomic as atomic
+
+    log, fsync, replace = [], os.fsync, os.replace
+
+    def logged_fsync(fd):
+        log.append(("sync", os.path.realpath(f"/proc/self/fd/{fd}")))
+        fsync(fd)
+
+    def logged_replace(src, dst):
+        log.append(("rename", os.path.realpath(src), os.path.realpath(dst)))
+        replace(src, dst)
+
+    monkeypatch.setattr(os, "fsync", logged_fsync)
+    monkeypatch.setattr(os, "replace", logged_replace)
+    monkeypatch.setattr(atomic, "_exchange", lambda a, b: False)  # renames the log sees
+    return log
+
+
+def test_a_file_reaches_the_disk_before_its_rename_and_the_rename_after(tmp_path, monkeypatch):
+    log = _record_syncs(monkeypatch)
+    write_text(tmp_path / "a.txt", "new")
+    sync_tmp, rename, sync_parent = log
+    assert rename == ("rename", sync_tmp[1], str(tmp_path / "a.txt"))
+    assert sync_parent == ("sync", str(tmp_path))
+
+
+def test_a_folder_reaches_the_disk_whole_before_it_replaces_the_old(tmp_path, monkeypatch):
+    out = tmp_path / "model"
+    for content in ("old", "new"):
+        log = _record_syncs(monkeypatch)
+        with atomic_directory(out, marker="model.json") as tmp:
+            (tmp / "model.json").write_text(content)
+            (tmp / "frames").mkdir()
+            (tmp / "frames" / "0.png").write_bytes(b"x")
+        synced = {entry[1] for entry in log[:4] if entry[0] == "sync"}
+        assert synced == {str(tmp / "model.json"), str(tmp / "frames" / "0.png"),
+                          str(tmp / "frames"), str(tmp)}
+        assert all(entry[0] == "rename" for entry in log[4:-1]) and len(log) > 5
+        assert log[-1] == ("sync", str(tmp_path))  # the renames themselves
+    assert (out / "model.json").read_text() == "new"

@@ -232,3 +232,28 @@ def test_a_run_is_not_written_into_a_folder_of_other_data(tmp_path):
         writer.write({"frame": 0, "label": "a", "distribution": {"a": 1.0}})
     with RunWriter(empty, label_names=["a"]):
         pass
+
+
+def test_frames_reach_the_disk_before_they_replace_the_old_or_the_run_says_complete(
+        tmp_path, monkeypatch):
+    import os
+
+    path = tmp_path / "run"
+    records = [frame(0, "a", {"a": 1.0}), frame(1, "a", {"a": 1.0})]
+    with RunWriter(path, label_names=["a"]) as run:
+        run.write(records[0])
+    log, fsync, replace = [], os.fsync, os.replace
+    monkeypatch.setattr(os, "fsync", lambda fd: log.append(
+        ("sync", os.path.realpath(f"/proc/self/fd/{fd}"))) or fsync(fd))
+    monkeypatch.setattr(os, "replace", lambda a, b: log.append(
+        ("rename", os.path.realpath(a), os.path.realpath(b))) or replace(a, b))
+    frames, meta = str(path / "frames.jsonl"), str(path / "run.json")
+    with RunWriter(path, label_names=["a"], kept=records[:1]) as run:  # a resume
+        i = next(i for i, entry in enumerate(log) if entry[0] == "rename" and entry[2] == frames)
+        assert log[i - 1] == ("sync", log[i][1])  # the kept frames, before they replace the old
+        assert log[i + 1] == ("sync", str(path))
+        del log[:]
+        run.write(records[1])
+    completed = max(i for i, entry in enumerate(log) if entry[0] == "rename" and entry[2] == meta)
+    assert ("sync", frames) in log[:completed]
+    assert read_run(path).complete
