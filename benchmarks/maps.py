@@ -8,6 +8,10 @@
    PyMaxflow's ``aexpansion_grid`` on the same energy (uniform edge weights, since
    ``aexpansion_grid`` has no per-edge weights), with the energies reached; then ours with
    per-edge wall weights, and the BSD SciPy backend.
+3. A map in a large grid of unknown space (a gmapping grid of 4,000 x 4,000 cells at 5 cm
+   around a 25 x 30 m floor): accumulation and CRF (``build_energy(crop=True)`` and
+   alpha-expansion, 8 labels) on it, beside the same frames on the floor's own grid: seconds
+   and peak traced memory, and what sums over the whole grid would hold.
 
 Energies come from a synthetic floor plan: Voronoi rooms of random labels, data terms
 ``-log p`` of noisy per-cell distributions (a third of the cells misleading), Potts costs.
@@ -18,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import time
+import tracemalloc
 
 import numpy as np
 
@@ -25,7 +30,7 @@ from pliss.io.mapserver import OccupancyMap
 from pliss.maps.accumulate import GridAccumulator
 from pliss.maps.alpha_expansion import alpha_expansion
 from pliss.maps.coverage import polygon_coverage_shapely
-from pliss.maps.crf import GridEnergy, potts
+from pliss.maps.crf import GridEnergy, build_energy, potts
 from pliss.maps.viewed_laser import LaserViewedArea
 
 
@@ -85,8 +90,8 @@ def accumulation_rows(n_frames, rng, *, open_space):
     ours_time, result = best_of(ours, 3)
     weighed_time, weighed = best_of(lambda: ours(2.0), 3)
     reference_time, totals = best_of(reference, 1)
-    assert np.allclose(result.totals, totals, atol=1e-9)
-    assert np.allclose(weighed.totals, reference(2.0), atol=1e-9)
+    assert np.allclose(result.on_grid(result.totals, 0.0), totals, atol=1e-9)
+    assert np.allclose(weighed.on_grid(weighed.totals, 0.0), reference(2.0), atol=1e-9)
     n = len(polygons)
     mean_cells = result.view_counts.sum() / n
     place = "open space" if open_space else "floor plan"
@@ -154,6 +159,61 @@ def crf_table(cases, rng, *, repeats):
     print()
 
 
+def padded_rows(floor_shape, grid_shape, n_frames, rng):
+    """Accumulation and CRF on the floor's grid and on it padded into ``grid_shape``."""
+    n_labels, res = 8, 0.05
+    rooms, walls = floor_plan(floor_shape, 12, rng)
+    walls[[0, -1], :] = walls[:, [0, -1]] = True  # views end on the floor's own grid
+    floor = OccupancyMap(np.where(walls, 1.0, 0.0), res, (0.0, 0.0, 0.0))
+    viewer = LaserViewedArea(floor, hfov=np.deg2rad(65), max_range=6.0)
+    free = np.argwhere(~walls)
+    picks = free[rng.integers(0, len(free), n_frames)]
+    cameras = np.c_[(picks[:, 1] + 0.5) * res, (picks[:, 0] + 0.5) * res,
+                    rng.uniform(-np.pi, np.pi, n_frames)]
+    polygons = [viewer.polygon(c) for c in cameras]
+    truth = rng.integers(0, n_labels, rooms.max() + 1)[rooms[picks[:, 0], picks[:, 1]]]
+    distributions = 0.5 * np.eye(n_labels)[truth] + 0.5 * rng.dirichlet(np.ones(n_labels),
+                                                                          n_frames)
+    pad = ((grid_shape[0] - floor_shape[0]) // 2, (grid_shape[1] - floor_shape[1]) // 2)
+    padded = OccupancyMap(np.pad(floor.occupancy, ((pad[0], grid_shape[0] - floor_shape[0]
+                                                   - pad[0]), (pad[1], grid_shape[1]
+                                                               - floor_shape[1] - pad[1])),
+                                 constant_values=-1.0), res,
+                          (-pad[1] * res, -pad[0] * res, 0.0))  # the floor where it was
+
+    def label(grid):
+        tracemalloc.start()
+        start = time.perf_counter()
+        accumulator = GridAccumulator(grid.geometry, n_labels=n_labels)
+        for polygon, distribution in zip(polygons, distributions, strict=True):
+            if polygon is not None:
+                accumulator.add(polygon, distribution)
+        result = alpha_expansion(build_energy(accumulator.result(), grid, crop=True))
+        seconds = time.perf_counter() - start
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        return seconds, peak, result.energy
+
+    own_s, own_peak, own_energy = label(floor)
+    big_s, big_peak, big_energy = label(padded)
+    whole = grid_shape[0] * grid_shape[1] * (n_labels + 2) * 8
+    h, w = grid_shape
+    return [f"| {floor_shape[0]}x{floor_shape[1]} floor in {h}x{w} unknown | {n_frames} | "
+            f"{big_s:.2f} | {big_peak / 1e6:.0f} | {own_s:.2f} | {own_peak / 1e6:.0f} | "
+            f"{big_s / own_s:.2f} | {big_peak / own_peak:.2f} | {whole / 1e6:.0f} | "
+            f"{'yes' if abs(big_energy - own_energy) <= 1e-9 * abs(own_energy) else 'NO'} |"]
+
+
+def padded_table(floor_shape, grid_shape, n_frames, rng):
+    print("## A map in a large grid of unknown space (5 cm cells, 8 labels, accumulation + CRF)")
+    print("| map | frames | padded s | padded peak MB | own grid s | own grid peak MB | "
+          "ratio s | ratio MB | whole-grid sums would hold MB | same CRF energy |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for row in padded_rows(floor_shape, grid_shape, n_frames, rng):
+        print(row)
+    print()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="tiny inputs (smoke test)")
@@ -162,6 +222,10 @@ def main() -> None:
     accumulation_table(20 if args.quick else 500, rng)
     cases = [((30, 25), 3), ((40, 40), 4)] if args.quick else [((150, 125), 3), ((500, 500), 8)]
     crf_table(cases, rng, repeats=1 if args.quick else 3)
+    if args.quick:
+        padded_table((100, 120), (600, 600), 20, rng)
+    else:
+        padded_table((500, 600), (4000, 4000), 300, rng)
 
 
 if __name__ == "__main__":

@@ -163,7 +163,6 @@ def read_map(yaml_path: str | os.PathLike) -> OccupancyMap:
         )
     if image.ndim == 3:
         image = image[..., :3].mean(axis=2)
-    pixels = image.astype(float)
     mode = meta.get("mode", "trinary")
     negate = meta.get("negate", 0)
     if negate not in (0, 1) or isinstance(negate, float):
@@ -171,27 +170,36 @@ def read_map(yaml_path: str | os.PathLike) -> OccupancyMap:
                               source=str(yaml_path))
     occ_t = _number(meta, "occupied_thresh", yaml_path, default=0.65)
     free_t = _number(meta, "free_thresh", yaml_path, default=0.196)
-    if mode == "raw":
-        occupancy = np.where(pixels > 100, UNKNOWN, pixels / 100.0)
-    elif mode in ("trinary", "scale"):
-        p = pixels / 255.0
-        occ = p if negate else 1.0 - p
-        if mode == "trinary":
-            occupancy = np.where(occ > occ_t, 1.0, np.where(occ < free_t, 0.0, UNKNOWN))
-        else:
-            occupancy = np.where((occ > occ_t) | (occ < free_t), occ, UNKNOWN)
-    else:
+    if mode not in ("trinary", "scale", "raw"):
         raise PlissInputError(
             f"field 'mode': expected 'trinary', 'scale' or 'raw', got {mode!r}",
             source=str(yaml_path),
         )
+    image = image[::-1]  # map order: row 0 the lowest y
+    if image.dtype in (np.uint8, np.uint16):  # each grey once: a large map takes no temporaries
+        occupancy = _occupancy(np.arange(np.iinfo(image.dtype).max + 1, dtype=float), mode,
+                               negate, occ_t, free_t)[image]
+    else:
+        occupancy = _occupancy(image.astype(float), mode, negate, occ_t, free_t)
     return OccupancyMap(
-        occupancy=np.ascontiguousarray(occupancy[::-1]),
+        occupancy=np.ascontiguousarray(occupancy),
         resolution=float(resolution),
         origin=(float(origin[0]), float(origin[1]), 0.0),
         occupied_thresh=occ_t,
         free_thresh=free_t,
     )
+
+
+def _occupancy(pixels: np.ndarray, mode: str, negate: int, occ_t: float, free_t: float
+               ) -> np.ndarray:
+    """Occupancy of grey values ``pixels`` (float) by map_server's rule for ``mode``."""
+    if mode == "raw":
+        return np.where(pixels > 100, UNKNOWN, pixels / 100.0)
+    p = pixels / 255.0
+    occ = p if negate else 1.0 - p
+    if mode == "trinary":
+        return np.where(occ > occ_t, 1.0, np.where(occ < free_t, 0.0, UNKNOWN))
+    return np.where((occ > occ_t) | (occ < free_t), occ, UNKNOWN)
 
 
 def _number(meta: dict, key: str, yaml_path: Path, default: float | None = None) -> float:

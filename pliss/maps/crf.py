@@ -171,10 +171,13 @@ class GridEnergy:
         return float(data + right + down)
 
 
-def wall_weights(grid: OccupancyMap, factor: int = 1) -> tuple[np.ndarray, np.ndarray]:
+def wall_weights(grid: OccupancyMap, factor: int = 1, window: tuple[slice, slice] | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """Edge weights ``(H, W-1)`` and ``(H-1, W)`` of the label grid of ``factor x factor``
     blocks of ``grid``'s cells: 0 where an occupied map cell lies on the segment between two
-    label cells' centres (along a stretch of it, not at an end), 1 elsewhere.
+    label cells' centres (along a stretch of it, not at an end), 1 elsewhere. Given a
+    ``window`` (rows and columns of the label grid, step 1), the weights of the edges inside
+    it alone, ``(h, w-1)`` and ``(h-1, w)``, read from its own blocks.
 
     Between horizontal neighbours the map cells looked at are the one or two rows the
     segment runs through (or along, for an even ``factor``), from the column the left centre
@@ -188,6 +191,10 @@ def wall_weights(grid: OccupancyMap, factor: int = 1) -> tuple[np.ndarray, np.nd
     rows, cols = grid.occupied.shape
     occupied = np.pad(grid.occupied, ((0, h * factor - rows), (0, w * factor - cols)),
                       mode="edge")
+    if window is not None:  # an edge's segment lies in its two cells' blocks
+        (r0, r1, _), (c0, c1, _) = window[0].indices(h), window[1].indices(w)
+        occupied = occupied[r0 * factor:r1 * factor, c0 * factor:c1 * factor]
+        h, w = r1 - r0, c1 - c0
     lo, hi = (factor - 1) // 2, factor // 2  # the map cells holding a label cell's centre
     band = occupied.reshape(h, factor, w * factor)[:, lo : hi + 1].any(axis=1)  # (h, W)
     blocked = _crossed(band, factor, lo, hi)  # (h, w - 1)
@@ -259,17 +266,18 @@ def build_energy(
     shape = accumulation.geometry.shape
     viewed = accumulation.viewed
     if grid is None:
-        right, down = np.ones((shape[0], shape[1] - 1)), np.ones((shape[0] - 1, shape[1]))
-        active = viewed.copy() if unviewed == "exclude" else np.ones(shape, bool)
+        active = viewed if unviewed == "exclude" else np.ones(shape, bool)
     else:
         factor = _coarsening(grid, accumulation)
-        right, down = wall_weights(grid, factor)
         active = viewed if unviewed == "exclude" else viewed | coarsen_map(grid, factor).free
     window = bounding_window(active) if crop else None
     if window is not None:
-        rows, cols = window
-        active, right = active[window], right[rows, cols.start:cols.stop - 1]
-        down = down[rows.start:rows.stop - 1, cols]
+        active = active[window]
+    if grid is None:
+        h, w = active.shape
+        right, down = np.ones((h, w - 1)), np.ones((h - 1, w))
+    else:  # the walls of the window alone: a large map's are most of the cost
+        right, down = wall_weights(grid, factor, window)
     log_probabilities = np.log(np.maximum(
         accumulation.probabilities(window or (slice(None), slice(None))), PROBABILITY_FLOOR))
     unary = np.where(active[..., None], -log_probabilities, 0.0)

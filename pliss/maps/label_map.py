@@ -9,7 +9,7 @@ import numpy as np
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import GridGeometry
 from pliss.io.sequence import LabelGrid, Mount, Sequence
-from pliss.maps.accumulate import GridAccumulator, check_distributions
+from pliss.maps.accumulate import Accumulation, GridAccumulator, check_distributions
 from pliss.maps.alpha_expansion import alpha_expansion
 from pliss.maps.crf import build_energy
 from pliss.maps.grid import cell_factor, coarsen_geometry, feature_geometry, refine_labels
@@ -36,8 +36,9 @@ class MapLabeling:
         with ``by_region``), -1 unviewed.
     accumulated_labels : (H, W) int
         Most probable accumulated label per cell, before the CRF, -1 unviewed.
-    probabilities : (H, W, L) float
-        Normalised accumulated distributions (uniform where unviewed).
+    accumulation : Accumulation
+        The accumulated evidence, held over the viewed cells' bounding box
+        (:class:`pliss.maps.accumulate.Accumulation`).
     view_counts : (H, W) int
         Frames whose viewed area touched each cell.
     names : tuple of str
@@ -68,7 +69,7 @@ class MapLabeling:
 
     labels: np.ndarray
     accumulated_labels: np.ndarray
-    probabilities: np.ndarray
+    accumulation: Accumulation
     view_counts: np.ndarray
     names: tuple[str, ...]
     geometry: GridGeometry
@@ -81,6 +82,13 @@ class MapLabeling:
     backend: str | None
     regions: np.ndarray | None = None
     crf_cycles: int | None = None
+
+    @property
+    def probabilities(self) -> np.ndarray:
+        """``(H, W, L)`` float: normalised accumulated distributions, uniform where unviewed
+        (made on each access, ``H W L`` floats: ``accumulation.probabilities(window)`` gives a
+        part of a large map)."""
+        return self.accumulation.probabilities()
 
 
 def _camera_mount(sequence: Sequence) -> tuple[float, Mount]:
@@ -260,10 +268,11 @@ def label_map(
     regions = None
     if by_region:
         regions = _regions_on(grid, factor, door_width)
-        labels = label_by_region(labels, regions, accumulation.view_counts > 0)
+        labels = label_by_region(labels, regions, accumulation.viewed)
     return MapLabeling(
-        labels=labels, accumulated_labels=accumulated, probabilities=accumulation.probabilities(),
-        view_counts=accumulation.view_counts, names=names, geometry=geometry,
+        labels=labels, accumulated_labels=accumulated, accumulation=accumulation,
+        view_counts=accumulation.on_grid(accumulation.view_counts, 0), names=names,
+        geometry=geometry,
         energy_before=before, energy_after=after, n_frames=n, n_frames_without_view=without_view,
         n_frames_without_pose=int(n - posed.sum()), sensor=sensor, backend=used,
         regions=regions, crf_cycles=cycles,

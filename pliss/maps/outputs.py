@@ -6,8 +6,10 @@ Everything goes into one folder written atomically (it appears complete or not a
   when it ran), ``accumulated_labels`` (before it), ``names``, ``resolution``, ``origin``
   ``(x, y, yaw)`` as in the input map's YAML, map order (row 0 = lowest y); read by region,
   ``map_regions`` (H, W) int32, each cell's region (:mod:`pliss.maps.regions`);
-* ``probabilities.npz``: ``probabilities`` (H, W, L), ``view_counts`` (H, W), ``names``,
-  ``resolution``, ``origin``;
+* ``probabilities.npz``: ``probabilities`` (h, w, L) over the viewed cells' bounding box,
+  rows ``window[0]:window[1]`` and columns ``window[2]:window[3]`` of the grid (uniform
+  outside it), ``window`` (4,) int, ``view_counts`` (H, W), ``names``, ``resolution``,
+  ``origin``;
 * ``labels.png``: the part of the map frames viewed (with a margin), the labels in colour
   (:func:`label_colours`) with a legend of those shown, occupied cells black when given, north
   up;
@@ -146,12 +148,12 @@ def _png(result: MapLabeling, path: Path, occupied: np.ndarray | None = None,
 
     colours = label_colours(result.names, categories=categories)
     table = np.array([*(colours[n] for n in result.names), UNVIEWED])
-    rgb = table[np.where(result.labels >= 0, result.labels, len(result.names))]
-    if occupied is not None:
-        rgb[occupied] = OCCUPIED
     # The part a frame viewed, with a margin: a robot's map is often mostly unknown around it.
     rows, cols = _drawn_window(result.view_counts > 0)
-    rgb = rgb[rows, cols]
+    labels = result.labels[rows, cols]
+    rgb = table[np.where(labels >= 0, labels, len(result.names))]
+    if occupied is not None:
+        rgb[occupied[rows, cols]] = OCCUPIED
     h, w = rgb.shape[:2]
     side = min(max(8.0, max(h, w) / 150.0), 24.0) / max(h, w)  # inches a cell; 150 cells an inch
     fig, ax = plt.subplots(figsize=(max(4.0, side * w) + 2.5, max(3.0, side * h)))
@@ -220,8 +222,11 @@ def write_outputs(
             **({} if result.regions is None
                else {"map_regions": result.regions.astype(np.int32)}),
         )
+        window = result.accumulation.window  # every cell outside it is uniform
+        rows, cols = window
         np.savez_compressed(
-            tmp / "probabilities.npz", probabilities=result.probabilities,
+            tmp / "probabilities.npz", probabilities=result.accumulation.probabilities(window),
+            window=np.array([rows.start, rows.stop, cols.start, cols.stop], dtype=np.int64),
             view_counts=result.view_counts.astype(np.int32), names=names,
             resolution=geometry.resolution, origin=origin,
         )

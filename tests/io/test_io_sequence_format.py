@@ -133,6 +133,31 @@ def test_map_server_negate_and_scale_and_raw(tmp_path):
     np.testing.assert_allclose(raw.occupancy, [[0.0, 0.65, 1.0, -1.0]])
 
 
+@pytest.mark.parametrize("fields", [{}, {"negate": 1}, {"mode": "scale"},
+                                    {"mode": "scale", "negate": 1}, {"mode": "raw"},
+                                    {"occupied_thresh": 0.5, "free_thresh": 0.3}])
+def test_every_grey_reads_as_map_server_s_rule_and_a_colour_image_as_its_grey(tmp_path, fields):
+    # The greys are looked up in a table of the rule's values; a colour map goes through
+    # the rule itself: the two agree on every grey.
+    pixels = np.arange(256, dtype=np.uint8).reshape(16, 16)
+    grey = read_map(_map_files(tmp_path, pixels, **fields))
+    cv2.imwrite(str(tmp_path / "m.png"), np.repeat(pixels[..., None], 3, axis=2))
+    meta = (tmp_path / "m.yaml").read_text().replace("m.pgm", "m.png")
+    (tmp_path / "m.yaml").write_text(meta)
+    colour = read_map(tmp_path / "m.yaml")
+    np.testing.assert_array_equal(grey.occupancy, colour.occupancy)
+    mode, negate = fields.get("mode", "trinary"), fields.get("negate", 0)
+    occ = (pixels[::-1] / 255.0) if negate else 1.0 - pixels[::-1] / 255.0
+    high, low = fields.get("occupied_thresh", 0.65), fields.get("free_thresh", 0.196)
+    if mode == "raw":
+        expected = np.where(pixels[::-1] > 100, -1.0, pixels[::-1] / 100.0)
+    elif mode == "scale":
+        expected = np.where((occ > high) | (occ < low), occ, -1.0)
+    else:
+        expected = np.where(occ > high, 1.0, np.where(occ < low, 0.0, -1.0))
+    np.testing.assert_array_equal(grey.occupancy, expected)
+
+
 def test_map_round_trip_keeps_the_partition(tmp_path):
     grid = _grid()
     write_map(tmp_path / "map.yaml", grid)

@@ -87,13 +87,18 @@ def corrupt(distributions: np.ndarray, p: float, rng: np.random.Generator) -> np
 
 
 def write_world(path, *, poses: np.ndarray | None = None, features: bool = False,
-                viewed: bool = False, mount=None) -> np.ndarray:
+                viewed: bool = False, mount=None, pad: int = 0) -> np.ndarray:
     """Write the world as a Sequence at ``path``; return the poses.
 
     ``features`` adds a feature map, ``viewed`` the per-frame viewed-room shares; ``mount``
-    (a :class:`pliss.io.Mount`) places the camera on the robot (default at its centre).
+    (a :class:`pliss.io.Mount`) places the camera on the robot (default at its centre);
+    ``pad`` cells of unknown space around the map (as a gmapping grid has), the world where
+    it was.
     """
     grid = world_map()
+    if pad:
+        grid = OccupancyMap(np.pad(grid.occupancy, pad, constant_values=-1.0), RES,
+                            (-pad * RES, -pad * RES, 0.0))
     poses = tour() if poses is None else poses
     camera = CameraInfo(width=64, height=48, hfov=float(HFOV),
                         **({} if mount is None else {"mount": mount}))

@@ -216,6 +216,23 @@ def test_wall_weights_cut_the_edges_a_wall_lies_across(factor, shape):
     assert 0 < right.sum() < right.size  # the draw has both kinds of edge
 
 
+@pytest.mark.parametrize("factor, shape", [(1, (7, 9)), (2, (9, 12)), (3, (10, 14)),
+                                           (4, (17, 23)), (6, (19, 24))])
+def test_a_window_s_wall_weights_are_the_whole_grid_s_there(factor, shape):
+    from pliss.maps.crf import wall_weights
+
+    rng = np.random.default_rng(factor)
+    grid = OccupancyMap((rng.random(shape) < 0.08).astype(float), 0.05, (0.0, 0.0, 0.0))
+    right, down = wall_weights(grid, factor)
+    h, w = down.shape[0] + 1, right.shape[1] + 1
+    for _ in range(20):  # windows anywhere, the last row and column (the padding's) too
+        r0, c0 = rng.integers(0, h), rng.integers(0, w)
+        r1, c1 = rng.integers(r0 + 1, h + 1), rng.integers(c0 + 1, w + 1)
+        got_right, got_down = wall_weights(grid, factor, (slice(r0, r1), slice(c0, c1)))
+        np.testing.assert_array_equal(got_right, right[r0:r1, c0:c1 - 1])
+        np.testing.assert_array_equal(got_down, down[r0:r1 - 1, c0:c1])
+
+
 @pytest.mark.parametrize("factor", [2, 3, 4, 5, 6])
 def test_a_one_cell_wall_parts_only_the_edge_it_lies_across(factor):
     """A one-cell wall at every column offset inside label column 1: one of the two edges

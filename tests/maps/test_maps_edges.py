@@ -122,6 +122,12 @@ def test_the_crf_on_the_active_cells_box_is_the_crf_on_the_whole_map(walls):
     pasted[cropped.window] = part.labels
     np.testing.assert_array_equal(pasted, full.labels)
     assert (full.labels[counts > 0] >= 0).all() and part.n_cycles == full.n_cycles
+    # Evidence held over its window alone (as GridAccumulator holds it) builds the same.
+    held = Accumulation(totals[box], counts[box], totals[box].sum(-1), acc.geometry, box)
+    again = build_energy(held, grid, smoothness=1.5, crop=True)
+    for name in ("unary", "right_weights", "down_weights", "active"):
+        np.testing.assert_array_equal(getattr(again, name), getattr(cropped, name))
+    assert again.window == cropped.window
 
 
 def test_the_map_figure_draws_the_viewed_part_of_a_large_map():

@@ -261,3 +261,31 @@ def test_spread_to_nearest_gives_each_cell_the_nearest_trajectory_label():
     assert spread[2, 1] == 0 and spread[2, 5] == 1  # labeled cells keep theirs
     assert (spread[~cells & (labels < 0)] == -1).all()  # cells not asked for stay unlabeled
     assert (spread_to_nearest(np.full((3, 3), -1), np.ones((3, 3), bool)) == -1).all()
+
+
+@pytest.mark.parametrize("resolution", [None, 0.2])
+def test_a_map_padded_with_unknown_space_labels_the_same_cells_alike(world, tmp_path,
+                                                                      resolution):
+    # A gmapping grid is mostly unknown space around what the robot mapped: the result on the
+    # mapped part is the same, and the evidence is held over the viewed cells alone.
+    sequence, true = world
+    noisy = mw.corrupt(true, 0.3, np.random.default_rng(2))
+    pad = 400
+    mw.write_world(tmp_path / "padded", pad=pad)
+    plain = label_map(sequence, noisy, mw.NAMES, resolution=resolution)
+    padded = label_map(Sequence(tmp_path / "padded"), noisy, mw.NAMES, resolution=resolution)
+    cells = pad // (1 if resolution is None else 2)
+    inner = tuple(slice(cells, cells + size) for size in plain.labels.shape)
+    assert padded.labels.shape == tuple(s + 2 * cells for s in plain.labels.shape)
+    for name in ("labels", "accumulated_labels", "view_counts"):
+        np.testing.assert_array_equal(getattr(padded, name)[inner], getattr(plain, name))
+        outside = getattr(padded, name).copy()
+        outside[inner] = -1 if name != "view_counts" else 0
+        assert (outside == (-1 if name != "view_counts" else 0)).all()
+    assert padded.energy_after == pytest.approx(plain.energy_after, rel=1e-12)
+    np.testing.assert_allclose(padded.probabilities[inner], plain.probabilities)
+    rows, cols = padded.accumulation.window  # the viewed cells' bounding box, not the grid
+    viewed = np.argwhere(padded.view_counts > 0)
+    assert (rows.start, cols.start) == tuple(viewed.min(0))
+    assert (rows.stop, cols.stop) == tuple(viewed.max(0) + 1)
+    assert padded.accumulation.totals.shape == (rows.stop - rows.start, cols.stop - cols.start, 3)
