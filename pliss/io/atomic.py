@@ -259,21 +259,31 @@ def atomic_directory(path: str | os.PathLike, *, marker: str | None = None,
 def sync_file(path: str | os.PathLike) -> None:
     """Flush a written file's content to the disk (``fsync``), so a rename of it that
     survives a power cut never names an empty or partial file."""
-    fd = os.open(path, os.O_RDONLY)
+    # Windows flushes only a handle open for writing.
+    fd = os.open(path, os.O_RDONLY if os.name == "posix" else os.O_RDWR)
     try:
         os.fsync(fd)
     finally:
         os.close(fd)
 
 
+UNSYNCED_FOLDER_ERRNOS = frozenset(
+    code for code in (errno.EINVAL, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EBADF))
+"""What ``fsync`` of a folder returns where the file system cannot flush one (CIFS and some
+network shares): the renames are made, their flush is the server's."""
+
+
 def sync_folder(path: str | os.PathLike) -> None:
     """Flush a folder's entries (the renames into it) to the disk; a no-op where folders
-    cannot be opened (Windows, whose renames are written through)."""
+    cannot be opened (Windows, whose renames are written through) or flushed (CIFS)."""
     if os.name != "posix":
         return
     fd = os.open(path, os.O_RDONLY)
     try:
         os.fsync(fd)
+    except OSError as exc:
+        if exc.errno not in UNSYNCED_FOLDER_ERRNOS:
+            raise
     finally:
         os.close(fd)
 
@@ -292,10 +302,13 @@ def replace_folder(new: Path, path: Path) -> None:
     through a uniquely named ``.NAME.old-XXXXXXXX``."""
     if _exchange(new, path):
         return
+    # A name no other process holds: made, then freed, since Windows renames a folder only
+    # to a name that does not exist.
     old = Path(tempfile.mkdtemp(prefix=f".{path.name}.old-", dir=path.parent))
-    os.replace(path, old)  # onto the empty folder just made: the name is this process's
-    os.replace(new, path)
-    os.replace(old, new)
+    old.rmdir()
+    os.rename(path, old)
+    os.rename(new, path)
+    os.rename(old, new)
 
 
 _RENAME_EXCHANGE = 2

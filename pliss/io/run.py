@@ -113,11 +113,13 @@ class RunWriter:
         try:
             for record in self._kept:
                 self.write(record)
-            # The kept frames reach the disk before their file replaces the old one; the
-            # handle follows the file through the rename: later frames are appended to it.
+            # The kept frames reach the disk before their file replaces the old one (closed
+            # first: Windows renames no open file); later frames are appended to it.
             os.fsync(self._handle.fileno())
+            self._handle.close()
             os.replace(tmp, frames)
             sync_folder(self.path)
+            self._handle = open(frames, "a", encoding="utf-8")  # closed on exit
         except BaseException:
             self._handle.close()
             tmp.unlink(missing_ok=True)

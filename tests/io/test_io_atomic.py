@@ -156,18 +156,21 @@ def _record_syncs(monkeypatch):
     """Log ``("sync", path)`` for each fsync and ``("rename", src, dst)`` for each rename."""
     import pliss.io.atomic as atomic
 
-    log, fsync, replace = [], os.fsync, os.replace
+    log, fsync = [], os.fsync
 
     def logged_fsync(fd):
         log.append(("sync", os.path.realpath(f"/proc/self/fd/{fd}")))
         fsync(fd)
 
-    def logged_replace(src, dst):
-        log.append(("rename", os.path.realpath(src), os.path.realpath(dst)))
-        replace(src, dst)
+    def logged(rename):
+        def logged_rename(src, dst):
+            log.append(("rename", os.path.realpath(src), os.path.realpath(dst)))
+            rename(src, dst)
+        return logged_rename
 
     monkeypatch.setattr(os, "fsync", logged_fsync)
-    monkeypatch.setattr(os, "replace", logged_replace)
+    monkeypatch.setattr(os, "replace", logged(os.replace))
+    monkeypatch.setattr(os, "rename", logged(os.rename))
     monkeypatch.setattr(atomic, "_exchange", lambda a, b: False)  # renames the log sees
     return log
 
@@ -194,3 +197,47 @@ def test_a_folder_reaches_the_disk_whole_before_it_replaces_the_old(tmp_path, mo
         assert all(entry[0] == "rename" for entry in log[4:-1]) and len(log) > 5
         assert log[-1] == ("sync", str(tmp_path))  # the renames themselves
     assert (out / "model.json").read_text() == "new"
+
+
+def test_a_folder_is_replaced_by_renames_to_names_that_do_not_exist(tmp_path, monkeypatch):
+    # Windows renames a folder only to a free name (and has no renameat2).
+    import pliss.io.atomic as atomic
+
+    rename = os.rename
+
+    def windows_rename(src, dst):
+        if os.path.exists(dst):
+            raise PermissionError(errno.EACCES, "Access is denied", str(dst))
+        rename(src, dst)
+
+    monkeypatch.setattr(atomic, "_exchange", lambda a, b: False)
+    monkeypatch.setattr(os, "rename", windows_rename)
+    out = tmp_path / "model"
+    for content in ("old", "new"):
+        with atomic_directory(out, marker="model.json") as tmp:
+            (tmp / "model.json").write_text(content)
+    assert (out / "model.json").read_text() == "new"
+    assert [p.name for p in tmp_path.iterdir()] == ["model"]
+
+
+@pytest.mark.parametrize("code", [errno.EINVAL, errno.EOPNOTSUPP])
+def test_a_file_system_that_cannot_flush_a_folder_still_takes_the_output(tmp_path,
+                                                                         monkeypatch, code):
+    # CIFS and some network shares refuse fsync of a folder; a file's flush still counts.
+    fsync = os.fsync
+
+    def share_fsync(fd):
+        if os.path.isdir(os.path.realpath(f"/proc/self/fd/{fd}")):
+            raise OSError(code, os.strerror(code))
+        fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", share_fsync)
+    write_text(tmp_path / "a.txt", "new")
+    with atomic_directory(tmp_path / "out") as tmp:
+        (tmp / "x").write_text("x")
+    assert (tmp_path / "a.txt").read_text() == "new" and (tmp_path / "out" / "x").is_file()
+    monkeypatch.setattr(os, "fsync", lambda fd: (_ for _ in ()).throw(
+        OSError(errno.EIO, "Input/output error")))
+    with pytest.raises(OSError, match="Input/output error"):
+        write_text(tmp_path / "b.txt", "lost")  # a file's failed flush is an error
+    assert not (tmp_path / "b.txt").exists()

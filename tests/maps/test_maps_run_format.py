@@ -257,3 +257,27 @@ def test_frames_reach_the_disk_before_they_replace_the_old_or_the_run_says_compl
     completed = max(i for i, entry in enumerate(log) if entry[0] == "rename" and entry[2] == meta)
     assert ("sync", frames) in log[:completed]
     assert read_run(path).complete
+
+
+def test_no_file_is_renamed_while_it_is_open(tmp_path, monkeypatch):
+    # Windows renames no file a process holds open: the run's own frames file included.
+    import os
+
+    replace = os.replace
+
+    def windows_replace(src, dst):
+        held = {os.path.realpath(f"/proc/self/fd/{fd}") for fd in os.listdir("/proc/self/fd")}
+        if os.path.realpath(src) in held or os.path.realpath(dst) in held:
+            raise PermissionError(13, "The process cannot access the file", str(src))
+        replace(src, dst)
+
+    monkeypatch.setattr(os, "replace", windows_replace)
+    path = tmp_path / "run"
+    records = [frame(0, "a", {"a": 1.0}), frame(1, "a", {"a": 1.0})]
+    with RunWriter(path, label_names=["a"]) as run:
+        run.write(records[0])
+    with RunWriter(path, label_names=["a"], kept=records[:1]) as run:  # a resume
+        run.add_label("b")
+        run.write(records[1])
+    got = read_run(path)
+    assert got.complete and got.frames.tolist() == [0, 1] and got.label_names == ("a", "b")
