@@ -96,6 +96,7 @@ def run_guarded(name: str, run: Callable[[], int | None]) -> int:
         previous = signal.signal(signal.SIGTERM, _terminate)
     except ValueError:  # not the main thread (embedded): SIGTERM keeps its handler
         previous = None
+    streams = _tolerant_streams()
     try:
         with warnings.catch_warnings():
             # A warning is one line for the user, as an error is (not a source line).
@@ -118,6 +119,25 @@ def run_guarded(name: str, run: Callable[[], int | None]) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+        for stream, errors in streams:
+            stream.reconfigure(errors=errors)
+
+
+def _tolerant_streams() -> list[tuple]:
+    """Let stdout and stderr write any label name (a Windows console or a file in a code page
+    without it would otherwise fail the command after its work): what cannot be encoded is
+    written as an escape. Returns the streams changed and their settings, to set back."""
+    changed = []
+    for stream in (sys.stdout, sys.stderr):
+        errors, encoding = getattr(stream, "errors", None), getattr(stream, "encoding", None)
+        if (errors in ("strict", "surrogateescape") and hasattr(stream, "reconfigure")
+                and str(encoding).lower().replace("-", "").replace("_", "") != "utf8"):
+            try:
+                stream.reconfigure(errors="backslashreplace")
+            except (ValueError, OSError):  # a stream that takes no new settings
+                continue
+            changed.append((stream, errors))
+    return changed
 
 
 def main(argv: list[str] | None = None) -> int:

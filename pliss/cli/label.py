@@ -108,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
     results = [labeler.update(h) for h in histograms]
     changepoints = labeler.changepoints().tolist()
     if args.output is not None:
-        with atomic_path(args.output) as tmp, tmp.open("w", newline="") as handle:
+        with atomic_path(args.output) as tmp, tmp.open("w", newline="", encoding="utf-8") as handle:
             writer = csv.writer(handle)
             writer.writerow(
                 ("frame", "label", "p_label", "cp_probability", "map_run_length", "new_place")

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
 from pliss.cli._options import (
     add_labeler_options,
@@ -53,6 +55,22 @@ def run(args: argparse.Namespace) -> int:
         raise PlissInputError("give --model MODEL or --unsupervised")
     bundle = ModelBundle.load(args.model) if args.model else None
     kind, levels = _features(args, bundle)
+    try:
+        _run(args, bundle, kind, levels, particles)
+    except KeyboardInterrupt:
+        if not args.overwrite and (Path(args.out) / "run.json").is_file():
+            print(f"pliss run: {args.out} keeps the frames it labeled; run the same command "
+                  "with --resume to continue it", file=sys.stderr)
+        raise
+    recorded = read_run(args.out)
+    new = [n for n in recorded.label_names if n.startswith(NEW_PLACE_PREFIX)]
+    print(f"{args.out}: {len(recorded.frames)} frames, {len(recorded.label_names)} labels "
+          f"({len(new)} discovered)")
+    return 0
+
+
+def _run(args: argparse.Namespace, bundle: ModelBundle | None, kind: str, levels: int,
+         particles: int) -> None:
     run_sequence(args.sequence, args.out, bundle=bundle, model_path=args.model,
                  unsupervised=args.unsupervised, kind=kind, levels=levels,
                  particles=particles, expected_length=args.hazard,
@@ -65,11 +83,6 @@ def run(args: argparse.Namespace) -> int:
                  found_place_prior=args.found_place_prior,
                  test_prior_strength=args.test_prior_strength, resume=args.resume,
                  overwrite=args.overwrite)
-    recorded = read_run(args.out)
-    new = [n for n in recorded.label_names if n.startswith(NEW_PLACE_PREFIX)]
-    print(f"{args.out}: {len(recorded.frames)} frames, {len(recorded.label_names)} labels "
-          f"({len(new)} discovered)")
-    return 0
 
 
 def _features(args: argparse.Namespace, bundle: ModelBundle | None) -> tuple[str, int]:

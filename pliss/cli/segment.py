@@ -139,7 +139,7 @@ def run(args: argparse.Namespace) -> int:
         if out.suffix.lower() == ".json":
             write_text(out, json.dumps(payload))
         else:
-            with atomic_path(out) as tmp, tmp.open("w", newline="") as handle:
+            with atomic_path(out) as tmp, tmp.open("w", newline="", encoding="utf-8") as handle:
                 writer = csv.writer(handle)
                 writer.writerow(("t", "cp_probability", "map_run_length", "changepoint"))
                 starts = set(result.changepoints.tolist())

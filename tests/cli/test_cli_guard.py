@@ -69,3 +69,33 @@ def test_sigterm_removes_the_temporary_output_and_exits_143(tmp_path):
     _, err = child.communicate(timeout=30)
     assert child.returncode == 143 and "pliss test: terminated" in err
     assert list(tmp_path.iterdir()) == []  # no .out.*.tmp left, no partial output
+
+
+def test_a_label_name_the_console_cannot_encode_is_escaped_not_a_traceback(monkeypatch):
+    # A Windows code page, or a C locale: the work is done, its summary must print.
+    import io
+
+    out = io.TextIOWrapper(io.BytesIO(), encoding="ascii", errors="strict")
+    monkeypatch.setattr(sys, "stdout", out)
+    assert run_guarded("pliss fit-places", lambda: print("places: k\u00fcche, \u529e\u516c")) == 0
+    assert out.errors == "strict"  # set back: an embedding program's stream is its own
+    out.flush()
+    assert out.buffer.getvalue() == b"places: k\\xfcche, \\u529e\\u516c\n"
+
+
+def test_an_interrupted_run_says_how_to_continue_it(tmp_path, monkeypatch, capsys):
+    import pliss.cli.run as command
+    from pliss.cli import main
+
+    def interrupted(sequence, out, **_):
+        (tmp_path / "run").mkdir()
+        (tmp_path / "run" / "run.json").write_text("{}")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(command, "run_sequence", interrupted)
+    sequence = tmp_path / "seq"
+    sequence.mkdir()
+    assert main(["run", str(sequence), "--unsupervised", "--out", str(tmp_path / "run")]) == 130
+    err = capsys.readouterr().err
+    assert "keeps the frames it labeled; run the same command with --resume" in err
+    assert err.endswith("pliss run: interrupted\n")
