@@ -289,6 +289,33 @@ def read_run_settings(path: str | os.PathLike) -> dict:
     return settings if isinstance(settings, dict) else {}
 
 
+def _read_meta(meta_path: Path) -> dict:
+    """``run.json``'s fields, checked to be a RUN's of this version."""
+    if not meta_path.is_file():
+        raise PlissInputError("not a RUN folder: run.json is missing", source=str(meta_path))
+    try:
+        meta = json.loads(read_text(meta_path))
+    except json.JSONDecodeError as exc:
+        raise PlissInputError(f"not a RUN folder ({exc})", source=str(meta_path)) from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT_NAME:
+        got = meta.get("format") if isinstance(meta, dict) else meta
+        raise PlissInputError(f"field 'format': expected {FORMAT_NAME!r}, got {got!r}",
+                              source=str(meta_path))
+    check_format_version(meta.get("version"), FORMAT_VERSION, source=str(meta_path))
+    return meta
+
+
+def _named(records: list) -> set:
+    """The labels the records name (as labels or in their distributions)."""
+    named = set()
+    for record in records:
+        if isinstance(record, dict):
+            named.add(record.get("label"))
+            if isinstance(record.get("distribution"), dict):
+                named.update(record["distribution"])
+    return named
+
+
 def read_run(path: str | os.PathLike) -> Run:
     """Read a RUN folder; a torn last line (an interrupted run) is ignored with a warning.
 
@@ -301,19 +328,8 @@ def read_run(path: str | os.PathLike) -> Run:
     """
     path = Path(path)
     meta_path = path / "run.json"
-    if not meta_path.is_file():
-        raise PlissInputError("not a RUN folder: run.json is missing", source=str(meta_path))
-    try:
-        meta = json.loads(read_text(meta_path))
-    except json.JSONDecodeError as exc:
-        raise PlissInputError(f"not a RUN folder ({exc})", source=str(meta_path)) from None
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT_NAME:
-        got = meta.get("format") if isinstance(meta, dict) else meta
-        raise PlissInputError(f"field 'format': expected {FORMAT_NAME!r}, got {got!r}",
-                              source=str(meta_path))
-    check_format_version(meta.get("version"), FORMAT_VERSION, source=str(meta_path))
+    meta = _read_meta(meta_path)
     names = tuple(str(n) for n in meta.get("label_names", []))
-    index = {name: k for k, name in enumerate(names)}
     frames_path = path / "frames.jsonl"
     lines = read_text(frames_path).split("\n")
     if lines and lines[-1] == "":
@@ -330,6 +346,14 @@ def read_run(path: str | os.PathLike) -> Run:
             raise PlissInputError(f"line {number}: not valid JSON ({exc})",
                                   source=str(frames_path)) from None
         kept.update(line.encode("utf-8") + b"\n")
+    if not meta.get("complete", False) and not _named(records) <= set(names):
+        # A live run adds a label to run.json just before the frame that names it: read
+        # between the two, the frame comes first. run.json read again names it (labels are
+        # only ever added); it is the earlier read that says whether the run is complete.
+        later = tuple(str(n) for n in _read_meta(meta_path).get("label_names", []))
+        if later[:len(names)] == names:
+            names = later
+    index = {name: k for k, name in enumerate(names)}
     probabilities = np.zeros((len(records), len(names)))
     for row, record in enumerate(records):
         missing = [k for k in FRAME_FIELDS if k not in record]

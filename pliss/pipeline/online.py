@@ -37,6 +37,7 @@ from tqdm import tqdm
 from pliss.errors import PlissInputError
 from pliss.features import FeatureExtractor, ImageSource
 from pliss.io.atomic import atomic_directory, check_replaceable
+from pliss.io.lock import exclusive_writer
 from pliss.io.npz import load_npz, save_npz
 from pliss.io.run import POSTERIOR_FILE, Run, RunWriter, read_run
 from pliss.io.text import read_text
@@ -338,56 +339,58 @@ def run_sequence(
         "test_prior_strength": test_prior_strength,
         "n_frames": len(source),
     }
-    done, recorded = _existing_run(out, settings, resume=resume, overwrite=overwrite,
-                                   digest=source.sequence.digest)
-    rng = as_generator(seed)
-    cache: dict[int, np.ndarray] = {}
+    with exclusive_writer(out):  # one process writes a RUN at a time
+        done, recorded = _existing_run(out, settings, resume=resume, overwrite=overwrite,
+                                       digest=source.sequence.digest)
+        rng = as_generator(seed)
+        cache: dict[int, np.ndarray] = {}
 
-    def histogram(index: int) -> np.ndarray:
-        if index not in cache:
-            cache[index] = extractor.histogram(source.read(index), source=str(source.files[index]))
-        return cache[index]
+        def histogram(index: int) -> np.ndarray:
+            if index not in cache:
+                cache[index] = extractor.histogram(source.read(index),
+                                                   source=str(source.files[index]))
+            return cache[index]
 
-    def prior_histograms() -> np.ndarray:
-        sample = np.sort(rng.choice(len(source), min(PRIOR_SAMPLE, len(source)), replace=False))
-        return np.stack([histogram(int(i)) for i in sample])
+        def prior_histograms() -> np.ndarray:
+            sample = np.sort(rng.choice(len(source), min(PRIOR_SAMPLE, len(source)), replace=False))
+            return np.stack([histogram(int(i)) for i in sample])
 
-    def view_windows() -> tuple[np.ndarray, np.ndarray]:
-        # As many frames as the prior's sample, in tiles of consecutive frames.
-        rows, groups = view_tiles(len(source), PRIOR_SAMPLE, rng)
-        return np.stack([histogram(int(i)) for i in rows]), groups
+        def view_windows() -> tuple[np.ndarray, np.ndarray]:
+            # As many frames as the prior's sample, in tiles of consecutive frames.
+            rows, groups = view_tiles(len(source), PRIOR_SAMPLE, rng)
+            return np.stack([histogram(int(i)) for i in rows]), groups
 
-    labeler = make_labeler(bundle, prior_histograms, view_windows, unsupervised=unsupervised,
-                           particles=particles, expected_length=expected_length,
-                           significance=significance, replicates=replicates,
-                           keep_new_places=keep_new_places, learn_revisits=learn_revisits,
-                           prior_strength=prior_strength, shared_views=shared_views,
-                           heldout_null=heldout_null, model_choice=model_choice,
-                           likelihood_power=likelihood_power,
-                           found_place_prior=found_place_prior,
-                           test_prior_strength=test_prior_strength, rng=rng)
-    labeler.filter.record_threshold = POSTERIOR_THRESHOLD
-    if len(source):  # a Sequence whose first frame cannot be read leaves no RUN behind
-        histogram(0)
-    times = source.sequence.times if source.sequence.has("poses.csv") else None
-    # --overwrite: the earlier run stays until this one completes (a failure keeps it).
-    replacing = overwrite and (out / "run.json").exists()
-    with (atomic_directory(out, marker="run.json") if replacing
-          else contextlib.nullcontext(out)) as target:
-        identity = (str(Path(sequence).resolve()), source.sequence.digest)
-        # A resume keeps the recorded Sequence until its replay agrees (a refused one leaves
-        # run.json naming what it named).
-        writer = RunWriter(target, label_names=list(labeler.label_names),
-                           sequence=recorded.get("sequence") if done else identity[0],
-                           sequence_digest=recorded.get("sequence_digest") if done
-                           else identity[1], settings=settings, kept=done)
-        with writer, tqdm(total=len(source), desc="PLISS", unit="frame", disable=not progress,
-                          leave=False) as bar:
-            _label_frames(labeler, histogram, cache, writer, done, times, bar,
-                          n_frames=len(source), frames_path=out / "frames.jsonl",
-                          identity=identity)
-            save_npz(target / POSTERIOR_FILE, triplets=labeler.filter.posterior_triplets(),
-                     changepoints=np.asarray(labeler.changepoints(), dtype=np.int64))
+        labeler = make_labeler(bundle, prior_histograms, view_windows, unsupervised=unsupervised,
+                               particles=particles, expected_length=expected_length,
+                               significance=significance, replicates=replicates,
+                               keep_new_places=keep_new_places, learn_revisits=learn_revisits,
+                               prior_strength=prior_strength, shared_views=shared_views,
+                               heldout_null=heldout_null, model_choice=model_choice,
+                               likelihood_power=likelihood_power,
+                               found_place_prior=found_place_prior,
+                               test_prior_strength=test_prior_strength, rng=rng)
+        labeler.filter.record_threshold = POSTERIOR_THRESHOLD
+        if len(source):  # a Sequence whose first frame cannot be read leaves no RUN behind
+            histogram(0)
+        times = source.sequence.times if source.sequence.has("poses.csv") else None
+        # --overwrite: the earlier run stays until this one completes (a failure keeps it).
+        replacing = overwrite and (out / "run.json").exists()
+        with (atomic_directory(out, marker="run.json") if replacing
+              else contextlib.nullcontext(out)) as target:
+            identity = (str(Path(sequence).resolve()), source.sequence.digest)
+            # A resume keeps the recorded Sequence until its replay agrees (a refused one leaves
+            # run.json naming what it named).
+            writer = RunWriter(target, label_names=list(labeler.label_names),
+                               sequence=recorded.get("sequence") if done else identity[0],
+                               sequence_digest=recorded.get("sequence_digest") if done
+                               else identity[1], settings=settings, kept=done)
+            with writer, tqdm(total=len(source), desc="PLISS", unit="frame", disable=not progress,
+                              leave=False) as bar:
+                _label_frames(labeler, histogram, cache, writer, done, times, bar,
+                              n_frames=len(source), frames_path=out / "frames.jsonl",
+                              identity=identity)
+                save_npz(target / POSTERIOR_FILE, triplets=labeler.filter.posterior_triplets(),
+                         changepoints=np.asarray(labeler.changepoints(), dtype=np.int64))
     return out
 
 

@@ -281,3 +281,37 @@ def test_no_file_is_renamed_while_it_is_open(tmp_path, monkeypatch):
         run.write(records[1])
     got = read_run(path)
     assert got.complete and got.frames.tolist() == [0, 1] and got.label_names == ("a", "b")
+
+
+def test_a_reader_between_a_new_label_and_its_frame_reads_both(tmp_path, monkeypatch):
+    # A live run writes run.json with a new label just before the frame naming it; a reader
+    # that read run.json before it and frames.jsonl after reads run.json again.
+    import pliss.io.run as module
+
+    path = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt), RunWriter(path, label_names=["a"]) as run:
+        run.write(frame(0, "a", {"a": 1.0}))
+        run.add_label("new-1")
+        run.write(frame(1, "new-1", {"a": 0.2, "new-1": 0.8}))
+        raise KeyboardInterrupt
+    current = (path / "run.json").read_text()
+    reads = []
+    read_text = module.read_text
+
+    def racing(file):
+        reads.append(file)
+        if str(file).endswith("run.json") and len(reads) == 1:
+            return json.dumps({**json.loads(current), "label_names": ["a"]})
+        return read_text(file)
+
+    monkeypatch.setattr(module, "read_text", racing)
+    got = read_run(path)
+    assert len(reads) == 3 and got.label_names == ("a", "new-1") and got.frames.tolist() == [0, 1]
+    np.testing.assert_allclose(got.probabilities, [[1.0, 0.0], [0.2, 0.8]])
+    assert not got.complete
+    # A label run.json never names is still refused.
+    reads.clear()
+    (path / "frames.jsonl").write_text((path / "frames.jsonl").read_text().replace(
+        "new-1", "new-9"))
+    with pytest.raises(PlissInputError, match=r"'new-9' is not in run\.json"):
+        read_run(path)

@@ -1,0 +1,64 @@
+"""One writer at a time: the lock of an output written in place."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from pliss.errors import PlissInputError
+from pliss.io.lock import exclusive_writer
+
+HOLD = """
+import sys
+from pliss.io.lock import exclusive_writer
+with exclusive_writer(sys.argv[1]):
+    print("held", flush=True)
+    sys.stdin.read()
+"""
+
+
+def hold(path):
+    child = subprocess.Popen([sys.executable, "-c", HOLD, str(path)], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, text=True)
+    assert child.stdout.readline() == "held\n"
+    return child
+
+
+def test_a_second_writer_is_refused_naming_the_first(tmp_path):
+    out = tmp_path / "run"
+    child = hold(out)
+    try:
+        with pytest.raises(PlissInputError, match=rf"run: another process \(pid {child.pid} on "
+                                                  r".+\) is writing it"):
+            with exclusive_writer(out):
+                raise AssertionError("not reached")
+    finally:
+        child.communicate("")
+    assert child.returncode == 0
+    assert [p.name for p in tmp_path.iterdir()] == []  # the holder removed its lock file
+    with exclusive_writer(out):  # free again
+        assert (tmp_path / ".run.lock").is_file()
+    assert not (tmp_path / ".run.lock").exists()
+
+
+def test_a_hard_killed_writer_blocks_nobody(tmp_path):
+    out = tmp_path / "run"
+    child = hold(out)
+    child.send_signal(signal.SIGKILL)
+    child.wait()
+    assert (tmp_path / ".run.lock").exists()  # what the kill left; its lock went with it
+    with exclusive_writer(out):
+        pass
+    assert not (tmp_path / ".run.lock").exists()
+
+
+def test_the_lock_is_the_output_s_own(tmp_path):
+    child = hold(tmp_path / "run-a")
+    try:
+        with exclusive_writer(tmp_path / "run-b"):  # another output: free
+            pass
+    finally:
+        child.communicate("")
