@@ -5,6 +5,7 @@ Every message names the argument, what was expected and what arrived.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -99,11 +100,22 @@ def _refuse_first(array: np.ndarray, bad: np.ndarray, expected: str, name: str,
         )
 
 
+def same_path(a, b) -> bool:
+    """Whether paths ``a`` and ``b`` name one file or folder: the same once resolved, or, both
+    existing, the same on disk (another spelling on a case-insensitive system, a hard link)."""
+    if Path(a).resolve() == Path(b).resolve():
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one of them does not exist
+        return False
+
+
 def check_distinct(paths: Iterable, name: str) -> None:
     """Refuse a path given twice (the same file or folder under two spellings)."""
     paths = list(paths)
-    resolved = [Path(p).resolve() for p in paths]
-    twice = sorted({str(p) for p, r in zip(paths, resolved, strict=True) if resolved.count(r) > 1})
+    twice = sorted({str(a) for i, a in enumerate(paths) for j, b in enumerate(paths)
+                    if i != j and same_path(a, b)})
     if twice:
         raise PlissInputError(f"{name}: {twice[0]} is given twice; give each source once")
 

@@ -1,5 +1,7 @@
 """The shared argument checks: one seed reproduces a run, a bad one is named."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -22,3 +24,19 @@ def test_a_seed_gives_the_same_stream_and_a_generator_is_kept():
 def test_a_bad_seed_is_named(seed, message):
     with pytest.raises(PlissInputError, match=message):
         as_generator(seed)
+
+
+def test_two_spellings_of_one_file_are_the_same_path(tmp_path):
+    # A case-insensitive system's other spelling is the same file on disk, as a hard link is.
+    from pliss.validation import check_distinct, same_path
+
+    (tmp_path / "a").write_text("x")
+    os.link(tmp_path / "a", tmp_path / "b")
+    (tmp_path / "c").write_text("x")
+    assert same_path(tmp_path / "a", tmp_path / "b")
+    assert same_path(tmp_path / "a", tmp_path / "sub" / ".." / "a")
+    assert not same_path(tmp_path / "a", tmp_path / "c")
+    assert not same_path(tmp_path / "a", tmp_path / "missing")
+    with pytest.raises(PlissInputError, match="is given twice"):
+        check_distinct([tmp_path / "a", tmp_path / "c", tmp_path / "b"], "SEQUENCE")
+    check_distinct([tmp_path / "a", tmp_path / "c"], "SEQUENCE")

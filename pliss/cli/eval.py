@@ -43,6 +43,7 @@ def untrained_frames(run_path, sequence: Sequence, n: int):
     not found, a source named relative to another working folder, no ``every``)."""
     from pliss.io.run import read_run_settings
     from pliss.io.text import read_text
+    from pliss.validation import same_path
 
     scored = np.ones(n, bool)
     settings = read_run_settings(run_path)
@@ -53,8 +54,7 @@ def untrained_frames(run_path, sequence: Sequence, n: int):
         return scored, f"unknown: the run's model {model} is not found from here"
     meta = json.loads(read_text(Path(model) / "model.json")).get("meta") or {}
     sources = [s for s in meta.get("sources") or [] if isinstance(s, str)]
-    here = sequence.path.resolve()
-    if not any(Path(s).resolve() == here for s in sources):
+    if not any(same_path(s, sequence.path) for s in sources):
         unsure = [s for s in sources if not Path(s).is_absolute() and not Path(s).exists()]
         if unsure:
             return scored, (f"unknown: the model names sources relative to the folder it was "

@@ -48,7 +48,7 @@ from pliss.places.learning import FOUND_PLACE_PRIOR_FRAMES
 from pliss.places.prior import view_tiles
 from pliss.places.segment_test import segment_strengths
 from pliss.places.segments import segment_rows
-from pliss.validation import as_generator, check_array
+from pliss.validation import as_generator, check_array, same_path
 
 PRIOR_SAMPLE = 500  # frames the unsupervised prior is fitted to (the paper's 500 images)
 POSTERIOR_THRESHOLD = 1e-3  # run lengths at least this probable go to posterior.npz
@@ -172,7 +172,7 @@ def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool,
     recorded = {**SETTINGS_BEFORE_RECORDED, **(meta.get("settings") or {})}
     recorded.setdefault("test_prior_strength", recorded.get("prior_strength"))
     if isinstance(recorded.get("model"), str) and isinstance(settings.get("model"), str) \
-            and Path(recorded["model"]).resolve() == Path(settings["model"]):
+            and same_path(recorded["model"], settings["model"]):
         recorded["model"] = settings["model"]  # runs before paths were resolved named it so
     if recorded != settings:
         differing = sorted(k for k in set(settings) | set(recorded)
