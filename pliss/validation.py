@@ -156,7 +156,11 @@ def check_probability(value: Any, name: str, *, open_interval: bool = True) -> f
     return number
 
 
-def as_generator(rng: Any) -> np.random.Generator:
+SeedLike = int | np.integer | np.random.Generator | None
+"""What every ``rng`` argument takes: a seed (>= 0), a Generator (used as it is) or None."""
+
+
+def as_generator(rng: SeedLike) -> np.random.Generator:
     """Turn a seed, ``None`` or a :class:`numpy.random.Generator` into a Generator."""
     if isinstance(rng, np.random.Generator):
         return rng

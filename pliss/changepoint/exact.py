@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from pliss.changepoint.filter import RunLengthFilter
 from pliss.changepoint.hazard import Hazard
+from pliss.changepoint.models.base import ObservationModel
 from pliss.validation import check_positive, check_probability
 
 
@@ -49,7 +48,7 @@ class ExactBOCPD(RunLengthFilter):
 
     def __init__(
         self,
-        model: Any,
+        model: ObservationModel,
         hazard: Hazard,
         *,
         prune_threshold: float | None = None,

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from pliss.changepoint.hazard import Hazard, constant_log_hazard
+from pliss.changepoint.models.base import ObservationModel
 from pliss.errors import PlissInputError
 
 
@@ -88,7 +89,7 @@ class RunLengthFilter:
 
     def __init__(
         self,
-        model: Any,
+        model: ObservationModel,
         hazard: Hazard,
         *,
         record_threshold: float | None = None,

@@ -11,14 +11,13 @@ O(N), whatever the length of the stream.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from pliss.changepoint.filter import RunLengthFilter
 from pliss.changepoint.hazard import Hazard
+from pliss.changepoint.models.base import ObservationModel
 from pliss.changepoint.resampling import fearnhead_clifford
-from pliss.validation import as_generator, check_positive
+from pliss.validation import SeedLike, as_generator, check_positive
 
 
 class ParticleBOCPD(RunLengthFilter):
@@ -40,11 +39,11 @@ class ParticleBOCPD(RunLengthFilter):
 
     def __init__(
         self,
-        model: Any,
+        model: ObservationModel,
         hazard: Hazard,
         *,
         n_particles: int = 100,
-        rng=None,
+        rng: SeedLike = None,
         record_threshold: float | None = None,
         map_segmentation: bool = True,
     ):

@@ -12,7 +12,7 @@ from pliss.changepoint.hazard import ConstantHazard, Hazard
 from pliss.changepoint.particles import ParticleBOCPD
 from pliss.errors import PlissInputError
 from pliss.records import same_fields
-from pliss.validation import check_array, check_choice
+from pliss.validation import SeedLike, check_array, check_choice
 
 METHODS = {"exact": ExactBOCPD, "particles": ParticleBOCPD}
 
@@ -68,7 +68,7 @@ def segment(
     n_particles: int = 100,
     prune_threshold: float | None = None,
     max_run_length: int | None = None,
-    rng=None,
+    rng: SeedLike = None,
 ) -> Segmentation:
     """Detect change points in ``data`` online, one sample at a time.
 

@@ -28,7 +28,13 @@ import numpy as np
 from pliss.errors import PlissInputError
 from pliss.io.npz import load_npz, save_npz
 from pliss.records import same_fields
-from pliss.validation import as_generator, check_array, check_format_version, check_positive
+from pliss.validation import (
+    SeedLike,
+    as_generator,
+    check_array,
+    check_format_version,
+    check_positive,
+)
 
 FORMAT_NAME = "pliss-codebook"
 FORMAT_VERSION = 1
@@ -132,7 +138,7 @@ def check_codebook(codebook, *, kind: str, width: int) -> Codebook:
 
 def learn_codebook(
     descriptors: np.ndarray, *, kind: str, n_words: int = 256, standardise: bool = False,
-    rng=None, batch_size: int = 1024, n_init: int = 3, max_iter: int = 100,
+    rng: SeedLike = None, batch_size: int = 1024, n_init: int = 3, max_iter: int = 100,
 ) -> Codebook:
     """Cluster descriptors into ``n_words`` words with mini-batch k-means.
 

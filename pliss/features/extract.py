@@ -25,7 +25,7 @@ from pliss.features.images import limit_size, list_images, read_image
 from pliss.features.registry import DEFAULT_MAX_SIDE, FeatureExtractor, get_kind
 from pliss.io.npz import save_npz
 from pliss.io.sequence import Sequence
-from pliss.validation import as_generator, check_positive
+from pliss.validation import SeedLike, as_generator, check_positive
 
 
 class ImageSource:
@@ -150,7 +150,7 @@ def save_histograms(path: str | os.PathLike, table: HistogramTable) -> None:
 
 def sample_descriptors(
     sources: list[ImageSource], kind: str, *, n_images: int = 500, n_descriptors: int = 100_000,
-    max_side: int | None = DEFAULT_MAX_SIDE, rng=None, progress: bool = True,
+    max_side: int | None = DEFAULT_MAX_SIDE, rng: SeedLike = None, progress: bool = True,
 ) -> np.ndarray:
     """Descriptors of ``kind`` from up to ``n_images`` images drawn at random from ``sources``.
 
@@ -203,7 +203,7 @@ def sample_descriptors(
 
 def learn_codebook_from_images(
     paths: list[str | os.PathLike], kind: str, *, n_words: int = 256, n_images: int = 500,
-    n_descriptors: int = 100_000, max_side: int | None = DEFAULT_MAX_SIDE, rng=None,
+    n_descriptors: int = 100_000, max_side: int | None = DEFAULT_MAX_SIDE, rng: SeedLike = None,
     progress: bool = True,
 ) -> Codebook:
     """Learn a ``kind`` codebook of ``n_words`` words from images, folders or Sequences.

@@ -5,10 +5,10 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from pliss.validation import as_generator
+from pliss.validation import SeedLike, as_generator
 
 
-def synthetic_scene(rng=None, height: int = 96, width: int = 128, *,
+def synthetic_scene(rng: SeedLike = None, height: int = 96, width: int = 128, *,
                     n_boxes: int = 12) -> np.ndarray:
     """A shaded wall with coloured boxes, fine texture and sensor noise.
 

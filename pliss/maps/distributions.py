@@ -15,11 +15,11 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io.sequence import Sequence
-from pliss.validation import as_generator, check_probability
+from pliss.validation import SeedLike, as_generator, check_probability
 
 
 def oracle_distributions(
-    sequence: Sequence, *, noise: float = 0.0, rng=None
+    sequence: Sequence, *, noise: float = 0.0, rng: SeedLike = None
 ) -> tuple[np.ndarray, np.ndarray, tuple[str, ...], int]:
     """Ground-truth distributions ``(T, L)``, their frames, names and the frames left out.
 

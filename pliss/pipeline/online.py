@@ -48,7 +48,7 @@ from pliss.places.learning import FOUND_PLACE_PRIOR_FRAMES
 from pliss.places.prior import view_tiles
 from pliss.places.segment_test import segment_strengths
 from pliss.places.segments import segment_rows
-from pliss.validation import as_generator, check_array, same_path
+from pliss.validation import SeedLike, as_generator, check_array, same_path
 
 PRIOR_SAMPLE = 500  # frames the unsupervised prior is fitted to (the paper's 500 images)
 POSTERIOR_THRESHOLD = 1e-3  # run lengths at least this probable go to posterior.npz
@@ -199,7 +199,7 @@ def make_labeler(bundle: ModelBundle | None, histograms_for_prior, windows=None,
                  prior_strength: float | None = None, shared_views: bool = False,
                  heldout_null: bool = False, model_choice: bool = False,
                  likelihood_power: float = 1.0, found_place_prior: float | None = None,
-                 test_prior_strength: float | None = None, rng=None) -> PlaceLabeler:
+                 test_prior_strength: float | None = None, rng: SeedLike = None) -> PlaceLabeler:
     """The labeler of a run: trained places, or unsupervised from the bundle's or a new prior,
     its null at the view ratio of the stream's ``windows()`` (``(histograms, groups)``, see
     :func:`pliss.places.prior.stream_view_ratio`) when given."""

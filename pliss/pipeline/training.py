@@ -26,7 +26,7 @@ from pliss.pipeline.bundle import ModelBundle
 from pliss.places import fit_place_models
 from pliss.places.frames import NEW_PLACE_PREFIX, ROOM_LABEL_PREFIX, TRANSITION
 from pliss.places.novelty import calibrate_places
-from pliss.validation import as_generator, check_choice, check_distinct, check_positive
+from pliss.validation import SeedLike, as_generator, check_choice, check_distinct, check_positive
 
 LABEL_BY = ("category", "room")
 DEFAULT_WORDS = 256  # the paper's codebook size
@@ -176,7 +176,7 @@ def train_model(
     shared_views: bool = False,
     heldout_null: bool = False,
     keep_views: bool = False,
-    rng=None,
+    rng: SeedLike = None,
     progress: bool = True,
 ) -> ModelBundle:
     """Codebook, prior ``alpha0``, place models and novelty thresholds from labeled images.

@@ -21,7 +21,7 @@ from pliss.changepoint.gamma_differences import digamma_difference, lgamma_diffe
 from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
 from pliss.places.frames import check_max_total
-from pliss.validation import as_generator, check_positive
+from pliss.validation import SeedLike, as_generator, check_positive
 
 DEFAULT_LENGTHS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)
 
@@ -77,7 +77,8 @@ def segment_parameters(
     return np.maximum(view_concentration * theta, 1e-6)
 
 
-def training_draws(alpha, frames: int, visits, view_concentration, total: int, rng):
+def training_draws(alpha, frames: int, visits, view_concentration, total: int,
+                   rng: np.random.Generator):
     """A fresh training set of ``frames`` histograms of place ``alpha``: ``visits`` views of
     it, each shown by an equal share of the frames (independent frames when either is None)."""
     if view_concentration is None or not visits:
@@ -100,7 +101,7 @@ def null_statistics(
     training_visits: int | None = None,
     refit_prior: tuple[np.ndarray, float] | None = None,
     refit_budget: int | None = None,
-    rng=None,
+    rng: SeedLike = None,
 ) -> np.ndarray:
     """Draws of the statistic under the null: the segment's frames come from place ``alpha``.
 

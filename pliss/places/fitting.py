@@ -25,7 +25,7 @@ from pliss.places.mixture import TrainingViews, leave_one_out_view_ratio
 from pliss.places.models import PlaceModels
 from pliss.places.prior import ALPHA_FLOOR, learn_prior
 from pliss.places.views import estimate_view_ratio
-from pliss.validation import as_generator, check_positive
+from pliss.validation import SeedLike, as_generator, check_positive
 
 
 def fit_place_models(
@@ -39,7 +39,7 @@ def fit_place_models(
     max_iter: int = 500,
     max_total: int | None = DEFAULT_MAX_TOTAL,
     keep_views: bool = False,
-    rng=None,
+    rng: SeedLike = None,
 ) -> PlaceModels:
     """Fit one DCM per label and the prior ``alpha0`` from labeled histograms.
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from pliss.errors import PlissInputError
-from pliss.validation import as_generator, check_array
+from pliss.validation import SeedLike, as_generator, check_array
 
 TRANSITION = "transition"  # frames between places (doorways); no model is trained for it
 NEW_PLACE_PREFIX = "new-"  # the labels a run gives the places it finds: new-1, new-2, ...
@@ -75,7 +75,8 @@ def check_max_total(max_total, name: str = "max_total") -> int | None:
     return whole
 
 
-def thin_histograms(histograms: np.ndarray, max_total: int | None, rng=0) -> np.ndarray:
+def thin_histograms(histograms: np.ndarray, max_total: int | None, rng: SeedLike = 0
+                    ) -> np.ndarray:
     """Subsample histograms ``(..., D)`` whose total exceeds ``max_total`` to that many counts.
 
     Each such histogram keeps a random ``max_total`` of its features, drawn without

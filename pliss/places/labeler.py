@@ -56,7 +56,7 @@ from pliss.places.observation import PlaceObservationModel, with_new_label, with
 from pliss.places.results import FrameResult
 from pliss.places.segment_test import SegmentTest, segment_strengths
 from pliss.places.views import view_concentration
-from pliss.validation import as_generator, check_positive, check_probability
+from pliss.validation import SeedLike, as_generator, check_positive, check_probability
 
 DEFAULT_MIN_SEGMENT = 6
 """Frames a segment needs before the novelty test, and the recent frames it also tests."""
@@ -173,7 +173,7 @@ class PlaceLabeler:
         model_choice: bool = False,
         likelihood_power: float = 1.0,
         max_total: int | str | None = "models",
-        rng=None,
+        rng: SeedLike = None,
     ):
         if places is None and alpha0 is None:
             raise PlissInputError("alpha0: unsupervised PLISS needs a prior (or trained places)")

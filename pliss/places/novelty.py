@@ -80,7 +80,7 @@ from pliss.places import views as place_views
 from pliss.places.bootstrap import DEFAULT_LENGTHS, null_statistics
 from pliss.places.models import DEFAULT_PRIOR_STRENGTH, PlaceModels
 from pliss.places.views import DEFAULT_VIEW_WINDOW
-from pliss.validation import as_generator, check_positive, check_probability
+from pliss.validation import SeedLike, as_generator, check_positive, check_probability
 
 
 def statistic(model: DCMModel, state: dict, index: int, alphas: np.ndarray) -> np.ndarray:
@@ -147,7 +147,7 @@ def calibrate(
     refit_prior: tuple[np.ndarray, float] | None = None,
     level_quantiles: np.ndarray | None = None,
     refit_budget: int | None = None,
-    rng=None,
+    rng: SeedLike = None,
 ) -> Calibration:
     """Bootstrap thresholds of the novelty test for place model ``alpha`` (module docstring);
     with ``level_quantiles`` (:func:`pliss.places.heldout.level_quantiles`), set at the
@@ -188,7 +188,7 @@ def calibrate_places(
     replicates: int = 500,
     shared_views: bool = False,
     heldout=None,
-    rng=None,
+    rng: SeedLike = None,
     progress=None,
 ) -> PlaceModels:
     """Calibrate every label of ``places`` (a :class:`pliss.places.PlaceModels`) and return a

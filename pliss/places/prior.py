@@ -12,7 +12,7 @@ from pliss.changepoint.polya import PolyaStatistics, fit_alpha
 from pliss.errors import PlissInputError
 from pliss.places.frames import DEFAULT_MAX_TOTAL, check_histograms, thin_histograms
 from pliss.places.views import DEFAULT_VIEW_WINDOW, estimate_view_ratio
-from pliss.validation import as_generator, check_positive
+from pliss.validation import SeedLike, as_generator, check_positive
 
 ALPHA_FLOOR = 1e-3  # words a label (or the prior's sample) never showed keep a little mass
 
@@ -88,7 +88,8 @@ def stream_view_ratio(histograms, groups=None, *, max_total: int | None = DEFAUL
     return estimate_view_ratio(histograms, np.full(histograms.shape[0], "stream"), groups=groups)
 
 
-def view_tiles(n_frames: int, sample: int, rng) -> tuple[np.ndarray, np.ndarray]:
+def view_tiles(n_frames: int, sample: int, rng: np.random.Generator
+               ) -> tuple[np.ndarray, np.ndarray]:
     """Tiles of ``DEFAULT_VIEW_WINDOW`` consecutive frames drawn at random from a stream of
     ``n_frames``, about ``sample`` frames in all (one draw of ``rng``), in time order.
 
@@ -106,7 +107,7 @@ def view_tiles(n_frames: int, sample: int, rng) -> tuple[np.ndarray, np.ndarray]
     return np.concatenate(parts), np.repeat(np.arange(len(parts)), [len(p) for p in parts])
 
 
-def unsupervised_prior(histograms, *, sample: int = 500, tiles: bool = False, rng=None
+def unsupervised_prior(histograms, *, sample: int = 500, tiles: bool = False, rng: SeedLike = None
                        ) -> tuple[np.ndarray, float | None]:
     """An unsupervised run's prior and view ratio from its own stream, as the paper.
 

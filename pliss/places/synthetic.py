@@ -16,7 +16,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.records import same_fields
-from pliss.validation import as_generator, check_positive, check_probability
+from pliss.validation import SeedLike, as_generator, check_positive, check_probability
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -87,7 +87,7 @@ def make_place_stream(
     sharing: float = 0.5,
     view_concentration: float | None = None,
     view_frames: int | None = None,
-    rng=None,
+    rng: SeedLike = None,
 ) -> PlaceStream:
     """A tour over ``n_known`` trained and ``n_unseen`` unseen places.
 
@@ -186,7 +186,7 @@ def training_set(
     frame_total: int | None = None,
     view_concentration: float | None = None,
     visit_frames: int = 20,
-    rng=None,
+    rng: SeedLike = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Fresh labeled histograms of the trained places (``place-k``) of ``stream``, in time
     order; with ``view_concentration``, in visits of ``visit_frames`` frames sharing a view.
