@@ -262,7 +262,8 @@ class Run:
         ``n_frames`` of the Sequence ``source`` it is read with (a run of another Sequence);
         an interrupted run may hold fewer."""
         if len(self.frames) == 0:
-            raise PlissInputError("the run holds no frames (it stopped before its first)",
+            raise PlissInputError("the run holds no frames (it stopped, or is starting, before "
+                                  "its first)",
                                   source=self.path or source)
         if self.complete and len(self.frames) != n_frames:
             raise PlissInputError(
@@ -331,7 +332,9 @@ def read_run(path: str | os.PathLike) -> Run:
     meta = _read_meta(meta_path)
     names = tuple(str(n) for n in meta.get("label_names", []))
     frames_path = path / "frames.jsonl"
-    lines = read_text(frames_path).split("\n")
+    # A run starting writes run.json, then its frames file: read between them, no frames yet.
+    starting = not meta.get("complete", False) and not frames_path.exists()
+    lines = [] if starting else read_text(frames_path).split("\n")
     if lines and lines[-1] == "":
         lines.pop()
     records, torn, kept = [], 0, hashlib.sha256()

@@ -315,3 +315,20 @@ def test_a_reader_between_a_new_label_and_its_frame_reads_both(tmp_path, monkeyp
         "new-1", "new-9"))
     with pytest.raises(PlissInputError, match=r"'new-9' is not in run\.json"):
         read_run(path)
+
+
+def test_a_run_read_as_it_starts_holds_no_frames_yet(tmp_path):
+    # run.json is written first, then the frames file: a live reader may come between them.
+    path = tmp_path / "run"
+    with RunWriter(path, label_names=["a"]) as run:
+        run.write(frame(0, "a", {"a": 1.0}))
+    (path / "frames.jsonl").unlink()
+    meta = json.loads((path / "run.json").read_text())
+    (path / "run.json").write_text(json.dumps({**meta, "complete": False}))
+    got = read_run(path)
+    assert len(got.frames) == 0 and not got.complete
+    with pytest.raises(PlissInputError, match="no frames"):
+        got.check_length(3, "seq")
+    (path / "run.json").write_text(json.dumps({**meta, "complete": True}))
+    with pytest.raises(PlissInputError, match=r"frames\.jsonl"):  # complete: it must be there
+        read_run(path)
