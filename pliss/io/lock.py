@@ -14,6 +14,7 @@ import contextlib
 import errno
 import os
 import socket
+import stat
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
@@ -38,7 +39,7 @@ def exclusive_writer(path: str | os.PathLike) -> Iterator[None]:
     make_parent(path)
     lock_path = path.parent / f".{path.name}.lock"
     while True:
-        fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o666)
+        fd = _open_lock_file(lock_path, path)
         try:
             _lock(fd)
         except OSError as exc:
@@ -53,7 +54,7 @@ def exclusive_writer(path: str | os.PathLike) -> Iterator[None]:
             return
         # The last holder removes the file as it lets go: a lock on a removed file is none.
         try:
-            current = os.stat(lock_path).st_ino == os.fstat(fd).st_ino
+            current = os.lstat(lock_path).st_ino == os.fstat(fd).st_ino
         except FileNotFoundError:
             current = False
         if current:
@@ -69,6 +70,27 @@ def exclusive_writer(path: str | os.PathLike) -> Iterator[None]:
             os.unlink(lock_path)
         _unlock(fd)
         os.close(fd)
+
+
+def _open_lock_file(lock_path: Path, path: Path) -> int:
+    """Open (or create) the lock file itself, never what a link there names: a symbolic or
+    hard link planted in its place (a shared folder, an unpacked archive) would have its
+    target truncated."""
+    nofollow = getattr(os, "O_NOFOLLOW", 0)
+    try:
+        fd = os.open(lock_path, os.O_RDWR | os.O_CREAT | nofollow, 0o666)
+    except OSError as exc:
+        if exc.errno != errno.ELOOP and not lock_path.is_symlink():
+            raise
+        fd = None
+    if fd is not None:
+        info = os.fstat(fd)
+        if stat.S_ISREG(info.st_mode) and info.st_nlink == 1 and not lock_path.is_symlink():
+            return fd
+        os.close(fd)
+    raise PlissInputError(f"its lock file {lock_path} is a link or not a plain file; "
+                          "refusing to write through it (remove it if it is yours)",
+                          source=str(path))
 
 
 def _lock(fd: int) -> None:

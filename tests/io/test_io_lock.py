@@ -62,3 +62,16 @@ def test_the_lock_is_the_output_s_own(tmp_path):
             pass
     finally:
         child.communicate("")
+
+
+@pytest.mark.parametrize("link", ["symbolic", "hard"])
+def test_a_link_planted_as_the_lock_file_is_refused_and_its_target_kept(tmp_path, link):
+    import os
+
+    victim = tmp_path / "victim.txt"
+    victim.write_text("IMPORTANT")
+    (os.symlink if link == "symbolic" else os.link)(victim, tmp_path / ".run.lock")
+    with pytest.raises(PlissInputError, match=r"run: its lock file .*\.run\.lock is a link"):
+        with exclusive_writer(tmp_path / "run"):
+            raise AssertionError("not reached")
+    assert victim.read_text() == "IMPORTANT"
