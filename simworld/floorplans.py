@@ -32,7 +32,7 @@ from shapely.geometry import LineString, MultiLineString, Polygon, box
 from shapely.ops import split
 
 from pliss.errors import PlissInputError
-from pliss.io.text import read_text
+from pliss.io.text import JSON_ERRORS, read_text
 from simworld.furnish import furnish
 from simworld.home import Furniture, Home
 from simworld.walls import DoorSpec, RoomSpec, build_home, check_extent, cross2, derive_walls
@@ -248,7 +248,7 @@ def load_houseexpo(path: str | os.PathLike, *, furnished: bool = True, rng=0,
     path = Path(path)
     try:
         data = json.loads(read_text(path))
-    except json.JSONDecodeError as exc:
+    except JSON_ERRORS as exc:
         raise PlissInputError(f"cannot parse the JSON ({exc})", source=str(path)) from None
     for key in ("verts", "room_category"):
         if not isinstance(data, dict) or key not in data:

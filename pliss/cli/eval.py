@@ -42,7 +42,7 @@ def untrained_frames(run_path, sequence: Sequence, n: int):
     is unsupervised), all frames and a note when that cannot be told from here (the model
     not found, a source named relative to another working folder, no ``every``)."""
     from pliss.io.run import read_run_settings
-    from pliss.io.text import read_text
+    from pliss.io.text import JSON_ERRORS, read_text
     from pliss.validation import same_path
 
     scored = np.ones(n, bool)
@@ -52,8 +52,15 @@ def untrained_frames(run_path, sequence: Sequence, n: int):
         return scored, None
     if not (Path(model) / "model.json").is_file():
         return scored, f"unknown: the run's model {model} is not found from here"
-    meta = json.loads(read_text(Path(model) / "model.json")).get("meta") or {}
-    sources = [s for s in meta.get("sources") or [] if isinstance(s, str)]
+    try:
+        meta = json.loads(read_text(Path(model) / "model.json"))
+    except JSON_ERRORS as exc:
+        return scored, f"unknown: the run's model {model} has no readable model.json ({exc})"
+    meta = (meta.get("meta") if isinstance(meta, dict) else None) or {}
+    if not isinstance(meta, dict):
+        return scored, f"unknown: the run's model {model} has no meta in its model.json"
+    listed = meta.get("sources")
+    sources = [s for s in listed if isinstance(s, str)] if isinstance(listed, list) else []
     if not any(same_path(s, sequence.path) for s in sources):
         unsure = [s for s in sources if not Path(s).is_absolute() and not Path(s).exists()]
         if unsure:

@@ -26,7 +26,7 @@ from pliss.io.npz import load_npz
 from pliss.io.run import Run
 from pliss.io.sequence import Sequence
 from pliss.io.sequence_arrays import check_label_grid
-from pliss.io.text import read_text
+from pliss.io.text import JSON_ERRORS, read_text
 from pliss.maps.baseline import spread_to_nearest, trajectory_baseline
 
 
@@ -65,7 +65,7 @@ def read_map_labels(mapdir: str | os.PathLike) -> dict:
     if (mapdir / "report.json").is_file():
         try:
             made = json.loads(read_text(mapdir / "report.json"))
-        except json.JSONDecodeError:
+        except JSON_ERRORS:
             made = None
         if not isinstance(made, dict):
             raise PlissInputError("expected a JSON object (the report of `pliss map`)",

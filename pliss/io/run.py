@@ -28,7 +28,7 @@ from pliss.io.atomic import (
     sync_folder,
     write_text,
 )
-from pliss.io.text import read_text
+from pliss.io.text import JSON_ERRORS, read_text
 from pliss.records import same_fields
 from pliss.validation import check_format_version
 
@@ -296,7 +296,7 @@ def _read_meta(meta_path: Path) -> dict:
         raise PlissInputError("not a RUN folder: run.json is missing", source=str(meta_path))
     try:
         meta = json.loads(read_text(meta_path))
-    except json.JSONDecodeError as exc:
+    except JSON_ERRORS as exc:
         raise PlissInputError(f"not a RUN folder ({exc})", source=str(meta_path)) from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT_NAME:
         got = meta.get("format") if isinstance(meta, dict) else meta
@@ -341,7 +341,7 @@ def read_run(path: str | os.PathLike) -> Run:
     for number, line in enumerate(lines, start=1):
         try:
             records.append(json.loads(line))
-        except json.JSONDecodeError as exc:
+        except JSON_ERRORS as exc:
             if number == len(lines) and not meta.get("complete", False):
                 torn = 1
                 warnings.warn(f"{frames_path}: ignoring torn last line {number}", stacklevel=2)

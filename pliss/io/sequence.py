@@ -30,7 +30,7 @@ from pliss.io.sequence_fields import (
     room_of_feature,
     row_number,
 )
-from pliss.io.text import read_text
+from pliss.io.text import JSON_ERRORS, read_text
 from pliss.validation import check_format_version
 
 FORMAT_NAME = "pliss-sequence"
@@ -127,7 +127,7 @@ class Sequence:
             raise PlissInputError(what, source=str(self.path))
         try:
             self.meta = json.loads(read_text(meta_path))
-        except json.JSONDecodeError as exc:
+        except JSON_ERRORS as exc:
             raise PlissInputError(f"cannot parse ({exc})", source=str(meta_path)) from None
         if not isinstance(self.meta, dict) or self.meta.get("format") != FORMAT_NAME:
             got = self.meta.get("format") if isinstance(self.meta, dict) else self.meta
@@ -309,7 +309,7 @@ class Sequence:
         path = self.require("rooms.geojson")
         try:
             data = json.loads(read_text(path))
-        except json.JSONDecodeError as exc:
+        except JSON_ERRORS as exc:
             raise PlissInputError(f"cannot read as GeoJSON ({exc})", source=str(path)) from None
         features = data.get("features") if isinstance(data, dict) else None
         if not isinstance(features, list):

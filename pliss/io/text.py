@@ -17,6 +17,10 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 
+JSON_ERRORS = (ValueError, RecursionError)
+"""What ``json.loads`` raises on a bad document: a syntax error (``JSONDecodeError``, a
+``ValueError``), an integer of more than 4,300 digits, or nesting deeper than the stack."""
+
 
 def read_text(path: str | os.PathLike) -> str:
     """The UTF-8 text of ``path`` (without a byte-order mark, which spreadsheets write); raises

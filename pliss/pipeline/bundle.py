@@ -22,7 +22,7 @@ from pliss.errors import PlissInputError
 from pliss.features import Codebook, FeatureExtractor, load_codebook, save_codebook
 from pliss.features.registry import get_kind
 from pliss.io.atomic import atomic_directory
-from pliss.io.text import meta_json, read_text
+from pliss.io.text import JSON_ERRORS, meta_json, read_text
 from pliss.places import PlaceModels
 from pliss.records import same_fields
 from pliss.validation import check_format_version
@@ -96,7 +96,7 @@ class ModelBundle:
                                   source=str(description_path))
         try:
             description = json.loads(read_text(description_path))
-        except json.JSONDecodeError as exc:
+        except JSON_ERRORS as exc:
             raise PlissInputError(f"not a model folder ({exc})",
                                   source=str(description_path)) from None
         if not isinstance(description, dict) or description.get("format") != FORMAT_NAME:

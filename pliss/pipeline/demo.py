@@ -21,7 +21,7 @@ from pathlib import Path
 from pliss.errors import PlissInputError
 from pliss.io.atomic import write_text
 from pliss.io.sequence import Sequence
-from pliss.io.text import read_text
+from pliss.io.text import JSON_ERRORS, read_text
 from pliss.places.frames import NEW_PLACE_PREFIX
 
 DEMO_HOMES = (5, 6, 7)  # seeds of the training homes, then the test home
@@ -121,7 +121,7 @@ def _demo(out: Path, *, frames, width, height, particles, seed, log) -> Path:
     if (out / "demo.json").is_file():
         try:
             earlier = json.loads(read_text(out / "demo.json"))
-        except json.JSONDecodeError:
+        except JSON_ERRORS:
             pass
         remake = not isinstance(earlier, dict) or earlier.get("homes") != homes_made
     else:

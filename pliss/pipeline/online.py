@@ -40,7 +40,7 @@ from pliss.io.atomic import atomic_directory, check_replaceable
 from pliss.io.lock import exclusive_writer
 from pliss.io.npz import load_npz, save_npz
 from pliss.io.run import POSTERIOR_FILE, Run, RunWriter, read_run
-from pliss.io.text import read_text
+from pliss.io.text import JSON_ERRORS, read_text
 from pliss.pipeline.bundle import ModelBundle
 from pliss.places import PlaceLabeler, learn_prior, stream_view_ratio
 from pliss.places.labeler import DEFAULT_CALIBRATION_REPLICATES
@@ -124,7 +124,7 @@ def _records(path: Path) -> list[dict]:
     for number, line in enumerate(lines, start=1):
         try:
             records.append(json.loads(line))
-        except json.JSONDecodeError:
+        except JSON_ERRORS:
             if number != len(lines):
                 raise PlissInputError(f"line {number}: not valid JSON",
                                       source=str(frames_path)) from None
@@ -152,7 +152,7 @@ def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool,
         return [], {}
     try:
         meta = json.loads(read_text(meta_path))
-    except json.JSONDecodeError as exc:
+    except JSON_ERRORS as exc:
         raise PlissInputError(f"not a RUN folder ({exc})", source=str(meta_path)) from None
     if not resume:
         if overwrite:

@@ -81,5 +81,5 @@ def model_features(places: str | os.PathLike) -> dict | None:
     try:
         meta = json.loads(read_text(meta_path))
         return {"kind": str(meta["kind"]), "levels": int(meta["levels"])}
-    except (json.JSONDecodeError, KeyError, TypeError, ValueError):
+    except (KeyError, TypeError, ValueError, RecursionError):  # ValueError: bad JSON too
         return None  # a damaged model.json is for `pliss run` to name

@@ -37,7 +37,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io.npz import load_npz, save_npz
-from pliss.io.text import meta_json
+from pliss.io.text import JSON_ERRORS, meta_json
 from pliss.places.frames import (
     DEFAULT_MAX_TOTAL,
 )
@@ -263,7 +263,7 @@ class PlaceModels:
                                       source=str(path))
         try:
             meta = json.loads(str(fields.get("meta", "{}")))
-        except json.JSONDecodeError:
+        except JSON_ERRORS:
             raise PlissInputError("field 'meta': not valid JSON", source=str(path)) from None
         thresholds, lengths = fields.get("thresholds"), fields.get("threshold_lengths")
         quantiles = fields.get("heldout_quantiles")
