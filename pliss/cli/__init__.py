@@ -88,9 +88,9 @@ def run_guarded(name: str, run: Callable[[], int | None]) -> int:
     """Run a command (``name``: e.g. ``"pliss map"``) and return its exit status.
 
     Bad input (:class:`~pliss.errors.PlissInputError`) and a file the system refuses to
-    read or write (``OSError``: permissions, a full disk) are one line naming it, exit 2;
-    Ctrl-C exits 130 and SIGTERM 143, each after the temporary outputs are removed. Warnings
-    are one line too (``name: warning: ...``).
+    read or write (``OSError``: permissions, a full disk) are one line naming it, exit 2; so
+    is running out of memory, exit 1; Ctrl-C exits 130 and SIGTERM 143, each after the
+    temporary outputs are removed. Warnings are one line too (``name: warning: ...``).
     """
     try:
         previous = signal.signal(signal.SIGTERM, _terminate)
@@ -110,6 +110,11 @@ def run_guarded(name: str, run: Callable[[], int | None]) -> int:
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"{name}: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
+    except MemoryError as exc:  # a file declaring more than the machine holds, or a huge job
+        what = f" ({exc})" if str(exc) else ""
+        print(f"{name}: error: out of memory{what}: an input declares more than this machine "
+              "holds, or the work is too large for it", file=sys.stderr)
+        return 1
     except Terminated:
         print(f"{name}: terminated", file=sys.stderr)
         return 143

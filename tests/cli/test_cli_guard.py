@@ -99,3 +99,15 @@ def test_an_interrupted_run_says_how_to_continue_it(tmp_path, monkeypatch, capsy
     err = capsys.readouterr().err
     assert "keeps the frames it labeled; run the same command with --resume" in err
     assert err.endswith("pliss run: interrupted\n")
+
+
+def test_running_out_of_memory_is_one_line(capsys):
+    import numpy as np
+
+    def huge():
+        np.empty((10**12, 10**6))  # what a file's declared shape can ask for
+
+    assert run_guarded("pliss eval", huge) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("pliss eval: error: out of memory (Unable to allocate") and "\n" not in \
+        err.rstrip("\n")
