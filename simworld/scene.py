@@ -41,7 +41,7 @@ import numpy as np
 import yaml
 
 from pliss.errors import PlissInputError
-from pliss.io.text import read_text, yaml_problem
+from pliss.io.text import brief, read_text, yaml_problem
 from pliss.places.frames import NEW_PLACE_PREFIX, ROOM_LABEL_PREFIX, TRANSITION
 from simworld.furnish import furnish
 from simworld.home import FURNITURE_KINDS, Furniture, Home
@@ -59,7 +59,8 @@ class _Fields:
         self.source = source
 
     def fail(self, field: str, expected: str, got) -> PlissInputError:
-        return PlissInputError(f"{field}: expected {expected}, got {got!r}", source=self.source)
+        return PlissInputError(f"{field}: expected {expected}, got {brief(got)}",
+                               source=self.source)
 
     def mapping(self, value, field: str, allowed: set[str], required: tuple[str, ...] = ()):
         if not isinstance(value, dict):

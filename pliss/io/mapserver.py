@@ -19,7 +19,7 @@ from pliss.errors import PlissInputError
 from pliss.io.atomic import atomic_path, write_text
 from pliss.io.image_file import write_image_file
 from pliss.io.sequence_fields import is_number
-from pliss.io.text import read_text, yaml_problem
+from pliss.io.text import brief, read_text, yaml_problem
 
 UNKNOWN = -1.0
 
@@ -141,13 +141,13 @@ def read_map(yaml_path: str | os.PathLike) -> OccupancyMap:
     resolution = _number(meta, "resolution", yaml_path)
     if not resolution > 0:
         raise PlissInputError(
-            f"field 'resolution': expected a number > 0, got {resolution!r}", source=str(yaml_path)
-        )
+            f"field 'resolution': expected a number > 0, got {brief(resolution)}",
+            source=str(yaml_path))
     origin = meta["origin"]
     if not (isinstance(origin, list) and len(origin) == 3
             and all(is_number(value) for value in origin)):
         raise PlissInputError(
-            f"field 'origin': expected [x, y, yaw] in metres and radians, got {origin!r}",
+            f"field 'origin': expected [x, y, yaw] in metres and radians, got {brief(origin)}",
             source=str(yaml_path),
         )
     if abs(float(origin[2])) > 1e-9:
@@ -166,13 +166,13 @@ def read_map(yaml_path: str | os.PathLike) -> OccupancyMap:
     mode = meta.get("mode", "trinary")
     negate = meta.get("negate", 0)
     if negate not in (0, 1) or isinstance(negate, float):
-        raise PlissInputError(f"field 'negate': expected 0 or 1, got {negate!r}",
+        raise PlissInputError(f"field 'negate': expected 0 or 1, got {brief(negate)}",
                               source=str(yaml_path))
     occ_t = _number(meta, "occupied_thresh", yaml_path, default=0.65)
     free_t = _number(meta, "free_thresh", yaml_path, default=0.196)
     if mode not in ("trinary", "scale", "raw"):
         raise PlissInputError(
-            f"field 'mode': expected 'trinary', 'scale' or 'raw', got {mode!r}",
+            f"field 'mode': expected 'trinary', 'scale' or 'raw', got {brief(mode)}",
             source=str(yaml_path),
         )
     image = image[::-1]  # map order: row 0 the lowest y
@@ -206,7 +206,7 @@ def _number(meta: dict, key: str, yaml_path: Path, default: float | None = None)
     """The finite number ``meta[key]`` (``default`` when absent), or a named error."""
     value = meta.get(key, default)
     if not is_number(value):
-        raise PlissInputError(f"field {key!r}: expected a number, got {value!r}",
+        raise PlissInputError(f"field {key!r}: expected a number, got {brief(value)}",
                               source=str(yaml_path))
     return float(value)
 

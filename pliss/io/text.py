@@ -11,6 +11,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import reprlib
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,18 @@ from pliss.errors import PlissInputError
 JSON_ERRORS = (ValueError, RecursionError)
 """What ``json.loads`` raises on a bad document: a syntax error (``JSONDecodeError``, a
 ``ValueError``), an integer of more than 4,300 digits, or nesting deeper than the stack."""
+
+
+_BRIEF = reprlib.Repr()  # attributes, not arguments, before Python 3.12
+_BRIEF.maxlevel, _BRIEF.maxtuple, _BRIEF.maxlist, _BRIEF.maxdict = 2, 4, 4, 4
+_BRIEF.maxstring, _BRIEF.maxother, _BRIEF.maxlong = 60, 60, 40
+
+
+def brief(value) -> str:
+    """A short ``repr`` of a value read from a file, for a message: a few YAML aliases make a
+    file of a few hundred bytes a structure of billions of items, whose full ``repr`` would
+    exhaust the memory."""
+    return _BRIEF.repr(value)
 
 
 def read_text(path: str | os.PathLike) -> str:

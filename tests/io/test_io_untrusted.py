@@ -35,3 +35,17 @@ def test_json_nested_past_the_stack_or_with_a_huge_integer_is_a_named_error(tmp_
     (path / "frames.jsonl").write_text(document + "\n" + document + "\n")
     with pytest.raises(PlissInputError, match="line 1: not valid JSON"):
         read_run(path)
+
+
+def test_a_yaml_alias_bomb_is_refused_without_being_written_out(tmp_path):
+    # Ten aliases a level, 10^7 items from a few hundred bytes (two levels more would make
+    # their full repr exhaust the memory: the message must not hold it).
+    from pliss.io.mapserver import read_map
+
+    levels = ["a0: &a0 [0, 0, 0, 0, 0, 0, 0, 0, 0, 0]"]
+    levels += [f"a{k}: &a{k} [" + ", ".join([f"*a{k - 1}"] * 10) + "]" for k in range(1, 7)]
+    (tmp_path / "map.yaml").write_text("\n".join(levels) + "\nimage: m.pgm\nresolution: 0.05\n"
+                                       "origin: *a6\n")
+    with pytest.raises(PlissInputError, match=r"field 'origin': expected \[x, y, yaw\]") as info:
+        read_map(tmp_path / "map.yaml")
+    assert len(str(info.value)) < 400
