@@ -6,6 +6,7 @@ Every message names the argument, what was expected and what arrived.
 from __future__ import annotations
 
 import os
+import unicodedata
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -118,6 +119,31 @@ def check_distinct(paths: Iterable, name: str) -> None:
                     if i != j and same_path(a, b)})
     if twice:
         raise PlissInputError(f"{name}: {twice[0]} is given twice; give each source once")
+
+
+MAX_LABEL_LENGTH = 200
+"""Characters a label or category name may have: names are printed, drawn in legends and
+written into reports, and a file from elsewhere may hold anything."""
+_DIRECTION_CONTROLS = frozenset("\u202a\u202b\u202c\u202d\u202e\u2066\u2067\u2068\u2069")
+
+
+def check_label_names(names: Iterable[str], field: str, *, source: str | None = None
+                      ) -> tuple[str, ...]:
+    """Label or category names read from a file, refused when one holds a control character
+    (a terminal escape, a NUL, a line break, a text direction override) or is longer than
+    :data:`MAX_LABEL_LENGTH`; ``field`` names where they were read."""
+    names = tuple(names)
+    for name in names:
+        bad = next((c for c in name if unicodedata.category(c) in ("Cc", "Cs")
+                    or c in _DIRECTION_CONTROLS), None)
+        if bad is not None:
+            shown = name.encode("unicode_escape").decode("ascii")[:80]
+            raise PlissInputError(f"{field}: the name '{shown}' holds the control character "
+                                  f"U+{ord(bad):04X}; expected printable names", source=source)
+        if len(name) > MAX_LABEL_LENGTH:
+            raise PlissInputError(f"{field}: a name of {len(name)} characters ('{name[:40]}...'); "
+                                  f"expected at most {MAX_LABEL_LENGTH}", source=source)
+    return names
 
 
 def check_choice(value: Any, name: str, choices: Iterable[str]) -> str:

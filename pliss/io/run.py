@@ -30,7 +30,7 @@ from pliss.io.atomic import (
 )
 from pliss.io.text import JSON_ERRORS, read_text
 from pliss.records import same_fields
-from pliss.validation import check_format_version
+from pliss.validation import check_format_version, check_label_names
 
 FORMAT_NAME = "pliss-run"
 FORMAT_VERSION = 1
@@ -330,7 +330,8 @@ def read_run(path: str | os.PathLike) -> Run:
     path = Path(path)
     meta_path = path / "run.json"
     meta = _read_meta(meta_path)
-    names = tuple(str(n) for n in meta.get("label_names", []))
+    names = check_label_names((str(n) for n in meta.get("label_names", [])),
+                              "field 'label_names'", source=str(meta_path))
     frames_path = path / "frames.jsonl"
     # A run starting writes run.json, then its frames file: read between them, no frames yet.
     starting = not meta.get("complete", False) and not frames_path.exists()

@@ -31,7 +31,7 @@ from pliss.io.sequence_fields import (
     row_number,
 )
 from pliss.io.text import JSON_ERRORS, read_text
-from pliss.validation import check_format_version
+from pliss.validation import check_format_version, check_label_names
 
 FORMAT_NAME = "pliss-sequence"
 FORMAT_VERSION = 1
@@ -145,7 +145,8 @@ class Sequence:
         if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
             raise PlissInputError(f"field 'label_names': expected a list of names, got "
                                   f"{names!r}", source=str(meta_path))
-        self.label_names: tuple[str, ...] = tuple(names)
+        self.label_names: tuple[str, ...] = check_label_names(
+            names, "field 'label_names'", source=str(meta_path))
 
     def __repr__(self) -> str:
         return f"Sequence({str(self.path)!r}, n_frames={self.n_frames})"
@@ -249,6 +250,7 @@ class Sequence:
         room_ids = np.array([row_number(r, "room_id", path, k + 2, int)
                              for k, r in enumerate(rows)])
         categories = np.array([r["category"] for r in rows], dtype=object)
+        check_label_names(dict.fromkeys(categories.tolist()), "column 'category'", source=str(path))
         empty = [k for k, c in enumerate(categories) if not c or not c.strip()]
         if empty:  # as pliss import refuses: a frame's category is what every score is against
             raise PlissInputError(

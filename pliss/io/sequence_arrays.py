@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from pliss.errors import PlissInputError
-from pliss.validation import check_array
+from pliss.validation import check_array, check_label_names
 
 
 def _integers(value, name: str, path: Path, ndim: int) -> np.ndarray:
@@ -70,7 +70,9 @@ def check_label_grid(labels, names, resolution, origin, path: Path, *, name: str
     origin : (float, float)
     """
     labels = _integers(labels, name, path, 2)
-    names = tuple(n.decode() if isinstance(n, bytes) else str(n) for n in np.atleast_1d(names))
+    names = check_label_names(
+        (n.decode() if isinstance(n, bytes) else str(n) for n in np.atleast_1d(names)),
+        "names", source=str(path))
     bad = (labels < -1) | (labels >= len(names))
     if bad.any():
         i, j = np.argwhere(bad)[0].tolist()

@@ -13,6 +13,7 @@ import numpy as np
 
 from pliss.errors import PlissInputError
 from pliss.io.text import csv_text
+from pliss.validation import check_label_names
 
 
 def png_size(path: Path) -> tuple[int, int] | None:
@@ -98,6 +99,7 @@ def room_of_feature(feature, k: int, path: Path) -> dict:
     if not isinstance(props["category"], str) or not props["category"]:
         raise PlissInputError(f"{where}: property 'category': expected a name, got "
                               f"{props['category']!r}", source=str(path))
+    check_label_names([props["category"]], f"{where}: property 'category'", source=str(path))
     if not isinstance(props.get("enterable", True), bool):
         raise PlissInputError(f"{where}: property 'enterable': expected true or false, got "
                               f"{props['enterable']!r}", source=str(path))

@@ -30,6 +30,7 @@ from pliss.io.sequence import (
     LaserInfo,
 )
 from pliss.io.sequence_fields import room_of_feature
+from pliss.validation import check_label_names
 
 ROW_STRIDE = 8
 """Rows of a frame's pixels that :meth:`SequenceWriter.frames_digest` hashes: one in so many."""
@@ -75,7 +76,7 @@ class SequenceWriter:
             "version": FORMAT_VERSION,
             "n_frames": None if n_frames is None else int(n_frames),
             "frame_rate": float(frame_rate),
-            "label_names": list(label_names),
+            "label_names": list(check_label_names(label_names, "label_names")),
         }
         if camera is not None:
             self.meta["camera"] = asdict(camera)
@@ -178,6 +179,7 @@ class SequenceWriter:
     def write_labels(self, room_ids: np.ndarray, categories: list[str] | np.ndarray) -> None:
         """Write the robot's room id ``(T,)`` int and category ``(T,)`` str per frame."""
         self._check_length("labels", len(room_ids))
+        check_label_names(dict.fromkeys(str(c) for c in categories), "categories")
         with (self.tmp / "labels.csv").open("w", newline="", encoding="utf-8") as handle:
             out = csv.writer(handle)
             out.writerow(("frame", "room_id", "category"))

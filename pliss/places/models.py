@@ -44,7 +44,7 @@ from pliss.places.frames import (
 from pliss.places.mixture import TrainingViews
 from pliss.places.views import view_concentration
 from pliss.records import same_fields
-from pliss.validation import check_array, check_format_version
+from pliss.validation import check_array, check_format_version, check_label_names
 
 FORMAT_NAME = "pliss-places"
 FORMAT_VERSION = 1
@@ -246,7 +246,8 @@ class PlaceModels:
         for key in ("names", "alphas", "alpha0"):
             if key not in fields:
                 raise PlissInputError(f"missing field {key!r}", source=str(path))
-        names = tuple(str(n) for n in fields["names"])
+        names = check_label_names((str(n) for n in fields["names"]), "field 'names'",
+                                  source=str(path))
         alphas = check_array(fields["alphas"], "alphas", ndim=2, source=str(path))
         alpha0 = check_array(fields["alpha0"], "alpha0", ndim=1, source=str(path))
         if alphas.shape != (len(names), alpha0.shape[0]):

@@ -49,3 +49,53 @@ def test_a_yaml_alias_bomb_is_refused_without_being_written_out(tmp_path):
     with pytest.raises(PlissInputError, match=r"field 'origin': expected \[x, y, yaw\]") as info:
         read_map(tmp_path / "map.yaml")
     assert len(str(info.value)) < 400
+
+
+BAD_NAMES = {"escape": "\x1b[2Jliving_room", "nul": "a\x00b", "newline": "a\n## heading",
+             "direction": "a\u202eb", "long": "W" * 20_000}
+
+
+@pytest.mark.parametrize("bad", BAD_NAMES.values(), ids=BAD_NAMES.keys())
+def test_a_name_with_a_control_character_or_of_a_page_is_refused_where_it_is_read(tmp_path,
+                                                                                  bad):
+    import numpy as np
+
+    from pliss.io import SequenceWriter
+    from pliss.places import PlaceModels, fit_place_models
+
+    path = _run(tmp_path / "run")
+    meta = json.loads((path / "run.json").read_text())
+    (path / "run.json").write_text(json.dumps({**meta, "label_names": ["a", bad]}))
+    with pytest.raises(PlissInputError, match=r"run\.json: field 'label_names': (the name|a "
+                                              r"name of)"):
+        read_run(path)
+    with pytest.raises(PlissInputError, match="label_names"):
+        SequenceWriter(tmp_path / "seq", n_frames=1, frame_rate=1.0, label_names=[bad])
+    with SequenceWriter(tmp_path / "seq", n_frames=1, frame_rate=1.0) as writer:
+        writer.write_poses(np.zeros(1), np.zeros((1, 3)))
+        with pytest.raises(PlissInputError, match="categories"):
+            writer.write_labels(np.zeros(1, int), [bad])
+        writer.write_labels(np.zeros(1, int), ["kitchen"])
+    sequence = tmp_path / "seq"
+    (sequence / "labels.csv").write_text(f'frame,room_id,category\n0,0,"{bad}"\n')
+    with pytest.raises(PlissInputError, match=r"labels\.csv: column 'category'"):
+        _ = Sequence(sequence).categories
+    meta = json.loads((sequence / "sequence.json").read_text())
+    (sequence / "sequence.json").write_text(json.dumps({**meta, "label_names": [bad]}))
+    with pytest.raises(PlissInputError, match=r"sequence\.json: field 'label_names'"):
+        Sequence(sequence)
+    rng = np.random.default_rng(0)
+    fitted = fit_place_models(rng.integers(0, 9, (20, 6)), np.repeat(["a", "b"], 10), rng=0)
+    fitted.save(tmp_path / "places.npz")
+    with np.load(tmp_path / "places.npz") as data:
+        fields = {**data, "names": np.array(["a", bad])}
+    np.savez(tmp_path / "places.npz", **fields)
+    with pytest.raises(PlissInputError, match=r"places\.npz: field 'names'"):
+        PlaceModels.load(tmp_path / "places.npz")
+
+
+def test_names_in_any_script_are_taken():
+    from pliss.validation import check_label_names
+
+    names = ("küche", "办公室", "salle de bain", "غرفة", "a | b", "x" * 200)
+    assert check_label_names(names, "names") == names
