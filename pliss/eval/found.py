@@ -11,6 +11,7 @@ import numpy as np
 
 from pliss.eval.runs import online_changepoints
 from pliss.io.run import Run
+from pliss.io.text import markdown_text as md
 
 
 def summarise_run(run: Run, segmentation: np.ndarray | None = None,
@@ -110,14 +111,14 @@ def found_tables(summary: dict) -> str:
         f"No ground truth: nothing is scored. {n}{of} frames"
         + ("." if summary["complete"] else " (the run is incomplete: it stopped there)."), "",
         "| label | frames | share (%) |", "|---|---|---|",
-        *(f"| {name} | {count} | {100 * count / max(n, 1):.1f} |"
+        *(f"| {md(name)} | {count} | {100 * count / max(n, 1):.1f} |"
           for name, count in summary["labels"].items()),
         "", "Change points: " + ("; ".join(counted) or "none recorded") + ".",
     ]
     forgotten = summary["forgotten"]
     if summary["new_places"]:
         lines.append("New places found: " + ", ".join(
-            f"{name} at frame {frame}"
+            f"{md(name)} at frame {frame}"
             + (f" (forgotten at frame {forgotten[name]})" if name in forgotten else "")
             for name, frame in summary["new_places"].items()) + ".")
     if forgotten:
@@ -140,7 +141,8 @@ def map_cell_table(cells: dict) -> str:
     return "\n".join([
         f"| map ({cells['cells_viewed']} viewed cells) | cells with CRF | "
         "cells, accumulation alone |", "|---|---|---|",
-        *(f"| {name} | {cells['labels'].get(name, 0)} | {cells['labels_no_crf'].get(name, 0)} |"
-          for name in names),
-        *([f"\nThe map leaves out the labels {', '.join(dropped)} (`pliss map --drop-label`)."]
+        *(f"| {md(name)} | {cells['labels'].get(name, 0)} | "
+          f"{cells['labels_no_crf'].get(name, 0)} |" for name in names),
+        *([f"\nThe map leaves out the labels {', '.join(map(md, dropped))} (`pliss map "
+           "--drop-label`)."]
           if dropped else [])])

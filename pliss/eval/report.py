@@ -27,6 +27,7 @@ from matplotlib.patheffects import Normal, Stroke
 from pliss.io.atomic import atomic_path, write_text
 from pliss.io.run import Run
 from pliss.io.sequence import Sequence
+from pliss.io.text import markdown_text as md
 from pliss.maps.outputs import (
     OCCUPIED,
     UNMATCHED,
@@ -248,7 +249,7 @@ def metric_tables(report: dict) -> str:
     segments = report.get("by_segments")
     if segments is None:
         lines += [accuracy, "", "| category | accuracy (%) |", "|---|---|",
-                  *(f"| {k} | {_percent(v)} |" for k, v in report["per_category"].items()),
+                  *(f"| {md(k)} | {_percent(v)} |" for k, v in report["per_category"].items()),
                   f"| average over the categories | {_percent(report['category_average'])} |"]
     else:
         lines += [
@@ -256,7 +257,7 @@ def metric_tables(report: dict) -> str:
             "segments after the run (every frame labeled from its whole segment of the MAP "
             "segmentation).", "",
             "| category | online (%) | read by segments (%) |", "|---|---|---|",
-            *(f"| {k} | {_percent(v)} | {_percent(segments['per_category'].get(k))} |"
+            *(f"| {md(k)} | {_percent(v)} | {_percent(segments['per_category'].get(k))} |"
               for k, v in report["per_category"].items()),
             f"| average over the categories | {_percent(report['category_average'])} | "
             f"{_percent(segments.get('category_average'))} |"]
@@ -269,7 +270,7 @@ def metric_tables(report: dict) -> str:
                   f"largest label {_percent(found['largest_share'])} % of the frames."]
     if report.get("untrained_as_transition"):
         lines += ["", "Scored as `transition` (the model has no place for them): "
-                  + ", ".join(report["untrained_as_transition"]) + "."]
+                  + ", ".join(map(md, report["untrained_as_transition"])) + "."]
     if "map" in report:
         m = report["map"]
         lines += ["", f"| map ({m['cells_viewed']} viewed cells) | accuracy (%) |", "|---|---|",
@@ -288,7 +289,7 @@ def metric_tables(report: dict) -> str:
                       f"{_percent(u['trajectory_nearest'])} |"]
         lines += ["", f"| class | map accuracy, {_crf_title(m.get('by_region'))} (%) |",
                   "|---|---|",
-                  *(f"| {k} | {_percent(v)} |" for k, v in m["per_class"].items())]
+                  *(f"| {md(k)} | {_percent(v)} |" for k, v in m["per_class"].items())]
     return "\n".join(lines)
 
 

@@ -35,6 +35,15 @@ def brief(value) -> str:
     return _BRIEF.repr(value)
 
 
+_MARKDOWN = str.maketrans({c: "\\" + c for c in "\\|`[]<>*"})
+
+
+def markdown_text(text) -> str:
+    """``text`` (a label name from a file) escaped for a Markdown report: no table cell it
+    breaks, no link, image, HTML or code it opens."""
+    return str(text).translate(_MARKDOWN)
+
+
 def read_text(path: str | os.PathLike) -> str:
     """The UTF-8 text of ``path`` (without a byte-order mark, which spreadsheets write); raises
     naming the file when it is missing, unreadable or not UTF-8."""

@@ -388,3 +388,26 @@ def test_what_a_run_found_is_counted_without_ground_truth(tmp_path):
     recorded.map_run_length[:] = -1
     assert summarise_run(recorded)["changepoints"]["online"] is None
     assert "Change points: none recorded." in found_tables(summarise_run(recorded))
+
+
+def test_a_label_name_from_a_file_breaks_no_report_table_nor_opens_a_link(tmp_path):
+    from pliss.eval.found import found_tables, map_cell_table, summarise_run
+    from pliss.eval.report import metric_tables
+
+    name = "a | b ![x](http://e.example/t.png) <img> `c` *d*"
+    with RunWriter(tmp_path / "run", label_names=[name]) as run:
+        for frame in range(3):
+            run.write({"frame": frame, "label": name, "new_place": frame == 0,
+                       "distribution": {name: 1.0}})
+    escaped = r"a \| b !\[x\](http://e.example/t.png) \<img\> \`c\` \*d\*"
+    text = found_tables(summarise_run(read_run(tmp_path / "run")))
+    assert f"| {escaped} | 3 | 100.0 |" in text and f"{escaped} at frame 0." in text
+    assert "![x]" not in text and "<img>" not in text
+    cells = map_cell_table({"cells_viewed": 2, "labels": {name: 2}, "labels_no_crf": {},
+                            "dropped_labels": [name]})
+    assert f"| {escaped} | 2 | 0 |" in cells and f"the labels {escaped} (" in cells
+    table = metric_tables({"mode": "categorization", "frames": 3, "changepoints": {
+        "margin": 20, "source": "online", "correct": 1, "false_positive": 0,
+        "false_negative": 0, "percent": 100.0}, "labeling_accuracy": 0.5,
+        "per_category": {name: 0.5}, "category_average": 0.5, "untrained_as_transition": [name]})
+    assert f"| {escaped} | 50.0 |" in table and "![x]" not in table
