@@ -360,22 +360,31 @@ class Sequence:
         path = self.frame_path(frame)
         if not path.is_file():
             raise PlissInputError("the frame image is missing", source=str(path))
+        # The size its header gives is checked before the image is decoded: a PNG of a few
+        # kilobytes can declare 20,000 x 20,000 pixels.
+        declared = png_size(path)
+        if declared is not None:
+            self._check_frame_size(frame, declared, path)
         image = read_image_file(path)
+        self._check_frame_size(frame, image.shape[:2], path)
+        return image
+
+    def _check_frame_size(self, frame: int, size: tuple[int, int], path: Path) -> None:
+        """Refuse a frame of another size than the camera block's, or (without one) than the
+        first frame read: one camera took them all."""
         camera = self.camera
-        if camera is not None and image.shape[:2] != (camera.height, camera.width):
+        if camera is not None and tuple(size) != (camera.height, camera.width):
             raise PlissInputError(
                 f"expected a {camera.width}x{camera.height} frame (sequence.json's camera "
-                f"block), got {image.shape[1]}x{image.shape[0]}", source=str(path))
-        # Without a camera block the first frame read sets the size: one camera took them all.
+                f"block), got {size[1]}x{size[0]}", source=str(path))
         if self._first_frame is None:
-            size = png_size(self.frame_path(0))
-            self._first_frame = (frame, image.shape[:2]) if size is None else (0, size)
+            first_size = png_size(self.frame_path(0))
+            self._first_frame = (frame, tuple(size)) if first_size is None else (0, first_size)
         first, (height, width) = self._first_frame
-        if image.shape[:2] != (height, width):
+        if tuple(size) != (height, width):
             raise PlissInputError(
                 f"expected a {width}x{height} frame (as frame {first}: a Sequence's frames come "
-                f"from one camera), got {image.shape[1]}x{image.shape[0]}", source=str(path))
-        return image
+                f"from one camera), got {size[1]}x{size[0]}", source=str(path))
 
     @property
     def has_frames(self) -> bool:

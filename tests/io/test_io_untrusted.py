@@ -99,3 +99,33 @@ def test_names_in_any_script_are_taken():
 
     names = ("küche", "办公室", "salle de bain", "غرفة", "a | b", "x" * 200)
     assert check_label_names(names, "names") == names
+
+
+@pytest.mark.parametrize("camera", [True, False], ids=["camera-block", "first-frame"])
+def test_a_frame_declaring_a_huge_size_is_refused_before_it_is_decoded(tmp_path, monkeypatch,
+                                                                      camera):
+    import struct
+    import zlib
+
+    import numpy as np
+
+    import pliss.io.sequence as module
+    from pliss.io import CameraInfo, SequenceWriter
+
+    with SequenceWriter(tmp_path / "seq", n_frames=2, frame_rate=1.0,
+                        **({"camera": CameraInfo(width=8, height=6, hfov=1.0)} if camera
+                           else {})) as writer:
+        writer.write_poses(np.arange(2.0), np.zeros((2, 3)))
+        for k in range(2):
+            writer.write_frame(k, np.zeros((6, 8, 3), np.uint8))
+    header = struct.pack(">IIBBBBB", 20_000, 20_000, 8, 2, 0, 0, 0)  # a 1.2 GB RGB image
+    chunk = b"IHDR" + header
+    (tmp_path / "seq" / "frames" / "000001.png").write_bytes(
+        b"\x89PNG\r\n\x1a\n" + struct.pack(">I", 13) + chunk
+        + struct.pack(">I", zlib.crc32(chunk)))
+    sequence = Sequence(tmp_path / "seq")
+    assert sequence.read_frame(0).shape == (6, 8, 3)
+    monkeypatch.setattr(module, "read_image_file", lambda path: pytest.fail("decoded"))
+    with pytest.raises(PlissInputError, match=r"000001\.png: expected a 8x6 frame .*got "
+                                              r"20000x20000"):
+        sequence.read_frame(1)
