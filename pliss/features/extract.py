@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Iterator
+from collections.abc import Sequence as SequenceABC
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,6 +27,23 @@ from pliss.features.registry import DEFAULT_MAX_SIDE, FeatureExtractor, get_kind
 from pliss.io.npz import save_npz
 from pliss.io.sequence import Sequence
 from pliss.validation import SeedLike, as_generator, check_positive
+
+
+class _FramePaths(SequenceABC):
+    """A Sequence's frame files, named on demand (however many its ``n_frames`` says)."""
+
+    def __init__(self, sequence: Sequence):
+        self._sequence = sequence
+
+    def __len__(self) -> int:
+        return self._sequence.n_frames
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self)))]
+        if not -len(self) <= index < len(self):
+            raise IndexError(index)
+        return self._sequence.frame_path(int(index) % len(self))
 
 
 class ImageSource:
@@ -44,7 +62,12 @@ class ImageSource:
         if (self.path / "sequence.json").is_file():
             self.sequence = Sequence(self.path)
             self.sequence.require("frames")
-            self.files = [self.sequence.frame_path(i) for i in range(self.sequence.n_frames)]
+            n = self.sequence.n_frames
+            if n and not self.sequence.frame_path(n - 1).is_file():  # before any work
+                raise PlissInputError(
+                    f"sequence.json's n_frames is {n}, and frames/ has no frame {n - 1} "
+                    f"({self.sequence.frame_path(n - 1).name})", source=str(self.path))
+            self.files = _FramePaths(self.sequence)
         elif self.path.is_dir():
             self.files = list_images(self.path)
         elif self.path.is_file():

@@ -129,3 +129,23 @@ def test_a_frame_declaring_a_huge_size_is_refused_before_it_is_decoded(tmp_path,
     with pytest.raises(PlissInputError, match=r"000001\.png: expected a 8x6 frame .*got "
                                               r"20000x20000"):
         sequence.read_frame(1)
+
+
+def test_a_sequence_claiming_more_frames_than_it_holds_is_refused_before_any_work(tmp_path):
+    import numpy as np
+
+    from pliss.features.extract import ImageSource
+    from pliss.io import SequenceWriter
+
+    with SequenceWriter(tmp_path / "seq", n_frames=2, frame_rate=1.0) as writer:
+        writer.write_poses(np.arange(2.0), np.zeros((2, 3)))
+        for k in range(2):
+            writer.write_frame(k, np.zeros((6, 8, 3), np.uint8))
+    source = ImageSource(tmp_path / "seq")
+    assert len(source) == 2 and [p.name for p in source.files] == ["000000.png", "000001.png"]
+    assert source.files[-1].name == "000001.png" and len(source.files[:5]) == 2
+    meta = json.loads((tmp_path / "seq" / "sequence.json").read_text())
+    (tmp_path / "seq" / "sequence.json").write_text(json.dumps({**meta, "n_frames": 10**12}))
+    with pytest.raises(PlissInputError, match=r"n_frames is 1000000000000, and frames/ has no "
+                                              r"frame 999999999999"):
+        ImageSource(tmp_path / "seq")
