@@ -52,7 +52,8 @@ def load_npz(path: str | os.PathLike, required: Iterable[str] = (), *,
     ------
     PlissInputError
         Naming the file: it is missing, a folder, not a zip archive (a ``.npy``, an image,
-        text), truncated, holds pickled objects, or lacks a ``required`` array.
+        text), truncated, holds pickled objects or an array larger than the memory, or lacks
+        a ``required`` array.
     """
     path = Path(path)
     source = str(path)
@@ -75,6 +76,9 @@ def load_npz(path: str | os.PathLike, required: Iterable[str] = (), *,
             arrays = {key: data[key] for key in data.files}
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise PlissInputError(f"cannot read {content} ({exc})", source=source) from None
+    except MemoryError as exc:  # a few kilobytes can declare terabytes
+        raise PlissInputError(f"cannot read {content}: an array in it is larger than this "
+                              f"machine's memory ({exc})", source=source) from None
     missing = [key for key in required if key not in arrays]
     if missing:
         raise PlissInputError(

@@ -149,3 +149,21 @@ def test_a_sequence_claiming_more_frames_than_it_holds_is_refused_before_any_wor
     with pytest.raises(PlissInputError, match=r"n_frames is 1000000000000, and frames/ has no "
                                               r"frame 999999999999"):
         ImageSource(tmp_path / "seq")
+
+
+def test_an_npz_declaring_a_huge_array_is_a_named_error(tmp_path):
+    import io
+    import zipfile
+
+    import numpy as np
+
+    from pliss.io.npz import load_npz
+
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(header, {"descr": "<f8", "fortran_order": False,
+                                                  "shape": (10**15, 3)})  # past any address space
+    with zipfile.ZipFile(tmp_path / "posterior.npz", "w") as archive:
+        archive.writestr("triplets.npy", header.getvalue() + b"\0" * 64)
+    with pytest.raises(PlissInputError, match=r"posterior\.npz: cannot read a posterior: an "
+                                              r"array in it is larger than this machine's memory"):
+        load_npz(tmp_path / "posterior.npz", ("triplets",), content="a posterior")
