@@ -226,11 +226,14 @@ def atomic_directory(path: str | os.PathLike, *, marker: str | None = None,
                      overwrite: bool = True) -> Iterator[Path]:
     """Yield a temporary folder beside ``path``; move it onto ``path`` on success.
 
-    An existing folder at ``path`` is replaced only once the new one is complete, and only if
-    it is empty or holds ``marker`` (an earlier output of the same kind, e.g.
-    ``"sequence.json"``): anything else there is refused before any work is done.
+    An existing folder at ``path`` (or, where ``path`` is a symbolic link, at the folder it
+    names) is replaced only once the new one is complete, and only if it is empty or holds
+    ``marker`` (an earlier output of the same kind, e.g. ``"sequence.json"``): anything else
+    there is refused before any work is done.
     """
     path = Path(path)
+    if path.is_symlink():  # the folder it names is the one replaced, not the link
+        path = Path(os.path.realpath(path))
     if path.exists() and not overwrite:
         raise FileExistsError(f"{path}: exists and overwrite=False")
     check_replaceable(path, marker)

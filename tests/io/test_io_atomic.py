@@ -241,3 +241,23 @@ def test_a_file_system_that_cannot_flush_a_folder_still_takes_the_output(tmp_pat
     with pytest.raises(OSError, match="Input/output error"):
         write_text(tmp_path / "b.txt", "lost")  # a file's failed flush is an error
     assert not (tmp_path / "b.txt").exists()
+
+
+def test_an_output_given_as_a_link_replaces_the_folder_it_names(tmp_path):
+    target = tmp_path / "data" / "map"
+    target.mkdir(parents=True)
+    (target / "report.json").write_text("old")
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "map").symlink_to(target)
+    with atomic_directory(tmp_path / "out" / "map", marker="report.json") as tmp:
+        (tmp / "report.json").write_text("new")
+    assert (tmp_path / "out" / "map").is_symlink()  # the link stays, and names the new map
+    assert (target / "report.json").read_text() == "new"
+    assert [p.name for p in (tmp_path / "out").iterdir()] == ["map"]
+    assert [p.name for p in (tmp_path / "data").iterdir()] == ["map"]
+    (target / "notes.txt").write_text("mine")
+    (target / "report.json").unlink()
+    with pytest.raises(PlissInputError, match="refusing to replace it"):
+        with atomic_directory(tmp_path / "out" / "map", marker="report.json"):
+            pass
+    assert (target / "notes.txt").read_text() == "mine"
