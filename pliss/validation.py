@@ -101,22 +101,32 @@ def _refuse_first(array: np.ndarray, bad: np.ndarray, expected: str, name: str,
         )
 
 
+def _identity(path) -> tuple:
+    """What names one file or folder: its device and inode where it exists (so another
+    spelling on a case-insensitive system, or a hard link, is the same), else its resolved
+    path."""
+    try:
+        info = os.stat(path)
+    except OSError:  # it does not exist (yet)
+        return ("path", str(Path(path).resolve()))
+    return ("file", info.st_dev, info.st_ino)
+
+
 def same_path(a, b) -> bool:
     """Whether paths ``a`` and ``b`` name one file or folder: the same once resolved, or, both
     existing, the same on disk (another spelling on a case-insensitive system, a hard link)."""
-    if Path(a).resolve() == Path(b).resolve():
-        return True
-    try:
-        return os.path.samefile(a, b)
-    except OSError:  # one of them does not exist
-        return False
+    return Path(a).resolve() == Path(b).resolve() or _identity(a) == _identity(b)
 
 
 def check_distinct(paths: Iterable, name: str) -> None:
     """Refuse a path given twice (the same file or folder under two spellings)."""
     paths = list(paths)
-    twice = sorted({str(a) for i, a in enumerate(paths) for j, b in enumerate(paths)
-                    if i != j and same_path(a, b)})
+    identities = [_identity(p) for p in paths]
+    seen: dict = {}
+    for identity in identities:
+        seen[identity] = seen.get(identity, 0) + 1
+    twice = sorted(str(p) for p, identity in zip(paths, identities, strict=True)
+                   if seen[identity] > 1)
     if twice:
         raise PlissInputError(f"{name}: {twice[0]} is given twice; give each source once")
 

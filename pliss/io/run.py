@@ -107,8 +107,7 @@ class RunWriter:
         (self.path / POSTERIOR_FILE).unlink(missing_ok=True)
         frames = self.path / "frames.jsonl"
         self._handle, tmp = open_temporary(frames)
-        if frames.exists():  # a resume's file keeps the mode it had
-            os.chmod(tmp, frames.stat().st_mode)
+        mode = frames.stat().st_mode if frames.exists() else None  # a resume's file keeps it
         self._written = 0
         try:
             for record in self._kept:
@@ -120,6 +119,8 @@ class RunWriter:
             os.replace(tmp, frames)
             sync_folder(self.path)
             self._handle = open(frames, "a", encoding="utf-8")  # closed on exit
+            if mode is not None:  # set once it is open: a read-only file is still appended
+                os.chmod(frames, mode)
         except BaseException:
             self._handle.close()
             tmp.unlink(missing_ok=True)
@@ -306,14 +307,16 @@ def _read_meta(meta_path: Path) -> dict:
     return meta
 
 
-def _named(records: list) -> set:
-    """The labels the records name (as labels or in their distributions)."""
+def _labels_named(records: list) -> set[str]:
+    """The labels the records name (as labels or in their distributions); what is not a
+    name is left to the checks of each line."""
     named = set()
     for record in records:
         if isinstance(record, dict):
-            named.add(record.get("label"))
+            if isinstance(record.get("label"), str):
+                named.add(record["label"])
             if isinstance(record.get("distribution"), dict):
-                named.update(record["distribution"])
+                named.update(record["distribution"])  # JSON object keys are strings
     return named
 
 
@@ -350,11 +353,12 @@ def read_run(path: str | os.PathLike) -> Run:
             raise PlissInputError(f"line {number}: not valid JSON ({exc})",
                                   source=str(frames_path)) from None
         kept.update(line.encode("utf-8") + b"\n")
-    if not meta.get("complete", False) and not _named(records) <= set(names):
+    if not meta.get("complete", False) and not _labels_named(records) <= set(names):
         # A live run adds a label to run.json just before the frame that names it: read
         # between the two, the frame comes first. run.json read again names it (labels are
         # only ever added); it is the earlier read that says whether the run is complete.
-        later = tuple(str(n) for n in _read_meta(meta_path).get("label_names", []))
+        later = check_label_names((str(n) for n in _read_meta(meta_path).get("label_names", [])),
+                                  "field 'label_names'", source=str(meta_path))
         if later[:len(names)] == names:
             names = later
     index = {name: k for k, name in enumerate(names)}

@@ -250,13 +250,13 @@ class Sequence:
         room_ids = np.array([row_number(r, "room_id", path, k + 2, int)
                              for k, r in enumerate(rows)])
         categories = np.array([r["category"] for r in rows], dtype=object)
-        check_label_names(dict.fromkeys(categories.tolist()), "column 'category'", source=str(path))
         empty = [k for k, c in enumerate(categories) if not c or not c.strip()]
         if empty:  # as pliss import refuses: a frame's category is what every score is against
             raise PlissInputError(
                 f"line {empty[0] + 2}, column 'category': expected a category (transition in "
                 f"doorways), got {categories[empty[0]]!r} ({len(empty)} such row(s))",
                 source=str(path))
+        check_label_names(dict.fromkeys(categories.tolist()), "column 'category'", source=str(path))
         if self.label_names:  # the declared categories (and transition) are all there are
             unknown = [k for k, c in enumerate(categories) if c not in self.label_names]
             if unknown:

@@ -26,7 +26,14 @@ from pliss.pipeline.bundle import ModelBundle
 from pliss.places import fit_place_models
 from pliss.places.frames import NEW_PLACE_PREFIX, ROOM_LABEL_PREFIX, TRANSITION
 from pliss.places.novelty import calibrate_places
-from pliss.validation import SeedLike, as_generator, check_choice, check_distinct, check_positive
+from pliss.validation import (
+    SeedLike,
+    as_generator,
+    check_choice,
+    check_distinct,
+    check_label_names,
+    check_positive,
+)
 
 LABEL_BY = ("category", "room")
 DEFAULT_WORDS = 256  # the paper's codebook size
@@ -87,6 +94,8 @@ def labeled_images(path: str | os.PathLike, *, every: int = 1,
     if not folders:
         raise PlissInputError("expected one sub-folder of images per category, found none",
                               source=str(path))
+    check_label_names([folder.name for folder in folders], "category folders",
+                      source=str(path))
     loose = image_folders.list_images(path)
     if loose:  # they would belong to no category
         raise PlissInputError(f"expected only category folders at the top, got {len(loose)} "

@@ -25,7 +25,7 @@ from pliss.places.mixture import TrainingViews, leave_one_out_view_ratio
 from pliss.places.models import PlaceModels
 from pliss.places.prior import ALPHA_FLOOR, learn_prior
 from pliss.places.views import estimate_view_ratio
-from pliss.validation import SeedLike, as_generator, check_positive
+from pliss.validation import SeedLike, as_generator, check_label_names, check_positive
 
 
 def fit_place_models(
@@ -79,7 +79,7 @@ def fit_place_models(
     rng = as_generator(rng)
     histograms = thin_histograms(check_histograms(histograms), max_total, rng)
     labels = np.asarray(labels).astype(str)
-    names = training_names(histograms, labels, include)
+    names = check_label_names(training_names(histograms, labels, include), "labels")
     prior_sample = int(check_positive(prior_sample, "prior_sample", integer=True))
     if prior_sample < 2:
         raise PlissInputError(f"prior_sample: the prior is fitted to 2 frames or more, got "

@@ -183,20 +183,41 @@ def test_a_file_reaches_the_disk_before_its_rename_and_the_rename_after(tmp_path
     assert sync_parent == ("sync", str(tmp_path))
 
 
-def test_a_folder_reaches_the_disk_whole_before_it_replaces_the_old(tmp_path, monkeypatch):
+@pytest.mark.parametrize("syncfs", [True, False], ids=["syncfs", "file-by-file"])
+def test_a_folder_reaches_the_disk_whole_before_it_replaces_the_old(tmp_path, monkeypatch,
+                                                                     syncfs):
+    import pliss.io.atomic as atomic
+
     out = tmp_path / "model"
     for content in ("old", "new"):
         log = _record_syncs(monkeypatch)
+        # Linux flushes the folder's file system in one call; elsewhere file by file.
+        monkeypatch.setattr(atomic, "_syncfs", lambda root, log=log: syncfs and (
+            log.append(("syncfs", os.path.realpath(root))) or True))
         with atomic_directory(out, marker="model.json") as tmp:
             (tmp / "model.json").write_text(content)
             (tmp / "frames").mkdir()
             (tmp / "frames" / "0.png").write_bytes(b"x")
-        synced = {entry[1] for entry in log[:4] if entry[0] == "sync"}
-        assert synced == {str(tmp / "model.json"), str(tmp / "frames" / "0.png"),
-                          str(tmp / "frames"), str(tmp)}
-        assert all(entry[0] == "rename" for entry in log[4:-1]) and len(log) > 5
+            os.mkfifo(tmp / "frames" / "pipe")  # special files are not opened: it would block
+            (tmp / "frames" / "link").symlink_to(tmp_path / "missing")
+        flushed = 1 if syncfs else 4
+        synced = {entry[1] for entry in log[:flushed]}
+        assert synced == ({str(tmp)} if syncfs else {
+            str(tmp / "model.json"), str(tmp / "frames" / "0.png"), str(tmp / "frames"),
+            str(tmp)})
+        assert all(entry[0] == "rename" for entry in log[flushed:-1])
+        assert len(log) > flushed + 1
         assert log[-1] == ("sync", str(tmp_path))  # the renames themselves
     assert (out / "model.json").read_text() == "new"
+
+
+def test_linux_flushes_a_folder_s_file_system_in_one_call(tmp_path):
+    import ctypes
+
+    import pliss.io.atomic as atomic
+
+    (tmp_path / "x").write_text("x")
+    assert atomic._syncfs(tmp_path) is hasattr(ctypes.CDLL(None), "syncfs")
 
 
 def test_a_folder_is_replaced_by_renames_to_names_that_do_not_exist(tmp_path, monkeypatch):
@@ -261,3 +282,25 @@ def test_an_output_given_as_a_link_replaces_the_folder_it_names(tmp_path):
         with atomic_directory(tmp_path / "out" / "map", marker="report.json"):
             pass
     assert (target / "notes.txt").read_text() == "mine"
+
+
+def test_a_new_folder_that_cannot_be_moved_in_leaves_the_old_one_in_place(tmp_path, monkeypatch):
+    import pliss.io.atomic as atomic
+
+    out = tmp_path / "model"
+    with atomic_directory(out, marker="model.json") as tmp:
+        (tmp / "model.json").write_text("old")
+    rename = os.rename
+
+    def refused(src, dst):  # Windows: a file of the new folder open elsewhere
+        if str(dst) == str(out) and "old-" not in str(src):
+            raise PermissionError(errno.EACCES, "Access is denied", str(src))
+        rename(src, dst)
+
+    monkeypatch.setattr(atomic, "_exchange", lambda a, b: False)
+    monkeypatch.setattr(os, "rename", refused)
+    with pytest.raises(PermissionError):
+        with atomic_directory(out, marker="model.json") as tmp:
+            (tmp / "model.json").write_text("new")
+    assert (out / "model.json").read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["model"]

@@ -167,3 +167,36 @@ def test_an_npz_declaring_a_huge_array_is_a_named_error(tmp_path):
     with pytest.raises(PlissInputError, match=r"posterior\.npz: cannot read a posterior: an "
                                               r"array in it is larger than this machine's memory"):
         load_npz(tmp_path / "posterior.npz", ("triplets",), content="a posterior")
+
+
+def test_a_row_without_a_category_or_a_label_that_is_no_name_is_named_as_before(tmp_path):
+    import numpy as np
+
+    from pliss.io import SequenceWriter
+
+    with SequenceWriter(tmp_path / "seq", n_frames=2, frame_rate=1.0) as writer:
+        writer.write_poses(np.arange(2.0), np.zeros((2, 3)))
+    (tmp_path / "seq" / "labels.csv").write_text("frame,room_id,category\n0,0,kitchen\n1,0\n")
+    with pytest.raises(PlissInputError, match="line 3, column 'category': expected a category"):
+        _ = Sequence(tmp_path / "seq").categories
+    path = _run(tmp_path / "run")
+    meta = json.loads((path / "run.json").read_text())
+    (path / "run.json").write_text(json.dumps({**meta, "complete": False}))
+    (path / "frames.jsonl").write_text(json.dumps(
+        {"frame": 0, "label": ["a"], "distribution": {"a": 1.0}}) + "\n")
+    with pytest.raises(PlissInputError, match=r"label \['a'\] is not in run\.json"):
+        read_run(path)
+
+
+def test_a_model_is_refused_a_name_before_training_not_when_it_is_read_back(tmp_path):
+    import numpy as np
+
+    from pliss.pipeline.training import labeled_images
+    from pliss.places import fit_place_models
+
+    rng = np.random.default_rng(0)
+    with pytest.raises(PlissInputError, match=r"labels: a name of 230 characters"):
+        fit_place_models(rng.integers(0, 9, (20, 6)), np.repeat(["a", "b" * 230], 10), rng=0)
+    (tmp_path / "images" / ("k" * 230)).mkdir(parents=True)
+    with pytest.raises(PlissInputError, match=r"images: category folders: a name of 230"):
+        labeled_images(tmp_path / "images")

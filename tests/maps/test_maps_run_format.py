@@ -211,10 +211,12 @@ def test_a_full_disk_names_the_frames_file_and_a_resume_keeps_its_mode(tmp_path)
             run._handle = Full()
             run.write(frame(0, "a", {"a": 1.0}))
     assert json.loads((path / "run.json").read_text())["complete"] is False
-    os.chmod(path / "frames.jsonl", 0o640)
-    with RunWriter(path, label_names=["a"], kept=[]):
-        pass
-    assert stat.S_IMODE((path / "frames.jsonl").stat().st_mode) == 0o640
+    for mode in (0o640, 0o444):  # read-only too: set once the new file is open to append
+        os.chmod(path / "frames.jsonl", mode)
+        with RunWriter(path, label_names=["a"], kept=[]) as run:
+            run.write(frame(0, "a", {"a": 1.0}))
+        assert stat.S_IMODE((path / "frames.jsonl").stat().st_mode) == mode
+        assert read_run(path).frames.tolist() == [0]
 
 
 def test_a_run_is_not_written_into_a_folder_of_other_data(tmp_path):
