@@ -5,7 +5,8 @@ A RUN is written as the run goes, so two processes writing one would mix their f
 beside the output, ``.NAME.lock`` (beside, so it outlives the folder swap of
 ``--overwrite``), for as long as the output is written. The system releases the lock when
 its process ends, however it ends, so a hard-killed run never blocks the next one; the file
-itself is removed by the holder when it is done.
+itself is removed by the holder when it is done (on Windows, which removes no open file, it
+stays).
 """
 
 from __future__ import annotations
@@ -26,6 +27,11 @@ _BUSY = (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK, errno.EDEADLK)
 """What a lock taken by another process answers (Windows: EACCES or EDEADLK)."""
 
 
+LOCK_OFFSET = 1 << 20
+"""Where Windows locks its byte: past the holder's text, which its byte lock would keep other
+processes from reading."""
+
+
 @contextlib.contextmanager
 def exclusive_writer(path: str | os.PathLike) -> Iterator[None]:
     """Hold the lock of output ``path`` while the block writes it.
@@ -35,11 +41,14 @@ def exclusive_writer(path: str | os.PathLike) -> Iterator[None]:
     PlissInputError
         If another process holds it, naming that process (its pid and host).
     """
-    path = Path(path)
+    path = Path(os.path.abspath(path))
+    if path.is_symlink():  # one lock for the folder, however it is named
+        path = Path(os.path.realpath(path))
     make_parent(path)
     lock_path = path.parent / f".{path.name}.lock"
-    while True:
-        fd = _open_lock_file(lock_path, path)
+    fd = None
+    while fd is None:
+        fd, writable = _open_lock_file(lock_path, path)
         try:
             _lock(fd)
         except OSError as exc:
@@ -50,43 +59,48 @@ def exclusive_writer(path: str | os.PathLike) -> Iterator[None]:
                     "end, or write another output", source=str(path)) from None
             warnings.warn(f"{path}: this file system takes no locks ({exc.strerror}); run "
                           "one writer of it at a time", stacklevel=3)
-            yield
-            return
+            fd = -1
+            break
         # The last holder removes the file as it lets go: a lock on a removed file is none.
         try:
             current = os.lstat(lock_path).st_ino == os.fstat(fd).st_ino
         except FileNotFoundError:
             current = False
-        if current:
-            break
-        _unlock(fd)
-        os.close(fd)
+        if not current:
+            _unlock(fd)
+            os.close(fd)
+            fd = None
     try:
-        os.ftruncate(fd, 0)
-        os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}".encode())
+        if fd >= 0 and writable:  # another user's file left by a hard kill: locked, unsigned
+            os.ftruncate(fd, 0)
+            os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}".encode())
         yield
     finally:
         with contextlib.suppress(OSError):  # Windows removes no open file: it stays
             os.unlink(lock_path)
-        _unlock(fd)
-        os.close(fd)
+        if fd >= 0:
+            _unlock(fd)
+            os.close(fd)
 
 
-def _open_lock_file(lock_path: Path, path: Path) -> int:
+def _open_lock_file(lock_path: Path, path: Path) -> tuple[int, bool]:
     """Open (or create) the lock file itself, never what a link there names: a symbolic or
     hard link planted in its place (a shared folder, an unpacked archive) would have its
-    target truncated."""
+    target truncated. Returns the descriptor and whether it is open for writing (another
+    user's file, which a lock needs only to read)."""
     nofollow = getattr(os, "O_NOFOLLOW", 0)
+    fd, writable = None, True
     try:
         fd = os.open(lock_path, os.O_RDWR | os.O_CREAT | nofollow, 0o666)
+    except PermissionError:
+        fd, writable = os.open(lock_path, os.O_RDONLY | nofollow), False
     except OSError as exc:
         if exc.errno != errno.ELOOP and not lock_path.is_symlink():
             raise
-        fd = None
     if fd is not None:
         info = os.fstat(fd)
         if stat.S_ISREG(info.st_mode) and info.st_nlink == 1 and not lock_path.is_symlink():
-            return fd
+            return fd, writable
         os.close(fd)
     raise PlissInputError(f"its lock file {lock_path} is a link or not a plain file; "
                           "refusing to write through it (remove it if it is yours)",
@@ -98,7 +112,7 @@ def _lock(fd: int) -> None:
     if os.name == "nt":
         import msvcrt
 
-        os.lseek(fd, 0, os.SEEK_SET)
+        os.lseek(fd, LOCK_OFFSET, os.SEEK_SET)
         msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
         return
     import fcntl
@@ -110,7 +124,7 @@ def _unlock(fd: int) -> None:
     if os.name == "nt":
         import msvcrt
 
-        os.lseek(fd, 0, os.SEEK_SET)
+        os.lseek(fd, LOCK_OFFSET, os.SEEK_SET)
         with contextlib.suppress(OSError):
             msvcrt.locking(fd, msvcrt.LK_UNLCK, 1)
         return

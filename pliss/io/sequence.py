@@ -37,6 +37,9 @@ FORMAT_NAME = "pliss-sequence"
 FORMAT_VERSION = 1
 FRAME_DIGITS = 6
 NOT_IN_DIGEST = ("camera", "laser", "label_names")
+MAX_FRAME_PIXELS = 100_000_000
+"""Largest frame a Sequence without a camera block is read with: a few kilobytes of PNG can
+declare gigapixels."""
 """``sequence.json`` fields a Sequence's :attr:`~Sequence.digest` leaves out (they may be mended
 after a run)."""
 
@@ -373,6 +376,10 @@ class Sequence:
         """Refuse a frame of another size than the camera block's, or (without one) than the
         first frame read: one camera took them all."""
         camera = self.camera
+        if camera is None and size[0] * size[1] > MAX_FRAME_PIXELS:
+            raise PlissInputError(
+                f"a frame of {size[1]}x{size[0]} pixels; expected at most "
+                f"{MAX_FRAME_PIXELS / 1e6:.0f} megapixels from a camera", source=str(path))
         if camera is not None and tuple(size) != (camera.height, camera.width):
             raise PlissInputError(
                 f"expected a {camera.width}x{camera.height} frame (sequence.json's camera "

@@ -75,3 +75,35 @@ def test_a_link_planted_as_the_lock_file_is_refused_and_its_target_kept(tmp_path
         with exclusive_writer(tmp_path / "run"):
             raise AssertionError("not reached")
     assert victim.read_text() == "IMPORTANT"
+
+
+def test_a_file_system_without_locks_warns_and_writes(tmp_path, monkeypatch):
+    import errno
+
+    import pliss.io.lock as module
+
+    def no_locks(fd):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(module, "_lock", no_locks)
+    with pytest.warns(UserWarning, match="takes no locks"):
+        with pytest.raises(KeyError) as info, exclusive_writer(tmp_path / "run"):
+            raise KeyError("the body's own error")
+    assert info.value.__context__ is None  # not chained to the lock's
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_one_folder_has_one_lock_however_it_is_named(tmp_path, monkeypatch):
+    (tmp_path / "data" / "run").mkdir(parents=True)
+    (tmp_path / "link").symlink_to(tmp_path / "data" / "run")
+    child = hold(tmp_path / "data" / "run")
+    try:
+        with pytest.raises(PlissInputError, match="another process"):
+            with exclusive_writer(tmp_path / "link"):
+                pass
+        monkeypatch.chdir(tmp_path / "data" / "run")
+        with pytest.raises(PlissInputError, match="another process"):
+            with exclusive_writer("."):
+                pass
+    finally:
+        child.communicate("")

@@ -126,9 +126,16 @@ def test_a_frame_declaring_a_huge_size_is_refused_before_it_is_decoded(tmp_path,
     sequence = Sequence(tmp_path / "seq")
     assert sequence.read_frame(0).shape == (6, 8, 3)
     monkeypatch.setattr(module, "read_image_file", lambda path: pytest.fail("decoded"))
-    with pytest.raises(PlissInputError, match=r"000001\.png: expected a 8x6 frame .*got "
-                                              r"20000x20000"):
+    with pytest.raises(PlissInputError, match=r"000001\.png: (expected a 8x6 frame .*got "
+                                              r"20000x20000|a frame of 20000x20000 pixels)"):
         sequence.read_frame(1)
+    if not camera:  # the first frame read, too, when nothing gives the size
+        first = Sequence(tmp_path / "seq")
+        (tmp_path / "seq" / "frames" / "000000.png").write_bytes(
+            (tmp_path / "seq" / "frames" / "000001.png").read_bytes())
+        with pytest.raises(PlissInputError, match=r"000000\.png: a frame of 20000x20000 "
+                                                  r"pixels; expected at most 100 megapixels"):
+            first.read_frame(0)
 
 
 def test_a_sequence_claiming_more_frames_than_it_holds_is_refused_before_any_work(tmp_path):
