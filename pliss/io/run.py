@@ -291,8 +291,9 @@ def read_run_settings(path: str | os.PathLike) -> dict:
     return settings if isinstance(settings, dict) else {}
 
 
-def _read_meta(meta_path: Path) -> dict:
-    """``run.json``'s fields, checked to be a RUN's of this version."""
+def read_run_meta(meta_path: str | os.PathLike) -> dict:
+    """A RUN's ``run.json`` (its path), its fields checked to be a RUN's of this version."""
+    meta_path = Path(meta_path)
     if not meta_path.is_file():
         raise PlissInputError("not a RUN folder: run.json is missing", source=str(meta_path))
     try:
@@ -332,7 +333,7 @@ def read_run(path: str | os.PathLike) -> Run:
     """
     path = Path(path)
     meta_path = path / "run.json"
-    meta = _read_meta(meta_path)
+    meta = read_run_meta(meta_path)
     names = check_label_names((str(n) for n in meta.get("label_names", [])),
                               "field 'label_names'", source=str(meta_path))
     frames_path = path / "frames.jsonl"
@@ -357,7 +358,7 @@ def read_run(path: str | os.PathLike) -> Run:
         # A live run adds a label to run.json just before the frame that names it: read
         # between the two, the frame comes first. run.json read again names it (labels are
         # only ever added); it is the earlier read that says whether the run is complete.
-        later = check_label_names((str(n) for n in _read_meta(meta_path).get("label_names", [])),
+        later = check_label_names((str(n) for n in read_run_meta(meta_path).get("label_names", [])),
                                   "field 'label_names'", source=str(meta_path))
         if later[:len(names)] == names:
             names = later

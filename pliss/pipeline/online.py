@@ -39,7 +39,7 @@ from pliss.features import FeatureExtractor, ImageSource
 from pliss.io.atomic import atomic_directory, check_replaceable
 from pliss.io.lock import exclusive_writer
 from pliss.io.npz import load_npz, save_npz
-from pliss.io.run import POSTERIOR_FILE, Run, RunWriter, read_run
+from pliss.io.run import POSTERIOR_FILE, Run, RunWriter, read_run, read_run_meta
 from pliss.io.text import JSON_ERRORS, read_text
 from pliss.pipeline.bundle import ModelBundle
 from pliss.places import PlaceLabeler, learn_prior, stream_view_ratio
@@ -150,10 +150,7 @@ def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool,
             raise PlissInputError("--resume: there is no run to resume", source=str(meta_path))
         check_replaceable(path, "run.json")  # never write a RUN into a Sequence or the like
         return [], {}
-    try:
-        meta = json.loads(read_text(meta_path))
-    except JSON_ERRORS as exc:
-        raise PlissInputError(f"not a RUN folder ({exc})", source=str(meta_path)) from None
+    meta = read_run_meta(meta_path)
     if not resume:
         if overwrite:
             return [], {}

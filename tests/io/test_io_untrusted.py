@@ -207,3 +207,14 @@ def test_a_model_is_refused_a_name_before_training_not_when_it_is_read_back(tmp_
     (tmp_path / "images" / ("k" * 230)).mkdir(parents=True)
     with pytest.raises(PlissInputError, match=r"images: category folders: a name of 230"):
         labeled_images(tmp_path / "images")
+
+
+@pytest.mark.parametrize("resume", [False, True])
+def test_a_run_json_that_is_no_object_is_named_when_a_run_would_continue_it(tmp_path, resume):
+    from pliss.pipeline.online import _existing_run
+
+    path = _run(tmp_path / "run")
+    (path / "run.json").write_text("[1]")
+    with pytest.raises(PlissInputError, match=r"run\.json: field 'format': expected "
+                                              r"'pliss-run', got \[1\]"):
+        _existing_run(path, {}, resume=resume, overwrite=False, digest="x")
