@@ -134,7 +134,8 @@ def check_distinct(paths: Iterable, name: str) -> None:
 MAX_LABEL_LENGTH = 200
 """Characters a label or category name may have: names are printed, drawn in legends and
 written into reports, and a file from elsewhere may hold anything."""
-_DIRECTION_CONTROLS = frozenset("\u202a\u202b\u202c\u202d\u202e\u2066\u2067\u2068\u2069")
+_DIRECTION_CONTROLS = frozenset("\u202a\u202b\u202c\u202d\u202e\u2066\u2067\u2068\u2069"
+                                "\u200e\u200f\u061c\u2028\u2029")  # and line separators
 
 
 def check_label_names(names: Iterable[str], field: str, *, source: str | None = None

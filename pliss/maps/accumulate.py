@@ -82,7 +82,7 @@ class Accumulation:
     window: tuple[slice, slice] = WHOLE
 
     def __post_init__(self):
-        rows, cols = _spans(self.window, self.geometry.shape)
+        rows, cols = window_spans(self.window, self.geometry.shape)
         object.__setattr__(self, "window", (slice(*rows), slice(*cols)))
         shape = (rows[1] - rows[0], cols[1] - cols[0])
         if self.view_counts.shape != shape or self.coverage.shape != shape \
@@ -107,20 +107,20 @@ class Accumulation:
     def probabilities(self, window: tuple[slice, slice] = WHOLE) -> np.ndarray:
         """``(H, W, L)`` normalised distributions (of the cells in ``window``, rows and
         columns of the grid); uniform where no frame viewed the cell."""
-        (rows, cols), (held_rows, held_cols) = _spans(window, self.geometry.shape), \
-            _spans(self.window, self.geometry.shape)
+        (rows, cols), (held_rows, held_cols) = window_spans(window, self.geometry.shape), \
+            window_spans(self.window, self.geometry.shape)
         n_labels = self.totals.shape[-1]
         out = np.full((rows[1] - rows[0], cols[1] - cols[0], n_labels), 1.0 / n_labels)
         low = (max(rows[0], held_rows[0]), max(cols[0], held_cols[0]))
         high = (min(rows[1], held_rows[1]), min(cols[1], held_cols[1]))
         if low[0] < high[0] and low[1] < high[1]:
-            mine = (slice(low[0] - held_rows[0], high[0] - held_rows[0]),
-                    slice(low[1] - held_cols[0], high[1] - held_cols[0]))
-            theirs = (slice(low[0] - rows[0], high[0] - rows[0]),
+            in_held = (slice(low[0] - held_rows[0], high[0] - held_rows[0]),
+                       slice(low[1] - held_cols[0], high[1] - held_cols[0]))
+            in_out = (slice(low[0] - rows[0], high[0] - rows[0]),
                       slice(low[1] - cols[0], high[1] - cols[0]))
-            coverage = self.coverage[mine]
+            coverage = self.coverage[in_held]
             seen = coverage > 0
-            out[theirs][seen] = self.totals[mine][seen] / coverage[seen][:, None]
+            out[in_out][seen] = self.totals[in_held][seen] / coverage[seen][:, None]
         return out
 
     def labels(self) -> np.ndarray:
@@ -131,7 +131,8 @@ class Accumulation:
         return self.on_grid(labels, -1)
 
 
-def _spans(window: tuple[slice, slice], shape: tuple[int, int]) -> list[tuple[int, int]]:
+def window_spans(window: tuple[slice, slice], shape: tuple[int, int]
+                 ) -> list[tuple[int, int]]:
     """``(start, stop)`` of a window's rows and of its columns on a grid of ``shape``."""
     spans = []
     for part, size in zip(window, shape, strict=True):
@@ -216,6 +217,9 @@ class GridAccumulator:
         first to hold them."""
         (r0, c0), (h, w) = self._corner, self._counts.shape
         low, high = (int(rows.min()), int(cols.min())), (int(rows.max()) + 1, int(cols.max()) + 1)
+        if min(low) < 0 or high[0] > self.geometry.shape[0] or high[1] > self.geometry.shape[1]:
+            raise PlissInputError(f"cells rows {low[0]}..{high[0] - 1}, columns {low[1]}.."
+                                  f"{high[1] - 1}: outside the grid {self.geometry.shape}")
         if h == 0 or low[0] < r0 or low[1] < c0 or high[0] > r0 + h or high[1] > c0 + w:
             self._grow(low, high)  # amortised: each growth adds half the window at least
             (r0, c0), (h, w) = self._corner, self._counts.shape

@@ -22,7 +22,7 @@ import numpy as np
 from pliss.errors import PlissInputError
 from pliss.io.mapserver import OccupancyMap
 from pliss.io.text import csv_text
-from pliss.maps.accumulate import Accumulation
+from pliss.maps.accumulate import Accumulation, window_spans
 from pliss.maps.grid import coarsen_geometry, coarsen_map
 from pliss.validation import check_array, check_choice, check_positive
 
@@ -192,7 +192,7 @@ def wall_weights(grid: OccupancyMap, factor: int = 1, window: tuple[slice, slice
     occupied = np.pad(grid.occupied, ((0, h * factor - rows), (0, w * factor - cols)),
                       mode="edge")
     if window is not None:  # an edge's segment lies in its two cells' blocks
-        (r0, r1, _), (c0, c1, _) = window[0].indices(h), window[1].indices(w)
+        (r0, r1), (c0, c1) = window_spans(window, (h, w))
         occupied = occupied[r0 * factor:r1 * factor, c0 * factor:c1 * factor]
         h, w = r1 - r0, c1 - c0
     lo, hi = (factor - 1) // 2, factor // 2  # the map cells holding a label cell's centre

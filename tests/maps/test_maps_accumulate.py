@@ -110,3 +110,13 @@ def test_arrays_that_do_not_fit_their_window_are_refused():
     with pytest.raises(ValueError, match="step 1"):
         Accumulation(np.zeros((20, 30, 3)), np.zeros((20, 30), int), np.zeros((20, 30)),
                      geometry).probabilities((slice(0, 20, 2), slice(None)))
+
+
+def test_a_cell_outside_the_grid_is_refused_not_wrapped_into_the_window():
+    geometry = GridGeometry((20, 30), 0.1, (0.0, 0.0))
+    accumulator = GridAccumulator(geometry, n_labels=2)
+    accumulator.add_cell(5, 5, np.array([1.0, 0.0]))
+    for row, col in ((-1, 5), (5, 30), (20, 0)):
+        with pytest.raises(PlissInputError, match=r"outside the grid \(20, 30\)"):
+            accumulator.add_cell(row, col, np.array([1.0, 0.0]))
+    assert accumulator.result().view_counts.sum() == 1

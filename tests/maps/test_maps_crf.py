@@ -231,6 +231,8 @@ def test_a_window_s_wall_weights_are_the_whole_grid_s_there(factor, shape):
         got_right, got_down = wall_weights(grid, factor, (slice(r0, r1), slice(c0, c1)))
         np.testing.assert_array_equal(got_right, right[r0:r1, c0:c1 - 1])
         np.testing.assert_array_equal(got_down, down[r0:r1 - 1, c0:c1])
+    with pytest.raises(ValueError, match="step 1"):
+        wall_weights(grid, factor, (slice(0, h, 2), slice(None)))
 
 
 @pytest.mark.parametrize("factor", [2, 3, 4, 5, 6])
