@@ -2,10 +2,12 @@
 
 Everything is written to a temporary sibling, flushed to the disk (``fsync``) and renamed
 into place, and the rename flushed too, so a crash, an error or a power cut leaves either
-the old content or the new, never a mixture nor an empty file. A folder replacing an
-earlier one is swapped with it in one step where the system can (Linux's ``renameat2``), so
-even a hard kill leaves the output path holding one of the two. What a hard kill leaves of
-a temporary sibling (``.NAME.XXXXXXXX.tmp``) is reported when that output is next written.
+the old content or the new, never a mixture nor an empty file (on macOS ``fsync`` reaches
+the drive, not its own cache: a power cut there may still lose the newest writes). A folder
+replacing an earlier one is swapped with it in one step where the system can (Linux's
+``renameat2``), so even a hard kill leaves the output path holding one of the two. What a
+hard kill leaves of a temporary sibling (``.NAME.XXXXXXXX.tmp``) is reported when that
+output is next written.
 """
 
 from __future__ import annotations

@@ -2,8 +2,10 @@
 
 ``run.json`` holds what the run is (label names, settings, whether it finished) and is
 written atomically at the start and again at the end; ``frames.jsonl`` gets one JSON line per
-frame, appended and flushed as the run goes, so an interrupted run keeps what it did. The
-format is described in ``docs/dataset-format.md``.
+frame, appended and flushed as the run goes, so an interrupted run keeps what it did (flushed
+to the disk, ``fsync``, when a resume has written back the recorded frames and at the end). A
+RUN can be read while it is written (:func:`read_run`). The format is described in
+``docs/dataset-format.md``.
 """
 
 from __future__ import annotations

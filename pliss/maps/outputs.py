@@ -6,7 +6,7 @@ Everything goes into one folder written atomically (it appears complete or not a
   when it ran), ``accumulated_labels`` (before it), ``names``, ``resolution``, ``origin``
   ``(x, y, yaw)`` as in the input map's YAML, map order (row 0 = lowest y); read by region,
   ``map_regions`` (H, W) int32, each cell's region (:mod:`pliss.maps.regions`);
-* ``probabilities.npz``: ``probabilities`` (h, w, L) over the viewed cells' bounding box,
+* ``probabilities.npz``: ``viewed_probabilities`` (h, w, L) over the viewed cells' bounding box,
   rows ``window[0]:window[1]`` and columns ``window[2]:window[3]`` of the grid (uniform
   outside it), ``window`` (4,) int, ``view_counts`` (H, W), ``names``, ``resolution``,
   ``origin``;
@@ -225,7 +225,8 @@ def write_outputs(
         window = result.accumulation.window  # every cell outside it is uniform
         rows, cols = window
         np.savez_compressed(
-            tmp / "probabilities.npz", probabilities=result.accumulation.probabilities(window),
+            tmp / "probabilities.npz",
+            viewed_probabilities=result.accumulation.probabilities(window),
             window=np.array([rows.start, rows.stop, cols.start, cols.stop], dtype=np.int64),
             view_counts=result.view_counts.astype(np.int32), names=names,
             resolution=geometry.resolution, origin=origin,

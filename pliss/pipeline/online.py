@@ -3,7 +3,9 @@
 Every frame is read, turned into a histogram and given to a
 :class:`pliss.places.PlaceLabeler`; its :class:`~pliss.places.FrameResult` is appended to
 ``frames.jsonl`` and flushed before the next frame is read, so an interrupted run keeps every
-frame it finished (``run.json`` says ``complete: false``).
+frame it finished (``run.json`` says ``complete: false``). One process writes a RUN at a
+time: the run holds the RUN's lock (:mod:`pliss.io.lock`) from its first check of an earlier
+RUN to its last write.
 
 When the run completes, ``posterior.npz`` gets ``triplets`` (K, 3) float: ``(t,
 run_length, probability)`` of every run length at least 1e-3 probable at each frame (the

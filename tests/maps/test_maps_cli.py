@@ -41,15 +41,17 @@ def test_map_from_a_run_writes_every_output(sequence_path, tmp_path):
         np.testing.assert_array_equal(data["origin"], [0.0, 0.0, 0.0])
         assert labels.shape == (60, 140) and labels.min() == -1
     with np.load(out / "probabilities.npz") as data:
-        np.testing.assert_allclose(data["probabilities"].sum(-1), 1.0)
-        # Held over the viewed cells' bounding box, placed on the grid by its window.
+        np.testing.assert_allclose(data["viewed_probabilities"].sum(-1), 1.0)
+        # Held over the viewed cells' bounding box, placed on the grid by its window (named
+        # apart from the whole grid's array an earlier MAPDIR held, so no reader misreads it).
+        assert "probabilities" not in data.files
         row0, row1, col0, col1 = data["window"]
         viewed = np.argwhere(data["view_counts"] > 0)
         assert (row0, col0, row1, col1) == (*viewed.min(0), *(viewed.max(0) + 1))
-        assert data["probabilities"].shape == (row1 - row0, col1 - col0, 3)
+        assert data["viewed_probabilities"].shape == (row1 - row0, col1 - col0, 3)
         assert data["view_counts"].shape == labels.shape
         inside = data["view_counts"][row0:row1, col0:col1] > 0
-        np.testing.assert_array_equal(data["probabilities"][inside].argmax(-1),
+        np.testing.assert_array_equal(data["viewed_probabilities"][inside].argmax(-1),
                                       np.load(out / "labels.npz")["accumulated_labels"][
                                           row0:row1, col0:col1][inside])
     report = json.loads((out / "report.json").read_text())
