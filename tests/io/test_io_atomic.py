@@ -15,6 +15,9 @@ from pliss.errors import PlissInputError
 from pliss.io.atomic import _exchange, atomic_directory, atomic_path, write_text
 from pliss.io.image_file import write_image_file
 
+PROC_FDS = pytest.mark.skipif(not os.path.isdir("/proc/self/fd"),
+                              reason="reads which file a descriptor names from /proc (Linux)")
+
 
 def test_a_folder_of_another_kind_is_refused_and_kept(tmp_path):
     other = tmp_path / "sequence"
@@ -175,6 +178,7 @@ def _record_syncs(monkeypatch):
     return log
 
 
+@PROC_FDS
 def test_a_file_reaches_the_disk_before_its_rename_and_the_rename_after(tmp_path, monkeypatch):
     log = _record_syncs(monkeypatch)
     write_text(tmp_path / "a.txt", "new")
@@ -183,6 +187,7 @@ def test_a_file_reaches_the_disk_before_its_rename_and_the_rename_after(tmp_path
     assert sync_parent == ("sync", str(tmp_path))
 
 
+@PROC_FDS
 @pytest.mark.parametrize("syncfs", [True, False], ids=["syncfs", "file-by-file"])
 def test_a_folder_reaches_the_disk_whole_before_it_replaces_the_old(tmp_path, monkeypatch,
                                                                      syncfs):
@@ -241,6 +246,7 @@ def test_a_folder_is_replaced_by_renames_to_names_that_do_not_exist(tmp_path, mo
     assert [p.name for p in tmp_path.iterdir()] == ["model"]
 
 
+@PROC_FDS
 @pytest.mark.parametrize("code", [errno.EINVAL, errno.EOPNOTSUPP])
 def test_a_file_system_that_cannot_flush_a_folder_still_takes_the_output(tmp_path,
                                                                          monkeypatch, code):

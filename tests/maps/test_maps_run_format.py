@@ -1,12 +1,16 @@
 """The RUN format: round trip, labels created on the way, torn lines, bad input."""
 
 import json
+import os
 
 import numpy as np
 import pytest
 
 from pliss.errors import PlissInputError
 from pliss.io.run import RunWriter, read_run
+
+PROC_FDS = pytest.mark.skipif(not os.path.isdir("/proc/self/fd"),
+                              reason="reads which file a descriptor names from /proc (Linux)")
 
 
 def frame(k, label, distribution, **extra):
@@ -236,6 +240,7 @@ def test_a_run_is_not_written_into_a_folder_of_other_data(tmp_path):
         pass
 
 
+@PROC_FDS
 def test_frames_reach_the_disk_before_they_replace_the_old_or_the_run_says_complete(
         tmp_path, monkeypatch):
     import os
@@ -261,6 +266,7 @@ def test_frames_reach_the_disk_before_they_replace_the_old_or_the_run_says_compl
     assert read_run(path).complete
 
 
+@PROC_FDS
 def test_no_file_is_renamed_while_it_is_open(tmp_path, monkeypatch):
     # Windows renames no file a process holds open: the run's own frames file included.
     import os
