@@ -107,6 +107,16 @@ def test_a_full_disk_is_named_by_the_output_not_its_temporary(tmp_path, monkeypa
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
+def replace_twice(folder):
+    """Write a model folder in ``folder``, then replace it: the new one is there, alone."""
+    out = folder / "model"
+    for content in ("old", "new"):
+        with atomic_directory(out, marker="model.json") as tmp:
+            (tmp / "model.json").write_text(content)
+    assert (out / "model.json").read_text() == "new"
+    assert [p.name for p in folder.iterdir()] == ["model"]
+
+
 @pytest.mark.parametrize("swaps", [True, False], ids=["exchange", "two-renames"])
 def test_a_folder_is_replaced_leaving_nothing_beside_it(tmp_path, monkeypatch, swaps):
     import pliss.io.atomic as atomic
@@ -114,12 +124,7 @@ def test_a_folder_is_replaced_leaving_nothing_beside_it(tmp_path, monkeypatch, s
     swapped, exchange = [], atomic._exchange
     monkeypatch.setattr(atomic, "_exchange", lambda a, b: swapped.append(
         exchange(a, b) if swaps else False) or swapped[-1])
-    out = tmp_path / "model"
-    for content in ("old", "new"):
-        with atomic_directory(out, marker="model.json") as tmp:
-            (tmp / "model.json").write_text(content)
-    assert (out / "model.json").read_text() == "new"
-    assert [p.name for p in tmp_path.iterdir()] == ["model"]
+    replace_twice(tmp_path)
     if swaps and not swapped[0]:
         pytest.skip("this file system does not swap names")
     assert swapped == [swaps]  # one replacement: swapped in one step, or in two renames
@@ -238,12 +243,7 @@ def test_a_folder_is_replaced_by_renames_to_names_that_do_not_exist(tmp_path, mo
 
     monkeypatch.setattr(atomic, "_exchange", lambda a, b: False)
     monkeypatch.setattr(os, "rename", windows_rename)
-    out = tmp_path / "model"
-    for content in ("old", "new"):
-        with atomic_directory(out, marker="model.json") as tmp:
-            (tmp / "model.json").write_text(content)
-    assert (out / "model.json").read_text() == "new"
-    assert [p.name for p in tmp_path.iterdir()] == ["model"]
+    replace_twice(tmp_path)
 
 
 @PROC_FDS
