@@ -107,3 +107,26 @@ def test_one_folder_has_one_lock_however_it_is_named(tmp_path, monkeypatch):
                 pass
     finally:
         child.communicate("")
+
+
+def test_a_lock_taken_on_a_file_its_holder_just_removed_is_taken_again(tmp_path, monkeypatch):
+    # The last holder removes the lock file as it lets go: a process that opened that file
+    # just before locks a file no one else will open, and must open the new one.
+    import os
+
+    import pliss.io.lock as module
+
+    opened, open_lock_file = [], module._open_lock_file
+
+    def opening(lock_path, path):
+        fd, writable = open_lock_file(lock_path, path)
+        if not opened:  # the first file is removed and made again before its lock counts
+            os.unlink(lock_path)
+            os.close(open_lock_file(lock_path, path)[0])
+        opened.append(os.fstat(fd).st_ino)
+        return fd, writable
+
+    monkeypatch.setattr(module, "_open_lock_file", opening)
+    with exclusive_writer(tmp_path / "run"):
+        assert len(opened) == 2 and os.stat(tmp_path / ".run.lock").st_ino == opened[-1]
+    assert not (tmp_path / ".run.lock").exists()
