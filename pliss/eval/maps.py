@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -62,7 +63,10 @@ def read_map_labels(mapdir: str | os.PathLike) -> dict:
                               f"accumulated_labels {accumulated.shape} and probabilities.npz's "
                               f"view_counts {counts.shape}", source=str(mapdir))
     made = {}
-    if (mapdir / "report.json").is_file():
+    if not (mapdir / "report.json").is_file():  # a map put together by hand, or copied in part
+        warnings.warn(f"{mapdir}: no report.json, so nothing ties the map to the Sequence and "
+                      "RUN it is scored with (pliss map writes one)", stacklevel=2)
+    else:
         try:
             made = json.loads(read_text(mapdir / "report.json"))
         except JSON_ERRORS:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from pliss.eval.maps import room_mask
@@ -73,3 +74,15 @@ def test_a_map_is_scored_on_its_viewed_cells_with_found_labels_renamed(tmp_path,
     bathroom = viewed & (truth.labels == truth.names.index("bathroom"))
     assert renamed["unentered"]["cells_viewed"] == bathroom.sum() > 0
     assert renamed["unentered"]["accuracy"] == pytest.approx(renamed["per_class"]["bathroom"])
+
+
+def test_a_map_without_its_report_is_scored_with_a_warning_that_nothing_ties_it(tmp_path):
+    from pliss.eval.maps import read_map_labels
+
+    labels = np.array([[0, -1], [1, 1]], dtype=np.int32)
+    np.savez(tmp_path / "labels.npz", labels=labels, accumulated_labels=labels,
+             names=np.array(["a", "b"]), resolution=0.1, origin=np.zeros(3))
+    np.savez(tmp_path / "probabilities.npz", view_counts=(labels >= 0).astype(np.int32))
+    with pytest.warns(UserWarning, match="no report.json, so nothing ties the map"):
+        got = read_map_labels(tmp_path)
+    assert got["sequence_digest"] is None and got["labels"].tolist() == labels.tolist()
