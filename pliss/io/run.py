@@ -30,7 +30,7 @@ from pliss.io.atomic import (
     sync_folder,
     write_text,
 )
-from pliss.io.text import JSON_ERRORS, read_text
+from pliss.io.text import JSON_ERRORS, brief, read_text
 from pliss.records import same_fields
 from pliss.validation import check_format_version, check_label_names
 
@@ -304,7 +304,7 @@ def read_run_meta(meta_path: str | os.PathLike) -> dict:
         raise PlissInputError(f"not a RUN folder ({exc})", source=str(meta_path)) from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT_NAME:
         got = meta.get("format") if isinstance(meta, dict) else meta
-        raise PlissInputError(f"field 'format': expected {FORMAT_NAME!r}, got {got!r}",
+        raise PlissInputError(f"field 'format': expected {FORMAT_NAME!r}, got {brief(got)}",
                               source=str(meta_path))
     check_format_version(meta.get("version"), FORMAT_VERSION, source=str(meta_path))
     return meta
