@@ -77,7 +77,8 @@ class RunWriter:
     def __init__(self, path: str | os.PathLike, *, label_names, sequence=None,
                  sequence_digest=None, settings=None, kept=()):
         self.path = Path(path)
-        self.label_names: list[str] = [str(n) for n in label_names]
+        self.label_names: list[str] = list(check_label_names(
+            [str(n) for n in label_names], "label_names"))  # as read_run will read them
         if len(set(self.label_names)) != len(self.label_names):
             raise PlissInputError(f"label_names: expected unique names, got {self.label_names}")
         self.sequence = None if sequence is None else str(sequence)
@@ -148,7 +149,7 @@ class RunWriter:
 
     def add_label(self, name: str) -> None:
         """Register a label created during the run (e.g. ``"new-1"``)."""
-        name = str(name)
+        name = check_label_names([str(name)], "add_label")[0]
         if name in self.label_names:
             raise PlissInputError(f"add_label: label {name!r} exists already")
         self.label_names.append(name)

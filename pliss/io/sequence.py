@@ -284,9 +284,9 @@ class Sequence:
 
         A change point is the 0-based index of the first frame of a new segment.
         """
-        values = self.categories if by == "category" else self.room_ids
         if by not in ("category", "room_id"):
             raise PlissInputError(f"by: expected 'category' or 'room_id', got {by!r}")
+        values = self.categories if by == "category" else self.room_ids
         return np.flatnonzero(values[1:] != values[:-1]) + 1
 
     @cached_property

@@ -156,10 +156,11 @@ def _existing_run(path: Path, settings: dict, *, resume: bool, overwrite: bool,
     if not resume:
         if overwrite:
             return [], {}
-        state = "a complete" if meta.get("complete") else "an interrupted"
-        raise PlissInputError(
-            f"{state} run is already there; pass --resume to continue it or --overwrite to "
-            "start again", source=str(path))
+        if meta.get("complete"):
+            raise PlissInputError("a complete run is already there; pass --overwrite to run "
+                                  "again", source=str(path))
+        raise PlissInputError("an interrupted run is already there; pass --resume to continue "
+                              "it or --overwrite to start again", source=str(path))
     if meta.get("complete"):
         raise PlissInputError("--resume: the run is complete already", source=str(meta_path))
     if meta.get("sequence_digest") not in (None, digest):  # refused before anything is written

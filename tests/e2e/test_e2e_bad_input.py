@@ -416,3 +416,15 @@ def test_e2e_a_run_another_process_writes_is_refused_before_anything_is_written(
     assert main(["run", str(homes["short"]), "--unsupervised", "--particles", "10",
                  "--replicates", "20", "--out", str(run_dir)]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no lock file left
+
+
+def test_e2e_a_complete_run_is_pointed_at_overwrite_only(homes, tmp_path, capsys):
+    run_dir = tmp_path / "run"
+    options = ["run", str(homes["short"]), "--unsupervised", "--particles", "10",
+               "--replicates", "20", "--out", str(run_dir)]
+    assert main(options) == 0
+    capsys.readouterr()
+    assert main(options) == 2
+    err = capsys.readouterr().err
+    assert "a complete run is already there; pass --overwrite to run again" in err
+    assert "--resume" not in err

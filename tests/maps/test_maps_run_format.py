@@ -340,3 +340,13 @@ def test_a_run_read_as_it_starts_holds_no_frames_yet(tmp_path):
     (path / "run.json").write_text(json.dumps({**meta, "complete": True}))
     with pytest.raises(PlissInputError, match=r"frames\.jsonl"):  # complete: it must be there
         read_run(path)
+
+
+def test_the_writer_takes_only_names_the_reader_reads(tmp_path):
+    with pytest.raises(PlissInputError, match=r"label_names: the name 'a.*' holds the control"):
+        RunWriter(tmp_path / "run", label_names=["a\x1b[2J"])
+    with RunWriter(tmp_path / "run", label_names=["a"]) as run:
+        with pytest.raises(PlissInputError, match="add_label: a name of 300 characters"):
+            run.add_label("n" * 300)
+        run.write(frame(0, "a", {"a": 1.0}))
+    assert read_run(tmp_path / "run").label_names == ("a",)
