@@ -96,7 +96,9 @@ def _recording(args: argparse.Namespace, source: Path, *, timestamps=None):
 
 
 def _import_one(args, source: Path, out: Path, *, labels, timestamps,
-                shown: Path | None = None) -> None:
+                shown: Path | None = None) -> str:
+    """Import one recording into the Sequence ``out``; returns its summary (what it wrote,
+    named as ``shown`` when given), to print once it is in place."""
     from tqdm import tqdm
 
     from pliss.io.importer import import_recording
@@ -114,8 +116,8 @@ def _import_one(args, source: Path, out: Path, *, labels, timestamps,
             max_pose_gap=args.max_pose_gap, drop_unsynced=args.drop_unsynced,
             hfov=None if args.hfov_deg is None else float(np.deg2rad(args.hfov_deg)),
             png=args.png, progress=bar.update)
-    print(summary.format() if shown is None
-          else dataclasses.replace(summary, out=str(shown)).format())
+    return (summary.format() if shown is None
+            else dataclasses.replace(summary, out=str(shown)).format())
 
 
 def _check_options(args: argparse.Namespace) -> None:
@@ -142,12 +144,12 @@ def run(args: argparse.Namespace) -> int:
         raise PlissInputError(f"--out: {out} lies inside the recording's folder; write the "
                               "Sequence beside it", source=str(source))
     if args.format != "images" or not source.is_dir():
-        _import_one(args, source, out, labels=args.labels, timestamps=args.timestamps)
+        print(_import_one(args, source, out, labels=args.labels, timestamps=args.timestamps))
         return 0
     from pliss.io.images import find_image_folders, list_images
 
     if list_images(source):
-        _import_one(args, source, out, labels=args.labels, timestamps=args.timestamps)
+        print(_import_one(args, source, out, labels=args.labels, timestamps=args.timestamps))
         return 0
     folders = find_image_folders(source)
     if not folders:
@@ -166,12 +168,14 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(exist_ok=True)
     warn_leftovers(out / "import-tree", prefix="import-tree")
     staging = Path(tempfile.mkdtemp(prefix=".import-tree.", suffix=".tmp", dir=out))
+    summaries = []  # printed once every Sequence is in place: a later failure writes none
     try:
         for folder, target in zip(folders, targets, strict=True):
             def beside(name, folder=folder):
                 return None if name is None else folder / Path(name).name
-            _import_one(args, folder, staging / "new" / target.relative_to(out), shown=target,
-                        labels=beside(args.labels), timestamps=beside(args.timestamps))
+            summaries.append(_import_one(
+                args, folder, staging / "new" / target.relative_to(out), shown=target,
+                labels=beside(args.labels), timestamps=beside(args.timestamps)))
         # A folder nested in another moves with it: only the outermost targets move.
         outermost = [t for t in targets if not any(o in t.parents for o in targets)]
         _move_in(outermost, out, staging)
@@ -181,6 +185,8 @@ def run(args: argparse.Namespace) -> int:
             out.rmdir()
         raise
     shutil.rmtree(staging, ignore_errors=True)
+    for summary in summaries:
+        print(summary)
     return 0
 
 

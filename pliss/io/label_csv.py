@@ -13,6 +13,7 @@ import numpy as np
 from pliss.errors import PlissInputError
 from pliss.io.sync import NearestMatcher
 from pliss.io.text import csv_text
+from pliss.validation import check_label_names
 
 LABEL_KEYS = ("file", "frame", "t")
 
@@ -61,6 +62,7 @@ def read_label_csv(path: str | os.PathLike) -> tuple[str, dict[str, tuple[int | 
         if not category:
             raise PlissInputError(f"line {line}, column 'category': expected a category, got "
                                   "an empty field", source=str(path))
+        check_label_names([category], f"line {line}, column 'category'", source=str(path))
         # A doorway frame is `transition` in the room it is in (as a Sequence's labels.csv
         # writes it): it says nothing of that room's category.
         if room_id is not None and room_id >= 0 and category != "transition" \

@@ -81,6 +81,24 @@ def test_vpc_like_tree_gives_one_sequence_per_floor(tmp_path, capsys):
     assert "--out: " in capsys.readouterr().err and not inside.exists()
 
 
+def test_a_tree_that_fails_part_way_says_nothing_was_imported(tmp_path, capsys):
+    root = tmp_path / "vpc"
+    for home in ("home1", "home2"):
+        (root / home).mkdir(parents=True)
+        for k in range(3):
+            image = sample_image(k) if home == "home1" or k < 2 else sample_image(k)[:20, :20]
+            cv2.imwrite(str(root / home / f"img_{k}.png"), image)
+    (root / "home1" / "labels.csv").write_text("frame,category\n0,k\x1bitchen\n1,k\n2,k\n")
+    args = ["import", str(root), "--format", "images", "--frame-rate", "5",
+            "--out", str(tmp_path / "out")]
+    assert main(args) == 2  # home2 changes size at its last frame
+    captured = capsys.readouterr()
+    assert "imported" not in captured.out and not (tmp_path / "out" / "home1").exists()
+    assert main([*args, "--labels", "labels.csv"]) == 2
+    assert ("home1/labels.csv: line 2, column 'category': the name 'k\\x1bitchen' holds the "
+            "control character" in capsys.readouterr().err)
+
+
 def test_io_benchmark_quick_runs():
     result = subprocess.run([sys.executable, str(REPO / "benchmarks" / "io.py"), "--quick"],
                             capture_output=True, text=True, timeout=300, cwd=REPO)
