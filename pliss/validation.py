@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 import unicodedata
+from collections import Counter
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -122,9 +123,7 @@ def check_distinct(paths: Iterable, name: str) -> None:
     """Refuse a path given twice (the same file or folder under two spellings)."""
     paths = list(paths)
     identities = [_identity(p) for p in paths]
-    seen: dict = {}
-    for identity in identities:
-        seen[identity] = seen.get(identity, 0) + 1
+    seen = Counter(identities)
     twice = sorted(str(p) for p, identity in zip(paths, identities, strict=True)
                    if seen[identity] > 1)
     if twice:

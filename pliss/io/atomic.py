@@ -266,15 +266,18 @@ def sync_file(path: str | os.PathLike) -> None:
     """Flush a written file's content to the disk (``fsync``), so a rename of it that
     survives a power cut never names an empty or partial file."""
     # Windows flushes only a handle open for writing.
-    fd = os.open(path, os.O_RDONLY if os.name == "posix" else os.O_RDWR)
+    _fsync(path, os.O_RDONLY if os.name == "posix" else os.O_RDWR)
+
+
+def _fsync(path: str | os.PathLike, flags: int) -> None:
+    fd = os.open(path, flags)
     try:
         os.fsync(fd)
     finally:
         os.close(fd)
 
 
-UNSYNCED_FOLDER_ERRNOS = frozenset(
-    code for code in (errno.EINVAL, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EBADF))
+UNSYNCED_FOLDER_ERRNOS = frozenset((errno.EINVAL, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EBADF))
 """What ``fsync`` of a folder returns where the file system cannot flush one (CIFS and some
 network shares): the renames are made, their flush is the server's."""
 
@@ -284,14 +287,11 @@ def sync_folder(path: str | os.PathLike) -> None:
     cannot be opened (Windows, whose renames are written through) or flushed (CIFS)."""
     if os.name != "posix":
         return
-    fd = os.open(path, os.O_RDONLY)
     try:
-        os.fsync(fd)
+        _fsync(path, os.O_RDONLY)
     except OSError as exc:
         if exc.errno not in UNSYNCED_FOLDER_ERRNOS:
             raise
-    finally:
-        os.close(fd)
 
 
 def sync_tree(root: str | os.PathLike) -> None:
@@ -311,9 +311,8 @@ def sync_tree(root: str | os.PathLike) -> None:
 
 def _syncfs(root: str | os.PathLike) -> bool:
     """Flush the file system holding ``root`` (Linux ``syncfs``); False where there is none."""
-    try:
-        syncfs = ctypes.CDLL(None, use_errno=True).syncfs
-    except (AttributeError, OSError, TypeError):  # not Linux
+    syncfs = _libc("syncfs")
+    if syncfs is None:  # not Linux
         return False
     fd = os.open(root, os.O_RDONLY)
     try:
@@ -344,15 +343,22 @@ def replace_folder(new: Path, path: Path) -> None:
     os.rename(old, new)
 
 
+def _libc(name: str):
+    """The C library's function ``name`` (errno kept), or None where there is none."""
+    try:
+        return getattr(ctypes.CDLL(None, use_errno=True), name)
+    except (AttributeError, OSError, TypeError):  # not in this libc, or no libc (Windows)
+        return None
+
+
 _RENAME_EXCHANGE = 2
 _AT_FDCWD = -100
 
 
 def _exchange(a: Path, b: Path) -> bool:
     """Swap ``a`` and ``b`` atomically; False where the system or file system cannot."""
-    try:
-        renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
-    except (AttributeError, OSError, TypeError):  # not glibc 2.28+, not Linux (Windows)
+    renameat2 = _libc("renameat2")
+    if renameat2 is None:  # not glibc 2.28+, not Linux (Windows)
         return False
     renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p,
                           ctypes.c_uint]

@@ -311,6 +311,12 @@ def read_run_meta(meta_path: str | os.PathLike) -> dict:
     return meta
 
 
+def _label_names(meta: dict, meta_path: Path) -> tuple[str, ...]:
+    """``run.json``'s ``label_names``, checked as names."""
+    return check_label_names((str(n) for n in meta.get("label_names", [])),
+                             "field 'label_names'", source=str(meta_path))
+
+
 def _labels_named(records: list) -> set[str]:
     """The labels the records name (as labels or in their distributions); what is not a
     name is left to the checks of each line."""
@@ -337,8 +343,7 @@ def read_run(path: str | os.PathLike) -> Run:
     path = Path(path)
     meta_path = path / "run.json"
     meta = read_run_meta(meta_path)
-    names = check_label_names((str(n) for n in meta.get("label_names", [])),
-                              "field 'label_names'", source=str(meta_path))
+    names = _label_names(meta, meta_path)
     frames_path = path / "frames.jsonl"
     # A run starting writes run.json, then its frames file: read between them, no frames yet.
     starting = not meta.get("complete", False) and not frames_path.exists()
@@ -361,8 +366,7 @@ def read_run(path: str | os.PathLike) -> Run:
         # A live run adds a label to run.json just before the frame that names it: read
         # between the two, the frame comes first. run.json read again names it (labels are
         # only ever added); it is the earlier read that says whether the run is complete.
-        later = check_label_names((str(n) for n in read_run_meta(meta_path).get("label_names", [])),
-                                  "field 'label_names'", source=str(meta_path))
+        later = _label_names(read_run_meta(meta_path), meta_path)
         if later[:len(names)] == names:
             names = later
     index = {name: k for k, name in enumerate(names)}

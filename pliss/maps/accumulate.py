@@ -125,8 +125,7 @@ class Accumulation:
 
     def labels(self) -> np.ndarray:
         """``(H, W)`` int: most probable label per cell, -1 where unviewed."""
-        labels = np.argmax(self.totals, axis=-1) if self.totals.size else \
-            np.zeros(self.coverage.shape, int)
+        labels = np.argmax(self.totals, axis=-1)
         labels[self.coverage <= 0] = -1
         return self.on_grid(labels, -1)
 
