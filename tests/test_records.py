@@ -78,6 +78,10 @@ def test_the_main_objects_print_what_they_are(tmp_path, places):
     }
     for name, text in printed.items():
         assert "array(" not in text and " at 0x" not in text and len(text) < 400, (name, text)
+        kind = {"models": "PlaceModels", "labeler": "PlaceLabeler", "run": "Run",
+                "filter": "ParticleBOCPD", "bundle": "ModelBundle", "stream": "PlaceStream",
+                "segmentation": "Segmentation", "exact": "ExactBOCPD"}[name]
+        assert text.startswith(kind + "("), (name, text)
     assert "names=('place-0', 'place-1', 'place-2'), dim=32, thresholds: 10 lengths" in (
         printed["models"])
     assert printed["labeler"] == ("PlaceLabeler(supervised, labels=('place-0', 'place-1', "

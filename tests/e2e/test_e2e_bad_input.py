@@ -393,26 +393,15 @@ def test_e2e_run_of_another_sequence_and_damaged_files_are_named(homes, model, t
 
 
 def test_e2e_a_run_another_process_writes_is_refused_before_anything_is_written(
-        homes, tmp_path, capsys):
-    import subprocess
-    import sys
-
+        homes, tmp_path, capsys, lock_holder):
     run_dir = tmp_path / "run"
-    holder = subprocess.Popen(
-        [sys.executable, "-c", "import sys\nfrom pliss.io.lock import exclusive_writer\n"
-         "with exclusive_writer(sys.argv[1]):\n    print('held', flush=True)\n"
-         "    sys.stdin.read()\n", str(run_dir)],
-        stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    try:
-        assert holder.stdout.readline() == "held\n"
-        for extra in ([], ["--overwrite"], ["--resume"]):
-            assert main(["run", str(homes["short"]), "--unsupervised", "--particles", "10",
-                         "--out", str(run_dir), *extra]) == 2
-            assert (f"another process (pid {holder.pid} on "
-                    in capsys.readouterr().err)
-            assert not run_dir.exists()
-    finally:
-        holder.communicate("")
+    holder = lock_holder(run_dir)
+    for extra in ([], ["--overwrite"], ["--resume"]):
+        assert main(["run", str(homes["short"]), "--unsupervised", "--particles", "10",
+                     "--out", str(run_dir), *extra]) == 2
+        assert f"another process (pid {holder.pid} on " in capsys.readouterr().err
+        assert not run_dir.exists()
+    holder.communicate("")
     assert main(["run", str(homes["short"]), "--unsupervised", "--particles", "10",
                  "--replicates", "20", "--out", str(run_dir)]) == 0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no lock file left

@@ -93,7 +93,8 @@ def test_a_tree_that_fails_part_way_says_nothing_was_imported(tmp_path, capsys):
             "--out", str(tmp_path / "out")]
     assert main(args) == 2  # home2 changes size at its last frame
     captured = capsys.readouterr()
-    assert "imported" not in captured.out and not (tmp_path / "out" / "home1").exists()
+    assert "home2: image 'img_2.png' is 20x20" in captured.err  # after home1 was imported
+    assert "imported" not in captured.out and not (tmp_path / "out").exists()
     assert main([*args, "--labels", "labels.csv"]) == 2
     assert ("home1/labels.csv: line 2, column 'category': the name 'k\\x1bitchen' holds the "
             "control character" in capsys.readouterr().err)

@@ -5,6 +5,7 @@ read as 1, or raised an unnamed ValueError or TypeError)."""
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -89,7 +90,9 @@ def test_a_version_other_than_a_known_integer_is_refused_naming_the_file(tmp_pat
         pytest.skip("an .npz cannot hold None without pickling (which the readers refuse)")
     set_version(path, version)
     # A missing version of a codebook is its missing field; every other, the version's rule.
-    refusal = r"field 'version': this reader knows versions 1 to 1, got|arrays \['version'\]"
+    refusal = (r"arrays \['version'\]" if make is _codebook and version is _MISSING else
+               r"field 'version': this reader knows versions 1 to 1, got "
+               + re.escape(repr(None if version is _MISSING else version)) + "$")
     with pytest.raises(PlissInputError, match=refusal) as refused:
         read()
     assert str(path) in str(refused.value)

@@ -3,33 +3,16 @@
 from __future__ import annotations
 
 import signal
-import subprocess
-import sys
 
 import pytest
 
 from pliss.errors import PlissInputError
 from pliss.io.lock import exclusive_writer
 
-HOLD = """
-import sys
-from pliss.io.lock import exclusive_writer
-with exclusive_writer(sys.argv[1]):
-    print("held", flush=True)
-    sys.stdin.read()
-"""
 
-
-def hold(path):
-    child = subprocess.Popen([sys.executable, "-c", HOLD, str(path)], stdin=subprocess.PIPE,
-                             stdout=subprocess.PIPE, text=True)
-    assert child.stdout.readline() == "held\n"
-    return child
-
-
-def test_a_second_writer_is_refused_naming_the_first(tmp_path):
+def test_a_second_writer_is_refused_naming_the_first(tmp_path, lock_holder):
     out = tmp_path / "run"
-    child = hold(out)
+    child = lock_holder(out)
     try:
         with pytest.raises(PlissInputError, match=rf"run: another process \(pid {child.pid} on "
                                                   r".+\) is writing it"):
@@ -44,9 +27,9 @@ def test_a_second_writer_is_refused_naming_the_first(tmp_path):
     assert not (tmp_path / ".run.lock").exists()
 
 
-def test_a_hard_killed_writer_blocks_nobody(tmp_path):
+def test_a_hard_killed_writer_blocks_nobody(tmp_path, lock_holder):
     out = tmp_path / "run"
-    child = hold(out)
+    child = lock_holder(out)
     child.send_signal(signal.SIGKILL)
     child.wait()
     assert (tmp_path / ".run.lock").exists()  # what the kill left; its lock went with it
@@ -55,13 +38,10 @@ def test_a_hard_killed_writer_blocks_nobody(tmp_path):
     assert not (tmp_path / ".run.lock").exists()
 
 
-def test_the_lock_is_the_output_s_own(tmp_path):
-    child = hold(tmp_path / "run-a")
-    try:
-        with exclusive_writer(tmp_path / "run-b"):  # another output: free
-            pass
-    finally:
-        child.communicate("")
+def test_the_lock_is_the_output_s_own(tmp_path, lock_holder):
+    lock_holder(tmp_path / "run-a")
+    with exclusive_writer(tmp_path / "run-b"):  # another output: free
+        pass
 
 
 @pytest.mark.parametrize("link", ["symbolic", "hard"])
@@ -93,20 +73,17 @@ def test_a_file_system_without_locks_warns_and_writes(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_one_folder_has_one_lock_however_it_is_named(tmp_path, monkeypatch):
+def test_one_folder_has_one_lock_however_it_is_named(tmp_path, monkeypatch, lock_holder):
     (tmp_path / "data" / "run").mkdir(parents=True)
     (tmp_path / "link").symlink_to(tmp_path / "data" / "run")
-    child = hold(tmp_path / "data" / "run")
-    try:
-        with pytest.raises(PlissInputError, match="another process"):
-            with exclusive_writer(tmp_path / "link"):
-                pass
-        monkeypatch.chdir(tmp_path / "data" / "run")
-        with pytest.raises(PlissInputError, match="another process"):
-            with exclusive_writer("."):
-                pass
-    finally:
-        child.communicate("")
+    lock_holder(tmp_path / "data" / "run")
+    with pytest.raises(PlissInputError, match="another process"):
+        with exclusive_writer(tmp_path / "link"):
+            pass
+    monkeypatch.chdir(tmp_path / "data" / "run")
+    with pytest.raises(PlissInputError, match="another process"):
+        with exclusive_writer("."):
+            pass
 
 
 def test_a_lock_taken_on_a_file_its_holder_just_removed_is_taken_again(tmp_path, monkeypatch):

@@ -235,7 +235,7 @@ def test_a_run_is_not_written_into_a_folder_of_other_data(tmp_path):
     empty = tmp_path / "empty"
     empty.mkdir()
     with RunWriter(empty, label_names=["a"]) as writer:  # an empty folder, or a RUN, is fine
-        writer.write({"frame": 0, "label": "a", "distribution": {"a": 1.0}})
+        writer.write(frame(0, "a", {"a": 1.0}))
     with RunWriter(empty, label_names=["a"]):
         pass
 
